@@ -1,0 +1,149 @@
+"""Hardening laws tau0(Gamma0) of the powder (powders.md).
+
+Each law is an immutable object with
+
+- ``tau0(Gamma0)``: the matrix shear yield stress as a function of the accumulated shape-change
+  strain ``Gamma0`` (numpy arrays or scalars, Pa),
+- ``dtau0(Gamma0)``: its derivative,
+- ``tau0_max``: the saturation value (eq. (7) needs ``tau0`` to saturate),
+- ``to_dict()``: the parameters, as a scene file would give them.
+
+Three constructions are offered: the calibrated saturating family, a monotone table, and a table
+built from a measured uniaxial (die) compaction curve by the method of the paper's ref. [1].
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import quad
+from scipy.interpolate import PchipInterpolator
+
+from .porosity import Psi, phi
+
+
+@dataclass(frozen=True)
+class SaturatingHardening:
+    """The calibrated family ``tau0 = tau0_max (1 - exp(-(Gamma0/Gamma_s)^n))`` (powders.md).
+
+    For ``n < 1`` the slope is infinite at ``Gamma0 = 0``: the loose powder yields at once.
+    """
+
+    tau0_max: float
+    Gamma_s: float
+    n: float
+
+    def __post_init__(self):
+        for key in ("tau0_max", "Gamma_s", "n"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"hardening.{key} must be a positive number (got {value!r})")
+
+    def tau0(self, Gamma0):
+        g = np.maximum(np.asarray(Gamma0, dtype=float), 0.0) / self.Gamma_s
+        return self.tau0_max * -np.expm1(-(g**self.n))
+
+    def dtau0(self, Gamma0):
+        g = np.maximum(np.asarray(Gamma0, dtype=float), 0.0) / self.Gamma_s
+        with np.errstate(divide="ignore"):
+            return self.tau0_max * self.n / self.Gamma_s * g ** (self.n - 1.0) * np.exp(-(g**self.n))
+
+    def to_dict(self):
+        return {"kind": "saturating", "tau0_max": self.tau0_max, "Gamma_s": self.Gamma_s, "n": self.n}
+
+
+@dataclass(frozen=True)
+class TableHardening:
+    """A monotone table ``Gamma0 -> tau0`` with shape-preserving (PCHIP) interpolation.
+
+    ``Gamma0`` must start at 0 and increase strictly; ``tau0`` must not decrease. Beyond the last
+    point the law stays at its last value, which is ``tau0_max``.
+    """
+
+    Gamma0: tuple
+    tau0_values: tuple
+    _pchip: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        G = np.asarray(self.Gamma0, dtype=float)
+        t = np.asarray(self.tau0_values, dtype=float)
+        if G.ndim != 1 or G.shape != t.shape or G.size < 2:
+            raise ValueError("hardening table: Gamma0 and tau0 must be lists of equal length >= 2")
+        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(t))):
+            raise ValueError("hardening table: values must be finite numbers")
+        if G[0] != 0.0 or np.any(np.diff(G) <= 0):
+            raise ValueError("hardening table: Gamma0 must start at 0 and increase strictly")
+        if np.any(t < 0) or np.any(np.diff(t) < 0) or t[-1] <= 0:
+            raise ValueError("hardening table: tau0 must be >= 0, non-decreasing and end above 0")
+        object.__setattr__(self, "Gamma0", tuple(G.tolist()))
+        object.__setattr__(self, "tau0_values", tuple(t.tolist()))
+        object.__setattr__(self, "_pchip", PchipInterpolator(G, t, extrapolate=False))
+
+    @property
+    def tau0_max(self):
+        return self.tau0_values[-1]
+
+    def tau0(self, Gamma0):
+        g = np.clip(np.asarray(Gamma0, dtype=float), 0.0, self.Gamma0[-1])
+        return self._pchip(g)
+
+    def dtau0(self, Gamma0):
+        g = np.asarray(Gamma0, dtype=float)
+        inside = (g >= 0.0) & (g < self.Gamma0[-1])
+        return np.where(inside, self._pchip.derivative()(np.clip(g, 0.0, self.Gamma0[-1])), 0.0)
+
+    def to_dict(self):
+        return {"kind": "table", "Gamma0": list(self.Gamma0), "tau0": list(self.tau0_values)}
+
+
+def uniaxial_Gamma0(theta, theta0):
+    """Gamma0 along uniaxial (die) compaction from theta0 to theta (powders.md):
+    ``int_theta^theta0 sqrt(Psi + 2 phi/3) dtheta' / (1 - theta')^(3/2)``."""
+
+    def integrand(s):  # theta' = s^2 removes the theta^(-1/2) singularity at 0
+        th = s * s
+        return 2.0 * s * np.sqrt(Psi(th) + 2.0 * phi(th) / 3.0) / (1.0 - th) ** 1.5
+
+    return quad(integrand, np.sqrt(theta), np.sqrt(theta0), epsabs=0.0, epsrel=1e-12, limit=200)[0]
+
+
+def uniaxial_pressure_factor(theta):
+    """``p / tau0`` in uniaxial compaction: ``sqrt((Psi + 2 phi/3)(1 - theta))`` (powders.md)."""
+    return np.sqrt((Psi(theta) + 2.0 * phi(theta) / 3.0) * (1.0 - theta))
+
+
+def hardening_from_compaction_curve(rho, p, rho_max, theta0):
+    """Build ``tau0(Gamma0)`` from a measured uniaxial compaction curve ``p(rho)`` (method of [1]).
+
+    ``rho`` (kg/m^3, increasing, above the initial density ``rho_max (1 - theta0)``) and ``p`` (Pa,
+    increasing) are the measured points. Each point gives ``Gamma0(theta)`` and
+    ``tau0 = p / sqrt((Psi + 2 phi/3)(1 - theta))``; the point ``(0, 0)`` (loose powder) is added.
+    Returns a :class:`TableHardening`.
+    """
+    rho = np.asarray(rho, dtype=float)
+    p = np.asarray(p, dtype=float)
+    if rho.ndim != 1 or rho.shape != p.shape or rho.size < 2:
+        raise ValueError("compaction curve: rho and p must be lists of equal length >= 2")
+    rho0 = rho_max * (1.0 - theta0)
+    if np.any(np.diff(rho) <= 0) or rho[0] <= rho0 or rho[-1] >= rho_max:
+        raise ValueError(
+            f"compaction curve: rho must increase strictly within ({rho0:.6g}, {rho_max:.6g}) kg/m^3"
+        )
+    if np.any(p <= 0) or np.any(np.diff(p) < 0):
+        raise ValueError("compaction curve: p must be positive and non-decreasing")
+    theta = 1.0 - rho / rho_max
+    G = np.array([uniaxial_Gamma0(th, theta0) for th in theta])
+    tau0 = p / uniaxial_pressure_factor(theta)
+    return TableHardening(tuple(np.r_[0.0, G]), tuple(np.maximum.accumulate(np.r_[0.0, tau0])))
+
+
+def hardening_from_dict(d):
+    """A hardening law from a scene's ``[powder.hardening]`` table (kind: saturating | table |
+    compaction_curve; the last needs ``rho_max`` and ``theta0`` passed in ``d``)."""
+    d = dict(d)
+    kind = d.pop("kind", "saturating")
+    if kind == "saturating":
+        return SaturatingHardening(**d)
+    if kind == "table":
+        return TableHardening(tuple(d.pop("Gamma0")), tuple(d.pop("tau0")), **d)
+    if kind == "compaction_curve":
+        return hardening_from_compaction_curve(d["rho"], d["p"], d["rho_max"], d["theta0"])
+    raise ValueError(f"hardening.kind must be 'saturating', 'table' or 'compaction_curve' (got {kind!r})")
