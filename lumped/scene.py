@@ -90,6 +90,7 @@ class Scene:
     pulse: Pulse
     fem: FemSettings = FemSettings()
     source: str | None = None  # file it came from (not part of the physics)
+    raw: dict | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
 
     def to_dict(self):
         """The full resolved scene as plain data (round-trips through :func:`scene_from_dict`)."""
@@ -274,7 +275,7 @@ def scene_from_dict(raw, source=None):
         if section not in raw:
             raise SceneError(f"missing scene section '[{section}]'")
     return Scene(_geometry(raw["geometry"]), _powder(raw["powder"]), _pulse(raw["pulse"]),
-                 _fem(raw.get("fem", {})), source)
+                 _fem(raw.get("fem", {})), source, json.loads(json.dumps(raw)))
 
 
 def parse_overrides(items):
@@ -327,5 +328,7 @@ def load_scene(path, overrides=None):
 
 
 def with_overrides(scene, overrides):
-    """A new validated scene: ``scene`` with ``{"section.key": value}`` set."""
-    return scene_from_dict(apply_overrides(scene.to_dict(), overrides), source=scene.source)
+    """A new validated scene: ``scene``'s input with ``{"section.key": value}`` set (so that
+    ``powder.name`` selects another built-in powder rather than renaming this one)."""
+    base = scene.raw if scene.raw is not None else scene.to_dict()
+    return scene_from_dict(apply_overrides(base, overrides), source=scene.source)

@@ -1,0 +1,263 @@
+"""Compiled integration of the lumped model: eq. (1) along the uniform path, DOP853 steps with
+error control, located events, and the stop / restart / creep / zero-porosity logic of model.md.
+
+Everything here runs under numba; :mod:`lumped.solver` prepares the inputs and wraps the output.
+The scene enters as a parameter vector (indices below) and the ``tau0`` path spline ``(x, c)``.
+"""
+import math
+
+import numpy as np
+from numba import njit
+from scipy.integrate import DOP853
+
+from .copper import p_c_el
+from .motion import acceleration
+from .pulse import SIN2, next_start, p_c
+from .uniform import R_c_of_R, R_of_theta, p_el, ppoly_eval, theta_of_R
+from .zero_porosity import finish
+
+# parameter vector layout
+R_M, R0, RC0, THETA0, RHO_MAX, RHO_C, P_M, T, SHAPE, CYCLES, N_PAR = range(11)
+
+# how a motion phase ends
+STOPPED, SWITCHED, CAPPED, NO_MOTION = range(4)
+# how a run ends (the names are lumped.solver.ENDED_BY)
+END_REST, END_CREEP, END_ZERO, END_CAP = range(4)
+
+# Dormand-Prince 8(5,3) tableau, as scipy has it
+_A = np.ascontiguousarray(DOP853.A)
+_B = np.ascontiguousarray(DOP853.B)
+_C = np.ascontiguousarray(DOP853.C)
+_E3 = np.ascontiguousarray(DOP853.E3)
+_E5 = np.ascontiguousarray(DOP853.E5)
+
+
+@njit(cache=True)
+def pressures(R, par, x, c):
+    """``(theta, p_el, p_c_el, S1, S2)`` at interface radius ``R`` on the uniform path."""
+    r_m = par[R_M]
+    theta = theta_of_R(R, r_m, par[R0], par[THETA0])
+    tau0 = ppoly_eval(x, c, math.sqrt(theta)) if theta > 0.0 else ppoly_eval(x, c, 0.0)
+    P_el = p_el(theta, R, r_m, tau0)
+    if par[RC0] > par[R0]:
+        R_c = R_c_of_R(R, par[R0], par[RC0])
+        S1 = 2.0 * math.log(R_c / R)
+        return theta, P_el, p_c_el(R, R_c, par[R0]), S1, S1 - 1.0 + (R / R_c) ** 2
+    return theta, P_el, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def resistance(R, par, x, c):
+    """``p_el + p_c,el`` at ``R``: what the pulse must exceed to move the body."""
+    _, P_el, P_c_el, _, _ = pressures(R, par, x, c)
+    return P_el + P_c_el
+
+
+@njit(cache=True)
+def accel(t, R, v, par, x, c):
+    """``d^2R/dt^2`` from eq. (1) during inward motion."""
+    theta, P_el, P_c_el, S1, S2 = pressures(R, par, x, c)
+    dp = p_c(t, par[P_M], par[T], int(par[SHAPE]), par[CYCLES]) - P_c_el - P_el
+    return acceleration(R, v, theta, par[RHO_MAX] * (1.0 - theta), par[RHO_C], par[R_M], dp, S1, S2)
+
+
+@njit(cache=True)
+def dop853_step(t, R, v, h, par, x, c, a0, K):
+    """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
+    Returns ``(R_new, v_new, err)`` with ``err`` the scaled error norm as in scipy."""
+    K[0, 0] = v
+    K[0, 1] = a0
+    for s in range(1, 12):
+        dR = 0.0
+        dv = 0.0
+        for j in range(s):
+            dR += _A[s, j] * K[j, 0]
+            dv += _A[s, j] * K[j, 1]
+        Rs = R + h * dR
+        vs = v + h * dv
+        K[s, 0] = vs
+        K[s, 1] = accel(t + _C[s] * h, Rs, vs, par, x, c)
+    dR = 0.0
+    dv = 0.0
+    for j in range(12):
+        dR += _B[j] * K[j, 0]
+        dv += _B[j] * K[j, 1]
+    R1 = R + h * dR
+    v1 = v + h * dv
+    K[12, 0] = v1
+    K[12, 1] = accel(t + h, R1, v1, par, x, c)
+    return R1, v1, K
+
+
+@njit(cache=True)
+def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
+    """DOP853's error estimate (scipy's formula) scaled by ``atol + rtol |y|``."""
+    sR = rtol * max(abs(R), abs(R1))
+    sv = rtol * (v_scale + max(abs(v), abs(v1)))
+    e5R = e5v = e3R = e3v = 0.0
+    for j in range(13):
+        e5R += _E5[j] * K[j, 0]
+        e5v += _E5[j] * K[j, 1]
+        e3R += _E3[j] * K[j, 0]
+        e3v += _E3[j] * K[j, 1]
+    e5 = (e5R / sR) ** 2 + (e5v / sv) ** 2
+    e3 = (e3R / sR) ** 2 + (e3v / sv) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 2.0)
+
+
+@njit(cache=True)
+def locate(t, R, v, a0, h, which, target, par, x, c, K):
+    """Step length ``hh`` in ``(0, h]`` at which ``v`` (``which = 0``) or ``R`` (``which = 1``)
+    reaches ``target``, by Illinois regula falsi on full DOP853 steps. Returns ``(hh, R, v)``."""
+    lo, hi = 0.0, h
+    flo = (v if which == 0 else R) - target
+    R1, v1, K = dop853_step(t, R, v, h, par, x, c, a0, K)
+    fhi = (v1 if which == 0 else R1) - target
+    Rm, vm = R1, v1
+    side = 0
+    for _ in range(100):
+        if fhi == flo:
+            break
+        m = hi - fhi * (hi - lo) / (fhi - flo)
+        if not (lo < m < hi):
+            m = 0.5 * (lo + hi)
+        Rm, vm, K = dop853_step(t, R, v, m, par, x, c, a0, K)
+        fm = (vm if which == 0 else Rm) - target
+        if fm == 0.0:
+            return m, Rm, vm
+        if (fm > 0.0) == (fhi > 0.0):
+            hi, fhi = m, fm
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        else:
+            lo, flo = m, fm
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        if hi - lo <= 1e-14 * h:
+            break
+    R1, v1, K = dop853_step(t, R, v, hi, par, x, c, a0, K)
+    return hi, R1, v1
+
+
+@njit(cache=True)
+def push(buf, n, t, R, v):
+    """Append a trajectory point to a growing ``(cap, 3)`` buffer."""
+    if n >= buf.shape[0]:
+        new = np.empty((2 * buf.shape[0], 3))
+        new[:n] = buf[:n]
+        buf = new
+    buf[n, 0] = t
+    buf[n, 1] = R
+    buf[n, 2] = v
+    return buf, n + 1
+
+
+@njit(cache=True)
+def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, record):
+    """Integrate inward motion from ``(t, R, v)`` until the body stops (``v`` back to 0), reaches
+    ``R_sw`` (near zero porosity) or the time cap. A body started from rest counts as moving only
+    once a step has given it an inward speed, so the start itself is never taken for a stop.
+    Returns ``(code, t, R, v, h, buf, n)``."""
+    K = np.empty((13, 2))
+    moving = v < 0.0
+    a0 = accel(t, R, v, par, x, c)
+    h_min = 1e-15 * max(abs(t), par[T])
+    while True:
+        if t >= t_cap:
+            return CAPPED, t, R, v, h, buf, n
+        h = min(h, t_cap - t)
+        R1, v1, K = dop853_step(t, R, v, h, par, x, c, a0, K)
+        err = error_norm(R, v, R1, v1, h, K, rtol, v_scale)
+        if not (err <= 1.0) or not (R1 > 0.0):  # NaN (stages beyond zero porosity) or too large
+            h *= 0.2 if not (err == err and R1 > 0.0) else max(0.2, 0.9 * err ** (-1.0 / 8.0))
+            if h < h_min:
+                return NO_MOTION if not moving else CAPPED, t, R, v, h, buf, n
+            continue
+        if moving and v1 >= 0.0:
+            hh, R1, v1 = locate(t, R, v, a0, h, 0, 0.0, par, x, c, K)
+            t += hh
+            if record:
+                buf, n = push(buf, n, t, R1, 0.0)
+            return STOPPED, t, R1, 0.0, h, buf, n
+        if R1 <= R_sw:
+            hh, R1, v1 = locate(t, R, v, a0, h, 1, R_sw, par, x, c, K)
+            t += hh
+            if record:
+                buf, n = push(buf, n, t, R1, v1)
+            return SWITCHED, t, R1, v1, h, buf, n
+        if v1 >= 0.0:  # a start from rest that did not start
+            return NO_MOTION, t, R, v, h, buf, n
+        moving = True
+        t += h
+        R, v = R1, v1
+        a0 = K[12, 1]
+        if record:
+            buf, n = push(buf, n, t, R, v)
+        factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+        h *= max(0.2, factor)
+
+
+@njit(cache=True)
+def quasi_static_radius(R_hi, par, x, c):
+    """The radius where ``p_el + p_c,el = p_m`` below ``R_hi`` (bisection in ``sqrt(theta)``;
+    the resistance grows without bound as ``theta -> 0``)."""
+    r_m, R0_, th0 = par[R_M], par[R0], par[THETA0]
+    lo, hi = 0.0, math.sqrt(theta_of_R(R_hi, r_m, R0_, th0))
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if resistance(R_of_theta(mid * mid, r_m, R0_, th0), par, x, c) > par[P_M]:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-15 * hi:
+            break
+    return R_of_theta(hi * hi, r_m, R0_, th0)
+
+
+@njit(cache=True)
+def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fraction, record):
+    """The whole lumped run from rest at ``R0``. Returns
+    ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)`` (``buf[:n]`` the trajectory)."""
+    buf = np.empty((1024 if record else 1, 3))
+    n = 0
+    t, R, v = 0.0, par[R0], 0.0
+    if record:
+        buf, n = push(buf, n, t, R, v)
+    endless = par[CYCLES] == math.inf and int(par[SHAPE]) == SIN2
+    stops = 0
+    R_prev = R
+    h = h0
+    while True:
+        t_r = next_start(t, resistance(R, par, x, c), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
+        if t_r == math.inf:
+            return END_REST, t, R, 0.0, stops, buf, n
+        if t_r >= t_cap:
+            return END_CAP, t_cap, R, 0.0, stops, buf, n
+        if record and t_r > t:
+            buf, n = push(buf, n, t_r, R, 0.0)
+        code, t, R, v, h, buf, n = motion_phase(t_r, R, 0.0, par, x, c, R_sw, t_cap, h, rtol, v_scale,
+                                                buf, n, record)
+        if code == NO_MOTION:
+            return END_REST, t, R, 0.0, stops, buf, n
+        if code == CAPPED:
+            return END_CAP, t, R, v, stops, buf, n
+        if code == SWITCHED:
+            reached, R, impact, dt = finish(R, v, R_min, alpha, gamma)
+            t += dt
+            if record:
+                buf, n = push(buf, n, t, R, -impact)
+            if reached:
+                return END_ZERO, t, R, impact, stops, buf, n
+        stops += 1
+        if endless and resistance(R, par, x, c) < par[P_M]:
+            R_qs = quasi_static_radius(R, par, x, c)
+            if R_prev - R <= creep_fraction * (R - R_qs):
+                if record:
+                    buf, n = push(buf, n, t, R_qs, 0.0)
+                return END_CREEP, t, R_qs, 0.0, stops, buf, n
+        R_prev = R
+        h = h0

@@ -1,0 +1,119 @@
+"""Solve the lumped uniform-compaction model of one scene (model.md, eqs. (1)-(10)).
+
+``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import copper, kernel
+from .pulse import p_c
+from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
+from .zero_porosity import alpha_gamma
+
+ENDED_BY = ("rest", "creep", "zero_porosity", "time_cap")
+
+#: Porosity at which the integration hands over to the low-porosity solution (10). The criterion's
+#: bias shrinks like sqrt(theta_switch) (tests check insensitivity).
+THETA_SWITCH = 1e-6
+
+
+@dataclass(frozen=True)
+class LumpedResult:
+    """End state and trajectory of a lumped run (SI units).
+
+    ``ended_by``: ``"rest"`` (at rest and no later pulse can move it), ``"creep"`` (an endless
+    train creeping towards the quasi-static state, finished there; ``t_end`` is the last computed
+    stop), ``"zero_porosity"`` (reached ``theta = 0``; ``impact_speed`` > 0 is the elastic impact)
+    or ``"time_cap"``. The trajectory arrays are at the accepted steps and events.
+    """
+
+    rho_end: float
+    theta_end: float
+    reached_zero: bool
+    impact_speed: float
+    t_end: float
+    stops: int
+    ended_by: str
+    t: np.ndarray
+    R: np.ndarray
+    v: np.ndarray
+    theta: np.ndarray
+    p_c: np.ndarray
+    p_el: np.ndarray
+    p_c_el: np.ndarray
+    Gamma0: np.ndarray
+
+    def summary(self):
+        """The CLI's JSON dict (SI)."""
+        return {"rho_end": self.rho_end, "theta_end": self.theta_end, "reached_zero": self.reached_zero,
+                "impact_speed": self.impact_speed, "t_end": self.t_end, "stops": self.stops,
+                "ended_by": self.ended_by}
+
+
+class Prepared:
+    """What a scene's runs share: the uniform path, the kernel's parameter vector, the
+    low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
+
+    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=100_000, theta_switch=THETA_SWITCH):
+        g, pw, pu = scene.geometry, scene.powder, scene.pulse
+        self.scene = scene
+        self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+        self.x, self.c = self.path.coefficients
+        par = np.zeros(kernel.N_PAR)
+        par[kernel.R_M], par[kernel.R0], par[kernel.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
+        par[kernel.THETA0], par[kernel.RHO_MAX], par[kernel.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
+        par[kernel.SHAPE], par[kernel.CYCLES] = pu.shape_code, pu.n_cycles
+        self.par = par
+        self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
+        self.R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
+        R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
+        self.alpha, self.gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
+                                             float(self.path.tau0(0.0)))
+        self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
+
+    def run(self, p_m, T, record=False):
+        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple."""
+        par = self.par.copy()
+        par[kernel.P_M], par[kernel.T] = p_m, T
+        rho = self.scene.powder.rho0
+        t_nat = self.scene.geometry.powder_radius * math.sqrt(rho / p_m)  # inertial time scale
+        if self.scene.pulse.shape == "sin2":
+            t_cap = T * self.max_periods
+            h0 = 1e-3 * min(T, t_nat)
+        else:
+            t_cap = 1e4 * t_nat
+            h0 = 1e-3 * t_nat
+        v_scale = math.sqrt(p_m / rho)
+        return kernel.run(par, self.x, self.c, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
+                          self.rtol, v_scale, self.creep_fraction, record)
+
+    def result(self, p_m, T):
+        """A :class:`LumpedResult` with the trajectory."""
+        code, t_end, R_end, impact, stops, buf, n = self.run(p_m, T, record=True)
+        g, pw = self.scene.geometry, self.scene.powder
+        t, R, v = buf[:n, 0].copy(), buf[:n, 1].copy(), buf[:n, 2].copy()
+        theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)
+        theta_end = max(float(theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
+        if code == kernel.END_ZERO:
+            theta_end = 0.0
+        pu = self.scene.pulse
+        pc = np.array([p_c(ti, p_m, T, pu.shape_code, pu.n_cycles) for ti in t])
+        if g.has_shell:
+            pcel = copper.p_c_el(R, R_c_of_R(R, g.powder_radius, g.shell_radius), g.powder_radius)
+        else:
+            pcel = np.zeros_like(R)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
+                           np.inf)
+        return LumpedResult(
+            rho_end=pw.rho_max * (1.0 - theta_end), theta_end=theta_end, reached_zero=code == kernel.END_ZERO,
+            impact_speed=float(impact), t_end=float(t_end), stops=int(stops), ended_by=ENDED_BY[code],
+            t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel, Gamma0=self.path.Gamma0(theta))
+
+
+def solve(scene, **options):
+    """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
+    ``theta_switch``); returns a :class:`LumpedResult`."""
+    return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)

@@ -1,0 +1,51 @@
+"""The threshold amplitude ``p_m0(T)`` of Fig. 1 (model.md): the smallest amplitude from which
+the compact reaches zero porosity (and so, above it, an elastic impact).
+
+Found by bracketing and bisection of the boolean "reaches zero porosity" in ``p_m`` (geometric
+midpoints), to a requested relative tolerance. For shape ``"step"`` the amplitude is ``p_m``
+(the step is ``p_m/2``), the ``T -> 0`` limit of the periodic pulse.
+"""
+import math
+
+from . import kernel
+from .solver import Prepared
+
+
+def reaches_zero(prepared, p_m, T):
+    """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity?"""
+    return prepared.run(p_m, T)[0] == kernel.END_ZERO
+
+
+def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=1e12):
+    """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
+
+    ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a
+    :class:`lumped.solver.Prepared` of the same scene. Raises ``ValueError`` if no amplitude up to
+    ``p_max`` reaches zero porosity.
+    """
+    if not 0 < rtol < 1:
+        raise ValueError(f"rtol must lie in (0, 1) (got {rtol!r})")
+    prepared = prepared or Prepared(scene)
+    T = scene.pulse.period if T is None else T
+    if not T > 0:
+        raise ValueError(f"period must be > 0 (got {T!r})")
+    p = guess or scene.pulse.amplitude
+    if reaches_zero(prepared, p, T):
+        hi = p
+        lo = p / step
+        while reaches_zero(prepared, lo, T):
+            hi, lo = lo, lo / step
+    else:
+        lo = p
+        hi = p * step
+        while not reaches_zero(prepared, hi, T):
+            if hi > p_max:
+                raise ValueError(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity at T = {T:.3g} s")
+            lo, hi = hi, hi * step
+    while hi / lo - 1.0 > rtol:
+        mid = math.sqrt(lo * hi)
+        if reaches_zero(prepared, mid, T):
+            hi = mid
+        else:
+            lo = mid
+    return math.sqrt(lo * hi)

@@ -1,0 +1,58 @@
+"""The low-porosity limit, eqs. (7)-(10) of model.md.
+
+Near ``R_min`` eq. (1) reduces to (8) ``alpha R'' = gamma (R - R_min)^(-1/2)``; with
+``R = R_min + L y``, ``L = (gamma/alpha)^(2/3)`` it is (9) ``y'' sqrt(y) = 1``, whose first
+integral (10) ``y'^2 - 4 sqrt(y) = E`` decides the end: ``E >= 0`` reaches ``theta = 0`` with
+impact speed ``L sqrt(E)``; ``E < 0`` stops short of it.
+
+``gamma`` uses ``tau0`` at the end of the uniform path, ``tau0(Gamma0(0))``: that is the value the
+full equation (1) approaches as ``theta -> 0`` (model.md writes ``tau0_max``, which is the same for
+a law that has saturated; for the calibrated law ``Gamma0(0)`` is finite and ``tau0(Gamma0(0))`` is
+a few per cent below ``tau0_max``). Applied close to ``R_min`` the choice does not matter.
+"""
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def alpha_gamma(r_m, R_min, R_c_min, rho_max, rho_c, tau0_end):
+    """Coefficients ``alpha`` and ``gamma`` of eq. (8); the rod term is left out for ``r_m = 0``
+    and the shell term for ``R_c_min = R_min``."""
+    alpha = 1.0
+    if r_m > 0.0:
+        alpha -= 2.0 * r_m * r_m / (R_min * R_min - r_m * r_m) * math.log(R_min / r_m)
+    if R_c_min > R_min:
+        alpha += 2.0 * rho_c / rho_max * math.log(R_c_min / R_min)
+    alpha *= R_min
+    gamma = 2.0 * tau0_end * math.sqrt(R_min) / (math.sqrt(3.0) * rho_max) * math.sqrt(1.0 - (r_m / R_min) ** 2)
+    return alpha, gamma
+
+
+@njit(cache=True)
+def first_integral(R, v, R_min, alpha, gamma):
+    """``v^2 - (4 gamma/alpha) sqrt(R - R_min)`` = ``L^2 E`` of (10): ``>= 0`` reaches zero porosity."""
+    return v * v - 4.0 * gamma / alpha * math.sqrt(R - R_min)
+
+
+@njit(cache=True)
+def finish(R, v, R_min, alpha, gamma):
+    """Follow (10) from ``(R, v)`` (``v < 0``) to its end.
+
+    Returns ``(reached_zero, R_end, impact_speed, dt)``: the radius where it stops (``R_min`` when it
+    reaches zero porosity), the speed at ``theta = 0`` (0 if it stops short) and the time it takes.
+    """
+    L = (gamma / alpha) ** (2.0 / 3.0)
+    y0 = (R - R_min) / L
+    yp0 = v / L
+    E = yp0 * yp0 - 4.0 * math.sqrt(y0)
+    u0 = math.sqrt(y0)
+    reached = E >= 0.0
+    # time along (10): dt = dy / sqrt(4 sqrt(y) + E); with w = 4 sqrt(y) + E, dt = (sqrt(w) - E/sqrt(w)) dw/8,
+    # from w1 (the start) down to w0 = E (theta = 0) or 0 (y' = 0, the stop)
+    w1, w0 = 4.0 * u0 + E, (E if reached else 0.0)
+    dt = ((2.0 / 3.0) * (w1 ** 1.5 - w0 ** 1.5) - 2.0 * E * (math.sqrt(w1) - math.sqrt(w0))) / 8.0
+    if reached:
+        return True, R_min, L * math.sqrt(E), dt
+    us = u0 - yp0 * yp0 / 4.0  # sqrt(y) where y' = 0
+    return False, R_min + L * us * us, 0.0, dt
