@@ -1,0 +1,222 @@
+"""Run a sweep: skip what the store has, execute the rest on local processes or a Dask cluster,
+write every finished case to the store at once.
+
+Interrupting (Ctrl-C, SIGTERM) stops the workers and leaves every finished case stored; running
+the same sweep again resumes. A local worker process that dies (killed, out of memory) breaks the
+process pool: the unfinished cases are resubmitted to a fresh pool, up to ``MAX_POOL_RESTARTS``
+times. On Dask, the scheduler reschedules the tasks of a lost worker itself; a task that keeps
+killing workers ends as failed (``KilledWorker``).
+"""
+import collections
+import concurrent.futures as cf
+import os
+import signal
+import sys
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+
+from tqdm import tqdm
+
+from . import models
+
+MAX_POOL_RESTARTS = 3
+
+
+class SweepAborted(RuntimeError):
+    """The sweep could not go on (workers keep dying); what finished is stored."""
+
+
+@dataclass
+class SweepReport:
+    n_cases: int
+    stored_before: int = 0  # skipped: already stored (ok, or failed without --retry-failed)
+    ran: int = 0  # executed now (including invalid scenes recorded now)
+    failed: int = 0  # failed among those run now
+    errors: collections.Counter = field(default_factory=collections.Counter)
+    interrupted: bool = False
+
+    def lines(self):
+        out = [f"{self.n_cases} cases: {self.stored_before} already stored, {self.ran} run now"
+               + (f", {self.failed} of them failed" if self.failed else "")]
+        for msg, n in self.errors.most_common(5):
+            out.append(f"  failed x{n}: {msg}")
+        if len(self.errors) > 5:
+            out.append(f"  ... and {len(self.errors) - 5} other errors")
+        return out
+
+
+def _ignore_sigint():
+    # workers leave Ctrl-C to the driver, which stops them and keeps the store consistent
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _kill_pool(pool):
+    for p in list(getattr(pool, "_processes", {}).values()):  # no public API before Python 3.14
+        try:
+            p.terminate()
+        except Exception:
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _on_processes(todo, target, workers):
+    """Yield (case, outcome) as local worker processes finish them."""
+    pending = {c.index: c for c in todo}
+    restarts = 0
+    while pending:
+        pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+        clean = False
+        try:
+            futures = {pool.submit(models.run_case, target, c.raw): c for c in pending.values()}
+            try:
+                for fut in cf.as_completed(futures):
+                    case = futures[fut]
+                    try:
+                        outcome = fut.result()
+                    except BrokenProcessPool:
+                        raise
+                    except KeyboardInterrupt:
+                        raise
+                    except Exception as err:  # e.g. an outcome that cannot be sent back
+                        outcome = {"status": "failed", "results": None, "error": f"{type(err).__name__}: {err}",
+                                   "traceback": None, "runtime_s": None}
+                    del pending[case.index]
+                    yield case, outcome
+                clean = True
+            except BrokenProcessPool:
+                restarts += 1
+                if restarts > MAX_POOL_RESTARTS:
+                    raise SweepAborted(
+                        f"worker processes died {restarts} times ({len(pending)} cases not run); "
+                        f"re-run the same command to resume (a case that kills its worker every time "
+                        f"can be found with --workers 1)") from None
+                print(f"a worker process died; restarting the pool for {len(pending)} unfinished cases",
+                      file=sys.stderr)
+        finally:
+            if clean:
+                pool.shutdown(wait=True)
+            else:
+                _kill_pool(pool)
+
+
+def _connect(scheduler):
+    from distributed import Client
+
+    kw = {"scheduler_file": scheduler} if os.path.isfile(scheduler) else {"address": scheduler}
+    try:
+        return Client(timeout="10s", **kw)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise models.ModelError(f"cannot connect to the Dask scheduler '{scheduler}': {err}") from None
+
+
+def _on_dask(todo, target, client):
+    """Yield (case, outcome) as the Dask cluster behind ``client`` finishes them."""
+    from distributed import as_completed
+
+    futures = {}
+    for c in todo:
+        fut = client.submit(models.run_case, target, c.raw, pure=False,
+                            key=f"sweep-case-{c.index}-{c.scene_hash[:16]}-{os.urandom(4).hex()}")
+        futures[fut] = c
+    try:
+        for fut in as_completed(futures):
+            case = futures.pop(fut)
+            if fut.status == "error":
+                err = fut.exception()
+                outcome = {"status": "failed", "results": None, "error": f"{type(err).__name__}: {err}",
+                           "traceback": None, "runtime_s": None}
+            else:
+                outcome = fut.result()
+            fut.release()
+            yield case, outcome
+    finally:
+        if futures:
+            client.cancel(list(futures))
+
+
+def _on_sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, client=None,
+              retry_failed=False, progress=True, cases=None):
+    """Run the cases of ``spec`` not yet in ``store``; returns a :class:`SweepReport`.
+
+    ``model``: a registered name or ``module:function``. Local processes (``workers``, default the
+    CPU count) unless ``scheduler`` (a Dask address or scheduler file) or ``client`` (a connected
+    ``distributed.Client``) is given. KeyboardInterrupt propagates after the workers are stopped;
+    the report up to then is attached to it as ``.report``.
+    """
+    target = models.check_available(model)
+    cases = spec.cases() if cases is None else cases
+    report = SweepReport(len(cases))
+    stored = store.statuses(model)
+    todo, seen = [], set()
+    invalid = []
+    for case in cases:
+        ident = (case.key, case.scene_hash)
+        if ident in seen:  # the same axis values twice in a list: one case
+            report.n_cases -= 1
+            continue
+        seen.add(ident)
+        status = stored.get(ident)
+        if status == "ok" or (status == "failed" and not retry_failed):
+            report.stored_before += 1
+        elif case.error is not None:
+            invalid.append(case)
+        else:
+            todo.append(case)
+    own_client = False
+    if todo and client is None and scheduler is not None:
+        client, own_client = _connect(scheduler), True
+    backend = (f"dask:{scheduler or client.scheduler.address}" if client is not None
+               else f"processes:{workers or os.cpu_count()}")
+    run_id = store.start_run(spec.path, model, backend, report.n_cases)
+    bar = tqdm(total=report.n_cases, initial=report.stored_before, unit="case", desc=f"{model} sweep",
+               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+
+    def done(case, outcome):
+        store.record(model, case, outcome, run_id)
+        report.ran += 1
+        if outcome["status"] != "ok":
+            report.failed += 1
+            report.errors[outcome["error"]] += 1
+            bar.set_postfix(failed=report.failed, refresh=False)
+        bar.update(1)
+
+    old_term = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
+    try:
+        for case in invalid:
+            done(case, {"status": "failed", "results": None, "error": f"SceneError: {case.error}",
+                        "traceback": None, "runtime_s": 0.0})
+        if todo:
+            gen = _on_dask(todo, target, client) if client is not None else _on_processes(todo, target, workers)
+            try:
+                for case, outcome in gen:
+                    done(case, outcome)
+            finally:
+                gen.close()
+    except KeyboardInterrupt as err:
+        report.interrupted = True
+        store.finish_run(run_id, "interrupted")
+        err.report = report
+        raise
+    except SweepAborted as err:
+        store.finish_run(run_id, f"error: {err}")
+        err.report = report
+        raise
+    else:
+        store.finish_run(run_id, "complete")
+    finally:
+        bar.close()
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+        if own_client:
+            client.close()
+    return report
+
+
+def _main_thread():
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
