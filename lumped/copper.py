@@ -17,19 +17,19 @@ E = 125e9  # Pa (FE only)
 nu = 0.34  # (FE only)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sigma_y(eps_p):
     """Mises yield stress ``10 K sqrt(eps0 + eps_p)`` (Pa); scalars or arrays."""
     return 10.0 * K * (eps0 + eps_p) ** 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dsigma_y(eps_p):
     """Derivative of :func:`sigma_y` with respect to the equivalent plastic strain."""
     return 5.0 * K / (eps0 + eps_p) ** 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def p_c_el(R, R_c, R0):
     """Eq. (3): the part of ``p_c`` compensated by the shell, inner surface at yield with the
     equivalent strain ``(2/sqrt 3) ln(R0/R)``:

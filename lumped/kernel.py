@@ -32,7 +32,7 @@ _E3 = np.ascontiguousarray(DOP853.E3)
 _E5 = np.ascontiguousarray(DOP853.E5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pressures(R, par, x, c):
     """``(theta, p_el, p_c_el, S1, S2)`` at interface radius ``R`` on the uniform path."""
     r_m = par[R_M]
@@ -46,14 +46,14 @@ def pressures(R, par, x, c):
     return theta, P_el, 0.0, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resistance(R, par, x, c):
     """``p_el + p_c,el`` at ``R``: what the pulse must exceed to move the body."""
     _, P_el, P_c_el, _, _ = pressures(R, par, x, c)
     return P_el + P_c_el
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def accel(t, R, v, par, x, c):
     """``d^2R/dt^2`` from eq. (1) during inward motion."""
     theta, P_el, P_c_el, S1, S2 = pressures(R, par, x, c)
@@ -61,7 +61,7 @@ def accel(t, R, v, par, x, c):
     return acceleration(R, v, theta, par[RHO_MAX] * (1.0 - theta), par[RHO_C], par[R_M], dp, S1, S2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dop853_step(t, R, v, h, par, x, c, a0, K):
     """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
     Returns ``(R_new, v_new, err)`` with ``err`` the scaled error norm as in scipy."""
@@ -89,7 +89,7 @@ def dop853_step(t, R, v, h, par, x, c, a0, K):
     return R1, v1, K
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
     """DOP853's error estimate (scipy's formula) scaled by ``atol + rtol |y|``."""
     sR = rtol * max(abs(R), abs(R1))
@@ -107,7 +107,7 @@ def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 2.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def locate(t, R, v, a0, h, which, target, par, x, c, K):
     """Step length ``hh`` in ``(0, h]`` at which ``v`` (``which = 0``) or ``R`` (``which = 1``)
     reaches ``target``, by Illinois regula falsi on full DOP853 steps. Returns ``(hh, R, v)``."""
@@ -143,7 +143,7 @@ def locate(t, R, v, a0, h, which, target, par, x, c, K):
     return hi, R1, v1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def push(buf, n, t, R, v):
     """Append a trajectory point to a growing ``(cap, 3)`` buffer."""
     if n >= buf.shape[0]:
@@ -156,7 +156,7 @@ def push(buf, n, t, R, v):
     return buf, n + 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, record):
     """Integrate inward motion from ``(t, R, v)`` until the body stops (``v`` back to 0), reaches
     ``R_sw`` (near zero porosity) or the time cap. A body started from rest counts as moving only
@@ -201,7 +201,7 @@ def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, reco
         h *= max(0.2, factor)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def quasi_static_radius(R_hi, par, x, c):
     """The radius where ``p_el + p_c,el = p_m`` below ``R_hi`` (bisection in ``sqrt(theta)``;
     the resistance grows without bound as ``theta -> 0``)."""
@@ -218,7 +218,7 @@ def quasi_static_radius(R_hi, par, x, c):
     return R_of_theta(hi * hi, r_m, R0_, th0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fraction, record):
     """The whole lumped run from rest at ``R0``. Returns
     ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)`` (``buf[:n]`` the trajectory)."""

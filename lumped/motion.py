@@ -10,7 +10,7 @@ from numba import njit
 from .porosity import Psi, phi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def powder_terms(R, r_m, theta):
     """``(1 - r_m^2 D/(R^2 - r_m^2), B, C)`` of eq. (1) for a rod of radius ``r_m > 0``.
 
@@ -27,13 +27,13 @@ def powder_terms(R, r_m, theta):
     return 1.0 - m2 * D / h2, B, C
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def acceleration_no_rod(R, v, rho, rho_c, dp, S1, S2):
     """Eq. (12), ``r_m = 0``: ``a0 R [rho/2 + rho_c ln(R_c/R)] = -dp - (rho_c/2) v^2 S2``."""
     return (-dp - 0.5 * rho_c * v * v * S2) / (R * (0.5 * rho + 0.5 * rho_c * S1))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def acceleration(R, v, theta, rho, rho_c, r_m, dp, S1, S2):
     """``a0 = d^2R/dt^2`` from eq. (1) with ``dp = p_c - p_c,el - p_el`` (uniform compaction).
 

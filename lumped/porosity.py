@@ -9,13 +9,13 @@ same definition; they accept scalars and numpy arrays alike.
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def phi(theta):
     """Shear porosity function phi(theta), eq. (2)."""
     return (1.0 - theta) ** (5.0 / 3.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def Psi(theta):
     """Bulk porosity function Psi(theta), eq. (2); diverges like 2/(3 theta) as theta -> 0."""
     return (2.0 / 3.0) * (1.0 - theta + 0.5 * theta * theta) / theta * phi(theta)

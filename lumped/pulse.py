@@ -16,7 +16,7 @@ STEP = 1
 SHAPES = {"sin2": SIN2, "step": STEP}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def p_c(t, p_m, T, shape, cycles):
     """Pressure on the outer surface at time ``t`` (Pa)."""
     if t < 0.0:
@@ -29,7 +29,7 @@ def p_c(t, p_m, T, shape, cycles):
     return p_m * s * s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def next_start(t, P, p_m, T, shape, cycles):
     """Earliest time ``>= t`` at which ``p_c`` exceeds a resistance ``P`` held fixed (a body at
     rest restarts then); ``inf`` if it never does (end state of model.md)."""

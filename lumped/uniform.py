@@ -12,25 +12,25 @@ from scipy.interpolate import CubicHermiteSpline
 from .porosity import Psi, phi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def theta_of_R(R, r_m, R0, theta0):
     """Porosity at interface radius ``R``, eq. (6): ``1 - (R0^2 - r_m^2)(1 - theta0)/(R^2 - r_m^2)``."""
     return 1.0 - (R0 * R0 - r_m * r_m) * (1.0 - theta0) / (R * R - r_m * r_m)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def R_of_theta(theta, r_m, R0, theta0):
     """Interface radius at porosity ``theta``, eq. (6)."""
     return (r_m * r_m + (R0 * R0 - r_m * r_m) * (1.0 - theta0) / (1.0 - theta)) ** 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def R_c_of_R(R, R0, R_c0):
     """Outer shell radius of the incompressible shell, eq. (6): ``sqrt(R_c0^2 + R^2 - R0^2)``."""
     return (R_c0 * R_c0 + R * R - R0 * R0) ** 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def p_el(theta, R, r_m, tau0):
     """Pressure compensated by the uniformly compacting powder at ``R``, eq. (4)."""
     a = 2.0 * Psi(theta) + phi(theta) / 3.0
@@ -39,7 +39,7 @@ def p_el(theta, R, r_m, tau0):
             / np.sqrt(a * R ** 4 + f * r_m ** 4) * tau0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dGamma0_dtheta(theta, R, r_m):
     """Integrand of eq. (5): ``-sqrt(Psi + (phi/6)(1 + 3 r_m^4/R^4)) / (1 - theta)^(3/2)``
     (Gamma0 grows as theta falls)."""
@@ -95,7 +95,7 @@ class UniformPath:
         return np.ascontiguousarray(self.tau0_spline.x), np.ascontiguousarray(self.tau0_spline.c)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ppoly_eval(x, c, s):
     """Evaluate a cubic piecewise polynomial in scipy's PPoly layout at scalar ``s``."""
     i = np.searchsorted(x, s) - 1

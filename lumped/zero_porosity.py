@@ -15,7 +15,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def alpha_gamma(r_m, R_min, R_c_min, rho_max, rho_c, tau0_end):
     """Coefficients ``alpha`` and ``gamma`` of eq. (8); the rod term is left out for ``r_m = 0``
     and the shell term for ``R_c_min = R_min``."""
@@ -29,13 +29,13 @@ def alpha_gamma(r_m, R_min, R_c_min, rho_max, rho_c, tau0_end):
     return alpha, gamma
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def first_integral(R, v, R_min, alpha, gamma):
     """``v^2 - (4 gamma/alpha) sqrt(R - R_min)`` = ``L^2 E`` of (10): ``>= 0`` reaches zero porosity."""
     return v * v - 4.0 * gamma / alpha * math.sqrt(R - R_min)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def finish(R, v, R_min, alpha, gamma):
     """Follow (10) from ``(R, v)`` (``v < 0``) to its end.
 
