@@ -1,0 +1,212 @@
+"""Sweep runner: interruption and resume, failures, killed workers, Dask vs processes, real lumped runs."""
+import os
+import signal
+import sqlite3
+import time
+
+import pytest
+
+from test_sweep_fakemodel import FAKE, ROOT, cli, write_spec
+
+from comparisons import models, runner
+from comparisons.spec import load_spec
+from comparisons.store import Store
+
+AMPS = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]  # GPa; x 2 periods = 12 cases
+
+
+def stored_count(path):
+    if not path.exists():
+        return 0
+    try:
+        with sqlite3.connect(path, timeout=5) as db:
+            return db.execute("SELECT count(*) FROM cases WHERE status = 'ok'").fetchone()[0]
+    except sqlite3.OperationalError:  # not created yet
+        return 0
+
+
+def expected_keys(spec_path):
+    return sorted(c.key for c in load_spec(spec_path).cases())
+
+
+def assert_complete_once(store_path, spec_path, model=FAKE):
+    with Store(store_path) as st:
+        rows = st.rows(model)
+    keys = sorted(r["case_key"] for r in rows)
+    assert keys == expected_keys(spec_path)  # every case, each exactly once
+    assert all(r["status"] == "ok" for r in rows)
+    assert all(r["attempts"] == 1 for r in rows)  # nothing stored was run again
+    return rows
+
+
+def run_until_killed(spec, store, sig, k, env):
+    proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
+               env=env, popen=True)
+    try:
+        deadline = time.monotonic() + 60
+        while stored_count(store) < k:
+            assert proc.poll() is None, f"sweep ended before being interrupted: {proc.communicate()}"
+            assert time.monotonic() < deadline, "sweep too slow"
+            time.sleep(0.02)
+        os.killpg(proc.pid, sig)  # the CLI and its workers (Ctrl-C reaches the whole process group)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode, out, err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_interrupted_sweep_resumes_with_every_case_exactly_once(tmp_path, sig):
+    spec = write_spec(tmp_path / "spec.toml", AMPS)
+    store = tmp_path / "store.sqlite"
+    env = {"SWEEP_FAKE_SLEEP": "0.15"}
+    rc, out, err = run_until_killed(spec, store, sig, 3, env)
+    n_before = stored_count(store)
+    assert 3 <= n_before < 12, "the interruption came too late to test anything"
+    if sig == signal.SIGINT:
+        assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
+    else:
+        assert rc == -signal.SIGKILL
+    res = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress", env=env)
+    assert res.returncode == 0, res.stderr
+    assert f"{n_before} already stored, {12 - n_before} run now" in res.stdout
+    assert_complete_once(store, spec)
+    again = cli("sweep", spec, "--store", store, "--model", FAKE, "--no-progress")
+    assert "12 already stored, 0 run now" in again.stdout
+
+
+def test_keyboard_interrupt_inside_a_case_stops_the_sweep_and_it_resumes(tmp_path, monkeypatch):
+    spec_path = write_spec(tmp_path / "spec.toml", AMPS)
+    store = tmp_path / "store.sqlite"
+    monkeypatch.setenv("SWEEP_FAKE_INTERRUPT", f"{0.4e9!r}:{tmp_path / 'marker'}")
+    spec = load_spec(spec_path)
+    with Store(store) as st:
+        with pytest.raises(KeyboardInterrupt) as info:
+            runner.run_sweep(spec, st, FAKE, workers=1, progress=False)
+        assert info.value.report.interrupted
+        rows = st.rows(FAKE)
+        assert len(rows) < 12
+        assert not any(r["inputs"]["axes"]["pulse.amplitude"] == 0.4e9 and r["inputs"]["axes"]["pulse.period"]
+                       == 20e-6 for r in rows)
+        report = runner.run_sweep(spec, st, FAKE, workers=2, progress=False)
+        assert report.stored_before == len(rows) and report.ran == 12 - len(rows)
+    assert_complete_once(store, spec_path)
+
+
+def test_killed_worker_process_is_replaced_and_no_case_is_lost(tmp_path, monkeypatch):
+    spec_path = write_spec(tmp_path / "spec.toml", AMPS)
+    store = tmp_path / "store.sqlite"
+    marker = tmp_path / "died"
+    monkeypatch.setenv("SWEEP_FAKE_DIE", f"{0.3e9!r}:{marker}")
+    with Store(store) as st:
+        report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=2, progress=False)
+    assert marker.exists()  # a worker really died
+    assert report.failed == 0
+    assert_complete_once(store, spec_path)
+
+
+def test_failing_case_is_recorded_not_fatal_and_retried_only_on_request(tmp_path):
+    spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3], periods_us=[20],
+                      extra='"geometry.rod_radius" = {values = [1, 10], unit = "mm"}')  # 10 mm: invalid
+    store = tmp_path / "store.sqlite"
+    args = ("sweep", spec, "--store", store, "--model", FAKE, "--no-progress", "--workers", "2")
+    res = cli(*args, env={"SWEEP_FAKE_FAIL": repr(0.2e9)})
+    assert res.returncode == 0, res.stderr
+    assert "6 cases: 0 already stored, 6 run now, 4 of them failed" in res.stdout
+    with Store(store) as st:
+        rows = {(r["inputs"]["axes"]["pulse.amplitude"], r["inputs"]["axes"]["geometry.rod_radius"]): r
+                for r in st.rows()}
+    assert len(rows) == 6
+    bad = rows[(0.2e9, 1e-3)]
+    assert bad["status"] == "failed" and bad["results"] is None
+    assert bad["error"] == "RuntimeError: fake failure at p_m = 200000000.0"
+    invalid = rows[(0.1e9, 10e-3)]
+    assert invalid["status"] == "failed" and "rod_radius" in invalid["error"] and "SceneError" in invalid["error"]
+    assert rows[(0.1e9, 1e-3)]["status"] == "ok" and rows[(0.3e9, 1e-3)]["status"] == "ok"
+
+    # without --retry-failed the failure stays, and nothing runs (even though it would now succeed)
+    res = cli(*args)
+    assert "6 already stored, 0 run now" in res.stdout
+    with Store(store) as st:
+        assert {r["case_key"]: r for r in st.rows()}[bad["case_key"]]["status"] == "failed"
+    # on request, the failed cases run again: the fake failure is gone, the invalid scenes stay invalid
+    res = cli(*args, "--retry-failed")
+    assert res.returncode == 0, res.stderr
+    assert "2 already stored, 4 run now, 3 of them failed" in res.stdout
+    with Store(store) as st:
+        after = {r["case_key"]: r for r in st.rows()}
+    assert len(after) == 6
+    fixed = after[bad["case_key"]]
+    assert fixed["status"] == "ok" and fixed["error"] is None and fixed["attempts"] == 2
+    assert fixed["results"]["rho_end"] == pytest.approx(1000.0 + 200.0 + 20.0 / 3.0)
+
+
+def _comparable(rows):
+    return sorted((r["case_key"], r["scene_hash"], r["inputs"], r["results"], r["status"], r["error"])
+                  for r in rows)
+
+
+def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4], periods_us=[20, 30, 40])
+    monkeypatch.setenv("SWEEP_FAKE_FAIL", repr(0.3e9))
+    spec = load_spec(spec_path)
+    with Store(tmp_path / "p.sqlite") as st:
+        runner.run_sweep(spec, st, FAKE, workers=2, progress=False)
+        by_processes = st.rows()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        with Store(tmp_path / "d.sqlite") as st:
+            report = runner.run_sweep(spec, st, FAKE, scheduler=cluster.scheduler_address, progress=False)
+            by_dask = st.rows()
+    assert report.ran == 12 and report.failed == 3
+    assert len(by_dask) == 12
+    assert _comparable(by_dask) == _comparable(by_processes)
+    with Store(tmp_path / "d.sqlite") as st:
+        backend = st.db.execute("SELECT backend FROM runs").fetchone()[0]
+    assert backend.startswith("dask:tcp://127.0.0.1")
+
+
+def test_real_lumped_sweep_on_processes_and_dask(tmp_path):
+    pytest.importorskip("lumped.solver")
+    distributed = pytest.importorskip("distributed")
+    from lumped.scene import load_scene, with_overrides
+    from lumped.solver import ENDED_BY, solve
+
+    spec_path = write_spec(tmp_path / "spec.toml", [0.2, 0.5, 1.5], periods_us=[29])
+    spec = load_spec(spec_path)
+    with Store(tmp_path / "p.sqlite") as st:
+        report = runner.run_sweep(spec, st, "lumped", workers=2, progress=False)
+        rows = st.rows("lumped")
+    assert report.ran == 3 and report.failed == 0
+    by_amp = {r["inputs"]["axes"]["pulse.amplitude"]: r["results"] for r in rows}
+    # the stored results are the lumped CLI's dict of that very scene
+    scene = with_overrides(load_scene(ROOT / "scenes" / "default.toml"),
+                           {"pulse.amplitude": 0.5e9, "pulse.period": 29e-6})
+    assert by_amp[0.5e9] == pytest.approx(solve(scene).summary())
+    assert by_amp[0.2e9]["rho_end"] < by_amp[0.5e9]["rho_end"] < by_amp[1.5e9]["rho_end"]
+    assert all(r["ended_by"] in ENDED_BY for r in by_amp.values())
+    assert by_amp[1.5e9]["reached_zero"]  # above p_m0(29 us) ~ 1.11 GPa
+    assert rows[0]["scene_hash"] == next(c for c in spec.cases() if c.key == rows[0]["case_key"]).scene.hash()
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        with Store(tmp_path / "d.sqlite") as st:
+            runner.run_sweep(spec, st, "lumped", scheduler=cluster.scheduler_address, progress=False)
+            assert _comparable(st.rows("lumped")) == _comparable(rows)
+
+
+def test_registry_keeps_the_real_models_and_takes_test_models():
+    assert models.MODELS["lumped"] == "comparisons.models:lumped_model"
+    assert models.MODELS["fem"] == "comparisons.models:fem_model"
+    models.register("fake-for-test", FAKE)
+    try:
+        assert models.resolve("fake-for-test") == FAKE
+        assert models.check_available("fake-for-test") == FAKE
+    finally:
+        del models.MODELS["fake-for-test"]
+    with pytest.raises(models.ModelError, match="unknown model 'lumpd'"):
+        models.resolve("lumpd")
+    with pytest.raises(models.ModelError, match="cannot load model 'no_such_module:f'"):
+        models.check_available("no_such_module:f")
