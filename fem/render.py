@@ -356,6 +356,9 @@ def colour_limits(result, field, frames, clim=None):
     if len(vals) == 0:
         raise RenderError("the field has no finite value in the powder at the chosen times")
     lo, hi = float(vals.min()), float(vals.max())
+    if field.cmap == "coolwarm":  # signed fields: white is zero, blue negative, red positive
+        m = max(abs(lo), abs(hi))
+        lo, hi = -m, m
     if hi - lo <= 1e-9 * max(abs(lo), abs(hi), 1e-30):
         pad = max(abs(lo) * 1e-3, 1e-6)
         lo, hi = lo - pad, hi + pad
@@ -488,13 +491,19 @@ def _check_out(out):
     return out
 
 
-def render_cross_sections(result, field_name, frames, out, window=(1200, 520), clim=None, fps=8):
+def default_window(n_times, animate):
+    """``(W, H)`` in pixels: a 640 x 600 animation, or about 300 pixels a time side by side."""
+    return (640, 600) if animate else (max(600, 300 * n_times), 520)
+
+
+def render_cross_sections(result, field_name, frames, out, window=None, clim=None, fps=8):
     """Draw the revolved cross-sections: side by side in an image, or as animation frames."""
     field = FIELDS[field_name]
     out = Path(out)
     animate = out.suffix.lower() in ANIMATION_SUFFIXES
     clim = colour_limits(result, field, frames, clim)
     n = 1 if animate else len(frames)
+    window = window or default_window(n, animate)
     layout = Layout(int(window[0]), int(window[1]), n)
     p = _new_plotter(layout)
     try:
@@ -554,8 +563,7 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
         if reference is not None:
             prof = reference.profile(field_name, frame.t, None)
             if prof is not None:
-                ax.plot(prof[0] * 1e3, prof[1] * field.scale, "--", color=c, linewidth=1.2, alpha=0.9,
-                        label="lumped, uniform compaction" if not drew_ref else None)
+                ax.plot(prof[0] * 1e3, prof[1] * field.scale, "--", color=c, linewidth=1.2, alpha=0.9)
                 drew_ref = True
         if result.n_powder < len(cells):
             ax.axvline(frame.r[cells[n_p - 1, 1]] * 1e3, color=c, linestyle=":", linewidth=0.8)
@@ -568,7 +576,13 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
     ax.set_ylabel(_bar_title(field_name, field))
     ax.set_title(result.scene.title, fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    handles, labels = ax.get_legend_handles_labels()
+    if drew_ref:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color="black", linestyle="--", linewidth=1.2))
+        labels.append("lumped model, uniform compaction (same colour: same time)")
+    ax.legend(handles, labels, fontsize=8, loc="best")
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
@@ -580,7 +594,7 @@ def profiles_path(out):
     return out.with_name(out.stem + "_profiles.png")
 
 
-def render(result_dir, out, field="theta", times_us=None, window=(1200, 520), clim=None, fps=8,
+def render(result_dir, out, field="theta", times_us=None, window=None, clim=None, fps=8,
            profiles=True, reference=True):
     """Render ``result_dir`` to ``out`` (image or animation) and its radial profiles beside it.
 
@@ -588,7 +602,7 @@ def render(result_dir, out, field="theta", times_us=None, window=(1200, 520), cl
     """
     out = _check_out(out)
     animate = out.suffix.lower() in ANIMATION_SUFFIXES
-    if out.suffix.lower() == ".mp4" and (window[0] % 2 or window[1] % 2):
+    if out.suffix.lower() == ".mp4" and window and (window[0] % 2 or window[1] % 2):
         raise RenderError(f"an .mp4 needs an even window size (got {window[0]},{window[1]})")
     result = Result(result_dir)
     try:
@@ -658,8 +672,9 @@ def _configure(parser):
     parser.add_argument("--times", type=_times, metavar="T1,T2,...",
                         help="times in us (the nearest written step is shown); default: 4 evenly spread "
                              f"steps for an image, every step (at most {MAX_FRAMES}) for an animation")
-    parser.add_argument("--window", type=_window, default=(1200, 520), metavar="W,H",
-                        help="image size in pixels (default 1200,520)")
+    parser.add_argument("--window", type=_window, metavar="W,H",
+                        help="image size in pixels (default: 300 a time side by side x 520, at least "
+                             "600 wide; 640,600 for an animation)")
     parser.add_argument("--clim", type=_clim, metavar="MIN,MAX",
                         help="colour range in the field's human unit (default: the data's range)")
     parser.add_argument("--fps", type=float, default=8.0, help="animation frames per second (default 8)")

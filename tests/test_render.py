@@ -1,0 +1,230 @@
+"""Off-screen rendering of FE results (fem/render.py, issue 5), on synthetic result dirs in the
+FE output contract (tests/render_fixtures.py) and, when the FE model is there, on a real small run."""
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+from PIL import Image
+
+from fem import render as R
+
+sys.path.insert(0, str(Path(__file__).parent))
+from render_fixtures import NO_ROD_NO_SHELL, WITH_ROD, write_result  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def dirs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("render")
+    return {
+        "uniform": write_result(base / "uniform", WITH_ROD),
+        "nonuniform": write_result(base / "nonuniform", WITH_ROD, nonuniform=True),
+        "bare": write_result(base / "bare", NO_ROD_NO_SHELL, nonuniform=True),
+        "bare_uniform": write_result(base / "bare_uniform", NO_ROD_NO_SHELL),
+    }
+
+
+def _rgb(path):
+    return np.asarray(Image.open(path).convert("RGB")).astype(float)
+
+
+def _single(result_dir, out, t_us=20.0, field="theta", window=(600, 520)):
+    """Render one time; returns the image, the result (frame at t) and the layout's pixel mapping."""
+    R.render(result_dir, out, field=field, times_us=[t_us], window=window, profiles=False)
+    res = R.Result(result_dir)
+    frame = res.frames(field, res.steps_for([t_us], 1))[0]
+    res.close()
+    layout = R.Layout(window[0], window[1], 1)
+    g = res.scene.geometry
+    return _rgb(out), res, frame, layout, layout.px_per_m(max(g.shell_radius, g.powder_radius))
+
+
+def _pixel(img, layout, scale, r, angle=0.0):
+    cx, cy = layout.centre_px(0)
+    x = int(round(cx + r * scale * np.cos(angle)))
+    y = int(round(cy - r * scale * np.sin(angle)))
+    return img[y, x]
+
+
+def _powder_samples(img, res, frame, layout, scale, n=40):
+    """Pixel colours along four rays across the middle 80 % of the powder annulus."""
+    r_in, r_out = frame.r[0], frame.r[res.n_powder]
+    rs = r_in + (r_out - r_in) * np.linspace(0.1, 0.9, n)
+    return np.array([_pixel(img, layout, scale, r, a) for a in (0.3, 1.9, 3.5, 5.0) for r in rs])
+
+
+def test_image_written_with_the_asked_size_and_not_blank(dirs, tmp_path):
+    out = tmp_path / "side.png"
+    path, prof, _ = R.render(dirs["nonuniform"], out, times_us=[0, 10, 20], window=(900, 400), reference=False)
+    assert path == out and out.is_file()
+    img = Image.open(out)
+    assert img.size == (900, 400)
+    pix = _rgb(out)
+    assert pix.std() > 20.0  # not a blank canvas
+    # three discs side by side: the rod's grey sits at each subplot's centre
+    layout = R.Layout(900, 400, 3)
+    for i in range(3):
+        cx, cy = layout.centre_px(i)
+        assert np.abs(pix[int(cy), int(cx)] - np.array(matplotlib.colors.to_rgb(R.ROD_COLOUR)) * 255).max() < 12
+    assert prof is not None and Path(prof).is_file()
+    assert Image.open(prof).size[0] > 100
+
+
+def test_colours_follow_the_field(dirs, tmp_path):
+    """A porosity gradient shows as a colour gradient; a uniform porosity as one colour."""
+    img_u, res_u, fr_u, lay, s = _single(dirs["uniform"], tmp_path / "u.png")
+    img_n, res_n, fr_n, lay, s = _single(dirs["nonuniform"], tmp_path / "n.png")
+    var_u = _powder_samples(img_u, res_u, fr_u, lay, s).var(axis=0).sum()
+    var_n = _powder_samples(img_n, res_n, fr_n, lay, s).var(axis=0).sum()
+    assert var_u < 5.0
+    assert var_n > 200.0 and var_n > 50 * max(var_u, 1.0)
+    # and the colours are the colour map's at the element's value (lighting off, shared range)
+    field = R.FIELDS["theta"]
+    vals = R._powder_cell_values(res_n, field, fr_n)
+    lo, hi = R.colour_limits(res_n, field, [fr_n])
+    cmap = matplotlib.colormaps[field.cmap]
+    for x in (0.2, 0.5, 0.8):
+        r = fr_n.r[0] + x * (fr_n.r[res_n.n_powder] - fr_n.r[0])
+        e = np.searchsorted(fr_n.r, r) - 1
+        expected = np.array(cmap((vals[e] - lo) / (hi - lo))[:3]) * 255
+        assert np.abs(_pixel(img_n, lay, s, r, 0.7) - expected).max() < 15
+
+
+def test_rod_and_shell_drawn_only_when_present(dirs, tmp_path):
+    grey = np.array(matplotlib.colors.to_rgb(R.ROD_COLOUR)) * 255
+    copper = np.array(matplotlib.colors.to_rgb(R.SHELL_COLOUR)) * 255
+    white = np.full(3, 255.0)
+    img, res, fr, lay, s = _single(dirs["nonuniform"], tmp_path / "rod.png")
+    assert np.abs(_pixel(img, lay, s, 0.0) - grey).max() < 12
+    r_int, r_out = fr.r[res.n_powder], fr.r[-1]
+    assert np.abs(_pixel(img, lay, s, 0.5 * (r_int + r_out), 1.0) - copper).max() < 12
+    assert np.abs(_pixel(img, lay, s, 1.05 * r_out, 1.0) - white).max() < 3
+
+    img, res, fr, lay, s = _single(dirs["bare"], tmp_path / "bare.png")
+    centre = _pixel(img, lay, s, 0.0)
+    assert np.abs(centre - grey).max() > 40  # no rod at r_m = 0 ...
+    field = R.FIELDS["theta"]
+    vals = R._powder_cell_values(res, field, fr)
+    lo, hi = R.colour_limits(res, field, [fr])
+    inner = np.array(matplotlib.colormaps[field.cmap]((vals[0] - lo) / (hi - lo))[:3]) * 255
+    assert np.abs(centre - inner).max() < 25  # ... the axis is powder
+    # no shell: just outside the powder is background, not copper
+    assert np.abs(_pixel(img, lay, s, 1.03 * fr.r[-1], 1.0) - white).max() < 3
+
+
+def test_stress_field_in_gpa_and_profiles_with_reference(dirs, tmp_path):
+    out = tmp_path / "s.png"
+    _, prof, note = R.render(dirs["bare"], out, field="sigma_r", times_us=[5, 14.5], window=(640, 480))
+    assert Image.open(out).size == (640, 480)
+    assert Path(prof).name == "s_profiles.png" and Path(prof).is_file()
+    res = R.Result(dirs["bare"])
+    fr = res.frames("sigma_r", [res.steps_for([14.5], 1)[0]])[0]
+    lo, hi = R.colour_limits(res, R.FIELDS["sigma_r"], [fr])
+    assert lo == -hi and 0.1 < hi < 1.0  # GPa, symmetric about zero for a signed field
+    res.close()
+
+
+def test_lumped_reference_matches_the_lumped_run():
+    pytest.importorskip("lumped.solver")
+    from lumped.scene import scene_from_dict
+    from lumped.solver import solve
+
+    scene = scene_from_dict(WITH_ROD)
+    ref, note = R.lumped_reference(scene)
+    assert ref is not None, note
+    lumped = solve(scene)
+    assert ref.theta_at(lumped.t_end * 2) == pytest.approx(lumped.theta_end, abs=1e-6)
+    assert ref.theta_at(0.0) == pytest.approx(scene.powder.theta0, abs=1e-9)
+    mid = len(lumped.t) // 2
+    assert ref.theta_at(lumped.t[mid]) == pytest.approx(lumped.theta[mid], abs=1e-6)
+    r, rho = ref.profile("rho", lumped.t[mid], None)
+    assert r[0] == scene.geometry.rod_radius and r[1] == pytest.approx(lumped.R[mid])
+    assert rho[0] == pytest.approx(scene.powder.rho_max * (1 - lumped.theta[mid]), rel=1e-6)
+    r, u = ref.profile("u", lumped.t[mid], None)
+    assert u[0] == pytest.approx(0.0, abs=1e-12) and r[59] == pytest.approx(lumped.R[mid])
+
+
+def test_gif_has_one_frame_per_step(dirs, tmp_path):
+    import imageio.v3 as iio
+
+    out = tmp_path / "a.gif"
+    _, prof, _ = R.render(dirs["nonuniform"], out, window=(320, 300), reference=False)
+    frames = iio.imread(out, index=None)
+    assert frames.shape[0] == 11 and frames.shape[1:3] == (300, 320)
+    assert np.abs(frames[0].astype(float) - frames[-1]).mean() > 1.0  # it moves
+    assert Path(prof).is_file()
+
+
+def test_mp4(dirs, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio
+
+    out = tmp_path / "a.mp4"
+    R.render(dirs["bare"], out, times_us=[0, 4, 8, 12, 16, 20], window=(320, 240), profiles=False)
+    reader = imageio.get_reader(out)
+    assert reader.get_meta_data()["size"] == (320, 240)
+    assert sum(1 for _ in reader) == 6
+
+
+def test_reads_only_the_asked_steps_and_fields(dirs):
+    res = R.Result(dirs["nonuniform"])
+    calls = []
+    inner = res.series._reader._read_data_item
+    res.series._reader._read_data_item = lambda item: calls.append(item.text) or inner(item)
+    frames = res.frames("rho", res.steps_for([4.0, 16.0], 4))
+    res.close()
+    assert [f.t for f in frames] == pytest.approx([4e-6, 16e-6])
+    assert len(calls) == 4  # u and rho, at two steps
+
+
+@pytest.mark.parametrize("args, message", [
+    (["{missing}", "--out", "{tmp}/x.png"], "does not exist"),
+    (["{tmp}", "--out", "{tmp}/x.png"], "no result.xdmf"),
+    (["{ok}", "--out", "{tmp}/x.png", "--field", "porosity"], "unknown field 'porosity'"),
+    (["{ok}", "--out", "{tmp}/x.png", "--times", "5,25"], "25 us is outside the run"),
+    (["{ok}", "--out", "{tmp}/x.png", "--times", "-1"], "outside the run"),
+    (["{ok}", "--out", "{tmp}/x.tiff"], "unknown suffix"),
+    (["{ok}", "--out", "{tmp}/no/x.png"], "does not exist"),
+    (["{ok}", "--out", "{tmp}/x.mp4", "--window", "321,240"], "even window size"),
+    (["{ok}", "--out", "{tmp}/x.png", "--clim", "3,1"], "MIN must be < MAX"),
+])
+def test_bad_input_is_one_clear_error(dirs, tmp_path, capsys, args, message):
+    import argparse
+
+    args = [a.format(missing=tmp_path / "nothing", tmp=tmp_path, ok=dirs["uniform"]) for a in args]
+    sub = argparse.ArgumentParser().add_subparsers()
+    parsed = R.add_render_parser(sub).parse_args(args)
+    assert R.render_main(parsed) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and err.startswith("error: ")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_broken_result_files_are_refused(dirs, tmp_path, capsys):
+    import shutil
+
+    broken = tmp_path / "broken"
+    shutil.copytree(dirs["uniform"], broken)
+    (broken / "result.h5").unlink()
+    assert R.main([str(broken), "--out", str(tmp_path / "x.png")]) == 2
+    assert "cannot read the mesh" in capsys.readouterr().err
+    (broken / "result.xdmf").write_text("<Xdmf")
+    assert R.main([str(broken), "--out", str(tmp_path / "x.png")]) == 2
+    assert "not a readable XDMF" in capsys.readouterr().err
+    (broken / "summary.json").write_text("{}")
+    assert R.main([str(broken), "--out", str(tmp_path / "x.png")]) == 2
+    assert 'no "scene"' in capsys.readouterr().err
+
+
+def test_command_line_exit_codes(dirs, tmp_path):
+    """The real command: bad input exits 2 with one line and no traceback; good input writes."""
+    bad = subprocess.run([sys.executable, "-m", "fem.render", str(dirs["uniform"]), "--out",
+                          str(tmp_path / "x.png"), "--field", "nope"], cwd=REPO, capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "unknown field 'nope'" in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "fem.render", str(dirs["uniform"]), "--out",
+                          str(tmp_path / "x.png"), "--window", "abc"], cwd=REPO, capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--window" in bad.stderr
