@@ -204,7 +204,8 @@ def _axis_values(where, key, form):
     start = _number(where, arg[0], f"axis '{key}' {kind} start")
     stop = _number(where, arg[1], f"axis '{key}' {kind} stop")
     n = int(arg[2])
-    grid = np.linspace(start, stop, n) if kind == "linspace" else np.logspace(start, stop, n)
+    with np.errstate(over="ignore"):
+        grid = np.linspace(start, stop, n) if kind == "linspace" else np.logspace(start, stop, n)
     if not np.all(np.isfinite(grid)):
         raise SpecError(f"{where}: axis '{key}': {kind} {arg!r} overflows")
     return tuple(_clean(float(v) * factor) for v in grid)

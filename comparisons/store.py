@@ -116,7 +116,7 @@ class Store:
                        inputs = excluded.inputs, results = excluded.results, status = excluded.status,
                        error = excluded.error, traceback = excluded.traceback, runtime_s = excluded.runtime_s,
                        attempts = cases.attempts + 1, run_id = excluded.run_id, finished = excluded.finished""",
-                (model, case.key, case.scene_hash, json.dumps(case.inputs, sort_keys=True), outcome["results"],
+                (model, case.key, case.scene_hash, json.dumps(case.inputs), outcome["results"],
                  outcome["status"], outcome["error"], outcome.get("traceback"), outcome["runtime_s"],
                  run_id, _now()))
 

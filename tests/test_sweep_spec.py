@@ -1,0 +1,181 @@
+"""Sweep specs: axis forms and values, the product, and bad input refused with clear messages."""
+import json
+
+import pytest
+
+from test_sweep_fakemodel import ROOT, cli
+
+from comparisons.cli import main
+from comparisons.spec import SpecError, load_spec, spec_from_dict
+
+BASE = str(ROOT / "scenes" / "default.toml")
+
+
+def spec(axes, **top):
+    return spec_from_dict({"base": BASE, "axes": axes, **top}, path="t.toml")
+
+
+def values(axes):
+    return {a.key: a.values for a in spec(axes).axes}
+
+
+def test_linspace_logspace_lists_and_units():
+    v = values({
+        "pulse.amplitude": {"linspace": [0.2, 1.0, 5], "unit": "GPa"},
+        "pulse.period": {"logspace": [-6, -4, 3]},
+        "geometry.rod_radius": [0.0, 1e-3],
+        "geometry.shell_radius": {"values": [10, 11.5], "unit": "mm"},
+        "fem.elements_powder": {"linspace": [100, 400, 4]},
+        "powder.name": ["AM", "alpha-AM"],
+    })
+    assert v["pulse.amplitude"] == (0.2e9, 0.4e9, 0.6e9, 0.8e9, 1.0e9)
+    assert v["pulse.period"] == (1e-6, 1e-5, 1e-4)  # exact decades, no 1.0000000000000002e-06
+    assert v["geometry.rod_radius"] == (0.0, 1e-3)
+    assert v["geometry.shell_radius"] == (10e-3, 11.5e-3)
+    assert v["fem.elements_powder"] == (100.0, 200.0, 300.0, 400.0)
+    assert v["powder.name"] == ("AM", "alpha-AM")
+    # logspace exponents are of the value in the unit given
+    assert values({"pulse.period": {"logspace": [1, 2, 2], "unit": "us"}})["pulse.period"] == (1e-5, 1e-4)
+    assert values({"pulse.period": {"linspace": [5e-6, 5e-6, 1]}})["pulse.period"] == (5e-6,)
+
+
+def test_nested_axes_tables_equal_dotted_keys():
+    nested = spec({"pulse": {"period": [1e-5, 2e-5]}, "powder": {"hardening": {"n": [0.8, 0.9]}}})
+    dotted = spec({"pulse.period": [1e-5, 2e-5], "powder.hardening.n": [0.8, 0.9]})
+    assert nested.axes == dotted.axes
+
+
+def test_product_count_order_and_case_keys():
+    s = spec({"pulse.amplitude": {"linspace": [0.2, 0.6, 3], "unit": "GPa"},
+              "pulse.period": {"values": [20, 30], "unit": "us"},
+              "powder.name": ["AM", "alpha-AM"]})
+    cases = s.cases()
+    assert s.n_cases == len(cases) == 12
+    assert len({c.key for c in cases}) == 12
+    assert [c.index for c in cases] == list(range(12))
+    assert cases[0].axes == {"pulse.amplitude": 0.2e9, "pulse.period": 20e-6, "powder.name": "AM"}
+    assert cases[1].axes["powder.name"] == "alpha-AM"  # last axis fastest
+    assert cases[2].axes["pulse.period"] == 30e-6
+    # the key is canonical JSON of the axis values, the scene is the base with the axes set
+    assert json.loads(cases[5].key) == cases[5].axes
+    assert cases[5].scene.pulse.amplitude == cases[5].axes["pulse.amplitude"]
+    assert cases[1].scene.powder.rho_max != cases[0].scene.powder.rho_max  # powder.name selects a powder
+    assert len({c.scene_hash for c in cases}) == 12
+    # the same spec read again gives the same keys and hashes (what resuming relies on)
+    assert [(c.key, c.scene_hash) for c in cases] == [(c.key, c.scene_hash) for c in s.cases()]
+    assert spec({}).n_cases == 1  # no axes: the base scene alone
+
+
+def test_base_file_inline_scene_and_set_overrides(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "default.toml").write_text((ROOT / "scenes" / "default.toml").read_text())
+    f = tmp_path / "sub" / "s.toml"
+    f.write_text('base = "../default.toml"\n[scene.pulse]\nperiod = 21e-6\n[axes]\n"pulse.amplitude" = [1e9]\n')
+    s = load_spec(f)
+    (case,) = s.cases()
+    assert case.scene.pulse.period == 21e-6 and case.scene.geometry.rod_radius == 1e-3
+    s2 = load_spec(f, {"geometry.rod_radius": 2e-3})
+    assert s2.cases()[0].scene.geometry.rod_radius == 2e-3
+    assert s2.cases()[0].scene_hash != case.scene_hash
+    inline = spec_from_dict({"scene": {"geometry": {"powder_radius": 0.01}, "powder": {"name": "AM"},
+                                       "pulse": {"amplitude": 1e9}}, "axes": {"pulse.period": [1e-5]}})
+    assert inline.cases()[0].scene.pulse.period == 1e-5
+
+
+def test_invalid_combination_is_a_failed_case_not_a_spec_error():
+    cases = spec({"geometry.rod_radius": {"values": [1, 10], "unit": "mm"}}).cases()
+    assert cases[0].error is None
+    assert "rod_radius" in cases[1].error and cases[1].scene is None
+    assert cases[1].scene_hash.startswith("raw-")
+
+
+@pytest.mark.parametrize("axes, message", [
+    ({"pulse.perod": [1e-5]}, "unknown scene key 'pulse.perod' (did you mean 'pulse.period'?)"),
+    ({"pulsee": {"period": [1]}}, "unknown scene key 'pulsee'"),
+    ({"pulse.period": {"linspace": [1e-6, 1e-5]}}, "axis 'pulse.period': linspace needs [start, stop, count]"),
+    ({"pulse.period": {"logspace": [-6, -5, 0]}}, "count a whole number >= 1"),
+    ({"pulse.period": {"logspace": [-6, -5, 2.5]}}, "count a whole number >= 1"),
+    ({"pulse.period": {"linspace": ["a", 1, 3]}}, "axis 'pulse.period' linspace start must be a finite number"),
+    ({"pulse.period": {"linspce": [1, 2, 3]}}, "axis 'pulse.period' needs exactly one of linspace, logspace, values"),
+    ({"pulse.period": {"linspace": [1, 2, 3], "values": [1]}}, "needs exactly one of"),
+    ({"pulse.period": []}, "axis 'pulse.period': values must be a non-empty list"),
+    ({"pulse.period": 1e-5}, "axis 'pulse.period' must be a list or a table"),
+    ({"pulse.period": {"values": [1], "unit": "mm"}}, "unit must be one of s, ms, us (a time; got 'mm')"),
+    ({"powder.theta0": {"values": [0.5], "unit": "mm"}}, "axis 'powder.theta0' takes no unit"),
+    ({"pulse.period": {"logspace": [-6, 400, 3]}}, "overflows"),
+    ({"pulse.period": [1e-5], "pulse": {"period": [2e-5]}}, "axis 'pulse.period' is given twice"),
+])
+def test_bad_axes_are_refused_naming_the_key(axes, message):
+    with pytest.raises(SpecError) as err:
+        spec(axes)
+    assert message in str(err.value)
+    assert str(err.value).startswith("spec 't.toml'")
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"base": BASE, "axis": {}}, "unknown key 'axis' (did you mean 'axes'?)"),
+    ({"axes": {}}, "no scene: give 'base'"),
+    ({"base": "nowhere.toml", "axes": {}}, "base scene file 'nowhere.toml' not found"),
+    ({"base": BASE, "scene": {"pulse": {"amplitud": 1}}}, "[scene]: unknown scene key 'pulse.amplitud'"),
+    ({"base": BASE, "axes": [1]}, "'axes' must be a table"),
+    ({"base": BASE, "model": 3}, "'model' must be a string"),
+])
+def test_bad_spec_files_are_refused(data, message):
+    with pytest.raises(SpecError, match=None) as err:
+        spec_from_dict(data, path="t.toml")
+    assert message in str(err.value)
+
+
+def test_unreadable_specs(tmp_path):
+    with pytest.raises(SpecError, match="spec file '.*missing.toml' not found"):
+        load_spec(tmp_path / "missing.toml")
+    (tmp_path / "bad.toml").write_text("axes = [")
+    with pytest.raises(SpecError, match="is not valid TOML"):
+        load_spec(tmp_path / "bad.toml")
+    with pytest.raises(SpecError, match="--set: unknown scene key 'pulse.x'"):
+        load_spec(ROOT / "scenes" / "sweeps" / "fig2_am.toml", {"pulse.x": 1})
+
+
+def test_example_specs_load():
+    for path in sorted((ROOT / "scenes" / "sweeps").glob("*.toml")):
+        s = load_spec(path)
+        cases = s.cases()
+        assert len(cases) == s.n_cases > 1
+        assert all(c.error is None for c in cases), path
+
+
+@pytest.mark.parametrize("args, message", [
+    (["sweep", "nowhere.toml"], "error: spec file 'nowhere.toml' not found"),
+    (["sweep", "BAD_AXIS"], "unknown scene key 'pulse.perod'"),
+    (["sweep", "BAD_FORM"], "axis 'pulse.period': logspace needs [start, stop, count]"),
+    (["sweep", "GOOD", "--model", "lumpd"], "error: unknown model 'lumpd'; choose one of lumped, fem"),
+    (["sweep", "GOOD", "--workers", "0"], "error: --workers must be >= 1"),
+    (["sweep", "GOOD", "--set", "pulse.x=1"], "unknown scene key 'pulse.x'"),
+    (["sweep", "GOOD", "--store", "NOT_A_DB"], "is not a usable SQLite store"),
+    (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"], "directory '/nonexistent/dir' does not exist"),
+    (["sweep-export", "missing.sqlite", "--csv", "o.csv"], "error: store 'missing.sqlite' not found"),
+    (["sweep"], "error: the following arguments are required: spec"),
+])
+def test_cli_bad_input_one_message_exit_2(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "GOOD").write_text(f'base = "{BASE}"\n[axes]\n"pulse.period" = [1e-5]\n')
+    (tmp_path / "BAD_AXIS").write_text(f'base = "{BASE}"\n[axes]\n"pulse.perod" = [1e-5]\n')
+    (tmp_path / "BAD_FORM").write_text(f'base = "{BASE}"\n[axes]\n"pulse.period" = {{logspace = [-6, -5]}}\n')
+    (tmp_path / "NOT_A_DB").write_text("this is not sqlite " * 100)
+    if args[0] == "sweep" and "--store" not in args and len(args) > 1:
+        args = args + ["--store", "s.sqlite"]
+    with pytest.raises(SystemExit) as exit_:
+        raise SystemExit(main(args))
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_cli_bad_input_in_a_real_process_has_no_traceback(tmp_path):
+    (tmp_path / "s.toml").write_text(f'base = "{BASE}"\n[axes]\n"pulse.perod" = [1e-5]\n')
+    res = cli("sweep", tmp_path / "s.toml", "--store", tmp_path / "s.sqlite")
+    assert res.returncode == 2
+    assert res.stderr.startswith("error: spec") and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "s.sqlite").exists()
