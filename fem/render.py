@@ -46,6 +46,7 @@ class Field:
     center: str  # "cell" | "point"
     shell: bool  # meaningful in the shell too (drawn in the profiles there)
     cmap: str = "viridis"
+    clim: tuple | None = None  # fixed colour range (human units), else the data's
 
 
 FIELDS = {
@@ -55,7 +56,7 @@ FIELDS = {
     "sigma_theta": Field("hoop stress", "GPa", 1e-9, "cell", True, "coolwarm"),
     "sigma_z": Field("axial stress", "GPa", 1e-9, "cell", True, "coolwarm"),
     "Gamma0": Field("hardening measure Gamma0", "-", 1.0, "cell", False),
-    "plastic": Field("yielding (1) / elastic (0)", "-", 1.0, "cell", True),
+    "plastic": Field("yielding (1) / elastic (0)", "-", 1.0, "cell", True, clim=(0.0, 1.0)),
     "u": Field("radial displacement", "mm", 1e3, "point", True, "coolwarm"),
     "v": Field("radial velocity", "m/s", 1.0, "point", True, "coolwarm"),
 }
@@ -351,6 +352,8 @@ def _shell_radii(result, frame):
 def colour_limits(result, field, frames, clim=None):
     if clim is not None:
         return clim
+    if field.clim is not None:
+        return field.clim
     vals = np.concatenate([_powder_cell_values(result, field, f) for f in frames])
     vals = vals[np.isfinite(vals)]
     if len(vals) == 0:
@@ -429,7 +432,7 @@ class _Section:
             plotter.add_mesh(self.rod, color=ROD_COLOUR, **kw)
         self.powder = _annulus(_powder_radii(result, frame))
         self.powder.cell_data["value"] = np.repeat(_powder_cell_values(result, field, frame), N_PHI)
-        n_colors = 2 if field.label.startswith("yielding") else 256
+        n_colors = 2 if field.clim == (0.0, 1.0) else 256
         self.actor = plotter.add_mesh(self.powder, scalars="value", cmap=field.cmap, clim=clim,
                                       n_colors=n_colors, **kw)
         self.shell = None
@@ -468,7 +471,8 @@ def _label(result, field_name, field, frame):
 def _add_bar(plotter, layout, actor, title, field):
     plotter.subplot(2, 0)
     bar = plotter.add_scalar_bar(title=title, mapper=actor.mapper, vertical=False, color="black",
-                                 position_x=0.15, position_y=0.05, width=0.7, height=0.9, n_labels=5,
+                                 position_x=0.15, position_y=0.05, width=0.7, height=0.9,
+                                 n_labels=2 if field.clim == (0.0, 1.0) else 5,
                                  fmt="%.3g", title_font_size=_font(layout, 20), label_font_size=_font(layout, 14))
     bar.SetTextPositionToPrecedeScalarBar()  # labels under the bar, title above it
     bar.SetBarRatio(0.3)
@@ -508,7 +512,9 @@ def render_cross_sections(result, field_name, frames, out, window=None, clim=Non
     p = _new_plotter(layout)
     try:
         p.subplot(0, 0)
-        p.add_text(result.scene.title, position="upper_edge", font_size=_font(layout, 13), color="black")
+        title = result.scene.title
+        size = min(_font(layout, 13), int(0.95 * layout.width / (0.85 * len(title))))  # fit the width
+        p.add_text(title, position="upper_edge", font_size=max(size, 5), color="black")
         sections = []
         for i, frame in enumerate(frames[:n]):
             p.subplot(1, i)
