@@ -168,6 +168,26 @@ class Result:
     def close(self):
         self.series.close()
 
+    @property
+    def title(self):
+        """The scene's title; marks a run that stopped on an error (its frames are what it wrote)."""
+        if self.summary.get("ended_by") == "error":
+            return self.scene.title + " [FE run ended by an error]"
+        return self.scene.title
+
+    def summary_text(self):
+        """One line of the run's end state in human units (what summary.json has of it)."""
+        s, parts = self.summary, []
+        if isinstance(s.get("rho_end"), (int, float)):
+            parts.append(f"rho_end {s['rho_end'] * 1e-3:.4g} g/cm^3")
+        if isinstance(s.get("theta_min"), (int, float)) and isinstance(s.get("theta_max"), (int, float)):
+            parts.append(f"porosity {s['theta_min'] * 100:.3g}..{s['theta_max'] * 100:.3g} %")
+        if isinstance(s.get("t_end"), (int, float)):
+            parts.append(f"t_end {s['t_end'] * 1e6:.4g} us")
+        if s.get("ended_by"):
+            parts.append(f"ended by {s['ended_by']}")
+        return "FE: " + ", ".join(parts) if parts else ""
+
     def check_field(self, name):
         if name not in FIELDS:
             raise RenderError(f"unknown field '{name}'; choose one of {', '.join(FIELDS)}")
@@ -219,13 +239,14 @@ class Reference:
     end state holds.
     """
 
-    def __init__(self, scene, t, R, v=None):
+    def __init__(self, scene, t, R, v=None, rho_end=None, ended_by=None):
         from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
         t, R = np.asarray(t, float), np.asarray(R, float)
         keep = np.r_[True, np.diff(t) > 0]  # events repeat a time
         t, R = t[keep], R[keep]
         self.scene, self.t = scene, t
+        self.rho_end, self.ended_by = rho_end, ended_by
         if len(t) < 2:
             self._R = lambda x: np.full_like(np.asarray(x, float), R[-1])
             self._V = lambda x: np.zeros_like(np.asarray(x, float))
@@ -294,7 +315,8 @@ def lumped_reference(scene):
         return None, f"lumped model not available ({err})"
     try:
         res = solve(scene)
-        return Reference(scene, res.t, res.R, getattr(res, "v", None)), None
+        return Reference(scene, res.t, res.R, getattr(res, "v", None), getattr(res, "rho_end", None),
+                         getattr(res, "ended_by", None)), None
     except Exception as err:  # a reference is optional: say why it is missing, draw the rest
         return None, f"lumped model failed: {type(err).__name__}: {err}"
 
@@ -512,7 +534,7 @@ def render_cross_sections(result, field_name, frames, out, window=None, clim=Non
     p = _new_plotter(layout)
     try:
         p.subplot(0, 0)
-        title = result.scene.title
+        title = result.title
         size = min(_font(layout, 13), int(0.95 * layout.width / (0.85 * len(title))))  # fit the width
         p.add_text(title, position="upper_edge", font_size=max(size, 5), color="black")
         sections = []
@@ -580,7 +602,11 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
                 color="grey")
     ax.set_xlabel("current radius r [mm]" + ("  (dotted: powder/shell interface)" if n_p < len(cells) else ""))
     ax.set_ylabel(_bar_title(field_name, field))
-    ax.set_title(result.scene.title, fontsize=9)
+    lines = [result.summary_text()]
+    if reference is not None and reference.rho_end is not None:
+        lines.append(f"lumped: rho_end {reference.rho_end * 1e-3:.4g} g/cm^3"
+                     + (f", ended by {reference.ended_by}" if reference.ended_by else ""))
+    ax.set_title("\n".join([result.title] + [x for x in lines if x]), fontsize=8)
     ax.grid(alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
     if drew_ref:
