@@ -21,6 +21,7 @@ failed with the scene's message, not refused here. Everything wrong with the spe
 :class:`SpecError` with a message naming the spec and the key.
 """
 import difflib
+import functools
 import hashlib
 import itertools
 import json
@@ -92,7 +93,7 @@ class Case:
     scene: object = None  # validated lumped.scene.Scene, or None if invalid
     error: str | None = None  # the SceneError message if invalid
 
-    @property
+    @functools.cached_property
     def scene_hash(self):
         """Scene.hash() of the resolved scene; for an invalid one ``raw-`` + hash of the raw data."""
         if self.scene is not None:

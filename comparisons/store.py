@@ -75,7 +75,11 @@ class Store:
                 self.db.executescript(SCHEMA)
                 self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         try:
-            self.db.execute("PRAGMA journal_mode = WAL")
+            # WAL with synchronous=NORMAL: a committed row survives the process being killed at any
+            # point (only an OS crash or power loss could drop the last commits), and a commit costs
+            # no fsync, which matters for sweeps of millisecond cases
+            if self.db.execute("PRAGMA journal_mode = WAL").fetchone()[0] == "wal":
+                self.db.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.OperationalError:
             pass  # e.g. a file system without shared memory: keep the rollback journal
 
