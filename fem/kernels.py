@@ -1,0 +1,290 @@
+"""Compiled element loops and the explicit central-difference stepper (fem.md, "Time integration").
+
+Updated Lagrangian: nodes move with the material; the strain increment of a step from nodal
+radii ``x0`` to ``x1`` is logarithmic, ``deps_r = ln(h1/h0)``, ``deps_theta = ln(r_c1/r_c0)``,
+``deps_z = 0`` (plane strain), at the element midpoint (the quadrature point of
+:mod:`fem.mesh`). Their sum is exactly ``ln(V1/V0)``: mass per element is fixed, density is
+``m_e / V_e``.
+
+Energies (per unit length) are booked by the trapezoidal rule on the stress power:
+elastic ``(sig0 + sig1)/2 : (deps - deps_p) V``, plastic ``(sig0 + sig1)/2 : deps_p V``,
+viscous ``-(q0 + q1)/2 tr(deps) V``; the work of ``p_c`` as ``(f0 + f1)/2 du`` at the outer node.
+Their balance against the kinetic energy is the residual reported (fem.md, "What every run must
+report").
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from lumped.pulse import p_c
+
+from .materials import bulk_shear, copper_update, powder_update, powder_young
+from .mesh import internal_force_kernel
+
+# status codes of the compiled loops
+OK, NAN, INVERTED, ZERO_POROSITY, STOP = 0, 1, 2, 3, 4
+# energy slots
+W_EXT, W_EL, W_PL, W_VISC, KE, MAX_TENSION, T_LAST_YIELD = range(7)
+YIELD_TOL = 1e-12  # plastic increment per step below which a point counts as not yielding
+
+
+@njit(cache=True, error_model="numpy")
+def update_elements(x0, x1, sig0, th0, G0, ep0, region, Eb, nu, hx, hc, G_hi, chard, want_tangent,
+                    sig1, th1, G1, ep1, dplast, deps, depsp, D):
+    """Constitutive update of every element from nodal radii ``x0`` to ``x1``.
+
+    Writes the new state (``sig1``, ``th1``, ``G1``, ``ep1``), the plastic increment ``dplast``
+    (``dGamma0`` for powder, ``d eps_p`` for copper), the strain and plastic strain increments and,
+    if ``want_tangent``, the consistent tangents ``D`` (n, 3, 3). Returns -1, or the index of the
+    first inverted element (``h <= 0``) or of a non-finite stress.
+    """
+    n = x0.size - 1
+    tmp_s = np.empty(3)
+    tmp_D = np.empty((3, 3))
+    tmp_p = np.empty(3)
+    de = np.empty(3)
+    for e in range(n):
+        h0 = x0[e + 1] - x0[e]
+        h1 = x1[e + 1] - x1[e]
+        rc0 = 0.5 * (x0[e + 1] + x0[e])
+        rc1 = 0.5 * (x1[e + 1] + x1[e])
+        if not (h1 > 0.0 and rc1 > 0.0):
+            return e
+        de[0] = math.log(h1 / h0)
+        de[1] = math.log(rc1 / rc0)
+        de[2] = 0.0
+        if region[e] == 0:
+            th, g, dl, dg = powder_update(sig0[e], th0[e], G0[e], de, Eb[e], nu[e], hx, hc, G_hi,
+                                          want_tangent, tmp_s, tmp_D, tmp_p)
+            th1[e] = th
+            G1[e] = g
+            ep1[e] = ep0[e]
+            dplast[e] = dg
+        else:
+            dp = copper_update(sig0[e], ep0[e], de, Eb[e], nu[e], chard, want_tangent, tmp_s, tmp_D, tmp_p)
+            th1[e] = 0.0
+            G1[e] = G0[e]
+            ep1[e] = ep0[e] + dp
+            dplast[e] = dp
+        for i in range(3):
+            if not math.isfinite(tmp_s[i]):
+                return e
+            sig1[e, i] = tmp_s[i]
+            deps[e, i] = de[i]
+            depsp[e, i] = tmp_p[i]
+        if want_tangent:
+            for i in range(3):
+                for j in range(3):
+                    D[e, i, j] = tmp_D[i, j]
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def wave_speed(region, Eb, nu, theta, rho):
+    """Longitudinal elastic wave speed ``sqrt((K + 4G/3)/rho)`` of one element."""
+    E = powder_young(Eb, theta) if region == 0 else Eb
+    K, G = bulk_shear(E, nu)
+    return math.sqrt((K + 4.0 * G / 3.0) / rho)
+
+
+@njit(cache=True, error_model="numpy")
+def stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq):
+    """Smallest element step ``l / (Q + sqrt(Q^2 + c^2))`` with the viscosity's share
+    ``Q = c_l c + c_q l |d_vol|`` (compression only) and ``l = h / sqrt(1 + (h/r_c)^2)`` (the hoop
+    stiffness shortens it near the axis). Returns ``(dt, element)``."""
+    best = 1e300
+    arg = 0
+    for e in range(x.size - 1):
+        h = x[e + 1] - x[e]
+        rc = 0.5 * (x[e + 1] + x[e])
+        rho = mass_e[e] / (2.0 * math.pi * rc * h)
+        c = wave_speed(region[e], Eb[e], nu[e], th[e], rho)
+        ll = h / math.sqrt(1.0 + (h / rc) ** 2)
+        Q = 0.0
+        if dvol[e] < 0.0:
+            Q = cl * c + cq * ll * (-dvol[e])
+        dt = ll / (Q + math.sqrt(Q * Q + c * c))
+        if dt < best:
+            best = dt
+            arg = e
+    return best, arg
+
+
+@njit(cache=True, error_model="numpy")
+def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, nu, mass_e,
+                   hx, hc, G_hi, chard, cl, cq, cfl, p_m, T, shape, cycles, t, dt_prev, t_stop,
+                   nmax, en, yflag, theta_zero):
+    """Central differences with lumped mass (fem.md): at most ``nmax`` steps, not beyond ``t_stop``.
+
+    ``f`` holds the net nodal force at ``(t, x)`` on entry and is kept current; ``v`` is the
+    half-step velocity. Each step: ``v += dt_mid f / m``; ``x += dt v``; constitutive update
+    (:func:`update_elements`); bulk viscosity ``q = rho l (c_l c |d| + c_q l d^2)`` for ``d < 0``;
+    new forces; energies; ``dt`` for the next step from :func:`stable_step` times ``cfl``.
+
+    Returns ``(status, element, steps, t, dt_prev, dt_next)``.
+    """
+    n = x.size - 1
+    N = x.size
+    x1 = np.empty(N)
+    sig1 = np.empty((n, 3))
+    th1 = np.empty(n)
+    G1 = np.empty(n)
+    ep1 = np.empty(n)
+    dpl = np.empty(n)
+    deps = np.empty((n, 3))
+    depsp = np.empty((n, 3))
+    D = np.empty((1, 3, 3))
+    sr = np.empty(n)
+    st = np.empty(n)
+    fi = np.empty(N)
+    two_pi = 2.0 * math.pi
+    dt_cfl, _ = stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq)
+    dt_cfl *= cfl
+    steps = 0
+    while steps < nmax and t < t_stop * (1.0 - 1e-14):
+        dt = min(dt_cfl, t_stop - t)
+        if t_stop - t - dt < 1e-3 * dt:
+            dt = t_stop - t
+        dt_mid = 0.5 * (dt_prev + dt)
+        for i in range(N):
+            v[i] += dt_mid * f[i] / mnode[i]
+        if fixed:
+            v[0] = 0.0
+        for i in range(N):
+            x1[i] = x[i] + dt * v[i]
+        bad = update_elements(x, x1, sig, th, Gm, ep, region, Eb, nu, hx, hc, G_hi, chard, False,
+                              sig1, th1, G1, ep1, dpl, deps, depsp, D)
+        if bad >= 0:
+            h1 = x1[bad + 1] - x1[bad]
+            return (INVERTED if h1 <= 0.0 else NAN), bad, steps, t, dt_prev, dt
+        t1 = t + dt
+        # viscosity, energies, stresses for the force
+        yielded = False
+        tmax = 0.0
+        for e in range(n):
+            h1 = x1[e + 1] - x1[e]
+            rc1 = 0.5 * (x1[e + 1] + x1[e])
+            V1 = two_pi * rc1 * h1
+            Vm = math.pi * (0.25 * (x1[e + 1] + x[e + 1]) ** 2 - 0.25 * (x1[e] + x[e]) ** 2)
+            trd = deps[e, 0] + deps[e, 1]
+            d = trd / dt
+            dvol[e] = d
+            qn = 0.0
+            if d < 0.0 and (cl > 0.0 or cq > 0.0):
+                rho = mass_e[e] / V1
+                c = wave_speed(region[e], Eb[e], nu[e], th1[e], rho)
+                qn = rho * h1 * (cl * c * (-d) + cq * h1 * d * d)
+            wel = 0.0
+            wpl = 0.0
+            for i in range(3):
+                sm = 0.5 * (sig[e, i] + sig1[e, i])
+                wpl += sm * depsp[e, i]
+                wel += sm * (deps[e, i] - depsp[e, i])
+            en[W_EL] += wel * Vm
+            en[W_PL] += wpl * Vm
+            en[W_VISC] += -0.5 * (q[e] + qn) * trd * Vm
+            q[e] = qn
+            if dpl[e] > YIELD_TOL:
+                yielded = True
+                yflag[e] = 1
+            for i in range(3):
+                sig[e, i] = sig1[e, i]
+            th[e] = th1[e]
+            Gm[e] = G1[e]
+            ep[e] = ep1[e]
+            sr[e] = sig1[e, 0] - qn
+            st[e] = sig1[e, 1] - qn
+            if region[e] == 0 and sig1[e, 0] > tmax:
+                tmax = sig1[e, 0]
+        internal_force_kernel(x1, sr, st, fi)
+        fext0 = -two_pi * x[N - 1] * p_c(t, p_m, T, shape, cycles)
+        fext1 = -two_pi * x1[N - 1] * p_c(t1, p_m, T, shape, cycles)
+        en[W_EXT] += 0.5 * (fext0 + fext1) * (x1[N - 1] - x[N - 1])
+        ke = 0.0
+        ok = True
+        for i in range(N):
+            f[i] = -fi[i]
+            ke += 0.5 * mnode[i] * v[i] * v[i]
+            if not math.isfinite(v[i]):
+                ok = False
+            x[i] = x1[i]
+        f[N - 1] += fext1
+        en[KE] = ke
+        t = t1
+        dt_prev = dt
+        steps += 1
+        if yielded:
+            en[T_LAST_YIELD] = t
+            en[MAX_TENSION] = 0.0
+        elif tmax > en[MAX_TENSION]:
+            en[MAX_TENSION] = tmax
+        if not ok:
+            for i in range(N):
+                if not math.isfinite(v[i]):
+                    return NAN, min(i, n - 1), steps, t, dt_prev, dt
+        dt_cfl, _ = stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq)
+        dt_cfl *= cfl
+        if not math.isfinite(dt_cfl) or dt_cfl <= 0.0:
+            return NAN, 0, steps, t, dt_prev, dt
+        zmax = 0.0
+        anyp = False
+        for e in range(n):
+            if region[e] == 0:
+                anyp = True
+                if th[e] > zmax:
+                    zmax = th[e]
+        if anyp and zmax <= theta_zero:
+            return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl
+    return OK, -1, steps, t, dt_prev, dt_cfl
+
+
+@njit(cache=True, error_model="numpy")
+def net_force(x, sig, q, t, p_m, T, shape, cycles, f):
+    """Net nodal force ``f_ext - f_int`` at ``(t, x)``; ``p_c`` on the current outer surface."""
+    n = x.size - 1
+    sr = np.empty(n)
+    st = np.empty(n)
+    for e in range(n):
+        sr[e] = sig[e, 0] - q[e]
+        st[e] = sig[e, 1] - q[e]
+    internal_force_kernel(x, sr, st, f)
+    for i in range(x.size):
+        f[i] = -f[i]
+    f[x.size - 1] -= 2.0 * math.pi * x[x.size - 1] * p_c(t, p_m, T, shape, cycles)
+
+
+@njit(cache=True, error_model="numpy")
+def tangent_force(x0, x1, sig1, D, K_lo, K_di, K_up, fi):
+    """Internal force at ``x1`` and its consistent tangent ``d f_int / d x1`` (tridiagonal:
+    ``K_lo[i] = K[i+1, i]``, ``K_di``, ``K_up[i] = K[i, i+1]``) for the implicit integrator.
+
+    ``f_a = 2 pi (-r_c s_r + s_t h/2)``, ``f_b = 2 pi (r_c s_r + s_t h/2)`` with ``s`` depending on
+    ``deps_r = ln(h/h0)``, ``deps_theta = ln(r_c/r_c0)`` through the tangent ``D``."""
+    n = x1.size - 1
+    two_pi = 2.0 * math.pi
+    fi[:] = 0.0
+    K_lo[:] = 0.0
+    K_di[:] = 0.0
+    K_up[:] = 0.0
+    for e in range(n):
+        h = x1[e + 1] - x1[e]
+        rc = 0.5 * (x1[e + 1] + x1[e])
+        sr, stt = sig1[e, 0], sig1[e, 1]
+        fi[e] += two_pi * (-rc * sr + 0.5 * h * stt)
+        fi[e + 1] += two_pi * (rc * sr + 0.5 * h * stt)
+        # derivatives wrt x_a (j = 0) and x_b (j = 1)
+        for j in range(2):
+            dh = -1.0 if j == 0 else 1.0
+            der = dh / h
+            det = 0.5 / rc
+            dsr = D[e, 0, 0] * der + D[e, 0, 1] * det
+            dst = D[e, 1, 0] * der + D[e, 1, 1] * det
+            dfa = two_pi * (-0.5 * sr - rc * dsr + 0.5 * h * dst + 0.5 * stt * dh)
+            dfb = two_pi * (0.5 * sr + rc * dsr + 0.5 * h * dst + 0.5 * stt * dh)
+            if j == 0:
+                K_di[e] += dfa
+                K_lo[e] += dfb  # K[e+1, e]
+            else:
+                K_up[e] += dfa  # K[e, e+1]
+                K_di[e + 1] += dfb

@@ -1,0 +1,96 @@
+"""The discrete model of one scene: mesh, materials and loads as flat arrays (SI units).
+
+:func:`build_model` turns a :class:`lumped.scene.Scene` into a :class:`Model` (fem.md: rod or
+axis, powder, optional copper shell, ``p_c(t)`` of the scene on the current outer surface).
+:func:`tube_model` builds a copper-only tube for the verification tests (Lame, wave arrival,
+elastic-perfectly-plastic cylinder); it is not reachable from a scene.
+
+FE-only assumptions (fem.md), documented here once:
+
+- elasticity: powder ``E(theta) = E_s phi(theta)``, ``nu_s`` (scene ``powder.E_s``, ``powder.nu_s``;
+  alpha-AM 380 GPa, AM 260 GPa, 0.23); copper ``E = 125 GPa``, ``nu = 0.34``; both times
+  ``fem.elastic_scale`` (large values approach the rigid-plastic limit of the lumped model);
+- artificial bulk viscosity (explicit integrator only), ``fem.viscosity_linear`` and
+  ``fem.viscosity_quadratic``; its dissipation is booked in the energy balance.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lumped import copper
+from lumped.pulse import SHAPES
+
+from .materials import compile_hardening
+from .mesh import POWDER, SHELL, element_masses, lumped_mass, radial_nodes
+
+
+@dataclass
+class Model:
+    r0: np.ndarray  # initial nodal radii, m
+    region: np.ndarray  # per element: 0 powder, 1 shell
+    Eb: np.ndarray  # per element: E_s * scale (powder) or E * scale (copper), Pa
+    nu: np.ndarray  # per element Poisson ratio
+    rho0: np.ndarray  # per element initial density, kg/m^3
+    theta0: np.ndarray  # per element initial porosity (0 in the shell)
+    fixed_inner: bool  # u = 0 at the inner node (rod or axis)
+    hardening: tuple  # compiled powder hardening (x, c, Gamma_hi)
+    p_m: float
+    T: float
+    shape: int
+    cycles: float
+    rho_max: float = 1.0
+    copper_hardening: bool = True  # False only for the elastic-perfectly-plastic test
+    mass_e: np.ndarray = field(init=False)
+    mass_node: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.mass_e = element_masses(self.r0, self.rho0)
+        self.mass_node = lumped_mass(self.r0, self.rho0)
+
+    @property
+    def n_elements(self):
+        return self.r0.size - 1
+
+    @property
+    def powder(self):
+        return self.region == POWDER
+
+    def transit_time(self):
+        """Elastic wave transit time through all elements in the initial state, s."""
+        from .kernels import wave_speed
+
+        h = np.diff(self.r0)
+        c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
+                      zip(self.region, self.Eb, self.nu, self.theta0, self.rho0)])
+        return float(np.sum(h / c))
+
+
+def build_model(scene, copper_hardening=True):
+    """The model of a scene (fem.md). ``copper_hardening=False`` is for tests only."""
+    g, pw, pu, fs = scene.geometry, scene.powder, scene.pulse, scene.fem
+    r0, region = radial_nodes(g.rod_radius, g.powder_radius, g.shell_radius,
+                              fs.elements_powder, fs.elements_shell, fs.shell_grading)
+    powder = region == POWDER
+    s = fs.elastic_scale
+    Eb = np.where(powder, pw.E_s * s, copper.E * s)
+    nu = np.where(powder, pw.nu_s, copper.nu)
+    rho0 = np.where(powder, pw.rho0, copper.rho_c)
+    theta0 = np.where(powder, pw.theta0, 0.0)
+    return Model(r0, region, Eb, nu, rho0, theta0, True, compile_hardening(pw.hardening),
+                 pu.amplitude, pu.period, pu.shape_code, pu.n_cycles, pw.rho_max, copper_hardening)
+
+
+def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, copper_hardening=True,
+               nu=None, E=None, hardening=None):
+    """A copper tube ``a < r < b`` (``n`` elements) loaded by ``p_c`` outside: verification only.
+
+    ``nu``/``E`` override copper's elastic data (e.g. a near-incompressible tube for the classical
+    plane-strain plastic solution); ``hardening`` is any powder law (unused, no powder)."""
+    from lumped.hardening import SaturatingHardening
+
+    r0 = np.linspace(a, b, n + 1)
+    region = np.full(n, SHELL, dtype=np.int64)
+    law = hardening or SaturatingHardening(1e9, 0.3, 0.87)
+    return Model(r0, region, np.full(n, copper.E if E is None else E), np.full(n, copper.nu if nu is None else nu),
+                 np.full(n, copper.rho_c), np.zeros(n), fixed_inner, compile_hardening(law),
+                 p_m, T, SHAPES[shape], float(cycles), 1.0, copper_hardening)
