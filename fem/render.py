@@ -626,11 +626,20 @@ def profiles_path(out):
     return out.with_name(out.stem + "_profiles.png")
 
 
+@dataclass(frozen=True)
+class Rendered:
+    out: Path
+    profiles: Path | None
+    note: str | None
+    times: list
+
+
 def render(result_dir, out, field="theta", times_us=None, window=None, clim=None, fps=8,
            profiles=True, reference=True):
     """Render ``result_dir`` to ``out`` (image or animation) and its radial profiles beside it.
 
-    Returns ``(out, profiles_path or None, note)`` where ``note`` says why a reference is missing.
+    Returns a :class:`Rendered` (``out``, ``profiles`` path or None, ``note``: why the lumped
+    reference is missing, or None; ``times``: the written steps' times shown, s).
     """
     out = _check_out(out)
     animate = out.suffix.lower() in ANIMATION_SUFFIXES
@@ -652,7 +661,7 @@ def render(result_dir, out, field="theta", times_us=None, window=None, clim=None
             if reference:
                 ref, note = lumped_reference(result.scene)
             prof = render_profiles(result, field, frames, profiles_path(out), ref, note)
-        return out, prof, note
+        return Rendered(out, prof, note, [f.t for f in frames])
     finally:
         result.close()
 
@@ -731,15 +740,17 @@ def render_main(args):
         print("error: --fps must be > 0", file=sys.stderr)
         return 2
     try:
-        out, prof, note = render(args.result_dir, args.out, field=args.field, times_us=args.times,
-                                 window=args.window, clim=args.clim, fps=args.fps,
-                                 profiles=not args.no_profiles, reference=not args.no_reference)
+        done = render(args.result_dir, args.out, field=args.field, times_us=args.times,
+                      window=args.window, clim=args.clim, fps=args.fps,
+                      profiles=not args.no_profiles, reference=not args.no_reference)
     except RenderError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    print(f"wrote {out}")
-    if prof is not None:
-        print(f"wrote {prof}" + (f" (no lumped reference: {note})" if note else ""))
+    shown = ", ".join(f"{t * 1e6:.4g}" for t in done.times[:12]) + (", ..." if len(done.times) > 12 else "")
+    print(f"wrote {done.out} ({len(done.times)} step(s) at t = {shown} us: the written steps nearest "
+          f"to the times asked)" if args.times else f"wrote {done.out} ({len(done.times)} step(s), t = {shown} us)")
+    if done.profiles is not None:
+        print(f"wrote {done.profiles}" + (f" (no lumped reference: {done.note})" if done.note else ""))
     return 0
 
 

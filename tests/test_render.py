@@ -59,8 +59,9 @@ def _powder_samples(img, res, frame, layout, scale, n=40):
 
 def test_image_written_with_the_asked_size_and_not_blank(dirs, tmp_path):
     out = tmp_path / "side.png"
-    path, prof, _ = R.render(dirs["nonuniform"], out, times_us=[0, 10, 20], window=(900, 400), reference=False)
-    assert path == out and out.is_file()
+    done = R.render(dirs["nonuniform"], out, times_us=[0, 10, 20], window=(900, 400), reference=False)
+    prof = done.profiles
+    assert done.out == out and out.is_file() and done.times == pytest.approx([0, 10e-6, 20e-6])
     img = Image.open(out)
     assert img.size == (900, 400)
     pix = _rgb(out)
@@ -118,7 +119,7 @@ def test_rod_and_shell_drawn_only_when_present(dirs, tmp_path):
 
 def test_stress_field_in_gpa_and_profiles_with_reference(dirs, tmp_path):
     out = tmp_path / "s.png"
-    _, prof, note = R.render(dirs["bare"], out, field="sigma_r", times_us=[5, 14.5], window=(640, 480))
+    prof = R.render(dirs["bare"], out, field="sigma_r", times_us=[5, 14.5], window=(640, 480)).profiles
     assert Image.open(out).size == (640, 480)
     assert Path(prof).name == "s_profiles.png" and Path(prof).is_file()
     res = R.Result(dirs["bare"])
@@ -152,7 +153,7 @@ def test_gif_has_one_frame_per_step(dirs, tmp_path):
     import imageio.v3 as iio
 
     out = tmp_path / "a.gif"
-    _, prof, _ = R.render(dirs["nonuniform"], out, window=(320, 300), reference=False)
+    prof = R.render(dirs["nonuniform"], out, window=(320, 300), reference=False).profiles
     frames = iio.imread(out, index=None)
     assert frames.shape[0] == 11 and frames.shape[1:3] == (300, 320)
     assert np.abs(frames[0].astype(float) - frames[-1]).mean() > 1.0  # it moves
@@ -228,3 +229,36 @@ def test_command_line_exit_codes(dirs, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "fem.render", str(dirs["uniform"]), "--out",
                           str(tmp_path / "x.png"), "--window", "abc"], cwd=REPO, capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--window" in bad.stderr
+
+
+def _fem_run():
+    try:
+        from fem import run
+    except ImportError:
+        return None
+    return run
+
+
+@pytest.mark.skipif(_fem_run() is None, reason="the FE model (fem.run) is not there")
+def test_real_small_fe_run(tmp_path):
+    """A real (coarse, one-pulse) FE run rendered: its compaction front shows as a colour change."""
+    from lumped.scene import scene_from_dict
+
+    d = dict(WITH_ROD, pulse={"amplitude": 0.5e9, "period": 29e-6, "cycles": 1},
+             fem={"elements_powder": 30, "elements_shell": 4, "output_every": 200})
+    run_dir = tmp_path / "fe"
+    _fem_run()(scene_from_dict(d), out=run_dir)
+    res = R.Result(run_dir)
+    t_end_us = res.times[-1] * 1e6
+    res.close()
+    out = tmp_path / "fe.png"
+    prof = R.render(run_dir, out, times_us=[0, 12, t_end_us], window=(900, 400)).profiles
+    assert Image.open(out).size == (900, 400) and Path(prof).is_file()
+    img, res, fr, lay, s = _single(run_dir, tmp_path / "end.png", t_us=t_end_us)
+    grey = np.array(matplotlib.colors.to_rgb(R.ROD_COLOUR)) * 255
+    copper = np.array(matplotlib.colors.to_rgb(R.SHELL_COLOUR)) * 255
+    assert np.abs(_pixel(img, lay, s, 0.0) - grey).max() < 12
+    assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.n_powder] + fr.r[-1]), 2.0) - copper).max() < 12
+    theta = fr.values[: res.n_powder]
+    assert theta.max() - theta.min() > 0.02  # the FE compaction is not uniform ...
+    assert _powder_samples(img, res, fr, lay, s).var(axis=0).sum() > 200.0  # ... and it shows
