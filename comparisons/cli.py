@@ -109,4 +109,8 @@ def _export(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    return _sweep(args) if args.command == "sweep" else _export(args)
+    try:
+        return _sweep(args) if args.command == "sweep" else _export(args)
+    except KeyboardInterrupt:  # before or after the sweep proper (which reports itself)
+        print("interrupted; run the same command again to resume", file=sys.stderr)
+        return 130

@@ -210,3 +210,41 @@ def test_registry_keeps_the_real_models_and_takes_test_models():
         models.resolve("lumpd")
     with pytest.raises(models.ModelError, match="cannot load model 'no_such_module:f'"):
         models.check_available("no_such_module:f")
+
+
+def test_dask_worker_killed_mid_case_is_rescheduled(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3], periods_us=[20])
+    marker = tmp_path / "died"
+    monkeypatch.setenv("SWEEP_FAKE_DIE", f"{0.2e9!r}:{marker}")  # inherited by the worker processes
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        with Store(tmp_path / "d.sqlite") as st:
+            report = runner.run_sweep(load_spec(spec_path), st, FAKE, scheduler=cluster.scheduler_address,
+                                      progress=False)
+    assert marker.exists()  # the worker process really died
+    assert report.failed == 0
+    assert_complete_once(tmp_path / "d.sqlite", spec_path)
+
+
+def test_real_fem_sweep(tmp_path):
+    try:
+        models.check_available("fem")
+    except models.ModelError as err:
+        pytest.skip(str(err))
+    spec_path = write_spec(tmp_path / "spec.toml", [0.3, 0.8], periods_us=[29], extra="")
+    text = spec_path.read_text().replace("[axes]", "[scene.fem]\nelements_powder = 20\nelements_shell = 3\n"
+                                         "[scene.pulse]\ncycles = 1\n[axes]")
+    spec_path.write_text(text)
+    res = cli("sweep", spec_path, "--store", tmp_path / "s.sqlite", "--model", "fem", "--workers", "2",
+              "--no-progress")
+    assert res.returncode == 0, res.stderr
+    with Store(tmp_path / "s.sqlite") as st:
+        rows = st.rows("fem")
+    assert len(rows) == 2 and all(r["status"] == "ok" for r in rows)
+    for r in rows:
+        assert {"rho_end", "theta_min", "theta_max", "theta_std", "t_end", "ended_by", "energy_residual",
+                "max_tension", "steps", "runtime_s"} <= set(r["results"])
+        assert r["inputs"]["scene"]["fem"]["elements_powder"] == 20
+    lo, hi = sorted(rows, key=lambda r: r["inputs"]["axes"]["pulse.amplitude"])
+    assert lo["results"]["rho_end"] < hi["results"]["rho_end"]
