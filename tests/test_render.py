@@ -171,6 +171,14 @@ def test_mp4(dirs, tmp_path):
     assert sum(1 for _ in reader) == 6
 
 
+def test_mp4_without_imageio_ffmpeg_is_refused(dirs, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import fails as if not installed
+    assert R.main([str(dirs["bare"]), "--out", str(tmp_path / "a.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert "imageio-ffmpeg" in err and ".gif" in err
+    assert not (tmp_path / "a.mp4").exists()
+
+
 def test_reads_only_the_asked_steps_and_fields(dirs):
     res = R.Result(dirs["nonuniform"])
     calls = []
