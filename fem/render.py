@@ -271,7 +271,7 @@ class Reference:
         R, r_m = self.R_at(t), g.rod_radius
         return max(0.0, 1.0 - (g.powder_radius ** 2 - r_m ** 2) * (1.0 - pw.theta0) / (R * R - r_m * r_m))
 
-    def profile(self, name, t, r_current_outer):
+    def profile(self, name, t):
         """``(r, value_SI)`` of the uniform-compaction reference for field ``name`` at ``t``, or None."""
         g, pw = self.scene.geometry, self.scene.powder
         theta = self.theta_at(t)
@@ -424,7 +424,7 @@ class Layout:
 
 
 def _font(layout, base):
-    return max(6, int(round(base * min(layout.height / 600, layout.width / (300 * layout.n + 300)) ** 0.5 * 1.0)))
+    return max(6, int(round(base * min(layout.height / 600, layout.width / (300 * layout.n + 300)) ** 0.5)))
 
 
 def _bar_title(name, field):
@@ -445,7 +445,7 @@ def _new_plotter(layout):
 class _Section:
     """The actors of one cross-section (rod, powder, shell), updated in place for animations."""
 
-    def __init__(self, plotter, result, field, frame, clim, layout, bar_row=None):
+    def __init__(self, plotter, result, field, frame, clim, layout):
         g = result.scene.geometry
         kw = dict(lighting=False, show_edges=False, show_scalar_bar=False)
         self.result, self.field = result, field
@@ -589,7 +589,7 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
             ax.stairs(frame.values[:ne] * field.scale, edges, color=c, label=label, linewidth=1.6,
                       baseline=None)
         if reference is not None:
-            prof = reference.profile(field_name, frame.t, None)
+            prof = reference.profile(field_name, frame.t)
             if prof is not None:
                 ax.plot(prof[0] * 1e3, prof[1] * field.scale, "--", color=c, linewidth=1.2, alpha=0.9)
                 drew_ref = True
@@ -647,7 +647,7 @@ def render(result_dir, out, field="theta", times_us=None, window=None, clim=None
         raise RenderError(f"an .mp4 needs an even window size (got {window[0]},{window[1]})")
     result = Result(result_dir)
     try:
-        f = result.check_field(field)  # noqa: F841
+        result.check_field(field)
         if clim is not None and not clim[0] < clim[1]:
             raise RenderError(f"--clim: MIN must be < MAX (got {clim[0]:g},{clim[1]:g})")
         steps = result.steps_for(times_us, MAX_FRAMES if animate else 4)

@@ -142,10 +142,10 @@ def test_lumped_reference_matches_the_lumped_run():
     assert ref.theta_at(0.0) == pytest.approx(scene.powder.theta0, abs=1e-9)
     mid = len(lumped.t) // 2
     assert ref.theta_at(lumped.t[mid]) == pytest.approx(lumped.theta[mid], abs=1e-6)
-    r, rho = ref.profile("rho", lumped.t[mid], None)
+    r, rho = ref.profile("rho", lumped.t[mid])
     assert r[0] == scene.geometry.rod_radius and r[1] == pytest.approx(lumped.R[mid])
     assert rho[0] == pytest.approx(scene.powder.rho_max * (1 - lumped.theta[mid]), rel=1e-6)
-    r, u = ref.profile("u", lumped.t[mid], None)
+    r, u = ref.profile("u", lumped.t[mid])
     assert u[0] == pytest.approx(0.0, abs=1e-12) and r[59] == pytest.approx(lumped.R[mid])
 
 
