@@ -12,6 +12,7 @@ import concurrent.futures as cf
 import os
 import signal
 import sys
+import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 
@@ -20,6 +21,7 @@ from tqdm import tqdm
 from . import models
 
 MAX_POOL_RESTARTS = 3
+CONNECT_TIMEOUT = "10s"
 
 
 class SweepAborted(RuntimeError):
@@ -34,15 +36,25 @@ class SweepReport:
     failed: int = 0  # failed among those run now
     errors: collections.Counter = field(default_factory=collections.Counter)
     interrupted: bool = False
+    wall_s: float = 0.0  # wall time of this run
+    model_s: float = 0.0  # sum of the cases' run times in their workers
 
     def lines(self):
         out = [f"{self.n_cases} cases: {self.stored_before} already stored, {self.ran} run now"
-               + (f", {self.failed} of them failed" if self.failed else "")]
+               + (f", {self.failed} of them failed" if self.failed else "")
+               + (f" ({_human_time(self.wall_s)} wall, {_human_time(self.model_s)} in the model)"
+                  if self.ran else "")]
         for msg, n in self.errors.most_common(5):
             out.append(f"  failed x{n}: {msg}")
         if len(self.errors) > 5:
             out.append(f"  ... and {len(self.errors) - 5} other errors")
         return out
+
+
+def _human_time(s):
+    if s < 60:
+        return f"{s:.1f} s"
+    return f"{s / 60:.1f} min" if s < 3600 else f"{s / 3600:.2f} h"
 
 
 def _ignore_sigint():
@@ -104,7 +116,7 @@ def _connect(scheduler):
 
     kw = {"scheduler_file": scheduler} if os.path.isfile(scheduler) else {"address": scheduler}
     try:
-        return Client(timeout="10s", **kw)
+        return Client(timeout=CONNECT_TIMEOUT, **kw)
     except (OSError, TimeoutError, ValueError) as err:
         raise models.ModelError(f"cannot connect to the Dask scheduler '{scheduler}': {err}") from None
 
@@ -113,7 +125,7 @@ def _on_dask(todo, target, client):
     """Yield (case, outcome) as the Dask cluster behind ``client`` finishes them."""
     from distributed import as_completed
 
-    futures = {}
+    futures, cancelled = {}, 0
     for c in todo:
         fut = client.submit(models.run_case, target, c.raw, pure=False,
                             key=f"sweep-case-{c.index}-{c.scene_hash[:16]}-{os.urandom(4).hex()}")
@@ -121,6 +133,9 @@ def _on_dask(todo, target, client):
     try:
         for fut in as_completed(futures):
             case = futures.pop(fut)
+            if fut.status == "cancelled":  # by someone else (the scheduler or another client): not run
+                cancelled += 1
+                continue
             if fut.status == "error":
                 err = fut.exception()
                 outcome = {"status": "failed", "results": None, "error": f"{type(err).__name__}: {err}",
@@ -129,6 +144,9 @@ def _on_dask(todo, target, client):
                 outcome = fut.result()
             fut.release()
             yield case, outcome
+        if cancelled:
+            raise SweepAborted(f"{cancelled} cases were cancelled on the cluster and not run; "
+                               f"re-run the same command to resume")
     finally:
         if futures:
             client.cancel(list(futures))
@@ -175,9 +193,13 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
     bar = tqdm(total=report.n_cases, initial=report.stored_before, unit="case", desc=f"{model} sweep",
                disable=not progress, file=sys.stderr, dynamic_ncols=True)
 
+    t_start = time.perf_counter()
+
     def done(case, outcome):
         store.record(model, case, outcome, run_id)
         report.ran += 1
+        report.model_s += outcome["runtime_s"] or 0.0
+        report.wall_s = time.perf_counter() - t_start
         if outcome["status"] != "ok":
             report.failed += 1
             report.errors[outcome["error"]] += 1

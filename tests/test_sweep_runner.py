@@ -158,10 +158,14 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
         by_processes = st.rows()
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
                                   dashboard_address=None) as cluster:
+        # through the CLI: its process is a client; the cases run in this process's cluster threads
+        res = cli("sweep", spec_path, "--store", tmp_path / "d.sqlite", "--model", FAKE,
+                  "--scheduler", cluster.scheduler_address)
+        assert res.returncode == 0, res.stderr
+        assert "12 cases: 0 already stored, 12 run now, 3 of them failed" in res.stdout
+        assert "12/12" in res.stderr  # the progress bar's count
         with Store(tmp_path / "d.sqlite") as st:
-            report = runner.run_sweep(spec, st, FAKE, scheduler=cluster.scheduler_address, progress=False)
             by_dask = st.rows()
-    assert report.ran == 12 and report.failed == 3
     assert len(by_dask) == 12
     assert _comparable(by_dask) == _comparable(by_processes)
     with Store(tmp_path / "d.sqlite") as st:
@@ -248,3 +252,17 @@ def test_real_fem_sweep(tmp_path):
         assert r["inputs"]["scene"]["fem"]["elements_powder"] == 20
     lo, hi = sorted(rows, key=lambda r: r["inputs"]["axes"]["pulse.amplitude"])
     assert lo["results"]["rho_end"] < hi["results"]["rho_end"]
+
+
+def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys):
+    from comparisons.cli import main
+
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT", "0.5s")
+    spec_path = write_spec(tmp_path / "spec.toml", [0.1], periods_us=[20])
+    code = main(["sweep", str(spec_path), "--store", str(tmp_path / "s.sqlite"), "--model", FAKE,
+                 "--scheduler", "tcp://127.0.0.1:1"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "error: cannot connect to the Dask scheduler 'tcp://127.0.0.1:1'" in err and "Traceback" not in err
+    with Store(tmp_path / "s.sqlite") as st:
+        assert st.rows() == []
