@@ -39,6 +39,8 @@ def build_parser():
     e.add_argument("--csv", required=True, help="output CSV file")
     e.add_argument("--model", default=None, help="only the cases of this model")
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
+    e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="with --spec: the --set overrides the sweep was run with")
     return p
 
 
@@ -96,10 +98,12 @@ def _export(args):
     try:
         cases = None
         if args.spec:
-            cases = spec_mod.load_spec(args.spec).cases()
+            cases = spec_mod.load_spec(args.spec, parse_overrides(args.overrides)).cases()
+        elif args.overrides:
+            return _fail("--set needs --spec")
         with store_mod.Store(args.store, create=False) as st:
             n = store_mod.export_csv(st, args.csv, model=args.model, cases=cases)
-    except (spec_mod.SpecError, store_mod.StoreError) as err:
+    except (spec_mod.SpecError, SceneError, store_mod.StoreError) as err:
         return _fail(err)
     except OSError as err:
         return _fail(f"cannot write '{args.csv}': {err}")

@@ -126,6 +126,10 @@ def test_failing_case_is_recorded_not_fatal_and_retried_only_on_request(tmp_path
     assert invalid["status"] == "failed" and "rod_radius" in invalid["error"] and "SceneError" in invalid["error"]
     assert rows[(0.1e9, 1e-3)]["status"] == "ok" and rows[(0.3e9, 1e-3)]["status"] == "ok"
 
+    dry = cli(*args, "--dry-run")
+    assert "6 cases (3 x 1 x 2; 3 invalid scenes)" in dry.stdout
+    assert "2 stored ok, 4 stored failed, 0 to run" in dry.stdout
+    assert "4 to run" in cli(*args, "--dry-run", "--retry-failed").stdout
     # without --retry-failed the failure stays, and nothing runs (even though it would now succeed)
     res = cli(*args)
     assert "6 already stored, 0 run now" in res.stdout
@@ -266,3 +270,11 @@ def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys)
     assert "error: cannot connect to the Dask scheduler 'tcp://127.0.0.1:1'" in err and "Traceback" not in err
     with Store(tmp_path / "s.sqlite") as st:
         assert st.rows() == []
+
+
+def test_repeated_axis_values_are_one_case(tmp_path):
+    spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.1, 0.2], periods_us=[20])
+    with Store(tmp_path / "s.sqlite") as st:
+        report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=1, progress=False)
+        assert report.n_cases == report.ran == 2
+        assert len(st.rows()) == 2
