@@ -19,7 +19,7 @@ from numba import njit
 
 from lumped.pulse import p_c
 
-from .materials import bulk_shear, copper_update, powder_update, powder_young
+from .materials import bulk_shear, copper_update, powder_cache, powder_return, powder_update, powder_young
 from .mesh import internal_force_kernel
 
 # status codes of the compiled loops
@@ -119,26 +119,35 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
 
     ``f`` holds the net nodal force at ``(t, x)`` on entry and is kept current; ``v`` is the
     half-step velocity. Each step: ``v += dt_mid f / m``; ``x += dt v``; constitutive update
-    (:func:`update_elements`); bulk viscosity ``q = rho l (c_l c |d| + c_q l d^2)`` for ``d < 0``;
-    new forces; energies; ``dt`` for the next step from :func:`stable_step` times ``cfl``.
+    (as :func:`update_elements`, with the powder's moduli, ``phi``, ``1/Psi``, ``tau0`` cached per
+    element and refreshed after plastic steps only); bulk viscosity
+    ``q = rho h (c_l c |d| + c_q h d^2)`` for ``d = tr(d) < 0``; new forces; energies; the next
+    ``dt`` is ``cfl`` times the smallest element step of :func:`stable_step` (same formula).
 
     Returns ``(status, element, steps, t, dt_prev, dt_next)``.
     """
     n = x.size - 1
     N = x.size
     x1 = np.empty(N)
-    sig1 = np.empty((n, 3))
-    th1 = np.empty(n)
-    G1 = np.empty(n)
-    ep1 = np.empty(n)
-    dpl = np.empty(n)
-    deps = np.empty((n, 3))
-    depsp = np.empty((n, 3))
-    D = np.empty((1, 3, 3))
+    s1 = np.empty(3)
+    tmpD = np.empty((3, 3))
+    dp3 = np.empty(3)
+    de = np.empty(3)
     sr = np.empty(n)
     st = np.empty(n)
     fi = np.empty(N)
+    cK = np.empty(n)
+    cG = np.empty(n)
+    cph = np.empty(n)
+    ciP = np.empty(n)
+    ctau = np.empty(n)
     two_pi = 2.0 * math.pi
+    for e in range(n):
+        if region[e] == 0:
+            cK[e], cG[e], cph[e], ciP[e], ctau[e] = powder_cache(th[e], Gm[e], Eb[e], nu[e], hx, hc, G_hi)
+        else:
+            cK[e], cG[e] = bulk_shear(Eb[e], nu[e])
+            cph[e] = ciP[e] = ctau[e] = 0.0
     dt_cfl, _ = stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq)
     dt_cfl *= cfl
     steps = 0
@@ -147,67 +156,92 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
         if t_stop - t - dt < 1e-3 * dt:
             dt = t_stop - t
         dt_mid = 0.5 * (dt_prev + dt)
+        ok = True
         for i in range(N):
             v[i] += dt_mid * f[i] / mnode[i]
         if fixed:
             v[0] = 0.0
         for i in range(N):
             x1[i] = x[i] + dt * v[i]
-        bad = update_elements(x, x1, sig, th, Gm, ep, region, Eb, nu, hx, hc, G_hi, chard, False,
-                              sig1, th1, G1, ep1, dpl, deps, depsp, D)
-        if bad >= 0:
-            h1 = x1[bad + 1] - x1[bad]
-            return (INVERTED if h1 <= 0.0 else NAN), bad, steps, t, dt_prev, dt
+            if not math.isfinite(x1[i]):
+                ok = False
+        if not ok:
+            for i in range(N):
+                if not math.isfinite(x1[i]):
+                    return NAN, min(i, n - 1), steps, t, dt_prev, dt
         t1 = t + dt
-        # viscosity, energies, stresses for the force
         yielded = False
         tmax = 0.0
+        zmax = 0.0
+        anyp = False
+        best = 1e300
         for e in range(n):
+            h0 = x[e + 1] - x[e]
             h1 = x1[e + 1] - x1[e]
+            rc0 = 0.5 * (x[e + 1] + x[e])
             rc1 = 0.5 * (x1[e + 1] + x1[e])
+            if not (h1 > 0.0 and rc1 > 0.0):
+                return INVERTED, e, steps, t, dt_prev, dt
+            de[0] = math.log(h1 / h0)
+            de[1] = math.log(rc1 / rc0)
+            de[2] = 0.0
+            if region[e] == 0:
+                thn, gn, dl, dpl = powder_return(sig[e], th[e], Gm[e], de, cK[e], cG[e], cph[e], ciP[e], ctau[e],
+                                                 hx, hc, G_hi, False, s1, tmpD, dp3)
+                if dpl > 0.0:
+                    th[e] = thn
+                    Gm[e] = gn
+                    cK[e], cG[e], cph[e], ciP[e], ctau[e] = powder_cache(thn, gn, Eb[e], nu[e], hx, hc, G_hi)
+                anyp = True
+                if th[e] > zmax:
+                    zmax = th[e]
+            else:
+                dpl = copper_update(sig[e], ep[e], de, Eb[e], nu[e], chard, False, s1, tmpD, dp3)
+                ep[e] += dpl
             V1 = two_pi * rc1 * h1
             Vm = math.pi * (0.25 * (x1[e + 1] + x[e + 1]) ** 2 - 0.25 * (x1[e] + x[e]) ** 2)
-            trd = deps[e, 0] + deps[e, 1]
+            trd = de[0] + de[1]
             d = trd / dt
             dvol[e] = d
+            rho = mass_e[e] / V1
+            c = math.sqrt((cK[e] + 4.0 * cG[e] / 3.0) / rho)
+            ll = h1 / math.sqrt(1.0 + (h1 / rc1) ** 2)
             qn = 0.0
-            if d < 0.0 and (cl > 0.0 or cq > 0.0):
-                rho = mass_e[e] / V1
-                c = wave_speed(region[e], Eb[e], nu[e], th1[e], rho)
+            Q = 0.0
+            if d < 0.0:
+                Q = cl * c + cq * ll * (-d)
                 qn = rho * h1 * (cl * c * (-d) + cq * h1 * d * d)
+            dte = ll / (Q + math.sqrt(Q * Q + c * c))
+            if dte < best:
+                best = dte
             wel = 0.0
             wpl = 0.0
             for i in range(3):
-                sm = 0.5 * (sig[e, i] + sig1[e, i])
-                wpl += sm * depsp[e, i]
-                wel += sm * (deps[e, i] - depsp[e, i])
+                if not math.isfinite(s1[i]):
+                    return NAN, e, steps, t, dt_prev, dt
+                sm = 0.5 * (sig[e, i] + s1[i])
+                wpl += sm * dp3[i]
+                wel += sm * (de[i] - dp3[i])
+                sig[e, i] = s1[i]
             en[W_EL] += wel * Vm
             en[W_PL] += wpl * Vm
             en[W_VISC] += -0.5 * (q[e] + qn) * trd * Vm
             q[e] = qn
-            if dpl[e] > YIELD_TOL:
+            if dpl > YIELD_TOL:
                 yielded = True
                 yflag[e] = 1
-            for i in range(3):
-                sig[e, i] = sig1[e, i]
-            th[e] = th1[e]
-            Gm[e] = G1[e]
-            ep[e] = ep1[e]
-            sr[e] = sig1[e, 0] - qn
-            st[e] = sig1[e, 1] - qn
-            if region[e] == 0 and sig1[e, 0] > tmax:
-                tmax = sig1[e, 0]
+            sr[e] = s1[0] - qn
+            st[e] = s1[1] - qn
+            if region[e] == 0 and s1[0] > tmax:
+                tmax = s1[0]
         internal_force_kernel(x1, sr, st, fi)
         fext0 = -two_pi * x[N - 1] * p_c(t, p_m, T, shape, cycles)
         fext1 = -two_pi * x1[N - 1] * p_c(t1, p_m, T, shape, cycles)
         en[W_EXT] += 0.5 * (fext0 + fext1) * (x1[N - 1] - x[N - 1])
         ke = 0.0
-        ok = True
         for i in range(N):
             f[i] = -fi[i]
             ke += 0.5 * mnode[i] * v[i] * v[i]
-            if not math.isfinite(v[i]):
-                ok = False
             x[i] = x1[i]
         f[N - 1] += fext1
         en[KE] = ke
@@ -219,21 +253,9 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
             en[MAX_TENSION] = 0.0
         elif tmax > en[MAX_TENSION]:
             en[MAX_TENSION] = tmax
-        if not ok:
-            for i in range(N):
-                if not math.isfinite(v[i]):
-                    return NAN, min(i, n - 1), steps, t, dt_prev, dt
-        dt_cfl, _ = stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq)
-        dt_cfl *= cfl
-        if not math.isfinite(dt_cfl) or dt_cfl <= 0.0:
+        dt_cfl = cfl * best
+        if not (math.isfinite(dt_cfl) and dt_cfl > 0.0):
             return NAN, 0, steps, t, dt_prev, dt
-        zmax = 0.0
-        anyp = False
-        for e in range(n):
-            if region[e] == 0:
-                anyp = True
-                if th[e] > zmax:
-                    zmax = th[e]
         if anyp and zmax <= theta_zero:
             return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl
     return OK, -1, steps, t, dt_prev, dt_cfl

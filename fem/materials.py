@@ -129,6 +129,16 @@ def _powder_residual(g, Gn, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi):
 
 
 @njit(cache=True, error_model="numpy")
+def powder_cache(theta, Gamma0, E_s, nu_s, hx, hc, G_hi):
+    """Quantities of a powder point that change only when it yields: ``(K, G, phi, 1/Psi,
+    tau0)`` at ``(theta, Gamma0)`` (``1/Psi = 0`` for the dense solid)."""
+    K, G = bulk_shear(powder_young(E_s, theta), nu_s)
+    iPs = 1.0 / Psi(theta) if theta > THETA_DENSE else 0.0
+    tau, _ = tau0_eval(hx, hc, G_hi, Gamma0)
+    return K, G, phi(theta), iPs, tau
+
+
+@njit(cache=True, error_model="numpy")
 def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_tangent, sig, D, depsp):
     """Skorokhod return mapping at one point (fem.md, "Powder: elastic-plastic Skorokhod body").
 
@@ -143,29 +153,31 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
     ``(theta, Gamma0, dlambda, g)``; porosity from the plastic volume change,
     ``1 - theta = (1 - theta_n) exp(-tr deps^p)`` (exact mass balance of the log strains).
     """
-    E = powder_young(E_s, theta_n)
-    K, G = bulk_shear(E, nu_s)
+    K, G, ph, iPs, tau_n = powder_cache(theta_n, Gamma_n, E_s, nu_s, hx, hc, G_hi)
+    return powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+                         sig, D, depsp)
+
+
+@njit(cache=True, error_model="numpy")
+def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
+    """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
+    per element and refresh it after plastic steps only)."""
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]
-    st = np.empty(3)
-    for i in range(3):
-        st[i] = sig_n[i] + lam * tr + 2.0 * G * deps[i]
-    m = (st[0] + st[1] + st[2]) / 3.0
-    s0, s1, s2 = st[0] - m, st[1] - m, st[2] - m
+    t0 = sig_n[0] + lam * tr + 2.0 * G * deps[0]
+    t1 = sig_n[1] + lam * tr + 2.0 * G * deps[1]
+    t2 = sig_n[2] + lam * tr + 2.0 * G * deps[2]
+    m = (t0 + t1 + t2) / 3.0
+    s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
-    ph = phi(theta_n)
-    if theta_n > THETA_DENSE:
-        iPs = 1.0 / Psi(theta_n)
-    else:
-        iPs = 0.0  # dense solid: no plastic volume change
     one_t = 1.0 - theta_n
     sq1t = math.sqrt(one_t)
-    tau_n, _ = tau0_eval(hx, hc, G_hi, Gamma_n)
     Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0:
-        for i in range(3):
-            sig[i] = st[i]
+        sig[0] = t0
+        sig[1] = t1
+        sig[2] = t2
         if want_tangent:
             for i in range(3):
                 for j in range(3):
@@ -251,20 +263,19 @@ def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, dep
     K, G = bulk_shear(E, nu)
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]
-    st = np.empty(3)
-    for i in range(3):
-        st[i] = sig_n[i] + lam * tr + 2.0 * G * deps[i]
-    m = (st[0] + st[1] + st[2]) / 3.0
-    s = np.empty(3)
-    for i in range(3):
-        s[i] = st[i] - m
+    t0 = sig_n[0] + lam * tr + 2.0 * G * deps[0]
+    t1 = sig_n[1] + lam * tr + 2.0 * G * deps[1]
+    t2 = sig_n[2] + lam * tr + 2.0 * G * deps[2]
+    m = (t0 + t1 + t2) / 3.0
+    s = (t0 - m, t1 - m, t2 - m)
     ns = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
     q = math.sqrt(1.5) * ns
     sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if q <= sy:
-        for i in range(3):
-            sig[i] = st[i]
+        sig[0] = t0
+        sig[1] = t1
+        sig[2] = t2
         if want_tangent:
             for i in range(3):
                 for j in range(3):

@@ -49,7 +49,7 @@ class FemResult:
     (n, 3: r, theta, z), ``Gamma0``, ``eps_p`` (copper), ``region``. ``energy`` holds
     ``work``, ``kinetic``, ``elastic``, ``plastic``, ``viscous`` (J/m). ``history`` holds
     time series sampled at every output interval: ``t``, ``R``, ``R_c``, ``p_c``, ``kinetic``,
-    ``work``.
+    ``work``, ``sigma_r_inner`` (radial stress of the innermost element: the load on the rod).
     """
 
     rho_end: float
@@ -182,6 +182,7 @@ def _record(history, model, state):
     history["p_c"].append(p_c(state.t, model.p_m, model.T, model.shape, model.cycles))
     history["kinetic"].append(state.en[KE])
     history["work"].append(state.en[W_EXT])
+    history["sigma_r_inner"].append(state.sig[0, 0])
 
 
 def solve(model, settings, writer=None, progress=False, integrator=None):
@@ -193,7 +194,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None):
     t_max = settings.t_max if settings.t_max is not None else _default_t_max(model)
     P = _check_period(model, settings)
     state = State(model)
-    history = {k: [] for k in ("t", "R", "R_c", "p_c", "kinetic", "work")}
+    history = {k: [] for k in ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner")}
     bar = None
     if progress:
         from tqdm import tqdm
@@ -291,6 +292,7 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     Klo, Kdi, Kup, fi1 = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     ab = np.zeros((3, N))
     scale_x = float(model.r0[-1])
+    two_pi = 2.0 * math.pi
     fe_n[-1] = -two_pi * state.x[-1] * p_c(0.0, model.p_m, model.T, model.shape, model.cycles)
     state.a[:] = fe_n / M
     if model.fixed_inner:
@@ -298,7 +300,6 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     next_check = P
     dt = dt_nom
     every = s.output_every
-    two_pi = 2.0 * math.pi
 
     def attempt(dt):
         t1 = state.t + dt
