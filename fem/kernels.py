@@ -30,9 +30,13 @@ YIELD_TOL = 1e-12  # plastic increment per step below which a point counts as no
 
 
 @njit(cache=True, error_model="numpy")
-def update_elements(x0, x1, sig0, th0, G0, ep0, region, Eb, nu, hx, hc, G_hi, chard, want_tangent,
+def update_elements(x0, du, sig0, th0, G0, ep0, region, Eb, nu, hx, hc, G_hi, chard, want_tangent,
                     sig1, th1, G1, ep1, dplast, deps, depsp, D):
-    """Constitutive update of every element from nodal radii ``x0`` to ``x1``.
+    """Constitutive update of every element from nodal radii ``x0`` to ``x0 + du``.
+
+    The strain increments are taken from the displacement increment ``du`` itself,
+    ``log1p(dh/h0)``, ``log1p(dr_c/r_c0)`` (not from differences of positions, which would lose
+    digits on small steps).
 
     Writes the new state (``sig1``, ``th1``, ``G1``, ``ep1``), the plastic increment ``dplast``
     (``dGamma0`` for powder, ``d eps_p`` for copper), the strain and plastic strain increments and,
@@ -46,13 +50,13 @@ def update_elements(x0, x1, sig0, th0, G0, ep0, region, Eb, nu, hx, hc, G_hi, ch
     de = np.empty(3)
     for e in range(n):
         h0 = x0[e + 1] - x0[e]
-        h1 = x1[e + 1] - x1[e]
         rc0 = 0.5 * (x0[e + 1] + x0[e])
-        rc1 = 0.5 * (x1[e + 1] + x1[e])
-        if not (h1 > 0.0 and rc1 > 0.0):
+        dh = du[e + 1] - du[e]
+        drc = 0.5 * (du[e + 1] + du[e])
+        if not (h0 + dh > 0.0 and rc0 + drc > 0.0):
             return e
-        de[0] = math.log(h1 / h0)
-        de[1] = math.log(rc1 / rc0)
+        de[0] = math.log1p(dh / h0)
+        de[1] = math.log1p(drc / rc0)
         de[2] = 0.0
         if region[e] == 0:
             th, g, dl, dg = powder_update(sig0[e], th0[e], G0[e], de, Eb[e], nu[e], hx, hc, G_hi,
@@ -129,6 +133,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
     n = x.size - 1
     N = x.size
     x1 = np.empty(N)
+    du = np.empty(N)
     s1 = np.empty(3)
     tmpD = np.empty((3, 3))
     dp3 = np.empty(3)
@@ -162,7 +167,8 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
         if fixed:
             v[0] = 0.0
         for i in range(N):
-            x1[i] = x[i] + dt * v[i]
+            du[i] = dt * v[i]
+            x1[i] = x[i] + du[i]
             if not math.isfinite(x1[i]):
                 ok = False
         if not ok:
@@ -177,13 +183,15 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
         best = 1e300
         for e in range(n):
             h0 = x[e + 1] - x[e]
-            h1 = x1[e + 1] - x1[e]
             rc0 = 0.5 * (x[e + 1] + x[e])
-            rc1 = 0.5 * (x1[e + 1] + x1[e])
+            dh = du[e + 1] - du[e]
+            drc = 0.5 * (du[e + 1] + du[e])
+            h1 = h0 + dh
+            rc1 = rc0 + drc
             if not (h1 > 0.0 and rc1 > 0.0):
                 return INVERTED, e, steps, t, dt_prev, dt
-            de[0] = math.log(h1 / h0)
-            de[1] = math.log(rc1 / rc0)
+            de[0] = math.log1p(dh / h0)
+            de[1] = math.log1p(drc / rc0)
             de[2] = 0.0
             if region[e] == 0:
                 thn, gn, dl, dpl = powder_return(sig[e], th[e], Gm[e], de, cK[e], cG[e], cph[e], ciP[e], ctau[e],
@@ -199,7 +207,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
                 dpl = copper_update(sig[e], ep[e], de, Eb[e], nu[e], chard, False, s1, tmpD, dp3)
                 ep[e] += dpl
             V1 = two_pi * rc1 * h1
-            Vm = math.pi * (0.25 * (x1[e + 1] + x[e + 1]) ** 2 - 0.25 * (x1[e] + x[e]) ** 2)
+            Vm = 2.0 * math.pi * (rc0 + 0.5 * drc) * (h0 + 0.5 * dh)
             trd = de[0] + de[1]
             d = trd / dt
             dvol[e] = d
@@ -237,7 +245,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
         internal_force_kernel(x1, sr, st, fi)
         fext0 = -two_pi * x[N - 1] * p_c(t, p_m, T, shape, cycles)
         fext1 = -two_pi * x1[N - 1] * p_c(t1, p_m, T, shape, cycles)
-        en[W_EXT] += 0.5 * (fext0 + fext1) * (x1[N - 1] - x[N - 1])
+        en[W_EXT] += 0.5 * (fext0 + fext1) * du[N - 1]
         ke = 0.0
         for i in range(N):
             f[i] = -fi[i]
@@ -277,21 +285,21 @@ def net_force(x, sig, q, t, p_m, T, shape, cycles, f):
 
 
 @njit(cache=True, error_model="numpy")
-def tangent_force(x0, x1, sig1, D, K_lo, K_di, K_up, fi):
-    """Internal force at ``x1`` and its consistent tangent ``d f_int / d x1`` (tridiagonal:
+def tangent_force(x0, du, sig1, D, K_lo, K_di, K_up, fi):
+    """Internal force at ``x1 = x0 + du`` and its consistent tangent ``d f_int / d x1`` (tridiagonal:
     ``K_lo[i] = K[i+1, i]``, ``K_di``, ``K_up[i] = K[i, i+1]``) for the implicit integrator.
 
     ``f_a = 2 pi (-r_c s_r + s_t h/2)``, ``f_b = 2 pi (r_c s_r + s_t h/2)`` with ``s`` depending on
     ``deps_r = ln(h/h0)``, ``deps_theta = ln(r_c/r_c0)`` through the tangent ``D``."""
-    n = x1.size - 1
+    n = x0.size - 1
     two_pi = 2.0 * math.pi
     fi[:] = 0.0
     K_lo[:] = 0.0
     K_di[:] = 0.0
     K_up[:] = 0.0
     for e in range(n):
-        h = x1[e + 1] - x1[e]
-        rc = 0.5 * (x1[e + 1] + x1[e])
+        h = x0[e + 1] - x0[e] + du[e + 1] - du[e]
+        rc = 0.5 * (x0[e + 1] + x0[e]) + 0.5 * (du[e + 1] + du[e])
         sr, stt = sig1[e, 0], sig1[e, 1]
         fi[e] += two_pi * (-rc * sr + 0.5 * h * stt)
         fi[e + 1] += two_pi * (rc * sr + 0.5 * h * stt)

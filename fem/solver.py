@@ -300,22 +300,24 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     next_check = P
     dt = dt_nom
     every = s.output_every
+    debug = False
 
     def attempt(dt):
         t1 = state.t + dt
         p1 = p_c(t1, model.p_m, model.T, model.shape, model.cycles)
-        x1 = state.x + dt * state.v + 0.5 * dt * dt * state.a
+        du = dt * state.v + 0.5 * dt * dt * state.a  # the unknown: displacement increment
         if model.fixed_inner:
-            x1[0] = model.r0[0]
+            du[0] = 0.0
         worst = 0
         for it in range(40):
-            a1 = (x1 - state.x - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
-            bad = update_elements(state.x, x1, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
+            x1 = state.x + du
+            a1 = (du - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
+            bad = update_elements(state.x, du, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
                                   model.nu, hx, hc, G_hi, model.copper_hardening, True, sig1, th1, G1, ep1, dpl,
                                   deps, depsp, D)
             if bad >= 0:
                 return None, bad
-            tangent_force(state.x, x1, sig1, D, Klo, Kdi, Kup, fi1)
+            tangent_force(state.x, du, sig1, D, Klo, Kdi, Kup, fi1)
             fe1 = np.zeros(N)
             fe1[-1] = -two_pi * x1[-1] * p1
             R = M * a1 + (1.0 + alpha) * (fi1 - fe1) - alpha * (fi_n - fe_n)
@@ -330,25 +332,30 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
                 ab[2, 0] = 0.0
             if not np.all(np.isfinite(R)):
                 return None, int(np.argmax(~np.isfinite(R[:-1])))
-            fscale = max(np.abs(fi1).max(), np.abs(fe1).max(), np.abs(M * a1).max(), 1e-300)
+            # scale of the element contributions (the net nodal force is their small difference)
+            fscale = max(two_pi * x1[-1] * np.abs(sig1[:, :2]).max(), np.abs(fe1).max(), np.abs(M * a1).max(),
+                         1e-300)
+            if debug:
+                print(it, np.abs(R).max() / fscale, np.abs(dx).max() if it else 0)
             dx = solve_banded((1, 1), ab, -R)
-            x1 = x1 + dx
+            du = du + dx
             worst = int(np.argmax(np.abs(R)))
-            if np.abs(dx).max() <= 1e-12 * scale_x and np.abs(R).max() <= 1e-6 * fscale:
+            if np.abs(dx).max() <= 1e-12 * scale_x and np.abs(R).max() <= 1e-8 * fscale:
                 break
         else:
             return None, min(worst, n - 1)
-        # final consistent state at the converged x1
-        a1 = (x1 - state.x - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
-        bad = update_elements(state.x, x1, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
+        # final consistent state at the converged increment
+        x1 = state.x + du
+        a1 = (du - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
+        bad = update_elements(state.x, du, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
                               model.nu, hx, hc, G_hi, model.copper_hardening, True, sig1, th1, G1, ep1, dpl,
                               deps, depsp, D)
         if bad >= 0:
             return None, bad
-        tangent_force(state.x, x1, sig1, D, Klo, Kdi, Kup, fi1)
+        tangent_force(state.x, du, sig1, D, Klo, Kdi, Kup, fi1)
         fe1 = np.zeros(N)
         fe1[-1] = -two_pi * x1[-1] * p1
-        return (x1, a1, fe1, fi1.copy()), -1
+        return (x1, du, a1, fe1, fi1.copy()), -1
 
     while True:
         t_stop = min(next_check, t_max)
@@ -364,14 +371,15 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
             what = "inverted element" if e >= 0 and np.any(np.diff(state.x) <= 0) else "Newton without convergence"
             _fail(model, state, f"{what} (step cut to {h * 1e6:.3g} us)", max(e, 0), writer, history)
         dt = h if cut > 0 else min(dt_nom, 2.0 * dt)  # after a cut, recover by doubling
-        x1, a1, fe1, fi1c = out
+        x1, du, a1, fe1, fi1c = out
         v1 = state.v + h * ((1.0 - gamma) * state.a + gamma * a1)
         # energies (trapezoidal on the stress power; no artificial viscosity in the implicit run)
-        Vm = np.pi * (0.25 * (x1[1:] + state.x[1:]) ** 2 - 0.25 * (x1[:-1] + state.x[:-1]) ** 2)
+        xm = state.x + 0.5 * du
+        Vm = np.pi * (xm[1:] ** 2 - xm[:-1] ** 2)
         sm = 0.5 * (state.sig + sig1)
         state.en[W_PL] += np.sum(np.sum(sm * depsp, axis=1) * Vm)
         state.en[W_EL] += np.sum(np.sum(sm * (deps - depsp), axis=1) * Vm)
-        state.en[W_EXT] += 0.5 * (fe_n[-1] + fe1[-1]) * (x1[-1] - state.x[-1])
+        state.en[W_EXT] += 0.5 * (fe_n[-1] + fe1[-1]) * du[-1]
         state.en[KE] = 0.5 * np.sum(M * v1 * v1)
         yielded = dpl > YIELD_TOL
         state.yflag[yielded] = 1

@@ -77,11 +77,11 @@ def test_tangent_force_is_derivative_of_internal_force(which):
         out = [np.empty(n) for _ in range(4)]
         deps, depsp = np.empty((n, 3)), np.empty((n, 3))
         D = np.empty((n, 3, 3))
-        assert update_elements(x0, x, sig0, th0, G0, ep0, m.region, m.Eb, m.nu, hx, hc, G_hi, True, True,
+        assert update_elements(x0, x - x0, sig0, th0, G0, ep0, m.region, m.Eb, m.nu, hx, hc, G_hi, True, True,
                                sig1, *out, deps, depsp, D) == -1
         K = [np.empty(n + 1) for _ in range(3)]
         fi = np.empty(n + 1)
-        tangent_force(x0, x, sig1, D, *K, fi)
+        tangent_force(x0, x - x0, sig1, D, *K, fi)
         return fi, K, out[3]
 
     f, (lo, di, up), dpl = force(x1)
