@@ -302,49 +302,9 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     every = s.output_every
     debug = False
 
-    def attempt(dt):
-        t1 = state.t + dt
-        p1 = p_c(t1, model.p_m, model.T, model.shape, model.cycles)
-        du = dt * state.v + 0.5 * dt * dt * state.a  # the unknown: displacement increment
-        if model.fixed_inner:
-            du[0] = 0.0
-        worst = 0
-        for it in range(40):
-            x1 = state.x + du
-            a1 = (du - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
-            bad = update_elements(state.x, du, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
-                                  model.nu, hx, hc, G_hi, model.copper_hardening, True, sig1, th1, G1, ep1, dpl,
-                                  deps, depsp, D)
-            if bad >= 0:
-                return None, bad
-            tangent_force(state.x, du, sig1, D, Klo, Kdi, Kup, fi1)
-            fe1 = np.zeros(N)
-            fe1[-1] = -two_pi * x1[-1] * p1
-            R = M * a1 + (1.0 + alpha) * (fi1 - fe1) - alpha * (fi_n - fe_n)
-            ab[0, 1:] = (1.0 + alpha) * Kup[:-1]
-            ab[1, :] = M / (beta * dt * dt) + (1.0 + alpha) * Kdi
-            ab[1, -1] += (1.0 + alpha) * two_pi * p1
-            ab[2, :-1] = (1.0 + alpha) * Klo[:-1]
-            if model.fixed_inner:
-                R[0] = 0.0
-                ab[1, 0] = 1.0
-                ab[0, 1] = 0.0
-                ab[2, 0] = 0.0
-            if not np.all(np.isfinite(R)):
-                return None, int(np.argmax(~np.isfinite(R[:-1])))
-            # scale of the element contributions (the net nodal force is their small difference)
-            fscale = max(two_pi * x1[-1] * np.abs(sig1[:, :2]).max(), np.abs(fe1).max(), np.abs(M * a1).max(),
-                         1e-300)
-            if debug:
-                print(it, np.abs(R).max() / fscale, np.abs(dx).max() if it else 0)
-            dx = solve_banded((1, 1), ab, -R)
-            du = du + dx
-            worst = int(np.argmax(np.abs(R)))
-            if np.abs(dx).max() <= 1e-12 * scale_x and np.abs(R).max() <= 1e-8 * fscale:
-                break
-        else:
-            return None, min(worst, n - 1)
-        # final consistent state at the converged increment
+    def residual(du, dt, p1):
+        """HHT residual, its Jacobian (banded, in ``ab``) and the force scale at increment ``du``;
+        ``None, element`` if an element inverts or a stress is not finite."""
         x1 = state.x + du
         a1 = (du - dt * state.v) / (beta * dt * dt) - (0.5 / beta - 1.0) * state.a
         bad = update_elements(state.x, du, state.sig, state.th, state.Gm, state.ep, model.region, model.Eb,
@@ -355,6 +315,59 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
         tangent_force(state.x, du, sig1, D, Klo, Kdi, Kup, fi1)
         fe1 = np.zeros(N)
         fe1[-1] = -two_pi * x1[-1] * p1
+        R = M * a1 + (1.0 + alpha) * (fi1 - fe1) - alpha * (fi_n - fe_n)
+        if model.fixed_inner:
+            R[0] = 0.0
+        if not np.all(np.isfinite(R)):
+            return None, int(np.argmax(~np.isfinite(R[:-1])))
+        # scale of the element contributions (the net nodal force is their small difference)
+        fscale = max(two_pi * x1[-1] * np.abs(sig1[:, :2]).max(), np.abs(fe1).max(), np.abs(M * a1).max(), 1e-300)
+        return (R, fscale, x1, a1, fe1), -1
+
+    def jacobian(dt, p1):
+        ab[0, 1:] = (1.0 + alpha) * Kup[:-1]
+        ab[1, :] = M / (beta * dt * dt) + (1.0 + alpha) * Kdi
+        ab[1, -1] += (1.0 + alpha) * two_pi * p1
+        ab[2, :-1] = (1.0 + alpha) * Klo[:-1]
+        if model.fixed_inner:
+            ab[1, 0] = 1.0
+            ab[0, 1] = 0.0
+            ab[2, 0] = 0.0
+
+    def attempt(dt):
+        """One HHT step by Newton on the consistent tangent with a backtracking line search on
+        |R| (elastic/plastic switching can make plain Newton cycle between two states)."""
+        t1 = state.t + dt
+        p1 = p_c(t1, model.p_m, model.T, model.shape, model.cycles)
+        du = dt * state.v + 0.5 * dt * dt * state.a  # the unknown: displacement increment
+        if model.fixed_inner:
+            du[0] = 0.0
+        out, e = residual(du, dt, p1)
+        if out is None:
+            return None, e
+        for it in range(40):
+            R, fscale, x1, a1, fe1 = out
+            jacobian(dt, p1)
+            dx = solve_banded((1, 1), ab, -R)
+            r0 = np.abs(R).max()
+            if debug:
+                print(it, r0 / fscale, np.abs(dx).max())
+            step = 1.0
+            for ls in range(8):
+                trial, e = residual(du + step * dx, dt, p1)
+                if trial is not None and (np.abs(trial[0]).max() < (1.0 - 1e-4 * step) * r0 or ls == 7):
+                    break
+                step *= 0.5
+            if trial is None:
+                return None, e
+            du = du + step * dx
+            out = trial
+            R, fscale = out[0], out[1]
+            if step * np.abs(dx).max() <= 1e-12 * scale_x and np.abs(R).max() <= 1e-8 * fscale:
+                break
+        else:
+            return None, min(int(np.argmax(np.abs(out[0]))), n - 1)
+        R, fscale, x1, a1, fe1 = out  # sig1, th1, ... hold the state at this increment
         return (x1, du, a1, fe1, fi1.copy()), -1
 
     while True:

@@ -80,7 +80,7 @@ class FemSettings:
     viscosity_quadratic: float = 1.2  # artificial bulk viscosity, quadratic coefficient
     shell_grading: float = 1.0  # ratio of outermost to innermost shell element size
     dt: float | None = None  # s, implicit step; None: from the pulse period
-    hht_alpha: float = -0.05  # HHT-alpha parameter in [-1/3, 0]
+    hht_alpha: float = -1.0 / 3.0  # HHT-alpha in [-1/3, 0]; -1/3: most damping of unresolved elastic modes
 
 
 @dataclass(frozen=True)
