@@ -432,7 +432,10 @@ def _bar_title(name, field):
 
 
 def _new_plotter(layout):
-    import pyvista as pv
+    try:
+        import pyvista as pv
+    except ImportError as err:
+        raise RenderError(f"rendering needs pyvista ({err})") from None
 
     pv.OFF_SCREEN = True
     groups = [(0, np.s_[:]), (2, np.s_[:])] if layout.n > 1 else None

@@ -229,6 +229,18 @@ def test_broken_result_files_are_refused(dirs, tmp_path, capsys):
     assert 'no "scene"' in capsys.readouterr().err
 
 
+def test_python_m_fem_render(dirs, tmp_path, capsys):
+    """The subcommand hooked into fem's CLI (``python -m fem render``)."""
+    cli = pytest.importorskip("fem.cli")
+    out = tmp_path / "cli.png"
+    assert cli.main(["render", str(dirs["bare"]), "--out", str(out), "--times", "10", "--window", "300,280",
+                     "--no-reference"]) == 0
+    assert Image.open(out).size == (300, 280) and (tmp_path / "cli_profiles.png").is_file()
+    assert "wrote" in capsys.readouterr().out
+    assert cli.main(["render", str(dirs["bare"]), "--out", str(out), "--field", "sigma"]) == 2
+    assert "unknown field 'sigma'" in capsys.readouterr().err
+
+
 def test_command_line_exit_codes(dirs, tmp_path):
     """The real command: bad input exits 2 with one line and no traceback; good input writes."""
     bad = subprocess.run([sys.executable, "-m", "fem.render", str(dirs["uniform"]), "--out",
