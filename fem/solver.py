@@ -8,9 +8,12 @@ End rule (fem.md): the run ends
   period after the last compaction; under a ``step`` pulse (which never returns to zero) the
   window is five elastic transit times of the whole radius and the kinetic energy must also have
   decayed below 1e-4 of the work, and densities are taken under load;
-- ``"zero_porosity"``: when every powder point is below porosity 1e-4;
-- ``"time_cap"``: at ``fem.t_max`` (default: endless ``sin2``: 8 periods; ``cycles`` periods:
-  ``cycles + 3`` periods; ``step``: 60 transit times), reported as such. A field model cannot
+- ``"zero_porosity"``: when every powder point is below porosity 1e-3 (the FE approaches 0
+  asymptotically, Psi ~ 1/theta);
+- ``"time_cap"``: at ``fem.t_max`` (default: endless ``sin2``: 30 periods; ``cycles`` periods:
+  ``cycles + 30`` periods; ``step``: 100 transit times), reported as such. (The elastic ringing
+  of compact and shell after the compaction keeps yielding the powder at the rod for many periods:
+  the default scene rests after 20 periods.) A field model cannot
   follow the lumped model's creep through millions of periods (model.md): with an endless pulse
   that keeps compacting a little every period the FE run ends by the time cap; compare with a
   finite pulse train (``pulse.cycles``).
@@ -26,7 +29,7 @@ from .kernels import (INVERTED, KE, MAX_TENSION, NAN, T_LAST_YIELD, W_EL, W_EXT,
                       ZERO_POROSITY, explicit_steps, net_force, tangent_force, update_elements)
 from .mesh import POWDER
 
-THETA_ZERO = 1e-4
+THETA_ZERO = 1e-3
 JSON_KEYS = ("rho_end", "theta_min", "theta_max", "theta_std", "t_end", "ended_by", "energy_residual",
              "max_tension", "steps", "runtime_s")
 
@@ -128,10 +131,10 @@ def _check_period(model, settings):
 
 def _default_t_max(model):
     if model.shape == 1:
-        return 60.0 * model.transit_time()
+        return 100.0 * model.transit_time()
     if math.isfinite(model.cycles):
-        return (model.cycles + 3.0) * model.T
-    return 8.0 * model.T
+        return (model.cycles + 30.0) * model.T
+    return 30.0 * model.T
 
 
 def _result(model, state, ended_by, steps, runtime, integrator, history, times):

@@ -73,9 +73,9 @@ class FemSettings:
     elements_shell: int = 20
     integrator: str = "explicit"  # "explicit" | "implicit"
     elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
-    cfl: float = 0.5  # safety factor on the stable explicit step
+    cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
     t_max: float | None = None  # s; None: chosen from the pulse
-    output_every: int = 100  # steps between written frames
+    output_every: int = 500  # steps between written frames (explicit default scene: ~470 frames, 10 MB)
     viscosity_linear: float = 0.06  # artificial bulk viscosity, linear coefficient
     viscosity_quadratic: float = 1.2  # artificial bulk viscosity, quadratic coefficient
     shell_grading: float = 1.0  # ratio of outermost to innermost shell element size

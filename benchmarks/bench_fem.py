@@ -1,0 +1,57 @@
+"""Speed of the FE model (issue 3 "Speed"); run ``python benchmarks/bench_fem.py``.
+
+Prints (wall-clock; the first call loads numba's cache and is excluded):
+
+1. the default scene (``scenes/default.toml``: AM, r_m 1 mm, R0 10 mm, R_c0 11 mm, p_m 0.5 GPa,
+   T 29 us, 200 + 20 elements) run to its end (target < 10 s);
+2. the explicit cost per element-step at 1000 elements (900 powder + 100 shell), during the
+   compaction (every point plastic) and during the elastic ringing after it (target <= 1 us);
+3. the lumped model's time for the same scene.
+"""
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fem import run  # noqa: E402
+from lumped.scene import load_scene  # noqa: E402
+
+
+def main():
+    default = ROOT / "scenes" / "default.toml"
+    run(load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}))  # JIT/cache
+
+    sc = load_scene(default)
+    t0 = time.perf_counter()
+    r = run(sc)
+    wall = time.perf_counter() - t0
+    ne = sc.fem.elements_powder + sc.fem.elements_shell
+    print(f"default scene ({sc.title}), {ne} elements, explicit:")
+    print(f"  {wall:.2f} s wall to its end: ended by {r.ended_by} at {r.t_end * 1e6:.1f} us, {r.steps} steps, "
+          f"{wall / (r.steps * ne) * 1e6:.3f} us per element-step; rho_end {r.rho_end / 1e3:.4f} g/cm^3")
+
+    for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..60 us", 60e-6)):
+        big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,
+                                   "fem.output_every": 10 ** 6})
+        t0 = time.perf_counter()
+        rb = run(big)
+        w = time.perf_counter() - t0
+        print(f"1000 elements, {label}: {rb.steps} steps in {w:.2f} s = "
+              f"{w / (rb.steps * 1000) * 1e6:.3f} us per element-step")
+
+    try:
+        from lumped.solver import solve
+    except ImportError:
+        print("lumped.solver not available")
+        return
+    solve(sc)
+    t0 = time.perf_counter()
+    L = solve(sc)
+    print(f"lumped model, same scene: {time.perf_counter() - t0:.3f} s (ended by {L.ended_by} at "
+          f"{L.t_end * 1e6:.1f} us, rho_end {L.rho_end / 1e3:.4f} g/cm^3)")
+
+
+if __name__ == "__main__":
+    main()
