@@ -6,7 +6,8 @@ local worker processes and by the CLI run as a subprocess):
 - ``SWEEP_FAKE_FAIL``: comma-separated pulse amplitudes (Pa) at which the model raises;
 - ``SWEEP_FAKE_DIE`` / ``SWEEP_FAKE_INTERRUPT``: ``AMPLITUDE:MARKER_FILE``: at that amplitude, the
   first time (the marker file does not exist yet), kill the worker process (``os._exit``) /
-  raise KeyboardInterrupt.
+  raise KeyboardInterrupt;
+- ``SWEEP_FAKE_DIE_ALWAYS``: a pulse amplitude (Pa) at which the worker process dies every time.
 """
 import json
 import os
@@ -43,6 +44,8 @@ def fake_model(scene):
     fail = [float(x) for x in os.environ.get("SWEEP_FAKE_FAIL", "").split(",") if x]
     if p_m in fail:
         raise RuntimeError(f"fake failure at p_m = {p_m!r}")
+    if os.environ.get("SWEEP_FAKE_DIE_ALWAYS") and float(os.environ["SWEEP_FAKE_DIE_ALWAYS"]) == p_m:
+        os._exit(3)
     if _once("SWEEP_FAKE_DIE", p_m):
         os._exit(3)
     if _once("SWEEP_FAKE_INTERRUPT", p_m):

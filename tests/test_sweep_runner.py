@@ -107,6 +107,23 @@ def test_killed_worker_process_is_replaced_and_no_case_is_lost(tmp_path, monkeyp
     assert_complete_once(store, spec_path)
 
 
+def test_case_that_always_kills_its_worker_is_recorded_as_failed(tmp_path, monkeypatch):
+    spec_path = write_spec(tmp_path / "spec.toml", AMPS)
+    monkeypatch.setenv("SWEEP_FAKE_DIE_ALWAYS", repr(0.3e9))
+    monkeypatch.setenv("SWEEP_FAKE_SLEEP", "0.02")
+    with Store(tmp_path / "s.sqlite") as st:
+        report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=2, progress=False)
+        rows = st.rows()
+    assert report.ran == 12 and report.failed == 2  # 0.3 GPa at both periods
+    assert len(rows) == 12 and len({r["case_key"] for r in rows}) == 12
+    for r in rows:
+        if r["inputs"]["axes"]["pulse.amplitude"] == 0.3e9:
+            assert r["status"] == "failed"
+            assert r["error"] == "WorkerDied: the worker process running this case died twice (exit code 3)"
+        else:  # the cases running beside it are not blamed
+            assert r["status"] == "ok" and r["attempts"] == 1
+
+
 def test_failing_case_is_recorded_not_fatal_and_retried_only_on_request(tmp_path):
     spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3], periods_us=[20],
                       extra='"geometry.rod_radius" = {values = [1, 10], unit = "mm"}')  # 10 mm: invalid
