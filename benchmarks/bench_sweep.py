@@ -1,6 +1,6 @@
 """Speed-up of the sweep runner with 2 local worker processes over 1.
 
-    python benchmarks/bench_sweep.py [--repeat 3] [--fe-cases 4] [--fe-elements 50] [--skip-fe]
+    python benchmarks/bench_sweep.py [--repeat 3] [--fe-cases 8] [--fe-elements 100] [--skip-fe]
 
 Three sweeps, each run ``--repeat`` times alternately with 1 and 2 workers into fresh stores
 (the wall time includes starting the pool and, per worker, loading the compiled lumped kernel):
@@ -83,8 +83,8 @@ def fe_spec(n_cases, elements):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--fe-cases", type=int, default=4)
-    ap.add_argument("--fe-elements", type=int, default=50)
+    ap.add_argument("--fe-cases", type=int, default=8)
+    ap.add_argument("--fe-elements", type=int, default=100)
     ap.add_argument("--skip-fe", action="store_true")
     args = ap.parse_args(argv)
     print(f"{os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.2f} (other users' work counts too)")
