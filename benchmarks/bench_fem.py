@@ -32,7 +32,7 @@ def main():
     print(f"  {wall:.2f} s wall to its end: ended by {r.ended_by} at {r.t_end * 1e6:.1f} us, {r.steps} steps, "
           f"{wall / (r.steps * ne) * 1e6:.3f} us per element-step; rho_end {r.rho_end / 1e3:.4f} g/cm^3")
 
-    for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..60 us", 60e-6)):
+    for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..30 us", 30e-6)):
         big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,
                                    "fem.output_every": 10 ** 6})
         t0 = time.perf_counter()

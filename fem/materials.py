@@ -190,13 +190,17 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     e0, e1, e2 = deps[0] - dev_tr, deps[1] - dev_tr, deps[2] - dev_tr
     est = math.sqrt(ph * (e0 * e0 + e1 * e1 + e2 * e2) + (tr * tr / iPs if iPs > 0.0 else 0.0)) / sq1t
     lo, hi = 0.0, max(est, 1e-14)
+    flo = math.sqrt(ss / ph + m2 * iPs) - sq1t * tau_n  # f(0) > 0 (the trial state yields)
     for _ in range(200):
-        f, df, dl = _powder_residual(hi, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
-        if f < 0.0:
+        fhi, df, dl = _powder_residual(hi, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
+        if fhi < 0.0:
             break
         lo = hi
+        flo = fhi
         hi *= 2.0
-    g = 0.5 * (lo + hi)
+    g = lo + (hi - lo) * flo / (flo - fhi)  # regula falsi start, then safeguarded Newton
+    if not (lo < g < hi):
+        g = 0.5 * (lo + hi)
     scale = sq1t * max(tau_n, 1.0) + math.sqrt(ss / ph + m2 * iPs)
     for _ in range(100):
         f, df, dl = _powder_residual(g, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
