@@ -4,6 +4,7 @@ Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers ke
 2 bad input (spec, model, store, scheduler), 130 interrupted (finished cases are stored).
 """
 import argparse
+import json
 import sys
 
 from lumped.scene import SceneError, parse_overrides
@@ -62,6 +63,10 @@ def _sweep(args):
     except (spec_mod.SpecError, SceneError, models.ModelError) as err:
         return _fail(err)
     cases = spec.cases()
+    if all(c.error is not None for c in cases):  # a mistake in the base scene, not a sweep
+        c = cases[0]
+        return _fail(f"spec '{spec.path}': every case is an invalid scene"
+                     + (f" (first: {json.dumps(c.axes)})" if c.axes else "") + f": {c.error}")
     try:
         with store_mod.Store(args.store) as st:
             if args.dry_run:

@@ -154,11 +154,13 @@ def test_example_specs_load():
     (["sweep", "GOOD", "--store", "NOT_A_DB"], "is not a usable SQLite store"),
     (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"], "directory '/nonexistent/dir' does not exist"),
     (["sweep-export", "missing.sqlite", "--csv", "o.csv"], "error: store 'missing.sqlite' not found"),
+    (["sweep", "GOOD", "--set", "pulse.period=-1"], "every case is an invalid scene (first: {\"pulse.amplitude\": "
+                                                     "500000000.0}): scene key 'pulse.period' must be > 0"),
     (["sweep"], "error: the following arguments are required: spec"),
 ])
 def test_cli_bad_input_one_message_exit_2(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "GOOD").write_text(f'base = "{BASE}"\n[axes]\n"pulse.period" = [1e-5]\n')
+    (tmp_path / "GOOD").write_text(f'base = "{BASE}"\n[axes]\n"pulse.amplitude" = [5e8]\n')
     (tmp_path / "BAD_AXIS").write_text(f'base = "{BASE}"\n[axes]\n"pulse.perod" = [1e-5]\n')
     (tmp_path / "BAD_FORM").write_text(f'base = "{BASE}"\n[axes]\n"pulse.period" = {{logspace = [-6, -5]}}\n')
     (tmp_path / "NOT_A_DB").write_text("this is not sqlite " * 100)
