@@ -196,7 +196,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
             if region[e] == 0:
                 thn, gn, dl, dpl = powder_return(sig[e], th[e], Gm[e], de, cK[e], cG[e], cph[e], ciP[e], ctau[e],
                                                  hx, hc, G_hi, False, s1, tmpD, dp3)
-                if dpl > 0.0:
+                if dpl > 0.0 or thn != th[e]:
                     th[e] = thn
                     Gm[e] = gn
                     cK[e], cG[e], cph[e], ciP[e], ctau[e] = powder_cache(thn, gn, Eb[e], nu[e], hx, hc, G_hi)

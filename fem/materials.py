@@ -161,7 +161,30 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
 @njit(cache=True, error_model="numpy")
 def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
     """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
-    per element and refresh it after plastic steps only)."""
+    per element and refresh it after plastic steps only).
+
+    Reaching zero porosity within a step (``Psi`` frozen at ``theta_n`` would take the plastic
+    volume change past it): the step is redone with the plastic volume change fixed at what
+    closes the pores, ``tr deps_p = ln(1 - theta_n)``, and a dense solid's return for the rest
+    (``1/Psi = 0``), so that ``theta = 0`` exactly and no mass is lost in the porosity."""
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+                                 sig, D, depsp)
+    if th >= 0.0:
+        return th, g, dl, dg
+    trp = math.log(1.0 - theta_n)
+    d2 = np.empty(3)
+    for i in range(3):
+        d2[i] = deps[i] - trp / 3.0
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, ph, 0.0, tau_n, hx, hc, G_hi, want_tangent,
+                                 sig, D, depsp)
+    for i in range(3):
+        depsp[i] += trp / 3.0
+    return 0.0, g, dl, dg
+
+
+@njit(cache=True, error_model="numpy")
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
+    """The return mapping proper; returns a negative porosity if the pores would close."""
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]
     t0 = sig_n[0] + lam * tr + 2.0 * G * deps[0]
@@ -228,8 +251,6 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     depsp[2] = dl * (2.0 * a * s2 / ph + vol)
     trp = depsp[0] + depsp[1] + depsp[2]
     theta = 1.0 - one_t * math.exp(-trp)
-    if theta < 0.0:
-        theta = 0.0
     if want_tangent:
         # consistency: Q(dl, s_tr, m_tr) = (1 - theta) tau0(Gamma_n + g)^2, g = 2 tau0 dl
         da = -4.0 * G * a * a / ph

@@ -105,3 +105,33 @@ def test_slow_pulse_no_rod_no_shell_matches_lumped(integrator, T, n):
     assert r.rho_end == pytest.approx(lumped.rho_end, rel=0.015)
     assert r.theta_max - r.theta_min < 2e-3
     assert r.theta_std < 1e-3
+
+
+def test_zero_porosity_end_like_lumped():
+    """Above the threshold p_m0(29 us) = 1.11 GPa (powders.md) the lumped model reaches zero
+    porosity; so does the FE (every point below 1e-3), ending at the elastic impact (stresses of
+    GPa in the now dense compact)."""
+    sc = scene(p_m=2e9, elements_powder=40, elements_shell=4)
+    assert lumped_solve(sc).reached_zero
+    r = run(sc)
+    assert r.ended_by == "zero_porosity"
+    assert r.theta_max <= 1e-3 and r.theta_min >= 0.0
+    assert r.sigma[r.region == 0, 0].max() < -1e9
+    assert r.mass_final == pytest.approx(r.mass_initial, rel=1e-13)
+    assert abs(r.energy_residual) < 5e-3
+
+
+def test_step_pulse_rests_under_load():
+    """Under a step the pressure never returns to zero: the run ends when yielding and motion have
+    ceased, the density is taken under load (fem.md)."""
+    sc = scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "shape": "step"},
+                          "fem": {"elements_powder": 40, "elements_shell": 4}})
+    r = run(sc)
+    assert r.ended_by == "rest"
+    assert r.history["p_c"][-1] == pytest.approx(0.25e9)
+    assert r.energy["kinetic"] <= 1e-4 * r.energy["work"]
+    # motion has ceased up to the undamped elastic ringing: the outer radius is stationary
+    Rc, t = r.history["R_c"], r.history["t"]
+    late = t > 0.8 * t[-1]
+    assert np.ptp(Rc[late]) < 0.01 * (11e-3 - Rc[-1])
+    assert 1675.0 < r.rho_end < 3660.0
