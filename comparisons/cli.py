@@ -89,9 +89,7 @@ def _sweep(args):
                 return 130
             except runner.SweepAborted as err:
                 return _fail(err, 1)
-    except models.ModelError as err:  # scheduler unreachable
-        return _fail(err)
-    except store_mod.StoreError as err:
+    except (runner.SchedulerError, store_mod.StoreError) as err:
         return _fail(err)
     for line in report.lines():
         print(line)

@@ -8,7 +8,7 @@ import pytest
 
 from test_sweep_fakemodel import FAKE, ROOT, cli, write_spec
 
-from comparisons import models, runner
+from comparisons import backends, models, runner
 from comparisons.spec import load_spec
 from comparisons.store import Store
 
@@ -278,7 +278,7 @@ def test_real_fem_sweep(tmp_path):
 def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys):
     from comparisons.cli import main
 
-    monkeypatch.setattr(runner, "CONNECT_TIMEOUT", "0.5s")
+    monkeypatch.setattr(backends, "CONNECT_TIMEOUT", "0.5s")
     spec_path = write_spec(tmp_path / "spec.toml", [0.1], periods_us=[20])
     code = main(["sweep", str(spec_path), "--store", str(tmp_path / "s.sqlite"), "--model", FAKE,
                  "--scheduler", "tcp://127.0.0.1:1"])
