@@ -135,3 +135,24 @@ def test_step_pulse_rests_under_load():
     late = t > 0.8 * t[-1]
     assert np.ptp(Rc[late]) < 0.01 * (11e-3 - Rc[-1])
     assert 1675.0 < r.rho_end < 3660.0
+
+
+def test_stiff_limit_elasticity_vanishes():
+    """fem.md: the effect of the (FE-only) elasticity must vanish in the stiff limit. Slow pulse,
+    no rod, no shell, implicit: with elastic_scale 1, 10, 100 the elastic part of the end density
+    (m/V against rho_max (1 - theta)) falls like 1/scale, and rho_end approaches the lumped
+    (rigid-plastic) value (measured 0.02 % at scale 100)."""
+    sc = dict(geometry={"rod_radius": 0.0, "powder_radius": 10e-3}, T=2e-3, elements_powder=30,
+              integrator="implicit", dt=2e-3 / 800)
+    lumped = lumped_solve(scene(**sc)).rho_end
+    elastic, rho = [], []
+    for s in (1.0, 10.0, 100.0):
+        r = run(scene(elastic_scale=s, **sc))
+        pw = r.region == 0
+        m = (r.rho * np.pi * np.diff(r.x ** 2))[pw]
+        rho_theta = 3660.0 * (1 - np.sum(m * r.theta[pw]) / m.sum())
+        elastic.append(r.rho_end - rho_theta)
+        rho.append(r.rho_end)
+    assert elastic[0] > 0
+    assert 5 < elastic[0] / elastic[1] < 20 and 5 < elastic[1] / elastic[2] < 20
+    assert rho[2] == pytest.approx(lumped, rel=5e-4)
