@@ -19,7 +19,6 @@ import math
 import numpy as np
 from numba import njit
 from skfem import Basis, BilinearForm, ElementLineP1, LinearForm, MeshLine, asm
-from skfem.helpers import dot
 
 POWDER, SHELL = 0, 1
 

@@ -303,7 +303,6 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     next_check = P
     dt = dt_nom
     every = s.output_every
-    debug = False
 
     def residual(du, dt, p1):
         """HHT residual, its Jacobian (banded, in ``ab``) and the force scale at increment ``du``;
@@ -353,8 +352,6 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
             jacobian(dt, p1)
             dx = solve_banded((1, 1), ab, -R)
             r0 = np.abs(R).max()
-            if debug:
-                print(it, r0 / fscale, np.abs(dx).max())
             step = 1.0
             for ls in range(8):
                 trial, e = residual(du + step * dx, dt, p1)
