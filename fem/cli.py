@@ -1,5 +1,6 @@
-"""Command line: ``python -m fem run SCENE [--set k=v ...] [--out DIR] [--json]``
-(and ``python -m fem render``, see :mod:`fem.render`).
+"""Command line: ``python -m fem run SCENE [--set k=v ...] [--out DIR] [--json]``,
+``python -m fem refine SCENE [--levels N]`` (see :mod:`fem.refine`) and ``python -m fem render``
+(see :mod:`fem.render`).
 
 ``run --json`` prints the run's JSON keys (SI units; scripts depend on them): ``rho_end``
 (kg/m^3, mass-weighted mean over the powder at the end), ``theta_min``, ``theta_max``,
@@ -47,6 +48,29 @@ def cmd_run(args):
     return 0
 
 
+def cmd_refine(args):
+    from .refine import refinement_study
+
+    if args.levels < 1:
+        raise SceneError(f"--levels must be >= 1 (got {args.levels})")
+    scene = load_scene(args.scene, parse_overrides(args.set or []))
+    out = refinement_study(scene, levels=args.levels, progress=not args.json and sys.stderr.isatty())
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(scene.title)
+    for row in out["levels"]:
+        print(f"  {row['elements_powder']:5d} + {row['elements_shell']:4d} elements: rho_end "
+              f"{row['rho_end'] / 1e3:.5f} g/cm^3 ({row['ended_by']} at {row['t_end'] * 1e6:.1f} us)")
+    if out["order"] is not None:
+        extra = (f", extrapolated rho_end {out['rho_extrapolated'] / 1e3:.5f} g/cm^3"
+                 if out["rho_extrapolated"] is not None else "")
+        print(f"  observed order {out['order']:.2f}{extra}")
+    else:
+        print("  no monotone convergence over the last three levels: no order")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -56,6 +80,12 @@ def main(argv=None):
     p.add_argument("--out", metavar="DIR", help="write result.xdmf (+ .h5) and summary.json here")
     p.add_argument("--json", action="store_true", help="print the JSON keys (SI units)")
     p.set_defaults(fn=cmd_run)
+    p = sub.add_parser("refine", help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
+    p.add_argument("--levels", type=int, default=3, help="refinement levels, x2 each (default 3)")
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.set_defaults(fn=cmd_refine)
     try:
         from .render import add_render_parser
     except ImportError:  # rendering needs pyvista; running does not

@@ -66,16 +66,17 @@ def test_energy_balance(which, explicit_run, implicit_run):
 
 
 def test_explicit_mesh_convergence_order():
-    """rho_end at t = T under mesh refinement (25/50/100 powder elements): the linear viscosity
-    makes it first order in the element size (fem.md); observed order ~1.0 (1.02 measured)."""
-    rho = np.array([run(scene(elements_powder=n, elements_shell=max(2, n // 10), t_max=29e-6)).rho_end
-                    for n in (25, 50, 100)])
+    """rho_end at t = T under mesh refinement (25/50/100 powder elements, fem.refine): the linear
+    viscosity makes it first order in the element size (fem.md); observed order 1.02."""
+    from fem.refine import refinement_study
+
+    out = refinement_study(scene(elements_powder=25, elements_shell=3, t_max=29e-6), levels=3)
+    rho = np.array([row["rho_end"] for row in out["levels"]])
     d = np.diff(rho)
     assert np.all(d > 0)  # monotone: coarse meshes dissipate more in the viscosity
-    order = np.log2(d[0] / d[1])
-    assert 0.8 < order < 1.3
-    extrapolated = rho[-1] + d[1] / (2 ** order - 1)
-    assert abs(extrapolated - rho[-1]) < 0.005 * rho[-1]
+    assert 0.8 < out["order"] < 1.3
+    assert out["order"] == pytest.approx(np.log2(d[0] / d[1]))
+    assert rho[-1] < out["rho_extrapolated"] < rho[-1] * 1.005
 
 
 def test_implicit_step_convergence_order():
