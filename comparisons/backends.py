@@ -163,6 +163,7 @@ def connect(scheduler):
 def on_dask(todo, target, client):
     """Yield (case, outcome) as the Dask cluster behind ``client`` finishes them."""
     from distributed import as_completed
+    from distributed.scheduler import KilledWorker
 
     futures, cancelled = {}, 0
     for c in todo:
@@ -176,7 +177,15 @@ def on_dask(todo, target, client):
                 cancelled += 1
                 continue
             if fut.status == "error":
+                # run_case turns every error of a model into an outcome: an exception here is the
+                # cluster's. A task that kept killing its workers is the case's failure; anything
+                # else (e.g. a worker that cannot import the model) stops the sweep unrecorded.
                 err = fut.exception()
+                if not isinstance(err, KilledWorker):
+                    raise SweepAborted(
+                        f"the cluster could not run case {case.key}: {type(err).__name__}: {err}\n"
+                        f"(do the scheduler and the workers have this environment, with the project on "
+                        f"their PYTHONPATH?); nothing of it was stored, re-run to resume")
                 outcome = {"status": "failed", "results": None, "error": f"{type(err).__name__}: {err}",
                            "traceback": None, "runtime_s": None}
             else:

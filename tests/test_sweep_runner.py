@@ -295,3 +295,20 @@ def test_repeated_axis_values_are_one_case(tmp_path):
         report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=1, progress=False)
         assert report.n_cases == report.ran == 2
         assert len(st.rows()) == 2
+
+
+def _broken_worker(target, raw):
+    raise ImportError("no module named 'comparisons' on this worker")  # as on a misconfigured cluster
+
+
+def test_cluster_errors_stop_the_sweep_without_recording_failures(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2], periods_us=[20])
+    monkeypatch.setattr(backends.models, "run_case", _broken_worker)  # fails outside the model call
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        with Store(tmp_path / "d.sqlite") as st:
+            with pytest.raises(runner.SweepAborted, match="the cluster could not run case .*ImportError"):
+                runner.run_sweep(load_spec(spec_path), st, FAKE, scheduler=cluster.scheduler_address,
+                                 progress=False)
+            assert st.rows() == []  # not case failures: a re-run on a working cluster runs them
