@@ -70,3 +70,23 @@ def test_export_of_one_spec_only_in_its_order(tmp_path):
     with open(out, newline="") as f:
         table = list(csv.DictReader(f))
     assert [float(r["pulse.amplitude"]) for r in table] == [0.3e9, 0.1e9]
+
+
+def test_export_of_one_model_only(tmp_path):
+    from comparisons import models
+
+    spec = load_spec(write_spec(tmp_path / "a.toml", [0.1, 0.2], periods_us=[20]))
+    store = tmp_path / "s.sqlite"
+    models.register("fake-twin", FAKE)
+    try:
+        with Store(store) as st:
+            runner.run_sweep(spec, st, FAKE, workers=1, progress=False)
+            runner.run_sweep(spec, st, "fake-twin", workers=1, progress=False)  # same cases, other model
+            assert len(st.rows()) == 4
+    finally:
+        del models.MODELS["fake-twin"]
+    out = tmp_path / "twin.csv"
+    assert cli("sweep-export", store, "--csv", out, "--model", "fake-twin").returncode == 0
+    with open(out, newline="") as f:
+        table = list(csv.DictReader(f))
+    assert [r["model"] for r in table] == ["fake-twin", "fake-twin"]
