@@ -35,7 +35,7 @@ def next_start(t, P, p_m, T, shape, cycles):
     rest restarts then); ``inf`` if it never does (end state of model.md)."""
     if shape == STEP:
         return t if 0.5 * p_m > P else math.inf
-    if P >= p_m:
+    if not P < p_m:  # also a resistance without bound (NaN/inf at zero porosity)
         return math.inf
     t1 = T / math.pi * math.asin(math.sqrt(max(P, 0.0) / p_m))
     k = math.floor(t / T)

@@ -55,4 +55,7 @@ def finish(R, v, R_min, alpha, gamma):
     if reached:
         return True, R_min, L * math.sqrt(E), dt
     us = u0 - yp0 * yp0 / 4.0  # sqrt(y) where y' = 0
-    return False, R_min + L * us * us, 0.0, dt
+    R_stop = R_min + L * us * us
+    if R_stop <= R_min:  # stops within round-off of theta = 0: reached, with zero speed
+        return True, R_min, 0.0, dt
+    return False, R_stop, 0.0, dt
