@@ -39,6 +39,8 @@ def build_parser():
     e.add_argument("store", help="SQLite file written by 'sweep'")
     e.add_argument("--csv", required=True, help="output CSV file")
     e.add_argument("--model", default=None, help="only the cases of this model")
+    e.add_argument("--units", choices=("si", "human"), default="si",
+                   help="si (default, as stored) or human: mm, us, GPa, g/cm^3 where the column's unit is known")
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
@@ -105,7 +107,7 @@ def _export(args):
         elif args.overrides:
             return _fail("--set needs --spec")
         with store_mod.Store(args.store, create=False) as st:
-            n = store_mod.export_csv(st, args.csv, model=args.model, cases=cases)
+            n = store_mod.export_csv(st, args.csv, model=args.model, cases=cases, units=args.units)
     except (spec_mod.SpecError, SceneError, store_mod.StoreError) as err:
         return _fail(err)
     except OSError as err:

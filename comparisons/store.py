@@ -167,12 +167,32 @@ def _sort_key(axis_cols):
     return key
 
 
-def export_csv(store, out, model=None, cases=None):
+# human units of the export (--units human): SI value / factor, header "key [unit]"
+HUMAN = {"length": ("mm", 1e-3), "time": ("us", 1e-6), "pressure": ("GPa", 1e9), "density": ("g/cm^3", 1e3)}
+RESULT_DIMENSION = {"rho_end": "density", "t_end": "time", "max_tension": "pressure"}
+
+
+def _human(dimension):
+    """(header suffix, function SI value -> human value) of a column."""
+    if dimension is None:
+        return "", lambda v: v
+    unit, factor = HUMAN[dimension]
+    return f" [{unit}]", lambda v: float(f"{v / factor:.15g}") if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+def export_csv(store, out, model=None, cases=None, units="si"):
     """Write the store (or the given ``cases`` of a spec, in spec order) as CSV; returns the row count.
 
-    Columns: one per axis (SI), the meta columns, one per result key. Floats are written with
-    ``repr`` (exact round trip); lists, tables and booleans as JSON; missing values empty.
+    Columns: one per axis, the meta columns, one per result key. Values in SI (``units="si"``,
+    the store's) or, with ``units="human"``, lengths in mm, times in us, pressures in GPa and
+    densities in g/cm^3 where the key is known to have that dimension (header ``key [unit]``).
+    Floats are written with ``repr`` (exact round trip); lists, tables and booleans as JSON;
+    missing values empty.
     """
+    from .spec import DIMENSION
+
+    if units not in ("si", "human"):
+        raise StoreError(f"units must be 'si' or 'human' (got {units!r})")
     rows = store.rows(model)
     if cases is not None:
         order = {(c.key, c.scene_hash): c.index for c in cases}
@@ -190,12 +210,16 @@ def export_csv(store, out, model=None, cases=None):
         rows.sort(key=_sort_key(axis_cols))
     taken = set(axis_cols) | set(META)
     result_names = [f"result.{k}" if k in taken else k for k in result_cols]
+    human = units == "human"
+    ax = [_human(DIMENSION.get(k) if human else None) for k in axis_cols]
+    rs = [_human(RESULT_DIMENSION.get(k) if human else None) for k in result_cols]
     with open(out, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(axis_cols + META + result_names)
+        w.writerow([k + u for k, (u, _) in zip(axis_cols, ax)] + META
+                   + [k + u for k, (u, _) in zip(result_names, rs)])
         for r in rows:
             res = r["results"] or {}
-            w.writerow([_cell(r["inputs"]["axes"].get(k)) for k in axis_cols]
+            w.writerow([_cell(conv(r["inputs"]["axes"].get(k))) for k, (_, conv) in zip(axis_cols, ax)]
                        + [_cell(r[k]) for k in META]
-                       + [_cell(res.get(k)) for k in result_cols])
+                       + [_cell(conv(res.get(k))) for k, (_, conv) in zip(result_cols, rs)])
     return len(rows)

@@ -2,6 +2,8 @@
 import csv
 import json
 
+import pytest
+
 from test_sweep_fakemodel import FAKE, cli, write_spec
 
 from comparisons import runner
@@ -90,3 +92,28 @@ def test_export_of_one_model_only(tmp_path):
     with open(out, newline="") as f:
         table = list(csv.DictReader(f))
     assert [r["model"] for r in table] == ["fake-twin", "fake-twin"]
+
+
+def test_export_in_human_units(tmp_path):
+    pytest.importorskip("lumped.solver")
+    spec = load_spec(write_spec(tmp_path / "a.toml", [0.5], periods_us=[29],
+                                extra='"geometry.rod_radius" = {values = [1, 2], unit = "mm"}'))
+    store = tmp_path / "s.sqlite"
+    with Store(store) as st:
+        runner.run_sweep(spec, st, "lumped", workers=1, progress=False)
+        rows = {r["inputs"]["axes"]["geometry.rod_radius"]: r for r in st.rows()}
+    si, human = tmp_path / "si.csv", tmp_path / "human.csv"
+    assert cli("sweep-export", store, "--csv", si).returncode == 0
+    assert cli("sweep-export", store, "--csv", human, "--units", "human").returncode == 0
+    with open(human, newline="") as f:
+        table = list(csv.DictReader(f))
+    assert {"pulse.amplitude [GPa]", "pulse.period [us]", "geometry.rod_radius [mm]", "rho_end [g/cm^3]",
+            "t_end [us]", "theta_end", "ended_by"} <= set(table[0])
+    for line in table:
+        r = rows[float(line["geometry.rod_radius [mm]"]) * 1e-3]
+        assert float(line["pulse.amplitude [GPa]"]) == 0.5 and float(line["pulse.period [us]"]) == 29.0
+        assert float(line["rho_end [g/cm^3]"]) == pytest.approx(r["results"]["rho_end"] / 1e3, rel=1e-14)
+        assert float(line["t_end [us]"]) == pytest.approx(r["results"]["t_end"] * 1e6, rel=1e-14)
+        assert float(line["theta_end"]) == r["results"]["theta_end"]  # dimensionless: as stored
+    with open(si, newline="") as f:
+        assert "rho_end" in next(csv.reader(f))
