@@ -23,3 +23,10 @@ def make_scene(**kw):
 @pytest.fixture
 def root():
     return ROOT
+
+# CI runs the property tests on a fixed sequence of examples (reproducible), developers on new ones
+from hypothesis import settings as _settings  # noqa: E402
+
+_settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    _settings.load_profile("ci")

@@ -1,0 +1,121 @@
+"""The lumped solver: invariants along trajectories, the end-state logic (rest, creep, zero
+porosity, finite trains), the low-porosity solution (9)-(10), accuracy and robustness."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from conftest import make_scene
+from lumped import kernel
+from lumped.scene import with_overrides
+from lumped.solver import Prepared, solve
+from lumped.threshold import p_m0
+from lumped.uniform import R_c_of_R
+from lumped.zero_porosity import finish
+
+
+def resistance(scene, R):
+    P = Prepared(scene)
+    return kernel.resistance(R, P.par, P.x, P.c)
+
+
+@pytest.mark.parametrize("kw", [{}, {"r_m": 0.0}, {"R_c0": 10e-3}, {"p_m": 1.5e9}, {"T": 2e-6, "p_m": 0.2e9}])
+def test_mass_and_shell_volume_are_conserved_along_the_trajectory(kw):
+    s = make_scene(**kw)
+    r = solve(s)
+    g, pw = s.geometry, s.powder
+    powder_mass = pw.rho_max * (1 - r.theta) * (r.R**2 - g.rod_radius**2)
+    assert np.allclose(powder_mass, pw.rho0 * (g.powder_radius**2 - g.rod_radius**2), rtol=1e-12)
+    R_c = R_c_of_R(r.R, g.powder_radius, g.shell_radius)
+    assert np.allclose(R_c**2 - r.R**2, g.shell_radius**2 - g.powder_radius**2, rtol=1e-9, atol=1e-18)
+    assert np.all(np.diff(r.R) <= 0) and np.all(r.v <= 0)  # the powder never moves outwards
+    assert np.all(np.diff(r.t) >= 0) and np.all(np.diff(r.Gamma0) >= -1e-15)
+
+
+def test_end_at_rest_cannot_be_moved_by_a_later_period():
+    s = make_scene()  # default scene: AM, 0.5 GPa, 29 us
+    r = solve(s)
+    assert r.ended_by == "rest" and not r.reached_zero
+    assert resistance(s, r.R[-1]) >= s.pulse.amplitude
+    assert s.powder.rho0 < r.rho_end < s.powder.rho_max
+
+
+def test_creep_ends_at_the_quasi_static_state_and_finite_trains_approach_it_from_below():
+    s = make_scene(p_m=0.039e9, T=1.14e-6, r_m=6.05e-3)  # stops with p_el + p_c,el < p_m
+    r = solve(s)
+    assert r.ended_by == "creep" and r.stops >= 2
+    R_qs = r.R[-1]
+    assert resistance(s, R_qs) == pytest.approx(s.pulse.amplitude, rel=1e-9)
+    rho = [solve(with_overrides(s, {"pulse.cycles": n})).rho_end for n in (5, 50, 400)]
+    assert rho[0] < rho[1] < rho[2] < r.rho_end  # each period moves it on, never past R_qs
+    gaps = r.rho_end - np.array(rho)
+    assert gaps[2] < 0.75 * gaps[1] < 0.75 * gaps[0]
+
+
+def test_single_hump_ends_at_first_rest_after_it():
+    s = make_scene(T=10e-6, cycles=1)
+    r = solve(s)
+    assert r.ended_by == "rest" and r.t_end >= 0.0
+    assert solve(make_scene(T=10e-6)).rho_end >= r.rho_end
+
+
+def test_step_pulse_moves_once_and_rests():
+    r = solve(make_scene(shape="step", p_m=1.0e9))
+    assert r.ended_by == "rest" and r.stops == 1
+    assert np.all(r.p_c == 0.5e9)
+
+
+def test_stick_slip_restarts_from_rest_many_times():
+    """Slow pulses: many stops and restarts within the rising pressure, each restart from zero
+    excess (the zero-length-step trap of model.md)."""
+    r = solve(make_scene(T=10e-3))
+    assert r.stops > 3 and r.ended_by == "rest"
+    assert np.isfinite(r.rho_end)
+
+
+def test_low_porosity_solution_10_against_direct_integration_of_9():
+    """From (y0, y0'), (9) y'' sqrt(y) = 1 integrated numerically gives the stop point and the
+    speed at y = 0 of the closed form (10)."""
+    alpha, gamma, R_min = 1.0, 1.0, 0.0  # then L = 1, R = y
+    for y0, yp0 in ((1.0, -1.5), (1.0, -2.5), (0.5, -1.0), (0.3, -3.0)):
+        reached, R_end, speed, dt = finish(R_min + y0, yp0, R_min, alpha, gamma)
+        assert reached == (yp0 * yp0 >= 4 * math.sqrt(y0))
+        stop = lambda t, z: z[1]  # noqa: E731
+        stop.terminal = True
+        hit = lambda t, z: z[0] - 1e-12  # noqa: E731
+        hit.terminal = True
+        sol = solve_ivp(lambda t, z: [z[1], 1 / math.sqrt(max(z[0], 1e-300))], (0, 100), [y0, yp0],
+                        events=[stop, hit], rtol=1e-11, atol=1e-13, method="DOP853")
+        if reached:
+            assert sol.t_events[1].size == 1
+            assert speed == pytest.approx(abs(sol.y_events[1][0][1]), rel=1e-4)
+            assert dt == pytest.approx(sol.t_events[1][0], rel=1e-4)
+        else:
+            assert sol.t_events[0].size == 1
+            assert R_end == pytest.approx(sol.y_events[0][0][0], rel=1e-6)
+            assert dt == pytest.approx(sol.t_events[0][0], rel=1e-5)
+
+
+def test_zero_porosity_end_reports_impact_speed_growing_with_amplitude():
+    s = make_scene()
+    p0 = p_m0(s, rtol=1e-6)
+    speeds = [solve(with_overrides(s, {"pulse.amplitude": p0 * f})).impact_speed for f in (1.001, 1.05, 1.3)]
+    assert 0 < speeds[0] < speeds[1] < speeds[2]
+    below = solve(with_overrides(s, {"pulse.amplitude": p0 * 0.999}))
+    assert not below.reached_zero and below.theta_end < 0.01
+
+
+def test_result_is_converged_in_rtol_and_insensitive_to_the_switch_porosity():
+    s = make_scene()
+    base = Prepared(s).result(0.5e9, 29e-6).rho_end
+    assert Prepared(s, rtol=1e-13).result(0.5e9, 29e-6).rho_end == pytest.approx(base, rel=1e-8)
+    p = [p_m0(s, rtol=1e-7, prepared=Prepared(s, theta_switch=ts)) for ts in (1e-4, 1e-6, 1e-8)]
+    assert p[1] == pytest.approx(p[2], rel=2e-5) and p[0] == pytest.approx(p[2], rel=5e-4)
+
+
+def test_threshold_refuses_bad_tolerance_and_grows_for_long_pulses():
+    s = make_scene()
+    with pytest.raises(ValueError):
+        p_m0(s, rtol=0.0)
+    assert p_m0(s, T=300e-6) > 2 * p_m0(s, T=29e-6)  # p_m0 -> inf as T -> inf (quasi-static)
