@@ -35,8 +35,10 @@ _STARTED = None  # in a worker: queue on which it notes (pid, case index) when i
 def _init_worker(started):
     global _STARTED
     _STARTED = started
-    # workers leave Ctrl-C to the driver, which stops them and keeps the store consistent
+    # workers leave Ctrl-C to the driver, which stops them and keeps the store consistent; SIGTERM
+    # (the pool's way to stop them) must kill at once, not run the driver's handler forked with us
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _run_tracked(index, target, raw):

@@ -40,12 +40,12 @@ def _once(var, amplitude):
 
 def fake_model(scene):
     p_m, T = scene.pulse.amplitude, scene.pulse.period
+    if os.environ.get("SWEEP_FAKE_DIE_ALWAYS") and float(os.environ["SWEEP_FAKE_DIE_ALWAYS"]) == p_m:
+        os._exit(3)  # at once, while the cases beside it are still running
     time.sleep(float(os.environ.get("SWEEP_FAKE_SLEEP", "0")))
     fail = [float(x) for x in os.environ.get("SWEEP_FAKE_FAIL", "").split(",") if x]
     if p_m in fail:
         raise RuntimeError(f"fake failure at p_m = {p_m!r}")
-    if os.environ.get("SWEEP_FAKE_DIE_ALWAYS") and float(os.environ["SWEEP_FAKE_DIE_ALWAYS"]) == p_m:
-        os._exit(3)
     if _once("SWEEP_FAKE_DIE", p_m):
         os._exit(3)
     if _once("SWEEP_FAKE_INTERRUPT", p_m):

@@ -83,8 +83,12 @@ def test_keyboard_interrupt_inside_a_case_stops_the_sweep_and_it_resumes(tmp_pat
     monkeypatch.setenv("SWEEP_FAKE_INTERRUPT", f"{0.4e9!r}:{tmp_path / 'marker'}")
     spec = load_spec(spec_path)
     with Store(store) as st:
+        t0 = time.monotonic()
         with pytest.raises(KeyboardInterrupt) as info:
-            runner.run_sweep(spec, st, FAKE, workers=1, progress=False)
+            runner.run_sweep(spec, st, FAKE, workers=2, progress=False)
+        # the workers are stopped at once (SIGTERM kills them: they must not inherit the driver's
+        # SIGTERM handler, else each one would be waited for, 5 s)
+        assert time.monotonic() - t0 < 4
         assert info.value.report.interrupted
         rows = st.rows(FAKE)
         assert len(rows) < 12
@@ -108,14 +112,24 @@ def test_killed_worker_process_is_replaced_and_no_case_is_lost(tmp_path, monkeyp
 
 
 def test_case_that_always_kills_its_worker_is_recorded_as_failed(tmp_path, monkeypatch):
-    spec_path = write_spec(tmp_path / "spec.toml", AMPS)
+    spec_path = write_spec(tmp_path / "spec.toml", AMPS, periods_us=[20])
     monkeypatch.setenv("SWEEP_FAKE_DIE_ALWAYS", repr(0.3e9))
-    monkeypatch.setenv("SWEEP_FAKE_SLEEP", "0.02")
+    monkeypatch.setenv("SWEEP_FAKE_SLEEP", "0.2")
+    blamed = []
+    real = backends._StartLog.culprits
+    monkeypatch.setattr(backends._StartLog, "culprits",
+                        lambda self, processes: blamed.append(real(self, processes)) or blamed[-1])
+    t0 = time.monotonic()
     with Store(tmp_path / "s.sqlite") as st:
         report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=2, progress=False)
         rows = st.rows()
-    assert report.ran == 12 and report.failed == 2  # 0.3 GPa at both periods
-    assert len(rows) == 12 and len({r["case_key"] for r in rows}) == 12
+    assert time.monotonic() - t0 < 10  # the pool's SIGTERM stops the other worker at once
+    killers = {c.index for c in load_spec(spec_path).cases() if c.axes["pulse.amplitude"] == 0.3e9}
+    # only the killers are blamed, each twice, with their own exit code
+    assert all(set(b) <= killers and set(b.values()) == {3} for b in blamed)
+    assert sorted(i for b in blamed for i in b) == sorted(2 * list(killers))
+    assert report.ran == 6 and report.failed == 1
+    assert len(rows) == 6 and len({r["case_key"] for r in rows}) == 6
     for r in rows:
         if r["inputs"]["axes"]["pulse.amplitude"] == 0.3e9:
             assert r["status"] == "failed"
