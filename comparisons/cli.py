@@ -6,6 +6,7 @@ Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers ke
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from lumped.scene import SceneError, parse_overrides
 
@@ -69,17 +70,10 @@ def _sweep(args):
         c = cases[0]
         return _fail(f"spec '{spec.path}': every case is an invalid scene"
                      + (f" (first: {json.dumps(c.axes)})" if c.axes else "") + f": {c.error}")
+    if args.dry_run:
+        return _dry_run(args, spec, model, cases)
     try:
         with store_mod.Store(args.store) as st:
-            if args.dry_run:
-                stored = st.statuses(model)
-                n_ok = sum(stored.get((c.key, c.scene_hash)) == "ok" for c in cases)
-                n_failed = sum(stored.get((c.key, c.scene_hash)) == "failed" for c in cases)
-                n_invalid = sum(c.error is not None for c in cases)
-                print(f"{len(cases)} cases ({' x '.join(str(len(a.values)) for a in spec.axes) or '1'}; "
-                      f"{n_invalid} invalid scenes), model {model}: {n_ok} stored ok, {n_failed} stored failed, "
-                      f"{len(cases) - n_ok - (0 if args.retry_failed else n_failed)} to run")
-                return 0
             try:
                 report = runner.run_sweep(spec, st, model, workers=args.workers, scheduler=args.scheduler,
                                           retry_failed=args.retry_failed, progress=not args.no_progress,
@@ -96,6 +90,24 @@ def _sweep(args):
     for line in report.lines():
         print(line)
     print(f"store: {args.store}")
+    return 0
+
+
+def _dry_run(args, spec, model, cases):
+    """Count the cases and what the store holds of them (without creating the store)."""
+    stored = {}
+    if Path(args.store).exists():
+        try:
+            with store_mod.Store(args.store, create=False) as st:
+                stored = st.statuses(model)
+        except store_mod.StoreError as err:
+            return _fail(err)
+    n_ok = sum(stored.get((c.key, c.scene_hash)) == "ok" for c in cases)
+    n_failed = sum(stored.get((c.key, c.scene_hash)) == "failed" for c in cases)
+    n_invalid = sum(c.error is not None for c in cases)
+    shape = " x ".join(str(len(a.values)) for a in spec.axes) or "1"
+    print(f"{len(cases)} cases ({shape}; {n_invalid} invalid scenes), model {model}: {n_ok} stored ok, "
+          f"{n_failed} stored failed, {len(cases) - n_ok - (0 if args.retry_failed else n_failed)} to run")
     return 0
 
 

@@ -143,6 +143,8 @@ def test_failing_case_is_recorded_not_fatal_and_retried_only_on_request(tmp_path
                       extra='"geometry.rod_radius" = {values = [1, 10], unit = "mm"}')  # 10 mm: invalid
     store = tmp_path / "store.sqlite"
     args = ("sweep", spec, "--store", store, "--model", FAKE, "--no-progress", "--workers", "2")
+    assert "0 stored ok, 0 stored failed, 6 to run" in cli(*args, "--dry-run").stdout
+    assert not store.exists()  # a dry run creates nothing
     res = cli(*args, env={"SWEEP_FAKE_FAIL": repr(0.2e9)})
     assert res.returncode == 0, res.stderr
     assert "6 cases: 0 already stored, 6 run now, 4 of them failed" in res.stdout
