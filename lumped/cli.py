@@ -79,4 +79,7 @@ def main(argv=None):
     except (SceneError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except FloatingPointError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     return 0

@@ -20,9 +20,9 @@ from .zero_porosity import finish
 R_M, R0, RC0, THETA0, RHO_MAX, RHO_C, P_M, T, SHAPE, CYCLES, N_PAR = range(11)
 
 # how a motion phase ends
-STOPPED, SWITCHED, CAPPED, NO_MOTION = range(4)
-# how a run ends (the names are lumped.solver.ENDED_BY)
-END_REST, END_CREEP, END_ZERO, END_CAP = range(4)
+STOPPED, SWITCHED, CAPPED, NO_MOTION, FAILED = range(5)
+# how a run ends (the names are lumped.solver.ENDED_BY; END_FAILED is raised as an error)
+END_REST, END_CREEP, END_ZERO, END_CAP, END_FAILED = range(5)
 
 # Dormand-Prince 8(5,3) tableau, as scipy has it
 _A = np.ascontiguousarray(DOP853.A)
@@ -110,37 +110,30 @@ def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
 @njit(cache=True, error_model="numpy")
 def locate(t, R, v, a0, h, which, target, par, x, c, K):
     """Step length ``hh`` in ``(0, h]`` at which ``v`` (``which = 0``) or ``R`` (``which = 1``)
-    reaches ``target``, by Illinois regula falsi on full DOP853 steps. Returns ``(hh, R, v)``."""
+    reaches ``target``: safeguarded Newton on full DOP853 steps (the derivative of the end state
+    in the step length is the end's own rate, ``a`` or ``v``), kept inside a shrinking bracket.
+    Returns ``(hh, R, v)``."""
     lo, hi = 0.0, h
     flo = (v if which == 0 else R) - target
     R1, v1, K = dop853_step(t, R, v, h, par, x, c, a0, K)
     fhi = (v1 if which == 0 else R1) - target
-    Rm, vm = R1, v1
-    side = 0
-    for _ in range(100):
-        if fhi == flo:
-            break
-        m = hi - fhi * (hi - lo) / (fhi - flo)
+    m = hi - fhi * (hi - lo) / (fhi - flo)  # secant start
+    for _ in range(40):
         if not (lo < m < hi):
             m = 0.5 * (lo + hi)
-        Rm, vm, K = dop853_step(t, R, v, m, par, x, c, a0, K)
-        fm = (vm if which == 0 else Rm) - target
-        if fm == 0.0:
-            return m, Rm, vm
+        R1, v1, K = dop853_step(t, R, v, m, par, x, c, a0, K)
+        fm = (v1 if which == 0 else R1) - target
+        if fm == 0.0 or hi - lo <= 1e-13 * h:
+            break
         if (fm > 0.0) == (fhi > 0.0):
             hi, fhi = m, fm
-            if side == 1:
-                flo *= 0.5
-            side = 1
         else:
             lo, flo = m, fm
-            if side == -1:
-                fhi *= 0.5
-            side = -1
-        if hi - lo <= 1e-14 * h:
+        dm = fm / (K[12, 1] if which == 0 else v1)
+        if abs(dm) <= 1e-13 * h:
             break
-    R1, v1, K = dop853_step(t, R, v, hi, par, x, c, a0, K)
-    return hi, R1, v1
+        m -= dm
+    return m, R1, v1
 
 
 @njit(cache=True, error_model="numpy")
@@ -165,6 +158,8 @@ def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, reco
     K = np.empty((13, 2))
     moving = v < 0.0
     a0 = accel(t, R, v, par, x, c)
+    if not math.isfinite(a0):
+        return FAILED, t, R, v, h, buf, n
     h_min = 1e-15 * max(abs(t), par[T])
     while True:
         if t >= t_cap:
@@ -243,6 +238,8 @@ def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fr
                                                 buf, n, record)
         if code == NO_MOTION:
             return END_REST, t, R, 0.0, stops, buf, n
+        if code == FAILED:
+            return END_FAILED, t, R, v, stops, buf, n
         if code == CAPPED:
             return END_CAP, t, R, v, stops, buf, n
         if code == SWITCHED:

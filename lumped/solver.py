@@ -92,6 +92,9 @@ class Prepared:
     def result(self, p_m, T):
         """A :class:`LumpedResult` with the trajectory."""
         code, t_end, R_end, impact, stops, buf, n = self.run(p_m, T, record=True)
+        if code == kernel.END_FAILED:
+            raise FloatingPointError(f"lumped model: non-finite acceleration at t = {t_end * 1e6:.6g} us, "
+                                     f"R = {R_end * 1e3:.6g} mm ({self.scene.title})")
         g, pw = self.scene.geometry, self.scene.powder
         t, R, v = buf[:n, 0].copy(), buf[:n, 1].copy(), buf[:n, 2].copy()
         theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)

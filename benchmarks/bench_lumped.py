@@ -1,0 +1,151 @@
+"""Speed of the lumped model against the same equations integrated with scipy's solve_ivp
+(DOP853, rtol 1e-9), in the same process and at equal accuracy (issue: >= 50x per trajectory and per
+threshold point; all of Fig. 1 in under 10 s on 2 cores).
+
+The reference reuses everything but the integrator: the same compiled right-hand side (eq. (1)),
+the same restart times, the same low-porosity hand-over (10) and creep rule, driven from Python
+with solve_ivp and its event location. Accuracy of both is measured against the compiled kernel
+at rtol 1e-13. Run: python benchmarks/bench_lumped.py
+"""
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lumped import kernel  # noqa: E402
+from lumped.pulse import next_start  # noqa: E402
+from lumped.scene import scene_from_dict  # noqa: E402
+from lumped.solver import Prepared  # noqa: E402
+from lumped.threshold import p_m0  # noqa: E402
+from lumped.zero_porosity import finish  # noqa: E402
+
+
+class SolveIvpReference(Prepared):
+    """:class:`Prepared` whose motion phases are integrated by solve_ivp (DOP853, rtol 1e-9)."""
+
+    RTOL = 1e-9
+
+    def run(self, p_m, T, record=False):
+        par = self.par.copy()
+        par[kernel.P_M], par[kernel.T] = p_m, T
+        x, c = self.x, self.c
+        rho = self.scene.powder.rho0
+        v_scale = math.sqrt(p_m / rho)
+        t_cap = T * self.max_periods if self.scene.pulse.shape == "sin2" else \
+            1e4 * self.scene.geometry.powder_radius * math.sqrt(rho / p_m)
+        R_min, R_sw = self.R_min, self.R_sw
+
+        def f(t, y):
+            if y[0] <= R_min:  # trial stages beyond zero porosity: push back, the step is rejected
+                return [y[1], 1e30]
+            return [y[1], kernel.accel(t, y[0], y[1], par, x, c)]
+
+        def stop(t, y):
+            return y[1]
+
+        def switch(t, y):
+            return y[0] - R_sw
+
+        stop.terminal, stop.direction = True, 1
+        switch.terminal, switch.direction = True, -1
+        shape, cycles = int(par[kernel.SHAPE]), par[kernel.CYCLES]
+        endless = cycles == math.inf and shape == 0
+        t, R, stops, R_prev = 0.0, par[kernel.R0], 0, par[kernel.R0]
+        while True:
+            t_r = next_start(t, kernel.resistance(R, par, x, c), p_m, T, shape, cycles)
+            if t_r == math.inf:
+                return kernel.END_REST, t, R, 0.0, stops, None, 0
+            if t_r >= t_cap:
+                return kernel.END_CAP, t_cap, R, 0.0, stops, None, 0
+            sol = solve_ivp(f, (t_r, t_cap), [R, 0.0], method="DOP853", rtol=self.RTOL,
+                            atol=[self.RTOL * R, self.RTOL * v_scale], events=[stop, switch])
+            if sol.status != 1:
+                return kernel.END_CAP, sol.t[-1], sol.y[0, -1], 0.0, stops, None, 0
+            if sol.t_events[1].size:
+                t, (R, v) = sol.t_events[1][0], sol.y_events[1][0]
+                reached, R, impact, dt = finish(R, v, R_min, self.alpha, self.gamma)
+                t += dt
+                if reached:
+                    return kernel.END_ZERO, t, R, impact, stops, None, 0
+            else:
+                t, R = sol.t_events[0][0], sol.y_events[0][0][0]
+            stops += 1
+            if endless and kernel.resistance(R, par, x, c) < p_m:
+                R_qs = kernel.quasi_static_radius(R, par, x, c)
+                if R_prev - R <= self.creep_fraction * (R - R_qs):
+                    return kernel.END_CREEP, t, R_qs, 0.0, stops, None, 0
+            R_prev = R
+
+
+def scene(powder="AM", r_m=1e-3, R_c0=11e-3):
+    return scene_from_dict({"geometry": {"rod_radius": r_m, "powder_radius": 10e-3, "shell_radius": R_c0},
+                            "powder": {"name": powder}, "pulse": {"amplitude": 0.5e9, "period": 29e-6}})
+
+
+def rho_end(prepared, p_m, T):
+    code, _, R_end, _, _, _, _ = prepared.run(p_m, T)
+    g, pw = prepared.scene.geometry, prepared.scene.powder
+    theta = 0.0 if code == kernel.END_ZERO else 1 - (g.powder_radius**2 - g.rod_radius**2) * (1 - pw.theta0) / (
+        R_end**2 - g.rod_radius**2)
+    return pw.rho_max * (1 - theta)
+
+
+def timed(fn, *args, repeat=1):
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        out = fn(*args)
+    return (time.perf_counter() - t0) / repeat, out
+
+
+def main():
+    cases = [(scene(), p, T) for p in (0.2e9, 0.5e9, 0.9e9, 1.3e9) for T in (15e-6, 29e-6, 60e-6)]
+    cases += [(scene("alpha-AM", r_m=1e-3, R_c0=10e-3), 0.3e9, T) for T in (10e-6, 27.6e-6, 100e-6)]
+    ours = {id(s): Prepared(s) for s, _, _ in cases}
+    refs = {id(s): SolveIvpReference(s) for s, _, _ in cases}
+    tight = {id(s): Prepared(s, rtol=1e-13) for s, _, _ in cases}
+    for s, p, T in cases[:2]:  # compile outside the timing
+        ours[id(s)].run(p, T)
+    t_ours = t_ref = 0.0
+    err_ours, err_ref = [], []
+    for s, p, T in cases:
+        exact = rho_end(tight[id(s)], p, T)
+        dt, r = timed(rho_end, ours[id(s)], p, T, repeat=20)
+        t_ours += dt
+        err_ours.append(abs(r / exact - 1))
+        dt, r = timed(rho_end, refs[id(s)], p, T)
+        t_ref += dt
+        err_ref.append(abs(r / exact - 1))
+    print(f"per trajectory ({len(cases)} scenes): kernel {t_ours / len(cases) * 1e3:.3f} ms, "
+          f"solve_ivp {t_ref / len(cases) * 1e3:.2f} ms, ratio {t_ref / t_ours:.0f}x")
+    print(f"  max relative error of rho_end vs rtol 1e-13: kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
+
+    s = scene()
+    P, Pref, Ptight = Prepared(s), SolveIvpReference(s), Prepared(s, rtol=1e-13)
+    Ts = (15e-6, 29e-6, 60e-6)
+    exact = [p_m0(s, T=T, rtol=1e-7, prepared=Ptight, guess=1e9) for T in Ts]
+    dt_o, po = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=P, guess=1e9) for T in Ts], repeat=5)
+    dt_r, pr = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=Pref, guess=1e9) for T in Ts])
+    eo = max(abs(a / b - 1) for a, b in zip(po, exact))
+    er = max(abs(a / b - 1) for a, b in zip(pr, exact))
+    print(f"per threshold point (rtol 1e-4): kernel {dt_o / len(Ts) * 1e3:.2f} ms, solve_ivp "
+          f"{dt_r / len(Ts) * 1e3:.1f} ms, ratio {dt_r / dt_o:.0f}x; error vs exact: kernel {eo:.1e}, solve_ivp {er:.1e}")
+
+    code = ("import time; t=time.perf_counter(); from lumped.figures import figure_data; "
+            "figure_data(1); print(time.perf_counter()-t)")
+    for label in ("first run (compiles or loads the numba cache)", "warm numba cache"):
+        t0 = time.perf_counter()
+        inner = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                                     check=True).stdout.split()[-1])
+        print(f"Fig. 1 (2 powders x 100 periods + step limits), fresh process, {label}: "
+              f"{time.perf_counter() - t0:.2f} s wall, {inner:.2f} s after import")
+
+
+if __name__ == "__main__":
+    main()
