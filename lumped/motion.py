@@ -38,10 +38,10 @@ def acceleration(R, v, theta, rho, rho_c, r_m, dp, S1, S2):
     """``a0 = d^2R/dt^2`` from eq. (1) with ``dp = p_c - p_c,el - p_el`` (uniform compaction).
 
     ``rho`` is the current powder density ``rho_max (1 - theta)``. For ``r_m = 0`` the rod terms
-    are left out and (12) is used (never ``0 * inf``); so also for a rod thinner than ``1e-8 R``,
-    whose terms (of order ``(r_m/R)^2 ln(R/r_m)``) are below round-off but would underflow.
+    are left out and (12) is used (never ``0 * inf``). Scenes refuse rods thinner than
+    ``1e-6 R0`` (whose terms, of order ``(r_m/R)^2 ln(R/r_m)``, are below round-off but underflow).
     """
-    if r_m <= 1e-8 * R:
+    if r_m == 0.0:
         return acceleration_no_rod(R, v, rho, rho_c, dp, S1, S2)
     A_p, B, C = powder_terms(R, r_m, theta)
     A = A_p + rho_c / rho * S1 / C

@@ -170,6 +170,9 @@ def _geometry(d):
     r_m = _number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
     R0 = _number(d, "geometry", "powder_radius", _REQUIRED, positive=True)
     R_c0 = _number(d, "geometry", "shell_radius", R0, positive=True)
+    if 0.0 < r_m < 1e-6 * R0:
+        raise SceneError(f"scene key 'geometry.rod_radius' must be 0 (no rod) or at least 1e-6 powder_radius "
+                         f"(got {r_m!r})")
     if r_m >= R0:
         raise SceneError(f"scene key 'geometry.rod_radius' must be < powder_radius ({r_m!r} >= {R0!r})")
     if R_c0 < R0:

@@ -13,7 +13,7 @@ from lumped.solver import Prepared
 @st.composite
 def scenes(draw):
     R0 = draw(st.floats(1e-3, 50e-3))
-    r_m = draw(st.one_of(st.just(0.0), st.floats(0.0, 0.98))) * R0
+    r_m = draw(st.one_of(st.just(0.0), st.floats(1e-6, 0.98))) * R0
     R_c0 = R0 * draw(st.one_of(st.just(1.0), st.floats(1.0, 30.0)))
     shape = draw(st.sampled_from(["sin2", "step"]))
     pulse = {"amplitude": draw(st.floats(1e7, 6e9)), "period": draw(st.floats(0.5e-6, 2e-3)), "shape": shape}

@@ -45,6 +45,7 @@ BAD = [
     ({"geometry.radius": 1.0}, "unknown scene key 'geometry.radius'"),
     ({"powder.name": "AMX"}, "unknown powder 'AMX'"),
     ({"geometry.rod_radius": 0.01}, "rod_radius' must be < powder_radius"),
+    ({"geometry.rod_radius": 1e-300}, "must be 0 (no rod) or at least 1e-6 powder_radius"),
     ({"geometry.shell_radius": 0.009}, "shell_radius' must be >= powder_radius"),
     ({"pulse.period": 0.0}, "pulse.period' must be > 0"),
     ({"pulse.period": -1e-6}, "pulse.period' must be > 0"),
