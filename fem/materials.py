@@ -158,7 +158,7 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
                          sig, D, depsp)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
     """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
     per element and refresh it after plastic steps only).
@@ -182,7 +182,7 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     return 0.0, g, dl, dg
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
     """The return mapping proper; returns a negative porosity if the pores would close."""
     lam = K - 2.0 * G / 3.0
@@ -276,7 +276,7 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_
 
 # ---------------------------------------------------------------------------------------------
 # copper: Mises radial return
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, depsp):
     """Radial return of the copper shell (fem.md, "Copper shell"): Mises yield with the isotropic
     hardening ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` of :mod:`lumped.copper`.
