@@ -100,3 +100,6 @@ def main(argv=None):
     except SceneError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # e.g. an --out directory that cannot be written
+        print(f"error: {err}", file=sys.stderr)
+        return 2
