@@ -78,7 +78,7 @@ class SolveIvpReference(Prepared):
                 t, R = sol.t_events[0][0], sol.y_events[0][0][0]
             stops += 1
             if endless and kernel.resistance(R, par, x, c) < p_m:
-                R_qs = kernel.quasi_static_radius(R, par, x, c)
+                R_qs = kernel.quasi_static_radius(R, par, self.xs, self.C)
                 if R_prev - R <= self.creep_fraction * (R - R_qs):
                     return kernel.END_CREEP, t, R_qs, 0.0, stops, None, 0
             R_prev = R
@@ -107,11 +107,13 @@ def timed(fn, *args, repeat=1):
 def main():
     cases = [(scene(), p, T) for p in (0.2e9, 0.5e9, 0.9e9, 1.3e9) for T in (15e-6, 29e-6, 60e-6)]
     cases += [(scene("alpha-AM", r_m=1e-3, R_c0=10e-3), 0.3e9, T) for T in (10e-6, 27.6e-6, 100e-6)]
-    ours = {id(s): Prepared(s) for s, _, _ in cases}
+    # equal accuracy: the kernel at the reference's own tolerance (its errors are printed beside)
+    ours = {id(s): Prepared(s, rtol=SolveIvpReference.RTOL) for s, _, _ in cases}
     refs = {id(s): SolveIvpReference(s) for s, _, _ in cases}
     tight = {id(s): Prepared(s, rtol=1e-13) for s, _, _ in cases}
-    for s, p, T in cases[:2]:  # compile outside the timing
+    for s, p, T in cases[:2]:  # compile (or load the numba cache) outside the timing
         ours[id(s)].run(p, T)
+        refs[id(s)].run(p, T)
     t_ours = t_ref = 0.0
     err_ours, err_ref = [], []
     for s, p, T in cases:
@@ -124,11 +126,14 @@ def main():
         err_ref.append(abs(r / exact - 1))
     print(f"per trajectory ({len(cases)} scenes): kernel {t_ours / len(cases) * 1e3:.3f} ms, "
           f"solve_ivp {t_ref / len(cases) * 1e3:.2f} ms, ratio {t_ref / t_ours:.0f}x")
-    print(f"  max relative error of rho_end vs rtol 1e-13: kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
+    print(f"  both at rtol {SolveIvpReference.RTOL:g}; max relative error of rho_end vs the kernel at rtol 1e-13: "
+          f"kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
 
     s = scene()
-    P, Pref, Ptight = Prepared(s), SolveIvpReference(s), Prepared(s, rtol=1e-13)
     Ts = (15e-6, 29e-6, 60e-6)
+    P, Pref, Ptight = Prepared(s, rtol=SolveIvpReference.RTOL), SolveIvpReference(s), Prepared(s, rtol=1e-13)
+    p_m0(s, T=Ts[0], prepared=P, guess=1e9)  # warm up both
+    p_m0(s, T=Ts[0], prepared=Pref, guess=1e9)
     exact = [p_m0(s, T=T, rtol=1e-7, prepared=Ptight, guess=1e9) for T in Ts]
     dt_o, po = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=P, guess=1e9) for T in Ts], repeat=5)
     dt_r, pr = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=Pref, guess=1e9) for T in Ts])

@@ -2,7 +2,9 @@
 error control, located events, and the stop / restart / creep / zero-porosity logic of model.md.
 
 Everything here runs under numba; :mod:`lumped.solver` prepares the inputs and wraps the output.
-The scene enters as a parameter vector (indices below) and the ``tau0`` path spline ``(x, c)``.
+The scene enters as a parameter vector (indices below). :func:`pressures`, :func:`resistance` and
+:func:`accel` evaluate (1) directly (with the ``tau0`` path spline ``(x, c)``); the integration
+uses the same equation tabulated along the path, ``(xs, C)`` of :mod:`lumped.tables`.
 """
 import math
 
@@ -13,7 +15,8 @@ from scipy.integrate import DOP853
 from .copper import p_c_el
 from .motion import acceleration
 from .pulse import SIN2, next_start, p_c
-from .uniform import R_c_of_R, R_of_theta, p_el, ppoly_eval, theta_of_R
+from .tables import G1, G2, SK, TAU0
+from .uniform import R_c_of_R, R_of_theta, p_el, ppoly_eval, ppoly_interval, ppoly_value, theta_of_R
 from .zero_porosity import finish
 
 # parameter vector layout
@@ -62,7 +65,31 @@ def accel(t, R, v, par, x, c):
 
 
 @njit(cache=True, error_model="numpy")
-def dop853_step(t, R, v, h, par, x, c, a0, K):
+def path_terms(R, par, xs, C):
+    """``(p_el + p_c,el, g1, g2)`` at ``R`` from the path tables (:mod:`lumped.tables`)."""
+    s = math.sqrt(theta_of_R(R, par[R_M], par[R0], par[THETA0]))  # NaN beyond zero porosity
+    i, d = ppoly_interval(xs, s)
+    P = ppoly_value(C[SK], i, d) / s * ppoly_value(C[TAU0], i, d)
+    if par[RC0] > par[R0]:
+        P += p_c_el(R, R_c_of_R(R, par[R0], par[RC0]), par[R0])
+    return P, ppoly_value(C[G1], i, d), ppoly_value(C[G2], i, d)
+
+
+@njit(cache=True, error_model="numpy")
+def path_resistance(R, par, xs, C):
+    """``p_el + p_c,el`` at ``R`` from the path tables."""
+    return path_terms(R, par, xs, C)[0]
+
+
+@njit(cache=True, error_model="numpy")
+def path_accel(t, R, v, par, xs, C):
+    """Eq. (1) from the path tables: ``g1 (p_c - p_el - p_c,el) + g2 v^2``."""
+    P, g1, g2 = path_terms(R, par, xs, C)
+    return g1 * (p_c(t, par[P_M], par[T], int(par[SHAPE]), par[CYCLES]) - P) + g2 * v * v
+
+
+@njit(cache=True, error_model="numpy")
+def dop853_step(t, R, v, h, par, xs, C, a0, K):
     """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
     Returns ``(R_new, v_new, err)`` with ``err`` the scaled error norm as in scipy."""
     K[0, 0] = v
@@ -76,7 +103,7 @@ def dop853_step(t, R, v, h, par, x, c, a0, K):
         Rs = R + h * dR
         vs = v + h * dv
         K[s, 0] = vs
-        K[s, 1] = accel(t + _C[s] * h, Rs, vs, par, x, c)
+        K[s, 1] = path_accel(t + _C[s] * h, Rs, vs, par, xs, C)
     dR = 0.0
     dv = 0.0
     for j in range(12):
@@ -85,7 +112,7 @@ def dop853_step(t, R, v, h, par, x, c, a0, K):
     R1 = R + h * dR
     v1 = v + h * dv
     K[12, 0] = v1
-    K[12, 1] = accel(t + h, R1, v1, par, x, c)
+    K[12, 1] = path_accel(t + h, R1, v1, par, xs, C)
     return R1, v1, K
 
 
@@ -108,20 +135,20 @@ def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
 
 
 @njit(cache=True, error_model="numpy")
-def locate(t, R, v, a0, h, which, target, par, x, c, K):
+def locate(t, R, v, a0, h, which, target, par, xs, C, K):
     """Step length ``hh`` in ``(0, h]`` at which ``v`` (``which = 0``) or ``R`` (``which = 1``)
     reaches ``target``: safeguarded Newton on full DOP853 steps (the derivative of the end state
     in the step length is the end's own rate, ``a`` or ``v``), kept inside a shrinking bracket.
     Returns ``(hh, R, v)``."""
     lo, hi = 0.0, h
     flo = (v if which == 0 else R) - target
-    R1, v1, K = dop853_step(t, R, v, h, par, x, c, a0, K)
+    R1, v1, K = dop853_step(t, R, v, h, par, xs, C, a0, K)
     fhi = (v1 if which == 0 else R1) - target
     m = hi - fhi * (hi - lo) / (fhi - flo)  # secant start
     for _ in range(40):
         if not (lo < m < hi):
             m = 0.5 * (lo + hi)
-        R1, v1, K = dop853_step(t, R, v, m, par, x, c, a0, K)
+        R1, v1, K = dop853_step(t, R, v, m, par, xs, C, a0, K)
         fm = (v1 if which == 0 else R1) - target
         if fm == 0.0 or hi - lo <= 1e-13 * h:
             break
@@ -150,36 +177,43 @@ def push(buf, n, t, R, v):
 
 
 @njit(cache=True, error_model="numpy")
-def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, record):
+def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf, n, record):
     """Integrate inward motion from ``(t, R, v)`` until the body stops (``v`` back to 0), reaches
     ``R_sw`` (near zero porosity) or the time cap. A body started from rest counts as moving only
     once a step has given it an inward speed, so the start itself is never taken for a stop.
-    Returns ``(code, t, R, v, h, buf, n)``."""
+    Steps are kept from jumping past ``R_min`` (where (1) has no value); right after a rejected
+    step the next one shrinks by the ratio that the rejection needed (the error grows step by step
+    on the approach to zero porosity, where a plain controller alternates rejections and
+    acceptances). Returns ``(code, t, R, v, h, buf, n)``."""
     K = np.empty((13, 2))
     moving = v < 0.0
-    a0 = accel(t, R, v, par, x, c)
+    a0 = path_accel(t, R, v, par, xs, C)
     if not math.isfinite(a0):
         return FAILED, t, R, v, h, buf, n
     h_min = 1e-15 * max(abs(t), par[T])
+    h_rejected = 0.0  # size of the step rejected just before, 0 if none
     while True:
         if t >= t_cap:
             return CAPPED, t, R, v, h, buf, n
         h = min(h, t_cap - t)
-        R1, v1, K = dop853_step(t, R, v, h, par, x, c, a0, K)
+        if v < 0.0:
+            h = min(h, 0.9 * (R - R_min) / -v)
+        R1, v1, K = dop853_step(t, R, v, h, par, xs, C, a0, K)
         err = error_norm(R, v, R1, v1, h, K, rtol, v_scale)
         if not (err <= 1.0) or not (R1 > 0.0):  # NaN (stages beyond zero porosity) or too large
+            h_rejected = h
             h *= 0.2 if not (err == err and R1 > 0.0) else max(0.2, 0.9 * err ** (-1.0 / 8.0))
             if h < h_min:
                 return NO_MOTION if not moving else CAPPED, t, R, v, h, buf, n
             continue
         if moving and v1 >= 0.0:
-            hh, R1, v1 = locate(t, R, v, a0, h, 0, 0.0, par, x, c, K)
+            hh, R1, v1 = locate(t, R, v, a0, h, 0, 0.0, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, 0.0)
             return STOPPED, t, R1, 0.0, h, buf, n
         if R1 <= R_sw:
-            hh, R1, v1 = locate(t, R, v, a0, h, 1, R_sw, par, x, c, K)
+            hh, R1, v1 = locate(t, R, v, a0, h, 1, R_sw, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, v1)
@@ -193,18 +227,21 @@ def motion_phase(t, R, v, par, x, c, R_sw, t_cap, h, rtol, v_scale, buf, n, reco
         if record:
             buf, n = push(buf, n, t, R, v)
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+        if h_rejected > 0.0:
+            factor = min(factor, h / h_rejected)
+            h_rejected = 0.0
         h *= max(0.2, factor)
 
 
 @njit(cache=True, error_model="numpy")
-def quasi_static_radius(R_hi, par, x, c):
+def quasi_static_radius(R_hi, par, xs, C):
     """The radius where ``p_el + p_c,el = p_m`` below ``R_hi`` (bisection in ``sqrt(theta)``;
     the resistance grows without bound as ``theta -> 0``)."""
     r_m, R0_, th0 = par[R_M], par[R0], par[THETA0]
     lo, hi = 0.0, math.sqrt(theta_of_R(R_hi, r_m, R0_, th0))
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if resistance(R_of_theta(mid * mid, r_m, R0_, th0), par, x, c) > par[P_M]:
+        if path_resistance(R_of_theta(mid * mid, r_m, R0_, th0), par, xs, C) > par[P_M]:
             lo = mid
         else:
             hi = mid
@@ -214,7 +251,7 @@ def quasi_static_radius(R_hi, par, x, c):
 
 
 @njit(cache=True, error_model="numpy")
-def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fraction, record):
+def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fraction, record):
     """The whole lumped run from rest at ``R0``. Returns
     ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)`` (``buf[:n]`` the trajectory)."""
     buf = np.empty((1024 if record else 1, 3))
@@ -227,14 +264,14 @@ def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fr
     R_prev = R
     h = h0
     while True:
-        t_r = next_start(t, resistance(R, par, x, c), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
+        t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
         if t_r == math.inf:
             return END_REST, t, R, 0.0, stops, buf, n
         if t_r >= t_cap:
             return END_CAP, t_cap, R, 0.0, stops, buf, n
         if record and t_r > t:
             buf, n = push(buf, n, t_r, R, 0.0)
-        code, t, R, v, h, buf, n = motion_phase(t_r, R, 0.0, par, x, c, R_sw, t_cap, h, rtol, v_scale,
+        code, t, R, v, h, buf, n = motion_phase(t_r, R, 0.0, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale,
                                                 buf, n, record)
         if code == NO_MOTION:
             return END_REST, t, R, 0.0, stops, buf, n
@@ -250,8 +287,8 @@ def run(par, x, c, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fr
             if reached:
                 return END_ZERO, t, R, impact, stops, buf, n
         stops += 1
-        if endless and resistance(R, par, x, c) < par[P_M]:
-            R_qs = quasi_static_radius(R, par, x, c)
+        if endless and path_resistance(R, par, xs, C) < par[P_M]:
+            R_qs = quasi_static_radius(R, par, xs, C)
             if R_prev - R <= creep_fraction * (R - R_qs):
                 if record:
                     buf, n = push(buf, n, t, R_qs, 0.0)

@@ -14,16 +14,23 @@ from .porosity import Psi, phi
 def powder_terms(R, r_m, theta):
     """``(1 - r_m^2 D/(R^2 - r_m^2), B, C)`` of eq. (1) for a rod of radius ``r_m > 0``.
 
-    ``D`` is written with ``log1p`` (its argument's excess over 1 is ``(6Psi+phi)(R^2-r_m^2)``
-    over ``(6Psi+4phi) r_m^2``) so that thin layers keep their digits."""
+    With ``a = 6Psi + phi``, ``b = 6Psi + 4phi``, ``L = ln(R/r_m)``: ``D`` is written with ``log1p``
+    (its argument's excess over 1 is ``a (R^2 - r_m^2) / (b r_m^2)``) so that thin layers keep
+    their digits. ``B = (a/3phi)(C D - 2L) - 1 + r_m^2/R^2`` is evaluated in the identical form
+    ``2L (C + r_m^2/R^2) + (C b/3phi) ln(1 - 3phi (R^2 - r_m^2)/(b R^2)) - 1 + r_m^2/R^2``
+    (from ``D = (b/a)(2L + ln(1 - 3phi (R^2 - r_m^2)/(b R^2)))``), which avoids the cancellation
+    in ``C D - 2L`` as ``theta -> 0`` (``a/3phi ~ 4/(3 theta)``)."""
     f = phi(theta)
     P6 = 6.0 * Psi(theta)
     a = P6 + f
+    b = P6 + 4.0 * f
     m2 = r_m * r_m
-    h2 = R * R - m2
-    C = (a + 3.0 * f * m2 / (R * R)) / a
-    D = (P6 + 4.0 * f) / a * np.log1p(a * h2 / ((P6 + 4.0 * f) * m2))
-    B = a / (3.0 * f) * (C * D - 2.0 * np.log(R / r_m)) - 1.0 + m2 / (R * R)
+    R2 = R * R
+    h2 = R2 - m2
+    C = 1.0 + 3.0 * f * m2 / (a * R2)
+    D = b / a * np.log1p(a * h2 / (b * m2))
+    B = (2.0 * np.log(R / r_m) * (C + m2 / R2) + C * b / (3.0 * f) * np.log1p(-3.0 * f * h2 / (b * R2))
+         - 1.0 + m2 / R2)
     return 1.0 - m2 * D / h2, B, C
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import copper, kernel
 from .pulse import p_c
+from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
 
@@ -61,6 +62,7 @@ class Prepared:
         self.scene = scene
         self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
         self.x, self.c = self.path.coefficients
+        self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         par = np.zeros(kernel.N_PAR)
         par[kernel.R_M], par[kernel.R0], par[kernel.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
         par[kernel.THETA0], par[kernel.RHO_MAX], par[kernel.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
@@ -81,12 +83,12 @@ class Prepared:
         t_nat = self.scene.geometry.powder_radius * math.sqrt(rho / p_m)  # inertial time scale
         if self.scene.pulse.shape == "sin2":
             t_cap = T * self.max_periods
-            h0 = 1e-3 * min(T, t_nat)
+            h0 = 1e-2 * min(T, t_nat)
         else:
             t_cap = 1e4 * t_nat
-            h0 = 1e-3 * t_nat
+            h0 = 1e-2 * t_nat
         v_scale = math.sqrt(p_m / rho)
-        return kernel.run(par, self.x, self.c, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
+        return kernel.run(par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
                           self.rtol, v_scale, self.creep_fraction, record)
 
     def result(self, p_m, T):

@@ -60,7 +60,8 @@ class UniformPath:
         self.r_m, self.R0, self.theta0, self.hardening = r_m, R0, theta0, hardening
         s0 = np.sqrt(theta0)
         h = s0 / n
-        s = np.unique(np.r_[np.linspace(0.0, s0, n + 1), s0 - h * np.geomspace(1e-10, 1.0, 30)])
+        self.s_uniform = np.linspace(0.0, s0, n + 1)
+        s = np.unique(np.r_[self.s_uniform, s0 - h * np.geomspace(1e-10, 0.5, 30)])
         xg, wg = np.polynomial.legendre.leggauss(10)
         a, b = s[:-1], s[1:]
         sq = 0.5 * (b - a)[:, None] * (xg[None, :] + 1.0) + a[:, None]
@@ -96,12 +97,24 @@ class UniformPath:
 
 
 @njit(cache=True, error_model="numpy")
-def ppoly_eval(x, c, s):
-    """Evaluate a cubic piecewise polynomial in scipy's PPoly layout at scalar ``s``."""
+def ppoly_interval(x, s):
+    """``(i, s - x[i])``: the interval of breakpoints ``x`` holding ``s`` (end intervals extended)."""
     i = np.searchsorted(x, s) - 1
     if i < 0:
         i = 0
     elif i > x.size - 2:
         i = x.size - 2
-    d = s - x[i]
+    return i, s - x[i]
+
+
+@njit(cache=True, error_model="numpy")
+def ppoly_value(c, i, d):
+    """Value of a cubic piecewise polynomial (scipy's PPoly layout ``c[4, n]``) at offset ``d`` in interval ``i``."""
     return ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i]
+
+
+@njit(cache=True, error_model="numpy")
+def ppoly_eval(x, c, s):
+    """Evaluate a cubic piecewise polynomial in scipy's PPoly layout at scalar ``s``."""
+    i, d = ppoly_interval(x, s)
+    return ppoly_value(c, i, d)
