@@ -7,27 +7,16 @@ basis and forms; compiled kernels for the steps), with the material laws of :mod
     result = run(scene, out="out/")      # FemResult; result.summary() -> the JSON keys
 """
 def _refresh_numba_cache():
-    """numba's on-disk cache of a kernel is keyed to its own source file only, yet the fem kernels
-    compile in the laws of lumped/ (phi, Psi, sigma_y, p_c). Drop fem's cached kernels whenever any
-    of those sources changed, so that the one definition in lumped/ is always the one used."""
-    import hashlib
+    """The fem kernels compile in the laws of lumped/ (phi, Psi, sigma_y, p_c): drop fem's cached
+    kernels whenever any of those sources changed (see lumped.jitcache)."""
     from pathlib import Path
+
+    from lumped.jitcache import refresh
 
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py")]
     srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py")]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in srcs if p.exists())).hexdigest()
-    cache = here / "__pycache__"
-    stamp = cache / "numba-sources.sha256"
-    try:
-        if stamp.exists() and stamp.read_text() == digest:
-            return
-        for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:  # read-only install: numba then recompiles in memory
-        pass
+    refresh(here, srcs)
 
 
 _refresh_numba_cache()

@@ -1,0 +1,16 @@
+"""Lumped uniform-compaction model of radial magnetic-pulse compaction (model.md, eqs. (1)-(14)).
+
+    from lumped.scene import load_scene
+    from lumped.solver import solve
+    from lumped.threshold import p_m0
+
+    scene = load_scene("scenes/default.toml")
+    result = solve(scene)          # LumpedResult: rho_end, ended_by, trajectory ...
+    p_m0(scene)                    # threshold amplitude of Fig. 1 at the scene's period
+"""
+from pathlib import Path as _Path
+
+from .jitcache import refresh as _refresh
+
+_here = _Path(__file__).resolve().parent
+_refresh(_here, sorted(_here.glob("*.py")))
