@@ -218,8 +218,11 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
             if record:
                 buf, n = push(buf, n, t, R1, v1)
             return SWITCHED, t, R1, v1, h, buf, n
-        if v1 >= 0.0:  # a start from rest that did not start
-            return NO_MOTION, t, R, v, h, buf, n
+        if v1 >= 0.0:  # a start from rest that did not start: the first step was too long to see
+            h *= 0.1  # the excess (e.g. tau0's infinite slope at Gamma0 = 0 lifts p_el at once)
+            if h < h_min:
+                return NO_MOTION, t, R, v, h, buf, n
+            continue
         moving = True
         t += h
         R, v = R1, v1
