@@ -183,13 +183,32 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def elastic_trial(sig_n, deps, lam, G):
+    """Isotropic elastic trial stress ``sig_n + lam tr(deps) I + 2 G deps`` (principal components)."""
+    tr = deps[0] + deps[1] + deps[2]
+    return (sig_n[0] + lam * tr + 2.0 * G * deps[0], sig_n[1] + lam * tr + 2.0 * G * deps[1],
+            sig_n[2] + lam * tr + 2.0 * G * deps[2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D):
+    """Accept the trial stress (an elastic step): write ``sig`` and, if wanted, the elastic tangent."""
+    sig[0] = t0
+    sig[1] = t1
+    sig[2] = t2
+    if want_tangent:
+        for i in range(3):
+            for j in range(3):
+                D[i, j] = lam
+            D[i, i] += 2.0 * G
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
     """The return mapping proper; returns a negative porosity if the pores would close."""
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]
-    t0 = sig_n[0] + lam * tr + 2.0 * G * deps[0]
-    t1 = sig_n[1] + lam * tr + 2.0 * G * deps[1]
-    t2 = sig_n[2] + lam * tr + 2.0 * G * deps[2]
+    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
     m = (t0 + t1 + t2) / 3.0
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
@@ -198,14 +217,7 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_
     Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0:
-        sig[0] = t0
-        sig[1] = t1
-        sig[2] = t2
-        if want_tangent:
-            for i in range(3):
-                for j in range(3):
-                    D[i, j] = lam
-                D[i, i] += 2.0 * G
+        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return theta_n, Gamma_n, 0.0, 0.0
     m2 = m * m
     # bracket: estimate from the rigid-plastic rate (fem.md hardening rate), then expand
@@ -287,10 +299,7 @@ def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, dep
     """
     K, G = bulk_shear(E, nu)
     lam = K - 2.0 * G / 3.0
-    tr = deps[0] + deps[1] + deps[2]
-    t0 = sig_n[0] + lam * tr + 2.0 * G * deps[0]
-    t1 = sig_n[1] + lam * tr + 2.0 * G * deps[1]
-    t2 = sig_n[2] + lam * tr + 2.0 * G * deps[2]
+    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
     m = (t0 + t1 + t2) / 3.0
     s = (t0 - m, t1 - m, t2 - m)
     ns = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
@@ -298,14 +307,7 @@ def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, dep
     sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if q <= sy:
-        sig[0] = t0
-        sig[1] = t1
-        sig[2] = t2
-        if want_tangent:
-            for i in range(3):
-                for j in range(3):
-                    D[i, j] = lam
-                D[i, i] += 2.0 * G
+        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return 0.0
     dp = 0.0
     H = 0.0

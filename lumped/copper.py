@@ -4,7 +4,6 @@ Hardening used by both models: ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` (she
 ``sigma_y / sqrt(3)``), ``K = 54.15 MPa``, ``eps0 = 0.01``, ``rho_c = 8960 kg/m^3``.
 Elastic data for the FE only: ``E = 125 GPa``, ``nu = 0.34``.
 """
-import math
 
 import numpy as np
 

@@ -3,7 +3,6 @@
 Under uniform compaction of the powder and an incompressible shell everything is a function of
 the interface radius ``R`` for a given scene: ``theta(R)``, ``R_c(R)``, ``Gamma0(theta)``, ``p_el``.
 """
-import math
 
 import numpy as np
 from numba import njit
