@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lumped.scene import _HARDENING_KEYS, _KEYS, SceneError, apply_overrides, read_toml, scene_from_dict
+from lumped.scene import HARDENING_KEYS, SCENE_KEYS, SceneError, apply_overrides, read_toml, scene_from_dict
 
 
 class SpecError(ValueError):
@@ -55,7 +55,7 @@ DIMENSION = {
     "powder.rho_max": "density", "powder.E_s": "pressure", "powder.hardening.tau0_max": "pressure",
 }
 
-_HARDENING_ALL = set().union(*_HARDENING_KEYS.values())
+_HARDENING_ALL = set().union(*HARDENING_KEYS.values())
 
 
 def _clean(v):
@@ -66,12 +66,12 @@ def _clean(v):
 def scene_key_known(key):
     parts = key.split(".")
     if len(parts) == 2:
-        return parts[0] in _KEYS and parts[1] in _KEYS[parts[0]]
+        return parts[0] in SCENE_KEYS and parts[1] in SCENE_KEYS[parts[0]]
     return len(parts) == 3 and parts[:2] == ["powder", "hardening"] and parts[2] in _HARDENING_ALL
 
 
 def _unknown_key(where, key):
-    allowed = sorted(f"{s}.{k}" for s, ks in _KEYS.items() for k in ks)
+    allowed = sorted(f"{s}.{k}" for s, ks in SCENE_KEYS.items() for k in ks)
     allowed += sorted(f"powder.hardening.{k}" for k in _HARDENING_ALL)
     hint = difflib.get_close_matches(key, allowed, n=1)
     extra = f" (did you mean '{hint[0]}'?)" if hint else ""
@@ -148,7 +148,7 @@ def _check_scene_keys(where, raw):
     if not isinstance(raw, dict):
         raise SpecError(f"{where}: a scene must be a table of sections")
     for section, body in raw.items():
-        if section not in _KEYS:
+        if section not in SCENE_KEYS:
             raise SpecError(_unknown_key(where, section))
         if not isinstance(body, dict):
             raise SpecError(f"{where}: scene section '{section}' must be a table")
@@ -217,7 +217,7 @@ def _flatten_axes(where, table, prefix=""):
     out = []
     for k, v in table.items():
         key = f"{prefix}{k}"
-        nested = (isinstance(v, dict) and key in (*_KEYS, "powder.hardening")
+        nested = (isinstance(v, dict) and key in (*SCENE_KEYS, "powder.hardening")
                   and not any(f in v for f in (*FORMS, "unit")))
         if nested:
             out += _flatten_axes(where, v, key + ".")

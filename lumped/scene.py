@@ -117,13 +117,15 @@ class Scene:
 
 # ---------------------------------------------------------------------------------------------
 # validation
-_KEYS = {
+#: The keys of each scene section (public: sweeps check their axes against it).
+SCENE_KEYS = {
     "geometry": {"rod_radius", "powder_radius", "shell_radius"},
     "powder": {"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"},
     "pulse": {"amplitude", "period", "shape", "cycles"},
     "fem": {f.name for f in dataclasses.fields(FemSettings)},
 }
-_HARDENING_KEYS = {
+#: The keys of a ``[powder.hardening]`` table, by kind.
+HARDENING_KEYS = {
     "saturating": {"kind", "tau0_max", "Gamma_s", "n"},
     "table": {"kind", "Gamma0", "tau0"},
     "compaction_curve": {"kind", "rho", "p"},
@@ -214,13 +216,13 @@ def _powder(d):
     if not isinstance(h, dict):
         raise SceneError("missing scene table '[powder.hardening]' (a custom powder needs one)")
     kind = h.get("kind", "saturating")
-    if kind not in _HARDENING_KEYS:
+    if kind not in HARDENING_KEYS:
         raise SceneError(f"scene key 'powder.hardening.kind' must be one of "
-                         f"{', '.join(map(repr, _HARDENING_KEYS))} (got {kind!r})")
+                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})")
     for key in h:
-        if key not in _HARDENING_KEYS[kind]:
-            raise _unknown(f"powder.hardening.{key}", _HARDENING_KEYS[kind])
-    for key in _HARDENING_KEYS[kind] - {"kind"}:
+        if key not in HARDENING_KEYS[kind]:
+            raise _unknown(f"powder.hardening.{key}", HARDENING_KEYS[kind])
+    for key in HARDENING_KEYS[kind] - {"kind"}:
         if key not in h:
             raise SceneError(f"missing scene key 'powder.hardening.{key}' (kind {kind!r})")
     spec = dict(h, kind=kind)
@@ -267,13 +269,13 @@ def scene_from_dict(raw, source=None):
     if not isinstance(raw, dict):
         raise SceneError("a scene must be a table of sections")
     for section, body in raw.items():
-        if section not in _KEYS:
-            raise _unknown(section, set(_KEYS))
+        if section not in SCENE_KEYS:
+            raise _unknown(section, set(SCENE_KEYS))
         if not isinstance(body, dict):
             raise SceneError(f"scene section '{section}' must be a table")
         for key in body:
-            if key not in _KEYS[section]:
-                raise _unknown(f"{section}.{key}", _KEYS[section])
+            if key not in SCENE_KEYS[section]:
+                raise _unknown(f"{section}.{key}", SCENE_KEYS[section])
     for section in ("geometry", "powder", "pulse"):
         if section not in raw:
             raise SceneError(f"missing scene section '[{section}]'")
