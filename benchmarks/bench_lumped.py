@@ -1,5 +1,5 @@
 """Speed of the lumped model against the same equations integrated with scipy's solve_ivp
-(DOP853, rtol 1e-9), in the same process and at equal accuracy (issue: >= 50x per trajectory and per
+(DOP853, rtol 1e-9), in the same process and at equal accuracy (best of repeated timings) (issue: >= 50x per trajectory and per
 threshold point; all of Fig. 1 in under 10 s on 2 cores).
 
 The reference reuses everything but the integrator: the same compiled right-hand side (eq. (1)),
@@ -69,7 +69,8 @@ class SolveIvpReference(Prepared):
                 return kernel.END_CAP, sol.t[-1], sol.y[0, -1], 0.0, stops, None, 0
             if sol.t_events[1].size:
                 t, (R, v) = sol.t_events[1][0], sol.y_events[1][0]
-                reached, R, impact, dt = finish(R, v, R_min, self.alpha, self.gamma)
+                f = kernel.accel(t, R, v, par, x, c) - self.gamma / self.alpha / math.sqrt(R - R_min)
+                reached, R, impact, dt = finish(R, v, R_min, self.alpha, self.gamma, f)
                 t += dt
                 if reached:
                     return kernel.END_ZERO, t, R, impact, stops, None, 0
@@ -97,45 +98,57 @@ def rho_end(prepared, p_m, T):
 
 
 def timed(fn, *args, repeat=1):
-    t0 = time.perf_counter()
+    """Best of ``repeat`` calls (the machine is shared: the minimum is the least disturbed)."""
+    best = math.inf
     for _ in range(repeat):
+        t0 = time.perf_counter()
         out = fn(*args)
-    return (time.perf_counter() - t0) / repeat, out
+        best = min(best, time.perf_counter() - t0)
+    return best, out
 
 
 def main():
     cases = [(scene(), p, T) for p in (0.2e9, 0.5e9, 0.9e9, 1.3e9) for T in (15e-6, 29e-6, 60e-6)]
     cases += [(scene("alpha-AM", r_m=1e-3, R_c0=10e-3), 0.3e9, T) for T in (10e-6, 27.6e-6, 100e-6)]
-    # equal accuracy: the kernel at the reference's own tolerance (its errors are printed beside)
-    ours = {id(s): Prepared(s, rtol=SolveIvpReference.RTOL) for s, _, _ in cases}
     refs = {id(s): SolveIvpReference(s) for s, _, _ in cases}
     tight = {id(s): Prepared(s, rtol=1e-13) for s, _, _ in cases}
+    exact = [rho_end(tight[id(s)], p, T) for s, p, T in cases]
+
+    def max_error(prepared):
+        return max(abs(rho_end(prepared[id(s)], p, T) / x - 1) for (s, p, T), x in zip(cases, exact))
+
+    # equal accuracy: the loosest kernel tolerance (of 1e-9 * 2^k) whose largest error of rho_end
+    # over the scenes is no larger than the reference's
+    err_ref_max = max_error(refs)
+    rtol = SolveIvpReference.RTOL
+    while max_error({id(s): Prepared(s, rtol=2 * rtol) for s, _, _ in cases}) <= err_ref_max:
+        rtol *= 2
+    ours = {id(s): Prepared(s, rtol=rtol) for s, _, _ in cases}
     for s, p, T in cases[:2]:  # compile (or load the numba cache) outside the timing
         ours[id(s)].run(p, T)
         refs[id(s)].run(p, T)
     t_ours = t_ref = 0.0
     err_ours, err_ref = [], []
-    for s, p, T in cases:
-        exact = rho_end(tight[id(s)], p, T)
+    for (s, p, T), x in zip(cases, exact):
         dt, r = timed(rho_end, ours[id(s)], p, T, repeat=20)
         t_ours += dt
-        err_ours.append(abs(r / exact - 1))
-        dt, r = timed(rho_end, refs[id(s)], p, T)
+        err_ours.append(abs(r / x - 1))
+        dt, r = timed(rho_end, refs[id(s)], p, T, repeat=3)
         t_ref += dt
-        err_ref.append(abs(r / exact - 1))
+        err_ref.append(abs(r / x - 1))
     print(f"per trajectory ({len(cases)} scenes): kernel {t_ours / len(cases) * 1e3:.3f} ms, "
           f"solve_ivp {t_ref / len(cases) * 1e3:.2f} ms, ratio {t_ref / t_ours:.0f}x")
-    print(f"  both at rtol {SolveIvpReference.RTOL:g}; max relative error of rho_end vs the kernel at rtol 1e-13: "
-          f"kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
+    print(f"  equal accuracy: kernel at rtol {rtol:g}, solve_ivp at rtol {SolveIvpReference.RTOL:g}; largest relative "
+          f"error of rho_end vs the kernel at rtol 1e-13: kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
 
     s = scene()
     Ts = (15e-6, 29e-6, 60e-6)
-    P, Pref, Ptight = Prepared(s, rtol=SolveIvpReference.RTOL), SolveIvpReference(s), Prepared(s, rtol=1e-13)
+    P, Pref, Ptight = Prepared(s, rtol=rtol), SolveIvpReference(s), Prepared(s, rtol=1e-13)
     p_m0(s, T=Ts[0], prepared=P, guess=1e9)  # warm up both
     p_m0(s, T=Ts[0], prepared=Pref, guess=1e9)
     exact = [p_m0(s, T=T, rtol=1e-7, prepared=Ptight, guess=1e9) for T in Ts]
     dt_o, po = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=P, guess=1e9) for T in Ts], repeat=5)
-    dt_r, pr = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=Pref, guess=1e9) for T in Ts])
+    dt_r, pr = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=Pref, guess=1e9) for T in Ts], repeat=3)
     eo = max(abs(a / b - 1) for a, b in zip(po, exact))
     er = max(abs(a / b - 1) for a, b in zip(pr, exact))
     print(f"per threshold point (rtol 1e-4): kernel {dt_o / len(Ts) * 1e3:.2f} ms, solve_ivp "

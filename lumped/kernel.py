@@ -16,11 +16,12 @@ from .copper import p_c_el
 from .motion import acceleration
 from .pulse import SIN2, next_start, p_c
 from .tables import G1, G2, SK, TAU0
-from .uniform import R_c_of_R, R_of_theta, p_el, ppoly_eval, ppoly_interval, ppoly_value, theta_of_R
+from .uniform import N_CLUSTER, R_c_of_R, R_of_theta, p_el, ppoly_eval, ppoly_interval, theta_of_R
 from .zero_porosity import finish
 
 # parameter vector layout
-R_M, R0, RC0, THETA0, RHO_MAX, RHO_C, P_M, T, SHAPE, CYCLES, N_PAR = range(11)
+R_M, R0, RC0, THETA0, RHO_MAX, RHO_C, P_M, T, SHAPE, CYCLES, S_STEP, N_PAR = range(12)
+# S_STEP: the spacing of the path tables' uniform nodes in s (they are uniform up to s0 - S_STEP)
 
 # how a motion phase ends
 STOPPED, SWITCHED, CAPPED, NO_MOTION, FAILED = range(5)
@@ -33,6 +34,9 @@ _B = np.ascontiguousarray(DOP853.B)
 _C = np.ascontiguousarray(DOP853.C)
 _E3 = np.ascontiguousarray(DOP853.E3)
 _E5 = np.ascontiguousarray(DOP853.E5)
+_A_EXTRA = np.ascontiguousarray(DOP853.A_EXTRA)
+_C_EXTRA = np.ascontiguousarray(DOP853.C_EXTRA)
+_D = np.ascontiguousarray(DOP853.D)
 
 
 @njit(cache=True, error_model="numpy")
@@ -68,11 +72,22 @@ def accel(t, R, v, par, x, c):
 def path_terms(R, par, xs, C):
     """``(p_el + p_c,el, g1, g2)`` at ``R`` from the path tables (:mod:`lumped.tables`)."""
     s = math.sqrt(theta_of_R(R, par[R_M], par[R0], par[THETA0]))  # NaN beyond zero porosity
-    i, d = ppoly_interval(xs, s)
-    P = ppoly_value(C[SK], i, d) / s * ppoly_value(C[TAU0], i, d)
+    i = int(s / par[S_STEP]) if s >= 0.0 else -1  # the uniform nodes: no search needed
+    if i < 0 or i >= xs.size - N_CLUSTER - 2:  # NaN, or the last uniform interval (the cluster at theta0)
+        i, d = ppoly_interval(xs, s)
+    else:
+        d = s - xs[i]
+    c = C[i]
+    P = cubic(c[SK], d) / s * cubic(c[TAU0], d)
     if par[RC0] > par[R0]:
         P += p_c_el(R, R_c_of_R(R, par[R0], par[RC0]), par[R0])
-    return P, ppoly_value(C[G1], i, d), ppoly_value(C[G2], i, d)
+    return P, cubic(c[G1], d), cubic(c[G2], d)
+
+
+@njit(cache=True, error_model="numpy")
+def cubic(k, d):
+    """``((k0 d + k1) d + k2) d + k3``."""
+    return ((k[0] * d + k[1]) * d + k[2]) * d + k[3]
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,14 +99,26 @@ def path_resistance(R, par, xs, C):
 @njit(cache=True, error_model="numpy")
 def path_accel(t, R, v, par, xs, C):
     """Eq. (1) from the path tables: ``g1 (p_c - p_el - p_c,el) + g2 v^2``."""
+    return path_accel_at(p_c(t, par[P_M], par[T], int(par[SHAPE]), par[CYCLES]), R, v, par, xs, C)
+
+
+@njit(cache=True, error_model="numpy")
+def path_accel_at(pc, R, v, par, xs, C):
+    """:func:`path_accel` with the pressure ``p_c`` given."""
     P, g1, g2 = path_terms(R, par, xs, C)
-    return g1 * (p_c(t, par[P_M], par[T], int(par[SHAPE]), par[CYCLES]) - P) + g2 * v * v
+    return g1 * (pc - P) + g2 * v * v
 
 
 @njit(cache=True, error_model="numpy")
 def dop853_step(t, R, v, h, par, xs, C, a0, K):
     """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
-    Returns ``(R_new, v_new, err)`` with ``err`` the scaled error norm as in scipy."""
+    Returns ``(R_new, v_new, K)``; ``K[:, 0:2]`` are the stages' rates of ``(R, v)``, ``K[:, 2]``
+    the pulse at the stage times, which does not depend on the state: it is evaluated first, all
+    at once (the sines then overlap instead of queueing)."""
+    shape, p_m, T_, cycles = int(par[SHAPE]), par[P_M], par[T], par[CYCLES]
+    for s in range(1, 12):
+        K[s, 2] = p_c(t + _C[s] * h, p_m, T_, shape, cycles)
+    K[12, 2] = p_c(t + h, p_m, T_, shape, cycles)
     K[0, 0] = v
     K[0, 1] = a0
     for s in range(1, 12):
@@ -103,7 +130,7 @@ def dop853_step(t, R, v, h, par, xs, C, a0, K):
         Rs = R + h * dR
         vs = v + h * dv
         K[s, 0] = vs
-        K[s, 1] = path_accel(t + _C[s] * h, Rs, vs, par, xs, C)
+        K[s, 1] = path_accel_at(K[s, 2], Rs, vs, par, xs, C)
     dR = 0.0
     dv = 0.0
     for j in range(12):
@@ -112,7 +139,7 @@ def dop853_step(t, R, v, h, par, xs, C, a0, K):
     R1 = R + h * dR
     v1 = v + h * dv
     K[12, 0] = v1
-    K[12, 1] = path_accel(t + h, R1, v1, par, xs, C)
+    K[12, 1] = path_accel_at(K[12, 2], R1, v1, par, xs, C)
     return R1, v1, K
 
 
@@ -135,32 +162,70 @@ def error_norm(R, v, R1, v1, h, K, rtol, v_scale):
 
 
 @njit(cache=True, error_model="numpy")
-def locate(t, R, v, a0, h, which, target, par, xs, C, K):
-    """Step length ``hh`` in ``(0, h]`` at which ``v`` (``which = 0``) or ``R`` (``which = 1``)
-    reaches ``target``: safeguarded Newton on full DOP853 steps (the derivative of the end state
-    in the step length is the end's own rate, ``a`` or ``v``), kept inside a shrinking bracket.
-    Returns ``(hh, R, v)``."""
-    lo, hi = 0.0, h
-    flo = (v if which == 0 else R) - target
-    R1, v1, K = dop853_step(t, R, v, h, par, xs, C, a0, K)
+def dense_value(F, y0, comp, x):
+    """DOP853's dense output of component ``comp`` at ``x = (t - t_old)/h`` (scipy's form)."""
+    y = 0.0
+    for i in range(7):
+        y += F[6 - i, comp]
+        y *= x if i % 2 == 0 else 1.0 - x
+    return y0 + y
+
+
+@njit(cache=True, error_model="numpy")
+def locate(t, R, v, R1, v1, h, which, target, par, xs, C, K):
+    """Where, within the accepted step from ``(t, R, v)`` to ``(t + h, R1, v1)`` (stages in ``K``),
+    ``v`` (``which = 0``) or ``R`` (``which = 1``) reaches ``target``: on DOP853's 7th-order dense
+    output (three more stages, as scipy's event location does), by Illinois regula falsi.
+    Returns ``(hh, R, v)`` there."""
+    for e in range(3):
+        row = 13 + e
+        dR = 0.0
+        dv = 0.0
+        for j in range(row):
+            dR += _A_EXTRA[e, j] * K[j, 0]
+            dv += _A_EXTRA[e, j] * K[j, 1]
+        K[row, 0] = v + h * dv
+        K[row, 1] = path_accel(t + _C_EXTRA[e] * h, R + h * dR, v + h * dv, par, xs, C)
+    F = np.empty((7, 2))
+    for comp in range(2):
+        dy = (R1 - R) if comp == 0 else (v1 - v)
+        F[0, comp] = dy
+        F[1, comp] = h * K[0, comp] - dy
+        F[2, comp] = 2.0 * dy - h * (K[12, comp] + K[0, comp])
+        for k in range(4):
+            acc = 0.0
+            for j in range(16):
+                acc += _D[k, j] * K[j, comp]
+            F[3 + k, comp] = h * acc
+    y0 = v if which == 0 else R
+    comp = 1 if which == 0 else 0  # F's columns: 0 for R, 1 for v
+    lo, hi = 0.0, 1.0
+    flo = y0 - target
     fhi = (v1 if which == 0 else R1) - target
-    m = hi - fhi * (hi - lo) / (fhi - flo)  # secant start
-    for _ in range(40):
-        if not (lo < m < hi):
-            m = 0.5 * (lo + hi)
-        R1, v1, K = dop853_step(t, R, v, m, par, xs, C, a0, K)
-        fm = (v1 if which == 0 else R1) - target
-        if fm == 0.0 or hi - lo <= 1e-13 * h:
+    x = 1.0
+    side = 0
+    for _ in range(200):
+        if fhi == flo:
             break
-        if (fm > 0.0) == (fhi > 0.0):
-            hi, fhi = m, fm
+        x = hi - fhi * (hi - lo) / (fhi - flo)
+        if not (lo < x < hi):
+            x = 0.5 * (lo + hi)
+        fx = dense_value(F, y0, comp, x) - target
+        if fx == 0.0:
+            break
+        if (fx > 0.0) == (fhi > 0.0):
+            hi, fhi = x, fx
+            if side == 1:
+                flo *= 0.5
+            side = 1
         else:
-            lo, flo = m, fm
-        dm = fm / (K[12, 1] if which == 0 else v1)
-        if abs(dm) <= 1e-13 * h:
+            lo, flo = x, fx
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        if hi - lo <= 1e-15:
             break
-        m -= dm
-    return m, R1, v1
+    return x * h, dense_value(F, R, 0, x), dense_value(F, v, 1, x)
 
 
 @njit(cache=True, error_model="numpy")
@@ -185,7 +250,7 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
     step the next one shrinks by the ratio that the rejection needed (the error grows step by step
     on the approach to zero porosity, where a plain controller alternates rejections and
     acceptances). Returns ``(code, t, R, v, h, buf, n)``."""
-    K = np.empty((13, 2))
+    K = np.empty((16, 3))
     moving = v < 0.0
     a0 = path_accel(t, R, v, par, xs, C)
     if not math.isfinite(a0):
@@ -207,13 +272,13 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
                 return NO_MOTION if not moving else CAPPED, t, R, v, h, buf, n
             continue
         if moving and v1 >= 0.0:
-            hh, R1, v1 = locate(t, R, v, a0, h, 0, 0.0, par, xs, C, K)
+            hh, R1, v1 = locate(t, R, v, R1, v1, h, 0, 0.0, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, 0.0)
             return STOPPED, t, R1, 0.0, h, buf, n
         if R1 <= R_sw:
-            hh, R1, v1 = locate(t, R, v, a0, h, 1, R_sw, par, xs, C, K)
+            hh, R1, v1 = locate(t, R, v, R1, v1, h, 1, R_sw, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, v1)
@@ -283,7 +348,8 @@ def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_f
         if code == CAPPED:
             return END_CAP, t, R, v, stops, buf, n
         if code == SWITCHED:
-            reached, R, impact, dt = finish(R, v, R_min, alpha, gamma)
+            f = path_accel(t, R, v, par, xs, C) - gamma / alpha / math.sqrt(R - R_min)
+            reached, R, impact, dt = finish(R, v, R_min, alpha, gamma, f)
             t += dt
             if record:
                 buf, n = push(buf, n, t, R, -impact)

@@ -15,9 +15,10 @@ from .zero_porosity import alpha_gamma
 
 ENDED_BY = ("rest", "creep", "zero_porosity", "time_cap")
 
-#: Porosity at which the integration hands over to the low-porosity solution (10). The criterion's
-#: bias shrinks like sqrt(theta_switch) (tests check insensitivity).
-THETA_SWITCH = 1e-6
+#: Porosity at which the integration hands over to the low-porosity solution (10), corrected for
+#: the regular part of the acceleration (lumped.zero_porosity.finish). The threshold p_m0 then moves
+#: by ~4e-7 between 1e-4 and 1e-9, ~1e-5 at 1e-3 (tests check it).
+THETA_SWITCH = 1e-4
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,7 @@ class Prepared:
         par[kernel.R_M], par[kernel.R0], par[kernel.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
         par[kernel.THETA0], par[kernel.RHO_MAX], par[kernel.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
         par[kernel.SHAPE], par[kernel.CYCLES] = pu.shape_code, pu.n_cycles
+        par[kernel.S_STEP] = self.path.s_uniform[1]
         self.par = par
         self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
         self.R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)

@@ -23,8 +23,9 @@ TAU0, SK, G1, G2 = range(4)
 
 
 def path_tables(path, R_c0, rho_max, rho_c=copper.rho_c):
-    """``(x, C)``: breakpoints in ``s`` and the ``(4, 4, n)`` cubic coefficients of
-    ``tau0, s k, g1, g2`` along ``path`` (a :class:`lumped.uniform.UniformPath`)."""
+    """``(x, C)``: breakpoints in ``s`` and the cubic coefficients ``C[i, row, k]`` (interval,
+    row ``TAU0, SK, G1, G2``, power ``3 - k`` as in scipy's PPoly) along ``path``
+    (a :class:`lumped.uniform.UniformPath`)."""
     r_m, R0, theta0 = path.r_m, path.R0, path.theta0
     # the smooth rows are splined on the path's uniform nodes (the cluster of nodes at theta0, there
     # for tau0's singular slope, would make a global spline ring) and re-expanded on all its nodes
@@ -50,4 +51,5 @@ def path_tables(path, R_c0, rho_max, rho_c=copper.rho_c):
     for row, values in ((SK, sk), (G1, g1), (G2, g2)):
         spline = CubicSpline(su, values)
         C[row] = [spline(left, 3) / 6.0, spline(left, 2) / 2.0, spline(left, 1), spline(left)]
-    return np.ascontiguousarray(s), np.ascontiguousarray(C)
+    # interval-major layout: the four cubics of one interval are adjacent in memory
+    return np.ascontiguousarray(s), np.ascontiguousarray(C.transpose(2, 0, 1))

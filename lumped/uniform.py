@@ -45,6 +45,10 @@ def dGamma0_dtheta(theta, R, r_m):
     return -np.sqrt(Psi(theta) + phi(theta) / 6.0 * (1.0 + 3.0 * (r_m / R) ** 4)) / (1.0 - theta) ** 1.5
 
 
+#: nodes added, geometrically graded, inside the last uniform interval of the path (towards theta0)
+N_CLUSTER = 30
+
+
 class UniformPath:
     """``Gamma0(theta)`` (eq. 5) and ``tau0(Gamma0(theta))`` along the uniform path of one scene.
 
@@ -60,7 +64,7 @@ class UniformPath:
         s0 = np.sqrt(theta0)
         h = s0 / n
         self.s_uniform = np.linspace(0.0, s0, n + 1)
-        s = np.unique(np.r_[self.s_uniform, s0 - h * np.geomspace(1e-10, 0.5, 30)])
+        s = np.unique(np.r_[self.s_uniform, s0 - h * np.geomspace(1e-10, 0.5, N_CLUSTER)])
         xg, wg = np.polynomial.legendre.leggauss(10)
         a, b = s[:-1], s[1:]
         sq = 0.5 * (b - a)[:, None] * (xg[None, :] + 1.0) + a[:, None]

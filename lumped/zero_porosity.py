@@ -36,8 +36,13 @@ def first_integral(R, v, R_min, alpha, gamma):
 
 
 @njit(cache=True, error_model="numpy")
-def finish(R, v, R_min, alpha, gamma):
+def finish(R, v, R_min, alpha, gamma, f=0.0):
     """Follow (10) from ``(R, v)`` (``v < 0``) to its end.
+
+    ``f`` is the regular rest of the acceleration at ``R`` (the full (1) minus the singular
+    ``(gamma/alpha)(R - R_min)^(-1/2)``), taken as constant over the short way left: it adds
+    ``-2 f (R - R_min)`` to ``L^2 E`` (the energy it takes), which moves the criterion's error
+    from ``O(sqrt(theta))`` to ``O(theta)`` of the hand-over porosity.
 
     Returns ``(reached_zero, R_end, impact_speed, dt)``: the radius where it stops (``R_min`` when it
     reaches zero porosity), the speed at ``theta = 0`` (0 if it stops short) and the time it takes.
@@ -45,7 +50,7 @@ def finish(R, v, R_min, alpha, gamma):
     L = (gamma / alpha) ** (2.0 / 3.0)
     y0 = (R - R_min) / L
     yp0 = v / L
-    E = yp0 * yp0 - 4.0 * math.sqrt(y0)
+    E = yp0 * yp0 - 4.0 * math.sqrt(y0) - 2.0 * f * (R - R_min) / (L * L)
     u0 = math.sqrt(y0)
     reached = E >= 0.0
     # time along (10): dt = dy / sqrt(4 sqrt(y) + E); with w = 4 sqrt(y) + E, dt = (sqrt(w) - E/sqrt(w)) dw/8,

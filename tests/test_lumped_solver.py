@@ -110,8 +110,22 @@ def test_result_is_converged_in_rtol_and_insensitive_to_the_switch_porosity():
     s = make_scene()
     base = Prepared(s).result(0.5e9, 29e-6).rho_end
     assert Prepared(s, rtol=1e-13).result(0.5e9, 29e-6).rho_end == pytest.approx(base, rel=1e-8)
-    p = [p_m0(s, rtol=1e-7, prepared=Prepared(s, theta_switch=ts)) for ts in (1e-4, 1e-6, 1e-8)]
-    assert p[1] == pytest.approx(p[2], rel=2e-5) and p[0] == pytest.approx(p[2], rel=5e-4)
+    p = [p_m0(s, rtol=1e-8, prepared=Prepared(s, theta_switch=ts, rtol=1e-12)) for ts in (1e-3, 1e-4, 1e-9)]
+    assert p[1] == pytest.approx(p[2], rel=2e-6) and p[0] == pytest.approx(p[2], rel=5e-5)
+
+
+def test_hand_over_correction_removes_the_leading_bias():
+    """Without the regular part of the acceleration (f = 0), (10) at theta = 1e-3 errs by ~4e-4."""
+    from lumped import zero_porosity
+
+    s = make_scene()
+    P = Prepared(s, theta_switch=1e-3, rtol=1e-12)
+    R, v = P.R_sw, -150.0
+    corrected = zero_porosity.finish(R, v, P.R_min, P.alpha, P.gamma, 3e9)
+    plain = zero_porosity.finish(R, v, P.R_min, P.alpha, P.gamma)
+    assert corrected[2] < plain[2]  # a decelerating regular part takes energy
+    exact = p_m0(s, rtol=1e-8, prepared=Prepared(s, theta_switch=1e-9, rtol=1e-12))
+    assert abs(p_m0(s, rtol=1e-8, prepared=P) / exact - 1) < 5e-5
 
 
 def test_threshold_refuses_bad_tolerance_and_grows_for_long_pulses():
