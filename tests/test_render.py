@@ -161,7 +161,6 @@ def test_gif_has_one_frame_per_step(dirs, tmp_path):
 
 
 def test_mp4(dirs, tmp_path):
-    pytest.importorskip("imageio_ffmpeg")
     import imageio
 
     out = tmp_path / "a.mp4"
@@ -251,15 +250,6 @@ def test_command_line_exit_codes(dirs, tmp_path):
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--window" in bad.stderr
 
 
-def _fem_run():
-    try:
-        from fem import run
-    except ImportError:
-        return None
-    return run
-
-
-@pytest.mark.skipif(_fem_run() is None, reason="the FE model (fem.run) is not there")
 def test_real_small_fe_run(tmp_path):
     """A real (coarse, one-pulse) FE run rendered: its compaction front shows as a colour change."""
     from lumped.scene import scene_from_dict
@@ -267,7 +257,9 @@ def test_real_small_fe_run(tmp_path):
     d = dict(WITH_ROD, pulse={"amplitude": 0.5e9, "period": 29e-6, "cycles": 1},
              fem={"elements_powder": 30, "elements_shell": 4, "output_every": 200})
     run_dir = tmp_path / "fe"
-    _fem_run()(scene_from_dict(d), out=run_dir)
+    from fem import run
+
+    run(scene_from_dict(d), out=run_dir)
     res = R.Result(run_dir)
     t_end_us = res.times[-1] * 1e6
     res.close()

@@ -269,10 +269,7 @@ def test_dask_worker_killed_mid_case_is_rescheduled(tmp_path, monkeypatch):
 
 
 def test_real_fem_sweep(tmp_path):
-    try:
-        models.check_available("fem")
-    except models.ModelError as err:
-        pytest.skip(str(err))
+    models.check_available("fem")
     spec_path = write_spec(tmp_path / "spec.toml", [0.3, 0.8], periods_us=[29], extra="")
     text = spec_path.read_text().replace("[axes]", "[scene.fem]\nelements_powder = 20\nelements_shell = 3\n"
                                          "[scene.pulse]\ncycles = 1\n[axes]")
