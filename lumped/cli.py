@@ -26,7 +26,11 @@ def cmd_run(args):
     print(scene.title)
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (porosity {r.theta_end:.4f}, "
           f"from {scene.powder.rho0 / 1e3:.4f} g/cm^3, full {scene.powder.rho_max / 1e3:.4f} g/cm^3)")
-    print(f"  ended by      {r.ended_by} after {r.stops} stop(s), at t = {r.t_end * 1e6:.3f} us")
+    if r.ended_by == "creep":
+        print(f"  ended by      creep: the quasi-static state p_el + p_c,el = p_m, limit of the endless train "
+              f"(last computed stop {r.stops} at t = {r.t_end * 1e6:.3f} us)")
+    else:
+        print(f"  ended by      {r.ended_by} after {r.stops} stop(s), at t = {r.t_end * 1e6:.3f} us")
     if r.reached_zero:
         print(f"  zero porosity reached: elastic impact at {r.impact_speed:.2f} m/s (can crack the compact)")
 
