@@ -13,6 +13,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import time
 from concurrent.futures.process import BrokenProcessPool
 
 from . import models
@@ -66,6 +67,12 @@ class _StartLog:
         out = {}
         for p in processes:
             p.join(timeout=5)
+            # the pool's own thread may be reaping this process right now: its waitpid wins and
+            # ours sees no exit code until that thread has stored it, a moment later
+            for _ in range(100):
+                if p.exitcode is not None:
+                    break
+                time.sleep(0.02)
             if p.exitcode not in (None, 0, -signal.SIGTERM) and p.pid in self.last:
                 out[self.last[p.pid]] = p.exitcode
         return out

@@ -126,7 +126,7 @@ def test_case_that_always_kills_its_worker_is_recorded_as_failed(tmp_path, monke
     assert time.monotonic() - t0 < 10  # the pool's SIGTERM stops the other worker at once
     killers = {c.index for c in load_spec(spec_path).cases() if c.axes["pulse.amplitude"] == 0.3e9}
     # only the killers are blamed, each twice, with their own exit code
-    assert all(set(b) <= killers and set(b.values()) == {3} for b in blamed)
+    assert all(set(b) <= killers and set(b.values()) == {3} for b in blamed), (blamed, killers)
     assert sorted(i for b in blamed for i in b) == sorted(2 * list(killers))
     assert report.ran == 6 and report.failed == 1
     assert len(rows) == 6 and len({r["case_key"] for r in rows}) == 6
