@@ -402,7 +402,6 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
         state.Gm[:] = G1
         state.ep[:] = ep1
         fi_n, fe_n = fi1c, fe1
-        t_before = state.t
         state.t += h
         state.steps += 1
         if yielded.any():
