@@ -23,6 +23,7 @@ from lumped.pulse import next_start  # noqa: E402
 from lumped.scene import scene_from_dict  # noqa: E402
 from lumped.solver import Prepared  # noqa: E402
 from lumped.threshold import p_m0  # noqa: E402
+from lumped.uniform import theta_of_R  # noqa: E402
 from lumped.zero_porosity import finish  # noqa: E402
 
 
@@ -92,8 +93,7 @@ def scene(powder="AM", r_m=1e-3, R_c0=11e-3):
 def rho_end(prepared, p_m, T):
     code, _, R_end, _, _, _, _ = prepared.run(p_m, T)
     g, pw = prepared.scene.geometry, prepared.scene.powder
-    theta = 0.0 if code == kernel.END_ZERO else 1 - (g.powder_radius**2 - g.rod_radius**2) * (1 - pw.theta0) / (
-        R_end**2 - g.rod_radius**2)
+    theta = 0.0 if code == kernel.END_ZERO else theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)
     return pw.rho_max * (1 - theta)
 
 
