@@ -267,9 +267,10 @@ class Reference:
         return 0.0 if not self.t[0] <= t <= self.t[-1] else float(self._V(t))
 
     def theta_at(self, t):
+        from lumped.uniform import theta_of_R
+
         g, pw = self.scene.geometry, self.scene.powder
-        R, r_m = self.R_at(t), g.rod_radius
-        return max(0.0, 1.0 - (g.powder_radius ** 2 - r_m ** 2) * (1.0 - pw.theta0) / (R * R - r_m * r_m))
+        return max(0.0, float(theta_of_R(self.R_at(t), g.rod_radius, g.powder_radius, pw.theta0)))
 
     def profile(self, name, t):
         """``(r, value_SI)`` of the uniform-compaction reference for field ``name`` at ``t``, or None."""
@@ -288,22 +289,18 @@ class Reference:
             G = float(UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening).Gamma0(theta))
             return np.array([r_in, R]), np.array([G, G])
         if name in ("u", "v"):
-            # uniform map of the powder: (r^2 - r_m^2) / (r0^2 - r_m^2) = (R^2 - r_m^2) / (R0^2 - r_m^2);
-            # incompressible shell: r^2 - R^2 = r0^2 - R0^2
+            from lumped.uniform import R_c_of_R, powder_point_radius, uniform_velocity
+
+            # material points of the uniformly compacted powder and of the incompressible shell (6)
             r0 = np.linspace(r_in, g.powder_radius, 60)
-            r = np.sqrt(r_in ** 2 + (r0 ** 2 - r_in ** 2) * (R ** 2 - r_in ** 2) / (g.powder_radius ** 2 - r_in ** 2))
+            r = powder_point_radius(r0, R, r_in, g.powder_radius)
             if g.has_shell:
                 r0s = np.linspace(g.powder_radius, g.shell_radius, 20)[1:]
                 r0 = np.r_[r0, r0s]
-                r = np.r_[r, np.sqrt(r0s ** 2 - g.powder_radius ** 2 + R ** 2)]
+                r = np.r_[r, R_c_of_R(R, g.powder_radius, r0s)]
             if name == "u":
                 return r, r - r0
-            V = self.V_at(t)
-            # powder: v = R V (r - r_m^2/r) / (R^2 - r_m^2); shell: v = R V / r
-            with np.errstate(divide="ignore", invalid="ignore"):
-                v = np.where(r <= R * (1 + 1e-12),
-                             R * V * (r - r_in ** 2 / np.where(r > 0, r, 1.0)) / (R ** 2 - r_in ** 2), R * V / r)
-            return r, v
+            return r, uniform_velocity(r, R, self.V_at(t), r_in)
         return None
 
 

@@ -29,6 +29,21 @@ def R_c_of_R(R, R0, R_c0):
     return (R_c0 * R_c0 + R * R - R0 * R0) ** 0.5
 
 
+def powder_point_radius(r0, R, r_m, R0):
+    """Current radius of the powder point that started at ``r0`` under uniform compaction (6):
+    ``(r^2 - r_m^2)/(r0^2 - r_m^2) = (R^2 - r_m^2)/(R0^2 - r_m^2)``."""
+    return np.sqrt(r_m * r_m + (r0 * r0 - r_m * r_m) * (R * R - r_m * r_m) / (R0 * R0 - r_m * r_m))
+
+
+def uniform_velocity(r, R, v0, r_m):
+    """Velocity field of uniform compaction (model.md): ``v(r) = R v0 (r - r_m^2/r)/(R^2 - r_m^2)``
+    in the powder, ``R v0 / r`` in the incompressible shell (``r > R``)."""
+    r = np.asarray(r, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        powder = R * v0 * (r - r_m * r_m / np.where(r > 0, r, 1.0)) / (R * R - r_m * r_m)
+        return np.where(r <= R * (1 + 1e-12), powder, R * v0 / r)
+
+
 @njit(cache=True, error_model="numpy")
 def p_el(theta, R, r_m, tau0):
     """Pressure compensated by the uniformly compacting powder at ``R``, eq. (4)."""

@@ -95,3 +95,20 @@ def test_p_el_eq4_without_rod_and_thin_layer_forms():
     assert p_el(th, 5e-3, 0.0, tau0) == pytest.approx(math.sqrt((1 - th) * (Psi(th) + phi(th) / 6)) * tau0, rel=1e-14)
     # r_m -> R: the uniaxial form tau0 sqrt((Psi + 2 phi/3)(1 - theta))
     assert p_el(th, 5e-3, 5e-3 * (1 - 1e-9), tau0) == pytest.approx(uniaxial_pressure_factor(th) * tau0, rel=1e-8)
+
+
+def test_uniform_material_points_move_with_the_uniform_velocity_field():
+    """d/dt of the material map (6) is the velocity field of model.md, in powder and shell."""
+    from lumped.uniform import R_c_of_R, powder_point_radius, uniform_velocity
+
+    r_m, R0, R_c0 = 1e-3, 10e-3, 11e-3
+    r0 = np.linspace(r_m, R0, 7)
+    r0s = np.linspace(R0, R_c0, 4)[1:]
+    R, v0, dt = 8e-3, -150.0, 1e-9
+    for start, pos in ((r0, lambda R: powder_point_radius(r0, R, r_m, R0)), (r0s, lambda R: R_c_of_R(R, R0, r0s))):
+        fd = (pos(R + v0 * dt) - pos(R - v0 * dt)) / (2 * dt)
+        assert np.allclose(uniform_velocity(pos(R), R, v0, r_m), fd, rtol=1e-6, atol=1e-9)
+    # the map keeps each powder ring's mass: rho (r_b^2 - r_a^2) is the same for every ring
+    r = powder_point_radius(r0, R, r_m, R0)
+    rings = (1 - theta_of_R(R, r_m, R0, 0.5)) * np.diff(r**2) / ((1 - 0.5) * np.diff(r0**2))
+    assert np.allclose(rings, 1.0, rtol=1e-12)
