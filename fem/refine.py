@@ -11,19 +11,20 @@ import math
 
 from lumped.scene import with_overrides
 
+from .model import build_model
 from .run import run
+from .solver import implicit_dt
 
 
 def refinement_study(scene, levels=3, progress=False):
     fs = scene.fem
+    dt0 = implicit_dt(build_model(scene), fs) if fs.integrator == "implicit" else None
     rows = []
     for k in range(levels):
         f = 2 ** k
         over = {"fem.elements_powder": fs.elements_powder * f, "fem.elements_shell": fs.elements_shell * f}
         if fs.integrator == "implicit":
-            dt = fs.dt if fs.dt is not None else (scene.pulse.period / 400.0 if scene.pulse.shape == "sin2" else None)
-            if dt is not None:
-                over["fem.dt"] = dt / f
+            over["fem.dt"] = dt0 / f
         r = run(with_overrides(scene, over), progress=progress)
         rows.append({"elements_powder": fs.elements_powder * f, "elements_shell": fs.elements_shell * f,
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,

@@ -129,6 +129,13 @@ def _check_period(model, settings):
     return model.T
 
 
+def implicit_dt(model, settings):
+    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the check window (step)."""
+    if settings.dt is not None:
+        return settings.dt
+    return model.T / 400.0 if model.shape == 0 else _check_period(model, settings) / 100.0
+
+
 def _default_t_max(model):
     if model.shape == 1:
         return 100.0 * model.transit_time()
@@ -284,7 +291,7 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     n = model.n_elements
     N = n + 1
     M = model.mass_node
-    dt_nom = s.dt if s.dt is not None else (model.T / 400.0 if model.shape == 0 else P / 100.0)
+    dt_nom = implicit_dt(model, s)
     fi_n = np.zeros(N)
     fe_n = np.zeros(N)
     # buffers
