@@ -16,7 +16,7 @@ from .copper import p_c_el
 from .motion import acceleration
 from .pulse import SIN2, next_start, p_c
 from .tables import G1, G2, SK, TAU0
-from .uniform import N_CLUSTER, R_c_of_R, R_of_theta, p_el, ppoly_eval, ppoly_interval, theta_of_R
+from .uniform import N_CLUSTER, R_c_of_R, cubic, R_of_theta, p_el, ppoly_eval, ppoly_interval, theta_of_R
 from .zero_porosity import finish
 
 # parameter vector layout
@@ -83,11 +83,6 @@ def path_terms(R, par, xs, C):
         P += p_c_el(R, R_c_of_R(R, par[R0], par[RC0]), par[R0])
     return P, cubic(c[G1], d), cubic(c[G2], d)
 
-
-@njit(cache=True, error_model="numpy")
-def cubic(k, d):
-    """``((k0 d + k1) d + k2) d + k3``."""
-    return ((k[0] * d + k[1]) * d + k[2]) * d + k[3]
 
 
 @njit(cache=True, error_model="numpy")

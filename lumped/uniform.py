@@ -126,9 +126,15 @@ def ppoly_interval(x, s):
 
 
 @njit(cache=True, error_model="numpy")
+def cubic(k, d):
+    """``((k0 d + k1) d + k2) d + k3``: one interval's cubic in scipy's PPoly order."""
+    return ((k[0] * d + k[1]) * d + k[2]) * d + k[3]
+
+
+@njit(cache=True, error_model="numpy")
 def ppoly_value(c, i, d):
     """Value of a cubic piecewise polynomial (scipy's PPoly layout ``c[4, n]``) at offset ``d`` in interval ``i``."""
-    return ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i]
+    return cubic(c[:, i], d)
 
 
 @njit(cache=True, error_model="numpy")

@@ -30,12 +30,6 @@ def alpha_gamma(r_m, R_min, R_c_min, rho_max, rho_c, tau0_end):
 
 
 @njit(cache=True, error_model="numpy")
-def first_integral(R, v, R_min, alpha, gamma):
-    """``v^2 - (4 gamma/alpha) sqrt(R - R_min)`` = ``L^2 E`` of (10): ``>= 0`` reaches zero porosity."""
-    return v * v - 4.0 * gamma / alpha * math.sqrt(R - R_min)
-
-
-@njit(cache=True, error_model="numpy")
 def finish(R, v, R_min, alpha, gamma, f=0.0):
     """Follow (10) from ``(R, v)`` (``v < 0``) to its end.
 
