@@ -19,6 +19,7 @@ Only the steps asked for are read, and of each only ``u`` and the chosen field.
 SI units inside; mm, us, %, g/cm^3 and GPa only at the edges (labels, ``--times``, ``--clim``).
 """
 import argparse
+import functools
 import json
 import math
 import sys
@@ -257,6 +258,14 @@ class Reference:
             spline = PchipInterpolator(t, R)
             self._R, self._V = spline, spline.derivative()
 
+    @functools.cached_property
+    def path(self):
+        """The scene's uniform path (eq. (5)), built once for all the times drawn."""
+        from lumped.uniform import UniformPath
+
+        g, pw = self.scene.geometry, self.scene.powder
+        return UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+
     def _clamp(self, t):
         return min(max(t, self.t[0]), self.t[-1])
 
@@ -284,9 +293,7 @@ class Reference:
             rho = pw.rho_max * (1.0 - theta)
             return np.array([r_in, R]), np.array([rho, rho])
         if name == "Gamma0":
-            from lumped.uniform import UniformPath
-
-            G = float(UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening).Gamma0(theta))
+            G = float(self.path.Gamma0(theta))
             return np.array([r_in, R]), np.array([G, G])
         if name in ("u", "v"):
             from lumped.uniform import R_c_of_R, powder_point_radius, uniform_velocity

@@ -77,9 +77,11 @@ def figure_data(n, progress=False):
                 rows.append({"curve": label, "shape": "sin2", "T_s": T, "p_m0_Pa": guess})
                 bar.update()
             continue
+        # amplitude and period change no per-scene table: one Prepared serves the whole curve
+        shared = Prepared(scene) if key in ("pulse.amplitude", "pulse.period") else None
         for x in values:
             s = with_overrides(scene, {key: float(x)})
-            r = Prepared(s).result(s.pulse.amplitude, s.pulse.period)
+            r = (shared or Prepared(s)).result(s.pulse.amplitude, s.pulse.period)
             rows.append({"curve": label, _COLUMN[key]: float(x), "p_m_Pa": s.pulse.amplitude,
                          "T_s": s.pulse.period, "r_m_m": s.geometry.rod_radius, "R_c0_m": s.geometry.shell_radius,
                          "rho_end_kg_m3": r.rho_end, "ended_by": r.ended_by, "impact_speed_m_s": r.impact_speed})
