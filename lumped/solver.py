@@ -78,7 +78,8 @@ class Prepared:
         self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
 
     def run(self, p_m, T, record=False):
-        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple."""
+        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple. A run that
+        meets a non-finite acceleration raises ``FloatingPointError`` (never a silent NaN)."""
         par = self.par.copy()
         par[kernel.P_M], par[kernel.T] = p_m, T
         rho = self.scene.powder.rho0
@@ -90,15 +91,17 @@ class Prepared:
             t_cap = 1e4 * t_nat
             h0 = 1e-2 * t_nat
         v_scale = math.sqrt(p_m / rho)
-        return kernel.run(par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
-                          self.rtol, v_scale, self.creep_fraction, record)
+        out = kernel.run(par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
+                         self.rtol, v_scale, self.creep_fraction, record)
+        if out[0] == kernel.END_FAILED:
+            raise FloatingPointError(f"lumped model: non-finite acceleration at t = {out[1] * 1e6:.6g} us, "
+                                     f"R = {out[2] * 1e3:.6g} mm (p_m = {p_m:.6g} Pa, T = {T:.6g} s; "
+                                     f"{self.scene.title})")
+        return out
 
     def result(self, p_m, T):
         """A :class:`LumpedResult` with the trajectory."""
         code, t_end, R_end, impact, stops, buf, n = self.run(p_m, T, record=True)
-        if code == kernel.END_FAILED:
-            raise FloatingPointError(f"lumped model: non-finite acceleration at t = {t_end * 1e6:.6g} us, "
-                                     f"R = {R_end * 1e3:.6g} mm ({self.scene.title})")
         g, pw = self.scene.geometry, self.scene.powder
         t, R, v = buf[:n, 0].copy(), buf[:n, 1].copy(), buf[:n, 2].copy()
         theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)

@@ -13,10 +13,7 @@ from .solver import Prepared
 
 def reaches_zero(prepared, p_m, T):
     """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity?"""
-    code = prepared.run(p_m, T)[0]
-    if code == kernel.END_FAILED:
-        raise FloatingPointError(f"lumped model: non-finite acceleration at p_m = {p_m:.6g} Pa, T = {T:.6g} s")
-    return code == kernel.END_ZERO
+    return prepared.run(p_m, T)[0] == kernel.END_ZERO
 
 
 def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=1e12):
