@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import copper, kernel
+from .compaction_time import t_compacted
 from .pulse import p_c
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
@@ -28,7 +29,9 @@ class LumpedResult:
     ``ended_by``: ``"rest"`` (at rest and no later pulse can move it), ``"creep"`` (an endless
     train creeping towards the quasi-static state, finished there; ``t_end`` is the last computed
     stop), ``"zero_porosity"`` (reached ``theta = 0``; ``impact_speed`` > 0 is the elastic impact)
-    or ``"time_cap"``. The trajectory arrays are at the accepted steps and events.
+    or ``"time_cap"``. ``t_compacted``: when the density made 99.9 % of its increase
+    (:func:`lumped.compaction_time.t_compacted`, the FE's definition too). The trajectory arrays
+    are at the accepted steps and events.
     """
 
     rho_end: float
@@ -38,6 +41,7 @@ class LumpedResult:
     t_end: float
     stops: int
     ended_by: str
+    t_compacted: float
     t: np.ndarray
     R: np.ndarray
     v: np.ndarray
@@ -51,7 +55,7 @@ class LumpedResult:
         """The CLI's JSON dict (SI)."""
         return {"rho_end": self.rho_end, "theta_end": self.theta_end, "reached_zero": self.reached_zero,
                 "impact_speed": self.impact_speed, "t_end": self.t_end, "stops": self.stops,
-                "ended_by": self.ended_by}
+                "ended_by": self.ended_by, "t_compacted": self.t_compacted}
 
 
 class Prepared:
@@ -117,8 +121,10 @@ class Prepared:
         with np.errstate(divide="ignore", invalid="ignore"):
             pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
                            np.inf)
+        rho_end = pw.rho_max * (1.0 - theta_end)
+        t_comp = t_compacted(np.append(t, t_end), np.append(pw.rho_max * (1.0 - theta), rho_end))
         return LumpedResult(
-            rho_end=pw.rho_max * (1.0 - theta_end), theta_end=theta_end, reached_zero=code == kernel.END_ZERO,
+            rho_end=rho_end, t_compacted=t_comp, theta_end=theta_end, reached_zero=code == kernel.END_ZERO,
             impact_speed=float(impact), t_end=float(t_end), stops=int(stops), ended_by=ENDED_BY[code],
             t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel, Gamma0=self.path.Gamma0(theta))
 
