@@ -23,6 +23,7 @@ _refresh_numba_cache()
 
 from .model import Model, build_model, tube_model  # noqa: E402
 from .run import run  # noqa: E402
-from .solver import JSON_KEYS, FemResult, FemRunError, solve  # noqa: E402
+from .result import JSON_KEYS, FemResult  # noqa: E402
+from .solver import FemRunError, solve  # noqa: E402
 
 __all__ = ["run", "solve", "build_model", "tube_model", "Model", "FemResult", "FemRunError", "JSON_KEYS"]

@@ -2,11 +2,14 @@
 ``python -m fem refine SCENE [--levels N]`` (see :mod:`fem.refine`) and ``python -m fem render``
 (see :mod:`fem.render`).
 
-``run --json`` prints the run's JSON keys (SI units; scripts depend on them): ``rho_end``
-(kg/m^3, mass-weighted mean over the powder at the end), ``theta_min``, ``theta_max``,
-``theta_std`` (mass-weighted), ``t_end`` (s), ``ended_by`` (``"rest"``, ``"zero_porosity"``,
+``run --json`` prints the run's JSON keys (SI units; scripts depend on them, see
+:data:`fem.result.JSON_KEYS` and :class:`fem.result.FemResult`): ``rho_end`` (kg/m^3, the powder's
+unloaded density, the lumped model's counterpart), ``rho_loaded`` (under the final load),
+``theta_min``, ``theta_max``, ``theta_std`` (mass-weighted), ``theta_end``, ``reached_zero``,
+``t_end`` (s), ``t_compacted`` (s), ``ended_by`` (``"rest"``, ``"zero_porosity"``,
 ``"time_cap"``), ``energy_residual`` (fraction of the work of ``p_c``), ``max_tension`` (Pa),
-``steps``, ``runtime_s``. Without ``--json``: a short summary in g/cm^3, us, GPa, mm.
+``dilation``, ``gap_rod``, ``gap_shell`` (m), ``steps``, ``runtime_s``, ``integrator``. Without
+``--json``: a short summary in g/cm^3, us, GPa, mm.
 Bad input: one message naming the key, exit code 2; a run that goes wrong: its message (time,
 element), exit code 1.
 """
@@ -37,11 +40,15 @@ def cmd_run(args):
     rp = r.region == 0
     print(scene.title)
     print(f"  FE ({r.integrator}, {int(rp.sum())} powder + {int((~rp).sum())} shell elements)")
-    print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (from {pw.rho0 / 1e3:.4f}, full {pw.rho_max / 1e3:.4f} g/cm^3)")
+    print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3 unloaded, {r.rho_loaded / 1e3:.4f} under load  "
+          f"(from {pw.rho0 / 1e3:.4f}, full {pw.rho_max / 1e3:.4f} g/cm^3)")
     print(f"  porosity      {r.theta_min:.4f} .. {r.theta_max:.4f}  (mass-weighted std {r.theta_std:.4f})")
     print(f"  interface     R = {r.x[int(rp.sum())] * 1e3:.4f} mm, outer R_c = {r.x[-1] * 1e3:.4f} mm")
-    print(f"  ended by      {r.ended_by} at t = {r.t_end * 1e6:.3f} us after {r.steps} steps ({r.runtime_s:.2f} s)")
-    print(f"  max tension   {r.max_tension / 1e9:.4f} GPa (radial, powder, after the last yielding)")
+    print(f"  ended by      {r.ended_by} at t = {r.t_end * 1e6:.3f} us after {r.steps} steps ({r.runtime_s:.2f} s); "
+          f"compacted at {r.t_compacted * 1e6:.3f} us")
+    print(f"  max tension   {r.max_tension / 1e9:.4f} GPa (radial or hoop, powder, after compaction); "
+          f"dilation {r.dilation:.3g}")
+    print(f"  gaps          rod {r.gap_rod * 1e6:.3g} um, shell {r.gap_shell * 1e6:.3g} um")
     print(f"  energy        work {r.energy['work'] / 1e3:.4g} kJ/m, residual {100 * r.energy_residual:.2g} %")
     if args.out:
         print(f"  written       {args.out}/result.xdmf, {args.out}/summary.json")

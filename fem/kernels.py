@@ -25,7 +25,8 @@ from .mesh import internal_force_kernel
 # status codes of the compiled loops
 OK, NAN, INVERTED, ZERO_POROSITY, STOP = 0, 1, 2, 3, 4
 # energy slots
-W_EXT, W_EL, W_PL, W_VISC, KE, MAX_TENSION, T_LAST_YIELD = range(7)
+W_EXT, W_EL, W_PL, W_VISC, KE, TENSION, T_LAST_YIELD = range(7)
+# TENSION: the largest radial or hoop stress in the powder since the caller last reset it
 YIELD_TOL = 1e-12  # plastic increment per step below which a point counts as not yielding
 
 
@@ -118,7 +119,7 @@ def stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq):
 @njit(cache=True, error_model="numpy")
 def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, nu, mass_e,
                    hx, hc, G_hi, chard, cl, cq, cfl, p_m, T, shape, cycles, t, dt_prev, t_stop,
-                   nmax, en, yflag, theta_zero):
+                   nmax, en, yflag, s_zero, dt_max, thmin, dil):
     """Central differences with lumped mass (fem.md): at most ``nmax`` steps, not beyond ``t_stop``.
 
     ``f`` holds the net nodal force at ``(t, x)`` on entry and is kept current; ``v`` is the
@@ -126,7 +127,11 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
     (as :func:`update_elements`, with the powder's moduli, ``phi``, ``1/Psi``, ``tau0`` cached per
     element and refreshed after plastic steps only); bulk viscosity
     ``q = rho h (c_l c |d| + c_q h d^2)`` for ``d = tr(d) < 0``; new forces; energies; the next
-    ``dt`` is ``cfl`` times the smallest element step of :func:`stable_step` (same formula).
+    ``dt`` is ``cfl`` times the smallest element step of :func:`stable_step` (same formula), at
+    most ``dt_max`` (what the pulse needs). Zero porosity: ``sum(m_e / (1 - theta_e))`` over the
+    powder at or below ``s_zero`` (the unloaded density within its tolerance of ``rho_max``).
+    ``thmin``/``dil``: per element the lowest porosity so far and the largest rise above it
+    (yielding in tension).
 
     Returns ``(status, element, steps, t, dt_prev, dt_next)``.
     """
@@ -156,6 +161,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
     dt_cfl, _ = stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq)
     dt_cfl *= cfl
     steps = 0
+    dt_cfl = min(dt_cfl, dt_max)
     while steps < nmax and t < t_stop * (1.0 - 1e-14):
         dt = min(dt_cfl, t_stop - t)
         if t_stop - t - dt < 1e-3 * dt:
@@ -177,8 +183,8 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
                     return NAN, min(i, n - 1), steps, t, dt_prev, dt
         t1 = t + dt
         yielded = False
-        tmax = 0.0
-        zmax = 0.0
+        tmax = en[TENSION]
+        svol = 0.0
         anyp = False
         best = 1e300
         for e in range(n):
@@ -200,9 +206,12 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
                     th[e] = thn
                     Gm[e] = gn
                     cK[e], cG[e], cph[e], ciP[e], ctau[e] = powder_cache(thn, gn, Eb[e], nu[e], hx, hc, G_hi)
+                    if thn < thmin[e]:
+                        thmin[e] = thn
+                    elif thn - thmin[e] > dil[e]:
+                        dil[e] = thn - thmin[e]
                 anyp = True
-                if th[e] > zmax:
-                    zmax = th[e]
+                svol += mass_e[e] / (1.0 - th[e])
             else:
                 dpl = copper_update(sig[e], ep[e], de, Eb[e], nu[e], chard, False, s1, tmpD, dp3)
                 ep[e] += dpl
@@ -240,8 +249,11 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
                 yflag[e] = 1
             sr[e] = s1[0] - qn
             st[e] = s1[1] - qn
-            if region[e] == 0 and s1[0] > tmax:
-                tmax = s1[0]
+            if region[e] == 0:
+                if s1[0] > tmax:
+                    tmax = s1[0]
+                if s1[1] > tmax:
+                    tmax = s1[1]
         internal_force_kernel(x1, sr, st, fi)
         fext0 = -two_pi * x[N - 1] * p_c(t, p_m, T, shape, cycles)
         fext1 = -two_pi * x1[N - 1] * p_c(t1, p_m, T, shape, cycles)
@@ -258,13 +270,11 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
         steps += 1
         if yielded:
             en[T_LAST_YIELD] = t
-            en[MAX_TENSION] = 0.0
-        elif tmax > en[MAX_TENSION]:
-            en[MAX_TENSION] = tmax
-        dt_cfl = cfl * best
+        en[TENSION] = tmax
+        dt_cfl = min(cfl * best, dt_max)
         if not (math.isfinite(dt_cfl) and dt_cfl > 0.0):
             return NAN, 0, steps, t, dt_prev, dt
-        if anyp and zmax <= theta_zero:
+        if anyp and svol <= s_zero:
             return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl
     return OK, -1, steps, t, dt_prev, dt_cfl
 

@@ -2,6 +2,7 @@
 import json
 from pathlib import Path
 
+from .end_rule import time_cap
 from .model import build_model
 from .output import FrameWriter
 from .solver import FemRunError, solve
@@ -11,7 +12,7 @@ def run(scene, out=None, progress=False):
     """Run the FE model of ``scene`` (a validated :class:`lumped.scene.Scene`).
 
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
-    :mod:`fem.output`). Returns a :class:`fem.solver.FemResult`; ``.summary()`` is the JSON dict.
+    :mod:`fem.output`). Returns a :class:`fem.result.FemResult`; ``.summary()`` is the JSON dict.
     Raises :class:`fem.solver.FemRunError` (message naming time and element) if the run goes
     wrong; the frames written so far stay readable and ``summary.json`` then holds
     ``"ended_by": "error"`` and the ``"error"`` message.
@@ -19,7 +20,7 @@ def run(scene, out=None, progress=False):
     model = build_model(scene)
     writer = FrameWriter(out, model.r0, model.region) if out is not None else None
     try:
-        result = solve(model, scene.fem, writer=writer, progress=progress)
+        result = solve(model, scene.fem, writer=writer, progress=progress, t_max=time_cap(scene, model))
     except FemRunError as err:
         if writer is not None:
             writer.close()

@@ -1,37 +1,25 @@
-"""Running a model: integrators' drivers, the end rule, the result (fem.md, "Time integration",
-"What every run must report").
-
-End rule (fem.md): the run ends
-
-- ``"rest"``: at the end of a whole pulse period ``T`` (a zero of ``p_c``) in which no quadrature
-  point yielded (plastic increment above round-off, :data:`fem.kernels.YIELD_TOL`), i.e. one whole
-  period after the last compaction; under a ``step`` pulse (which never returns to zero) the
-  window is five elastic transit times of the whole radius and the kinetic energy must also have
-  decayed below 1e-4 of the work, and densities are taken under load;
-- ``"zero_porosity"``: when every powder point is below porosity 1e-3 (the FE approaches 0
-  asymptotically, Psi ~ 1/theta);
-- ``"time_cap"``: at ``fem.t_max`` (default: endless ``sin2``: 30 periods; ``cycles`` periods:
-  ``cycles + 30`` periods; ``step``: 100 transit times), reported as such. (The elastic ringing
-  of compact and shell after the compaction keeps yielding the powder at the rod for many periods:
-  the default scene rests after 20 periods.) A field model cannot
-  follow the lumped model's creep through millions of periods (model.md): with an endless pulse
-  that keeps compacting a little every period the FE run ends by the time cap; compare with a
-  finite pulse train (``pulse.cycles``).
+"""Running a model: the integrators' drivers (fem.md, "Time integration"); the end rule is
+:mod:`fem.end_rule`, the result :mod:`fem.result`.
 """
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import solve_banded
 
-from .kernels import (INVERTED, KE, MAX_TENSION, NAN, T_LAST_YIELD, W_EL, W_EXT, W_PL, W_VISC, YIELD_TOL,
+from lumped.compaction_time import t_compacted
+from lumped.pulse import SIN2
+
+from .end_rule import EndRule, default_time_cap
+from .kernels import (INVERTED, KE, NAN, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, YIELD_TOL,
                       ZERO_POROSITY, explicit_steps, net_force, tangent_force, update_elements)
 from .mesh import POWDER
+from .result import (HISTORY_KEYS, JSON_KEYS, FemResult, loaded_density, reached_zero_porosity,  # noqa: F401
+                     unloaded_density, unloaded_element_density, zero_porosity_sum)
 
-THETA_ZERO = 1e-3
-JSON_KEYS = ("rho_end", "theta_min", "theta_max", "theta_std", "t_end", "ended_by", "energy_residual",
-             "max_tension", "steps", "runtime_s")
+#: Fewest steps per pulse period (or step-pulse window) any integrator takes: a longer step cannot
+#: resolve the pulse.
+MIN_STEPS_PER_PERIOD = 20
 
 
 class FemRunError(RuntimeError):
@@ -41,53 +29,6 @@ class FemRunError(RuntimeError):
     def __init__(self, message, t=None, element=None, result=None):
         super().__init__(message)
         self.t, self.element, self.result = t, element, result
-
-
-@dataclass
-class FemResult:
-    """The result of a run, with named fields (like scipy's ``OdeResult``); SI units.
-
-    ``summary()`` gives the JSON keys of the CLI. Arrays are the final state: ``r0`` (initial nodal
-    radii), ``x`` (current), ``v``; per element ``theta``, ``rho`` (``m_e / V_e``), ``sigma``
-    (n, 3: r, theta, z), ``Gamma0``, ``eps_p`` (copper), ``region``. ``energy`` holds
-    ``work``, ``kinetic``, ``elastic``, ``plastic``, ``viscous`` (J/m). ``history`` holds
-    time series sampled at every output interval: ``t``, ``R``, ``R_c``, ``p_c``, ``kinetic``,
-    ``work``, ``sigma_r_inner`` (radial stress of the innermost element: the load on the rod).
-    """
-
-    rho_end: float
-    theta_min: float
-    theta_max: float
-    theta_std: float
-    t_end: float
-    ended_by: str
-    energy_residual: float
-    max_tension: float
-    steps: int
-    runtime_s: float
-    integrator: str = "explicit"
-    r0: np.ndarray = None
-    x: np.ndarray = None
-    v: np.ndarray = None
-    theta: np.ndarray = None
-    rho: np.ndarray = None
-    sigma: np.ndarray = None
-    Gamma0: np.ndarray = None
-    eps_p: np.ndarray = None
-    region: np.ndarray = None
-    mass_initial: float = 0.0
-    mass_final: float = 0.0
-    energy: dict = field(default_factory=dict)
-    history: dict = field(default_factory=dict)
-    times: list = field(default_factory=list)
-
-    def summary(self):
-        """The run's JSON keys (SI units) as a dict."""
-        out = {}
-        for k in JSON_KEYS:
-            v = getattr(self, k)
-            out[k] = v if isinstance(v, str) else (int(v) if k == "steps" else float(v))
-        return out
 
 
 class State:
@@ -106,6 +47,8 @@ class State:
         self.q = np.zeros(n)
         self.dvol = np.zeros(n)
         self.yflag = np.zeros(n, dtype=np.int64)
+        self.thmin = self.th.copy()  # lowest porosity so far, per element
+        self.dil = np.zeros(n)  # largest rise of the porosity above thmin (yielding in tension)
         self.en = np.zeros(7)
         self.t = 0.0
         self.dt_prev = 0.0
@@ -123,88 +66,104 @@ def _element_name(model, state, e):
             f"now at r = {state.x[e] * 1e3:.4g} mm)")
 
 
-def _check_period(model, settings):
-    if model.shape == 1:  # step
-        return 5.0 * model.transit_time()
-    return model.T
+def max_step(model):
+    """The longest step any integrator takes: 1/:data:`MIN_STEPS_PER_PERIOD` of the rest window."""
+    from .end_rule import window
+
+    return window(model) / MIN_STEPS_PER_PERIOD
 
 
 def implicit_dt(model, settings):
-    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the check window (step)."""
+    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the rest window (step)."""
+    from .end_rule import window
+
     if settings.dt is not None:
         return settings.dt
-    return model.T / 400.0 if model.shape == 0 else _check_period(model, settings) / 100.0
+    return model.T / 400.0 if model.shape == SIN2 else window(model) / 100.0
 
 
-def _default_t_max(model):
-    if model.shape == 1:
-        return 100.0 * model.transit_time()
-    if math.isfinite(model.cycles):
-        return (model.cycles + 30.0) * model.T
-    return 30.0 * model.T
+class History:
+    """Time series sampled during a run (:data:`fem.result.HISTORY_KEYS`)."""
+
+    def __init__(self):
+        self.data = {k: [] for k in HISTORY_KEYS}
+
+    def record(self, model, state):
+        from lumped.pulse import p_c
+
+        d = self.data
+        ip = int(np.count_nonzero(model.powder))
+        d["t"].append(state.t)
+        d["R"].append(state.x[ip])
+        d["R_c"].append(state.x[-1])
+        d["p_c"].append(p_c(state.t, model.p_m, model.T, model.shape, model.cycles))
+        d["kinetic"].append(state.en[KE])
+        d["work"].append(state.en[W_EXT])
+        d["sigma_r_inner"].append(state.sig[0, 0])
+        d["rho_unloaded"].append(unloaded_density(model, state.th))
+        d["rho_loaded"].append(loaded_density(model, state.x))
+        d["tension"].append(max(state.en[TENSION], 0.0))
+        state.en[TENSION] = 0.0
+
+    def arrays(self):
+        return {k: np.array(v) for k, v in self.data.items()}
 
 
-def _result(model, state, ended_by, steps, runtime, integrator, history, times):
+def _result(model, state, ended_by, runtime, integrator, history, times):
     pw = model.powder
     V = state.volumes()
     rho = model.mass_e / V
-    m = model.mass_e
-    if pw.any():
-        mp = m[pw]
-        rho_end = float(np.sum(mp * rho[pw]) / mp.sum())
-        th = state.th[pw]
-        tmean = float(np.sum(mp * th) / mp.sum())
-        theta_std = float(np.sqrt(np.sum(mp * (th - tmean) ** 2) / mp.sum()))
-        theta_min, theta_max = float(th.min()), float(th.max())
-    else:
-        rho_end = theta_std = theta_min = theta_max = float("nan")
+    m = model.mass_e[pw] if pw.any() else np.ones(1)
+    th = state.th[pw] if pw.any() else np.full(1, np.nan)
+    tmean = float(np.sum(m * th) / m.sum())
+    rho_end = unloaded_density(model, state.th)
+    hist = history.arrays()
+    t_c = t_compacted(hist["t"], hist["rho_unloaded"])
+    after = hist["t"] > t_c
+    max_tension = float(hist["tension"][after].max()) if after.any() else 0.0
     en = state.en
     W = en[W_EXT]
     resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC]
     return FemResult(
-        rho_end=rho_end, theta_min=theta_min, theta_max=theta_max, theta_std=theta_std, t_end=state.t,
-        ended_by=ended_by, energy_residual=float(resid / W) if W > 0 else 0.0,
-        max_tension=float(en[MAX_TENSION]), steps=int(steps), runtime_s=float(runtime),
-        integrator=integrator, r0=model.r0.copy(), x=state.x.copy(), v=state.v.copy(), theta=state.th.copy(),
-        rho=rho, sigma=state.sig.copy(), Gamma0=np.where(pw, state.Gm, 0.0), eps_p=state.ep.copy(),
-        region=model.region.copy(), mass_initial=float(model.mass_e.sum()), mass_final=float(np.sum(rho * V)),
+        rho_end=rho_end, rho_loaded=loaded_density(model, state.x), theta_min=float(th.min()),
+        theta_max=float(th.max()), theta_std=float(np.sqrt(np.sum(m * (th - tmean) ** 2) / m.sum())),
+        theta_end=1.0 - rho_end / model.rho_max, reached_zero=bool(reached_zero_porosity(model, rho_end)),
+        t_end=state.t, t_compacted=t_c, ended_by=ended_by, energy_residual=float(resid / W) if W > 0 else 0.0,
+        max_tension=max_tension, dilation=float(state.dil.max()), gap_rod=0.0, gap_shell=0.0,
+        steps=int(state.steps), runtime_s=float(runtime), integrator=integrator,
+        r0=model.r0.copy(), x=state.x.copy(), v=state.v.copy(), theta=state.th.copy(), rho=rho,
+        rho_unloaded=unloaded_element_density(model, state.th), sigma=state.sig.copy(),
+        Gamma0=np.where(pw, state.Gm, 0.0), eps_p=state.ep.copy(), region=model.region.copy(),
+        mass_e=model.mass_e.copy(), mass_node=model.mass_node.copy(),
         energy={"work": W, "kinetic": en[KE], "elastic": en[W_EL], "plastic": en[W_PL], "viscous": en[W_VISC],
-                "residual": resid},
-        history={k: np.array(v) for k, v in history.items()}, times=list(times))
+                "contact": 0.0, "residual": resid},
+        history=hist, times=list(times))
 
 
 def _write(writer, model, state):
     if writer is None:
         return
     rho = model.mass_e / state.volumes()
-    writer.write(state.t, state.x - model.r0, state.v, state.th, rho, state.sig,
-                 np.where(model.powder, state.Gm, 0.0), state.yflag)
+    writer.write(state.t, state.x - model.r0, state.v, state.th, rho, unloaded_element_density(model, state.th),
+                 state.sig, np.where(model.powder, state.Gm, 0.0), state.yflag)
     state.yflag[:] = 0
 
 
-def _record(history, model, state):
-    from lumped.pulse import p_c
+def solve(model, settings, writer=None, progress=False, integrator=None, t_max=None):
+    """Run ``model`` with the ``[fem]`` settings to the end rule (:mod:`fem.end_rule`); returns a
+    :class:`fem.result.FemResult`.
 
-    ip = int(np.count_nonzero(model.powder))
-    history["t"].append(state.t)
-    history["R"].append(state.x[ip])
-    history["R_c"].append(state.x[-1])
-    history["p_c"].append(p_c(state.t, model.p_m, model.T, model.shape, model.cycles))
-    history["kinetic"].append(state.en[KE])
-    history["work"].append(state.en[W_EXT])
-    history["sigma_r_inner"].append(state.sig[0, 0])
-
-
-def solve(model, settings, writer=None, progress=False, integrator=None):
-    """Run ``model`` with the ``[fem]`` settings to the end rule; returns a :class:`FemResult`.
-
-    ``writer``: a :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the
-    run goes wrong (the writer keeps the frames written so far)."""
+    ``t_max``: the time cap (default ``fem.t_max``, else :func:`fem.end_rule.default_time_cap`;
+    :func:`fem.run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
+    :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the run goes wrong
+    (the writer keeps the frames written so far)."""
     integrator = integrator or settings.integrator
-    t_max = settings.t_max if settings.t_max is not None else _default_t_max(model)
-    P = _check_period(model, settings)
+    if t_max is None:
+        t_max = settings.t_max if settings.t_max is not None else default_time_cap(model)
     state = State(model)
-    history = {k: [] for k in ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner")}
+    history = History()
+    end = EndRule(model, settings.rest_tol)
+    end.start(state.th, 0)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -213,75 +172,74 @@ def solve(model, settings, writer=None, progress=False, integrator=None):
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} us [{elapsed}<{remaining}]")
     t0 = time.perf_counter()
     _write(writer, model, state)
-    _record(history, model, state)
+    history.record(model, state)
     step = _explicit if integrator == "explicit" else _implicit
     try:
-        ended_by = step(model, settings, state, writer, history, t_max, P, bar)
+        ended_by = step(model, settings, state, writer, history, t_max, end, bar)
     finally:
         if bar is not None:
             bar.close()
-    _record(history, model, state)
+    if history.data["t"][-1] < state.t:
+        history.record(model, state)
     if writer is not None and (not writer.times or writer.times[-1] < state.t):
         _write(writer, model, state)
-    return _result(model, state, ended_by, state.steps, time.perf_counter() - t0, integrator, history,
+    return _result(model, state, ended_by, time.perf_counter() - t0, integrator, history,
                    writer.times if writer is not None else [])
 
 
-def _rest(model, state, check_start):
-    """No yielding during the whole window ending now (and, under a step, motion has ceased)."""
-    if state.en[T_LAST_YIELD] > check_start:
-        return False
-    if model.shape == 1:
-        return state.en[KE] <= 1e-4 * max(state.en[W_EXT], 1e-300)
-    return True
-
-
-def _fail(model, state, what, e, writer, history, t0=None):
+def _fail(model, state, what, e, writer):
     msg = f"FE run failed at t = {state.t * 1e6:.6g} us: {what} in {_element_name(model, state, e)}"
     _write(writer, model, state)
     raise FemRunError(msg, state.t, int(e))
 
 
-def _explicit(model, s, state, writer, history, t_max, P, bar):
+#: Steps between history samples of the explicit integrator (the implicit one samples every step).
+HISTORY_EVERY = 100
+
+
+def _explicit(model, s, state, writer, history, t_max, end, bar):
     hx, hc, G_hi = model.hardening
     net_force(state.x, state.sig, state.q, 0.0, model.p_m, model.T, model.shape, model.cycles, state.f)
-    next_check = P
     every = s.output_every
+    hist_every = min(every, HISTORY_EVERY)
+    s_zero = zero_porosity_sum(model)
+    dt_max = max_step(model)
     while True:
-        t_stop = min(next_check, t_max)
-        nmax = every - state.steps % every
+        t_stop = min(end.next_check, t_max)
+        nmax = hist_every - state.steps % hist_every
         t_before = state.t
         status, e, k, t, dt_prev, _ = explicit_steps(
             state.x, state.v, state.f, model.mass_node, model.fixed_inner, state.sig, state.th, state.Gm,
             state.ep, state.q, state.dvol, model.region, model.Eb, model.nu, model.mass_e, hx, hc, G_hi,
             model.copper_hardening, s.viscosity_linear, s.viscosity_quadratic, s.cfl, model.p_m, model.T,
-            model.shape, model.cycles, state.t, state.dt_prev, t_stop, nmax, state.en, state.yflag, THETA_ZERO)
+            model.shape, model.cycles, state.t, state.dt_prev, t_stop, nmax, state.en, state.yflag, s_zero,
+            dt_max, state.thmin, state.dil)
         state.steps += k
         state.t, state.dt_prev = t, dt_prev
         if bar is not None:
             bar.update(round((t - t_before) * 1e6, 6))
         if status == NAN:
-            _fail(model, state, "non-finite stress or velocity", e, writer, history)
+            _fail(model, state, "non-finite stress or velocity", e, writer)
         if status == INVERTED:
-            _fail(model, state, "inverted element (non-positive length)", e, writer, history)
+            _fail(model, state, "inverted element (non-positive length)", e, writer)
         if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.en))):
-            _fail(model, state, "non-finite state", int(np.argmax(~np.isfinite(state.x[:-1]))), writer, history)
+            _fail(model, state, "non-finite state", int(np.argmax(~np.isfinite(state.x[:-1]))), writer)
         if status == ZERO_POROSITY:
             return "zero_porosity"
+        if state.steps % hist_every == 0:
+            history.record(model, state)
         if state.steps % every == 0:
             _write(writer, model, state)
-            _record(history, model, state)
-        if t >= next_check * (1.0 - 1e-12):
-            if _rest(model, state, next_check - P):
+        if t >= end.next_check * (1.0 - 1e-12):
+            if end.check(state.th, state.steps, state.en[KE], state.en[W_EXT]):
                 return "rest"
-            next_check += P
         if t >= t_max * (1.0 - 1e-12):
             return "time_cap"
 
 
 # ---------------------------------------------------------------------------------------------
 # implicit Newmark / HHT-alpha with Newton on the consistent tangent
-def _implicit(model, s, state, writer, history, t_max, P, bar):
+def _implicit(model, s, state, writer, history, t_max, end, bar):
     from lumped.pulse import p_c
 
     alpha = s.hht_alpha
@@ -291,7 +249,7 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     n = model.n_elements
     N = n + 1
     M = model.mass_node
-    dt_nom = implicit_dt(model, s)
+    dt_nom = min(implicit_dt(model, s), max_step(model))
     fi_n = np.zeros(N)
     fe_n = np.zeros(N)
     # buffers
@@ -307,7 +265,6 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
     state.a[:] = fe_n / M
     if model.fixed_inner:
         state.a[0] = 0.0
-    next_check = P
     dt = dt_nom
     every = s.output_every
 
@@ -378,7 +335,7 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
         return (x1, du, a1, fe1, fi1.copy()), -1
 
     while True:
-        t_stop = min(next_check, t_max)
+        t_stop = min(end.next_check, t_max)
         h = min(dt, t_stop - state.t)
         if t_stop - state.t - h < 1e-3 * h:
             h = t_stop - state.t
@@ -389,7 +346,7 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
             h *= 0.5
         else:
             what = "inverted element" if e >= 0 and np.any(np.diff(state.x) <= 0) else "Newton without convergence"
-            _fail(model, state, f"{what} (step cut to {h * 1e6:.3g} us)", max(e, 0), writer, history)
+            _fail(model, state, f"{what} (step cut to {h * 1e6:.3g} us)", max(e, 0), writer)
         dt = h if cut > 0 else min(dt_nom, 2.0 * dt)  # after a cut, recover by doubling
         x1, du, a1, fe1, fi1c = out
         v1 = state.v + h * ((1.0 - gamma) * state.a + gamma * a1)
@@ -413,23 +370,23 @@ def _implicit(model, s, state, writer, history, t_max, P, bar):
         state.steps += 1
         if yielded.any():
             state.en[T_LAST_YIELD] = state.t
-            state.en[MAX_TENSION] = 0.0
-        else:
-            tens = sig1[model.powder, 0]
-            if tens.size and tens.max() > state.en[MAX_TENSION]:
-                state.en[MAX_TENSION] = tens.max()
+        pw = model.powder
+        if pw.any():
+            state.en[TENSION] = max(state.en[TENSION], sig1[pw, :2].max())
+        lower = pw & (th1 < state.thmin)
+        state.thmin[lower] = th1[lower]
+        state.dil[:] = np.maximum(state.dil, np.where(pw, th1 - state.thmin, 0.0))
         if bar is not None:
             bar.update(round(h * 1e6, 6))
         if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.sig))):
-            _fail(model, state, "non-finite state", 0, writer, history)
-        if model.powder.any() and state.th[model.powder].max() <= THETA_ZERO:
+            _fail(model, state, "non-finite state", 0, writer)
+        if reached_zero_porosity(model, unloaded_density(model, state.th)):
             return "zero_porosity"
+        history.record(model, state)
         if state.steps % every == 0:
             _write(writer, model, state)
-            _record(history, model, state)
-        if state.t >= next_check * (1.0 - 1e-12):
-            if _rest(model, state, next_check - P):
+        if state.t >= end.next_check * (1.0 - 1e-12):
+            if end.check(state.th, state.steps, state.en[KE], state.en[W_EXT]):
                 return "rest"
-            next_check += P
         if state.t >= t_max * (1.0 - 1e-12):
             return "time_cap"

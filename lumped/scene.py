@@ -81,6 +81,7 @@ class FemSettings:
     shell_grading: float = 1.0  # ratio of outermost to innermost shell element size
     dt: float | None = None  # s, implicit step; None: from the pulse period
     hht_alpha: float = -1.0 / 3.0  # HHT-alpha in [-1/3, 0]; -1/3: most damping of unresolved elastic modes
+    rest_tol: float = 1e-4  # rest: relative change of the unloaded density over a whole period below this
 
 
 @dataclass(frozen=True)
@@ -255,6 +256,9 @@ def _fem(d):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)
     for key in ("viscosity_linear", "viscosity_quadratic"):
         kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
+    kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
+    if kw["rest_tol"] >= 0.1:
+        raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")
     kw["cfl"] = _number(d, "fem", "cfl", f.cfl, positive=True)
     if kw["cfl"] > 1.0:
         raise SceneError(f"scene key 'fem.cfl' must lie in (0, 1] (got {kw['cfl']!r})")

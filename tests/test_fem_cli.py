@@ -81,7 +81,7 @@ def test_out_dir_contract(tmp_path):
         t, pd, cd = rd.read_data(rd.num_steps - 1)
     assert t == pytest.approx(r.t_end)
     assert set(pd) == {"u", "v"}
-    assert set(cd) == {"theta", "rho", "sigma_r", "sigma_theta", "sigma_z", "Gamma0", "plastic", "region"}
+    assert set(cd) == {"theta", "rho", "rho_unloaded", "sigma_r", "sigma_theta", "sigma_z", "Gamma0", "plastic", "region"}
     assert np.allclose(pd["u"], r.x - r.r0) and np.allclose(pd["v"], r.v)
     assert np.array_equal(cd["region"][0], np.r_[np.zeros(20), np.ones(3)])
     assert np.allclose(cd["rho"][0], r.rho) and np.allclose(cd["sigma_r"][0], r.sigma[:, 0])

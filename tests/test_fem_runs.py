@@ -6,6 +6,7 @@ refinement study runs the default geometry to t = T (one pulse, pressure back at
 ringing after it only prolongs the run, see the README) on 25/50/100 powder elements, the implicit
 one refines the step of a 2 ms pulse on 50 elements.
 """
+import meshio
 import numpy as np
 import pytest
 
@@ -22,8 +23,14 @@ def scene(geometry=GEOM, p_m=0.5e9, T=29e-6, cycles=1, **fem):
 
 
 @pytest.fixture(scope="module")
-def explicit_run():
-    return run(scene(elements_powder=50, elements_shell=5, t_max=2 * 29e-6))
+def explicit_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("explicit")
+    return run(scene(elements_powder=50, elements_shell=5, t_max=2 * 29e-6, output_every=400), out=out), out
+
+
+@pytest.fixture(scope="module")
+def explicit_run(explicit_out):
+    return explicit_out[0]
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +38,39 @@ def implicit_run():
     return run(scene(T=2e-3, elements_powder=50, elements_shell=5, integrator="implicit"))
 
 
+def initial_mass(sc):
+    """Mass per unit length from the scene's data alone (powder at its loose density, copper)."""
+    g = sc.geometry
+    return (sc.powder.rho0 * np.pi * (g.powder_radius ** 2 - g.rod_radius ** 2)
+            + 8960.0 * np.pi * (g.shell_radius ** 2 - g.powder_radius ** 2))
+
+
+def test_mass_from_written_fields(explicit_out):
+    """The mass integrated from the written density field over the written (current) mesh equals
+    the scene's initial mass in every frame (to round-off); the lumped nodal masses (scikit-fem's
+    assembly) sum to it; the written unloaded density is rho_max (1 - theta) and gives rho_end
+    as the powder's mass over its unloaded volume."""
+    r, out = explicit_out
+    M0 = initial_mass(scene())
+    assert r.mass_node.sum() == pytest.approx(M0, rel=1e-12)
+    with meshio.xdmf.TimeSeriesReader(str(out / "result.xdmf")) as rd:
+        pts, _ = rd.read_points_cells()
+        assert rd.num_steps > 3
+        for k in range(rd.num_steps):
+            t, pd, cd = rd.read_data(k)
+            x = pts[:, 0] + pd["u"]
+            m = cd["rho"][0] * np.pi * np.diff(x ** 2)
+            assert m.sum() == pytest.approx(M0, rel=1e-12)
+    pw = cd["region"][0] == 0
+    assert np.allclose(cd["rho_unloaded"][0][pw], 3660.0 * (1 - cd["theta"][0][pw]), rtol=1e-14)
+    assert np.allclose(cd["rho_unloaded"][0][~pw], 8960.0, rtol=1e-14)
+    assert r.rho_end == pytest.approx(m[pw].sum() / np.sum(m[pw] / cd["rho_unloaded"][0][pw]), rel=1e-12)
+    assert r.rho_loaded == pytest.approx(m[pw].sum() / np.sum(np.pi * np.diff(x ** 2)[pw]), rel=1e-12)
+
+
 @pytest.mark.parametrize("which", ["explicit", "implicit", "implicit-stiff"])
 def test_mass_exact_and_porosity_consistent(which, explicit_run, implicit_run):
-    """Mass per element is fixed (density m_e/V_e): the total is the initial mass to round-off.
-    The porosity from the plastic volume change gives rho_max (1 - theta) = m_e/V_e up to the
+    """The porosity from the plastic volume change gives rho_max (1 - theta) = m_e/V_e up to the
     elastic volume strain only: below 2 % at these stresses (residual pressure ~1 GPa held by the
     shell), and below 3e-4 with the moduli x 100 (implicit run, 2 ms pulse): no mass is lost in
     the porosity update."""
@@ -44,12 +80,10 @@ def test_mass_exact_and_porosity_consistent(which, explicit_run, implicit_run):
     else:
         r = explicit_run if which == "explicit" else implicit_run
         tol = 0.02
-    assert r.mass_final == pytest.approx(r.mass_initial, rel=1e-13)
     pw = r.region == 0
     rho_theta = 3660.0 * (1 - r.theta[pw])
     assert np.max(np.abs(rho_theta / r.rho[pw] - 1)) < tol
-    m = (r.rho * np.pi * np.diff(r.x ** 2))[pw]
-    assert r.rho_end == pytest.approx(np.sum(r.rho[pw] * m) / np.sum(m), rel=1e-12)
+    assert abs(r.rho_end / r.rho_loaded - 1) < tol
 
 
 @pytest.mark.parametrize("which", ["explicit", "implicit"])
@@ -82,7 +116,9 @@ def test_explicit_mesh_convergence_order():
 def test_implicit_step_convergence_order():
     """rho_end of a 2 ms pulse under step refinement (T/200 .. T/1600, 50 elements, HHT
     alpha = -1/3): converges with an observed order between 1 and 2 (backward-Euler return
-    mapping; measured 1.8, 1.2) towards the lumped model's value (within 0.1 %)."""
+    mapping; measured 1.8, 1.2) to within 0.2 % of the lumped model's value (unloaded density:
+    measured 2353.0 at T/1600, extrapolated 2352.6, against the lumped 2355.6, -0.13 %; the FE
+    shell spreads its plastic zone through its thickness, fem.md)."""
     rho = np.array([run(scene(T=2e-3, elements_powder=50, elements_shell=5, integrator="implicit",
                               dt=2e-3 / k)).rho_end for k in (200, 400, 800, 1600)])
     d = np.diff(rho)
@@ -90,7 +126,7 @@ def test_implicit_step_convergence_order():
     orders = np.log2(d[:-1] / d[1:])
     assert np.all((orders > 0.8) & (orders < 2.5))
     lumped = lumped_solve(scene(T=2e-3)).rho_end
-    assert rho[-1] == pytest.approx(lumped, rel=1e-3)
+    assert rho[-1] == pytest.approx(lumped, rel=2e-3)
 
 
 @pytest.mark.parametrize("integrator,T,n", [("explicit", 200e-6, 40), ("implicit", 2e-3, 40)])
@@ -110,38 +146,43 @@ def test_slow_pulse_no_rod_no_shell_matches_lumped(integrator, T, n):
 
 def test_zero_porosity_end_like_lumped():
     """Above the threshold p_m0(29 us) = 1.11 GPa (powders.md) the lumped model reaches zero
-    porosity; so does the FE (every point below 1e-3), ending at the elastic impact (stresses of
+    porosity; so does the FE (its unloaded density within 1e-3 of rho_max), ending at the elastic impact (stresses of
     GPa in the now dense compact)."""
     sc = scene(p_m=2e9, elements_powder=40, elements_shell=4)
     assert lumped_solve(sc).reached_zero
     r = run(sc)
     assert r.ended_by == "zero_porosity"
-    assert r.theta_max <= 1e-3 and r.theta_min >= 0.0
+    assert r.theta_end <= 1e-3 and r.theta_min >= 0.0
     assert r.sigma[r.region == 0, 0].max() < -1e9
-    assert r.mass_final == pytest.approx(r.mass_initial, rel=1e-13)
+    assert r.reached_zero and r.rho_end >= 3660.0 * (1 - 1e-3)
     assert abs(r.energy_residual) < 5e-3
 
 
 def test_step_pulse_rests_under_load():
-    """Under a step the pressure never returns to zero: the run ends when yielding and motion have
-    ceased, the density is taken under load (fem.md)."""
+    """Under a step the pressure never returns to zero: the run ends when compaction (the unloaded
+    density) and motion have ceased (fem.md)."""
     sc = scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "shape": "step"},
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
     assert r.ended_by == "rest"
     assert r.history["p_c"][-1] == pytest.approx(0.25e9)
     assert r.energy["kinetic"] <= 1e-4 * r.energy["work"]
-    # motion has ceased up to the undamped elastic ringing: the outer radius is stationary
-    Rc, t = r.history["R_c"], r.history["t"]
-    late = t > 0.8 * t[-1]
-    assert np.ptp(Rc[late]) < 0.01 * (11e-3 - Rc[-1])
+    # compaction has ceased: the unloaded density did not change over the last window (5 transit
+    # times); the undamped elastic ringing remains (measured: 1.4 % of the outer displacement)
+    from fem.model import build_model
+
+    Rc, t, rho = r.history["R_c"], r.history["t"], r.history["rho_unloaded"]
+    late = t >= t[-1] - 5 * build_model(sc).transit_time()
+    assert np.ptp(rho[late]) < 1e-4 * r.rho_end
+    assert np.ptp(Rc[late]) < 0.03 * (11e-3 - Rc[-1])
+    assert r.t_compacted < t[-1] - 5 * build_model(sc).transit_time()
     assert 1675.0 < r.rho_end < 3660.0
 
 
 def test_stiff_limit_elasticity_vanishes():
     """fem.md: the effect of the (FE-only) elasticity must vanish in the stiff limit. Slow pulse,
     no rod, no shell, implicit: with elastic_scale 1, 10, 100 the elastic part of the end density
-    (m/V against rho_max (1 - theta)) falls like 1/scale, and rho_end approaches the lumped
+    (rho_loaded against the unloaded rho_end) falls like 1/scale, and rho_end approaches the lumped
     (rigid-plastic) value (measured 0.02 % at scale 100)."""
     sc = dict(geometry={"rod_radius": 0.0, "powder_radius": 10e-3}, T=2e-3, elements_powder=30,
               integrator="implicit", dt=2e-3 / 800)
@@ -149,11 +190,25 @@ def test_stiff_limit_elasticity_vanishes():
     elastic, rho = [], []
     for s in (1.0, 10.0, 100.0):
         r = run(scene(elastic_scale=s, **sc))
-        pw = r.region == 0
-        m = (r.rho * np.pi * np.diff(r.x ** 2))[pw]
-        rho_theta = 3660.0 * (1 - np.sum(m * r.theta[pw]) / m.sum())
-        elastic.append(r.rho_end - rho_theta)
+        elastic.append(r.rho_loaded - r.rho_end)
         rho.append(r.rho_end)
     assert elastic[0] > 0
     assert 5 < elastic[0] / elastic[1] < 20 and 5 < elastic[1] / elastic[2] < 20
     assert rho[2] == pytest.approx(lumped, rel=5e-4)
+
+
+def test_default_scene_rests_within_four_periods_near_lumped():
+    """fem.md "End of a run": the default scene (200 + 20 elements) ends by rest within 4 periods,
+    its unloaded rho_end within 0.3 % of the lumped model's 2908.2 kg/m^3; t_compacted (one
+    definition for both models) lies within the run."""
+    from conftest import ROOT
+    from lumped.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes/default.toml")
+    r = run(sc)
+    lumped = lumped_solve(sc)
+    assert lumped.rho_end == pytest.approx(2908.2, abs=0.1)
+    assert r.ended_by == "rest" and r.t_end <= 4 * 29e-6 * (1 + 1e-9)
+    assert r.rho_end == pytest.approx(lumped.rho_end, rel=3e-3)
+    assert 0 < r.t_compacted < r.t_end
+    assert r.theta_end == pytest.approx(1 - r.rho_end / 3660.0)

@@ -1,0 +1,98 @@
+"""When an FE run ends (fem.md, "End of a run").
+
+The quantity compared with the lumped model is the powder's unloaded density
+(:func:`fem.result.unloaded_density`), so the rule is on it:
+
+- ``"rest"``: over one whole window, the unloaded density changed by less than ``fem.rest_tol``
+  (relative, default 1e-4), in more than one step. Under ``sin2`` the window is a period of the
+  pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``); the elastic ringing of compact and
+  shell after the compaction goes on undamped and may still yield a point a little without
+  changing the answer. Under a ``step`` (the pressure never returns to zero) the window is five
+  elastic transit times of the whole radius and motion must also have ceased (kinetic energy
+  below 1e-4 of the work); densities are then taken under load.
+- ``"zero_porosity"``: the unloaded density within 1e-3 of ``rho_max``
+  (:func:`fem.result.reached_zero_porosity`; a criterion on every point could hang on one
+  element, ``Psi ~ 1/theta``).
+- ``"time_cap"``: a safety net only, at ``fem.t_max`` or else :func:`time_cap`, which lies beyond
+  the time the lumped model needs to come to rest in the same scene.
+
+A field model cannot follow the lumped model's creep through millions of periods (model.md):
+where the lumped run ends by ``creep`` the FE is compared on a finite pulse train
+(``pulse.cycles``); with an endless train it ends by rest once a period changes the unloaded
+density by less than ``rest_tol``, or by the cap.
+"""
+import math
+
+from lumped.pulse import STEP
+
+from .result import unloaded_density
+
+#: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
+KINETIC_REST = 1e-4
+#: The cap is at least this many times the lumped model's time to rest.
+CAP_OVER_LUMPED = 3.0
+#: Elastic transit times of the whole radius in one window of a step pulse.
+STEP_WINDOW_TRANSITS = 5.0
+
+
+def window(model):
+    """The window over which rest is judged: ``T``, or five transit times under a step."""
+    if model.shape == STEP:
+        return STEP_WINDOW_TRANSITS * model.transit_time()
+    return model.T
+
+
+def default_time_cap(model):
+    """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
+    train), 30 periods (endless)."""
+    if model.shape == STEP:
+        return 100.0 * model.transit_time()
+    if math.isfinite(model.cycles):
+        return (model.cycles + 30.0) * model.T
+    return 30.0 * model.T
+
+
+def time_cap(scene, model):
+    """``fem.t_max`` if set, else the larger of :func:`default_time_cap` and
+    :data:`CAP_OVER_LUMPED` times the lumped model's end time when it ends by rest or zero
+    porosity (a run of milliseconds; a creeping or capped lumped run does not set the cap)."""
+    if scene.fem.t_max is not None:
+        return scene.fem.t_max
+    cap = default_time_cap(model)
+    from lumped.solver import solve
+
+    try:
+        L = solve(scene)
+    except (FloatingPointError, ValueError):
+        return cap
+    if L.ended_by in ("rest", "zero_porosity") and math.isfinite(L.t_end):
+        cap = max(cap, CAP_OVER_LUMPED * L.t_end)
+    return cap
+
+
+class EndRule:
+    """The rest test at the end of each window (state: the unloaded density and step count at
+    the start of the current window)."""
+
+    def __init__(self, model, rest_tol):
+        self.model = model
+        self.rest_tol = rest_tol
+        self.window = window(model)
+        self.next_check = self.window
+        self._rho = None
+        self._steps = 0
+
+    def start(self, theta, steps):
+        self._rho = unloaded_density(self.model, theta)
+        self._steps = steps
+
+    def check(self, theta, steps, kinetic, work):
+        """At the end of a window: at rest? Starts the next window either way."""
+        rho = unloaded_density(self.model, theta)
+        change = abs(rho - self._rho) / rho
+        rest = change < self.rest_tol and steps - self._steps > 1
+        if rest and self.model.shape == STEP:
+            rest = kinetic <= KINETIC_REST * max(work, 1e-300)
+        self._rho, self._steps = rho, steps
+        self.next_check += self.window
+        return rest

@@ -1,0 +1,131 @@
+"""The result of an FE run: densities, the named fields, the JSON keys (fem.md, "What every run
+must report").
+
+Densities (fem.md, "Densities"), all means being total mass over total volume:
+
+- unloaded density of an element, ``rho_max (1 - theta_e)`` (its elastic strain recovered: what
+  is measured on the compact out of the press; the shell's is its reference density);
+- ``rho_end``, the powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))``: what the
+  rigid-plastic lumped model predicts;
+- ``rho_loaded``, the powder's density under the final load, ``M / sum(V_e)`` (includes the
+  elastic volume strain and swings with the ringing).
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: The run's JSON keys (``python -m fem run --json``, ``summary.json``), in this order.
+JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end", "reached_zero",
+             "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension", "dilation", "gap_rod",
+             "gap_shell", "steps", "runtime_s", "integrator")
+#: Time series of :attr:`FemResult.history` (sampled during the run).
+HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
+                "tension")
+#: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (fem.md).
+ZERO_POROSITY_TOL = 1e-3
+
+
+def unloaded_element_density(model, theta):
+    """Per element unloaded density: ``rho_max (1 - theta_e)`` in the powder, the reference
+    density ``rho0`` in the shell (no pores: its elastic strain recovered, it is what it was)."""
+    return np.where(model.powder, model.rho_max * (1.0 - theta), model.rho0)
+
+
+def unloaded_density(model, theta):
+    """The powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))`` (fem.md); NaN
+    without powder (the verification tubes)."""
+    pw = model.powder
+    if not pw.any():
+        return float("nan")
+    m = model.mass_e[pw]
+    return float(m.sum() / np.sum(m / (model.rho_max * (1.0 - theta[pw]))))
+
+
+def loaded_density(model, x):
+    """The powder's density under load ``M / sum(V_e)`` at nodal radii ``x`` (NaN without powder)."""
+    pw = model.powder
+    if not pw.any():
+        return float("nan")
+    V = np.pi * (x[1:] ** 2 - x[:-1] ** 2)
+    return float(model.mass_e[pw].sum() / V[pw].sum())
+
+
+def reached_zero_porosity(model, rho_unloaded):
+    """Zero porosity (fem.md): the unloaded density within :data:`ZERO_POROSITY_TOL` of ``rho_max``."""
+    return rho_unloaded >= model.rho_max * (1.0 - ZERO_POROSITY_TOL)
+
+
+def zero_porosity_sum(model):
+    """The threshold on ``sum(m_e / (1 - theta_e))`` over the powder at or below which
+    :func:`reached_zero_porosity` holds (the compiled steps test this sum)."""
+    return float(model.mass_e[model.powder].sum() / (1.0 - ZERO_POROSITY_TOL))
+
+
+@dataclass
+class FemResult:
+    """The result of a run, with named fields (like scipy's ``OdeResult``); SI units.
+
+    Scalars (the JSON keys, :data:`JSON_KEYS`): ``rho_end`` (unloaded, see the module),
+    ``rho_loaded``, ``theta_min``, ``theta_max``, ``theta_std`` (mass-weighted), ``theta_end``
+    (``1 - rho_end / rho_max``, the lumped model's counterpart), ``reached_zero``, ``t_end``,
+    ``t_compacted`` (:func:`lumped.compaction_time.t_compacted` of the unloaded density's history),
+    ``ended_by`` (``"rest"``, ``"zero_porosity"``, ``"time_cap"``), ``energy_residual`` (fraction
+    of the work of ``p_c``), ``max_tension`` (largest radial or hoop stress in the powder after
+    ``t_compacted``, Pa, 0 if none), ``dilation`` (largest rise of an element's porosity above its
+    lowest value, by yielding in tension), ``gap_rod``, ``gap_shell`` (final contact gaps, m),
+    ``steps``, ``runtime_s``, ``integrator``.
+
+    Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v``; per element
+    ``theta``, ``rho`` (``m_e / V_e``), ``rho_unloaded``, ``sigma`` (n, 3: r, theta, z),
+    ``Gamma0``, ``eps_p`` (copper), ``region``. ``mass_e`` (element masses) and ``mass_node``
+    (lumped nodal masses). ``energy`` holds ``work``, ``kinetic``, ``elastic``, ``plastic``,
+    ``viscous``, ``contact`` (dissipated by contact impacts), ``residual`` (J/m). ``history``:
+    :data:`HISTORY_KEYS` (``sigma_r_inner`` is the radial stress of the innermost element, the load
+    on the rod; ``rho_unloaded``/``rho_loaded`` the powder's densities; ``tension`` the largest
+    tension since the previous sample).
+    """
+
+    rho_end: float
+    rho_loaded: float
+    theta_min: float
+    theta_max: float
+    theta_std: float
+    theta_end: float
+    reached_zero: bool
+    t_end: float
+    t_compacted: float
+    ended_by: str
+    energy_residual: float
+    max_tension: float
+    dilation: float
+    gap_rod: float
+    gap_shell: float
+    steps: int
+    runtime_s: float
+    integrator: str = "explicit"
+    r0: np.ndarray = None
+    x: np.ndarray = None
+    v: np.ndarray = None
+    theta: np.ndarray = None
+    rho: np.ndarray = None
+    rho_unloaded: np.ndarray = None
+    sigma: np.ndarray = None
+    Gamma0: np.ndarray = None
+    eps_p: np.ndarray = None
+    region: np.ndarray = None
+    mass_e: np.ndarray = None
+    mass_node: np.ndarray = None
+    energy: dict = field(default_factory=dict)
+    history: dict = field(default_factory=dict)
+    times: list = field(default_factory=list)
+
+    def summary(self):
+        """The run's JSON keys (SI units) as a dict."""
+        out = {}
+        for k in JSON_KEYS:
+            v = getattr(self, k)
+            if isinstance(v, (str, bool, np.bool_)):
+                out[k] = v if isinstance(v, str) else bool(v)
+            else:
+                out[k] = int(v) if k == "steps" else float(v)
+        return out
