@@ -7,9 +7,19 @@ Prints (wall-clock; the first call loads numba's cache and is excluded):
 2. the explicit cost per element-step at 1000 elements (900 powder + 100 shell), during the
    compaction (every point plastic) and during the elastic ringing after it (target <= 1 us);
 3. the lumped model's time for the same scene.
+
+``--baseline REV`` (a git revision, e.g. ``main``) also runs item 2 with the ``fem/`` package of
+that revision (exported to a temporary directory as ``fem_base``; same process, same ``lumped``)
+and prints the ratio of the costs per element-step, alternating the two to share the machine's load.
 """
+import argparse
+import importlib
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
+from io import BytesIO
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,7 +29,50 @@ from fem import run  # noqa: E402
 from lumped.scene import load_scene  # noqa: E402
 
 
+def baseline_package(rev):
+    """Import ``fem/`` of git revision ``rev`` as the package ``fem_base``."""
+    data = subprocess.run(["git", "archive", rev, "fem"], cwd=ROOT, capture_output=True, check=True).stdout
+    tmp = Path(tempfile.mkdtemp(prefix="fem_base_"))
+    with tarfile.open(fileobj=BytesIO(data)) as tar:
+        tar.extractall(tmp, filter="data")
+    (tmp / "fem").rename(tmp / "fem_base")
+    sys.path.insert(0, str(tmp))
+    return importlib.import_module("fem_base")
+
+
+def element_step_cost(run_fn, scene, ne, repeats=3):
+    """Best of ``repeats``: seconds per element-step of ``run_fn(scene)``."""
+    best = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        r = run_fn(scene)
+        w = time.perf_counter() - t0
+        c = w / (r.steps * ne)
+        best = c if best is None else min(best, c)
+    return best, r.steps
+
+
+def compare(rev):
+    base = baseline_package(rev)
+    default = ROOT / "scenes" / "default.toml"
+    small = load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6})
+    base.run(small), run(small)  # JIT/cache
+    for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..30 us", 30e-6)):
+        big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,
+                                   "fem.output_every": 10 ** 6})
+        c_base, n_base = element_step_cost(base.run, big, 1000)
+        c_new, n_new = element_step_cost(run, big, 1000)
+        print(f"1000 elements, {label}: {rev} {c_base * 1e6:.3f} us ({n_base} steps), this tree "
+              f"{c_new * 1e6:.3f} us ({n_new} steps) per element-step: ratio {c_new / c_base:.3f}")
+
+
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", metavar="REV", help="also compare the cost per element-step with fem/ of REV")
+    args = ap.parse_args()
+    if args.baseline:
+        compare(args.baseline)
+        return
     default = ROOT / "scenes" / "default.toml"
     run(load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}))  # JIT/cache
 

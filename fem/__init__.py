@@ -5,25 +5,40 @@ basis and forms; compiled kernels for the steps), with the material laws of :mod
 
     from fem import run
     result = run(scene, out="out/")      # FemResult; result.summary() -> the JSON keys
+
+Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
+:mod:`fem.materials` (return mappings), :mod:`fem.model` (a scene as arrays), :mod:`fem.kernels`
+(element loops, the stable step), :mod:`fem.explicit` (central differences),
+:mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
+:mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
+:mod:`fem.output`, :mod:`fem.refine`. The names below load the compiled parts when first used
+(so that reading a scene's ``[fem]`` section does not).
 """
+import importlib
+
+
 def _refresh_numba_cache():
-    """The fem kernels compile in the laws of lumped/ (phi, Psi, sigma_y, p_c): drop fem's cached
-    kernels whenever any of those sources changed (see lumped.jitcache)."""
+    """The fem kernels compile in the laws of lumped/ (phi, Psi, sigma_y, p_c, cubic): drop fem's
+    cached kernels whenever any of those sources changed (see lumped.jitcache)."""
     from pathlib import Path
 
     from lumped.jitcache import refresh
 
     here = Path(__file__).resolve().parent
-    srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py")]
-    srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py")]
-    refresh(here, srcs)
+    srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py", "uniform.py")]
+    srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py", "explicit.py", "contact.py")]
+    refresh(here, [s for s in srcs if s.exists()])
 
 
 _refresh_numba_cache()
 
-from .model import Model, build_model, tube_model  # noqa: E402
-from .run import run  # noqa: E402
-from .result import JSON_KEYS, FemResult  # noqa: E402
-from .solver import FemRunError, solve  # noqa: E402
+_EXPORTS = {"run": "solver", "solve": "solver", "FemRunError": "solver", "build_model": "model",
+            "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
+            "FemSettings": "settings"}
+__all__ = list(_EXPORTS)
 
-__all__ = ["run", "solve", "build_model", "tube_model", "Model", "FemResult", "FemRunError", "JSON_KEYS"]
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'fem' has no attribute {name!r}")

@@ -21,7 +21,7 @@ from lumped.scene import SceneError, load_scene, parse_overrides
 
 
 def cmd_run(args):
-    from .run import run
+    from .solver import run
     from .solver import FemRunError
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
@@ -44,8 +44,8 @@ def cmd_run(args):
           f"(from {pw.rho0 / 1e3:.4f}, full {pw.rho_max / 1e3:.4f} g/cm^3)")
     print(f"  porosity      {r.theta_min:.4f} .. {r.theta_max:.4f}  (mass-weighted std {r.theta_std:.4f})")
     print(f"  interface     R = {r.x[int(rp.sum())] * 1e3:.4f} mm, outer R_c = {r.x[-1] * 1e3:.4f} mm")
-    print(f"  ended by      {r.ended_by} at t = {r.t_end * 1e6:.3f} us after {r.steps} steps ({r.runtime_s:.2f} s); "
-          f"compacted at {r.t_compacted * 1e6:.3f} us")
+    print(f"  ended by      {r.ended_by} at t = {r.t_end * 1e6:.3f} us after {r.steps} steps "
+          f"({r.runtime_s:.2f} s); compacted at {r.t_compacted * 1e6:.3f} us")
     print(f"  max tension   {r.max_tension / 1e9:.4f} GPa (radial or hoop, powder, after compaction); "
           f"dilation {r.dilation:.3g}")
     print(f"  gaps          rod {r.gap_rod * 1e6:.3g} um, shell {r.gap_shell * 1e6:.3g} um")

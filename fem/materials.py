@@ -30,6 +30,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from lumped import copper as _copper
 from lumped.porosity import Psi, phi
+from lumped.uniform import cubic, ppoly_interval
 
 THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, fem.md)
 
@@ -64,24 +65,16 @@ def compile_hardening(law, n=3000):
 
 @njit(cache=True, error_model="numpy")
 def tau0_eval(x, c, G_hi, G):
-    """``(tau0, dtau0/dGamma0)`` of the compiled law at ``Gamma0 = G``."""
+    """``(tau0, dtau0/dGamma0)`` of the compiled law at ``Gamma0 = G`` (the spline's cubics are
+    :func:`lumped.uniform.cubic`; the slope in ``s`` is the cubic of the derivative's coefficients)."""
     if G >= G_hi:
         i = x.size - 2
-        d = x[i + 1] - x[i]
-        return ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i], 0.0
-    if G <= 0.0:
-        G = 0.0
-    s = math.sqrt(G / G_hi)
-    i = np.searchsorted(x, s) - 1
-    if i < 0:
-        i = 0
-    elif i > x.size - 2:
-        i = x.size - 2
-    d = s - x[i]
-    val = ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i]
-    ds = (3.0 * c[0, i] * d + 2.0 * c[1, i]) * d + c[2, i]
+        return cubic(c[:, i], x[i + 1] - x[i]), 0.0
+    s = math.sqrt(max(G, 0.0) / G_hi)
+    i, d = ppoly_interval(x, s)
+    val = cubic(c[:, i], d)
     if s > 0.0:
-        der = ds / (2.0 * G_hi * s)
+        der = cubic((0.0, 3.0 * c[0, i], 2.0 * c[1, i], c[2, i]), d) / (2.0 * G_hi * s)
     else:
         der = 1e300
     return val, der

@@ -20,19 +20,23 @@ import numpy as np
 from lumped import copper
 from lumped.pulse import SHAPES
 
+from .contact import AXIS, FREE
 from .materials import compile_hardening
 from .mesh import POWDER, SHELL, element_masses, lumped_mass, radial_nodes
 
 
 @dataclass
 class Model:
+    """A scene as arrays. Nodes: ``r0`` (initial radii); the powder/shell interface has two nodes
+    when the bodies are in unilateral contact (``split < n``, :mod:`fem.kernels`), else one."""
+
     r0: np.ndarray  # initial nodal radii, m
-    region: np.ndarray  # per element: 0 powder, 1 shell
+    region: np.ndarray  # per element: mesh.POWDER or mesh.SHELL
     Eb: np.ndarray  # per element: E_s * scale (powder) or E * scale (copper), Pa
     nu: np.ndarray  # per element Poisson ratio
     rho0: np.ndarray  # per element initial density, kg/m^3
     theta0: np.ndarray  # per element initial porosity (0 in the shell)
-    fixed_inner: bool  # u = 0 at the inner node (rod or axis)
+    inner: int  # the inner boundary: contact.FREE, AXIS or ROD
     hardening: tuple  # compiled powder hardening (x, c, Gamma_hi)
     p_m: float
     T: float
@@ -40,26 +44,56 @@ class Model:
     cycles: float
     rho_max: float = 1.0
     copper_hardening: bool = True  # False only for the elastic-perfectly-plastic test
+    split: int = -1  # first element of the second body (own interface node); -1: none
+    r_rod: float = 0.0  # rod radius (contact.ROD), m
     mass_e: np.ndarray = field(init=False)
     mass_node: np.ndarray = field(init=False)
 
     def __post_init__(self):
-        self.mass_e = element_masses(self.r0, self.rho0)
-        self.mass_node = lumped_mass(self.r0, self.rho0)
+        n = self.region.size
+        if self.split < 0:
+            self.split = n
+        if self.r0.size != n + 1 + (self.split < n):
+            raise ValueError("fem.model.Model: node count does not match the elements and the split")
+        self.left = np.arange(n) + (np.arange(n) >= self.split)
+        if self.split < n:  # each body its own masses
+            p = self.split
+            r_in, r_out = self.r0[:p + 1], self.r0[p + 1:]
+            self.mass_e = np.r_[element_masses(r_in, self.rho0[:p]), element_masses(r_out, self.rho0[p:])]
+            self.mass_node = np.r_[lumped_mass(r_in, self.rho0[:p]), lumped_mass(r_out, self.rho0[p:])]
+        else:
+            self.mass_e = element_masses(self.r0, self.rho0)
+            self.mass_node = lumped_mass(self.r0, self.rho0)
 
     @property
     def n_elements(self):
-        return self.r0.size - 1
+        return self.region.size
+
+    @property
+    def n_powder_nodes(self):
+        """Index of the powder's outer node (``R``)."""
+        return int(np.count_nonzero(self.region == POWDER))
 
     @property
     def powder(self):
         return self.region == POWDER
 
+    def volumes(self, x):
+        """Element volumes per unit length at nodal radii ``x``."""
+        return np.pi * (x[self.left + 1] ** 2 - x[self.left] ** 2)
+
+    def body(self):
+        """The :data:`fem.kernels.Body` bundle of the compiled steps."""
+        from .kernels import Body
+
+        return Body(self.mass_node, self.mass_e, self.region, self.Eb, self.nu, int(self.split),
+                    int(self.inner), float(self.r_rod), bool(self.copper_hardening))
+
     def transit_time(self):
         """Elastic wave transit time through all elements in the initial state, s."""
         from .kernels import wave_speed
 
-        h = np.diff(self.r0)
+        h = self.r0[self.left + 1] - self.r0[self.left]
         c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
                       zip(self.region, self.Eb, self.nu, self.theta0, self.rho0)])
         return float(np.sum(h / c))
@@ -76,7 +110,7 @@ def build_model(scene, copper_hardening=True):
     nu = np.where(powder, pw.nu_s, copper.nu)
     rho0 = np.where(powder, pw.rho0, copper.rho_c)
     theta0 = np.where(powder, pw.theta0, 0.0)
-    return Model(r0, region, Eb, nu, rho0, theta0, True, compile_hardening(pw.hardening),
+    return Model(r0, region, Eb, nu, rho0, theta0, AXIS, compile_hardening(pw.hardening),
                  pu.amplitude, pu.period, pu.shape_code, pu.n_cycles, pw.rho_max, copper_hardening)
 
 
@@ -92,5 +126,5 @@ def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, 
     region = np.full(n, SHELL, dtype=np.int64)
     law = hardening or SaturatingHardening(1e9, 0.3, 0.87)
     return Model(r0, region, np.full(n, copper.E if E is None else E), np.full(n, copper.nu if nu is None else nu),
-                 np.full(n, copper.rho_c), np.zeros(n), fixed_inner, compile_hardening(law),
+                 np.full(n, copper.rho_c), np.zeros(n), AXIS if fixed_inner else FREE, compile_hardening(law),
                  p_m, T, SHAPES[shape], float(cycles), 1.0, copper_hardening)

@@ -1,8 +1,9 @@
 """Output of a run (the contract the rendering helper reads; keep it exactly).
 
 ``DIR/result.xdmf`` (+ ``result.h5``), a :class:`meshio.xdmf.TimeSeriesWriter` series:
-points = initial nodal radii as ``(r0, 0, 0)``; one cell block ``"line"`` (powder elements
-first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell data ``theta``,
+points = initial nodal radii as ``(r0, 0, 0)`` (the powder/shell interface has two points, one
+per body, at the same initial radius: the contact may open); one cell block ``"line"`` (powder
+elements first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell data ``theta``,
 ``rho`` (``m_e / V_e``, under load, kg/m^3), ``rho_unloaded`` (``rho_max (1 - theta)`` in the
 powder, the reference density in the shell; kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0`` (0 in the shell),
 ``plastic`` (1 if the element yielded since the previous frame), ``region`` (0 powder, 1 shell);
@@ -21,7 +22,7 @@ class FrameWriter:
     """Writes frames as they come; :meth:`close` finishes the XDMF file (also after an error,
     so that what was written stays readable)."""
 
-    def __init__(self, out, r0, region):
+    def __init__(self, out, r0, region, left=None):
         self.dir = Path(out)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.times = []
@@ -32,7 +33,8 @@ class FrameWriter:
         self._writer.h5_file = h5py.File(self._writer.h5_filename, "w")
         pts = np.zeros((r0.size, 3))
         pts[:, 0] = r0
-        cells = [("line", np.c_[np.arange(r0.size - 1), np.arange(1, r0.size)])]
+        left = np.arange(region.size) if left is None else np.asarray(left)
+        cells = [("line", np.c_[left, left + 1])]
         self._writer.write_points_cells(pts, cells)
         self._region = region.astype(np.int64)
         self._open = True

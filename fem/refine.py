@@ -12,7 +12,7 @@ import math
 from lumped.scene import with_overrides
 
 from .model import build_model
-from .run import run
+from .solver import run
 from .solver import implicit_dt
 
 

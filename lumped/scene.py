@@ -10,7 +10,7 @@ Sections and keys::
                 "table" (Gamma0 = [...], tau0 = [...]) or "compaction_curve" (rho = [...], p = [...]).
     [pulse]     amplitude (> 0), period (> 0), shape ("sin2" default | "step"),
                 cycles (whole number >= 1; default endless; not with "step")
-    [fem]       settings of the FE model (see FemSettings)
+    [fem]       settings of the FE model: the FE validates its own section (fem.settings)
 
 ``--set section.key=value`` overrides (:func:`parse_overrides`). Bad input raises
 :class:`SceneError` naming the key and what is allowed.
@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import tomllib
+from collections.abc import Set
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,30 +67,11 @@ class Pulse:
 
 
 @dataclass(frozen=True)
-class FemSettings:
-    """Settings of the FE model (fem.md); the lumped model ignores them."""
-
-    elements_powder: int = 200
-    elements_shell: int = 20
-    integrator: str = "explicit"  # "explicit" | "implicit"
-    elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
-    cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
-    t_max: float | None = None  # s; None: chosen from the pulse
-    output_every: int = 500  # steps between written frames (explicit default scene: ~470 frames, 10 MB)
-    viscosity_linear: float = 0.06  # artificial bulk viscosity, linear coefficient
-    viscosity_quadratic: float = 1.2  # artificial bulk viscosity, quadratic coefficient
-    shell_grading: float = 1.0  # ratio of outermost to innermost shell element size
-    dt: float | None = None  # s, implicit step; None: from the pulse period
-    hht_alpha: float = -1.0 / 3.0  # HHT-alpha in [-1/3, 0]; -1/3: most damping of unresolved elastic modes
-    rest_tol: float = 1e-4  # rest: relative change of the unloaded density over a whole period below this
-
-
-@dataclass(frozen=True)
 class Scene:
     geometry: Geometry
     powder: Powder
     pulse: Pulse
-    fem: FemSettings = FemSettings()
+    fem: object = None  # the [fem] section, parsed by the FE (fem.settings.FemSettings)
     source: str | None = None  # file it came from (not part of the physics)
     raw: dict | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
 
@@ -98,7 +80,7 @@ class Scene:
         powder = self.powder.to_dict()
         powder = {k: v for k, v in powder.items() if v is not None}
         pulse = {k: v for k, v in dataclasses.asdict(self.pulse).items() if v is not None}
-        fem = {k: v for k, v in dataclasses.asdict(self.fem).items() if v is not None}
+        fem = {k: v for k, v in dataclasses.asdict(self.fem).items() if v is not None} if self.fem else {}
         return {"geometry": dataclasses.asdict(self.geometry), "powder": powder, "pulse": pulse, "fem": fem}
 
     def hash(self):
@@ -123,8 +105,29 @@ SCENE_KEYS = {
     "geometry": {"rod_radius", "powder_radius", "shell_radius"},
     "powder": {"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"},
     "pulse": {"amplitude", "period", "shape", "cycles"},
-    "fem": {f.name for f in dataclasses.fields(FemSettings)},
+    "fem": None,  # the FE's own keys (fem.settings.KEYS), looked up when first asked
 }
+
+
+class _FemKeys(Set):
+    """The keys of the ``[fem]`` section, as the FE defines them (:data:`fem.settings.KEYS`)."""
+
+    def _keys(self):
+        from fem.settings import KEYS
+
+        return KEYS
+
+    def __contains__(self, key):
+        return key in self._keys()
+
+    def __iter__(self):
+        return iter(sorted(self._keys()))
+
+    def __len__(self):
+        return len(self._keys())
+
+
+SCENE_KEYS["fem"] = _FemKeys()
 #: The keys of a ``[powder.hardening]`` table, by kind.
 HARDENING_KEYS = {
     "saturating": {"kind", "tau0_max", "Gamma_s", "n"},
@@ -246,26 +249,11 @@ def _pulse(d):
     return Pulse(amplitude, period, shape, cycles)
 
 
-def _fem(d):
-    f = FemSettings()
-    kw = {}
-    for key in ("elements_powder", "elements_shell", "output_every"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)
-    kw["integrator"] = _choice(d, "fem", "integrator", ("explicit", "implicit"), f.integrator)
-    for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)
-    for key in ("viscosity_linear", "viscosity_quadratic"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
-    kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
-    if kw["rest_tol"] >= 0.1:
-        raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")
-    kw["cfl"] = _number(d, "fem", "cfl", f.cfl, positive=True)
-    if kw["cfl"] > 1.0:
-        raise SceneError(f"scene key 'fem.cfl' must lie in (0, 1] (got {kw['cfl']!r})")
-    kw["hht_alpha"] = _number(d, "fem", "hht_alpha", f.hht_alpha)
-    if not -1.0 / 3.0 <= kw["hht_alpha"] <= 0.0:
-        raise SceneError(f"scene key 'fem.hht_alpha' must lie in [-1/3, 0] (got {kw['hht_alpha']!r})")
-    return FemSettings(**kw)
+def _fem(d, pulse):
+    """The ``[fem]`` section belongs to the FE model: it validates it (:func:`fem.settings.parse`)."""
+    from fem.settings import parse
+
+    return parse(d, pulse)
 
 
 def scene_from_dict(raw, source=None):
@@ -283,8 +271,9 @@ def scene_from_dict(raw, source=None):
     for section in ("geometry", "powder", "pulse"):
         if section not in raw:
             raise SceneError(f"missing scene section '[{section}]'")
-    return Scene(_geometry(raw["geometry"]), _powder(raw["powder"]), _pulse(raw["pulse"]),
-                 _fem(raw.get("fem", {})), source, json.loads(json.dumps(raw)))
+    pulse = _pulse(raw["pulse"])
+    return Scene(_geometry(raw["geometry"]), _powder(raw["powder"]), pulse, _fem(raw.get("fem", {}), pulse),
+                 source, json.loads(json.dumps(raw)))
 
 
 def parse_overrides(items):

@@ -48,6 +48,9 @@ def test_cli_human_summary():
     ("fem.viscosity_linear=-0.1", "fem.viscosity_linear"),
     ("fem.t_max=0", "fem.t_max"),
     ("fem.elements=10", "fem.elements"),
+    ("fem.dt=29e-6", "fem.dt"),  # one step per period cannot resolve the pulse (issue 12)
+    ("fem.rest_tol=0.5", "fem.rest_tol"),
+    ("fem.rest_tol=0", "fem.rest_tol"),
 ])
 def test_bad_fem_input_refused(setting, key, capsys, monkeypatch):
     from fem.cli import main
@@ -95,7 +98,7 @@ def test_nan_reported_with_time_and_element(tmp_path):
                                                     "fem.output_every": 50})
     model = build_model(sc)
     model.Eb[7] = np.nan
-    writer = FrameWriter(tmp_path, model.r0, model.region)
+    writer = FrameWriter(tmp_path, model.r0, model.region, model.left)
     with pytest.raises(FemRunError) as err:
         solve(model, sc.fem, writer=writer)
     writer.close()
@@ -126,7 +129,7 @@ def test_implicit_newton_failure_reported(tmp_path):
 
 
 def test_run_error_keeps_output(tmp_path, monkeypatch):
-    fr = sys.modules["fem.run"]
+    fr = sys.modules["fem.solver"]
 
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2})
     orig = fr.build_model

@@ -8,7 +8,7 @@ import pytest
 
 from fem import solve, tube_model
 from lumped import copper
-from lumped.scene import FemSettings
+from fem.settings import FemSettings
 
 A, B = 5e-3, 10e-3
 

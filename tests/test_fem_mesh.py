@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from fem.kernels import tangent_force, update_elements
+from fem.kernels import Law, Points, tangent_force, update_elements
 from fem.mesh import (assemble_internal_force, element_masses, graded, internal_force_kernel, lumped_mass,
                       radial_nodes)
 from fem.model import build_model, tube_model
@@ -64,8 +64,7 @@ def test_tangent_force_is_derivative_of_internal_force(which):
         m = tube_model(5e-3, 10e-3, 6, 1e7, 1e-3)
         x0 = m.r0.copy()
         x1 = x0 - 8e-8 / x0 - 1e-6 * x0 / x0[-1]  # mostly shear, beyond yield
-    n = m.n_elements
-    hx, hc, G_hi = m.hardening
+    n, N = m.n_elements, m.r0.size
     sig0 = np.zeros((n, 3))
     sig0[:, :] = -1e7 if which == "copper" else 0.0
     th0 = m.theta0.astype(float)
@@ -73,23 +72,23 @@ def test_tangent_force_is_derivative_of_internal_force(which):
     ep0 = np.zeros(n)
 
     def force(x, tangent=True):
-        sig1 = np.empty((n, 3))
-        out = [np.empty(n) for _ in range(4)]
+        new = Points(np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n))
+        dpl = np.empty(n)
         deps, depsp = np.empty((n, 3)), np.empty((n, 3))
         D = np.empty((n, 3, 3))
-        assert update_elements(x0, x - x0, sig0, th0, G0, ep0, m.region, m.Eb, m.nu, hx, hc, G_hi, True, True,
-                               sig1, *out, deps, depsp, D) == -1
-        K = [np.empty(n + 1) for _ in range(3)]
-        fi = np.empty(n + 1)
-        tangent_force(x0, x - x0, sig1, D, *K, fi)
-        return fi, K, out[3]
+        assert update_elements(x0, x - x0, m.body(), Law(*m.hardening), Points(sig0, th0, G0, ep0), new, True,
+                               dpl, deps, depsp, D) == -1
+        K = [np.empty(N) for _ in range(3)]
+        fi = np.empty(N)
+        tangent_force(x0, x - x0, m.split, new.sig, D, *K, fi)
+        return fi, K, dpl
 
     f, (lo, di, up), dpl = force(x1)
     assert np.all(dpl > 0)  # all points plastic: the plastic tangent is what is tested
     Kfull = np.diag(di) + np.diag(lo[:-1], -1) + np.diag(up[:-1], 1)
     eps = 1e-9 * x0[-1]
     Kfd = np.empty_like(Kfull)
-    for j in range(n + 1):
+    for j in range(N):
         xp, xm = x1.copy(), x1.copy()
         xp[j] += eps
         xm[j] -= eps

@@ -1,0 +1,74 @@
+"""The FE model's settings: a scene's ``[fem]`` section (fem.md), validated once, when the scene
+is loaded (:func:`lumped.scene.scene_from_dict` hands the section to :func:`parse`).
+
+Keys (SI units): ``elements_powder``, ``elements_shell``, ``shell_grading`` (mesh);
+``integrator`` (``"explicit"`` | ``"implicit"``), ``cfl``, ``viscosity_linear``,
+``viscosity_quadratic`` (explicit), ``dt``, ``hht_alpha`` (implicit); ``elastic_scale``;
+``rest_tol``, ``t_max`` (end of a run, :mod:`fem.end_rule`); ``output_every``.
+"""
+import dataclasses
+from dataclasses import dataclass
+
+from lumped.pulse import SIN2, SHAPES
+from lumped.scene import SceneError, _choice, _number
+
+INTEGRATORS = ("explicit", "implicit")
+#: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse;
+#: measured on the default scene: T/20 gives rho_end +4.6 %, energy residual 2.7 %).
+MIN_STEPS_PER_PERIOD = 50
+
+
+@dataclass(frozen=True)
+class FemSettings:
+    """Settings of the FE model (fem.md); the lumped model ignores them."""
+
+    elements_powder: int = 200
+    elements_shell: int = 20
+    integrator: str = "explicit"  # "explicit" | "implicit"
+    elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
+    cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
+    t_max: float | None = None  # s; None: chosen from the pulse and the lumped model (fem.end_rule)
+    output_every: int = 500  # steps between written frames
+    viscosity_linear: float = 0.06  # artificial bulk viscosity, linear coefficient
+    viscosity_quadratic: float = 1.2  # artificial bulk viscosity, quadratic coefficient
+    shell_grading: float = 1.0  # ratio of outermost to innermost shell element size
+    dt: float | None = None  # s, implicit step; None: from the pulse period
+    hht_alpha: float = -1.0 / 3.0  # HHT-alpha in [-1/3, 0]; -1/3: most damping of unresolved elastic modes
+    rest_tol: float = 1e-4  # rest: relative change of the unloaded density over a whole period below this
+
+
+#: The keys of the ``[fem]`` section.
+KEYS = frozenset(f.name for f in dataclasses.fields(FemSettings))
+
+
+def parse(d, pulse=None):
+    """Validate a ``[fem]`` table (``d``, plain data) into :class:`FemSettings`; ``pulse`` (the
+    scene's :class:`lumped.scene.Pulse`) for the checks against the pulse. Raises
+    :class:`lumped.scene.SceneError` naming the key and what is allowed."""
+    f = FemSettings()
+    for key in d:
+        if key not in KEYS:
+            raise SceneError(f"unknown scene key 'fem.{key}'; allowed: {', '.join(sorted(KEYS))}")
+    kw = {}
+    for key in ("elements_powder", "elements_shell", "output_every"):
+        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)
+    kw["integrator"] = _choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
+    for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
+        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)
+    for key in ("viscosity_linear", "viscosity_quadratic"):
+        kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
+    kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
+    if kw["rest_tol"] >= 0.1:
+        raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")
+    kw["cfl"] = _number(d, "fem", "cfl", f.cfl, positive=True)
+    if kw["cfl"] > 1.0:
+        raise SceneError(f"scene key 'fem.cfl' must lie in (0, 1] (got {kw['cfl']!r})")
+    kw["hht_alpha"] = _number(d, "fem", "hht_alpha", f.hht_alpha)
+    if not -1.0 / 3.0 <= kw["hht_alpha"] <= 0.0:
+        raise SceneError(f"scene key 'fem.hht_alpha' must lie in [-1/3, 0] (got {kw['hht_alpha']!r})")
+    if pulse is not None and kw["dt"] is not None and SHAPES[pulse.shape] == SIN2:
+        if kw["dt"] > pulse.period / MIN_STEPS_PER_PERIOD:
+            raise SceneError(f"scene key 'fem.dt' must be at most pulse.period / {MIN_STEPS_PER_PERIOD} = "
+                             f"{pulse.period / MIN_STEPS_PER_PERIOD:.6g} s to resolve the pulse "
+                             f"(got {kw['dt']!r})")
+    return FemSettings(**kw)
