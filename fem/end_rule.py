@@ -8,8 +8,11 @@ The quantity compared with the lumped model is the powder's unloaded density
   pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``); the elastic ringing of compact and
   shell after the compaction goes on undamped and may still yield a point a little without
   changing the answer. Under a ``step`` (the pressure never returns to zero) the window is five
-  elastic transit times of the whole radius and motion must also have ceased (kinetic energy
-  below 1e-4 of the work); densities are then taken under load.
+  elastic transit times of the whole radius and the compaction's motion must also have ceased:
+  the largest kinetic energy sampled in the window below :data:`KINETIC_REST` of the work (the
+  elastic ringing that stays, undamped, carries ~0.3 % of it on the default geometry; the
+  compaction's motion 20-25 %). ``rho_end`` is the unloaded density there too; ``rho_loaded``
+  the density under the load.
 - ``"zero_porosity"``: the unloaded density within 1e-3 of ``rho_max``
   (:func:`fem.result.reached_zero_porosity`; a criterion on every point could hang on one
   element, ``Psi ~ 1/theta``).
@@ -28,7 +31,7 @@ from lumped.pulse import STEP
 from .result import unloaded_density
 
 #: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
-KINETIC_REST = 1e-4
+KINETIC_REST = 1e-2
 #: The cap is at least this many times the lumped model's time to rest.
 CAP_OVER_LUMPED = 3.0
 #: Elastic transit times of the whole radius in one window of a step pulse.
@@ -81,6 +84,11 @@ class EndRule:
         self.next_check = self.window
         self._rho = None
         self._steps = 0
+        self._kinetic = 0.0  # largest kinetic energy observed in the window
+
+    def observe(self, kinetic):
+        """A sample of the kinetic energy within the current window."""
+        self._kinetic = max(self._kinetic, kinetic)
 
     def start(self, theta, steps):
         self._rho = unloaded_density(self.model, theta)
@@ -88,11 +96,12 @@ class EndRule:
 
     def check(self, theta, steps, kinetic, work):
         """At the end of a window: at rest? Starts the next window either way."""
+        self.observe(kinetic)
         rho = unloaded_density(self.model, theta)
         change = abs(rho - self._rho) / rho
         rest = change < self.rest_tol and steps - self._steps > 1
         if rest and self.model.shape == STEP:
-            rest = kinetic <= KINETIC_REST * max(work, 1e-300)
-        self._rho, self._steps = rho, steps
+            rest = self._kinetic <= KINETIC_REST * max(work, 1e-300)
+        self._rho, self._steps, self._kinetic = rho, steps, 0.0
         self.next_check += self.window
         return rest

@@ -238,10 +238,12 @@ class HHTStepper:
         ke0 = 0.5 * np.sum(M * v1 * v1)
         if m.inner == ROD and self.rod_active:
             v1[0] = a1[0] = 0.0
+            x1[0] = m.r_rod  # (to round-off already)
         if m.inner == AXIS:
             v1[0] = a1[0] = 0.0
         if self.tied:
             p, s = self.pair
+            x1[s] = x1[p]  # (to round-off already)
             mp, ms = M[p], M[s]
             v1[p] = v1[s] = (mp * v1[p] + ms * v1[s]) / (mp + ms)
             a1[p] = a1[s] = (mp * a1[p] + ms * a1[s]) / (mp + ms)

@@ -1,7 +1,9 @@
 """The discrete model of one scene: mesh, materials and loads as flat arrays (SI units).
 
 :func:`build_model` turns a :class:`lumped.scene.Scene` into a :class:`Model` (fem.md: rod or
-axis, powder, optional copper shell, ``p_c(t)`` of the scene on the current outer surface).
+axis, powder, optional copper shell, ``p_c(t)`` of the scene on the current outer surface). The
+rod is a unilateral contact, the axis a symmetry (``u = 0``); powder and shell are two bodies with
+their own interface nodes (:mod:`fem.contact`).
 :func:`tube_model` builds a copper-only tube for the verification tests (Lame, wave arrival,
 elastic-perfectly-plastic cylinder); it is not reachable from a scene.
 
@@ -20,7 +22,7 @@ import numpy as np
 from lumped import copper
 from lumped.pulse import SHAPES
 
-from .contact import AXIS, FREE
+from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
 from .mesh import POWDER, SHELL, element_masses, lumped_mass, radial_nodes
 
@@ -105,13 +107,18 @@ def build_model(scene, copper_hardening=True):
     r0, region = radial_nodes(g.rod_radius, g.powder_radius, g.shell_radius,
                               fs.elements_powder, fs.elements_shell, fs.shell_grading)
     powder = region == POWDER
+    split = -1
+    if g.has_shell:  # powder and shell: two bodies, each its own interface node (fem.md)
+        split = int(np.count_nonzero(powder))
+        r0 = np.insert(r0, split + 1, r0[split])
     s = fs.elastic_scale
     Eb = np.where(powder, pw.E_s * s, copper.E * s)
     nu = np.where(powder, pw.nu_s, copper.nu)
     rho0 = np.where(powder, pw.rho0, copper.rho_c)
     theta0 = np.where(powder, pw.theta0, 0.0)
-    return Model(r0, region, Eb, nu, rho0, theta0, AXIS, compile_hardening(pw.hardening),
-                 pu.amplitude, pu.period, pu.shape_code, pu.n_cycles, pw.rho_max, copper_hardening)
+    return Model(r0, region, Eb, nu, rho0, theta0, ROD if g.has_rod else AXIS, compile_hardening(pw.hardening),
+                 pu.amplitude, pu.period, pu.shape_code, pu.n_cycles, pw.rho_max, copper_hardening, split,
+                 g.rod_radius)
 
 
 def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, copper_hardening=True,

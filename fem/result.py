@@ -20,7 +20,7 @@ JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "th
              "gap_shell", "steps", "runtime_s", "integrator")
 #: Time series of :attr:`FemResult.history` (sampled during the run).
 HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
-                "tension")
+                "tension", "gap_rod", "gap_shell")
 #: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (fem.md).
 ZERO_POROSITY_TOL = 1e-3
 
@@ -46,8 +46,7 @@ def loaded_density(model, x):
     pw = model.powder
     if not pw.any():
         return float("nan")
-    V = np.pi * (x[1:] ** 2 - x[:-1] ** 2)
-    return float(model.mass_e[pw].sum() / V[pw].sum())
+    return float(model.mass_e[pw].sum() / model.volumes(x)[pw].sum())
 
 
 def reached_zero_porosity(model, rho_unloaded):
@@ -82,7 +81,7 @@ class FemResult:
     ``viscous``, ``contact`` (dissipated by contact impacts), ``residual`` (J/m). ``history``:
     :data:`HISTORY_KEYS` (``sigma_r_inner`` is the radial stress of the innermost element, the load
     on the rod; ``rho_unloaded``/``rho_loaded`` the powder's densities; ``tension`` the largest
-    tension since the previous sample).
+    tension since the previous sample; ``gap_rod``, ``gap_shell`` the contact gaps).
     """
 
     rho_end: float

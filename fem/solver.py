@@ -93,6 +93,9 @@ class History:
         d["rho_unloaded"].append(unloaded_density(model, state.th))
         d["rho_loaded"].append(loaded_density(model, state.x))
         d["tension"].append(max(state.en[TENSION], 0.0))
+        g_rod, g_shell = gaps(model, state.x)
+        d["gap_rod"].append(g_rod)
+        d["gap_shell"].append(g_shell)
         state.en[TENSION] = 0.0
 
     def arrays(self):
@@ -203,6 +206,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
                 ended_by = "zero_porosity"
                 break
             if state.steps % hist_every == 0:
+                end.observe(state.en[KE])
                 history.record(model, state)
             if state.steps % every == 0:
                 _write(writer, model, state)

@@ -48,7 +48,9 @@ def test_mass_exact():
     exact_mid = 2 * np.pi * 2.0 * ((b ** 3 - a ** 3) / 3 - a * (b ** 2 - a ** 2) / 2) / (b - a) \
         + 2 * np.pi * 2.0 * (c * (c ** 2 - b ** 2) / 2 - (c ** 3 - b ** 3) / 3) / (c - b)
     assert m2[1] == pytest.approx(exact_mid, rel=1e-13)
-    assert element_masses(r, m.rho0).sum() == pytest.approx(exact, rel=1e-13)
+    # powder and shell are two bodies with their own interface nodes (at the same initial radius)
+    assert m.split == 200 and r[200] == r[201] == 10e-3
+    assert element_masses(np.delete(r, m.split + 1), m.rho0).sum() == pytest.approx(exact, rel=1e-13)
 
 
 @pytest.mark.parametrize("which", ["powder", "copper"])

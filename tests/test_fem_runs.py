@@ -54,18 +54,20 @@ def test_mass_from_written_fields(explicit_out):
     M0 = initial_mass(scene())
     assert r.mass_node.sum() == pytest.approx(M0, rel=1e-12)
     with meshio.xdmf.TimeSeriesReader(str(out / "result.xdmf")) as rd:
-        pts, _ = rd.read_points_cells()
+        pts, cells = rd.read_points_cells()
+        a, b = cells[0].data.T
         assert rd.num_steps > 3
         for k in range(rd.num_steps):
             t, pd, cd = rd.read_data(k)
             x = pts[:, 0] + pd["u"]
-            m = cd["rho"][0] * np.pi * np.diff(x ** 2)
+            V = np.pi * (x[b] ** 2 - x[a] ** 2)
+            m = cd["rho"][0] * V
             assert m.sum() == pytest.approx(M0, rel=1e-12)
     pw = cd["region"][0] == 0
     assert np.allclose(cd["rho_unloaded"][0][pw], 3660.0 * (1 - cd["theta"][0][pw]), rtol=1e-14)
     assert np.allclose(cd["rho_unloaded"][0][~pw], 8960.0, rtol=1e-14)
     assert r.rho_end == pytest.approx(m[pw].sum() / np.sum(m[pw] / cd["rho_unloaded"][0][pw]), rel=1e-12)
-    assert r.rho_loaded == pytest.approx(m[pw].sum() / np.sum(np.pi * np.diff(x ** 2)[pw]), rel=1e-12)
+    assert r.rho_loaded == pytest.approx(m[pw].sum() / V[pw].sum(), rel=1e-12)
 
 
 @pytest.mark.parametrize("which", ["explicit", "implicit", "implicit-stiff"])
@@ -166,13 +168,15 @@ def test_step_pulse_rests_under_load():
     r = run(sc)
     assert r.ended_by == "rest"
     assert r.history["p_c"][-1] == pytest.approx(0.25e9)
-    assert r.energy["kinetic"] <= 1e-4 * r.energy["work"]
     # compaction has ceased: the unloaded density did not change over the last window (5 transit
-    # times); the undamped elastic ringing remains (measured: 1.4 % of the outer displacement)
+    # times), the kinetic energy there is the undamped elastic ringing's (measured: 0.3 % of the
+    # work against 20-25 % while compacting; 1.1 % of the outer displacement)
     from fem.model import build_model
 
     Rc, t, rho = r.history["R_c"], r.history["t"], r.history["rho_unloaded"]
     late = t >= t[-1] - 5 * build_model(sc).transit_time()
+    assert r.history["kinetic"][late].max() <= 1e-2 * r.energy["work"]
+    assert r.history["kinetic"].max() > 0.1 * r.energy["work"]
     assert np.ptp(rho[late]) < 1e-4 * r.rho_end
     assert np.ptp(Rc[late]) < 0.03 * (11e-3 - Rc[-1])
     assert r.t_compacted < t[-1] - 5 * build_model(sc).transit_time()
