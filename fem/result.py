@@ -20,7 +20,7 @@ JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "th
              "gap_shell", "steps", "runtime_s", "integrator")
 #: Time series of :attr:`FemResult.history` (sampled during the run).
 HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
-                "tension", "gap_rod", "gap_shell")
+                "tension", "dilation", "gap_rod", "gap_shell")
 #: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (fem.md).
 ZERO_POROSITY_TOL = 1e-3
 
@@ -70,8 +70,10 @@ class FemResult:
     ``t_compacted`` (:func:`lumped.compaction_time.t_compacted` of the unloaded density's history),
     ``ended_by`` (``"rest"``, ``"zero_porosity"``, ``"time_cap"``), ``energy_residual`` (fraction
     of the work of ``p_c``), ``max_tension`` (largest radial or hoop stress in the powder after
-    ``t_compacted``, Pa, 0 if none), ``dilation`` (largest rise of an element's porosity above its
-    lowest value, by yielding in tension), ``gap_rod``, ``gap_shell`` (final contact gaps, m),
+    ``t_compacted``, Pa, 0 if none; sampled as the running maximum between history samples),
+    ``dilation`` (largest rise of an element's porosity above its lowest value so far: only
+    yielding in tension raises it; over the whole run, ``history["dilation"]`` says when),
+    ``gap_rod``, ``gap_shell`` (final contact gaps, m),
     ``steps``, ``runtime_s``, ``integrator``.
 
     Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v``; per element
@@ -81,7 +83,7 @@ class FemResult:
     ``viscous``, ``contact`` (dissipated by contact impacts), ``residual`` (J/m). ``history``:
     :data:`HISTORY_KEYS` (``sigma_r_inner`` is the radial stress of the innermost element, the load
     on the rod; ``rho_unloaded``/``rho_loaded`` the powder's densities; ``tension`` the largest
-    tension since the previous sample; ``gap_rod``, ``gap_shell`` the contact gaps).
+    tension since the previous sample; ``dilation`` the largest porosity rise so far; ``gap_rod``, ``gap_shell`` the contact gaps).
     """
 
     rho_end: float

@@ -93,6 +93,7 @@ class History:
         d["rho_unloaded"].append(unloaded_density(model, state.th))
         d["rho_loaded"].append(loaded_density(model, state.x))
         d["tension"].append(max(state.en[TENSION], 0.0))
+        d["dilation"].append(float(state.dil.max()))
         g_rod, g_shell = gaps(model, state.x)
         d["gap_rod"].append(g_rod)
         d["gap_shell"].append(g_shell)
