@@ -216,3 +216,41 @@ def test_default_scene_rests_within_four_periods_near_lumped():
     assert r.rho_end == pytest.approx(lumped.rho_end, rel=3e-3)
     assert 0 < r.t_compacted < r.t_end
     assert r.theta_end == pytest.approx(1 - r.rho_end / 3660.0)
+
+
+def test_single_pulse_extrapolates_to_the_lumped_value():
+    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): first order
+    (measured 1.01), extrapolated rho_end within 0.1 % of the lumped model's (measured 2907.07
+    against 2908.2, -0.04 %; 200/400/800 elements give 2907.11)."""
+    from conftest import ROOT
+    from fem.refine import refinement_study
+    from lumped.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"pulse.cycles": 1, "fem.elements_powder": 50,
+                                                    "fem.elements_shell": 5})
+    out = refinement_study(sc, levels=3)
+    assert all(row["ended_by"] == "rest" for row in out["levels"])
+    assert 0.8 < out["order"] < 1.2
+    assert out["rho_extrapolated"] == pytest.approx(lumped_solve(sc).rho_end, rel=1e-3)
+
+
+@pytest.mark.parametrize("scale", [1.0, 10.0])
+def test_later_pulses_recompact_only_an_elastic_rebound(scale):
+    """Endless train, default geometry (50 + 5 elements): after the first pulse the compact
+    springs back, yields in tension at the rod (dilation) and the later pulses compact it again by
+    2.0e-3 (relative, unloaded density) - the lumped rigid-plastic model, at rest after one pulse,
+    cannot. An elasticity effect: with the moduli x 10 the dilation falls ~10x and the later pulses
+    add 1.8e-6."""
+    from conftest import ROOT
+    from lumped.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elastic_scale": scale, "fem.elements_powder": 50,
+                                                    "fem.elements_shell": 5})
+    r = run(sc)
+    h = r.history
+    later = r.rho_end / h["rho_unloaded"][np.searchsorted(h["t"], 29e-6 * (1 - 1e-9))] - 1
+    assert r.ended_by == "rest"
+    if scale == 1.0:
+        assert 1e-3 < later < 4e-3 and r.dilation > 1e-3
+    else:
+        assert abs(later) < 2e-5 and r.dilation < 2e-4
