@@ -5,7 +5,8 @@ The quantity compared with the lumped model is the powder's unloaded density
 
 - ``"rest"``: over one whole window, the unloaded density changed by less than ``fem.rest_tol``
   (relative, default 1e-4), in more than one step. Under ``sin2`` the window is a period of the
-  pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``); the elastic ringing of compact and
+  pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``), or as many whole periods as span five
+  elastic transit times when the pulse is shorter (:func:`window`); the elastic ringing of compact and
   shell after the compaction goes on undamped and may still yield a point a little without
   changing the answer. Under a ``step`` (the pressure never returns to zero) the window is five
   elastic transit times of the whole radius and the compaction's motion must also have ceased:
@@ -33,16 +34,22 @@ from .result import unloaded_density
 #: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
 KINETIC_REST = 1e-2
 #: The cap is at least this many times the lumped model's time to rest.
-CAP_OVER_LUMPED = 3.0
-#: Elastic transit times of the whole radius in one window of a step pulse.
-STEP_WINDOW_TRANSITS = 5.0
+CAP_OVER_LUMPED = 10.0
+#: Elastic transit times of the whole radius a window spans at least.
+WINDOW_TRANSITS = 5.0
 
 
 def window(model):
-    """The window over which rest is judged: ``T``, or five transit times under a step."""
+    """The window over which rest is judged: whole periods ``k T`` spanning at least
+    :data:`WINDOW_TRANSITS` elastic transit times (one period unless the pulse is shorter than
+    that; a 0.5 us train compacts by creeping over many periods, each changing the density by less
+    than ``rest_tol``), or that many transit times under a step."""
+    transits = WINDOW_TRANSITS * model.transit_time()
     if model.shape == STEP:
-        return STEP_WINDOW_TRANSITS * model.transit_time()
-    return model.T
+        return transits
+    if not math.isfinite(transits):  # a broken model: the run reports it at its first step
+        return model.T
+    return model.T * max(1, math.ceil(transits / model.T - 1e-9))
 
 
 def default_time_cap(model):

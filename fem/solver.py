@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from lumped.compaction_time import t_compacted
-from lumped.pulse import SIN2, p_c
+from lumped.pulse import SIN2, STEP, p_c
 
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap, time_cap, window
@@ -25,7 +25,7 @@ from .output import FrameWriter
 from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
                      unloaded_element_density)
 
-#: Fewest steps per rest window (a pulse period) either integrator takes.
+#: Fewest steps per pulse period (rest window under a step) either integrator takes.
 MIN_STEPS_PER_WINDOW = 20
 #: Steps between history samples of the explicit integrator (the implicit one samples every step).
 HISTORY_EVERY = 100
@@ -64,8 +64,9 @@ class State:
 
 
 def max_step(model):
-    """The longest step either integrator takes: 1/:data:`MIN_STEPS_PER_WINDOW` of the rest window."""
-    return window(model) / MIN_STEPS_PER_WINDOW
+    """The longest step either integrator takes: 1/:data:`MIN_STEPS_PER_WINDOW` of the pulse period
+    (of the rest window under a step)."""
+    return (window(model) if model.shape == STEP else model.T) / MIN_STEPS_PER_WINDOW
 
 
 def implicit_dt(model, settings):

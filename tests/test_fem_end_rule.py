@@ -58,3 +58,18 @@ def test_time_cap_beyond_the_lumped_rest_time():
     assert L.ended_by == "rest" and L.t_end > default_time_cap(m)
     assert time_cap(sc, m) >= 2 * L.t_end
     assert time_cap(load_scene(ROOT / "scenes/default.toml", {"fem.t_max": 1e-5}), m) == 1e-5
+
+
+def test_short_pulse_train_ends_by_rest_beyond_the_lumped_rest_time():
+    """pulse.period = 0.5 us (issue 8: ended by the cap at 15 us, still compacting): the window
+    spans whole periods over five transit times (here 15 periods), the run rests after the lumped
+    model's 23 us (measured: 48 us at 50 elements, 2441.7 against the lumped 2458.6, -0.7 %;
+    200 elements: rest at 104 us, 2459.7, +0.04 %)."""
+    from fem import run
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"pulse.period": 0.5e-6, "fem.elements_powder": 50,
+                                                    "fem.elements_shell": 5})
+    r = run(sc)
+    L = lumped_solve(sc)
+    assert r.ended_by == "rest" and r.t_end > L.t_end
+    assert r.rho_end == pytest.approx(L.rho_end, rel=0.015)
