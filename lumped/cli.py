@@ -59,6 +59,107 @@ def cmd_figure(args):
         print(f"figure {n}: {csv} {png}")
 
 
+# --- design and design-chart: the pulse for a target end density (lumped.design) ------------
+def _design_common(p):
+    p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
+    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
+    p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance in density (default 1e-6)")
+    p.add_argument("--below-threshold", action="store_true",
+                   help="require p_m < p_m0(T): no zero porosity, no elastic impact")
+
+
+def _periods(text):
+    from .design import parse_period
+
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise ValueError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
+    lo, hi = (parse_period(x) for x in parts)
+    if not lo < hi:
+        raise ValueError(f"a period range needs T_MIN < T_MAX (got {text!r})")
+    return lo, hi
+
+
+def _run_failed(err):
+    """A run the design could not use (time cap): exit 1 with one ``error:`` line."""
+    print(f"error: {err}", file=sys.stderr)
+    raise SystemExit(1)
+
+
+def cmd_design(args):
+    from .design import DesignError, amplitude_for, optimal_pulse, parse_density, parse_period
+
+    scene = _scene(args)
+    rho = parse_density(args.density)
+    try:
+        if args.period == "auto":
+            r = optimal_pulse(scene, rho, period_range=_periods(args.period_range), period_rtol=args.period_rtol,
+                              rtol=args.rtol, below_threshold=args.below_threshold)
+        else:
+            T = None if args.period is None else parse_period(args.period)
+            r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
+    except DesignError as err:
+        _run_failed(err)
+    if args.json:
+        print(json.dumps(r.summary()))
+        return
+    period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
+    print(scene.title)
+    print(f"  target        {rho / 1e3:.6g} g/cm^3 (relative tolerance {args.rtol:g})")
+    print(f"  {'pulse' if r.reachable else 'UNREACHABLE':13s} p_m = {r.p_m / 1e9:.6g} GPa, {period}"
+          + ("" if r.period_bracket is None else
+             f" (optimum in {r.period_bracket[0] * 1e6:.5g} - {r.period_bracket[1] * 1e6:.5g} us)"))
+    print(f"  end density   {r.rho_end / 1e3:.7g} g/cm^3, ended by {r.ended_by}")
+    if r.p_m0 is None:
+        print("  threshold     none up to the search's largest amplitude (no zero porosity)")
+    else:
+        state = "below: no zero porosity, no impact" if r.margin > 0 else "at or above: zero porosity, impact"
+        print(f"  threshold     p_m0 = {r.p_m0 / 1e9:.6g} GPa at that period, margin {100 * r.margin:.4g} % ({state})")
+    print(f"  evaluations   {r.evaluations} lumped runs")
+    if not r.reachable or r.ended_by != "rest" or r.at_bound or not r.monotone:
+        print(f"  note          {r.message}")
+
+
+def cmd_design_chart(args):
+    from .design import DesignError, parse_density
+    from .design_chart import make_chart
+
+    scene = _scene(args)
+    densities = [parse_density(x) for x in args.densities.split(",")]
+    lo, hi = _periods(args.periods)
+    if args.points < 2:
+        raise ValueError(f"--points must be at least 2 (got {args.points})")
+    import numpy as np
+
+    try:
+        csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
+                                        rtol=args.rtol, below_threshold=args.below_threshold,
+                                        progress=not args.quiet)
+    except DesignError as err:
+        _run_failed(err)
+    print(f"design chart: {csv_path} {png_path}")
+
+
+def _add_design_commands(sub):
+    p = sub.add_parser("design", help="the pulse (amplitude, optionally period) for a target end density")
+    _design_common(p)
+    p.add_argument("--density", required=True, help="target end density: kg/m^3, or with a unit (3.2g/cm3)")
+    p.add_argument("--period", help="'auto' (least amplitude over T) or a period: s, or with a unit (29us); "
+                                    "default the scene's")
+    p.add_argument("--period-range", default="1us,1ms", help="T_MIN,T_MAX of --period auto (default 1us,1ms)")
+    p.add_argument("--period-rtol", type=float, default=1e-3, help="relative tolerance of the optimal T")
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.set_defaults(fn=cmd_design)
+    p = sub.add_parser("design-chart", help="amplitude needed against the period, per target density (CSV + PNG)")
+    _design_common(p)
+    p.add_argument("--densities", required=True, help="comma-separated target densities (kg/m^3 or with units)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
+    p.add_argument("--points", type=int, default=61, help="periods on the chart, log-spaced (default 61)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(fn=cmd_design_chart)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -77,6 +178,7 @@ def main(argv=None):
         sub.choices[name].add_argument("--out", required=True, help="output directory")
         sub.choices[name].add_argument("--quiet", action="store_true", help="no progress bar")
         sub.choices[name].set_defaults(fn=cmd_figure)
+    _add_design_commands(sub)
     args = ap.parse_args(argv)
     try:
         args.fn(args)

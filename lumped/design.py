@@ -147,7 +147,7 @@ class _Runs:
         if out[0] == kernel.END_CAP:
             raise DesignError(f"the lumped run at p_m = {p_m / 1e9:.6g} GPa, T = {T * 1e6:.6g} us was stopped "
                               f"by the time cap ({self.prepared.max_periods} periods) before its end state; "
-                              f"not taken as an answer ({self.scene.title})")
+                              "not taken as an answer")
         return out
 
     def end(self, p_m, T):
@@ -176,8 +176,11 @@ def _check_target(scene, rho, rtol):
     if not 0 < rtol < 1e-2:
         raise ValueError(f"rtol must lie in (0, 0.01) (got {rtol!r})")
     if rho <= pw.rho0 * (1.0 + rtol):
+        hint = f" (numbers without a unit are kg/m^3: did you mean {rho:g}g/cm3?)" \
+            if pw.rho0 < rho * 1e3 < pw.rho_max else ""
         raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or below the loose density "
-                         f"{pw.rho0 / 1e3:.6g} g/cm^3 of {pw.name} (theta0 = {pw.theta0:g}): nothing to compact")
+                         f"{pw.rho0 / 1e3:.6g} g/cm^3 of {pw.name} (theta0 = {pw.theta0:g}): nothing to compact"
+                         + hint)
     if rho >= pw.rho_max:
         raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or above the full density rho_max = "
                          f"{pw.rho_max / 1e3:.6g} g/cm^3 of {pw.name}: not reachable by compaction (zero porosity "
@@ -226,7 +229,7 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
             end(hi)
             if seen[hi][1] == "zero_porosity":  # the threshold's bisection said otherwise
                 raise DesignError(f"the run at {hi:.6g} Pa, below the threshold p_m0 = {p0:.6g} Pa, reaches "
-                                  f"zero porosity: the threshold is not sharp here ({scene.title})")
+                                  "zero porosity: the threshold is not sharp here")
         elif dev(r) >= -stop_rtol or p >= p_max:
             hi = p
         else:
@@ -236,9 +239,12 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
     reachable = any(abs(dev(e[1])) <= rtol for e in evals)
     # the least amplitude found within the search's tolerance, else the closest within rtol, else the
     # closest found (below the threshold if required); zero porosity only if nothing else qualifies
-    p, r, how = min(evals, key=lambda e: (abs(dev(e[1])) > stop_rtol, abs(dev(e[1])) > rtol,
-                                          e[2] == "zero_porosity", 0.0 if abs(dev(e[1])) <= stop_rtol
-                                          else abs(dev(e[1])), e[0]))
+    def rank(e):
+        d, zero = abs(dev(e[1])), e[2] == "zero_porosity"
+        hit = d <= stop_rtol and not zero
+        return not hit, d > rtol, zero, 0.0 if hit else d, e[0]
+
+    p, r, how = min(evals, key=rank)
     monotone = _monotone(evals)
     if threshold and p0 is None:
         p0 = runs.threshold(T, p_max, guess=p)
@@ -278,6 +284,8 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
     ``rho_max``, raises ``ValueError``; a time-capped run raises :class:`DesignError`.
     """
     _check_target(scene, rho, rtol)
+    if period is not None and scene.pulse.shape == "step":
+        raise ValueError("a step pulse has no period: leave the period out (the amplitude is p_m, the step p_m/2)")
     T = scene.pulse.period if period is None else float(period)
     if not (math.isfinite(T) and T > 0):
         raise ValueError(f"period must be a positive finite number of seconds (got {period!r})")
@@ -309,21 +317,28 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
     rho = float(rho)
     runs = _Runs(scene, prepared)
     inner = min(rtol, INNER_RTOL)
-    cache = {}
+    cache, skipped = {}, {}
 
     def need(u, guess=None):
-        """The least amplitude at ``T = exp(u)`` (``inf`` if unreachable there)."""
-        if u not in cache:
-            cache[u] = _amplitude(runs, rho, math.exp(u), rtol, below_threshold, p_max, stop_rtol=inner,
-                                  guess=guess, threshold=False)
+        """The least amplitude at ``T = exp(u)`` (``inf`` if unreachable or skipped there)."""
+        if u not in cache and u not in skipped:
+            try:
+                cache[u] = _amplitude(runs, rho, math.exp(u), rtol, below_threshold, p_max, stop_rtol=inner,
+                                      guess=guess, threshold=False)
+            except DesignError as err:  # a time-capped run: this period is skipped, with the reason
+                skipped[u] = str(err)
+        if u in skipped:
+            return math.inf
         return cache[u].p_m if cache[u].reachable else math.inf
 
     u = np.linspace(math.log(T_lo), math.log(T_hi), int(n_scan))
     f = []
     for x in u:  # each period's search starts from the previous answer
-        f.append(need(x, guess=cache[u[len(f) - 1]].p_m if f else None))
+        f.append(need(x, guess=cache[u[len(f) - 1]].p_m if f and u[len(f) - 1] in cache else None))
+    if not cache:
+        raise DesignError(f"every period of the scan was skipped; first: {next(iter(skipped.values()))}")
     if not np.isfinite(f).any():
-        best = max((cache[x] for x in u), key=lambda r: r.rho_end)
+        best = max(cache.values(), key=lambda r: r.rho_end)
         msg = (f"target {rho / 1e3:.7g} g/cm^3 reached at no period in {T_lo * 1e6:g} - {T_hi * 1e6:g} us"
                + (" below the threshold" if below_threshold else "")
                + f"; densest: {best.rho_end / 1e3:.8g} g/cm^3 at T = {best.period * 1e6:.6g} us, "
@@ -346,13 +361,15 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
             a, x1, f1 = x1, x2, f2
             x2 = a + g * (b - a)
             f2 = need(x2, guess)
-    u_best = min(cache, key=lambda x: (need(x), x))
+    u_best = min((x for x in cache if a <= x <= b), key=lambda x: (need(x), x))
     at_bound = bool(u_best - u[0] <= tol or u[-1] - u_best <= tol)
     best = cache[u_best]  # within INNER_RTOL (tighter than rtol) of the target, where reachable so
     T = math.exp(u_best)
     msg = best.message + f"; least amplitude over T, optimum within {T * period_rtol * 1e6:.3g} us"
     if at_bound:
         msg += f" (at an end of the range {T_lo * 1e6:g} - {T_hi * 1e6:g} us: the optimum may lie outside)"
+    if skipped:
+        msg += f"; {len(skipped)} period(s) skipped (time cap), first at {math.exp(min(skipped)) * 1e6:.4g} us"
     return _with_threshold(runs, best, p_max, message=msg, period_bracket=(math.exp(a), math.exp(b)),
                            at_bound=at_bound, monotone=all(r.monotone for r in cache.values()))
 

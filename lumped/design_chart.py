@@ -1,0 +1,201 @@
+"""The design chart: for each target end density, the amplitude it needs against the period.
+
+Iso-density lines on Fig. 1's axes (log ``T`` in us, ``p_m`` in GPa) with the threshold ``p_m0(T)``
+drawn: above it the compact reaches zero porosity with an elastic impact. Each line's least amplitude
+(:func:`lumped.design.optimal_pulse`) is marked. One :class:`lumped.solver.Prepared` serves the whole
+chart (only amplitude and period change); the threshold is found once per period.
+
+CSV (SI, one row per point; a first line ``# ...`` with the provenance: scene, package versions,
+date): ``kind`` (``line`` | ``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``,
+``rho_end_kg_m3``, ``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no
+answer). Points without an answer (unreachable, or a run the design refused) keep their row with an
+empty ``p_m_Pa`` and the reason in ``note``.
+"""
+import csv
+import datetime
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from .design import DesignError, _amplitude, _check_target, _Runs, optimal_pulse
+
+US = 1e-6
+COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
+           "ended_by", "note")
+
+
+def _versions():
+    out = []
+    for name in ("pulsecompact", "numpy", "scipy", "numba", "matplotlib"):
+        try:
+            out.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{name} ?")
+    return ", ".join(out)
+
+
+def provenance(scene):
+    """The CSV's first line (without ``# ``): scene, package versions, date (UTC)."""
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} ({scene.title}); "
+            f"{_versions()}; {date}")
+
+
+def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
+               prepared=None):
+    """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
+    :class:`lumped.solver.Prepared` of ``scene`` to use."""
+    if scene.pulse.shape != "sin2":
+        raise ValueError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
+    densities = [float(r) for r in densities]
+    if not densities:
+        raise ValueError("give at least one target density")
+    for r in densities:
+        _check_target(scene, r, rtol)
+    periods = np.asarray(periods, dtype=float)
+    runs = _Runs(scene, prepared)
+    rows = []
+    bar = tqdm(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart", unit="pt",
+               disable=not progress)
+    guess = {r: None for r in densities}
+    p0_guess = None
+    for T in periods:
+        try:
+            p0 = runs.threshold(float(T), p_max, guess=p0_guess)
+            note = "" if p0 is not None else f"no amplitude up to {p_max:.3g} Pa reaches zero porosity"
+        except DesignError as err:
+            p0, note = None, str(err)
+        p0_guess = p0 or p0_guess
+        rows.append({"kind": "threshold", "T_s": float(T), "p_m0_Pa": p0, "note": note})
+        bar.update()
+        for r in densities:
+            row = {"kind": "line", "rho_target_kg_m3": r, "T_s": float(T), "p_m0_Pa": p0}
+            try:
+                res = _amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r], threshold=False)
+            except DesignError as err:  # a time-capped run: skipped, with the reason
+                row.update(reachable=False, note=str(err))
+            else:
+                guess[r] = res.p_m
+                row.update(rho_end_kg_m3=res.rho_end, reachable=res.reachable, ended_by=res.ended_by)
+                if res.reachable:
+                    row.update(p_m_Pa=res.p_m, margin=None if p0 is None else p0 / res.p_m - 1.0)
+                else:
+                    row.update(note=res.message)
+            rows.append(row)
+            bar.update()
+    for r in densities:
+        row = {"kind": "optimum", "rho_target_kg_m3": r}
+        try:
+            res = optimal_pulse(scene, r, period_range=(periods[0], periods[-1]), rtol=rtol,
+                                below_threshold=below_threshold, prepared=runs.prepared, p_max=p_max)
+        except DesignError as err:
+            row.update(reachable=False, note=str(err))
+        else:
+            row.update(T_s=res.period, rho_end_kg_m3=res.rho_end, p_m0_Pa=res.p_m0, margin=res.margin,
+                       reachable=res.reachable, ended_by=res.ended_by, note="" if res.reachable else res.message)
+            if res.reachable:
+                row.update(p_m_Pa=res.p_m)
+        rows.append(row)
+        bar.update()
+    bar.close()
+    return rows
+
+
+def write_csv(rows, path, header):
+    with open(path, "w", newline="") as f:
+        f.write(f"# {header}\n")
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: "" if row.get(k) is None else row.get(k, "") for k in COLUMNS})
+
+
+def read_csv(path):
+    """Rows of a chart CSV (the provenance line skipped), numbers as floats, empty cells as ``None``."""
+    with open(path, newline="") as f:
+        first = f.readline()
+        if not first.startswith("#"):
+            f.seek(0)
+        rows = []
+        for row in csv.DictReader(f):
+            out = {}
+            for k, v in row.items():
+                if v == "":
+                    out[k] = None
+                elif k in ("kind", "ended_by", "note"):
+                    out[k] = v
+                elif k == "reachable":
+                    out[k] = v == "True"
+                else:
+                    out[k] = float(v)
+            rows.append(out)
+    return rows
+
+
+def plot(rows, path, title):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.8), dpi=120)
+    th = [r for r in rows if r["kind"] == "threshold" and r.get("p_m0_Pa") is not None]
+    lines = [r for r in rows if r["kind"] == "line" and r.get("p_m_Pa") is not None]
+    top = 1.25 * max([r["p_m_Pa"] for r in lines] or [r["p_m0_Pa"] for r in th] or [1e9]) / 1e9
+    if th:
+        T = np.array([r["T_s"] for r in th]) / US
+        p0 = np.array([r["p_m0_Pa"] for r in th]) / 1e9
+        ax.plot(T, p0, color="k", lw=1.6, label="threshold p_m0(T)")
+        ax.fill_between(T, np.minimum(p0, top), top, color="tab:red", alpha=0.08, lw=0,
+                        label="zero porosity, elastic impact")
+    targets = list(dict.fromkeys(r["rho_target_kg_m3"] for r in rows if r["kind"] == "line"))
+    for i, rho in enumerate(targets):
+        pts = [r for r in lines if r["rho_target_kg_m3"] == rho]
+        color = f"C{i}"
+        opt = [r for r in rows if r["kind"] == "optimum" and r["rho_target_kg_m3"] == rho and r.get("p_m_Pa")]
+        label = f"rho_end = {rho / 1e3:g} g/cm^3"
+        for r in opt:
+            ax.plot(r["T_s"] / US, r["p_m_Pa"] / 1e9, "o", color=color, ms=5)
+            label += f" (least: {r['p_m_Pa'] / 1e9:.3f} GPa at {r['T_s'] / US:.1f} us)"
+        ax.plot([r["T_s"] / US for r in pts], [r["p_m_Pa"] / 1e9 for r in pts], color=color, label=label)
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel("T, us")
+    ax.set_ylabel("p_m, GPa")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshold=False, progress=False):
+    """Compute the chart and write ``design_chart.csv`` and ``design_chart.png`` into ``out``.
+    ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade)."""
+    periods = np.geomspace(1e-6, 1e-3, 61) if periods is None else np.asarray(periods, dtype=float)
+    if periods.ndim != 1 or periods.size < 2 or not np.all(np.isfinite(periods)) or not np.all(periods > 0) \
+            or not np.all(np.diff(periods) > 0):
+        raise ValueError("periods must be at least two increasing positive periods")
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"cannot create output directory '{out}': {err}") from None
+    rows = chart_data(scene, densities, periods, rtol=rtol, below_threshold=below_threshold, progress=progress)
+    csv_path, png_path = out / "design_chart.csv", out / "design_chart.png"
+    try:
+        write_csv(rows, csv_path, provenance(scene))
+    except OSError as err:
+        raise ValueError(f"cannot write '{csv_path}': {err}") from None
+    g, pw = scene.geometry, scene.powder
+    cycles = "endless sin^2 train" if scene.pulse.cycles is None else f"{scene.pulse.cycles} sin^2 period(s)"
+    title = (f"Pulse for a target end density: {pw.name}, rod {g.rod_radius * 1e3:g} mm, powder "
+             f"{g.powder_radius * 1e3:g} mm, shell {g.shell_radius * 1e3:g} mm; {cycles}"
+             + ("; below the threshold" if below_threshold else ""))
+    plot(rows, png_path, title)
+    return csv_path, png_path
