@@ -93,8 +93,9 @@ def cmd_design(args):
     rho = parse_density(args.density)
     try:
         if args.period == "auto":
-            r = optimal_pulse(scene, rho, period_range=_periods(args.period_range), period_rtol=args.period_rtol,
-                              rtol=args.rtol, below_threshold=args.below_threshold)
+            r = optimal_pulse(scene, rho, period_range=_periods(args.period_range),
+                              period_rtol=args.period_rtol, rtol=args.rtol,
+                              below_threshold=args.below_threshold)
         else:
             T = None if args.period is None else parse_period(args.period)
             r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
@@ -114,7 +115,8 @@ def cmd_design(args):
         print("  threshold     none up to the search's largest amplitude (no zero porosity)")
     else:
         state = "below: no zero porosity, no impact" if r.margin > 0 else "at or above: zero porosity, impact"
-        print(f"  threshold     p_m0 = {r.p_m0 / 1e9:.6g} GPa at that period, margin {100 * r.margin:.4g} % ({state})")
+        print(f"  threshold     p_m0 = {r.p_m0 / 1e9:.6g} GPa at that period, margin {100 * r.margin:.4g} % "
+              f"({state})")
     print(f"  evaluations   {r.evaluations} lumped runs")
     if not r.reachable or r.ended_by != "rest" or r.at_bound or not r.monotone:
         print(f"  note          {r.message}")
@@ -150,9 +152,9 @@ def _add_design_commands(sub):
     p.add_argument("--period-rtol", type=float, default=1e-3, help="relative tolerance of the optimal T")
     p.add_argument("--json", action="store_true", help="print JSON (SI units)")
     p.set_defaults(fn=cmd_design)
-    p = sub.add_parser("design-chart", help="amplitude needed against the period, per target density (CSV + PNG)")
+    p = sub.add_parser("design-chart", help="amplitude needed against the period, per density (CSV, PNG)")
     _design_common(p)
-    p.add_argument("--densities", required=True, help="comma-separated target densities (kg/m^3 or with units)")
+    p.add_argument("--densities", required=True, help="comma-separated densities (kg/m^3, or with units)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
     p.add_argument("--points", type=int, default=61, help="periods on the chart, log-spaced (default 61)")

@@ -145,9 +145,9 @@ class _Runs:
         self.count += 1
         out = self.prepared.run(p_m, T)
         if out[0] == kernel.END_CAP:
-            raise DesignError(f"the lumped run at p_m = {p_m / 1e9:.6g} GPa, T = {T * 1e6:.6g} us was stopped "
-                              f"by the time cap ({self.prepared.max_periods} periods) before its end state; "
-                              "not taken as an answer")
+            raise DesignError(f"the lumped run at p_m = {p_m / 1e9:.6g} GPa, T = {T * 1e6:.6g} us was "
+                              f"stopped by the time cap ({self.prepared.max_periods} periods) before its end "
+                              "state; not taken as an answer")
         return out
 
     def end(self, p_m, T):
@@ -179,12 +179,13 @@ def _check_target(scene, rho, rtol):
         hint = f" (numbers without a unit are kg/m^3: did you mean {rho:g}g/cm3?)" \
             if pw.rho0 < rho * 1e3 < pw.rho_max else ""
         raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or below the loose density "
-                         f"{pw.rho0 / 1e3:.6g} g/cm^3 of {pw.name} (theta0 = {pw.theta0:g}): nothing to compact"
+                         f"{pw.rho0 / 1e3:.6g} g/cm^3 of {pw.name} (theta0 = {pw.theta0:g}): "
+                         "nothing to compact"
                          + hint)
     if rho >= pw.rho_max:
         raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or above the full density rho_max = "
-                         f"{pw.rho_max / 1e3:.6g} g/cm^3 of {pw.name}: not reachable by compaction (zero porosity "
-                         f"is reached from the threshold p_m0 on, with an elastic impact)")
+                         f"{pw.rho_max / 1e3:.6g} g/cm^3 of {pw.name}: not reachable by compaction "
+                         f"(zero porosity is reached from the threshold p_m0 on, with an elastic impact)")
 
 
 def _monotone(evals):
@@ -267,10 +268,11 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
         msg = f"{target} falls in a jump of rho_end(p_m) at {where}; closest: {r / 1e3:.8g} g/cm^3 at " \
               f"p_m = {p / 1e9:.6g} GPa"
     if not monotone:
-        msg += "; rho_end(p_m) was not monotone over the search: a smaller amplitude may also reach the target"
+        msg += ("; rho_end(p_m) was not monotone over the search: a smaller amplitude may also reach "
+                "the target")
     return DesignResult(p_m=p, period=None if step else T, rho_end=r, rho_target=rho, reachable=reachable,
-                        p_m0=p0, margin=margin, ended_by=how, evaluations=runs.count - start, monotone=monotone,
-                        message=msg)
+                        p_m0=p0, margin=margin, ended_by=how, evaluations=runs.count - start,
+                        monotone=monotone, message=msg)
 
 
 def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, prepared=None, p_max=1e12):
@@ -285,7 +287,7 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
     """
     _check_target(scene, rho, rtol)
     if period is not None and scene.pulse.shape == "step":
-        raise ValueError("a step pulse has no period: leave the period out (the amplitude is p_m, the step p_m/2)")
+        raise ValueError("a step pulse has no period: leave the period out (the step is p_m/2)")
     T = scene.pulse.period if period is None else float(period)
     if not (math.isfinite(T) and T > 0):
         raise ValueError(f"period must be a positive finite number of seconds (got {period!r})")
@@ -293,8 +295,8 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
     return _amplitude(runs, float(rho), T, rtol, below_threshold, p_max)
 
 
-def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rtol=1e-6, below_threshold=False,
-                  n_scan=25, prepared=None, p_max=1e12):
+def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rtol=1e-6,
+                  below_threshold=False, n_scan=25, prepared=None, p_max=1e12):
     """The pulse ``(T, p_m)`` of least amplitude whose end density is ``rho`` (kg/m^3).
 
     ``p_m(T)`` (from :func:`amplitude_for`'s search, to :data:`INNER_RTOL` in density) is scanned at
@@ -343,7 +345,8 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
                + (" below the threshold" if below_threshold else "")
                + f"; densest: {best.rho_end / 1e3:.8g} g/cm^3 at T = {best.period * 1e6:.6g} us, "
                f"p_m = {best.p_m / 1e9:.6g} GPa")
-        return _with_threshold(runs, best, p_max, message=msg, monotone=all(r.monotone for r in cache.values()))
+        return _with_threshold(runs, best, p_max, message=msg,
+                               monotone=all(r.monotone for r in cache.values()))
     k = int(np.argmin(f))
     a, b = u[max(k - 1, 0)], u[min(k + 1, len(u) - 1)]
     guess = f[k]
@@ -369,7 +372,8 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
     if at_bound:
         msg += f" (at an end of the range {T_lo * 1e6:g} - {T_hi * 1e6:g} us: the optimum may lie outside)"
     if skipped:
-        msg += f"; {len(skipped)} period(s) skipped (time cap), first at {math.exp(min(skipped)) * 1e6:.4g} us"
+        msg += (f"; {len(skipped)} period(s) skipped (time cap), first at "
+                f"{math.exp(min(skipped)) * 1e6:.4g} us")
     return _with_threshold(runs, best, p_max, message=msg, period_bracket=(math.exp(a), math.exp(b)),
                            at_bound=at_bound, monotone=all(r.monotone for r in cache.values()))
 

@@ -39,8 +39,8 @@ def _versions():
 def provenance(scene):
     """The CSV's first line (without ``# ``): scene, package versions, date (UTC)."""
     date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-    return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} ({scene.title}); "
-            f"{_versions()}; {date}")
+    return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} "
+            f"({scene.title}); {_versions()}; {date}")
 
 
 def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
@@ -73,7 +73,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         for r in densities:
             row = {"kind": "line", "rho_target_kg_m3": r, "T_s": float(T), "p_m0_Pa": p0}
             try:
-                res = _amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r], threshold=False)
+                res = _amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r],
+                                 threshold=False)
             except DesignError as err:  # a time-capped run: skipped, with the reason
                 row.update(reachable=False, note=str(err))
             else:
@@ -94,7 +95,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
             row.update(reachable=False, note=str(err))
         else:
             row.update(T_s=res.period, rho_end_kg_m3=res.rho_end, p_m0_Pa=res.p_m0, margin=res.margin,
-                       reachable=res.reachable, ended_by=res.ended_by, note="" if res.reachable else res.message)
+                       reachable=res.reachable, ended_by=res.ended_by,
+                       note="" if res.reachable else res.message)
             if res.reachable:
                 row.update(p_m_Pa=res.p_m)
         rows.append(row)
@@ -186,7 +188,8 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ValueError(f"cannot create output directory '{out}': {err}") from None
-    rows = chart_data(scene, densities, periods, rtol=rtol, below_threshold=below_threshold, progress=progress)
+    rows = chart_data(scene, densities, periods, rtol=rtol, below_threshold=below_threshold,
+                      progress=progress)
     csv_path, png_path = out / "design_chart.csv", out / "design_chart.png"
     try:
         write_csv(rows, csv_path, provenance(scene))
