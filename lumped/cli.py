@@ -87,6 +87,8 @@ def _run_failed(err):
 
 
 def cmd_design(args):
+    import math
+
     from .design import DesignError, amplitude_for, optimal_pulse, parse_density, parse_period
 
     scene = _scene(args)
@@ -106,11 +108,12 @@ def cmd_design(args):
         return
     period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
     print(scene.title)
-    print(f"  target        {rho / 1e3:.6g} g/cm^3 (relative tolerance {args.rtol:g})")
+    digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
+    print(f"  target        {rho / 1e3:.{digits}g} g/cm^3 (relative tolerance {args.rtol:g})")
     print(f"  {'pulse' if r.reachable else 'UNREACHABLE':13s} p_m = {r.p_m / 1e9:.6g} GPa, {period}"
           + ("" if r.period_bracket is None else
              f" (optimum in {r.period_bracket[0] * 1e6:.5g} - {r.period_bracket[1] * 1e6:.5g} us)"))
-    print(f"  end density   {r.rho_end / 1e3:.7g} g/cm^3, ended by {r.ended_by}")
+    print(f"  end density   {r.rho_end / 1e3:.{digits}g} g/cm^3, ended by {r.ended_by}")
     if r.p_m0 is None:
         print("  threshold     none up to the search's largest amplitude (no zero porosity)")
     else:

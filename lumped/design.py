@@ -251,7 +251,7 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
         p0 = runs.threshold(T, p_max, guess=p)
     margin = None if p0 is None else p0 / p - 1.0
     where = "step pulse" if step else f"T = {T * 1e6:.6g} us"
-    target = f"target {rho / 1e3:.7g} g/cm^3"
+    target = f"target {rho / 1e3:.10g} g/cm^3"
     if reachable:
         msg = f"{target} reached at p_m = {p / 1e9:.6g} GPa, {where}"
         if how == "creep":
@@ -263,9 +263,9 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
                f"densest: {r / 1e3:.7g} g/cm^3")
     elif r < rho and below_threshold:
         msg = (f"{target} not reachable below the threshold p_m0 = {p0 / 1e9:.6g} GPa at {where}; "
-               f"densest below it: {r / 1e3:.8g} g/cm^3 at p_m = {p / 1e9:.6g} GPa")
+               f"densest below it: {r / 1e3:.10g} g/cm^3 at p_m = {p / 1e9:.6g} GPa")
     else:
-        msg = f"{target} falls in a jump of rho_end(p_m) at {where}; closest: {r / 1e3:.8g} g/cm^3 at " \
+        msg = f"{target} falls in a jump of rho_end(p_m) at {where}; closest: {r / 1e3:.10g} g/cm^3 at " \
               f"p_m = {p / 1e9:.6g} GPa"
     if not monotone:
         msg += ("; rho_end(p_m) was not monotone over the search: a smaller amplitude may also reach "
@@ -341,9 +341,9 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
         raise DesignError(f"every period of the scan was skipped; first: {next(iter(skipped.values()))}")
     if not np.isfinite(f).any():
         best = max(cache.values(), key=lambda r: r.rho_end)
-        msg = (f"target {rho / 1e3:.7g} g/cm^3 reached at no period in {T_lo * 1e6:g} - {T_hi * 1e6:g} us"
+        msg = (f"target {rho / 1e3:.10g} g/cm^3 reached at no period in {T_lo * 1e6:g} - {T_hi * 1e6:g} us"
                + (" below the threshold" if below_threshold else "")
-               + f"; densest: {best.rho_end / 1e3:.8g} g/cm^3 at T = {best.period * 1e6:.6g} us, "
+               + f"; densest: {best.rho_end / 1e3:.10g} g/cm^3 at T = {best.period * 1e6:.6g} us, "
                f"p_m = {best.p_m / 1e9:.6g} GPa")
         return _with_threshold(runs, best, p_max, message=msg,
                                monotone=all(r.monotone for r in cache.values()))
