@@ -221,7 +221,7 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
     # bracket: nothing moves at or below the start resistance (rho_end = rho0 < rho); step up by 2
     # from the guess until the target is passed, or zero porosity reached, or p_max
     lo, hi, p0 = runs.p_start, None, None
-    p = min(max(guess or scene.pulse.amplitude, lo * 2.0), p_max)
+    p = min(max(guess or scene.pulse.amplitude, lo * 2.0), p_max)  # lo = 0 if nothing resists at first
     while hi is None:
         r = end(p)
         if seen[p][1] == "zero_porosity" and below_threshold:  # stay below: just under p_m0
@@ -235,6 +235,12 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
             hi = p
         else:
             lo, p = p, min(2.0 * p, p_max)
+    if lo <= 0.0:  # no start resistance (tau0(0) = 0 and no shell): step down until below the target
+        lo = hi
+        while dev(end(lo)) >= -stop_rtol:
+            if lo < 1e-12 * hi:
+                raise DesignError(f"no amplitude down to {lo:.3g} Pa ends below the target {rho:.9g} kg/m^3")
+            lo /= 4.0
     if dev(end(hi)) > stop_rtol or seen[hi][1] == "zero_porosity":
         brentq(f, math.log(lo), math.log(hi), xtol=1e-14, maxiter=200)
     reachable = any(abs(dev(e[1])) <= rtol for e in evals)

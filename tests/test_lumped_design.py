@@ -50,6 +50,21 @@ def test_design_inverts_solve(scene, prepared):
     assert abs(again / rho - 1.0) <= 1e-3
 
 
+@pytest.mark.parametrize("overrides", [
+    {"powder.name": "alpha-AM", "pulse.amplitude": 1.2e9, "pulse.period": 21e-6},
+    {"geometry.rod_radius": 0.0, "geometry.shell_radius": 0.01},  # nothing resists at the start
+    {"pulse.cycles": 1, "pulse.amplitude": 0.8e9},
+    {"pulse.shape": "step", "pulse.amplitude": 1.2e9},
+])
+def test_design_inverts_solve_on_other_scenes(scene, overrides):
+    s = with_overrides(scene, overrides)
+    rho = solve(s).rho_end
+    assert s.powder.rho0 * 1.01 < rho < s.powder.rho_max * 0.999
+    d = amplitude_for(s, rho)
+    assert d.reachable and abs(d.rho_end / rho - 1) <= 1e-6 and d.margin > 0
+    assert d.p_m == pytest.approx(s.pulse.amplitude, rel=1e-4)
+
+
 def test_rho_end_monotone_in_amplitude_up_to_the_threshold(scene, prepared):
     """What the root search relies on: at fixed T, rho_end rises monotonically from the loose density
     (below the start resistance nothing moves) to rho_max, continuously at p_m0 from below; above it,
