@@ -243,3 +243,25 @@ def test_chart_skips_time_capped_points_with_the_reason(scene):
     assert line[1 * US]["reachable"] is False and "time cap" in line[1 * US]["note"]
     assert "p_m_Pa" not in line[1 * US]
     assert line[29 * US]["reachable"] and line[29 * US]["p_m_Pa"] > 0
+
+
+def test_cli_time_capped_run_is_a_failed_run(monkeypatch, capsys):
+    """Exit 1 with one ``error:`` line (a failed run), not an answer."""
+    import lumped.design
+
+    monkeypatch.setattr(lumped.design, "Prepared", lambda s: Prepared(s, max_periods=10))
+    with pytest.raises(SystemExit) as exit_:
+        main(["design", str(ROOT / "scenes" / "default.toml"), "--density", "3200", "--period", "1us"])
+    assert exit_.value.code == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "time cap" in err[0]
+
+
+@pytest.mark.parametrize("args", [["--densities", "2.6,2.9"], ["--densities", "3200,x"],
+                                  ["--densities", "3200", "--periods", "1us"],
+                                  ["--densities", "3200", "--points", "1"]])
+def test_cli_chart_refuses_bad_input_with_one_error_line(args, tmp_path, capsys):
+    assert main(["design-chart", str(ROOT / "scenes" / "default.toml"), "--out", str(tmp_path), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert not list(tmp_path.iterdir())  # nothing written
