@@ -4,8 +4,9 @@ Contract (fem.md / issue of the FE model): ``result.xdmf`` (+ ``.h5``) written w
 ``meshio.xdmf.TimeSeriesWriter``; points are the initial nodal radii as ``(r0, 0, 0)``; one cell
 block ``"line"`` (powder elements first, then shell elements); point data ``u`` (m), ``v`` (m/s);
 cell data ``theta``, ``rho`` (kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0``,
-``plastic`` (0/1), ``region`` (0 powder, 1 shell); times in s. ``summary.json`` holds the run's
-keys plus ``"scene"`` (resolved scene dict) and ``"times"``.
+``plastic`` (0/1), ``region`` (0 powder, 1 shell) and optionally ``rho_unloaded`` (kg/m^3);
+times in s. ``summary.json`` holds the run's keys plus ``"scene"`` (resolved scene dict) and
+``"times"``.
 
 The fields are made up but kinematically consistent: every powder element keeps its mass
 (``(r_out^2 - r_in^2)(1 - theta)`` is constant), the shell is incompressible, and the inner
@@ -33,13 +34,14 @@ NO_ROD_NO_SHELL = {
 
 
 def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_shell=6,
-                 times=None, theta_end=0.2, gradient=0.6):
+                 times=None, theta_end=0.2, gradient=0.6, unloaded=False):
     """Write a synthetic result dir at ``out``; returns its path.
 
     Porosity falls from ``theta0`` to ``theta_end`` over the run. ``nonuniform``: the porosity at
     time ``t`` varies linearly across the powder, ``theta_mean (1 + g (x - 1/2))`` with ``x`` in
     [0, 1] from the inside out and ``g = gradient * progress`` (denser outside, as in the real
-    compaction); otherwise it is uniform in ``r``.
+    compaction); otherwise it is uniform in ``r``. ``unloaded``: also write ``rho_unloaded``
+    (``rho_max (1 - theta)``, while ``rho`` is then 1 % above it, as under the shell's load).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -83,13 +85,14 @@ def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_s
         r_prev = r
         p = scene.pulse.amplitude * np.sin(np.pi * t / scene.pulse.period) ** 2
         theta_all = np.r_[theta, np.zeros(n_shell)]
-        rho = np.r_[rho_max * (1.0 - theta), np.full(n_shell, 8960.0)]
+        rho_unl = np.r_[rho_max * (1.0 - theta), np.full(n_shell, 8960.0)]
+        rho = rho_unl * np.r_[np.full(n_powder, 1.01 if unloaded else 1.0), np.ones(n_shell)]
         sig_r = -p * np.r_[0.5 + 0.5 * x, np.ones(n_shell)]
         frames.append((t, {"u": u, "v": v}, {
             "theta": [theta_all], "rho": [rho], "sigma_r": [sig_r], "sigma_theta": [1.2 * sig_r],
             "sigma_z": [0.8 * sig_r], "Gamma0": [np.r_[2.0 * (theta0 - theta), np.zeros(n_shell)]],
             "plastic": [np.r_[np.full(n_powder, float(progress < 1)), np.zeros(n_shell)]],
-            "region": [region]}))
+            "region": [region], **({"rho_unloaded": [rho_unl]} if unloaded else {})}))
 
     # meshio 5.3's TimeSeriesWriter opens its .h5 in the working directory: write from ``out``
     with contextlib.chdir(out), meshio.xdmf.TimeSeriesWriter("result.xdmf") as writer:

@@ -12,14 +12,13 @@ from fem.model import build_model
 from fem.output import FrameWriter
 from lumped.scene import SceneError, load_scene, scene_from_dict
 
+from helpers import ROOT
+
 SMALL = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=30e-6"]
 
 
 def cli(*args):
     return subprocess.run([sys.executable, "-m", "fem", *args], capture_output=True, text=True, cwd=ROOT)
-
-
-from conftest import ROOT  # noqa: E402
 
 
 def test_cli_json_keys_exactly():

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by"}
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import make_scene
+from helpers import make_scene
 from lumped import copper
 from lumped.hardening import uniaxial_Gamma0
 from lumped.limits import thick_shell_acceleration, thin_layer_acceleration, thin_shell_terms

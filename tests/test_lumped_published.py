@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from conftest import make_scene
+from helpers import make_scene
 from lumped.solver import Prepared
 from lumped.threshold import p_m0
 

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from conftest import ROOT, scene_dict
+from helpers import ROOT, scene_dict
 from lumped.scene import SceneError, load_scene, parse_overrides, scene_from_dict, with_overrides
 
 

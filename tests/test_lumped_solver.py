@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import make_scene
+from helpers import make_scene
 from lumped import kernel
 from lumped.scene import with_overrides
 from lumped.solver import Prepared, solve

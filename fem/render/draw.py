@@ -1,0 +1,127 @@
+"""One call, both pictures: :func:`render` checks the output, reads the result, draws the
+cross-section (image or animation) and the radial profiles beside it.
+
+Files are written beside their target under a temporary name and moved into place when complete:
+a failed drawing leaves no partial file, and an existing file of that name is replaced whole.
+"""
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .fields import RenderError
+from .profiles import render_profiles
+from .reader import Result
+from .reference import lumped_reference
+from .section import render_cross_sections
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+ANIMATION_SUFFIXES = (".gif", ".mp4")
+MAX_FRAMES = 200  # an animation without --times shows at most this many steps (evenly picked)
+FPS_RANGE = (0.1, 100.0)  # frames per second of an animation (a GIF stores frame times in 1/100 s)
+
+
+class RenderFailed(Exception):
+    """The drawing itself failed (not the input): nothing was written."""
+
+
+def profiles_path(out):
+    out = Path(out)
+    return out.with_name(out.stem + "_profiles.png")
+
+
+def check_out(out, profiles=True):
+    """``out`` as a Path if it can be written (suffix case-insensitive), else :class:`RenderError`."""
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in IMAGE_SUFFIXES + ANIMATION_SUFFIXES:
+        raise RenderError(f"--out '{out}': unknown suffix '{out.suffix}'; use one of "
+                          f"{', '.join(IMAGE_SUFFIXES + ANIMATION_SUFFIXES)} (any case)")
+    targets = [out] + ([profiles_path(out)] if profiles else [])
+    for target in targets:
+        if target.is_dir():
+            raise RenderError(f"--out '{out}': '{target}' is a directory; give a file name")
+    if not out.parent.is_dir():
+        raise RenderError(f"--out '{out}': directory '{out.parent}' does not exist")
+    if not os.access(out.parent, os.W_OK | os.X_OK):
+        raise RenderError(f"--out '{out}': directory '{out.parent}' is not writable")
+    if suffix == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise RenderError("an .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
+                              "or write a .gif") from None
+    return out
+
+
+def check_fps(fps):
+    lo, hi = FPS_RANGE
+    if not lo <= fps <= hi:  # also refuses NaN
+        raise RenderError(f"--fps must lie in {lo:g}..{hi:g} frames per second (got {fps:g})")
+    return fps
+
+
+class _Staged:
+    """A temporary file beside ``target`` with a lower-case suffix; :meth:`commit` moves it into place."""
+
+    def __init__(self, target):
+        self.target = Path(target)
+        self.path = self.target.with_name(f".{self.target.stem}.{os.getpid()}.part{self.target.suffix.lower()}")
+
+    def commit(self):
+        if not self.path.is_file() or self.path.stat().st_size == 0:
+            raise RenderFailed(f"drawing '{self.target}' wrote nothing")
+        os.replace(self.path, self.target)
+        return self.target
+
+    def discard(self):
+        self.path.unlink(missing_ok=True)
+
+
+@dataclass(frozen=True)
+class Rendered:
+    out: Path
+    profiles: Path | None
+    note: str | None
+    times: list
+
+
+def render(result_dir, out, field="theta", times_us=None, window=None, clim=None, fps=8,
+           profiles=True, reference=True):
+    """Render ``result_dir`` to ``out`` (image or animation) and its radial profiles beside it.
+
+    Returns a :class:`Rendered` (``out``, ``profiles`` path or None, ``note``: why the lumped
+    reference is missing, or None; ``times``: the written steps' times shown, s). Bad input raises
+    :class:`RenderError` before anything is drawn; a drawing that fails raises :class:`RenderFailed`
+    (or the drawing library's error) and leaves no file behind.
+    """
+    out = check_out(out, profiles)
+    suffix = out.suffix.lower()
+    animate = suffix in ANIMATION_SUFFIXES
+    if animate:
+        check_fps(fps)
+    if suffix == ".mp4" and window and (window[0] % 2 or window[1] % 2):
+        raise RenderError(f"an .mp4 needs an even window size (got {window[0]},{window[1]})")
+    if clim is not None and not clim[0] < clim[1]:
+        raise RenderError(f"--clim: MIN must be < MAX (got {clim[0]:g},{clim[1]:g})")
+    result = Result(result_dir)
+    staged = [_Staged(out)] + ([_Staged(profiles_path(out))] if profiles else [])
+    try:
+        result.check_field(field)
+        steps = result.steps_for(times_us, MAX_FRAMES if animate else 4)
+        if animate and times_us is None and len(steps) < 2:
+            raise RenderError("an animation needs at least two written steps; this run has one")
+        frames = result.frames(field, steps)
+        render_cross_sections(result, field, frames, staged[0].path, window=window, clim=clim, fps=fps,
+                              animate=animate)
+        note = None
+        if profiles:
+            ref = None
+            if reference:
+                ref, note = lumped_reference(result.scene)
+            render_profiles(result, field, frames, staged[1].path, ref, note)
+        written = [s.commit() for s in staged]
+        return Rendered(written[0], written[1] if profiles else None, note, [f.t for f in frames])
+    finally:
+        for s in staged:
+            s.discard()
+        result.close()

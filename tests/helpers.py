@@ -1,0 +1,15 @@
+"""Helpers shared by the tests (imported as ``helpers``: pytest's ``pythonpath`` puts tests/ on the path)."""
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def scene_dict(powder="AM", p_m=0.5e9, T=29e-6, r_m=1e-3, R0=10e-3, R_c0=11e-3, **pulse):
+    return {"geometry": {"rod_radius": r_m, "powder_radius": R0, "shell_radius": R_c0},
+            "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T, **pulse}}
+
+
+def make_scene(**kw):
+    from lumped.scene import scene_from_dict
+
+    return scene_from_dict(scene_dict(**kw))
