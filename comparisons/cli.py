@@ -3,21 +3,17 @@
 Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers kept dying),
 2 bad input (spec, model, store, scheduler), 130 interrupted (finished cases are stored).
 """
-import argparse
 import json
 import sys
 from pathlib import Path
 
+from lumped import cliutil
 from lumped.scene import SceneError, parse_overrides
 
 from . import models, runner, spec as spec_mod, store as store_mod
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line and exit 2, like every other bad input
-        self.print_usage(sys.stderr)
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+_Parser = cliutil.ArgumentParser  # one line and exit 2, like every other bad input
 
 
 def build_parser():
@@ -49,8 +45,7 @@ def build_parser():
 
 
 def _fail(msg, code=2):
-    print(f"error: {msg}", file=sys.stderr)
-    return code
+    return cliutil.error(msg, code)
 
 
 def _sweep(args):
@@ -130,8 +125,8 @@ def _export(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    try:
-        return _sweep(args) if args.command == "sweep" else _export(args)
-    except KeyboardInterrupt:  # before or after the sweep proper (which reports itself)
-        print("interrupted; run the same command again to resume", file=sys.stderr)
-        return 130
+    return cliutil.run_command(_sweep if args.command == "sweep" else _export, args,
+                               input_errors=(spec_mod.SpecError, models.ModelError, store_mod.StoreError,
+                                             runner.SchedulerError),
+                               run_errors=(runner.SweepAborted,),
+                               interrupted="interrupted; run the same command again to resume")

@@ -7,14 +7,15 @@
 ``theta_std`` (mass-weighted), ``t_end`` (s), ``ended_by`` (``"rest"``, ``"zero_porosity"``,
 ``"time_cap"``), ``energy_residual`` (fraction of the work of ``p_c``), ``max_tension`` (Pa),
 ``steps``, ``runtime_s``. Without ``--json``: a short summary in g/cm^3, us, GPa, mm.
-Bad input: one message naming the key, exit code 2; a run that goes wrong: its message (time,
-element), exit code 1.
+Exit codes (:mod:`lumped.cliutil`, shared with ``lumped`` and ``comparisons``): 0 done, 1 a run
+that went wrong (one ``error:`` line naming time and element), 2 bad input (one ``error:`` line
+naming the key or argument), 130 interrupted.
 """
-import argparse
 import json
 import sys
 
-from lumped.scene import SceneError, load_scene, parse_overrides
+from lumped import cliutil
+from lumped.scene import load_scene, parse_overrides
 
 
 def cmd_run(args):
@@ -22,11 +23,10 @@ def cmd_run(args):
     from .solver import FemRunError
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
-    progress = not args.json and sys.stderr.isatty()
     try:
-        r = run(scene, out=args.out, progress=progress)
+        r = run(scene, out=args.out, progress=cliutil.show_progress(args))
     except FemRunError as err:
-        print(f"error: {err}", file=sys.stderr)
+        cliutil.error(err, 1)
         if args.out:
             print(f"  frames written so far are in {args.out}", file=sys.stderr)
         return 1
@@ -51,10 +51,8 @@ def cmd_run(args):
 def cmd_refine(args):
     from .refine import refinement_study
 
-    if args.levels < 1:
-        raise SceneError(f"--levels must be >= 1 (got {args.levels})")
     scene = load_scene(args.scene, parse_overrides(args.set or []))
-    out = refinement_study(scene, levels=args.levels, progress=not args.json and sys.stderr.isatty())
+    out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args))
     if args.json:
         print(json.dumps(out))
         return 0
@@ -72,34 +70,21 @@ def cmd_refine(args):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    from .render import add_render_parser
+    from .solver import FemRunError
+
+    ap = cliutil.ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
     p = sub.add_parser("run", help="run the FE model of a scene to its end")
     p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
-    p.add_argument("--out", metavar="DIR", help="write result.xdmf (+ .h5) and summary.json here")
-    p.add_argument("--json", action="store_true", help="print the JSON keys (SI units)")
+    cliutil.add_common(p, out="directory for result.xdmf (+ .h5) and summary.json")
     p.set_defaults(fn=cmd_run)
     p = sub.add_parser("refine", help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
     p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
-    p.add_argument("--levels", type=int, default=3, help="refinement levels, x2 each (default 3)")
-    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    cliutil.add_common(p)
+    p.add_argument("--levels", type=cliutil.positive_int, default=3, help="refinement levels, x2 each (default 3)")
     p.set_defaults(fn=cmd_refine)
-    try:
-        from .render import add_render_parser
-    except ImportError:  # rendering needs pyvista; running does not
-        add_render_parser = None
-    if add_render_parser is not None:
-        add_render_parser(sub)
+    add_render_parser(sub)
     args = ap.parse_args(argv)
-    try:
-        if hasattr(args, "fn"):
-            return args.fn(args)
-        return args.func(args)
-    except SceneError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:  # e.g. an --out directory that cannot be written
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    fn = args.fn if hasattr(args, "fn") else args.func  # render: fem.render sets ``func``
+    return cliutil.run_command(fn, args, run_errors=(FemRunError,))

@@ -3,12 +3,13 @@
 Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg/m^3),
 ``theta_end``, ``reached_zero``, ``impact_speed`` (m/s), ``t_end`` (s), ``stops``, ``ended_by``;
 ``threshold --json`` gives ``p_m0`` (Pa). Without ``--json`` a short summary in g/cm^3, us, GPa.
+Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
+search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-import argparse
 import json
-import sys
 
-from .scene import SceneError, load_scene, parse_overrides
+from . import cliutil
+from .scene import load_scene, parse_overrides
 
 
 def _scene(args):
@@ -53,37 +54,32 @@ def cmd_figure(args):
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
-            raise SceneError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} (got {n})")
+            raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} (got {n})")
+    cliutil.output_dir(args.out)
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=not args.quiet)
         print(f"figure {n}: {csv} {png}")
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = cliutil.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
     for name, fn, helptext in (("run", cmd_run, "run a scene to its end state"),
                                ("threshold", cmd_threshold, "threshold amplitude p_m0 at the scene's period")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("scene", help="scene file (TOML)")
-        p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
-        p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+        cliutil.add_common(p, quiet=False)
         p.set_defaults(fn=fn)
-    sub.choices["threshold"].add_argument("--rtol", type=float, default=1e-4, help="relative tolerance")
+    from .threshold import RTOL_MIN
+
+    sub.choices["threshold"].add_argument("--rtol", type=cliutil.float_in(RTOL_MIN, 1.0, hi_open=True),
+                                          default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
     p.add_argument("number", type=int)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")
-        sub.choices[name].add_argument("--quiet", action="store_true", help="no progress bar")
+        cliutil.add_common(sub.choices[name], set_=False, json=False)
         sub.choices[name].set_defaults(fn=cmd_figure)
     args = ap.parse_args(argv)
-    try:
-        args.fn(args)
-    except (SceneError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except FloatingPointError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
-    return 0
+    return cliutil.run_command(args.fn, args)

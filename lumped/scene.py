@@ -24,12 +24,13 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from .cliutil import InputError
 from .hardening import hardening_from_dict
 from .powders import POWDERS, Powder
 from .pulse import SHAPES
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """Invalid scene input; the message names the key and what is allowed."""
 
 

@@ -8,7 +8,16 @@ midpoints), to a requested relative tolerance. For shape ``"step"`` the amplitud
 import math
 
 from . import kernel
+from .cliutil import InputError, RunFailed
 from .solver import Prepared
+
+#: The smallest relative tolerance of the bisection: below it the midpoints of a geometric
+#: bisection no longer differ in double precision (and the runs themselves are integrated to 1e-10).
+RTOL_MIN = 1e-12
+
+
+class NoThreshold(RunFailed):
+    """No amplitude up to the search's limit reaches zero porosity (a result, not bad input)."""
 
 
 def reaches_zero(prepared, p_m, T):
@@ -20,15 +29,16 @@ def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_ma
     """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
 
     ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a
-    :class:`lumped.solver.Prepared` of the same scene. Raises ``ValueError`` if no amplitude up to
-    ``p_max`` reaches zero porosity.
+    :class:`lumped.solver.Prepared` of the same scene. Raises :class:`NoThreshold` (a failed
+    search, exit code 1 at the CLI) if no amplitude up to ``p_max`` reaches zero porosity.
     """
-    if not 0 < rtol < 1:
-        raise ValueError(f"rtol must lie in (0, 1) (got {rtol!r})")
+    if not RTOL_MIN <= rtol < 1:
+        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r}; below {RTOL_MIN:g} the bisection "
+                         f"cannot resolve the amplitude in double precision)")
     prepared = prepared or Prepared(scene)
     T = scene.pulse.period if T is None else T
     if not T > 0:
-        raise ValueError(f"period must be > 0 (got {T!r})")
+        raise InputError(f"period must be > 0 (got {T!r})")
     p = guess or scene.pulse.amplitude
     if reaches_zero(prepared, p, T):
         hi = p
@@ -40,7 +50,7 @@ def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_ma
         hi = p * step
         while not reaches_zero(prepared, hi, T):
             if hi > p_max:
-                raise ValueError(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity at T = {T:.3g} s")
+                raise NoThreshold(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity at T = {T:.3g} s")
             lo, hi = hi, hi * step
     while hi / lo - 1.0 > rtol:
         mid = math.sqrt(lo * hi)

@@ -8,7 +8,7 @@ import pytest
 
 from conftest import ROOT
 
-RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by"}
+RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by", "t_compacted"}
 
 
 def lumped(*args):
