@@ -391,6 +391,7 @@ class TestCommandLine:
                               str(tmp_path / "x.png"), "--window", "abc"], cwd=ROOT, capture_output=True,
                              text=True)
         assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--window" in bad.stderr
+        assert bad.stderr.startswith("error: ") and bad.stderr.count("\n") == 1
 
 
 def test_real_small_fe_run(tmp_path):

@@ -1,11 +1,13 @@
 """``python -m fem render RESULT_DIR --out FILE [...]``: the command line of the renderer.
 
-Exit codes: 0 written; 2 bad input (one ``error:`` line naming the argument and what is allowed,
-nothing written); 1 the drawing failed (nothing written).
+Exit codes (:mod:`lumped.cliutil`, the convention of all three CLIs): 0 written; 2 bad input (one
+``error:`` line naming the argument and what is allowed, nothing written); 1 the drawing failed
+(nothing written); 130 interrupted.
 """
 import argparse
 import math
-import sys
+
+from lumped import cliutil
 
 from .draw import FPS_RANGE, MAX_FRAMES, RenderFailed, render
 from .fields import FIELDS, RenderError
@@ -80,16 +82,14 @@ def add_render_parser(subparsers):
 
 def render_main(args):
     """Run the parsed ``render`` arguments; returns the exit code (2 bad input, 1 failed drawing)."""
-    try:
-        done = render(args.result_dir, args.out, field=args.field, times_us=args.times,
-                      window=args.window, clim=args.clim, fps=args.fps,
-                      profiles=not args.no_profiles, reference=not args.no_reference)
-    except RenderError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except (RenderFailed, OSError) as err:
-        print(f"error: drawing failed, nothing written: {err}", file=sys.stderr)
-        return 1
+    return cliutil.run_command(_render, args, input_errors=(RenderError,), run_errors=(RenderFailed,),
+                               interrupted="interrupted: nothing written")
+
+
+def _render(args):
+    done = render(args.result_dir, args.out, field=args.field, times_us=args.times,
+                  window=args.window, clim=args.clim, fps=args.fps,
+                  profiles=not args.no_profiles, reference=not args.no_reference)
     shown = ", ".join(f"{t * 1e6:.4g}" for t in done.times[:12]) + (", ..." if len(done.times) > 12 else "")
     print(f"wrote {done.out} ({len(done.times)} step(s) at t = {shown} us: the written steps nearest "
           f"to the times asked)" if args.times else f"wrote {done.out} ({len(done.times)} step(s), t = {shown} us)")
@@ -99,6 +99,6 @@ def render_main(args):
 
 
 def main(argv=None):
-    parser = _configure(argparse.ArgumentParser(prog="python -m fem.render",
+    parser = _configure(cliutil.ArgumentParser(prog="python -m fem.render",
                                                 description="Draw an FE result dir off-screen."))
     return render_main(parser.parse_args(argv))

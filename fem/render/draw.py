@@ -8,6 +8,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from lumped.cliutil import RunFailed
+
 from .fields import RenderError
 from .profiles import render_profiles
 from .reader import Result
@@ -20,8 +22,8 @@ MAX_FRAMES = 200  # an animation without --times shows at most this many steps (
 FPS_RANGE = (0.1, 100.0)  # frames per second of an animation (a GIF stores frame times in 1/100 s)
 
 
-class RenderFailed(Exception):
-    """The drawing itself failed (not the input): nothing was written."""
+class RenderFailed(RunFailed):
+    """The drawing itself failed (not the input): nothing was written (exit code 1)."""
 
 
 def profiles_path(out):

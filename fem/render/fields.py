@@ -1,9 +1,11 @@
 """The fields a result holds and how people see them (label, human unit, colour map)."""
 from dataclasses import dataclass
 
+from lumped.cliutil import InputError
 
-class RenderError(Exception):
-    """Bad input to the renderer; the message says what and what is allowed."""
+
+class RenderError(InputError):
+    """Bad input to the renderer; the message says what and what is allowed (exit code 2)."""
 
 
 @dataclass(frozen=True)
