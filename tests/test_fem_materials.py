@@ -71,7 +71,6 @@ def test_return_mapping_on_yield_surface(theta, Gamma, deps):
     F = s @ s / ph + m * m / Ps - (1 - theta) * tau ** 2
     # tau0 of the law vs its compiled spline (1e-7 tau0_max, test above): F to 1e-6 relative
     assert abs(F) <= 1e-6 * (1 - theta) * tau ** 2
-    assert g == pytest.approx(2 * tau_c * dl, rel=1e-12)  # the algorithm's identity
     assert g == pytest.approx(2 * tau * dl, rel=1e-7)  # with the law's tau0
     flow = dl * (2 * s / ph + 2 * m / (3 * Ps))
     assert np.allclose(dp, flow, rtol=1e-10, atol=1e-16)

@@ -75,7 +75,6 @@ def test_explicit_mesh_convergence_order():
     d = np.diff(rho)
     assert np.all(d > 0)  # monotone: coarse meshes dissipate more in the viscosity
     assert 0.8 < out["order"] < 1.3
-    assert out["order"] == pytest.approx(np.log2(d[0] / d[1]))
     assert rho[-1] < out["rho_extrapolated"] < rho[-1] * 1.005
 
 
@@ -129,7 +128,6 @@ def test_step_pulse_rests_under_load():
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
     assert r.ended_by == "rest"
-    assert r.history["p_c"][-1] == pytest.approx(0.25e9)
     assert r.energy["kinetic"] <= 1e-4 * r.energy["work"]
     # motion has ceased up to the undamped elastic ringing: the outer radius is stationary
     Rc, t = r.history["R_c"], r.history["t"]

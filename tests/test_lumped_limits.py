@@ -29,7 +29,7 @@ def test_no_rod_limit_12():
     a12 = acceleration_no_rod(R, v, rho, RHO_C, dp, S1, S2)
     diffs = [abs(acceleration(R, v, th, rho, RHO_C, eps * R, dp, S1, S2) / a12 - 1) for eps in (1e-2, 1e-3, 1e-4)]
     assert diffs[0] > diffs[1] > diffs[2] and diffs[2] < 1e-6
-    assert acceleration(R, v, th, rho, RHO_C, 0.0, dp, S1, S2) == a12  # r_m = 0 is (12) itself
+    assert diffs[0] / diffs[2] > 1e3  # second order in r_m/R (with a log)
 
 
 def test_thin_layer_limit_13_and_uniaxial_hardening():

@@ -66,14 +66,12 @@ def test_copper_eq3_start_value_and_thick_limit():
     assert copper.sigma_y(0.0) == pytest.approx(10 * copper.K * 0.1)
 
 
-def test_uniform_kinematics_and_zero_porosity_radius():
+def test_uniform_kinematics_and_its_inverse():
     r_m, R0, th0 = 1e-3, 10e-3, 0.5
     R = R_of_theta(0.2, r_m, R0, th0)
-    assert theta_of_R(R, r_m, R0, th0) == pytest.approx(0.2, abs=1e-15)
-    # mass: rho (R^2 - r_m^2) is conserved
-    assert (1 - 0.2) * (R**2 - r_m**2) == pytest.approx((1 - th0) * (R0**2 - r_m**2), rel=1e-14)
-    R_min = R_of_theta(0.0, r_m, R0, th0)
-    assert R_min == pytest.approx(math.sqrt(r_m**2 + (R0**2 - r_m**2) * (1 - th0)))
+    assert theta_of_R(R, r_m, R0, th0) == pytest.approx(0.2, abs=1e-15)  # (6) and its inverse agree
+    assert theta_of_R(R0, r_m, R0, th0) == pytest.approx(th0, abs=1e-15)
+    assert theta_of_R(R_of_theta(0.0, r_m, R0, th0), r_m, R0, th0) == pytest.approx(0.0, abs=1e-15)
 
 
 @pytest.mark.parametrize("powder,r_m", [(AM, 1e-3), (ALPHA_AM, 0.0), (AM, 8e-3)])

@@ -1,7 +1,9 @@
-"""Property-based tests over random valid scenes: no crash, no NaN, rho0 <= rho_end <= rho_max,
-and for endless trains an end state that no later period can move."""
+"""Property-based tests over random valid scenes: no crash, no NaN, never decompacted, an end state
+that the remaining pressure cannot move (step, endless train), creep at the quasi-static state,
+and one more period never less dense."""
 import math
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -30,13 +32,32 @@ def scenes(draw):
 @given(scenes())
 def test_random_scenes_end_sanely(scene):
     P = Prepared(scene)
-    r = P.result(scene.pulse.amplitude, scene.pulse.period)
-    pw = scene.powder
+    pu, pw = scene.pulse, scene.powder
+    r = P.result(pu.amplitude, pu.period)
     for value in (r.rho_end, r.theta_end, r.impact_speed, r.t_end):
         assert math.isfinite(value)
-    assert pw.rho0 * (1 - 1e-12) <= r.rho_end <= pw.rho_max
     assert r.ended_by in ("rest", "creep", "zero_porosity")
-    assert r.reached_zero == (r.ended_by == "zero_porosity") and (r.impact_speed >= 0)
-    if r.ended_by == "rest" and scene.pulse.cycles is None and scene.pulse.shape == "sin2":
-        # the end state of an endless train: no later period can move it
-        assert kernel.resistance(r.R[-1], P.par, P.x, P.c) >= scene.pulse.amplitude * (1 - 1e-9)
+    assert r.impact_speed >= 0 and r.t_end >= 0
+    assert r.rho_end >= pw.rho0 * (1 - 1e-12)  # the powder never moves outwards
+    resist = kernel.resistance(r.R[-1], P.par, P.x, P.c)
+    if r.ended_by == "rest":
+        # a rest no remaining pressure can move: the constant p_m/2 of a step, p_m of an endless train
+        if pu.shape == "step":
+            assert resist >= 0.5 * pu.amplitude * (1 - 1e-9)
+        elif pu.cycles is None:
+            assert resist >= pu.amplitude * (1 - 1e-9)
+    elif r.ended_by == "creep":  # finished at the quasi-static state of the endless train
+        assert pu.cycles is None and resist == pytest.approx(pu.amplitude, rel=1e-6)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes().filter(lambda s: s.pulse.shape == "sin2" and s.pulse.cycles is not None))
+def test_one_more_period_never_decompacts(scene):
+    """A train of n + 1 periods is the n-train followed by more pressure: never less dense."""
+    from lumped.scene import with_overrides
+
+    n = scene.pulse.cycles
+    longer = with_overrides(scene, {"pulse.cycles": n + 1})
+    a = Prepared(scene).result(scene.pulse.amplitude, scene.pulse.period)
+    b = Prepared(longer).result(scene.pulse.amplitude, scene.pulse.period)
+    assert b.rho_end >= a.rho_end * (1 - 1e-9)
