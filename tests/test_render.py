@@ -199,10 +199,16 @@ class TestReader:
         res = R.Result(dirs["unloaded"])
         fr = res.frames("rho_unloaded", [2])[0]
         fr_loaded = res.frames("rho", [2])[0]
-        theta = res.frames("theta", [2])[0].values[: res.n_powder]
+        fr_theta = res.frames("theta", [2])[0]
         res.close()
+        theta = fr_theta.values[: res.n_powder]
         assert fr.values[: res.n_powder] == pytest.approx(res.scene.powder.rho_max * (1 - theta), rel=1e-12)
         assert fr_loaded.values[: res.n_powder] == pytest.approx(1.01 * fr.values[: res.n_powder], rel=1e-12)
+        # the compact's porosity (pores over unloaded volume) and density (mass over volume) agree
+        rho_max = res.scene.powder.rho_max
+        theta_c = R.compact_mean(res, "theta", fr_theta)
+        assert R.compact_mean(res, "rho_unloaded", fr) == pytest.approx(rho_max * (1 - theta_c), rel=1e-12)
+        assert R.compact_mean(res, "rho", fr_loaded) == pytest.approx(1.01 * rho_max * (1 - theta_c), rel=1e-12)
         out = tmp_path / "unl.png"
         done = R.render(dirs["unloaded"], out, field="rho_unloaded", times_us=[20], window=(300, 280),
                         reference=False)
@@ -414,5 +420,11 @@ def test_real_small_fe_run(tmp_path):
     assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.n_powder] + fr.r[-1]), 2.0)
                   - _colour(R.SHELL_COLOUR)).max() < 12
     theta = fr.values[: res.n_powder]
+    if "rho_loaded" in res.summary:  # the FE's densities are total mass over total volume (fem.md)
+        assert R.compact_mean(res, "rho", fr_rho := res.frames("rho", [len(res.times) - 1])[0]) \
+            == pytest.approx(res.summary["rho_loaded"], rel=1e-9), fr_rho
+    if "rho_unloaded" in res.fields:
+        fr_u = res.frames("rho_unloaded", [len(res.times) - 1])[0]
+        assert R.compact_mean(res, "rho_unloaded", fr_u) == pytest.approx(res.summary["rho_end"], rel=1e-9)
     assert theta.max() - theta.min() > 0.02  # the FE compaction is not uniform ...
     assert _powder_samples(img, res, fr, lay, s).var(axis=0).sum() > 200.0  # ... and it shows

@@ -18,9 +18,10 @@ from .draw import (ANIMATION_SUFFIXES, FPS_RANGE, IMAGE_SUFFIXES, MAX_FRAMES, Re
 from .fields import FIELDS, Field, RenderError
 from .reader import Frame, Result
 from .reference import Reference, lumped_reference
-from .section import ROD_COLOUR, SHELL_COLOUR, Layout, colour_limits, default_window, powder_cell_values
+from .section import (ROD_COLOUR, SHELL_COLOUR, Layout, colour_limits, compact_mean, default_window,
+                      powder_cell_values)
 
 __all__ = ["ANIMATION_SUFFIXES", "FIELDS", "FPS_RANGE", "Field", "Frame", "IMAGE_SUFFIXES", "Layout",
            "MAX_FRAMES", "ROD_COLOUR", "Reference", "RenderError", "RenderFailed", "Rendered", "Result",
-           "SHELL_COLOUR", "add_render_parser", "check_out", "colour_limits", "default_window",
+           "SHELL_COLOUR", "add_render_parser", "check_out", "colour_limits", "compact_mean", "default_window",
            "lumped_reference", "main", "powder_cell_values", "profiles_path", "render", "render_main"]

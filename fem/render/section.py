@@ -171,11 +171,25 @@ class _Section:
             self.shell.points = ring_points(_shell_radii(self.result, frame))
 
 
+def compact_mean(result, field_name, frame):
+    """The whole compact's porosity or density (SI) at a frame, as fem.md defines it: total mass
+    over total volume (``M / sum(m_e / rho_e)``), and the pores' share of the unloaded volume
+    (``sum(V_e theta_e) / sum(V_e)``, ``V_e = m_e / (rho_max (1 - theta_e))``); None for other fields."""
+    m = result.powder_mass_weights()
+    values = frame.values[: result.n_powder]
+    if field_name == "theta":
+        V = m / (1.0 - values)
+        return float(np.sum(V * values) / np.sum(V))
+    if field_name in ("rho", "rho_unloaded"):
+        return float(np.sum(m) / np.sum(m / values))
+    return None
+
+
 def _label(result, field_name, field, frame):
     text = f"t = {frame.t * 1e6:.4g} us"
-    if field_name in ("theta", "rho", "rho_unloaded"):
-        mean = np.average(powder_cell_values(result, field, frame), weights=result.powder_mass_weights())
-        text += f"\nmean {mean:.4g} {field.unit}"  # mass-weighted over the powder
+    mean = compact_mean(result, field_name, frame)
+    if mean is not None:
+        text += f"\ncompact {mean * field.scale:.4g} {field.unit}"
     return text
 
 
