@@ -171,6 +171,17 @@ class TestReference:
 
 
 class TestReader:
+    def test_end_is_the_last_frame(self, dirs, capsys):
+        import math
+
+        res = R.Result(dirs["uniform"])
+        assert res.steps_for([0.0, math.inf], 2) == [0, 10]
+        res.close()
+        with pytest.raises(SystemExit) as exit_:
+            R.main([str(dirs["uniform"]), "--out", "x.png", "--times", "5,ending"])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and "--times" in err and "'end'" in err and err.count("\n") == 1
+
     def test_reads_only_the_asked_steps(self, dirs):
         res = R.Result(dirs["nonuniform"])
         calls = []

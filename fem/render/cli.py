@@ -39,12 +39,14 @@ def _clim(text):
 
 
 def _times(text):
+    """Times in us; ``end`` is the last written frame (``math.inf``)."""
     try:
-        vals = [float(p) for p in text.split(",") if p.strip()]
+        vals = [math.inf if p.strip() == "end" else float(p) for p in text.split(",") if p.strip()]
     except ValueError:
         vals = None
-    if not vals or not all(math.isfinite(v) for v in vals):
-        raise argparse.ArgumentTypeError(f"--times must be a comma-separated list of times in us (got {text!r})")
+    if not vals or not all(math.isfinite(v) or v == math.inf for v in vals):
+        raise argparse.ArgumentTypeError(f"--times must be a comma-separated list of times in us or 'end' "
+                                          f"(got {text!r})")
     return vals
 
 
@@ -56,7 +58,7 @@ def _configure(parser):
     parser.add_argument("--field", default="theta", metavar="NAME",
                         help=f"field colouring the powder: {', '.join(FIELDS)} (default theta, in %%)")
     parser.add_argument("--times", type=_times, metavar="T1,T2,...",
-                        help="times in us (the nearest written step is shown); default: 4 evenly spread "
+                        help="times in us, or 'end' for the last frame (the nearest written step is shown); default: 4 evenly spread "
                              f"steps for an image, every step (at most {MAX_FRAMES}) for an animation")
     parser.add_argument("--window", type=_window, metavar="W,H",
                         help="image size in pixels (default: 300 a time side by side x 520, at least "

@@ -210,7 +210,8 @@ class Result:
         return FIELDS[name]
 
     def steps_for(self, times_us, default_count):
-        """Step indices for the requested times (us; nearest written step), or evenly spread ones."""
+        """Step indices for the requested times (us; nearest written step; ``inf``: the last), or
+        evenly spread ones."""
         t = self.times
         if times_us is None:
             n = len(t)
@@ -219,6 +220,9 @@ class Result:
         tol = 1e-6 * max(t[-1] - t[0], 1e-9)
         steps = []
         for tu in times_us:
+            if tu == math.inf:  # "end": the last written frame
+                steps.append(len(t) - 1)
+                continue
             ts = tu * 1e-6
             if not t[0] - tol <= ts <= t[-1] + tol:
                 raise RenderError(f"time {tu:g} us is outside the run ({t[0] * 1e6:g} .. {t[-1] * 1e6:g} us)")

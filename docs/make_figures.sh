@@ -1,0 +1,11 @@
+#!/bin/sh
+# Regenerates every figure of docs/results.md (from the repository root): the paper's Figs. 1-6
+# (lumped model, about 10 s) and the default scene's FE run rendered (about a minute).
+set -e
+python -m lumped figures --out docs/figures --quiet
+out=$(mktemp -d)
+python -m fem run scenes/default.toml --out "$out/default"
+python -m fem render "$out/default" --out docs/figures/default_scene.png --times 0,10,20,end --window 1200,520
+python -m fem render "$out/default" --out docs/figures/default_scene_rho_unloaded.png --field rho_unloaded \
+    --times 10,20,40,end --window 1200,520
+rm -rf "$out"
