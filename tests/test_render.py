@@ -431,11 +431,17 @@ def test_real_small_fe_run(tmp_path):
     assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.n_powder] + fr.r[-1]), 2.0)
                   - _colour(R.SHELL_COLOUR)).max() < 12
     theta = fr.values[: res.n_powder]
-    if "rho_loaded" in res.summary:  # the FE's densities are total mass over total volume (fem.md)
-        assert R.compact_mean(res, "rho", fr_rho := res.frames("rho", [len(res.times) - 1])[0]) \
-            == pytest.approx(res.summary["rho_loaded"], rel=1e-9), fr_rho
+    # the FE's densities are total mass over total volume (fem.md): the written fields give the summary's
+    res = R.Result(run_dir)
+    last = [len(res.times) - 1]
+    if "rho_loaded" in res.summary:
+        assert R.compact_mean(res, "rho", res.frames("rho", last)[0]) == pytest.approx(res.summary["rho_loaded"],
+                                                                                      rel=1e-9)
     if "rho_unloaded" in res.fields:
-        fr_u = res.frames("rho_unloaded", [len(res.times) - 1])[0]
-        assert R.compact_mean(res, "rho_unloaded", fr_u) == pytest.approx(res.summary["rho_end"], rel=1e-9)
+        assert R.compact_mean(res, "rho_unloaded", res.frames("rho_unloaded", last)[0]) \
+            == pytest.approx(res.summary["rho_end"], rel=1e-9)
+        assert R.compact_mean(res, "theta", res.frames("theta", last)[0]) \
+            == pytest.approx(res.summary["theta_end"], rel=1e-9)
+    res.close()
     assert theta.max() - theta.min() > 0.02  # the FE compaction is not uniform ...
     assert _powder_samples(img, res, fr, lay, s).var(axis=0).sum() > 200.0  # ... and it shows
