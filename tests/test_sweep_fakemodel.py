@@ -19,10 +19,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-TESTS = Path(__file__).resolve().parent
-for p in (str(ROOT), str(TESTS)):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+TESTS = Path(__file__).resolve().parent  # on sys.path through pytest's pythonpath; children get PYTHONPATH
 
 FAKE = "test_sweep_fakemodel:fake_model"
 
