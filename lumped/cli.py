@@ -64,8 +64,8 @@ def cmd_figure(args):
 # --- design and design-chart: the pulse for a target end density (lumped.design) ------------
 def _design_common(p):
     p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
-    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
-    p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance in density (default 1e-6)")
+    p.add_argument("--rtol", type=cliutil.float_in(1e-12, 1e-2, lo_open=False, hi_open=True), default=1e-6,
+                   help="relative tolerance in density, in [1e-12, 0.01) (default 1e-6)")
     p.add_argument("--below-threshold", action="store_true",
                    help="require p_m < p_m0(T): no zero porosity, no elastic impact")
 
@@ -75,42 +75,32 @@ def _periods(text):
 
     parts = text.split(",")
     if len(parts) != 2:
-        raise ValueError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
+        raise cliutil.InputError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
     lo, hi = (parse_period(x) for x in parts)
     if not lo < hi:
-        raise ValueError(f"a period range needs T_MIN < T_MAX (got {text!r})")
+        raise cliutil.InputError(f"a period range needs T_MIN < T_MAX (got {text!r})")
     return lo, hi
-
-
-def _run_failed(err):
-    """A run the design could not use (time cap): exit 1 with one ``error:`` line."""
-    print(f"error: {err}", file=sys.stderr)
-    raise SystemExit(1)
 
 
 def cmd_design(args):
     import math
 
-    from .design import DesignError, amplitude_for, optimal_pulse, parse_density, parse_period
+    from .design import amplitude_for, optimal_pulse, parse_density, parse_period
 
     scene = _scene(args)
     rho = parse_density(args.density)
-    try:
-        if args.period == "auto":
-            r = optimal_pulse(scene, rho, period_range=_periods(args.period_range),
-                              period_rtol=args.period_rtol, rtol=args.rtol,
-                              below_threshold=args.below_threshold)
-        else:
-            T = None if args.period is None else parse_period(args.period)
-            r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
-    except DesignError as err:
-        _run_failed(err)
+    if args.period == "auto":
+        r = optimal_pulse(scene, rho, period_range=_periods(args.period_range), period_rtol=args.period_rtol,
+                          rtol=args.rtol, below_threshold=args.below_threshold)
+    else:
+        T = None if args.period is None else parse_period(args.period)
+        r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
     if args.json:
         print(json.dumps(r.summary()))
         return
+    digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
     period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
     print(scene.title)
-    digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
     print(f"  target        {rho / 1e3:.{digits}g} g/cm^3 (relative tolerance {args.rtol:g})")
     print(f"  {'pulse' if r.reachable else 'UNREACHABLE':13s} p_m = {r.p_m / 1e9:.6g} GPa, {period}"
           + ("" if r.period_bracket is None else
@@ -128,22 +118,18 @@ def cmd_design(args):
 
 
 def cmd_design_chart(args):
-    from .design import DesignError, parse_density
+    import numpy as np
+
+    from .design import parse_density
     from .design_chart import make_chart
 
     scene = _scene(args)
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
-    if args.points < 2:
-        raise ValueError(f"--points must be at least 2 (got {args.points})")
-    import numpy as np
-
-    try:
-        csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
-                                        rtol=args.rtol, below_threshold=args.below_threshold,
-                                        progress=not args.quiet)
-    except DesignError as err:
-        _run_failed(err)
+    cliutil.output_dir(args.out)
+    csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
+                                    rtol=args.rtol, below_threshold=args.below_threshold,
+                                    progress=cliutil.show_progress(args))
     print(f"design chart: {csv_path} {png_path}")
 
 
@@ -154,16 +140,18 @@ def _add_design_commands(sub):
     p.add_argument("--period", help="'auto' (least amplitude over T) or a period: s, or with a unit (29us); "
                                     "default the scene's")
     p.add_argument("--period-range", default="1us,1ms", help="T_MIN,T_MAX of --period auto (default 1us,1ms)")
-    p.add_argument("--period-rtol", type=float, default=1e-3, help="relative tolerance of the optimal T")
-    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.add_argument("--period-rtol", type=cliutil.float_in(0.0, 0.5, lo_open=True, hi_open=True), default=1e-3,
+                   help="relative tolerance of the optimal T, in (0, 0.5) (default 1e-3)")
+    cliutil.add_common(p, quiet=False)
     p.set_defaults(fn=cmd_design)
     p = sub.add_parser("design-chart", help="amplitude needed against the period, per density (CSV, PNG)")
     _design_common(p)
     p.add_argument("--densities", required=True, help="comma-separated densities (kg/m^3, or with units)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
-    p.add_argument("--points", type=int, default=61, help="periods on the chart, log-spaced (default 61)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--points", type=cliutil.positive_int, default=61,
+                   help="periods on the chart, log-spaced, at least 2 (default 61)")
+    cliutil.add_common(p, json=False)
     p.set_defaults(fn=cmd_design_chart)
 
 

@@ -40,7 +40,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import kernel
+from .cliutil import InputError, RunFailed
 from .solver import ENDED_BY, Prepared
+from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
 from .uniform import theta_of_R
 
@@ -57,8 +59,8 @@ INNER_RTOL = 1e-9
 JSON_KEYS = ("p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations")
 
 
-class DesignError(RuntimeError):
-    """A run the design cannot use (stopped by the time cap): a failed run, not an answer."""
+class DesignError(RunFailed):
+    """A run the design cannot use (stopped by the time cap): a failed run (exit 1), not an answer."""
 
 
 @dataclass(frozen=True)
@@ -106,13 +108,13 @@ def _quantity(text, units, what, si):
     m = _NUMBER.fullmatch(str(text))
     forms = ", ".join(units)
     if not m:
-        raise ValueError(f"{what} must be a number in {si} or a number with a unit ({forms}) (got {text!r})")
+        raise InputError(f"{what} must be a number in {si} or a number with a unit ({forms}) (got {text!r})")
     value, unit = float(m.group(1)), m.group(2)
     if unit and unit not in units:
-        raise ValueError(f"{what}: unknown unit {unit!r} in {text!r}; give {si} or one of {forms}")
+        raise InputError(f"{what}: unknown unit {unit!r} in {text!r}; give {si} or one of {forms}")
     value *= units[unit] if unit else 1.0
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{what} must be a positive finite number (got {text!r})")
+        raise InputError(f"{what} must be a positive finite number (got {text!r})")
     return value
 
 
@@ -134,7 +136,7 @@ class _Runs:
     def __init__(self, scene, prepared=None):
         self.prepared = prepared if prepared is not None else Prepared(scene)
         if prepared is not None and prepared.scene != scene:
-            raise ValueError("prepared was built for another scene")
+            raise InputError("prepared was built for another scene")
         self.scene = scene
         self.count = 0
         self._p_m0 = {}
@@ -164,7 +166,7 @@ class _Runs:
             try:
                 self._p_m0[T] = _threshold(self.scene, T=T, rtol=P_M0_RTOL, prepared=self, p_max=p_max,
                                            guess=guess or min(self.scene.pulse.amplitude, p_max))
-            except ValueError:
+            except NoThreshold:
                 self._p_m0[T] = None
         return self._p_m0[T]
 
@@ -172,18 +174,18 @@ class _Runs:
 def _check_target(scene, rho, rtol):
     pw = scene.powder
     if not (isinstance(rho, (int, float)) and math.isfinite(rho)):
-        raise ValueError(f"target density must be a finite number in kg/m^3 (got {rho!r})")
-    if not 0 < rtol < 1e-2:
-        raise ValueError(f"rtol must lie in (0, 0.01) (got {rtol!r})")
+        raise InputError(f"target density must be a finite number in kg/m^3 (got {rho!r})")
+    if not 1e-12 <= rtol < 1e-2:
+        raise InputError(f"rtol must lie in [1e-12, 0.01) (got {rtol!r})")
     if rho <= pw.rho0 * (1.0 + rtol):
         hint = f" (numbers without a unit are kg/m^3: did you mean {rho:g}g/cm3?)" \
             if pw.rho0 < rho * 1e3 < pw.rho_max else ""
-        raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or below the loose density "
+        raise InputError(f"target density {rho / 1e3:.6g} g/cm^3 is at or below the loose density "
                          f"{pw.rho0 / 1e3:.6g} g/cm^3 of {pw.name} (theta0 = {pw.theta0:g}): "
                          "nothing to compact"
                          + hint)
     if rho >= pw.rho_max:
-        raise ValueError(f"target density {rho / 1e3:.6g} g/cm^3 is at or above the full density rho_max = "
+        raise InputError(f"target density {rho / 1e3:.6g} g/cm^3 is at or above the full density rho_max = "
                          f"{pw.rho_max / 1e3:.6g} g/cm^3 of {pw.name}: not reachable by compaction "
                          f"(zero porosity is reached from the threshold p_m0 on, with an elastic impact)")
 
@@ -289,14 +291,14 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
     the least amplitude found within ``rtol`` is returned. ``below_threshold``: the search stays below
     ``p_m0`` (no zero porosity, no impact). ``prepared``: a :class:`lumped.solver.Prepared` of ``scene``
     to reuse. Returns a :class:`DesignResult`; a target at or below the loose density, at or above
-    ``rho_max``, raises ``ValueError``; a time-capped run raises :class:`DesignError`.
+    ``rho_max``, raises ``InputError`` (a ``ValueError``); a time-capped run raises :class:`DesignError`.
     """
     _check_target(scene, rho, rtol)
     if period is not None and scene.pulse.shape == "step":
-        raise ValueError("a step pulse has no period: leave the period out (the step is p_m/2)")
+        raise InputError("a step pulse has no period: leave the period out (the step is p_m/2)")
     T = scene.pulse.period if period is None else float(period)
     if not (math.isfinite(T) and T > 0):
-        raise ValueError(f"period must be a positive finite number of seconds (got {period!r})")
+        raise InputError(f"period must be a positive finite number of seconds (got {period!r})")
     runs = _Runs(scene, prepared)
     return _amplitude(runs, float(rho), T, rtol, below_threshold, p_max)
 
@@ -314,14 +316,14 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
     """
     _check_target(scene, rho, rtol)
     if scene.pulse.shape != "sin2":
-        raise ValueError("the period search needs a periodic pulse (shape 'sin2'); a step has no period")
+        raise InputError("the period search needs a periodic pulse (shape 'sin2'); a step has no period")
     T_lo, T_hi = (float(x) for x in period_range)
     if not (math.isfinite(T_lo) and math.isfinite(T_hi) and 0 < T_lo < T_hi):
-        raise ValueError(f"period_range must be two periods 0 < T_min < T_max (got {period_range!r})")
+        raise InputError(f"period_range must be two periods 0 < T_min < T_max (got {period_range!r})")
     if not 0 < period_rtol < 0.5:
-        raise ValueError(f"period_rtol must lie in (0, 0.5) (got {period_rtol!r})")
+        raise InputError(f"period_rtol must lie in (0, 0.5) (got {period_rtol!r})")
     if int(n_scan) < 3:
-        raise ValueError(f"n_scan must be at least 3 (got {n_scan!r})")
+        raise InputError(f"n_scan must be at least 3 (got {n_scan!r})")
     rho = float(rho)
     runs = _Runs(scene, prepared)
     inner = min(rtol, INNER_RTOL)

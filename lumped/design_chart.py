@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from .cliutil import InputError
 from .design import DesignError, _amplitude, _check_target, _Runs, optimal_pulse
 
 US = 1e-6
@@ -48,10 +49,10 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
     :class:`lumped.solver.Prepared` of ``scene`` to use."""
     if scene.pulse.shape != "sin2":
-        raise ValueError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
+        raise InputError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
     densities = [float(r) for r in densities]
     if not densities:
-        raise ValueError("give at least one target density")
+        raise InputError("give at least one target density")
     for r in densities:
         _check_target(scene, r, rtol)
     periods = np.asarray(periods, dtype=float)
@@ -182,19 +183,19 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
     periods = np.geomspace(1e-6, 1e-3, 61) if periods is None else np.asarray(periods, dtype=float)
     if periods.ndim != 1 or periods.size < 2 or not np.all(np.isfinite(periods)) or not np.all(periods > 0) \
             or not np.all(np.diff(periods) > 0):
-        raise ValueError("periods must be at least two increasing positive periods")
+        raise InputError("periods must be at least two increasing positive periods")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise ValueError(f"cannot create output directory '{out}': {err}") from None
+        raise InputError(f"cannot create output directory '{out}': {err}") from None
     rows = chart_data(scene, densities, periods, rtol=rtol, below_threshold=below_threshold,
                       progress=progress)
     csv_path, png_path = out / "design_chart.csv", out / "design_chart.png"
     try:
         write_csv(rows, csv_path, provenance(scene))
     except OSError as err:
-        raise ValueError(f"cannot write '{csv_path}': {err}") from None
+        raise InputError(f"cannot write '{csv_path}': {err}") from None
     g, pw = scene.geometry, scene.powder
     cycles = "endless sin^2 train" if scene.pulse.cycles is None else f"{scene.pulse.cycles} sin^2 period(s)"
     title = (f"Pulse for a target end density: {pw.name}, rod {g.rod_radius * 1e3:g} mm, powder "

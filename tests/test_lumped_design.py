@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 from lumped import kernel
 from lumped.cli import main
 from lumped.design import (JSON_KEYS, MONOTONE_RTOL, DesignError, _Runs, amplitude_for, optimal_pulse,
@@ -192,9 +192,14 @@ def test_bad_targets_are_refused(scene):
     ["--density", "3200", "--period", "29xs"],
     ["--density", "3200", "--period", "auto", "--period-range", "1ms,1us"],
     ["--density", "3200", "--period", "auto", "--set", "pulse.shape=step"],
+    ["--density", "3200", "--rtol", "0"],  # argparse's own check
 ])
 def test_cli_refuses_bad_input_with_one_error_line(args, capsys):
-    assert main(["design", str(ROOT / "scenes" / "default.toml"), *args]) == 2
+    try:
+        code = main(["design", str(ROOT / "scenes" / "default.toml"), *args])
+    except SystemExit as exit_:  # argparse errors exit from the parser
+        code = exit_.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ")
 
@@ -250,9 +255,8 @@ def test_cli_time_capped_run_is_a_failed_run(monkeypatch, capsys):
     import lumped.design
 
     monkeypatch.setattr(lumped.design, "Prepared", lambda s: Prepared(s, max_periods=10))
-    with pytest.raises(SystemExit) as exit_:
-        main(["design", str(ROOT / "scenes" / "default.toml"), "--density", "3200", "--period", "1us"])
-    assert exit_.value.code == 1
+    scene_file = str(ROOT / "scenes" / "default.toml")
+    assert main(["design", scene_file, "--density", "3200", "--period", "1us"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "time cap" in err[0]
 
