@@ -379,11 +379,16 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
     msg = best.message + f"; least amplitude over T, optimum within {T * period_rtol * 1e6:.3g} us"
     if at_bound:
         msg += f" (at an end of the range {T_lo * 1e6:g} - {T_hi * 1e6:g} us: the optimum may lie outside)"
+    monotone = all(r.monotone for r in cache.values())
+    if not monotone and best.monotone:
+        bad = sorted(x for x in cache if not cache[x].monotone)
+        msg += (f"; rho_end(p_m) was not monotone over the search at {len(bad)} scanned period(s), first at "
+                f"{math.exp(bad[0]) * 1e6:.4g} us")
     if skipped:
         msg += (f"; {len(skipped)} period(s) skipped (time cap), first at "
                 f"{math.exp(min(skipped)) * 1e6:.4g} us")
     return _with_threshold(runs, best, p_max, message=msg, period_bracket=(math.exp(a), math.exp(b)),
-                           at_bound=at_bound, monotone=all(r.monotone for r in cache.values()))
+                           at_bound=at_bound, monotone=monotone)
 
 
 def _with_threshold(runs, result, p_max, **changes):
