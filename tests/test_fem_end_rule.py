@@ -3,7 +3,7 @@ over whole periods, in more than one step; the cap beyond the lumped model's res
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 from fem.end_rule import EndRule, default_time_cap, time_cap
 from fem.model import build_model
 from fem.result import reached_zero_porosity, unloaded_density

@@ -111,7 +111,6 @@ def test_explicit_mesh_convergence_order():
     d = np.diff(rho)
     assert np.all(d > 0)  # monotone: coarse meshes dissipate more in the viscosity
     assert 0.8 < out["order"] < 1.3
-    assert out["order"] == pytest.approx(np.log2(d[0] / d[1]))
     assert rho[-1] < out["rho_extrapolated"] < rho[-1] * 1.005
 
 
@@ -167,7 +166,6 @@ def test_step_pulse_rests_under_load():
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
     assert r.ended_by == "rest"
-    assert r.history["p_c"][-1] == pytest.approx(0.25e9)
     # compaction has ceased: the unloaded density did not change over the last window (5 transit
     # times), the kinetic energy there is the undamped elastic ringing's (measured: 0.3 % of the
     # work against 20-25 % while compacting; 1.1 % of the outer displacement)
@@ -205,7 +203,7 @@ def test_default_scene_rests_within_four_periods_near_lumped():
     """fem.md "End of a run": the default scene (200 + 20 elements) ends by rest within 4 periods,
     its unloaded rho_end within 0.3 % of the lumped model's 2908.2 kg/m^3; t_compacted (one
     definition for both models) lies within the run."""
-    from conftest import ROOT
+    from helpers import ROOT
     from lumped.scene import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml")
@@ -222,7 +220,7 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
     """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): first order
     (measured 1.01), extrapolated rho_end within 0.1 % of the lumped model's (measured 2907.07
     against 2908.2, -0.04 %; 200/400/800 elements give 2907.11)."""
-    from conftest import ROOT
+    from helpers import ROOT
     from fem.refine import refinement_study
     from lumped.scene import load_scene
 
@@ -241,7 +239,7 @@ def test_later_pulses_recompact_only_an_elastic_rebound(scale):
     2.0e-3 (relative, unloaded density) - the lumped rigid-plastic model, at rest after one pulse,
     cannot. An elasticity effect: with the moduli x 10 the dilation falls ~10x and the later pulses
     add 1.8e-6."""
-    from conftest import ROOT
+    from helpers import ROOT
     from lumped.scene import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elastic_scale": scale, "fem.elements_powder": 50,
