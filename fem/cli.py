@@ -22,6 +22,7 @@ from lumped.scene import load_scene, parse_overrides
 
 
 def cmd_run(args):
+    from .mesh import POWDER
     from .solver import FemRunError, run
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
@@ -36,7 +37,7 @@ def cmd_run(args):
         print(json.dumps(r.summary()))
         return 0
     pw = scene.powder
-    rp = r.region == 0
+    rp = r.region == POWDER
     print(scene.title)
     print(f"  FE ({r.integrator}, {int(rp.sum())} powder + {int((~rp).sum())} shell elements)")
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3 unloaded, {r.rho_loaded / 1e3:.4f} under load  "
