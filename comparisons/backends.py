@@ -1,9 +1,14 @@
 """Where the cases run: local worker processes (concurrent.futures) or a dask.distributed cluster.
 
-Both yield ``(case, outcome)`` as cases finish; the driver (:mod:`comparisons.runner`) stores each.
+Both take an iterator of chunks (lists of cases, run together in one task), keep only a few chunks
+in flight (the iterator is read as they finish: a sweep of any size runs in constant memory), and
+yield lists of ``(case, outcome)`` as chunks finish; an empty list every :data:`TICK_S` without a
+finished chunk, so the driver (:mod:`comparisons.runner`) can commit and show its heartbeat.
+
 A local worker process that dies (killed, out of memory, a crash in compiled code) breaks the
-process pool: the unfinished cases are resubmitted to a fresh pool, and the case the dead process
-was running is recorded as failed if its worker dies a second time. On Dask, the scheduler
+process pool: the unfinished chunks are resubmitted to a fresh pool, and the case the dead process
+was running is recorded as failed if its worker dies a second time. A worker whose driver dies
+(even by SIGKILL) notices within :data:`PARENT_POLL_S` and exits. On Dask, the scheduler
 reschedules the tasks of a lost worker itself; a task that keeps killing workers ends as failed
 (``KilledWorker``).
 """
@@ -13,6 +18,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 from concurrent.futures.process import BrokenProcessPool
 
@@ -20,6 +26,9 @@ from . import models
 
 MAX_POOL_RESTARTS = 3  # pool breakages with no case to blame before giving up
 CONNECT_TIMEOUT = "10s"
+TICK_S = 0.05  # longest wait for a finished chunk before yielding an empty list
+PARENT_POLL_S = 0.2  # how often a worker checks that its driver is alive
+IN_FLIGHT = 2  # chunks in flight per worker
 
 
 class SchedulerError(ValueError):
@@ -33,6 +42,13 @@ class SweepAborted(RuntimeError):
 _STARTED = None  # in a worker: queue on which it notes (pid, case index) when it starts a case
 
 
+def _watch_parent(parent):
+    """Exit this worker as soon as the process that started it is gone (reparented)."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
+
+
 def _init_worker(started):
     global _STARTED
     _STARTED = started
@@ -40,12 +56,15 @@ def _init_worker(started):
     # (the pool's way to stop them) must kill at once, not run the driver's handler forked with us
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True, name="watch-driver").start()
 
 
-def _run_tracked(index, target, raw):
-    """Worker: note which case this process runs (so a process that dies can be blamed), run it."""
-    _STARTED.put((os.getpid(), index))  # a SimpleQueue writes at once: nothing lost if we die next
-    return models.run_case(target, raw)
+def _run_tracked(target, items):
+    """Worker: run a chunk of ``(case index, raw scene)``, noting each case as it starts (so that a
+    process that dies can be blamed)."""
+    pid = os.getpid()
+    # a SimpleQueue writes at once: nothing lost if we die next
+    return models.run_chunk(target, [raw for _, raw in items], lambda i: _STARTED.put((pid, items[i][0])))
 
 
 class _StartLog:
@@ -99,59 +118,99 @@ def _exit_text(code):
     return f"exit code {code}"
 
 
-def on_processes(todo, target, workers):
-    """Yield (case, outcome) as local worker processes finish them.
+def _failed(error):
+    return {"status": "failed", "results": None, "runtime_s": None, "error": error, "traceback": None}
+
+
+def on_processes(chunks, target, workers):
+    """Yield lists of (case, outcome) as local worker processes finish the ``chunks``.
 
     A worker that dies breaks the pool: the case it was running is tried once more, the other
     unfinished cases are resubmitted to a fresh pool; a case whose worker dies twice is recorded as
     failed. Pools that break without a case to blame count towards ``MAX_POOL_RESTARTS``.
     """
-    pending = {c.index: c for c in todo}
+    workers = workers or os.cpu_count()
+    source = iter(chunks)
+    pending = {}  # chunk id -> cases not finished (submitted, or to resubmit after a breakage)
+    ids = iter(range(1 << 62))
+    exhausted = False
     deaths = collections.Counter()
     restarts = 0
     ctx = multiprocessing.get_context()
-    while pending:
+    while True:
         log = _StartLog(ctx)
         pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                       initargs=(log.queue,))
-        clean = False
+        futures, processes, clean = {}, [], False
+
+        def submit(cid):
+            futures[pool.submit(_run_tracked, target, [(c.index, c.raw) for c in pending[cid]])] = cid
+            processes.extend(p for p in getattr(pool, "_processes", {}).values() if p not in processes)
+
         try:
-            futures = {pool.submit(_run_tracked, c.index, target, c.raw): c for c in pending.values()}
-            processes = list(getattr(pool, "_processes", {}).values())
             try:
-                for fut in cf.as_completed(futures):
-                    case = futures[fut]
-                    try:
-                        outcome = fut.result()
-                    except (BrokenProcessPool, KeyboardInterrupt):
-                        raise
-                    except Exception as err:  # e.g. an outcome that cannot be sent back
-                        outcome = {"status": "failed", "results": None, "runtime_s": None,
-                                   "error": f"{type(err).__name__}: {err}", "traceback": None}
-                    del pending[case.index]
+                for cid in list(pending):
+                    submit(cid)
+                while True:
+                    while not exhausted and len(futures) < IN_FLIGHT * workers:
+                        chunk = next(source, None)
+                        if chunk is None:
+                            exhausted = True
+                        elif chunk:
+                            cid = next(ids)
+                            pending[cid] = list(chunk)
+                            submit(cid)
+                    if not futures:
+                        break
+                    done, _ = cf.wait(futures, timeout=TICK_S, return_when=cf.FIRST_COMPLETED)
+                    finished, broken = [], None
+                    for fut in done:
+                        err = fut.exception()
+                        if isinstance(err, (BrokenProcessPool, KeyboardInterrupt)):
+                            broken = err  # after the chunks that did finish are handed on
+                            continue
+                        cid = futures.pop(fut)
+                        cases = pending.pop(cid)
+                        if err is not None:  # e.g. an outcome that cannot be sent back
+                            outcomes = [_failed(f"{type(err).__name__}: {err}")] * len(cases)
+                        else:
+                            outcomes = fut.result()
+                        finished += zip(cases, outcomes)
                     log.drain()
-                    yield case, outcome
+                    if finished or broken is None:
+                        yield finished
+                    if broken is not None:
+                        raise broken
                 clean = True
+                return
             except BrokenProcessPool:
                 processes += [p for p in getattr(pool, "_processes", {}).values() if p not in processes]
-                blamed = {i: code for i, code in log.culprits(processes).items() if i in pending}
+                running = {c.index for cases in pending.values() for c in cases}
+                blamed = {i: code for i, code in log.culprits(processes).items() if i in running}
+                dead = []
                 for index, code in blamed.items():
                     deaths[index] += 1
                     if deaths[index] >= 2:
-                        case = pending.pop(index)
-                        yield case, {"status": "failed", "results": None, "runtime_s": None,
-                                     "traceback": None,
-                                     "error": f"WorkerDied: the worker process running this case died "
-                                              f"twice ({_exit_text(code)})"}
+                        for cid, cases in list(pending.items()):
+                            for c in cases:
+                                if c.index == index:
+                                    cases.remove(c)
+                                    dead.append((c, _failed(f"WorkerDied: the worker process running this case "
+                                                            f"died twice ({_exit_text(code)})")))
+                            if not cases:
+                                del pending[cid]
+                if dead:
+                    yield dead
                 if not blamed:
                     restarts += 1
                     if restarts > MAX_POOL_RESTARTS:
+                        n = sum(map(len, pending.values()))
                         raise SweepAborted(
-                            f"worker processes died {restarts} times ({len(pending)} cases not run); "
+                            f"worker processes died {restarts} times ({n} cases in flight not run); "
                             f"re-run the same command to resume") from None
                 cause = ", ".join(_exit_text(c) for c in blamed.values()) or "cause unknown"
-                print(f"a worker process died ({cause}); restarting the pool for {len(pending)} unfinished cases",
-                      file=sys.stderr)
+                print(f"a worker process died ({cause}); restarting the pool for "
+                      f"{sum(map(len, pending.values()))} unfinished cases", file=sys.stderr)
         finally:
             if clean:
                 pool.shutdown(wait=True)
@@ -169,38 +228,53 @@ def connect(scheduler):
         raise SchedulerError(f"cannot connect to the Dask scheduler '{scheduler}': {err}") from None
 
 
-def on_dask(todo, target, client):
-    """Yield (case, outcome) as the Dask cluster behind ``client`` finishes them."""
-    from distributed import as_completed
+def on_dask(chunks, target, client):
+    """Yield lists of (case, outcome) as the Dask cluster behind ``client`` finishes the ``chunks``."""
+    from distributed import wait
     from distributed.scheduler import KilledWorker
 
-    futures, cancelled = {}, 0
-    for c in todo:
-        fut = client.submit(models.run_case, target, c.raw, pure=False,
-                            key=f"sweep-case-{c.index}-{c.scene_hash[:16]}-{os.urandom(4).hex()}")
-        futures[fut] = c
+    limit = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+    source = iter(chunks)
+    futures, cancelled, exhausted = {}, 0, False
     try:
-        for fut in as_completed(futures):
-            case = futures.pop(fut)
-            if fut.status == "cancelled":  # by someone else (the scheduler or another client): not run
-                cancelled += 1
-                continue
-            if fut.status == "error":
-                # run_case turns every error of a model into an outcome: an exception here is the
-                # cluster's. A task that kept killing its workers is the case's failure; anything
-                # else (e.g. a worker that cannot import the model) stops the sweep unrecorded.
-                err = fut.exception()
-                if not isinstance(err, KilledWorker):
-                    raise SweepAborted(
-                        f"the cluster could not run case {case.key}: {type(err).__name__}: {err}\n"
-                        f"(do the scheduler and the workers have this environment, with the project on "
-                        f"their PYTHONPATH?); nothing of it was stored, re-run to resume")
-                outcome = {"status": "failed", "results": None, "error": f"{type(err).__name__}: {err}",
-                           "traceback": None, "runtime_s": None}
-            else:
-                outcome = fut.result()
-            fut.release()
-            yield case, outcome
+        while True:
+            while not exhausted and len(futures) < limit:
+                chunk = next(source, None)
+                if chunk is None:
+                    exhausted = True
+                elif chunk:
+                    first = chunk[0]
+                    fut = client.submit(models.run_chunk, target, [c.raw for c in chunk], pure=False,
+                                        key=f"sweep-chunk-{first.index}-{first.scene_hash[:16]}-{os.urandom(4).hex()}")
+                    futures[fut] = list(chunk)
+            if not futures:
+                break
+            try:
+                done = wait(list(futures), timeout=TICK_S, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = ()
+            finished = []
+            for fut in done:
+                cases = futures.pop(fut)
+                if fut.status == "cancelled":  # by someone else (the scheduler or another client): not run
+                    cancelled += len(cases)
+                    continue
+                if fut.status == "error":
+                    # run_case turns every error of a model into an outcome: an exception here is the
+                    # cluster's. A task that kept killing its workers is its cases' failure; anything
+                    # else (e.g. a worker that cannot import the model) stops the sweep unrecorded.
+                    err = fut.exception()
+                    if not isinstance(err, KilledWorker):
+                        raise SweepAborted(
+                            f"the cluster could not run case {cases[0].key}: {type(err).__name__}: {err}\n"
+                            f"(do the scheduler and the workers have this environment, with the project on "
+                            f"their PYTHONPATH?); nothing of it was stored, re-run to resume")
+                    outcomes = [_failed(f"{type(err).__name__}: {err}")] * len(cases)
+                else:
+                    outcomes = fut.result()
+                fut.release()
+                finished += zip(cases, outcomes)
+            yield finished
         if cancelled:
             raise SweepAborted(f"{cancelled} cases were cancelled on the cluster and not run; "
                                f"re-run the same command to resume")

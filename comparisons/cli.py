@@ -1,12 +1,16 @@
 """``python -m comparisons sweep SPEC --store FILE.sqlite`` and ``sweep-export FILE.sqlite --csv OUT.csv``.
 
 Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers kept dying),
-2 bad input (spec, model, store, scheduler), 130 interrupted (finished cases are stored).
+2 bad input (spec, model, store, scheduler; a spec above --max-cases; a store of another model
+version without --allow-mixed-versions; an export over a store), 130 interrupted (finished cases
+are stored).
 """
 import argparse
 import json
 import sys
 from pathlib import Path
+
+from tqdm import tqdm
 
 from lumped.scene import SceneError, parse_overrides
 
@@ -35,10 +39,15 @@ def build_parser():
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a key of the base scene (repeatable)")
     s.add_argument("--dry-run", action="store_true", help="only count the cases and what is stored")
+    s.add_argument("--max-cases", type=int, default=spec_mod.MAX_CASES,
+                   help=f"refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
+    s.add_argument("--allow-mixed-versions", action="store_true",
+                   help="add to a store that holds results of another version of the model")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     e = sub.add_parser("sweep-export", help="write a store's cases as CSV")
     e.add_argument("store", help="SQLite file written by 'sweep'")
-    e.add_argument("--csv", required=True, help="output CSV file")
+    e.add_argument("--csv", required=True, help="output CSV file (never the store; an SQLite file only with --force)")
+    e.add_argument("--force", action="store_true", help="replace --csv even if it is an SQLite file")
     e.add_argument("--model", default=None, help="only the cases of this model")
     e.add_argument("--units", choices=("si", "human"), default="si",
                    help="si (default, as stored) or human: mm, us, GPa, g/cm^3 where the column's unit is known")
@@ -58,26 +67,30 @@ def _sweep(args):
         return _fail(f"--workers must be >= 1 (got {args.workers})")
     if args.workers is not None and args.scheduler:
         print("note: --workers is ignored with --scheduler (the cluster has its workers)", file=sys.stderr)
+    if args.max_cases < 1:
+        return _fail(f"--max-cases must be >= 1 (got {args.max_cases})")
     try:
         overrides = parse_overrides(args.overrides)
         spec = spec_mod.load_spec(args.spec, overrides)
+        spec.check_size(args.max_cases)
         model = args.model or spec.model or "lumped"
         models.check_available(model)
     except (spec_mod.SpecError, SceneError, models.ModelError) as err:
         return _fail(err)
-    cases = spec.cases()
-    if all(c.error is not None for c in cases):  # a mistake in the base scene, not a sweep
-        c = cases[0]
+    first = next(iter(spec.iter_cases()))
+    if first.error is not None and all(c.error is not None for c in spec.iter_cases()):
+        # a mistake in the base scene, not a sweep
         return _fail(f"spec '{spec.path}': every case is an invalid scene"
-                     + (f" (first: {json.dumps(c.axes)})" if c.axes else "") + f": {c.error}")
+                     + (f" (first: {json.dumps(first.axes)})" if first.axes else "") + f": {first.error}")
     if args.dry_run:
-        return _dry_run(args, spec, model, cases)
+        return _dry_run(args, spec, model)
     try:
         with store_mod.Store(args.store) as st:
             try:
                 report = runner.run_sweep(spec, st, model, workers=args.workers, scheduler=args.scheduler,
                                           retry_failed=args.retry_failed, progress=not args.no_progress,
-                                          cases=cases)
+                                          allow_mixed_versions=args.allow_mixed_versions,
+                                          max_cases=args.max_cases)
             except KeyboardInterrupt as err:
                 report = getattr(err, "report", None)
                 done = f" ({report.stored_before + report.ran} of {report.n_cases} stored)" if report else ""
@@ -93,21 +106,29 @@ def _sweep(args):
     return 0
 
 
-def _dry_run(args, spec, model, cases):
-    """Count the cases and what the store holds of them (without creating the store)."""
-    stored = {}
+def _dry_run(args, spec, model):
+    """Count the cases and what the store holds of them (without creating the store), streaming
+    the cases; refuses what the run would refuse."""
+    stored, claimed = {}, {}
     if Path(args.store).exists():
         try:
             with store_mod.Store(args.store, create=False) as st:
-                stored = st.statuses(model)
+                st.check_version(model, models.model_version(model), args.allow_mixed_versions)
+                stored, claimed = st.statuses(model), st.claimed(model)
         except store_mod.StoreError as err:
             return _fail(err)
-    n_ok = sum(stored.get((c.key, c.scene_hash)) == "ok" for c in cases)
-    n_failed = sum(stored.get((c.key, c.scene_hash)) == "failed" for c in cases)
-    n_invalid = sum(c.error is not None for c in cases)
-    shape = " x ".join(str(len(a.values)) for a in spec.axes) or "1"
-    print(f"{len(cases)} cases ({shape}; {n_invalid} invalid scenes), model {model}: {n_ok} stored ok, "
-          f"{n_failed} stored failed, {len(cases) - n_ok - (0 if args.retry_failed else n_failed)} to run")
+    n_ok = n_failed = n_invalid = n_busy = 0
+    for c in tqdm(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting", file=sys.stderr,
+                  disable=args.no_progress or spec.n_cases < 10_000, dynamic_ncols=True):
+        status = stored.get((c.key, c.scene_hash))
+        n_ok += status == "ok"
+        n_failed += status == "failed"
+        n_invalid += c.error is not None
+        n_busy += status is None and (c.key, c.scene_hash) in claimed
+    n = spec.n_cases
+    print(f"{n} cases ({spec.shape}; {n_invalid} invalid scenes), model {model}: {n_ok} stored ok, "
+          f"{n_failed} stored failed, {n - n_ok - (0 if args.retry_failed else n_failed)} to run"
+          + (f" ({n_busy} of them now running in another sweep)" if n_busy else ""))
     return 0
 
 
@@ -115,11 +136,13 @@ def _export(args):
     try:
         cases = None
         if args.spec:
-            cases = spec_mod.load_spec(args.spec, parse_overrides(args.overrides)).cases()
+            cases = spec_mod.load_spec(args.spec, parse_overrides(args.overrides)).iter_cases()
         elif args.overrides:
             return _fail("--set needs --spec")
+        store_mod.check_export_target(args.csv, args.store, args.force)
         with store_mod.Store(args.store, create=False) as st:
-            n = store_mod.export_csv(st, args.csv, model=args.model, cases=cases, units=args.units)
+            n = store_mod.export_csv(st, args.csv, model=args.model, cases=cases, units=args.units,
+                                     force=args.force)
     except (spec_mod.SpecError, SceneError, store_mod.StoreError) as err:
         return _fail(err)
     except OSError as err:

@@ -20,7 +20,6 @@ that unit). Cases whose combination is not a valid scene are still cases: they a
 failed with the scene's message, not refused here. Everything wrong with the spec itself raises
 :class:`SpecError` with a message naming the spec and the key.
 """
-import difflib
 import functools
 import hashlib
 import itertools
@@ -32,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped import units
+from lumped.keys import did_you_mean, number
 from lumped.scene import HARDENING_KEYS, SCENE_KEYS, SceneError, apply_overrides, read_toml, scene_from_dict
 
 
@@ -41,19 +42,8 @@ class SpecError(ValueError):
 
 TOP_KEYS = ("description", "base", "model", "scene", "axes")
 FORMS = ("linspace", "logspace", "values")
-
-# human units -> SI factor, by dimension
-UNITS = {
-    "length": {"m": 1.0, "mm": 1e-3, "um": 1e-6},
-    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6},
-    "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
-    "density": {"kg/m^3": 1.0, "g/cm^3": 1e3},
-}
-DIMENSION = {
-    "geometry.rod_radius": "length", "geometry.powder_radius": "length", "geometry.shell_radius": "length",
-    "pulse.amplitude": "pressure", "pulse.period": "time", "fem.t_max": "time", "fem.dt": "time",
-    "powder.rho_max": "density", "powder.E_s": "pressure", "powder.hardening.tau0_max": "pressure",
-}
+#: Most cases a sweep may have unless ``--max-cases`` raises it (each case is a stored row of ~1-2 kB)
+MAX_CASES = 1_000_000
 
 _HARDENING_ALL = set().union(*HARDENING_KEYS.values())
 
@@ -73,9 +63,7 @@ def scene_key_known(key):
 def _unknown_key(where, key):
     allowed = sorted(f"{s}.{k}" for s, ks in SCENE_KEYS.items() for k in ks)
     allowed += sorted(f"powder.hardening.{k}" for k in _HARDENING_ALL)
-    hint = difflib.get_close_matches(key, allowed, n=1)
-    extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-    return f"{where}: unknown scene key '{key}'{extra}; allowed: {', '.join(allowed)}"
+    return f"{where}: unknown scene key '{key}'{did_you_mean(key, allowed)}; allowed: {', '.join(allowed)}"
 
 
 @dataclass(frozen=True)
@@ -120,20 +108,45 @@ class SweepSpec:
 
     @property
     def n_cases(self):
+        """The number of cases, from the axes alone (nothing is built)."""
         return math.prod(len(a.values) for a in self.axes)
 
+    @property
+    def shape(self):
+        return " x ".join(str(len(a.values)) for a in self.axes) or "1"
+
+    def check_size(self, max_cases=MAX_CASES):
+        """Refuse a sweep of more than ``max_cases`` cases before building any."""
+        if self.n_cases > max_cases:
+            raise SpecError(f"spec '{self.path}' has {self.n_cases:,} cases ({self.shape}), more than the limit "
+                            f"of {max_cases:,}; thin the axes or raise the limit with --max-cases")
+
+    def case(self, index, combo):
+        axes = {a.key: v for a, v in zip(self.axes, combo)}
+        raw = apply_overrides(self.base, axes)
+        try:
+            scene, error = scene_from_dict(raw, source=self.path), None
+        except SceneError as err:
+            scene, error = None, str(err)
+        return Case(index, axes, case_key(axes), raw, scene, error)
+
+    def iter_cases(self, inner=()):
+        """The cases one at a time (constant memory), validated (an invalid scene gives a case with
+        ``error``). In spec order (last axis fastest), or with the axes named in ``inner`` varying
+        fastest (so that cases differing only in those keys come together); ``Case.index`` is the
+        position in spec order either way."""
+        n = len(self.axes)
+        strides = [math.prod(len(a.values) for a in self.axes[i + 1:]) for i in range(n)]
+        order = [i for i in range(n) if self.axes[i].key not in inner] + [
+            i for i in range(n) if self.axes[i].key in inner]
+        for pos in itertools.product(*(range(len(self.axes[i].values)) for i in order)):
+            at = dict(zip(order, pos))
+            yield self.case(sum(at[i] * strides[i] for i in range(n)),
+                            tuple(self.axes[i].values[at[i]] for i in range(n)))
+
     def cases(self):
-        """Every case of the product, validated (an invalid scene gives a case with ``error``)."""
-        out = []
-        for i, combo in enumerate(itertools.product(*(a.values for a in self.axes))):
-            axes = {a.key: v for a, v in zip(self.axes, combo)}
-            raw = apply_overrides(self.base, axes)
-            try:
-                scene, error = scene_from_dict(raw, source=self.path), None
-            except SceneError as err:
-                scene, error = None, str(err)
-            out.append(Case(i, axes, case_key(axes), raw, scene, error))
-        return out
+        """Every case of the product as a list, in spec order (small sweeps; see :meth:`iter_cases`)."""
+        return list(self.iter_cases())
 
 
 def _merge(a, b):
@@ -162,9 +175,7 @@ def _check_scene_keys(where, raw):
 
 
 def _number(where, v, what):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise SpecError(f"{where}: {what} must be a finite number (got {v!r})")
-    return float(v)
+    return number(v, f"{where}: {what}", error=SpecError)
 
 
 def _axis_values(where, key, form):
@@ -183,15 +194,30 @@ def _axis_values(where, key, form):
     kind = kinds[0]
     factor = 1.0
     if "unit" in form:
-        unit, dim = form["unit"], DIMENSION.get(key)
+        unit, dim = form["unit"], units.DIMENSION.get(key)
         if dim is None:
             raise SpecError(f"{where}: axis '{key}' takes no unit (it is dimensionless or not a number; "
                             f"give SI values); got unit {unit!r}")
-        if unit not in UNITS[dim]:
-            raise SpecError(f"{where}: axis '{key}': unit must be one of {', '.join(UNITS[dim])} "
-                            f"(a {dim}; got {unit!r})")
-        factor = UNITS[dim][unit]
-    arg = form[kind]
+        try:
+            factor = units.factor(unit, dim)
+        except ValueError as err:
+            raise SpecError(f"{where}: axis '{key}': {err}") from None
+    return _check_distinct(where, key, _form_values(where, key, kind, form[kind], factor))
+
+
+def _check_distinct(where, key, values):
+    """Refuse an axis that gives one value twice (it would be one case counted twice)."""
+    first = {}
+    for i, v in enumerate(values):
+        ident = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else json.dumps(v, sort_keys=True)
+        if ident in first:
+            raise SpecError(f"{where}: axis '{key}' gives the value {v!r} twice (positions {first[ident] + 1} and "
+                            f"{i + 1}); give each value once")
+        first[ident] = i
+    return values
+
+
+def _form_values(where, key, kind, arg, factor):
     if kind == "values":
         if not isinstance(arg, list) or not arg:
             raise SpecError(f"{where}: axis '{key}': values must be a non-empty list (got {arg!r})")
@@ -232,9 +258,8 @@ def spec_from_dict(data, path="<spec>", base_dir="."):
     where = f"spec '{path}'"
     for k in data:
         if k not in TOP_KEYS:
-            hint = difflib.get_close_matches(k, TOP_KEYS, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-            raise SpecError(f"{where}: unknown key '{k}'{extra}; allowed: {', '.join(TOP_KEYS)}")
+            raise SpecError(f"{where}: unknown key '{k}'{did_you_mean(k, TOP_KEYS)}; "
+                            f"allowed: {', '.join(TOP_KEYS)}")
     base = {}
     if "base" in data:
         if not isinstance(data["base"], str):
@@ -286,6 +311,10 @@ def load_spec(path, overrides=None):
         for key in overrides:
             if not scene_key_known(key):
                 raise SpecError(_unknown_key("--set", key))
+            for axis in spec.axes:
+                if key == axis.key or axis.key.startswith(key + ".") or key.startswith(axis.key + "."):
+                    raise SpecError(f"--set {key}: '{axis.key}' is an axis of spec '{path}' (each case sets "
+                                    f"it); change the axis in the spec, or drop the --set")
         spec = SweepSpec(spec.path, apply_overrides(spec.base, overrides), spec.axes, spec.model,
                          spec.description)
     return spec

@@ -16,7 +16,6 @@ Sections and keys::
 :class:`SceneError` naming the key and what is allowed.
 """
 import dataclasses
-import difflib
 import hashlib
 import json
 import math
@@ -25,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .hardening import hardening_from_dict
+from .keys import did_you_mean, number
 from .powders import POWDERS, Powder
 from .pulse import SHAPES
 
@@ -133,9 +133,8 @@ HARDENING_KEYS = {
 
 
 def _unknown(key, allowed):
-    hint = difflib.get_close_matches(key.split(".")[-1], sorted(allowed), n=1)
-    extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-    return SceneError(f"unknown scene key '{key}'{extra}; allowed: {', '.join(sorted(allowed))}")
+    return SceneError(f"unknown scene key '{key}'{did_you_mean(key.split('.')[-1], allowed)}; "
+                      f"allowed: {', '.join(sorted(allowed))}")
 
 
 def _number(d, section, key, default=None, *, positive=False, nonnegative=False, integer=False):
@@ -144,18 +143,8 @@ def _number(d, section, key, default=None, *, positive=False, nonnegative=False,
         if default is _REQUIRED:
             raise SceneError(f"missing scene key '{name}'")
         return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SceneError(f"scene key '{name}' must be a number (got {v!r})")
-    if integer and (not float(v).is_integer()):
-        raise SceneError(f"scene key '{name}' must be a whole number (got {v!r})")
-    if not math.isfinite(v):
-        raise SceneError(f"scene key '{name}' must be finite (got {v!r})")
-    if positive and not v > 0:
-        raise SceneError(f"scene key '{name}' must be > 0 (got {v!r})")
-    if nonnegative and not v >= 0:
-        raise SceneError(f"scene key '{name}' must be >= 0 (got {v!r})")
-    return int(v) if integer else float(v)
+    return number(d[key], f"scene key '{name}'", positive=positive, nonnegative=nonnegative, integer=integer,
+                  error=SceneError)
 
 
 _REQUIRED = object()
@@ -201,9 +190,7 @@ def _powder(d):
                          f"or a custom powder with rho_max, theta0, [powder.hardening] (got {name!r})")
     if not custom:
         if name not in POWDERS:
-            hint = difflib.get_close_matches(name, list(POWDERS), n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-            raise SceneError(f"unknown powder '{name}' in 'powder.name'{extra}; built-in: "
+            raise SceneError(f"unknown powder '{name}' in 'powder.name'{did_you_mean(name, POWDERS)}; built-in: "
                              f"{', '.join(POWDERS)}; or give rho_max, theta0 and [powder.hardening]")
         base = POWDERS[name]
         return dataclasses.replace(base, theta0=_theta0(d, base.theta0),

@@ -302,12 +302,15 @@ def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys)
         assert st.rows() == []
 
 
-def test_repeated_axis_values_are_one_case(tmp_path):
+def test_repeated_axis_values_are_refused_alike_by_dry_run_and_run(tmp_path):
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.1, 0.2], periods_us=[20])
-    with Store(tmp_path / "s.sqlite") as st:
-        report = runner.run_sweep(load_spec(spec_path), st, FAKE, workers=1, progress=False)
-        assert report.n_cases == report.ran == 2
-        assert len(st.rows()) == 2
+    store = tmp_path / "s.sqlite"
+    results = [cli("sweep", spec_path, "--store", store, "--model", FAKE, *extra) for extra in (["--dry-run"], [])]
+    for res in results:
+        assert res.returncode == 2
+        assert "axis 'pulse.amplitude' gives the value 100000000.0 twice (positions 1 and 2)" in res.stderr
+    assert results[0].stderr == results[1].stderr
+    assert not store.exists()
 
 
 def _broken_worker(target, raw):

@@ -95,17 +95,28 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     ({"pulse.period": {"linspace": [1e-6, 1e-5]}}, "axis 'pulse.period': linspace needs [start, stop, count]"),
     ({"pulse.period": {"logspace": [-6, -5, 0]}}, "count a whole number >= 1"),
     ({"pulse.period": {"logspace": [-6, -5, 2.5]}}, "count a whole number >= 1"),
-    ({"pulse.period": {"linspace": ["a", 1, 3]}}, "axis 'pulse.period' linspace start must be a finite number"),
+    ({"pulse.period": {"linspace": ["a", 1, 3]}}, "axis 'pulse.period' linspace start must be a number (got 'a')"),
+    ({"pulse.period": {"linspace": [float("inf"), 1, 3]}}, "axis 'pulse.period' linspace start must be finite"),
+    ({"pulse.period": {"values": [1, 2, 1], "unit": "us"}}, "axis 'pulse.period' gives the value 1e-06 twice "
+                                                            "(positions 1 and 3)"),
+    ({"pulse.amplitude": {"values": [0.5, 0.5000000000000001], "unit": "GPa"}},
+     "gives the value 500000000.0 twice"),  # equal once in SI (15 digits)
+    ({"pulse.period": {"linspace": [1e-5, 1e-5, 3]}}, "gives the value 1e-05 twice"),
+    ({"powder.name": ["AM", "alpha-AM", "AM"]}, "axis 'powder.name' gives the value 'AM' twice"),
     ({"pulse.period": {"linspce": [1, 2, 3]}}, "axis 'pulse.period' needs exactly one of linspace, logspace, values"),
     ({"pulse.period": {"linspace": [1, 2, 3], "values": [1]}}, "needs exactly one of"),
     ({"pulse.period": []}, "axis 'pulse.period': values must be a non-empty list"),
     ({"pulse.period": 1e-5}, "axis 'pulse.period' must be a list or a table"),
     ({"pulse.period": {"values": [1], "unit": "mm"}}, "unit must be one of s, ms, us (a time; got 'mm')"),
+    ({"powder.rho_max": {"values": [1], "unit": "g/cm3"}}, None),  # the caret may be left out
     ({"powder.theta0": {"values": [0.5], "unit": "mm"}}, "axis 'powder.theta0' takes no unit"),
     ({"pulse.period": {"logspace": [-6, 400, 3]}}, "overflows"),
     ({"pulse.period": [1e-5], "pulse": {"period": [2e-5]}}, "axis 'pulse.period' is given twice"),
 ])
 def test_bad_axes_are_refused_naming_the_key(axes, message):
+    if message is None:
+        assert spec(axes).axes[0].values == (1e3,)
+        return
     with pytest.raises(SpecError) as err:
         spec(axes)
     assert message in str(err.value)
@@ -134,6 +145,40 @@ def test_unreadable_specs(tmp_path):
         load_spec(tmp_path / "bad.toml")
     with pytest.raises(SpecError, match="--set: unknown scene key 'pulse.x'"):
         load_spec(ROOT / "scenes" / "sweeps" / "fig2_am.toml", {"pulse.x": 1})
+
+
+def test_set_on_an_axis_key_is_refused(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(f'base = "{BASE}"\n[axes]\n"pulse.amplitude" = [1e9, 2e9]\n"powder.hardening.n" = [0.8, 0.9]\n')
+    for key in ("pulse.amplitude", "powder.hardening"):  # the axis itself, or a table holding one
+        with pytest.raises(SpecError, match=f"--set {key}: '(pulse.amplitude|powder.hardening.n)' is an axis"):
+            load_spec(f, {key: 1e9})
+    assert load_spec(f, {"pulse.period": 1e-5}).base["pulse"]["period"] == 1e-5  # other keys: fine
+    res = cli("sweep", f, "--store", tmp_path / "x.sqlite", "--set", "pulse.amplitude=3e9", "--dry-run")
+    assert res.returncode == 2 and "is an axis" in res.stderr and not (tmp_path / "x.sqlite").exists()
+
+
+def test_cases_are_counted_from_the_axes_and_streamed():
+    big = spec({"pulse.amplitude": {"linspace": [1, 2, 1000]}, "pulse.period": {"linspace": [1, 2, 1000]},
+                "geometry.rod_radius": {"linspace": [0, 0.99e-3, 100]}})
+    assert big.n_cases == 10 ** 8  # nothing built
+    with pytest.raises(SpecError, match="has 100,000,000 cases \\(1000 x 1000 x 100\\), more than the limit of "
+                                        "1,000,000; .* --max-cases"):
+        big.check_size()
+    big.check_size(10 ** 8)
+    it = big.iter_cases()
+    first = [next(it) for _ in range(3)]
+    assert [c.index for c in first] == [0, 1, 2]
+    assert [c.axes["geometry.rod_radius"] for c in first] == [0.0, 1e-5, 2e-5]  # last axis fastest
+
+
+def test_grouped_order_has_the_same_cases_and_indices():
+    s = spec({"pulse.amplitude": [1e9, 2e9], "powder.name": ["AM", "alpha-AM"], "pulse.period": [1e-5, 2e-5, 3e-5]})
+    by_spec = {c.index: c.key for c in s.iter_cases()}
+    grouped = list(s.iter_cases(inner=("pulse.amplitude", "pulse.period")))
+    assert {c.index: c.key for c in grouped} == by_spec
+    names = [c.axes["powder.name"] for c in grouped]
+    assert names == ["AM"] * 6 + ["alpha-AM"] * 6  # the pulse axes vary fastest
 
 
 def test_example_specs_load():
