@@ -17,6 +17,7 @@ sys.path.insert(0, str(ROOT))
 
 from fem import run  # noqa: E402
 from lumped.scene import load_scene  # noqa: E402
+from lumped.solver import solve  # noqa: E402
 
 
 def main():
@@ -41,11 +42,6 @@ def main():
         print(f"1000 elements, {label}: {rb.steps} steps in {w:.2f} s = "
               f"{w / (rb.steps * 1000) * 1e6:.3f} us per element-step")
 
-    try:
-        from lumped.solver import solve
-    except ImportError:
-        print("lumped.solver not available")
-        return
     solve(sc)
     t0 = time.perf_counter()
     L = solve(sc)

@@ -1,19 +1,20 @@
-"""Speed-up of the sweep runner with 2 local worker processes over 1.
+"""Throughput of the sweep runner: cases per second against the lumped kernel alone, and the
+speed-up of 2 local worker processes over 1.
 
     python benchmarks/bench_sweep.py [--repeat 3] [--fe-cases 8] [--fe-elements 100] [--skip-fe]
 
-Three sweeps, each run ``--repeat`` times alternately with 1 and 2 workers into fresh stores
-(the wall time includes starting the pool and, per worker, loading the compiled lumped kernel):
-
-- lumped: the (powder, T, p_m) map of scenes/sweeps/fig1_period_amplitude.toml, 504 cases of a
-  few milliseconds each: what the runner costs per case (IPC, one SQLite commit per case);
+- lumped: the (powder, T, p_m) map of scenes/sweeps/fig1_period_amplitude.toml (504 cases of
+  ~0.1-1 ms each), run by the sweep runner with 1 and 2 workers into fresh stores (wall time from
+  the call to the last commit: pool start, claims, IPC, store included), against, in this process
+  on the same cases, (a) the kernel alone (one ``Prepared`` per powder, ``Prepared.run`` per case)
+  and (b) what a worker does per case (scene validation, ``Prepared.result(...).summary()`` with
+  the ``Prepared`` shared as in the runner's chunks, the JSON of the results);
 - reference: 40 cases of a synthetic CPU-bound model (~50 ms of pure Python each), no physics:
   the ceiling this machine gives two workers at the moment of the run;
-- fem: a small FE sweep (pulse amplitudes on a coarse mesh), if ``fem.run`` exists; skipped with
-  a message otherwise.
+- fem: a small FE sweep (pulse amplitudes on a coarse mesh).
 
-Prints the best (minimum) wall time per worker count and the ratio t(1)/t(2). The minimum is the
-least disturbed by other load; the machine's 2 cores are shared, so expect noise.
+Prints the best (minimum) times and their ratios. The minimum is the least disturbed by other
+load; the machine's 2 cores are shared, so expect noise.
 """
 import argparse
 import os
@@ -55,6 +56,52 @@ def time_sweep(spec, model, workers, tmp):
     return wall, busy
 
 
+def kernel_alone(cases):
+    """Seconds for the kernel alone on ``cases``: one Prepared per group, Prepared.run per case."""
+    from lumped.solver import Prepared
+
+    groups = {}
+    for c in cases:
+        groups.setdefault(models._pulse_free(c.scene), []).append(c)
+    t0 = time.perf_counter()
+    for group in groups.values():
+        prep = Prepared(group[0].scene)
+        for c in group:
+            prep.run(c.scene.pulse.amplitude, c.scene.pulse.period)
+    return time.perf_counter() - t0
+
+
+def worker_work(cases, chunk):
+    """Seconds for a worker's work on ``cases`` in chunks of ``chunk`` (the runner's grouping), here."""
+    t0 = time.perf_counter()
+    for i in range(0, len(cases), chunk):
+        models.run_chunk(models.MODELS["lumped"], [c.raw for c in cases[i:i + chunk]])
+    return time.perf_counter() - t0
+
+
+def bench_lumped(spec, repeat, tmp):
+    n = spec.n_cases
+    print(f"lumped: {n} cases ({spec.shape}), model lumped")
+    cases = list(spec.iter_cases(inner=runner.PULSE_AXES))
+    models.warmup(models.MODELS["lumped"], cases[0].scene)
+    kernel, work = [], []
+    times = {1: [], 2: []}
+    for _ in range(repeat):
+        kernel.append(kernel_alone(cases))
+        work.append(worker_work(cases, runner.chunk_size(n, 1, True)))
+        for w in (1, 2):
+            wall, _ = time_sweep(spec, "lumped", w, tmp)
+            times[w].append(wall)
+        print(f"  kernel alone {kernel[-1]:.3f} s, worker's work {work[-1]:.3f} s, "
+              f"runner 1 worker {times[1][-1]:.3f} s, 2 workers {times[2][-1]:.3f} s")
+    k, wk, t1, t2 = min(kernel), min(work), min(times[1]), min(times[2])
+    print(f"  best, cases per second: kernel alone {n / k:,.0f}, worker's work in one process {n / wk:,.0f}, "
+          f"runner with 1 worker {n / t1:,.0f}, with 2 workers {n / t2:,.0f}")
+    print(f"  runner / kernel: {t1 / k:.1f}x (1 worker), {t2 / k:.1f}x (2 workers); worker's work / kernel "
+          f"{wk / k:.1f}x; speed-up 2 workers over 1: {t1 / t2:.2f}x")
+    return t1 / t2
+
+
 def bench(name, spec, model, repeat, tmp):
     print(f"{name}: {spec.n_cases} cases, model {model}")
     times = {1: [], 2: []}
@@ -90,8 +137,8 @@ def main(argv=None):
     print(f"{os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.2f} (other users' work counts too)")
     ratios = {}
     with tempfile.TemporaryDirectory() as tmp:
-        ratios["lumped"] = bench("lumped", load_spec(ROOT / "scenes" / "sweeps" / "fig1_period_amplitude.toml"),
-                                 "lumped", args.repeat, tmp)
+        ratios["lumped"] = bench_lumped(load_spec(ROOT / "scenes" / "sweeps" / "fig1_period_amplitude.toml"),
+                                        args.repeat, tmp)
         ref = spec_from_dict({"base": str(ROOT / "scenes" / "default.toml"),
                               "axes": {"pulse.amplitude": {"linspace": [0.1, 4.0, 40], "unit": "GPa"}}},
                              path="<bench reference>")
@@ -100,13 +147,8 @@ def main(argv=None):
         if args.skip_fe:
             print("fem: skipped (--skip-fe)")
         else:
-            try:
-                models.check_available("fem")
-            except models.ModelError as err:
-                print(f"fem: skipped: {err}")
-            else:
-                ratios["fem"] = bench("fem", fe_spec(args.fe_cases, args.fe_elements), "fem",
-                                      max(1, args.repeat - 1), tmp)
+            ratios["fem"] = bench("fem", fe_spec(args.fe_cases, args.fe_elements), "fem",
+                                  max(1, args.repeat - 1), tmp)
         print(f"load average after: {os.getloadavg()[0]:.2f}")
     print("speed-up t(1 worker) / t(2 workers): "
           + ", ".join(f"{k} {v:.2f}x" for k, v in ratios.items()))

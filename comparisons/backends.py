@@ -195,8 +195,8 @@ def on_processes(chunks, target, workers):
                             for c in cases:
                                 if c.index == index:
                                     cases.remove(c)
-                                    dead.append((c, _failed(f"WorkerDied: the worker process running this case "
-                                                            f"died twice ({_exit_text(code)})")))
+                                    dead.append((c, _failed(f"WorkerDied: the worker process running "
+                                                            f"this case died twice ({_exit_text(code)})")))
                             if not cases:
                                 del pending[cid]
                 if dead:
@@ -244,8 +244,8 @@ def on_dask(chunks, target, client):
                     exhausted = True
                 elif chunk:
                     first = chunk[0]
-                    fut = client.submit(models.run_chunk, target, [c.raw for c in chunk], pure=False,
-                                        key=f"sweep-chunk-{first.index}-{first.scene_hash[:16]}-{os.urandom(4).hex()}")
+                    key = f"sweep-chunk-{first.index}-{first.scene_hash[:16]}-{os.urandom(4).hex()}"
+                    fut = client.submit(models.run_chunk, target, [c.raw for c in chunk], pure=False, key=key)
                     futures[fut] = list(chunk)
             if not futures:
                 break

@@ -46,7 +46,8 @@ def build_parser():
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     e = sub.add_parser("sweep-export", help="write a store's cases as CSV")
     e.add_argument("store", help="SQLite file written by 'sweep'")
-    e.add_argument("--csv", required=True, help="output CSV file (never the store; an SQLite file only with --force)")
+    e.add_argument("--csv", required=True,
+                   help="output CSV file (never the store itself; an SQLite file only with --force)")
     e.add_argument("--force", action="store_true", help="replace --csv even if it is an SQLite file")
     e.add_argument("--model", default=None, help="only the cases of this model")
     e.add_argument("--units", choices=("si", "human"), default="si",

@@ -18,7 +18,6 @@ import hashlib
 import importlib
 import importlib.metadata
 import json
-import sys
 import time
 import traceback
 from pathlib import Path
@@ -48,9 +47,10 @@ def lumped_model(scene):
 
 
 def _pulse_free(scene):
-    """What a :class:`lumped.solver.Prepared` depends on: the scene without pulse amplitude and period."""
-    d = scene.to_dict()
-    d["pulse"] = {k: v for k, v in d["pulse"].items() if k not in ("amplitude", "period")}
+    """A key of what a :class:`lumped.solver.Prepared` depends on: the scene's input without pulse
+    amplitude and period (equal inputs validate to equal scenes)."""
+    d = dict(scene.raw if scene.raw is not None else scene.to_dict())
+    d["pulse"] = {k: v for k, v in d.get("pulse", {}).items() if k not in ("amplitude", "period")}
     return json.dumps(d, sort_keys=True)
 
 

@@ -108,8 +108,8 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         backend = f"processes:{n_workers}"
     size = chunk_size(spec.n_cases, n_workers, batching)
     run_id = store.start_run(spec.path, model, backend, report.n_cases, version)
-    bar = tqdm(total=report.n_cases, unit="case", desc=f"{model} sweep", disable=not progress, file=sys.stderr,
-               dynamic_ncols=True)
+    bar = tqdm(total=report.n_cases, unit="case", desc=f"{model} sweep", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
     t_start = time.perf_counter()
     buffer = []  # finished, not yet committed
     clock = {"flush": time.monotonic(), "beat": time.monotonic()}
@@ -166,7 +166,8 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
     old_term = (signal.signal(signal.SIGTERM, _on_sigterm)
                 if threading.current_thread() is threading.main_thread() else None)
     try:
-        gen = on_dask(chunks(), target, client) if client is not None else on_processes(chunks(), target, workers)
+        gen = (on_dask(chunks(), target, client) if client is not None
+               else on_processes(chunks(), target, workers))
         try:
             for finished in gen:
                 for case, outcome in finished:

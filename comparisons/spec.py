@@ -118,8 +118,8 @@ class SweepSpec:
     def check_size(self, max_cases=MAX_CASES):
         """Refuse a sweep of more than ``max_cases`` cases before building any."""
         if self.n_cases > max_cases:
-            raise SpecError(f"spec '{self.path}' has {self.n_cases:,} cases ({self.shape}), more than the limit "
-                            f"of {max_cases:,}; thin the axes or raise the limit with --max-cases")
+            raise SpecError(f"spec '{self.path}' has {self.n_cases:,} cases ({self.shape}), more than the "
+                            f"limit of {max_cases:,}; thin the axes or raise the limit with --max-cases")
 
     def case(self, index, combo):
         axes = {a.key: v for a, v in zip(self.axes, combo)}
@@ -209,10 +209,11 @@ def _check_distinct(where, key, values):
     """Refuse an axis that gives one value twice (it would be one case counted twice)."""
     first = {}
     for i, v in enumerate(values):
-        ident = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else json.dumps(v, sort_keys=True)
+        number_ = isinstance(v, (int, float)) and not isinstance(v, bool)
+        ident = float(v) if number_ else json.dumps(v, sort_keys=True)
         if ident in first:
-            raise SpecError(f"{where}: axis '{key}' gives the value {v!r} twice (positions {first[ident] + 1} and "
-                            f"{i + 1}); give each value once")
+            raise SpecError(f"{where}: axis '{key}' gives the value {v!r} twice (positions "
+                            f"{first[ident] + 1} and {i + 1}); give each value once")
         first[ident] = i
     return values
 

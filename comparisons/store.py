@@ -38,7 +38,7 @@ CREATE TABLE IF NOT EXISTS runs (
     model       TEXT NOT NULL,
     backend     TEXT NOT NULL,          -- 'processes:N' or 'dask:ADDRESS'
     n_cases     INTEGER NOT NULL,
-    outcome     TEXT,                   -- 'complete', 'interrupted', 'error: ...' (NULL: still running or killed)
+    outcome     TEXT,                   -- 'complete', 'interrupted', 'error: ...' (NULL: running or killed)
     model_version TEXT,
     host        TEXT,                   -- where the driving process runs
     pid         INTEGER,
@@ -174,8 +174,8 @@ class Store:
     def start_run(self, spec, model, backend, n_cases, model_version=None):
         with self.transaction():
             cur = self.db.execute(
-                "INSERT INTO runs (started, spec, model, backend, n_cases, model_version, host, pid, heartbeat) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT INTO runs (started, spec, model, backend, n_cases, model_version, host, pid, "
+                "heartbeat) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (_now(), spec, model, backend, n_cases, model_version, socket.gethostname(), os.getpid(),
                  time.time()))
         return cur.lastrowid
@@ -187,11 +187,13 @@ class Store:
     def finish_run(self, run_id, outcome):
         """Close a run and free the claims it still holds."""
         with self.transaction():
-            self.db.execute("UPDATE runs SET finished = ?, outcome = ? WHERE run_id = ?", (_now(), outcome, run_id))
+            self.db.execute("UPDATE runs SET finished = ?, outcome = ? WHERE run_id = ?",
+                            (_now(), outcome, run_id))
             self.db.execute("DELETE FROM claims WHERE run_id = ?", (run_id,))
 
     def _run_alive(self, run_id, host):
-        row = self.db.execute("SELECT outcome, host, pid, heartbeat FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+        row = self.db.execute("SELECT outcome, host, pid, heartbeat FROM runs WHERE run_id = ?",
+                              (run_id,)).fetchone()
         if row is None or row[0] is not None:
             return False
         _, run_host, pid, beat = row
@@ -202,8 +204,8 @@ class Store:
     # -- versions -----------------------------------------------------------------------------
     def versions(self, model):
         """{model_version: number of rows} of ``model`` (``None``: rows older than versions)."""
-        rows = self.db.execute("SELECT model_version, count(*) FROM cases WHERE model = ? GROUP BY model_version",
-                               (model,))
+        rows = self.db.execute("SELECT model_version, count(*) FROM cases WHERE model = ? "
+                               "GROUP BY model_version", (model,))
         return dict(rows.fetchall())
 
     def check_version(self, model, version, allow_mixed=False):
@@ -212,9 +214,9 @@ class Store:
         if other and not allow_mixed:
             held = "; ".join(f"{n} at {'an unrecorded version' if v is None else 'version ' + v}"
                              for v, n in sorted(other.items(), key=lambda kv: -kv[1]))
-            raise StoreError(f"store '{self.path}' holds results of model '{model}' of another version ({held}); "
-                             f"this code is version {version}. Use a new store, or --allow-mixed-versions to "
-                             f"add to it (each row records its version)")
+            raise StoreError(f"store '{self.path}' holds results of model '{model}' of another version "
+                             f"({held}); this code is version {version}. Use a new store, or "
+                             f"--allow-mixed-versions to add to it (each row records its version)")
 
     # -- cases --------------------------------------------------------------------------------
     def statuses(self, model):
@@ -225,7 +227,8 @@ class Store:
     def claimed(self, model):
         """{(case_key, scene_hash): run_id} of the cases of ``model`` claimed by live runs."""
         host, alive, out = socket.gethostname(), {}, {}
-        for k, h, r in self.db.execute("SELECT case_key, scene_hash, run_id FROM claims WHERE model = ?", (model,)):
+        rows = self.db.execute("SELECT case_key, scene_hash, run_id FROM claims WHERE model = ?", (model,))
+        for k, h, r in rows.fetchall():
             if r not in alive:
                 alive[r] = self._run_alive(r, host)
             if alive[r]:
@@ -243,13 +246,13 @@ class Store:
         with self.transaction():
             for case in cases:
                 ident = (model, case.key, case.scene_hash)
-                row = self.db.execute("SELECT status FROM cases WHERE model = ? AND case_key = ? AND scene_hash = ?",
-                                      ident).fetchone()
+                row = self.db.execute("SELECT status FROM cases WHERE model = ? AND case_key = ? "
+                                      "AND scene_hash = ?", ident).fetchone()
                 if row is not None and (row[0] == "ok" or not retry_failed):
                     stored.append(case)
                     continue
-                c = self.db.execute("SELECT run_id FROM claims WHERE model = ? AND case_key = ? AND scene_hash = ?",
-                                    ident).fetchone()
+                c = self.db.execute("SELECT run_id FROM claims WHERE model = ? AND case_key = ? "
+                                    "AND scene_hash = ?", ident).fetchone()
                 if c is not None and c[0] != run_id:
                     if c[0] not in alive:
                         alive[c[0]] = self._run_alive(c[0], host)
@@ -261,12 +264,6 @@ class Store:
                 todo.append(case)
             self.db.execute("UPDATE runs SET heartbeat = ? WHERE run_id = ?", (time.time(), run_id))
         return todo, stored, busy
-
-    def release(self, model, cases, run_id):
-        """Give back claims of cases not run (e.g. refused before running)."""
-        with self.transaction():
-            self.db.executemany("DELETE FROM claims WHERE model = ? AND case_key = ? AND scene_hash = ? AND run_id = ?",
-                                [(model, c.key, c.scene_hash, run_id) for c in cases])
 
     def record(self, model, case, outcome, run_id=None, model_version=None):
         """Write one finished case and commit (see :meth:`record_many`)."""
@@ -361,7 +358,8 @@ def check_export_target(out, store_path, force=False):
     own = [store_path] + [store_path.with_name(store_path.name + s) for s in ("-wal", "-shm", "-journal")]
     if any(out.exists() and p.exists() and os.path.samefile(out, p) for p in own) or (
             out.resolve() in [p.resolve() for p in own]):
-        raise StoreError(f"'{out}' is the store being exported (or one of its files): give another output file")
+        raise StoreError(f"'{out}' is the store being exported (or one of its files): "
+                         f"give another output file")
     if out.exists() and is_sqlite(out) and not force:
         raise StoreError(f"'{out}' is an SQLite file (a store?): not overwritten; give another output file, "
                          f"or --force to replace it")
@@ -401,7 +399,7 @@ def export_csv(store, out, model=None, cases=None, units="si", force=False):
     ax = [_human(DIMENSION.get(k) if human else None) for k in axis_cols]
     rs = [_human(RESULT_DIMENSION.get(k) if human else None) for k in result_cols]
     out = Path(out)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent if str(out.parent) else ".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent)
     try:
         with os.fdopen(fd, "w", newline="") as f:
             _write_rows(csv.writer(f), rows, axis_cols, result_cols, result_names, ax, rs)
@@ -420,7 +418,8 @@ def _umask():
 
 
 def _write_rows(w, rows, axis_cols, result_cols, result_names, ax, rs):
-    w.writerow([k + u for k, (u, _) in zip(axis_cols, ax)] + META + [k + u for k, (u, _) in zip(result_names, rs)])
+    w.writerow([k + u for k, (u, _) in zip(axis_cols, ax)] + META
+               + [k + u for k, (u, _) in zip(result_names, rs)])
     for r in rows:
         res = r["results"] or {}
         w.writerow([_cell(conv(r["inputs"]["axes"].get(k))) for k, (_, conv) in zip(axis_cols, ax)]

@@ -190,8 +190,8 @@ def _powder(d):
                          f"or a custom powder with rho_max, theta0, [powder.hardening] (got {name!r})")
     if not custom:
         if name not in POWDERS:
-            raise SceneError(f"unknown powder '{name}' in 'powder.name'{did_you_mean(name, POWDERS)}; built-in: "
-                             f"{', '.join(POWDERS)}; or give rho_max, theta0 and [powder.hardening]")
+            raise SceneError(f"unknown powder '{name}' in 'powder.name'{did_you_mean(name, POWDERS)}; "
+                             f"built-in: {', '.join(POWDERS)}; or give rho_max, theta0 and [powder.hardening]")
         base = POWDERS[name]
         return dataclasses.replace(base, theta0=_theta0(d, base.theta0),
                                    E_s=base.E_s if E_s is None else E_s, nu_s=base.nu_s if nu_s is None else nu_s)

@@ -34,7 +34,8 @@ def factor(unit, dimension):
 
 
 def to_human(value, dimension):
-    """SI ``value`` in the human unit of ``dimension`` (15 significant digits: 0.5, not 0.5000000000000001)."""
+    """SI ``value`` in the human unit of ``dimension``, to 15 significant digits (0.5, not
+    0.5000000000000001)."""
     return float(f"{value / UNITS[dimension][HUMAN[dimension]]:.15g}")
 
 

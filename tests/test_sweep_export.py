@@ -95,7 +95,6 @@ def test_export_of_one_model_only(tmp_path):
 
 
 def test_export_in_human_units(tmp_path):
-    pytest.importorskip("lumped.solver")
     spec = load_spec(write_spec(tmp_path / "a.toml", [0.5], periods_us=[29],
                                 extra='"geometry.rod_radius" = {values = [1, 2], unit = "mm"}'))
     store = tmp_path / "s.sqlite"

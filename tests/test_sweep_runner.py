@@ -211,7 +211,6 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
 
 
 def test_real_lumped_sweep_on_processes_and_dask(tmp_path):
-    pytest.importorskip("lumped.solver")
     distributed = pytest.importorskip("distributed")
     from lumped.scene import load_scene, with_overrides
     from lumped.solver import ENDED_BY, solve

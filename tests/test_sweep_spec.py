@@ -95,8 +95,8 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     ({"pulse.period": {"linspace": [1e-6, 1e-5]}}, "axis 'pulse.period': linspace needs [start, stop, count]"),
     ({"pulse.period": {"logspace": [-6, -5, 0]}}, "count a whole number >= 1"),
     ({"pulse.period": {"logspace": [-6, -5, 2.5]}}, "count a whole number >= 1"),
-    ({"pulse.period": {"linspace": ["a", 1, 3]}}, "axis 'pulse.period' linspace start must be a number (got 'a')"),
-    ({"pulse.period": {"linspace": [float("inf"), 1, 3]}}, "axis 'pulse.period' linspace start must be finite"),
+    ({"pulse.period": {"linspace": ["a", 1, 3]}}, "'pulse.period' linspace start must be a number (got 'a')"),
+    ({"pulse.period": {"linspace": [float("inf"), 1, 3]}}, "'pulse.period' linspace start must be finite"),
     ({"pulse.period": {"values": [1, 2, 1], "unit": "us"}}, "axis 'pulse.period' gives the value 1e-06 twice "
                                                             "(positions 1 and 3)"),
     ({"pulse.amplitude": {"values": [0.5, 0.5000000000000001], "unit": "GPa"}},
@@ -149,9 +149,10 @@ def test_unreadable_specs(tmp_path):
 
 def test_set_on_an_axis_key_is_refused(tmp_path):
     f = tmp_path / "s.toml"
-    f.write_text(f'base = "{BASE}"\n[axes]\n"pulse.amplitude" = [1e9, 2e9]\n"powder.hardening.n" = [0.8, 0.9]\n')
+    f.write_text(f'base = "{BASE}"\n[axes]\n"pulse.amplitude" = [1e9, 2e9]\n'
+                 f'"powder.hardening.n" = [0.8, 0.9]\n')
     for key in ("pulse.amplitude", "powder.hardening"):  # the axis itself, or a table holding one
-        with pytest.raises(SpecError, match=f"--set {key}: '(pulse.amplitude|powder.hardening.n)' is an axis"):
+        with pytest.raises(SpecError, match=f"--set {key}: '(pulse.amplitude|powder.hardening.n)' is an ax"):
             load_spec(f, {key: 1e9})
     assert load_spec(f, {"pulse.period": 1e-5}).base["pulse"]["period"] == 1e-5  # other keys: fine
     res = cli("sweep", f, "--store", tmp_path / "x.sqlite", "--set", "pulse.amplitude=3e9", "--dry-run")
@@ -162,8 +163,8 @@ def test_cases_are_counted_from_the_axes_and_streamed():
     big = spec({"pulse.amplitude": {"linspace": [1, 2, 1000]}, "pulse.period": {"linspace": [1, 2, 1000]},
                 "geometry.rod_radius": {"linspace": [0, 0.99e-3, 100]}})
     assert big.n_cases == 10 ** 8  # nothing built
-    with pytest.raises(SpecError, match="has 100,000,000 cases \\(1000 x 1000 x 100\\), more than the limit of "
-                                        "1,000,000; .* --max-cases"):
+    with pytest.raises(SpecError, match="has 100,000,000 cases \\(1000 x 1000 x 100\\), more than the "
+                                        "limit of 1,000,000; .* --max-cases"):
         big.check_size()
     big.check_size(10 ** 8)
     it = big.iter_cases()
@@ -173,7 +174,8 @@ def test_cases_are_counted_from_the_axes_and_streamed():
 
 
 def test_grouped_order_has_the_same_cases_and_indices():
-    s = spec({"pulse.amplitude": [1e9, 2e9], "powder.name": ["AM", "alpha-AM"], "pulse.period": [1e-5, 2e-5, 3e-5]})
+    s = spec({"pulse.amplitude": [1e9, 2e9], "powder.name": ["AM", "alpha-AM"],
+              "pulse.period": [1e-5, 2e-5, 3e-5]})
     by_spec = {c.index: c.key for c in s.iter_cases()}
     grouped = list(s.iter_cases(inner=("pulse.amplitude", "pulse.period")))
     assert {c.index: c.key for c in grouped} == by_spec
