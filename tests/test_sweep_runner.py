@@ -312,14 +312,14 @@ def test_repeated_axis_values_are_refused_alike_by_dry_run_and_run(tmp_path):
     assert not store.exists()
 
 
-def _broken_worker(target, raw):
+def _broken_worker(target, raws):
     raise ImportError("no module named 'comparisons' on this worker")  # as on a misconfigured cluster
 
 
 def test_cluster_errors_stop_the_sweep_without_recording_failures(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2], periods_us=[20])
-    monkeypatch.setattr(backends.models, "run_case", _broken_worker)  # fails outside the model call
+    monkeypatch.setattr(backends.models, "run_chunk", _broken_worker)  # fails outside the model call
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         with Store(tmp_path / "d.sqlite") as st:
