@@ -73,9 +73,16 @@ def kernel_alone(cases):
 
 def worker_work(cases, chunk):
     """Seconds for a worker's work on ``cases`` in chunks of ``chunk`` (the runner's grouping), here."""
+    chunks, key = [], None
+    for c in cases:  # as the runner cuts them: within a group (here: a powder), at most `chunk`
+        k = c.axes["powder.name"]
+        if not chunks or k != key or len(chunks[-1]) >= chunk:
+            chunks.append([])
+        chunks[-1].append(c.raw)
+        key = k
     t0 = time.perf_counter()
-    for i in range(0, len(cases), chunk):
-        models.run_chunk(models.MODELS["lumped"], [c.raw for c in cases[i:i + chunk]])
+    for raws in chunks:
+        models.run_chunk(models.MODELS["lumped"], raws)
     return time.perf_counter() - t0
 
 

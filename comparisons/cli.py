@@ -55,6 +55,8 @@ def build_parser():
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
+    e.add_argument("--max-cases", type=int, default=spec_mod.MAX_CASES,
+                   help=f"with --spec: refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
     return p
 
 
@@ -137,7 +139,9 @@ def _export(args):
     try:
         cases = None
         if args.spec:
-            cases = spec_mod.load_spec(args.spec, parse_overrides(args.overrides)).iter_cases()
+            spec = spec_mod.load_spec(args.spec, parse_overrides(args.overrides))
+            spec.check_size(args.max_cases)
+            cases = spec.iter_cases()
         elif args.overrides:
             return _fail("--set needs --spec")
         store_mod.check_export_target(args.csv, args.store, args.force)

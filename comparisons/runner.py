@@ -31,7 +31,7 @@ from .spec import MAX_CASES
 
 FLUSH_S = 0.1  # longest time a finished case waits for its commit
 HEARTBEAT_S = 5.0  # the run's sign of life in the store (its claims are free after store.STALE_S without)
-MAX_CHUNK = 64  # most cases of a batching model in one task
+MAX_CHUNK = 128  # most cases of a batching model in one task
 PULSE_AXES = ("pulse.amplitude", "pulse.period")  # what a batching model's chunk may vary
 
 
@@ -74,10 +74,10 @@ def _on_sigterm(signum, frame):
 
 def chunk_size(n_cases, workers, batching):
     """Cases per task: one for a model that gains nothing from company; for a batching one, enough
-    to share its preparation but at least ~4 tasks per worker, at most :data:`MAX_CHUNK`."""
+    to share its preparation but at least ~2 tasks per worker, at most :data:`MAX_CHUNK`."""
     if not batching:
         return 1
-    return max(1, min(MAX_CHUNK, math.ceil(n_cases / (4 * max(1, workers)))))
+    return max(1, min(MAX_CHUNK, math.ceil(n_cases / (2 * max(1, workers)))))
 
 
 def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, client=None,

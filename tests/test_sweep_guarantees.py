@@ -281,9 +281,8 @@ def test_lumped_chunks_share_prepared_and_give_exactly_the_single_runs(monkeypat
     for c, out in zip(cases, outcomes):
         assert out["status"] == "ok", out["error"]
         assert json.loads(out["results"]) == solver.solve(c.scene).summary()  # exactly, key by key
-    # the map's chunks: consecutive, each within one powder, ~4 per worker
-    size = runner.chunk_size(spec.n_cases, 2, True)
-    assert size == 63 and runner.chunk_size(spec.n_cases, 2, False) == 1
+    # the map's chunks: half a powder's 252 cases each (2 per worker); other models: one case per task
+    assert runner.chunk_size(spec.n_cases, 2, True) == 126 and runner.chunk_size(spec.n_cases, 2, False) == 1
 
 
 def test_spec_errors_are_refused_the_same_before_and_during_a_run(tmp_path):
