@@ -16,9 +16,12 @@ A spec is a TOML file::
     "powder.name" = {values = ["AM", "alpha-AM"]}                   # `values` (+ optional unit)
 
 ``unit`` converts the written numbers to SI (for ``logspace`` the exponents are of the value in
-that unit). Cases whose combination is not a valid scene are still cases: they are recorded as
-failed with the scene's message, not refused here. Everything wrong with the spec itself raises
-:class:`SpecError` with a message naming the spec and the key.
+that unit; the table is :mod:`lumped.units`). An axis may not give a value twice (compared in SI).
+Cases whose combination is not a valid scene are still cases: they are recorded as failed with the
+scene's message, not refused here. Everything wrong with the spec itself raises
+:class:`SpecError` with a message naming the spec and the key. The cases are counted from the
+axes (:attr:`SweepSpec.n_cases`, checked against a limit by :meth:`SweepSpec.check_size`) and
+built one at a time (:meth:`SweepSpec.iter_cases`).
 """
 import functools
 import hashlib
