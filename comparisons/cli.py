@@ -7,6 +7,7 @@ are stored).
 """
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -15,6 +16,8 @@ from tqdm import tqdm
 from lumped.scene import SceneError, parse_overrides
 
 from . import models, runner, spec as spec_mod, store as store_mod
+
+MAX_WORKERS_PER_CPU = 8  # more local workers than this per CPU only thrash
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,13 +71,17 @@ def _fail(msg, code=2):
 def _sweep(args):
     if args.workers is not None and args.workers < 1:
         return _fail(f"--workers must be >= 1 (got {args.workers})")
+    if args.workers is not None and args.workers > MAX_WORKERS_PER_CPU * (os.cpu_count() or 1):
+        return _fail(f"--workers {args.workers} is more than {MAX_WORKERS_PER_CPU} per CPU "
+                     f"({MAX_WORKERS_PER_CPU * (os.cpu_count() or 1)} here); each worker is a process "
+                     f"holding the model (~200 MB)")
     if args.workers is not None and args.scheduler:
         print("note: --workers is ignored with --scheduler (the cluster has its workers)", file=sys.stderr)
     if args.max_cases < 1:
         return _fail(f"--max-cases must be >= 1 (got {args.max_cases})")
     try:
         overrides = parse_overrides(args.overrides)
-        spec = spec_mod.load_spec(args.spec, overrides)
+        spec = spec_mod.load_spec(args.spec, overrides, args.max_cases)
         spec.check_size(args.max_cases)
         model = args.model or spec.model or "lumped"
         models.check_available(model)
@@ -139,7 +146,7 @@ def _export(args):
     try:
         cases = None
         if args.spec:
-            spec = spec_mod.load_spec(args.spec, parse_overrides(args.overrides))
+            spec = spec_mod.load_spec(args.spec, parse_overrides(args.overrides), args.max_cases)
             spec.check_size(args.max_cases)
             cases = spec.iter_cases()
         elif args.overrides:

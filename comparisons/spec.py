@@ -181,8 +181,9 @@ def _number(where, v, what):
     return number(v, f"{where}: {what}", error=SpecError)
 
 
-def _axis_values(where, key, form):
-    """Values of one axis (SI) from its written form."""
+def _axis_values(where, key, form, max_cases=MAX_CASES):
+    """Values of one axis (SI) from its written form (refusing a grid of more than ``max_cases``
+    values before it is allocated)."""
     if isinstance(form, list):
         form = {"values": form}
     if not isinstance(form, dict):
@@ -205,7 +206,7 @@ def _axis_values(where, key, form):
             factor = units.factor(unit, dim)
         except ValueError as err:
             raise SpecError(f"{where}: axis '{key}': {err}") from None
-    return _check_distinct(where, key, _form_values(where, key, kind, form[kind], factor))
+    return _check_distinct(where, key, _form_values(where, key, kind, form[kind], factor, max_cases))
 
 
 def _check_distinct(where, key, values):
@@ -221,7 +222,7 @@ def _check_distinct(where, key, values):
     return values
 
 
-def _form_values(where, key, kind, arg, factor):
+def _form_values(where, key, kind, arg, factor, max_cases):
     if kind == "values":
         if not isinstance(arg, list) or not arg:
             raise SpecError(f"{where}: axis '{key}': values must be a non-empty list (got {arg!r})")
@@ -235,6 +236,9 @@ def _form_values(where, key, kind, arg, factor):
     start = _number(where, arg[0], f"axis '{key}' {kind} start")
     stop = _number(where, arg[1], f"axis '{key}' {kind} stop")
     n = int(arg[2])
+    if n > max_cases:
+        raise SpecError(f"{where}: axis '{key}': {kind} of {n:,} values, more than the limit of "
+                        f"{max_cases:,} cases; thin the axis or raise the limit with --max-cases")
     with np.errstate(over="ignore"):
         grid = np.linspace(start, stop, n) if kind == "linspace" else np.logspace(start, stop, n)
     if not np.all(np.isfinite(grid)):
@@ -258,7 +262,7 @@ def _flatten_axes(where, table, prefix=""):
     return out
 
 
-def spec_from_dict(data, path="<spec>", base_dir="."):
+def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     where = f"spec '{path}'"
     for k in data:
         if k not in TOP_KEYS:
@@ -289,7 +293,7 @@ def spec_from_dict(data, path="<spec>", base_dir="."):
         if key in seen:
             raise SpecError(f"{where}: axis '{key}' is given twice")
         seen.add(key)
-        axes.append(Axis(key, _axis_values(where, key, form)))
+        axes.append(Axis(key, _axis_values(where, key, form, max_cases)))
     model = data.get("model")
     if model is not None and not isinstance(model, str):
         raise SpecError(f"{where}: 'model' must be a string (got {model!r})")
@@ -299,8 +303,9 @@ def spec_from_dict(data, path="<spec>", base_dir="."):
     return SweepSpec(str(path), base, tuple(axes), model, description)
 
 
-def load_spec(path, overrides=None):
-    """Read a spec file; ``overrides`` ({"section.key": value}, from --set) change the base scene."""
+def load_spec(path, overrides=None, max_cases=MAX_CASES):
+    """Read a spec file; ``overrides`` ({"section.key": value}, from --set) change the base scene.
+    An axis grid of more than ``max_cases`` values is refused before it is built."""
     path = Path(path)
     if not path.is_file():
         raise SpecError(f"spec file '{path}' not found")
@@ -310,7 +315,7 @@ def load_spec(path, overrides=None):
         raise SpecError(f"cannot read spec file '{path}': {err}") from None
     except tomllib.TOMLDecodeError as err:
         raise SpecError(f"spec file '{path}' is not valid TOML: {err}") from None
-    spec = spec_from_dict(data, str(path), path.parent)
+    spec = spec_from_dict(data, str(path), path.parent, max_cases)
     if overrides:
         for key in overrides:
             if not scene_key_known(key):

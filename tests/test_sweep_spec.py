@@ -111,6 +111,8 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     ({"powder.rho_max": {"values": [1], "unit": "g/cm3"}}, None),  # the caret may be left out
     ({"powder.theta0": {"values": [0.5], "unit": "mm"}}, "axis 'powder.theta0' takes no unit"),
     ({"pulse.period": {"logspace": [-6, 400, 3]}}, "overflows"),
+    # refused before the grid is allocated (8 TB)
+    ({"pulse.period": {"linspace": [1, 2, 1e12]}}, "linspace of 1,000,000,000,000 values, more than the limit"),
     ({"pulse.period": [1e-5], "pulse": {"period": [2e-5]}}, "axis 'pulse.period' is given twice"),
 ])
 def test_bad_axes_are_refused_naming_the_key(axes, message):
@@ -197,6 +199,8 @@ def test_example_specs_load():
     (["sweep", "BAD_FORM"], "axis 'pulse.period': logspace needs [start, stop, count]"),
     (["sweep", "GOOD", "--model", "lumpd"], "error: unknown model 'lumpd'; choose one of lumped, fem"),
     (["sweep", "GOOD", "--workers", "0"], "error: --workers must be >= 1"),
+    (["sweep", "GOOD", "--workers", "100000"], "error: --workers 100000 is more than 8 per CPU"),
+    (["sweep", "GOOD", "--max-cases", "0"], "error: --max-cases must be >= 1"),
     (["sweep", "GOOD", "--set", "pulse.x=1"], "unknown scene key 'pulse.x'"),
     (["sweep", "GOOD", "--store", "NOT_A_DB"], "is not a usable SQLite store"),
     (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"], "directory '/nonexistent/dir' does not exist"),
