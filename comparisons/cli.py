@@ -59,7 +59,7 @@ def build_parser():
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
     e.add_argument("--max-cases", type=int, default=spec_mod.MAX_CASES,
-                   help=f"with --spec: refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
+                   help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
     return p
 
 

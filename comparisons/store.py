@@ -117,7 +117,8 @@ class Store:
         if not create and not self.path.is_file():
             raise StoreError(f"store '{self.path}' not found")
         if create and not self.path.parent.is_dir():
-            raise StoreError(f"cannot create store '{self.path}': directory '{self.path.parent}' does not exist")
+            raise StoreError(f"cannot create store '{self.path}': directory '{self.path.parent}' "
+                             f"does not exist")
         try:
             # autocommit: every transaction below is explicit (BEGIN IMMEDIATE takes the write lock
             # before reading, so two drivers claiming cases at once wait for each other, in turn)
@@ -127,20 +128,26 @@ class Store:
         except sqlite3.DatabaseError as err:
             raise StoreError(f"'{self.path}' is not a usable SQLite store: {err}") from None
         if tables and "cases" not in tables:
-            raise StoreError(f"'{self.path}' is an SQLite file but not a sweep store (tables: {', '.join(sorted(tables))})")
+            raise StoreError(f"'{self.path}' is an SQLite file but not a sweep store "
+                             f"(tables: {', '.join(sorted(tables))})")
         if "cases" in tables and version not in (1, SCHEMA_VERSION):
-            raise StoreError(f"store '{self.path}' has schema version {version}, this code reads {SCHEMA_VERSION}")
+            raise StoreError(f"store '{self.path}' has schema version {version}, this code reads "
+                             f"{SCHEMA_VERSION}")
         if not tables and not create:
             raise StoreError(f"'{self.path}' is an empty file, not a sweep store")
         if version != SCHEMA_VERSION:
-            with self.transaction():
-                if self.db.execute("PRAGMA user_version").fetchone()[0] == 1:  # (another process may have)
-                    for stmt in MIGRATE_1_2.strip().splitlines():
-                        self.db.execute(stmt)
-                for stmt in SCHEMA.split(";"):
-                    if stmt.strip():
-                        self.db.execute(stmt)
-                self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            try:
+                with self.transaction():
+                    if self.db.execute("PRAGMA user_version").fetchone()[0] == 1:  # (or upgraded meanwhile)
+                        for stmt in MIGRATE_1_2.strip().splitlines():
+                            self.db.execute(stmt)
+                    for stmt in SCHEMA.split(";"):
+                        if stmt.strip():
+                            self.db.execute(stmt)
+                    self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            except sqlite3.DatabaseError as err:
+                what = "create" if not tables else f"upgrade (schema {version} to {SCHEMA_VERSION})"
+                raise StoreError(f"cannot {what} store '{self.path}': {err}") from None
         try:
             # WAL with synchronous=NORMAL: a committed row survives the process being killed at any
             # point (only an OS crash or power loss could drop the last commits), and a commit costs
@@ -278,8 +285,8 @@ class Store:
         with self.transaction():
             for case, outcome in finished:
                 self.db.execute(
-                    """INSERT INTO cases (model, case_key, scene_hash, inputs, results, status, error, traceback,
-                                          runtime_s, run_id, finished, model_version)
+                    """INSERT INTO cases (model, case_key, scene_hash, inputs, results, status, error,
+                                          traceback, runtime_s, run_id, finished, model_version)
                        VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
                        ON CONFLICT (model, case_key, scene_hash) DO UPDATE SET
                            inputs = excluded.inputs, results = excluded.results, status = excluded.status,
