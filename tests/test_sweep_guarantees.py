@@ -220,7 +220,7 @@ def test_two_sweeps_on_one_store_share_the_cases(tmp_path):
                       periods_us=[20, 30, 40])
     store = tmp_path / "s.sqlite"
     args = ("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress")
-    procs = [cli(*args, env={"SWEEP_FAKE_SLEEP": "0.3"}, popen=True) for _ in range(2)]
+    procs = [cli(*args, env={"SWEEP_FAKE_SLEEP": "0.5"}, popen=True) for _ in range(2)]
     outs = [p.communicate(timeout=120) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
     ran = []
