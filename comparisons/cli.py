@@ -5,7 +5,6 @@ Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers ke
 version without --allow-mixed-versions; an export over a store), 130 interrupted (finished cases
 are stored).
 """
-import argparse
 import json
 import os
 import sys
@@ -13,6 +12,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from lumped import cliutil
 from lumped.scene import SceneError, parse_overrides
 
 from . import models, runner, spec as spec_mod, store as store_mod
@@ -20,11 +20,7 @@ from . import models, runner, spec as spec_mod, store as store_mod
 MAX_WORKERS_PER_CPU = 8  # more local workers than this per CPU only thrash
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line and exit 2, like every other bad input
-        self.print_usage(sys.stderr)
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+_Parser = cliutil.ArgumentParser  # one line and exit 2, like every other bad input
 
 
 def build_parser():
@@ -64,8 +60,7 @@ def build_parser():
 
 
 def _fail(msg, code=2):
-    print(f"error: {msg}", file=sys.stderr)
-    return code
+    return cliutil.error(msg, code)
 
 
 def _sweep(args):
@@ -165,8 +160,8 @@ def _export(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    try:
-        return _sweep(args) if args.command == "sweep" else _export(args)
-    except KeyboardInterrupt:  # before or after the sweep proper (which reports itself)
-        print("interrupted; run the same command again to resume", file=sys.stderr)
-        return 130
+    return cliutil.run_command(_sweep if args.command == "sweep" else _export, args,
+                               input_errors=(spec_mod.SpecError, models.ModelError, store_mod.StoreError,
+                                             runner.SchedulerError),
+                               run_errors=(runner.SweepAborted,),
+                               interrupted="interrupted; run the same command again to resume")
