@@ -38,7 +38,7 @@ def build_parser():
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a key of the base scene (repeatable)")
     s.add_argument("--dry-run", action="store_true", help="only count the cases and what is stored")
-    s.add_argument("--max-cases", type=int, default=spec_mod.MAX_CASES,
+    s.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
                    help=f"refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
     s.add_argument("--allow-mixed-versions", action="store_true",
                    help="add to a store that holds results of another version of the model")
@@ -54,7 +54,7 @@ def build_parser():
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
-    e.add_argument("--max-cases", type=int, default=spec_mod.MAX_CASES,
+    e.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
                    help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
     return p
 
@@ -72,8 +72,6 @@ def _sweep(args):
                      f"holding the model (~200 MB)")
     if args.workers is not None and args.scheduler:
         print("note: --workers is ignored with --scheduler (the cluster has its workers)", file=sys.stderr)
-    if args.max_cases < 1:
-        return _fail(f"--max-cases must be >= 1 (got {args.max_cases})")
     try:
         overrides = parse_overrides(args.overrides)
         spec = spec_mod.load_spec(args.spec, overrides, args.max_cases)
