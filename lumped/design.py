@@ -33,13 +33,12 @@ few 1e-9 of ``rho_max`` just below the threshold), or, with ``below_threshold``,
 """
 import dataclasses
 import math
-import re
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
 
-from . import kernel
+from . import kernel, units
 from .cliutil import InputError, RunFailed
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
@@ -99,33 +98,14 @@ class DesignResult:
 
 # ---------------------------------------------------------------------------------------------
 # quantities at the CLI edge
-_DENSITY_UNITS = {"kg/m3": 1.0, "kg/m^3": 1.0, "g/cm3": 1e3, "g/cm^3": 1e3, "g/cc": 1e3}
-_PERIOD_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
-_NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
-
-
-def _quantity(text, units, what, si):
-    m = _NUMBER.fullmatch(str(text))
-    forms = ", ".join(units)
-    if not m:
-        raise InputError(f"{what} must be a number in {si} or a number with a unit ({forms}) (got {text!r})")
-    value, unit = float(m.group(1)), m.group(2)
-    if unit and unit not in units:
-        raise InputError(f"{what}: unknown unit {unit!r} in {text!r}; give {si} or one of {forms}")
-    value *= units[unit] if unit else 1.0
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{what} must be a positive finite number (got {text!r})")
-    return value
-
-
 def parse_density(text):
     """``"3200"`` (kg/m^3), ``"3.2g/cm3"``, ``"3.2 g/cm^3"``, ``"3200kg/m3"`` -> kg/m^3."""
-    return _quantity(text, _DENSITY_UNITS, "density", "kg/m^3")
+    return units.parse(text, "density", "density", error=InputError)
 
 
 def parse_period(text):
     """``"29e-6"`` (s), ``"29us"``, ``"0.029ms"`` -> s."""
-    return _quantity(text, _PERIOD_UNITS, "period", "s")
+    return units.parse(text, "time", "period", error=InputError)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,5 +1,6 @@
 """Human units at the edges, SI inside: one table of units for every input and output that takes
-them (sweep axes, CSV export, target densities)."""
+them (sweep axes, CSV export, design targets), and the one parser of a quantity with a unit."""
+import math
 import re
 
 from .keys import did_you_mean
@@ -7,12 +8,12 @@ from .keys import did_you_mean
 #: SI factor of each unit, by dimension (the first unit of each is the SI one)
 UNITS = {
     "length": {"m": 1.0, "mm": 1e-3, "um": 1e-6},
-    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6},
+    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9},
     "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
     "density": {"kg/m^3": 1.0, "g/cm^3": 1e3},
 }
-#: spellings without the caret
-ALIASES = {"kg/m3": "kg/m^3", "g/cm3": "g/cm^3"}
+#: other spellings
+ALIASES = {"kg/m3": "kg/m^3", "g/cm3": "g/cm^3", "g/cc": "g/cm^3"}
 #: the unit each dimension is shown in (the README's mm, us, GPa, g/cm^3)
 HUMAN = {"length": "mm", "time": "us", "pressure": "GPa", "density": "g/cm^3"}
 #: scene keys that have a dimension
@@ -21,6 +22,8 @@ DIMENSION = {
     "pulse.amplitude": "pressure", "pulse.period": "time", "fem.t_max": "time", "fem.dt": "time",
     "powder.rho_max": "density", "powder.E_s": "pressure", "powder.hardening.tau0_max": "pressure",
 }
+
+_NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
 
 def factor(unit, dimension):
@@ -39,12 +42,20 @@ def to_human(value, dimension):
     return float(f"{value / UNITS[dimension][HUMAN[dimension]]:.15g}")
 
 
-def parse(text, dimension):
-    """``"3.2g/cm3"``, ``"3.2 g/cm^3"`` or a bare SI number (``"3200"``) -> the SI value."""
-    m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*([A-Za-z/^0-9]*)\s*", str(text))
-    try:
-        value = float(m.group(1)) if m else float(text)
-    except ValueError:
-        raise ValueError(f"expected a number with an optional unit ({', '.join(UNITS[dimension])}); "
-                         f"got {text!r}") from None
-    return value * factor(m.group(2), dimension) if m and m.group(2) else value
+def parse(text, dimension, what, error=ValueError):
+    """A positive quantity as text: ``"3.2g/cm3"``, ``"3.2 g/cm^3"``, ``"29us"`` or a bare number
+    in SI (``"3200"``) -> the SI value; else ``error`` naming ``what`` and the units allowed."""
+    table = UNITS[dimension]
+    si = next(iter(table))
+    forms = ", ".join([*table, *(a for a, u in ALIASES.items() if u in table)])
+    m = _NUMBER.fullmatch(str(text))
+    if not m:
+        raise error(f"{what} must be a number in {si} or a number with a unit ({forms}) (got {text!r})")
+    value, unit = float(m.group(1)), m.group(2)
+    if unit:
+        if ALIASES.get(unit, unit) not in table:
+            raise error(f"{what}: unknown unit {unit!r} in {text!r}; give {si} or one of {forms}")
+        value *= factor(unit, dimension)
+    if not (math.isfinite(value) and value > 0):
+        raise error(f"{what} must be a positive finite number (got {text!r})")
+    return value

@@ -107,7 +107,7 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     ({"pulse.period": {"linspace": [1, 2, 3], "values": [1]}}, "needs exactly one of"),
     ({"pulse.period": []}, "axis 'pulse.period': values must be a non-empty list"),
     ({"pulse.period": 1e-5}, "axis 'pulse.period' must be a list or a table"),
-    ({"pulse.period": {"values": [1], "unit": "mm"}}, "unit must be one of s, ms, us (a time; got 'mm')"),
+    ({"pulse.period": {"values": [1], "unit": "mm"}}, "unit must be one of s, ms, us, ns (a time; got 'mm')"),
     ({"powder.rho_max": {"values": [1], "unit": "g/cm3"}}, None),  # the caret may be left out
     ({"powder.theta0": {"values": [0.5], "unit": "mm"}}, "axis 'powder.theta0' takes no unit"),
     ({"pulse.period": {"logspace": [-6, 400, 3]}}, "overflows"),
