@@ -76,7 +76,9 @@ class FemResult:
     ``gap_rod``, ``gap_shell`` (final contact gaps, m),
     ``steps``, ``runtime_s``, ``integrator``.
 
-    Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v``; per element
+    Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v`` (with a shell,
+    the powder/shell interface has two nodes, ``left[n_powder]`` being the shell's); per element
+    ``left`` (its inner node: element ``e`` spans ``x[left[e]] .. x[left[e] + 1]``),
     ``theta``, ``rho`` (``m_e / V_e``), ``rho_unloaded``, ``sigma`` (n, 3: r, theta, z),
     ``Gamma0``, ``eps_p`` (copper), ``region``. ``mass_e`` (element masses) and ``mass_node``
     (lumped nodal masses). ``energy`` holds ``work``, ``kinetic``, ``elastic``, ``plastic``,
@@ -114,6 +116,7 @@ class FemResult:
     Gamma0: np.ndarray = None
     eps_p: np.ndarray = None
     region: np.ndarray = None
+    left: np.ndarray = None
     mass_e: np.ndarray = None
     mass_node: np.ndarray = None
     energy: dict = field(default_factory=dict)

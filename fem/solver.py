@@ -137,6 +137,7 @@ def _result(model, state, ended_by, runtime, integrator, history, times):
         r0=model.r0.copy(), x=state.x.copy(), v=state.v.copy(), theta=state.th.copy(), rho=rho,
         rho_unloaded=unloaded_element_density(model, state.th), sigma=state.sig.copy(),
         Gamma0=np.where(pw, state.Gm, 0.0), eps_p=state.ep.copy(), region=model.region.copy(),
+        left=model.left.copy(),
         mass_e=model.mass_e.copy(), mass_node=model.mass_node.copy(),
         energy={"work": W, "kinetic": en[KE], "elastic": en[W_EL], "plastic": en[W_PL], "viscous": en[W_VISC],
                 "contact": en[W_CONTACT], "residual": resid},

@@ -68,6 +68,7 @@ def test_mass_from_written_fields(explicit_out):
     assert np.allclose(cd["rho_unloaded"][0][~pw], 8960.0, rtol=1e-14)
     assert r.rho_end == pytest.approx(m[pw].sum() / np.sum(m[pw] / cd["rho_unloaded"][0][pw]), rel=1e-12)
     assert r.rho_loaded == pytest.approx(m[pw].sum() / V[pw].sum(), rel=1e-12)
+    assert np.array_equal(r.left, a) and np.allclose(r.x, x)
 
 
 @pytest.mark.parametrize("which", ["explicit", "implicit", "implicit-stiff"])
