@@ -23,10 +23,14 @@ from .zero_porosity import finish
 R_M, R0, RC0, THETA0, RHO_MAX, RHO_C, P_M, T, SHAPE, CYCLES, S_STEP, N_PAR = range(12)
 # S_STEP: the spacing of the path tables' uniform nodes in s (they are uniform up to s0 - S_STEP)
 
-# how a motion phase ends
-STOPPED, SWITCHED, CAPPED, NO_MOTION, FAILED = range(5)
-# how a run ends (the names are lumped.solver.ENDED_BY; END_FAILED is raised as an error)
-END_REST, END_CREEP, END_ZERO, END_CAP, END_FAILED = range(5)
+# how a motion phase ends (BUDGET: its share of steps is used up, to be resumed)
+STOPPED, SWITCHED, CAPPED, NO_MOTION, FAILED, BUDGET = range(6)
+# how a run ends (the names are lumped.solver.ENDED_BY; END_FAILED is raised as an error; END_MORE:
+# the call's step budget is used up, call again with the returned state to go on)
+END_REST, END_CREEP, END_ZERO, END_CAP, END_FAILED, END_MORE = range(6)
+# the resumable state of a run (a float vector): time, radius, speed, step, stops, R at the last
+# stop, phase (0 at rest, 1 moving)
+ST_T, ST_R, ST_V, ST_H, ST_STOPS, ST_R_PREV, ST_PHASE, N_ST = range(8)
 
 # Dormand-Prince 8(5,3) tableau, as scipy has it
 _A = np.ascontiguousarray(DOP853.A)
@@ -237,24 +241,31 @@ def push(buf, n, t, R, v):
 
 
 @njit(cache=True, error_model="numpy")
-def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf, n, record):
+def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf, n, record, h_min, budget):
     """Integrate inward motion from ``(t, R, v)`` until the body stops (``v`` back to 0), reaches
-    ``R_sw`` (near zero porosity) or the time cap. A body started from rest counts as moving only
+    ``R_sw`` (near zero porosity), the time cap, or ``budget`` step attempts (``BUDGET``: resume
+    from the returned state; a phase resumed with ``v < 0`` is moving). A step that would have to
+    be shorter than ``h_min`` (or ``1e-15 t``) ends the phase as ``FAILED`` once moving (no
+    answer can be integrated) and as ``NO_MOTION`` before. A body started from rest counts as moving only
     once a step has given it an inward speed, so the start itself is never taken for a stop.
     Steps are kept from jumping past ``R_min`` (where (1) has no value); right after a rejected
     step the next one shrinks by the ratio that the rejection needed (the error grows step by step
     on the approach to zero porosity, where a plain controller alternates rejections and
-    acceptances). Returns ``(code, t, R, v, h, buf, n)``."""
+    acceptances). Returns ``(code, t, R, v, h, buf, n, attempts)``."""
     K = np.empty((16, 3))
     moving = v < 0.0
     a0 = path_accel(t, R, v, par, xs, C)
     if not math.isfinite(a0):
-        return FAILED, t, R, v, h, buf, n
-    h_min = 1e-15 * max(abs(t), par[T])
+        return FAILED, t, R, v, h, buf, n, 0
     h_rejected = 0.0  # size of the step rejected just before, 0 if none
+    attempts = 0
     while True:
         if t >= t_cap:
-            return CAPPED, t, R, v, h, buf, n
+            return CAPPED, t, R, v, h, buf, n, attempts
+        if attempts >= budget:
+            return BUDGET, t, R, v, h, buf, n, attempts
+        attempts += 1
+        h_floor = max(h_min, 1e-15 * abs(t))
         h = min(h, t_cap - t)
         if v < 0.0:
             h = min(h, 0.9 * (R - R_min) / -v)
@@ -263,25 +274,25 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
         if not (err <= 1.0) or not (R1 > 0.0):  # NaN (stages beyond zero porosity) or too large
             h_rejected = h
             h *= 0.2 if not (err == err and R1 > 0.0) else max(0.2, 0.9 * err ** (-1.0 / 8.0))
-            if h < h_min:
-                return NO_MOTION if not moving else CAPPED, t, R, v, h, buf, n
+            if h < h_floor:
+                return NO_MOTION if not moving else FAILED, t, R, v, h, buf, n, attempts
             continue
         if moving and v1 >= 0.0:
             hh, R1, v1 = locate(t, R, v, R1, v1, h, 0, 0.0, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, 0.0)
-            return STOPPED, t, R1, 0.0, h, buf, n
+            return STOPPED, t, R1, 0.0, h, buf, n, attempts
         if R1 <= R_sw:
             hh, R1, v1 = locate(t, R, v, R1, v1, h, 1, R_sw, par, xs, C, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, v1)
-            return SWITCHED, t, R1, v1, h, buf, n
+            return SWITCHED, t, R1, v1, h, buf, n, attempts
         if v1 >= 0.0:  # a start from rest that did not start: the first step was too long to see
             h *= 0.1  # the excess (e.g. tau0's infinite slope at Gamma0 = 0 lifts p_el at once)
-            if h < h_min:
-                return NO_MOTION, t, R, v, h, buf, n
+            if h < h_floor:
+                return NO_MOTION, t, R, v, h, buf, n, attempts
             continue
         moving = True
         t += h
@@ -314,34 +325,43 @@ def quasi_static_radius(R_hi, par, xs, C):
 
 
 @njit(cache=True, error_model="numpy")
-def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_fraction, record):
-    """The whole lumped run from rest at ``R0``. Returns
-    ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)`` (``buf[:n]`` the trajectory)."""
-    buf = np.empty((1024 if record else 1, 3))
-    n = 0
-    t, R, v = 0.0, par[R0], 0.0
-    if record:
+def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, h_min, rtol, v_scale, creep_fraction, record,
+        st, buf, n, budget):
+    """The lumped run from rest at ``R0``, resumable: ``st`` (layout ``ST_*``, updated in place)
+    holds the state to go on from, ``buf[:n]`` the trajectory so far. At most ``budget`` step
+    attempts are made per call (so that the caller gets control back now and then: Ctrl-C, a
+    step limit). Returns ``(ended_by, t_end, R_end, impact_speed, stops, buf, n, attempts)``;
+    ``ended_by == END_MORE``: call again with ``st``, ``buf``, ``n``."""
+    t, R, v, h = st[ST_T], st[ST_R], st[ST_V], st[ST_H]
+    stops, R_prev, phase = int(st[ST_STOPS]), st[ST_R_PREV], int(st[ST_PHASE])
+    if record and n == 0:
         buf, n = push(buf, n, t, R, v)
     endless = par[CYCLES] == math.inf and int(par[SHAPE]) == SIN2
-    stops = 0
-    R_prev = R
-    h = h0
+    used = 0
     while True:
-        t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
-        if t_r == math.inf:
-            return END_REST, t, R, 0.0, stops, buf, n
-        if t_r >= t_cap:
-            return END_CAP, t_cap, R, 0.0, stops, buf, n
-        if record and t_r > t:
-            buf, n = push(buf, n, t_r, R, 0.0)
-        code, t, R, v, h, buf, n = motion_phase(t_r, R, 0.0, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale,
-                                                buf, n, record)
+        if phase == 0:
+            t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
+            if t_r == math.inf:
+                return END_REST, t, R, 0.0, stops, buf, n, used
+            if t_r >= t_cap:
+                return END_CAP, t_cap, R, 0.0, stops, buf, n, used
+            if record and t_r > t:
+                buf, n = push(buf, n, t_r, R, 0.0)
+            t, v, phase = t_r, 0.0, 1
+        code, t, R, v, h, buf, n, k = motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale,
+                                                   buf, n, record, h_min, budget - used)
+        used += k
+        if code == BUDGET:
+            st[ST_T], st[ST_R], st[ST_V], st[ST_H] = t, R, v, h
+            st[ST_STOPS], st[ST_R_PREV], st[ST_PHASE] = stops, R_prev, 1
+            return END_MORE, t, R, 0.0, stops, buf, n, used
+        phase = 0
         if code == NO_MOTION:
-            return END_REST, t, R, 0.0, stops, buf, n
+            return END_REST, t, R, 0.0, stops, buf, n, used
         if code == FAILED:
-            return END_FAILED, t, R, v, stops, buf, n
-        if code == CAPPED:
-            return END_CAP, t, R, v, stops, buf, n
+            return END_FAILED, t, R, v, stops, buf, n, used
+        if code == CAPPED:  # still moving at the cap: no impact (the speed is not one)
+            return END_CAP, t, R, 0.0, stops, buf, n, used
         if code == SWITCHED:
             f = path_accel(t, R, v, par, xs, C) - gamma / alpha / math.sqrt(R - R_min)
             reached, R, impact, dt = finish(R, v, R_min, alpha, gamma, f)
@@ -349,13 +369,13 @@ def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, rtol, v_scale, creep_f
             if record:
                 buf, n = push(buf, n, t, R, -impact)
             if reached:
-                return END_ZERO, t, R, impact, stops, buf, n
+                return END_ZERO, t, R, impact, stops, buf, n, used
         stops += 1
         if endless and path_resistance(R, par, xs, C) < par[P_M]:
             R_qs = quasi_static_radius(R, par, xs, C)
             if R_prev - R <= creep_fraction * (R - R_qs):
                 if record:
                     buf, n = push(buf, n, t, R_qs, 0.0)
-                return END_CREEP, t, R_qs, 0.0, stops, buf, n
+                return END_CREEP, t, R_qs, 0.0, stops, buf, n, used
         R_prev = R
         h = h0

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import copper, kernel
 from .compaction_time import t_compacted
+from .interrupt import deferred_interrupt
 from .pulse import p_c
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
@@ -20,6 +21,10 @@ ENDED_BY = ("rest", "creep", "zero_porosity", "time_cap")
 #: the regular part of the acceleration (lumped.zero_porosity.finish). The threshold p_m0 then moves
 #: by ~4e-7 between 1e-4 and 1e-9, ~1e-5 at 1e-3 (tests check it).
 THETA_SWITCH = 1e-4
+#: Step attempts per call of the compiled loop (~0.05 s): between calls Python sees Ctrl-C.
+CHUNK = 20_000
+#: Default limit of step attempts of one run (then ``"time_cap"``); ``Prepared(max_steps=...)``.
+MAX_STEPS = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -62,7 +67,8 @@ class Prepared:
     """What a scene's runs share: the uniform path, the kernel's parameter vector, the
     low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
 
-    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=100_000, theta_switch=THETA_SWITCH):
+    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=100_000, theta_switch=THETA_SWITCH,
+                 max_steps=MAX_STEPS):
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
         self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
@@ -80,28 +86,54 @@ class Prepared:
         self.alpha, self.gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
                                              float(self.path.tau0(0.0)))
         self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
+        self.max_steps, self.steps = int(max_steps), 0
 
     def run(self, p_m, T, record=False):
-        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple. A run that
-        meets a non-finite acceleration raises ``FloatingPointError`` (never a silent NaN)."""
+        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
+        ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
+
+        The run is capped in time at ``max(max_periods T, 1e4 t_nat)`` for ``sin2`` (so that very
+        short periods still get the inertial time ``t_nat = R0 sqrt(rho0/p_m)`` the motion needs),
+        ``1e4 t_nat`` for a step, and at ``max_steps`` step attempts; either ends it as
+        ``"time_cap"``. The compiled loop returns every :data:`CHUNK` steps, so Ctrl-C
+        (``KeyboardInterrupt``) stops a long run within a fraction of a second. A run that meets a
+        non-finite acceleration, or a step below round-off while moving, raises
+        ``FloatingPointError`` (never a silent NaN)."""
         par = self.par.copy()
         par[kernel.P_M], par[kernel.T] = p_m, T
         rho = self.scene.powder.rho0
         t_nat = self.scene.geometry.powder_radius * math.sqrt(rho / p_m)  # inertial time scale
         if self.scene.pulse.shape == "sin2":
-            t_cap = T * self.max_periods
+            t_cap = max(T * self.max_periods, 1e4 * t_nat)
             h0 = 1e-2 * min(T, t_nat)
         else:
             t_cap = 1e4 * t_nat
             h0 = 1e-2 * t_nat
+        h_min = 1e-13 * h0
         v_scale = math.sqrt(p_m / rho)
-        out = kernel.run(par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
-                         self.rtol, v_scale, self.creep_fraction, record)
-        if out[0] == kernel.END_FAILED:
-            raise FloatingPointError(f"lumped model: non-finite acceleration at t = {out[1] * 1e6:.6g} us, "
-                                     f"R = {out[2] * 1e3:.6g} mm (p_m = {p_m:.6g} Pa, T = {T:.6g} s; "
-                                     f"{self.scene.title})")
-        return out
+        st = np.zeros(kernel.N_ST)
+        st[kernel.ST_R] = st[kernel.ST_R_PREV] = self.scene.geometry.powder_radius
+        st[kernel.ST_H] = h0
+        buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
+        with deferred_interrupt() as interrupt:
+            while True:
+                budget = min(CHUNK, self.max_steps - steps)
+                code, t_end, R_end, impact, stops, buf, n, used = kernel.run(
+                    par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0, h_min,
+                    self.rtol, v_scale, self.creep_fraction, record, st, buf, n, budget)
+                steps += used
+                interrupt.check()
+                if code != kernel.END_MORE:
+                    break
+                if steps >= self.max_steps:
+                    code, impact = kernel.END_CAP, 0.0
+                    break
+        self.steps = steps
+        if code == kernel.END_FAILED:
+            raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a step "
+                                     f"below round-off) at t = {t_end * 1e6:.6g} us, R = {R_end * 1e3:.6g} mm "
+                                     f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
+        return code, t_end, R_end, impact, stops, buf, n
 
     def result(self, p_m, T):
         """A :class:`LumpedResult` with the trajectory."""
@@ -131,5 +163,5 @@ class Prepared:
 
 def solve(scene, **options):
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
-    ``theta_switch``); returns a :class:`LumpedResult`."""
+    ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
     return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)

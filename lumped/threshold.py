@@ -21,8 +21,14 @@ class NoThreshold(RunFailed):
 
 
 def reaches_zero(prepared, p_m, T):
-    """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity?"""
-    return prepared.run(p_m, T)[0] == kernel.END_ZERO
+    """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity? A run ended by the
+    time cap has no answer: :class:`RunFailed` (never taken for "no")."""
+    code, t_end = prepared.run(p_m, T)[:2]
+    if code == kernel.END_CAP:
+        raise RunFailed(f"threshold search: the run at p_m = {p_m:.6g} Pa, T = {T:.6g} s ended by the time cap "
+                        f"(t = {t_end:.3g} s, {prepared.steps} steps) before an end state; "
+                        f"{prepared.scene.title}")
+    return code == kernel.END_ZERO
 
 
 def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=1e12):

@@ -49,10 +49,14 @@ def finish(R, v, R_min, alpha, gamma, f=0.0):
     reached = E >= 0.0
     # time along (10): dt = dy / sqrt(4 sqrt(y) + E); with w = 4 sqrt(y) + E, dt = (sqrt(w) - E/sqrt(w)) dw/8,
     # from w1 (the start) down to w0 = E (theta = 0) or 0 (y' = 0, the stop)
-    w1, w0 = 4.0 * u0 + E, (E if reached else 0.0)
-    dt = ((2.0 / 3.0) * (w1 ** 1.5 - w0 ** 1.5) - 2.0 * E * (math.sqrt(w1) - math.sqrt(w0))) / 8.0
+    # = (a - b)^2 (a + 2b) / 12 with a = sqrt(w1), b = sqrt(E) (reached), a (2 u0 - E) / 6 (stop): the
+    # forms without the difference of two large terms (a fast, nearly free approach has E >> 4 u0)
+    a = math.sqrt(4.0 * u0 + E)
     if reached:
-        return True, R_min, L * math.sqrt(E), dt
+        b = math.sqrt(E)
+        d = 4.0 * u0 / (a + b)  # a - b
+        return True, R_min, L * b, d * d * (a + 2.0 * b) / 12.0
+    dt = a * (2.0 * u0 - E) / 6.0
     us = u0 - yp0 * yp0 / 4.0  # sqrt(y) where y' = 0
     R_stop = R_min + L * us * us
     if R_stop <= R_min:  # stops within round-off of theta = 0: reached, with zero speed
