@@ -3,11 +3,13 @@
 Sections and keys::
 
     [geometry]  rod_radius (>= 0, default 0), powder_radius (> rod_radius), shell_radius
-                (>= powder_radius, default powder_radius = no shell)
-    [powder]    name ("AM" | "alpha-AM"), optional theta0 override (0 < theta0 < 1), optional
+                (>= powder_radius, default powder_radius = no shell); radii at most 1 km
+    [powder]    name ("AM" | "alpha-AM"), optional theta0 override (1e-3 <= theta0 < 1), optional
                 E_s, nu_s (FE elastic data). A custom powder gives rho_max, theta0 and a
                 [powder.hardening] table: kind = "saturating" (tau0_max, Gamma_s, n),
                 "table" (Gamma0 = [...], tau0 = [...]) or "compaction_curve" (rho = [...], p = [...]).
+                A built-in powder with some of these keys starts from its own data (e.g.
+                powder.hardening.n changes only n of its saturating law).
     [pulse]     amplitude (> 0), period (> 0), shape ("sin2" default | "step"),
                 cycles (whole number >= 1; default endless; not with "step")
     [fem]       settings of the FE model (see FemSettings)
@@ -169,10 +171,19 @@ def _choice(d, section, key, choices, default):
     return v
 
 
+#: Largest radius a scene may give (m): far beyond any press, and far from overflow of R^2.
+RADIUS_MAX = 1e3
+#: Smallest loose porosity: the lumped model hands over to eq. (10) at theta = 1e-4.
+THETA0_MIN = 1e-3
+
+
 def _geometry(d):
     r_m = _number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
     R0 = _number(d, "geometry", "powder_radius", _REQUIRED, positive=True)
     R_c0 = _number(d, "geometry", "shell_radius", R0, positive=True)
+    for key, value in (("rod_radius", r_m), ("powder_radius", R0), ("shell_radius", R_c0)):
+        if value > RADIUS_MAX:
+            raise SceneError(f"scene key 'geometry.{key}' must be at most {RADIUS_MAX:g} m (got {value!r})")
     if 0.0 < r_m < 1e-6 * R0:
         raise SceneError(f"scene key 'geometry.rod_radius' must be 0 (no rod) or at least 1e-6 powder_radius "
                          f"(got {r_m!r})")
@@ -185,9 +196,19 @@ def _geometry(d):
 
 def _theta0(d, default):
     theta0 = _number(d, "powder", "theta0", default)
-    if theta0 is None or not 0.0 < theta0 < 1.0:
-        raise SceneError(f"scene key 'powder.theta0' must lie in (0, 1) (got {theta0!r})")
+    if theta0 is None or not THETA0_MIN <= theta0 < 1.0:
+        raise SceneError(f"scene key 'powder.theta0' must lie in [{THETA0_MIN:g}, 1) (got {theta0!r})")
     return theta0
+
+
+def _numbers(d, section, key):
+    """A list of finite numbers at ``section.key``."""
+    v = d[key]
+    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise SceneError(f"scene key '{section}.{key}' must be a list of numbers (got {v!r})")
+    if not all(math.isfinite(x) for x in v):
+        raise SceneError(f"scene key '{section}.{key}' must hold finite numbers (got {v!r})")
+    return [float(x) for x in v]
 
 
 def _powder(d):
@@ -200,6 +221,18 @@ def _powder(d):
     if not isinstance(name, str):
         raise SceneError(f"scene key 'powder.name' must be one of {', '.join(map(repr, POWDERS))} "
                          f"or a custom powder with rho_max, theta0, [powder.hardening] (got {name!r})")
+    if custom and name in POWDERS:  # a built-in powder with some of its data changed: start from it
+        base = POWDERS[name]
+        h = d.get("hardening", {})
+        if not isinstance(h, dict):
+            raise SceneError("scene key 'powder.hardening' must be a table")
+        base_h = base.hardening.to_dict()
+        if h.get("kind", base_h["kind"]) == base_h["kind"]:
+            h = {**base_h, **h}
+        d = {"rho_max": base.rho_max, "theta0": base.theta0, "E_s": base.E_s, "nu_s": base.nu_s, **d,
+             "hardening": h}
+        E_s = base.E_s if E_s is None else E_s
+        nu_s = base.nu_s if nu_s is None else nu_s
     if not custom:
         if name not in POWDERS:
             hint = difflib.get_close_matches(name, list(POWDERS), n=1)
@@ -227,6 +260,11 @@ def _powder(d):
         if key not in h:
             raise SceneError(f"missing scene key 'powder.hardening.{key}' (kind {kind!r})")
     spec = dict(h, kind=kind)
+    for key in HARDENING_KEYS[kind] - {"kind"}:
+        if kind == "saturating":
+            spec[key] = _number(h, "powder.hardening", key, positive=True)
+        else:
+            spec[key] = _numbers(h, "powder.hardening", key)
     if kind == "compaction_curve":
         spec.update(rho_max=rho_max, theta0=theta0)
     try:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import copper, kernel
+from .cliutil import InputError
 from .compaction_time import t_compacted
 from .interrupt import deferred_interrupt
 from .pulse import p_c
@@ -71,7 +72,12 @@ class Prepared:
                  max_steps=MAX_STEPS):
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
-        self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+        try:
+            self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+        except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
+            raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
+                             f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); {scene.title}"
+                             ) from None
         self.x, self.c = self.path.coefficients
         self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         par = np.zeros(kernel.N_PAR)
