@@ -1,6 +1,8 @@
 """Command line: ``python -m fem run SCENE [--set k=v ...] [--out DIR] [--json]``,
 ``python -m fem refine SCENE [--levels N]`` (see :mod:`fem.refine`) and ``python -m fem render``
-(see :mod:`fem.render`).
+(see :mod:`fem.render`). ``run`` is estimated first (steps, memory: :mod:`fem.estimate`) and
+refused above ``--max-steps`` / ``--max-memory``; ``--out DIR`` is replaced as one unit
+(``--force`` to replace a result it holds; :class:`fem.output.ResultDir`).
 
 ``run --json`` prints the run's JSON keys (SI units; scripts depend on them): ``rho_end``
 (kg/m^3, mass-weighted mean over the powder at the end), ``theta_min``, ``theta_max``,
@@ -24,12 +26,17 @@ def cmd_run(args):
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
     try:
-        r = run(scene, out=args.out, progress=cliutil.show_progress(args))
+        r = run(scene, out=args.out, progress=cliutil.show_progress(args), force=args.force,
+                max_steps=args.max_steps, max_memory=args.max_memory * 1e9)
     except FemRunError as err:
         cliutil.error(err, 1)
         if args.out:
-            print(f"  frames written so far are in {args.out}", file=sys.stderr)
+            print(f"  frames written so far are in {err.out}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as err:
+        where = f"; the frames written so far are in {err.out} (ended_by: interrupted)" if args.out else ""
+        print(f"interrupted{where}", file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(r.summary()))
         return 0
@@ -70,6 +77,7 @@ def cmd_refine(args):
 
 
 def main(argv=None):
+    from .estimate import MAX_MEMORY, MAX_STEPS
     from .render import add_render_parser
     from .solver import FemRunError
 
@@ -78,6 +86,12 @@ def main(argv=None):
     p = sub.add_parser("run", help="run the FE model of a scene to its end")
     p.add_argument("scene", help="scene file (TOML)")
     cliutil.add_common(p, out="directory for result.xdmf (+ .h5) and summary.json")
+    p.add_argument("--force", action="store_true",
+                   help="replace the result --out holds (once the new run is complete)")
+    p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
+                   help=f"refuse a run estimated above N steps (default {MAX_STEPS:.3g})")
+    p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
+                   help=f"refuse a run estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
     p.set_defaults(fn=cmd_run)
     p = sub.add_parser("refine", help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
     p.add_argument("scene", help="scene file (TOML)")

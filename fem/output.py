@@ -7,13 +7,95 @@ first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell
 ``plastic`` (1 if the element yielded since the previous frame), ``region`` (0 powder, 1 shell);
 times in seconds. ``DIR/summary.json``: the run's JSON keys, ``"scene"`` (the resolved
 ``scene.to_dict()``) and ``"times"`` (the written frame times).
+
+A result directory is replaced as one unit (:class:`ResultDir`): the run writes beside it and the
+finished result is moved into place; one run at a time may write to a directory (a lock), a
+directory holding files is replaced only when asked (``force``), and a run that failed or was
+interrupted never replaces an older result (it goes to ``DIR.incomplete`` then).
 """
+import fcntl
 import json
+import os
+import shutil
 from pathlib import Path
 
 import h5py
 import meshio
 import numpy as np
+
+from lumped.cliutil import InputError
+from lumped.interrupt import deferred_interrupt
+
+
+class ResultDir:
+    """Where a run's result goes, written beside ``out`` and moved into place as one unit.
+
+    ``dir``: where to write now (a fresh ``.NAME.partial-PID`` next to ``out``). The lock is an
+    ``flock`` on ``.NAME.lock`` next to ``out`` (the system releases it when the process dies, also
+    by ``kill -9``; a partial directory left by a killed run is removed by the next run). Raises
+    :class:`InputError` if ``out`` is a file, cannot be created, is being written by another run,
+    or holds files and ``force`` is false.
+    """
+
+    def __init__(self, out, force=False, name="--out"):
+        self.out = str(out)
+        final = Path(out).resolve()
+        if final.exists() and not final.is_dir():
+            raise InputError(f"{name} '{out}' is a file, not a directory")
+        parent = final.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            lock = open(parent / f".{final.name}.lock", "a")
+        except OSError as err:
+            raise InputError(f"{name} '{out}': cannot write there ({err.strerror})") from None
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            raise InputError(f"{name} '{out}': another run is writing to it (lock {lock.name}); wait for it or "
+                             f"choose another directory") from None
+        self._lock, self.final = lock, final
+        try:
+            if final.is_dir() and any(final.iterdir()) and not force:
+                raise InputError(f"{name} '{out}' already holds files (an earlier result?); give --force to "
+                                 f"replace it when the new run is complete, or choose another directory")
+            for stale in parent.glob(f".{final.name}.partial-*"):  # left by a killed run (we hold the lock)
+                shutil.rmtree(stale, ignore_errors=True)
+            self.dir = parent / f".{final.name}.partial-{os.getpid()}"
+            self.dir.mkdir()
+        except BaseException:
+            self._release()
+            raise
+
+    def _release(self):
+        if self._lock is not None:
+            self._lock.close()  # releases the flock
+            self._lock = None
+
+    def finish(self, complete):
+        """Move what was written into place and release the lock; returns the directory it is in:
+        ``out`` (a complete run, or an incomplete one where no older result was), else
+        ``out.incomplete`` (the older result in ``out`` is kept)."""
+        with deferred_interrupt():  # one unit: a Ctrl-C now waits until it is done
+            try:
+                final = self.final
+                older = final.is_dir() and any(final.iterdir())
+                target = final if complete or not older else final.with_name(final.name + ".incomplete")
+                if target.exists():
+                    aside = target.with_name(f".{target.name}.old-{os.getpid()}")
+                    os.rename(target, aside)
+                    os.rename(self.dir, target)
+                    shutil.rmtree(aside, ignore_errors=True)
+                else:
+                    os.rename(self.dir, target)
+                return target
+            finally:
+                self._release()
+
+    def abandon(self):
+        """Remove what was written (nothing to keep) and release the lock."""
+        shutil.rmtree(self.dir, ignore_errors=True)
+        self._release()
 
 
 class FrameWriter:
@@ -34,20 +116,50 @@ class FrameWriter:
         cells = [("line", np.c_[np.arange(r0.size - 1), np.arange(1, r0.size)])]
         self._writer.write_points_cells(pts, cells)
         self._region = region.astype(np.int64)
+        self._r0 = np.array(r0, dtype=float)
         self._open = True
+        self.last = None  # (t, u, rho) of the last frame written
+        self.interrupt = None
 
     def write(self, t, u, v, theta, rho, sig, Gamma0, plastic):
+        """Write one frame; a Ctrl-C waits until the frame is whole. ``interrupt`` (a
+        :class:`lumped.interrupt.deferred_interrupt` around the whole run, set by
+        :func:`fem.run.run`) is checked after each frame: a Ctrl-C during the compiled steps
+        surfaces here, between frames."""
+        with deferred_interrupt():
+            self._write(t, u, v, theta, rho, sig, Gamma0, plastic)
+        if self.interrupt is not None:
+            self.interrupt.check()
+
+    def _write(self, t, u, v, theta, rho, sig, Gamma0, plastic):
         cd = {"theta": theta, "rho": rho, "sigma_r": sig[:, 0], "sigma_theta": sig[:, 1],
               "sigma_z": sig[:, 2], "Gamma0": Gamma0, "plastic": plastic.astype(np.int64),
               "region": self._region}
         self._writer.write_data(float(t), point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
                                 cell_data={k: [np.array(a)] for k, a in cd.items()})
         self.times.append(float(t))
+        self.last = (float(t), np.array(u, dtype=float), np.array(rho, dtype=float))
 
     def close(self):
         if self._open:
             self._writer.__exit__(None, None, None)
             self._open = False
+
+    def partial_summary(self, ended_by, **extra):
+        """The summary of a run that did not finish, from its last written frame: ``t_end``,
+        ``rho_end`` (mass-weighted mean powder density there, as in a finished run), ``reached_zero``
+        false, ``ended_by``, and ``extra``."""
+        out = {"ended_by": ended_by, "t_end": None, "rho_end": None, "reached_zero": False}
+        if self.last is not None:
+            t, u, rho = self.last
+            x = self._r0 + u
+            V = np.pi * (x[1:] ** 2 - x[:-1] ** 2)
+            p = self._region == 0
+            out["t_end"] = t
+            if p.any():
+                out["rho_end"] = float(np.sum(rho[p] * V[p]) / np.sum(V[p]))
+        out.update(extra)
+        return out
 
     def write_summary(self, summary, scene_dict):
         data = dict(summary)

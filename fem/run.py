@@ -1,33 +1,86 @@
-"""``run(scene)``: the FE model of a scene, end to end (fem.md), optionally written to a directory."""
-import json
-from pathlib import Path
+"""``run(scene)``: the FE model of a scene, end to end (fem.md), optionally written to a directory.
 
+Before anything is allocated the run is estimated (:mod:`fem.estimate`) and refused above the
+limits; a custom powder must give the FE's elastic data. With ``out``, the result directory is
+written beside ``out`` and moved into place as one unit (:class:`fem.output.ResultDir`); a run
+that fails or is interrupted (Ctrl-C) still leaves a readable result of what it computed: the
+XDMF series of the frames written and ``summary.json`` with ``"ended_by": "error"`` (and
+``"error"``) or ``"interrupted"``.
+"""
+import sys
+
+from lumped.cliutil import InputError
+from lumped.interrupt import deferred_interrupt
+
+from .estimate import MAX_MEMORY, MAX_STEPS, check, estimate
 from .model import build_model
-from .output import FrameWriter
+from .output import FrameWriter, ResultDir
 from .solver import FemRunError, solve
 
 
-def run(scene, out=None, progress=False):
+def check_elastic(scene):
+    """The FE needs the powder's elastic data (a custom powder has none by default)."""
+    pw = scene.powder
+    for key, value in (("E_s", pw.E_s), ("nu_s", pw.nu_s)):
+        if value is None:
+            raise InputError(f"the FE model needs scene key 'powder.{key}' (the solid's "
+                             f"{'Young modulus, Pa' if key == 'E_s' else 'Poisson ratio, in (-1, 0.5)'}) "
+                             f"for the custom powder '{pw.name}'")
+
+
+def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_memory=MAX_MEMORY):
     """Run the FE model of ``scene`` (a validated :class:`lumped.scene.Scene`).
 
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
-    :mod:`fem.output`). Returns a :class:`fem.solver.FemResult`; ``.summary()`` is the JSON dict.
-    Raises :class:`fem.solver.FemRunError` (message naming time and element) if the run goes
-    wrong; the frames written so far stay readable and ``summary.json`` then holds
-    ``"ended_by": "error"`` and the ``"error"`` message.
+    :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
+    ``max_steps``, ``max_memory`` (bytes): refuse the run above these estimates
+    (:class:`lumped.cliutil.InputError`, with the estimate). Returns a
+    :class:`fem.solver.FemResult`; ``.summary()`` is the JSON dict. Raises
+    :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong and
+    ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
+    frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).
     """
-    model = build_model(scene)
-    writer = FrameWriter(out, model.r0, model.region) if out is not None else None
+    check_elastic(scene)
+    est = check(estimate(scene), max_steps, max_memory, scene)
+    if progress:
+        print(f"fem: {est.describe()}", file=sys.stderr)
+    place = ResultDir(out, force=force) if out is not None else None
     try:
-        result = solve(model, scene.fem, writer=writer, progress=progress)
-    except FemRunError as err:
-        if writer is not None:
-            writer.close()
-            data = {"ended_by": "error", "error": str(err), "t_end": err.t, "scene": scene.to_dict(),
-                    "times": list(writer.times)}
-            (Path(out) / "summary.json").write_text(json.dumps(data, indent=2))
+        model = build_model(scene)
+        writer = FrameWriter(place.dir, model.r0, model.region) if place is not None else None
+    except BaseException:
+        if place is not None:
+            place.abandon()
         raise
-    if writer is not None:
+    if writer is None:
+        return solve(model, scene.fem, writer=None, progress=progress)
+    with deferred_interrupt() as interrupt:  # Ctrl-C surfaces between frames (FrameWriter.write)
+        writer.interrupt = interrupt
+        try:
+            result = solve(model, scene.fem, writer=writer, progress=progress)
+        except FemRunError as err:
+            _keep(writer, scene, place, writer.partial_summary("error", error=str(err), t_end=err.t), err)
+            raise
+        except KeyboardInterrupt as err:
+            _keep(writer, scene, place, writer.partial_summary("interrupted"), err)
+            raise
+        except BaseException:
+            _keep(writer, scene, place, writer.partial_summary("error", error="the run stopped unexpectedly"))
+            raise
+        writer.interrupt = None
         writer.close()
         writer.write_summary(result.summary(), scene.to_dict())
+        place.finish(complete=True)
+        interrupt.pending = False  # a Ctrl-C after the last step: the result is complete and kept
     return result
+
+
+def _keep(writer, scene, place, summary, err=None):
+    """Finish the files of a run that did not complete and move them into place."""
+    with deferred_interrupt():
+        writer.interrupt = None
+        writer.close()
+        writer.write_summary(summary, scene.to_dict())
+        where = place.finish(complete=False)
+    if err is not None:
+        err.out = str(where)
