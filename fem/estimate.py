@@ -2,7 +2,7 @@
 
 ``estimate(scene)`` builds the model at a few hundred elements (cheap whatever the scene asks for)
 and scales: the explicit step is ``fem.cfl`` times the smallest element step of
-:func:`fem.kernels.stable_step`, which is proportional to the element size; the estimate takes it
+:func:`fem.kernels.element_step`, which is proportional to the element size; the estimate takes it
 in the *fully dense* state (powder at ``theta = 0``, ``E = E_s``, elements shortened by the
 compaction), the stiffest the run can meet, so ``steps`` is an upper estimate of the steps to the
 time cap (``fem.t_max`` or the default cap). Measured on the default scene: 2.4e5 steps estimated
@@ -21,9 +21,10 @@ import numpy as np
 from lumped.cliutil import InputError
 from lumped.scene import with_overrides
 
-from .kernels import stable_step
+from .end_rule import time_cap
+from .kernels import element_step, wave_speed
 from .model import build_model
-from .solver import _default_t_max, implicit_dt
+from .solver import implicit_dt, max_step
 
 #: Peak bytes of a run per element: tracemalloc peak of ``build_model`` + ``solve`` was 385-430 B
 #: per element at 1e5-4e5 elements (the issue's 1e7 elements: 3.9 GB); with some room.
@@ -31,7 +32,7 @@ BYTES_PER_ELEMENT = 450
 #: Default limits of one run (``--max-steps``, ``--max-memory``): ~85x the default scene's steps.
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
-_FIELDS_CELL, _FIELDS_POINT = 8, 2  # written per frame (fem.output)
+_FIELDS_CELL, _FIELDS_POINT = 9, 2  # written per frame (fem.output)
 _SAMPLE = (400, 40)  # element counts of the model the step is measured on
 
 
@@ -56,32 +57,29 @@ class Estimate:
                 f"{self.frames} frames ({self.output / 1e6:.4g} MB written)")
 
 
-def _dense_step(model, cfl):
-    """``cfl`` times the smallest element step with the powder fully dense (``theta = 0``), per
-    region (powder, shell): (dt_powder, dt_shell); ``inf`` for an absent region."""
+def _dense_steps(model):
+    """Each element's stable step (:func:`fem.kernels.element_step`, no viscosity) with the powder
+    fully dense: ``theta = 0``, each powder annulus shrunk to full density, the shell moved in at
+    constant volume."""
     from lumped.uniform import R_of_theta
 
     r0, powder = model.r0, model.powder
-    n_p = int(powder.sum())
     r_m = r0[0]
-    th0 = float(model.theta0[powder].max()) if n_p else 0.0
-    x = r0.copy()
-    # each powder annulus keeps its mass at full density; the shell moves in at constant volume
-    x[:n_p + 1] = np.sqrt(r_m ** 2 + (r0[:n_p + 1] ** 2 - r_m ** 2) * (1.0 - th0))
-    if n_p < model.n_elements:
-        R_min = R_of_theta(0.0, r_m, r0[n_p], th0)
-        x[n_p:] = np.sqrt(r0[n_p:] ** 2 - (r0[n_p] ** 2 - R_min ** 2))
-    th = np.zeros(model.n_elements)
-    zero = np.zeros(model.n_elements)
-    out = []
-    for sl in (slice(0, n_p), slice(n_p, model.n_elements)):
-        if sl.stop > sl.start:
-            xs = x[sl.start:sl.stop + 1]
-            dt, _ = stable_step(xs, model.region[sl], model.Eb[sl], model.nu[sl], th[sl], model.mass_e[sl],
-                                zero[sl], 0.0, 0.0)
-            out.append(cfl * dt)
-        else:
-            out.append(math.inf)
+    th0 = float(model.theta0[powder].max()) if powder.any() else 0.0
+    R0 = float(r0[model.left[powder][-1] + 1]) if powder.any() else r_m
+    R_min = R_of_theta(0.0, r_m, R0, th0) if powder.any() else R0
+    a, b = r0[model.left], r0[model.left + 1]
+    def dense(r):
+        return np.where(powder, np.sqrt(r_m ** 2 + (r ** 2 - r_m ** 2) * (1.0 - th0)),
+                        np.sqrt(np.maximum(r ** 2 - (R0 ** 2 - R_min ** 2), 0.0)))
+
+    x0, x1 = dense(a), dense(b)
+    out = np.empty(model.n_elements)
+    for e in range(model.n_elements):
+        h, rc = x1[e] - x0[e], 0.5 * (x0[e] + x1[e])
+        rho = model.mass_e[e] / (np.pi * (x1[e] ** 2 - x0[e] ** 2))
+        c = wave_speed(int(model.region[e]), model.Eb[e], model.nu[e], 0.0, rho)
+        out[e] = element_step(h, rc, c, 0.0, 0.0, 0.0)
     return out
 
 
@@ -91,12 +89,15 @@ def estimate(scene):
     n_p, n_s = fs.elements_powder, fs.elements_shell if scene.geometry.has_shell else 0
     k_p, k_s = min(n_p, _SAMPLE[0]), min(n_s, _SAMPLE[1]) if n_s else 0
     small = build_model(with_overrides(scene, {"fem.elements_powder": k_p, "fem.elements_shell": max(k_s, 1)}))
-    t_max = fs.t_max if fs.t_max is not None else _default_t_max(small)
+    t_max = time_cap(scene, small)
     if fs.integrator == "implicit":
-        dt = implicit_dt(small, fs)
+        dt = min(implicit_dt(small, fs), max_step(small))
     else:
-        dt_p, dt_s = _dense_step(small, fs.cfl)
-        dt = min(dt_p * k_p / n_p, dt_s * (k_s / n_s if n_s else 1.0))
+        steps = _dense_steps(small)
+        powder = small.powder
+        dt_p = steps[powder].min() * k_p / n_p if powder.any() else math.inf
+        dt_s = steps[~powder].min() * k_s / n_s if n_s else math.inf
+        dt = min(fs.cfl * min(dt_p, dt_s), max_step(small))
     steps = math.ceil(t_max / dt) if dt > 0 else math.inf
     n = n_p + n_s
     frames = int(min(steps, 1e18) // fs.output_every) + 2

@@ -1,9 +1,11 @@
 """Output of a run (the contract the rendering helper reads; keep it exactly).
 
 ``DIR/result.xdmf`` (+ ``result.h5``), a :class:`meshio.xdmf.TimeSeriesWriter` series:
-points = initial nodal radii as ``(r0, 0, 0)``; one cell block ``"line"`` (powder elements
-first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell data ``theta``,
-``rho`` (kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0`` (0 in the shell),
+points = initial nodal radii as ``(r0, 0, 0)`` (the powder/shell interface has two points, one
+per body, at the same initial radius: the contact may open); one cell block ``"line"`` (powder
+elements first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell data ``theta``,
+``rho`` (``m_e / V_e``, under load, kg/m^3), ``rho_unloaded`` (``rho_max (1 - theta)`` in the
+powder, the reference density in the shell; kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0`` (0 in the shell),
 ``plastic`` (1 if the element yielded since the previous frame), ``region`` (0 powder, 1 shell);
 times in seconds. ``DIR/summary.json``: the run's JSON keys, ``"scene"`` (the resolved
 ``scene.to_dict()``) and ``"times"`` (the written frame times).
@@ -102,7 +104,7 @@ class FrameWriter:
     """Writes frames as they come; :meth:`close` finishes the XDMF file (also after an error,
     so that what was written stays readable)."""
 
-    def __init__(self, out, r0, region):
+    def __init__(self, out, r0, region, left=None):
         self.dir = Path(out)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.times = []
@@ -113,32 +115,34 @@ class FrameWriter:
         self._writer.h5_file = h5py.File(self._writer.h5_filename, "w")
         pts = np.zeros((r0.size, 3))
         pts[:, 0] = r0
-        cells = [("line", np.c_[np.arange(r0.size - 1), np.arange(1, r0.size)])]
+        left = np.arange(region.size) if left is None else np.asarray(left)
+        cells = [("line", np.c_[left, left + 1])]
         self._writer.write_points_cells(pts, cells)
         self._region = region.astype(np.int64)
-        self._r0 = np.array(r0, dtype=float)
+        self._r0, self._left = np.array(r0, dtype=float), left
         self._open = True
-        self.last = None  # (t, u, rho) of the last frame written
+        self.last = None  # (t, u, rho, rho_unloaded) of the last frame written
         self.interrupt = None
 
-    def write(self, t, u, v, theta, rho, sig, Gamma0, plastic):
+    def write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
         """Write one frame; a Ctrl-C waits until the frame is whole. ``interrupt`` (a
         :class:`lumped.interrupt.deferred_interrupt` around the whole run, set by
-        :func:`fem.run.run`) is checked after each frame: a Ctrl-C during the compiled steps
+        :func:`fem.scene_run.run`) is checked after each frame: a Ctrl-C during the compiled steps
         surfaces here, between frames."""
         with deferred_interrupt():
-            self._write(t, u, v, theta, rho, sig, Gamma0, plastic)
+            self._write(t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic)
         if self.interrupt is not None:
             self.interrupt.check()
 
-    def _write(self, t, u, v, theta, rho, sig, Gamma0, plastic):
-        cd = {"theta": theta, "rho": rho, "sigma_r": sig[:, 0], "sigma_theta": sig[:, 1],
+    def _write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
+        cd = {"theta": theta, "rho": rho, "rho_unloaded": rho_unloaded, "sigma_r": sig[:, 0], "sigma_theta": sig[:, 1],
               "sigma_z": sig[:, 2], "Gamma0": Gamma0, "plastic": plastic.astype(np.int64),
               "region": self._region}
         self._writer.write_data(float(t), point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
                                 cell_data={k: [np.array(a)] for k, a in cd.items()})
         self.times.append(float(t))
-        self.last = (float(t), np.array(u, dtype=float), np.array(rho, dtype=float))
+        self.last = (float(t), np.array(u, dtype=float), np.array(rho, dtype=float),
+                     np.array(rho_unloaded, dtype=float))
 
     def close(self):
         if self._open:
@@ -147,17 +151,20 @@ class FrameWriter:
 
     def partial_summary(self, ended_by, **extra):
         """The summary of a run that did not finish, from its last written frame: ``t_end``,
-        ``rho_end`` (mass-weighted mean powder density there, as in a finished run), ``reached_zero``
-        false, ``ended_by``, and ``extra``."""
-        out = {"ended_by": ended_by, "t_end": None, "rho_end": None, "reached_zero": False}
+        ``rho_end`` (the powder's unloaded density there, ``M / sum(m_e / rho_unloaded_e)``, as a
+        finished run reports it), ``rho_loaded`` (``M / sum(V_e)``), ``reached_zero`` false,
+        ``ended_by``, and ``extra``."""
+        out = {"ended_by": ended_by, "t_end": None, "rho_end": None, "rho_loaded": None, "reached_zero": False}
         if self.last is not None:
-            t, u, rho = self.last
+            t, u, rho, rho_unl = self.last
             x = self._r0 + u
-            V = np.pi * (x[1:] ** 2 - x[:-1] ** 2)
+            V = np.pi * (x[self._left + 1] ** 2 - x[self._left] ** 2)
             p = self._region == 0
             out["t_end"] = t
             if p.any():
-                out["rho_end"] = float(np.sum(rho[p] * V[p]) / np.sum(V[p]))
+                m = rho[p] * V[p]
+                out["rho_end"] = float(m.sum() / np.sum(m / rho_unl[p]))
+                out["rho_loaded"] = float(m.sum() / V[p].sum())
         out.update(extra)
         return out
 

@@ -14,7 +14,7 @@ from conftest import ROOT
 from fem.cli import main
 from fem.estimate import BYTES_PER_ELEMENT, estimate
 from fem.model import build_model
-from fem.run import run
+from fem import run
 from fem.solver import solve
 from lumped.cliutil import InputError
 from lumped.scene import load_scene

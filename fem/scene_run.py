@@ -12,6 +12,7 @@ import sys
 from lumped.cliutil import InputError
 from lumped.interrupt import deferred_interrupt
 
+from .end_rule import time_cap
 from .estimate import MAX_MEMORY, MAX_STEPS, check, estimate
 from .model import build_model
 from .output import FrameWriter, ResultDir
@@ -34,8 +35,9 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
     :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
     ``max_steps``, ``max_memory`` (bytes): refuse the run above these estimates
-    (:class:`lumped.cliutil.InputError`, with the estimate). Returns a
-    :class:`fem.solver.FemResult`; ``.summary()`` is the JSON dict. Raises
+    (:class:`lumped.cliutil.InputError`, with the estimate). The time cap is
+    :func:`fem.end_rule.time_cap`. Returns a :class:`fem.result.FemResult`; ``.summary()`` is the
+    JSON dict. Raises
     :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong and
     ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
     frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).
@@ -47,17 +49,18 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
     place = ResultDir(out, force=force) if out is not None else None
     try:
         model = build_model(scene)
-        writer = FrameWriter(place.dir, model.r0, model.region) if place is not None else None
+        t_max = time_cap(scene, model)
+        writer = FrameWriter(place.dir, model.r0, model.region, model.left) if place is not None else None
     except BaseException:
         if place is not None:
             place.abandon()
         raise
     if writer is None:
-        return solve(model, scene.fem, writer=None, progress=progress)
+        return solve(model, scene.fem, writer=None, progress=progress, t_max=t_max)
     with deferred_interrupt() as interrupt:  # Ctrl-C surfaces between frames (FrameWriter.write)
         writer.interrupt = interrupt
         try:
-            result = solve(model, scene.fem, writer=writer, progress=progress)
+            result = solve(model, scene.fem, writer=writer, progress=progress, t_max=t_max)
         except FemRunError as err:
             _keep(writer, scene, place, writer.partial_summary("error", error=str(err), t_end=err.t), err)
             raise
