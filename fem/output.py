@@ -119,9 +119,8 @@ class FrameWriter:
         cells = [("line", np.c_[left, left + 1])]
         self._writer.write_points_cells(pts, cells)
         self._region = region.astype(np.int64)
-        self._r0, self._left = np.array(r0, dtype=float), left
         self._open = True
-        self.last = None  # (t, u, rho, rho_unloaded) of the last frame written
+        self.last = None  # (t, u, theta) of the last frame written
         self.interrupt = None
 
     def write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
@@ -141,32 +140,12 @@ class FrameWriter:
         self._writer.write_data(float(t), point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
                                 cell_data={k: [np.array(a)] for k, a in cd.items()})
         self.times.append(float(t))
-        self.last = (float(t), np.array(u, dtype=float), np.array(rho, dtype=float),
-                     np.array(rho_unloaded, dtype=float))
+        self.last = (float(t), np.array(u, dtype=float), np.array(theta, dtype=float))
 
     def close(self):
         if self._open:
             self._writer.__exit__(None, None, None)
             self._open = False
-
-    def partial_summary(self, ended_by, **extra):
-        """The summary of a run that did not finish, from its last written frame: ``t_end``,
-        ``rho_end`` (the powder's unloaded density there, ``M / sum(m_e / rho_unloaded_e)``, as a
-        finished run reports it), ``rho_loaded`` (``M / sum(V_e)``), ``reached_zero`` false,
-        ``ended_by``, and ``extra``."""
-        out = {"ended_by": ended_by, "t_end": None, "rho_end": None, "rho_loaded": None, "reached_zero": False}
-        if self.last is not None:
-            t, u, rho, rho_unl = self.last
-            x = self._r0 + u
-            V = np.pi * (x[self._left + 1] ** 2 - x[self._left] ** 2)
-            p = self._region == 0
-            out["t_end"] = t
-            if p.any():
-                m = rho[p] * V[p]
-                out["rho_end"] = float(m.sum() / np.sum(m / rho_unl[p]))
-                out["rho_loaded"] = float(m.sum() / V[p].sum())
-        out.update(extra)
-        return out
 
     def write_summary(self, summary, scene_dict):
         data = dict(summary)

@@ -16,6 +16,7 @@ from .end_rule import time_cap
 from .estimate import MAX_MEMORY, MAX_STEPS, check, estimate
 from .model import build_model
 from .output import FrameWriter, ResultDir
+from .result import loaded_density, reached_zero_porosity, unloaded_density
 from .solver import FemRunError, solve
 
 
@@ -62,13 +63,13 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
         try:
             result = solve(model, scene.fem, writer=writer, progress=progress, t_max=t_max)
         except FemRunError as err:
-            _keep(writer, scene, place, writer.partial_summary("error", error=str(err), t_end=err.t), err)
+            _keep(writer, scene, place, partial_summary(model, writer, "error", error=str(err), t_end=err.t), err)
             raise
         except KeyboardInterrupt as err:
-            _keep(writer, scene, place, writer.partial_summary("interrupted"), err)
+            _keep(writer, scene, place, partial_summary(model, writer, "interrupted"), err)
             raise
-        except BaseException:
-            _keep(writer, scene, place, writer.partial_summary("error", error="the run stopped unexpectedly"))
+        except BaseException as err:
+            _keep(writer, scene, place, partial_summary(model, writer, "error", error=f"stopped by {err!r}"))
             raise
         writer.interrupt = None
         writer.close()
@@ -76,6 +77,21 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
         place.finish(complete=True)
         interrupt.pending = False  # a Ctrl-C after the last step: the result is complete and kept
     return result
+
+
+def partial_summary(model, writer, ended_by, **extra):
+    """The summary of a run that did not finish, from its last written frame: ``ended_by``,
+    ``t_end``, ``rho_end`` (unloaded), ``rho_loaded``, ``theta_end``, ``reached_zero`` as a
+    finished run defines them (:mod:`fem.result`; ``t_compacted`` is null), and ``extra``."""
+    out = {"rho_end": None, "rho_loaded": None, "theta_end": None, "reached_zero": False, "t_end": None,
+           "t_compacted": None, "ended_by": ended_by}
+    if writer.last is not None:
+        t, u, theta = writer.last
+        rho_end = unloaded_density(model, theta)
+        out.update(rho_end=rho_end, rho_loaded=loaded_density(model, model.r0 + u), t_end=t,
+                   theta_end=1.0 - rho_end / model.rho_max, reached_zero=bool(reached_zero_porosity(model, rho_end)))
+    out.update(extra)
+    return out
 
 
 def _keep(writer, scene, place, summary, err=None):

@@ -23,6 +23,12 @@ import sys
 from pathlib import Path
 
 
+#: The JSON keys every model's run summary has (``lumped run --json``, ``fem run --json`` and its
+#: ``summary.json``, also of a failed or interrupted run): the FE's ``theta_end`` is
+#: ``1 - rho_end / rho_max`` of its unloaded density, the lumped model's counterpart.
+SUMMARY_KEYS = ("rho_end", "theta_end", "reached_zero", "t_end", "t_compacted", "ended_by")
+
+
 class InputError(ValueError):
     """Bad input: the message names the key or argument and what is allowed (exit code 2)."""
 
