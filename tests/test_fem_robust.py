@@ -6,18 +6,20 @@ import subprocess
 import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import meshio
 import pytest
 
-from conftest import ROOT
+from fem import run
 from fem.cli import main
 from fem.estimate import BYTES_PER_ELEMENT, estimate
 from fem.model import build_model
-from fem import run
 from fem.solver import solve
 from lumped.cliutil import InputError
 from lumped.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SMALL = {"fem.elements_powder": 20, "fem.elements_shell": 3}
 SMALL_ARGS = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3"]

@@ -4,12 +4,12 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from conftest import ROOT, make_scene
 from lumped.cliutil import InputError, RunFailed
 from lumped.hardening import SaturatingHardening
 from lumped.powders import AM
@@ -18,7 +18,13 @@ from lumped.solver import Prepared, solve
 from lumped.threshold import p_m0
 from lumped.zero_porosity import finish
 
-STEP_P_M0 = 1.936e9  # the T -> 0 (step) threshold of the default scene (README, test_lumped_published)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def make_scene(p_m=0.5e9, T=29e-6):
+    """The default scene (AM, rod 1 mm, powder 10 mm, shell 11 mm) at amplitude and period."""
+    return scene_from_dict({"geometry": {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
+                            "powder": {"name": "AM"}, "pulse": {"amplitude": p_m, "period": T}})
 
 
 @pytest.mark.parametrize("p_m,reached", [(2.0e9, True), (1.88e9, False)])
