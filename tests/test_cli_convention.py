@@ -93,9 +93,11 @@ def test_a_result_is_not_bad_input_a_failed_run_exits_1(capsys, monkeypatch):
     code, out, err = call(capsys, "lumped", "threshold", "scenes/default.toml")
     assert code == 1 and out == ""
     one_error_line(err, "time cap", "p_m = ", "T = ")
-    code, _, err = call(capsys, "fem", "run", "scenes/default.toml", "--set", "fem.elastic_scale=1e-6")
-    assert code == 1
-    assert err.startswith("error: FE run failed at t = ") and "element" in err and "Traceback" not in err
+    for sub in (["run"], ["refine", "--levels", "1"]):  # refine let it escape as a traceback
+        code, _, err = call(capsys, "fem", *sub, "scenes/default.toml", "--set", "fem.elastic_scale=1e-6")
+        assert code == 1
+        one_error_line(err.splitlines()[0] + "\n", "FE run failed at t = ", "element")
+        assert "Traceback" not in err
 
 
 @pytest.mark.parametrize("cli,sub,options", [
