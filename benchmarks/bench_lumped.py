@@ -38,8 +38,7 @@ class SolveIvpReference(Prepared):
         x, c = self.x, self.c
         rho = self.scene.powder.rho0
         v_scale = math.sqrt(p_m / rho)
-        t_cap = T * self.max_periods if self.scene.pulse.shape == "sin2" else \
-            1e4 * self.scene.geometry.powder_radius * math.sqrt(rho / p_m)
+        t_cap = self.time_cap(p_m, T)
         R_min, R_sw = self.R_min, self.R_sw
 
         def f(t, y):

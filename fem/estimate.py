@@ -88,7 +88,8 @@ def estimate(scene):
     fs = scene.fem
     n_p, n_s = fs.elements_powder, fs.elements_shell if scene.geometry.has_shell else 0
     k_p, k_s = min(n_p, _SAMPLE[0]), min(n_s, _SAMPLE[1]) if n_s else 0
-    small = build_model(with_overrides(scene, {"fem.elements_powder": k_p, "fem.elements_shell": max(k_s, 1)}))
+    small = build_model(with_overrides(scene, {"fem.elements_powder": k_p,
+                                               "fem.elements_shell": max(k_s, 1)}))
     t_max = time_cap(scene, small)
     if fs.integrator == "implicit":
         dt = min(implicit_dt(small, fs), max_step(small))
@@ -102,8 +103,8 @@ def estimate(scene):
     n = n_p + n_s
     frames = int(min(steps, 1e18) // fs.output_every) + 2
     output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
-    return Estimate(steps=steps, dt=dt, t_max=t_max, memory=BYTES_PER_ELEMENT * n, frames=frames, output=output,
-                    elements=n, integrator=fs.integrator)
+    return Estimate(steps=steps, dt=dt, t_max=t_max, memory=BYTES_PER_ELEMENT * n, frames=frames,
+                    output=output, elements=n, integrator=fs.integrator)
 
 
 def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):
@@ -119,9 +120,9 @@ def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):
     what = ""
     if scene is not None:
         fs, pw = scene.fem, scene.powder
-        what = (f"; the steps grow with fem.elements_powder/_shell ({fs.elements_powder}/{fs.elements_shell}), "
-                f"the cap (fem.t_max, default 30 pulse.period = {30 * scene.pulse.period * 1e6:.4g} us), "
-                f"1/fem.cfl ({fs.cfl:g}), sqrt(fem.elastic_scale) ({fs.elastic_scale:g}) and powder.nu_s near 0.5 "
-                f"({pw.nu_s!r}); the memory with the element count")
-    raise InputError(f"fem run refused: {est.describe()}: {' and '.join(over)}{what}; change the scene or raise "
-                     f"the limit")
+        what = (f"; the steps grow with fem.elements_powder/_shell ({fs.elements_powder}/"
+                f"{fs.elements_shell}), the cap (fem.t_max, default from pulse.period = "
+                f"{scene.pulse.period * 1e6:.4g} us), 1/fem.cfl ({fs.cfl:g}), sqrt(fem.elastic_scale) "
+                f"({fs.elastic_scale:g}) and powder.nu_s near 0.5 ({pw.nu_s!r}); the memory with the element count")
+    raise InputError(f"fem run refused: {est.describe()}: {' and '.join(over)}{what}; change the scene or "
+                     f"raise the limit")

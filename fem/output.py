@@ -54,8 +54,8 @@ class ResultDir:
             fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             lock.close()
-            raise InputError(f"{name} '{out}': another run is writing to it (lock {lock.name}); wait for it or "
-                             f"choose another directory") from None
+            raise InputError(f"{name} '{out}': another run is writing to it (lock {lock.name}); wait for "
+                             f"it or choose another directory") from None
         self._lock, self.final = lock, final
         try:
             if final.is_dir() and any(final.iterdir()) and not force:

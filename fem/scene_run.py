@@ -63,7 +63,8 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
         try:
             result = solve(model, scene.fem, writer=writer, progress=progress, t_max=t_max)
         except FemRunError as err:
-            _keep(writer, scene, place, partial_summary(model, writer, "error", error=str(err), t_end=err.t), err)
+            summary = partial_summary(model, writer, "error", error=str(err), t_end=err.t)
+            _keep(writer, scene, place, summary, err)
             raise
         except KeyboardInterrupt as err:
             _keep(writer, scene, place, partial_summary(model, writer, "interrupted"), err)
@@ -89,7 +90,8 @@ def partial_summary(model, writer, ended_by, **extra):
         t, u, theta = writer.last
         rho_end = unloaded_density(model, theta)
         out.update(rho_end=rho_end, rho_loaded=loaded_density(model, model.r0 + u), t_end=t,
-                   theta_end=1.0 - rho_end / model.rho_max, reached_zero=bool(reached_zero_porosity(model, rho_end)))
+                   theta_end=1.0 - rho_end / model.rho_max,
+                   reached_zero=bool(reached_zero_porosity(model, rho_end)))
     out.update(extra)
     return out
 

@@ -1,8 +1,9 @@
 """Command line: ``python -m lumped run | threshold | figure N | figures``.
 
 Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg/m^3),
-``theta_end``, ``reached_zero``, ``impact_speed`` (m/s), ``t_end`` (s), ``stops``, ``ended_by``;
-``threshold --json`` gives ``p_m0`` (Pa). Without ``--json`` a short summary in g/cm^3, us, GPa.
+``theta_end``, ``reached_zero``, ``impact_speed`` (m/s), ``t_end`` (s), ``t_compacted`` (s),
+``stops``, ``ended_by``; ``threshold --json`` gives ``p_m0`` (Pa). Without ``--json`` a short
+summary in g/cm^3, us, GPa.
 Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """

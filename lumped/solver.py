@@ -76,8 +76,8 @@ class Prepared:
             self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
         except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
             raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
-                             f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); {scene.title}"
-                             ) from None
+                             f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
+                             f"{scene.title}") from None
         self.x, self.c = self.path.coefficients
         self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         par = np.zeros(kernel.N_PAR)
@@ -94,6 +94,16 @@ class Prepared:
         self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
         self.max_steps, self.steps = int(max_steps), 0
 
+    def t_nat(self, p_m):
+        """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
+        return self.scene.geometry.powder_radius * math.sqrt(self.scene.powder.rho0 / p_m)
+
+    def time_cap(self, p_m, T):
+        """The run's cap in time (s): ``max(max_periods T, 1e4 t_nat)`` (``sin2``), ``1e4 t_nat`` (step)."""
+        if self.scene.pulse.shape == "sin2":
+            return max(T * self.max_periods, 1e4 * self.t_nat(p_m))
+        return 1e4 * self.t_nat(p_m)
+
     def run(self, p_m, T, record=False):
         """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
         ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
@@ -108,13 +118,9 @@ class Prepared:
         par = self.par.copy()
         par[kernel.P_M], par[kernel.T] = p_m, T
         rho = self.scene.powder.rho0
-        t_nat = self.scene.geometry.powder_radius * math.sqrt(rho / p_m)  # inertial time scale
-        if self.scene.pulse.shape == "sin2":
-            t_cap = max(T * self.max_periods, 1e4 * t_nat)
-            h0 = 1e-2 * min(T, t_nat)
-        else:
-            t_cap = 1e4 * t_nat
-            h0 = 1e-2 * t_nat
+        t_nat = self.t_nat(p_m)
+        t_cap = self.time_cap(p_m, T)
+        h0 = 1e-2 * (min(T, t_nat) if self.scene.pulse.shape == "sin2" else t_nat)
         h_min = 1e-13 * h0
         v_scale = math.sqrt(p_m / rho)
         st = np.zeros(kernel.N_ST)
@@ -136,8 +142,9 @@ class Prepared:
                     break
         self.steps = steps
         if code == kernel.END_FAILED:
-            raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a step "
-                                     f"below round-off) at t = {t_end * 1e6:.6g} us, R = {R_end * 1e3:.6g} mm "
+            raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a "
+                                     f"step below round-off) at t = {t_end * 1e6:.6g} us, "
+                                     f"R = {R_end * 1e3:.6g} mm "
                                      f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return code, t_end, R_end, impact, stops, buf, n
 

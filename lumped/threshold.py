@@ -25,8 +25,8 @@ def reaches_zero(prepared, p_m, T):
     time cap has no answer: :class:`RunFailed` (never taken for "no")."""
     code, t_end = prepared.run(p_m, T)[:2]
     if code == kernel.END_CAP:
-        raise RunFailed(f"threshold search: the run at p_m = {p_m:.6g} Pa, T = {T:.6g} s ended by the time cap "
-                        f"(t = {t_end:.3g} s, {prepared.steps} steps) before an end state; "
+        raise RunFailed(f"threshold search: the run at p_m = {p_m:.6g} Pa, T = {T:.6g} s ended by the "
+                        f"time cap (t = {t_end:.3g} s, {prepared.steps} steps) before an end state; "
                         f"{prepared.scene.title}")
     return code == kernel.END_ZERO
 
@@ -39,8 +39,8 @@ def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_ma
     search, exit code 1 at the CLI) if no amplitude up to ``p_max`` reaches zero porosity.
     """
     if not RTOL_MIN <= rtol < 1:
-        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r}; below {RTOL_MIN:g} the bisection "
-                         f"cannot resolve the amplitude in double precision)")
+        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r}; below {RTOL_MIN:g} the "
+                         f"bisection cannot resolve the amplitude in double precision)")
     prepared = prepared or Prepared(scene)
     T = scene.pulse.period if T is None else T
     if not T > 0:

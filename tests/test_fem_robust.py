@@ -116,10 +116,11 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
     d = tmp_path / "res"
     run(load_scene(ROOT / "scenes/default.toml", {**SMALL, "fem.t_max": 20e-6}), out=d)
     good = (d / "summary.json").read_bytes()
-    assert main(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, "--set", "fem.elastic_scale=1e-6"]) == 2
+    soft = ["--set", "fem.elastic_scale=1e-6"]
+    assert main(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, *soft]) == 2
     assert "--force" in capsys.readouterr().err  # refused: the directory holds a result
     # (on the default mesh the soft shell inverts an element within 6 us)
-    assert main(["run", "scenes/default.toml", "--out", str(d), "--set", "fem.elastic_scale=1e-6", "--force"]) == 1
+    assert main(["run", "scenes/default.toml", "--out", str(d), *soft, "--force"]) == 1
     assert (d / "summary.json").read_bytes() == good
     bad = json.loads((tmp_path / "res.incomplete" / "summary.json").read_text())
     assert bad["ended_by"] == "error" and "element" in bad["error"]
