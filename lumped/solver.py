@@ -10,7 +10,6 @@ import numpy as np
 from . import copper, kernel
 from .cliutil import InputError
 from .compaction_time import t_compacted
-from .interrupt import deferred_interrupt
 from .pulse import p_c
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
@@ -112,7 +111,8 @@ class Prepared:
         short periods still get the inertial time ``t_nat = R0 sqrt(rho0/p_m)`` the motion needs),
         ``1e4 t_nat`` for a step, and at ``max_steps`` step attempts; either ends it as
         ``"time_cap"``. The compiled loop returns every :data:`CHUNK` steps, so Ctrl-C
-        (``KeyboardInterrupt``) stops a long run within a fraction of a second. A run that meets a
+        (``KeyboardInterrupt``, also when Python raises it inside numba's return path, where it
+        comes out as a ``SystemError``) stops a long run within a fraction of a second. A run that meets a
         non-finite acceleration, or a step below round-off while moving, raises
         ``FloatingPointError`` (never a silent NaN)."""
         par = self.par.copy()
@@ -127,19 +127,22 @@ class Prepared:
         st[kernel.ST_R] = st[kernel.ST_R_PREV] = self.scene.geometry.powder_radius
         st[kernel.ST_H] = h0
         buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
-        with deferred_interrupt() as interrupt:
-            while True:
-                budget = min(CHUNK, self.max_steps - steps)
+        while True:
+            budget = min(CHUNK, self.max_steps - steps)
+            try:
                 code, t_end, R_end, impact, stops, buf, n, used = kernel.run(
                     par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0, h_min,
                     self.rtol, v_scale, self.creep_fraction, record, st, buf, n, budget)
-                steps += used
-                interrupt.check()
-                if code != kernel.END_MORE:
-                    break
-                if steps >= self.max_steps:
-                    code, impact = kernel.END_CAP, 0.0
-                    break
+            except SystemError as err:  # Ctrl-C raised inside numba's return path: say what it is
+                if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+                    raise KeyboardInterrupt from None
+                raise
+            steps += used
+            if code != kernel.END_MORE:
+                break
+            if steps >= self.max_steps:
+                code, impact = kernel.END_CAP, 0.0
+                break
         self.steps = steps
         if code == kernel.END_FAILED:
             raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a "
