@@ -57,7 +57,12 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
             place.abandon()
         raise
     if writer is None:
-        return solve(model, scene.fem, writer=None, progress=progress, t_max=t_max)
+        try:
+            return solve(model, scene.fem, writer=None, progress=progress, t_max=t_max)
+        except SystemError as err:  # Ctrl-C raised inside numba's return path: say what it is
+            if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+                raise KeyboardInterrupt from None
+            raise
     with deferred_interrupt() as interrupt:  # Ctrl-C surfaces between frames (FrameWriter.write)
         writer.interrupt = interrupt
         try:

@@ -26,8 +26,12 @@ SMALL_ARGS = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3"
 
 
 def _start(args):
-    """A ``python -m fem`` subprocess that prints 'go' once imported."""
-    code = f"import sys, fem.cli as c; print('go', flush=True); sys.exit(c.main({list(args)!r}))"
+    """A ``python -m fem`` subprocess that prints 'go' once imported and compiled (a small run
+    first: a signal during numba's compilation is numba's business, not the run's)."""
+    code = ("import sys, fem, fem.cli as c; from lumped.scene import load_scene; "
+            "fem.run(load_scene('scenes/default.toml', {'fem.elements_powder': 10, 'fem.elements_shell': 2, "
+            "'fem.t_max': 2e-6})); "
+            f"print('go', flush=True); sys.exit(c.main({list(args)!r}))")
     p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True)
     assert p.stdout.readline().strip() == "go"
@@ -183,3 +187,16 @@ def test_custom_powder_without_elastic_data(tmp_path, capsys, monkeypatch):
     assert main(["run", str(scene), *SMALL_ARGS]) == 2
     err = capsys.readouterr().err
     assert "powder.E_s" in err and err.count("\n") == 1
+
+
+def test_ctrl_c_without_out_exits_130_with_one_line():
+    p = _start(["run", "scenes/default.toml", "--set", "fem.elements_powder=800", "--set", "fem.elements_shell=80"])
+    try:
+        time.sleep(3.0)  # estimate, lumped reference for the cap, into the steps
+        assert p.poll() is None
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130 and err == "interrupted\n", err

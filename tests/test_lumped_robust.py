@@ -130,13 +130,14 @@ def test_hardening_override_on_a_built_in_powder():
 def test_ctrl_c_stops_a_long_run_promptly():
     """A real SIGINT to a long run (T = 1e-13 s: ~1e9 steps): exit 130 with one line, within
     seconds (the compiled loop returns every 20k steps); it used to end 36 s later in a SystemError."""
-    code = ("import sys, lumped.cli as c; print('go', flush=True); "
+    code = ("import sys, lumped.cli as c; c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
             "sys.exit(c.main(['run', 'scenes/default.toml', '--set', 'pulse.period=1e-13']))")
     p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True)
     try:
-        assert p.stdout.readline().strip() == "go"
-        time.sleep(2.0)  # into the compiled loop
+        while p.stdout.readline().strip() != "go":  # the warm-up run's summary first (compiled)
+            assert p.poll() is None
+        time.sleep(1.0)  # into the compiled loop
         assert p.poll() is None
         t0 = time.monotonic()
         p.send_signal(signal.SIGINT)
