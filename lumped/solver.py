@@ -23,6 +23,8 @@ ENDED_BY = ("rest", "creep", "zero_porosity", "time_cap")
 THETA_SWITCH = 1e-4
 #: Step attempts per call of the compiled loop (~0.05 s): between calls Python sees Ctrl-C.
 CHUNK = 20_000
+#: Periods of the default cap of a ``sin2`` run (at least 1e4 inertial times: :meth:`Prepared.time_cap`).
+MAX_PERIODS = 100_000
 #: Default limit of step attempts of one run (then ``"time_cap"``); ``Prepared(max_steps=...)``.
 MAX_STEPS = 50_000_000
 
@@ -67,7 +69,7 @@ class Prepared:
     """What a scene's runs share: the uniform path, the kernel's parameter vector, the
     low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
 
-    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=100_000, theta_switch=THETA_SWITCH,
+    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=None, theta_switch=THETA_SWITCH,
                  max_steps=MAX_STEPS):
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
@@ -90,7 +92,9 @@ class Prepared:
         R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
         self.alpha, self.gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
                                              float(self.path.tau0(0.0)))
-        self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
+        self.rtol, self.creep_fraction = rtol, creep_fraction
+        # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
+        self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
         self.max_steps, self.steps = int(max_steps), 0
 
     def t_nat(self, p_m):
@@ -98,18 +102,21 @@ class Prepared:
         return self.scene.geometry.powder_radius * math.sqrt(self.scene.powder.rho0 / p_m)
 
     def time_cap(self, p_m, T):
-        """The run's cap in time (s): ``max(max_periods T, 1e4 t_nat)`` (``sin2``), ``1e4 t_nat`` (step)."""
+        """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
+        periods still get the inertial times the motion needs), ``1e4 t_nat`` (step); with
+        ``max_periods`` given, ``max_periods T`` (``sin2``: the caller asked for a cap in periods)."""
         if self.scene.pulse.shape == "sin2":
-            return max(T * self.max_periods, 1e4 * self.t_nat(p_m))
+            if self._periods_only:
+                return T * self.max_periods
+            return max(T * MAX_PERIODS, 1e4 * self.t_nat(p_m))
         return 1e4 * self.t_nat(p_m)
 
     def run(self, p_m, T, record=False):
         """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
         ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
 
-        The run is capped in time at ``max(max_periods T, 1e4 t_nat)`` for ``sin2`` (so that very
-        short periods still get the inertial time ``t_nat = R0 sqrt(rho0/p_m)`` the motion needs),
-        ``1e4 t_nat`` for a step, and at ``max_steps`` step attempts; either ends it as
+        The run is capped in time (:meth:`time_cap`; ``t_nat = R0 sqrt(rho0/p_m)``) and at
+        ``max_steps`` step attempts; either ends it as
         ``"time_cap"``. The compiled loop returns every :data:`CHUNK` steps, so Ctrl-C
         (``KeyboardInterrupt``, also when Python raises it inside numba's return path, where it
         comes out as a ``SystemError``) stops a long run within a fraction of a second. A run that meets a
