@@ -32,7 +32,7 @@ def _refresh_numba_cache():
 
 _refresh_numba_cache()
 
-_EXPORTS = {"run": "solver", "solve": "solver", "FemRunError": "solver", "build_model": "model",
+_EXPORTS = {"run": "scene_run", "solve": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
             "FemSettings": "settings"}
 __all__ = list(_EXPORTS)

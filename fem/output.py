@@ -9,13 +9,95 @@ powder, the reference density in the shell; kg/m^3), ``sigma_r``, ``sigma_theta`
 ``plastic`` (1 if the element yielded since the previous frame), ``region`` (0 powder, 1 shell);
 times in seconds. ``DIR/summary.json``: the run's JSON keys, ``"scene"`` (the resolved
 ``scene.to_dict()``) and ``"times"`` (the written frame times).
+
+A result directory is replaced as one unit (:class:`ResultDir`): the run writes beside it and the
+finished result is moved into place; one run at a time may write to a directory (a lock), a
+directory holding files is replaced only when asked (``force``), and a run that failed or was
+interrupted never replaces an older result (it goes to ``DIR.incomplete`` then).
 """
+import fcntl
 import json
+import os
+import shutil
 from pathlib import Path
 
 import h5py
 import meshio
 import numpy as np
+
+from lumped.cliutil import InputError
+from lumped.interrupt import deferred_interrupt
+
+
+class ResultDir:
+    """Where a run's result goes, written beside ``out`` and moved into place as one unit.
+
+    ``dir``: where to write now (a fresh ``.NAME.partial-PID`` next to ``out``). The lock is an
+    ``flock`` on ``.NAME.lock`` next to ``out`` (the system releases it when the process dies, also
+    by ``kill -9``; a partial directory left by a killed run is removed by the next run). Raises
+    :class:`InputError` if ``out`` is a file, cannot be created, is being written by another run,
+    or holds files and ``force`` is false.
+    """
+
+    def __init__(self, out, force=False, name="--out"):
+        self.out = str(out)
+        final = Path(out).resolve()
+        if final.exists() and not final.is_dir():
+            raise InputError(f"{name} '{out}' is a file, not a directory")
+        parent = final.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            lock = open(parent / f".{final.name}.lock", "a")
+        except OSError as err:
+            raise InputError(f"{name} '{out}': cannot write there ({err.strerror})") from None
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            raise InputError(f"{name} '{out}': another run is writing to it (lock {lock.name}); wait for "
+                             f"it or choose another directory") from None
+        self._lock, self.final = lock, final
+        try:
+            if final.is_dir() and any(final.iterdir()) and not force:
+                raise InputError(f"{name} '{out}' already holds files (an earlier result?); give --force to "
+                                 f"replace it when the new run is complete, or choose another directory")
+            for stale in parent.glob(f".{final.name}.partial-*"):  # left by a killed run (we hold the lock)
+                shutil.rmtree(stale, ignore_errors=True)
+            self.dir = parent / f".{final.name}.partial-{os.getpid()}"
+            self.dir.mkdir()
+        except BaseException:
+            self._release()
+            raise
+
+    def _release(self):
+        if self._lock is not None:
+            self._lock.close()  # releases the flock
+            self._lock = None
+
+    def finish(self, complete):
+        """Move what was written into place and release the lock; returns the directory it is in:
+        ``out`` (a complete run, or an incomplete one where no older result was), else
+        ``out.incomplete`` (the older result in ``out`` is kept)."""
+        with deferred_interrupt():  # one unit: a Ctrl-C now waits until it is done
+            try:
+                final = self.final
+                older = final.is_dir() and any(final.iterdir())
+                target = final if complete or not older else final.with_name(final.name + ".incomplete")
+                if target.exists():
+                    aside = target.with_name(f".{target.name}.old-{os.getpid()}")
+                    os.rename(target, aside)
+                    os.rename(self.dir, target)
+                    shutil.rmtree(aside, ignore_errors=True)
+                else:
+                    os.rename(self.dir, target)
+                return target
+            finally:
+                self._release()
+
+    def abandon(self):
+        """Remove what was written (nothing to keep) and release the lock."""
+        shutil.rmtree(self.dir, ignore_errors=True)
+        self._release()
 
 
 class FrameWriter:
@@ -38,14 +120,27 @@ class FrameWriter:
         self._writer.write_points_cells(pts, cells)
         self._region = region.astype(np.int64)
         self._open = True
+        self.last = None  # (t, u, theta) of the last frame written
+        self.interrupt = None
 
     def write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
+        """Write one frame; a Ctrl-C waits until the frame is whole. ``interrupt`` (a
+        :class:`lumped.interrupt.deferred_interrupt` around the whole run, set by
+        :func:`fem.scene_run.run`) is checked after each frame: a Ctrl-C during the compiled steps
+        surfaces here, between frames."""
+        with deferred_interrupt():
+            self._write(t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic)
+        if self.interrupt is not None:
+            self.interrupt.check()
+
+    def _write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
         cd = {"theta": theta, "rho": rho, "rho_unloaded": rho_unloaded, "sigma_r": sig[:, 0], "sigma_theta": sig[:, 1],
               "sigma_z": sig[:, 2], "Gamma0": Gamma0, "plastic": plastic.astype(np.int64),
               "region": self._region}
         self._writer.write_data(float(t), point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
                                 cell_data={k: [np.array(a)] for k, a in cd.items()})
         self.times.append(float(t))
+        self.last = (float(t), np.array(u, dtype=float), np.array(theta, dtype=float))
 
     def close(self):
         if self._open:

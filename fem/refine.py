@@ -12,7 +12,7 @@ import math
 from lumped.scene import with_overrides
 
 from .model import build_model
-from .solver import run
+from .scene_run import run
 from .solver import implicit_dt
 
 

@@ -1,14 +1,12 @@
-"""A run: ``run(scene)`` end to end, ``solve(model, settings)`` for a built model (fem.md, "Time
-integration", "What every run must report").
+"""A run: ``solve(model, settings)`` for a built model (fem.md, "Time integration", "What every run
+must report"); :func:`fem.scene_run.run` runs a scene end to end (estimate, output directory, Ctrl-C).
 
 The run's state (:class:`State`) is advanced by a stepper (:class:`fem.explicit.ExplicitStepper`
 or :class:`fem.implicit.HHTStepper`) window by window; between calls the run samples its history
 (:class:`History`), writes frames (:class:`fem.output.FrameWriter`) and applies the end rule
 (:mod:`fem.end_rule`). The result is a :class:`fem.result.FemResult`.
 """
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -16,12 +14,11 @@ from lumped.compaction_time import t_compacted
 from lumped.pulse import SIN2, STEP, p_c
 
 from .contact import gaps
-from .end_rule import EndRule, default_time_cap, time_cap, window
+from .end_rule import EndRule, default_time_cap, window
 from .kernels import (INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC,
                       ZERO_POROSITY)
 from .mesh import POWDER
 from .model import build_model
-from .output import FrameWriter
 from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
                      unloaded_element_density)
 
@@ -168,7 +165,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     rule; returns a :class:`fem.result.FemResult`.
 
     ``t_max``: the time cap (default ``fem.t_max``, else :func:`fem.end_rule.default_time_cap`;
-    :func:`run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
+    :func:`fem.scene_run.run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
     :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the run goes wrong
     (the writer keeps the frames written so far)."""
     integrator = integrator or settings.integrator
@@ -229,29 +226,3 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
         _write(writer, model, state)
     return _result(model, state, ended_by, time.perf_counter() - t0, integrator, history,
                    writer.times if writer is not None else [])
-
-
-def run(scene, out=None, progress=False):
-    """Run the FE model of ``scene`` (a validated :class:`lumped.scene.Scene`), end to end.
-
-    ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
-    :mod:`fem.output`). Returns a :class:`fem.result.FemResult`; ``.summary()`` is the JSON dict.
-    The time cap is :func:`fem.end_rule.time_cap`. Raises :class:`FemRunError` (message naming
-    time and element) if the run goes wrong; the frames written so far stay readable and
-    ``summary.json`` then holds ``"ended_by": "error"`` and the ``"error"`` message.
-    """
-    model = build_model(scene)
-    writer = FrameWriter(out, model.r0, model.region, model.left) if out is not None else None
-    try:
-        result = solve(model, scene.fem, writer=writer, progress=progress, t_max=time_cap(scene, model))
-    except FemRunError as err:
-        if writer is not None:
-            writer.close()
-            data = {"ended_by": "error", "error": str(err), "t_end": err.t, "scene": scene.to_dict(),
-                    "times": list(writer.times)}
-            (Path(out) / "summary.json").write_text(json.dumps(data, indent=2))
-        raise
-    if writer is not None:
-        writer.close()
-        writer.write_summary(result.summary(), scene.to_dict())
-    return result

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import copper, kernel
+from .cliutil import InputError
 from .compaction_time import t_compacted
 from .pulse import p_c
 from .tables import path_tables
@@ -20,6 +21,12 @@ ENDED_BY = ("rest", "creep", "zero_porosity", "time_cap")
 #: the regular part of the acceleration (lumped.zero_porosity.finish). The threshold p_m0 then moves
 #: by ~4e-7 between 1e-4 and 1e-9, ~1e-5 at 1e-3 (tests check it).
 THETA_SWITCH = 1e-4
+#: Step attempts per call of the compiled loop (~0.05 s): between calls Python sees Ctrl-C.
+CHUNK = 20_000
+#: Periods of the default cap of a ``sin2`` run (at least 1e4 inertial times: :meth:`Prepared.time_cap`).
+MAX_PERIODS = 100_000
+#: Default limit of step attempts of one run (then ``"time_cap"``); ``Prepared(max_steps=...)``.
+MAX_STEPS = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -62,10 +69,16 @@ class Prepared:
     """What a scene's runs share: the uniform path, the kernel's parameter vector, the
     low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
 
-    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=100_000, theta_switch=THETA_SWITCH):
+    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=None, theta_switch=THETA_SWITCH,
+                 max_steps=MAX_STEPS):
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
-        self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+        try:
+            self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+        except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
+            raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
+                             f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
+                             f"{scene.title}") from None
         self.x, self.c = self.path.coefficients
         self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         par = np.zeros(kernel.N_PAR)
@@ -79,29 +92,71 @@ class Prepared:
         R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
         self.alpha, self.gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
                                              float(self.path.tau0(0.0)))
-        self.rtol, self.creep_fraction, self.max_periods = rtol, creep_fraction, max_periods
+        self.rtol, self.creep_fraction = rtol, creep_fraction
+        # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
+        self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
+        self.max_steps, self.steps = int(max_steps), 0
+
+    def t_nat(self, p_m):
+        """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
+        return self.scene.geometry.powder_radius * math.sqrt(self.scene.powder.rho0 / p_m)
+
+    def time_cap(self, p_m, T):
+        """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
+        periods still get the inertial times the motion needs), ``1e4 t_nat`` (step); with
+        ``max_periods`` given, ``max_periods T`` (``sin2``: the caller asked for a cap in periods)."""
+        if self.scene.pulse.shape == "sin2":
+            if self._periods_only:
+                return T * self.max_periods
+            return max(T * MAX_PERIODS, 1e4 * self.t_nat(p_m))
+        return 1e4 * self.t_nat(p_m)
 
     def run(self, p_m, T, record=False):
-        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple. A run that
-        meets a non-finite acceleration raises ``FloatingPointError`` (never a silent NaN)."""
+        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
+        ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
+
+        The run is capped in time (:meth:`time_cap`; ``t_nat = R0 sqrt(rho0/p_m)``) and at
+        ``max_steps`` step attempts; either ends it as
+        ``"time_cap"``. The compiled loop returns every :data:`CHUNK` steps, so Ctrl-C
+        (``KeyboardInterrupt``, also when Python raises it inside numba's return path, where it
+        comes out as a ``SystemError``) stops a long run within a fraction of a second. A run that meets a
+        non-finite acceleration, or a step below round-off while moving, raises
+        ``FloatingPointError`` (never a silent NaN)."""
         par = self.par.copy()
         par[kernel.P_M], par[kernel.T] = p_m, T
         rho = self.scene.powder.rho0
-        t_nat = self.scene.geometry.powder_radius * math.sqrt(rho / p_m)  # inertial time scale
-        if self.scene.pulse.shape == "sin2":
-            t_cap = T * self.max_periods
-            h0 = 1e-2 * min(T, t_nat)
-        else:
-            t_cap = 1e4 * t_nat
-            h0 = 1e-2 * t_nat
+        t_nat = self.t_nat(p_m)
+        t_cap = self.time_cap(p_m, T)
+        h0 = 1e-2 * (min(T, t_nat) if self.scene.pulse.shape == "sin2" else t_nat)
+        h_min = 1e-13 * h0
         v_scale = math.sqrt(p_m / rho)
-        out = kernel.run(par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0,
-                         self.rtol, v_scale, self.creep_fraction, record)
-        if out[0] == kernel.END_FAILED:
-            raise FloatingPointError(f"lumped model: non-finite acceleration at t = {out[1] * 1e6:.6g} us, "
-                                     f"R = {out[2] * 1e3:.6g} mm (p_m = {p_m:.6g} Pa, T = {T:.6g} s; "
-                                     f"{self.scene.title})")
-        return out
+        st = np.zeros(kernel.N_ST)
+        st[kernel.ST_R] = st[kernel.ST_R_PREV] = self.scene.geometry.powder_radius
+        st[kernel.ST_H] = h0
+        buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
+        while True:
+            budget = min(CHUNK, self.max_steps - steps)
+            try:
+                code, t_end, R_end, impact, stops, buf, n, used = kernel.run(
+                    par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0, h_min,
+                    self.rtol, v_scale, self.creep_fraction, record, st, buf, n, budget)
+            except SystemError as err:  # Ctrl-C raised inside numba's return path: say what it is
+                if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+                    raise KeyboardInterrupt from None
+                raise
+            steps += used
+            if code != kernel.END_MORE:
+                break
+            if steps >= self.max_steps:
+                code, impact = kernel.END_CAP, 0.0
+                break
+        self.steps = steps
+        if code == kernel.END_FAILED:
+            raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a "
+                                     f"step below round-off) at t = {t_end * 1e6:.6g} us, "
+                                     f"R = {R_end * 1e3:.6g} mm "
+                                     f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
+        return code, t_end, R_end, impact, stops, buf, n
 
     def result(self, p_m, T):
         """A :class:`LumpedResult` with the trajectory."""
@@ -131,5 +186,5 @@ class Prepared:
 
 def solve(scene, **options):
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
-    ``theta_switch``); returns a :class:`LumpedResult`."""
+    ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
     return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)

@@ -128,7 +128,7 @@ def test_implicit_newton_failure_reported(tmp_path):
 
 
 def test_run_error_keeps_output(tmp_path, monkeypatch):
-    fr = sys.modules["fem.solver"]
+    import fem.scene_run as fr
 
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2})
     orig = fr.build_model
