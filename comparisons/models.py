@@ -66,7 +66,7 @@ def _lumped_batch():
         if key not in last:
             last.clear()
             last[key] = Prepared(scene)
-        return last[key].result(scene.pulse.amplitude, scene.pulse.period).summary()
+        return last[key].summary(scene.pulse.amplitude, scene.pulse.period)
 
     return run
 

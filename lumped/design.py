@@ -43,7 +43,6 @@ from .cliutil import InputError, RunFailed
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
-from .uniform import theta_of_R
 
 #: Relative tolerance of the threshold ``p_m0(T)`` reported with each design (and of the margin).
 P_M0_RTOL = 1e-7
@@ -127,18 +126,16 @@ class _Runs:
         self.count += 1
         out = self.prepared.run(p_m, T)
         if out[0] == kernel.END_CAP:
+            cap = self.prepared.time_cap(p_m, T)
             raise DesignError(f"the lumped run at p_m = {p_m / 1e9:.6g} GPa, T = {T * 1e6:.6g} us was "
-                              f"stopped by the time cap ({self.prepared.max_periods} periods) before its end "
+                              f"stopped by the time cap ({cap * 1e6:.6g} us) before its end "
                               "state; not taken as an answer")
         return out
 
     def end(self, p_m, T):
         """``(rho_end, ended_by)`` of the run at ``(p_m, T)``."""
         code, _, R_end = self.run(p_m, T)[:3]
-        g, pw = self.scene.geometry, self.scene.powder
-        theta = 0.0 if code == kernel.END_ZERO else max(float(theta_of_R(R_end, g.rod_radius, g.powder_radius,
-                                                                         pw.theta0)), 0.0)
-        return pw.rho_max * (1.0 - theta), ENDED_BY[code]
+        return self.scene.powder.rho_max * (1.0 - self.prepared.theta_end(code, R_end)), ENDED_BY[code]
 
     def threshold(self, T, p_max, guess=None):
         """``p_m0(T)`` to :data:`P_M0_RTOL`, or ``None`` if no amplitude up to ``p_max`` reaches zero."""

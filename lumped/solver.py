@@ -158,15 +158,36 @@ class Prepared:
                                      f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return code, t_end, R_end, impact, stops, buf, n
 
-    def result(self, p_m, T):
-        """A :class:`LumpedResult` with the trajectory."""
+    def theta_end(self, code, R_end):
+        """The end porosity of a run that ended with kernel code ``code`` at radius ``R_end``
+        (eq. (6); 0 at zero porosity)."""
+        if code == kernel.END_ZERO:
+            return 0.0
+        g, pw = self.scene.geometry, self.scene.powder
+        return max(float(theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
+
+    def _end_state(self, p_m, T):
         code, t_end, R_end, impact, stops, buf, n = self.run(p_m, T, record=True)
         g, pw = self.scene.geometry, self.scene.powder
-        t, R, v = buf[:n, 0].copy(), buf[:n, 1].copy(), buf[:n, 2].copy()
+        t, R = buf[:n, 0].copy(), buf[:n, 1].copy()
         theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)
-        theta_end = max(float(theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
-        if code == kernel.END_ZERO:
-            theta_end = 0.0
+        theta_end = self.theta_end(code, R_end)
+        rho_end = pw.rho_max * (1.0 - theta_end)
+        end = {"rho_end": rho_end, "theta_end": theta_end, "reached_zero": code == kernel.END_ZERO,
+               "impact_speed": float(impact), "t_end": float(t_end), "stops": int(stops),
+               "ended_by": ENDED_BY[code],
+               "t_compacted": t_compacted(np.append(t, t_end), np.append(pw.rho_max * (1.0 - theta), rho_end))}
+        return end, t, R, buf[:n, 2].copy(), theta
+
+    def summary(self, p_m, T):
+        """The end state's JSON dict (as :meth:`LumpedResult.summary`) without building the
+        trajectory's pressures (what a sweep needs, at a fraction of :meth:`result`'s cost)."""
+        return self._end_state(p_m, T)[0]
+
+    def result(self, p_m, T):
+        """A :class:`LumpedResult` with the trajectory."""
+        end, t, R, v, theta = self._end_state(p_m, T)
+        g = self.scene.geometry
         pu = self.scene.pulse
         pc = np.array([p_c(ti, p_m, T, pu.shape_code, pu.n_cycles) for ti in t])
         if g.has_shell:
@@ -176,12 +197,8 @@ class Prepared:
         with np.errstate(divide="ignore", invalid="ignore"):
             pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
                            np.inf)
-        rho_end = pw.rho_max * (1.0 - theta_end)
-        t_comp = t_compacted(np.append(t, t_end), np.append(pw.rho_max * (1.0 - theta), rho_end))
-        return LumpedResult(
-            rho_end=rho_end, t_compacted=t_comp, theta_end=theta_end, reached_zero=code == kernel.END_ZERO,
-            impact_speed=float(impact), t_end=float(t_end), stops=int(stops), ended_by=ENDED_BY[code],
-            t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel, Gamma0=self.path.Gamma0(theta))
+        return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
+                            Gamma0=self.path.Gamma0(theta))
 
 
 def solve(scene, **options):
