@@ -13,4 +13,5 @@ from pathlib import Path as _Path
 from .jitcache import refresh as _refresh
 
 _here = _Path(__file__).resolve().parent
-_refresh(_here, sorted(_here.glob("*.py")))
+# the sources that define compiled functions (editing another file, the CLI say, keeps the cache)
+_refresh(_here, [p for p in sorted(_here.glob("*.py")) if b"njit" in p.read_bytes()])
