@@ -88,7 +88,7 @@ def cmd_refine(args):
 
 def main(argv=None):
     from .estimate import MAX_MEMORY, MAX_STEPS
-    from .render import add_render_parser
+    from .render.cli import add_render_parser, render_main
     from .solver import FemRunError
 
     ap = cliutil.ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
@@ -110,5 +110,6 @@ def main(argv=None):
     p.set_defaults(fn=cmd_refine)
     add_render_parser(sub)
     args = ap.parse_args(argv)
-    fn = args.fn if hasattr(args, "fn") else args.func  # render: fem.render sets ``func``
-    return cliutil.run_command(fn, args, run_errors=(FemRunError,))
+    if args.fn is render_main:  # render maps its own errors (RenderError, RenderFailed)
+        return render_main(args)
+    return cliutil.run_command(args.fn, args, run_errors=(FemRunError,))

@@ -70,7 +70,7 @@ def _configure(parser):
     parser.add_argument("--no-profiles", action="store_true", help="skip the radial-profile PNG")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the lumped model's reference line (saves its run)")
-    parser.set_defaults(func=render_main)
+    parser.set_defaults(fn=render_main)
     return parser
 
 
