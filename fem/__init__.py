@@ -15,7 +15,7 @@ def _refresh_numba_cache():
 
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py")]
-    srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py")]
+    srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py", "viscosity.py")]
     refresh(here, srcs)
 
 

@@ -21,6 +21,7 @@ from lumped.pulse import p_c
 
 from .materials import bulk_shear, copper_update, powder_cache, powder_return, powder_update, powder_young
 from .mesh import internal_force_kernel
+from .viscosity import bulk_viscosity
 
 # status codes of the compiled loops
 OK, NAN, INVERTED, ZERO_POROSITY, STOP = 0, 1, 2, 3, 4
@@ -105,9 +106,7 @@ def stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq):
         rho = mass_e[e] / (2.0 * math.pi * rc * h)
         c = wave_speed(region[e], Eb[e], nu[e], th[e], rho)
         ll = h / math.sqrt(1.0 + (h / rc) ** 2)
-        Q = 0.0
-        if dvol[e] < 0.0:
-            Q = cl * c + cq * ll * (-dvol[e])
+        _, Q = bulk_viscosity(rho, h, ll, c, dvol[e], dvol[e], cl, cq)
         dt = ll / (Q + math.sqrt(Q * Q + c * c))
         if dt < best:
             best = dt
@@ -214,11 +213,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
             rho = mass_e[e] / V1
             c = math.sqrt((cK[e] + 4.0 * cG[e] / 3.0) / rho)
             ll = h1 / math.sqrt(1.0 + (h1 / rc1) ** 2)
-            qn = 0.0
-            Q = 0.0
-            if d < 0.0:
-                Q = cl * c + cq * ll * (-d)
-                qn = rho * h1 * (cl * c * (-d) + cq * h1 * d * d)
+            qn, Q = bulk_viscosity(rho, h1, ll, c, d, (trd - dp3[0] - dp3[1] - dp3[2]) / dt, cl, cq)
             dte = ll / (Q + math.sqrt(Q * Q + c * c))
             if dte < best:
                 best = dte

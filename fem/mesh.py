@@ -36,17 +36,73 @@ def graded(a, b, n, ratio=1.0):
 
 
 def radial_nodes(r_m, R0, R_c0, n_powder, n_shell, shell_grading=1.0):
-    """Nodal radii and element regions for a scene's geometry (no shell region if ``R_c0 = R0``).
+    """Nodal radii and element regions for given element counts (no shell region if ``R_c0 = R0``):
+    uniform powder elements, shell elements graded by ``shell_grading`` (outermost / innermost
+    element size)."""
+    return _join(graded(r_m, R0, n_powder), graded(R0, R_c0, n_shell, shell_grading) if R_c0 > R0 else None)
 
-    The shell may be graded (``shell_grading`` = outermost / innermost element size, > 1 for thick
-    shells, where the fields vary most near the powder)."""
-    r = graded(r_m, R0, n_powder)
-    region = np.zeros(n_powder, dtype=np.int64)
-    if R_c0 > R0:
-        rs = graded(R0, R_c0, n_shell, shell_grading)
-        r = np.r_[r, rs[1:]]
-        region = np.r_[region, np.ones(n_shell, dtype=np.int64)]
-    return r, region
+
+def _join(rp, rs):
+    region = np.zeros(rp.size - 1, dtype=np.int64)
+    if rs is None:
+        return rp, region
+    return np.r_[rp, rs[1:]], np.r_[region, np.full(rs.size - 1, SHELL, dtype=np.int64)]
+
+
+# ---------------------------------------------------------------------------------------------
+# automatic mesh (the default): see the README, "FE mesh"
+N_POWDER = 200  # powder elements across a thick layer (the default scene: 45 um elements)
+H_POWDER_MIN = 1.0 / 400.0  # thinnest powder element, as a fraction of the powder radius R0
+N_POWDER_MIN = 4  # fewest powder elements across a thin layer
+N_SHELL = 20  # shell elements at most L_s / N_SHELL long ...
+N_WAVE = 40  # ... and at most 1/N_WAVE of the shell's elastic wavelength c_s T
+SHELL_GROWTH = 1.1  # largest size ratio of neighbouring shell elements
+
+
+def powder_count(r_m, R0, refinement=1):
+    """Powder elements of the automatic mesh: ``N_POWDER`` across the layer, but none thinner than
+    ``H_POWDER_MIN R0`` and never fewer than ``N_POWDER_MIN`` (times ``refinement``).
+
+    A thin layer (its elastic transit time far below the pulse) compacts nearly uniformly; 200
+    elements in it would only shrink the explicit step (a 10 um layer: 50 nm elements, 5 ps)."""
+    n = min(N_POWDER, math.ceil((R0 - r_m) / (H_POWDER_MIN * R0) - 1e-9))
+    return max(N_POWDER_MIN, n) * int(refinement)
+
+
+def shell_sizes(L, h0, h_max):
+    """Element sizes over a shell of thickness ``L``: ``h0`` at the powder, growing by at most
+    ``SHELL_GROWTH`` per element up to ``h_max`` (fits exactly: the sizes are stretched by a
+    factor in [1, SHELL_GROWTH), so none is below ``h0``)."""
+    h_max = max(h_max, h0)
+    sizes = []
+    h, total = h0, 0.0
+    while total + h <= L * (1.0 + 1e-12):
+        sizes.append(h)
+        total += h
+        h = min(h * SHELL_GROWTH, h_max)
+    if not sizes:
+        return np.array([L])
+    return np.asarray(sizes) * (L / total)
+
+
+def auto_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, refinement=1):
+    """Nodal radii and regions of the automatic mesh (fem.md "Mesh": no region dictates the step
+    for the other).
+
+    Powder: :func:`powder_count` uniform elements of size ``h_p``. Shell: graded by
+    :func:`shell_sizes` from ``h_p c_ratio`` at the powder (``c_ratio = c_shell / c_powder``, the
+    powder's speed at zero porosity, its fastest: a shell element there has the same elastic
+    transit time as a powder element, so the shell never sets a smaller step and the interface
+    reflects no spurious wave from a jump in element size) to ``min(L_s / N_SHELL, wavelength /
+    N_WAVE) / refinement`` (``wavelength = c_shell T``)."""
+    n_p = powder_count(r_m, R0, refinement)
+    rp = np.linspace(r_m, R0, n_p + 1)
+    if not R_c0 > R0:
+        return _join(rp, None)
+    L = R_c0 - R0
+    h0 = (R0 - r_m) / n_p * c_ratio
+    h_max = min(L / N_SHELL, wavelength / N_WAVE) / int(refinement)
+    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, h0, h_max))])
 
 
 def make_basis(r):
