@@ -79,6 +79,9 @@ class EndRule:
         self.rest_tol = rest_tol
         self.window = window(model)
         self.next_check = self.window
+        # no rest before the load has crossed the model: behind a thick shell the powder does not
+        # move for the first periods (a 0.3 m shell: 62 us elastic transit, two periods of 29 us)
+        self.earliest = model.transit_time()
         self._rho = None
         self._steps = 0
 
@@ -90,7 +93,8 @@ class EndRule:
         """At the end of a window: at rest? Starts the next window either way."""
         rho = unloaded_density(self.model, theta)
         change = abs(rho - self._rho) / rho
-        rest = change < self.rest_tol and steps - self._steps > 1
+        crossed = self.next_check - self.window >= self.earliest
+        rest = change < self.rest_tol and steps - self._steps > 1 and crossed
         if rest and self.model.shape == STEP:
             rest = kinetic <= KINETIC_REST * max(work, 1e-300)
         self._rho, self._steps = rho, steps

@@ -125,7 +125,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
     half-step velocity. Each step: ``v += dt_mid f / m``; ``x += dt v``; constitutive update
     (as :func:`update_elements`, with the powder's moduli, ``phi``, ``1/Psi``, ``tau0`` cached per
     element and refreshed after plastic steps only); bulk viscosity
-    ``q = rho h (c_l c |d| + c_q h d^2)`` for ``d = tr(d) < 0``; new forces; energies; the next
+    :func:`fem.viscosity.bulk_viscosity`; new forces; energies; the next
     ``dt`` is ``cfl`` times the smallest element step of :func:`stable_step` (same formula), at
     most ``dt_max`` (what the pulse needs). Zero porosity: ``sum(m_e / (1 - theta_e))`` over the
     powder at or below ``s_zero`` (the unloaded density within its tolerance of ``rho_max``).

@@ -85,24 +85,30 @@ def shell_sizes(L, h0, h_max):
     return np.asarray(sizes) * (L / total)
 
 
-def auto_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, refinement=1):
-    """Nodal radii and regions of the automatic mesh (fem.md "Mesh": no region dictates the step
-    for the other).
+def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, shell_grading=1.0,
+                refinement=1):
+    """Nodal radii and element regions of a scene's mesh (fem.md "Mesh": no region dictates the
+    step for the other). A count given (``n_powder``, ``n_shell``) is used as given (uniform powder,
+    shell graded by ``shell_grading``); ``None`` is the automatic mesh:
 
-    Powder: :func:`powder_count` uniform elements of size ``h_p``. Shell: graded by
-    :func:`shell_sizes` from ``h_p c_ratio`` at the powder (``c_ratio = c_shell / c_powder``, the
-    powder's speed at zero porosity, its fastest: a shell element there has the same elastic
-    transit time as a powder element, so the shell never sets a smaller step and the interface
-    reflects no spurious wave from a jump in element size) to ``min(L_s / N_SHELL, wavelength /
-    N_WAVE) / refinement`` (``wavelength = c_shell T``)."""
-    n_p = powder_count(r_m, R0, refinement)
+    - powder: :func:`powder_count` uniform elements of size ``h_p``;
+    - shell: :func:`shell_sizes` from ``h_p c_ratio`` at the powder (``c_ratio = c_shell /
+      c_powder``, the powder's initial speed: a shell element there has the elastic transit time
+      of a loose powder element, so the shell never sets a smaller step than the powder, whose
+      step only shrinks as it compacts, and the interface reflects no spurious wave from a jump
+      in element size) up to
+      ``min(L_s / N_SHELL, wavelength / N_WAVE) / refinement`` (``wavelength = c_shell T``).
+
+    ``refinement`` (a whole number) divides the automatic sizes (refinement studies)."""
+    n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
     rp = np.linspace(r_m, R0, n_p + 1)
     if not R_c0 > R0:
         return _join(rp, None)
+    if n_shell is not None:
+        return _join(rp, graded(R0, R_c0, int(n_shell), shell_grading))
     L = R_c0 - R0
-    h0 = (R0 - r_m) / n_p * c_ratio
     h_max = min(L / N_SHELL, wavelength / N_WAVE) / int(refinement)
-    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, h0, h_max))])
+    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, (R0 - r_m) / n_p * c_ratio, h_max))])
 
 
 def make_basis(r):

@@ -21,7 +21,7 @@ from lumped import copper
 from lumped.pulse import SHAPES
 
 from .materials import compile_hardening
-from .mesh import POWDER, SHELL, element_masses, lumped_mass, radial_nodes
+from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
 
 
 @dataclass
@@ -65,11 +65,27 @@ class Model:
         return float(np.sum(h / c))
 
 
+def _speeds(scene):
+    """``(c_shell / c_powder, c_shell T)`` for the automatic mesh (:func:`fem.mesh.scene_nodes`):
+    the powder's longitudinal speed in its initial state, the shell's elastic wavelength (infinite
+    under a step pulse)."""
+    from lumped.pulse import SIN2
+
+    from .kernels import wave_speed
+
+    pw, s = scene.powder, scene.fem.elastic_scale
+    c_p = wave_speed(POWDER, pw.E_s * s, pw.nu_s, pw.theta0, pw.rho0)
+    c_s = wave_speed(SHELL, copper.E * s, copper.nu, 0.0, copper.rho_c)
+    T = scene.pulse.period if scene.pulse.shape_code == SIN2 else float("inf")
+    return c_s / c_p, c_s * T
+
+
 def build_model(scene, copper_hardening=True):
     """The model of a scene (fem.md). ``copper_hardening=False`` is for tests only."""
     g, pw, pu, fs = scene.geometry, scene.powder, scene.pulse, scene.fem
-    r0, region = radial_nodes(g.rod_radius, g.powder_radius, g.shell_radius,
-                              fs.elements_powder, fs.elements_shell, fs.shell_grading)
+    r0, region = scene_nodes(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
+                             n_powder=fs.elements_powder, n_shell=fs.elements_shell,
+                             shell_grading=fs.shell_grading, refinement=getattr(fs, "refinement", 1))
     powder = region == POWDER
     s = fs.elastic_scale
     Eb = np.where(powder, pw.E_s * s, copper.E * s)

@@ -10,6 +10,7 @@ from scipy.linalg import solve_banded
 from lumped.compaction_time import t_compacted
 from lumped.pulse import SIN2
 
+from .auto import choose_integrator
 from .end_rule import EndRule, default_time_cap
 from .kernels import (INVERTED, KE, NAN, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, YIELD_TOL,
                       ZERO_POROSITY, explicit_steps, net_force, tangent_force, update_elements)
@@ -157,7 +158,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     :func:`fem.run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
     :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the run goes wrong
     (the writer keeps the frames written so far)."""
-    integrator = integrator or settings.integrator
+    integrator = choose_integrator(model, integrator or settings.integrator)
     if t_max is None:
         t_max = settings.t_max if settings.t_max is not None else default_time_cap(model)
     state = State(model)

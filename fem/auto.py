@@ -1,0 +1,37 @@
+"""The automatic choice of the integrator, ``fem.integrator = "auto"`` (fem.md, "Time integration").
+
+The explicit integrator takes ``T / dt`` steps per pulse period, ``dt`` about the smallest elastic
+transit time of an element, ``tau_min = min h_e / c_e`` (:func:`element_transit_time`); the
+implicit one a fixed number (``T / 400``, a Newton solve each). ``"auto"`` picks the implicit
+integrator when ``T / tau_min`` exceeds :data:`CROSSOVER`, measured where the implicit one becomes
+the faster at equal error (within 1e-3 of the time-converged ``rho_end``):
+``benchmarks/bench_integrators.py``, numbers in the README ("Integrators").
+"""
+import numpy as np
+
+from lumped.pulse import SIN2
+
+#: ``T / tau_min`` above which the implicit integrator is the faster at equal error
+#: (benchmarks/bench_integrators.py on the default scene, see the README "Integrators").
+CROSSOVER = 2.7e4
+
+
+def element_transit_time(model):
+    """The smallest elastic transit time ``h_e / c_e`` of an element, initial state, s."""
+    from .kernels import wave_speed
+
+    h = np.diff(model.r0)
+    c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
+                  zip(model.region, model.Eb, model.nu, model.theta0, model.rho0)])
+    return float(np.min(h / c))
+
+
+def choose_integrator(model, integrator="auto"):
+    """``"explicit"`` or ``"implicit"``: ``integrator`` itself unless ``"auto"``; then implicit iff
+    ``T / tau_min > CROSSOVER`` (a step pulse: its rest window in place of ``T``)."""
+    if integrator != "auto":
+        return integrator
+    from .end_rule import window
+
+    T = model.T if model.shape == SIN2 else window(model)
+    return "implicit" if T / element_transit_time(model) > CROSSOVER else "explicit"
