@@ -95,3 +95,58 @@ def test_tangent_force_is_derivative_of_internal_force(which):
         xm[j] -= eps
         Kfd[:, j] = (force(xp)[0] - force(xm)[0]) / (2 * eps)
     assert np.max(np.abs(Kfull - Kfd)) <= 2e-5 * np.max(np.abs(Kfd))
+
+
+def _h_over_c(m):
+    from fem.kernels import wave_speed
+
+    c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
+                  zip(m.region, m.Eb, m.nu, m.theta0, m.rho0)])
+    return np.diff(m.r0) / c
+
+
+@pytest.mark.parametrize("over", [{}, {"geometry.shell_radius": 0.3}, {"geometry.shell_radius": 1.0},
+                                  {"pulse.period": 0.5e-6}, {"geometry.rod_radius": 9.99e-3}])
+def test_automatic_mesh_no_region_dictates_the_step(over):
+    """Automatic mesh (fem.mesh.scene_nodes): the shell's smallest element transit time is not
+    below the powder's (so the stable step is the powder's, as on the default scene), the innermost
+    shell element matches the powder element's within the 10 % growth, sizes grow by at most 10 %
+    per element, the largest is at most 1/40 of the wavelength c T (and ~L_s / 20), the mesh ends
+    exactly at R_c0."""
+    from fem.kernels import stable_step
+
+    sc = load_scene("scenes/default.toml", over)
+    m = build_model(sc)
+    g = sc.geometry
+    tau = _h_over_c(m)
+    pw = m.region == 0
+    assert m.r0[-1] == pytest.approx(g.shell_radius, rel=1e-14) and m.r0[0] == g.rod_radius
+    assert tau[~pw].min() >= tau[pw].min() * (1 - 1e-12)
+    assert tau[~pw][0] <= 1.1 * tau[pw][-1]
+    h = np.diff(m.r0)[~pw]
+    assert np.all(h[1:] / h[:-1] <= 1.1 * (1 + 1e-9))
+    c_s = 1.0 / tau[~pw][0] * h[0]
+    assert h.max() <= 1.1 * min((g.shell_radius - g.powder_radius) / 20, c_s * sc.pulse.period / 40)
+    if "geometry.rod_radius" not in over:  # same powder mesh as the default scene: same stable step
+        d = build_model(load_scene("scenes/default.toml"))
+        z = np.zeros(m.n_elements)
+        dt = stable_step(m.r0, m.region, m.Eb, m.nu, m.theta0, m.mass_e, z, 0.06, 1.2)[0]
+        dt0 = stable_step(d.r0, d.region, d.Eb, d.nu, d.theta0, d.mass_e, z[:d.n_elements], 0.06, 1.2)[0]
+        assert dt == pytest.approx(dt0, rel=1e-3)
+
+
+def test_automatic_powder_count():
+    """200 powder elements across a thick layer (the default scene), 4 across a 10 um layer (not 200
+    of 50 nm: a 5 ps step), R0/400 elements in between; fem.refinement multiplies the count and
+    divides the shell's sizes."""
+    def n_powder(over):
+        return int(build_model(load_scene("scenes/default.toml", over)).powder.sum())
+
+    assert n_powder({}) == 200
+    assert n_powder({"geometry.rod_radius": 9.99e-3}) == 4
+    assert n_powder({"geometry.rod_radius": 9e-3}) == 40  # 1 mm / (10 mm / 400)
+    assert n_powder({"geometry.rod_radius": 9e-3, "fem.refinement": 2}) == 80
+    m1 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3}))
+    m2 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3, "fem.refinement": 2}))
+    assert np.diff(m2.r0).max() == pytest.approx(np.diff(m1.r0).max() / 2, rel=0.1)
+    assert np.diff(m2.r0).min() == pytest.approx(np.diff(m1.r0).min() / 2, rel=0.1)

@@ -99,18 +99,17 @@ def test_energy_balance(which, explicit_run, implicit_run):
         assert e["viscous"] > 0
 
 
-def test_explicit_mesh_convergence_order():
-    """rho_end at t = T under mesh refinement (25/50/100 powder elements, fem.refine): the linear
-    viscosity makes it first order in the element size (fem.md); observed order 1.02."""
-    from fem.refine import refinement_study
-
-    out = refinement_study(scene(elements_powder=25, elements_shell=3, t_max=29e-6), levels=3)
-    rho = np.array([row["rho_end"] for row in out["levels"]])
-    d = np.diff(rho)
-    assert np.all(d > 0)  # monotone: coarse meshes dissipate more in the viscosity
-    assert 0.8 < out["order"] < 1.3
-    assert out["order"] == pytest.approx(np.log2(d[0] / d[1]))
-    assert rho[-1] < out["rho_extrapolated"] < rho[-1] * 1.005
+def test_explicit_mesh_convergence():
+    """rho_end at t = T under mesh refinement (25/50/100 powder elements, automatic shell): with the
+    viscosity of fem.viscosity (linear term on the elastic part of the volume rate) the mesh error
+    is at the 1e-4 level already at 25 elements (measured 2907.32, 2907.05, 2906.72, 2906.51 at
+    25..200: no clean order), and the viscous dissipation vanishes under refinement (share of the
+    work 0.20 %, 0.071 %, 0.028 %: more than halved per halving of the element size)."""
+    runs = [run(scene(elements_powder=n, t_max=29e-6, integrator="explicit")) for n in (25, 50, 100)]
+    rho = np.array([r.rho_end for r in runs])
+    assert np.all(np.abs(rho / rho[-1] - 1.0) < 3e-4)
+    share = np.array([r.energy["viscous"] / r.energy["work"] for r in runs])
+    assert np.all(share > 0) and np.all(share[:-1] / share[1:] > 2.0)
 
 
 def test_implicit_step_convergence_order():

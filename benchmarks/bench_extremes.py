@@ -1,0 +1,51 @@
+"""The extreme scenes of issue 8 with the default settings (automatic integrator and mesh); run
+``python benchmarks/bench_extremes.py [NAME ...]``.
+
+Prints per scene: elements (powder + shell), the integrator "auto" chose and ``T / tau_min``
+(fem.auto), how the run ended, ``t_end``, steps, wall time (this machine), ``rho_end`` against the
+lumped model's. Each must end by rest or zero porosity (issue 8), not by the time cap.
+"""
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fem import build_model, run  # noqa: E402
+from fem.auto import element_transit_time  # noqa: E402
+from lumped.scene import load_scene  # noqa: E402
+from lumped.solver import solve as lumped_solve  # noqa: E402
+
+CASES = {
+    "default": {},
+    "period 0.5 us": {"pulse.period": 0.5e-6},
+    "period 10 ms": {"pulse.period": 10e-3},
+    "rod 9.99 mm": {"geometry.rod_radius": 9.99e-3},
+    "alpha-AM 5 GPa": {"powder.name": "alpha-AM", "pulse.amplitude": 5e9},
+    "shell 0.3 m": {"geometry.shell_radius": 0.3},
+    "shell 1.0 m": {"geometry.shell_radius": 1.0},
+    "elastic_scale 100": {"fem.elastic_scale": 100.0},
+}
+
+
+def main(names):
+    default = ROOT / "scenes" / "default.toml"
+    run(load_scene(default, {"fem.elements_powder": 10, "fem.t_max": 1e-6}))  # numba cache
+    print(f"{'scene':18s} {'elements':>9s} {'T/tau':>8s} {'integrator':>10s} {'ended by':>13s} {'t_end us':>9s} "
+          f"{'steps':>8s} {'s':>7s} {'rho_end':>8s} {'lumped':>8s}")
+    for name in names or CASES:
+        sc = load_scene(default, {"fem.output_every": 10 ** 7, **CASES[name]})
+        m = build_model(sc)
+        L = lumped_solve(sc)
+        t0 = time.perf_counter()
+        r = run(sc)
+        w = time.perf_counter() - t0
+        npw = int(m.powder.sum())
+        print(f"{name:18s} {npw:4d}+{m.n_elements - npw:<4d} {m.T / element_transit_time(m):8.0f} {r.integrator:>10s} "
+              f"{r.ended_by:>13s} {r.t_end * 1e6:9.1f} {r.steps:8d} {w:7.2f} {r.rho_end:8.1f} {L.rho_end:8.1f}",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
