@@ -1,6 +1,7 @@
-"""Refinement study of ``rho_end`` (fem.md, "Time integration": the linear viscosity makes the
-answer first order in the element size; measure the convergence, report the observed order and
-an extrapolated value).
+"""Refinement study of ``rho_end`` (fem.md, "Time integration": measure how ``rho_end`` converges,
+report the observed order and an extrapolated value; with the viscosity of
+:func:`fem.kernels.bulk_viscosity` the mesh error of the default scene is at the 1e-4 level and
+need not show a clean order).
 
 ``refinement_study(scene, levels=3)`` runs the scene with the element counts (and, implicit, the
 step) refined by 2 per level and returns the values, the observed order
@@ -9,24 +10,36 @@ extrapolation ``rho_L + (rho_L - rho_{L-1}) / (2^p - 1)``.
 """
 import math
 
+import numpy as np
+
 from lumped.scene import with_overrides
 
+from .auto import choose_integrator
+from .mesh import POWDER
 from .model import build_model
-from .run import run
-from .solver import implicit_dt
+from .solver import implicit_dt, run
 
 
 def refinement_study(scene, levels=3, progress=False):
+    """Element sizes (and the implicit step) halved per level: counts that are set are doubled,
+    the automatic mesh gets ``fem.refinement`` doubled; the integrator is the one the first level
+    uses (``"auto"`` would switch as the elements shrink)."""
     fs = scene.fem
-    dt0 = implicit_dt(build_model(scene), fs) if fs.integrator == "implicit" else None
+    model = build_model(scene)
+    integrator = choose_integrator(model, fs.integrator)
+    dt0 = implicit_dt(model, fs) if integrator == "implicit" else None
     rows = []
     for k in range(levels):
         f = 2 ** k
-        over = {"fem.elements_powder": fs.elements_powder * f, "fem.elements_shell": fs.elements_shell * f}
-        if fs.integrator == "implicit":
+        over = {"fem.integrator": integrator, "fem.refinement": fs.refinement * f}
+        for key in ("elements_powder", "elements_shell"):
+            if getattr(fs, key) is not None:
+                over[f"fem.{key}"] = getattr(fs, key) * f
+        if integrator == "implicit":
             over["fem.dt"] = dt0 / f
         r = run(with_overrides(scene, over), progress=progress)
-        rows.append({"elements_powder": fs.elements_powder * f, "elements_shell": fs.elements_shell * f,
+        n_p = int(np.count_nonzero(r.region == POWDER))
+        rows.append({"elements_powder": n_p, "elements_shell": int(r.region.size - n_p),
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,
                      "runtime_s": r.runtime_s})
     out = {"levels": rows, "order": None, "rho_extrapolated": None}
