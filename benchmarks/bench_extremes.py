@@ -32,8 +32,8 @@ CASES = {
 def main(names):
     default = ROOT / "scenes" / "default.toml"
     run(load_scene(default, {"fem.elements_powder": 10, "fem.t_max": 1e-6}))  # numba cache
-    print(f"{'scene':18s} {'elements':>9s} {'T/tau':>8s} {'integrator':>10s} {'ended by':>13s} {'t_end us':>9s} "
-          f"{'steps':>8s} {'s':>7s} {'rho_end':>8s} {'lumped':>8s}")
+    print(f"{'scene':18s} {'elements':>9s} {'T/tau':>8s} {'integrator':>10s} {'ended by':>13s} "
+          f"{'t_end us':>9s} {'steps':>8s} {'s':>7s} {'rho_end':>8s} {'lumped':>8s}")
     for name in names or CASES:
         sc = load_scene(default, {"fem.output_every": 10 ** 7, **CASES[name]})
         m = build_model(sc)
@@ -42,9 +42,10 @@ def main(names):
         r = run(sc)
         w = time.perf_counter() - t0
         npw = int(m.powder.sum())
-        print(f"{name:18s} {npw:4d}+{m.n_elements - npw:<4d} {m.T / element_transit_time(m):8.0f} {r.integrator:>10s} "
-              f"{r.ended_by:>13s} {r.t_end * 1e6:9.1f} {r.steps:8d} {w:7.2f} {r.rho_end:8.1f} {L.rho_end:8.1f}",
-              flush=True)
+        ratio = m.T / element_transit_time(m)
+        print(f"{name:18s} {npw:4d}+{m.n_elements - npw:<4d} {ratio:8.0f} {r.integrator:>10s} "
+              f"{r.ended_by:>13s} "
+              f"{r.t_end * 1e6:9.1f} {r.steps:8d} {w:7.2f} {r.rho_end:8.1f} {L.rho_end:8.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -58,7 +58,8 @@ def main():
     tau = element_transit_time(build_model(scene(29e-6)))
     print(f"smallest element transit time tau_min = {tau * 1e9:.3f} ns; crossover in the code: T / tau_min = "
           f"{CROSSOVER:g}")
-    print(f"{'T us':>6} {'T/tau':>8} | {'explicit steps':>14} {'s':>7} | implicit N: steps, s, error | winner")
+    print(f"{'T us':>6} {'T/tau':>8} | {'explicit steps':>14} {'s':>7} | "
+          "implicit N: steps, s, error | winner")
     last_ex, first_im = None, None
     for T in periods:
         ex, w_ex = timed(scene(T, integrator="explicit"))
@@ -74,7 +75,8 @@ def main():
             last_ex = T / tau
         elif first_im is None:
             first_im = T / tau
-        print(f"{T * 1e6:6.0f} {T / tau:8.0f} | {ex.steps:14d} {w_ex:7.2f} | " + "; ".join(cells) + f" | {win}"
+        print(f"{T * 1e6:6.0f} {T / tau:8.0f} | {ex.steps:14d} {w_ex:7.2f} | " + "; ".join(cells)
+              + f" | {win}"
               + (f" (T/{best[0]})" if win == "implicit" else ""), flush=True)
     if last_ex is not None and first_im is not None:
         print(f"measured crossover T / tau_min ~ {math.sqrt(last_ex * first_im):.0f} "

@@ -14,7 +14,7 @@ import numpy as np
 
 from lumped.scene import with_overrides
 
-from .auto import choose_integrator
+from .auto import resolve
 from .mesh import POWDER
 from .model import build_model
 from .solver import implicit_dt, run
@@ -26,8 +26,8 @@ def refinement_study(scene, levels=3, progress=False):
     uses (``"auto"`` would switch as the elements shrink)."""
     fs = scene.fem
     model = build_model(scene)
-    integrator = choose_integrator(model, fs.integrator)
-    dt0 = implicit_dt(model, fs) if integrator == "implicit" else None
+    integrator, fs_run = resolve(model, fs)
+    dt0 = implicit_dt(model, fs_run) if integrator == "implicit" else None
     rows = []
     for k in range(levels):
         f = 2 ** k

@@ -15,7 +15,7 @@ import numpy as np
 from lumped.compaction_time import t_compacted
 from lumped.pulse import SIN2, p_c
 
-from .auto import choose_integrator
+from .auto import resolve
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap, time_cap, window
 from .kernels import (INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC,
@@ -166,7 +166,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     :func:`run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
     :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the run goes wrong
     (the writer keeps the frames written so far)."""
-    integrator = choose_integrator(model, integrator or settings.integrator)
+    integrator, settings = resolve(model, settings, integrator)
     if t_max is None:
         t_max = settings.t_max if settings.t_max is not None else default_time_cap(model)
     state = State(model)
