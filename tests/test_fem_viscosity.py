@@ -3,10 +3,10 @@ given mesh must not grow with elastic_scale.
 
 One sin^2 pulse on the default geometry, run to t = 2T, 25 against 50 powder elements (automatic
 shell) at elastic_scale 1, 10, 100. Measured (README "Artificial viscosity", 25/50/200 elements):
-rho_end 2907.06/2906.86/2906.33 (scale 1), 2912.04/2912.57/2912.57 (10), 2912.45/2913.23/2913.40 (100)
-kg/m^3; the viscosity's share of the work 0.29 %, 0.16 %, 0.12 % at 25 elements. With the linear
-term on the total volume rate (the former form) scale 100 gave 2772.7 at 50 elements against 2876.0
-at 200 (-3.6 %) and a viscous share of 12.9 %.
+rho_end 2907.16/2906.88/2906.33 (scale 1), 2912.17/2912.59/2912.57 (10), 2912.58/2913.24/2913.40
+(100) kg/m^3; the viscosity's share of the work 0.28 %, 0.16 %, 0.12 % at 25 elements. With the
+linear term on the total volume rate (the former form) scale 100 gave 2772.7 at 50 elements
+against 2876.0 at 200 (-3.6 %) and a viscous share of 12.9 %.
 """
 import pytest
 
@@ -29,7 +29,7 @@ def runs():
 
 
 def test_mesh_error_does_not_grow_with_elastic_scale(runs):
-    """|rho_end(25) / rho_end(50) - 1| below 5e-4 at every scale (measured 0.7e-4, 1.8e-4, 2.7e-4),
+    """|rho_end(25) / rho_end(50) - 1| below 5e-4 at every scale (measured 0.96e-4, 1.4e-4, 2.3e-4),
     and at scale 100 at most 3x the value at scale 1 plus 1e-4 (not several-fold)."""
     err = {s: abs(runs[(25, s)].rho_end / runs[(50, s)].rho_end - 1.0) for s in (1.0, 10.0, 100.0)}
     assert all(e < 5e-4 for e in err.values()), err
