@@ -54,18 +54,20 @@ def test_mass_from_written_fields(explicit_out):
     M0 = initial_mass(scene())
     assert r.mass_node.sum() == pytest.approx(M0, rel=1e-12)
     with meshio.xdmf.TimeSeriesReader(str(out / "result.xdmf")) as rd:
-        pts, _ = rd.read_points_cells()
+        pts, cells = rd.read_points_cells()
+        a, b = cells[0].data.T
         assert rd.num_steps > 3
         for k in range(rd.num_steps):
             t, pd, cd = rd.read_data(k)
             x = pts[:, 0] + pd["u"]
-            m = cd["rho"][0] * np.pi * np.diff(x ** 2)
+            V = np.pi * (x[b] ** 2 - x[a] ** 2)
+            m = cd["rho"][0] * V
             assert m.sum() == pytest.approx(M0, rel=1e-12)
     pw = cd["region"][0] == 0
     assert np.allclose(cd["rho_unloaded"][0][pw], 3660.0 * (1 - cd["theta"][0][pw]), rtol=1e-14)
     assert np.allclose(cd["rho_unloaded"][0][~pw], 8960.0, rtol=1e-14)
     assert r.rho_end == pytest.approx(m[pw].sum() / np.sum(m[pw] / cd["rho_unloaded"][0][pw]), rel=1e-12)
-    assert r.rho_loaded == pytest.approx(m[pw].sum() / np.sum(np.pi * np.diff(x ** 2)[pw]), rel=1e-12)
+    assert r.rho_loaded == pytest.approx(m[pw].sum() / V[pw].sum(), rel=1e-12)
 
 
 @pytest.mark.parametrize("which", ["explicit", "implicit", "implicit-stiff"])
@@ -165,13 +167,15 @@ def test_step_pulse_rests_under_load():
     r = run(sc)
     assert r.ended_by == "rest"
     assert r.history["p_c"][-1] == pytest.approx(0.25e9)
-    assert r.energy["kinetic"] <= 1e-4 * r.energy["work"]
     # compaction has ceased: the unloaded density did not change over the last window (5 transit
-    # times); the undamped elastic ringing remains (measured: 1.4 % of the outer displacement)
+    # times), the kinetic energy there is the undamped elastic ringing's (measured: 0.3 % of the
+    # work against 20-25 % while compacting; 1.1 % of the outer displacement)
     from fem.model import build_model
 
     Rc, t, rho = r.history["R_c"], r.history["t"], r.history["rho_unloaded"]
     late = t >= t[-1] - 5 * build_model(sc).transit_time()
+    assert r.history["kinetic"][late].max() <= 1e-2 * r.energy["work"]
+    assert r.history["kinetic"].max() > 0.1 * r.energy["work"]
     assert np.ptp(rho[late]) < 1e-4 * r.rho_end
     assert np.ptp(Rc[late]) < 0.03 * (11e-3 - Rc[-1])
     assert r.t_compacted < t[-1] - 5 * build_model(sc).transit_time()
@@ -211,3 +215,41 @@ def test_default_scene_rests_within_four_periods_near_lumped():
     assert r.rho_end == pytest.approx(lumped.rho_end, rel=3e-3)
     assert 0 < r.t_compacted < r.t_end
     assert r.theta_end == pytest.approx(1 - r.rho_end / 3660.0)
+
+
+def test_single_pulse_extrapolates_to_the_lumped_value():
+    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): first order
+    (measured 1.01), extrapolated rho_end within 0.1 % of the lumped model's (measured 2907.07
+    against 2908.2, -0.04 %; 200/400/800 elements give 2907.11)."""
+    from conftest import ROOT
+    from fem.refine import refinement_study
+    from lumped.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"pulse.cycles": 1, "fem.elements_powder": 50,
+                                                    "fem.elements_shell": 5})
+    out = refinement_study(sc, levels=3)
+    assert all(row["ended_by"] == "rest" for row in out["levels"])
+    assert 0.8 < out["order"] < 1.2
+    assert out["rho_extrapolated"] == pytest.approx(lumped_solve(sc).rho_end, rel=1e-3)
+
+
+@pytest.mark.parametrize("scale", [1.0, 10.0])
+def test_later_pulses_recompact_only_an_elastic_rebound(scale):
+    """Endless train, default geometry (50 + 5 elements): after the first pulse the compact
+    springs back, yields in tension at the rod (dilation) and the later pulses compact it again by
+    2.0e-3 (relative, unloaded density) - the lumped rigid-plastic model, at rest after one pulse,
+    cannot. An elasticity effect: with the moduli x 10 the dilation falls ~10x and the later pulses
+    add 1.8e-6."""
+    from conftest import ROOT
+    from lumped.scene import load_scene
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elastic_scale": scale, "fem.elements_powder": 50,
+                                                    "fem.elements_shell": 5})
+    r = run(sc)
+    h = r.history
+    later = r.rho_end / h["rho_unloaded"][np.searchsorted(h["t"], 29e-6 * (1 - 1e-9))] - 1
+    assert r.ended_by == "rest"
+    if scale == 1.0:
+        assert 1e-3 < later < 4e-3 and r.dilation > 1e-3
+    else:
+        assert abs(later) < 2e-5 and r.dilation < 2e-4
