@@ -116,7 +116,7 @@ def test_automatic_mesh_no_region_dictates_the_step(over):
     assert m.r0[-1] == pytest.approx(g.shell_radius, rel=1e-14) and m.r0[0] == g.rod_radius
     assert tau[~pw].min() >= tau[pw].min() * (1 - 1e-12)
     assert tau[~pw][0] <= 1.1 * tau[pw][-1]
-    h = np.diff(m.r0)[~pw]
+    h = (m.r0[m.left + 1] - m.r0[m.left])[~pw]
     assert np.all(h[1:] / h[:-1] <= 1.1 * (1 + 1e-9))
     c_s = 1.0 / tau[~pw][0] * h[0]
     assert h.max() <= 1.1 * min((g.shell_radius - g.powder_radius) / 20, c_s * sc.pulse.period / 40)
@@ -140,5 +140,6 @@ def test_automatic_powder_count():
     assert n_powder({"geometry.rod_radius": 9e-3, "fem.refinement": 2}) == 80
     m1 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3}))
     m2 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3, "fem.refinement": 2}))
-    assert np.diff(m2.r0).max() == pytest.approx(np.diff(m1.r0).max() / 2, rel=0.1)
-    assert np.diff(m2.r0).min() == pytest.approx(np.diff(m1.r0).min() / 2, rel=0.1)
+    h1, h2 = (m.r0[m.left + 1] - m.r0[m.left] for m in (m1, m2))
+    assert h2.max() == pytest.approx(h1.max() / 2, rel=0.1)
+    assert h2.min() == pytest.approx(h1.min() / 2, rel=0.1)

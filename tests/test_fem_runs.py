@@ -218,9 +218,12 @@ def test_default_scene_rests_within_four_periods_near_lumped():
 
 
 def test_single_pulse_extrapolates_to_the_lumped_value():
-    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): first order
-    (measured 1.01), extrapolated rho_end within 0.1 % of the lumped model's (measured 2907.07
-    against 2908.2, -0.04 %; 200/400/800 elements give 2907.11)."""
+    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): extrapolated
+    rho_end within 0.1 % of the lumped model's (measured 2906.96 against 2908.2, -0.04 %), and every
+    level already within 0.1 % (2907.87, 2907.55, 2907.34): the viscosity's linear term acts on the
+    elastic part of the volume rate only (kernels.bulk_viscosity), so the mesh error is ~10x below
+    the former first-order one (order 1.01, 200/400/800 elements then gave 2907.11); what is left
+    converges monotonically, observed order 0.63."""
     from conftest import ROOT
     from fem.refine import refinement_study
     from lumped.scene import load_scene
@@ -229,8 +232,10 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
                                                     "fem.elements_shell": 5})
     out = refinement_study(sc, levels=3)
     assert all(row["ended_by"] == "rest" for row in out["levels"])
-    assert 0.8 < out["order"] < 1.2
-    assert out["rho_extrapolated"] == pytest.approx(lumped_solve(sc).rho_end, rel=1e-3)
+    assert 0.4 < out["order"] < 1.5
+    lumped = lumped_solve(sc).rho_end
+    assert out["rho_extrapolated"] == pytest.approx(lumped, rel=1e-3)
+    assert all(row["rho_end"] == pytest.approx(lumped, rel=1e-3) for row in out["levels"])
 
 
 @pytest.mark.parametrize("scale", [1.0, 10.0])
