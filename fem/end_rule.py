@@ -89,9 +89,6 @@ class EndRule:
         self.rest_tol = rest_tol
         self.window = window(model)
         self.next_check = self.window
-        # no rest before the load has crossed the model: behind a thick shell the powder does not
-        # move for the first periods (a 0.3 m shell: 62 us elastic transit, two periods of 29 us)
-        self.earliest = model.transit_time()
         self._rho = None
         self._steps = 0
         self._kinetic = 0.0  # largest kinetic energy observed in the window
@@ -109,8 +106,7 @@ class EndRule:
         self.observe(kinetic)
         rho = unloaded_density(self.model, theta)
         change = abs(rho - self._rho) / rho
-        crossed = self.next_check - self.window >= self.earliest
-        rest = change < self.rest_tol and steps - self._steps > 1 and crossed
+        rest = change < self.rest_tol and steps - self._steps > 1
         if rest and self.model.shape == STEP:
             rest = self._kinetic <= KINETIC_REST * max(work, 1e-300)
         self._rho, self._steps, self._kinetic = rho, steps, 0.0
