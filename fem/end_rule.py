@@ -23,12 +23,16 @@ The quantity compared with the lumped model is the powder's unloaded density
 A field model cannot follow the lumped model's creep through millions of periods (model.md):
 where the lumped run ends by ``creep`` the FE is compared on a finite pulse train
 (``pulse.cycles``); with an endless train it ends by rest once a period changes the unloaded
-density by less than ``rest_tol``, or by the cap.
+density by less than ``rest_tol``, or by the cap. An endless train on a shell thicker than one
+period's elastic transit is refused (:func:`endless_train_refusal`).
 """
 import math
 
-from lumped.pulse import STEP
+import numpy as np
 
+from lumped.pulse import SIN2, STEP
+
+from .mesh import SHELL
 from .result import unloaded_density
 
 #: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
@@ -52,14 +56,42 @@ def window(model):
     return model.T * max(1, math.ceil(transits / model.T - 1e-9))
 
 
+#: Rest windows the cap spans at least (rest is first possible at the end of the second).
+CAP_WINDOWS = 3
+
+
 def default_time_cap(model):
     """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
-    train), 30 periods (endless)."""
+    train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a 1 m shell: its
+    window of 38 periods exceeded 30 periods, and the run could only end by the cap)."""
     if model.shape == STEP:
-        return 100.0 * model.transit_time()
+        return max(100.0 * model.transit_time(), CAP_WINDOWS * window(model))
     if math.isfinite(model.cycles):
-        return (model.cycles + 30.0) * model.T
-    return 30.0 * model.T
+        return max((model.cycles + 30.0) * model.T, CAP_WINDOWS * window(model))
+    return max(30.0 * model.T, CAP_WINDOWS * window(model))
+
+
+#: An endless train is refused when the shell's elastic transit time exceeds this many periods.
+ECHO_PERIODS = 1.0
+
+
+def endless_train_refusal(model):
+    """Why the FE cannot bring an endless sin^2 train to rest on this model, or None.
+
+    When the shell's elastic transit time exceeds the period (:data:`ECHO_PERIODS`), its echoes
+    return under later pulses and the powder keeps compacting from window to window: measured on
+    a 0.3 m shell (transit 62 us, T = 29 us), the unloaded density rose 2763, 2914, 3009, 3067,
+    3110, 3144, 3175, 3199 kg/m^3 over eight 348 us windows, still +0.75 % per window at 3 ms. A
+    finite train (``pulse.cycles``) comes to rest (one pulse: at 696 us)."""
+    if model.shape != SIN2 or math.isfinite(model.cycles) or not (model.region == SHELL).any():
+        return None
+    shell = model.region == SHELL
+    t_shell = float(np.sum(model.element_transit_times()[shell]))
+    if t_shell <= ECHO_PERIODS * model.T:
+        return None
+    return (f"an endless pulse train with a shell whose elastic transit time ({t_shell * 1e6:.3g} us) "
+            f"exceeds the period ({model.T * 1e6:.3g} us) does not come to rest in the FE model (the shell's "
+            f"echoes keep compacting the powder under later pulses); set pulse.cycles")
 
 
 def time_cap(scene, model):

@@ -14,10 +14,11 @@ import numpy as np
 
 from lumped.compaction_time import t_compacted
 from lumped.pulse import SIN2, STEP, p_c
+from lumped.scene import SceneError
 
 from .auto import resolve
 from .contact import gaps
-from .end_rule import EndRule, default_time_cap, time_cap, window
+from .end_rule import EndRule, default_time_cap, endless_train_refusal, time_cap, window
 from .kernels import (INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC,
                       ZERO_POROSITY)
 from .mesh import POWDER
@@ -236,11 +237,16 @@ def run(scene, out=None, progress=False):
 
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
     :mod:`fem.output`). Returns a :class:`fem.result.FemResult`; ``.summary()`` is the JSON dict.
-    The time cap is :func:`fem.end_rule.time_cap`. Raises :class:`FemRunError` (message naming
+    The time cap is :func:`fem.end_rule.time_cap`. Raises :class:`lumped.scene.SceneError` for a
+    scene the FE cannot bring to rest (:func:`fem.end_rule.endless_train_refusal`) and
+    :class:`FemRunError` (message naming
     time and element) if the run goes wrong; the frames written so far stay readable and
     ``summary.json`` then holds ``"ended_by": "error"`` and the ``"error"`` message.
     """
     model = build_model(scene)
+    refusal = endless_train_refusal(model)
+    if refusal is not None:
+        raise SceneError(refusal)
     writer = FrameWriter(out, model.r0, model.region, model.left) if out is not None else None
     try:
         result = solve(model, scene.fem, writer=writer, progress=progress, t_max=time_cap(scene, model))

@@ -7,7 +7,7 @@ benchmarks/bench_extremes.py).
 import pytest
 
 from fem import build_model, run
-from lumped.scene import load_scene
+from lumped.scene import SceneError, load_scene
 from lumped.solver import solve as lumped_solve
 
 
@@ -59,15 +59,18 @@ def test_hard_powder_high_pressure_reaches_zero_porosity():
 
 
 @pytest.mark.parametrize("R_c0", [0.3, 1.0])
-def test_thick_shell_graded_and_ends(R_c0):
-    """A shell of 0.3 m / 1 m: graded shell elements (innermost with the powder element's transit
-    time, at most 10 % larger each, none above 1/40 of the wavelength c T); the run ends by rest
-    after the load has crossed the shell (62 us / 216 us elastic transit), never before."""
-    sc = scene({"geometry.shell_radius": R_c0}, n=20)
+def test_thick_shell_endless_train_refused_single_pulse_rests(R_c0):
+    """A shell of 0.3 m / 1 m (elastic transit 62 us / 216 us, T = 29 us): under the endless train
+    the FE keeps compacting from window to window (measured on 0.3 m over 3 ms), so the run is
+    refused with the reason; one pulse ends by rest (not the cap: the cap spans three rest windows,
+    each of whole periods over five transit times), after the load has crossed the shell."""
+    with pytest.raises(SceneError, match="pulse.cycles"):
+        run(scene({"geometry.shell_radius": R_c0}, n=20))
+    sc = scene({"geometry.shell_radius": R_c0, "pulse.cycles": 1}, n=20)
     m = build_model(sc)
     r = run(sc)
     assert r.ended_by == "rest"
-    assert r.t_end > m.transit_time()
+    assert r.t_end > 5 * m.transit_time()
     assert r.rho_end > 1.05 * sc.powder.rho0  # it compacted
 
 
