@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from fem.end_rule import EndRule, default_time_cap, time_cap
+from fem.end_rule import EndRule, time_cap
 from fem.model import build_model
 from fem.result import reached_zero_porosity, unloaded_density
 from lumped.scene import load_scene
@@ -55,7 +55,7 @@ def test_time_cap_beyond_the_lumped_rest_time():
                                                     "fem.elements_shell": 3})
     m = build_model(sc)
     L = lumped_solve(sc)
-    assert L.ended_by == "rest" and L.t_end > default_time_cap(m)
+    assert L.ended_by == "rest" and L.t_end > 30 * m.T
     assert time_cap(sc, m) >= 2 * L.t_end
     assert time_cap(load_scene(ROOT / "scenes/default.toml", {"fem.t_max": 1e-5}), m) == 1e-5
 
