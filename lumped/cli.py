@@ -3,12 +3,13 @@
 Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg/m^3),
 ``theta_end``, ``reached_zero``, ``impact_speed`` (m/s), ``t_end`` (s), ``stops``, ``ended_by``;
 ``threshold --json`` gives ``p_m0`` (Pa). Without ``--json`` a short summary in g/cm^3, us, GPa.
+Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
+search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-import argparse
 import json
-import sys
 
-from .scene import SceneError, load_scene, parse_overrides
+from . import cliutil
+from .scene import load_scene, parse_overrides
 
 
 def _scene(args):
@@ -53,37 +54,127 @@ def cmd_figure(args):
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
-            raise SceneError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} (got {n})")
+            raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} (got {n})")
+    cliutil.output_dir(args.out)
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=not args.quiet)
         print(f"figure {n}: {csv} {png}")
 
 
+# --- design and design-chart: the pulse for a target end density (lumped.design) ------------
+def _design_common(p):
+    p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
+    p.add_argument("--rtol", type=cliutil.float_in(1e-12, 1e-2, lo_open=False, hi_open=True), default=1e-6,
+                   help="relative tolerance in density, in [1e-12, 0.01) (default 1e-6)")
+    p.add_argument("--below-threshold", action="store_true",
+                   help="require p_m < p_m0(T): no zero porosity, no elastic impact")
+
+
+def _periods(text):
+    from .design import parse_period
+
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise cliutil.InputError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
+    lo, hi = (parse_period(x) for x in parts)
+    if not lo < hi:
+        raise cliutil.InputError(f"a period range needs T_MIN < T_MAX (got {text!r})")
+    return lo, hi
+
+
+def cmd_design(args):
+    import math
+
+    from .design import amplitude_for, optimal_pulse, parse_density, parse_period
+
+    scene = _scene(args)
+    rho = parse_density(args.density)
+    if args.period == "auto":
+        r = optimal_pulse(scene, rho, period_range=_periods(args.period_range), period_rtol=args.period_rtol,
+                          rtol=args.rtol, below_threshold=args.below_threshold)
+    else:
+        T = None if args.period is None else parse_period(args.period)
+        r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
+    if args.json:
+        print(json.dumps(r.summary()))
+        return
+    digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
+    period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
+    print(scene.title)
+    print(f"  target        {rho / 1e3:.{digits}g} g/cm^3 (relative tolerance {args.rtol:g})")
+    print(f"  {'pulse' if r.reachable else 'UNREACHABLE':13s} p_m = {r.p_m / 1e9:.6g} GPa, {period}"
+          + ("" if r.period_bracket is None else
+             f" (optimum in {r.period_bracket[0] * 1e6:.5g} - {r.period_bracket[1] * 1e6:.5g} us)"))
+    print(f"  end density   {r.rho_end / 1e3:.{digits}g} g/cm^3, ended by {r.ended_by}")
+    if r.p_m0 is None:
+        print("  threshold     none up to the search's largest amplitude (no zero porosity)")
+    else:
+        state = "below: no zero porosity, no impact" if r.margin > 0 else "at or above: zero porosity, impact"
+        print(f"  threshold     p_m0 = {r.p_m0 / 1e9:.6g} GPa at that period, margin {100 * r.margin:.4g} % "
+              f"({state})")
+    print(f"  evaluations   {r.evaluations} lumped runs")
+    if not r.reachable or r.ended_by != "rest" or r.at_bound or not r.monotone:
+        print(f"  note          {r.message}")
+
+
+def cmd_design_chart(args):
+    import numpy as np
+
+    from .design import parse_density
+    from .design_chart import make_chart
+
+    scene = _scene(args)
+    densities = [parse_density(x) for x in args.densities.split(",")]
+    lo, hi = _periods(args.periods)
+    cliutil.output_dir(args.out)
+    csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
+                                    rtol=args.rtol, below_threshold=args.below_threshold,
+                                    progress=cliutil.show_progress(args))
+    print(f"design chart: {csv_path} {png_path}")
+
+
+def _add_design_commands(sub):
+    p = sub.add_parser("design", help="the pulse (amplitude, optionally period) for a target end density")
+    _design_common(p)
+    p.add_argument("--density", required=True, help="target end density: kg/m^3, or with a unit (3.2g/cm3)")
+    p.add_argument("--period", help="'auto' (least amplitude over T) or a period: s, or with a unit (29us); "
+                                    "default the scene's")
+    p.add_argument("--period-range", default="1us,1ms", help="T_MIN,T_MAX of --period auto (default 1us,1ms)")
+    p.add_argument("--period-rtol", type=cliutil.float_in(0.0, 0.5, lo_open=True, hi_open=True), default=1e-3,
+                   help="relative tolerance of the optimal T, in (0, 0.5) (default 1e-3)")
+    cliutil.add_common(p, quiet=False)
+    p.set_defaults(fn=cmd_design)
+    p = sub.add_parser("design-chart", help="amplitude needed against the period, per density (CSV, PNG)")
+    _design_common(p)
+    p.add_argument("--densities", required=True, help="comma-separated densities (kg/m^3, or with units)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
+    p.add_argument("--points", type=cliutil.positive_int, default=61,
+                   help="periods on the chart, log-spaced, at least 2 (default 61)")
+    cliutil.add_common(p, json=False)
+    p.set_defaults(fn=cmd_design_chart)
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = cliutil.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
     for name, fn, helptext in (("run", cmd_run, "run a scene to its end state"),
                                ("threshold", cmd_threshold, "threshold amplitude p_m0 at the scene's period")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("scene", help="scene file (TOML)")
-        p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene key")
-        p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+        cliutil.add_common(p, quiet=False)
         p.set_defaults(fn=fn)
-    sub.choices["threshold"].add_argument("--rtol", type=float, default=1e-4, help="relative tolerance")
+    from .threshold import RTOL_MIN
+
+    sub.choices["threshold"].add_argument("--rtol", type=cliutil.float_in(RTOL_MIN, 1.0, hi_open=True),
+                                          default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
     p.add_argument("number", type=int)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")
-        sub.choices[name].add_argument("--quiet", action="store_true", help="no progress bar")
+        cliutil.add_common(sub.choices[name], set_=False, json=False)
         sub.choices[name].set_defaults(fn=cmd_figure)
+    _add_design_commands(sub)
     args = ap.parse_args(argv)
-    try:
-        args.fn(args)
-    except (SceneError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except FloatingPointError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
-    return 0
+    return cliutil.run_command(args.fn, args)
