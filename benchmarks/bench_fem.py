@@ -60,7 +60,7 @@ def compare(rev):
     base.run(small), run(small)  # JIT/cache
     for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..30 us", 30e-6)):
         big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,
-                                   "fem.output_every": 10 ** 6})
+                                   "fem.integrator": "explicit", "fem.output_every": 10 ** 6})
         c_base, n_base = element_step_cost(base.run, big, 1000)
         c_new, n_new = element_step_cost(run, big, 1000)
         print(f"1000 elements, {label}: {rev} {c_base * 1e6:.3f} us ({n_base} steps), this tree "
@@ -88,7 +88,7 @@ def main():
 
     for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..30 us", 30e-6)):
         big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,
-                                   "fem.output_every": 10 ** 6})
+                                   "fem.integrator": "explicit", "fem.output_every": 10 ** 6})
         t0 = time.perf_counter()
         rb = run(big)
         w = time.perf_counter() - t0
