@@ -50,7 +50,7 @@ def _join(rp, rs):
 
 
 # ---------------------------------------------------------------------------------------------
-# automatic mesh (the default): see the README, "FE mesh"
+# automatic mesh (the default): see the README, "Mesh"
 N_POWDER = 200  # powder elements across a thick layer (the default scene: 45 um elements)
 H_POWDER_MIN = 1.0 / 400.0  # thinnest powder element, as a fraction of the powder radius R0
 N_POWDER_MIN = 4  # fewest powder elements across a thin layer
@@ -65,14 +65,14 @@ def powder_count(r_m, R0, refinement=1):
 
     A thin layer (its elastic transit time far below the pulse) compacts nearly uniformly; 200
     elements in it would only shrink the explicit step (a 10 um layer: 50 nm elements, 5 ps)."""
-    n = min(N_POWDER, math.ceil((R0 - r_m) / (H_POWDER_MIN * R0) - 1e-9))
+    n = min(N_POWDER, math.floor((R0 - r_m) / (H_POWDER_MIN * R0) + 1e-9))
     return max(N_POWDER_MIN, n) * int(refinement)
 
 
 def shell_sizes(L, h0, h_max):
     """Element sizes over a shell of thickness ``L``: ``h0`` at the powder, growing by at most
-    ``SHELL_GROWTH`` per element up to ``h_max`` (fits exactly: the sizes are stretched by a
-    factor in [1, SHELL_GROWTH), so none is below ``h0``)."""
+    ``SHELL_GROWTH`` per element up to ``h_max``; the sizes that fit are stretched by
+    ``L / sum >= 1`` to fill ``L`` exactly, so none is below ``h0`` (one element if ``L < h0``)."""
     h_max = max(h_max, h0)
     sizes = []
     h, total = h0, 0.0
