@@ -21,14 +21,16 @@ import numpy as np
 from lumped.cliutil import InputError
 from lumped.scene import with_overrides
 
+from .auto import resolve
 from .end_rule import time_cap
 from .kernels import element_step, wave_speed
 from .model import build_model
 from .solver import implicit_dt, max_step
 
-#: Peak bytes of a run per element: tracemalloc peak of ``build_model`` + ``solve`` was 385-430 B
-#: per element at 1e5-4e5 elements (the issue's 1e7 elements: 3.9 GB); with some room.
-BYTES_PER_ELEMENT = 450
+#: Peak bytes of a run per element: tracemalloc peak of ``build_model`` + ``solve`` (kernels
+#: compiled) was 626 B per element at 2.2e4 elements with the automatic integrator and the
+#: plastic-rate viscosity (385-430 B before them); with some room.
+BYTES_PER_ELEMENT = 700
 #: Default limits of one run (``--max-steps``, ``--max-memory``): ~85x the default scene's steps.
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
@@ -84,27 +86,46 @@ def _dense_steps(model):
 
 
 def estimate(scene):
-    """The :class:`Estimate` of the FE run of ``scene`` (nothing of its size is allocated)."""
-    fs = scene.fem
-    n_p, n_s = fs.elements_powder, fs.elements_shell if scene.geometry.has_shell else 0
-    k_p, k_s = min(n_p, _SAMPLE[0]), min(n_s, _SAMPLE[1]) if n_s else 0
-    small = build_model(with_overrides(scene, {"fem.elements_powder": k_p,
-                                               "fem.elements_shell": max(k_s, 1)}))
+    """The :class:`Estimate` of the FE run of ``scene`` (nothing of its size is allocated).
+
+    Counts given (``fem.elements_powder``/``_shell``): the model is built at :data:`_SAMPLE`
+    elements and its smallest steps scaled by the count ratio. The automatic mesh
+    (:func:`fem.mesh.scene_nodes`, a few hundred elements) is built as it is at ``refinement = 1``
+    and scaled by ``fem.refinement``. The integrator is the one the run will use
+    (:func:`fem.auto.resolve` for ``"auto"``)."""
+    fs, g = scene.fem, scene.geometry
+    auto_mesh = fs.elements_powder is None or (g.has_shell and fs.elements_shell is None)
+    if auto_mesh:  # the shell's first element follows the powder's size (fem.mesh.scene_nodes)
+        over = {"fem.refinement": 1}
+        if fs.elements_powder is not None:
+            over["fem.elements_powder"] = min(fs.elements_powder, _SAMPLE[0])
+        small = build_model(with_overrides(scene, over))
+        k_p = int(np.count_nonzero(small.powder))
+        n_p = fs.elements_powder if fs.elements_powder is not None else k_p * fs.refinement
+        n_s = (small.n_elements - k_p) * (fs.refinement if fs.elements_powder is None else 1)
+        shell_scale = k_p / n_p  # the shell's smallest element shrinks with the powder's
+    else:
+        n_p, n_s = fs.elements_powder, fs.elements_shell if g.has_shell else 0
+        k_p, k_s = min(n_p, _SAMPLE[0]), min(n_s, _SAMPLE[1]) if n_s else 0
+        small = build_model(with_overrides(scene, {"fem.elements_powder": k_p,
+                                                   "fem.elements_shell": max(k_s, 1)}))
+        shell_scale = k_s / n_s if n_s else 1.0
+    integrator, settings = resolve(small, fs)
     t_max = time_cap(scene, small)
-    if fs.integrator == "implicit":
-        dt = min(implicit_dt(small, fs), max_step(small))
+    if integrator == "implicit":
+        dt = min(implicit_dt(small, settings), max_step(small))
     else:
         steps = _dense_steps(small)
         powder = small.powder
         dt_p = steps[powder].min() * k_p / n_p if powder.any() else math.inf
-        dt_s = steps[~powder].min() * k_s / n_s if n_s else math.inf
+        dt_s = steps[~powder].min() * shell_scale if n_s else math.inf
         dt = min(fs.cfl * min(dt_p, dt_s), max_step(small))
     steps = math.ceil(t_max / dt) if dt > 0 else math.inf
     n = n_p + n_s
     frames = int(min(steps, 1e18) // fs.output_every) + 2
     output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
     return Estimate(steps=steps, dt=dt, t_max=t_max, memory=BYTES_PER_ELEMENT * n, frames=frames,
-                    output=output, elements=n, integrator=fs.integrator)
+                    output=output, elements=n, integrator=integrator)
 
 
 def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):

@@ -143,7 +143,7 @@ def explicit_steps(fl, pt, body, law, load, num, t, dt_prev, t_stop, nmax):
             dvol[e] = d
             rho = mass_e[e] / V1
             c = math.sqrt((cK[e] + 4.0 * cG[e] / 3.0) / rho)
-            qn = bulk_viscosity(rho, h1, c, d, num.cl, num.cq)
+            qn = bulk_viscosity(rho, h1, c, d, (trd - dp3[0] - dp3[1] - dp3[2]) / dt, num.cl, num.cq)
             dte = element_step(h1, rc1, c, d, num.cl, num.cq)
             if dte < best:
                 best = dte

@@ -63,12 +63,22 @@ def wave_speed(region, Eb, nu, theta, rho):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def bulk_viscosity(rho, h, c, d, cl, cq):
-    """Artificial bulk viscosity (fem.md): ``q = rho h (c_l c |d| + c_q h d^2)`` for a volume rate
-    ``d = tr(d) < 0`` (compression), 0 otherwise."""
+def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
+    """Artificial bulk viscosity (fem.md) for a volume rate ``d = tr(d) < 0`` (compression), 0
+    otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)``, ``d_el`` the *elastic* part of the
+    volume rate (``d`` less the plastic volume rate of the return mapping).
+
+    The quadratic term captures the compaction fronts (plastic shocks; its dissipation depends on
+    the velocity jump only), the linear one damps the ringing of elastic fronts. The usual linear
+    term ``c_l c |d|`` on the whole rate dissipates, wherever the powder compacts plastically, in
+    proportion to the *elastic* speed ``c ~ sqrt(elastic_scale)``: at ``elastic_scale`` 100 it made
+    ``rho_end`` 1.3 % low at 200 elements, 3.6 % at 50. On the elastic part of the rate it vanishes
+    in the stiff limit (``d_el ~ 1/E``), and the error at a mesh no longer grows with the moduli
+    (README "Artificial viscosity"). The stable step keeps the full linear share
+    (:func:`element_step`), a bound whatever the split of the rate."""
     if d >= 0.0:
         return 0.0
-    return rho * h * (cl * c * (-d) + cq * h * d * d)
+    return rho * h * (cl * c * max(-d_el, 0.0) + cq * h * d * d)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

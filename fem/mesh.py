@@ -36,17 +36,79 @@ def graded(a, b, n, ratio=1.0):
 
 
 def radial_nodes(r_m, R0, R_c0, n_powder, n_shell, shell_grading=1.0):
-    """Nodal radii and element regions for a scene's geometry (no shell region if ``R_c0 = R0``).
+    """Nodal radii and element regions for given element counts (no shell region if ``R_c0 = R0``):
+    uniform powder elements, shell elements graded by ``shell_grading`` (outermost / innermost
+    element size)."""
+    return _join(graded(r_m, R0, n_powder), graded(R0, R_c0, n_shell, shell_grading) if R_c0 > R0 else None)
 
-    The shell may be graded (``shell_grading`` = outermost / innermost element size, > 1 for thick
-    shells, where the fields vary most near the powder)."""
-    r = graded(r_m, R0, n_powder)
-    region = np.zeros(n_powder, dtype=np.int64)
-    if R_c0 > R0:
-        rs = graded(R0, R_c0, n_shell, shell_grading)
-        r = np.r_[r, rs[1:]]
-        region = np.r_[region, np.ones(n_shell, dtype=np.int64)]
-    return r, region
+
+def _join(rp, rs):
+    region = np.zeros(rp.size - 1, dtype=np.int64)
+    if rs is None:
+        return rp, region
+    return np.r_[rp, rs[1:]], np.r_[region, np.full(rs.size - 1, SHELL, dtype=np.int64)]
+
+
+# ---------------------------------------------------------------------------------------------
+# automatic mesh (the default): see the README, "Mesh"
+N_POWDER = 200  # powder elements across a thick layer (the default scene: 45 um elements)
+H_POWDER_MIN = 1.0 / 400.0  # thinnest powder element, as a fraction of the powder radius R0
+N_POWDER_MIN = 4  # fewest powder elements across a thin layer
+N_SHELL = 20  # shell elements at most L_s / N_SHELL long ...
+N_WAVE = 40  # ... and at most 1/N_WAVE of the shell's elastic wavelength c_s T
+SHELL_GROWTH = 1.1  # largest size ratio of neighbouring shell elements
+
+
+def powder_count(r_m, R0, refinement=1):
+    """Powder elements of the automatic mesh: ``N_POWDER`` across the layer, but none thinner than
+    ``H_POWDER_MIN R0`` and never fewer than ``N_POWDER_MIN`` (times ``refinement``).
+
+    A thin layer (its elastic transit time far below the pulse) compacts nearly uniformly; 200
+    elements in it would only shrink the explicit step (a 10 um layer: 50 nm elements, 5 ps)."""
+    n = min(N_POWDER, math.floor((R0 - r_m) / (H_POWDER_MIN * R0) + 1e-9))
+    return max(N_POWDER_MIN, n) * int(refinement)
+
+
+def shell_sizes(L, h0, h_max):
+    """Element sizes over a shell of thickness ``L``: ``h0`` at the powder, growing by at most
+    ``SHELL_GROWTH`` per element up to ``h_max``; the sizes that fit are stretched by
+    ``L / sum >= 1`` to fill ``L`` exactly, so none is below ``h0`` (one element if ``L < h0``)."""
+    h_max = max(h_max, h0)
+    sizes = []
+    h, total = h0, 0.0
+    while total + h <= L * (1.0 + 1e-12):
+        sizes.append(h)
+        total += h
+        h = min(h * SHELL_GROWTH, h_max)
+    if not sizes:
+        return np.array([L])
+    return np.asarray(sizes) * (L / total)
+
+
+def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, shell_grading=1.0,
+                refinement=1):
+    """Nodal radii and element regions of a scene's mesh (fem.md "Mesh": no region dictates the
+    step for the other). A count given (``n_powder``, ``n_shell``) is used as given (uniform powder,
+    shell graded by ``shell_grading``); ``None`` is the automatic mesh:
+
+    - powder: :func:`powder_count` uniform elements of size ``h_p``;
+    - shell: :func:`shell_sizes` from ``h_p c_ratio`` at the powder (``c_ratio = c_shell /
+      c_powder``, the powder's initial speed: a shell element there has the elastic transit time
+      of a loose powder element, so the shell never sets a smaller step than the powder, whose
+      step only shrinks as it compacts, and the interface reflects no spurious wave from a jump
+      in element size) up to
+      ``min(L_s / N_SHELL, wavelength / N_WAVE) / refinement`` (``wavelength = c_shell T``).
+
+    ``refinement`` (a whole number) divides the automatic sizes (refinement studies)."""
+    n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
+    rp = np.linspace(r_m, R0, n_p + 1)
+    if not R_c0 > R0:
+        return _join(rp, None)
+    if n_shell is not None:
+        return _join(rp, graded(R0, R_c0, int(n_shell), shell_grading))
+    L = R_c0 - R0
+    h_max = min(L / N_SHELL, wavelength / N_WAVE) / int(refinement)
+    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, (R0 - r_m) / n_p * c_ratio, h_max))])
 
 
 def make_basis(r):

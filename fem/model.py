@@ -24,7 +24,7 @@ from lumped.pulse import SHAPES
 
 from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
-from .mesh import POWDER, SHELL, element_masses, lumped_mass, radial_nodes
+from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
 
 
 @dataclass
@@ -91,21 +91,41 @@ class Model:
         return Body(self.mass_node, self.mass_e, self.region, self.Eb, self.nu, int(self.split),
                     int(self.inner), float(self.r_rod), bool(self.copper_hardening))
 
-    def transit_time(self):
-        """Elastic wave transit time through all elements in the initial state, s."""
+    def element_transit_times(self):
+        """Elastic wave transit time ``h_e / c_e`` of each element in the initial state, s."""
         from .kernels import wave_speed
 
         h = self.r0[self.left + 1] - self.r0[self.left]
         c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
                       zip(self.region, self.Eb, self.nu, self.theta0, self.rho0)])
-        return float(np.sum(h / c))
+        return h / c
+
+    def transit_time(self):
+        """Elastic wave transit time through all elements in the initial state, s."""
+        return float(np.sum(self.element_transit_times()))
+
+
+def _speeds(scene):
+    """``(c_shell / c_powder, c_shell T)`` for the automatic mesh (:func:`fem.mesh.scene_nodes`):
+    the powder's longitudinal speed in its initial state, the shell's elastic wavelength (infinite
+    under a step pulse)."""
+    from lumped.pulse import SIN2
+
+    from .kernels import wave_speed
+
+    pw, s = scene.powder, scene.fem.elastic_scale
+    c_p = wave_speed(POWDER, pw.E_s * s, pw.nu_s, pw.theta0, pw.rho0)
+    c_s = wave_speed(SHELL, copper.E * s, copper.nu, 0.0, copper.rho_c)
+    T = scene.pulse.period if scene.pulse.shape_code == SIN2 else float("inf")
+    return c_s / c_p, c_s * T
 
 
 def build_model(scene, copper_hardening=True):
     """The model of a scene (fem.md). ``copper_hardening=False`` is for tests only."""
     g, pw, pu, fs = scene.geometry, scene.powder, scene.pulse, scene.fem
-    r0, region = radial_nodes(g.rod_radius, g.powder_radius, g.shell_radius,
-                              fs.elements_powder, fs.elements_shell, fs.shell_grading)
+    r0, region = scene_nodes(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
+                             n_powder=fs.elements_powder, n_shell=fs.elements_shell,
+                             shell_grading=fs.shell_grading, refinement=fs.refinement)
     powder = region == POWDER
     split = -1
     if g.has_shell:  # powder and shell: two bodies, each its own interface node (fem.md)

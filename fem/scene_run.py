@@ -11,8 +11,9 @@ import sys
 
 from lumped.cliutil import InputError
 from lumped.interrupt import deferred_interrupt
+from lumped.scene import SceneError
 
-from .end_rule import time_cap
+from .end_rule import endless_train_refusal, time_cap
 from .estimate import MAX_MEMORY, MAX_STEPS, check, estimate
 from .model import build_model
 from .output import FrameWriter, ResultDir
@@ -20,14 +21,24 @@ from .result import loaded_density, reached_zero_porosity, unloaded_density
 from .solver import FemRunError, solve
 
 
+#: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3).
+NU_S_MAX = 0.45
+
+
 def check_elastic(scene):
-    """The FE needs the powder's elastic data (a custom powder has none by default)."""
+    """The FE needs the powder's elastic data (a custom powder has none by default), with a
+    Poisson ratio of at most :data:`NU_S_MAX`."""
     pw = scene.powder
     for key, value in (("E_s", pw.E_s), ("nu_s", pw.nu_s)):
         if value is None:
             raise InputError(f"the FE model needs scene key 'powder.{key}' (the solid's "
                              f"{'Young modulus, Pa' if key == 'E_s' else 'Poisson ratio, in (-1, 0.5)'}) "
                              f"for the custom powder '{pw.name}'")
+    if pw.nu_s > NU_S_MAX:
+        raise InputError(f"scene key 'powder.nu_s' must be at most {NU_S_MAX} for the FE model (got "
+                         f"{pw.nu_s!r}): a near-incompressible matrix makes the bulk wave, and so the "
+                         f"explicit step count, grow without bound (nu_s = 0.49 ran 1.5e6 steps to the "
+                         f"time cap; 0.499 did not finish in 100 s); the built-in powders have 0.23")
 
 
 def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_memory=MAX_MEMORY):
@@ -37,7 +48,8 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
     :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
     ``max_steps``, ``max_memory`` (bytes): refuse the run above these estimates
     (:class:`lumped.cliutil.InputError`, with the estimate). The time cap is
-    :func:`fem.end_rule.time_cap`. Returns a :class:`fem.result.FemResult`; ``.summary()`` is the
+    :func:`fem.end_rule.time_cap`; a scene the FE cannot bring to rest is refused
+    (:func:`fem.end_rule.endless_train_refusal`, :class:`lumped.scene.SceneError`). Returns a :class:`fem.result.FemResult`; ``.summary()`` is the
     JSON dict. Raises
     :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong and
     ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
@@ -50,6 +62,9 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
     place = ResultDir(out, force=force) if out is not None else None
     try:
         model = build_model(scene)
+        refusal = endless_train_refusal(model)
+        if refusal is not None:  # a scene the FE cannot bring to rest: refused up front
+            raise SceneError(refusal)
         t_max = time_cap(scene, model)
         writer = FrameWriter(place.dir, model.r0, model.region, model.left) if place is not None else None
     except BaseException:

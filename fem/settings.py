@@ -1,8 +1,9 @@
 """The FE model's settings: a scene's ``[fem]`` section (fem.md), validated once, when the scene
 is loaded (:func:`lumped.scene.scene_from_dict` hands the section to :func:`parse`).
 
-Keys (SI units): ``elements_powder``, ``elements_shell``, ``shell_grading`` (mesh);
-``integrator`` (``"explicit"`` | ``"implicit"``), ``cfl``, ``viscosity_linear``,
+Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic mesh of
+:func:`fem.mesh.scene_nodes`), ``shell_grading``, ``refinement`` (mesh); ``integrator``
+(``"auto"`` | ``"explicit"`` | ``"implicit"``, :mod:`fem.auto`), ``cfl``, ``viscosity_linear``,
 ``viscosity_quadratic`` (explicit), ``dt``, ``hht_alpha`` (implicit); ``elastic_scale``;
 ``rest_tol``, ``t_max`` (end of a run, :mod:`fem.end_rule`); ``output_every``.
 """
@@ -13,19 +14,25 @@ from lumped.keys import did_you_mean
 from lumped.pulse import SIN2, SHAPES
 from lumped.scene import SceneError, _choice, _number
 
-INTEGRATORS = ("explicit", "implicit")
+INTEGRATORS = ("auto", "explicit", "implicit")
 #: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse;
 #: measured on the default scene: T/20 gives rho_end +4.6 %, energy residual 2.7 %).
 MIN_STEPS_PER_PERIOD = 50
+
+
+#: Allowed ``fem.elastic_scale``: 1e-6 (far softer than any ceramic: such runs fail, exit 1) to 1e5 (measured: 1e3 and
+#: 1e5 rest in 5 s with the auto (implicit) integrator, rho_end within 1e-5 of each other).
+ELASTIC_SCALE_RANGE = (1e-6, 1e5)
 
 
 @dataclass(frozen=True)
 class FemSettings:
     """Settings of the FE model (fem.md); the lumped model ignores them."""
 
-    elements_powder: int = 200
-    elements_shell: int = 20
-    integrator: str = "explicit"  # "explicit" | "implicit"
+    elements_powder: int | None = None  # None: automatic (fem.mesh.powder_count: 200, fewer in thin layers)
+    elements_shell: int | None = None  # None: automatic, graded (fem.mesh.scene_nodes)
+    refinement: int = 1  # divides the automatic element sizes (refinement studies)
+    integrator: str = "auto"  # "auto" (fem.auto: by T / element transit time) | "explicit" | "implicit"
     elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
     cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
     t_max: float | None = None  # s; None: chosen from the pulse and the lumped model (fem.end_rule)
@@ -52,13 +59,18 @@ def parse(d, pulse=None):
             raise SceneError(f"unknown scene key 'fem.{key}'{did_you_mean(key, KEYS)}; "
                              f"allowed: {', '.join(sorted(KEYS))}")
     kw = {}
-    for key in ("elements_powder", "elements_shell", "output_every"):
+    for key in ("elements_powder", "elements_shell", "refinement", "output_every"):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)
     kw["integrator"] = _choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
     for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)
     for key in ("viscosity_linear", "viscosity_quadratic"):
         kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
+    if not ELASTIC_SCALE_RANGE[0] <= kw["elastic_scale"] <= ELASTIC_SCALE_RANGE[1]:
+        raise SceneError(f"scene key 'fem.elastic_scale' must lie in [{ELASTIC_SCALE_RANGE[0]:g}, "
+                         f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic limit "
+                         "is reached by 1e2-1e3 (rho_end within 1e-5), and beyond 1e5 the implicit "
+                         "Newton iteration meets round-off (a 1e12 run did not finish in 5 minutes)")
     kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
     if kw["rest_tol"] >= 0.1:
         raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")

@@ -94,7 +94,8 @@ def test_a_result_is_not_bad_input_a_failed_run_exits_1(capsys, monkeypatch):
     assert code == 1 and out == ""
     one_error_line(err, "time cap", "p_m = ", "T = ")
     for sub in (["run"], ["refine", "--levels", "1"]):  # refine let it escape as a traceback
-        code, _, err = call(capsys, "fem", *sub, "scenes/default.toml", "--set", "fem.elastic_scale=1e-6")
+        code, _, err = call(capsys, "fem", *sub, "scenes/default.toml", "--set", "fem.elastic_scale=1e-6",
+                           "--set", "pulse.cycles=1")  # endless: refused (the soft shell echoes)
         assert code == 1
         one_error_line(err.splitlines()[0] + "\n", "FE run failed at t = ", "element")
         assert "Traceback" not in err

@@ -18,6 +18,7 @@ from fem.model import build_model
 from fem.solver import solve
 from lumped.cliutil import InputError
 from lumped.scene import load_scene
+from lumped.solver import solve as lumped_solve
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -120,7 +121,7 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
     d = tmp_path / "res"
     run(load_scene(ROOT / "scenes/default.toml", {**SMALL, "fem.t_max": 20e-6}), out=d)
     good = (d / "summary.json").read_bytes()
-    soft = ["--set", "fem.elastic_scale=1e-6"]
+    soft = ["--set", "fem.elastic_scale=1e-6", "--set", "pulse.cycles=1"]  # endless: refused (shell echoes)
     assert main(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, *soft]) == 2
     assert "--force" in capsys.readouterr().err  # refused: the directory holds a result
     # (on the default mesh the soft shell inverts an element within 6 us)
@@ -132,16 +133,36 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
 
 @pytest.mark.parametrize("override", [
     {"fem.elements_powder": 10 ** 7},
-    {"pulse.period": 29.0},
     {"fem.cfl": 1e-9},
-    {"fem.elastic_scale": 1e12},
-    {"powder.nu_s": 0.4999999},
 ])
 def test_runs_beyond_the_limits_are_refused_up_front(override):
     sc = load_scene(ROOT / "scenes/default.toml", override)
     t0 = time.perf_counter()
-    with pytest.raises(InputError, match=r"fem run refused: ~[\d.e+]+ explicit steps .*--max-(steps|memory)"):
+    with pytest.raises(InputError, match=r"fem run refused: ~[\d.e+]+ (explicit|implicit) steps .*--max-(steps|memory)"):
         run(sc)
+    assert time.perf_counter() - t0 < 5.0
+
+
+def test_a_29_s_pulse_is_quasi_static_and_cheap_with_the_auto_integrator():
+    """The unit slip of the issue (29 s for 29 us) ran for minutes explicitly; "auto" takes the
+    implicit integrator (3200 steps) and ends at rest near the quasi-static lumped density."""
+    sc = load_scene(ROOT / "scenes/default.toml", {"pulse.period": 29.0})
+    assert estimate(sc).integrator == "implicit" and estimate(sc).steps < 1e5
+    r = run(sc)
+    assert r.ended_by == "rest" and r.integrator == "implicit"
+    assert abs(r.rho_end / lumped_solve(sc).rho_end - 1.0) < 3e-3  # measured -0.11 %
+
+
+@pytest.mark.parametrize("override, key", [
+    ({"fem.elastic_scale": 1e12}, "fem.elastic_scale"),
+    ({"powder.nu_s": 0.4999999}, "powder.nu_s"),
+])
+def test_settings_whose_runs_do_not_finish_are_refused_naming_the_key(override, key):
+    """Measured: elastic_scale 1e12 and nu_s 0.4999999 ran over 5 minutes (the implicit Newton
+    iteration at round-off; the bulk wave of a near-incompressible matrix)."""
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=key.replace(".", r"\.")):
+        run(load_scene(ROOT / "scenes/default.toml", override))
     assert time.perf_counter() - t0 < 5.0
 
 
@@ -167,6 +188,8 @@ def test_step_estimate_bounds_the_steps_taken():
 def test_memory_estimate_against_the_allocations():
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20000, "fem.elements_shell": 2000,
                                                     "fem.t_max": 2e-9})
+    small = load_scene(ROOT / "scenes/default.toml", {**SMALL, "fem.t_max": 2e-9})
+    solve(build_model(small), small.fem)  # kernels loaded (numba's first call allocates too)
     tracemalloc.start()
     try:
         solve(build_model(sc), sc.fem)

@@ -102,17 +102,17 @@ def test_energy_balance(which, explicit_run, implicit_run):
         assert e["viscous"] > 0
 
 
-def test_explicit_mesh_convergence_order():
-    """rho_end at t = T under mesh refinement (25/50/100 powder elements, fem.refine): the linear
-    viscosity makes it first order in the element size (fem.md); observed order 1.02."""
-    from fem.refine import refinement_study
-
-    out = refinement_study(scene(elements_powder=25, elements_shell=3, t_max=29e-6), levels=3)
-    rho = np.array([row["rho_end"] for row in out["levels"]])
-    d = np.diff(rho)
-    assert np.all(d > 0)  # monotone: coarse meshes dissipate more in the viscosity
-    assert 0.8 < out["order"] < 1.3
-    assert rho[-1] < out["rho_extrapolated"] < rho[-1] * 1.005
+def test_explicit_mesh_convergence():
+    """rho_end at t = T under mesh refinement (25/50/100 powder elements, automatic shell): with the
+    viscosity of kernels.bulk_viscosity (linear term on the elastic part of the volume rate) the mesh error
+    is at the 1e-4 level already at 25 elements (measured 2907.32, 2907.05, 2906.72, 2906.51 at
+    25..200: no clean order), and the viscous dissipation vanishes under refinement (share of the
+    work 0.20 %, 0.071 %, 0.028 %: more than halved per halving of the element size)."""
+    runs = [run(scene(elements_powder=n, t_max=29e-6, integrator="explicit")) for n in (25, 50, 100)]
+    rho = np.array([r.rho_end for r in runs])
+    assert np.all(np.abs(rho / rho[-1] - 1.0) < 3e-4)
+    share = np.array([r.energy["viscous"] / r.energy["work"] for r in runs])
+    assert np.all(share > 0) and np.all(share[:-1] / share[1:] > 2.0)
 
 
 def test_implicit_step_convergence_order():
@@ -218,9 +218,12 @@ def test_default_scene_rests_within_four_periods_near_lumped():
 
 
 def test_single_pulse_extrapolates_to_the_lumped_value():
-    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): first order
-    (measured 1.01), extrapolated rho_end within 0.1 % of the lumped model's (measured 2907.07
-    against 2908.2, -0.04 %; 200/400/800 elements give 2907.11)."""
+    """fem.refine on one pulse of the default scene (50/100/200 + 5/10/20 elements): extrapolated
+    rho_end within 0.1 % of the lumped model's (measured 2906.96 against 2908.2, -0.04 %), and every
+    level already within 0.1 % (2907.87, 2907.55, 2907.34): the viscosity's linear term acts on the
+    elastic part of the volume rate only (kernels.bulk_viscosity), so the mesh error is ~10x below
+    the former first-order one (order 1.01, 200/400/800 elements then gave 2907.11); what is left
+    converges monotonically, observed order 0.63."""
     from helpers import ROOT
     from fem.refine import refinement_study
     from lumped.scene import load_scene
@@ -229,8 +232,10 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
                                                     "fem.elements_shell": 5})
     out = refinement_study(sc, levels=3)
     assert all(row["ended_by"] == "rest" for row in out["levels"])
-    assert 0.8 < out["order"] < 1.2
-    assert out["rho_extrapolated"] == pytest.approx(lumped_solve(sc).rho_end, rel=1e-3)
+    assert 0.4 < out["order"] < 1.5
+    lumped = lumped_solve(sc).rho_end
+    assert out["rho_extrapolated"] == pytest.approx(lumped, rel=1e-3)
+    assert all(row["rho_end"] == pytest.approx(lumped, rel=1e-3) for row in out["levels"])
 
 
 @pytest.mark.parametrize("scale", [1.0, 10.0])
