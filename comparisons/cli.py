@@ -4,6 +4,7 @@ Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers ke
 2 bad input (spec, model, store, scheduler), 130 interrupted (finished cases are stored).
 """
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -45,7 +46,12 @@ def build_parser():
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
+    for name in SCRIPTS:  # the comparison scripts: each module adds its own subcommand
+        importlib.import_module(f".{name}", __package__).add_parser(sub)
     return p
+
+
+SCRIPTS = ("crosscheck",)
 
 
 def _fail(msg, code=2):
@@ -130,6 +136,10 @@ def _export(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if getattr(args, "func", None) is not None:  # a comparison script
+        from .cli_util import run_command
+
+        return run_command(args.func, args)
     try:
         return _sweep(args) if args.command == "sweep" else _export(args)
     except KeyboardInterrupt:  # before or after the sweep proper (which reports itself)

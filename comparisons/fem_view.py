@@ -1,0 +1,117 @@
+"""What the comparisons read from one FE run (fem.md, "What every run must report"), in one place.
+
+:func:`fem_row` gives the quantities compared with the lumped model (the UNLOADED density
+``rho_end``, the final porosity field's min/max/std, ``t_compacted``) and the FE's own (loaded
+density, tension, gaps, energy residual, integrator, steps). :func:`mesh_levels` and
+:func:`refine_scene` define the refinement used by the cross-check, the validity map and the
+work-precision study: element counts (and the implicit step) scaled together by 2 per level.
+"""
+import math
+
+import numpy as np
+
+from lumped.compaction_time import t_compacted
+from lumped.scene import with_overrides
+
+FEM_COLUMNS = ("elements_powder", "elements_shell", "dt", "integrator", "rho_end", "rho_loaded", "theta_min",
+               "theta_max", "theta_std", "t_compacted", "t_end", "ended_by", "steps", "runtime_s",
+               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "finite")
+
+
+def _get(result, name, default=None):
+    v = getattr(result, name, default)
+    return default if v is None else v
+
+
+def powder_mask(result):
+    from fem.mesh import POWDER
+
+    return np.asarray(result.region) == POWDER
+
+
+def theta_profile(result):
+    """(current mid-radius of each powder element, m; its final porosity)."""
+    pw = powder_mask(result)
+    x = np.asarray(result.x)
+    mid = 0.5 * (x[:-1] + x[1:])
+    return mid[pw], np.asarray(result.theta)[pw]
+
+
+def density_history(result, scene):
+    """(t, unloaded mean density, loaded mean density) of the powder along the run's history."""
+    h = result.history
+    t = np.asarray(h["t"])
+    rho_u = np.asarray(h["rho_unloaded"]) if "rho_unloaded" in h else None
+    if "rho_loaded" in h:
+        rho_l = np.asarray(h["rho_loaded"])
+    else:  # M / V of the powder from R(t): the rod does not move
+        g = scene.geometry
+        M = scene.powder.rho0 * math.pi * (g.powder_radius ** 2 - g.rod_radius ** 2)
+        rho_l = M / (math.pi * (np.asarray(h["R"]) ** 2 - g.rod_radius ** 2))
+    return t, rho_u, rho_l
+
+
+def fem_row(result, scene):
+    """The CSV/JSON row of one FE run (SI)."""
+    pw = powder_mask(result)
+    if hasattr(result, "rho_loaded"):
+        rho_end, rho_loaded = float(result.rho_end), float(result.rho_loaded)
+    else:  # an FE without the unloaded density (fem.md): compute it from the final porosity
+        x = np.asarray(result.x)
+        V = math.pi * (x[1:] ** 2 - x[:-1] ** 2)
+        m = (np.asarray(result.rho) * V)[pw]
+        rho_end = float(m.sum() / np.sum(m / (scene.powder.rho_max * (1.0 - np.asarray(result.theta)[pw]))))
+        rho_loaded = float(m.sum() / V[pw].sum())
+    tc = _get(result, "t_compacted")
+    if tc is None:
+        t, rho_u, rho_l = density_history(result, scene)
+        tc = t_compacted(t, rho_u if rho_u is not None else rho_l)
+    fields = [result.x, result.v, result.theta, result.sigma]
+    finite = bool(all(np.all(np.isfinite(np.asarray(f))) for f in fields if f is not None))
+    fs = scene.fem
+    return {"elements_powder": int(pw.sum()), "elements_shell": int((~pw).sum()),
+            "dt": fs.dt if result.integrator == "implicit" else None, "integrator": result.integrator,
+            "rho_end": rho_end, "rho_loaded": rho_loaded, "theta_min": float(result.theta_min),
+            "theta_max": float(result.theta_max), "theta_std": float(result.theta_std), "t_compacted": float(tc),
+            "t_end": float(result.t_end), "ended_by": result.ended_by, "steps": int(result.steps),
+            "runtime_s": float(result.runtime_s), "energy_residual": float(result.energy_residual),
+            "max_tension": float(result.max_tension), "dilation": _get(result, "dilation"),
+            "gap_rod": _get(result, "gap_rod"), "gap_shell": _get(result, "gap_shell"), "finite": finite}
+
+
+def base_elements(scene):
+    """(powder, shell) element counts of the scene's FE mesh (its finest level)."""
+    from fem.model import build_model
+
+    m = build_model(scene)
+    n_p = int(np.count_nonzero(m.powder))
+    return n_p, int(m.n_elements - n_p)
+
+
+def mesh_levels(scene, levels, finest=None):
+    """Element counts (powder, shell) of ``levels`` levels refined by 2, the finest last: the
+    finest is ``finest`` (powder) or the scene's own mesh, each coarser one half of the next
+    (at least 2 powder and 1 shell element, when there is a shell)."""
+    n_p, n_s = base_elements(scene)
+    if finest is not None:
+        n_s = max(1, round(n_s * finest / n_p)) if n_s else 0
+        n_p = int(finest)
+    out = []
+    for k in range(levels - 1, -1, -1):
+        f = 2 ** k
+        out.append((max(2, n_p // f), (max(1, n_s // f) if n_s else 0)))
+    return out
+
+
+def refine_scene(scene, n_powder, n_shell, dt_factor=None):
+    """The scene with this mesh; for the implicit integrator the step scaled by ``dt_factor``
+    (from the scene's own step: ``fem.dt`` or the FE's default)."""
+    over = {"fem.elements_powder": int(n_powder)}
+    if n_shell:
+        over["fem.elements_shell"] = int(n_shell)
+    if dt_factor is not None and scene.fem.integrator == "implicit":
+        from fem.model import build_model
+        from fem.solver import implicit_dt
+
+        over["fem.dt"] = implicit_dt(build_model(scene), scene.fem) * dt_factor
+    return with_overrides(scene, over)
