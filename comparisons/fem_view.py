@@ -115,3 +115,43 @@ def refine_scene(scene, n_powder, n_shell, dt_factor=None):
 
         over["fem.dt"] = implicit_dt(build_model(scene), scene.fem) * dt_factor
     return with_overrides(scene, over)
+
+
+def shell_mesh(scene, n_powder, max_uniform=40, n_graded=40):
+    """(elements, grading) of a shell whose innermost element matches the powder's element size
+    (fem.md: no region may dictate the step for the other): uniform up to ``max_uniform``
+    elements, beyond that ``n_graded`` elements growing geometrically (thick shells)."""
+    g = scene.geometry
+    if not g.has_shell:
+        return 0, 1.0
+    h = (g.powder_radius - g.rod_radius) / n_powder
+    L = g.shell_radius - g.powder_radius
+    if L / h <= max_uniform:
+        return max(1, round(L / h)), 1.0
+    n, target = n_graded, L / h  # sum of q^k, k < n, equals target
+    lo, hi = 1.0 + 1e-9, 2.0
+    while (hi ** n - 1) / (hi - 1) < target:
+        hi *= 2
+    for _ in range(200):
+        q = 0.5 * (lo + hi)
+        lo, hi = (q, hi) if (q ** n - 1) / (q - 1) < target else (lo, q)
+    return n, float(q ** (n - 1))
+
+
+class Probe:
+    """A frame writer for :func:`fem.solve` that keeps, at every written frame, the time and a few
+    per-element fields in memory (no files): for looking at the fields of a run."""
+
+    def __init__(self):
+        self.times, self.frames = [], []
+
+    def write(self, t, u, v, theta, rho, sig, Gamma0, plastic, *rest, **kw):
+        self.times.append(float(t))
+        self.frames.append({"u": np.array(u), "v": np.array(v), "theta": np.array(theta),
+                            "sigma_r": np.array(sig)[:, 0].copy(), "plastic": np.array(plastic).copy()})
+
+    def close(self):
+        pass
+
+    def write_summary(self, *a, **k):
+        pass
