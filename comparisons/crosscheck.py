@@ -113,7 +113,7 @@ def csv_rows(cc):
     return rows
 
 
-CSV_COLUMNS = ("model",) + FEM_COLUMNS + ("reached_zero", "impact_speed", "rho_err", "order", "extrapolation")
+CSV_COLUMNS = ("model",) + FEM_COLUMNS + ("impact_speed", "rho_err", "order", "extrapolation")
 
 
 def plot(cc, directory):
@@ -126,7 +126,7 @@ def plot(cc, directory):
     fr = cc.fem_results[-1]
     row = cc.fem_rows[-1]
     label_fe = f"FE {row['elements_powder']}+{row['elements_shell']} el."
-    t_fe, rho_u, rho_l = density_history(fr, sc)
+    t_fe, rho_u, rho_l = density_history(fr)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     # time range: the compaction and a little after (the FE's ringing goes on to its end)
     tc = max(lum.t_compacted, row["t_compacted"])
@@ -140,8 +140,7 @@ def plot(cc, directory):
     a1.grid(alpha=0.3)
     rho_lum = sc.powder.rho_max * (1.0 - np.append(lum.theta, lum.theta_end))
     a2.plot(t_l * 1e6, rho_lum / 1e3, "k-", lw=2, label="lumped")
-    if rho_u is not None:
-        a2.plot(t_fe * 1e6, rho_u / 1e3, "C0-", lw=1.2, label=label_fe + ", unloaded")
+    a2.plot(t_fe * 1e6, rho_u / 1e3, "C0-", lw=1.2, label=label_fe + ", unloaded")
     a2.plot(t_fe * 1e6, rho_l / 1e3, "C1-", lw=0.8, alpha=0.8, label=label_fe + ", under load")
     a2.axhline(cc.extrapolation.value / 1e3, color="C0", ls="--", lw=1, label="FE extrapolated rho_end")
     a2.set_xlabel("t (us)")

@@ -10,17 +10,11 @@ import math
 
 import numpy as np
 
-from lumped.compaction_time import t_compacted
 from lumped.scene import with_overrides
 
 FEM_COLUMNS = ("elements_powder", "elements_shell", "dt", "integrator", "rho_end", "rho_loaded", "theta_min",
                "theta_max", "theta_std", "t_compacted", "t_end", "ended_by", "steps", "runtime_s",
-               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "finite")
-
-
-def _get(result, name, default=None):
-    v = getattr(result, name, default)
-    return default if v is None else v
+               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "reached_zero", "finite")
 
 
 def powder_mask(result):
@@ -37,46 +31,28 @@ def theta_profile(result):
     return mid[pw], np.asarray(result.theta)[pw]
 
 
-def density_history(result, scene):
+def density_history(result):
     """(t, unloaded mean density, loaded mean density) of the powder along the run's history."""
     h = result.history
-    t = np.asarray(h["t"])
-    rho_u = np.asarray(h["rho_unloaded"]) if "rho_unloaded" in h else None
-    if "rho_loaded" in h:
-        rho_l = np.asarray(h["rho_loaded"])
-    else:  # M / V of the powder from R(t): the rod does not move
-        g = scene.geometry
-        M = scene.powder.rho0 * math.pi * (g.powder_radius ** 2 - g.rod_radius ** 2)
-        rho_l = M / (math.pi * (np.asarray(h["R"]) ** 2 - g.rod_radius ** 2))
-    return t, rho_u, rho_l
+    return np.asarray(h["t"]), np.asarray(h["rho_unloaded"]), np.asarray(h["rho_loaded"])
 
 
 def fem_row(result, scene):
     """The CSV/JSON row of one FE run (SI)."""
     pw = powder_mask(result)
-    if hasattr(result, "rho_loaded"):
-        rho_end, rho_loaded = float(result.rho_end), float(result.rho_loaded)
-    else:  # an FE without the unloaded density (fem.md): compute it from the final porosity
-        x = np.asarray(result.x)
-        V = math.pi * (x[1:] ** 2 - x[:-1] ** 2)
-        m = (np.asarray(result.rho) * V)[pw]
-        rho_end = float(m.sum() / np.sum(m / (scene.powder.rho_max * (1.0 - np.asarray(result.theta)[pw]))))
-        rho_loaded = float(m.sum() / V[pw].sum())
-    tc = _get(result, "t_compacted")
-    if tc is None:
-        t, rho_u, rho_l = density_history(result, scene)
-        tc = t_compacted(t, rho_u if rho_u is not None else rho_l)
     fields = [result.x, result.v, result.theta, result.sigma]
     finite = bool(all(np.all(np.isfinite(np.asarray(f))) for f in fields if f is not None))
     fs = scene.fem
     return {"elements_powder": int(pw.sum()), "elements_shell": int((~pw).sum()),
             "dt": fs.dt if result.integrator == "implicit" else None, "integrator": result.integrator,
-            "rho_end": rho_end, "rho_loaded": rho_loaded, "theta_min": float(result.theta_min),
-            "theta_max": float(result.theta_max), "theta_std": float(result.theta_std), "t_compacted": float(tc),
+            "rho_end": float(result.rho_end), "rho_loaded": float(result.rho_loaded),
+            "theta_min": float(result.theta_min), "theta_max": float(result.theta_max),
+            "theta_std": float(result.theta_std), "t_compacted": float(result.t_compacted),
             "t_end": float(result.t_end), "ended_by": result.ended_by, "steps": int(result.steps),
             "runtime_s": float(result.runtime_s), "energy_residual": float(result.energy_residual),
-            "max_tension": float(result.max_tension), "dilation": _get(result, "dilation"),
-            "gap_rod": _get(result, "gap_rod"), "gap_shell": _get(result, "gap_shell"), "finite": finite}
+            "max_tension": float(result.max_tension), "dilation": float(result.dilation),
+            "gap_rod": float(result.gap_rod), "gap_shell": float(result.gap_shell),
+            "reached_zero": bool(result.reached_zero), "finite": finite}
 
 
 def base_elements(scene):
@@ -145,10 +121,11 @@ class Probe:
     def __init__(self):
         self.times, self.frames = [], []
 
-    def write(self, t, u, v, theta, rho, sig, Gamma0, plastic, *rest, **kw):
+    def write(self, t, u, v, theta, *per_element):
+        sig = next(np.asarray(a) for a in per_element if np.ndim(a) == 2)  # the (n, 3) stresses
         self.times.append(float(t))
         self.frames.append({"u": np.array(u), "v": np.array(v), "theta": np.array(theta),
-                            "sigma_r": np.array(sig)[:, 0].copy(), "plastic": np.array(plastic).copy()})
+                            "sigma_r": sig[:, 0].copy()})
 
     def close(self):
         pass

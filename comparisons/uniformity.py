@@ -330,7 +330,9 @@ def thick_shell(n_powder, directory):
     lum = solve(scene)
     model = build_model(scene)
     probe = Probe()
-    res = fem.solve(model, scene.fem, writer=probe)
+    from fem.end_rule import time_cap
+
+    res = fem.solve(model, scene.fem, writer=probe, t_max=time_cap(scene, model))
     row = fem_row(res, scene)
     c_cu = math.sqrt(copper.E * (1 - copper.nu) / (copper.rho_c * (1 + copper.nu) * (1 - 2 * copper.nu)))
     transit = (k["R_c0"] - R0) / c_cu
