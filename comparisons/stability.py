@@ -1,0 +1,352 @@
+"""``python -m comparisons stability --out DIR``: the stiff and extreme cases, both models.
+
+Each case (:data:`CASES`, for both powders) runs by both models on the sweep runner (a resumable
+store, ``--workers``, ``--scheduler``), each model under a wall-clock limit (``--time-limit``,
+default :data:`TIME_LIMIT_S` s per model and case; exceeding it is a failure the table shows): the
+model runs in a forked child process that is killed at the limit, so nothing hangs. A case a
+solver cannot do in reason is refused up front with the reason (:func:`refusal`), not attempted.
+
+The sweep's model is ``comparisons.stability:limit_<seconds>`` (the limit is part of the model's
+name, so a store never mixes limits).
+"""
+import json
+import math
+import multiprocessing
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from . import report as rep
+from .cli_util import BadInput
+
+TIME_LIMIT_S = 60.0
+#: explicit FE runs predicted to need more steps than this are refused (the implicit covers them)
+MAX_EXPLICIT_STEPS = 5_000_000
+
+#: (name, what it probes, scene overrides over the default scene). ``"p_m0*0.99"``: 0.99 of the
+#: lumped threshold (a near-zero final porosity).
+CASES = (
+    ("default", "the default scene", {}),
+    ("T=0.5us", "shortest pulse: 0.5 us (the lumped model compacts over ~50 periods)", {"pulse.period": 0.5e-6}),
+    ("T=10ms explicit", "longest pulse, explicit FE", {"pulse.period": 10e-3, "fem.integrator": "explicit"}),
+    ("T=10ms implicit", "longest pulse, implicit FE", {"pulse.period": 10e-3, "fem.integrator": "implicit"}),
+    ("p_m=10GPa", "hard impact at zero porosity", {"pulse.amplitude": 10e9}),
+    ("step 1GPa", "step pulse p_m/2 = 1 GPa (never returns to zero)", {"pulse.shape": "step", "pulse.amplitude": 2e9}),
+    ("near zero porosity", "0.99 p_m0: a near-zero final porosity", {"pulse.amplitude": "p_m0*0.99"}),
+    ("r_m/R0=0.999", "a 10 um powder layer", {"geometry.rod_radius": 9.99e-3}),
+    ("R_c0/R0=30", "thick shell, 300 mm", {"geometry.shell_radius": 0.3}),
+    ("R_c0/R0=100", "thick shell, 1 m", {"geometry.shell_radius": 1.0}),
+    ("no rod, no shell", "solid powder cylinder, pressure on the powder", {"geometry.rod_radius": 0.0,
+                                                                           "geometry.shell_radius": 10e-3}),
+    ("elastic_scale=10", "stiff limit", {"fem.elastic_scale": 10.0}),
+    ("elastic_scale=100", "stiff limit", {"fem.elastic_scale": 100.0}),
+)
+POWDERS = ("AM", "alpha-AM")
+
+
+def __getattr__(name):  # ``limit_60`` -> the model under a 60 s limit (a sweep's model target)
+    if name.startswith("limit_"):
+        try:
+            limit = float(name[len("limit_"):].replace("p", "."))
+        except ValueError:
+            raise AttributeError(name) from None
+
+        def model(scene):
+            return both_models(scene, limit)
+
+        model.__name__ = name
+        return model
+    raise AttributeError(name)
+
+
+def model_target(limit):
+    return f"comparisons.stability:limit_{f'{limit:g}'.replace('.', 'p')}"
+
+
+# -- running one model under a limit ------------------------------------------------------------
+def _child(conn, fn, arg):
+    try:
+        conn.send(("ok", fn(arg)))
+    except BaseException as err:  # noqa: BLE001 - everything goes back to the parent as a failure
+        conn.send(("failed", f"{type(err).__name__}: {err}".splitlines()[0][:300]))
+    finally:
+        conn.close()
+
+
+def call_limited(fn, arg, limit):
+    """``(status, value, wall_s)``: ``fn(arg)`` in a forked child killed after ``limit`` s;
+    status ``"ok"``, ``"failed"`` (value: the message), ``"time_limit"`` or ``"died"``. Where a
+    child cannot be forked (a daemonic Dask worker) the call runs here, unlimited, as status says."""
+    t0 = time.perf_counter()
+    try:
+        ctx = multiprocessing.get_context("fork")
+        recv, send = ctx.Pipe(duplex=False)
+        proc = ctx.Process(target=_child, args=(send, fn, arg))
+        proc.start()
+    except (AssertionError, OSError, ValueError):  # e.g. "daemonic processes are not allowed to have children"
+        try:
+            return "ok (no limit)", fn(arg), time.perf_counter() - t0
+        except Exception as err:  # noqa: BLE001
+            return "failed", f"{type(err).__name__}: {err}", time.perf_counter() - t0
+    send.close()
+    try:
+        if recv.poll(limit):
+            try:
+                status, value = recv.recv()
+            except EOFError:
+                status, value = "died", None
+        else:
+            status, value = "time_limit", None
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        recv.close()
+    if status == "died" or (status != "time_limit" and proc.exitcode not in (0, None) and status != "ok"):
+        value = value or f"the process running it died (exit code {proc.exitcode})"
+    return status, value, time.perf_counter() - t0
+
+
+def _lumped(scene):
+    from lumped.solver import solve
+
+    t0 = time.perf_counter()
+    r = solve(scene)
+    rt = time.perf_counter() - t0
+    finite = bool(all(np.all(np.isfinite(a)) for a in (r.t, r.R, r.v, r.theta)))
+    return {"ended_by": r.ended_by, "rho_end": r.rho_end, "theta_end": r.theta_end, "impact_speed": r.impact_speed,
+            "t_end": r.t_end, "steps": int(len(r.t)), "runtime_s": rt, "finite": finite and math.isfinite(r.rho_end)}
+
+
+def _fem(scene):
+    import fem
+
+    from .fem_view import fem_row
+
+    r = fem.run(scene)
+    row = fem_row(r, scene)
+    return {k: row[k] for k in ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end", "steps",
+                                "runtime_s", "energy_residual", "max_tension", "dilation", "integrator", "finite",
+                                "reached_zero", "elements_powder", "elements_shell")}
+
+
+def predicted_explicit_steps(scene):
+    """Explicit steps to a likely end: the stable step of the initial mesh against the lumped
+    model's time to rest plus four periods (the FE's end rule needs whole periods)."""
+    from fem.kernels import wave_speed
+    from fem.model import build_model
+    from lumped.solver import solve
+
+    m = build_model(scene)
+    h = np.diff(m.r0)
+    c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
+                  zip(m.region, m.Eb, m.nu, m.theta0, m.rho0)])
+    dt = scene.fem.cfl * float(np.min(h / c))
+    lum = solve(scene)
+    window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()
+    return (lum.t_end + window) / dt
+
+
+def refusal(scene, which):
+    """The reason a solver is not run on this scene, or None."""
+    if which == "fem" and scene.fem.integrator == "explicit":
+        n = predicted_explicit_steps(scene)
+        if n > MAX_EXPLICIT_STEPS:
+            return (f"explicit FE would need ~{n:.2g} steps (> {MAX_EXPLICIT_STEPS:.0e}): the stable step "
+                    f"against the pulse's length; the implicit integrator covers it")
+    return None
+
+
+def both_models(scene, limit=TIME_LIMIT_S):
+    """The stability row of one scene: each model under ``limit`` s, or refused with a reason."""
+    out = {"time_limit_s": limit}
+    for which, fn in (("lumped", _lumped), ("fem", _fem)):
+        try:
+            why = refusal(scene, which)
+        except Exception as err:  # noqa: BLE001 - a prediction that fails is reported, the run still tried
+            why = None
+            out[f"{which}_note"] = f"no cost prediction: {type(err).__name__}: {err}"
+        if why:
+            out[f"{which}_outcome"] = "refused"
+            out[f"{which}_reason"] = why
+            continue
+        status, value, wall = call_limited(fn, scene, limit)
+        out[f"{which}_wall_s"] = wall
+        if status.startswith("ok"):
+            out.update({f"{which}_{k}": v for k, v in value.items()})
+            out[f"{which}_outcome"] = value["ended_by"]
+            if status != "ok":
+                out[f"{which}_note"] = "run without a time limit (no child process possible here)"
+        elif status == "time_limit":
+            out[f"{which}_outcome"] = "time_limit"
+            out[f"{which}_reason"] = f"not finished within {limit:g} s"
+        else:
+            out[f"{which}_outcome"] = "failed"
+            out[f"{which}_reason"] = value
+    return out
+
+
+# -- the sweep ---------------------------------------------------------------------------------
+def build_cases(powders, names=None):
+    from lumped.scene import SceneError, apply_overrides, read_toml, scene_from_dict
+    from lumped.threshold import p_m0
+
+    from .crosscheck import DEFAULT_SCENE
+    from .spec import Case, case_key
+
+    base = read_toml(DEFAULT_SCENE)
+    out, meta = [], []
+    for p in powders:
+        for name, what, over in CASES:
+            if names and name not in names:
+                continue
+            over = dict(over, **{"powder.name": p})
+            err = None
+            if over.get("pulse.amplitude") == "p_m0*0.99":
+                s0 = scene_from_dict(apply_overrides(base, {k: v for k, v in over.items() if k != "pulse.amplitude"}))
+                try:
+                    over["pulse.amplitude"] = 0.99 * p_m0(s0, rtol=1e-6)
+                except ValueError as e:
+                    over["pulse.amplitude"], err = s0.pulse.amplitude, f"refused: no threshold: {e}"
+            raw = apply_overrides(base, over)
+            try:
+                scene = scene_from_dict(raw, source=f"stability:{name}")
+            except SceneError as e:
+                scene, err = None, f"refused: {e}"
+            axes = {"case": name, "powder.name": p}
+            out.append(Case(len(out), axes, case_key(axes), raw, scene if err is None else None, err))
+            meta.append((name, what, p, over))
+    return out, meta
+
+
+def rows_of(cases, meta, stored):
+    rows = []
+    for c, (name, what, p, over), st in zip(cases, meta, stored):
+        res = (st or {}).get("results") or {}
+        row = {"case": name, "powder": p, "probes": what, "overrides": json.dumps(over, sort_keys=True),
+               "status": (st or {}).get("status", "not run"), "error": (st or {}).get("error") or c.error}
+        row.update(res)
+        if row["status"] != "ok":
+            msg = row["error"] or "not run"
+            for which in ("lumped", "fem"):
+                row.setdefault(f"{which}_outcome", "refused" if msg.startswith(("SceneError", "refused")) else "failed")
+                row.setdefault(f"{which}_reason", msg)
+        rows.append(row)
+    return rows
+
+
+def _outcome(row, which):
+    o = row.get(f"{which}_outcome", "-")
+    if o == "zero_porosity" and which == "lumped":
+        return f"zero porosity, impact {row.get('lumped_impact_speed', 0):.3g} m/s"
+    if o in ("refused", "failed", "time_limit"):
+        return f"{o}: {row.get(f'{which}_reason', '')}"
+    return o.replace("_", " ")
+
+
+def write(directory, prov, rows, limit, sweep):
+    cols = ["case", "powder", "probes", "overrides", "status", "error"]
+    rep.write_csv(directory / "stability.csv", rows, prov,
+                  cols + sorted({k for r in rows for k in r} - set(cols)))
+    r = rep.Report("Stability: stiff and extreme cases, both models", prov)
+    r.para(f"Each case by both models to its reported end, each model under a wall-clock limit of {limit:g} s "
+           f"(a forked process killed at the limit); an explicit FE run predicted to need more than "
+           f"{MAX_EXPLICIT_STEPS:.0e} steps is refused up front. FE mesh and settings: the scene's defaults. "
+           f"This run: " + "; ".join(sweep.lines()) + ".")
+    hdr = ["case", "powder", "lumped outcome", "lumped steps", "lumped s", "lumped rho_end", "FE outcome",
+           "FE steps", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]
+    body = []
+    for x in rows:
+        def num(k, f="{:.4g}"):
+            v = x.get(k)
+            return "-" if v is None else f.format(v)
+
+        nan_free = all(x.get(f"{w}_finite", True) is not False for w in ("lumped", "fem"))
+        body.append([x["case"], x["powder"], _outcome(x, "lumped"), num("lumped_steps", "{}"),
+                     num("lumped_runtime_s", "{:.3f}"), num("lumped_rho_end", "{:.1f}"), _outcome(x, "fem"),
+                     num("fem_steps", "{}"), num("fem_runtime_s", "{:.2f}"), num("fem_energy_residual", "{:.1e}"),
+                     num("fem_rho_end", "{:.1f}"), "yes" if nan_free else "NO"])
+    r.heading("Table")
+    r.table(hdr, body)
+    r.para("Steps: the lumped solver's accepted steps and events (the recorded trajectory points), the FE's time "
+           "steps. rho_end in kg/m^3 (the FE's unloaded density). Energy residual: the FE's balance, as a fraction "
+           "of the work of p_c.")
+    bad = [x for x in rows if any(x.get(f"{w}_outcome") in ("failed", "time_limit") for w in ("lumped", "fem"))]
+    capped = [x for x in rows if x.get("fem_outcome") == "time_cap"]
+    r.heading("What it shows")
+    r.para(f"{len(rows)} cases; {len(bad)} with a failure or a time limit exceeded"
+           + (" (" + ", ".join(f"{x['case']} {x['powder']}" for x in bad) + ")" if bad else "")
+           + f"; {len(capped)} FE runs ended by the time cap (the safety net, not a usual end)"
+           + (" (" + ", ".join(f"{x['case']} {x['powder']}" for x in capped) + ")" if capped else "")
+           + "; NaN in " + str(sum(any(x.get(f"{w}_finite") is False for w in ("lumped", "fem")) for x in rows))
+           + " runs.")
+    r.write(directory)
+
+
+def add_parser(sub):
+    p = sub.add_parser("stability", help="stiff and extreme cases by both models, each under a time limit")
+    p.add_argument("--out", default="out/stability", help="output directory (default out/stability)")
+    p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
+    p.add_argument("--time-limit", type=float, default=TIME_LIMIT_S,
+                   help=f"wall-clock seconds per model and case (default {TIME_LIMIT_S:g})")
+    p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")
+    p.add_argument("--cases", default=None, help="only these cases (names separated by commas; see the report)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address or scheduler file")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+    return p
+
+
+def main(args):
+    from lumped.powders import POWDERS as KNOWN
+
+    from .runner import SchedulerError, SweepAborted, run_sweep
+    from .spec import SweepSpec
+    from .store import Store
+
+    if not args.time_limit > 0 or not math.isfinite(args.time_limit):
+        raise BadInput(f"--time-limit must be a positive number of seconds (got {args.time_limit})")
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
+    powders = tuple(x.strip() for x in args.powders.split(","))
+    for p in powders:
+        if p not in KNOWN:
+            raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(KNOWN)}")
+    names = None
+    if args.cases:
+        names = [x.strip() for x in args.cases.split(",")]
+        known = [c[0] for c in CASES]
+        for n in names:
+            if n not in known:
+                raise BadInput(f"--cases: unknown case '{n}'; cases: {', '.join(known)}")
+    directory = rep.out_dir(args.out)
+    store_path = Path(args.store) if args.store else directory / "store.sqlite"
+    cases, meta = build_cases(powders, names)
+    target = model_target(args.time_limit)
+    try:
+        with Store(store_path) as st:
+            sweep = run_sweep(SweepSpec("stability", {}, ()), st, target, workers=args.workers,
+                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty(),
+                              cases=cases)
+            stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
+    except SchedulerError as err:
+        raise BadInput(str(err)) from None
+    except SweepAborted as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    rows = rows_of(cases, meta, [stored.get((c.key, c.scene_hash)) for c in cases])
+    prov = rep.provenance("stability", "comparisons.stability.CASES over scenes/default.toml",
+                          time_limit_s=args.time_limit, powders=powders, store=str(store_path))
+    write(directory, prov, rows, args.time_limit, sweep)
+    if args.json:
+        print(json.dumps(rows, default=str))
+    else:
+        for x in rows:
+            print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: {_outcome(x, 'fem')[:70]}")
+        print(f"written: {directory}/report.md, stability.csv")
+    return 0
