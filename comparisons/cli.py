@@ -51,7 +51,7 @@ def build_parser():
     return p
 
 
-SCRIPTS = ("crosscheck", "uniformity", "stability", "sweep_plot")
+SCRIPTS = ("crosscheck", "uniformity", "work_precision", "stability", "sweep_plot")
 
 
 def _fail(msg, code=2):

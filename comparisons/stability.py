@@ -113,6 +113,7 @@ def call_limited(fn, arg, limit):
 def _lumped(scene):
     from lumped.solver import solve
 
+    solve(scene)  # the first call in a process loads the compiled kernels: not the model's cost
     t0 = time.perf_counter()
     r = solve(scene)
     rt = time.perf_counter() - t0
@@ -134,8 +135,9 @@ def _fem(scene):
 
 
 def predicted_explicit_steps(scene):
-    """Explicit steps to a likely end: the stable step of the initial mesh against the lumped
-    model's time to rest plus four periods (the FE's end rule needs whole periods)."""
+    """(steps, stable step, duration): explicit steps to a likely end, the stable step of the
+    initial mesh against the lumped model's time to rest plus four periods (the FE's end rule
+    needs whole periods)."""
     from fem.kernels import wave_speed
     from fem.model import build_model
     from lumped.solver import solve
@@ -147,16 +149,16 @@ def predicted_explicit_steps(scene):
     dt = scene.fem.cfl * float(np.min(h / c))
     lum = solve(scene)
     window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()
-    return (lum.t_end + window) / dt
+    return (lum.t_end + window) / dt, dt, lum.t_end + window
 
 
 def refusal(scene, which):
     """The reason a solver is not run on this scene, or None."""
     if which == "fem" and scene.fem.integrator == "explicit":
-        n = predicted_explicit_steps(scene)
+        n, dt, dur = predicted_explicit_steps(scene)
         if n > MAX_EXPLICIT_STEPS:
-            return (f"explicit FE would need ~{n:.2g} steps (> {MAX_EXPLICIT_STEPS:.0e}): the stable step "
-                    f"against the pulse's length; the implicit integrator covers it")
+            return (f"explicit FE would need ~{n:.2g} steps (> {MAX_EXPLICIT_STEPS:.0e}): stable step "
+                    f"{dt * 1e9:.3g} ns of the smallest element against ~{dur * 1e6:.4g} us to the end")
     return None
 
 

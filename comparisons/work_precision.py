@@ -1,0 +1,402 @@
+"""``python -m comparisons work-precision --out DIR``: error against run time.
+
+For each scene (a short pulse, the default scene, a long pulse): the lumped solver over its
+tolerance ``rtol``; the FE explicit over the mesh (element counts x2 per level, the step follows
+the stable limit); the FE implicit over the time step (``fem.dt`` /2 per level, with the mesh
+refined alongside so that the step is the error's cause and not a floor); and the FE in the stiff
+limit (``elastic_scale`` 10 and 100, explicit over the mesh) on the default scene.
+
+References, established by convergence (each with its own estimated error, on the plot): the
+lumped model at ``rtol = 1e-13`` (its error: the change from ``rtol = 1e-12``); the FE by
+Richardson extrapolation (:func:`fem.refine.richardson`) of the three finest levels of the
+sequence with the smaller estimated error (explicit or implicit), the same reference for both
+FE integrators of a scene. The stiff runs have their own reference (the stiff FE converges to
+another limit; its distance from the lumped model is reported). Run time: the FE's own
+``runtime_s``, the lumped solver's best of three (warm).
+"""
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import report as rep
+from .cli_util import BadInput
+
+US = 1e-6
+SCENES = {"short": {"pulse.period": 5 * US}, "default": {}, "long": {"pulse.period": 500 * US}}
+RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
+RTOL_REF = 1e-13
+#: (explicit element counts, implicit (elements, steps per period)) per scene
+FULL = {"short": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400))),
+        "default": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400))),
+        "long": ((25, 50, 100), ((25, 50), (50, 100), (100, 200), (200, 400)))}
+QUICK = {"default": ((10, 20, 40), ((10, 25), (20, 50), (40, 100)))}
+STIFF = (10.0, 100.0)
+STIFF_ELEMENTS = {False: (25, 50, 100), True: (10, 20, 40)}
+TOLERANCES = (1e-2, 1e-3, 1e-4)
+
+
+def _scene(name, base, over):
+    from lumped.scene import with_overrides
+
+    return with_overrides(base, over)
+
+
+def lumped_series(scene, rtols=RTOLS, repeats=3):
+    from lumped.solver import solve
+
+    solve(scene)  # load the compiled kernels
+    rows = []
+    ref = solve(scene, rtol=RTOL_REF).rho_end
+    ref_prev = solve(scene, rtol=RTOL_REF * 10).rho_end
+    for rt in rtols:
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            r = solve(scene, rtol=rt)
+            best = min(best, time.perf_counter() - t0)
+        rows.append({"model": "lumped", "knob": "rtol", "value": rt, "rho_end": r.rho_end, "runtime_s": best,
+                     "steps": int(len(r.t)), "ended_by": r.ended_by})
+    return rows, ref, abs(ref - ref_prev)
+
+
+def fem_series(scene, elements, implicit=None, scale=None, bar=None):
+    """FE runs over the mesh (``implicit=None``: explicit) or over (elements, steps per period)."""
+    import fem
+    from lumped.scene import with_overrides
+
+    from .fem_view import fem_row, shell_mesh
+
+    rows = []
+    seq = elements if implicit is None else implicit
+    for item in seq:
+        n_p, steps = (item, None) if implicit is None else item
+        n_s, grading = shell_mesh(scene, n_p)
+        over = {"fem.elements_powder": n_p, "fem.integrator": "explicit" if implicit is None else "implicit"}
+        if n_s:
+            over.update({"fem.elements_shell": n_s, "fem.shell_grading": grading})
+        if steps is not None:
+            over["fem.dt"] = scene.pulse.period / steps
+        if scale is not None:
+            over["fem.elastic_scale"] = scale
+        s = with_overrides(scene, over)
+        if bar is not None:
+            bar.set_postfix_str(f"{over['fem.integrator']} {n_p} el." + (f" T/{steps}" if steps else ""))
+        r = fem.run(s)
+        row = fem_row(r, s)
+        name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale else "")
+        rows.append({"model": name, "knob": "elements" if implicit is None else "dt",
+                     "value": n_p if implicit is None else s.fem.dt, "elements_powder": n_p,
+                     "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"], "steps": row["steps"],
+                     "ended_by": row["ended_by"], "integrator": row["integrator"]})
+        if bar is not None:
+            bar.update()
+    return rows
+
+
+def reference(*series):
+    """(value, error, which): Richardson of the three finest levels of the series with the
+    smallest estimated error."""
+    from fem.refine import richardson
+
+    best = None
+    for rows in series:
+        if len(rows) < 3:
+            continue
+        ex = richardson([r["rho_end"] for r in rows])
+        cand = (ex.value, ex.error, f"{rows[0]['model']} ({ex.kind}, order {ex.order:.2f})"
+                if ex.order is not None else f"{rows[0]['model']} ({ex.kind})")
+        if best is None or ex.error < best[1]:
+            best = cand
+    return best
+
+
+def orders(rows):
+    """Observed orders between successive levels: log(e_k / e_{k+1}) / log(ratio)."""
+    out = [None]
+    for a, b in zip(rows, rows[1:]):
+        if a["error"] > 0 and b["error"] > 0:
+            ratio = (b["elements_powder"] / a["elements_powder"]) if a.get("elements_powder") else 10.0
+            if a["knob"] == "rtol":
+                ratio = a["value"] / b["value"]
+            out.append(math.log(a["error"] / b["error"]) / math.log(ratio))
+        else:
+            out.append(None)
+    return out
+
+
+def cheapest(rows, tol):
+    ok = [r for r in rows if r["error"] <= tol]
+    return min(ok, key=lambda r: r["runtime_s"]) if ok else None
+
+
+def crossover(expl, impl):
+    """Cost ratio implicit / explicit at equal error (log-log interpolation of run time against
+    error at the errors both reach); None where their ranges do not overlap."""
+    def curve(rows):
+        e = np.array([r["error"] for r in rows])
+        t = np.array([r["runtime_s"] for r in rows])
+        ok = e > 0
+        return np.log(e[ok]), np.log(t[ok])
+
+    if len(expl) < 2 or len(impl) < 2:
+        return None
+    le, te = curve(expl)
+    li, ti = curve(impl)
+    lo, hi = max(le.min(), li.min()), min(le.max(), li.max())
+    if lo > hi:
+        return None
+    e = 0.5 * (lo + hi)
+    ie, ii = np.argsort(le), np.argsort(li)
+    return {"error": float(math.exp(e)), "ratio": float(math.exp(np.interp(e, li[ii], ti[ii]) - np.interp(e, le[ie], te[ie])))}
+
+
+def auto_choice(scene):
+    """The integrator ``fem.integrator = "auto"`` picks for the scene, or None (no auto rule)."""
+    from lumped.scene import SceneError, with_overrides
+
+    try:
+        s = with_overrides(scene, {"fem.integrator": "auto"})
+    except SceneError:
+        return None
+    try:
+        from fem.solver import choose_integrator  # noqa: F401 - the auto rule (fem-mesh)
+    except ImportError:
+        return None
+    from fem.model import build_model
+
+    return choose_integrator(build_model(s), s.fem)
+
+
+def warm_up(scene):
+    """Run both FE integrators once on a tiny mesh for a tenth of a period: the first run in a
+    process loads (or compiles) the kernels, which is not the model's cost."""
+    import fem
+    from lumped.scene import with_overrides
+
+    for integ in ("explicit", "implicit"):
+        fem.run(with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1, "fem.integrator": integ,
+                                       "fem.t_max": 0.1 * scene.pulse.period}))
+
+
+def study(base, scenes, quick=False, progress=False):
+    from tqdm import tqdm
+
+    from fem.model import build_model
+
+    warm_up(base)
+    plan = QUICK if quick else FULL
+    total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
+    bar = tqdm(total=total, desc="FE runs", unit="run", disable=not progress, file=sys.stderr)
+    out = {}
+    for name in scenes:
+        scene = _scene(name, base, SCENES[name])
+        lrows, lref, lerr = lumped_series(scene)
+        for r in lrows:
+            r["error"] = abs(r["rho_end"] - lref) / lref
+        expl = fem_series(scene, plan[name][0], bar=bar)
+        impl = fem_series(scene, None, implicit=plan[name][1], bar=bar)
+        ref, err, which = reference(expl, impl)
+        for r in expl + impl:
+            r["error"] = abs(r["rho_end"] - ref) / ref
+        m = build_model(scene)
+        out[name] = {"scene": scene, "lumped": lrows, "lumped_ref": lref, "lumped_ref_err": lerr / lref,
+                     "explicit": expl, "implicit": impl, "fem_ref": ref, "fem_ref_err": err / ref, "fem_ref_from": which,
+                     "T_over_transit": scene.pulse.period / m.transit_time(), "auto": auto_choice(scene),
+                     "crossover": crossover(expl, impl)}
+    stiff = {}
+    if "default" in out:
+        scene = out["default"]["scene"]
+        for sc in STIFF:
+            rows = fem_series(scene, STIFF_ELEMENTS[quick], scale=sc, bar=bar)
+            ref, err, which = reference(rows)
+            for r in rows:
+                r["error"] = abs(r["rho_end"] - ref) / ref
+            stiff[sc] = {"rows": rows, "ref": ref, "ref_err": err / ref, "from": which}
+    bar.close()
+    return out, stiff
+
+
+def plot(out, stiff, directory):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(out) + (1 if stiff else 0)
+    fig, axs = plt.subplots(1, n, figsize=(5.2 * n, 4.6), squeeze=False)
+    for ax, (name, d) in zip(axs[0], out.items()):
+        for key, style, lab in (("lumped", "ko-", "lumped (rtol)"), ("explicit", "C0s-", "FE explicit (mesh)"),
+                                ("implicit", "C1^-", "FE implicit (step and mesh)")):
+            rows = d[key]
+            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 1e-16) for r in rows], style, label=lab, ms=4)
+        for tol in TOLERANCES:
+            ax.axhline(tol, color="0.7", lw=0.6, ls=":")
+        ax.set_xlabel("run time (s)")
+        ax.set_ylabel("relative error of rho_end")
+        ax.set_title(f"{name}: {d['scene'].title}", fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="lower left")
+        ax.text(0.98, 0.98, f"FE reference: Richardson of the finest 3\n{d['fem_ref_from']},\nest. error "
+                            f"{d['fem_ref_err']:.1e}; lumped reference:\nrtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
+                transform=ax.transAxes, ha="right", va="top", fontsize=6)
+    if stiff:
+        ax = axs[0][-1]
+        for i, (sc, d) in enumerate(stiff.items()):
+            rows = d["rows"]
+            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 1e-16) for r in rows], f"C{i + 2}o-",
+                      label=f"explicit, elastic_scale {sc:g} (ref. est. err {d['ref_err']:.1e})", ms=4)
+        d0 = out.get("default")
+        if d0:
+            rows = d0["explicit"]
+            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 1e-16) for r in rows], "C0s--",
+                      label="explicit, elastic_scale 1", ms=4)
+        ax.set_xlabel("run time (s)")
+        ax.set_ylabel("relative error of rho_end (own reference)")
+        ax.set_title("stiff limit, default scene", fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=6, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(Path(directory) / "work_precision.png", dpi=110)
+    plt.close(fig)
+
+
+def csv_rows(out, stiff):
+    rows = []
+    for name, d in out.items():
+        for key in ("lumped", "explicit", "implicit"):
+            ords = orders(d[key])
+            for r, o in zip(d[key], ords):
+                rows.append({"scene": name, **r, "order": o,
+                             "reference": d["lumped_ref"] if key == "lumped" else d["fem_ref"],
+                             "reference_err": d["lumped_ref_err"] if key == "lumped" else d["fem_ref_err"]})
+    for sc, d in stiff.items():
+        for r, o in zip(d["rows"], orders(d["rows"])):
+            rows.append({"scene": "default", **r, "order": o, "reference": d["ref"], "reference_err": d["ref_err"]})
+    return rows
+
+
+def summary(out, stiff):
+    s = {}
+    for name, d in out.items():
+        e = {}
+        for key in ("lumped", "explicit", "implicit"):
+            e[key] = {}
+            for tol in TOLERANCES:
+                c = cheapest(d[key], tol)
+                e[key][f"{tol:g}"] = None if c is None else {"runtime_s": c["runtime_s"], "knob": c["knob"],
+                                                              "value": c["value"], "error": c["error"]}
+        s[name] = {"cheapest": e, "fem_reference": d["fem_ref"], "fem_reference_err": d["fem_ref_err"],
+                   "lumped_reference": d["lumped_ref"], "crossover": d["crossover"], "auto": d["auto"],
+                   "T_over_transit": d["T_over_transit"],
+                   "fem_vs_lumped": (d["fem_ref"] - d["lumped_ref"]) / d["lumped_ref"]}
+    s["stiff"] = {f"{k:g}": {"reference": d["ref"], "reference_err": d["ref_err"]} for k, d in stiff.items()}
+    return s
+
+
+def write(directory, prov, out, stiff):
+    rows = csv_rows(out, stiff)
+    rep.write_csv(Path(directory) / "work_precision.csv", rows, prov,
+                  ["scene", "model", "knob", "value", "elements_powder", "dt", "rho_end", "error", "order", "runtime_s",
+                   "steps", "ended_by", "integrator", "reference", "reference_err"])
+    plot(out, stiff, directory)
+    r = rep.Report("Work-precision: error of rho_end against run time", prov)
+    r.para("The lumped solver over rtol; the FE explicit over the mesh (x2 per level); the FE implicit over the "
+           "time step (/2 per level, the mesh refined alongside). Errors against references established by "
+           "convergence (see the plot and the table); run time: the FE's own, the lumped solver's best of three.")
+    r.figure("work_precision.png", "Relative error of rho_end against run time")
+    r.heading("Runs and observed orders")
+    hdr = ["scene", "model", "knob", "rho_end (kg/m^3)", "error", "order", "run time (s)", "steps", "ended by"]
+    body = []
+    for x in rows:
+        v = x["value"]
+        knob = (f"rtol {v:.0e}" if x["knob"] == "rtol" else f"{v} el." if x["knob"] == "elements"
+                else f"{x['elements_powder']} el., dt {v * 1e9:.3g} ns")
+        body.append([x["scene"], x["model"], knob, f"{x['rho_end']:.4f}", f"{x['error']:.2e}",
+                     "-" if x["order"] is None else f"{x['order']:.2f}", f"{x['runtime_s']:.4g}", x["steps"],
+                     x["ended_by"]])
+    r.table(hdr, body)
+    r.heading("References")
+    r.table(["scene", "FE reference (kg/m^3)", "its est. error", "from", "lumped reference", "its est. error",
+             "FE vs lumped"],
+            [[n, f"{d['fem_ref']:.3f}", f"{d['fem_ref_err']:.1e}", d["fem_ref_from"], f"{d['lumped_ref']:.6f}",
+              f"{d['lumped_ref_err']:.1e}", f"{100 * (d['fem_ref'] - d['lumped_ref']) / d['lumped_ref']:+.3f} %"]
+             for n, d in out.items()]
+            + [[f"default, elastic_scale {k:g}", f"{d['ref']:.3f}", f"{d['ref_err']:.1e}", d["from"], "-", "-",
+                f"{100 * (d['ref'] - out['default']['lumped_ref']) / out['default']['lumped_ref']:+.3f} %"
+                if "default" in out else "-"] for k, d in stiff.items()])
+    r.heading("The cheapest way to 1 %, 0.1 %, 0.01 %")
+    body = []
+    for n, d in out.items():
+        for key in ("lumped", "explicit", "implicit"):
+            cells = []
+            for tol in TOLERANCES:
+                c = cheapest(d[key], tol)
+                cells.append("not reached (best %.1e)" % min(x["error"] for x in d[key]) if c is None else
+                             f"{c['runtime_s']:.3g} s ({'rtol %.0e' % c['value'] if c['knob'] == 'rtol' else str(c['elements_powder']) + ' el.' + (', dt %.3g ns' % (c['dt'] * 1e9) if c['knob'] == 'dt' else '')})")
+            body.append([n, key, *cells])
+    r.table(["scene", "model", "1 %", "0.1 %", "0.01 %"], body)
+    r.heading("Crossover of the two FE integrators")
+    lines = []
+    for n, d in out.items():
+        c = d["crossover"]
+        txt = (f"{n} (T / elastic transit time = {d['T_over_transit']:.3g}): " +
+               ("ranges of error do not overlap" if c is None else
+                f"at an error of {c['error']:.1e} the implicit costs {c['ratio']:.3g}x the explicit "
+                f"({'implicit' if c['ratio'] < 1 else 'explicit'} cheaper)")
+               + (f"; fem.integrator = auto picks {d['auto']}" if d["auto"] else "; no auto rule in this FE"))
+        lines.append(txt)
+    r.para("\n\n".join(lines))
+    r.write(directory)
+
+
+def add_parser(sub):
+    p = sub.add_parser("work-precision", help="error against run time: lumped over rtol, FE over mesh and step")
+    p.add_argument("--out", default="out/work_precision", help="output directory (default out/work_precision)")
+    p.add_argument("--scenes", default="short,default,long",
+                   help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
+    p.add_argument("--quick", action="store_true", help="a small version (default scene, coarse meshes): seconds")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+    return p
+
+
+def main(args):
+    from fem.solver import FemRunError
+    from lumped.scene import load_scene
+
+    from .crosscheck import DEFAULT_SCENE
+
+    names = [x.strip() for x in args.scenes.split(",")]
+    for n in names:
+        if n not in SCENES:
+            raise BadInput(f"--scenes: unknown scene '{n}'; scenes: {', '.join(SCENES)}")
+    if args.quick and names != ["default"]:
+        if args.scenes != "short,default,long":
+            raise BadInput("--quick runs the default scene only")
+        names = ["default"]
+    directory = rep.out_dir(args.out)
+    base = load_scene(DEFAULT_SCENE)
+    try:
+        out, stiff = study(base, names, quick=args.quick, progress=not args.no_progress and sys.stderr.isatty())
+    except FemRunError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    prov = rep.provenance("work-precision", {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
+                          quick=args.quick)
+    write(directory, prov, out, stiff)
+    s = summary(out, stiff)
+    if args.json:
+        print(json.dumps(s))
+    else:
+        for n in names:
+            d = s[n]
+            c = d["crossover"]
+            print(f"{n}: FE reference {d['fem_reference']:.3f} +- {d['fem_reference'] * d['fem_reference_err']:.3f} "
+                  f"kg/m^3" + ("" if c is None else f"; implicit/explicit cost at equal error {c['ratio']:.3g}"))
+        print(f"written: {directory}/report.md, work_precision.csv, work_precision.png")
+    return 0
