@@ -141,18 +141,24 @@ def plot_line(ax, pts, x, z, color=None, fmt="o-"):
         ax.legend(fontsize=8)
 
 
-def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None):
-    """Filled map of ``z`` over ``(x, y)`` with contour lines at ``contours`` (values of z, SI);
-    ``center``: a diverging colour map centred there (e.g. 0 for a signed difference).
-    Returns the filled contour set (for a colour bar)."""
-    import matplotlib.colors as mcolors
-
+def grid(pts, x="x", y="y"):
+    """(sorted x values, sorted y values, Z[len(ys), len(xs)]) of map points (nan where missing)."""
     cell = _unique_per(pts, 2, f"({x}, {y})")
     xs = sorted({k[0] for k in cell})
     ys = sorted({k[1] for k in cell})
     Z = np.full((len(ys), len(xs)), np.nan)
     for (xv, yv), (zv, st) in cell.items():
         Z[ys.index(yv), xs.index(xv)] = zv
+    return xs, ys, Z
+
+
+def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None):
+    """Filled map of ``z`` over ``(x, y)`` with contour lines at ``contours`` (values of z, SI);
+    ``center``: a diverging colour map centred there (e.g. 0 for a signed difference).
+    Returns the filled contour set (for a colour bar)."""
+    import matplotlib.colors as mcolors
+
+    xs, ys, Z = grid(pts, x, y)
     X, Y = human(x, xs), human(y, ys)
     Zh = human(z, Z)
     finite = Zh[np.isfinite(Zh)]
@@ -168,8 +174,8 @@ def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None)
     if hi <= lo:
         hi = lo + max(abs(lo), 1.0) * 1e-6
     levels = np.linspace(lo, hi, 21)
-    grid = len(xs) >= 2 and len(ys) >= 2
-    if grid:
+    on_grid = len(xs) >= 2 and len(ys) >= 2
+    if on_grid:
         cs = ax.contourf(X, Y, np.ma.masked_invalid(Zh), levels=levels, cmap=cmap or "viridis", norm=norm,
                          extend="both")
         if contours:

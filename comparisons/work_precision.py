@@ -306,7 +306,10 @@ def write(directory, prov, out, stiff):
     r = rep.Report("Work-precision: error of rho_end against run time", prov)
     r.para("The lumped solver over rtol; the FE explicit over the mesh (x2 per level); the FE implicit over the "
            "time step (/2 per level, the mesh refined alongside). Errors against references established by "
-           "convergence (see the plot and the table); run time: the FE's own, the lumped solver's best of three.")
+           "convergence: the FE's, the Richardson extrapolation of the three finest levels of whichever sequence "
+           "(explicit or implicit) has the smaller estimated error, the same for both integrators; the lumped "
+           f"solver's, its run at rtol {RTOL_REF:g} (its error: the change from rtol {10 * RTOL_REF:g}). Run time: "
+           "the FE's own, the lumped solver's best of three (warm).")
     r.figure("work_precision.png", "Relative error of rho_end against run time")
     r.heading("Runs and observed orders")
     hdr = ["scene", "model", "knob", "rho_end (kg/m^3)", "error", "order", "run time (s)", "steps", "ended by"]

@@ -110,8 +110,14 @@ def test_same_inputs_same_numbers(tmp_path):
     (["--set", "pulse.amplitude=-1"], "pulse.amplitude"),
     (["--out", "/proc/no/such/dir"], "--out"),
 ])
-def test_bad_input_is_one_error_line_and_exit_2(args, what):
-    res = cli("crosscheck", *args)
-    assert res.returncode == 2, res.stderr
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], res.stderr
+def test_bad_input_is_one_error_line_and_exit_2(args, what, capsys):
+    from comparisons.cli import main
+
+    try:
+        code = main(["crosscheck", *args])
+    except SystemExit as e:
+        code = e.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], err
