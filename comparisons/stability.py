@@ -307,8 +307,8 @@ def add_parser(sub):
 def main(args):
     from lumped.powders import POWDERS as KNOWN
 
+    from .caselist import CaseList
     from .runner import SchedulerError, SweepAborted, run_sweep
-    from .spec import SweepSpec
     from .store import Store
 
     if not args.time_limit > 0 or not math.isfinite(args.time_limit):
@@ -332,9 +332,8 @@ def main(args):
     target = model_target(args.time_limit)
     try:
         with Store(store_path) as st:
-            sweep = run_sweep(SweepSpec("stability", {}, ()), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty(),
-                              cases=cases)
+            sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
+                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty())
             stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     except SchedulerError as err:
         raise BadInput(str(err)) from None

@@ -12,9 +12,11 @@ Both models over the parameters that decide uniformity, for both powders, on the
 Each point is one case of :func:`pair_model`: the lumped model and the FE at two meshes (the
 second twice as fine), the FE ``rho_end`` (unloaded, fem.md) extrapolated at the first order the
 viscosity gives (:func:`fem.refine.richardson`), the signed relative difference of ``rho_end`` and
-the FE porosity spread. The map points are driven at ``--fraction`` (default 0.75) of the lumped
-model's own threshold ``p_m0`` of that scene: an amplitude of practical interest, between half of
-and just below the one that gives an elastic impact.
+the FE porosity spread. The map points of a powder are driven at ``--fraction`` (default 0.75) of
+its threshold ``p_m0`` (the minimum over the period of Fig. 1's curve, :func:`threshold_minimum`):
+an amplitude of practical interest, between half of and just below the lowest one that gives an
+elastic impact (a point whose own threshold is lower, e.g. without a shell, may reach zero
+porosity: the column ``lumped_reached_zero`` says so).
 """
 import json
 import math
@@ -77,16 +79,21 @@ def _raw(powder, T, r_m, R_c0, p_m, n_powder):
     return raw
 
 
-def threshold_amplitude(powder, T, r_m, R_c0, fraction):
-    """``fraction`` of the lumped ``p_m0`` of this scene (Pa), or (None, reason)."""
+def threshold_minimum(powder):
+    """(T*, p_m0*): the minimum over the period of the lumped threshold ``p_m0(T)`` of the powder in
+    the paper's reference geometry (Fig. 1: r_m = 1 mm, R_c0 = 11 mm); AM 1.11 GPa at ~29 us,
+    alpha-AM 2.13 GPa at ~21 us (model.md)."""
+    from scipy.optimize import minimize_scalar
+
     from lumped.scene import scene_from_dict
+    from lumped.solver import Prepared
     from lumped.threshold import p_m0
 
-    s = scene_from_dict(_raw(powder, T, r_m, R_c0, 1e9, 10))
-    try:
-        return fraction * p_m0(s, rtol=1e-4, p_max=1e11), None
-    except ValueError as err:
-        return None, f"no threshold p_m0: {err}"
+    s = scene_from_dict(_raw(powder, 29e-6, 1e-3, 11e-3, 1e9, 10))
+    prep = Prepared(s)
+    f = minimize_scalar(lambda T: p_m0(s, T=T * 1e-6, rtol=1e-5, prepared=prep), bounds=(5.0, 80.0),
+                        method="bounded", options={"xatol": 0.2})
+    return f.x * 1e-6, float(f.fun)
 
 
 def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True, progress=False):
@@ -106,12 +113,10 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
                     todo.append(("rm", p, T, x * R0, rc * R0))
             for rc in shells:
                 todo.append(("rc", p, T, RC_ROD * R0, rc * R0))
+    amp = {p: fraction * threshold_minimum(p)[1] for p in powders}
     cases, groups, seen = [], [], set()
-    for group, p, T, r_m, R_c0 in tqdm(todo, desc="thresholds p_m0", disable=not progress, file=sys.stderr,
-                                       leave=False):
-        amp, why = threshold_amplitude(p, T, r_m, R_c0, fraction)
-        raw = _raw(p, T, r_m, R_c0, amp if amp else 1e9, n_powder)
-        _add(cases, groups, seen, group, raw, why)
+    for group, p, T, r_m, R_c0 in tqdm(todo, desc="cases", disable=not progress, file=sys.stderr, leave=False):
+        _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder), None)
     if figures:
         from lumped.figures import _curves
         from lumped.scene import apply_overrides
@@ -135,7 +140,7 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
         except SceneError as e:
             scene, err = None, str(e)
         out.append(Case(k, axes, case_key(axes), raw, scene, err))
-    return out, groups
+    return out, groups, amp
 
 
 def _add(cases, groups, seen, group, raw, why):
@@ -150,13 +155,13 @@ def _add(cases, groups, seen, group, raw, why):
 
 
 def run(cases, store_path, workers=None, scheduler=None, progress=True):
+    from .caselist import CaseList
     from .runner import run_sweep
-    from .spec import SweepSpec
     from .store import Store
 
-    spec = SweepSpec("uniformity", {}, ())
     with Store(store_path) as st:
-        report = run_sweep(spec, st, PAIR, workers=workers, scheduler=scheduler, progress=progress, cases=cases)
+        report = run_sweep(CaseList("uniformity", tuple(cases)), st, PAIR, workers=workers, scheduler=scheduler,
+                           progress=progress)
         rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(PAIR)}
     return report, [rows.get((c.key, c.scene_hash)) for c in cases]
 
@@ -407,7 +412,7 @@ def add_parser(sub):
                    help="R_c0/R0 of the (T, R_c0) map (default %(default)s)")
     p.add_argument("--powders", default="AM,alpha-AM", help="powders (default %(default)s)")
     p.add_argument("--fraction", type=float, default=0.75,
-                   help="amplitude as a fraction of the lumped threshold p_m0 of each point (default 0.75)")
+                   help="amplitude as a fraction of the powder's threshold p_m0 (minimum of Fig. 1; default 0.75)")
     p.add_argument("--elements", type=int, default=40,
                    help="powder elements of the finer FE mesh (the coarser has half; default 40)")
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
@@ -443,7 +448,7 @@ def main(args):
     directory = rep.out_dir(args.out)
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = not args.no_progress and sys.stderr.isatty()
-    cases, groups = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
+    cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress)
     try:
         sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress)
@@ -459,7 +464,7 @@ def main(args):
     rows = table_rows(cases, groups, stored)
     summ = summarize(rows, powders)
     prov = rep.provenance("uniformity", "comparisons.uniformity (built-in grid)", periods_s=periods,
-                          rods=rods, shells=shells, powders=powders, fraction=args.fraction,
+                          rods=rods, shells=shells, powders=powders, fraction=args.fraction, amplitudes_Pa=amplitudes,
                           elements=args.elements, store=str(store_path))
     cols = ["group", "powder", "T", "p_m", "r_m", "R_c0", "r_m_R0", "R_c0_R0", "status", "error"]
     rep.write_csv(directory / "uniformity.csv", rows, prov, cols + [k for k in (rows[0] if rows else {})
@@ -467,7 +472,7 @@ def main(args):
     maps = plot_maps(store_path, powders, directory, cases, groups)
     figfile = plot_figures(rows, directory) if not args.no_figures else None
     thick = thick_shell(args.elements, directory) if not args.no_thick else None
-    write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep)
+    write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep, amplitudes)
     out = {"cases": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
            "maps": [{k: v for k, v in s.items()} for s in summ]}
     if thick:
@@ -482,12 +487,12 @@ def main(args):
     return 0
 
 
-def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep):
+def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep, amplitudes):
     r = rep.Report("Validity map of uniform compaction: FE against the lumped model", prov)
     r.para(f"Each point: the lumped model and the FE at {args.elements // 2} and {args.elements} powder elements "
            f"(shell elements of the powder's size, graded in thick shells), the FE's unloaded rho_end extrapolated "
-           f"at first order; R0 = 10 mm; amplitude {args.fraction:g} x the lumped p_m0 of the point's scene "
-           f"(powder, T, r_m, R_c0). {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
+           f"at first order; R0 = 10 mm; amplitude {args.fraction:g} x the powder's threshold p_m0 (the minimum "
+           f"of Fig. 1): " + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items()) + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
            f"this run: " + "; ".join(sweep.lines()) + ". Where the endless train creeps, the point is compared on "
                                                         "a finite train (column `cycles`).")
     r.heading("Summary")

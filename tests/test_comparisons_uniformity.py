@@ -25,7 +25,6 @@ def test_small_map_numbers_and_resume(tmp_path, capsys):
     import fem
     from lumped.scene import scene_from_dict, with_overrides
     from lumped.solver import solve
-    from lumped.threshold import p_m0
 
     from comparisons.fem_view import fem_row
 
@@ -43,14 +42,15 @@ def test_small_map_numbers_and_resume(tmp_path, capsys):
         assert float(r["rel_diff"]) == pytest.approx((fe - lum) / lum, rel=1e-9)
         assert float(r["fem_rho_err"]) == pytest.approx(abs(fine - coarse), rel=1e-9)
         assert float(r["theta_spread"]) >= 0
-    # one point by hand: its amplitude is 0.75 p_m0 of its own scene, and both models give the stored values
+    # one point by hand: its amplitude is 0.75 of AM's minimum threshold (1.11 GPa, model.md), and both
+    # models give the stored values
     r = next(x for x in rows if x["group"] == "rm" and x["r_m_R0"] == "0.6" and x["R_c0_R0"] == "1.0"
              and float(x["T"]) == pytest.approx(40e-6))
-    raw = {"geometry": {"rod_radius": 6e-3, "powder_radius": 10e-3, "shell_radius": 10e-3},
+    raw = {"geometry": {"rod_radius": float(r["r_m"]), "powder_radius": 10e-3, "shell_radius": 10e-3},
            "powder": {"name": "AM"}, "pulse": {"amplitude": 1e9, "period": 40e-6}}
-    s = scene_from_dict(raw)
-    assert float(r["p_m"]) == pytest.approx(0.75 * p_m0(s, rtol=1e-4), rel=2e-4)
-    s = with_overrides(s, {"pulse.amplitude": float(r["p_m"])})
+    assert float(r["p_m"]) == pytest.approx(0.75 * 1.11e9, rel=3e-3)
+    assert {float(x["p_m"]) for x in rows} == {float(r["p_m"])}
+    s = with_overrides(scene_from_dict(raw), {"pulse.amplitude": float(r["p_m"])})
     if r["cycles"]:
         s = with_overrides(s, {"pulse.cycles": int(r["cycles"])})
     assert float(r["lumped_rho_end"]) == pytest.approx(solve(s).rho_end, rel=1e-12)
