@@ -21,6 +21,7 @@ from lumped.pulse import p_c
 
 from .materials import bulk_shear, copper_update, powder_cache, powder_return, powder_update, powder_young
 from .mesh import internal_force_kernel
+from .viscosity import bulk_viscosity
 
 # status codes of the compiled loops
 OK, NAN, INVERTED, ZERO_POROSITY, STOP = 0, 1, 2, 3, 4
@@ -106,9 +107,7 @@ def stable_step(x, region, Eb, nu, th, mass_e, dvol, cl, cq):
         rho = mass_e[e] / (2.0 * math.pi * rc * h)
         c = wave_speed(region[e], Eb[e], nu[e], th[e], rho)
         ll = h / math.sqrt(1.0 + (h / rc) ** 2)
-        Q = 0.0
-        if dvol[e] < 0.0:
-            Q = cl * c + cq * ll * (-dvol[e])
+        _, Q = bulk_viscosity(rho, h, ll, c, dvol[e], dvol[e], cl, cq)
         dt = ll / (Q + math.sqrt(Q * Q + c * c))
         if dt < best:
             best = dt
@@ -126,7 +125,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
     half-step velocity. Each step: ``v += dt_mid f / m``; ``x += dt v``; constitutive update
     (as :func:`update_elements`, with the powder's moduli, ``phi``, ``1/Psi``, ``tau0`` cached per
     element and refreshed after plastic steps only); bulk viscosity
-    ``q = rho h (c_l c |d| + c_q h d^2)`` for ``d = tr(d) < 0``; new forces; energies; the next
+    :func:`fem.viscosity.bulk_viscosity`; new forces; energies; the next
     ``dt`` is ``cfl`` times the smallest element step of :func:`stable_step` (same formula), at
     most ``dt_max`` (what the pulse needs). Zero porosity: ``sum(m_e / (1 - theta_e))`` over the
     powder at or below ``s_zero`` (the unloaded density within its tolerance of ``rho_max``).
@@ -223,11 +222,7 @@ def explicit_steps(x, v, f, mnode, fixed, sig, th, Gm, ep, q, dvol, region, Eb, 
             rho = mass_e[e] / V1
             c = math.sqrt((cK[e] + 4.0 * cG[e] / 3.0) / rho)
             ll = h1 / math.sqrt(1.0 + (h1 / rc1) ** 2)
-            qn = 0.0
-            Q = 0.0
-            if d < 0.0:
-                Q = cl * c + cq * ll * (-d)
-                qn = rho * h1 * (cl * c * (-d) + cq * h1 * d * d)
+            qn, Q = bulk_viscosity(rho, h1, ll, c, d, (trd - dp3[0] - dp3[1] - dp3[2]) / dt, cl, cq)
             dte = ll / (Q + math.sqrt(Q * Q + c * c))
             if dte < best:
                 best = dte
