@@ -105,7 +105,7 @@ def _is_log(v):
     if v.size < 3 or np.any(v <= 0):
         return False
     r = v[1:] / v[:-1]
-    return bool(r.max() / r.min() < 1.05 and r.min() > 1.3)
+    return bool(r.max() / r.min() < 1.25 and r.min() > 1.3)
 
 
 def _unique_per(pts, n_keys, what):
@@ -152,9 +152,10 @@ def grid(pts, x="x", y="y"):
     return xs, ys, Z
 
 
-def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None):
+def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None, percent=None):
     """Filled map of ``z`` over ``(x, y)`` with contour lines at ``contours`` (values of z, SI);
-    ``center``: a diverging colour map centred there (e.g. 0 for a signed difference).
+    ``center``: a diverging colour map centred there (e.g. 0 for a signed difference);
+    ``percent``: contour labels in per cent (default: for a centred map).
     Returns the filled contour set (for a colour bar)."""
     import matplotlib.colors as mcolors
 
@@ -182,7 +183,8 @@ def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None)
             cl = ax.contour(X, Y, np.ma.masked_invalid(Zh), levels=sorted(human(z, contours)), colors="k",
                             linewidths=[1.6 if abs(c) == min(abs(np.asarray(contours))) else 0.9 for c in
                                         sorted(contours)])
-            ax.clabel(cl, fmt=lambda v: f"{v:+.0%}" if abs(v) < 1 else f"{v:g}", fontsize=7)
+            pct = center is not None if percent is None else percent
+            ax.clabel(cl, fmt=(lambda v: f"{v:+.0%}") if pct else (lambda v: f"{v:g}"), fontsize=7)
     else:
         cs = ax.scatter(*np.meshgrid(X, Y), c=Zh, cmap=cmap or "viridis", norm=norm, s=80)
     XX, YY = np.meshgrid(X, Y)
