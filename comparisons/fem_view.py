@@ -79,13 +79,25 @@ def mesh_levels(scene, levels, finest=None):
     return out
 
 
+def integrator_of(scene):
+    """The integrator the FE runs the scene with (``"auto"`` resolved by :mod:`fem.auto`)."""
+    if scene.fem.integrator != "auto":
+        return scene.fem.integrator
+    from fem.auto import choose_integrator
+    from fem.model import build_model
+
+    return choose_integrator(build_model(scene), "auto")
+
+
 def refine_scene(scene, n_powder, n_shell, dt_factor=None):
-    """The scene with this mesh; for the implicit integrator the step scaled by ``dt_factor``
-    (from the scene's own step: ``fem.dt`` or the FE's default)."""
-    over = {"fem.elements_powder": int(n_powder)}
+    """The scene with this mesh and the integrator of the scene itself (pinned: ``"auto"`` could
+    pick another one on another mesh); for the implicit integrator the step scaled by
+    ``dt_factor`` (from the scene's own step: ``fem.dt`` or the FE's default)."""
+    integ = integrator_of(scene)
+    over = {"fem.elements_powder": int(n_powder), "fem.integrator": integ}
     if n_shell:
         over["fem.elements_shell"] = int(n_shell)
-    if dt_factor is not None and scene.fem.integrator == "implicit":
+    if dt_factor is not None and integ == "implicit":
         from fem.model import build_model
         from fem.solver import implicit_dt
 

@@ -249,7 +249,7 @@ def plot_maps(store_path, powders, directory, cases, groups):
                     axs[0, j].set_title(f"{p}, {title}: rel. difference of rho_end", fontsize=9)
                     pts = points(store_path, ("pulse.period", y), "theta_spread", PAIR, where, keys)
                     cs = plot_map(axs[1, j], pts, "pulse.period", y, "theta_spread", contours=[0.01, 0.05],
-                                  cmap="magma_r")
+                                  cmap="magma_r", percent=False)
                     fig.colorbar(cs, ax=axs[1, j], label="FE theta_max - theta_min")
                     axs[1, j].set_title(f"{p}, {title}: FE porosity spread", fontsize=9)
                 except BadInput as err:
@@ -273,7 +273,12 @@ def plot_figures(rows, directory, progress=False):
     from .sweep_plot import HUMAN, dimension
 
     figs = sorted({n for n, *_ in FIG_POINTS})
-    fig, axs = plt.subplots(1, len(figs), figsize=(4.2 * len(figs), 3.9))
+    ncol = 3
+    nrow = math.ceil(len(figs) / ncol)
+    fig, axs = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.9 * nrow), squeeze=False)
+    for ax in axs.flat[len(figs):]:
+        ax.set_visible(False)
+    axs = axs.flat
     col = {"pulse.amplitude": "p_m_Pa", "geometry.rod_radius": "r_m_m", "pulse.period": "T_s",
            "geometry.shell_radius": "R_c0_m"}
     rkey = {"pulse.amplitude": "p_m", "geometry.rod_radius": "r_m", "pulse.period": "T", "geometry.shell_radius": "R_c0"}

@@ -156,19 +156,13 @@ def crossover(expl, impl):
 
 def auto_choice(scene):
     """The integrator ``fem.integrator = "auto"`` picks for the scene, or None (no auto rule)."""
-    from lumped.scene import SceneError, with_overrides
-
     try:
-        s = with_overrides(scene, {"fem.integrator": "auto"})
-    except SceneError:
-        return None
-    try:
-        from fem.solver import choose_integrator  # noqa: F401 - the auto rule (fem-mesh)
+        from fem.auto import choose_integrator
     except ImportError:
         return None
     from fem.model import build_model
 
-    return choose_integrator(build_model(s), s.fem)
+    return choose_integrator(build_model(scene), "auto")
 
 
 def warm_up(scene):
