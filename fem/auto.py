@@ -11,19 +11,15 @@ import numpy as np
 
 from lumped.pulse import SIN2
 
-#: ``T / tau_min`` above which the implicit integrator is the faster at equal error
-#: (benchmarks/bench_integrators.py on the default scene, see the README "Integrators").
+#: ``T / tau_min`` above which the implicit integrator is the faster at equal error: measured by
+#: benchmarks/bench_integrators.py on the default geometry (200 + 20 elements), explicit faster at
+#: T / tau_min = 18650 (T = 120 us), implicit at 38855 (250 us); geometric mean (README "Integrators").
 CROSSOVER = 2.7e4
 
 
 def element_transit_time(model):
     """The smallest elastic transit time ``h_e / c_e`` of an element, initial state, s."""
-    from .kernels import wave_speed
-
-    h = np.diff(model.r0)
-    c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
-                  zip(model.region, model.Eb, model.nu, model.theta0, model.rho0)])
-    return float(np.min(h / c))
+    return float(np.min(model.element_transit_times()))
 
 
 def choose_integrator(model, integrator="auto"):
