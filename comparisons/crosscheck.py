@@ -85,7 +85,7 @@ def crosscheck(scene, levels=3, finest=None, progress=False):
     lv = mesh_levels(scene, levels, finest)
     bar = tqdm(lv, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
     for k, (n_p, n_s) in enumerate(bar):
-        bar.set_postfix(elements=n_p + n_s)
+        bar.set_postfix(powder_elements=n_p)
         s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (levels - 1 - k))
         r = fem.run(s, progress=False)
         results.append(r)
@@ -180,11 +180,12 @@ def verdict(cc):
            f"{rd:+.3f} % +- {re:.3f} % ")
     out += ("(the two agree within the FE's numerical uncertainty). " if agree else
             "(a difference beyond the FE's numerical uncertainty). ")
+    spread = fin["theta_max"] - fin["theta_min"]
     out += (f"Porosity: uniform {cc.lumped.theta_end:.4f} in the lumped model; the FE field runs from "
             f"{fin['theta_min']:.4f} to {fin['theta_max']:.4f} (mass-weighted std {fin['theta_std']:.4f}): "
-            f"the mean density agrees, the compaction is "
-            + ("far from uniform." if fin["theta_max"] - fin["theta_min"] > 0.05 else
-               "close to uniform." if fin["theta_max"] - fin["theta_min"] < 0.01 else "not uniform."))
+            f"the FE's compaction is "
+            + ("far from uniform" if spread > 0.05 else "close to uniform" if spread < 0.01 else "not uniform")
+            + (f", while its mean density is within {abs(rd):.2g} % of the lumped one." if abs(rd) < 1 else "."))
     return out
 
 

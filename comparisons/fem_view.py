@@ -23,11 +23,22 @@ def powder_mask(result):
     return np.asarray(result.region) == POWDER
 
 
+def element_nodes(result):
+    """Index of each element's inner node in ``result.x``: with powder and shell in unilateral
+    contact each body has its own interface node (one node more than elements + 1)."""
+    n = np.asarray(result.theta).size
+    left = np.arange(n)
+    if np.asarray(result.x).size == n + 2:
+        left = left + (left >= int(np.count_nonzero(powder_mask(result))))
+    return left
+
+
 def theta_profile(result):
     """(current mid-radius of each powder element, m; its final porosity)."""
     pw = powder_mask(result)
     x = np.asarray(result.x)
-    mid = 0.5 * (x[:-1] + x[1:])
+    left = element_nodes(result)
+    mid = 0.5 * (x[left] + x[left + 1])
     return mid[pw], np.asarray(result.theta)[pw]
 
 
@@ -65,17 +76,18 @@ def base_elements(scene):
 
 
 def mesh_levels(scene, levels, finest=None):
-    """Element counts (powder, shell) of ``levels`` levels refined by 2, the finest last: the
-    finest is ``finest`` (powder) or the scene's own mesh, each coarser one half of the next
-    (at least 2 powder and 1 shell element, when there is a shell)."""
+    """Mesh levels ``(powder elements, shell elements or None)``, each half as fine as the next,
+    the finest last: the finest has ``finest`` powder elements or the scene's own count. A shell
+    count the scene sets is halved alongside; otherwise the shell is the FE's automatic mesh, which
+    starts at the powder's element size (:func:`fem.mesh.scene_nodes`) and so follows it."""
     n_p, n_s = base_elements(scene)
     if finest is not None:
-        n_s = max(1, round(n_s * finest / n_p)) if n_s else 0
         n_p = int(finest)
+    fixed_shell = scene.fem.elements_shell is not None and scene.geometry.has_shell
     out = []
     for k in range(levels - 1, -1, -1):
         f = 2 ** k
-        out.append((max(2, n_p // f), (max(1, n_s // f) if n_s else 0)))
+        out.append((max(2, n_p // f), max(1, scene.fem.elements_shell // f) if fixed_shell else None))
     return out
 
 
@@ -95,7 +107,7 @@ def refine_scene(scene, n_powder, n_shell, dt_factor=None):
     ``dt_factor`` (from the scene's own step: ``fem.dt`` or the FE's default)."""
     integ = integrator_of(scene)
     over = {"fem.elements_powder": int(n_powder), "fem.integrator": integ}
-    if n_shell:
+    if n_shell is not None:
         over["fem.elements_shell"] = int(n_shell)
     if dt_factor is not None and integ == "implicit":
         from fem.model import build_model
@@ -103,27 +115,6 @@ def refine_scene(scene, n_powder, n_shell, dt_factor=None):
 
         over["fem.dt"] = implicit_dt(build_model(scene), scene.fem) * dt_factor
     return with_overrides(scene, over)
-
-
-def shell_mesh(scene, n_powder, max_uniform=40, n_graded=40):
-    """(elements, grading) of a shell whose innermost element matches the powder's element size
-    (fem.md: no region may dictate the step for the other): uniform up to ``max_uniform``
-    elements, beyond that ``n_graded`` elements growing geometrically (thick shells)."""
-    g = scene.geometry
-    if not g.has_shell:
-        return 0, 1.0
-    h = (g.powder_radius - g.rod_radius) / n_powder
-    L = g.shell_radius - g.powder_radius
-    if L / h <= max_uniform:
-        return max(1, round(L / h)), 1.0
-    n, target = n_graded, L / h  # sum of q^k, k < n, equals target
-    lo, hi = 1.0 + 1e-9, 2.0
-    while (hi ** n - 1) / (hi - 1) < target:
-        hi *= 2
-    for _ in range(200):
-        q = 0.5 * (lo + hi)
-        lo, hi = (q, hi) if (q ** n - 1) / (q - 1) < target else (lo, q)
-    return n, float(q ** (n - 1))
 
 
 class Probe:

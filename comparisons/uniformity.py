@@ -66,17 +66,9 @@ def pair_model(scene):
 
 
 def _raw(powder, T, r_m, R_c0, p_m, n_powder):
-    from lumped.scene import scene_from_dict
-
-    from .fem_view import shell_mesh
-
-    raw = {"geometry": {"rod_radius": r_m, "powder_radius": R0, "shell_radius": R_c0},
-           "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
-           "fem": {"elements_powder": n_powder}}
-    n_s, grading = shell_mesh(scene_from_dict(raw), n_powder)
-    if n_s:
-        raw["fem"].update(elements_shell=n_s, shell_grading=grading)
-    return raw
+    return {"geometry": {"rod_radius": r_m, "powder_radius": R0, "shell_radius": R_c0},
+            "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
+            "fem": {"elements_powder": n_powder}}
 
 
 def threshold_minimum(powder):
@@ -495,7 +487,7 @@ def main(args):
 def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep, amplitudes):
     r = rep.Report("Validity map of uniform compaction: FE against the lumped model", prov)
     r.para(f"Each point: the lumped model and the FE at {args.elements // 2} and {args.elements} powder elements "
-           f"(shell elements of the powder's size, graded in thick shells), the FE's unloaded rho_end extrapolated "
+           f"(the FE's automatic shell mesh, which starts at the powder's element size), the FE's unloaded rho_end extrapolated "
            f"at first order; R0 = 10 mm; amplitude {args.fraction:g} x the powder's threshold p_m0 (the minimum "
            f"of Fig. 1): " + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items()) + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
            f"this run: " + "; ".join(sweep.lines()) + ". Where the endless train creeps, the point is compared on "

@@ -68,16 +68,13 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
     import fem
     from lumped.scene import with_overrides
 
-    from .fem_view import fem_row, shell_mesh
+    from .fem_view import fem_row
 
     rows = []
     seq = elements if implicit is None else implicit
     for item in seq:
         n_p, steps = (item, None) if implicit is None else item
-        n_s, grading = shell_mesh(scene, n_p)
         over = {"fem.elements_powder": n_p, "fem.integrator": "explicit" if implicit is None else "implicit"}
-        if n_s:
-            over.update({"fem.elements_shell": n_s, "fem.shell_grading": grading})
         if steps is not None:
             over["fem.dt"] = scene.pulse.period / steps
         if scale is not None:
