@@ -23,8 +23,9 @@ from . import report as rep
 from .cli_util import BadInput
 
 TIME_LIMIT_S = 60.0
-#: explicit FE runs predicted to need more steps than this are refused (the implicit covers them)
-MAX_EXPLICIT_STEPS = 5_000_000
+#: explicit FE runs predicted to need more element-steps than this are refused (at ~0.1-0.2 us per
+#: element-step: about the default time limit)
+MAX_ELEMENT_STEPS = 3e8
 
 #: (name, what it probes, scene overrides over the default scene). ``"p_m0*0.99"``: 0.99 of the
 #: lumped threshold (a near-zero final porosity).
@@ -135,30 +136,36 @@ def _fem(scene):
 
 
 def predicted_explicit_steps(scene):
-    """(steps, stable step, duration): explicit steps to a likely end, the stable step of the
-    initial mesh against the lumped model's time to rest plus four periods (the FE's end rule
+    """(steps, elements, stable step, duration): explicit steps to a likely end, the stable step of
+    the initial mesh with the powder at the lumped model's final porosity (the step shrinks as the
+    powder stiffens), against the lumped model's time to rest plus four periods (the FE's end rule
     needs whole periods)."""
     from fem.kernels import wave_speed
     from fem.model import build_model
     from lumped.solver import solve
 
     m = build_model(scene)
-    h = np.diff(m.r0)
-    c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
-                  zip(m.region, m.Eb, m.nu, m.theta0, m.rho0)])
-    dt = scene.fem.cfl * float(np.min(h / c))
     lum = solve(scene)
+    h = m.r0[m.left + 1] - m.r0[m.left]
+    th = np.where(m.powder, max(lum.theta_end, 1e-3), 0.0)
+    rho = np.where(m.powder, scene.powder.rho_max * (1 - th), m.rho0)
+    c = np.array([wave_speed(int(g), E, n, t, r) for g, E, n, t, r in zip(m.region, m.Eb, m.nu, th, rho)])
+    dt = scene.fem.cfl * float(np.min(h / c))
     window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()
-    return (lum.t_end + window) / dt, dt, lum.t_end + window
+    return (lum.t_end + window) / dt, m.n_elements, dt, lum.t_end + window
 
 
 def refusal(scene, which):
     """The reason a solver is not run on this scene, or None."""
-    if which == "fem" and scene.fem.integrator == "explicit":
-        n, dt, dur = predicted_explicit_steps(scene)
-        if n > MAX_EXPLICIT_STEPS:
-            return (f"explicit FE would need ~{n:.2g} steps (> {MAX_EXPLICIT_STEPS:.0e}): stable step "
-                    f"{dt * 1e9:.3g} ns of the smallest element against ~{dur * 1e6:.4g} us to the end")
+    if which == "fem":
+        from .fem_view import integrator_of
+
+        if integrator_of(scene) != "explicit":
+            return None
+        n, ne, dt, dur = predicted_explicit_steps(scene)
+        if n * ne > MAX_ELEMENT_STEPS:
+            return (f"explicit FE would need ~{n:.2g} steps x {ne} elements (> {MAX_ELEMENT_STEPS:.0e} element-steps):"
+                    f" stable step {dt * 1e9:.3g} ns against ~{dur * 1e6:.4g} us to the end")
     return None
 
 
@@ -256,7 +263,7 @@ def write(directory, prov, rows, limit, sweep):
     r = rep.Report("Stability: stiff and extreme cases, both models", prov)
     r.para(f"Each case by both models to its reported end, each model under a wall-clock limit of {limit:g} s "
            f"(a forked process killed at the limit); an explicit FE run predicted to need more than "
-           f"{MAX_EXPLICIT_STEPS:.0e} steps is refused up front. FE mesh and settings: the scene's defaults. "
+           f"{MAX_ELEMENT_STEPS:.0e} element-steps is refused up front. FE mesh and settings: the scene's defaults. "
            f"This run: " + "; ".join(sweep.lines()) + ".")
     hdr = ["case", "powder", "lumped outcome", "lumped steps", "lumped s", "lumped rho_end", "FE outcome",
            "FE steps", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]

@@ -59,10 +59,11 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
     scene = make_scene(cycles=1)
     lum = solve(scene)
     assert s["lumped_rho_end"] == pytest.approx(lum.rho_end, rel=1e-12)
-    # the FE at 10 + 1, 20 + 2, 40 + 4 elements, the unloaded density, extrapolated
+    # the FE at 10, 20, 40 powder elements (the automatic shell mesh follows), the unloaded density,
+    # extrapolated
     vals, spread = [], []
-    for n_p, n_s in ((10, 1), (20, 2), (40, 4)):
-        r = fem.run(with_overrides(scene, {"fem.elements_powder": n_p, "fem.elements_shell": n_s}))
+    for n_p in (10, 20, 40):
+        r = fem.run(with_overrides(scene, {"fem.elements_powder": n_p, "fem.integrator": "explicit"}))
         from comparisons.fem_view import fem_row
 
         row = fem_row(r, scene)

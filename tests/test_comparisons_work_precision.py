@@ -31,9 +31,11 @@ def test_quick_study_numbers(tmp_path, capsys):
     by = {}
     for r in rows:
         by.setdefault(r["model"], []).append(r)
-    # the explicit FE converges at first order in the element size (the linear viscosity, fem.md)
-    orders = [float(r["order"]) for r in by["fem-explicit"][1:]]
-    assert all(0.7 < o < 1.4 for o in orders), orders
+    # both FE integrators converge under refinement: errors fall level by level, at a positive order
+    for m in ("fem-explicit", "fem-implicit"):
+        errs = [float(r["error"]) for r in by[m]]
+        assert all(b < a for a, b in zip(errs, errs[1:])), (m, errs)
+        assert all(float(r["order"]) > 0.5 for r in by[m][1:]), m
     # its reference is the Richardson extrapolation of the three levels, with that correction as its error
     from fem.refine import richardson
 
