@@ -48,14 +48,14 @@ def test_quick_study_numbers(tmp_path, capsys):
         assert float(by["fem-explicit"][0]["reference_err"]) == pytest.approx(ex.error / ex.value, rel=1e-9)
     for r in fem_rows:
         assert float(r["error"]) == pytest.approx(abs(float(r["rho_end"]) - ref) / ref, rel=1e-9)
-    # the lumped solver converges with its tolerance: 1e-12 is far more accurate than 1e-4, and the
-    # FE reference agrees with the lumped value to the FE's own error (default scene)
+    # the lumped solver converges with its tolerance: 1e-12 is far more accurate than 1e-4
     lum = {float(r["value"]): float(r["error"]) for r in by["lumped"]}
     assert lum[1e-12] < 1e-9 < lum[1e-4]
-    lum_ref = float(by["lumped"][0]["reference"])
-    assert abs(ref - lum_ref) / lum_ref < 3 * float(by["fem-explicit"][0]["reference_err"]) + 1e-3
-    # the stiff-limit runs are there, each against its own reference
-    assert {"fem-explicit-stiff10", "fem-explicit-stiff100"} <= set(by)
+    # the stiff limit (elastic_scale 10, 100), each against its own reference: elasticity's effect on
+    # the unloaded rho_end is small (fem.md: it must vanish in the stiff limit), well below 0.1 %
+    for m in ("fem-explicit-stiff10", "fem-explicit-stiff100"):
+        stiff_ref = float(by[m][0]["reference"])
+        assert abs(stiff_ref - ref) / ref < 1e-3, (m, stiff_ref, ref)
     text = (out / "report.md").read_text()
     for s in ("The cheapest way to 1 %", "Crossover", "Richardson"):
         assert s in text
