@@ -175,9 +175,13 @@ def verdict(cc):
     rd, re = 100 * cc.rel_diff, 100 * cc.rel_err
     agree = abs(cc.rel_diff) <= 2 * cc.rel_err
     fin = cc.fem_rows[-1]
-    out = (f"FE rho_end {s['fem_rho_end']:.1f} +- {s['fem_rho_err']:.1f} kg/m^3 (extrapolated, "
-           f"{cc.extrapolation.kind}) against lumped {s['lumped_rho_end']:.1f} kg/m^3: relative difference "
-           f"{rd:+.3f} % +- {re:.3f} % ")
+    how = {"richardson": f"Richardson-extrapolated, observed order {cc.extrapolation.order or 0:.2f}",
+           "assumed_order": f"extrapolated at order {cc.extrapolation.order or 0:g} from two meshes",
+           "non_monotone": "finest mesh: the levels do not converge monotonically, so no extrapolation; "
+                           "error: the largest change between levels",
+           "single": "one mesh, no error estimate"}[cc.extrapolation.kind]
+    out = (f"FE rho_end {s['fem_rho_end']:.1f} +- {s['fem_rho_err']:.2g} kg/m^3 ({how}) against lumped "
+           f"{s['lumped_rho_end']:.1f} kg/m^3: relative difference {rd:+.3f} % +- {re:.3f} % ")
     out += ("(the two agree within the FE's numerical uncertainty). " if agree else
             "(a difference beyond the FE's numerical uncertainty). ")
     spread = fin["theta_max"] - fin["theta_min"]
