@@ -65,10 +65,12 @@ def pair_model(scene):
             "elements_powder": fine["elements_powder"], "elements_shell": fine["elements_shell"]}
 
 
-def _raw(powder, T, r_m, R_c0, p_m, n_powder):
+def _raw(powder, T, r_m, R_c0, p_m, n_powder, cycles=None):
+    pulse = {"amplitude": p_m, "period": T}
+    if cycles:
+        pulse["cycles"] = int(cycles)
     return {"geometry": {"rod_radius": r_m, "powder_radius": R0, "shell_radius": R_c0},
-            "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
-            "fem": {"elements_powder": n_powder}}
+            "powder": {"name": powder}, "pulse": pulse, "fem": {"elements_powder": n_powder}}
 
 
 def threshold_minimum(powder):
@@ -88,7 +90,7 @@ def threshold_minimum(powder):
     return f.x * 1e-6, float(f.fun)
 
 
-def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True, progress=False):
+def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True, progress=False, cycles=1):
     """The cases of the map and of the figure subsets (``comparisons.spec.Case``), and the group of
     each (``"rm"``, ``"rc"``, ``"fig<n>:<curve>"``)."""
     from tqdm import tqdm
@@ -108,7 +110,7 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
     amp = {p: fraction * threshold_minimum(p)[1] for p in powders}
     cases, groups, seen = [], [], set()
     for group, p, T, r_m, R_c0 in tqdm(todo, desc="cases", disable=not progress, file=sys.stderr, leave=False):
-        _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder), None)
+        _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder, cycles), None)
     if figures:
         from lumped.figures import _curves
         from lumped.scene import apply_overrides
@@ -119,7 +121,7 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
                 d = apply_overrides(scene.raw, {key: v})
                 g = d["geometry"]
                 raw = _raw(d["powder"]["name"], d["pulse"]["period"], g["rod_radius"], g["shell_radius"],
-                           d["pulse"]["amplitude"], n_powder)
+                           d["pulse"]["amplitude"], n_powder, cycles)
                 _add(cases, groups, seen, f"fig{n}:{i}", raw, None)
     out = []
     for k, (raw, why) in enumerate(cases):
@@ -131,6 +133,8 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
             scene, err = (scene_from_dict(raw, source="uniformity"), why) if why is None else (None, why)
         except SceneError as e:
             scene, err = None, str(e)
+        if cycles:
+            axes["pulse.cycles"] = int(cycles)
         out.append(Case(k, axes, case_key(axes), raw, scene, err))
     return out, groups, amp
 
@@ -192,6 +196,7 @@ def summarize(rows, powders):
             out.append({"powder": p, "map": g, "half": name, "points": len(rs), "ok": len(ok),
                         "within_1pct": int(np.sum(d <= 0.01)), "within_5pct": int(np.sum(d <= 0.05)),
                         "max_abs_rel_diff": float(np.nanmax(d)) if ok else math.nan,
+                        "fem_time_caps": sum(r.get("fem_ended_by") == "time_cap" for r in ok),
                         "max_spread": max((r["theta_spread"] for r in ok), default=math.nan),
                         "median_conv": float(np.median([r["conv"] for r in ok])) if ok else math.nan,
                         "max_conv": max((r["conv"] for r in ok), default=math.nan)})
@@ -287,6 +292,8 @@ def plot_figures(rows, directory, progress=False):
             pts = [r for r in rows if _in_group(r, f"fig{n}:{i}") and r["status"] == "ok"]
             if pts:
                 px = np.array([r[rkey[key]] for r in pts])
+                ax.plot((px - off) / f, np.array([r["lumped_rho_end"] for r in pts]) / 1e3, "s", mfc="none",
+                        color=f"C{k}", ms=7, label="lumped, same train as the FE")
                 ax.errorbar((px - off) / f, np.array([r["fem_rho_end"] for r in pts]) / 1e3,
                             yerr=np.array([r["fem_rho_err"] for r in pts]) / 1e3, fmt="o", color=f"C{k}", ms=5,
                             capsize=3, label="FE (extrapolated)")
@@ -412,6 +419,9 @@ def add_parser(sub):
                    help="amplitude as a fraction of the powder's threshold p_m0 (minimum of Fig. 1; default 0.75)")
     p.add_argument("--elements", type=int, default=40,
                    help="powder elements of the finer FE mesh (the coarser has half; default 40)")
+    p.add_argument("--cycles", type=int, default=1,
+                   help="pulses per point (default 1: a single hump, as a discharge gives; 0: the paper's endless "
+                        "train, under which the FE ratchets on where the lumped model rests)")
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -438,6 +448,8 @@ def main(args):
             raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(POWDERS)}")
     if not 0 < args.fraction < 1:
         raise BadInput(f"--fraction must lie in (0, 1) (got {args.fraction})")
+    if args.cycles < 0:
+        raise BadInput(f"--cycles must be >= 0 (0: endless; got {args.cycles})")
     if args.elements < 4:
         raise BadInput(f"--elements must be >= 4 (got {args.elements})")
     if args.workers is not None and args.workers < 1:
@@ -446,7 +458,7 @@ def main(args):
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = not args.no_progress and sys.stderr.isatty()
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
-                                figures=not args.no_figures, progress=progress)
+                                figures=not args.no_figures, progress=progress, cycles=args.cycles)
     try:
         sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress)
     except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
@@ -462,7 +474,7 @@ def main(args):
     summ = summarize(rows, powders)
     prov = rep.provenance("uniformity", "comparisons.uniformity (built-in grid)", periods_s=periods,
                           rods=rods, shells=shells, powders=powders, fraction=args.fraction, amplitudes_Pa=amplitudes,
-                          elements=args.elements, store=str(store_path))
+                          elements=args.elements, cycles=args.cycles, store=str(store_path))
     cols = ["group", "powder", "T", "p_m", "r_m", "R_c0", "r_m_R0", "R_c0_R0", "status", "error"]
     rep.write_csv(directory / "uniformity.csv", rows, prov, cols + [k for k in (rows[0] if rows else {})
                                                                     if k not in cols] if rows else cols)
@@ -489,14 +501,16 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
     r.para(f"Each point: the lumped model and the FE at {args.elements // 2} and {args.elements} powder elements "
            f"(the FE's automatic shell mesh, which starts at the powder's element size), the FE's unloaded rho_end extrapolated "
            f"at first order; R0 = 10 mm; amplitude {args.fraction:g} x the powder's threshold p_m0 (the minimum "
-           f"of Fig. 1): " + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items()) + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
+           f"of Fig. 1): " + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items())
+           + (f"; {args.cycles} pulse(s) of sin^2 (pulse.cycles), both models to their first rest after it"
+              if args.cycles else "; the paper's endless train") + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
            f"this run: " + "; ".join(sweep.lines()) + ". Where the endless train creeps, the point is compared on "
                                                         "a finite train (column `cycles`).")
     r.heading("Summary")
     r.table(["powder", "map", "", "points", "within 1 %", "within 5 %", "max abs diff", "max spread",
-             "median / max mesh change"],
+             "FE time caps", "median / max mesh change"],
             [[s["powder"], s["map"], s["half"], s["points"], s["within_1pct"], s["within_5pct"],
-              f"{100 * s['max_abs_rel_diff']:.2f} %", s["max_spread"],
+              f"{100 * s['max_abs_rel_diff']:.2f} %", s["max_spread"], s["fem_time_caps"],
               f"{100 * s['median_conv']:.2f} % / {100 * s['max_conv']:.2f} %"] for s in summ])
     r.para("`mesh change`: |rho_end(fine) - rho_end(coarse)| / rho_lumped, the size of the first-order "
            "correction: how far from converged the map is (the extrapolated value's error is about this size "
@@ -529,8 +543,9 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
                f"moves at t = {t['t_arrival'] * 1e6:.0f} us, and then it is driven by a train of converging waves, "
                f"not by an incompressible mass: the cylindrical convergence focuses them (peak pressure on the powder "
                f"{t['peak_interface_p'] / 1e9:.2f} GPa against p_m = {THICK['p_m'] / 1e9:.2f} GPa), and each period "
-               f"sends another; nothing damps the shell, so the FE keeps compacting long after the lumped model has "
-               f"come to rest.")
+               f"sends another: the FE compacts until {t['fem_t_compacted'] * 1e6:.0f} us, the lumped model comes "
+               f"to rest at {t['lumped_t_end'] * 1e6:.0f} us. (The issue's case: the endless train of the default "
+               f"scene with a 300 mm shell.)")
         r.figure("uniformity_thick_shell.png", "Thick shell: R(t) of both models; the FE's pressure on the powder and "
                                                "how far into the shell the motion has reached")
     r.write(directory)
