@@ -26,7 +26,9 @@ from . import report as rep
 from .cli_util import BadInput
 
 US = 1e-6
-SCENES = {"short": {"pulse.period": 5 * US}, "default": {}, "long": {"pulse.period": 500 * US}}
+#: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
+#: where the lumped model rests (see the validity map), which is no end to converge to
+SCENES = {"short": {"pulse.period": 5 * US, "pulse.cycles": 1}, "default": {}, "long": {"pulse.period": 500 * US}}
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 RTOL_REF = 1e-13
 #: (explicit element counts, implicit (elements, steps per period)) per scene
@@ -151,6 +153,21 @@ def crossover(expl, impl):
     return {"error": float(math.exp(e)), "ratio": float(math.exp(np.interp(e, li[ii], ti[ii]) - np.interp(e, le[ie], te[ie])))}
 
 
+def winners(expl, impl):
+    """{tolerance: (integrator, its run time, the other's run time or None)} of the cheaper FE
+    integrator to reach each of :data:`TOLERANCES` (None where neither does)."""
+    out = {}
+    for tol in TOLERANCES:
+        ce, ci = cheapest(expl, tol), cheapest(impl, tol)
+        if ce is None and ci is None:
+            out[f"{tol:g}"] = None
+        elif ci is None or (ce is not None and ce["runtime_s"] <= ci["runtime_s"]):
+            out[f"{tol:g}"] = ("explicit", ce["runtime_s"], None if ci is None else ci["runtime_s"])
+        else:
+            out[f"{tol:g}"] = ("implicit", ci["runtime_s"], None if ce is None else ce["runtime_s"])
+    return out
+
+
 def auto_choice(scene):
     """The integrator ``fem.integrator = "auto"`` picks for the scene, or None (no auto rule)."""
     try:
@@ -197,7 +214,7 @@ def study(base, scenes, quick=False, progress=False):
         out[name] = {"scene": scene, "lumped": lrows, "lumped_ref": lref, "lumped_ref_err": lerr / lref,
                      "explicit": expl, "implicit": impl, "fem_ref": ref, "fem_ref_err": err / ref, "fem_ref_from": which,
                      "T_over_transit": scene.pulse.period / m.transit_time(), "auto": auto_choice(scene),
-                     "crossover": crossover(expl, impl)}
+                     "crossover": crossover(expl, impl), "winners": winners(expl, impl)}
     stiff = {}
     if "default" in out:
         scene = out["default"]["scene"]
@@ -223,16 +240,20 @@ def plot(out, stiff, directory):
         for key, style, lab in (("lumped", "ko-", "lumped (rtol)"), ("explicit", "C0s-", "FE explicit (mesh)"),
                                 ("implicit", "C1^-", "FE implicit (step and mesh)")):
             rows = d[key]
-            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 1e-16) for r in rows], style, label=lab, ms=4)
+            floor = d["lumped_ref_err"] if key == "lumped" else d["fem_ref_err"]
+            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 0.5 * floor, 1e-16) for r in rows], style,
+                      label=lab, ms=4)
         for tol in TOLERANCES:
             ax.axhline(tol, color="0.7", lw=0.6, ls=":")
+        ax.axhspan(1e-16, max(d["fem_ref_err"], 1e-16), color="C0", alpha=0.08, lw=0)  # below the FE reference's error
         ax.set_xlabel("run time (s)")
         ax.set_ylabel("relative error of rho_end")
         ax.set_title(f"{name}: {d['scene'].title}", fontsize=7)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower left")
         ax.text(0.98, 0.98, f"FE reference: Richardson of the finest 3\n{d['fem_ref_from']},\nest. error "
-                            f"{d['fem_ref_err']:.1e}; lumped reference:\nrtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
+                            f"{d['fem_ref_err']:.1e} (shaded; smaller errors drawn at half of it);\nlumped reference: "
+                            f"rtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
                 transform=ax.transAxes, ha="right", va="top", fontsize=6)
     if stiff:
         ax = axs[0][-1]
@@ -282,6 +303,7 @@ def summary(out, stiff):
                                                               "value": c["value"], "error": c["error"]}
         s[name] = {"cheapest": e, "fem_reference": d["fem_ref"], "fem_reference_err": d["fem_ref_err"],
                    "lumped_reference": d["lumped_ref"], "crossover": d["crossover"], "auto": d["auto"],
+                   "winners": d["winners"],
                    "T_over_transit": d["T_over_transit"],
                    "fem_vs_lumped": (d["fem_ref"] - d["lumped_ref"]) / d["lumped_ref"]}
     s["stiff"] = {f"{k:g}": {"reference": d["ref"], "reference_err": d["ref_err"]} for k, d in stiff.items()}
@@ -337,10 +359,13 @@ def write(directory, prov, out, stiff):
     lines = []
     for n, d in out.items():
         c = d["crossover"]
+        w = "; ".join(f"to {float(t):.2%}: " + ("neither" if v is None else
+                                                  f"{v[0]} ({v[1]:.3g} s" + ("" if v[2] is None else f" vs {v[2]:.3g} s")
+                                                  + ")") for t, v in d["winners"].items())
         txt = (f"{n} (T / elastic transit time = {d['T_over_transit']:.3g}): " +
                ("ranges of error do not overlap" if c is None else
                 f"at an error of {c['error']:.1e} the implicit costs {c['ratio']:.3g}x the explicit "
-                f"({'implicit' if c['ratio'] < 1 else 'explicit'} cheaper)")
+                f"({'implicit' if c['ratio'] < 1 else 'explicit'} cheaper)") + f"; cheaper {w}"
                + (f"; fem.integrator = auto picks {d['auto']}" if d["auto"] else "; no auto rule in this FE"))
         lines.append(txt)
     r.para("\n\n".join(lines))
