@@ -3,22 +3,18 @@
 Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers kept dying),
 2 bad input (spec, model, store, scheduler), 130 interrupted (finished cases are stored).
 """
-import argparse
 import importlib
 import json
 import sys
 from pathlib import Path
 
+from lumped import cliutil
 from lumped.scene import SceneError, parse_overrides
 
 from . import models, runner, spec as spec_mod, store as store_mod
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line and exit 2, like every other bad input
-        self.print_usage(sys.stderr)
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+_Parser = cliutil.ArgumentParser  # one line and exit 2, like every other bad input
 
 
 def build_parser():
@@ -55,8 +51,7 @@ SCRIPTS = ("crosscheck", "uniformity", "work_precision", "stability", "sweep_plo
 
 
 def _fail(msg, code=2):
-    print(f"error: {msg}", file=sys.stderr)
-    return code
+    return cliutil.error(msg, code)
 
 
 def _sweep(args):
@@ -140,8 +135,8 @@ def main(argv=None):
         from .cli_util import run_command
 
         return run_command(args.func, args)
-    try:
-        return _sweep(args) if args.command == "sweep" else _export(args)
-    except KeyboardInterrupt:  # before or after the sweep proper (which reports itself)
-        print("interrupted; run the same command again to resume", file=sys.stderr)
-        return 130
+    return cliutil.run_command(_sweep if args.command == "sweep" else _export, args,
+                               input_errors=(spec_mod.SpecError, models.ModelError, store_mod.StoreError,
+                                             runner.SchedulerError),
+                               run_errors=(runner.SweepAborted,),
+                               interrupted="interrupted; run the same command again to resume")

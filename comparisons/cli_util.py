@@ -1,10 +1,10 @@
-"""The comparison scripts' side of the CLI convention: bad input is one ``error:`` line and exit 2,
-a run that fails exit 1 (its message), Ctrl-C 130."""
-import sys
+"""The comparison scripts' side of the CLI convention (:mod:`lumped.cliutil`): bad input is one
+``error:`` line and exit 2, a run that fails exit 1 (its message), Ctrl-C 130."""
+from lumped import cliutil
 
 
-class BadInput(ValueError):
-    """A bad command-line value (not a scene or spec error, which have their own types)."""
+class BadInput(cliutil.InputError):
+    """A bad command-line value (scenes, specs, stores and output paths have their own types)."""
 
 
 def bad_input_types():
@@ -18,12 +18,10 @@ def bad_input_types():
 
 
 def run_command(func, args):
-    """Call a script's ``main(args)``; bad input -> ``error: ...`` and 2."""
-    try:
-        return func(args)
-    except bad_input_types() as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    """Call a script's ``main(args)`` under the convention."""
+    from fem.solver import FemRunError
+
+    from .runner import SchedulerError, SweepAborted
+
+    return cliutil.run_command(func, args, input_errors=bad_input_types() + (SchedulerError,),
+                               run_errors=(FemRunError, FloatingPointError, SweepAborted))

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import ROOT, make_scene
+from helpers import ROOT, make_scene
 
 from comparisons import report as rep
 from fem.refine import richardson

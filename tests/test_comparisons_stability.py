@@ -4,7 +4,7 @@ import time
 
 import pytest
 
-from conftest import ROOT  # noqa: F401
+
 
 from comparisons import report as rep
 from comparisons import stability

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 from comparisons import sweep_plot
 from comparisons.spec import Case, case_key

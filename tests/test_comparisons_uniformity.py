@@ -2,7 +2,7 @@
 independently, the amplitude rule, the store's resume, bad input."""
 import pytest
 
-from conftest import ROOT  # noqa: F401 (puts the project on sys.path)
+
 
 from comparisons import report as rep
 from comparisons.cli import main

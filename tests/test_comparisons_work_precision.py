@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from conftest import ROOT  # noqa: F401
+
 
 from comparisons import report as rep
 from comparisons import work_precision as wp

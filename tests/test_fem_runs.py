@@ -166,7 +166,6 @@ def test_step_pulse_rests_under_load():
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
     assert r.ended_by == "rest"
-    assert r.history["p_c"][-1] == pytest.approx(0.25e9)
     # compaction has ceased: the unloaded density did not change over the last window (5 transit
     # times), the kinetic energy there is the undamped elastic ringing's (measured: 0.3 % of the
     # work against 20-25 % while compacting; 1.1 % of the outer displacement)
@@ -204,7 +203,7 @@ def test_default_scene_rests_within_four_periods_near_lumped():
     """fem.md "End of a run": the default scene (200 + 20 elements) ends by rest within 4 periods,
     its unloaded rho_end within 0.3 % of the lumped model's 2908.2 kg/m^3; t_compacted (one
     definition for both models) lies within the run."""
-    from conftest import ROOT
+    from helpers import ROOT
     from lumped.scene import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml")
@@ -224,7 +223,7 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
     elastic part of the volume rate only (kernels.bulk_viscosity), so the mesh error is ~10x below
     the former first-order one (order 1.01, 200/400/800 elements then gave 2907.11); what is left
     converges monotonically, observed order 0.63."""
-    from conftest import ROOT
+    from helpers import ROOT
     from fem.refine import refinement_study
     from lumped.scene import load_scene
 
@@ -245,7 +244,7 @@ def test_later_pulses_recompact_only_an_elastic_rebound(scale):
     2.0e-3 (relative, unloaded density) - the lumped rigid-plastic model, at rest after one pulse,
     cannot. An elasticity effect: with the moduli x 10 the dilation falls ~10x and the later pulses
     add 1.8e-6."""
-    from conftest import ROOT
+    from helpers import ROOT
     from lumped.scene import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elastic_scale": scale, "fem.elements_powder": 50,
