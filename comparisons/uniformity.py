@@ -312,7 +312,7 @@ def plot_figures(rows, directory, progress=False):
 
 
 # -- the thick shell ------------------------------------------------------------------------------
-THICK = {"powder": "AM", "T": 29e-6, "r_m": 1e-3, "R_c0": 0.3, "p_m": 0.5e9}
+THICK = {"powder": "AM", "T": 29e-6, "r_m": 1e-3, "R_c0": 0.3, "p_m": 0.5e9, "cycles": 1}
 
 
 def thick_shell(n_powder, directory):
@@ -333,7 +333,7 @@ def thick_shell(n_powder, directory):
     from .fem_view import Probe, fem_row
 
     k = THICK
-    raw = _raw(k["powder"], k["T"], k["r_m"], k["R_c0"], k["p_m"], n_powder)
+    raw = _raw(k["powder"], k["T"], k["r_m"], k["R_c0"], k["p_m"], n_powder, k["cycles"])
     raw["fem"]["output_every"] = 50
     scene = scene_from_dict(raw)
     lum = solve(scene)
@@ -544,8 +544,9 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
                f"not by an incompressible mass: the cylindrical convergence focuses them (peak pressure on the powder "
                f"{t['peak_interface_p'] / 1e9:.2f} GPa against p_m = {THICK['p_m'] / 1e9:.2f} GPa), and each period "
                f"sends another: the FE compacts until {t['fem_t_compacted'] * 1e6:.0f} us, the lumped model comes "
-               f"to rest at {t['lumped_t_end'] * 1e6:.0f} us. (The issue's case: the endless train of the default "
-               f"scene with a 300 mm shell.)")
+               f"to rest at {t['lumped_t_end'] * 1e6:.0f} us. (The default scene with a 300 mm shell and one pulse: "
+               f"under the endless train the FE refuses it, its shell's echoes keep compacting the powder under "
+               f"later pulses and never come to rest; the lumped model rests.)")
         r.figure("uniformity_thick_shell.png", "Thick shell: R(t) of both models; the FE's pressure on the powder and "
                                                "how far into the shell the motion has reached")
     r.write(directory)
