@@ -216,6 +216,35 @@ def trusted_text(rows, p, g, sel, yname, ykey):
     return "; ".join(parts)
 
 
+def shows_text(rows, powders):
+    """A few measured sentences on where and why the two models differ."""
+    ok = [r for r in rows if r["status"] == "ok" and not r["group"].startswith("fig")]
+    if not ok:
+        return "No points."
+    Tmax = max(r["T"] for r in ok)
+
+    def rng(sel, key="rel_diff", pct=True):
+        v = [r[key] for r in ok if sel(r)]
+        if not v:
+            return "-"
+        return (f"{100 * min(v):+.1f} % .. {100 * max(v):+.1f} %" if pct else f"{min(v):.3f} .. {max(v):.3f}")
+
+    slow = lambda r: r["T"] == Tmax and r["R_c0_R0"] <= 1.1  # noqa: E731
+    noshell = lambda r: r["R_c0_R0"] == 1.0 and r["T"] < Tmax and r["r_m_R0"] < 0.9  # noqa: E731
+    shell = lambda r: r["R_c0_R0"] == MAP_SHELL and r["T"] < Tmax  # noqa: E731
+    thin = lambda r: r["r_m_R0"] >= 0.9 and r["R_c0_R0"] == MAP_SHELL  # noqa: E731
+    thick = lambda r: r["R_c0_R0"] >= 10 and r["T"] < Tmax  # noqa: E731
+    return (f"Slow pulses (T = {Tmax * 1e6:g} us, R_c0/R0 <= {MAP_SHELL:g}): {rng(slow)}, FE porosity spread "
+            f"{rng(slow, 'theta_spread', False)}: the compaction is nearly uniform and the lumped model holds to about "
+            f"1 %. Without a shell at shorter pulses (r_m/R0 < 0.9): {rng(noshell)}, spread "
+            f"{rng(noshell, 'theta_spread', False)}: the pressure acts on the powder itself and compacts it as a front "
+            f"running in from the surface and reflected at the rod, far from the uniform field. The paper's shell "
+            f"(R_c0/R0 = {MAP_SHELL:g}) at shorter pulses: {rng(shell)}, spread {rng(shell, 'theta_spread', False)}: the "
+            f"shell's inertia smooths the load. Thin layers (r_m/R0 >= 0.9, with the shell): {rng(thin)}: they "
+            f"compact almost uniformly. Thick shells (R_c0/R0 >= 10) at pulses shorter than the shell's transit: "
+            f"{rng(thick)}: see below.")
+
+
 # -- plots --------------------------------------------------------------------------------------
 def plot_maps(store_path, powders, directory, cases, groups):
     import matplotlib
@@ -522,6 +551,8 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
                 ("rm", f"shell {MAP_SHELL:g}", lambda x: x["R_c0_R0"] != 1.0, "r_m/R0", "r_m_R0"),
                 ("rc", f"r_m/R0 = {RC_ROD:g}", lambda x: True, "R_c0/R0", "R_c0_R0")):
             r.para(f"**{p}, {name}**: " + (trusted_text(rows, p, g, sel, yname, ykey) or "no points"))
+    r.heading("What the map shows")
+    r.para(shows_text(rows, powders))
     r.heading("Maps")
     for f in maps:
         r.figure(f, f"{f[:-4]}: signed relative difference of rho_end (top, 1 % and 5 % contours) and FE porosity "
@@ -539,14 +570,16 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
                f"moves at once, with the inertia rho_c R ln(R_c/R) of (1)/(14) (ln 30 = {t['lumped_shell_mass_factor']:.2f}). "
                f"The FE shell carries the load inwards as a wave at c = {t['c_cu']:.0f} m/s: its transit time "
                f"{t['transit'] * 1e6:.0f} us is {t['transit'] / THICK['T']:.1f} periods (at t = T the motion has "
-               f"reached r = {t['reach_at_T'] * 1e3:.0f} mm from R_c0 = {THICK['R_c0'] * 1e3:.0f} mm), the powder first "
-               f"moves at t = {t['t_arrival'] * 1e6:.0f} us, and then it is driven by a train of converging waves, "
-               f"not by an incompressible mass: the cylindrical convergence focuses them (peak pressure on the powder "
-               f"{t['peak_interface_p'] / 1e9:.2f} GPa against p_m = {THICK['p_m'] / 1e9:.2f} GPa), and each period "
-               f"sends another: the FE compacts until {t['fem_t_compacted'] * 1e6:.0f} us, the lumped model comes "
-               f"to rest at {t['lumped_t_end'] * 1e6:.0f} us. (The default scene with a 300 mm shell and one pulse: "
-               f"under the endless train the FE refuses it, its shell's echoes keep compacting the powder under "
-               f"later pulses and never come to rest; the lumped model rests.)")
+               f"reached r = {t['reach_at_T'] * 1e3:.0f} mm from R_c0 = {THICK['R_c0'] * 1e3:.0f} mm), so the powder "
+               f"first moves at t = {t['t_arrival'] * 1e6:.0f} us, after the pulse is over, compacted by the momentum "
+               f"the wave brings to the inner surface (peak pressure on the powder {t['peak_interface_p'] / 1e9:.2f} "
+               f"GPa, p_m = {THICK['p_m'] / 1e9:.2f} GPa: the cylindrical convergence concentrates the wave on its way "
+               f"in), not pushed by the whole shell: the outer copper stays behind. The lumped model's incompressible "
+               f"shell must move all of its mass with the powder and spends the pulse's impulse on it, so it compacts "
+               f"less. The FE compacts until {t['fem_t_compacted'] * 1e6:.0f} us (reflected waves come back), the "
+               f"lumped model rests at {t['lumped_t_end'] * 1e6:.0f} us. When T exceeds the shell's transit time "
+               f"(T = 150 us on the map) the two agree again within a few per cent. (One pulse: under the endless "
+               f"train the FE refuses this scene, the shell's echoes keep compacting the powder under later pulses.)")
         r.figure("uniformity_thick_shell.png", "Thick shell: R(t) of both models; the FE's pressure on the powder and "
                                                "how far into the shell the motion has reached")
     r.write(directory)
