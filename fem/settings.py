@@ -10,6 +10,7 @@ Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic m
 import dataclasses
 from dataclasses import dataclass
 
+from lumped.keys import did_you_mean
 from lumped.pulse import SIN2, SHAPES
 from lumped.scene import SceneError, _choice, _number
 
@@ -50,7 +51,8 @@ def parse(d, pulse=None):
     f = FemSettings()
     for key in d:
         if key not in KEYS:
-            raise SceneError(f"unknown scene key 'fem.{key}'; allowed: {', '.join(sorted(KEYS))}")
+            raise SceneError(f"unknown scene key 'fem.{key}'{did_you_mean(key, KEYS)}; "
+                             f"allowed: {', '.join(sorted(KEYS))}")
     kw = {}
     for key in ("elements_powder", "elements_shell", "refinement", "output_every"):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)

@@ -103,7 +103,7 @@ def test_energy_balance(which, explicit_run, implicit_run):
 
 def test_explicit_mesh_convergence():
     """rho_end at t = T under mesh refinement (25/50/100 powder elements, automatic shell): with the
-    viscosity of fem.viscosity (linear term on the elastic part of the volume rate) the mesh error
+    viscosity of kernels.bulk_viscosity (linear term on the elastic part of the volume rate) the mesh error
     is at the 1e-4 level already at 25 elements (measured 2907.32, 2907.05, 2906.72, 2906.51 at
     25..200: no clean order), and the viscous dissipation vanishes under refinement (share of the
     work 0.20 %, 0.071 %, 0.028 %: more than halved per halving of the element size)."""
