@@ -26,6 +26,8 @@ def powder_mask(result):
 def element_nodes(result):
     """Index of each element's inner node in ``result.x``: with powder and shell in unilateral
     contact each body has its own interface node (one node more than elements + 1)."""
+    if getattr(result, "left", None) is not None:
+        return np.asarray(result.left)
     n = np.asarray(result.theta).size
     left = np.arange(n)
     if np.asarray(result.x).size == n + 2:

@@ -17,35 +17,45 @@ import numpy as np
 
 from .cli_util import BadInput
 
-HUMAN = {"length": ("mm", 1e-3), "time": ("us", 1e-6), "pressure": ("GPa", 1e9), "density": ("g/cm^3", 1e3)}
-RESULT_DIMENSION = {
-    "rho_end": "density", "rho_loaded": "density", "lumped_rho_end": "density", "fem_rho_end": "density",
-    "fem_rho_err": "density", "fem_rho_coarse": "density", "fem_rho_fine": "density",
-    "t_end": "time", "t_compacted": "time", "max_tension": "pressure", "p_m0": "pressure",
-    "gap_rod": "length", "gap_shell": "length", "amplitude": "pressure",
-}
+
+def _store_dimensions():
+    from .store import RESULT_DIMENSION
+
+    return RESULT_DIMENSION
+
+
+#: results with a dimension: the export's table (comparisons.store) and the comparisons' own keys
+RESULT_DIMENSION = {**_store_dimensions(), **{k: "density" for k in (
+    "rho_loaded", "lumped_rho_end", "fem_rho_end", "fem_rho_err", "fem_rho_coarse", "fem_rho_fine")},
+    "gap_rod": "length", "gap_shell": "length", "amplitude": "pressure", "p_m0": "pressure"}
 NAMES = {"pulse.period": "T", "pulse.amplitude": "p_m", "geometry.rod_radius": "r_m",
          "geometry.powder_radius": "R0", "geometry.shell_radius": "R_c0", "powder.name": "powder"}
 SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def dimension(key):
-    from .spec import DIMENSION
+    from lumped.units import DIMENSION
 
     return DIMENSION.get(key) or RESULT_DIMENSION.get(key)
 
 
-def label(key):
+def unit_of(key):
+    """(human unit, its SI factor) of ``key``, or (None, 1.0) (lumped.units: one table)."""
+    from lumped.units import HUMAN, UNITS
+
     dim = dimension(key)
+    return (HUMAN[dim], UNITS[dim][HUMAN[dim]]) if dim else (None, 1.0)
+
+
+def label(key):
+    unit = unit_of(key)[0]
     name = NAMES.get(key, key)
-    return f"{name} ({HUMAN[dim][0]})" if dim else name
+    return f"{name} ({unit})" if unit else name
 
 
 def human(key, values):
     """Values of ``key`` (SI) in human units (numbers only)."""
-    dim = dimension(key)
-    v = np.asarray(values, dtype=float)
-    return v / HUMAN[dim][1] if dim else v
+    return np.asarray(values, dtype=float) / unit_of(key)[1]
 
 
 def _lookup(inputs, key):

@@ -296,7 +296,7 @@ def plot_figures(rows, directory, progress=False):
 
     from lumped.figures import _curves, figure_data
 
-    from .sweep_plot import HUMAN, dimension
+    from .sweep_plot import unit_of
 
     figs = sorted({n for n, *_ in FIG_POINTS})
     ncol = 3
@@ -315,7 +315,7 @@ def plot_figures(rows, directory, progress=False):
             lab = curves[i][0]
             xs = np.array([r[col[key]] for r in data if r["curve"] == lab])
             ys = np.array([r["rho_end_kg_m3"] for r in data if r["curve"] == lab])
-            unit, f = HUMAN[dimension(key)]
+            unit, f = unit_of(key)
             off = R0 if key == "geometry.shell_radius" else 0.0  # Fig. 6: Delta0 = R_c0 - R0
             ax.plot((xs - off) / f, ys / 1e3, "-", color=f"C{k}", label=f"lumped, {lab}")
             pts = [r for r in rows if _in_group(r, f"fig{n}:{i}") and r["status"] == "ok"]
