@@ -115,7 +115,7 @@ def _is_log(v):
     if v.size < 3 or np.any(v <= 0):
         return False
     r = v[1:] / v[:-1]
-    return bool(r.max() / r.min() < 1.25 and r.min() > 1.3)
+    return bool((r.max() / r.min() < 1.25 and r.min() > 1.3) or v.max() / v.min() > 20)
 
 
 def _unique_per(pts, n_keys, what):
