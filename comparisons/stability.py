@@ -313,6 +313,8 @@ def add_parser(sub):
     p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")
     p.add_argument("--cases", default=None, help="only these cases (names separated by commas; see the report)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--allow-mixed-versions", action="store_true",
+                   help="add to a store that holds results of another version of this code")
     p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address or scheduler file")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -349,7 +351,8 @@ def main(args):
     try:
         with Store(store_path) as st:
             sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty())
+                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty(),
+                              allow_mixed_versions=args.allow_mixed_versions)
             stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     except SchedulerError as err:
         raise BadInput(str(err)) from None

@@ -150,14 +150,14 @@ def _add(cases, groups, seen, group, raw, why):
     groups.append(group)
 
 
-def run(cases, store_path, workers=None, scheduler=None, progress=True):
+def run(cases, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False):
     from .caselist import CaseList
     from .runner import run_sweep
     from .store import Store
 
     with Store(store_path) as st:
         report = run_sweep(CaseList("uniformity", tuple(cases)), st, PAIR, workers=workers, scheduler=scheduler,
-                           progress=progress)
+                           progress=progress, allow_mixed_versions=allow_mixed_versions)
         rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(PAIR)}
     return report, [rows.get((c.key, c.scene_hash)) for c in cases]
 
@@ -454,6 +454,8 @@ def add_parser(sub):
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--allow-mixed-versions", action="store_true",
+                   help="add to a store that holds results of another version of this code")
     p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address or scheduler file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -489,7 +491,7 @@ def main(args):
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress, cycles=args.cycles)
     try:
-        sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress)
+        sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress, args.allow_mixed_versions)
     except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
         from .runner import SchedulerError, SweepAborted
 
