@@ -5,6 +5,7 @@ Exit codes: 0 done (failed cases are recorded, not fatal), 1 aborted (workers ke
 version without --allow-mixed-versions; an export over a store), 130 interrupted (finished cases
 are stored).
 """
+import importlib
 import json
 import os
 import sys
@@ -56,7 +57,12 @@ def build_parser():
                    help="with --spec: the --set overrides the sweep was run with")
     e.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
                    help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
+    for name in SCRIPTS:  # the comparison scripts: each module adds its own subcommand
+        importlib.import_module(f".{name}", __package__).add_parser(sub)
     return p
+
+
+SCRIPTS = ("crosscheck", "uniformity", "work_precision", "stability", "sweep_plot")
 
 
 def _fail(msg, code=2):
@@ -158,6 +164,10 @@ def _export(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if getattr(args, "func", None) is not None:  # a comparison script
+        from .cli_util import run_command
+
+        return run_command(args.func, args)
     return cliutil.run_command(_sweep if args.command == "sweep" else _export, args,
                                input_errors=(spec_mod.SpecError, models.ModelError, store_mod.StoreError,
                                              runner.SchedulerError),
