@@ -1,12 +1,12 @@
 """``python -m comparisons crosscheck [SCENE] --out DIR [--json]``: both models on one scene.
 
 The lumped model once; the FE at ``levels`` meshes refined by 2 (finest: the scene's own mesh;
-the implicit step refined with it), its ``rho_end`` (the unloaded density, fem.md) extrapolated
+the implicit step refined with it), its ``rho_end`` (the unloaded density, docs/fem.md) extrapolated
 by :func:`fem.refine.richardson` with the observed order and an estimated error; the verdict:
 the signed relative difference ``(fem - lumped) / lumped`` with its numerical uncertainty
 (``fem_rho_err / lumped``) and the FE's porosity spread against the uniform value.
 
-Where the lumped run ends by creep (an endless train, model.md) the FE cannot follow it: both are
+Where the lumped run ends by creep (an endless train, docs/model.md) the FE cannot follow it: both are
 then run on a finite train of ``cycles`` periods (:data:`CREEP_CYCLES` at most), as the report says.
 """
 import json
@@ -198,7 +198,7 @@ def write(cc, directory, prov):
     plot(cc, directory)
     r = rep.Report("Cross-check: lumped uniform-compaction model against the radial FE", prov)
     r.para(f"Scene: {cc.scene.title}. The lumped model once; the FE at {len(cc.fem_rows)} meshes refined by 2, "
-           f"its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), fem.md, the quantity "
+           f"its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the quantity "
            f"the lumped model predicts) extrapolated by Richardson with the observed order.")
     if cc.creep_note:
         r.para(cc.creep_note)

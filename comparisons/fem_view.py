@@ -1,4 +1,4 @@
-"""What the comparisons read from one FE run (fem.md, "What every run must report"), in one place.
+"""What the comparisons read from one FE run (docs/fem.md, "What every run must report"), in one place.
 
 :func:`fem_row` gives the quantities compared with the lumped model (the UNLOADED density
 ``rho_end``, the final porosity field's min/max/std, ``t_compacted``) and the FE's own (loaded

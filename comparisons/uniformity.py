@@ -10,7 +10,7 @@ Both models over the parameters that decide uniformity, for both powders, on the
 - the paper's curves (subsets of Figs. 2-6) with FE points on them.
 
 Each point is one case of :func:`pair_model`: the lumped model and the FE at two meshes (the
-second twice as fine), the FE ``rho_end`` (unloaded, fem.md) extrapolated at the first order the
+second twice as fine), the FE ``rho_end`` (unloaded, docs/fem.md) extrapolated at the first order the
 viscosity gives (:func:`fem.refine.richardson`), the signed relative difference of ``rho_end`` and
 the FE porosity spread. The map points of a powder are driven at ``--fraction`` (default 0.75) of
 its threshold ``p_m0`` (the minimum over the period of Fig. 1's curve, :func:`threshold_minimum`):
@@ -76,7 +76,7 @@ def _raw(powder, T, r_m, R_c0, p_m, n_powder, cycles=None):
 def threshold_minimum(powder):
     """(T*, p_m0*): the minimum over the period of the lumped threshold ``p_m0(T)`` of the powder in
     the paper's reference geometry (Fig. 1: r_m = 1 mm, R_c0 = 11 mm); AM 1.11 GPa at ~29 us,
-    alpha-AM 2.13 GPa at ~21 us (model.md)."""
+    alpha-AM 2.13 GPa at ~21 us (docs/model.md)."""
     from scipy.optimize import minimize_scalar
 
     from lumped.scene import scene_from_dict

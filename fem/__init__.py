@@ -1,4 +1,4 @@
-"""Field-resolved FE model of radial magnetic-pulse compaction (fem.md, issue 3).
+"""Field-resolved FE model of radial magnetic-pulse compaction (docs/fem.md, issue 3).
 
 1D radial, axisymmetric, plane-strain, updated-Lagrangian P1 finite elements (scikit-fem mesh,
 basis and forms; compiled kernels for the steps), with the material laws of :mod:`lumped`.

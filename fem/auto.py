@@ -1,4 +1,4 @@
-"""The automatic choice of the integrator, ``fem.integrator = "auto"`` (fem.md, "Time integration").
+"""The automatic choice of the integrator, ``fem.integrator = "auto"`` (docs/fem.md, "Time integration").
 
 The explicit integrator takes ``T / dt`` steps per pulse period, ``dt`` about the smallest elastic
 transit time of an element, ``tau_min = min h_e / c_e`` (:func:`element_transit_time`); the

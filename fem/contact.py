@@ -1,4 +1,4 @@
-"""Contacts (fem.md, "Kinematics"): the rigid rod, and the powder/shell interface.
+"""Contacts (docs/fem.md, "Kinematics"): the rigid rod, and the powder/shell interface.
 
 - The axis (``r_m = 0``): symmetry, ``u = 0`` (:data:`AXIS`).
 - The rod (:data:`ROD`): unilateral. The compact cannot penetrate it but may lift off (no

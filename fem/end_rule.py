@@ -1,4 +1,4 @@
-"""When an FE run ends (fem.md, "End of a run").
+"""When an FE run ends (docs/fem.md, "End of a run").
 
 The quantity compared with the lumped model is the powder's unloaded density
 (:func:`fem.result.unloaded_density`), so the rule is on it:
@@ -20,7 +20,7 @@ The quantity compared with the lumped model is the powder's unloaded density
 - ``"time_cap"``: a safety net only, at ``fem.t_max`` or else :func:`time_cap`, which lies beyond
   the time the lumped model needs to come to rest in the same scene.
 
-A field model cannot follow the lumped model's creep through millions of periods (model.md):
+A field model cannot follow the lumped model's creep through millions of periods (docs/model.md):
 where the lumped run ends by ``creep`` the FE is compared on a finite pulse train
 (``pulse.cycles``); with an endless train it ends by rest once a period changes the unloaded
 density by less than ``rest_tol``, or by the cap. An endless train on a shell thicker than one

@@ -1,4 +1,4 @@
-"""Explicit central differences with a lumped mass matrix (fem.md, "Time integration"): the
+"""Explicit central differences with a lumped mass matrix (docs/fem.md, "Time integration"): the
 primary integrator.
 
 Each step: ``v += dt_mid f / m`` (half-step velocities); contact impulses (:mod:`fem.contact`);
@@ -12,7 +12,7 @@ Energies (per unit length) are booked by the trapezoidal rule on the stress powe
 ``(sig0 + sig1)/2 : (deps - deps_p) V``, plastic ``(sig0 + sig1)/2 : deps_p V``, viscous
 ``-(q0 + q1)/2 tr(deps) V``; the work of ``p_c`` as ``(f0 + f1)/2 du`` at the outer node; contact
 impacts as :mod:`fem.contact` says. Their balance against the kinetic energy is the residual
-reported (fem.md, "What every run must report").
+reported (docs/fem.md, "What every run must report").
 """
 import math
 from collections import namedtuple

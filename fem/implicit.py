@@ -1,5 +1,5 @@
 """Implicit HHT-alpha (Newmark family) integrator with Newton on the consistent tangent of the
-return mappings (fem.md, "Time integration": long pulses, ``T`` in ms).
+return mappings (docs/fem.md, "Time integration": long pulses, ``T`` in ms).
 
 ``beta = (1 - alpha)^2 / 4``, ``gamma = 1/2 - alpha`` (``alpha`` in ``[-1/3, 0]``; ``-1/3``
 damps unresolved elastic modes most). The unknown of a step is the displacement increment

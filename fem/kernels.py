@@ -1,4 +1,4 @@
-"""Compiled element loops shared by both integrators (fem.md, "Kinematics", "Time integration").
+"""Compiled element loops shared by both integrators (docs/fem.md, "Kinematics", "Time integration").
 
 Updated Lagrangian: nodes move with the material; the strain increment of a step from nodal
 radii ``x0`` to ``x1`` is logarithmic, ``deps_r = ln(h1/h0)``, ``deps_theta = ln(r_c1/r_c0)``,
@@ -7,7 +7,7 @@ radii ``x0`` to ``x1`` is logarithmic, ``deps_r = ln(h1/h0)``, ``deps_theta = ln
 ``m_e / V_e``.
 
 Bodies and nodes: the powder and the shell are two bodies, each with its own interface node
-(fem.md, "Kinematics"). Elements are numbered powder first; element ``e`` spans the nodes
+(docs/fem.md, "Kinematics"). Elements are numbered powder first; element ``e`` spans the nodes
 ``a = e + (e >= split)`` and ``a + 1``, ``split`` being the first element of the second body
 (``n``, no second body, when there is one body or the two share a node).
 
@@ -64,7 +64,7 @@ def wave_speed(region, Eb, nu, theta, rho):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
-    """Artificial bulk viscosity (fem.md) for a volume rate ``d = tr(d) < 0`` (compression), 0
+    """Artificial bulk viscosity (docs/fem.md) for a volume rate ``d = tr(d) < 0`` (compression), 0
     otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)``, ``d_el`` the *elastic* part of the
     volume rate (``d`` less the plastic volume rate of the return mapping).
 

@@ -1,4 +1,4 @@
-"""Constitutive updates of the FE model (fem.md, sections "Powder" and "Copper shell").
+"""Constitutive updates of the FE model (docs/fem.md, sections "Powder" and "Copper shell").
 
 All material laws come from ``lumped/`` (one definition each): the porosity functions
 ``phi``, ``Psi`` (eq. 2, :mod:`lumped.porosity`), the powder's hardening law ``tau0(Gamma0)``
@@ -11,7 +11,7 @@ here is what a field model needs on top, and it is an **FE-only assumption**:
   moduli) frozen at the start of the step.
 
 Stresses and strains are principal 3-vectors ``(r, theta, z)``; there is no rotation in the
-problem (fem.md, "Kinematics"). The updates are ``numba`` kernels working on one point; the
+problem (docs/fem.md, "Kinematics"). The updates are ``numba`` kernels working on one point; the
 element loops of :mod:`fem.kernels` call them for all quadrature points.
 
 Compiled form of the hardening law
@@ -32,7 +32,7 @@ from lumped import copper as _copper
 from lumped.porosity import Psi, phi
 from lumped.uniform import cubic, ppoly_interval
 
-THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, fem.md)
+THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -81,7 +81,7 @@ def tau0_eval(x, c, G_hi, G):
 
 
 # ---------------------------------------------------------------------------------------------
-# elastic moduli (FE-only assumption, fem.md "Elastic moduli")
+# elastic moduli (FE-only assumption, docs/fem.md "Elastic moduli")
 @njit(cache=True, error_model="numpy")
 def bulk_shear(E, nu):
     """Bulk and shear moduli ``K = E / (3 (1 - 2 nu))``, ``G = E / (2 (1 + nu))``."""
@@ -90,7 +90,7 @@ def bulk_shear(E, nu):
 
 @njit(cache=True, error_model="numpy")
 def powder_young(E_s, theta):
-    """``E(theta) = E_s phi(theta)`` (fem.md; ``E_s`` already times ``elastic_scale``)."""
+    """``E(theta) = E_s phi(theta)`` (docs/fem.md; ``E_s`` already times ``elastic_scale``)."""
     return E_s * phi(theta)
 
 
@@ -99,7 +99,7 @@ def powder_young(E_s, theta):
 @njit(cache=True, error_model="numpy")
 def _powder_residual(g, Gn, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi):
     """``f(g) = |stress|_F(dlambda(g)) - sqrt(1 - theta) tau0(Gamma0_n + g)`` and ``df/dg``,
-    with ``dlambda = g / (2 tau0)`` (fem.md: the hardening increment as the unknown)."""
+    with ``dlambda = g / (2 tau0)`` (docs/fem.md: the hardening increment as the unknown)."""
     tau, dtau = tau0_eval(hx, hc, G_hi, Gn + g)
     if tau <= 0.0:
         dl, ddl = 0.0, 0.0
@@ -133,7 +133,7 @@ def powder_cache(theta, Gamma0, E_s, nu_s, hx, hc, G_hi):
 
 @njit(cache=True, error_model="numpy")
 def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_tangent, sig, D, depsp):
-    """Skorokhod return mapping at one point (fem.md, "Powder: elastic-plastic Skorokhod body").
+    """Skorokhod return mapping at one point (docs/fem.md, "Powder: elastic-plastic Skorokhod body").
 
     Elastic trial ``sig_tr = sig_n + C(theta_n) : deps``; yield
     ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0(Gamma0)^2``; return
@@ -213,7 +213,7 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_
         elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return theta_n, Gamma_n, 0.0, 0.0
     m2 = m * m
-    # bracket: estimate from the rigid-plastic rate (fem.md hardening rate), then expand
+    # bracket: estimate from the rigid-plastic rate (docs/fem.md hardening rate), then expand
     dev_tr = tr / 3.0
     e0, e1, e2 = deps[0] - dev_tr, deps[1] - dev_tr, deps[2] - dev_tr
     est = math.sqrt(ph * (e0 * e0 + e1 * e1 + e2 * e2) + (tr * tr / iPs if iPs > 0.0 else 0.0)) / sq1t
@@ -283,7 +283,7 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_
 # copper: Mises radial return
 @njit(cache=True, error_model="numpy", inline="always")
 def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, depsp):
-    """Radial return of the copper shell (fem.md, "Copper shell"): Mises yield with the isotropic
+    """Radial return of the copper shell (docs/fem.md, "Copper shell"): Mises yield with the isotropic
     hardening ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` of :mod:`lumped.copper`.
 
     ``hardening = False`` freezes ``sigma_y`` at ``sigma_y(0)`` (elastic-perfectly-plastic copper:

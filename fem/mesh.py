@@ -1,4 +1,4 @@
-"""Mesh, basis and the weak forms of the 1D radial axisymmetric model (fem.md, "Kinematics").
+"""Mesh, basis and the weak forms of the 1D radial axisymmetric model (docs/fem.md, "Kinematics").
 
 P1 elements on a :class:`skfem.MeshLine` over the powder ``[r_m, R0]`` and the shell
 ``[R0, R_c0]`` (powder elements first; the two regions share the interface node). The weight of
@@ -87,7 +87,7 @@ def shell_sizes(L, h0, h_max):
 
 def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, shell_grading=1.0,
                 refinement=1):
-    """Nodal radii and element regions of a scene's mesh (fem.md "Mesh": no region dictates the
+    """Nodal radii and element regions of a scene's mesh (docs/fem.md "Mesh": no region dictates the
     step for the other). A count given (``n_powder``, ``n_shell``) is used as given (uniform powder,
     shell graded by ``shell_grading``); ``None`` is the automatic mesh:
 

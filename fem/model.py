@@ -1,13 +1,13 @@
 """The discrete model of one scene: mesh, materials and loads as flat arrays (SI units).
 
-:func:`build_model` turns a :class:`lumped.scene.Scene` into a :class:`Model` (fem.md: rod or
+:func:`build_model` turns a :class:`lumped.scene.Scene` into a :class:`Model` (docs/fem.md: rod or
 axis, powder, optional copper shell, ``p_c(t)`` of the scene on the current outer surface). The
 rod is a unilateral contact, the axis a symmetry (``u = 0``); powder and shell are two bodies with
 their own interface nodes (:mod:`fem.contact`).
 :func:`tube_model` builds a copper-only tube for the verification tests (Lame, wave arrival,
 elastic-perfectly-plastic cylinder); it is not reachable from a scene.
 
-FE-only assumptions (fem.md), documented here once:
+FE-only assumptions (docs/fem.md), documented here once:
 
 - elasticity: powder ``E(theta) = E_s phi(theta)``, ``nu_s`` (scene ``powder.E_s``, ``powder.nu_s``;
   alpha-AM 380 GPa, AM 260 GPa, 0.23); copper ``E = 125 GPa``, ``nu = 0.34``; both times
@@ -121,14 +121,14 @@ def _speeds(scene):
 
 
 def build_model(scene, copper_hardening=True):
-    """The model of a scene (fem.md). ``copper_hardening=False`` is for tests only."""
+    """The model of a scene (docs/fem.md). ``copper_hardening=False`` is for tests only."""
     g, pw, pu, fs = scene.geometry, scene.powder, scene.pulse, scene.fem
     r0, region = scene_nodes(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
                              n_powder=fs.elements_powder, n_shell=fs.elements_shell,
                              shell_grading=fs.shell_grading, refinement=fs.refinement)
     powder = region == POWDER
     split = -1
-    if g.has_shell:  # powder and shell: two bodies, each its own interface node (fem.md)
+    if g.has_shell:  # powder and shell: two bodies, each its own interface node (docs/fem.md)
         split = int(np.count_nonzero(powder))
         r0 = np.insert(r0, split + 1, r0[split])
     s = fs.elastic_scale

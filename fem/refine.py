@@ -1,4 +1,4 @@
-"""Refinement study of ``rho_end`` (fem.md, "Time integration": measure how ``rho_end`` converges,
+"""Refinement study of ``rho_end`` (docs/fem.md, "Time integration": measure how ``rho_end`` converges,
 report the observed order and an extrapolated value; with the viscosity of
 :func:`fem.kernels.bulk_viscosity` the mesh error of the default scene is at the 1e-4 level and
 need not show a clean order).

@@ -1,7 +1,7 @@
-"""The result of an FE run: densities, the named fields, the JSON keys (fem.md, "What every run
+"""The result of an FE run: densities, the named fields, the JSON keys (docs/fem.md, "What every run
 must report").
 
-Densities (fem.md, "Densities"), all means being total mass over total volume:
+Densities (docs/fem.md, "Densities"), all means being total mass over total volume:
 
 - unloaded density of an element, ``rho_max (1 - theta_e)`` (its elastic strain recovered: what
   is measured on the compact out of the press; the shell's is its reference density);
@@ -21,7 +21,7 @@ JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "th
 #: Time series of :attr:`FemResult.history` (sampled during the run).
 HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
                 "tension", "dilation", "gap_rod", "gap_shell")
-#: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (fem.md).
+#: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (docs/fem.md).
 ZERO_POROSITY_TOL = 1e-3
 
 
@@ -32,7 +32,7 @@ def unloaded_element_density(model, theta):
 
 
 def unloaded_density(model, theta):
-    """The powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))`` (fem.md); NaN
+    """The powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))`` (docs/fem.md); NaN
     without powder (the verification tubes)."""
     pw = model.powder
     if not pw.any():
@@ -50,7 +50,7 @@ def loaded_density(model, x):
 
 
 def reached_zero_porosity(model, rho_unloaded):
-    """Zero porosity (fem.md): the unloaded density within :data:`ZERO_POROSITY_TOL` of ``rho_max``."""
+    """Zero porosity (docs/fem.md): the unloaded density within :data:`ZERO_POROSITY_TOL` of ``rho_max``."""
     return rho_unloaded >= model.rho_max * (1.0 - ZERO_POROSITY_TOL)
 
 

@@ -1,4 +1,4 @@
-"""``run(scene)``: the FE model of a scene, end to end (fem.md), optionally written to a directory.
+"""``run(scene)``: the FE model of a scene, end to end (docs/fem.md), optionally written to a directory.
 
 Before anything is allocated the run is estimated (:mod:`fem.estimate`) and refused above the
 limits; a custom powder must give the FE's elastic data. With ``out``, the result directory is

@@ -1,4 +1,4 @@
-"""The FE model's settings: a scene's ``[fem]`` section (fem.md), validated once, when the scene
+"""The FE model's settings: a scene's ``[fem]`` section (docs/fem.md), validated once, when the scene
 is loaded (:func:`lumped.scene.scene_from_dict` hands the section to :func:`parse`).
 
 Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic mesh of
@@ -27,7 +27,7 @@ ELASTIC_SCALE_RANGE = (1e-6, 1e5)
 
 @dataclass(frozen=True)
 class FemSettings:
-    """Settings of the FE model (fem.md); the lumped model ignores them."""
+    """Settings of the FE model (docs/fem.md); the lumped model ignores them."""
 
     elements_powder: int | None = None  # None: automatic (fem.mesh.powder_count: 200, fewer in thin layers)
     elements_shell: int | None = None  # None: automatic, graded (fem.mesh.scene_nodes)

@@ -1,4 +1,4 @@
-"""A run: ``solve(model, settings)`` for a built model (fem.md, "Time integration", "What every run
+"""A run: ``solve(model, settings)`` for a built model (docs/fem.md, "Time integration", "What every run
 must report"); :func:`fem.scene_run.run` runs a scene end to end (estimate, output directory, Ctrl-C).
 
 The run's state (:class:`State`) is advanced by a stepper (:class:`fem.explicit.ExplicitStepper`

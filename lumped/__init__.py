@@ -1,4 +1,4 @@
-"""Lumped uniform-compaction model of radial magnetic-pulse compaction (model.md, eqs. (1)-(14)).
+"""Lumped uniform-compaction model of radial magnetic-pulse compaction (docs/model.md, eqs. (1)-(14)).
 
     from lumped.scene import load_scene
     from lumped.solver import solve

@@ -1,4 +1,4 @@
-"""When compaction ended: one definition for both models (fem.md, "What every run must report").
+"""When compaction ended: one definition for both models (docs/fem.md, "What every run must report").
 
 ``t_compacted`` is the first time at which the density has made 99.9 % of its whole increase
 (from its initial to its final value). The lumped model applies it to ``rho_max (1 - theta(t))``

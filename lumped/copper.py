@@ -1,4 +1,4 @@
-"""The copper shell (model.md, fem.md): data, its Mises hardening, and eq. (3).
+"""The copper shell (docs/model.md, docs/fem.md): data, its Mises hardening, and eq. (3).
 
 Hardening used by both models: ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` (shear yield
 ``sigma_y / sqrt(3)``), ``K = 54.15 MPa``, ``eps0 = 0.01``, ``rho_c = 8960 kg/m^3``.

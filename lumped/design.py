@@ -4,7 +4,7 @@ The scene gives geometry, powder and pulse shape (and ``cycles``); the design fi
 
 - :func:`amplitude_for`: at a fixed period, the amplitude ``p_m`` whose ``rho_end`` equals the target,
   to a relative density tolerance ``rtol`` (default 1e-6), by a bracketed root search (Brent's method
-  in ``ln p_m``) on the lumped model's end state (model.md, eqs. (1)-(10));
+  in ``ln p_m``) on the lumped model's end state (docs/model.md, eqs. (1)-(10));
 - :func:`optimal_pulse`: the pair ``(T, p_m)`` of least amplitude reaching the target, the period found
   to a relative tolerance ``period_rtol`` (default 1e-3) within ``period_range`` (default 1 us - 1 ms).
 
@@ -24,7 +24,7 @@ scan's best cell is refined by golden section). ``p_m(T)`` can have more than on
 
 Runs the design never takes as an answer: a run stopped by the time cap (``ended_by = "time_cap"``)
 raises :class:`DesignError`. A run ended by ``"creep"`` (an endless ``sin^2`` train creeping to the
-quasi-static state, model.md) is the model's end state and is accepted; ``ended_by`` says so.
+quasi-static state, docs/model.md) is the model's end state and is accepted; ``ended_by`` says so.
 
 Unreachable targets (``reachable`` false, the best found reported): no amplitude up to ``p_max``
 reaches the target (short finite trains), the target falls in a jump of ``rho_end(p_m)`` (the last

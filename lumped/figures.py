@@ -1,4 +1,4 @@
-"""The paper's Figs. 1-6 (model.md, "Figures of the paper"): data as CSV, plots as PNG.
+"""The paper's Figs. 1-6 (docs/model.md, "Figures of the paper"): data as CSV, plots as PNG.
 
 Each figure is a list of curves; a curve is a base scene (``R0 = 10 mm`` throughout), a label and
 the values of the swept key. Fig. 1 sweeps the threshold ``p_m0(T)`` (with the step limit

@@ -1,4 +1,4 @@
-"""Hardening laws tau0(Gamma0) of the powder (powders.md).
+"""Hardening laws tau0(Gamma0) of the powder (docs/powders.md).
 
 Each law is an immutable object with
 
@@ -22,7 +22,7 @@ from .porosity import Psi, phi
 
 @dataclass(frozen=True)
 class SaturatingHardening:
-    """The calibrated family ``tau0 = tau0_max (1 - exp(-(Gamma0/Gamma_s)^n))`` (powders.md).
+    """The calibrated family ``tau0 = tau0_max (1 - exp(-(Gamma0/Gamma_s)^n))`` (docs/powders.md).
 
     For ``n < 1`` the slope is infinite at ``Gamma0 = 0``: the loose powder yields at once.
     """
@@ -95,7 +95,7 @@ class TableHardening:
 
 
 def uniaxial_Gamma0(theta, theta0):
-    """Gamma0 along uniaxial (die) compaction from theta0 to theta (powders.md):
+    """Gamma0 along uniaxial (die) compaction from theta0 to theta (docs/powders.md):
     ``int_theta^theta0 sqrt(Psi + 2 phi/3) dtheta' / (1 - theta')^(3/2)``."""
 
     def integrand(s):  # theta' = s^2 removes the theta^(-1/2) singularity at 0
@@ -106,7 +106,7 @@ def uniaxial_Gamma0(theta, theta0):
 
 
 def uniaxial_pressure_factor(theta):
-    """``p / tau0`` in uniaxial compaction: ``sqrt((Psi + 2 phi/3)(1 - theta))`` (powders.md)."""
+    """``p / tau0`` in uniaxial compaction: ``sqrt((Psi + 2 phi/3)(1 - theta))`` (docs/powders.md)."""
     return np.sqrt((Psi(theta) + 2.0 * phi(theta) / 3.0) * (1.0 - theta))
 
 

@@ -1,5 +1,5 @@
 """Compiled integration of the lumped model: eq. (1) along the uniform path, DOP853 steps with
-error control, located events, and the stop / restart / creep / zero-porosity logic of model.md.
+error control, located events, and the stop / restart / creep / zero-porosity logic of docs/model.md.
 
 Everything here runs under numba; :mod:`lumped.solver` prepares the inputs and wraps the output.
 The scene enters as a parameter vector (indices below). :func:`pressures`, :func:`resistance` and

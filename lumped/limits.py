@@ -1,4 +1,4 @@
-"""Limit forms of eq. (1) that the code offers beside it (model.md, "Limits"), for checks and
+"""Limit forms of eq. (1) that the code offers beside it (docs/model.md, "Limits"), for checks and
 quick estimates. Tests show that (1) approaches each in its limit.
 
 - (12) no rod, ``r_m -> 0``: :func:`lumped.motion.acceleration_no_rod` (used by (1) itself).
@@ -23,7 +23,7 @@ def thin_layer_acceleration(R0, R_c, dp, rho_c=copper.rho_c):
 
 
 def thin_shell_terms(R, R0, Delta0):
-    """Thin shell (model.md): ``Delta = Delta0 R0 / R``, ``p_c,el = sqrt(2) tau0,c Delta / R`` with
+    """Thin shell (docs/model.md): ``Delta = Delta0 R0 / R``, ``p_c,el = sqrt(2) tau0,c Delta / R`` with
     ``tau0,c = sqrt(2/3) sigma_y`` at the inner strain of (3). Returns ``(p_c_el, S1, S2)`` for
     :func:`lumped.motion.acceleration`: the shell's inertia ``rho_c Delta a0`` is ``S1 = 2 Delta / R``,
     and its convective term is of second order (``S2 = 0``)."""

@@ -1,4 +1,4 @@
-"""The equation of motion of the interface, eq. (1) of model.md, and its no-rod form (12).
+"""The equation of motion of the interface, eq. (1) of docs/model.md, and its no-rod form (12).
 
 The shell enters (1) through two terms only, passed in as ``S1`` and ``S2``:
 ``S1 = 2 ln(R_c/R)`` (the shell's inertia) and ``S2 = 2 ln(R_c/R) - 1 + R^2/R_c^2`` (its

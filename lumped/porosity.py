@@ -1,4 +1,4 @@
-"""Porosity functions of the Skorokhod-type porous plastic body, eq. (2) of model.md.
+"""Porosity functions of the Skorokhod-type porous plastic body, eq. (2) of docs/model.md.
 
     phi(theta) = (1 - theta)^(5/3)
     Psi(theta) = (2/3) (1 - theta + theta^2/2) / theta * phi(theta)

@@ -1,9 +1,9 @@
 """Powders: density of the solid, initial porosity, hardening law and (FE only) elastic data.
 
-Built-in powders (powders.md). Provenance: the paper (Boltachev & Volkov 2008) takes the powder
+Built-in powders (docs/powders.md). Provenance: the paper (Boltachev & Volkov 2008) takes the powder
 data from its ref. [1], which is not at hand. Only ``rho_max`` is published. The hardening
 parameters and ``theta0`` below are *inferred* from the paper's own results by fitting the lumped
-model of model.md, not measured:
+model of docs/model.md, not measured:
 
 - ``AM`` (gamma/delta alumina nanopowder): ``rho_max = 3.66 g/cm^3``; saturating hardening with
   ``tau0_max = 1.1021 GPa``, ``Gamma_s = 0.30486``, ``n = 0.86874``; ``theta0 = 0.54224``.
@@ -13,7 +13,7 @@ model of model.md, not measured:
   the same ``Gamma_s`` and ``n`` as AM; ``theta0 = 0.67675``. Fitted to ``p_m0(21 us) = 2.13 GPa``
   and Fig. 5's ``rho_end(27.6 us) = 1.841 g/cm^3``.
 
-Elastic data are an FE-only assumption (fem.md): ``E(theta) = E_s phi(theta)``, ``nu_s = 0.23``,
+Elastic data are an FE-only assumption (docs/fem.md): ``E(theta) = E_s phi(theta)``, ``nu_s = 0.23``,
 ``E_s = 260 GPa`` (AM) and ``380 GPa`` (alpha-AM).
 """
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""The magnetic pressure on the outer surface, eq. (11) of model.md.
+"""The magnetic pressure on the outer surface, eq. (11) of docs/model.md.
 
 ``shape = "sin2"``: ``p_c(t) = p_m sin^2(pi t / T)``, periodic (the paper's endless signal) or
 limited to ``cycles`` periods (then 0 afterwards; ``cycles = 1`` is a single hump).
@@ -32,7 +32,7 @@ def p_c(t, p_m, T, shape, cycles):
 @njit(cache=True, error_model="numpy")
 def next_start(t, P, p_m, T, shape, cycles):
     """Earliest time ``>= t`` at which ``p_c`` exceeds a resistance ``P`` held fixed (a body at
-    rest restarts then); ``inf`` if it never does (end state of model.md)."""
+    rest restarts then); ``inf`` if it never does (end state of docs/model.md)."""
     if shape == STEP:
         return t if 0.5 * p_m > P else math.inf
     if not P < p_m:  # also a resistance without bound (NaN/inf at zero porosity)

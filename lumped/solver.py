@@ -1,4 +1,4 @@
-"""Solve the lumped uniform-compaction model of one scene (model.md, eqs. (1)-(10)).
+"""Solve the lumped uniform-compaction model of one scene (docs/model.md, eqs. (1)-(10)).
 
 ``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
 """

@@ -1,4 +1,4 @@
-"""The threshold amplitude ``p_m0(T)`` of Fig. 1 (model.md): the smallest amplitude from which
+"""The threshold amplitude ``p_m0(T)`` of Fig. 1 (docs/model.md): the smallest amplitude from which
 the compact reaches zero porosity (and so, above it, an elastic impact).
 
 Found by bracketing and bisection of the boolean "reaches zero porosity" in ``p_m`` (geometric

@@ -36,7 +36,7 @@ def powder_point_radius(r0, R, r_m, R0):
 
 
 def uniform_velocity(r, R, v0, r_m):
-    """Velocity field of uniform compaction (model.md): ``v(r) = R v0 (r - r_m^2/r)/(R^2 - r_m^2)``
+    """Velocity field of uniform compaction (docs/model.md): ``v(r) = R v0 (r - r_m^2/r)/(R^2 - r_m^2)``
     in the powder, ``R v0 / r`` in the incompressible shell (``r > R``)."""
     r = np.asarray(r, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):

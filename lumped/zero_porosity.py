@@ -1,4 +1,4 @@
-"""The low-porosity limit, eqs. (7)-(10) of model.md.
+"""The low-porosity limit, eqs. (7)-(10) of docs/model.md.
 
 Near ``R_min`` eq. (1) reduces to (8) ``alpha R'' = gamma (R - R_min)^(-1/2)``; with
 ``R = R_min + L y``, ``L = (gamma/alpha)^(2/3)`` it is (9) ``y'' sqrt(y) = 1``, whose first
@@ -6,7 +6,7 @@ integral (10) ``y'^2 - 4 sqrt(y) = E`` decides the end: ``E >= 0`` reaches ``the
 impact speed ``L sqrt(E)``; ``E < 0`` stops short of it.
 
 ``gamma`` uses ``tau0`` at the end of the uniform path, ``tau0(Gamma0(0))``: that is the value the
-full equation (1) approaches as ``theta -> 0`` (model.md writes ``tau0_max``, which is the same for
+full equation (1) approaches as ``theta -> 0`` (docs/model.md writes ``tau0_max``, which is the same for
 a law that has saturated; for the calibrated law ``Gamma0(0)`` is finite and ``tau0(Gamma0(0))`` is
 a few per cent below ``tau0_max``). Applied close to ``R_min`` the choice does not matter.
 """

@@ -1,6 +1,6 @@
 """Synthetic FE result directories in the FE output contract, for the renderer's tests.
 
-Contract (fem.md / issue of the FE model): ``result.xdmf`` (+ ``.h5``) written with
+Contract (docs/fem.md / issue of the FE model): ``result.xdmf`` (+ ``.h5``) written with
 ``meshio.xdmf.TimeSeriesWriter``; points are the initial nodal radii as ``(r0, 0, 0)``; one cell
 block ``"line"`` (powder elements first, then shell elements); point data ``u`` (m), ``v`` (m/s);
 cell data ``theta``, ``rho`` (kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0``,

@@ -53,7 +53,7 @@ def test_small_table(tmp_path, capsys):
     by = {r["case"]: r for r in rows}
     hard = by["p_m=10GPa"]
     # a 10 GPa pulse: both models reach zero porosity, the lumped one with an elastic impact; the FE's
-    # unloaded density is then within 1e-3 of rho_max (fem.md) and its energy balance closes
+    # unloaded density is then within 1e-3 of rho_max (docs/fem.md) and its energy balance closes
     assert hard["lumped_outcome"] == "zero_porosity" and float(hard["lumped_impact_speed"]) > 100
     assert hard["fem_outcome"] == "zero_porosity"
     assert float(hard["fem_rho_end"]) >= 3660.0 * (1 - 1e-3) - 1e-9

@@ -42,7 +42,7 @@ def test_small_map_numbers_and_resume(tmp_path, capsys):
         assert float(r["rel_diff"]) == pytest.approx((fe - lum) / lum, rel=1e-9)
         assert float(r["fem_rho_err"]) == pytest.approx(abs(fine - coarse), rel=1e-9)
         assert float(r["theta_spread"]) >= 0
-    # one point by hand: its amplitude is 0.75 of AM's minimum threshold (1.11 GPa, model.md), and both
+    # one point by hand: its amplitude is 0.75 of AM's minimum threshold (1.11 GPa, docs/model.md), and both
     # models give the stored values
     r = next(x for x in rows if x["group"] == "rm" and x["r_m_R0"] == "0.6" and x["R_c0_R0"] == "1.0"
              and float(x["T"]) == pytest.approx(40e-6))

@@ -52,7 +52,7 @@ def test_quick_study_numbers(tmp_path, capsys):
     lum = {float(r["value"]): float(r["error"]) for r in by["lumped"]}
     assert lum[1e-12] < 1e-9 < lum[1e-4]
     # the stiff limit (elastic_scale 10, 100), each against its own reference: elasticity's effect on
-    # the unloaded rho_end is small (fem.md: it must vanish in the stiff limit), well below 0.1 %
+    # the unloaded rho_end is small (docs/fem.md: it must vanish in the stiff limit), well below 0.1 %
     for m in ("fem-explicit-stiff10", "fem-explicit-stiff100"):
         stiff_ref = float(by[m][0]["reference"])
         assert abs(stiff_ref - ref) / ref < 1e-3, (m, stiff_ref, ref)

@@ -1,4 +1,4 @@
-"""Unilateral contacts (fem.md "Kinematics", issue 8 item 1): the compact lifts off the rod, the
+"""Unilateral contacts (docs/fem.md "Kinematics", issue 8 item 1): the compact lifts off the rod, the
 shell separates and closes again conserving momentum, the energy balance closes with what the
 impacts dissipate."""
 import numpy as np

@@ -1,4 +1,4 @@
-"""The end rule of an FE run (fem.md, "End of a run"; fem.end_rule): on the unloaded density,
+"""The end rule of an FE run (docs/fem.md, "End of a run"; fem.end_rule): on the unloaded density,
 over whole periods, in more than one step; the cap beyond the lumped model's rest time."""
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Constitutive updates of the FE model (fem.md "Powder", "Copper shell")."""
+"""Constitutive updates of the FE model (docs/fem.md "Powder", "Copper shell")."""
 import math
 
 import numpy as np
@@ -56,7 +56,7 @@ def test_return_mapping_on_yield_surface(theta, Gamma, deps):
     """After a plastic step the stress is on the yield surface F = 0, dGamma0 = 2 tau0 dlambda
     (tau0 at the new Gamma0), the plastic strain is the associated flow
     dlambda (2 s/phi + 2 sigma_m/(3 Psi) I), and dGamma0 equals the hardening rate
-    sqrt(phi d'p:d'p + Psi (tr dp)^2) / sqrt(1 - theta) (fem.md)."""
+    sqrt(phi d'p:d'p + Psi (tr dp)^2) / sqrt(1 - theta) (docs/fem.md)."""
     law = AM.hardening
     ph, Ps = phi(theta), Psi(theta)
     deps = np.asarray(deps)

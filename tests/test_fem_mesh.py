@@ -1,4 +1,4 @@
-"""FE mesh, mass and forms (fem.md "Kinematics"): the hand-vectorised kernels against scikit-fem."""
+"""FE mesh, mass and forms (docs/fem.md "Kinematics"): the hand-vectorised kernels against scikit-fem."""
 import numpy as np
 import pytest
 

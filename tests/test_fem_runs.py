@@ -120,7 +120,7 @@ def test_implicit_step_convergence_order():
     alpha = -1/3): converges with an observed order between 1 and 2 (backward-Euler return
     mapping; measured 1.8, 1.2) to within 0.2 % of the lumped model's value (unloaded density:
     measured 2353.0 at T/1600, extrapolated 2352.6, against the lumped 2355.6, -0.13 %; the FE
-    shell spreads its plastic zone through its thickness, fem.md)."""
+    shell spreads its plastic zone through its thickness, docs/fem.md)."""
     rho = np.array([run(scene(T=2e-3, elements_powder=50, elements_shell=5, integrator="implicit",
                               dt=2e-3 / k)).rho_end for k in (200, 400, 800, 1600)])
     d = np.diff(rho)
@@ -133,7 +133,7 @@ def test_implicit_step_convergence_order():
 
 @pytest.mark.parametrize("integrator,T,n", [("explicit", 200e-6, 40), ("implicit", 2e-3, 40)])
 def test_slow_pulse_no_rod_no_shell_matches_lumped(integrator, T, n):
-    """Slow pulse, no rod, no shell: compaction is uniform (model.md): FE rho_end within 1.5 % of
+    """Slow pulse, no rod, no shell: compaction is uniform (docs/model.md): FE rho_end within 1.5 % of
     the lumped model's (measured 0.5 % explicit at 200 us, 0.25 % implicit at 2 ms), porosity
     spread tiny."""
     sc = scene(geometry={"rod_radius": 0.0, "powder_radius": 10e-3}, T=T, elements_powder=n,
@@ -147,7 +147,7 @@ def test_slow_pulse_no_rod_no_shell_matches_lumped(integrator, T, n):
 
 
 def test_zero_porosity_end_like_lumped():
-    """Above the threshold p_m0(29 us) = 1.11 GPa (powders.md) the lumped model reaches zero
+    """Above the threshold p_m0(29 us) = 1.11 GPa (docs/powders.md) the lumped model reaches zero
     porosity; so does the FE (its unloaded density within 1e-3 of rho_max), ending at the elastic impact (stresses of
     GPa in the now dense compact)."""
     sc = scene(p_m=2e9, elements_powder=40, elements_shell=4)
@@ -162,7 +162,7 @@ def test_zero_porosity_end_like_lumped():
 
 def test_step_pulse_rests_under_load():
     """Under a step the pressure never returns to zero: the run ends when compaction (the unloaded
-    density) and motion have ceased (fem.md)."""
+    density) and motion have ceased (docs/fem.md)."""
     sc = scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "shape": "step"},
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
@@ -183,7 +183,7 @@ def test_step_pulse_rests_under_load():
 
 
 def test_stiff_limit_elasticity_vanishes():
-    """fem.md: the effect of the (FE-only) elasticity must vanish in the stiff limit. Slow pulse,
+    """docs/fem.md: the effect of the (FE-only) elasticity must vanish in the stiff limit. Slow pulse,
     no rod, no shell, implicit: with elastic_scale 1, 10, 100 the elastic part of the end density
     (rho_loaded against the unloaded rho_end) falls like 1/scale, and rho_end approaches the lumped
     (rigid-plastic) value (measured 0.02 % at scale 100)."""
@@ -201,7 +201,7 @@ def test_stiff_limit_elasticity_vanishes():
 
 
 def test_default_scene_rests_within_four_periods_near_lumped():
-    """fem.md "End of a run": the default scene (200 + 20 elements) ends by rest within 4 periods,
+    """docs/fem.md "End of a run": the default scene (200 + 20 elements) ends by rest within 4 periods,
     its unloaded rho_end within 0.3 % of the lumped model's 2908.2 kg/m^3; t_compacted (one
     definition for both models) lies within the run."""
     from helpers import ROOT

@@ -1,4 +1,4 @@
-"""Tension after compaction (fem.md "What every run must report", issue 8 item 4): the largest
+"""Tension after compaction (docs/fem.md "What every run must report", issue 8 item 4): the largest
 radial or hoop tension in the compact after compaction (max_tension) and the porosity increase by
 yielding in tension (dilation; the Skorokhod surface is symmetric: tension yields and dilates where
 a real compact cracks)."""
@@ -18,7 +18,7 @@ def scene(geometry=GEOM, p_m=0.5e9, T=29e-6, **fem):
 
 @pytest.mark.parametrize("integrator,T", [("explicit", 200e-6), ("implicit", 2e-3)])
 def test_uniform_slow_compaction_leaves_no_tension(integrator, T):
-    """Slow pulse, no rod, no shell (uniform compaction, model.md): no tension worth the name
+    """Slow pulse, no rod, no shell (uniform compaction, docs/model.md): no tension worth the name
     after compaction (measured 6 MPa explicit, 0.8 MPa implicit, against p_m = 500 MPa) and no
     dilation at all."""
     r = run(scene(geometry={"rod_radius": 0.0, "powder_radius": 10e-3}, T=T, elements_powder=40,

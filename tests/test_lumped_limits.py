@@ -1,4 +1,4 @@
-"""Eq. (1) approaches its limit forms (12), (13), thin shell, (14); the four scale laws of model.md."""
+"""Eq. (1) approaches its limit forms (12), (13), thin shell, (14); the four scale laws of docs/model.md."""
 import math
 
 import numpy as np

@@ -96,7 +96,7 @@ def test_p_el_eq4_without_rod_and_thin_layer_forms():
 
 
 def test_uniform_material_points_move_with_the_uniform_velocity_field():
-    """d/dt of the material map (6) is the velocity field of model.md, in powder and shell."""
+    """d/dt of the material map (6) is the velocity field of docs/model.md, in powder and shell."""
     from lumped.uniform import R_c_of_R, powder_point_radius, uniform_velocity
 
     r_m, R0, R_c0 = 1e-3, 10e-3, 11e-3

@@ -1,4 +1,4 @@
-"""The paper's published numbers (model.md, powders.md): values within 1 %, extrema within 1.5 us."""
+"""The paper's published numbers (docs/model.md, docs/powders.md): values within 1 %, extrema within 1.5 us."""
 import numpy as np
 import pytest
 

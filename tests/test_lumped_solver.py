@@ -122,7 +122,7 @@ def test_finite_trains_end_at_the_first_rest_after_them_and_never_beyond_the_end
 
 def test_stick_slip_restarts_from_rest_many_times():
     """Slow pulses: many stops and restarts within the rising pressure, each restart from zero
-    excess (the zero-length-step trap of model.md)."""
+    excess (the zero-length-step trap of docs/model.md)."""
     r = solve(make_scene(T=10e-3))
     assert r.stops > 3 and r.ended_by == "rest"
     assert np.isfinite(r.rho_end)

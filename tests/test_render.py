@@ -431,7 +431,7 @@ def test_real_small_fe_run(tmp_path):
     assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.n_powder] + fr.r[-1]), 2.0)
                   - _colour(R.SHELL_COLOUR)).max() < 12
     theta = fr.values[: res.n_powder]
-    # the FE's densities are total mass over total volume (fem.md): the written fields give the summary's
+    # the FE's densities are total mass over total volume (docs/fem.md): the written fields give the summary's
     res = R.Result(run_dir)
     last = [len(res.times) - 1]
     if "rho_loaded" in res.summary:

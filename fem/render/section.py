@@ -172,7 +172,7 @@ class _Section:
 
 
 def compact_mean(result, field_name, frame):
-    """The whole compact's porosity or density (SI) at a frame, as fem.md defines it: total mass
+    """The whole compact's porosity or density (SI) at a frame, as docs/fem.md defines it: total mass
     over total volume (``M / sum(m_e / rho_e)``), and the pores' share of the unloaded volume
     (``sum(V_e theta_e) / sum(V_e)``, ``V_e = m_e / (rho_max (1 - theta_e))``); None for other fields."""
     m = result.powder_mass_weights()
