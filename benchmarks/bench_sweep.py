@@ -7,7 +7,7 @@ speed-up of 2 local worker processes over 1.
   ~0.1-1 ms each), run by the sweep runner with 1 and 2 workers into fresh stores (wall time from
   the call to the last commit: pool start, claims, IPC, store included), against, in this process
   on the same cases, (a) the kernel alone (one ``Prepared`` per powder, ``Prepared.run`` per case)
-  and (b) what a worker does per case (scene validation, ``Prepared.result(...).summary()`` with
+  and (b) what a worker does per case (scene validation, ``Prepared.summary(...)`` with
   the ``Prepared`` shared as in the runner's chunks, the JSON of the results);
 - reference: 40 cases of a synthetic CPU-bound model (~50 ms of pure Python each), no physics:
   the ceiling this machine gives two workers at the moment of the run;
