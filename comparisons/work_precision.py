@@ -31,10 +31,12 @@ US = 1e-6
 SCENES = {"short": {"pulse.period": 5 * US, "pulse.cycles": 1}, "default": {}, "long": {"pulse.period": 500 * US}}
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 RTOL_REF = 1e-13
-#: (explicit element counts, implicit (elements, steps per period)) per scene
+#: (explicit element counts, implicit (elements, steps per period)) per scene; the implicit steps
+#: reach T/1600, the step "auto" takes when it picks the implicit integrator (fem.auto)
 FULL = {"short": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400))),
-        "default": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400))),
-        "long": ((25, 50, 100), ((25, 50), (50, 100), (100, 200), (200, 400)))}
+        "default": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400), (200, 800),
+                                         (200, 1600))),
+        "long": ((25, 50, 100), ((25, 50), (50, 100), (100, 200), (200, 400), (100, 800), (100, 1600)))}
 QUICK = {"default": ((10, 20, 40), ((10, 50), (20, 100), (40, 200)))}
 STIFF = (10.0, 100.0)
 STIFF_ELEMENTS = {False: (25, 50, 100), True: (10, 20, 40)}
@@ -121,6 +123,8 @@ def orders(rows):
             ratio = (b["elements_powder"] / a["elements_powder"]) if a.get("elements_powder") else 10.0
             if a["knob"] == "rtol":
                 ratio = a["value"] / b["value"]
+            elif a["knob"] == "dt":  # the step, not the mesh refined alongside it, sets the order
+                ratio = a["dt"] / b["dt"]
             out.append(math.log(a["error"] / b["error"]) / math.log(ratio))
         else:
             out.append(None)
