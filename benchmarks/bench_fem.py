@@ -69,13 +69,15 @@ def compare(rev):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--baseline", metavar="REV", help="also compare the cost per element-step with fem/ of REV")
+    ap.add_argument("--baseline", metavar="REV",
+                    help="also compare the cost per element-step with fem/ of REV")
     args = ap.parse_args()
     if args.baseline:
         compare(args.baseline)
         return
     default = ROOT / "scenes" / "default.toml"
-    run(load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}))  # JIT/cache
+    # JIT/cache
+    run(load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}))
 
     sc = load_scene(default)
     t0 = time.perf_counter()
@@ -83,8 +85,9 @@ def main():
     wall = time.perf_counter() - t0
     ne = sc.fem.elements_powder + sc.fem.elements_shell
     print(f"default scene ({sc.title}), {ne} elements, explicit:")
-    print(f"  {wall:.2f} s wall to its end: ended by {r.ended_by} at {r.t_end * 1e6:.1f} us, {r.steps} steps, "
-          f"{wall / (r.steps * ne) * 1e6:.3f} us per element-step; rho_end {r.rho_end / 1e3:.4f} g/cm^3")
+    print(f"  {wall:.2f} s wall to its end: ended by {r.ended_by} at {r.t_end * 1e6:.1f} us, {r.steps} "
+          f"steps, {wall / (r.steps * ne) * 1e6:.3f} us per element-step; rho_end {r.rho_end / 1e3:.4f} "
+          "g/cm^3")
 
     for label, tmax in (("compaction, 0..10 us", 10e-6), ("compaction + ringing, 0..30 us", 30e-6)):
         big = load_scene(default, {"fem.elements_powder": 900, "fem.elements_shell": 100, "fem.t_max": tmax,

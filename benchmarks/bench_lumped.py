@@ -1,6 +1,6 @@
 """Speed of the lumped model against the same equations integrated with scipy's solve_ivp
-(DOP853, rtol 1e-9), in the same process and at equal accuracy (best of repeated timings) (issue: >= 50x per trajectory and per
-threshold point; all of Fig. 1 in under 10 s on 2 cores).
+(DOP853, rtol 1e-9), in the same process and at equal accuracy (best of repeated timings) (issue: >= 50x
+per trajectory and per threshold point; all of Fig. 1 in under 10 s on 2 cores).
 
 The reference reuses everything but the integrator: the same compiled right-hand side (eq. (1)),
 the same restart times, the same low-porosity hand-over (10) and creep rule, driven from Python
@@ -137,8 +137,9 @@ def main():
         err_ref.append(abs(r / x - 1))
     print(f"per trajectory ({len(cases)} scenes): kernel {t_ours / len(cases) * 1e3:.3f} ms, "
           f"solve_ivp {t_ref / len(cases) * 1e3:.2f} ms, ratio {t_ref / t_ours:.0f}x")
-    print(f"  equal accuracy: kernel at rtol {rtol:g}, solve_ivp at rtol {SolveIvpReference.RTOL:g}; largest relative "
-          f"error of rho_end vs the kernel at rtol 1e-13: kernel {max(err_ours):.1e}, solve_ivp {max(err_ref):.1e}")
+    print(f"  equal accuracy: kernel at rtol {rtol:g}, solve_ivp at rtol {SolveIvpReference.RTOL:g}; largest "
+          f"relative error of rho_end vs the kernel at rtol 1e-13: kernel {max(err_ours):.1e}, solve_ivp "
+          f"{max(err_ref):.1e}")
 
     s = scene()
     Ts = (15e-6, 29e-6, 60e-6)
@@ -151,7 +152,8 @@ def main():
     eo = max(abs(a / b - 1) for a, b in zip(po, exact))
     er = max(abs(a / b - 1) for a, b in zip(pr, exact))
     print(f"per threshold point (rtol 1e-4): kernel {dt_o / len(Ts) * 1e3:.2f} ms, solve_ivp "
-          f"{dt_r / len(Ts) * 1e3:.1f} ms, ratio {dt_r / dt_o:.0f}x; error vs exact: kernel {eo:.1e}, solve_ivp {er:.1e}")
+          f"{dt_r / len(Ts) * 1e3:.1f} ms, ratio {dt_r / dt_o:.0f}x; error vs exact: kernel {eo:.1e}, "
+          f"solve_ivp {er:.1e}")
 
     code = ("import time; t=time.perf_counter(); from lumped.figures import figure_data; "
             "figure_data(1); print(time.perf_counter()-t)")

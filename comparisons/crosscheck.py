@@ -78,9 +78,9 @@ def crosscheck(scene, levels=3, finest=None, progress=False):
         crept = lum
         scene = with_overrides(scene, {"pulse.cycles": n})
         lum, t_lum = run_lumped(scene)
-        note = (f"The lumped model on the endless train ends by creep (rho_end {crept.rho_end:.1f} kg/m^3, the "
-                f"quasi-static limit of infinitely many periods), which a field model cannot follow: both models "
-                f"are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
+        note = (f"The lumped model on the endless train ends by creep (rho_end {crept.rho_end:.1f} kg/m^3, "
+                "the quasi-static limit of infinitely many periods), which a field model cannot follow: "
+                f"both models are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
     rows, results = [], []
     lv = mesh_levels(scene, levels, finest)
     bar = tqdm(lv, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
@@ -188,8 +188,10 @@ def verdict(cc):
     out += (f"Porosity: uniform {cc.lumped.theta_end:.4f} in the lumped model; the FE field runs from "
             f"{fin['theta_min']:.4f} to {fin['theta_max']:.4f} (mass-weighted std {fin['theta_std']:.4f}): "
             f"the FE's compaction is "
-            + ("far from uniform" if spread > 0.05 else "close to uniform" if spread < 0.01 else "not uniform")
-            + (f", while its mean density is within {abs(rd):.2g} % of the lumped one." if abs(rd) < 1 else "."))
+            + ("far from uniform" if spread > 0.05 else "close to uniform" if spread < 0.01
+               else "not uniform")
+            + (f", while its mean density is within {abs(rd):.2g} % of the lumped one." if abs(rd) < 1
+               else "."))
     return out
 
 
@@ -197,9 +199,9 @@ def write(cc, directory, prov):
     rep.write_csv(Path(directory) / "crosscheck.csv", csv_rows(cc), prov, CSV_COLUMNS)
     plot(cc, directory)
     r = rep.Report("Cross-check: lumped uniform-compaction model against the radial FE", prov)
-    r.para(f"Scene: {cc.scene.title}. The lumped model once; the FE at {len(cc.fem_rows)} meshes refined by 2, "
-           f"its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the quantity "
-           f"the lumped model predicts) extrapolated by Richardson with the observed order.")
+    r.para(f"Scene: {cc.scene.title}. The lumped model once; the FE at {len(cc.fem_rows)} meshes refined by "
+           "2, its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the "
+           f"quantity the lumped model predicts) extrapolated by Richardson with the observed order.")
     if cc.creep_note:
         r.para(cc.creep_note)
     r.heading("Verdict")
@@ -230,13 +232,16 @@ def write(cc, directory, prov):
     r.para("Loaded FE densities (M / V under the final load, elastic strain included): "
            + ", ".join(f"{rw['rho_loaded'] / 1e3:.5f}" for rw in cc.fem_rows) + " g/cm^3.")
     r.figure("crosscheck_history.png", "Interface radius R(t) and mean powder density of both models")
-    r.figure("crosscheck_theta.png", "Final FE porosity theta(r) at each mesh against the lumped (uniform) value")
+    r.figure("crosscheck_theta.png",
+             "Final FE porosity theta(r) at each mesh against the lumped (uniform) value")
     r.write(directory)
 
 
 def add_parser(sub):
-    p = sub.add_parser("crosscheck", help="both models on one scene: FE refined x3, extrapolated, the verdict")
-    p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE), help="scene file (default scenes/default.toml)")
+    p = sub.add_parser("crosscheck",
+                       help="both models on one scene: FE refined x3, extrapolated, the verdict")
+    p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
+                   help="scene file (default scenes/default.toml)")
     p.add_argument("--out", default="out/crosscheck", help="output directory (default out/crosscheck)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scene key (repeatable)")
@@ -258,7 +263,8 @@ def main(args):
     if args.levels < 2:
         raise BadInput(f"--levels must be >= 2 (got {args.levels})")
     if args.elements is not None and args.elements < 2 ** (args.levels - 1) * 2:
-        raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got {args.elements})")
+        raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got "
+                       f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.overrides))
     directory = rep.out_dir(args.out)
     progress = not args.no_progress and not args.json and sys.stderr.isatty()
@@ -278,5 +284,6 @@ def main(args):
         if cc.creep_note:
             print("  " + cc.creep_note)
         print("  " + verdict(cc))
-        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_history.png, crosscheck_theta.png")
+        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_history.png, "
+              "crosscheck_theta.png")
     return 0

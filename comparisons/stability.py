@@ -31,7 +31,8 @@ MAX_ELEMENT_STEPS = 3e8
 #: lumped threshold (a near-zero final porosity).
 CASES = (
     ("default", "the default scene", {}),
-    ("T=0.5us", "shortest pulse: 0.5 us (the lumped model compacts over ~50 periods)", {"pulse.period": 0.5e-6}),
+    ("T=0.5us", "shortest pulse: 0.5 us (the lumped model compacts over ~50 periods)",
+     {"pulse.period": 0.5e-6}),
     ("T=10ms explicit", "longest pulse, explicit FE", {"pulse.period": 10e-3, "fem.integrator": "explicit"}),
     ("T=10ms implicit", "longest pulse, implicit FE", {"pulse.period": 10e-3, "fem.integrator": "implicit"}),
     ("p_m=10GPa", "hard impact at zero porosity", {"pulse.amplitude": 10e9}),
@@ -90,7 +91,8 @@ def call_limited(fn, arg, limit):
         recv, send = ctx.Pipe(duplex=False)
         proc = ctx.Process(target=_child, args=(send, fn, arg))
         proc.start()
-    except (AssertionError, OSError, ValueError):  # e.g. "daemonic processes are not allowed to have children"
+    except (AssertionError, OSError, ValueError):
+        # e.g. "daemonic processes are not allowed to have children"
         try:
             return "ok (no limit)", fn(arg), time.perf_counter() - t0
         except Exception as err:  # noqa: BLE001
@@ -122,8 +124,9 @@ def _lumped(scene):
     r = solve(scene)
     rt = time.perf_counter() - t0
     finite = bool(all(np.all(np.isfinite(a)) for a in (r.t, r.R, r.v, r.theta)))
-    return {"ended_by": r.ended_by, "rho_end": r.rho_end, "theta_end": r.theta_end, "impact_speed": r.impact_speed,
-            "t_end": r.t_end, "steps": int(len(r.t)), "runtime_s": rt, "finite": finite and math.isfinite(r.rho_end)}
+    return {"ended_by": r.ended_by, "rho_end": r.rho_end, "theta_end": r.theta_end,
+            "impact_speed": r.impact_speed, "t_end": r.t_end, "steps": int(len(r.t)), "runtime_s": rt,
+            "finite": finite and math.isfinite(r.rho_end)}
 
 
 def _fem(scene):
@@ -133,9 +136,9 @@ def _fem(scene):
 
     r = fem.run(scene)
     row = fem_row(r, scene)
-    return {k: row[k] for k in ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end", "steps",
-                                "runtime_s", "energy_residual", "max_tension", "dilation", "integrator", "finite",
-                                "reached_zero", "elements_powder", "elements_shell")}
+    return {k: row[k] for k in ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end",
+                                "steps", "runtime_s", "energy_residual", "max_tension", "dilation",
+                                "integrator", "finite", "reached_zero", "elements_powder", "elements_shell")}
 
 
 def predicted_explicit_steps(scene):
@@ -173,8 +176,8 @@ def refusal(scene, which):
             return None
         n, ne, dt, dur = predicted_explicit_steps(scene)
         if n * ne > MAX_ELEMENT_STEPS:
-            return (f"explicit FE would need ~{n:.2g} steps x {ne} elements (> {MAX_ELEMENT_STEPS:.0e} element-steps):"
-                    f" stable step {dt * 1e9:.3g} ns against ~{dur * 1e6:.4g} us to the end")
+            return (f"explicit FE would need ~{n:.2g} steps x {ne} elements (> {MAX_ELEMENT_STEPS:.0e} "
+                    f"element-steps): stable step {dt * 1e9:.3g} ns against ~{dur * 1e6:.4g} us to the end")
     return None
 
 
@@ -224,7 +227,9 @@ def build_cases(powders, names=None):
             over = dict(over, **{"powder.name": p})
             err = None
             if over.get("pulse.amplitude") == "p_m0*0.99":
-                s0 = scene_from_dict(apply_overrides(base, {k: v for k, v in over.items() if k != "pulse.amplitude"}))
+                s0 = scene_from_dict(apply_overrides(base,
+                                                     {k: v for k, v in over.items()
+                                                      if k != "pulse.amplitude"}))
                 try:
                     over["pulse.amplitude"] = 0.99 * p_m0(s0, rtol=1e-6)
                 except ValueError as e:
@@ -250,7 +255,8 @@ def rows_of(cases, meta, stored):
         if row["status"] != "ok":
             msg = row["error"] or "not run"
             for which in ("lumped", "fem"):
-                row.setdefault(f"{which}_outcome", "refused" if msg.startswith(("SceneError", "refused")) else "failed")
+                row.setdefault(f"{which}_outcome",
+                               "refused" if msg.startswith(("SceneError", "refused")) else "failed")
                 row.setdefault(f"{which}_reason", msg)
         rows.append(row)
     return rows
@@ -270,10 +276,10 @@ def write(directory, prov, rows, limit, sweep):
     rep.write_csv(directory / "stability.csv", rows, prov,
                   cols + sorted({k for r in rows for k in r} - set(cols)))
     r = rep.Report("Stability: stiff and extreme cases, both models", prov)
-    r.para(f"Each case by both models to its reported end, each model under a wall-clock limit of {limit:g} s "
-           f"(a forked process killed at the limit); an explicit FE run predicted to need more than "
-           f"{MAX_ELEMENT_STEPS:.0e} element-steps is refused up front. FE mesh and settings: the scene's defaults. "
-           f"This run: " + "; ".join(sweep.lines()) + ".")
+    r.para(f"Each case by both models to its reported end, each model under a wall-clock limit of {limit:g} "
+           f"s (a forked process killed at the limit); an explicit FE run predicted to need more than "
+           f"{MAX_ELEMENT_STEPS:.0e} element-steps is refused up front. FE mesh and settings: the scene's "
+           f"defaults. This run: " + "; ".join(sweep.lines()) + ".")
     hdr = ["case", "powder", "lumped outcome", "lumped steps", "lumped s", "lumped rho_end", "FE outcome",
            "FE steps", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]
     body = []
@@ -285,21 +291,24 @@ def write(directory, prov, rows, limit, sweep):
         nan_free = all(x.get(f"{w}_finite", True) is not False for w in ("lumped", "fem"))
         body.append([x["case"], x["powder"], _outcome(x, "lumped"), num("lumped_steps", "{}"),
                      num("lumped_runtime_s", "{:.3f}"), num("lumped_rho_end", "{:.1f}"), _outcome(x, "fem"),
-                     num("fem_steps", "{}"), num("fem_runtime_s", "{:.2f}"), num("fem_energy_residual", "{:.1e}"),
-                     num("fem_rho_end", "{:.1f}"), "yes" if nan_free else "NO"])
+                     num("fem_steps", "{}"), num("fem_runtime_s", "{:.2f}"),
+                     num("fem_energy_residual", "{:.1e}"), num("fem_rho_end", "{:.1f}"),
+                     "yes" if nan_free else "NO"])
     r.heading("Table")
     r.table(hdr, body)
-    r.para("Steps: the lumped solver's accepted steps and events (the recorded trajectory points), the FE's time "
-           "steps. rho_end in kg/m^3 (the FE's unloaded density). Energy residual: the FE's balance, as a fraction "
-           "of the work of p_c.")
-    bad = [x for x in rows if any(x.get(f"{w}_outcome") in ("failed", "time_limit") for w in ("lumped", "fem"))]
+    r.para("Steps: the lumped solver's accepted steps and events (the recorded trajectory points), the FE's "
+           "time steps. rho_end in kg/m^3 (the FE's unloaded density). Energy residual: the FE's balance, as "
+           "a fraction of the work of p_c.")
+    bad = [x for x in rows
+           if any(x.get(f"{w}_outcome") in ("failed", "time_limit") for w in ("lumped", "fem"))]
     capped = [x for x in rows if x.get("fem_outcome") == "time_cap"]
     r.heading("What it shows")
     r.para(f"{len(rows)} cases; {len(bad)} with a failure or a time limit exceeded"
            + (" (" + ", ".join(f"{x['case']} {x['powder']}" for x in bad) + ")" if bad else "")
            + f"; {len(capped)} FE runs ended by the time cap (the safety net, not a usual end)"
            + (" (" + ", ".join(f"{x['case']} {x['powder']}" for x in capped) + ")" if capped else "")
-           + "; NaN in " + str(sum(any(x.get(f"{w}_finite") is False for w in ("lumped", "fem")) for x in rows))
+           + "; NaN in "
+           + str(sum(any(x.get(f"{w}_finite") is False for w in ("lumped", "fem")) for x in rows))
            + " runs.")
     r.write(directory)
 
@@ -311,7 +320,8 @@ def add_parser(sub):
     p.add_argument("--time-limit", type=float, default=TIME_LIMIT_S,
                    help=f"wall-clock seconds per model and case (default {TIME_LIMIT_S:g})")
     p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")
-    p.add_argument("--cases", default=None, help="only these cases (names separated by commas; see the report)")
+    p.add_argument("--cases", default=None,
+                   help="only these cases (names separated by commas; see the report)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--allow-mixed-versions", action="store_true",
                    help="add to a store that holds results of another version of this code")
@@ -367,6 +377,7 @@ def main(args):
         print(json.dumps(rows, default=str))
     else:
         for x in rows:
-            print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: {_outcome(x, 'fem')[:70]}")
+            print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: "
+                  f"{_outcome(x, 'fem')[:70]}")
         print(f"written: {directory}/report.md, stability.csv")
     return 0

@@ -97,7 +97,8 @@ def points(store_path, keys, z, model=None, where=None, case_keys=None):
             continue
         vals = tuple(_lookup(inp, k) for k in keys)
         zv = (r["results"] or {}).get(z)
-        zv = float(zv) if isinstance(zv, (int, float)) and not isinstance(zv, bool) and r["status"] == "ok" else math.nan
+        zv = (float(zv) if isinstance(zv, (int, float)) and not isinstance(zv, bool) and r["status"] == "ok"
+              else math.nan)
         out.append((vals, zv, r["status"]))
     if not out:
         raise BadInput("no stored case matches " + ", ".join(f"{k}={v}" for k, v in where.items()))
@@ -276,7 +277,8 @@ def main(args):
         try:
             contours = [float(v) for v in args.contours.split(",")]
         except ValueError:
-            raise BadInput(f"--contours must be numbers separated by commas (got '{args.contours}')") from None
+            raise BadInput(f"--contours must be numbers separated by commas "
+                           f"(got '{args.contours}')") from None
     n = sweep_plot(args.store, args.x, args.z, args.out, y=args.y, color=args.color, model=args.model,
                    where=parse_where(args.where), contours=contours)
     print(f"{n} cases plotted to {args.out}")

@@ -55,7 +55,8 @@ def pair_model(scene):
     fine, coarse = cc.fem_rows[-1], cc.fem_rows[0]
     lum = cc.lumped
     return {**cc.summary(), "rel_err": cc.rel_err, "fem_rho_fine": fine["rho_end"],
-            "fem_rho_coarse": coarse["rho_end"], "conv": abs(fine["rho_end"] - coarse["rho_end"]) / lum.rho_end,
+            "fem_rho_coarse": coarse["rho_end"],
+            "conv": abs(fine["rho_end"] - coarse["rho_end"]) / lum.rho_end,
             "theta_spread": fine["theta_max"] - fine["theta_min"], "lumped_theta_end": lum.theta_end,
             "lumped_ended_by": lum.ended_by, "lumped_reached_zero": lum.reached_zero,
             "fem_ended_by": fine["ended_by"], "fem_t_end": fine["t_end"], "fem_steps": fine["steps"],
@@ -109,7 +110,8 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
                 todo.append(("rc", p, T, RC_ROD * R0, rc * R0))
     amp = {p: fraction * threshold_minimum(p)[1] for p in powders}
     cases, groups, seen = [], [], set()
-    for group, p, T, r_m, R_c0 in tqdm(todo, desc="cases", disable=not progress, file=sys.stderr, leave=False):
+    for group, p, T, r_m, R_c0 in tqdm(todo, desc="cases", disable=not progress, file=sys.stderr,
+                                       leave=False):
         _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder, cycles), None)
     if figures:
         from lumped.figures import _curves
@@ -126,7 +128,8 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
     out = []
     for k, (raw, why) in enumerate(cases):
         axes = {"powder.name": raw["powder"]["name"], "pulse.period": raw["pulse"]["period"],
-                "pulse.amplitude": raw["pulse"]["amplitude"], "geometry.rod_radius": raw["geometry"]["rod_radius"],
+                "pulse.amplitude": raw["pulse"]["amplitude"],
+                "geometry.rod_radius": raw["geometry"]["rod_radius"],
                 "geometry.shell_radius": raw["geometry"]["shell_radius"],
                 "fem.elements_powder": raw["fem"]["elements_powder"]}
         try:
@@ -156,8 +159,8 @@ def run(cases, store_path, workers=None, scheduler=None, progress=True, allow_mi
     from .store import Store
 
     with Store(store_path) as st:
-        report = run_sweep(CaseList("uniformity", tuple(cases)), st, PAIR, workers=workers, scheduler=scheduler,
-                           progress=progress, allow_mixed_versions=allow_mixed_versions)
+        report = run_sweep(CaseList("uniformity", tuple(cases)), st, PAIR, workers=workers,
+                           scheduler=scheduler, progress=progress, allow_mixed_versions=allow_mixed_versions)
         rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(PAIR)}
     return report, [rows.get((c.key, c.scene_hash)) for c in cases]
 
@@ -235,14 +238,14 @@ def shows_text(rows, powders):
     thin = lambda r: r["r_m_R0"] >= 0.9 and r["R_c0_R0"] == MAP_SHELL  # noqa: E731
     thick = lambda r: r["R_c0_R0"] >= 10 and r["T"] < Tmax  # noqa: E731
     return (f"Slow pulses (T = {Tmax * 1e6:g} us, R_c0/R0 <= {MAP_SHELL:g}): {rng(slow)}, FE porosity spread "
-            f"{rng(slow, 'theta_spread', False)}: the compaction is nearly uniform and the lumped model holds to about "
-            f"1 %. Without a shell at shorter pulses (r_m/R0 < 0.9): {rng(noshell)}, spread "
-            f"{rng(noshell, 'theta_spread', False)}: the pressure acts on the powder itself and compacts it as a front "
-            f"running in from the surface and reflected at the rod, far from the uniform field. The paper's shell "
-            f"(R_c0/R0 = {MAP_SHELL:g}) at shorter pulses: {rng(shell)}, spread {rng(shell, 'theta_spread', False)}: the "
-            f"shell's inertia smooths the load. Thin layers (r_m/R0 >= 0.9, with the shell): {rng(thin)}: they "
-            f"compact almost uniformly. Thick shells (R_c0/R0 >= 10) at pulses shorter than the shell's transit: "
-            f"{rng(thick)}: see below.")
+            f"{rng(slow, 'theta_spread', False)}: the compaction is nearly uniform and the lumped model "
+            f"holds to about 1 %. Without a shell at shorter pulses (r_m/R0 < 0.9): {rng(noshell)}, spread "
+            f"{rng(noshell, 'theta_spread', False)}: the pressure acts on the powder itself and compacts it "
+            "as a front running in from the surface and reflected at the rod, far from the uniform field. "
+            f"The paper's shell (R_c0/R0 = {MAP_SHELL:g}) at shorter pulses: {rng(shell)}, spread "
+            f"{rng(shell, 'theta_spread', False)}: the shell's inertia smooths the load. Thin layers (r_m/R0 "
+            f">= 0.9, with the shell): {rng(thin)}: they compact almost uniformly. Thick shells (R_c0/R0 >= "
+            f"10) at pulses shorter than the shell's transit: {rng(thick)}: see below.")
 
 
 # -- plots --------------------------------------------------------------------------------------
@@ -257,7 +260,8 @@ def plot_maps(store_path, powders, directory, cases, groups):
     files = []
     for p in powders:
         for name, y, panels in (
-                ("rm", "geometry.rod_radius", [("no shell", R0), (f"shell R_c0/R0 = {MAP_SHELL:g}", MAP_SHELL * R0)]),
+                ("rm", "geometry.rod_radius",
+                 [("no shell", R0), (f"shell R_c0/R0 = {MAP_SHELL:g}", MAP_SHELL * R0)]),
                 ("rc", "geometry.shell_radius", [(f"r_m/R0 = {RC_ROD:g}", None)])):
             fig, axs = plt.subplots(2, len(panels), figsize=(5.6 * len(panels), 8.4), squeeze=False)
             for j, (title, rc) in enumerate(panels):
@@ -269,8 +273,8 @@ def plot_maps(store_path, powders, directory, cases, groups):
                 keys = {c.key for c, g in zip(cases, groups) if name in g.split(",")}
                 try:
                     pts = points(store_path, ("pulse.period", y), "rel_diff", PAIR, where, keys)
-                    cs = plot_map(axs[0, j], pts, "pulse.period", y, "rel_diff", contours=[-0.05, -0.01, 0.01, 0.05],
-                                  center=0.0)
+                    cs = plot_map(axs[0, j], pts, "pulse.period", y, "rel_diff",
+                                  contours=[-0.05, -0.01, 0.01, 0.05], center=0.0)
                     fig.colorbar(cs, ax=axs[0, j], label="(FE - lumped) / lumped")
                     axs[0, j].set_title(f"{p}, {title}: rel. difference of rho_end", fontsize=9)
                     pts = points(store_path, ("pulse.period", y), "theta_spread", PAIR, where, keys)
@@ -307,7 +311,8 @@ def plot_figures(rows, directory, progress=False):
     axs = axs.flat
     col = {"pulse.amplitude": "p_m_Pa", "geometry.rod_radius": "r_m_m", "pulse.period": "T_s",
            "geometry.shell_radius": "R_c0_m"}
-    rkey = {"pulse.amplitude": "p_m", "geometry.rod_radius": "r_m", "pulse.period": "T", "geometry.shell_radius": "R_c0"}
+    rkey = {"pulse.amplitude": "p_m", "geometry.rod_radius": "r_m", "pulse.period": "T",
+            "geometry.shell_radius": "R_c0"}
     for ax, n in zip(axs, figs):
         data = figure_data(n)
         curves = _curves(n)
@@ -324,8 +329,8 @@ def plot_figures(rows, directory, progress=False):
                 ax.plot((px - off) / f, np.array([r["lumped_rho_end"] for r in pts]) / 1e3, "s", mfc="none",
                         color=f"C{k}", ms=7, label="lumped, same train as the FE")
                 ax.errorbar((px - off) / f, np.array([r["fem_rho_end"] for r in pts]) / 1e3,
-                            yerr=np.array([r["fem_rho_err"] for r in pts]) / 1e3, fmt="o", color=f"C{k}", ms=5,
-                            capsize=3, label="FE (extrapolated)")
+                            yerr=np.array([r["fem_rho_err"] for r in pts]) / 1e3, fmt="o", color=f"C{k}",
+                            ms=5, capsize=3, label="FE (extrapolated)")
             xlab = "Delta0 (mm)" if off else f"{key.split('.')[-1]} ({unit})"
             ax.set_xlabel(xlab)
             if key == "pulse.period":
@@ -415,8 +420,9 @@ def thick_shell(n_powder, directory):
     i_T = np.searchsorted(t, k["T"])
     return {"scene": scene.title, "lumped_rho_end": lum.rho_end, "lumped_ended_by": lum.ended_by,
             "lumped_t_end": lum.t_end, "fem_rho_end": row["rho_end"], "fem_ended_by": row["ended_by"],
-            "fem_t_end": row["t_end"], "fem_t_compacted": row["t_compacted"], "transit": transit, "c_cu": c_cu,
-            "reach_at_T": float(reach[min(i_T, len(reach) - 1)]), "t_arrival": t_arrival, "elements": (row["elements_powder"],
+            "fem_t_end": row["t_end"], "fem_t_compacted": row["t_compacted"], "transit": transit,
+            "c_cu": c_cu, "reach_at_T": float(reach[min(i_T, len(reach) - 1)]), "t_arrival": t_arrival,
+            "elements": (row["elements_powder"],
                                                                                row["elements_shell"]),
             "peak_interface_p": float(-s_int.min()) if s_int.size else math.nan,
             "lumped_shell_mass_factor": math.log(k["R_c0"] / R0)}
@@ -434,7 +440,8 @@ def _floats(text, what, positive=True):
 
 
 def add_parser(sub):
-    p = sub.add_parser("uniformity", help="validity map of uniform compaction: FE vs lumped over (T, r_m), (T, R_c0)")
+    p = sub.add_parser("uniformity",
+                       help="validity map of uniform compaction: FE vs lumped over (T, r_m), (T, R_c0)")
     p.add_argument("--out", default="out/uniformity", help="output directory (default out/uniformity)")
     p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
     p.add_argument("--periods", default=",".join(f"{v:g}" for v in DEFAULT_PERIODS_US),
@@ -445,12 +452,13 @@ def add_parser(sub):
                    help="R_c0/R0 of the (T, R_c0) map (default %(default)s)")
     p.add_argument("--powders", default="AM,alpha-AM", help="powders (default %(default)s)")
     p.add_argument("--fraction", type=float, default=0.75,
-                   help="amplitude as a fraction of the powder's threshold p_m0 (minimum of Fig. 1; default 0.75)")
+                   help="amplitude as a fraction of the powder's threshold p_m0 (minimum of Fig. 1; default "
+                        "0.75)")
     p.add_argument("--elements", type=int, default=40,
                    help="powder elements of the finer FE mesh (the coarser has half; default 40)")
     p.add_argument("--cycles", type=int, default=1,
-                   help="pulses per point (default 1: a single hump, as a discharge gives; 0: the paper's endless "
-                        "train, under which the FE ratchets on where the lumped model rests)")
+                   help="pulses per point (default 1: a single hump, as a discharge gives; 0: the paper's "
+                        "endless train, under which the FE ratchets on where the lumped model rests)")
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -491,7 +499,8 @@ def main(args):
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress, cycles=args.cycles)
     try:
-        sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress, args.allow_mixed_versions)
+        sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress,
+                            args.allow_mixed_versions)
     except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
         from .runner import SchedulerError, SweepAborted
 
@@ -504,8 +513,9 @@ def main(args):
     rows = table_rows(cases, groups, stored)
     summ = summarize(rows, powders)
     prov = rep.provenance("uniformity", "comparisons.uniformity (built-in grid)", periods_s=periods,
-                          rods=rods, shells=shells, powders=powders, fraction=args.fraction, amplitudes_Pa=amplitudes,
-                          elements=args.elements, cycles=args.cycles, store=str(store_path))
+                          rods=rods, shells=shells, powders=powders, fraction=args.fraction,
+                          amplitudes_Pa=amplitudes, elements=args.elements, cycles=args.cycles,
+                          store=str(store_path))
     cols = ["group", "powder", "T", "p_m", "r_m", "R_c0", "r_m_R0", "R_c0_R0", "status", "error"]
     rep.write_csv(directory / "uniformity.csv", rows, prov, cols + [k for k in (rows[0] if rows else {})
                                                                     if k not in cols] if rows else cols)
@@ -529,13 +539,16 @@ def main(args):
 
 def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thick, sweep, amplitudes):
     r = rep.Report("Validity map of uniform compaction: FE against the lumped model", prov)
-    r.para(f"Each point: the lumped model and the FE at {args.elements // 2} and {args.elements} powder elements "
-           f"(the FE's automatic shell mesh, which starts at the powder's element size), the FE's unloaded rho_end extrapolated "
-           f"at first order; R0 = 10 mm; amplitude {args.fraction:g} x the powder's threshold p_m0 (the minimum "
-           f"of Fig. 1): " + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items())
+    r.para(f"Each point: the lumped model and the FE at {args.elements // 2} and {args.elements} powder "
+           "elements (the FE's automatic shell mesh, which starts at the powder's element size), the FE's "
+           f"unloaded rho_end extrapolated at first order; R0 = 10 mm; amplitude {args.fraction:g} x the "
+           f"powder's threshold p_m0 (the minimum of Fig. 1): "
+           + ", ".join(f"{p} {a / 1e9:.3f} GPa" for p, a in amplitudes.items())
            + (f"; {args.cycles} pulse(s) of sin^2 (pulse.cycles), both models to their first rest after it"
-              if args.cycles else "; the paper's endless train") + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
-           f"this run: " + "; ".join(sweep.lines()) + ". Where the endless train creeps, the point is compared on "
+              if args.cycles else "; the paper's endless train")
+           + f". {len(rows)} cases, {sum(x['status'] != 'ok' for x in rows)} failed; "
+           f"this run: " + "; ".join(sweep.lines())
+           + ". Where the endless train creeps, the point is compared on "
                                                         "a finite train (column `cycles`).")
     r.heading("Summary")
     r.table(["powder", "map", "", "points", "within 1 %", "within 5 %", "max abs diff", "max spread",
@@ -557,31 +570,35 @@ def write_report(directory, prov, rows, summ, powders, args, maps, figfile, thic
     r.para(shows_text(rows, powders))
     r.heading("Maps")
     for f in maps:
-        r.figure(f, f"{f[:-4]}: signed relative difference of rho_end (top, 1 % and 5 % contours) and FE porosity "
-                    f"spread (bottom)")
+        r.figure(f, f"{f[:-4]}: signed relative difference of rho_end (top, 1 % and 5 % contours) and FE "
+                    f"porosity spread (bottom)")
     if figfile:
         r.heading("The paper's curves with FE points")
-        r.figure(figfile, "Figs. 2-6 (lumped curves) with FE points (extrapolated, error bars: the estimated error)")
+        r.figure(figfile,
+                 "Figs. 2-6 (lumped curves) with FE points (extrapolated, error bars: the estimated error)")
     if thick:
         r.heading("Thick shell (R_c0/R0 = 30)")
         t = thick
         r.para(f"{t['scene']}: lumped rho_end {t['lumped_rho_end']:.1f} kg/m^3 ({t['lumped_ended_by']} at "
                f"{t['lumped_t_end'] * 1e6:.1f} us), FE {t['fem_rho_end']:.1f} kg/m^3 ({t['fem_ended_by']} at "
                f"{t['fem_t_end'] * 1e6:.1f} us, compacted by {t['fem_t_compacted'] * 1e6:.1f} us; "
-               f"{t['elements'][0]} + {t['elements'][1]} elements). The lumped shell is incompressible: all of it "
-               f"moves at once, with the inertia rho_c R ln(R_c/R) of (1)/(14) (ln 30 = {t['lumped_shell_mass_factor']:.2f}). "
-               f"The FE shell carries the load inwards as a wave at c = {t['c_cu']:.0f} m/s: its transit time "
-               f"{t['transit'] * 1e6:.0f} us is {t['transit'] / THICK['T']:.1f} periods (at t = T the motion has "
-               f"reached r = {t['reach_at_T'] * 1e3:.0f} mm from R_c0 = {THICK['R_c0'] * 1e3:.0f} mm), so the powder "
-               f"first moves at t = {t['t_arrival'] * 1e6:.0f} us, after the pulse is over, compacted by the momentum "
-               f"the wave brings to the inner surface (peak pressure on the powder {t['peak_interface_p'] / 1e9:.2f} "
-               f"GPa, p_m = {THICK['p_m'] / 1e9:.2f} GPa: the cylindrical convergence concentrates the wave on its way "
-               f"in), not pushed by the whole shell: the outer copper stays behind. The lumped model's incompressible "
-               f"shell must move all of its mass with the powder and spends the pulse's impulse on it, so it compacts "
-               f"less. The FE compacts until {t['fem_t_compacted'] * 1e6:.0f} us (reflected waves come back), the "
-               f"lumped model rests at {t['lumped_t_end'] * 1e6:.0f} us. When T exceeds the shell's transit time "
-               f"(T = 150 us on the map) the two agree again within a few per cent. (One pulse: under the endless "
-               f"train the FE refuses this scene, the shell's echoes keep compacting the powder under later pulses.)")
-        r.figure("uniformity_thick_shell.png", "Thick shell: R(t) of both models; the FE's pressure on the powder and "
+               f"{t['elements'][0]} + {t['elements'][1]} elements). The lumped shell is incompressible: all "
+               "of it moves at once, with the inertia rho_c R ln(R_c/R) of (1)/(14) (ln 30 = "
+               f"{t['lumped_shell_mass_factor']:.2f}). The FE shell carries the load inwards as a wave at c "
+               f"= {t['c_cu']:.0f} m/s: its transit time {t['transit'] * 1e6:.0f} us is "
+               f"{t['transit'] / THICK['T']:.1f} periods (at t = T the motion has reached r = "
+               f"{t['reach_at_T'] * 1e3:.0f} mm from R_c0 = {THICK['R_c0'] * 1e3:.0f} mm), so the powder "
+               f"first moves at t = {t['t_arrival'] * 1e6:.0f} us, after the pulse is over, compacted by the "
+               "momentum the wave brings to the inner surface (peak pressure on the powder "
+               f"{t['peak_interface_p'] / 1e9:.2f} GPa, p_m = {THICK['p_m'] / 1e9:.2f} GPa: the cylindrical "
+               "convergence concentrates the wave on its way in), not pushed by the whole shell: the outer "
+               "copper stays behind. The lumped model's incompressible shell must move all of its mass with "
+               "the powder and spends the pulse's impulse on it, so it compacts less. The FE compacts until "
+               f"{t['fem_t_compacted'] * 1e6:.0f} us (reflected waves come back), the lumped model rests at "
+               f"{t['lumped_t_end'] * 1e6:.0f} us. When T exceeds the shell's transit time (T = 150 us on "
+               "the map) the two agree again within a few per cent. (One pulse: under the endless train the "
+               "FE refuses this scene, the shell's echoes keep compacting the powder under later pulses.)")
+        r.figure("uniformity_thick_shell.png",
+                 "Thick shell: R(t) of both models; the FE's pressure on the powder and "
                                                "how far into the shell the motion has reached")
     r.write(directory)

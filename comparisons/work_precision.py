@@ -28,7 +28,8 @@ from .cli_util import BadInput
 US = 1e-6
 #: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
 #: where the lumped model rests (see the validity map), which is no end to converge to
-SCENES = {"short": {"pulse.period": 5 * US, "pulse.cycles": 1}, "default": {}, "long": {"pulse.period": 500 * US}}
+SCENES = {"short": {"pulse.period": 5 * US, "pulse.cycles": 1}, "default": {},
+          "long": {"pulse.period": 500 * US}}
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 RTOL_REF = 1e-13
 #: (explicit element counts, implicit (elements, steps per period)) per scene
@@ -86,11 +87,12 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
             bar.set_postfix_str(f"{over['fem.integrator']} {n_p} el." + (f" T/{steps}" if steps else ""))
         r = fem.run(s)
         row = fem_row(r, s)
-        name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale else "")
+        name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale
+                                                                           else "")
         rows.append({"model": name, "knob": "elements" if implicit is None else "dt",
                      "value": n_p if implicit is None else s.fem.dt, "elements_powder": n_p,
-                     "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"], "steps": row["steps"],
-                     "ended_by": row["ended_by"], "integrator": row["integrator"]})
+                     "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"],
+                     "steps": row["steps"], "ended_by": row["ended_by"], "integrator": row["integrator"]})
         if bar is not None:
             bar.update()
     return rows
@@ -150,7 +152,8 @@ def crossover(expl, impl):
         return None
     e = 0.5 * (lo + hi)
     ie, ii = np.argsort(le), np.argsort(li)
-    return {"error": float(math.exp(e)), "ratio": float(math.exp(np.interp(e, li[ii], ti[ii]) - np.interp(e, le[ie], te[ie])))}
+    return {"error": float(math.exp(e)),
+            "ratio": float(math.exp(np.interp(e, li[ii], ti[ii]) - np.interp(e, le[ie], te[ie])))}
 
 
 def winners(expl, impl):
@@ -186,8 +189,8 @@ def warm_up(scene):
     from lumped.scene import with_overrides
 
     for integ in ("explicit", "implicit"):
-        fem.run(with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1, "fem.integrator": integ,
-                                       "fem.t_max": 0.1 * scene.pulse.period}))
+        fem.run(with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1,
+                                       "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period}))
 
 
 def study(base, scenes, quick=False, progress=False):
@@ -212,9 +215,10 @@ def study(base, scenes, quick=False, progress=False):
             r["error"] = abs(r["rho_end"] - ref) / ref
         m = build_model(scene)
         out[name] = {"scene": scene, "lumped": lrows, "lumped_ref": lref, "lumped_ref_err": lerr / lref,
-                     "explicit": expl, "implicit": impl, "fem_ref": ref, "fem_ref_err": err / ref, "fem_ref_from": which,
-                     "T_over_transit": scene.pulse.period / m.transit_time(), "auto": auto_choice(scene),
-                     "crossover": crossover(expl, impl), "winners": winners(expl, impl)}
+                     "explicit": expl, "implicit": impl, "fem_ref": ref, "fem_ref_err": err / ref,
+                     "fem_ref_from": which, "T_over_transit": scene.pulse.period / m.transit_time(),
+                     "auto": auto_choice(scene), "crossover": crossover(expl, impl),
+                     "winners": winners(expl, impl)}
     stiff = {}
     if "default" in out:
         scene = out["default"]["scene"]
@@ -237,23 +241,25 @@ def plot(out, stiff, directory):
     n = len(out) + (1 if stiff else 0)
     fig, axs = plt.subplots(1, n, figsize=(5.2 * n, 4.6), squeeze=False)
     for ax, (name, d) in zip(axs[0], out.items()):
-        for key, style, lab in (("lumped", "ko-", "lumped (rtol)"), ("explicit", "C0s-", "FE explicit (mesh)"),
+        for key, style, lab in (("lumped", "ko-", "lumped (rtol)"),
+                                ("explicit", "C0s-", "FE explicit (mesh)"),
                                 ("implicit", "C1^-", "FE implicit (step and mesh)")):
             rows = d[key]
             floor = d["lumped_ref_err"] if key == "lumped" else d["fem_ref_err"]
-            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 0.5 * floor, 1e-16) for r in rows], style,
-                      label=lab, ms=4)
+            ax.loglog([r["runtime_s"] for r in rows], [max(r["error"], 0.5 * floor, 1e-16) for r in rows],
+                      style, label=lab, ms=4)
         for tol in TOLERANCES:
             ax.axhline(tol, color="0.7", lw=0.6, ls=":")
-        ax.axhspan(1e-16, max(d["fem_ref_err"], 1e-16), color="C0", alpha=0.08, lw=0)  # below the FE reference's error
+        # below the FE reference's error
+        ax.axhspan(1e-16, max(d["fem_ref_err"], 1e-16), color="C0", alpha=0.08, lw=0)
         ax.set_xlabel("run time (s)")
         ax.set_ylabel("relative error of rho_end")
         ax.set_title(f"{name}: {d['scene'].title}", fontsize=7)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower left")
         ax.text(0.98, 0.98, f"FE reference: Richardson of the finest 3\n{d['fem_ref_from']},\nest. error "
-                            f"{d['fem_ref_err']:.1e} (shaded; smaller errors drawn at half of it);\nlumped reference: "
-                            f"rtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
+                            f"{d['fem_ref_err']:.1e} (shaded; smaller errors drawn at half of it);\nlumped "
+                            f"reference: rtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
                 transform=ax.transAxes, ha="right", va="top", fontsize=6)
     if stiff:
         ax = axs[0][-1]
@@ -287,7 +293,8 @@ def csv_rows(out, stiff):
                              "reference_err": d["lumped_ref_err"] if key == "lumped" else d["fem_ref_err"]})
     for sc, d in stiff.items():
         for r, o in zip(d["rows"], orders(d["rows"])):
-            rows.append({"scene": "default", **r, "order": o, "reference": d["ref"], "reference_err": d["ref_err"]})
+            rows.append({"scene": "default", **r, "order": o, "reference": d["ref"],
+                         "reference_err": d["ref_err"]})
     return rows
 
 
@@ -313,19 +320,20 @@ def summary(out, stiff):
 def write(directory, prov, out, stiff):
     rows = csv_rows(out, stiff)
     rep.write_csv(Path(directory) / "work_precision.csv", rows, prov,
-                  ["scene", "model", "knob", "value", "elements_powder", "dt", "rho_end", "error", "order", "runtime_s",
-                   "steps", "ended_by", "integrator", "reference", "reference_err"])
+                  ["scene", "model", "knob", "value", "elements_powder", "dt", "rho_end", "error", "order",
+                   "runtime_s", "steps", "ended_by", "integrator", "reference", "reference_err"])
     plot(out, stiff, directory)
     r = rep.Report("Work-precision: error of rho_end against run time", prov)
-    r.para("The lumped solver over rtol; the FE explicit over the mesh (x2 per level); the FE implicit over the "
-           "time step (/2 per level, the mesh refined alongside). Errors against references established by "
-           "convergence: the FE's, the Richardson extrapolation of the three finest levels of whichever sequence "
-           "(explicit or implicit) has the smaller estimated error, the same for both integrators; the lumped "
-           f"solver's, its run at rtol {RTOL_REF:g} (its error: the change from rtol {10 * RTOL_REF:g}). Run time: "
-           "the FE's own, the lumped solver's best of three (warm).")
+    r.para("The lumped solver over rtol; the FE explicit over the mesh (x2 per level); the FE implicit over "
+           "the time step (/2 per level, the mesh refined alongside). Errors against references established "
+           "by convergence: the FE's, the Richardson extrapolation of the three finest levels of whichever "
+           "sequence (explicit or implicit) has the smaller estimated error, the same for both integrators; "
+           f"the lumped solver's, its run at rtol {RTOL_REF:g} (its error: the change from rtol "
+           f"{10 * RTOL_REF:g}). Run time: the FE's own, the lumped solver's best of three (warm).")
     r.figure("work_precision.png", "Relative error of rho_end against run time")
     r.heading("Runs and observed orders")
-    hdr = ["scene", "model", "knob", "rho_end (kg/m^3)", "error", "order", "run time (s)", "steps", "ended by"]
+    hdr = ["scene", "model", "knob", "rho_end (kg/m^3)", "error", "order", "run time (s)", "steps",
+           "ended by"]
     body = []
     for x in rows:
         v = x["value"]
@@ -338,10 +346,12 @@ def write(directory, prov, out, stiff):
     r.heading("References")
     r.table(["scene", "FE reference (kg/m^3)", "its est. error", "from", "lumped reference", "its est. error",
              "FE vs lumped"],
-            [[n, f"{d['fem_ref']:.3f}", f"{d['fem_ref_err']:.1e}", d["fem_ref_from"], f"{d['lumped_ref']:.6f}",
-              f"{d['lumped_ref_err']:.1e}", f"{100 * (d['fem_ref'] - d['lumped_ref']) / d['lumped_ref']:+.3f} %"]
+            [[n, f"{d['fem_ref']:.3f}", f"{d['fem_ref_err']:.1e}", d["fem_ref_from"],
+              f"{d['lumped_ref']:.6f}", f"{d['lumped_ref_err']:.1e}",
+              f"{100 * (d['fem_ref'] - d['lumped_ref']) / d['lumped_ref']:+.3f} %"]
              for n, d in out.items()]
-            + [[f"default, elastic_scale {k:g}", f"{d['ref']:.3f}", f"{d['ref_err']:.1e}", d["from"], "-", "-",
+            + [[f"default, elastic_scale {k:g}", f"{d['ref']:.3f}", f"{d['ref_err']:.1e}", d["from"], "-",
+                "-",
                 f"{100 * (d['ref'] - out['default']['lumped_ref']) / out['default']['lumped_ref']:+.3f} %"
                 if "default" in out else "-"] for k, d in stiff.items()])
     r.heading("The cheapest way to 1 %, 0.1 %, 0.01 %")
@@ -352,7 +362,11 @@ def write(directory, prov, out, stiff):
             for tol in TOLERANCES:
                 c = cheapest(d[key], tol)
                 cells.append("not reached (best %.1e)" % min(x["error"] for x in d[key]) if c is None else
-                             f"{c['runtime_s']:.3g} s ({'rtol %.0e' % c['value'] if c['knob'] == 'rtol' else str(c['elements_powder']) + ' el.' + (', dt %.3g ns' % (c['dt'] * 1e9) if c['knob'] == 'dt' else '')})")
+                             f"{c['runtime_s']:.3g} s ("
+                             + ("rtol %.0e" % c["value"] if c["knob"] == "rtol"
+                                else str(c["elements_powder"]) + " el."
+                                + (", dt %.3g ns" % (c["dt"] * 1e9) if c["knob"] == "dt" else ""))
+                             + ")")
             body.append([n, key, *cells])
     r.table(["scene", "model", "1 %", "0.1 %", "0.01 %"], body)
     r.heading("Crossover of the two FE integrators")
@@ -360,7 +374,8 @@ def write(directory, prov, out, stiff):
     for n, d in out.items():
         c = d["crossover"]
         w = "; ".join(f"to {float(t):.2%}: " + ("neither" if v is None else
-                                                  f"{v[0]} ({v[1]:.3g} s" + ("" if v[2] is None else f" vs {v[2]:.3g} s")
+                                                  f"{v[0]} ({v[1]:.3g} s"
+                                                  + ("" if v[2] is None else f" vs {v[2]:.3g} s")
                                                   + ")") for t, v in d["winners"].items())
         txt = (f"{n} (T / elastic transit time = {d['T_over_transit']:.3g}): " +
                ("ranges of error do not overlap" if c is None else
@@ -373,11 +388,14 @@ def write(directory, prov, out, stiff):
 
 
 def add_parser(sub):
-    p = sub.add_parser("work-precision", help="error against run time: lumped over rtol, FE over mesh and step")
-    p.add_argument("--out", default="out/work_precision", help="output directory (default out/work_precision)")
+    p = sub.add_parser("work-precision",
+                       help="error against run time: lumped over rtol, FE over mesh and step")
+    p.add_argument("--out", default="out/work_precision",
+                   help="output directory (default out/work_precision)")
     p.add_argument("--scenes", default="short,default,long",
                    help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
-    p.add_argument("--quick", action="store_true", help="a small version (default scene, coarse meshes): seconds")
+    p.add_argument("--quick", action="store_true",
+                   help="a small version (default scene, coarse meshes): seconds")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -401,11 +419,13 @@ def main(args):
     directory = rep.out_dir(args.out)
     base = load_scene(DEFAULT_SCENE)
     try:
-        out, stiff = study(base, names, quick=args.quick, progress=not args.no_progress and sys.stderr.isatty())
+        out, stiff = study(base, names, quick=args.quick,
+                           progress=not args.no_progress and sys.stderr.isatty())
     except FemRunError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    prov = rep.provenance("work-precision", {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
+    prov = rep.provenance("work-precision",
+                          {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
                           quick=args.quick)
     write(directory, prov, out, stiff)
     s = summary(out, stiff)
@@ -415,7 +435,8 @@ def main(args):
         for n in names:
             d = s[n]
             c = d["crossover"]
-            print(f"{n}: FE reference {d['fem_reference']:.3f} +- {d['fem_reference'] * d['fem_reference_err']:.3f} "
-                  f"kg/m^3" + ("" if c is None else f"; implicit/explicit cost at equal error {c['ratio']:.3g}"))
+            print(f"{n}: FE reference {d['fem_reference']:.3f} +- "
+                  f"{d['fem_reference'] * d['fem_reference_err']:.3f} kg/m^3"
+                  + ("" if c is None else f"; implicit/explicit cost at equal error {c['ratio']:.3g}"))
         print(f"written: {directory}/report.md, work_precision.csv, work_precision.png")
     return 0

@@ -103,10 +103,12 @@ def main(argv=None):
     p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
                    help=f"refuse a run estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
     p.set_defaults(fn=cmd_run)
-    p = sub.add_parser("refine", help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
+    p = sub.add_parser("refine",
+                       help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
     p.add_argument("scene", help="scene file (TOML)")
     cliutil.add_common(p)
-    p.add_argument("--levels", type=cliutil.positive_int, default=3, help="refinement levels, x2 each (default 3)")
+    p.add_argument("--levels", type=cliutil.positive_int, default=3,
+                   help="refinement levels, x2 each (default 3)")
     p.set_defaults(fn=cmd_refine)
     add_render_parser(sub)
     args = ap.parse_args(argv)

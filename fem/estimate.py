@@ -144,6 +144,7 @@ def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):
         what = (f"; the steps grow with fem.elements_powder/_shell ({fs.elements_powder}/"
                 f"{fs.elements_shell}), the cap (fem.t_max, default from pulse.period = "
                 f"{scene.pulse.period * 1e6:.4g} us), 1/fem.cfl ({fs.cfl:g}), sqrt(fem.elastic_scale) "
-                f"({fs.elastic_scale:g}) and powder.nu_s near 0.5 ({pw.nu_s!r}); the memory with the element count")
+                f"({fs.elastic_scale:g}) and powder.nu_s near 0.5 ({pw.nu_s!r}); the memory with the element "
+                "count")
     raise InputError(f"fem run refused: {est.describe()}: {' and '.join(over)}{what}; change the scene or "
                      f"raise the limit")

@@ -152,7 +152,8 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
+def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
+                  depsp):
     """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
     per element and refresh it after plastic steps only).
 
@@ -160,16 +161,16 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     volume change past it): the step is redone with the plastic volume change fixed at what
     closes the pores, ``tr deps_p = ln(1 - theta_n)``, and a dense solid's return for the rest
     (``1/Psi = 0``), so that ``theta = 0`` exactly and no mass is lost in the porosity."""
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
-                                 sig, D, depsp)
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi,
+                                 want_tangent, sig, D, depsp)
     if th >= 0.0:
         return th, g, dl, dg
     trp = math.log(1.0 - theta_n)
     d2 = np.empty(3)
     for i in range(3):
         d2[i] = deps[i] - trp / 3.0
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, ph, 0.0, tau_n, hx, hc, G_hi, want_tangent,
-                                 sig, D, depsp)
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, ph, 0.0, tau_n, hx, hc, G_hi,
+                                 want_tangent, sig, D, depsp)
     for i in range(3):
         depsp[i] += trp / 3.0
     return 0.0, g, dl, dg
@@ -197,7 +198,8 @@ def elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D, depsp):
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
+                 depsp):
     """The return mapping proper; returns a negative porosity if the pores would close."""
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]

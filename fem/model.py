@@ -136,9 +136,9 @@ def build_model(scene, copper_hardening=True):
     nu = np.where(powder, pw.nu_s, copper.nu)
     rho0 = np.where(powder, pw.rho0, copper.rho_c)
     theta0 = np.where(powder, pw.theta0, 0.0)
-    return Model(r0, region, Eb, nu, rho0, theta0, ROD if g.has_rod else AXIS, compile_hardening(pw.hardening),
-                 pu.amplitude, pu.period, pu.shape_code, pu.n_cycles, pw.rho_max, copper_hardening, split,
-                 g.rod_radius)
+    return Model(r0, region, Eb, nu, rho0, theta0, ROD if g.has_rod else AXIS,
+                 compile_hardening(pw.hardening), pu.amplitude, pu.period, pu.shape_code, pu.n_cycles,
+                 pw.rho_max, copper_hardening, split, g.rod_radius)
 
 
 def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, copper_hardening=True,
@@ -152,6 +152,7 @@ def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, 
     r0 = np.linspace(a, b, n + 1)
     region = np.full(n, SHELL, dtype=np.int64)
     law = hardening or SaturatingHardening(1e9, 0.3, 0.87)
-    return Model(r0, region, np.full(n, copper.E if E is None else E), np.full(n, copper.nu if nu is None else nu),
-                 np.full(n, copper.rho_c), np.zeros(n), AXIS if fixed_inner else FREE, compile_hardening(law),
-                 p_m, T, SHAPES[shape], float(cycles), 1.0, copper_hardening)
+    return Model(r0, region, np.full(n, copper.E if E is None else E),
+                 np.full(n, copper.nu if nu is None else nu), np.full(n, copper.rho_c), np.zeros(n),
+                 AXIS if fixed_inner else FREE, compile_hardening(law), p_m, T, SHAPES[shape], float(cycles),
+                 1.0, copper_hardening)

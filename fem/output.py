@@ -5,8 +5,9 @@ points = initial nodal radii as ``(r0, 0, 0)`` (the powder/shell interface has t
 per body, at the same initial radius: the contact may open); one cell block ``"line"`` (powder
 elements first, then shell); point data ``u`` (radial displacement, m), ``v`` (m/s); cell data ``theta``,
 ``rho`` (``m_e / V_e``, under load, kg/m^3), ``rho_unloaded`` (``rho_max (1 - theta)`` in the
-powder, the reference density in the shell; kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa), ``Gamma0`` (0 in the shell),
-``plastic`` (1 if the element yielded since the previous frame), ``region`` (0 powder, 1 shell);
+powder, the reference density in the shell; kg/m^3), ``sigma_r``, ``sigma_theta``, ``sigma_z`` (Pa),
+``Gamma0`` (0 in the shell), ``plastic`` (1 if the element yielded since the previous frame), ``region``
+(0 powder, 1 shell);
 times in seconds. ``DIR/summary.json``: the run's JSON keys, ``"scene"`` (the resolved
 ``scene.to_dict()``) and ``"times"`` (the written frame times).
 
@@ -134,10 +135,11 @@ class FrameWriter:
             self.interrupt.check()
 
     def _write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
-        cd = {"theta": theta, "rho": rho, "rho_unloaded": rho_unloaded, "sigma_r": sig[:, 0], "sigma_theta": sig[:, 1],
-              "sigma_z": sig[:, 2], "Gamma0": Gamma0, "plastic": plastic.astype(np.int64),
-              "region": self._region}
-        self._writer.write_data(float(t), point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
+        cd = {"theta": theta, "rho": rho, "rho_unloaded": rho_unloaded, "sigma_r": sig[:, 0],
+              "sigma_theta": sig[:, 1], "sigma_z": sig[:, 2], "Gamma0": Gamma0,
+              "plastic": plastic.astype(np.int64), "region": self._region}
+        self._writer.write_data(float(t),
+                                point_data={"u": np.array(u, dtype=float), "v": np.array(v, dtype=float)},
                                 cell_data={k: [np.array(a)] for k, a in cd.items()})
         self.times.append(float(t))
         self.last = (float(t), np.array(u, dtype=float), np.array(theta, dtype=float))

@@ -57,7 +57,8 @@ def richardson(values, ratio=2.0, order=None):
         a = v[-3]
         d1, d2 = b - a, c - b
         if d2 == 0.0:  # converged to round-off (or the two finest agree by chance)
-            return Extrapolation(c, abs(d1) if d1 != 0.0 else 0.0, None, "non_monotone" if d1 else "richardson")
+            return Extrapolation(c, abs(d1) if d1 != 0.0 else 0.0, None,
+                                 "non_monotone" if d1 else "richardson")
         if d1 * d2 > 0:
             p = math.log(d1 / d2) / math.log(ratio)
             if p > 0:

@@ -85,7 +85,8 @@ class FemResult:
     ``viscous``, ``contact`` (dissipated by contact impacts), ``residual`` (J/m). ``history``:
     :data:`HISTORY_KEYS` (``sigma_r_inner`` is the radial stress of the innermost element, the load
     on the rod; ``rho_unloaded``/``rho_loaded`` the powder's densities; ``tension`` the largest
-    tension since the previous sample; ``dilation`` the largest porosity rise so far; ``gap_rod``, ``gap_shell`` the contact gaps).
+    tension since the previous sample; ``dilation`` the largest porosity rise so far; ``gap_rod``,
+    ``gap_shell`` the contact gaps).
     """
 
     rho_end: float

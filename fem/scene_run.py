@@ -49,8 +49,8 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
     ``max_steps``, ``max_memory`` (bytes): refuse the run above these estimates
     (:class:`lumped.cliutil.InputError`, with the estimate). The time cap is
     :func:`fem.end_rule.time_cap`; a scene the FE cannot bring to rest is refused
-    (:func:`fem.end_rule.endless_train_refusal`, :class:`lumped.scene.SceneError`). Returns a :class:`fem.result.FemResult`; ``.summary()`` is the
-    JSON dict. Raises
+    (:func:`fem.end_rule.endless_train_refusal`, :class:`lumped.scene.SceneError`). Returns a
+    :class:`fem.result.FemResult`; ``.summary()`` is the JSON dict. Raises
     :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong and
     ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
     frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).

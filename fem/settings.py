@@ -20,8 +20,9 @@ INTEGRATORS = ("auto", "explicit", "implicit")
 MIN_STEPS_PER_PERIOD = 50
 
 
-#: Allowed ``fem.elastic_scale``: 1e-6 (far softer than any ceramic: such runs fail, exit 1) to 1e5 (measured: 1e3 and
-#: 1e5 rest in 5 s with the auto (implicit) integrator, rho_end within 1e-5 of each other).
+#: Allowed ``fem.elastic_scale``: 1e-6 (far softer than any ceramic: such runs fail, exit 1) to 1e5
+#: (measured: 1e3 and 1e5 rest in 5 s with the auto (implicit) integrator, rho_end within 1e-5 of each
+#: other).
 ELASTIC_SCALE_RANGE = (1e-6, 1e5)
 
 
@@ -68,8 +69,8 @@ def parse(d, pulse=None):
         kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
     if not ELASTIC_SCALE_RANGE[0] <= kw["elastic_scale"] <= ELASTIC_SCALE_RANGE[1]:
         raise SceneError(f"scene key 'fem.elastic_scale' must lie in [{ELASTIC_SCALE_RANGE[0]:g}, "
-                         f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic limit "
-                         "is reached by 1e2-1e3 (rho_end within 1e-5), and beyond 1e5 the implicit "
+                         f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic "
+                         "limit is reached by 1e2-1e3 (rho_end within 1e-5), and beyond 1e5 the implicit "
                          "Newton iteration meets round-off (a 1e12 run did not finish in 5 minutes)")
     kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
     if kw["rest_tol"] >= 0.1:

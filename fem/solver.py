@@ -147,7 +147,8 @@ def _write(writer, model, state):
         return
     rho = model.mass_e / model.volumes(state.x)
     writer.write(state.t, state.x - model.r0, state.v, state.th, rho,
-                 unloaded_element_density(model, state.th), state.sig, np.where(model.powder, state.Gm, 0.0), state.yflag)
+                 unloaded_element_density(model, state.th), state.sig, np.where(model.powder, state.Gm, 0.0),
+                 state.yflag)
     state.yflag[:] = 0
 
 

@@ -29,8 +29,8 @@ def cmd_run(args):
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (porosity {r.theta_end:.4f}, "
           f"from {scene.powder.rho0 / 1e3:.4f} g/cm^3, full {scene.powder.rho_max / 1e3:.4f} g/cm^3)")
     if r.ended_by == "creep":
-        print(f"  ended by      creep: the quasi-static state p_el + p_c,el = p_m, limit of the endless train "
-              f"(last computed stop {r.stops} at t = {r.t_end * 1e6:.3f} us)")
+        print("  ended by      creep: the quasi-static state p_el + p_c,el = p_m, limit of the endless "
+              f"train (last computed stop {r.stops} at t = {r.t_end * 1e6:.3f} us)")
     else:
         print(f"  ended by      {r.ended_by} after {r.stops} stop(s), at t = {r.t_end * 1e6:.3f} us")
     if r.reached_zero:
@@ -55,7 +55,8 @@ def cmd_figure(args):
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
-            raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} (got {n})")
+            raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
+                                     f"(got {n})")
     cliutil.output_dir(args.out)
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=not args.quiet)
@@ -160,7 +161,8 @@ def main(argv=None):
     ap = cliutil.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
     for name, fn, helptext in (("run", cmd_run, "run a scene to its end state"),
-                               ("threshold", cmd_threshold, "threshold amplitude p_m0 at the scene's period")):
+                               ("threshold", cmd_threshold,
+                                "threshold amplitude p_m0 at the scene's period")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("scene", help="scene file (TOML)")
         cliutil.add_common(p, quiet=False)

@@ -33,13 +33,16 @@ def _curves(n):
         T = np.linspace(1, 100, 100) * US
         return [(p, base(p, 1e9, 29 * US), "pulse.period", T) for p in ("AM", "alpha-AM")]
     if n == 2:
-        return [("AM, T = 29 us", base("AM", 1e9, 29 * US), "pulse.amplitude", np.linspace(0.02, 1.3, 130) * 1e9),
+        return [("AM, T = 29 us", base("AM", 1e9, 29 * US), "pulse.amplitude",
+                 np.linspace(0.02, 1.3, 130) * 1e9),
                 ("alpha-AM, T = 21 us", base("alpha-AM", 1e9, 21 * US), "pulse.amplitude",
                  np.linspace(0.02, 2.4, 130) * 1e9)]
     if n == 3:
         r_m = np.r_[np.linspace(0.0, 0.95, 96), 0.97, 0.98, 0.99] * R0
-        return [(f"{p}, p_m = {pm:g} GPa, T = {T:g} us", base(p, pm * 1e9, T * US), "geometry.rod_radius", r_m)
-                for p, pm, T in (("AM", 0.2, 20), ("AM", 0.2, 200), ("alpha-AM", 0.3, 15), ("alpha-AM", 0.3, 100))]
+        return [(f"{p}, p_m = {pm:g} GPa, T = {T:g} us", base(p, pm * 1e9, T * US), "geometry.rod_radius",
+                 r_m)
+                for p, pm, T in (("AM", 0.2, 20), ("AM", 0.2, 200), ("alpha-AM", 0.3, 15),
+                                 ("alpha-AM", 0.3, 100))]
     if n == 4:
         return [(f"r_m/R0 = {x:g}", base("alpha-AM", 0.3e9, 29 * US, r_m=x * R0), "pulse.period", T_fine)
                 for x in (0, 0.4, 0.6, 0.8, 0.95, 0.99)]
@@ -51,7 +54,8 @@ def _curves(n):
         delta = np.linspace(0.0, 10.0, 101) * 1e-3
         return [(f"{p}, p_m = {pm:g} GPa, T = {T:g} us", base(p, pm * 1e9, T * US, r_m=0.1 * R0),
                  "geometry.shell_radius", R0 + delta)
-                for p, pm, T in (("AM", 0.2, 34.4), ("AM", 0.2, 150), ("alpha-AM", 0.3, 27.6), ("alpha-AM", 0.3, 70))]
+                for p, pm, T in (("AM", 0.2, 34.4), ("AM", 0.2, 150), ("alpha-AM", 0.3, 27.6),
+                                 ("alpha-AM", 0.3, 70))]
     raise ValueError(f"figure must be 1..6 (got {n})")
 
 
@@ -83,8 +87,9 @@ def figure_data(n, progress=False):
             s = with_overrides(scene, {key: float(x)})
             r = (shared or Prepared(s)).result(s.pulse.amplitude, s.pulse.period)
             rows.append({"curve": label, _COLUMN[key]: float(x), "p_m_Pa": s.pulse.amplitude,
-                         "T_s": s.pulse.period, "r_m_m": s.geometry.rod_radius, "R_c0_m": s.geometry.shell_radius,
-                         "rho_end_kg_m3": r.rho_end, "ended_by": r.ended_by, "impact_speed_m_s": r.impact_speed})
+                         "T_s": s.pulse.period, "r_m_m": s.geometry.rod_radius,
+                         "R_c0_m": s.geometry.shell_radius, "rho_end_kg_m3": r.rho_end,
+                         "ended_by": r.ended_by, "impact_speed_m_s": r.impact_speed})
             bar.update()
     bar.close()
     return rows
@@ -111,9 +116,11 @@ def plot(n, rows, path):
         color = f"C{i}"
         if n == 1:
             sin2 = [r for r in pts if r["shape"] == "sin2"]
-            ax.plot([r["T_s"] / US for r in sin2], [r["p_m0_Pa"] / 1e9 for r in sin2], color=color, label=label)
+            ax.plot([r["T_s"] / US for r in sin2], [r["p_m0_Pa"] / 1e9 for r in sin2], color=color,
+                    label=label)
             step = [r for r in pts if r["shape"] == "step"][0]["p_m0_Pa"] / 1e9
-            ax.axhline(step, color=color, ls="--", lw=0.8, label=f"{label}, step limit T -> 0 ({step:.3f} GPa)")
+            ax.axhline(step, color=color, ls="--", lw=0.8,
+                       label=f"{label}, step limit T -> 0 ({step:.3f} GPa)")
             k = int(np.argmin([r["p_m0_Pa"] for r in sin2]))
             ax.plot(sin2[k]["T_s"] / US, sin2[k]["p_m0_Pa"] / 1e9, "o", color=color, ms=4)
             continue
@@ -128,7 +135,8 @@ def plot(n, rows, path):
         else:
             x = (x - R0) / 1e-3
         ax.plot(x, [r["rho_end_kg_m3"] / 1e3 for r in pts], color=color, label=label)
-    ax.set_xlabel({1: "T, us", 2: "p_m, GPa", 3: "r_m / R0", 4: "T, us", 5: "T, us", 6: "Delta0 = R_c0 - R0, mm"}[n])
+    ax.set_xlabel({1: "T, us", 2: "p_m, GPa", 3: "r_m / R0", 4: "T, us", 5: "T, us",
+                   6: "Delta0 = R_c0 - R0, mm"}[n])
     ax.set_ylabel("p_m0, GPa" if n == 1 else "rho_end, g/cm^3")
     if n in (4, 5):
         ax.set_xscale("log")

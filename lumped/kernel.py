@@ -340,7 +340,8 @@ def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, h_min, rtol, v_scale, 
     used = 0
     while True:
         if phase == 0:
-            t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]), par[CYCLES])
+            t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]),
+                             par[CYCLES])
             if t_r == math.inf:
                 return END_REST, t, R, 0.0, stops, buf, n, used
             if t_r >= t_cap:

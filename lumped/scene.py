@@ -160,7 +160,8 @@ _REQUIRED = object()
 def _choice(d, section, key, choices, default):
     v = d.get(key, default)
     if v not in choices:
-        raise SceneError(f"scene key '{section}.{key}' must be one of {', '.join(map(repr, choices))} (got {v!r})")
+        raise SceneError(f"scene key '{section}.{key}' must be one of {', '.join(map(repr, choices))} (got "
+                         f"{v!r})")
     return v
 
 
@@ -229,13 +230,16 @@ def _powder(d):
     if not custom:
         if name not in POWDERS:
             raise SceneError(f"unknown powder '{name}' in 'powder.name'{did_you_mean(name, POWDERS)}; "
-                             f"built-in: {', '.join(POWDERS)}; or give rho_max, theta0 and [powder.hardening]")
+                             f"built-in: {', '.join(POWDERS)}; or give rho_max, theta0 and "
+                             "[powder.hardening]")
         base = POWDERS[name]
         return dataclasses.replace(base, theta0=_theta0(d, base.theta0),
-                                   E_s=base.E_s if E_s is None else E_s, nu_s=base.nu_s if nu_s is None else nu_s)
+                                   E_s=base.E_s if E_s is None else E_s,
+                                   nu_s=base.nu_s if nu_s is None else nu_s)
     rho_max = _number(d, "powder", "rho_max", _REQUIRED, positive=True)
     if "theta0" not in d:
-        raise SceneError("missing scene key 'powder.theta0' (a custom powder needs rho_max, theta0, [powder.hardening])")
+        raise SceneError("missing scene key 'powder.theta0' (a custom powder needs rho_max, theta0, "
+                         "[powder.hardening])")
     theta0 = _theta0(d, None)
     h = d.get("hardening")
     if not isinstance(h, dict):

@@ -176,7 +176,8 @@ class Prepared:
         end = {"rho_end": rho_end, "theta_end": theta_end, "reached_zero": code == kernel.END_ZERO,
                "impact_speed": float(impact), "t_end": float(t_end), "stops": int(stops),
                "ended_by": ENDED_BY[code],
-               "t_compacted": t_compacted(np.append(t, t_end), np.append(pw.rho_max * (1.0 - theta), rho_end))}
+               "t_compacted": t_compacted(np.append(t, t_end),
+                                          np.append(pw.rho_max * (1.0 - theta), rho_end))}
         return end, t, R, buf[:n, 2].copy(), theta
 
     def summary(self, p_m, T):

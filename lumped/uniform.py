@@ -133,7 +133,8 @@ def cubic(k, d):
 
 @njit(cache=True, error_model="numpy")
 def ppoly_value(c, i, d):
-    """Value of a cubic piecewise polynomial (scipy's PPoly layout ``c[4, n]``) at offset ``d`` in interval ``i``."""
+    """Value of a cubic piecewise polynomial (scipy's PPoly layout ``c[4, n]``) at offset ``d`` in
+    interval ``i``."""
     return cubic(c[:, i], d)
 
 

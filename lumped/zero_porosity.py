@@ -25,7 +25,8 @@ def alpha_gamma(r_m, R_min, R_c_min, rho_max, rho_c, tau0_end):
     if R_c_min > R_min:
         alpha += 2.0 * rho_c / rho_max * math.log(R_c_min / R_min)
     alpha *= R_min
-    gamma = 2.0 * tau0_end * math.sqrt(R_min) / (math.sqrt(3.0) * rho_max) * math.sqrt(1.0 - (r_m / R_min) ** 2)
+    gamma = (2.0 * tau0_end * math.sqrt(R_min) / (math.sqrt(3.0) * rho_max)
+             * math.sqrt(1.0 - (r_m / R_min) ** 2))
     return alpha, gamma
 
 

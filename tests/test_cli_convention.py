@@ -48,7 +48,8 @@ def _cwd(monkeypatch):
     ("lumped", ["threshold", "scenes/default.toml", "--set", "pulse.shap=1"], ["pulse.shap", "shape"]),
     ("fem", ["run", "scenes/default.toml", "--set", "fem.cfl=2"], ["fem.cfl", "(0, 1]"]),
     ("fem", ["refine", "scenes/missing.toml"], ["missing.toml"]),
-    ("comparisons", ["sweep", "scenes/missing.toml", "--store", "/tmp/x.sqlite", "--dry-run"], ["missing.toml"]),
+    ("comparisons", ["sweep", "scenes/missing.toml", "--store", "/tmp/x.sqlite", "--dry-run"],
+     ["missing.toml"]),
 ])
 def test_bad_input_exits_2_with_one_line_naming_the_key(capsys, cli, args, words):
     code, _, err = call(capsys, cli, *args)

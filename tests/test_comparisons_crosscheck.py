@@ -14,8 +14,8 @@ from fem.refine import richardson
 
 
 def cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "comparisons", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "comparisons", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.mark.parametrize("p", [1.0, 2.0, 0.5])
@@ -83,7 +83,8 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
     assert s["fem_runtime_s"] > 0 and s["lumped_runtime_s"] > 0
     # the files: CSV with provenance and one row per run, report with the verdict, the two plots
     prov, rows = rep.read_csv(out / "crosscheck.csv")
-    assert prov["what"] == "crosscheck" and prov["versions"]["numpy"] and prov["source"]["scene"]["pulse"]["cycles"] == 1
+    assert (prov["what"] == "crosscheck" and prov["versions"]["numpy"]
+            and prov["source"]["scene"]["pulse"]["cycles"] == 1)
     assert [r["model"] for r in rows] == ["lumped", "fem", "fem", "fem", "fem_extrapolated"]
     assert [float(r["rho_end"]) for r in rows[1:4]] == pytest.approx(vals, rel=1e-12)
     text = (out / "report.md").read_text()

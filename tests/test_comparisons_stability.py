@@ -44,8 +44,9 @@ def test_model_name_carries_the_limit():
 
 def test_small_table(tmp_path, capsys):
     out = tmp_path / "s"
-    code = main(["stability", "--out", str(out), "--powders", "AM", "--cases", "p_m=10GPa,T=10ms explicit,step 1GPa",
-                 "--time-limit", "60", "--workers", "1", "--no-progress"])
+    code = main(["stability", "--out", str(out), "--powders", "AM", "--cases",
+                 "p_m=10GPa,T=10ms explicit,step 1GPa", "--time-limit", "60", "--workers", "1",
+                 "--no-progress"])
     err = capsys.readouterr().err
     assert code == 0, err
     prov, rows = rep.read_csv(out / "stability.csv")

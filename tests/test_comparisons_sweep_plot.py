@@ -32,7 +32,8 @@ def store(tmp_path):
                     axes = {"powder.name": p, "pulse.period": T, "geometry.rod_radius": r}
                     c = Case(i, axes, case_key(axes), {"powder": {"name": p}})
                     failed = (p, T, r) == ("AM", 20e-6, 2e-3)
-                    st.record("m", c, {"status": "failed" if failed else "ok", "error": "boom" if failed else None,
+                    st.record("m", c, {"status": "failed" if failed else "ok",
+                                       "error": "boom" if failed else None,
                                        "results": None if failed else json.dumps({"rho_end": z_of(T, r, p)}),
                                        "runtime_s": 0.1})
                     i += 1
@@ -56,7 +57,8 @@ def main_inproc(capsys, *args):
 
 
 def test_map_grid_holds_the_stored_values_and_nan_for_the_failed_case(store):
-    pts = sweep_plot.points(store, ("pulse.period", "geometry.rod_radius"), "rho_end", where={"powder.name": "AM"})
+    pts = sweep_plot.points(store, ("pulse.period", "geometry.rod_radius"), "rho_end",
+                            where={"powder.name": "AM"})
     xs, ys, Z = sweep_plot.grid(pts)
     assert xs == PERIODS and ys == RODS
     for j, r in enumerate(RODS):
@@ -87,7 +89,8 @@ def test_cli_line_and_map(store, tmp_path):
     (["--x", "pulse.period", "--z", "nope"], "nope"),
     (["--x", "pulse.period", "--z", "rho_end"], "several cases"),  # the other axes not fixed
     (["--x", "pulse.period", "--z", "rho_end", "--where", "powder.name=XX"], "no stored case"),
-    (["--x", "pulse.period", "--y", "geometry.rod_radius", "--color", "powder.name", "--z", "rho_end"], "--color"),
+    (["--x", "pulse.period", "--y", "geometry.rod_radius", "--color", "powder.name", "--z", "rho_end"],
+     "--color"),
     (["--x", "pulse.period", "--z", "rho_end", "--contours", "a,b"], "--contours"),
 ])
 def test_bad_input_is_one_error_line_and_exit_2(store, tmp_path, capsys, args, what):
@@ -99,7 +102,8 @@ def test_bad_input_is_one_error_line_and_exit_2(store, tmp_path, capsys, args, w
 
 
 def test_bad_store_and_suffix(store, tmp_path, capsys):
-    for args, what in (([tmp_path / "none.sqlite"], "not found"), ([store, "--out", tmp_path / "x.txt"], ".png")):
+    for args, what in (([tmp_path / "none.sqlite"], "not found"),
+                       ([store, "--out", tmp_path / "x.txt"], ".png")):
         out = [] if "--out" in args else ["--out", tmp_path / "x.png"]
         code, err = main_inproc(capsys, *args, "--x", "pulse.period", "--z", "rho_end", *out)
         assert code == 2 and err.startswith("error:") and what in err, err

@@ -46,7 +46,8 @@ def test_small_map_numbers_and_resume(tmp_path, capsys):
     # models give the stored values
     r = next(x for x in rows if x["group"] == "rm" and x["r_m_R0"] == "0.6" and x["R_c0_R0"] == "1.0"
              and float(x["T"]) == pytest.approx(40e-6))
-    raw = {"geometry": {"rod_radius": float(r["r_m"]), "powder_radius": 10e-3, "shell_radius": float(r["R_c0"])},
+    raw = {"geometry": {"rod_radius": float(r["r_m"]), "powder_radius": 10e-3,
+                        "shell_radius": float(r["R_c0"])},
            "powder": {"name": "AM"}, "pulse": {"amplitude": 1e9, "period": float(r["T"])}}
     assert float(r["p_m"]) == pytest.approx(0.75 * 1.11e9, rel=3e-3)
     assert {float(x["p_m"]) for x in rows} == {float(r["p_m"])}

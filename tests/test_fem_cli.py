@@ -83,7 +83,8 @@ def test_out_dir_contract(tmp_path):
         t, pd, cd = rd.read_data(rd.num_steps - 1)
     assert t == pytest.approx(r.t_end)
     assert set(pd) == {"u", "v"}
-    assert set(cd) == {"theta", "rho", "rho_unloaded", "sigma_r", "sigma_theta", "sigma_z", "Gamma0", "plastic", "region"}
+    assert set(cd) == {"theta", "rho", "rho_unloaded", "sigma_r", "sigma_theta", "sigma_z", "Gamma0",
+                       "plastic", "region"}
     assert np.allclose(pd["u"], r.x - r.r0) and np.allclose(pd["v"], r.v)
     assert np.array_equal(cd["region"][0], np.r_[np.zeros(20), np.ones(3)])
     assert np.allclose(cd["rho"][0], r.rho) and np.allclose(cd["sigma_r"][0], r.sigma[:, 0])
@@ -112,7 +113,8 @@ def test_inverted_element_reported():
     """An absurd pressure (1e4 GPa) crushes an element within a step: stopped with the element named."""
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2,
                                                     "pulse.amplitude": 1e13, "fem.cfl": 1.0,
-                                                    "fem.viscosity_linear": 0.0, "fem.viscosity_quadratic": 0.0})
+                                                    "fem.viscosity_linear": 0.0,
+                                                    "fem.viscosity_quadratic": 0.0})
     with pytest.raises(FemRunError, match=r"inverted element .* in element \d+ \((powder|shell)"):
         run(sc)
 

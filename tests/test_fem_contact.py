@@ -21,7 +21,8 @@ def scene(T=29e-6, cycles=1, **fem):
 def runs():
     """Two pulses: the shell separates after the first and the second closes the gap again."""
     return {"explicit": run(scene(cycles=2, elements_powder=50, elements_shell=5)),
-            "implicit": run(scene(T=2e-3, cycles=2, elements_powder=50, elements_shell=5, integrator="implicit"))}
+            "implicit": run(scene(T=2e-3, cycles=2, elements_powder=50, elements_shell=5,
+                                  integrator="implicit"))}
 
 
 @pytest.mark.parametrize("which", ["explicit", "implicit"])

@@ -13,7 +13,8 @@ from lumped.solver import solve as lumped_solve
 
 @pytest.fixture(scope="module")
 def model():
-    return build_model(load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20, "fem.elements_shell": 3}))
+    return build_model(load_scene(ROOT / "scenes/default.toml",
+                                  {"fem.elements_powder": 20, "fem.elements_shell": 3}))
 
 
 def test_rest_needs_an_unchanged_unloaded_density_over_more_than_one_step(model):

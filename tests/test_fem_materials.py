@@ -61,7 +61,8 @@ def test_return_mapping_on_yield_surface(theta, Gamma, deps):
     ph, Ps = phi(theta), Psi(theta)
     deps = np.asarray(deps)
     nu = AM.nu_s  # start on the surface, in the direction the elastic increment points to
-    sig_n = _on_surface(nu / (1 - 2 * nu) * deps.sum() + deps + np.array([0, 0, 0.3 * deps.sum()]), theta, Gamma)
+    sig_n = _on_surface(nu / (1 - 2 * nu) * deps.sum() + deps + np.array([0, 0, 0.3 * deps.sum()]), theta,
+                        Gamma)
     (th1, G1, dl, g), sig, D, dp = _powder_step(sig_n, theta, Gamma, deps)
     assert dl > 0 and g > 0
     m = sig.mean()

@@ -33,8 +33,8 @@ def _start(args):
             "fem.run(load_scene('scenes/default.toml', {'fem.elements_powder': 10, 'fem.elements_shell': 2, "
             "'fem.t_max': 2e-6})); "
             f"print('go', flush=True); sys.exit(c.main({list(args)!r}))")
-    p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+    p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "go"
     return p
 
@@ -81,8 +81,8 @@ def test_ctrl_c_leaves_a_readable_interrupted_result(tmp_path):
 
 def test_second_run_into_the_same_directory_is_refused_and_the_first_survives(tmp_path, capsys):
     d = tmp_path / "res"
-    p = _start(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, "--set", "fem.elements_powder=100",
-                "--set", "fem.output_every=50"])
+    p = _start(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, "--set",
+                "fem.elements_powder=100", "--set", "fem.output_every=50"])
     try:
         _wait_for_frames(".res.partial-*", tmp_path)
         assert main(["run", "scenes/default.toml", "--out", str(d), *SMALL_ARGS, "--force"]) == 2
@@ -138,7 +138,8 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
 def test_runs_beyond_the_limits_are_refused_up_front(override):
     sc = load_scene(ROOT / "scenes/default.toml", override)
     t0 = time.perf_counter()
-    with pytest.raises(InputError, match=r"fem run refused: ~[\d.e+]+ (explicit|implicit) steps .*--max-(steps|memory)"):
+    with pytest.raises(InputError,
+                       match=r"fem run refused: ~[\d.e+]+ (explicit|implicit) steps .*--max-(steps|memory)"):
         run(sc)
     assert time.perf_counter() - t0 < 5.0
 
@@ -213,7 +214,8 @@ def test_custom_powder_without_elastic_data(tmp_path, capsys, monkeypatch):
 
 
 def test_ctrl_c_without_out_exits_130_with_one_line():
-    p = _start(["run", "scenes/default.toml", "--set", "fem.elements_powder=800", "--set", "fem.elements_shell=80"])
+    p = _start(["run", "scenes/default.toml", "--set", "fem.elements_powder=800", "--set",
+                "fem.elements_shell=80"])
     try:
         time.sleep(3.0)  # estimate, lumped reference for the cap, into the steps
         assert p.poll() is None

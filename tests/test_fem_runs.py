@@ -78,7 +78,8 @@ def test_mass_exact_and_porosity_consistent(which, explicit_run, implicit_run):
     shell), and below 3e-4 with the moduli x 100 (implicit run, 2 ms pulse): no mass is lost in
     the porosity update."""
     if which == "implicit-stiff":
-        r = run(scene(T=2e-3, elements_powder=30, elements_shell=3, integrator="implicit", elastic_scale=100.0))
+        r = run(scene(T=2e-3, elements_powder=30, elements_shell=3, integrator="implicit",
+                      elastic_scale=100.0))
         tol = 3e-4
     else:
         r = explicit_run if which == "explicit" else implicit_run
@@ -148,8 +149,8 @@ def test_slow_pulse_no_rod_no_shell_matches_lumped(integrator, T, n):
 
 def test_zero_porosity_end_like_lumped():
     """Above the threshold p_m0(29 us) = 1.11 GPa (docs/powders.md) the lumped model reaches zero
-    porosity; so does the FE (its unloaded density within 1e-3 of rho_max), ending at the elastic impact (stresses of
-    GPa in the now dense compact)."""
+    porosity; so does the FE (its unloaded density within 1e-3 of rho_max), ending at the elastic
+    impact (stresses of GPa in the now dense compact)."""
     sc = scene(p_m=2e9, elements_powder=40, elements_shell=4)
     assert lumped_solve(sc).reached_zero
     r = run(sc)
@@ -163,7 +164,8 @@ def test_zero_porosity_end_like_lumped():
 def test_step_pulse_rests_under_load():
     """Under a step the pressure never returns to zero: the run ends when compaction (the unloaded
     density) and motion have ceased (docs/fem.md)."""
-    sc = scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "shape": "step"},
+    sc = scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"},
+                          "pulse": {"amplitude": 0.5e9, "shape": "step"},
                           "fem": {"elements_powder": 40, "elements_shell": 4}})
     r = run(sc)
     assert r.ended_by == "rest"

@@ -8,7 +8,8 @@ import pytest
 
 from helpers import ROOT
 
-RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by", "t_compacted"}
+RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by",
+            "t_compacted"}
 
 
 def lumped(*args):
@@ -50,12 +51,13 @@ def test_figure_1_csv_and_png(tmp_path):
         assert min(T) == pytest.approx(1e-6) and max(T) == pytest.approx(100e-6)
     am = [r for r in sin2 if r["curve"] == "AM"]
     best = min(am, key=lambda r: float(r["p_m0_Pa"]))
-    assert abs(float(best["T_s"]) - 29e-6) <= 1.5e-6 and float(best["p_m0_Pa"]) == pytest.approx(1.11e9, rel=0.01)
+    assert (abs(float(best["T_s"]) - 29e-6) <= 1.5e-6
+            and float(best["p_m0_Pa"]) == pytest.approx(1.11e9, rel=0.01))
     png = (tmp_path / "fig1.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
 
 
 def test_unknown_figure_refused():
-    p = subprocess.run([sys.executable, "-m", "lumped", "figure", "7", "--out", "/tmp/x"], capture_output=True,
-                       text=True, cwd=ROOT)
+    p = subprocess.run([sys.executable, "-m", "lumped", "figure", "7", "--out", "/tmp/x"],
+                       capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 2 and "figure must be one of" in p.stderr

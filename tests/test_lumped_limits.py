@@ -27,7 +27,8 @@ def test_no_rod_limit_12():
     rho = 3660 * (1 - th)
     S1, S2 = shell_terms(R, 9.5e-3)
     a12 = acceleration_no_rod(R, v, rho, RHO_C, dp, S1, S2)
-    diffs = [abs(acceleration(R, v, th, rho, RHO_C, eps * R, dp, S1, S2) / a12 - 1) for eps in (1e-2, 1e-3, 1e-4)]
+    diffs = [abs(acceleration(R, v, th, rho, RHO_C, eps * R, dp, S1, S2) / a12 - 1)
+             for eps in (1e-2, 1e-3, 1e-4)]
     assert diffs[0] > diffs[1] > diffs[2] and diffs[2] < 1e-6
     assert diffs[0] / diffs[2] > 1e3  # second order in r_m/R (with a log)
 
@@ -37,12 +38,14 @@ def test_thin_layer_limit_13_and_uniaxial_hardening():
     rho = 3660 * (1 - th)
     S1, S2 = shell_terms(R0, R_c)
     a13 = thin_layer_acceleration(R0, R_c, dp)
-    diffs = [abs(acceleration(R0, 0.0, th, rho, RHO_C, R0 - h0, dp, S1, S2) / a13 - 1) for h0 in (1e-5, 1e-6, 1e-7)]
+    diffs = [abs(acceleration(R0, 0.0, th, rho, RHO_C, R0 - h0, dp, S1, S2) / a13 - 1)
+             for h0 in (1e-5, 1e-6, 1e-7)]
     assert diffs[0] > diffs[1] > diffs[2] and diffs[2] < 1e-4
     assert diffs[0] / diffs[1] == pytest.approx(10, rel=0.1)  # first order in h0
     # the path (5) tends to the uniaxial Gamma0 as r_m -> R0
     ref = uniaxial_Gamma0(0.2, AM.theta0)
-    rel = [abs(UniformPath(R0 - h0, R0, AM.theta0, AM.hardening).Gamma0(0.2) / ref - 1) for h0 in (1e-5, 1e-6, 1e-7)]
+    rel = [abs(UniformPath(R0 - h0, R0, AM.theta0, AM.hardening).Gamma0(0.2) / ref - 1)
+           for h0 in (1e-5, 1e-6, 1e-7)]
     assert rel[0] > rel[1] > rel[2] and rel[2] < 1e-5
 
 

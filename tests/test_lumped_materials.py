@@ -61,7 +61,8 @@ def test_law_from_uniaxial_compaction_curve_recovers_the_law_that_made_it():
 
 def test_copper_eq3_start_value_and_thick_limit():
     # at R = R0 the inner strain is 0: p_c,el = (1 - R0^2/R_c0^2) K / sqrt(3)
-    assert copper.p_c_el(10e-3, 11e-3, 10e-3) == pytest.approx((1 - (10 / 11) ** 2) * copper.K / math.sqrt(3), rel=1e-14)
+    assert copper.p_c_el(10e-3, 11e-3, 10e-3) == pytest.approx(
+        (1 - (10 / 11) ** 2) * copper.K / math.sqrt(3), rel=1e-14)
     assert copper.p_c_el(10e-3, 1e3, 10e-3) == pytest.approx(copper.K / math.sqrt(3), rel=1e-9)  # ~31 MPa
     assert copper.sigma_y(0.0) == pytest.approx(10 * copper.K * 0.1)
 
@@ -79,20 +80,24 @@ def test_Gamma0_path_matches_quadrature_and_is_finite_at_zero(powder, r_m):
     path = UniformPath(r_m, 10e-3, powder.theta0, powder.hardening)
     for th in (0.0, 1e-7, 0.1, 0.3, powder.theta0 - 1e-3):
         # reference: adaptive quadrature in theta = s^2 (removes the theta^(-1/2) singularity)
-        ref = quad(lambda s: -2 * s * dGamma0_dtheta(s * s, R_of_theta(s * s, r_m, 10e-3, powder.theta0), r_m),
+        ref = quad(lambda s: -2 * s * dGamma0_dtheta(s * s, R_of_theta(s * s, r_m, 10e-3, powder.theta0),
+                                                     r_m),
                    math.sqrt(th), math.sqrt(powder.theta0), epsrel=1e-13, limit=500)[0]
         assert path.Gamma0(th) == pytest.approx(ref, rel=1e-10, abs=1e-14)
     assert np.isfinite(path.Gamma0(0.0)) and 1.0 < path.Gamma0(0.0) < 2.0
     th = np.linspace(0, powder.theta0, 5001)
-    assert np.max(np.abs(path.tau0(th) - powder.hardening.tau0(path.Gamma0(th)))) < 1e-5 * powder.hardening.tau0_max
+    assert (np.max(np.abs(path.tau0(th) - powder.hardening.tau0(path.Gamma0(th))))
+            < 1e-5 * powder.hardening.tau0_max)
 
 
 def test_p_el_eq4_without_rod_and_thin_layer_forms():
     th, tau0 = 0.3, 1e9
     # r_m = 0: p_el = sqrt((1 - theta)(Psi + phi/6)) tau0
-    assert p_el(th, 5e-3, 0.0, tau0) == pytest.approx(math.sqrt((1 - th) * (Psi(th) + phi(th) / 6)) * tau0, rel=1e-14)
+    assert p_el(th, 5e-3, 0.0, tau0) == pytest.approx(math.sqrt((1 - th) * (Psi(th) + phi(th) / 6)) * tau0,
+                                                      rel=1e-14)
     # r_m -> R: the uniaxial form tau0 sqrt((Psi + 2 phi/3)(1 - theta))
-    assert p_el(th, 5e-3, 5e-3 * (1 - 1e-9), tau0) == pytest.approx(uniaxial_pressure_factor(th) * tau0, rel=1e-8)
+    assert p_el(th, 5e-3, 5e-3 * (1 - 1e-9), tau0) == pytest.approx(uniaxial_pressure_factor(th) * tau0,
+                                                                    rel=1e-8)
 
 
 def test_uniform_material_points_move_with_the_uniform_velocity_field():
@@ -103,7 +108,8 @@ def test_uniform_material_points_move_with_the_uniform_velocity_field():
     r0 = np.linspace(r_m, R0, 7)
     r0s = np.linspace(R0, R_c0, 4)[1:]
     R, v0, dt = 8e-3, -150.0, 1e-9
-    for start, pos in ((r0, lambda R: powder_point_radius(r0, R, r_m, R0)), (r0s, lambda R: R_c_of_R(R, R0, r0s))):
+    for start, pos in ((r0, lambda R: powder_point_radius(r0, R, r_m, R0)),
+                       (r0s, lambda R: R_c_of_R(R, R0, r0s))):
         fd = (pos(R + v0 * dt) - pos(R - v0 * dt)) / (2 * dt)
         assert np.allclose(uniform_velocity(pos(R), R, v0, r_m), fd, rtol=1e-6, atol=1e-9)
     # the map keeps each powder ring's mass: rho (r_b^2 - r_a^2) is the same for every ring

@@ -1,4 +1,5 @@
-"""The paper's published numbers (docs/model.md, docs/powders.md): values within 1 %, extrema within 1.5 us."""
+"""The paper's published numbers (docs/model.md, docs/powders.md): values within 1 %, extrema within
+1.5 us."""
 import numpy as np
 import pytest
 
@@ -34,10 +35,12 @@ def test_threshold_step_limit_AM():
     assert p_m0(make_scene(shape="step"), rtol=1e-6) == pytest.approx(1.94e9, rel=0.01)
     # and the periodic pulse approaches it as T -> 0
     scene = make_scene()
-    assert p_m0(scene, T=0.2 * US, rtol=1e-5) == pytest.approx(p_m0(make_scene(shape="step"), rtol=1e-5), rel=0.01)
+    assert p_m0(scene, T=0.2 * US, rtol=1e-5) == pytest.approx(p_m0(make_scene(shape="step"), rtol=1e-5),
+                                                               rel=0.01)
 
 
-@pytest.mark.parametrize("powder,p_m,T_pub,rho_pub", [("alpha-AM", 0.3e9, 27.6, 1841.0), ("AM", 0.2e9, 34.4, 2247.0)])
+@pytest.mark.parametrize("powder,p_m,T_pub,rho_pub",
+                         [("alpha-AM", 0.3e9, 27.6, 1841.0), ("AM", 0.2e9, 34.4, 2247.0)])
 def test_fig5_curve1_maximum_value_and_location(powder, p_m, T_pub, rho_pub):
     scene = make_scene(powder=powder, p_m=p_m, r_m=1e-3, R_c0=10e-3)  # r_m/R0 = 0.1, no shell
     assert not scene.geometry.has_shell

@@ -132,8 +132,8 @@ def test_ctrl_c_stops_a_long_run_promptly():
     seconds (the compiled loop returns every 20k steps); it used to end 36 s later in a SystemError."""
     code = ("import sys, lumped.cli as c; c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
             "sys.exit(c.main(['run', 'scenes/default.toml', '--set', 'pulse.period=1e-13']))")
-    p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+    p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
     try:
         while p.stdout.readline().strip() != "go":  # the warm-up run's summary first (compiled)
             assert p.poll() is None

@@ -20,8 +20,9 @@ def test_default_scene_loads_with_builtin_powder():
 
 
 def test_overrides_and_round_trip_and_hash():
-    s = load_scene(ROOT / "scenes/default.toml", parse_overrides(["pulse.amplitude=1.5e9", "powder.name=alpha-AM",
-                                                                  "powder.theta0=0.6", "pulse.cycles=2"]))
+    s = load_scene(ROOT / "scenes/default.toml",
+                   parse_overrides(["pulse.amplitude=1.5e9", "powder.name=alpha-AM", "powder.theta0=0.6",
+                                    "pulse.cycles=2"]))
     assert s.pulse.amplitude == 1.5e9 and s.powder.name == "alpha-AM" and s.powder.theta0 == 0.6
     assert s.powder.rho_max == 3986.0 and s.pulse.cycles == 2
     again = scene_from_dict(json.loads(json.dumps(s.to_dict())))
@@ -35,7 +36,8 @@ def test_custom_powders_table_and_compaction_curve():
     d["powder"] = {"name": "mine", "rho_max": 4000.0, "theta0": 0.5,
                    "hardening": {"kind": "table", "Gamma0": [0, 0.5, 1.0], "tau0": [0, 0.8e9, 1e9]}}
     assert scene_from_dict(d).powder.hardening.tau0_max == 1e9
-    d["powder"]["hardening"] = {"kind": "compaction_curve", "rho": [2200.0, 2600.0, 3000.0], "p": [0.1e9, 0.3e9, 0.8e9]}
+    d["powder"]["hardening"] = {"kind": "compaction_curve", "rho": [2200.0, 2600.0, 3000.0],
+                                "p": [0.1e9, 0.3e9, 0.8e9]}
     s = scene_from_dict(d)
     assert s.powder.hardening.tau0(0.0) == 0.0 and s.powder.hardening.tau0_max > 0
 

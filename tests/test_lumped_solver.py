@@ -23,7 +23,8 @@ def resistance(scene, R):
 
 
 def direct_acceleration(scene, path, R, v, p_c):
-    """a0 of eq. (1) / (12) evaluated from its parts (uniform path, (3), (4), (6)), not the kernel's tables."""
+    """a0 of eq. (1) / (12) evaluated from its parts (uniform path, (3), (4), (6)), not the kernel's
+    tables."""
     g, pw = scene.geometry, scene.powder
     theta = theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0)
     dp = p_c - p_el(theta, R, g.rod_radius, float(path.tau0(theta)))
@@ -33,7 +34,8 @@ def direct_acceleration(scene, path, R, v, p_c):
         dp -= copper.p_c_el(R, R_c, g.powder_radius)
         S1 = 2.0 * math.log(R_c / R)
         S2 = S1 - 1.0 + (R / R_c) ** 2
-    return motion.acceleration(R, v, theta, pw.rho_max * (1.0 - theta), copper.rho_c, g.rod_radius, dp, S1, S2)
+    return motion.acceleration(R, v, theta, pw.rho_max * (1.0 - theta), copper.rho_c, g.rod_radius, dp,
+                               S1, S2)
 
 
 def first_integral(scene, R_end):
@@ -76,7 +78,8 @@ def test_impact_speed_at_zero_porosity_is_the_first_integral_there():
     r = solve(s)
     assert r.ended_by == "zero_porosity"
     g = s.geometry
-    sol, R_stop = first_integral(s, R_of_theta(0.0, g.rod_radius, g.powder_radius, s.powder.theta0) * (1 + 1e-12))
+    sol, R_stop = first_integral(
+        s, R_of_theta(0.0, g.rod_radius, g.powder_radius, s.powder.theta0) * (1 + 1e-12))
     assert R_stop is None
     assert r.impact_speed == pytest.approx(math.sqrt(sol.y[0, -1]), rel=1e-5)
 

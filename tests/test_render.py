@@ -219,7 +219,8 @@ class TestReader:
         rho_max = res.scene.powder.rho_max
         theta_c = R.compact_mean(res, "theta", fr_theta)
         assert R.compact_mean(res, "rho_unloaded", fr) == pytest.approx(rho_max * (1 - theta_c), rel=1e-12)
-        assert R.compact_mean(res, "rho", fr_loaded) == pytest.approx(1.01 * rho_max * (1 - theta_c), rel=1e-12)
+        assert R.compact_mean(res, "rho", fr_loaded) == pytest.approx(1.01 * rho_max * (1 - theta_c),
+                                                                      rel=1e-12)
         out = tmp_path / "unl.png"
         done = R.render(dirs["unloaded"], out, field="rho_unloaded", times_us=[20], window=(300, 280),
                         reference=False)
@@ -357,7 +358,8 @@ class TestBrokenFiles:
 
     def test_truncated_file_from_the_command_line(self, dirs, tmp_path):
         d = self._broken(dirs, tmp_path, "points_zeroed")
-        bad = subprocess.run([sys.executable, "-m", "fem", "render", str(d), "--out", str(tmp_path / "x.png")],
+        bad = subprocess.run([sys.executable, "-m", "fem", "render",
+                              str(d), "--out", str(tmp_path / "x.png")],
                              cwd=ROOT, capture_output=True, text=True)
         assert bad.returncode == 2 and "Traceback" not in bad.stderr and bad.stderr.count("\n") == 1
 
@@ -435,8 +437,8 @@ def test_real_small_fe_run(tmp_path):
     res = R.Result(run_dir)
     last = [len(res.times) - 1]
     if "rho_loaded" in res.summary:
-        assert R.compact_mean(res, "rho", res.frames("rho", last)[0]) == pytest.approx(res.summary["rho_loaded"],
-                                                                                      rel=1e-9)
+        assert R.compact_mean(res, "rho", res.frames("rho", last)[0]) == pytest.approx(
+            res.summary["rho_loaded"], rel=1e-9)
     if "rho_unloaded" in res.fields:
         assert R.compact_mean(res, "rho_unloaded", res.frames("rho_unloaded", last)[0]) \
             == pytest.approx(res.summary["rho_end"], rel=1e-9)

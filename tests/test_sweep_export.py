@@ -38,7 +38,8 @@ def test_export_csv_round_trip(tmp_path, monkeypatch):
     assert len(table) == len(rows) == 12
     header = list(table[0])
     assert header[:3] == ["pulse.amplitude", "pulse.period", "powder.name"]
-    assert {"model", "status", "error", "runtime_s", "scene_hash", "case_key", "rho_end", "series"} <= set(header)
+    assert {"model", "status", "error", "runtime_s", "scene_hash", "case_key", "rho_end",
+            "series"} <= set(header)
     by_key = {r["case_key"]: r for r in rows}
     for line in table:
         row = by_key.pop(line["case_key"])

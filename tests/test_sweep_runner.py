@@ -156,7 +156,8 @@ def test_failing_case_is_recorded_not_fatal_and_retried_only_on_request(tmp_path
     assert bad["status"] == "failed" and bad["results"] is None
     assert bad["error"] == "RuntimeError: fake failure at p_m = 200000000.0"
     invalid = rows[(0.1e9, 10e-3)]
-    assert invalid["status"] == "failed" and "rod_radius" in invalid["error"] and "SceneError" in invalid["error"]
+    assert (invalid["status"] == "failed" and "rod_radius" in invalid["error"]
+            and "SceneError" in invalid["error"])
     assert rows[(0.1e9, 1e-3)]["status"] == "ok" and rows[(0.3e9, 1e-3)]["status"] == "ok"
 
     dry = cli(*args, "--dry-run")
@@ -193,8 +194,8 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
     with Store(tmp_path / "p.sqlite") as st:
         runner.run_sweep(spec, st, FAKE, workers=2, progress=False)
         by_processes = st.rows()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
         # through the CLI: its process is a client; the cases run in this process's cluster threads
         res = cli("sweep", spec_path, "--store", tmp_path / "d.sqlite", "--model", FAKE,
                   "--scheduler", cluster.scheduler_address)
@@ -230,8 +231,8 @@ def test_real_lumped_sweep_on_processes_and_dask(tmp_path):
     assert all(r["ended_by"] in ENDED_BY for r in by_amp.values())
     assert by_amp[1.5e9]["reached_zero"]  # above p_m0(29 us) ~ 1.11 GPa
     assert rows[0]["scene_hash"] == next(c for c in spec.cases() if c.key == rows[0]["case_key"]).scene.hash()
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
         with Store(tmp_path / "d.sqlite") as st:
             runner.run_sweep(spec, st, "lumped", scheduler=cluster.scheduler_address, progress=False)
             assert _comparable(st.rows("lumped")) == _comparable(rows)
@@ -304,7 +305,8 @@ def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys)
 def test_repeated_axis_values_are_refused_alike_by_dry_run_and_run(tmp_path):
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.1, 0.2], periods_us=[20])
     store = tmp_path / "s.sqlite"
-    results = [cli("sweep", spec_path, "--store", store, "--model", FAKE, *extra) for extra in (["--dry-run"], [])]
+    results = [cli("sweep", spec_path, "--store", store, "--model", FAKE, *extra)
+               for extra in (["--dry-run"], [])]
     for res in results:
         assert res.returncode == 2
         assert "axis 'pulse.amplitude' gives the value 100000000.0 twice (positions 1 and 2)" in res.stderr

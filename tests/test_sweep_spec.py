@@ -70,7 +70,8 @@ def test_base_file_inline_scene_and_set_overrides(tmp_path):
     (tmp_path / "sub").mkdir()
     (tmp_path / "default.toml").write_text((ROOT / "scenes" / "default.toml").read_text())
     f = tmp_path / "sub" / "s.toml"
-    f.write_text('base = "../default.toml"\n[scene.pulse]\nperiod = 21e-6\n[axes]\n"pulse.amplitude" = [1e9]\n')
+    f.write_text('base = "../default.toml"\n[scene.pulse]\nperiod = 21e-6\n[axes]\n"pulse.amplitude" = '
+                 '[1e9]\n')
     s = load_spec(f)
     (case,) = s.cases()
     assert case.scene.pulse.period == 21e-6 and case.scene.geometry.rod_radius == 1e-3
@@ -92,7 +93,8 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
 @pytest.mark.parametrize("axes, message", [
     ({"pulse.perod": [1e-5]}, "unknown scene key 'pulse.perod' (did you mean 'pulse.period'?)"),
     ({"pulsee": {"period": [1]}}, "unknown scene key 'pulsee'"),
-    ({"pulse.period": {"linspace": [1e-6, 1e-5]}}, "axis 'pulse.period': linspace needs [start, stop, count]"),
+    ({"pulse.period": {"linspace": [1e-6, 1e-5]}},
+     "axis 'pulse.period': linspace needs [start, stop, count]"),
     ({"pulse.period": {"logspace": [-6, -5, 0]}}, "count a whole number >= 1"),
     ({"pulse.period": {"logspace": [-6, -5, 2.5]}}, "count a whole number >= 1"),
     ({"pulse.period": {"linspace": ["a", 1, 3]}}, "'pulse.period' linspace start must be a number (got 'a')"),
@@ -103,7 +105,8 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
      "gives the value 500000000.0 twice"),  # equal once in SI (15 digits)
     ({"pulse.period": {"linspace": [1e-5, 1e-5, 3]}}, "gives the value 1e-05 twice"),
     ({"powder.name": ["AM", "alpha-AM", "AM"]}, "axis 'powder.name' gives the value 'AM' twice"),
-    ({"pulse.period": {"linspce": [1, 2, 3]}}, "axis 'pulse.period' needs exactly one of linspace, logspace, values"),
+    ({"pulse.period": {"linspce": [1, 2, 3]}},
+     "axis 'pulse.period' needs exactly one of linspace, logspace, values"),
     ({"pulse.period": {"linspace": [1, 2, 3], "values": [1]}}, "needs exactly one of"),
     ({"pulse.period": []}, "axis 'pulse.period': values must be a non-empty list"),
     ({"pulse.period": 1e-5}, "axis 'pulse.period' must be a list or a table"),
@@ -112,7 +115,8 @@ def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     ({"powder.theta0": {"values": [0.5], "unit": "mm"}}, "axis 'powder.theta0' takes no unit"),
     ({"pulse.period": {"logspace": [-6, 400, 3]}}, "overflows"),
     # refused before the grid is allocated (8 TB)
-    ({"pulse.period": {"linspace": [1, 2, 1e12]}}, "linspace of 1,000,000,000,000 values, more than the limit"),
+    ({"pulse.period": {"linspace": [1, 2, 1e12]}},
+     "linspace of 1,000,000,000,000 values, more than the limit"),
     ({"pulse.period": [1e-5], "pulse": {"period": [2e-5]}}, "axis 'pulse.period' is given twice"),
 ])
 def test_bad_axes_are_refused_naming_the_key(axes, message):
@@ -203,10 +207,12 @@ def test_example_specs_load():
     (["sweep", "GOOD", "--max-cases", "0"], "error: argument --max-cases: must be a whole number >= 1"),
     (["sweep", "GOOD", "--set", "pulse.x=1"], "unknown scene key 'pulse.x'"),
     (["sweep", "GOOD", "--store", "NOT_A_DB"], "is not a usable SQLite store"),
-    (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"], "directory '/nonexistent/dir' does not exist"),
+    (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"],
+     "directory '/nonexistent/dir' does not exist"),
     (["sweep-export", "missing.sqlite", "--csv", "o.csv"], "error: store 'missing.sqlite' not found"),
-    (["sweep", "GOOD", "--set", "pulse.period=-1"], "every case is an invalid scene (first: {\"pulse.amplitude\": "
-                                                     "500000000.0}): scene key 'pulse.period' must be > 0"),
+    (["sweep", "GOOD", "--set", "pulse.period=-1"],
+     "every case is an invalid scene (first: {\"pulse.amplitude\": "
+     "500000000.0}): scene key 'pulse.period' must be > 0"),
     (["sweep"], "error: the following arguments are required: spec"),
 ])
 def test_cli_bad_input_one_message_exit_2(tmp_path, capsys, monkeypatch, args, message):

@@ -23,5 +23,6 @@ from .section import (ROD_COLOUR, SHELL_COLOUR, Layout, colour_limits, compact_m
 
 __all__ = ["ANIMATION_SUFFIXES", "FIELDS", "FPS_RANGE", "Field", "Frame", "IMAGE_SUFFIXES", "Layout",
            "MAX_FRAMES", "ROD_COLOUR", "Reference", "RenderError", "RenderFailed", "Rendered", "Result",
-           "SHELL_COLOUR", "add_render_parser", "check_out", "colour_limits", "compact_mean", "default_window",
-           "lumped_reference", "main", "powder_cell_values", "profiles_path", "render", "render_main"]
+           "SHELL_COLOUR", "add_render_parser", "check_out", "colour_limits", "compact_mean",
+           "default_window", "lumped_reference", "main", "powder_cell_values", "profiles_path", "render",
+           "render_main"]

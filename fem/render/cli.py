@@ -58,8 +58,9 @@ def _configure(parser):
     parser.add_argument("--field", default="theta", metavar="NAME",
                         help=f"field colouring the powder: {', '.join(FIELDS)} (default theta, in %%)")
     parser.add_argument("--times", type=_times, metavar="T1,T2,...",
-                        help="times in us, or 'end' for the last frame (the nearest written step is shown); default: 4 evenly spread "
-                             f"steps for an image, every step (at most {MAX_FRAMES}) for an animation")
+                        help="times in us, or 'end' for the last frame (the nearest written step is shown); "
+                             "default: 4 evenly spread steps for an image, every step (at most "
+                             f"{MAX_FRAMES}) for an animation")
     parser.add_argument("--window", type=_window, metavar="W,H",
                         help="image size in pixels (default: 300 a time side by side x 520, at least "
                              "600 wide; 640,600 for an animation)")
@@ -77,8 +78,9 @@ def _configure(parser):
 def add_render_parser(subparsers):
     """Add the ``render`` subcommand to an argparse subparsers object (for ``python -m fem``)."""
     p = subparsers.add_parser("render", help="draw an FE result off-screen (cross-sections, radial profiles)",
-                              description="Draw an FE result dir off-screen: revolved cross-sections coloured "
-                                          "by a field, and the field's radial profiles against the lumped model.")
+                              description="Draw an FE result dir off-screen: revolved cross-sections "
+                                          "coloured by a field, and the field's radial profiles against the "
+                                          "lumped model.")
     return _configure(p)
 
 
@@ -94,7 +96,8 @@ def _render(args):
                   profiles=not args.no_profiles, reference=not args.no_reference)
     shown = ", ".join(f"{t * 1e6:.4g}" for t in done.times[:12]) + (", ..." if len(done.times) > 12 else "")
     print(f"wrote {done.out} ({len(done.times)} step(s) at t = {shown} us: the written steps nearest "
-          f"to the times asked)" if args.times else f"wrote {done.out} ({len(done.times)} step(s), t = {shown} us)")
+          f"to the times asked)" if args.times
+          else f"wrote {done.out} ({len(done.times)} step(s), t = {shown} us)")
     if done.profiles is not None:
         print(f"wrote {done.profiles}" + (f" (no lumped reference: {done.note})" if done.note else ""))
     return 0

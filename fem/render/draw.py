@@ -67,7 +67,8 @@ class _Staged:
 
     def __init__(self, target):
         self.target = Path(target)
-        self.path = self.target.with_name(f".{self.target.stem}.{os.getpid()}.part{self.target.suffix.lower()}")
+        self.path = self.target.with_name(f".{self.target.stem}.{os.getpid()}"
+                                          f".part{self.target.suffix.lower()}")
 
     def commit(self):
         if not self.path.is_file() or self.path.stat().st_size == 0:

@@ -25,7 +25,8 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
         if field.center == "point":
             last = len(result.r0) if field.shell else cells[n_p - 1, 1] + 1
             order = np.argsort(frame.r[:last])
-            ax.plot(frame.r[:last][order] * 1e3, frame.values[:last][order] * field.scale, color=c, label=label)
+            ax.plot(frame.r[:last][order] * 1e3, frame.values[:last][order] * field.scale, color=c,
+                    label=label)
         else:
             ne = len(cells) if field.shell else n_p
             edges = np.r_[frame.r[cells[:ne, 0]], frame.r[cells[ne - 1, 1]]] * 1e3
@@ -43,7 +44,8 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
     elif reference is not None and not drew_ref:
         ax.text(0.01, 0.01, f"no lumped counterpart of {field_name}", transform=ax.transAxes, fontsize=7,
                 color="grey")
-    ax.set_xlabel("current radius r [mm]" + ("  (dotted: powder/shell interface)" if n_p < len(cells) else ""))
+    ax.set_xlabel("current radius r [mm]"
+                  + ("  (dotted: powder/shell interface)" if n_p < len(cells) else ""))
     ax.set_ylabel(bar_title(field))
     lines = [result.summary_text()]
     if reference is not None and reference.rho_end is not None:

@@ -58,7 +58,8 @@ class SeriesReader:
             try:
                 points, cells = self._reader.read_points_cells()
             except Exception as err:  # meshio/h5py raise many kinds on a broken file
-                raise RenderError(f"cannot read the mesh of '{self.path}': {err or type(err).__name__}") from None
+                raise RenderError(f"cannot read the mesh of '{self.path}': "
+                                  f"{err or type(err).__name__}") from None
             lines = [c for c in cells if c.type == "line"]
             if len(cells) != 1 or not lines:
                 raise RenderError(f"'{self.path}': expected one 'line' cell block, found "
@@ -139,7 +140,8 @@ class Result:
         self._check_times()
 
     def _check_mesh(self):
-        """The mesh must be the chain of elements of the summary's scene: same rod, interface, outer radius."""
+        """The mesh must be the chain of elements of the summary's scene: same rod, interface, outer
+        radius."""
         r0, cells, g = self.r0, self.cells, self.scene.geometry
         where = f"'{self.path / 'result.xdmf'}'"
         # a chain of elements; powder and shell may be two bodies with their own interface point
@@ -188,7 +190,8 @@ class Result:
         """The scene's title; marks a run that did not end normally (its frames are what it wrote)."""
         ended = self.summary.get("ended_by")
         if ended in ("error", "interrupted"):
-            return self.scene.title + f" [FE run ended by {'an error' if ended == 'error' else 'interruption'}]"
+            return (self.scene.title
+                    + f" [FE run ended by {'an error' if ended == 'error' else 'interruption'}]")
         return self.scene.title
 
     def summary_text(self):
@@ -212,7 +215,8 @@ class Result:
             raise RenderError(f"unknown field '{name}'; choose one of {', '.join(FIELDS)}")
         if name not in self.fields:
             have = [f for f in FIELDS if f in self.fields]
-            raise RenderError(f"field '{name}' is not in '{self.path / 'result.xdmf'}'; it has {', '.join(have)}")
+            raise RenderError(f"field '{name}' is not in '{self.path / 'result.xdmf'}'; it has "
+                              f"{', '.join(have)}")
         return FIELDS[name]
 
     def steps_for(self, times_us, default_count):
@@ -222,7 +226,8 @@ class Result:
         if times_us is None:
             n = len(t)
             count = min(default_count, n)
-            return sorted(set(np.linspace(0, n - 1, count).round().astype(int).tolist())) if count > 1 else [n - 1]
+            return (sorted(set(np.linspace(0, n - 1, count).round().astype(int).tolist())) if count > 1
+                    else [n - 1])
         tol = 1e-6 * max(t[-1] - t[0], 1e-9)
         steps = []
         for tu in times_us:
@@ -248,7 +253,8 @@ class Result:
             if len(u) != n_nodes:
                 raise RenderError(f"step {k}: 'u' has {len(u)} values for {n_nodes} nodes")
             if not np.all(np.isfinite(u)):
-                raise RenderError(f"step {k} of '{self.path / 'result.xdmf'}': 'u' is not finite (a broken file?)")
+                raise RenderError(f"step {k} of '{self.path / 'result.xdmf'}': 'u' is not finite (a broken "
+                                  "file?)")
             want = n_nodes if FIELDS[name].center == "point" else n_el
             if len(val) != want:
                 raise RenderError(f"step {k}: '{name}' has {len(val)} values, expected {want}")
