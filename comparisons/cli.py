@@ -17,6 +17,7 @@ from lumped import cliutil
 from lumped.scene import SceneError, parse_overrides
 
 from . import models, runner, spec as spec_mod, store as store_mod
+from .cli_util import add_runner_options
 
 MAX_WORKERS_PER_CPU = 8  # more local workers than this per CPU only thrash
 
@@ -32,18 +33,13 @@ def build_parser():
     s.add_argument("--store", required=True, help="SQLite file of results (created if missing)")
     s.add_argument("--model", default=None,
                    help="lumped (default, or the spec's 'model'), fem, or an importable module:function")
-    s.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
-    s.add_argument("--scheduler", default=None,
-                   help="run on a dask.distributed cluster: scheduler address (tcp://host:8786) or scheduler file")
     s.add_argument("--retry-failed", action="store_true", help="run again the cases stored as failed")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a key of the base scene (repeatable)")
     s.add_argument("--dry-run", action="store_true", help="only count the cases and what is stored")
     s.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
                    help=f"refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
-    s.add_argument("--allow-mixed-versions", action="store_true",
-                   help="add to a store that holds results of another version of the model")
-    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_runner_options(s)
     e = sub.add_parser("sweep-export", help="write a store's cases as CSV")
     e.add_argument("store", help="SQLite file written by 'sweep'")
     e.add_argument("--csv", required=True,
@@ -51,7 +47,8 @@ def build_parser():
     e.add_argument("--force", action="store_true", help="replace --csv even if it is an SQLite file")
     e.add_argument("--model", default=None, help="only the cases of this model")
     e.add_argument("--units", choices=("si", "human"), default="si",
-                   help="si (default, as stored) or human: mm, us, GPa, g/cm^3 where the column's unit is known")
+                   help="si (default, as stored) or human: mm, us, GPa, g/cm^3 where the column's unit "
+                        "is known")
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
@@ -97,7 +94,7 @@ def _sweep(args):
         with store_mod.Store(args.store) as st:
             try:
                 report = runner.run_sweep(spec, st, model, workers=args.workers, scheduler=args.scheduler,
-                                          retry_failed=args.retry_failed, progress=not args.no_progress,
+                                          retry_failed=args.retry_failed, progress=not args.quiet,
                                           allow_mixed_versions=args.allow_mixed_versions,
                                           max_cases=args.max_cases)
             except KeyboardInterrupt as err:
@@ -128,7 +125,7 @@ def _dry_run(args, spec, model):
             return _fail(err)
     n_ok = n_failed = n_invalid = n_busy = 0
     for c in tqdm(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting", file=sys.stderr,
-                  disable=args.no_progress or spec.n_cases < 10_000, dynamic_ncols=True):
+                  disable=args.quiet or spec.n_cases < 10_000, dynamic_ncols=True):
         status = stored.get((c.key, c.scene_hash))
         n_ok += status == "ok"
         n_failed += status == "failed"

@@ -238,6 +238,8 @@ def write(cc, directory, prov):
 
 
 def add_parser(sub):
+    from .cli_util import add_quiet
+
     p = sub.add_parser("crosscheck",
                        help="both models on one scene: FE refined x3, extrapolated, the verdict")
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
@@ -249,7 +251,7 @@ def add_parser(sub):
     p.add_argument("--elements", type=int, default=None,
                    help="powder elements of the finest FE mesh (default: the scene's)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON (SI)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_quiet(p)
     p.set_defaults(func=main)
     return p
 
@@ -267,7 +269,7 @@ def main(args):
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.overrides))
     directory = rep.out_dir(args.out)
-    progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    progress = not args.quiet and not args.json and sys.stderr.isatty()
     try:
         cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress)
     except (FemRunError, FloatingPointError) as err:

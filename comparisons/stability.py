@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import report as rep
-from .cli_util import BadInput
+from .cli_util import BadInput, add_runner_options
 
 TIME_LIMIT_S = 60.0
 #: explicit FE runs predicted to need more element-steps than this are refused (at ~0.1-0.2 us per
@@ -322,12 +322,8 @@ def add_parser(sub):
     p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")
     p.add_argument("--cases", default=None,
                    help="only these cases (names separated by commas; see the report)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
-    p.add_argument("--allow-mixed-versions", action="store_true",
-                   help="add to a store that holds results of another version of this code")
-    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address or scheduler file")
+    add_runner_options(p)
     p.add_argument("--json", action="store_true", help="print the table as JSON")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
     return p
 
@@ -361,7 +357,7 @@ def main(args):
     try:
         with Store(store_path) as st:
             sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.no_progress and sys.stderr.isatty(),
+                              scheduler=args.scheduler, progress=not args.quiet and sys.stderr.isatty(),
                               allow_mixed_versions=args.allow_mixed_versions)
             stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     except SchedulerError as err:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import report as rep
-from .cli_util import BadInput
+from .cli_util import BadInput, add_runner_options
 
 R0 = 10e-3
 PAIR = "comparisons.uniformity:pair_model"
@@ -461,12 +461,8 @@ def add_parser(sub):
                         "endless train, under which the FE ratchets on where the lumped model rests)")
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
-    p.add_argument("--allow-mixed-versions", action="store_true",
-                   help="add to a store that holds results of another version of this code")
-    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address or scheduler file")
+    add_runner_options(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=main)
     return p
 
@@ -495,7 +491,7 @@ def main(args):
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     directory = rep.out_dir(args.out)
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = not args.no_progress and sys.stderr.isatty()
+    progress = not args.quiet and sys.stderr.isatty()
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress, cycles=args.cycles)
     try:

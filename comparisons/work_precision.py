@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import report as rep
-from .cli_util import BadInput
+from .cli_util import BadInput, add_quiet
 
 US = 1e-6
 #: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
@@ -401,7 +401,7 @@ def add_parser(sub):
     p.add_argument("--quick", action="store_true",
                    help="a small version (default scene, coarse meshes): seconds")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_quiet(p)
     p.set_defaults(func=main)
     return p
 
@@ -424,7 +424,7 @@ def main(args):
     base = load_scene(DEFAULT_SCENE)
     try:
         out, stiff = study(base, names, quick=args.quick,
-                           progress=not args.no_progress and sys.stderr.isatty())
+                           progress=not args.quiet and sys.stderr.isatty())
     except FemRunError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
