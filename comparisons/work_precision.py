@@ -176,11 +176,8 @@ def winners(expl, impl):
 
 
 def auto_choice(scene):
-    """The integrator ``fem.integrator = "auto"`` picks for the scene, or None (no auto rule)."""
-    try:
-        from fem.auto import choose_integrator
-    except ImportError:
-        return None
+    """The integrator ``fem.integrator = "auto"`` picks for the scene."""
+    from fem.auto import choose_integrator
     from fem.model import build_model
 
     return choose_integrator(build_model(scene), "auto")

@@ -187,7 +187,7 @@ def _comparable(rows):
 
 
 def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a dependency of the project (dask[distributed])
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4], periods_us=[20, 30, 40])
     monkeypatch.setenv("SWEEP_FAKE_FAIL", repr(0.3e9))
     spec = load_spec(spec_path)
@@ -212,7 +212,7 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
 
 
 def test_real_lumped_sweep_on_processes_and_dask(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a dependency of the project (dask[distributed])
     from lumped.scene import load_scene, with_overrides
     from lumped.solver import ENDED_BY, solve
 
@@ -254,7 +254,7 @@ def test_registry_keeps_the_real_models_and_takes_test_models():
 
 
 def test_dask_worker_killed_mid_case_is_rescheduled(tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a dependency of the project (dask[distributed])
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3], periods_us=[20])
     marker = tmp_path / "died"
     monkeypatch.setenv("SWEEP_FAKE_DIE", f"{0.2e9!r}:{marker}")  # inherited by the worker processes
@@ -319,7 +319,7 @@ def _broken_worker(target, raws):
 
 
 def test_cluster_errors_stop_the_sweep_without_recording_failures(tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a dependency of the project (dask[distributed])
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.2], periods_us=[20])
     monkeypatch.setattr(backends.models, "run_chunk", _broken_worker)  # fails outside the model call
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
