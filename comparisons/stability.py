@@ -148,13 +148,14 @@ def predicted_explicit_steps(scene):
     needs whole periods)."""
     from fem.kernels import wave_speed
     from fem.model import build_model
+    from fem.result import unloaded_element_density
     from lumped.solver import solve
 
     m = build_model(scene)
     lum = solve(scene)
     h = m.r0[m.left + 1] - m.r0[m.left]
     th = np.where(m.powder, max(lum.theta_end, 1e-3), 0.0)
-    rho = np.where(m.powder, scene.powder.rho_max * (1 - th), m.rho0)
+    rho = unloaded_element_density(m, th)
     c = np.array([wave_speed(int(g), E, n, t, r) for g, E, n, t, r in zip(m.region, m.Eb, m.nu, th, rho)])
     dt = scene.fem.cfl * float(np.min(h / c))
     window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()

@@ -63,7 +63,7 @@ def _dense_steps(model):
     """Each element's stable step (:func:`fem.kernels.element_step`, no viscosity) with the powder
     fully dense: ``theta = 0``, each powder annulus shrunk to full density, the shell moved in at
     constant volume."""
-    from lumped.uniform import R_of_theta
+    from lumped.uniform import R_c_of_R, R_of_theta, powder_point_radius
 
     r0, powder = model.r0, model.powder
     r_m = r0[0]
@@ -71,9 +71,12 @@ def _dense_steps(model):
     R0 = float(r0[model.left[powder][-1] + 1]) if powder.any() else r_m
     R_min = R_of_theta(0.0, r_m, R0, th0) if powder.any() else R0
     a, b = r0[model.left], r0[model.left + 1]
-    def dense(r):
-        return np.where(powder, np.sqrt(r_m ** 2 + (r ** 2 - r_m ** 2) * (1.0 - th0)),
-                        np.sqrt(np.maximum(r ** 2 - (R0 ** 2 - R_min ** 2), 0.0)))
+
+    def dense(r):  # the uniform-compaction map (6) at full density: powder, then incompressible shell
+        out = np.empty_like(r)
+        out[powder] = powder_point_radius(r[powder], R_min, r_m, R0)
+        out[~powder] = R_c_of_R(R_min, R0, r[~powder])
+        return out
 
     x0, x1 = dense(a), dense(b)
     out = np.empty(model.n_elements)
