@@ -29,17 +29,13 @@ def run_command(func, args):
 
 def add_runner_options(p, what="results"):
     """The sweep runner's options, the same in ``sweep``, ``uniformity`` and ``stability``:
-    ``--workers``, ``--scheduler``, ``--allow-mixed-versions``, and ``--quiet`` (the CLIs' name;
-    ``--no-progress`` is kept as its alias)."""
+    ``--workers``, ``--scheduler``, ``--allow-mixed-versions``, and ``--quiet``
+    (:func:`lumped.cliutil.add_common`)."""
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None,
                    help="run on a dask.distributed cluster: scheduler address (tcp://host:8786) or "
                         "scheduler file")
     p.add_argument("--allow-mixed-versions", action="store_true",
                    help=f"add to a store that holds {what} of another version of the model")
-    add_quiet(p)
+    cliutil.add_common(p, set_=False, json=False, quiet=True)
 
-
-def add_quiet(p):
-    """``--quiet`` (alias ``--no-progress``): no progress bars."""
-    p.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true", help="no progress bars")

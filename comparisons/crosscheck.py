@@ -240,20 +240,17 @@ def write(cc, directory, prov):
 
 
 def add_parser(sub):
-    from .cli_util import add_quiet
+    from lumped import cliutil
 
     p = sub.add_parser("crosscheck",
                        help="both models on one scene: FE refined x3, extrapolated, the verdict")
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
                    help="scene file (default scenes/default.toml)")
     p.add_argument("--out", default="out/crosscheck", help="output directory (default out/crosscheck)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a scene key (repeatable)")
     p.add_argument("--levels", type=int, default=3, help="FE mesh levels, refined by 2 (>= 2, default 3)")
     p.add_argument("--elements", type=int, default=None,
                    help="powder elements of the finest FE mesh (default: the scene's)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON (SI)")
-    add_quiet(p)
+    cliutil.add_common(p)  # --set, --json, --quiet
     p.set_defaults(func=main)
     return p
 
@@ -269,7 +266,7 @@ def main(args):
     if args.elements is not None and args.elements < 2 ** (args.levels - 1) * 2:
         raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got "
                        f"{args.elements})")
-    scene = load_scene(args.scene, parse_overrides(args.overrides))
+    scene = load_scene(args.scene, parse_overrides(args.set))
     directory = rep.out_dir(args.out)
     progress = not args.quiet and not args.json and sys.stderr.isatty()
     try:
@@ -277,7 +274,7 @@ def main(args):
     except (FemRunError, FloatingPointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.overrides,
+    prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.set,
                                          "scene": cc.scene.to_dict()},
                           levels=args.levels)
     write(cc, directory, prov)

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped import cliutil
+
 from . import report as rep
 from .cli_util import BadInput, add_runner_options
 
@@ -324,7 +326,7 @@ def add_parser(sub):
     p.add_argument("--cases", default=None,
                    help="only these cases (names separated by commas; see the report)")
     add_runner_options(p)
-    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    cliutil.add_common(p, set_=False, quiet=False)  # --json
     p.set_defaults(func=main)
     return p
 

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped import cliutil
+
 from . import report as rep
 from .cli_util import BadInput, add_runner_options
 
@@ -462,7 +464,7 @@ def add_parser(sub):
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
     add_runner_options(p)
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    cliutil.add_common(p, set_=False, quiet=False)  # --json
     p.set_defaults(func=main)
     return p
 

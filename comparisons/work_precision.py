@@ -22,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped import cliutil
+
 from . import report as rep
-from .cli_util import BadInput, add_quiet
+from .cli_util import BadInput
 
 US = 1e-6
 #: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
@@ -397,8 +399,7 @@ def add_parser(sub):
                    help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
     p.add_argument("--quick", action="store_true",
                    help="a small version (default scene, coarse meshes): seconds")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    add_quiet(p)
+    cliutil.add_common(p, set_=False)  # --json, --quiet
     p.set_defaults(func=main)
     return p
 

@@ -57,7 +57,8 @@ def add_common(parser, *, set_=True, json=True, out=None, quiet=True):
     if out is not None:
         parser.add_argument("--out", metavar="PATH", help=out)
     if quiet:
-        parser.add_argument("--quiet", action="store_true", help="no progress bar")
+        parser.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
+                            help="no progress bar")
     return parser
 
 
