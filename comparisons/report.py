@@ -9,15 +9,12 @@
 Human units (mm, us, GPa, g/cm^3) are for the report and plots only; the CSV is SI.
 """
 import csv
-import datetime
-import importlib.metadata
 import json
 import math
-import platform
 import subprocess
 from pathlib import Path
 
-PACKAGES = ("pulsecompact", "numpy", "scipy", "numba", "scikit-fem", "matplotlib")
+from lumped.provenance import utc_now, versions
 
 
 class OutputError(ValueError):
@@ -51,21 +48,11 @@ def _git_commit():
     return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
-def versions():
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
 def provenance(what, source, **extra):
     """``{"what", "source", "versions", "commit", "date", **extra}`` (``source``: the scene or
     spec as run, e.g. its file and its resolved data)."""
     return {"what": what, "source": source, "versions": versions(), "commit": _git_commit(),
-            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), **extra}
+            "date": utc_now(), **extra}
 
 
 def _cell(v):

@@ -12,8 +12,6 @@ answer). Points without an answer (unreachable, or a run the design refused) kee
 empty ``p_m_Pa`` and the reason in ``note``.
 """
 import csv
-import datetime
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -21,27 +19,18 @@ from tqdm import tqdm
 
 from .cliutil import InputError
 from .design import DesignError, _amplitude, _check_target, _Runs, optimal_pulse
+from .provenance import utc_now, versions
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
            "ended_by", "note")
 
 
-def _versions():
-    out = []
-    for name in ("pulsecompact", "numpy", "scipy", "numba", "matplotlib"):
-        try:
-            out.append(f"{name} {metadata.version(name)}")
-        except metadata.PackageNotFoundError:
-            out.append(f"{name} ?")
-    return ", ".join(out)
-
-
 def provenance(scene):
     """The CSV's first line (without ``# ``): scene, package versions, date (UTC)."""
-    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    vers = ", ".join(f"{k} {v or '?'}" for k, v in versions().items())
     return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} "
-            f"({scene.title}); {_versions()}; {date}")
+            f"({scene.title}); {vers}; {utc_now()}")
 
 
 def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
