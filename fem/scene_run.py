@@ -10,7 +10,7 @@ XDMF series of the frames written and ``summary.json`` with ``"ended_by": "error
 import sys
 
 from lumped.cliutil import InputError
-from lumped.interrupt import deferred_interrupt
+from lumped.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import SceneError
 
 from .end_rule import endless_train_refusal, time_cap
@@ -72,12 +72,8 @@ def run(scene, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_m
             place.abandon()
         raise
     if writer is None:
-        try:
+        with plain_interrupt():  # Ctrl-C inside numba's return path: a plain KeyboardInterrupt
             return solve(model, scene.fem, writer=None, progress=progress, t_max=t_max)
-        except SystemError as err:  # Ctrl-C raised inside numba's return path: say what it is
-            if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
-                raise KeyboardInterrupt from None
-            raise
     with deferred_interrupt() as interrupt:  # Ctrl-C surfaces between frames (FrameWriter.write)
         writer.interrupt = interrupt
         try:

@@ -7,6 +7,7 @@ SIGINT is only recorded; ``di.check()`` (between compiled calls) and the end of 
 ``KeyboardInterrupt`` if one came. Outside the main thread, or where SIGINT is ignored (worker
 processes), nothing changes.
 """
+import contextlib
 import signal
 import threading
 
@@ -40,3 +41,16 @@ class deferred_interrupt:
         if exc_type is None:
             self.check()
         return False
+
+
+@contextlib.contextmanager
+def plain_interrupt():
+    """Within the block, a Ctrl-C that Python raised inside numba's return path (it comes out as
+    a ``SystemError`` caused by the ``KeyboardInterrupt``) is raised as the plain
+    ``KeyboardInterrupt`` it is."""
+    try:
+        yield
+    except SystemError as err:
+        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise

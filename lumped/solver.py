@@ -10,6 +10,7 @@ import numpy as np
 from . import copper, kernel
 from .cliutil import InputError
 from .compaction_time import t_compacted
+from .interrupt import plain_interrupt
 from .pulse import p_c
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
@@ -136,14 +137,10 @@ class Prepared:
         buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
         while True:
             budget = min(CHUNK, self.max_steps - steps)
-            try:
+            with plain_interrupt():  # Ctrl-C inside numba's return path: a plain KeyboardInterrupt
                 code, t_end, R_end, impact, stops, buf, n, used = kernel.run(
                     par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0, h_min,
                     self.rtol, v_scale, self.creep_fraction, record, st, buf, n, budget)
-            except SystemError as err:  # Ctrl-C raised inside numba's return path: say what it is
-                if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
-                    raise KeyboardInterrupt from None
-                raise
             steps += used
             if code != kernel.END_MORE:
                 break
