@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fem import run  # noqa: E402
-from lumped.scene import load_scene  # noqa: E402
+from fem.settings import load_scene  # noqa: E402
 from lumped.solver import solve  # noqa: E402
 
 

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from fem import build_model, run  # noqa: E402
 from fem.auto import CROSSOVER, element_transit_time  # noqa: E402
-from lumped.scene import scene_from_dict  # noqa: E402
+from fem.settings import scene_from_dict  # noqa: E402
 
 TOL = 1e-3
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}

@@ -62,7 +62,7 @@ def kernel_alone(cases):
 
     groups = {}
     for c in cases:
-        groups.setdefault(models._pulse_free(c.scene), []).append(c)
+        groups.setdefault(models.pulse_free_key(c.scene), []).append(c)
     t0 = time.perf_counter()
     for group in groups.values():
         prep = Prepared(group[0].scene)

@@ -257,7 +257,8 @@ def add_parser(sub):
 
 def main(args):
     from fem.solver import FemRunError
-    from lumped.scene import load_scene, parse_overrides
+    from lumped.scene import parse_overrides
+    from fem.settings import load_scene
 
     from .cli_util import BadInput
 

@@ -46,7 +46,7 @@ def lumped_model(scene):
     return solver.solve(scene).summary()
 
 
-def _pulse_free(scene):
+def pulse_free_key(scene):
     """A key of what a :class:`lumped.solver.Prepared` depends on: the scene's input without pulse
     amplitude and period (equal inputs validate to equal scenes)."""
     d = dict(scene.raw if scene.raw is not None else scene.to_dict())
@@ -62,7 +62,7 @@ def _lumped_batch():
     last = {}
 
     def run(scene):
-        key = _pulse_free(scene)
+        key = pulse_free_key(scene)
         if key not in last:
             last.clear()
             last[key] = Prepared(scene)
@@ -194,7 +194,7 @@ def run_case(target, scene_dict, f=None):
     "traceback": text or None, "runtime_s": float}``. Exceptions of the model become a failed
     outcome; KeyboardInterrupt passes through (the sweep is being interrupted).
     """
-    from lumped.scene import scene_from_dict
+    from fem.settings import scene_from_dict
 
     t0 = time.perf_counter()
     try:

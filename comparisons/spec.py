@@ -34,9 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
+from fem.settings import SCENE_KEYS, scene_from_dict
 from lumped import units
-from lumped.keys import did_you_mean, number
-from lumped.scene import HARDENING_KEYS, SCENE_KEYS, SceneError, apply_overrides, read_toml, scene_from_dict
+from lumped.keys import SceneError, did_you_mean, number
+from lumped.scene import HARDENING_KEYS, apply_overrides, read_toml
 
 
 class SpecError(ValueError):

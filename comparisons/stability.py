@@ -215,7 +215,8 @@ def both_models(scene, limit=TIME_LIMIT_S):
 
 # -- the sweep ---------------------------------------------------------------------------------
 def build_cases(powders, names=None):
-    from lumped.scene import SceneError, apply_overrides, read_toml, scene_from_dict
+    from lumped.scene import SceneError, apply_overrides, read_toml
+    from fem.settings import scene_from_dict
     from lumped.threshold import p_m0
 
     from .crosscheck import DEFAULT_SCENE

@@ -98,7 +98,7 @@ def is_sqlite(path):
         return False
 
 
-def _pid_alive(pid):
+def pid_alive(pid):
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -206,7 +206,7 @@ class Store:
         _, run_host, pid, beat = row
         if beat is None or time.time() - beat > STALE_S:
             return False
-        return run_host != host or pid is None or _pid_alive(pid)
+        return run_host != host or pid is None or pid_alive(pid)
 
     # -- versions -----------------------------------------------------------------------------
     def versions(self, model):

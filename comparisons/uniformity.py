@@ -82,7 +82,7 @@ def threshold_minimum(powder):
     alpha-AM 2.13 GPa at ~21 us (docs/model.md)."""
     from scipy.optimize import minimize_scalar
 
-    from lumped.scene import scene_from_dict
+    from fem.settings import scene_from_dict
     from lumped.solver import Prepared
     from lumped.threshold import p_m0
 
@@ -98,7 +98,9 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
     each (``"rm"``, ``"rc"``, ``"fig<n>:<curve>"``)."""
     from tqdm import tqdm
 
-    from lumped.scene import SceneError, scene_from_dict
+    from lumped.scene import SceneError
+
+    from fem.settings import scene_from_dict
 
     from .spec import Case, case_key
 
@@ -116,11 +118,11 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
                                        leave=False):
         _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder, cycles), None)
     if figures:
-        from lumped.figures import _curves
+        from lumped.figures import figure_curves
         from lumped.scene import apply_overrides
 
         for n, i, key, values in FIG_POINTS:
-            _, scene, _, _ = _curves(n)[i]
+            _, scene, _, _ = figure_curves(n)[i]
             for v in values:
                 d = apply_overrides(scene.raw, {key: v})
                 g = d["geometry"]
@@ -300,7 +302,7 @@ def plot_figures(rows, directory, progress=False):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lumped.figures import _curves, figure_data
+    from lumped.figures import figure_curves, figure_data
 
     from .sweep_plot import unit_of
 
@@ -317,7 +319,7 @@ def plot_figures(rows, directory, progress=False):
             "geometry.shell_radius": "R_c0"}
     for ax, n in zip(axs, figs):
         data = figure_data(n)
-        curves = _curves(n)
+        curves = figure_curves(n)
         for k, (fn, i, key, values) in enumerate([fp for fp in FIG_POINTS if fp[0] == n]):
             lab = curves[i][0]
             xs = np.array([r[col[key]] for r in data if r["curve"] == lab])
@@ -363,7 +365,7 @@ def thick_shell(n_powder, directory):
     import fem
     from fem.model import build_model
     from lumped import copper
-    from lumped.scene import scene_from_dict
+    from fem.settings import scene_from_dict
     from lumped.solver import solve
 
     from .fem_view import Probe, fem_row

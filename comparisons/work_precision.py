@@ -406,7 +406,7 @@ def add_parser(sub):
 
 def main(args):
     from fem.solver import FemRunError
-    from lumped.scene import load_scene
+    from fem.settings import load_scene
 
     from .crosscheck import DEFAULT_SCENE
 

@@ -1,10 +1,11 @@
-"""Field-resolved FE model of radial magnetic-pulse compaction (docs/fem.md, issue 3).
+"""Field-resolved FE model of radial magnetic-pulse compaction (docs/fem.md).
 
 1D radial, axisymmetric, plane-strain, updated-Lagrangian P1 finite elements (scikit-fem mesh,
 basis and forms; compiled kernels for the steps), with the material laws of :mod:`lumped`.
 
-    from fem import run
-    result = run(scene, out="out/")      # FemResult; result.summary() -> the JSON keys
+    import fem
+    scene = fem.load_scene("scenes/default.toml")   # scene.fem: the [fem] section (FemSettings)
+    result = fem.run(scene, out="out/")             # FemResult; result.summary() -> the JSON keys
 
 Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
 :mod:`fem.materials` (return mappings), :mod:`fem.model` (a scene as arrays), :mod:`fem.kernels`
@@ -34,7 +35,7 @@ _refresh_numba_cache()
 
 _EXPORTS = {"run": "scene_run", "solve": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
-            "FemSettings": "settings"}
+            "FemSettings": "settings", "load_scene": "settings", "scene_from_dict": "settings"}
 __all__ = list(_EXPORTS)
 
 

@@ -22,7 +22,8 @@ import json
 import sys
 
 from lumped import cliutil
-from lumped.scene import load_scene, parse_overrides
+from lumped.scene import parse_overrides
+from .settings import load_scene
 
 
 def cmd_run(args):

@@ -1,5 +1,7 @@
 """The FE model's settings: a scene's ``[fem]`` section (docs/fem.md), validated once, when the scene
-is loaded (:func:`lumped.scene.scene_from_dict` hands the section to :func:`parse`).
+is loaded: :data:`SECTION` is the section as :func:`lumped.scene.scene_from_dict` takes it, and
+:func:`load_scene` / :func:`scene_from_dict` are the FE-aware loaders (``scene.fem`` a
+:class:`FemSettings`) that ``fem`` and ``comparisons`` read scenes with.
 
 Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic mesh of
 :func:`fem.mesh.scene_nodes`), ``shell_grading``, ``refinement`` (mesh); ``integrator``
@@ -10,9 +12,11 @@ Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic m
 import dataclasses
 from dataclasses import dataclass
 
-from lumped.keys import did_you_mean
-from lumped.pulse import SIN2, SHAPES
-from lumped.scene import SceneError, _choice, _number
+from collections.abc import Iterable, Mapping
+
+from lumped import scene as lumped_scene
+from lumped.keys import SceneError, key_choice, key_number
+from lumped.pulse import SHAPES, SIN2
 
 INTEGRATORS = ("auto", "explicit", "implicit")
 #: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse;
@@ -52,33 +56,30 @@ KEYS = frozenset(f.name for f in dataclasses.fields(FemSettings))
 
 def parse(d, pulse=None):
     """Validate a ``[fem]`` table (``d``, plain data) into :class:`FemSettings`; ``pulse`` (the
-    scene's :class:`lumped.scene.Pulse`) for the checks against the pulse. Raises
-    :class:`lumped.scene.SceneError` naming the key and what is allowed."""
+    scene's :class:`lumped.scene.Pulse`) for the checks against the pulse; the scene loader has
+    checked its keys against :data:`KEYS`. Raises :class:`lumped.keys.SceneError` naming the key and
+    what is allowed."""
     f = FemSettings()
-    for key in d:
-        if key not in KEYS:
-            raise SceneError(f"unknown scene key 'fem.{key}'{did_you_mean(key, KEYS)}; "
-                             f"allowed: {', '.join(sorted(KEYS))}")
     kw = {}
     for key in ("elements_powder", "elements_shell", "refinement", "output_every"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)
-    kw["integrator"] = _choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
+        kw[key] = key_number(d, "fem", key, getattr(f, key), positive=True, integer=True)
+    kw["integrator"] = key_choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
     for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)
+        kw[key] = key_number(d, "fem", key, getattr(f, key), positive=True)
     for key in ("viscosity_linear", "viscosity_quadratic"):
-        kw[key] = _number(d, "fem", key, getattr(f, key), nonnegative=True)
+        kw[key] = key_number(d, "fem", key, getattr(f, key), nonnegative=True)
     if not ELASTIC_SCALE_RANGE[0] <= kw["elastic_scale"] <= ELASTIC_SCALE_RANGE[1]:
         raise SceneError(f"scene key 'fem.elastic_scale' must lie in [{ELASTIC_SCALE_RANGE[0]:g}, "
                          f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic "
                          "limit is reached by 1e2-1e3 (rho_end within 1e-5), and beyond 1e5 the implicit "
                          "Newton iteration meets round-off (a 1e12 run did not finish in 5 minutes)")
-    kw["rest_tol"] = _number(d, "fem", "rest_tol", f.rest_tol, positive=True)
+    kw["rest_tol"] = key_number(d, "fem", "rest_tol", f.rest_tol, positive=True)
     if kw["rest_tol"] >= 0.1:
         raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")
-    kw["cfl"] = _number(d, "fem", "cfl", f.cfl, positive=True)
+    kw["cfl"] = key_number(d, "fem", "cfl", f.cfl, positive=True)
     if kw["cfl"] > 1.0:
         raise SceneError(f"scene key 'fem.cfl' must lie in (0, 1] (got {kw['cfl']!r})")
-    kw["hht_alpha"] = _number(d, "fem", "hht_alpha", f.hht_alpha)
+    kw["hht_alpha"] = key_number(d, "fem", "hht_alpha", f.hht_alpha)
     if not -1.0 / 3.0 <= kw["hht_alpha"] <= 0.0:
         raise SceneError(f"scene key 'fem.hht_alpha' must lie in [-1/3, 0] (got {kw['hht_alpha']!r})")
     if pulse is not None and kw["dt"] is not None and SHAPES[pulse.shape] == SIN2:
@@ -87,3 +88,21 @@ def parse(d, pulse=None):
                              f"{pulse.period / MIN_STEPS_PER_PERIOD:.6g} s to resolve the pulse "
                              f"(got {kw['dt']!r})")
     return FemSettings(**kw)
+
+
+#: The ``[fem]`` section as the scene loader takes it (:class:`lumped.scene.Section`).
+SECTION = lumped_scene.Section("fem", KEYS, parse)
+#: The keys of each section of an FE scene (sweeps check their axes against them).
+SCENE_KEYS = lumped_scene.scene_keys((SECTION,))
+
+
+def scene_from_dict(raw: Mapping, source: str | None = None,
+                    sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
+    """:func:`lumped.scene.scene_from_dict` with the ``[fem]`` section (and ``sections``)."""
+    return lumped_scene.scene_from_dict(raw, source, (SECTION, *sections))
+
+
+def load_scene(path, overrides: Mapping | None = None) -> lumped_scene.Scene:
+    """:func:`lumped.scene.load_scene` with the ``[fem]`` section: ``scene.fem`` is a
+    :class:`FemSettings`."""
+    return lumped_scene.load_scene(path, overrides, (SECTION,))

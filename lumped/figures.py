@@ -26,7 +26,7 @@ def base(powder, p_m, T, r_m=1e-3, R_c0=11e-3, shape="sin2"):
                             "pulse": {"amplitude": p_m, "period": T, "shape": shape}})
 
 
-def _curves(n):
+def figure_curves(n):
     """``[(label, scene, key, values), ...]`` of figure ``n``."""
     T_fine = np.logspace(0, np.log10(500), 140) * US
     if n == 1:
@@ -68,7 +68,7 @@ _COLUMN = {"pulse.period": "T_s", "pulse.amplitude": "p_m_Pa", "geometry.rod_rad
 
 def figure_data(n, progress=False):
     """Rows (dicts, SI) of figure ``n``."""
-    curves = _curves(n)
+    curves = figure_curves(n)
     rows = []
     bar = tqdm(total=sum(len(c[3]) for c in curves), desc=f"figure {n}", disable=not progress, unit="pt")
     for label, scene, key, values in curves:

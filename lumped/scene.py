@@ -12,29 +12,35 @@ Sections and keys::
                 powder.hardening.n changes only n of its saturating law).
     [pulse]     amplitude (> 0), period (> 0), shape ("sin2" default | "step"),
                 cycles (whole number >= 1; default endless; not with "step")
-    [fem]       settings of the FE model: the FE validates its own section (fem.settings)
+
+Any other section belongs to a layer above (the FE's ``[fem]``): the caller that knows it passes its
+:class:`Section` (name, keys, parse function) to :func:`load_scene` / :func:`scene_from_dict`, which
+then validates it too (``scene.fem`` is what the section's parse function returned); without one, the
+section is kept as plain data (the lumped model ignores it). The scene remembers its sections, so
+:func:`with_overrides` validates again with the same ones.
 
 ``--set section.key=value`` overrides (:func:`parse_overrides`). Bad input raises
 :class:`SceneError` naming the key and what is allowed.
 """
 import dataclasses
+import difflib
 import hashlib
 import json
 import math
 import tomllib
-from collections.abc import Set
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NamedTuple
 
-from .cliutil import InputError
 from .hardening import hardening_from_dict
-from .keys import did_you_mean, number
+from .keys import REQUIRED, SceneError, did_you_mean, key_choice, key_number, key_numbers, unknown_key
 from .powders import POWDERS, Powder
 from .pulse import SHAPES
 
-
-class SceneError(InputError):
-    """Invalid scene input; the message names the key and what is allowed."""
+__all__ = ["SCENE_KEYS", "HARDENING_KEYS", "Geometry", "Pulse", "Scene", "SceneError", "Section",
+           "apply_overrides", "load_scene", "parse_overrides", "read_toml", "scene_from_dict", "scene_keys",
+           "with_overrides"]
 
 
 @dataclass(frozen=True)
@@ -69,29 +75,58 @@ class Pulse:
         return math.inf if self.cycles is None else float(self.cycles)
 
 
+class Section(NamedTuple):
+    """A scene section that a layer above the lumped model validates (the FE's ``[fem]``):
+    ``parse(table, pulse)`` turns the section's table (plain data; its keys already checked against
+    ``keys``) into the object the scene holds as ``scene.<name>`` (a dataclass, or plain data), or
+    raises :class:`SceneError` naming the key."""
+
+    name: str
+    keys: frozenset
+    parse: Callable[[dict, "Pulse"], Any]
+
+
+def _plain(value):
+    """A parsed section as plain data: a dataclass's fields (``None`` left out), else itself."""
+    if dataclasses.is_dataclass(value):
+        return {k: v for k, v in dataclasses.asdict(value).items() if v is not None}
+    return value
+
+
 @dataclass(frozen=True)
 class Scene:
+    """A validated scene (SI units); the sections beyond geometry, powder and pulse are attributes
+    too (``scene.fem``), as their :class:`Section` parsed them (or plain data without one)."""
+
     geometry: Geometry
     powder: Powder
     pulse: Pulse
-    fem: object = None  # the [fem] section, parsed by the FE (fem.settings.FemSettings)
+    others: tuple = ()  # ((name, parsed section), ...) of the other sections, in input order
     source: str | None = None  # file it came from (not part of the physics)
     raw: dict | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
+    sections: tuple = dataclasses.field(default=(), compare=False, repr=False)  # the Sections it was read with
 
-    def to_dict(self):
+    def __getattr__(self, name):
+        for key, value in self.__dict__.get("others", ()):
+            if key == name:
+                return value
+        raise AttributeError(f"scene has no section '{name}'")
+
+    def to_dict(self) -> dict:
         """The full resolved scene as plain data (round-trips through :func:`scene_from_dict`)."""
         powder = self.powder.to_dict()
         powder = {k: v for k, v in powder.items() if v is not None}
         pulse = {k: v for k, v in dataclasses.asdict(self.pulse).items() if v is not None}
-        fem = {k: v for k, v in dataclasses.asdict(self.fem).items() if v is not None} if self.fem else {}
-        return {"geometry": dataclasses.asdict(self.geometry), "powder": powder, "pulse": pulse, "fem": fem}
+        out = {"geometry": dataclasses.asdict(self.geometry), "powder": powder, "pulse": pulse}
+        out.update((name, _plain(value)) for name, value in self.others)
+        return out
 
-    def hash(self):
+    def hash(self) -> str:
         """SHA-256 of the resolved scene (canonical JSON)."""
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
 
     @property
-    def title(self):
+    def title(self) -> str:
         g, p = self.geometry, self.pulse
         shell = f", shell {g.shell_radius * 1e3:g} mm" if g.has_shell else ", no shell"
         pulse = f"step {p.amplitude / 2e9:g} GPa" if p.shape == "step" else (
@@ -103,34 +138,13 @@ class Scene:
 
 # ---------------------------------------------------------------------------------------------
 # validation
-#: The keys of each scene section (public: sweeps check their axes against it).
+#: The keys of the sections the lumped model reads (public: sweeps check their axes against them,
+#: with the keys of the other sections: :func:`scene_keys`).
 SCENE_KEYS = {
-    "geometry": {"rod_radius", "powder_radius", "shell_radius"},
-    "powder": {"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"},
-    "pulse": {"amplitude", "period", "shape", "cycles"},
-    "fem": None,  # the FE's own keys (fem.settings.KEYS), looked up when first asked
+    "geometry": frozenset({"rod_radius", "powder_radius", "shell_radius"}),
+    "powder": frozenset({"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"}),
+    "pulse": frozenset({"amplitude", "period", "shape", "cycles"}),
 }
-
-
-class _FemKeys(Set):
-    """The keys of the ``[fem]`` section, as the FE defines them (:data:`fem.settings.KEYS`)."""
-
-    def _keys(self):
-        from fem.settings import KEYS
-
-        return KEYS
-
-    def __contains__(self, key):
-        return key in self._keys()
-
-    def __iter__(self):
-        return iter(sorted(self._keys()))
-
-    def __len__(self):
-        return len(self._keys())
-
-
-SCENE_KEYS["fem"] = _FemKeys()
 #: The keys of a ``[powder.hardening]`` table, by kind.
 HARDENING_KEYS = {
     "saturating": {"kind", "tau0_max", "Gamma_s", "n"},
@@ -139,30 +153,9 @@ HARDENING_KEYS = {
 }
 
 
-def _unknown(key, allowed):
-    return SceneError(f"unknown scene key '{key}'{did_you_mean(key.split('.')[-1], allowed)}; "
-                      f"allowed: {', '.join(sorted(allowed))}")
-
-
-def _number(d, section, key, default=None, *, positive=False, nonnegative=False, integer=False):
-    name = f"{section}.{key}"
-    if key not in d:
-        if default is _REQUIRED:
-            raise SceneError(f"missing scene key '{name}'")
-        return default
-    return number(d[key], f"scene key '{name}'", positive=positive, nonnegative=nonnegative, integer=integer,
-                  error=SceneError)
-
-
-_REQUIRED = object()
-
-
-def _choice(d, section, key, choices, default):
-    v = d.get(key, default)
-    if v not in choices:
-        raise SceneError(f"scene key '{section}.{key}' must be one of {', '.join(map(repr, choices))} (got "
-                         f"{v!r})")
-    return v
+def scene_keys(sections: Iterable[Section] = ()) -> dict:
+    """The keys of each section of a scene read with ``sections``: ``{section: keys}``."""
+    return {**SCENE_KEYS, **{s.name: frozenset(s.keys) for s in sections}}
 
 
 #: Largest radius a scene may give (m): far beyond any press, and far from overflow of R^2.
@@ -172,9 +165,9 @@ THETA0_MIN = 1e-3
 
 
 def _geometry(d):
-    r_m = _number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
-    R0 = _number(d, "geometry", "powder_radius", _REQUIRED, positive=True)
-    R_c0 = _number(d, "geometry", "shell_radius", R0, positive=True)
+    r_m = key_number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
+    R0 = key_number(d, "geometry", "powder_radius", REQUIRED, positive=True)
+    R_c0 = key_number(d, "geometry", "shell_radius", R0, positive=True)
     for key, value in (("rod_radius", r_m), ("powder_radius", R0), ("shell_radius", R_c0)):
         if value > RADIUS_MAX:
             raise SceneError(f"scene key 'geometry.{key}' must be at most {RADIUS_MAX:g} m (got {value!r})")
@@ -189,25 +182,15 @@ def _geometry(d):
 
 
 def _theta0(d, default):
-    theta0 = _number(d, "powder", "theta0", default)
+    theta0 = key_number(d, "powder", "theta0", default)
     if theta0 is None or not THETA0_MIN <= theta0 < 1.0:
         raise SceneError(f"scene key 'powder.theta0' must lie in [{THETA0_MIN:g}, 1) (got {theta0!r})")
     return theta0
 
 
-def _numbers(d, section, key):
-    """A list of finite numbers at ``section.key``."""
-    v = d[key]
-    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise SceneError(f"scene key '{section}.{key}' must be a list of numbers (got {v!r})")
-    if not all(math.isfinite(x) for x in v):
-        raise SceneError(f"scene key '{section}.{key}' must hold finite numbers (got {v!r})")
-    return [float(x) for x in v]
-
-
 def _powder(d):
-    E_s = _number(d, "powder", "E_s", None, positive=True)
-    nu_s = _number(d, "powder", "nu_s", None)
+    E_s = key_number(d, "powder", "E_s", None, positive=True)
+    nu_s = key_number(d, "powder", "nu_s", None)
     if nu_s is not None and not -1.0 < nu_s < 0.5:
         raise SceneError(f"scene key 'powder.nu_s' must lie in (-1, 0.5) (got {nu_s!r})")
     custom = "rho_max" in d or "hardening" in d
@@ -236,7 +219,7 @@ def _powder(d):
         return dataclasses.replace(base, theta0=_theta0(d, base.theta0),
                                    E_s=base.E_s if E_s is None else E_s,
                                    nu_s=base.nu_s if nu_s is None else nu_s)
-    rho_max = _number(d, "powder", "rho_max", _REQUIRED, positive=True)
+    rho_max = key_number(d, "powder", "rho_max", REQUIRED, positive=True)
     if "theta0" not in d:
         raise SceneError("missing scene key 'powder.theta0' (a custom powder needs rho_max, theta0, "
                          "[powder.hardening])")
@@ -250,16 +233,16 @@ def _powder(d):
                          f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})")
     for key in h:
         if key not in HARDENING_KEYS[kind]:
-            raise _unknown(f"powder.hardening.{key}", HARDENING_KEYS[kind])
+            raise unknown_key(f"powder.hardening.{key}", HARDENING_KEYS[kind])
     for key in HARDENING_KEYS[kind] - {"kind"}:
         if key not in h:
             raise SceneError(f"missing scene key 'powder.hardening.{key}' (kind {kind!r})")
     spec = dict(h, kind=kind)
     for key in HARDENING_KEYS[kind] - {"kind"}:
         if kind == "saturating":
-            spec[key] = _number(h, "powder.hardening", key, positive=True)
+            spec[key] = key_number(h, "powder.hardening", key, positive=True)
         else:
-            spec[key] = _numbers(h, "powder.hardening", key)
+            spec[key] = key_numbers(h, "powder.hardening", key)
     if kind == "compaction_curve":
         spec.update(rho_max=rho_max, theta0=theta0)
     try:
@@ -270,40 +253,52 @@ def _powder(d):
 
 
 def _pulse(d):
-    shape = _choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
-    amplitude = _number(d, "pulse", "amplitude", _REQUIRED, positive=True)
-    period = _number(d, "pulse", "period", _REQUIRED if shape == "sin2" else 1.0, positive=True)
-    cycles = _number(d, "pulse", "cycles", None, positive=True, integer=True)
+    shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
+    amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
+    period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
+    cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
     if cycles is not None and shape == "step":
         raise SceneError("scene key 'pulse.cycles' applies to shape 'sin2' only (a step never ends)")
     return Pulse(amplitude, period, shape, cycles)
 
 
-def _fem(d, pulse):
-    """The ``[fem]`` section belongs to the FE model: it validates it (:func:`fem.settings.parse`)."""
-    from fem.settings import parse
-
-    return parse(d, pulse)
-
-
-def scene_from_dict(raw, source=None):
-    """Validate plain data (as read from TOML) into a :class:`Scene`."""
+def _check_keys(raw, sections):
+    """Every section a table, every key known; a section no :class:`Section` owns is refused when
+    sections were given (their caller knows every section) or when its name is a near miss of a
+    lumped section (``[pulses]``), else kept as plain data."""
     if not isinstance(raw, dict):
         raise SceneError("a scene must be a table of sections")
+    keys = scene_keys(sections)
     for section, body in raw.items():
-        if section not in SCENE_KEYS:
-            raise _unknown(section, set(SCENE_KEYS))
+        if section not in keys and (sections or difflib.get_close_matches(section, SCENE_KEYS, n=1)
+                                    or hasattr(Scene, section) or section in Scene.__dataclass_fields__):
+            raise unknown_key(section, set(keys))
         if not isinstance(body, dict):
             raise SceneError(f"scene section '{section}' must be a table")
-        for key in body:
-            if key not in SCENE_KEYS[section]:
-                raise _unknown(f"{section}.{key}", SCENE_KEYS[section])
-    for section in ("geometry", "powder", "pulse"):
+        for key in body if section in keys else ():
+            if key not in keys[section]:
+                raise unknown_key(f"{section}.{key}", keys[section])
+    for section in SCENE_KEYS:
         if section not in raw:
             raise SceneError(f"missing scene section '[{section}]'")
+
+
+def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[Section] = ()) -> Scene:
+    """Validate plain data (as read from TOML) into a :class:`Scene`; ``sections``: the
+    :class:`Section` of each section beyond geometry, powder and pulse that the caller validates."""
+    sections = tuple(sections)
+    for s in sections:
+        if s.name in SCENE_KEYS or hasattr(Scene, s.name) or s.name in Scene.__dataclass_fields__:
+            raise ValueError(f"a Section cannot be named '{s.name}' (a name of the Scene itself)")
+    _check_keys(raw, sections)
+    raw = json.loads(json.dumps(raw))
     pulse = _pulse(raw["pulse"])
-    return Scene(_geometry(raw["geometry"]), _powder(raw["powder"]), pulse, _fem(raw.get("fem", {}), pulse),
-                 source, json.loads(json.dumps(raw)))
+    geometry, powder = _geometry(raw["geometry"]), _powder(raw["powder"])
+    owners = {s.name: s for s in sections}
+    others = [(name, owners[name].parse(body, pulse) if name in owners else body)
+              for name, body in raw.items() if name not in SCENE_KEYS]
+    others += [(s.name, s.parse({}, pulse)) for s in sections if s.name not in raw]
+    return Scene(geometry, powder, pulse, tuple(others), source, raw, sections)
 
 
 def parse_overrides(items):
@@ -349,14 +344,15 @@ def read_toml(path):
         raise SceneError(f"scene file '{path}' is not valid TOML: {err}") from None
 
 
-def load_scene(path, overrides=None):
-    """Read, override and validate a scene file."""
+def load_scene(path, overrides: Mapping | None = None, sections: Iterable[Section] = ()) -> Scene:
+    """Read, override and validate a scene file (``sections``: as :func:`scene_from_dict`)."""
     raw = apply_overrides(read_toml(path), overrides or {})
-    return scene_from_dict(raw, source=str(path))
+    return scene_from_dict(raw, source=str(path), sections=sections)
 
 
-def with_overrides(scene, overrides):
+def with_overrides(scene: Scene, overrides: Mapping) -> Scene:
     """A new validated scene: ``scene``'s input with ``{"section.key": value}`` set (so that
-    ``powder.name`` selects another built-in powder rather than renaming this one)."""
+    ``powder.name`` selects another built-in powder rather than renaming this one), validated with
+    the sections ``scene`` was read with."""
     base = scene.raw if scene.raw is not None else scene.to_dict()
-    return scene_from_dict(apply_overrides(base, overrides), source=scene.source)
+    return scene_from_dict(apply_overrides(base, overrides), source=scene.source, sections=scene.sections)

@@ -13,3 +13,10 @@ def make_scene(**kw):
     from lumped.scene import scene_from_dict
 
     return scene_from_dict(scene_dict(**kw))
+
+
+def make_fem_scene(**kw):
+    """:func:`make_scene` read by the FE-aware loader (``scene.fem`` the FE's settings)."""
+    from fem.settings import scene_from_dict
+
+    return scene_from_dict(scene_dict(**kw))

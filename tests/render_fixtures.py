@@ -19,7 +19,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from lumped.scene import scene_from_dict
+from fem.settings import scene_from_dict
 
 WITH_ROD = {
     "geometry": {"rod_radius": 1.0e-3, "powder_radius": 10.0e-3, "shell_radius": 11.0e-3},

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from helpers import ROOT, make_scene
+from helpers import ROOT, make_fem_scene
 
 from comparisons import report as rep
 from fem.refine import richardson
@@ -56,7 +56,7 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
     from comparisons.crosscheck import JSON_KEYS
 
     assert list(s) == list(JSON_KEYS)
-    scene = make_scene(cycles=1)
+    scene = make_fem_scene(cycles=1)
     lum = solve(scene)
     assert s["lumped_rho_end"] == pytest.approx(lum.rho_end, rel=1e-12)
     # the FE at 10, 20, 40 powder elements (the automatic shell mesh follows), the unloaded density,

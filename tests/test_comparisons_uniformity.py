@@ -23,7 +23,8 @@ SMALL = ["--periods", "10,40", "--rods", "0,0.6", "--shells", "1.5", "--powders"
 
 def test_small_map_numbers_and_resume(tmp_path, capsys):
     import fem
-    from lumped.scene import scene_from_dict, with_overrides
+    from lumped.scene import with_overrides
+    from fem.settings import scene_from_dict
     from lumped.solver import solve
 
     from comparisons.fem_view import fem_row

@@ -10,7 +10,8 @@ import pytest
 from fem import FemRunError, JSON_KEYS, run, solve
 from fem.model import build_model
 from fem.output import FrameWriter
-from lumped.scene import SceneError, load_scene, scene_from_dict
+from lumped.scene import SceneError
+from fem.settings import load_scene, scene_from_dict
 
 from helpers import ROOT
 

@@ -7,7 +7,7 @@ import pytest
 from fem import run
 from fem.contact import FREE, ROD, explicit_contacts
 from fem.kernels import N_ENERGY, W_CONTACT, Body
-from lumped.scene import scene_from_dict
+from fem.settings import scene_from_dict
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}
 

@@ -7,7 +7,7 @@ from helpers import ROOT
 from fem.end_rule import EndRule, time_cap
 from fem.model import build_model
 from fem.result import reached_zero_porosity, unloaded_density
-from lumped.scene import load_scene
+from fem.settings import load_scene
 from lumped.solver import solve as lumped_solve
 
 

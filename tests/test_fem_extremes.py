@@ -7,7 +7,8 @@ benchmarks/bench_extremes.py).
 import pytest
 
 from fem import build_model, run
-from lumped.scene import SceneError, load_scene
+from lumped.scene import SceneError
+from fem.settings import load_scene
 from lumped.solver import solve as lumped_solve
 
 

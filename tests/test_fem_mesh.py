@@ -6,7 +6,7 @@ from fem.kernels import Law, Points, tangent_force, update_elements
 from fem.mesh import (assemble_internal_force, element_masses, graded, internal_force_kernel, lumped_mass,
                       radial_nodes)
 from fem.model import build_model, tube_model
-from lumped.scene import load_scene
+from fem.settings import load_scene
 
 
 @pytest.mark.parametrize("r_m", [0.0, 1e-3])

@@ -17,7 +17,7 @@ from fem.estimate import BYTES_PER_ELEMENT, estimate
 from fem.model import build_model
 from fem.solver import solve
 from lumped.cliutil import InputError
-from lumped.scene import load_scene
+from fem.settings import load_scene
 from lumped.solver import solve as lumped_solve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,7 +29,7 @@ SMALL_ARGS = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3"
 def _start(args):
     """A ``python -m fem`` subprocess that prints 'go' once imported and compiled (a small run
     first: a signal during numba's compilation is numba's business, not the run's)."""
-    code = ("import sys, fem, fem.cli as c; from lumped.scene import load_scene; "
+    code = ("import sys, fem, fem.cli as c; from fem.settings import load_scene; "
             "fem.run(load_scene('scenes/default.toml', {'fem.elements_powder': 10, 'fem.elements_shell': 2, "
             "'fem.t_max': 2e-6})); "
             f"print('go', flush=True); sys.exit(c.main({list(args)!r}))")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fem import run
-from lumped.scene import scene_from_dict
+from fem.settings import scene_from_dict
 from lumped.solver import solve as lumped_solve
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}
@@ -207,7 +207,7 @@ def test_default_scene_rests_within_four_periods_near_lumped():
     its unloaded rho_end within 0.3 % of the lumped model's 2908.2 kg/m^3; t_compacted (one
     definition for both models) lies within the run."""
     from helpers import ROOT
-    from lumped.scene import load_scene
+    from fem.settings import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml")
     r = run(sc)
@@ -228,7 +228,7 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
     converges monotonically, observed order 0.63."""
     from helpers import ROOT
     from fem.refine import refinement_study
-    from lumped.scene import load_scene
+    from fem.settings import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml", {"pulse.cycles": 1, "fem.elements_powder": 50,
                                                     "fem.elements_shell": 5})
@@ -248,7 +248,7 @@ def test_later_pulses_recompact_only_an_elastic_rebound(scale):
     cannot. An elasticity effect: with the moduli x 10 the dilation falls ~10x and the later pulses
     add 1.8e-6."""
     from helpers import ROOT
-    from lumped.scene import load_scene
+    from fem.settings import load_scene
 
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elastic_scale": scale, "fem.elements_powder": 50,
                                                     "fem.elements_shell": 5})

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fem import run
-from lumped.scene import scene_from_dict
+from fem.settings import scene_from_dict
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}
 

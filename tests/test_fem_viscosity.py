@@ -11,7 +11,7 @@ against 2876.0 at 200 (-3.6 %) and a viscous share of 12.9 %.
 import pytest
 
 from fem import run
-from lumped.scene import scene_from_dict
+from fem.settings import scene_from_dict
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}
 

@@ -57,9 +57,7 @@ BAD = [
     ({"pulse.shape": "square"}, "pulse.shape' must be one of"),
     ({"pulse.cycles": 1.5}, "whole number"),
     ({"pulse.amplitude": "big"}, "must be a number"),
-    ({"fem.integrator": "rk4"}, "fem.integrator' must be one of"),
-    ({"fem.elements_powder": 0}, "fem.elements_powder' must be > 0"),
-    ({"extra.key": 1}, "unknown scene key 'extra'"),
+    ({"pulses.amplitude": 1e9}, "unknown scene key 'pulses' (did you mean 'pulse'?)"),
 ]
 
 
@@ -68,6 +66,35 @@ def test_bad_input_is_refused_naming_the_key(override, message):
     with pytest.raises(SceneError) as err:
         load_scene(ROOT / "scenes/default.toml", override)
     assert message in str(err.value)
+
+
+def test_a_section_no_parser_owns_is_kept_as_plain_data():
+    """The lumped loader does not validate the sections of the layers above (the FE's [fem]): it keeps
+    them as given, in the scene's plain data and its hash; a given Section validates its own."""
+    from lumped.scene import Section
+
+    s = load_scene(ROOT / "scenes/default.toml", {"fem.not_checked_here": 3})
+    assert s.fem["not_checked_here"] == 3 and s.to_dict()["fem"]["not_checked_here"] == 3
+    assert with_overrides(s, {"fem.not_checked_here": 4}).hash() != s.hash()
+    seen = []
+
+    def parse(table, pulse):
+        seen.append(pulse.period)
+        if table.get("level", 1) < 1:
+            raise SceneError("scene key 'extra.level' must be >= 1")
+        return dict(table, parsed=True)
+
+    extra = Section("extra", frozenset({"level"}), parse)
+    s = scene_from_dict({**scene_dict(T=7e-6), "extra": {"level": 2}}, sections=[extra])
+    assert s.extra == {"level": 2, "parsed": True} and seen == [7e-6]
+    assert with_overrides(s, {"pulse.period": 8e-6}).extra["parsed"] and seen == [7e-6, 8e-6]
+    with pytest.raises(SceneError, match="extra.level' must be >= 1"):
+        with_overrides(s, {"extra.level": 0})
+    with pytest.raises(SceneError, match=r"unknown scene key 'extra.levl' \(did you mean 'level'\?\)"):
+        with_overrides(s, {"extra.levl": 0})
+    with pytest.raises(SceneError, match="unknown scene key 'other'"):  # with sections: every one known
+        scene_from_dict({**scene_dict(), "other": {}}, sections=[extra])
+    assert scene_from_dict(scene_dict(), sections=[extra]).extra == {"parsed": True}  # absent: parsed from {}
 
 
 def test_step_with_cycles_and_missing_sections_refused():

@@ -151,7 +151,7 @@ class TestCrossSection:
 
 class TestReference:
     def test_lumped_reference_follows_the_lumped_run(self):
-        from lumped.scene import scene_from_dict
+        from fem.settings import scene_from_dict
         from lumped.solver import solve
 
         scene = scene_from_dict(WITH_ROD)
@@ -416,7 +416,7 @@ class TestCommandLine:
 def test_real_small_fe_run(tmp_path):
     """A real (coarse, one-pulse) FE run rendered: its compaction front shows as a colour change."""
     from fem import run
-    from lumped.scene import scene_from_dict
+    from fem.settings import scene_from_dict
 
     d = dict(WITH_ROD, pulse={"amplitude": 0.5e9, "period": 29e-6, "cycles": 1},
              fem={"elements_powder": 30, "elements_shell": 4, "output_every": 200})

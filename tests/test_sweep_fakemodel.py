@@ -73,7 +73,7 @@ def cli(*args, env=None, popen=False):
 
 
 def test_fake_model_is_deterministic_and_fails_on_demand(monkeypatch):
-    from lumped.scene import load_scene
+    from fem.settings import load_scene
 
     scene = load_scene(ROOT / "scenes" / "default.toml")
     a, b = fake_model(scene), fake_model(scene)

@@ -15,7 +15,7 @@ from test_sweep_fakemodel import FAKE, ROOT, cli, write_spec
 from comparisons import models, runner
 from comparisons.cli import main
 from comparisons.spec import SpecError, load_spec
-from comparisons.store import Store, StoreError, _pid_alive, is_sqlite
+from comparisons.store import Store, StoreError, pid_alive, is_sqlite
 
 
 def n_rows(path):
@@ -93,9 +93,9 @@ def test_sigkill_of_the_driver_leaves_no_worker_alive_and_the_sweep_resumes(tmp_
         proc.send_signal(signal.SIGKILL)  # the driver alone, not its process group
         proc.wait(timeout=10)
         t0 = time.monotonic()
-        while any(_pid_alive(w) for w in workers) and time.monotonic() - t0 < 10:
+        while any(pid_alive(w) for w in workers) and time.monotonic() - t0 < 10:
             time.sleep(0.05)
-        alive = [w for w in workers if _pid_alive(w)]
+        alive = [w for w in workers if pid_alive(w)]
         assert not alive, f"workers {alive} outlived their driver"
         assert time.monotonic() - t0 < 2  # they noticed within a second or so, not at the end of their case
     finally:

@@ -213,7 +213,8 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
 
 def test_real_lumped_sweep_on_processes_and_dask(tmp_path):
     import distributed  # a dependency of the project (dask[distributed])
-    from lumped.scene import load_scene, with_overrides
+    from lumped.scene import with_overrides
+    from fem.settings import load_scene
     from lumped.solver import ENDED_BY, solve
 
     spec_path = write_spec(tmp_path / "spec.toml", [0.2, 0.5, 1.5], periods_us=[29])

@@ -268,7 +268,8 @@ class Result:
 
 
 def _read_summary(path):
-    from lumped.scene import SceneError, scene_from_dict
+    from lumped.scene import SceneError
+    from ..settings import scene_from_dict
 
     try:
         summary = json.loads(path.read_text())
