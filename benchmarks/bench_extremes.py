@@ -15,8 +15,8 @@ sys.path.insert(0, str(ROOT))
 
 from fem import build_model, run  # noqa: E402
 from fem.auto import element_transit_time  # noqa: E402
-from lumped.scene import SceneError  # noqa: E402
 from fem.settings import load_scene  # noqa: E402
+from lumped.scene import SceneError  # noqa: E402
 from lumped.solver import solve as lumped_solve  # noqa: E402
 
 CASES = {

@@ -114,7 +114,8 @@ def main():
     exact = [rho_end(tight[id(s)], p, T) for s, p, T in cases]
 
     def max_error(prepared):
-        return max(abs(rho_end(prepared[id(s)], p, T) / x - 1) for (s, p, T), x in zip(cases, exact))
+        return max(abs(rho_end(prepared[id(s)], p, T) / x - 1)
+                   for (s, p, T), x in zip(cases, exact, strict=True))
 
     # equal accuracy: the loosest kernel tolerance (of 1e-9 * 2^k) whose largest error of rho_end
     # over the scenes is no larger than the reference's
@@ -128,7 +129,7 @@ def main():
         refs[id(s)].run(p, T)
     t_ours = t_ref = 0.0
     err_ours, err_ref = [], []
-    for (s, p, T), x in zip(cases, exact):
+    for (s, p, T), x in zip(cases, exact, strict=True):
         dt, r = timed(rho_end, ours[id(s)], p, T, repeat=20)
         t_ours += dt
         err_ours.append(abs(r / x - 1))
@@ -149,8 +150,8 @@ def main():
     exact = [p_m0(s, T=T, rtol=1e-7, prepared=Ptight, guess=1e9) for T in Ts]
     dt_o, po = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=P, guess=1e9) for T in Ts], repeat=5)
     dt_r, pr = timed(lambda: [p_m0(s, T=T, rtol=1e-4, prepared=Pref, guess=1e9) for T in Ts], repeat=3)
-    eo = max(abs(a / b - 1) for a, b in zip(po, exact))
-    er = max(abs(a / b - 1) for a, b in zip(pr, exact))
+    eo = max(abs(a / b - 1) for a, b in zip(po, exact, strict=True))
+    er = max(abs(a / b - 1) for a, b in zip(pr, exact, strict=True))
     print(f"per threshold point (rtol 1e-4): kernel {dt_o / len(Ts) * 1e3:.2f} ms, solve_ivp "
           f"{dt_r / len(Ts) * 1e3:.1f} ms, ratio {dt_r / dt_o:.0f}x; error vs exact: kernel {eo:.1e}, "
           f"solve_ivp {er:.1e}")

@@ -27,9 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from comparisons import models, runner  # noqa: E402
-from comparisons.spec import load_spec, spec_from_dict  # noqa: E402
-from comparisons.store import Store  # noqa: E402
+from comparisons.sweeps import registry, runner  # noqa: E402
+from comparisons.sweeps.spec import load_spec, spec_from_dict  # noqa: E402
+from comparisons.sweeps.store import Store  # noqa: E402
 
 
 def busy_model(scene):
@@ -62,7 +62,7 @@ def kernel_alone(cases):
 
     groups = {}
     for c in cases:
-        groups.setdefault(models.pulse_free_key(c.scene), []).append(c)
+        groups.setdefault(registry.pulse_free_key(c.scene), []).append(c)
     t0 = time.perf_counter()
     for group in groups.values():
         prep = Prepared(group[0].scene)
@@ -82,7 +82,7 @@ def worker_work(cases, chunk):
         key = k
     t0 = time.perf_counter()
     for raws in chunks:
-        models.run_chunk(models.MODELS["lumped"], raws)
+        registry.run_chunk(registry.MODELS["lumped"], raws)
     return time.perf_counter() - t0
 
 
@@ -90,7 +90,7 @@ def bench_lumped(spec, repeat, tmp):
     n = spec.n_cases
     print(f"lumped: {n} cases ({spec.shape}), model lumped")
     cases = list(spec.iter_cases(inner=runner.PULSE_AXES))
-    models.warmup(models.MODELS["lumped"], cases[0].scene)
+    registry.warmup(registry.MODELS["lumped"], cases[0].scene)
     kernel, work = [], []
     times = {1: [], 2: []}
     for _ in range(repeat):

@@ -66,10 +66,11 @@ def run_lumped(scene):
 
 def crosscheck(scene, levels=3, finest=None, progress=False):
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
+    from tqdm import tqdm
+
     import fem
     from fem.refine import richardson
     from lumped.scene import with_overrides
-    from tqdm import tqdm
 
     lum, t_lum = run_lumped(scene)
     note = None
@@ -157,7 +158,7 @@ def plot(cc, directory):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows)):
+    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows, strict=True)):
         xm, th = theta_profile(r)
         ax.plot(xm * 1e3, th, "-", color=f"C{k}", lw=1 + 0.5 * k,
                 label=f"FE {rw['elements_powder']}+{rw['elements_shell']} el.")
@@ -256,11 +257,11 @@ def add_parser(sub):
 
 
 def main(args):
+    from fem.settings import load_scene
     from fem.solver import FemRunError
     from lumped.scene import parse_overrides
-    from fem.settings import load_scene
 
-    from .cli_util import BadInput
+    from .errors import BadInput
 
     if args.levels < 2:
         raise BadInput(f"--levels must be >= 2 (got {args.levels})")

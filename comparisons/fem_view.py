@@ -6,7 +6,6 @@ density, tension, gaps, energy residual, integrator, steps). :func:`mesh_levels`
 :func:`refine_scene` define the refinement used by the cross-check, the validity map and the
 work-precision study: element counts (and the implicit step) scaled together by 2 per level.
 """
-import math
 
 import numpy as np
 

@@ -14,7 +14,6 @@ import math
 import multiprocessing
 import sys
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,8 @@ import numpy as np
 from lumped import cliutil
 
 from . import report as rep
-from .cli_util import BadInput, add_runner_options
+from .errors import BadInput
+from .sweeps.cli import add_runner_options
 
 TIME_LIMIT_S = 60.0
 #: explicit FE runs predicted to need more element-steps than this are refused (at ~0.1-0.2 us per
@@ -158,7 +158,8 @@ def predicted_explicit_steps(scene):
     h = m.r0[m.left + 1] - m.r0[m.left]
     th = np.where(m.powder, max(lum.theta_end, 1e-3), 0.0)
     rho = unloaded_element_density(m, th)
-    c = np.array([wave_speed(int(g), E, n, t, r) for g, E, n, t, r in zip(m.region, m.Eb, m.nu, th, rho)])
+    c = np.array([wave_speed(int(g), E, n, t, r)
+                  for g, E, n, t, r in zip(m.region, m.Eb, m.nu, th, rho, strict=True)])
     dt = scene.fem.cfl * float(np.min(h / c))
     window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()
     return (lum.t_end + window) / dt, m.n_elements, dt, lum.t_end + window
@@ -215,12 +216,12 @@ def both_models(scene, limit=TIME_LIMIT_S):
 
 # -- the sweep ---------------------------------------------------------------------------------
 def build_cases(powders, names=None):
-    from lumped.scene import SceneError, apply_overrides, read_toml
     from fem.settings import scene_from_dict
+    from lumped.scene import SceneError, apply_overrides, read_toml
     from lumped.threshold import p_m0
 
     from .crosscheck import DEFAULT_SCENE
-    from .spec import Case, case_key
+    from .sweeps.spec import Case, case_key
 
     base = read_toml(DEFAULT_SCENE)
     out, meta = [], []
@@ -251,7 +252,7 @@ def build_cases(powders, names=None):
 
 def rows_of(cases, meta, stored):
     rows = []
-    for c, (name, what, p, over), st in zip(cases, meta, stored):
+    for c, (name, what, p, over), st in zip(cases, meta, stored, strict=True):
         res = (st or {}).get("results") or {}
         row = {"case": name, "powder": p, "probes": what, "overrides": json.dumps(over, sort_keys=True),
                "status": (st or {}).get("status", "not run"), "error": (st or {}).get("error") or c.error}
@@ -288,7 +289,7 @@ def write(directory, prov, rows, limit, sweep):
            "FE steps", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]
     body = []
     for x in rows:
-        def num(k, f="{:.4g}"):
+        def num(k, f="{:.4g}", x=x):
             v = x.get(k)
             return "-" if v is None else f.format(v)
 
@@ -335,9 +336,9 @@ def add_parser(sub):
 def main(args):
     from lumped.powders import POWDERS as KNOWN
 
-    from .caselist import CaseList
-    from .runner import SchedulerError, SweepAborted, run_sweep
-    from .store import Store
+    from .sweeps.caselist import CaseList
+    from .sweeps.runner import SchedulerError, SweepAborted, run_sweep
+    from .sweeps.store import Store
 
     if not args.time_limit > 0 or not math.isfinite(args.time_limit):
         raise BadInput(f"--time-limit must be a positive number of seconds (got {args.time_limit})")

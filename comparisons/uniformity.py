@@ -28,7 +28,8 @@ import numpy as np
 from lumped import cliutil
 
 from . import report as rep
-from .cli_util import BadInput, add_runner_options
+from .errors import BadInput
+from .sweeps.cli import add_runner_options
 
 R0 = 10e-3
 PAIR = "comparisons.uniformity:pair_model"
@@ -94,15 +95,14 @@ def threshold_minimum(powder):
 
 
 def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True, progress=False, cycles=1):
-    """The cases of the map and of the figure subsets (``comparisons.spec.Case``), and the group of
+    """The cases of the map and of the figure subsets (``comparisons.sweeps.spec.Case``), and the group of
     each (``"rm"``, ``"rc"``, ``"fig<n>:<curve>"``)."""
     from tqdm import tqdm
 
+    from fem.settings import scene_from_dict
     from lumped.scene import SceneError
 
-    from fem.settings import scene_from_dict
-
-    from .spec import Case, case_key
+    from .sweeps.spec import Case, case_key
 
     todo = []
     for p in powders:
@@ -158,9 +158,9 @@ def _add(cases, groups, seen, group, raw, why):
 
 
 def run(cases, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False):
-    from .caselist import CaseList
-    from .runner import run_sweep
-    from .store import Store
+    from .sweeps.caselist import CaseList
+    from .sweeps.runner import run_sweep
+    from .sweeps.store import Store
 
     with Store(store_path) as st:
         report = run_sweep(CaseList("uniformity", tuple(cases)), st, PAIR, workers=workers,
@@ -172,7 +172,7 @@ def run(cases, store_path, workers=None, scheduler=None, progress=True, allow_mi
 # -- evaluation -------------------------------------------------------------------------------
 def table_rows(cases, groups, stored):
     out = []
-    for c, g, r in zip(cases, groups, stored):
+    for c, g, r in zip(cases, groups, stored, strict=True):
         res = (r or {}).get("results") or {}
         row = {"group": g, "powder": c.axes["powder.name"], "T": c.axes["pulse.period"],
                "p_m": c.axes["pulse.amplitude"], "r_m": c.axes["geometry.rod_radius"],
@@ -259,7 +259,7 @@ def plot_maps(store_path, powders, directory, cases, groups):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .sweep_plot import plot_map, points
+    from .sweeps.plot import plot_map, points
 
     files = []
     for p in powders:
@@ -274,7 +274,7 @@ def plot_maps(store_path, powders, directory, cases, groups):
                     where["geometry.shell_radius"] = rc
                 else:
                     where["geometry.rod_radius"] = RC_ROD * R0
-                keys = {c.key for c, g in zip(cases, groups) if name in g.split(",")}
+                keys = {c.key for c, g in zip(cases, groups, strict=True) if name in g.split(",")}
                 try:
                     pts = points(store_path, ("pulse.period", y), "rel_diff", PAIR, where, keys)
                     cs = plot_map(axs[0, j], pts, "pulse.period", y, "rel_diff",
@@ -304,7 +304,7 @@ def plot_figures(rows, directory, progress=False):
 
     from lumped.figures import figure_curves, figure_data
 
-    from .sweep_plot import unit_of
+    from .sweeps.plot import unit_of
 
     figs = sorted({n for n, *_ in FIG_POINTS})
     ncol = 3
@@ -317,10 +317,10 @@ def plot_figures(rows, directory, progress=False):
            "geometry.shell_radius": "R_c0_m"}
     rkey = {"pulse.amplitude": "p_m", "geometry.rod_radius": "r_m", "pulse.period": "T",
             "geometry.shell_radius": "R_c0"}
-    for ax, n in zip(axs, figs):
+    for ax, n in zip(axs, figs, strict=False):
         data = figure_data(n)
         curves = figure_curves(n)
-        for k, (fn, i, key, values) in enumerate([fp for fp in FIG_POINTS if fp[0] == n]):
+        for k, (_fig, i, key, _values) in enumerate([fp for fp in FIG_POINTS if fp[0] == n]):
             lab = curves[i][0]
             xs = np.array([r[col[key]] for r in data if r["curve"] == lab])
             ys = np.array([r["rho_end_kg_m3"] for r in data if r["curve"] == lab])
@@ -364,8 +364,8 @@ def thick_shell(n_powder, directory):
 
     import fem
     from fem.model import build_model
-    from lumped import copper
     from fem.settings import scene_from_dict
+    from lumped import copper
     from lumped.solver import solve
 
     from .fem_view import Probe, fem_row
@@ -502,7 +502,7 @@ def main(args):
         sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress,
                             args.allow_mixed_versions)
     except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
-        from .runner import SchedulerError, SweepAborted
+        from .sweeps.runner import SchedulerError, SweepAborted
 
         if isinstance(err, SchedulerError):
             raise BadInput(str(err)) from None

@@ -18,6 +18,7 @@ import json
 import math
 import sys
 import time
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ import numpy as np
 from lumped import cliutil
 
 from . import report as rep
-from .cli_util import BadInput
+from .errors import BadInput
 
 US = 1e-6
 #: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
@@ -122,7 +123,7 @@ def reference(*series):
 def orders(rows):
     """Observed orders between successive levels: log(e_k / e_{k+1}) / log(ratio)."""
     out = [None]
-    for a, b in zip(rows, rows[1:]):
+    for a, b in pairwise(rows):
         if a["error"] > 0 and b["error"] > 0:
             ratio = (b["elements_powder"] / a["elements_powder"]) if a.get("elements_powder") else 10.0
             if a["knob"] == "rtol":
@@ -243,7 +244,7 @@ def plot(out, stiff, directory):
 
     n = len(out) + (1 if stiff else 0)
     fig, axs = plt.subplots(1, n, figsize=(5.2 * n, 4.6), squeeze=False)
-    for ax, (name, d) in zip(axs[0], out.items()):
+    for ax, (name, d) in zip(axs[0], out.items(), strict=False):
         for key, style, lab in (("lumped", "ko-", "lumped (rtol)"),
                                 ("explicit", "C0s-", "FE explicit (mesh)"),
                                 ("implicit", "C1^-", "FE implicit (step and mesh)")):
@@ -290,12 +291,12 @@ def csv_rows(out, stiff):
     for name, d in out.items():
         for key in ("lumped", "explicit", "implicit"):
             ords = orders(d[key])
-            for r, o in zip(d[key], ords):
+            for r, o in zip(d[key], ords, strict=True):
                 rows.append({"scene": name, **r, "order": o,
                              "reference": d["lumped_ref"] if key == "lumped" else d["fem_ref"],
                              "reference_err": d["lumped_ref_err"] if key == "lumped" else d["fem_ref_err"]})
-    for sc, d in stiff.items():
-        for r, o in zip(d["rows"], orders(d["rows"])):
+    for d in stiff.values():
+        for r, o in zip(d["rows"], orders(d["rows"]), strict=True):
             rows.append({"scene": "default", **r, "order": o, "reference": d["ref"],
                          "reference_err": d["ref_err"]})
     return rows
@@ -364,9 +365,9 @@ def write(directory, prov, out, stiff):
             cells = []
             for tol in TOLERANCES:
                 c = cheapest(d[key], tol)
-                cells.append("not reached (best %.1e)" % min(x["error"] for x in d[key]) if c is None else
+                cells.append(f"not reached (best {min(x['error'] for x in d[key]):.1e})" if c is None else
                              f"{c['runtime_s']:.3g} s ("
-                             + ("rtol %.0e" % c["value"] if c["knob"] == "rtol"
+                             + (f"rtol {c['value']:.0e}" if c["knob"] == "rtol"
                                 else str(c["elements_powder"]) + " el."
                                 + (", dt %.3g ns" % (c["dt"] * 1e9) if c["knob"] == "dt" else ""))
                              + ")")
@@ -405,8 +406,8 @@ def add_parser(sub):
 
 
 def main(args):
-    from fem.solver import FemRunError
     from fem.settings import load_scene
+    from fem.solver import FemRunError
 
     from .crosscheck import DEFAULT_SCENE
 

@@ -23,6 +23,7 @@ import sys
 
 from lumped import cliutil
 from lumped.scene import parse_overrides
+
 from .settings import load_scene
 
 

@@ -23,9 +23,29 @@ from numba import njit
 from lumped.pulse import p_c
 
 from .contact import explicit_contacts
-from .kernels import (INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, YIELD_TOL,
-                      ZERO_POROSITY, Law, Points, bulk_viscosity, element_step, internal_forces, left_node,
-                      net_force, stable_step, strain_increment)
+from .kernels import (
+    INVERTED,
+    KE,
+    NAN,
+    OK,
+    T_LAST_YIELD,
+    TENSION,
+    W_EL,
+    W_EXT,
+    W_PL,
+    W_VISC,
+    YIELD_TOL,
+    ZERO_POROSITY,
+    Law,
+    Points,
+    bulk_viscosity,
+    element_step,
+    internal_forces,
+    left_node,
+    net_force,
+    stable_step,
+    strain_increment,
+)
 from .materials import bulk_shear, copper_update, powder_cache, powder_return
 from .mesh import POWDER
 from .result import zero_porosity_sum

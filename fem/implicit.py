@@ -24,8 +24,24 @@ from scipy.linalg import solve_banded
 from lumped.pulse import p_c
 
 from .contact import AXIS, ROD
-from .kernels import (INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, YIELD_TOL,
-                      ZERO_POROSITY, Law, Points, tangent_force, update_elements)
+from .kernels import (
+    INVERTED,
+    KE,
+    NAN,
+    OK,
+    T_LAST_YIELD,
+    TENSION,
+    W_CONTACT,
+    W_EL,
+    W_EXT,
+    W_PL,
+    YIELD_TOL,
+    ZERO_POROSITY,
+    Law,
+    Points,
+    tangent_force,
+    update_elements,
+)
 from .result import reached_zero_porosity, unloaded_density
 
 NEWTON_ITERATIONS = 40
@@ -209,7 +225,7 @@ class HHTStepper:
             if t_stop - state.t - h < 1e-3 * h:
                 h = t_stop - state.t
             saved = (self.rod_active, self.tied)
-            for cut in range(STEP_CUTS):
+            for cut in range(STEP_CUTS):  # noqa: B007 (read after the loop: was the step cut?)
                 res, e = self._attempt(state, h)
                 if res is not None:
                     break

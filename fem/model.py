@@ -97,7 +97,7 @@ class Model:
 
         h = self.r0[self.left + 1] - self.r0[self.left]
         c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
-                      zip(self.region, self.Eb, self.nu, self.theta0, self.rho0)])
+                      zip(self.region, self.Eb, self.nu, self.theta0, self.rho0, strict=True)])
         return h / c
 
     def transit_time(self):

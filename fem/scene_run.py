@@ -20,7 +20,6 @@ from .output import FrameWriter, ResultDir
 from .result import loaded_density, reached_zero_porosity, unloaded_density
 from .solver import FemRunError, solve
 
-
 #: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3).
 NU_S_MAX = 0.45
 

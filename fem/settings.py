@@ -10,9 +10,8 @@ Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic m
 ``rest_tol``, ``t_max`` (end of a run, :mod:`fem.end_rule`); ``output_every``.
 """
 import dataclasses
-from dataclasses import dataclass
-
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 from lumped import scene as lumped_scene
 from lumped.keys import SceneError, key_choice, key_number

@@ -16,12 +16,16 @@ from lumped.pulse import SIN2, STEP, p_c
 from .auto import resolve
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap, window
-from .kernels import (INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC,
-                      ZERO_POROSITY)
+from .kernels import INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
 from .mesh import POWDER
-from .model import build_model
-from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
-                     unloaded_element_density)
+from .result import (
+    HISTORY_KEYS,
+    FemResult,
+    loaded_density,
+    reached_zero_porosity,
+    unloaded_density,
+    unloaded_element_density,
+)
 
 #: Fewest steps per pulse period (rest window under a step) either integrator takes.
 MIN_STEPS_PER_WINDOW = 20

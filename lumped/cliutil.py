@@ -22,7 +22,6 @@ import os
 import sys
 from pathlib import Path
 
-
 #: The JSON keys every model's run summary has (``lumped run --json``, ``fem run --json`` and its
 #: ``summary.json``, also of a failed or interrupted run): the FE's ``theta_end`` is
 #: ``1 - rho_end / rho_max`` of its unloaded density, the lumped model's counterpart.

@@ -34,6 +34,7 @@ few 1e-9 of ``rho_max`` just below the threshold), or, with ``below_threshold``,
 import dataclasses
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from scipy.optimize import brentq
@@ -108,7 +109,7 @@ def parse_period(text):
 
 
 # ---------------------------------------------------------------------------------------------
-class _Runs:
+class CountedRuns:
     """A :class:`lumped.solver.Prepared` that counts its runs, refuses time-capped ones and
     remembers each period's threshold (the threshold search calls :meth:`run` too)."""
 
@@ -170,7 +171,7 @@ def _check_target(scene, rho, rtol):
 def _monotone(evals):
     """Is ``rho_end`` non-decreasing in ``p_m`` over ``[(p_m, rho_end, ended_by), ...]``?"""
     pts = sorted(evals)
-    return all(b[1] >= a[1] * (1.0 - MONOTONE_RTOL) for a, b in zip(pts, pts[1:]))
+    return all(b[1] >= a[1] * (1.0 - MONOTONE_RTOL) for a, b in pairwise(pts))
 
 
 def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess=None, threshold=True):
@@ -276,7 +277,7 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
     T = scene.pulse.period if period is None else float(period)
     if not (math.isfinite(T) and T > 0):
         raise InputError(f"period must be a positive finite number of seconds (got {period!r})")
-    runs = _Runs(scene, prepared)
+    runs = CountedRuns(scene, prepared)
     return _amplitude(runs, float(rho), T, rtol, below_threshold, p_max)
 
 
@@ -302,7 +303,7 @@ def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rt
     if int(n_scan) < 3:
         raise InputError(f"n_scan must be at least 3 (got {n_scan!r})")
     rho = float(rho)
-    runs = _Runs(scene, prepared)
+    runs = CountedRuns(scene, prepared)
     inner = min(rtol, INNER_RTOL)
     cache, skipped = {}, {}
 

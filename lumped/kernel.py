@@ -16,7 +16,7 @@ from .copper import p_c_el
 from .motion import acceleration
 from .pulse import SIN2, next_start, p_c
 from .tables import G1, G2, SK, TAU0
-from .uniform import N_CLUSTER, R_c_of_R, cubic, R_of_theta, p_el, ppoly_eval, ppoly_interval, theta_of_R
+from .uniform import N_CLUSTER, R_c_of_R, R_of_theta, cubic, p_el, ppoly_eval, ppoly_interval, theta_of_R
 from .zero_porosity import finish
 
 # parameter vector layout

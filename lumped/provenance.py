@@ -21,4 +21,4 @@ def versions():
 
 def utc_now():
     """The current time, UTC, ISO 8601 to the second (``...Z``)."""
-    return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")

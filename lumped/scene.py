@@ -104,7 +104,7 @@ class Scene:
     others: tuple = ()  # ((name, parsed section), ...) of the other sections, in input order
     source: str | None = None  # file it came from (not part of the physics)
     raw: dict | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
-    sections: tuple = dataclasses.field(default=(), compare=False, repr=False)  # the Sections it was read with
+    sections: tuple = dataclasses.field(default=(), compare=False, repr=False)  # Sections it was read with
 
     def __getattr__(self, name):
         for key, value in self.__dict__.get("others", ()):

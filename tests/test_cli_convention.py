@@ -1,13 +1,11 @@
 """One CLI convention for ``lumped``, ``fem`` and ``comparisons`` (lumped.cliutil): a test per
 point, across the three CLIs."""
 import json
-from pathlib import Path
 
 import pytest
 
+from helpers import ROOT
 from lumped.cliutil import SUMMARY_KEYS
-
-ROOT = Path(__file__).resolve().parents[1]
 
 SMALL = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=60e-6"]
 

@@ -13,13 +13,29 @@ the mesh), :mod:`.fields` names the fields and their human units, :mod:`.cli` is
 SI units inside; mm, us, %, g/cm^3 and GPa only at the edges (labels, ``--times``, ``--clim``).
 """
 from .cli import add_render_parser, main, render_main
-from .draw import (ANIMATION_SUFFIXES, FPS_RANGE, IMAGE_SUFFIXES, MAX_FRAMES, Rendered, RenderFailed,
-                   check_out, profiles_path, render)
+from .draw import (
+                   ANIMATION_SUFFIXES,
+                   FPS_RANGE,
+                   IMAGE_SUFFIXES,
+                   MAX_FRAMES,
+                   Rendered,
+                   RenderFailed,
+                   check_out,
+                   profiles_path,
+                   render,
+)
 from .fields import FIELDS, Field, RenderError
 from .reader import Frame, Result
 from .reference import Reference, lumped_reference
-from .section import (ROD_COLOUR, SHELL_COLOUR, Layout, colour_limits, compact_mean, default_window,
-                      powder_cell_values)
+from .section import (
+                   ROD_COLOUR,
+                   SHELL_COLOUR,
+                   Layout,
+                   colour_limits,
+                   compact_mean,
+                   default_window,
+                   powder_cell_values,
+)
 
 __all__ = ["ANIMATION_SUFFIXES", "FIELDS", "FPS_RANGE", "Field", "Frame", "IMAGE_SUFFIXES", "Layout",
            "MAX_FRAMES", "ROD_COLOUR", "Reference", "RenderError", "RenderFailed", "Rendered", "Result",

@@ -20,7 +20,7 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
     cells = result.cells
     n_p = result.n_powder
     drew_ref = False
-    for frame, c in zip(frames, colours):
+    for frame, c in zip(frames, colours, strict=False):
         label = f"t = {frame.t * 1e6:.4g} us"
         if field.center == "point":
             last = len(result.r0) if field.shell else cells[n_p - 1, 1] + 1

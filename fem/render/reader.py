@@ -159,7 +159,8 @@ class Result:
         mesh = (r0[0], r0[cells[self.n_powder - 1, 1]], r0[-1])
         scene = (g.rod_radius, g.powder_radius, outer)
         has_shell_mesh = self.n_powder < len(cells)
-        if has_shell_mesh != g.has_shell or not all(_close(a, b, outer) for a, b in zip(mesh, scene)):
+        if has_shell_mesh != g.has_shell or not all(_close(a, b, outer)
+                                                    for a, b in zip(mesh, scene, strict=True)):
             def mm(x):
                 return f"{x * 1e3:.6g}"
             raise RenderError(
@@ -269,6 +270,7 @@ class Result:
 
 def _read_summary(path):
     from lumped.scene import SceneError
+
     from ..settings import scene_from_dict
 
     try:

@@ -1,0 +1,209 @@
+"""Run a sweep: skip what the store has, execute the rest on local processes or a Dask cluster,
+commit finished cases to the store in batches.
+
+Cases stream from the spec (constant memory). For a model that runs cases faster together (the
+lumped model shares one :class:`lumped.solver.Prepared` among cases that differ only in the pulse),
+the cases come with the pulse axes varying fastest and go to the workers in chunks of such cases;
+other models get one case per task. Before a chunk is sent its cases are claimed in the store, so
+two sweeps on one store share the work instead of both doing it. Finished cases are committed a
+transaction at a time, at least every :data:`FLUSH_S`.
+
+Interrupting (Ctrl-C, SIGTERM) stops the workers, commits every finished case and frees the
+claims; running the same sweep again resumes. A SIGKILL of the driver loses at most the cases in
+flight and those finished in the last :data:`FLUSH_S`; its workers exit by themselves. Workers
+that die: see :mod:`comparisons.sweeps.backends`.
+"""
+import collections
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from tqdm import tqdm
+
+from . import registry
+from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401
+from .spec import MAX_CASES
+
+FLUSH_S = 0.1  # longest time a finished case waits for its commit
+HEARTBEAT_S = 5.0  # the run's sign of life in the store (its claims are free after store.STALE_S without)
+MAX_CHUNK = 128  # most cases of a batching model in one task
+PULSE_AXES = ("pulse.amplitude", "pulse.period")  # what a batching model's chunk may vary
+
+
+@dataclass
+class SweepReport:
+    n_cases: int
+    stored_before: int = 0  # skipped: already stored (ok, or failed without --retry-failed)
+    ran: int = 0  # executed now (including invalid scenes recorded now)
+    failed: int = 0  # failed among those run now
+    busy: int = 0  # skipped: claimed by another sweep running on the same store
+    errors: collections.Counter = field(default_factory=collections.Counter)
+    interrupted: bool = False
+    wall_s: float = 0.0  # wall time of this run
+    model_s: float = 0.0  # sum of the cases' run times in their workers
+
+    def lines(self):
+        out = [f"{self.n_cases} cases: {self.stored_before} already stored, {self.ran} run now"
+               + (f", {self.failed} of them failed" if self.failed else "")
+               + (f" ({_human_time(self.wall_s)} wall, {_human_time(self.model_s)} in the model)"
+                  if self.ran else "")]
+        if self.busy:
+            out.append(f"  {self.busy} cases left to another sweep running on this store; "
+                       f"run the same command again once it has ended to check that all are stored")
+        for msg, n in self.errors.most_common(5):
+            out.append(f"  failed x{n}: {msg}")
+        if len(self.errors) > 5:
+            out.append(f"  ... and {len(self.errors) - 5} other errors")
+        return out
+
+
+def _human_time(s):
+    if s < 60:
+        return f"{s:.1f} s"
+    return f"{s / 60:.1f} min" if s < 3600 else f"{s / 3600:.2f} h"
+
+
+def _on_sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def chunk_size(n_cases, workers, batching):
+    """Cases per task: one for a model that gains nothing from company; for a batching one, enough
+    to share its preparation but at least ~2 tasks per worker, at most :data:`MAX_CHUNK`."""
+    if not batching:
+        return 1
+    return max(1, min(MAX_CHUNK, math.ceil(n_cases / (2 * max(1, workers)))))
+
+
+def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, client=None,
+              retry_failed=False, progress=True, allow_mixed_versions=False, max_cases=MAX_CASES):
+    """Run the cases of ``spec`` not yet in ``store``; returns a :class:`SweepReport`.
+
+    ``model``: a registered name or ``module:function``. Local processes (``workers``, default the
+    CPU count) unless ``scheduler`` (a Dask address or scheduler file) or ``client`` (a connected
+    ``distributed.Client``) is given. Refuses (``SpecError``) a spec of more than ``max_cases``
+    cases and (``StoreError``) a store holding another version of the model unless
+    ``allow_mixed_versions``. KeyboardInterrupt propagates after the workers are stopped and the
+    finished cases committed; the report up to then is attached to it as ``.report``.
+    """
+    spec.check_size(max_cases)
+    target = registry.check_available(model)
+    version = registry.model_version(model)
+    store.check_version(model, version, allow_mixed_versions)
+    report = SweepReport(spec.n_cases)
+    batching = registry.batches(target)
+    own_client = False
+    if client is None and scheduler is not None:
+        client, own_client = connect(scheduler), True
+    if client is not None:
+        n_workers = max(1, sum(client.nthreads().values()))
+        backend = f"dask:{scheduler or client.scheduler.address}"
+    else:
+        n_workers = workers or os.cpu_count()
+        backend = f"processes:{n_workers}"
+    size = chunk_size(spec.n_cases, n_workers, batching)
+    run_id = store.start_run(spec.path, model, backend, report.n_cases, version)
+    bar = tqdm(total=report.n_cases, unit="case", desc=f"{model} sweep", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
+    t_start = time.perf_counter()
+    buffer = []  # finished, not yet committed
+    clock = {"flush": time.monotonic(), "beat": time.monotonic()}
+
+    def finish(case, outcome):
+        buffer.append((case, outcome))
+        report.ran += 1
+        report.model_s += outcome["runtime_s"] or 0.0
+        if outcome["status"] != "ok":
+            report.failed += 1
+            report.errors[outcome["error"]] += 1
+            bar.set_postfix(failed=report.failed, refresh=False)
+        bar.update(1)
+
+    def flush():
+        store.record_many(model, buffer, run_id, version)
+        buffer.clear()
+        clock["flush"] = clock["beat"] = time.monotonic()
+
+    warmed = []
+
+    def chunks():
+        """Claimed chunks of runnable cases, from the spec's stream; invalid scenes are finished here."""
+        group, block = None, []
+        inner = PULSE_AXES if batching else ()
+        for case in spec.iter_cases(inner=inner):
+            key = json.dumps({k: v for k, v in case.axes.items() if k not in inner}, sort_keys=True)
+            if block and (key != group or len(block) >= size):
+                yield from claim(block)
+                block = []
+            group = key
+            block.append(case)
+        if block:
+            yield from claim(block)
+
+    def claim(block):
+        todo, stored, busy = store.claim(model, block, run_id, retry_failed)
+        report.stored_before += len(stored)
+        report.busy += len(busy)
+        bar.update(len(stored) + len(busy))
+        runnable = []
+        for case in todo:
+            if case.error is not None:
+                finish(case, {"status": "failed", "results": None, "error": f"SceneError: {case.error}",
+                              "traceback": None, "runtime_s": 0.0})
+            else:
+                runnable.append(case)
+        if runnable and not warmed and client is None:  # before the pool forks: workers inherit it
+            registry.warmup(target, runnable[0].scene)
+            warmed.append(True)
+        if runnable:
+            yield runnable
+
+    old_term = (signal.signal(signal.SIGTERM, _on_sigterm)
+                if threading.current_thread() is threading.main_thread() else None)
+    try:
+        gen = (on_dask(chunks(), target, client) if client is not None
+               else on_processes(chunks(), target, workers))
+        try:
+            for finished in gen:
+                for case, outcome in finished:
+                    finish(case, outcome)
+                now = time.monotonic()
+                if buffer and (not finished or now - clock["flush"] >= FLUSH_S):
+                    flush()
+                elif now - clock["beat"] >= HEARTBEAT_S:
+                    store.heartbeat(run_id)
+                    clock["beat"] = now
+                report.wall_s = time.perf_counter() - t_start
+        finally:
+            gen.close()
+        flush()
+    except KeyboardInterrupt as err:
+        flush()
+        report.interrupted = True
+        store.finish_run(run_id, "interrupted")
+        err.report = report
+        raise
+    except SweepAborted as err:
+        flush()
+        store.finish_run(run_id, f"error: {err}")
+        err.report = report
+        raise
+    except BaseException:
+        flush()
+        store.finish_run(run_id, "error")
+        raise
+    else:
+        store.finish_run(run_id, "complete")
+    finally:
+        bar.close()
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+        if own_client:
+            client.close()
+    report.wall_s = time.perf_counter() - t_start
+    return report

@@ -1,0 +1,315 @@
+"""The SQLite store of a sweep: one row per finished case.
+
+Only the processes driving sweeps write (workers return outcomes to them). Finished cases are
+committed in batches, a transaction at least every ~0.1 s (:data:`comparisons.sweeps.runner.FLUSH_S`), so
+a killed driver loses at most the cases in flight and those of the last fraction of a second; a
+killed worker loses nothing stored. A row is identified by ``(model, case_key, scene_hash)``:
+re-running the same spec finds it, a changed base scene gives new hashes and so new rows (old rows
+stay, see ``export_csv(cases=...)``). Each row records the model's version (package version and a
+hash of the model's sources); a store refuses results of another version unless asked.
+
+Several sweeps may run on one store at once: before a case is run, its driver claims it (table
+``claims``, one transaction per batch of cases); a case claimed by a live sweep is left to it.
+A claim dies with its run: when the run ends, when its process is gone (same host), or when its
+heartbeat is older than :data:`STALE_S`.
+"""
+import contextlib
+import datetime
+import json
+import os
+import socket
+import sqlite3
+import time
+from pathlib import Path
+
+SCHEMA_VERSION = 2
+STALE_S = 60.0  # a run whose heartbeat is older than this is dead (its claims are free)
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS runs (
+    run_id      INTEGER PRIMARY KEY,
+    started     TEXT NOT NULL,          -- UTC ISO time
+    finished    TEXT,
+    spec        TEXT,                   -- spec file path
+    model       TEXT NOT NULL,
+    backend     TEXT NOT NULL,          -- 'processes:N' or 'dask:ADDRESS'
+    n_cases     INTEGER NOT NULL,
+    outcome     TEXT,                   -- 'complete', 'interrupted', 'error: ...' (NULL: running or killed)
+    model_version TEXT,
+    host        TEXT,                   -- where the driving process runs
+    pid         INTEGER,
+    heartbeat   REAL                    -- time.time() of the driver's last sign of life
+);
+CREATE TABLE IF NOT EXISTS cases (
+    id          INTEGER PRIMARY KEY,
+    model       TEXT NOT NULL,          -- name given to --model
+    case_key    TEXT NOT NULL,          -- canonical JSON of the case's axis values (SI)
+    scene_hash  TEXT NOT NULL,          -- Scene.hash() of the resolved scene ('raw-...' if invalid)
+    inputs      TEXT NOT NULL,          -- JSON {"axes": {...}, "scene": full resolved scene}
+    results     TEXT,                   -- JSON of the model's results (SI), NULL if failed
+    status      TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    error       TEXT,                   -- 'ExceptionType: message' if failed
+    traceback   TEXT,
+    runtime_s   REAL,                   -- wall time of the model call in its worker
+    attempts    INTEGER NOT NULL DEFAULT 1,
+    run_id      INTEGER REFERENCES runs(run_id),
+    finished    TEXT NOT NULL,          -- UTC ISO time the row was written
+    model_version TEXT,                 -- 'PACKAGE_VERSION+src.HASH' (NULL: written before versions were)
+    UNIQUE (model, case_key, scene_hash)
+);
+CREATE TABLE IF NOT EXISTS claims (
+    model       TEXT NOT NULL,
+    case_key    TEXT NOT NULL,
+    scene_hash  TEXT NOT NULL,
+    run_id      INTEGER NOT NULL,
+    PRIMARY KEY (model, case_key, scene_hash)
+);
+CREATE INDEX IF NOT EXISTS claims_run ON claims (run_id);
+"""
+
+MIGRATE_1_2 = """
+ALTER TABLE runs ADD COLUMN model_version TEXT;
+ALTER TABLE runs ADD COLUMN host TEXT;
+ALTER TABLE runs ADD COLUMN pid INTEGER;
+ALTER TABLE runs ADD COLUMN heartbeat REAL;
+ALTER TABLE cases ADD COLUMN model_version TEXT;
+"""
+
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+class StoreError(ValueError):
+    """The store file cannot be used (or would be misused)."""
+
+
+def _now():
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def is_sqlite(path):
+    try:
+        with open(path, "rb") as f:
+            return f.read(16) == SQLITE_MAGIC
+    except OSError:
+        return False
+
+
+def pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a killed process not yet reaped by its parent is a zombie: dead
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+class Store:
+    def __init__(self, path, create=True):
+        self.path = Path(path)
+        if not create and not self.path.is_file():
+            raise StoreError(f"store '{self.path}' not found")
+        if create and not self.path.parent.is_dir():
+            raise StoreError(f"cannot create store '{self.path}': directory '{self.path.parent}' "
+                             f"does not exist")
+        try:
+            # autocommit: every transaction below is explicit (BEGIN IMMEDIATE takes the write lock
+            # before reading, so two drivers claiming cases at once wait for each other, in turn)
+            self.db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            version = self.db.execute("PRAGMA user_version").fetchone()[0]
+            tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        except sqlite3.DatabaseError as err:
+            raise StoreError(f"'{self.path}' is not a usable SQLite store: {err}") from None
+        if tables and "cases" not in tables:
+            raise StoreError(f"'{self.path}' is an SQLite file but not a sweep store "
+                             f"(tables: {', '.join(sorted(tables))})")
+        if "cases" in tables and version not in (1, SCHEMA_VERSION):
+            raise StoreError(f"store '{self.path}' has schema version {version}, this code reads "
+                             f"{SCHEMA_VERSION}")
+        if not tables and not create:
+            raise StoreError(f"'{self.path}' is an empty file, not a sweep store")
+        if version != SCHEMA_VERSION:
+            try:
+                with self.transaction():
+                    if self.db.execute("PRAGMA user_version").fetchone()[0] == 1:  # (or upgraded meanwhile)
+                        for stmt in MIGRATE_1_2.strip().splitlines():
+                            self.db.execute(stmt)
+                    for stmt in SCHEMA.split(";"):
+                        if stmt.strip():
+                            self.db.execute(stmt)
+                    self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            except sqlite3.DatabaseError as err:
+                what = "create" if not tables else f"upgrade (schema {version} to {SCHEMA_VERSION})"
+                raise StoreError(f"cannot {what} store '{self.path}': {err}") from None
+        try:
+            # WAL with synchronous=NORMAL: a committed row survives the process being killed at any
+            # point (only an OS crash or power loss could drop the last commits), and a commit costs
+            # no fsync
+            if self.db.execute("PRAGMA journal_mode = WAL").fetchone()[0] == "wal":
+                self.db.execute("PRAGMA synchronous = NORMAL")
+        except sqlite3.OperationalError:
+            pass  # e.g. a file system without shared memory: keep the rollback journal
+
+    def close(self):
+        self.db.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @contextlib.contextmanager
+    def transaction(self):
+        """One write transaction (the write lock is taken at its start)."""
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            yield self.db
+        except BaseException:
+            self.db.execute("ROLLBACK")
+            raise
+        self.db.execute("COMMIT")
+
+    # -- runs ---------------------------------------------------------------------------------
+    def start_run(self, spec, model, backend, n_cases, model_version=None):
+        with self.transaction():
+            cur = self.db.execute(
+                "INSERT INTO runs (started, spec, model, backend, n_cases, model_version, host, pid, "
+                "heartbeat) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (_now(), spec, model, backend, n_cases, model_version, socket.gethostname(), os.getpid(),
+                 time.time()))
+        return cur.lastrowid
+
+    def heartbeat(self, run_id):
+        with self.transaction():
+            self.db.execute("UPDATE runs SET heartbeat = ? WHERE run_id = ?", (time.time(), run_id))
+
+    def finish_run(self, run_id, outcome):
+        """Close a run and free the claims it still holds."""
+        with self.transaction():
+            self.db.execute("UPDATE runs SET finished = ?, outcome = ? WHERE run_id = ?",
+                            (_now(), outcome, run_id))
+            self.db.execute("DELETE FROM claims WHERE run_id = ?", (run_id,))
+
+    def _run_alive(self, run_id, host):
+        row = self.db.execute("SELECT outcome, host, pid, heartbeat FROM runs WHERE run_id = ?",
+                              (run_id,)).fetchone()
+        if row is None or row[0] is not None:
+            return False
+        _, run_host, pid, beat = row
+        if beat is None or time.time() - beat > STALE_S:
+            return False
+        return run_host != host or pid is None or pid_alive(pid)
+
+    # -- versions -----------------------------------------------------------------------------
+    def versions(self, model):
+        """{model_version: number of rows} of ``model`` (``None``: rows older than versions)."""
+        rows = self.db.execute("SELECT model_version, count(*) FROM cases WHERE model = ? "
+                               "GROUP BY model_version", (model,))
+        return dict(rows.fetchall())
+
+    def check_version(self, model, version, allow_mixed=False):
+        """Refuse to add rows of ``version`` to a store holding other versions of ``model``."""
+        other = {v: n for v, n in self.versions(model).items() if v != version}
+        if other and not allow_mixed:
+            held = "; ".join(f"{n} at {'an unrecorded version' if v is None else 'version ' + v}"
+                             for v, n in sorted(other.items(), key=lambda kv: -kv[1]))
+            raise StoreError(f"store '{self.path}' holds results of model '{model}' of another version "
+                             f"({held}); this code is version {version}. Use a new store, or "
+                             f"--allow-mixed-versions to add to it (each row records its version)")
+
+    # -- cases --------------------------------------------------------------------------------
+    def statuses(self, model):
+        """{(case_key, scene_hash): status} of the stored cases of ``model``."""
+        rows = self.db.execute("SELECT case_key, scene_hash, status FROM cases WHERE model = ?", (model,))
+        return {(k, h): s for k, h, s in rows}
+
+    def claimed(self, model):
+        """{(case_key, scene_hash): run_id} of the cases of ``model`` claimed by live runs."""
+        host, alive, out = socket.gethostname(), {}, {}
+        rows = self.db.execute("SELECT case_key, scene_hash, run_id FROM claims WHERE model = ?", (model,))
+        for k, h, r in rows.fetchall():
+            if r not in alive:
+                alive[r] = self._run_alive(r, host)
+            if alive[r]:
+                out[(k, h)] = r
+        return out
+
+    def claim(self, model, cases, run_id, retry_failed=False):
+        """Claim for ``run_id`` those of ``cases`` that are neither stored (ok, or failed without
+        ``retry_failed``) nor claimed by another live run; one transaction.
+
+        Returns ``(todo, stored, busy)``: the claimed cases, those stored, and those another
+        sweep is running now."""
+        todo, stored, busy = [], [], []
+        host, alive = socket.gethostname(), {}
+        with self.transaction():
+            for case in cases:
+                ident = (model, case.key, case.scene_hash)
+                row = self.db.execute("SELECT status FROM cases WHERE model = ? AND case_key = ? "
+                                      "AND scene_hash = ?", ident).fetchone()
+                if row is not None and (row[0] == "ok" or not retry_failed):
+                    stored.append(case)
+                    continue
+                c = self.db.execute("SELECT run_id FROM claims WHERE model = ? AND case_key = ? "
+                                    "AND scene_hash = ?", ident).fetchone()
+                if c is not None and c[0] != run_id:
+                    if c[0] not in alive:
+                        alive[c[0]] = self._run_alive(c[0], host)
+                    if alive[c[0]]:
+                        busy.append(case)
+                        continue
+                self.db.execute("INSERT OR REPLACE INTO claims (model, case_key, scene_hash, run_id) "
+                                "VALUES (?, ?, ?, ?)", (*ident, run_id))
+                todo.append(case)
+            self.db.execute("UPDATE runs SET heartbeat = ? WHERE run_id = ?", (time.time(), run_id))
+        return todo, stored, busy
+
+    def record(self, model, case, outcome, run_id=None, model_version=None):
+        """Write one finished case and commit (see :meth:`record_many`)."""
+        self.record_many(model, [(case, outcome)], run_id, model_version)
+
+    def record_many(self, model, finished, run_id=None, model_version=None):
+        """Write finished ``(case, outcome)`` pairs in one transaction and free their claims.
+        A failed row of the same case is replaced (``attempts`` + 1); an ok row never is."""
+        if not finished:
+            return
+        now = _now()
+        with self.transaction():
+            for case, outcome in finished:
+                self.db.execute(
+                    """INSERT INTO cases (model, case_key, scene_hash, inputs, results, status, error,
+                                          traceback, runtime_s, run_id, finished, model_version)
+                       VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
+                       ON CONFLICT (model, case_key, scene_hash) DO UPDATE SET
+                           inputs = excluded.inputs, results = excluded.results, status = excluded.status,
+                           error = excluded.error, traceback = excluded.traceback,
+                           runtime_s = excluded.runtime_s, attempts = cases.attempts + 1,
+                           run_id = excluded.run_id, finished = excluded.finished,
+                           model_version = excluded.model_version
+                       WHERE cases.status = 'failed'""",
+                    (model, case.key, case.scene_hash, json.dumps(case.inputs), outcome["results"],
+                     outcome["status"], outcome["error"], outcome.get("traceback"), outcome["runtime_s"],
+                     run_id, now, model_version))
+            self.db.executemany("DELETE FROM claims WHERE model = ? AND case_key = ? AND scene_hash = ?",
+                                [(model, c.key, c.scene_hash) for c, _ in finished])
+            if run_id is not None:
+                self.db.execute("UPDATE runs SET heartbeat = ? WHERE run_id = ?", (time.time(), run_id))
+
+    def rows(self, model=None):
+        """Stored cases as dicts (inputs and results decoded), in insertion order."""
+        cols = ["id", "model", "case_key", "scene_hash", "inputs", "results", "status", "error", "runtime_s",
+                "attempts", "run_id", "finished", "model_version"]
+        q, args = f"SELECT {', '.join(cols)} FROM cases", ()
+        if model is not None:
+            q, args = q + " WHERE model = ?", (model,)
+        out = []
+        for r in self.db.execute(q + " ORDER BY id", args):
+            d = dict(zip(cols, r, strict=True))
+            d["inputs"] = json.loads(d["inputs"])
+            d["results"] = None if d["results"] is None else json.loads(d["results"])
+            out.append(d)
+        return out

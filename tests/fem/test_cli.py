@@ -1,0 +1,154 @@
+"""FE command line, output contract and failure modes (issue 3 "Output and CLI")."""
+import json
+import subprocess
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+from fem import JSON_KEYS, FemRunError, run, solve
+from fem.model import build_model
+from fem.output import FrameWriter
+from fem.settings import load_scene, scene_from_dict
+from helpers import ROOT
+from lumped.scene import SceneError
+
+SMALL = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=30e-6"]
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "fem", *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_cli_json_keys_exactly():
+    p = cli("run", "scenes/default.toml", *SMALL, "--json")
+    assert p.returncode == 0, p.stderr
+    data = json.loads(p.stdout)
+    assert list(data) == list(JSON_KEYS)
+    assert data["ended_by"] == "time_cap" and data["t_end"] == pytest.approx(30e-6)
+    assert 1675.0 < data["rho_end"] < 3660.0
+    assert data["theta_min"] <= data["theta_max"] and data["steps"] > 0
+
+
+def test_cli_human_summary():
+    p = cli("run", "scenes/default.toml", *SMALL)
+    assert p.returncode == 0, p.stderr
+    assert "g/cm^3" in p.stdout and " us " in p.stdout and "GPa" in p.stdout
+
+
+@pytest.mark.parametrize("setting,key", [
+    ("fem.cfl=1.5", "fem.cfl"),
+    ("fem.integrator='leapfrog'", "fem.integrator"),
+    ("fem.elements_powder=0", "fem.elements_powder"),
+    ("fem.elements_shell=2.5", "fem.elements_shell"),
+    ("fem.elastic_scale=-1", "fem.elastic_scale"),
+    ("fem.hht_alpha=0.2", "fem.hht_alpha"),
+    ("fem.viscosity_linear=-0.1", "fem.viscosity_linear"),
+    ("fem.t_max=0", "fem.t_max"),
+    ("fem.elements=10", "fem.elements"),
+    ("fem.dt=29e-6", "fem.dt"),  # one step per period cannot resolve the pulse (issue 12)
+    ("fem.rest_tol=0.5", "fem.rest_tol"),
+    ("fem.rest_tol=0", "fem.rest_tol"),
+])
+def test_bad_fem_input_refused(setting, key, capsys, monkeypatch):
+    from fem.cli import main
+
+    monkeypatch.chdir(ROOT)
+    assert main(["run", "scenes/default.toml", "--set", setting]) == 2
+    err = capsys.readouterr().err
+    assert key in err and err.strip().count("\n") == 0 and err.startswith("error: ")
+
+
+def test_bad_input_exit_code_without_traceback():
+    p = cli("run", "scenes/default.toml", "--set", "fem.cfl=2")
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr and "fem.cfl" in p.stderr
+
+
+def test_out_dir_contract(tmp_path):
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20, "fem.elements_shell": 3,
+                                                    "fem.t_max": 20e-6, "fem.output_every": 200})
+    r = run(sc, out=tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert list(summary) == list(JSON_KEYS) + ["scene", "times"]
+    assert summary["scene"] == sc.to_dict()
+    assert summary["times"][0] == 0.0 and summary["times"][-1] == pytest.approx(r.t_end)
+    assert (tmp_path / "result.h5").exists()
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "result.xdmf")) as rd:
+        pts, cells = rd.read_points_cells()
+        assert np.allclose(pts[:, 0], r.r0) and np.all(pts[:, 1:] == 0)
+        assert len(cells) == 1 and cells[0].type == "line" and len(cells[0].data) == 23
+        assert rd.num_steps == len(summary["times"])
+        t, pd, cd = rd.read_data(rd.num_steps - 1)
+    assert t == pytest.approx(r.t_end)
+    assert set(pd) == {"u", "v"}
+    assert set(cd) == {"theta", "rho", "rho_unloaded", "sigma_r", "sigma_theta", "sigma_z", "Gamma0",
+                       "plastic", "region"}
+    assert np.allclose(pd["u"], r.x - r.r0) and np.allclose(pd["v"], r.v)
+    assert np.array_equal(cd["region"][0], np.r_[np.zeros(20), np.ones(3)])
+    assert np.allclose(cd["rho"][0], r.rho) and np.allclose(cd["sigma_r"][0], r.sigma[:, 0])
+    assert set(np.unique(cd["plastic"][0])) <= {0, 1}
+
+
+def test_nan_reported_with_time_and_element(tmp_path):
+    """A non-finite modulus in one element: the run stops with a message naming the time and the
+    element, keeps the frames written, never returns NaNs."""
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20, "fem.elements_shell": 3,
+                                                    "fem.output_every": 50})
+    model = build_model(sc)
+    model.Eb[7] = np.nan
+    writer = FrameWriter(tmp_path, model.r0, model.region, model.left)
+    with pytest.raises(FemRunError) as err:
+        solve(model, sc.fem, writer=writer)
+    writer.close()
+    msg = str(err.value)
+    assert "element 7" in msg and "t = " in msg and " us" in msg
+    assert err.value.element == 7
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "result.xdmf")) as rd:
+        assert rd.num_steps >= 1
+
+
+def test_inverted_element_reported():
+    """An absurd pressure (1e4 GPa) crushes an element within a step: stopped with the element named."""
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2,
+                                                    "pulse.amplitude": 1e13, "fem.cfl": 1.0,
+                                                    "fem.viscosity_linear": 0.0,
+                                                    "fem.viscosity_quadratic": 0.0})
+    with pytest.raises(FemRunError, match=r"inverted element .* in element \d+ \((powder|shell)"):
+        run(sc)
+
+
+def test_implicit_newton_failure_reported(tmp_path):
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2,
+                                                    "fem.integrator": "implicit"})
+    model = build_model(sc)
+    model.Eb[3] = np.inf
+    with pytest.raises(FemRunError) as err:
+        solve(model, sc.fem)
+    assert "element" in str(err.value) and "t = " in str(err.value)
+
+
+def test_run_error_keeps_output(tmp_path, monkeypatch):
+    import fem.scene_run as fr
+
+    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2})
+    orig = fr.build_model
+
+    def broken(scene):
+        m = orig(scene)
+        m.Eb[4] = np.nan
+        return m
+
+    monkeypatch.setattr(fr, "build_model", broken)
+    with pytest.raises(FemRunError):
+        run(sc, out=tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ended_by"] == "error" and "element 4" in summary["error"]
+    assert (tmp_path / "result.xdmf").exists()
+
+
+def test_scene_error_is_scene_error():
+    with pytest.raises(SceneError, match="fem.cfl"):
+        scene_from_dict({"geometry": {"powder_radius": 1e-2}, "powder": {"name": "AM"},
+                         "pulse": {"amplitude": 1e8, "period": 1e-5}, "fem": {"cfl": 0}})

@@ -1,0 +1,92 @@
+"""The extreme scenes of issue 8, each with the default settings but a coarser powder mesh (the
+suite's time budget): each must end by rest or zero porosity, not by the time cap, in reasonable
+time. The automatic integrator (fem.auto) and mesh (fem.mesh.scene_nodes) are what make them end;
+steps and times at the default mesh are in the README ("Extreme scenes",
+benchmarks/bench_extremes.py).
+"""
+import pytest
+
+from fem import build_model, run
+from fem.settings import load_scene
+from lumped.scene import SceneError
+from lumped.solver import solve as lumped_solve
+
+
+def scene(over, n=40):
+    return load_scene("scenes/default.toml", {"fem.elements_powder": n, **over})
+
+
+def test_short_pulse_compacts_past_the_old_cap():
+    """T = 0.5 us: the lumped model compacts for 23 us (46 periods); the FE ends by rest after it,
+    not by a cap at 30 periods, near the lumped density (measured 22.5 us, -0.5 % at 200 elements)."""
+    sc = scene({"pulse.period": 0.5e-6})
+    r, L = run(sc), lumped_solve(sc)
+    assert r.ended_by == "rest" and r.integrator == "explicit"
+    assert r.t_end > 15e-6
+    assert r.rho_end == pytest.approx(L.rho_end, rel=0.01)
+
+
+def test_long_pulse_goes_implicit():
+    """T = 10 ms: explicit would take ~2e6 steps per period; "auto" picks the implicit integrator,
+    which ends by rest in hundreds of steps near the lumped density."""
+    sc = scene({"pulse.period": 10e-3}, n=20)
+    r, L = run(sc), lumped_solve(sc)
+    assert r.integrator == "implicit" and r.ended_by == "rest"
+    assert r.steps < 5000
+    assert r.rho_end == pytest.approx(L.rho_end, rel=0.01)
+
+
+def test_thin_layer_mesh_and_end():
+    """rod 9.99 mm in a 10 mm powder radius: a 10 um layer gets 4 elements (not 200 of 50 nm, a 5 ps
+    explicit step); "auto" takes the implicit integrator (T / tau_min = 8e4), which ends by rest
+    within 1 % of the lumped density (a nearly uniform layer; measured +0.6 %). One pulse
+    (``cycles = 1``) to keep the test short: 2 periods of T/1600."""
+    sc = load_scene("scenes/default.toml", {"geometry.rod_radius": 9.99e-3, "pulse.cycles": 1})
+    m = build_model(sc)
+    assert int(m.powder.sum()) == 4
+    r, L = run(sc), lumped_solve(sc)
+    assert r.integrator == "implicit" and r.ended_by == "rest" and r.steps <= 4 * 1600
+    assert r.rho_end == pytest.approx(L.rho_end, rel=0.01)
+
+
+def test_hard_powder_high_pressure_reaches_zero_porosity():
+    """alpha-AM at 5 GPa: the lumped model reaches zero porosity, and so does the FE (on the unloaded
+    density, not on every point: one element at theta 1.07e-3 used to run 717k steps to the cap)."""
+    sc = scene({"powder.name": "alpha-AM", "pulse.amplitude": 5e9})
+    assert lumped_solve(sc).reached_zero
+    r = run(sc)
+    assert r.ended_by == "zero_porosity"
+    assert r.rho_end >= (1.0 - 1e-3) * 3986.0
+
+
+@pytest.mark.parametrize("R_c0", [0.3, 1.0])
+def test_thick_shell_endless_train_refused_single_pulse_rests(R_c0):
+    """A shell of 0.3 m / 1 m (elastic transit 62 us / 216 us, T = 29 us): under the endless train
+    the FE keeps compacting from window to window (measured on 0.3 m over 3 ms), so the run is
+    refused with the reason; one pulse ends by rest (not the cap: the cap spans three rest windows,
+    each of whole periods over five transit times), after the load has crossed the shell."""
+    with pytest.raises(SceneError, match="pulse.cycles"):
+        run(scene({"geometry.shell_radius": R_c0}, n=20))
+    sc = scene({"geometry.shell_radius": R_c0, "pulse.cycles": 1}, n=20)
+    m = build_model(sc)
+    r = run(sc)
+    assert r.ended_by == "rest"
+    assert r.t_end > 5 * m.transit_time()
+    assert r.rho_end > 1.05 * sc.powder.rho0  # it compacted
+
+
+def test_stiff_scene_ends():
+    """elastic_scale = 100 (sound speeds x 10): ends by rest, near the lumped (rigid-plastic) density
+    (measured +0.18 % at 200 elements: the FE field is not uniform)."""
+    sc = scene({"fem.elastic_scale": 100.0}, n=20)
+    r, L = run(sc), lumped_solve(sc)
+    assert r.ended_by == "rest"
+    assert r.rho_end == pytest.approx(L.rho_end, rel=0.005)
+
+
+def test_forced_integrator_is_kept():
+    """Explicit or implicit may still be forced."""
+    sc = scene({"pulse.period": 10e-3, "fem.integrator": "explicit", "fem.t_max": 5e-6}, n=10)
+    assert run(sc).integrator == "explicit"
+    sc = scene({"fem.integrator": "implicit", "fem.t_max": 5e-6}, n=10)
+    assert run(sc).integrator == "implicit"

@@ -1,0 +1,121 @@
+"""The packages' layers: imports point one way (benchmarks > comparisons > fem > lumped), no private
+name is imported across packages (tests included), and the lumped model loads none of the FE's,
+the renderer's or the cluster's dependencies (a user of the lumped model need not install them)."""
+import ast
+import json
+import subprocess
+import sys
+
+from helpers import ROOT
+
+PACKAGES = ("lumped", "fem", "comparisons")
+#: what each package may not import
+FORBIDDEN = {"lumped": {"fem", "comparisons"}, "fem": {"comparisons"}}
+FOLDERS = ("lumped", "fem", "comparisons", "benchmarks", "tests", "examples")
+
+
+def _sources():
+    for folder in FOLDERS:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if "__pycache__" not in path.parts:
+                yield folder, path
+
+
+def _module_of(path):
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return parts[:-1] if parts[-1] == "__init__" else parts
+
+
+def _imports(path, text=None):
+    """``(module, names, line, bound name)`` of every import of the file (in functions too),
+    relative ones resolved; ``text``: the file's source, if not read from ``path``."""
+    tree = ast.parse(path.read_text() if text is None else text, filename=str(path))
+    here = _module_of(path)
+    package = here if path.name == "__init__.py" else here[:-1]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, (), node.lineno, alias.asname or alias.name.split(".")[0]
+        elif isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            yield module, tuple(a.name for a in node.names), node.lineno, None
+
+
+def _private(name):
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def test_imports_point_one_way():
+    bad = []
+    for folder, path in _sources():
+        for module, _, line, _ in _imports(path):
+            if module.split(".")[0] in FORBIDDEN.get(folder, ()):
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {module}")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_private_name_is_imported_across_packages():
+    bad = []
+    for folder, path in _sources():
+        tree = ast.parse(path.read_text())
+        bound = set()  # names bound to another package's modules or objects
+        for module, names, line, asname in _imports(path):
+            top = module.split(".")[0]
+            if top not in PACKAGES or top == folder:
+                continue
+            if any(_private(part) for part in module.split(".")):
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports the private module {module}")
+            bad += [f"{path.relative_to(ROOT)}:{line} imports the private {module}.{n}"
+                    for n in names if _private(n)]
+            bound.update(n for n in names if n != "*")
+            if asname:
+                bound.add(asname)
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in bound and _private(node.attr)):
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno} uses the private "
+                           f"{node.value.id}.{node.attr}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_import_reader_sees_lazy_and_relative_imports():
+    """What the checks above read, on a made-up module of lumped/ that breaks both rules."""
+    text = ("from .keys import number\n"
+            "def f():\n    import fem.solver\n    from comparisons.sweeps.store import _x\n")
+    found = list(_imports(ROOT / "lumped" / "made_up.py", text))
+    assert ("lumped.keys", ("number",), 1, None) in found
+    assert ("fem.solver", (), 3, "fem") in found
+    assert ("comparisons.sweeps.store", ("_x",), 4, None) in found
+
+
+def test_lumped_loads_no_dependency_of_the_fe_the_renderer_or_the_cluster():
+    """``import lumped`` (every module of it) and ``python -m lumped run`` load neither fem nor
+    comparisons, nor scikit-fem, meshio, h5py, pyvista, imageio or dask."""
+    code = f"""
+import importlib, json, pkgutil, sys
+import lumped
+for m in pkgutil.iter_modules(lumped.__path__):
+    if m.name != "__main__":
+        importlib.import_module("lumped." + m.name)
+from lumped.cli import main
+assert main(["run", {str(ROOT / "scenes" / "default.toml")!r}, "--json", "--set", "pulse.cycles=1"]) == 0
+print(json.dumps(sorted(sys.modules)))
+"""
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    loaded = {m.split(".")[0] for m in json.loads(p.stdout.strip().splitlines()[-1])}
+    heavy = {"fem", "comparisons", "skfem", "meshio", "h5py", "pyvista", "vtk", "vtkmodules", "imageio",
+             "imageio_ffmpeg", "dask", "distributed"}
+    assert "lumped" in loaded and "numba" in loaded  # it did load the model
+    assert not loaded & heavy, sorted(loaded & heavy)
+
+
+def test_test_folders_shadow_no_package():
+    """tests/lumped, tests/fem, tests/comparisons are not packages: ``import lumped`` is the real one."""
+    import comparisons
+    import fem
+    import lumped
+
+    for mod in (lumped, fem, comparisons):
+        assert mod.__file__ == str(ROOT / mod.__name__ / "__init__.py")
