@@ -18,7 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .cliutil import InputError
-from .design import DesignError, _amplitude, _check_target, _Runs, optimal_pulse
+from .design import CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
 from .provenance import utc_now, versions
 
 US = 1e-6
@@ -45,7 +45,7 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     for r in densities:
         _check_target(scene, r, rtol)
     periods = np.asarray(periods, dtype=float)
-    runs = _Runs(scene, prepared)
+    runs = CountedRuns(scene, prepared)
     rows = []
     bar = tqdm(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart", unit="pt",
                disable=not progress)
