@@ -1,9 +1,10 @@
-"""The extreme scenes of issue 8 with the default settings (automatic integrator and mesh); run
+"""The extreme scenes (short and long pulses, a thin layer, zero porosity, thick shells, stiff) with
+the default settings (automatic integrator and mesh); run
 ``python benchmarks/bench_extremes.py [NAME ...]``.
 
 Prints per scene: elements (powder + shell), the integrator "auto" chose and ``T / tau_min``
 (fem.auto), how the run ended, ``t_end``, steps, wall time (this machine), ``rho_end`` against the
-lumped model's. Each must end by rest or zero porosity (issue 8), not by the time cap, or be
+lumped model's. Each must end by rest or zero porosity, not by the time cap, or be
 refused with a reason (an endless train on a thick shell: :func:`fem.end_rule.endless_train_refusal`).
 """
 import sys

@@ -1,4 +1,4 @@
-"""Speed of the FE model (issue 3 "Speed"); run ``python benchmarks/bench_fem.py``.
+"""Speed of the FE model ; run ``python benchmarks/bench_fem.py``.
 
 Prints (wall-clock; the first call loads numba's cache and is excluded):
 

@@ -1,4 +1,4 @@
-"""The crossover of the automatic integrator choice (issue 8 item 5); run
+"""The crossover of the automatic integrator choice; run
 ``python benchmarks/bench_integrators.py [--quick]``.
 
 Scene: the default geometry (rod 1 mm, powder 10 mm, shell 11 mm), AM, p_m 0.5 GPa, one sin^2 pulse

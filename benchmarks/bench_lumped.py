@@ -1,5 +1,5 @@
 """Speed of the lumped model against the same equations integrated with scipy's solve_ivp
-(DOP853, rtol 1e-9), in the same process and at equal accuracy (best of repeated timings) (issue: >= 50x
+(DOP853, rtol 1e-9), in the same process and at equal accuracy (best of repeated timings) (the target: >= 50x
 per trajectory and per threshold point; all of Fig. 1 in under 10 s on 2 cores).
 
 The reference reuses everything but the integrator: the same compiled right-hand side (eq. (1)),

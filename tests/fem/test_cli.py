@@ -1,4 +1,4 @@
-"""FE command line, output contract and failure modes (issue 3 "Output and CLI")."""
+"""FE command line, output contract and failure modes."""
 import json
 import subprocess
 import sys
@@ -47,7 +47,7 @@ def test_cli_human_summary():
     ("fem.viscosity_linear=-0.1", "fem.viscosity_linear"),
     ("fem.t_max=0", "fem.t_max"),
     ("fem.elements=10", "fem.elements"),
-    ("fem.dt=29e-6", "fem.dt"),  # one step per period cannot resolve the pulse (issue 12)
+    ("fem.dt=29e-6", "fem.dt"),  # one step per period cannot resolve the pulse
     ("fem.rest_tol=0.5", "fem.rest_tol"),
     ("fem.rest_tol=0", "fem.rest_tol"),
 ])

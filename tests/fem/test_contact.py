@@ -1,4 +1,4 @@
-"""Unilateral contacts (docs/fem.md "Kinematics", issue 8 item 1): the compact lifts off the rod, the
+"""Unilateral contacts (docs/fem.md "Kinematics"): the compact lifts off the rod, the
 shell separates and closes again conserving momentum, the energy balance closes with what the
 impacts dissipate."""
 import numpy as np
@@ -30,7 +30,7 @@ def test_compact_lifts_off_the_rod(runs, which):
     """The compact springs back and leaves the rod: a gap at the end, the radial stress at the rod
     (innermost element's midpoint, half an element from the free surface) near zero against the
     compaction's stress there (measured 0.9 % at 50 elements, 0.1 % at 200, explicit; 0.03 %
-    implicit); no tension is held by the rod (a glued rod held ~1.2 GPa, issue 8)."""
+    implicit); no tension is held by the rod (a glued rod would hold tension)."""
     r = runs[which]
     assert r.ended_by == "rest"
     assert r.gap_rod > 1e-7

@@ -1,4 +1,4 @@
-"""Classical solutions (issue 3 "Verify"): Lame's thick cylinder, the elastic wave's arrival at the
+"""Classical solutions: Lame's thick cylinder, the elastic wave's arrival at the
 rod, and the elastic-perfectly-plastic thick cylinder. Copper-only tubes (fem.model.tube_model)."""
 import dataclasses
 import math

@@ -22,7 +22,7 @@ def test_rest_needs_an_unchanged_unloaded_density_over_more_than_one_step(model)
     end = EndRule(model, 1e-4)
     end.start(th, 0)
     assert end.next_check == pytest.approx(29e-6)
-    assert not end.check(th, 1, 0.0, 1.0)  # one step in the period: never rest (issue 12)
+    assert not end.check(th, 1, 0.0, 1.0)  # one step in the period: never rest
     assert end.next_check == pytest.approx(2 * 29e-6)
     assert end.check(th, 10, 0.0, 1.0)
     th2 = th.copy()
@@ -51,7 +51,7 @@ def test_unloaded_density_is_mass_over_unloaded_volume(model):
 
 def test_time_cap_beyond_the_lumped_rest_time():
     """A 0.5 us pulse train: 30 periods are 15 us, the lumped model compacts for ~23 us; the cap
-    lies beyond (issue 8)."""
+    lies beyond."""
     sc = load_scene(ROOT / "scenes/default.toml", {"pulse.period": 0.5e-6, "fem.elements_powder": 20,
                                                     "fem.elements_shell": 3})
     m = build_model(sc)
@@ -62,7 +62,7 @@ def test_time_cap_beyond_the_lumped_rest_time():
 
 
 def test_short_pulse_train_ends_by_rest_beyond_the_lumped_rest_time():
-    """pulse.period = 0.5 us (issue 8: ended by the cap at 15 us, still compacting): the window
+    """pulse.period = 0.5 us (a cap at 30 periods, 15 us, would end it still compacting): the window
     spans whole periods over five transit times (here 15 periods), the run rests after the lumped
     model's 23 us (measured: 48 us at 50 elements, 2441.7 against the lumped 2458.6, -0.7 %;
     200 elements: rest at 104 us, 2459.7, +0.04 %)."""

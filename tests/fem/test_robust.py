@@ -1,4 +1,4 @@
-"""FE runs under misuse (issue 12): interruption by real signals, concurrent writers, a killed run,
+"""FE runs under misuse: interruption by real signals, concurrent writers, a killed run,
 failed runs beside good results, runs refused up front by their estimate."""
 import json
 import signal

@@ -1,4 +1,4 @@
-"""Whole FE runs (issue 3 "Verify"): mass, energy balance, convergence under refinement for both
+"""Whole FE runs: mass, energy balance, convergence under refinement for both
 integrators, and the slow-pulse agreement with the lumped model.
 
 Sizes are chosen for the suite's time budget (all of this file: ~15 s on 2 cores): the explicit

@@ -1,4 +1,4 @@
-"""Tension after compaction (docs/fem.md "What every run must report", issue 8 item 4): the largest
+"""Tension after compaction (docs/fem.md "What every run must report"): the largest
 radial or hoop tension in the compact after compaction (max_tension) and the porosity increase by
 yielding in tension (dilation; the Skorokhod surface is symmetric: tension yields and dilates where
 a real compact cracks)."""

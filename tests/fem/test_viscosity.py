@@ -1,4 +1,4 @@
-"""The artificial viscosity in the stiff limit (issue 8 item 6, fem.viscosity): the FE error at a
+"""The artificial viscosity in the stiff limit (fem.viscosity): the FE error at a
 given mesh must not grow with elastic_scale.
 
 One sin^2 pulse on the default geometry, run to t = 2T, 25 against 50 powder elements (automatic

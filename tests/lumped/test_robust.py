@@ -1,4 +1,4 @@
-"""Lumped model under misuse (issue 12): very short periods, caps, absurd inputs, Ctrl-C."""
+"""Lumped model under misuse: very short periods, caps, absurd inputs, Ctrl-C."""
 import math
 import signal
 import subprocess
