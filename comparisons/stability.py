@@ -148,7 +148,7 @@ def predicted_explicit_steps(scene):
     the initial mesh with the powder at the lumped model's final porosity (the step shrinks as the
     powder stiffens), against the lumped model's time to rest plus four periods (the FE's end rule
     needs whole periods)."""
-    from fem.kernels import wave_speed
+    from fem.elements import wave_speed
     from fem.model import build_model
     from fem.result import unloaded_element_density
     from lumped.solver import solve

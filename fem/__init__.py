@@ -7,8 +7,10 @@ basis and forms; compiled kernels for the steps), with the material laws of :mod
     result = run(scene, out="out/")      # FemResult; result.summary() -> the JSON keys
 
 Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
-:mod:`fem.materials` (return mappings), :mod:`fem.model` (a scene as arrays), :mod:`fem.kernels`
-(element loops, the stable step), :mod:`fem.explicit` (central differences),
+:mod:`fem.materials` (moduli, compiled hardening, copper's return mapping), :mod:`fem.skorokhod`
+(the powder's return mapping), :mod:`fem.model` (a scene as arrays), :mod:`fem.elements` (element
+loops, the stable step, bulk viscosity), :mod:`fem.stepper` (the stepper contract and the run's
+state), :mod:`fem.status` (status codes, energy slots), :mod:`fem.explicit` (central differences),
 :mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
 :mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
 :mod:`fem.output`, :mod:`fem.refine`. The names below load the compiled parts when first used
@@ -26,7 +28,8 @@ def _refresh_numba_cache():
 
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py", "uniform.py")]
-    srcs += [here / f for f in ("materials.py", "mesh.py", "kernels.py", "explicit.py", "contact.py")]
+    srcs += [here / f for f in ("materials.py", "skorokhod.py", "mesh.py", "elements.py", "status.py", "explicit.py",
+                                  "contact.py")]
     refresh(here, [s for s in srcs if s.exists()])
 
 

@@ -2,7 +2,7 @@
 
 ``estimate(scene)`` builds the model at a few hundred elements (cheap whatever the scene asks for)
 and scales: the explicit step is ``fem.cfl`` times the smallest element step of
-:func:`fem.kernels.element_step`, which is proportional to the element size; the estimate takes it
+:func:`fem.elements.element_step`, which is proportional to the element size; the estimate takes it
 in the *fully dense* state (powder at ``theta = 0``, ``E = E_s``, elements shortened by the
 compaction), the stiffest the run can meet, so ``steps`` is an upper estimate of the steps to the
 time cap (``fem.t_max`` or the default cap). Measured on the default scene: 2.4e5 steps estimated
@@ -23,7 +23,7 @@ from lumped.scene import with_overrides
 
 from .auto import resolve
 from .end_rule import time_cap
-from .kernels import element_step, wave_speed
+from .elements import element_step, wave_speed
 from .model import build_model
 from .solver import implicit_dt, max_step
 
@@ -60,7 +60,7 @@ class Estimate:
 
 
 def _dense_steps(model):
-    """Each element's stable step (:func:`fem.kernels.element_step`, no viscosity) with the powder
+    """Each element's stable step (:func:`fem.elements.element_step`, no viscosity) with the powder
     fully dense: ``theta = 0``, each powder annulus shrunk to full density, the shell moved in at
     constant volume."""
     from lumped.uniform import R_c_of_R, R_of_theta, powder_point_radius

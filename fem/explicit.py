@@ -4,8 +4,8 @@ primary integrator.
 Each step: ``v += dt_mid f / m`` (half-step velocities); contact impulses (:mod:`fem.contact`);
 ``x += dt v``; constitutive update of every element (the powder's moduli, ``phi``, ``1/Psi``,
 ``tau0`` cached per element and refreshed after plastic steps only); artificial bulk viscosity
-(:func:`fem.kernels.bulk_viscosity`); new forces; energies. The next ``dt`` is ``cfl`` times the
-smallest :func:`fem.kernels.element_step` (viscosity and hoop terms included), at most
+(:func:`fem.elements.bulk_viscosity`); new forces; energies. The next ``dt`` is ``cfl`` times the
+smallest :func:`fem.elements.element_step` (viscosity and hoop terms included), at most
 ``dt_max`` (what the pulse needs).
 
 Energies (per unit length) are booked by the trapezoidal rule on the stress power: elastic
@@ -23,12 +23,14 @@ from numba import njit
 from lumped.pulse import p_c
 
 from .contact import explicit_contacts
-from .kernels import (INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, YIELD_TOL,
-                      ZERO_POROSITY, Law, Points, bulk_viscosity, element_step, internal_forces, left_node,
-                      net_force, stable_step, strain_increment)
-from .materials import bulk_shear, copper_update, powder_cache, powder_return
+from .elements import (YIELD_TOL, Law, Points, bulk_viscosity, element_step, internal_forces, left_node, net_force,
+                       stable_step, strain_increment)
+from .materials import bulk_shear, copper_update
 from .mesh import POWDER
 from .result import zero_porosity_sum
+from .skorokhod import powder_cache, powder_return
+from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
+from .stepper import Stepper, StepReport
 
 #: The pressure ``p_c(t)`` of the scene (:func:`lumped.pulse.p_c`).
 Load = namedtuple("Load", "p_m T shape cycles")
@@ -38,7 +40,7 @@ Numerics = namedtuple("Numerics", "cl cq cfl dt_max s_zero")
 #: The run's mutable arrays besides the material state: nodal ``x``, half-step ``v``, net force
 #: ``f``; per element viscosity ``q``, volume rate ``dvol``, ``yflag`` (yielded since the last
 #: frame), ``thmin`` (lowest porosity so far), ``dil`` (largest rise above it); ``en`` (energy
-#: slots of :mod:`fem.kernels`).
+#: slots of :mod:`fem.status`).
 Fields = namedtuple("Fields", "x v f q dvol yflag thmin dil en")
 
 
@@ -47,7 +49,7 @@ def explicit_steps(fl, pt, body, law, load, num, t, dt_prev, t_stop, nmax):
     """At most ``nmax`` central-difference steps, not beyond ``t_stop`` (see the module).
 
     ``fl``: :data:`Fields` (``f`` holds the net nodal force at ``(t, x)`` on entry and is kept
-    current); ``pt``: :data:`fem.kernels.Points`. Zero porosity: ``sum(m_e / (1 - theta_e))``
+    current); ``pt``: :data:`fem.elements.Points`. Zero porosity: ``sum(m_e / (1 - theta_e))``
     over the powder at or below ``num.s_zero``.
 
     Returns ``(status, element, steps, t, dt_prev)``.
@@ -192,9 +194,9 @@ def explicit_steps(fl, pt, body, law, load, num, t, dt_prev, t_stop, nmax):
     return OK, -1, steps, t, dt_prev
 
 
-class ExplicitStepper:
+class ExplicitStepper(Stepper):
     """Central differences on a :class:`fem.model.Model` (state: the run's
-    :class:`fem.solver.State`; the stepper keeps the bundles and the previous step)."""
+    :class:`fem.stepper.State`; the stepper keeps the bundles and the previous step)."""
 
     name = "explicit"
 
@@ -213,7 +215,7 @@ class ExplicitStepper:
         net_force(state.x, m.split, state.sig, state.q, p_c(state.t, m.p_m, m.T, m.shape, m.cycles), state.f)
 
     def advance(self, state, t_stop, nmax):
-        """Up to ``nmax`` steps, not beyond ``t_stop``; returns ``(status, element)``."""
+        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
         fl = Fields(state.x, state.v, state.f, state.q, state.dvol, state.yflag, state.thmin, state.dil,
                     state.en)
         pt = Points(state.sig, state.th, state.Gm, state.ep)
@@ -222,5 +224,5 @@ class ExplicitStepper:
         state.steps += k
         state.t = t
         if status == OK and not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.en))):
-            return NAN, int(np.argmax(~np.isfinite(state.x[:-1])))
-        return status, e
+            return StepReport.of(NAN, int(np.argmax(~np.isfinite(state.x[:-1]))))
+        return StepReport.of(status, e)

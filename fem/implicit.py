@@ -8,10 +8,9 @@ pressure on the current outer surface; a tridiagonal (banded) Jacobian; a backtr
 search on ``|R|`` (elastic/plastic switching can make plain Newton cycle). A step that fails is
 cut in half (up to 12 times) and the step then recovers by doubling.
 
-Contacts (:mod:`fem.contact`) by an active set: the rod holds the inner node (``du_0 = r_m -
-x_0``) while its reaction is compressive, the powder/shell interface nodes are tied (gap closed)
-while their contact force is compressive; a tied pair or a node on the rod then moves with the
-momentum-conserving common velocity (an impact's loss of kinetic energy booked as dissipated).
+Contacts by an active set (:class:`fem.contact.ActiveSet`): the rod holds the inner node while
+its reaction is compressive, the powder/shell interface nodes are tied while their contact force is
+compressive; a step is redone when the set it converged with does not hold.
 
 Energies: trapezoidal on the stress power (no artificial viscosity here); the HHT dissipation of
 unresolved modes stays in the residual.
@@ -23,19 +22,20 @@ from scipy.linalg import solve_banded
 
 from lumped.pulse import p_c
 
-from .contact import AXIS, ROD
-from .kernels import (INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, YIELD_TOL,
-                      ZERO_POROSITY, Law, Points, tangent_force, update_elements)
+from .contact import AXIS, ActiveSet
+from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
 from .result import reached_zero_porosity, unloaded_density
+from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, ZERO_POROSITY
+from .stepper import Stepper, StepReport
 
 NEWTON_ITERATIONS = 40
 LINE_SEARCH = 8
 STEP_CUTS = 12
 
 
-class HHTStepper:
+class HHTStepper(Stepper):
     """HHT-alpha on a :class:`fem.model.Model`: the stepper holds its buffers, the previous step's
-    forces and the active contacts; :meth:`advance` takes steps on a :class:`fem.solver.State`."""
+    forces and the active contacts; :meth:`advance` takes steps on a :class:`fem.stepper.State`."""
 
     name = "implicit"
 
@@ -60,11 +60,7 @@ class HHTStepper:
         self.fe_n = np.zeros(N)
         self.scale_x = float(model.r0[-1])
         self.two_pi = 2.0 * math.pi
-        p = model.split
-        self.pair = (p, p + 1) if p < n else None
-        self.rod_active = model.inner == ROD  # the compact starts on the rod
-        self.tied = self.pair is not None  # and on the shell
-        self.failed = None
+        self.contacts = ActiveSet(model)
 
     def _p(self, t):
         m = self.model
@@ -100,21 +96,9 @@ class HHTStepper:
                      np.abs(m.mass_node * a1).max(), 1e-300)
         return (R, fscale, x1, a1, fe1), -1
 
-    def _constrained(self, R, du, state):
-        """The residual with the active contacts: the node on the rod at ``r_m``; the tied pair's
-        force rows summed into the powder node, the shell node's row the closed gap."""
-        Rc = R.copy()
-        if self.model.inner == AXIS or self.rod_active:
-            target = 0.0 if self.model.inner == AXIS else self.model.r_rod - state.x[0]
-            Rc[0] = du[0] - target
-        if self.tied:
-            p, s = self.pair
-            Rc[p] = R[p] + R[s]
-            Rc[s] = (state.x[s] + du[s]) - (state.x[p] + du[p])
-        return Rc
-
     def _jacobian(self, dt, p1):
-        """Banded Jacobian (``l = 1``, ``u = 2``) of :meth:`_constrained`."""
+        """Banded Jacobian (``l = 1``, ``u = 2``) of the constrained residual
+        (:meth:`fem.contact.ActiveSet.residual`)."""
         lo, di, up = self.K
         N = self.N
         a = self.alpha
@@ -124,20 +108,7 @@ class HHTStepper:
         ab[2, :] = self.model.mass_node / (self.beta * dt * dt) + (1.0 + a) * di
         ab[2, -1] += (1.0 + a) * self.two_pi * p1
         ab[3, :-1] = (1.0 + a) * lo[:-1]
-        if self.model.inner == AXIS or self.rod_active:
-            ab[2, 0] = 1.0
-            ab[1, 1] = 0.0
-        if self.tied:
-            p, s = self.pair
-            # row p += row s: row s has (s, s) and (s, s + 1); row p has no (p, s) coupling (split)
-            ab[1, s] = ab[2, s]  # (p, s)
-            if s + 1 < N:
-                ab[0, s + 1] = ab[1, s + 1]  # (p, s + 1)
-            # row s: x_s - x_p
-            ab[2, s] = 1.0
-            ab[3, p] = -1.0
-            if s + 1 < N:
-                ab[1, s + 1] = 0.0
+        self.contacts.jacobian(ab)
         return ab
 
     def _newton(self, state, dt):
@@ -150,15 +121,15 @@ class HHTStepper:
         out, e = self._residual(state, du, dt, p1)
         if out is None:
             return None, e
-        r_norm = np.abs(self._constrained(out[0], du, state)).max()
+        r_norm = np.abs(self.contacts.residual(out[0], du, state.x)).max()
         for _ in range(NEWTON_ITERATIONS):
             ab = self._jacobian(dt, p1)
-            dx = solve_banded((1, 2), ab, -self._constrained(out[0], du, state))
+            dx = solve_banded((1, 2), ab, -self.contacts.residual(out[0], du, state.x))
             step = 1.0
             for ls in range(LINE_SEARCH):
                 trial, e = self._residual(state, du + step * dx, dt, p1)
                 if trial is not None:
-                    r_trial = np.abs(self._constrained(trial[0], du + step * dx, state)).max()
+                    r_trial = np.abs(self.contacts.residual(trial[0], du + step * dx, state.x)).max()
                     if r_trial < (1.0 - 1e-4 * step) * r_norm or ls == LINE_SEARCH - 1:
                         break
                 step *= 0.5
@@ -170,85 +141,54 @@ class HHTStepper:
                 return (out, du), -1
         return None, min(int(np.argmax(np.abs(out[0]))), m.n_elements - 1)
 
-    def _contacts_consistent(self, state, out, du):
-        """Check the active set at a converged step; True if it holds, else updated (redo)."""
-        m = self.model
-        R, fscale, x1 = out[0], out[1], out[2]
-        ok = True
-        if m.inner == ROD:
-            if self.rod_active and R[0] < -1e-9 * fscale:  # the rod would have to pull
-                self.rod_active, ok = False, False
-            elif not self.rod_active and x1[0] < m.r_rod:
-                self.rod_active, ok = True, False
-        if self.pair is not None:
-            p, s = self.pair
-            if self.tied and R[s] < -1e-9 * fscale:  # the contact force on the shell would pull it in
-                self.tied, ok = False, False
-            elif not self.tied and x1[s] < x1[p]:
-                self.tied, ok = True, False
-        return ok
-
     def _attempt(self, state, dt):
         """A step with the active set made consistent (at most a few switches)."""
         for _ in range(4):
             res, e = self._newton(state, dt)
             if res is None:
                 return None, e
-            if self._contacts_consistent(state, *res):
+            (R, fscale, x1, _, _), _ = res
+            if self.contacts.update(R, fscale, x1):
                 return res, -1
         return res, -1
 
     # -- stepping ------------------------------------------------------------------------------
     def advance(self, state, t_stop, nmax):
-        """Up to ``nmax`` steps, not beyond ``t_stop``; returns ``(status, element)``."""
+        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
         m = self.model
         for _ in range(nmax):
             if state.t >= t_stop * (1.0 - 1e-14):
-                return OK, -1
+                return StepReport.of(OK)
             h = min(self.dt, t_stop - state.t)
             if t_stop - state.t - h < 1e-3 * h:
                 h = t_stop - state.t
-            saved = (self.rod_active, self.tied)
+            saved = self.contacts.save()
             for cut in range(STEP_CUTS):
                 res, e = self._attempt(state, h)
                 if res is not None:
                     break
-                self.rod_active, self.tied = saved
+                self.contacts.restore(saved)
                 h *= 0.5
             else:
-                self.failed = ("inverted element" if e >= 0 and np.any(np.diff(state.x) < 0)
-                               else "Newton without convergence") + f" (step cut to {h * 1e6:.3g} us)"
-                return INVERTED if self.failed.startswith("inverted") else NAN, max(e, 0)
+                inverted = e >= 0 and np.any(np.diff(state.x) < 0)
+                what = "inverted element" if inverted else "Newton without convergence"
+                return StepReport.of(INVERTED if inverted else NAN, max(e, 0),
+                                     f"{what} (step cut to {h * 1e6:.3g} us)")
             self.dt = h if cut > 0 else min(self.dt_nom, 2.0 * self.dt)  # after a cut, recover by doubling
             self._accept(state, res, h)
             if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.sig))):
-                return NAN, 0
+                return StepReport.of(NAN, 0)
             if reached_zero_porosity(m, unloaded_density(m, state.th)):
-                return ZERO_POROSITY, -1
-        return OK, -1
+                return StepReport.of(ZERO_POROSITY)
+        return StepReport.of(OK)
 
     def _accept(self, state, res, h):
         (R, fscale, x1, a1, fe1), du = res
         m, en = self.model, state.en
         new = self.new
         v1 = state.v + h * ((1.0 - self.gamma) * state.a + self.gamma * a1)
-        # contacts: a node on the rod or a tied pair moves with the momentum-conserving common
-        # velocity (an impact: the kinetic energy lost is dissipated)
-        M = m.mass_node
-        ke0 = 0.5 * np.sum(M * v1 * v1)
-        if m.inner == ROD and self.rod_active:
-            v1[0] = a1[0] = 0.0
-            x1[0] = m.r_rod  # (to round-off already)
-        if m.inner == AXIS:
-            v1[0] = a1[0] = 0.0
-        if self.tied:
-            p, s = self.pair
-            x1[s] = x1[p]  # (to round-off already)
-            mp, ms = M[p], M[s]
-            v1[p] = v1[s] = (mp * v1[p] + ms * v1[s]) / (mp + ms)
-            a1[p] = a1[s] = (mp * a1[p] + ms * a1[s]) / (mp + ms)
-        ke1 = 0.5 * np.sum(M * v1 * v1)
-        en[W_CONTACT] += ke0 - ke1
+        en[W_CONTACT] += self.contacts.project(x1, v1, a1, m.mass_node)
+        ke1 = 0.5 * np.sum(m.mass_node * v1 * v1)
         xm = state.x + 0.5 * du
         Vm = m.volumes(xm)
         sm = 0.5 * (state.sig + new.sig)

@@ -30,7 +30,7 @@ from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
 @dataclass
 class Model:
     """A scene as arrays. Nodes: ``r0`` (initial radii); the powder/shell interface has two nodes
-    when the bodies are in unilateral contact (``split < n``, :mod:`fem.kernels`), else one."""
+    when the bodies are in unilateral contact (``split < n``, :mod:`fem.elements`), else one."""
 
     r0: np.ndarray  # initial nodal radii, m
     region: np.ndarray  # per element: mesh.POWDER or mesh.SHELL
@@ -85,15 +85,15 @@ class Model:
         return np.pi * (x[self.left + 1] ** 2 - x[self.left] ** 2)
 
     def body(self):
-        """The :data:`fem.kernels.Body` bundle of the compiled steps."""
-        from .kernels import Body
+        """The :data:`fem.elements.Body` bundle of the compiled steps."""
+        from .elements import Body
 
         return Body(self.mass_node, self.mass_e, self.region, self.Eb, self.nu, int(self.split),
                     int(self.inner), float(self.r_rod), bool(self.copper_hardening))
 
     def element_transit_times(self):
         """Elastic wave transit time ``h_e / c_e`` of each element in the initial state, s."""
-        from .kernels import wave_speed
+        from .elements import wave_speed
 
         h = self.r0[self.left + 1] - self.r0[self.left]
         c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
@@ -111,7 +111,7 @@ def _speeds(scene):
     under a step pulse)."""
     from lumped.pulse import SIN2
 
-    from .kernels import wave_speed
+    from .elements import wave_speed
 
     pw, s = scene.powder, scene.fem.elastic_scale
     c_p = wave_speed(POWDER, pw.E_s * s, pw.nu_s, pw.theta0, pw.rho0)

@@ -1,6 +1,6 @@
 """Refinement study of ``rho_end`` (docs/fem.md, "Time integration": measure how ``rho_end`` converges,
 report the observed order and an extrapolated value; with the viscosity of
-:func:`fem.kernels.bulk_viscosity` the mesh error of the default scene is at the 1e-4 level and
+:func:`fem.elements.bulk_viscosity` the mesh error of the default scene is at the 1e-4 level and
 need not show a clean order).
 
 ``refinement_study(scene, levels=3)`` runs the scene with the element counts (and, implicit, the

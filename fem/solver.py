@@ -1,8 +1,9 @@
 """A run: ``solve(model, settings)`` for a built model (docs/fem.md, "Time integration", "What every run
 must report"); :func:`fem.scene_run.run` runs a scene end to end (estimate, output directory, Ctrl-C).
 
-The run's state (:class:`State`) is advanced by a stepper (:class:`fem.explicit.ExplicitStepper`
-or :class:`fem.implicit.HHTStepper`) window by window; between calls the run samples its history
+The run's state (:class:`fem.stepper.State`) is advanced by a stepper (the contract
+:class:`fem.stepper.Stepper`: :class:`fem.explicit.ExplicitStepper` or :class:`fem.implicit.HHTStepper`)
+window by window; between calls the run samples its history
 (:class:`History`), writes frames (:class:`fem.output.FrameWriter`) and applies the end rule
 (:mod:`fem.end_rule`). The result is a :class:`fem.result.FemResult`.
 """
@@ -16,12 +17,11 @@ from lumped.pulse import SIN2, STEP, p_c
 from .auto import resolve
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap, window
-from .kernels import (INVERTED, KE, N_ENERGY, NAN, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC,
-                      ZERO_POROSITY)
 from .mesh import POWDER
-from .model import build_model
 from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
                      unloaded_element_density)
+from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC, Status
+from .stepper import State
 
 #: Fewest steps per pulse period (rest window under a step) either integrator takes.
 MIN_STEPS_PER_WINDOW = 20
@@ -36,29 +36,6 @@ class FemRunError(RuntimeError):
     def __init__(self, message, t=None, element=None, result=None):
         super().__init__(message)
         self.t, self.element, self.result = t, element, result
-
-
-class State:
-    """Mutable state of a run (nodal and per element arrays)."""
-
-    def __init__(self, model):
-        n, N = model.n_elements, model.r0.size
-        self.x = model.r0.copy()
-        self.v = np.zeros(N)
-        self.a = np.zeros(N)
-        self.f = np.zeros(N)
-        self.sig = np.zeros((n, 3))
-        self.th = model.theta0.astype(float).copy()
-        self.Gm = np.zeros(n)
-        self.ep = np.zeros(n)
-        self.q = np.zeros(n)
-        self.dvol = np.zeros(n)
-        self.yflag = np.zeros(n, dtype=np.int64)
-        self.thmin = self.th.copy()  # lowest porosity so far, per element
-        self.dil = np.zeros(n)  # largest rise of the porosity above thmin (yielding in tension)
-        self.en = np.zeros(N_ENERGY)
-        self.t = 0.0
-        self.steps = 0
 
 
 def max_step(model):
@@ -194,17 +171,15 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
         while True:
             t_before = state.t
             nmax = hist_every - state.steps % hist_every
-            status, e = stepper.advance(state, min(end.next_check, t_max), nmax)
+            report = stepper.advance(state, min(end.next_check, t_max), nmax)
             if bar is not None:
                 bar.update(round((state.t - t_before) * 1e6, 6))
-            if status in (NAN, INVERTED):
-                what = getattr(stepper, "failed", None) or ("non-finite stress or velocity" if status == NAN
-                                                            else "inverted element (non-positive length)")
-                msg = (f"FE run failed at t = {state.t * 1e6:.6g} us: {what} in "
-                       f"{_element_name(model, state, e)}")
+            if report.failed:
+                msg = (f"FE run failed at t = {state.t * 1e6:.6g} us: {report.message} in "
+                       f"{_element_name(model, state, report.element)}")
                 _write(writer, model, state)
-                raise FemRunError(msg, state.t, int(e))
-            if status == ZERO_POROSITY:
+                raise FemRunError(msg, state.t, report.element)
+            if report.status == Status.ZERO_POROSITY:
                 ended_by = "zero_porosity"
                 break
             if state.steps % hist_every == 0:

@@ -6,7 +6,8 @@ import pytest
 
 from fem import run
 from fem.contact import FREE, ROD, explicit_contacts
-from fem.kernels import N_ENERGY, W_CONTACT, Body
+from fem.elements import Body
+from fem.status import N_ENERGY, W_CONTACT
 from lumped.scene import scene_from_dict
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from fem.materials import (compile_hardening, copper_update, powder_cache, powder_update, tau0_eval)
+from fem.materials import compile_hardening, copper_update, tau0_eval
+from fem.skorokhod import powder_cache, powder_update
 from lumped import copper
 from lumped.hardening import TableHardening
 from lumped.porosity import Psi, phi

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from fem.kernels import Law, Points, tangent_force, update_elements
+from fem.elements import Law, Points, tangent_force, update_elements
 from fem.mesh import (assemble_internal_force, element_masses, graded, internal_force_kernel, lumped_mass,
                       radial_nodes)
 from fem.model import build_model, tube_model
@@ -106,7 +106,7 @@ def test_automatic_mesh_no_region_dictates_the_step(over):
     shell element matches the powder element's within the 10 % growth, sizes grow by at most 10 %
     per element, the largest is at most 1/40 of the wavelength c T (and ~L_s / 20), the mesh ends
     exactly at R_c0."""
-    from fem.kernels import stable_step
+    from fem.elements import stable_step
 
     sc = load_scene("scenes/default.toml", over)
     m = build_model(sc)

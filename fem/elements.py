@@ -1,4 +1,6 @@
-"""Compiled element loops shared by both integrators (docs/fem.md, "Kinematics", "Time integration").
+"""Compiled element loops shared by both integrators (docs/fem.md, "Kinematics", "Time integration"):
+strain increments, wave speed, the stable step and the artificial bulk viscosity, internal forces
+and their tangent, the constitutive update of every element.
 
 Updated Lagrangian: nodes move with the material; the strain increment of a step from nodal
 radii ``x0`` to ``x1`` is logarithmic, ``deps_r = ln(h1/h0)``, ``deps_theta = ln(r_c1/r_c0)``,
@@ -19,8 +21,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from .materials import bulk_shear, copper_update, powder_update, powder_young
+from .materials import bulk_shear, copper_update, powder_young
 from .mesh import POWDER, internal_force_kernel
+from .skorokhod import powder_update
 
 #: A model's fixed arrays: lumped nodal masses, element masses, regions, moduli (``E`` times
 #: ``elastic_scale``), Poisson ratios; ``split`` (see the module); ``inner`` (the inner boundary,
@@ -220,11 +223,3 @@ def tangent_force(x0, du, split, sig1, D, K_lo, K_di, K_up, fi):
                 K_up[a] += dfa  # K[a, a+1]
                 K_di[a + 1] += dfb
 
-
-# status codes of the steppers
-OK, NAN, INVERTED, ZERO_POROSITY = 0, 1, 2, 3
-# slots of a run's energy vector (J/m), and of the running quantities the steppers keep
-W_EXT, W_EL, W_PL, W_VISC, KE, TENSION, T_LAST_YIELD, W_CONTACT = range(8)
-N_ENERGY = 8
-# TENSION: the largest radial or hoop stress in the powder since the caller last reset it;
-# W_CONTACT: the energy contact impacts dissipated (fem.contact)

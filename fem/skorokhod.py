@@ -1,0 +1,182 @@
+"""The powder's Skorokhod return mapping (docs/fem.md, "Powder: elastic-plastic Skorokhod body").
+
+Backward Euler from the elastic trial state with the porosity (and so ``phi``, ``Psi`` and the
+moduli, :mod:`fem.materials`) frozen at the start of the step; the unknown of the scalar solve is the
+hardening increment ``dGamma0`` (the calibrated law has an infinite slope at ``Gamma0 = 0``, where a
+Newton iteration on ``dlambda`` stalls); the consistent tangent ``d sig / d deps`` for the implicit
+integrator. One point per call: the element loops of :mod:`fem.elements` call it for all points.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from lumped.porosity import Psi, phi
+
+from .materials import bulk_shear, elastic_answer, elastic_trial, powder_young, tau0_eval
+
+THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
+
+
+@njit(cache=True, error_model="numpy")
+def _powder_residual(g, Gn, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi):
+    """``f(g) = |stress|_F(dlambda(g)) - sqrt(1 - theta) tau0(Gamma0_n + g)`` and ``df/dg``,
+    with ``dlambda = g / (2 tau0)`` (docs/fem.md: the hardening increment as the unknown)."""
+    tau, dtau = tau0_eval(hx, hc, G_hi, Gn + g)
+    if tau <= 0.0:
+        dl, ddl = 0.0, 0.0
+        if g > 0.0:
+            return -1.0, -1.0, 0.0  # no strength at all: cannot happen for a yielding point
+    else:
+        dl = g / (2.0 * tau)
+        ddl = (tau - g * dtau) / (2.0 * tau * tau)
+    a = ph / (ph + 4.0 * G * dl)
+    b = 1.0 / (1.0 + 2.0 * K * dl * iPs)
+    Q = a * a * ss / ph + b * b * m2 * iPs
+    N = math.sqrt(Q)
+    da = -4.0 * G * a * a / ph
+    db = -2.0 * K * b * b * iPs
+    dQ = 2.0 * a * da * ss / ph + 2.0 * b * db * m2 * iPs
+    dN = dQ / (2.0 * N) if N > 0.0 else 0.0
+    f = N - sq1t * tau
+    df = dN * ddl - sq1t * dtau
+    return f, df, dl
+
+
+@njit(cache=True, error_model="numpy")
+def powder_cache(theta, Gamma0, E_s, nu_s, hx, hc, G_hi):
+    """Quantities of a powder point that change only when it yields: ``(K, G, phi, 1/Psi,
+    tau0)`` at ``(theta, Gamma0)`` (``1/Psi = 0`` for the dense solid)."""
+    K, G = bulk_shear(powder_young(E_s, theta), nu_s)
+    iPs = 1.0 / Psi(theta) if theta > THETA_DENSE else 0.0
+    tau, _ = tau0_eval(hx, hc, G_hi, Gamma0)
+    return K, G, phi(theta), iPs, tau
+
+
+@njit(cache=True, error_model="numpy")
+def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_tangent, sig, D, depsp):
+    """Skorokhod return mapping at one point (docs/fem.md, "Powder: elastic-plastic Skorokhod body").
+
+    Elastic trial ``sig_tr = sig_n + C(theta_n) : deps``; yield
+    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0(Gamma0)^2``; return
+    ``s = s_tr / (1 + 4 G dlambda/phi)``, ``sigma_m = sigma_m,tr / (1 + 2 K dlambda/Psi)``; the
+    unknown is the hardening increment ``g = dGamma0`` (``dlambda = g / (2 tau0(Gamma0_n + g))``),
+    found by a safeguarded Newton (bracketing) solve of the monotone ``f(g) = 0``.
+
+    Writes the new stress ``sig`` (3), the plastic strain increment ``depsp`` (3) and, if
+    ``want_tangent``, the consistent tangent ``D = d sig / d deps`` (3x3). Returns
+    ``(theta, Gamma0, dlambda, g)``; porosity from the plastic volume change,
+    ``1 - theta = (1 - theta_n) exp(-tr deps^p)`` (exact mass balance of the log strains).
+    """
+    K, G, ph, iPs, tau_n = powder_cache(theta_n, Gamma_n, E_s, nu_s, hx, hc, G_hi)
+    return powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+                         sig, D, depsp)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
+                  depsp):
+    """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
+    per element and refresh it after plastic steps only).
+
+    Reaching zero porosity within a step (``Psi`` frozen at ``theta_n`` would take the plastic
+    volume change past it): the step is redone with the plastic volume change fixed at what
+    closes the pores, ``tr deps_p = ln(1 - theta_n)``, and a dense solid's return for the rest
+    (``1/Psi = 0``), so that ``theta = 0`` exactly and no mass is lost in the porosity."""
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi,
+                                 want_tangent, sig, D, depsp)
+    if th >= 0.0:
+        return th, g, dl, dg
+    trp = math.log(1.0 - theta_n)
+    d2 = np.empty(3)
+    for i in range(3):
+        d2[i] = deps[i] - trp / 3.0
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, ph, 0.0, tau_n, hx, hc, G_hi,
+                                 want_tangent, sig, D, depsp)
+    for i in range(3):
+        depsp[i] += trp / 3.0
+    return 0.0, g, dl, dg
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
+                 depsp):
+    """The return mapping proper; returns a negative porosity if the pores would close."""
+    lam = K - 2.0 * G / 3.0
+    tr = deps[0] + deps[1] + deps[2]
+    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
+    m = (t0 + t1 + t2) / 3.0
+    s0, s1, s2 = t0 - m, t1 - m, t2 - m
+    ss = s0 * s0 + s1 * s1 + s2 * s2
+    one_t = 1.0 - theta_n
+    sq1t = math.sqrt(one_t)
+    Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
+    depsp[0] = depsp[1] = depsp[2] = 0.0
+    if Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0:
+        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
+        return theta_n, Gamma_n, 0.0, 0.0
+    m2 = m * m
+    # bracket: estimate from the rigid-plastic rate (docs/fem.md hardening rate), then expand
+    dev_tr = tr / 3.0
+    e0, e1, e2 = deps[0] - dev_tr, deps[1] - dev_tr, deps[2] - dev_tr
+    est = math.sqrt(ph * (e0 * e0 + e1 * e1 + e2 * e2) + (tr * tr / iPs if iPs > 0.0 else 0.0)) / sq1t
+    lo, hi = 0.0, max(est, 1e-14)
+    flo = math.sqrt(ss / ph + m2 * iPs) - sq1t * tau_n  # f(0) > 0 (the trial state yields)
+    for _ in range(200):
+        fhi, df, dl = _powder_residual(hi, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
+        if fhi < 0.0:
+            break
+        lo = hi
+        flo = fhi
+        hi *= 2.0
+    g = lo + (hi - lo) * flo / (flo - fhi)  # regula falsi start, then safeguarded Newton
+    if not (lo < g < hi):
+        g = 0.5 * (lo + hi)
+    scale = sq1t * max(tau_n, 1.0) + math.sqrt(ss / ph + m2 * iPs)
+    for _ in range(100):
+        f, df, dl = _powder_residual(g, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
+        if f > 0.0:
+            lo = g
+        else:
+            hi = g
+        if abs(f) <= 1e-14 * scale or (hi - lo) <= 1e-15 * hi:
+            break
+        gn = g - f / df if df < 0.0 else -1.0
+        if gn <= lo or gn >= hi:
+            gn = 0.5 * (lo + hi)
+        g = gn
+    tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+    dl = g / (2.0 * tau)
+    a = ph / (ph + 4.0 * G * dl)
+    b = 1.0 / (1.0 + 2.0 * K * dl * iPs)
+    sm = b * m
+    sig[0] = a * s0 + sm
+    sig[1] = a * s1 + sm
+    sig[2] = a * s2 + sm
+    vol = 2.0 * sm * iPs / 3.0
+    depsp[0] = dl * (2.0 * a * s0 / ph + vol)
+    depsp[1] = dl * (2.0 * a * s1 / ph + vol)
+    depsp[2] = dl * (2.0 * a * s2 / ph + vol)
+    trp = depsp[0] + depsp[1] + depsp[2]
+    theta = 1.0 - one_t * math.exp(-trp)
+    if want_tangent:
+        # consistency: Q(dl, s_tr, m_tr) = (1 - theta) tau0(Gamma_n + g)^2, g = 2 tau0 dl
+        da = -4.0 * G * a * a / ph
+        db = -2.0 * K * b * b * iPs
+        dQ = 2.0 * a * da * ss / ph + 2.0 * b * db * m2 * iPs
+        den = 1.0 - 2.0 * dl * dtau
+        if den < 1e-12:
+            den = 1e-12
+        dg = 2.0 * tau / den
+        H = dQ - 2.0 * one_t * tau * dtau * dg
+        sv = (s0, s1, s2)
+        nvec = np.empty(3)
+        avec = np.empty(3)
+        for i in range(3):
+            nvec[i] = (2.0 * a * a / ph) * 2.0 * G * sv[i] + 2.0 * b * b * iPs * m * K
+            avec[i] = da * sv[i] + db * m
+        for i in range(3):
+            for j in range(3):
+                pd = (1.0 if i == j else 0.0) - 1.0 / 3.0
+                D[i, j] = a * 2.0 * G * pd + b * K - avec[i] * nvec[j] / H
+    return theta, Gamma_n + g, dl, g
