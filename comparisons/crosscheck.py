@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import report as rep
-from .fem_view import FEM_COLUMNS, density_history, fem_row, mesh_levels, refine_scene, theta_profile
+from .fem_view import FEM_COLUMNS, density_history, fem_row, theta_profile
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[1] / "scenes" / "default.toml"
 JSON_KEYS = ("lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min", "fem_theta_max",
@@ -67,7 +67,7 @@ def run_lumped(scene):
 def crosscheck(scene, levels=3, finest=None, progress=False):
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
     import fem
-    from fem.refine import richardson
+    from fem.refine import refined_plans, richardson
     from lumped.scene import with_overrides
     from tqdm import tqdm
 
@@ -82,14 +82,14 @@ def crosscheck(scene, levels=3, finest=None, progress=False):
                 "the quasi-static limit of infinitely many periods), which a field model cannot follow: "
                 f"both models are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
     rows, results = [], []
-    lv = mesh_levels(scene, levels, finest)
-    bar = tqdm(lv, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
-    for k, (n_p, n_s) in enumerate(bar):
-        bar.set_postfix(powder_elements=n_p)
-        s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (levels - 1 - k))
-        r = fem.run(s, progress=False)
+    top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
+    plans = refined_plans(top, levels, finest=True, lumped=lum, command="crosscheck")
+    bar = tqdm(plans, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
+    for plan in bar:
+        bar.set_postfix(powder_elements=plan.elements_powder)
+        r = fem.run(plan, progress=False)
         results.append(r)
-        rows.append(fem_row(r, s))
+        rows.append(fem_row(r, plan))
     ex = richardson([r["rho_end"] for r in rows])
     return CrossCheck(scene, lum, t_lum, rows, results, ex, note)
 

@@ -2,15 +2,10 @@
 
 :func:`fem_row` gives the quantities compared with the lumped model (the UNLOADED density
 ``rho_end``, the final porosity field's min/max/std, ``t_compacted``) and the FE's own (loaded
-density, tension, gaps, energy residual, integrator, steps). :func:`mesh_levels` and
-:func:`refine_scene` define the refinement used by the cross-check, the validity map and the
-work-precision study: element counts (and the implicit step) scaled together by 2 per level.
+density, tension, gaps, energy residual, integrator, steps). The levels of a refinement study are
+:func:`fem.refine.refined_plans`'s (the one definition).
 """
-import math
-
 import numpy as np
-
-from lumped.scene import with_overrides
 
 FEM_COLUMNS = ("elements_powder", "elements_shell", "dt", "integrator", "rho_end", "rho_loaded", "theta_min",
                "theta_max", "theta_std", "t_compacted", "t_end", "ended_by", "steps", "runtime_s",
@@ -50,14 +45,15 @@ def density_history(result):
     return np.asarray(h["t"]), np.asarray(h["rho_unloaded"]), np.asarray(h["rho_loaded"])
 
 
-def fem_row(result, scene):
-    """The CSV/JSON row of one FE run (SI)."""
+def fem_row(result, plan):
+    """The CSV/JSON row of one FE run (SI); ``plan``: the run's :class:`fem.plan.RunPlan` (or its
+    scene, whose ``fem.dt`` is then the implicit step reported)."""
     pw = powder_mask(result)
     fields = [result.x, result.v, result.theta, result.sigma]
     finite = bool(all(np.all(np.isfinite(np.asarray(f))) for f in fields if f is not None))
-    fs = scene.fem
+    dt = plan.dt if hasattr(plan, "dt") else plan.fem.dt
     return {"elements_powder": int(pw.sum()), "elements_shell": int((~pw).sum()),
-            "dt": fs.dt if result.integrator == "implicit" else None, "integrator": result.integrator,
+            "dt": dt if result.integrator == "implicit" else None, "integrator": result.integrator,
             "rho_end": float(result.rho_end), "rho_loaded": float(result.rho_loaded),
             "theta_min": float(result.theta_min), "theta_max": float(result.theta_max),
             "theta_std": float(result.theta_std), "t_compacted": float(result.t_compacted),
@@ -66,57 +62,6 @@ def fem_row(result, scene):
             "max_tension": float(result.max_tension), "dilation": float(result.dilation),
             "gap_rod": float(result.gap_rod), "gap_shell": float(result.gap_shell),
             "reached_zero": bool(result.reached_zero), "finite": finite}
-
-
-def base_elements(scene):
-    """(powder, shell) element counts of the scene's FE mesh (its finest level)."""
-    from fem.model import build_model
-
-    m = build_model(scene)
-    n_p = int(np.count_nonzero(m.powder))
-    return n_p, int(m.n_elements - n_p)
-
-
-def mesh_levels(scene, levels, finest=None):
-    """Mesh levels ``(powder elements, shell elements or None)``, each half as fine as the next,
-    the finest last: the finest has ``finest`` powder elements or the scene's own count. A shell
-    count the scene sets is halved alongside; otherwise the shell is the FE's automatic mesh, which
-    starts at the powder's element size (:func:`fem.mesh.scene_nodes`) and so follows it."""
-    n_p, n_s = base_elements(scene)
-    if finest is not None:
-        n_p = int(finest)
-    fixed_shell = scene.fem.elements_shell is not None and scene.geometry.has_shell
-    out = []
-    for k in range(levels - 1, -1, -1):
-        f = 2 ** k
-        out.append((max(2, n_p // f), max(1, scene.fem.elements_shell // f) if fixed_shell else None))
-    return out
-
-
-def integrator_of(scene):
-    """The integrator the FE runs the scene with (``"auto"`` resolved by :mod:`fem.auto`)."""
-    if scene.fem.integrator != "auto":
-        return scene.fem.integrator
-    from fem.auto import choose_integrator
-    from fem.model import build_model
-
-    return choose_integrator(build_model(scene), "auto")
-
-
-def refine_scene(scene, n_powder, n_shell, dt_factor=None):
-    """The scene with this mesh and the integrator of the scene itself (pinned: ``"auto"`` could
-    pick another one on another mesh); for the implicit integrator the step scaled by
-    ``dt_factor`` (from the scene's own step: ``fem.dt`` or the FE's default)."""
-    integ = integrator_of(scene)
-    over = {"fem.elements_powder": int(n_powder), "fem.integrator": integ}
-    if n_shell is not None:
-        over["fem.elements_shell"] = int(n_shell)
-    if dt_factor is not None and integ == "implicit":
-        from fem.model import build_model
-        from fem.solver import implicit_dt
-
-        over["fem.dt"] = implicit_dt(build_model(scene), scene.fem) * dt_factor
-    return with_overrides(scene, over)
 
 
 class Probe:

@@ -167,15 +167,14 @@ def predicted_explicit_steps(scene):
 def refusal(scene, which):
     """The reason a solver is not run on this scene, or None."""
     if which == "fem":
-        from fem.end_rule import endless_train_refusal
-        from fem.model import build_model
+        from fem.plan import prepare
+        from lumped.cliutil import InputError
 
-        from .fem_view import integrator_of
-
-        why = endless_train_refusal(build_model(scene))
-        if why:
-            return why
-        if integrator_of(scene) != "explicit":
+        try:
+            plan = prepare(scene, max_steps=math.inf)
+        except InputError as err:  # a scene the FE refuses (an endless train it cannot end, ...)
+            return str(err)
+        if plan.integrator != "explicit":
             return None
         n, ne, dt, dur = predicted_explicit_steps(scene)
         if n * ne > MAX_ELEMENT_STEPS:

@@ -361,7 +361,6 @@ def thick_shell(n_powder, directory):
     import matplotlib.pyplot as plt
 
     import fem
-    from fem.model import build_model
     from lumped import copper
     from lumped.scene import scene_from_dict
     from lumped.solver import solve
@@ -373,12 +372,11 @@ def thick_shell(n_powder, directory):
     raw["fem"]["output_every"] = 50
     scene = scene_from_dict(raw)
     lum = solve(scene)
-    model = build_model(scene)
+    plan = fem.prepare(scene, lumped=lum)
+    model = plan.model
     probe = Probe()
-    from fem.end_rule import time_cap
-
-    res = fem.solve(model, scene.fem, writer=probe, t_max=time_cap(scene, model))
-    row = fem_row(res, scene)
+    res = fem.solve(model, plan.settings, writer=probe, integrator=plan.integrator, t_max=plan.t_max)
+    row = fem_row(res, plan)
     c_cu = math.sqrt(copper.E * (1 - copper.nu) / (copper.rho_c * (1 + copper.nu) * (1 - 2 * copper.nu)))
     transit = (k["R_c0"] - R0) / c_cu
     ip = int(np.count_nonzero(model.powder))

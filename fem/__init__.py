@@ -1,17 +1,19 @@
-"""Field-resolved FE model of radial magnetic-pulse compaction (docs/fem.md, issue 3).
+"""Field-resolved FE model of radial magnetic-pulse compaction (docs/fem.md).
 
 1D radial, axisymmetric, plane-strain, updated-Lagrangian P1 finite elements (scikit-fem mesh,
 basis and forms; compiled kernels for the steps), with the material laws of :mod:`lumped`.
 
-    from fem import run
-    result = run(scene, out="out/")      # FemResult; result.summary() -> the JSON keys
+    from fem import prepare, run
+    plan = prepare(scene)                # RunPlan: model, integrator, step, time cap, estimate
+    result = run(plan, out="out/")       # FemResult; result.summary() -> the JSON keys
+                                         # (run(scene) prepares the scene itself)
 
 Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
 :mod:`fem.materials` (return mappings), :mod:`fem.model` (a scene as arrays), :mod:`fem.kernels`
 (element loops, the stable step), :mod:`fem.explicit` (central differences),
 :mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
 :mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
-:mod:`fem.output`, :mod:`fem.refine`. The names below load the compiled parts when first used
+:mod:`fem.plan` (a run prepared once), :mod:`fem.estimate`, :mod:`fem.output`, :mod:`fem.refine`. The names below load the compiled parts when first used
 (so that reading a scene's ``[fem]`` section does not).
 """
 import importlib
@@ -32,7 +34,8 @@ def _refresh_numba_cache():
 
 _refresh_numba_cache()
 
-_EXPORTS = {"run": "scene_run", "solve": "solver", "FemRunError": "solver", "build_model": "model",
+_EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "estimate",
+            "refined_plans": "refine", "solve": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
             "FemSettings": "settings"}
 __all__ = list(_EXPORTS)

@@ -69,7 +69,8 @@ def cmd_refine(args):
     from .refine import refinement_study
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
-    out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args))
+    out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args),
+                           max_steps=args.max_steps, max_memory=args.max_memory * 1e9)
     if args.json:
         print(json.dumps(out))
         return 0
@@ -86,8 +87,17 @@ def cmd_refine(args):
     return 0
 
 
-def main(argv=None):
+def add_limits(p, what):
+    """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.estimate`)."""
     from .estimate import MAX_MEMORY, MAX_STEPS
+
+    p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
+                   help=f"refuse {what} estimated above N steps (default {MAX_STEPS:.3g})")
+    p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
+                   help=f"refuse {what} estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
+
+
+def main(argv=None):
     from .render.cli import add_render_parser, render_main
     from .solver import FemRunError
 
@@ -98,10 +108,7 @@ def main(argv=None):
     cliutil.add_common(p, out="directory for result.xdmf (+ .h5) and summary.json")
     p.add_argument("--force", action="store_true",
                    help="replace the result --out holds (once the new run is complete)")
-    p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
-                   help=f"refuse a run estimated above N steps (default {MAX_STEPS:.3g})")
-    p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
-                   help=f"refuse a run estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
+    add_limits(p, "a run")
     p.set_defaults(fn=cmd_run)
     p = sub.add_parser("refine",
                        help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
@@ -109,6 +116,7 @@ def main(argv=None):
     cliutil.add_common(p)
     p.add_argument("--levels", type=cliutil.positive_int, default=3,
                    help="refinement levels, x2 each (default 3)")
+    add_limits(p, "the study if a level is")
     p.set_defaults(fn=cmd_refine)
     add_render_parser(sub)
     args = ap.parse_args(argv)

@@ -94,21 +94,16 @@ def endless_train_refusal(model):
             f"echoes keep compacting the powder under later pulses); set pulse.cycles")
 
 
-def time_cap(scene, model):
+def time_cap(model, settings, lumped=None):
     """``fem.t_max`` if set, else the larger of :func:`default_time_cap` and
-    :data:`CAP_OVER_LUMPED` times the lumped model's end time when it ends by rest or zero
-    porosity (a run of milliseconds; a creeping or capped lumped run does not set the cap)."""
-    if scene.fem.t_max is not None:
-        return scene.fem.t_max
+    :data:`CAP_OVER_LUMPED` times ``lumped.t_end`` when the lumped result ``lumped`` (of the same
+    scene, solved by the caller: :func:`fem.plan.prepare`) ended by rest or zero porosity; a
+    creeping or capped lumped run, or none, does not set the cap."""
+    if settings.t_max is not None:
+        return settings.t_max
     cap = default_time_cap(model)
-    from lumped.solver import solve
-
-    try:
-        L = solve(scene)
-    except (FloatingPointError, ValueError):
-        return cap
-    if L.ended_by in ("rest", "zero_porosity") and math.isfinite(L.t_end):
-        cap = max(cap, CAP_OVER_LUMPED * L.t_end)
+    if lumped is not None and lumped.ended_by in ("rest", "zero_porosity") and math.isfinite(lumped.t_end):
+        cap = max(cap, CAP_OVER_LUMPED * lumped.t_end)
     return cap
 
 

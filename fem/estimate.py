@@ -1,17 +1,19 @@
 """What an FE run will cost, before it starts: steps, memory, output (and the limits on them).
 
-``estimate(scene)`` builds the model at a few hundred elements (cheap whatever the scene asks for)
-and scales: the explicit step is ``fem.cfl`` times the smallest element step of
-:func:`fem.kernels.element_step`, which is proportional to the element size; the estimate takes it
-in the *fully dense* state (powder at ``theta = 0``, ``E = E_s``, elements shortened by the
-compaction), the stiffest the run can meet, so ``steps`` is an upper estimate of the steps to the
-time cap (``fem.t_max`` or the default cap). Measured on the default scene: 2.4e5 steps estimated
-for the cap, 2.3e5 taken to the end by "rest" at 2/3 of the cap. Implicit: the cap over the
-nominal step. Memory: :data:`BYTES_PER_ELEMENT` per element (measured, see there).
+:func:`estimate_model` estimates the run of a built model (:func:`fem.plan.prepare` calls it with
+the integrator, step and time cap it resolved): the explicit step is ``fem.cfl`` times the
+smallest element step of :func:`fem.kernels.element_step`, taken in the *fully dense* state (powder
+at ``theta = 0``, ``E = E_s``, elements shortened by the compaction: the stiffest the run can meet)
+and with the artificial viscosity's share (its linear term at the element's sound speed, its
+quadratic term at a velocity jump across an element as large as the lumped model's peak speed),
+so ``steps`` is an upper estimate of the steps to the time cap. Implicit: the cap over the step.
+Memory: :data:`BYTES_PER_ELEMENT` per element (measured, see there), known from the element
+counts alone (:func:`memory`), so a mesh too large is refused before it is built.
 
-``check(est, max_steps, max_memory)`` refuses (:class:`lumped.cliutil.InputError`) a run above
-either limit, with the estimate and what sets it. The limits: :data:`MAX_STEPS`,
-:data:`MAX_MEMORY`; ``python -m fem run --max-steps N --max-memory GB`` raises them.
+:func:`check` refuses (:class:`lumped.cliutil.InputError`) a run above either limit, with the
+estimate and what sets it. The limits: :data:`MAX_STEPS`, :data:`MAX_MEMORY`;
+``python -m fem run --max-steps N --max-memory GB`` raises them. :func:`estimate` is the estimate
+of a scene's run (its plan's).
 """
 import math
 from dataclasses import dataclass
@@ -19,23 +21,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from lumped.cliutil import InputError
-from lumped.scene import with_overrides
 
-from .auto import resolve
-from .end_rule import time_cap
 from .kernels import element_step, wave_speed
-from .model import build_model
-from .solver import implicit_dt, max_step
 
-#: Peak bytes of a run per element: tracemalloc peak of ``build_model`` + ``solve`` (kernels
-#: compiled) was 626 B per element at 2.2e4 elements with the automatic integrator and the
-#: plastic-rate viscosity (385-430 B before them); with some room.
+#: Peak bytes of a run per element: the tracemalloc peak of ``build_model`` + ``solve`` (kernels
+#: compiled) per element, with some room (``tests/test_fem_robust.py`` measures it against this).
 BYTES_PER_ELEMENT = 700
-#: Default limits of one run (``--max-steps``, ``--max-memory``): ~85x the default scene's steps.
+#: Default limits of one run (``--max-steps``, ``--max-memory``).
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
 _FIELDS_CELL, _FIELDS_POINT = 9, 2  # written per frame (fem.output)
-_SAMPLE = (400, 40)  # element counts of the model the step is measured on
 
 
 @dataclass(frozen=True)
@@ -44,7 +39,7 @@ class Estimate:
     step), ``t_max`` (s, the cap), ``memory`` (bytes of arrays), ``frames`` and ``output`` (bytes
     written with ``--out``), ``elements``, ``integrator``."""
 
-    steps: int
+    steps: float
     dt: float
     t_max: float
     memory: int
@@ -59,10 +54,16 @@ class Estimate:
                 f"{self.frames} frames ({self.output / 1e6:.4g} MB written)")
 
 
-def _dense_steps(model):
-    """Each element's stable step (:func:`fem.kernels.element_step`, no viscosity) with the powder
-    fully dense: ``theta = 0``, each powder annulus shrunk to full density, the shell moved in at
-    constant volume."""
+def memory(n_elements):
+    """Peak bytes of a run of ``n_elements`` elements."""
+    return BYTES_PER_ELEMENT * int(n_elements)
+
+
+def dense_steps(model, settings, v_peak=0.0):
+    """Each element's stable step (:func:`fem.kernels.element_step`) with the powder fully dense:
+    ``theta = 0``, each powder annulus shrunk to full density by the uniform-compaction map (6),
+    the shell moved in at constant volume; the viscosity's linear term at the element's sound
+    speed and its quadratic term at a velocity jump ``v_peak`` across the element (m/s)."""
     from lumped.uniform import R_c_of_R, R_of_theta, powder_point_radius
 
     r0, powder = model.r0, model.powder
@@ -79,59 +80,59 @@ def _dense_steps(model):
         return out
 
     x0, x1 = dense(a), dense(b)
-    out = np.empty(model.n_elements)
-    for e in range(model.n_elements):
-        h, rc = x1[e] - x0[e], 0.5 * (x0[e] + x1[e])
-        rho = model.mass_e[e] / (np.pi * (x1[e] ** 2 - x0[e] ** 2))
-        c = wave_speed(int(model.region[e]), model.Eb[e], model.nu[e], 0.0, rho)
-        out[e] = element_step(h, rc, c, 0.0, 0.0, 0.0)
-    return out
+    h, rc = x1 - x0, 0.5 * (x0 + x1)
+    rho = model.mass_e / (np.pi * (x1 ** 2 - x0 ** 2))
+    c = np.array([wave_speed(int(g), E, n, 0.0, r) for g, E, n, r in zip(model.region, model.Eb, model.nu, rho)])
+    d = -v_peak / np.maximum(h, 1e-300)  # compression at the rate of a jump v_peak across the element
+    return np.frompyfunc(element_step, 6, 1)(h, rc, c, d, settings.viscosity_linear,
+                                             settings.viscosity_quadratic).astype(float)
 
 
-def estimate(scene):
-    """The :class:`Estimate` of the FE run of ``scene`` (nothing of its size is allocated).
-
-    Counts given (``fem.elements_powder``/``_shell``): the model is built at :data:`_SAMPLE`
-    elements and its smallest steps scaled by the count ratio. The automatic mesh
-    (:func:`fem.mesh.scene_nodes`, a few hundred elements) is built as it is at ``refinement = 1``
-    and scaled by ``fem.refinement``. The integrator is the one the run will use
-    (:func:`fem.auto.resolve` for ``"auto"``)."""
-    fs, g = scene.fem, scene.geometry
-    auto_mesh = fs.elements_powder is None or (g.has_shell and fs.elements_shell is None)
-    if auto_mesh:  # the shell's first element follows the powder's size (fem.mesh.scene_nodes)
-        over = {"fem.refinement": 1}
-        if fs.elements_powder is not None:
-            over["fem.elements_powder"] = min(fs.elements_powder, _SAMPLE[0])
-        small = build_model(with_overrides(scene, over))
-        k_p = int(np.count_nonzero(small.powder))
-        n_p = fs.elements_powder if fs.elements_powder is not None else k_p * fs.refinement
-        n_s = (small.n_elements - k_p) * (fs.refinement if fs.elements_powder is None else 1)
-        shell_scale = k_p / n_p  # the shell's smallest element shrinks with the powder's
-    else:
-        n_p, n_s = fs.elements_powder, fs.elements_shell if g.has_shell else 0
-        k_p, k_s = min(n_p, _SAMPLE[0]), min(n_s, _SAMPLE[1]) if n_s else 0
-        small = build_model(with_overrides(scene, {"fem.elements_powder": k_p,
-                                                   "fem.elements_shell": max(k_s, 1)}))
-        shell_scale = k_s / n_s if n_s else 1.0
-    integrator, settings = resolve(small, fs)
-    t_max = time_cap(scene, small)
+def estimate_model(model, settings, integrator, t_max, dt=None, dt_max=math.inf, v_peak=0.0):
+    """The :class:`Estimate` of a run of ``model`` with ``integrator`` to ``t_max``: implicit at
+    the step ``dt``, explicit at :func:`dense_steps` (at most ``dt_max``)."""
     if integrator == "implicit":
-        dt = min(implicit_dt(small, settings), max_step(small))
+        step = dt
     else:
-        steps = _dense_steps(small)
-        powder = small.powder
-        dt_p = steps[powder].min() * k_p / n_p if powder.any() else math.inf
-        dt_s = steps[~powder].min() * shell_scale if n_s else math.inf
-        dt = min(fs.cfl * min(dt_p, dt_s), max_step(small))
-    steps = math.ceil(t_max / dt) if dt > 0 else math.inf
-    n = n_p + n_s
-    frames = int(min(steps, 1e18) // fs.output_every) + 2
+        step = min(settings.cfl * float(dense_steps(model, settings, v_peak).min()), dt_max)
+    steps = math.ceil(t_max / step) if step > 0 else math.inf
+    n = model.n_elements
+    frames = int(min(steps, 1e18) // settings.output_every) + 2
     output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
-    return Estimate(steps=steps, dt=dt, t_max=t_max, memory=BYTES_PER_ELEMENT * n, frames=frames,
-                    output=output, elements=n, integrator=integrator)
+    return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n), frames=frames, output=output,
+                    elements=n, integrator=integrator)
 
 
-def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):
+def estimate(scene, **options):
+    """The :class:`Estimate` of the FE run of ``scene`` (its :func:`fem.plan.prepare` plan's, with
+    ``options`` passed on; no limit on the steps)."""
+    from .plan import prepare
+
+    return prepare(scene, max_steps=math.inf, **options).estimate
+
+
+def drivers(scene):
+    """What sets a run's cost, for a refusal's message."""
+    fs, pw = scene.fem, scene.powder
+    return (f"the steps grow with the element counts (fem.elements_powder/_shell {fs.elements_powder}/"
+            f"{fs.elements_shell}, fem.refinement {fs.refinement:g}), the cap (fem.t_max, default from "
+            f"pulse.period = {scene.pulse.period * 1e6:.4g} us and the lumped model's rest time), 1/fem.cfl "
+            f"({fs.cfl:g}), fem.viscosity_linear ({fs.viscosity_linear:g}), sqrt(fem.elastic_scale) "
+            f"({fs.elastic_scale:g}), powder.nu_s near 0.5 ({pw.nu_s!r}) and, implicit, 1/fem.dt; the "
+            "memory with the element count")
+
+
+def check_memory(n_elements, max_memory=MAX_MEMORY, scene=None, command="fem run"):
+    """Refuse (:class:`InputError`) a mesh of ``n_elements`` above ``max_memory`` bytes."""
+    need = memory(n_elements)
+    if need <= max_memory:
+        return need
+    what = f"; {drivers(scene)}" if scene is not None else ""
+    raise InputError(f"{command} refused: {n_elements} elements, {need / 1e6:.4g} MB of arrays: more than "
+                     f"--max-memory {max_memory / 1e9:.3g} GB{what}; change the scene or raise the limit")
+
+
+def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None, command="fem run"):
     """Refuse (:class:`InputError`) a run above ``max_steps`` or ``max_memory`` (bytes), naming
     the estimate, what sets it and how to raise the limit."""
     over = []
@@ -141,13 +142,6 @@ def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None):
         over.append(f"more than --max-memory {max_memory / 1e9:.3g} GB")
     if not over:
         return est
-    what = ""
-    if scene is not None:
-        fs, pw = scene.fem, scene.powder
-        what = (f"; the steps grow with fem.elements_powder/_shell ({fs.elements_powder}/"
-                f"{fs.elements_shell}), the cap (fem.t_max, default from pulse.period = "
-                f"{scene.pulse.period * 1e6:.4g} us), 1/fem.cfl ({fs.cfl:g}), sqrt(fem.elastic_scale) "
-                f"({fs.elastic_scale:g}) and powder.nu_s near 0.5 ({pw.nu_s!r}); the memory with the element "
-                "count")
-    raise InputError(f"fem run refused: {est.describe()}: {' and '.join(over)}{what}; change the scene or "
+    what = f"; {drivers(scene)}" if scene is not None else ""
+    raise InputError(f"{command} refused: {est.describe()}: {' and '.join(over)}{what}; change the scene or "
                      f"raise the limit")

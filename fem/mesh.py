@@ -59,14 +59,32 @@ N_WAVE = 40  # ... and at most 1/N_WAVE of the shell's elastic wavelength c_s T
 SHELL_GROWTH = 1.1  # largest size ratio of neighbouring shell elements
 
 
-def powder_count(r_m, R0, refinement=1):
+def powder_count(r_m, R0, refinement=1.0):
     """Powder elements of the automatic mesh: ``N_POWDER`` across the layer, but none thinner than
-    ``H_POWDER_MIN R0`` and never fewer than ``N_POWDER_MIN`` (times ``refinement``).
+    ``H_POWDER_MIN R0`` and never fewer than ``N_POWDER_MIN``, times ``refinement`` (rounded; at
+    least 1: a refinement study's coarse levels may have ``refinement < 1``).
 
     A thin layer (its elastic transit time far below the pulse) compacts nearly uniformly; 200
     elements in it would only shrink the explicit step (a 10 um layer: 50 nm elements, 5 ps)."""
     n = min(N_POWDER, math.floor((R0 - r_m) / (H_POWDER_MIN * R0) + 1e-9))
-    return max(N_POWDER_MIN, n) * int(refinement)
+    return max(1, round(max(N_POWDER_MIN, n) * refinement))
+
+
+def _growth(h0, h_max):
+    """The sizes of the growing part of a shell mesh: ``h0 SHELL_GROWTH^i`` below ``h_max``."""
+    k = 0 if h_max <= h0 else math.ceil(math.log(h_max / h0) / math.log(SHELL_GROWTH) - 1e-12)
+    return h0 * SHELL_GROWTH ** np.arange(k)
+
+
+def shell_count(L, h0, h_max):
+    """The number of elements :func:`shell_sizes` gives (without building them)."""
+    h_max = max(h_max, h0)
+    g = np.cumsum(_growth(h0, h_max))
+    top = L * (1.0 + 1e-12)
+    if g.size and g[-1] > top:
+        return max(1, int(np.searchsorted(g, top, side="right")))
+    total = g[-1] if g.size else 0.0
+    return max(1, g.size + math.floor((top - total) / h_max))
 
 
 def shell_sizes(L, h0, h_max):
@@ -74,19 +92,33 @@ def shell_sizes(L, h0, h_max):
     ``SHELL_GROWTH`` per element up to ``h_max``; the sizes that fit are stretched by
     ``L / sum >= 1`` to fill ``L`` exactly, so none is below ``h0`` (one element if ``L < h0``)."""
     h_max = max(h_max, h0)
-    sizes = []
-    h, total = h0, 0.0
-    while total + h <= L * (1.0 + 1e-12):
-        sizes.append(h)
-        total += h
-        h = min(h * SHELL_GROWTH, h_max)
-    if not sizes:
+    n = shell_count(L, h0, h_max)
+    g = _growth(h0, h_max)
+    sizes = g[:n] if n <= g.size else np.r_[g, np.full(n - g.size, h_max)]
+    if sizes.sum() > L * (1.0 + 1e-12):  # L < h0: one element
         return np.array([L])
-    return np.asarray(sizes) * (L / total)
+    return sizes * (L / sizes.sum())
+
+
+def _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement):
+    """``(L, h0, h_max)`` of the automatic shell mesh (:func:`scene_nodes`)."""
+    L = R_c0 - R0
+    return L, (R0 - r_m) / n_p * c_ratio, min(L / N_SHELL, wavelength / N_WAVE) / refinement
+
+
+def element_counts(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, refinement=1.0):
+    """``(powder, shell)`` element counts of :func:`scene_nodes` with the same arguments, computed
+    without building the mesh (a run is refused on its size before anything of that size exists)."""
+    n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
+    if not R_c0 > R0:
+        return n_p, 0
+    if n_shell is not None:
+        return n_p, int(n_shell)
+    return n_p, shell_count(*_shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement))
 
 
 def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, shell_grading=1.0,
-                refinement=1):
+                refinement=1.0):
     """Nodal radii and element regions of a scene's mesh (docs/fem.md "Mesh": no region dictates the
     step for the other). A count given (``n_powder``, ``n_shell``) is used as given (uniform powder,
     shell graded by ``shell_grading``); ``None`` is the automatic mesh:
@@ -99,16 +131,16 @@ def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_sh
       in element size) up to
       ``min(L_s / N_SHELL, wavelength / N_WAVE) / refinement`` (``wavelength = c_shell T``).
 
-    ``refinement`` (a whole number) divides the automatic sizes (refinement studies)."""
+    ``refinement`` divides the automatic sizes (refinement studies; a power of two there, below 1
+    on the coarse levels of a study whose finest level is the scene's own mesh)."""
     n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
     rp = np.linspace(r_m, R0, n_p + 1)
     if not R_c0 > R0:
         return _join(rp, None)
     if n_shell is not None:
         return _join(rp, graded(R0, R_c0, int(n_shell), shell_grading))
-    L = R_c0 - R0
-    h_max = min(L / N_SHELL, wavelength / N_WAVE) / int(refinement)
-    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, (R0 - r_m) / n_p * c_ratio, h_max))])
+    L, h0, h_max = _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement)
+    return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, h0, h_max))])
 
 
 def make_basis(r):

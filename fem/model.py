@@ -25,6 +25,7 @@ from lumped.pulse import SHAPES
 from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
 from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
+from .mesh import element_counts as mesh_counts
 
 
 @dataclass
@@ -118,6 +119,14 @@ def _speeds(scene):
     c_s = wave_speed(SHELL, copper.E * s, copper.nu, 0.0, copper.rho_c)
     T = scene.pulse.period if scene.pulse.shape_code == SIN2 else float("inf")
     return c_s / c_p, c_s * T
+
+
+def element_counts(scene):
+    """``(powder, shell)`` element counts of the scene's mesh (:func:`fem.mesh.element_counts`),
+    without building it."""
+    g, fs = scene.geometry, scene.fem
+    return mesh_counts(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
+                       n_powder=fs.elements_powder, n_shell=fs.elements_shell, refinement=fs.refinement)
 
 
 def build_model(scene, copper_hardening=True):

@@ -3,22 +3,21 @@ report the observed order and an extrapolated value; with the viscosity of
 :func:`fem.kernels.bulk_viscosity` the mesh error of the default scene is at the 1e-4 level and
 need not show a clean order).
 
-``refinement_study(scene, levels=3)`` runs the scene with the element counts (and, implicit, the
-step) refined by 2 per level and returns the values, the observed order and the Richardson
-extrapolation of :func:`richardson` (the one definition of both, used by the comparisons too).
+:func:`refined_plans` gives the run plans of a study's levels, element sizes (and, implicit, the
+step) halved per level: the one definition of refinement levels, used by ``fem refine``
+(:func:`refinement_study`: the values, the observed order and the Richardson extrapolation of
+:func:`richardson`) and by the comparisons (cross-check, validity map, work-precision).
 """
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from lumped.cliutil import InputError
 from lumped.scene import with_overrides
 
-from .auto import resolve
-from .mesh import POWDER
-from .model import build_model
+from .estimate import MAX_MEMORY, MAX_STEPS, check, check_memory
+from .model import element_counts
+from .plan import prepare
 from .scene_run import run
-from .solver import implicit_dt
 
 
 @dataclass(frozen=True)
@@ -71,26 +70,77 @@ def richardson(values, ratio=2.0, order=None):
     return Extrapolation(c + corr, abs(corr), p, "assumed_order")
 
 
-def refinement_study(scene, levels=3, progress=False):
-    """Element sizes (and the implicit step) halved per level: counts that are set are doubled,
-    the automatic mesh gets ``fem.refinement`` doubled; the integrator is the one the first level
-    uses (``"auto"`` would switch as the elements shrink)."""
+def refined(scene, factor, integrator=None, dt=None):
+    """``scene`` with its element sizes divided by ``factor`` (a power of two; below 1 coarser):
+    element counts the scene sets multiplied by it (rounded down), ``fem.refinement`` (the
+    automatic sizes) multiplied by it; ``integrator`` pinned and, implicit, the step ``dt``, if
+    given."""
     fs = scene.fem
-    model = build_model(scene)
-    integrator, fs_run = resolve(model, fs)
-    dt0 = implicit_dt(model, fs_run) if integrator == "implicit" else None
+    over = {"fem.refinement": fs.refinement * factor}
+    for key in ("elements_powder", "elements_shell"):
+        n = getattr(fs, key)
+        if n is not None:
+            over[f"fem.{key}"] = max(1, math.floor(n * factor + 1e-9))
+    if integrator is not None:
+        over["fem.integrator"] = integrator
+    if dt is not None:
+        over["fem.dt"] = dt
+    return with_overrides(scene, over)
+
+
+#: Fewest powder elements a level of a refinement study may have.
+MIN_LEVEL_ELEMENTS = 2
+
+
+def refined_plans(scene, levels, *, finest=False, lumped=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
+                  command="fem refine"):
+    """The :class:`fem.plan.RunPlan` of ``levels`` meshes refined by 2 per level, coarsest first
+    (the one definition of a refinement study's levels: ``fem refine`` and the comparisons).
+
+    The scene's own mesh is the coarsest level (``finest=False``, ``fem refine``) or the finest
+    (``finest=True``, the cross-check). Element sizes halve from level to level (:func:`refined`);
+    the integrator is the one the scene's own plan uses, pinned (``"auto"`` could pick another on
+    another mesh); implicit, the step halves with the elements. The lumped model is solved once
+    (or given, ``lumped``) for all levels. Every level is prepared, and so estimated, before any
+    runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes), or with fewer than
+    :data:`MIN_LEVEL_ELEMENTS` powder elements, refuses the study
+    (:class:`lumped.cliutil.InputError`)."""
+    if levels < 1:
+        raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
+    base = prepare(scene, lumped=lumped, max_steps=math.inf, max_memory=max_memory, command=command)
+    lumped = base.lumped
+    top = levels - 1 if finest else 0
+    n_p = base.elements_powder
+    if n_p * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
+        raise InputError(f"{command}: {levels} levels refined by 2 with the finest at {n_p} powder elements "
+                         f"would leave the coarsest with {n_p * 2.0 ** -top:.3g} (fewer than "
+                         f"{MIN_LEVEL_ELEMENTS}); use fewer levels or a finer mesh")
+    factors = [2.0 ** (k - top) for k in range(levels)]
+    for f in factors:  # the finest levels are the largest: refuse by element count before building any
+        s = refined(scene, f, base.integrator)
+        check_memory(sum(element_counts(s)), max_memory, s, f"{command} (level of {f:g} x the scene's mesh)")
+    plans = []
+    for f in factors:
+        if f == 1.0:
+            plans.append(base)
+            continue
+        dt = base.dt / f if base.integrator == "implicit" else None
+        plans.append(prepare(refined(scene, f, base.integrator, dt), lumped=lumped, max_steps=math.inf,
+                             max_memory=max_memory, command=command))
+    for k, plan in enumerate(plans):
+        check(plan.estimate, max_steps, max_memory, plan.scene,
+              f"{command} (level {k + 1} of {levels}, {plan.elements_powder} powder elements)")
+    return plans
+
+
+def refinement_study(scene, levels=3, progress=False, max_steps=MAX_STEPS, max_memory=MAX_MEMORY):
+    """``fem refine``: the scene's mesh and ``levels - 1`` refinements by 2 (:func:`refined_plans`),
+    each run to its end; ``rho_end`` per level, the observed order and the Richardson
+    extrapolation of the last three."""
     rows = []
-    for k in range(levels):
-        f = 2 ** k
-        over = {"fem.integrator": integrator, "fem.refinement": fs.refinement * f}
-        for key in ("elements_powder", "elements_shell"):
-            if getattr(fs, key) is not None:
-                over[f"fem.{key}"] = getattr(fs, key) * f
-        if integrator == "implicit":
-            over["fem.dt"] = dt0 / f
-        r = run(with_overrides(scene, over), progress=progress)
-        n_p = int(np.count_nonzero(r.region == POWDER))
-        rows.append({"elements_powder": n_p, "elements_shell": int(r.region.size - n_p),
+    for plan in refined_plans(scene, levels, max_steps=max_steps, max_memory=max_memory):
+        r = run(plan, progress=progress)
+        rows.append({"elements_powder": plan.elements_powder, "elements_shell": plan.elements_shell,
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,
                      "runtime_s": r.runtime_s})
     out = {"levels": rows, "order": None, "rho_extrapolated": None}

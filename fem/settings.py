@@ -32,7 +32,7 @@ class FemSettings:
 
     elements_powder: int | None = None  # None: automatic (fem.mesh.powder_count: 200, fewer in thin layers)
     elements_shell: int | None = None  # None: automatic, graded (fem.mesh.scene_nodes)
-    refinement: int = 1  # divides the automatic element sizes (refinement studies)
+    refinement: float = 1.0  # divides the automatic element sizes (refinement studies; fem.refine)
     integrator: str = "auto"  # "auto" (fem.auto: by T / element transit time) | "explicit" | "implicit"
     elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
     cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
@@ -60,8 +60,9 @@ def parse(d, pulse=None):
             raise SceneError(f"unknown scene key 'fem.{key}'{did_you_mean(key, KEYS)}; "
                              f"allowed: {', '.join(sorted(KEYS))}")
     kw = {}
-    for key in ("elements_powder", "elements_shell", "refinement", "output_every"):
+    for key in ("elements_powder", "elements_shell", "output_every"):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True, integer=True)
+    kw["refinement"] = _number(d, "fem", "refinement", f.refinement, positive=True)
     kw["integrator"] = _choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
     for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
         kw[key] = _number(d, "fem", key, getattr(f, key), positive=True)

@@ -167,7 +167,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     rule; returns a :class:`fem.result.FemResult`.
 
     ``t_max``: the time cap (default ``fem.t_max``, else :func:`fem.end_rule.default_time_cap`;
-    :func:`fem.scene_run.run` passes :func:`fem.end_rule.time_cap` of the scene). ``writer``: a
+    :func:`fem.scene_run.run` passes its plan's, :func:`fem.plan.prepare`). ``writer``: a
     :class:`fem.output.FrameWriter` or None. Raises :class:`FemRunError` when the run goes wrong
     (the writer keeps the frames written so far)."""
     integrator, settings = resolve(model, settings, integrator)

@@ -129,20 +129,13 @@ def test_implicit_newton_failure_reported(tmp_path):
     assert "element" in str(err.value) and "t = " in str(err.value)
 
 
-def test_run_error_keeps_output(tmp_path, monkeypatch):
-    import fem.scene_run as fr
+def test_run_error_keeps_output(tmp_path):
+    from fem.plan import prepare
 
-    sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2})
-    orig = fr.build_model
-
-    def broken(scene):
-        m = orig(scene)
-        m.Eb[4] = np.nan
-        return m
-
-    monkeypatch.setattr(fr, "build_model", broken)
+    plan = prepare(load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2}))
+    plan.model.Eb[4] = np.nan  # a broken modulus: the run fails at its first step, naming the element
     with pytest.raises(FemRunError):
-        run(sc, out=tmp_path)
+        run(plan, out=tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["ended_by"] == "error" and "element 4" in summary["error"]
     assert (tmp_path / "result.xdmf").exists()

@@ -57,8 +57,9 @@ def test_time_cap_beyond_the_lumped_rest_time():
     m = build_model(sc)
     L = lumped_solve(sc)
     assert L.ended_by == "rest" and L.t_end > 30 * m.T
-    assert time_cap(sc, m) >= 2 * L.t_end
-    assert time_cap(load_scene(ROOT / "scenes/default.toml", {"fem.t_max": 1e-5}), m) == 1e-5
+    assert time_cap(m, sc.fem, L) >= 2 * L.t_end
+    assert time_cap(m, sc.fem) < 2 * L.t_end  # without the lumped result: the pulse's own cap
+    assert time_cap(m, load_scene(ROOT / "scenes/default.toml", {"fem.t_max": 1e-5}).fem, L) == 1e-5
 
 
 def test_short_pulse_train_ends_by_rest_beyond_the_lumped_rest_time():

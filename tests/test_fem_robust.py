@@ -138,8 +138,8 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
 def test_runs_beyond_the_limits_are_refused_up_front(override):
     sc = load_scene(ROOT / "scenes/default.toml", override)
     t0 = time.perf_counter()
-    with pytest.raises(InputError,
-                       match=r"fem run refused: ~[\d.e+]+ (explicit|implicit) steps .*--max-(steps|memory)"):
+    with pytest.raises(InputError, match=r"fem run refused: (~[\d.e+]+ (explicit|implicit) steps|\d+ elements, "
+                                         r"[\d.]+ MB of arrays).*--max-(steps|memory)"):
         run(sc)
     assert time.perf_counter() - t0 < 5.0
 

@@ -1,0 +1,124 @@
+"""A run prepared once: ``prepare(scene) -> RunPlan`` (docs/fem.md, "Time integration", "End of a run").
+
+A :class:`RunPlan` is everything a run of a scene is decided by, resolved once and frozen: the
+built model (mesh and materials), the integrator (``"auto"`` resolved, :mod:`fem.auto`), the
+settings it runs with, the implicit step, the time cap and the cost estimate
+(:mod:`fem.estimate`). :func:`fem.run` runs a plan (or prepares a scene itself);
+:mod:`fem.refine` prepares the plans of a refinement study; the comparisons share them, so a study
+of n meshes builds n models and solves the lumped model once.
+
+The time cap (:func:`fem.end_rule.time_cap`) lies beyond the lumped model's time to rest: the
+lumped result comes in as ``lumped=`` (a caller that has solved it) or is solved here, once,
+and kept in the plan (``plan.lumped``); the end rule never solves it.
+"""
+from dataclasses import dataclass
+
+from lumped.cliutil import InputError
+from lumped.scene import SceneError
+
+from .auto import resolve
+from .end_rule import endless_train_refusal, time_cap
+from .estimate import (
+    MAX_MEMORY,
+    MAX_STEPS,
+    Estimate,
+    check,
+    check_memory,
+    estimate_model,
+)
+from .model import Model, build_model, element_counts
+from .solver import implicit_dt, max_step
+
+#: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3): near 0.5 the bulk wave, and so
+#: the explicit step count, grows without bound.
+NU_S_MAX = 0.45
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """One FE run, fully resolved (see the module). ``settings``: the scene's ``[fem]`` settings
+    as the run uses them (``dt`` set when ``"auto"`` chose the implicit integrator); ``dt``: the
+    implicit step (None, explicit); ``dt_max``: the longest step either integrator takes;
+    ``t_max``: the time cap; ``lumped``: the lumped result the cap came from (None when
+    ``fem.t_max`` is set or the lumped model failed)."""
+
+    scene: object
+    model: Model
+    settings: object
+    integrator: str
+    dt: float | None
+    dt_max: float
+    t_max: float
+    estimate: Estimate
+    lumped: object = None
+
+    @property
+    def elements_powder(self):
+        return int(self.model.powder.sum())
+
+    @property
+    def elements_shell(self):
+        return int(self.model.n_elements - self.elements_powder)
+
+
+def check_elastic(scene):
+    """The FE needs the powder's elastic data (a custom powder has none by default), with a
+    Poisson ratio of at most :data:`NU_S_MAX`."""
+    pw = scene.powder
+    for key, value in (("E_s", pw.E_s), ("nu_s", pw.nu_s)):
+        if value is None:
+            raise InputError(f"the FE model needs scene key 'powder.{key}' (the solid's "
+                             f"{'Young modulus, Pa' if key == 'E_s' else 'Poisson ratio, in (-1, 0.5)'}) "
+                             f"for the custom powder '{pw.name}'")
+    if pw.nu_s > NU_S_MAX:
+        raise InputError(f"scene key 'powder.nu_s' must be at most {NU_S_MAX} for the FE model (got "
+                         f"{pw.nu_s!r}): a near-incompressible matrix makes the bulk wave, and so the "
+                         "explicit step count, grow without bound; the built-in powders have 0.23")
+
+
+def solve_lumped(scene):
+    """The lumped result of ``scene`` for the time cap, or None if the lumped model fails on it."""
+    from lumped.solver import solve
+
+    try:
+        return solve(scene)
+    except (FloatingPointError, ValueError):
+        return None
+
+
+def peak_speed(lumped):
+    """The lumped model's largest powder surface speed (m/s; 0 without a result)."""
+    import numpy as np
+
+    if lumped is None or lumped.v is None or not len(lumped.v):
+        return 0.0
+    v = np.abs(np.asarray(lumped.v, dtype=float))
+    return float(v[np.isfinite(v)].max()) if np.isfinite(v).any() else 0.0
+
+
+def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
+            command="fem run"):
+    """The :class:`RunPlan` of ``scene`` (a validated :class:`lumped.scene.Scene`).
+
+    ``lumped``: the scene's lumped result if the caller has it (else solved here when the cap
+    needs it); ``integrator``: force one (else ``fem.integrator``). Refused up front
+    (:class:`lumped.cliutil.InputError`, nothing of the run's size allocated): a custom powder
+    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``;
+    an endless train the FE cannot end (:func:`fem.end_rule.endless_train_refusal`,
+    :class:`lumped.scene.SceneError`). ``command`` names the command in the messages."""
+    check_elastic(scene)
+    check_memory(sum(element_counts(scene)), max_memory, scene, command)
+    model = build_model(scene)
+    refusal = endless_train_refusal(model)
+    if refusal is not None:
+        raise SceneError(refusal)
+    chosen, settings = resolve(model, scene.fem, integrator)
+    if lumped is None and settings.t_max is None:
+        lumped = solve_lumped(scene)
+    t_max = time_cap(model, settings, lumped)
+    dt_max = max_step(model)
+    dt = min(implicit_dt(model, settings), dt_max) if chosen == "implicit" else None
+    est = estimate_model(model, settings, chosen, t_max, dt=dt, dt_max=dt_max, v_peak=peak_speed(lumped))
+    check(est, max_steps, max_memory, scene, command)
+    return RunPlan(scene=scene, model=model, settings=settings, integrator=chosen, dt=dt, dt_max=dt_max,
+                   t_max=t_max, estimate=est, lumped=lumped)
