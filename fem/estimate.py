@@ -2,7 +2,7 @@
 
 :func:`estimate_model` estimates the run of a built model (:func:`fem.plan.prepare` calls it with
 the integrator, step and time cap it resolved): the explicit step is ``fem.cfl`` times the
-smallest element step of :func:`fem.kernels.element_step`, taken in the *fully dense* state (powder
+smallest element step of :func:`fem.elements.element_step`, taken in the *fully dense* state (powder
 at ``theta = 0``, ``E = E_s``, elements shortened by the compaction: the stiffest the run can meet)
 and with the artificial viscosity's share (its linear term at the element's sound speed, its
 quadratic term at a velocity jump across an element as large as the lumped model's peak speed),
@@ -22,7 +22,7 @@ import numpy as np
 
 from lumped.cliutil import InputError
 
-from .kernels import element_step, wave_speed
+from .elements import element_step, wave_speed
 
 #: Peak bytes of a run per element: the tracemalloc peak of ``build_model`` + ``solve`` (kernels
 #: compiled) per element, with some room (``tests/test_fem_robust.py`` measures it against this).
@@ -60,7 +60,7 @@ def memory(n_elements):
 
 
 def dense_steps(model, settings, v_peak=0.0):
-    """Each element's stable step (:func:`fem.kernels.element_step`) with the powder fully dense:
+    """Each element's stable step (:func:`fem.elements.element_step`) with the powder fully dense:
     ``theta = 0``, each powder annulus shrunk to full density by the uniform-compaction map (6),
     the shell moved in at constant volume; the viscosity's linear term at the element's sound
     speed and its quadratic term at a velocity jump ``v_peak`` across the element (m/s)."""
