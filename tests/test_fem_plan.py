@@ -5,11 +5,11 @@ import math
 import time
 
 import pytest
+from helpers import ROOT
 
 import fem.plan
 from fem.plan import RunPlan, prepare
 from fem.refine import refined_plans
-from helpers import ROOT
 from lumped.cliutil import InputError
 from lumped.scene import load_scene
 from lumped.solver import solve as lumped_solve
