@@ -9,7 +9,6 @@ the signed relative difference ``(fem - lumped) / lumped`` with its numerical un
 Where the lumped run ends by creep (an endless train, docs/model.md) the FE cannot follow it: both are
 then run on a finite train of ``cycles`` periods (:data:`CREEP_CYCLES` at most), as the report says.
 """
-import json
 import math
 import sys
 import time
@@ -17,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from lumped import cliutil
 
 from . import report as rep
 from .fem_view import FEM_COLUMNS, density_history, fem_row, theta_profile
@@ -198,6 +199,15 @@ def verdict(cc):
     return out
 
 
+def warnings(cc):
+    """The FE levels' warnings (:func:`fem.result.result_warnings`), each naming its mesh."""
+    out = []
+    for rw in cc.fem_rows:
+        for w in filter(None, rw["warnings"].split("; ")):
+            out.append(f"FE {rw['elements_powder']}+{rw['elements_shell']} elements: {w}")
+    return out
+
+
 def write(cc, directory, prov):
     rep.write_csv(Path(directory) / "crosscheck.csv", csv_rows(cc), prov, CSV_COLUMNS)
     plot(cc, directory)
@@ -209,6 +219,8 @@ def write(cc, directory, prov):
         r.para(cc.creep_note)
     r.heading("Verdict")
     r.para(verdict(cc))
+    for w in warnings(cc):
+        r.para(f"**Warning**: {w}")
     r.heading("Table")
     lum = cc.lumped
     hdr = ["model", "elements", "rho_end (g/cm^3)", "theta min", "theta max", "theta std", "t_compacted (us)",
@@ -269,7 +281,7 @@ def main(args):
         raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got "
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.set))
-    directory = rep.out_dir(args.out)
+    directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = not args.quiet and not args.json and sys.stderr.isatty()
     try:
         cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress)
@@ -281,12 +293,14 @@ def main(args):
                           levels=args.levels)
     write(cc, directory, prov)
     if args.json:
-        print(json.dumps(cc.summary()))
+        print(cliutil.dumps(cc.summary(), nulls="nan"))
     else:
         print(cc.scene.title)
         if cc.creep_note:
             print("  " + cc.creep_note)
         print("  " + verdict(cc))
+        for w in warnings(cc):
+            print("  WARNING: " + w)
         print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_history.png, "
               "crosscheck_theta.png")
     return 0

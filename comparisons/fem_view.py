@@ -9,7 +9,8 @@ import numpy as np
 
 FEM_COLUMNS = ("elements_powder", "elements_shell", "dt", "integrator", "rho_end", "rho_loaded", "theta_min",
                "theta_max", "theta_std", "t_compacted", "t_end", "ended_by", "steps", "runtime_s",
-               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "reached_zero", "finite")
+               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "reached_zero", "finite",
+               "elastic_strain", "warnings")
 
 
 def powder_mask(result):
@@ -60,6 +61,7 @@ def fem_row(result, plan):
             "t_end": float(result.t_end), "ended_by": result.ended_by, "steps": int(result.steps),
             "runtime_s": float(result.runtime_s), "energy_residual": float(result.energy_residual),
             "max_tension": float(result.max_tension), "dilation": float(result.dilation),
+            "elastic_strain": float(result.elastic_strain), "warnings": "; ".join(result.warnings),
             "gap_rod": float(result.gap_rod), "gap_shell": float(result.gap_shell),
             "reached_zero": bool(result.reached_zero), "finite": finite}
 

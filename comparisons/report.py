@@ -4,7 +4,8 @@
 - :func:`write_csv`: one row per case, SI, the provenance as the first line (``# provenance: {json}``;
   ``pandas.read_csv(path, comment="#")`` and :func:`read_csv` skip it);
 - :class:`Report`: ``report.md`` built from sections, tables and figures;
-- :func:`out_dir`: the output directory, created, or :class:`OutputError` (a bad ``--out``).
+- :func:`out_dir`: the output directory, created and marked as the study's, or :class:`OutputError` (a
+  bad ``--out``: :func:`lumped.outputs.result_dir`'s rules).
 
 Human units (mm, us, GPa, g/cm^3) are for the report and plots only; the CSV is SI.
 """
@@ -14,24 +15,22 @@ import math
 import subprocess
 from pathlib import Path
 
+from lumped import outputs
+from lumped.cliutil import InputError, dumps
 from lumped.provenance import utc_now, versions
 
 
-class OutputError(ValueError):
+class OutputError(InputError):
     """The output directory cannot be used."""
 
 
-def out_dir(path):
-    """Create ``path`` (and parents) and check it is a writable directory; returns a Path."""
-    p = Path(path)
+def out_dir(path, command="comparisons"):
+    """The study ``command``'s output directory ``path`` (created, or reused if it holds a result of
+    the same study; :func:`lumped.outputs.result_dir`); returns a Path."""
     try:
-        p.mkdir(parents=True, exist_ok=True)
-        probe = p / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as err:
-        raise OutputError(f"cannot write to --out '{path}': {err.strerror or err}") from None
-    return p
+        return outputs.result_dir(path, command)
+    except InputError as err:
+        raise OutputError(str(err)) from None
 
 
 def _git_commit():
@@ -78,7 +77,7 @@ def write_csv(path, rows, prov, columns=None):
             columns += [k for k in r if k not in columns]
     path = Path(path)
     with open(path, "w", newline="") as f:
-        f.write("# provenance: " + json.dumps(prov, sort_keys=True, default=str) + "\n")
+        f.write("# provenance: " + dumps(prov, sort_keys=True, default=str, nulls="all") + "\n")
         w = csv.writer(f)
         w.writerow(columns)
         for r in rows:

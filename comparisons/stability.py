@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lumped import cliutil
+from lumped.keys import did_you_mean
 
 from . import report as rep
 from .errors import BadInput
@@ -346,15 +347,17 @@ def main(args):
     powders = tuple(x.strip() for x in args.powders.split(","))
     for p in powders:
         if p not in KNOWN:
-            raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(KNOWN)}")
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, KNOWN)}; built-in: "
+                           f"{', '.join(KNOWN)}")
     names = None
     if args.cases:
         names = [x.strip() for x in args.cases.split(",")]
         known = [c[0] for c in CASES]
         for n in names:
             if n not in known:
-                raise BadInput(f"--cases: unknown case '{n}'; cases: {', '.join(known)}")
-    directory = rep.out_dir(args.out)
+                raise BadInput(f"--cases: unknown case '{n}'{did_you_mean(n, known)}; cases: "
+                               f"{', '.join(known)}")
+    directory = rep.out_dir(args.out, "comparisons stability")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     cases, meta = build_cases(powders, names)
     target = model_target(args.time_limit)
@@ -374,7 +377,7 @@ def main(args):
                           time_limit_s=args.time_limit, powders=powders, store=str(store_path))
     write(directory, prov, rows, args.time_limit, sweep)
     if args.json:
-        print(json.dumps(rows, default=str))
+        print(cliutil.dumps(rows, default=str, nulls="nan"))
     else:
         for x in rows:
             print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: "

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from lumped import cliutil
+from lumped.keys import did_you_mean
 
 from . import report as rep
 from .errors import BadInput
@@ -144,6 +145,42 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
             axes["pulse.cycles"] = int(cycles)
         out.append(Case(k, axes, case_key(axes), raw, scene, err))
     return out, groups, amp
+
+
+#: Default limit of the map's estimated FE cost, in element-steps (steps x elements summed over the
+#: FE runs of all its cases; :func:`check_cost`).
+MAX_ELEMENT_STEPS = 3e10
+
+
+def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
+    """Estimate the FE cost of the map's cases, both meshes of each (:func:`fem.refine.refined_plans`:
+    each level's step estimate, :mod:`fem.estimate`, an upper estimate) and refuse
+    (:class:`BadInput`) a map above ``max_element_steps``, naming the estimate and what drives it
+    (the cases' count, ``--elements``, the periods). A case the FE refuses by its own limits is left
+    to fail when run (at once). Returns the estimate."""
+    from fem.refine import refined_plans
+    from lumped.cliutil import InputError
+
+    total, worst = 0.0, (0.0, None)
+    for c in cases:
+        if c.scene is None:
+            continue
+        try:
+            plans = refined_plans(c.scene, 2, finest=True, max_steps=math.inf, command="uniformity")
+        except InputError:
+            continue
+        cost = sum(p.estimate.steps * p.estimate.elements for p in plans)
+        total += cost
+        worst = max(worst, (cost, c), key=lambda w: w[0])
+    if total > max_element_steps:
+        c = worst[1]
+        raise BadInput(f"the map's FE runs are estimated at {total:.3g} element-steps (steps x elements, "
+                       f"{len(cases)} cases at --elements {c.axes['fem.elements_powder']} and half of it), "
+                       f"more than --max-element-steps {max_element_steps:.3g}; the largest case, T = "
+                       f"{c.axes['pulse.period'] * 1e6:g} us, R_c0 = "
+                       f"{c.axes['geometry.shell_radius'] * 1e3:g} mm, {worst[0]:.3g}: use fewer or shorter "
+                       f"periods, fewer points, fewer elements, or raise the limit")
+    return total
 
 
 def _add(cases, groups, seen, group, raw, why):
@@ -462,6 +499,9 @@ def add_parser(sub):
                    help="pulses per point (default 1: a single hump, as a discharge gives; 0: the paper's "
                         "endless train, under which the FE ratchets on where the lumped model rests)")
     p.add_argument("--no-figures", action="store_true", help="skip the paper's curves with FE points")
+    p.add_argument("--max-element-steps", type=cliutil.positive_float, default=MAX_ELEMENT_STEPS, metavar="N",
+                   help=f"refuse a map whose FE runs are estimated above N element-steps (steps x elements, "
+                        f"summed; default {MAX_ELEMENT_STEPS:.3g})")
     p.add_argument("--no-thick", action="store_true", help="skip the thick-shell explanation run")
     add_runner_options(p)
     cliutil.add_common(p, set_=False, quiet=False)  # --json
@@ -482,7 +522,8 @@ def main(args):
     powders = tuple(x.strip() for x in args.powders.split(","))
     for p in powders:
         if p not in POWDERS:
-            raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(POWDERS)}")
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, POWDERS)}; built-in: "
+                           f"{', '.join(POWDERS)}")
     if not 0 < args.fraction < 1:
         raise BadInput(f"--fraction must lie in (0, 1) (got {args.fraction})")
     if args.cycles < 0:
@@ -491,11 +532,12 @@ def main(args):
         raise BadInput(f"--elements must be >= 4 (got {args.elements})")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
-    directory = rep.out_dir(args.out)
-    store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = not args.quiet and sys.stderr.isatty()
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress, cycles=args.cycles)
+    check_cost(cases, args.max_element_steps)  # before anything is written
+    directory = rep.out_dir(args.out, "comparisons uniformity")
+    store_path = Path(args.store) if args.store else directory / "store.sqlite"
     try:
         sweep, stored = run(cases, store_path, args.workers, args.scheduler, progress,
                             args.allow_mixed_versions)
@@ -526,7 +568,7 @@ def main(args):
     if thick:
         out["thick_shell"] = {k: thick[k] for k in ("lumped_rho_end", "fem_rho_end", "fem_ended_by")}
     if args.json:
-        print(json.dumps(out))
+        print(cliutil.dumps(out, nulls="nan"))
     else:
         for s in summ:
             print(f"{s['powder']:9s} {s['map']} {s['half']:22s}: {s['within_1pct']}/{s['ok']} within 1 %, "

@@ -14,7 +14,6 @@ FE integrators of a scene. The stiff runs have their own reference (the stiff FE
 another limit; its distance from the lumped model is reported). Run time: the FE's own
 ``runtime_s``, the lumped solver's best of three (warm).
 """
-import json
 import math
 import sys
 import time
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from lumped import cliutil
+from lumped.keys import did_you_mean
 
 from . import report as rep
 from .errors import BadInput
@@ -414,12 +414,13 @@ def main(args):
     names = [x.strip() for x in args.scenes.split(",")]
     for n in names:
         if n not in SCENES:
-            raise BadInput(f"--scenes: unknown scene '{n}'; scenes: {', '.join(SCENES)}")
+            raise BadInput(f"--scenes: unknown scene '{n}'{did_you_mean(n, SCENES)}; scenes: "
+                           f"{', '.join(SCENES)}")
     if args.quick and names != ["default"]:
         if args.scenes != "short,default,long":
             raise BadInput("--quick runs the default scene only")
         names = ["default"]
-    directory = rep.out_dir(args.out)
+    directory = rep.out_dir(args.out, "comparisons work-precision")
     base = load_scene(DEFAULT_SCENE)
     try:
         out, stiff = study(base, names, quick=args.quick,
@@ -433,7 +434,7 @@ def main(args):
     write(directory, prov, out, stiff)
     s = summary(out, stiff)
     if args.json:
-        print(json.dumps(s))
+        print(cliutil.dumps(s, nulls="nan"))
     else:
         for n in names:
             d = s[n]

@@ -10,7 +10,10 @@ unloaded density, the lumped model's counterpart), ``rho_loaded`` (under the fin
 ``theta_min``, ``theta_max``, ``theta_std`` (mass-weighted), ``theta_end``, ``reached_zero``,
 ``t_end`` (s), ``t_compacted`` (s), ``ended_by`` (``"rest"``, ``"zero_porosity"``,
 ``"time_cap"``), ``energy_residual`` (fraction of the work of ``p_c``), ``max_tension`` (Pa),
-``dilation``, ``gap_rod``, ``gap_shell`` (m), ``steps``, ``runtime_s``, ``integrator``. Without
+``dilation``, ``gap_rod``, ``gap_shell`` (m), ``steps``, ``runtime_s``, ``integrator``,
+``elastic_strain`` (largest elastic volume strain of the powder), ``warnings`` (list of one-line
+messages: what the numbers are not to be trusted for, e.g. a strain beyond the elastic law's
+range; :func:`fem.result.result_warnings`). Without
 ``--json``: a short summary in g/cm^3, us, GPa, mm. A run interrupted (Ctrl-C) or failed with
 ``--out`` leaves the frames written and ``summary.json`` with ``ended_by`` ``"interrupted"`` or
 ``"error"``.
@@ -18,7 +21,6 @@ Exit codes (:mod:`lumped.cliutil`, shared with ``lumped`` and ``comparisons``): 
 that went wrong (one ``error:`` line naming time and element), 2 bad input (one ``error:`` line
 naming the key or argument), 130 interrupted.
 """
-import json
 import sys
 
 from lumped import cliutil
@@ -46,7 +48,7 @@ def cmd_run(args):
         print(f"interrupted{where}", file=sys.stderr)
         return 130
     if args.json:
-        print(json.dumps(r.summary()))
+        print(cliutil.dumps(r.summary()))
         return 0
     pw = scene.powder
     rp = r.region == POWDER
@@ -62,6 +64,8 @@ def cmd_run(args):
           f"dilation {r.dilation:.3g}")
     print(f"  gaps          rod {r.gap_rod * 1e6:.3g} um, shell {r.gap_shell * 1e6:.3g} um")
     print(f"  energy        work {r.energy['work'] / 1e3:.4g} kJ/m, residual {100 * r.energy_residual:.2g} %")
+    for w in r.warnings:
+        print(f"  WARNING       {w}")
     if args.out:
         print(f"  written       {args.out}/result.xdmf, {args.out}/summary.json")
     return 0
@@ -74,7 +78,7 @@ def cmd_refine(args):
     out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args),
                            max_steps=args.max_steps, max_memory=args.max_memory * 1e9)
     if args.json:
-        print(json.dumps(out))
+        print(cliutil.dumps(out, nulls="nan"))
         return 0
     print(scene.title)
     for row in out["levels"]:

@@ -17,7 +17,6 @@ directory holding files is replaced only when asked (``force``), and a run that 
 interrupted never replaces an older result (it goes to ``DIR.incomplete`` then).
 """
 import fcntl
-import json
 import os
 import shutil
 from pathlib import Path
@@ -26,25 +25,37 @@ import h5py
 import meshio
 import numpy as np
 
-from lumped.cliutil import InputError
+from lumped import outputs
+from lumped.cliutil import InputError, dumps
 from lumped.interrupt import deferred_interrupt
+
+#: The files a run writes into its result directory (besides the marker, :data:`lumped.outputs.MARKER`).
+FILES = ("result.xdmf", "result.h5", "summary.json")
+COMMAND = "fem run"  # the command a result directory's marker names
 
 
 class ResultDir:
     """Where a run's result goes, written beside ``out`` and moved into place as one unit.
 
-    ``dir``: where to write now (a fresh ``.NAME.partial-PID`` next to ``out``). The lock is an
-    ``flock`` on ``.NAME.lock`` next to ``out`` (the system releases it when the process dies, also
-    by ``kill -9``; a partial directory left by a killed run is removed by the next run). Raises
-    :class:`InputError` if ``out`` is a file, cannot be created, is being written by another run,
-    or holds files and ``force`` is false.
+    ``dir``: where to write now (a fresh ``.NAME.partial-PID`` next to ``out``, marked as a result of
+    ``fem run`` from the start, :mod:`lumped.outputs`). The lock is an ``flock`` on ``.NAME.lock``
+    next to ``out`` (the system releases it when the process dies, also by ``kill -9``; a partial
+    directory left by a killed run is removed by the next run). Raises :class:`InputError` if
+    ``out`` is empty, the current directory or one above it, a file, a symbolic link, cannot be
+    created, is being written by another run, or holds files and ``force`` is false; with
+    ``force``, ``out`` (and ``out.incomplete``, where a failed run would go) are replaced only if they
+    hold a result of ``fem run`` and nothing else (:func:`lumped.outputs.check_replaceable`).
     """
 
     def __init__(self, out, force=False, name="--out"):
         self.out = str(out)
-        final = Path(out).resolve()
-        if final.exists() and not final.is_dir():
-            raise InputError(f"{name} '{out}' is a file, not a directory")
+        given = outputs.check_path(out, name)
+        if given.is_symlink():
+            raise InputError(f"{name} '{out}' is a symbolic link: a result directory is replaced as a whole, "
+                             f"never through a link; give the directory it points to")
+        final = Path(os.path.normpath(given.absolute()))
+        final = final.parent.resolve() / final.name  # the link-free directory it names (not itself a link)
+        self._check(final, force, out, name)  # before anything is written (the lock file too)
         parent = final.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
@@ -59,16 +70,31 @@ class ResultDir:
                              f"it or choose another directory") from None
         self._lock, self.final = lock, final
         try:
-            if final.is_dir() and any(final.iterdir()) and not force:
-                raise InputError(f"{name} '{out}' already holds files (an earlier result?); give --force to "
-                                 f"replace it when the new run is complete, or choose another directory")
+            self._check(final, force, out, name)  # again, under the lock
             for stale in parent.glob(f".{final.name}.partial-*"):  # left by a killed run (we hold the lock)
-                shutil.rmtree(stale, ignore_errors=True)
+                if not stale.is_symlink() and stale.is_dir() and outputs.marker_command(stale) == COMMAND:
+                    shutil.rmtree(stale, ignore_errors=True)
             self.dir = parent / f".{final.name}.partial-{os.getpid()}"
             self.dir.mkdir()
+            outputs.write_marker(self.dir, COMMAND)
         except BaseException:
             self._release()
             raise
+
+    @staticmethod
+    def _check(final, force, out, name):
+        """Refuse a target that is a file, or holds files and is not ``force``-replaceable (nor its
+        ``.incomplete``, where a failed run would go)."""
+        if final.exists() and not final.is_dir():
+            raise InputError(f"{name} '{out}' is a file, not a directory")
+        if final.is_dir() and any(final.iterdir()):
+            outputs.check_replaceable(final, COMMAND, FILES, name)
+            if not force:
+                raise InputError(f"{name} '{out}' already holds a result of fem run; give --force to "
+                                 f"replace it when the new run is complete, or choose another directory")
+        aside = final.with_name(final.name + ".incomplete")
+        if aside.exists() or aside.is_symlink():  # where a failed run would go: replaced then
+            outputs.check_replaceable(aside, COMMAND, FILES, f"{name} (its '.incomplete' beside it)")
 
     def _release(self):
         if self._lock is not None:
@@ -149,8 +175,10 @@ class FrameWriter:
             self._writer.__exit__(None, None, None)
             self._open = False
 
-    def write_summary(self, summary, scene_dict):
+    def write_summary(self, summary, scene_dict, complete=True):
+        """``summary.json`` (strict JSON, :func:`lumped.cliutil.dumps`): a complete run's summary must
+        be finite; an incomplete run's non-finite numbers are written as ``null``."""
         data = dict(summary)
         data["scene"] = scene_dict
         data["times"] = list(self.times)
-        (self.dir / "summary.json").write_text(json.dumps(data, indent=2))
+        (self.dir / "summary.json").write_text(dumps(data, indent=2, nulls="none" if complete else "all"))

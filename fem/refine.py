@@ -10,6 +10,7 @@ step) halved per level: the one definition of refinement levels, used by ``fem r
 """
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 from lumped.cliutil import InputError
 from lumped.scene import with_overrides
@@ -90,6 +91,36 @@ def refined(scene, factor, integrator=None, dt=None):
 
 #: Fewest powder elements a level of a refinement study may have.
 MIN_LEVEL_ELEMENTS = 2
+#: The powder element-count ratio of successive levels that counts as "refined by 2": 2 within the
+#: rounding to whole elements (5 -> 2 or 3, 25 -> 12 are; a mesh held at its fewest elements is not).
+LEVEL_RATIO = (1.5, 2.5)
+
+
+def check_levels(scene, levels, *, finest=False, command="fem refine"):
+    """Refuse (:class:`lumped.cliutil.InputError`) a study of ``levels`` meshes refined by 2 that the
+    mesh cannot support, from the element counts alone (nothing is built or solved): a coarsest
+    level below :data:`MIN_LEVEL_ELEMENTS` powder elements, or successive levels whose powder element
+    counts do not double (:data:`LEVEL_RATIO`), so that a report's "refined by 2" is what ran (the
+    shell follows the automatic mesh, at least one element: the reports list its counts). Returns
+    the counts ``[(powder, shell), ...]``, coarsest first."""
+    if levels < 1:
+        raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
+    top = levels - 1 if finest else 0
+    n_p = element_counts(scene)[0]
+    if n_p * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
+        raise InputError(f"{command}: {levels} levels refined by 2 with the finest at {n_p} powder elements "
+                         f"would leave the coarsest with {n_p * 2.0 ** -top:.3g} (fewer than "
+                         f"{MIN_LEVEL_ELEMENTS}); use fewer levels or a finer mesh")
+    counts = [element_counts(refined(scene, 2.0 ** (k - top))) for k in range(levels)]
+    lo, hi = LEVEL_RATIO
+    for k, (a, b) in enumerate(pairwise(counts)):
+        if not lo <= b[0] / a[0] <= hi:
+            raise InputError(f"{command}: the powder mesh cannot be refined by 2 from level {k + 1} to "
+                             f"{k + 2} "
+                             f"({a[0]} -> {b[0]} powder elements; levels: "
+                             + ", ".join(f"{p}+{s}" for p, s in counts)
+                             + "); use fewer levels or a finer mesh (fem.elements_powder)")
+    return counts
 
 
 def refined_plans(scene, levels, *, finest=False, lumped=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
@@ -103,22 +134,16 @@ def refined_plans(scene, levels, *, finest=False, lumped=None, max_steps=MAX_STE
     another mesh); implicit, the step halves with the elements. The lumped model is solved once
     (or given, ``lumped``) for all levels. Every level is prepared, and so estimated, before any
     runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes), or with fewer than
-    :data:`MIN_LEVEL_ELEMENTS` powder elements, refuses the study
-    (:class:`lumped.cliutil.InputError`)."""
-    if levels < 1:
-        raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
+    :data:`MIN_LEVEL_ELEMENTS` powder elements, or levels that do not double the elements
+    (:func:`check_levels`), refuses the study (:class:`lumped.cliutil.InputError`)."""
+    top = levels - 1 if finest else 0
+    for f in (2.0 ** (k - top) for k in range(levels)):  # the finest are the largest: refuse by count first
+        s = refined(scene, f)
+        check_memory(sum(element_counts(s)), max_memory, s, f"{command} (level of {f:g} x the scene's mesh)")
+    check_levels(scene, levels, finest=finest, command=command)
     base = prepare(scene, lumped=lumped, max_steps=math.inf, max_memory=max_memory, command=command)
     lumped = base.lumped
-    top = levels - 1 if finest else 0
-    n_p = base.elements_powder
-    if n_p * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
-        raise InputError(f"{command}: {levels} levels refined by 2 with the finest at {n_p} powder elements "
-                         f"would leave the coarsest with {n_p * 2.0 ** -top:.3g} (fewer than "
-                         f"{MIN_LEVEL_ELEMENTS}); use fewer levels or a finer mesh")
     factors = [2.0 ** (k - top) for k in range(levels)]
-    for f in factors:  # the finest levels are the largest: refuse by element count before building any
-        s = refined(scene, f, base.integrator)
-        check_memory(sum(element_counts(s)), max_memory, s, f"{command} (level of {f:g} x the scene's mesh)")
     plans = []
     for f in factors:
         if f == 1.0:

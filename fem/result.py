@@ -17,12 +17,37 @@ import numpy as np
 #: The run's JSON keys (``python -m fem run --json``, ``summary.json``), in this order.
 JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end", "reached_zero",
              "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension", "dilation", "gap_rod",
-             "gap_shell", "steps", "runtime_s", "integrator")
+             "gap_shell", "steps", "runtime_s", "integrator", "elastic_strain", "warnings")
 #: Time series of :attr:`FemResult.history` (sampled during the run).
 HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
                 "tension", "dilation", "gap_rod", "gap_shell")
 #: Relative distance of the unloaded density from ``rho_max`` that counts as zero porosity (docs/fem.md).
 ZERO_POROSITY_TOL = 1e-3
+#: The largest elastic volume strain of the powder within the range of its linear (small-strain)
+#: elastic law (docs/fem-usage.md, "Output"): a run that compresses the powder beyond it is flagged
+#: (its ``warnings``): the law's error is of the order of the strain itself, and the loaded density
+#: can exceed the pore-free solid's ``rho_max``, which no real solid does under such loads.
+ELASTIC_STRAIN_MAX = 0.05
+
+
+def elastic_strain(history):
+    """The largest elastic volume strain of the powder over the run, ``1 - rho_unloaded /
+    rho_loaded`` of its mean densities (compression positive; 0 if it never compressed)."""
+    un, lo = np.asarray(history["rho_unloaded"]), np.asarray(history["rho_loaded"])
+    ok = np.isfinite(un) & np.isfinite(lo) & (lo > 0)
+    return float(max(0.0, np.max(1.0 - un[ok] / lo[ok]))) if ok.any() else 0.0
+
+
+def result_warnings(strain, history, rho_max):
+    """What a run's numbers should not be trusted for (a list of one-line messages, empty if none)."""
+    out = []
+    if strain > ELASTIC_STRAIN_MAX:
+        peak = float(np.nanmax(np.asarray(history["rho_loaded"])))
+        out.append(f"the powder's elastic volume strain reached {100 * strain:.3g} % (loaded density up "
+                   f"to {peak:.6g} kg/m^3, rho_max {rho_max:.6g}): beyond {100 * ELASTIC_STRAIN_MAX:g} % the "
+                   f"linear elastic law is outside its range, so rho_loaded and the elastic response are not "
+                   f"physical")
+    return out
 
 
 def unloaded_element_density(model, theta):
@@ -74,7 +99,8 @@ class FemResult:
     ``dilation`` (largest rise of an element's porosity above its lowest value so far: only
     yielding in tension raises it; over the whole run, ``history["dilation"]`` says when),
     ``gap_rod``, ``gap_shell`` (final contact gaps, m),
-    ``steps``, ``runtime_s``, ``integrator``.
+    ``steps``, ``runtime_s``, ``integrator``, ``elastic_strain`` (:func:`elastic_strain`) and
+    ``warnings`` (:func:`result_warnings`: e.g. the strain beyond :data:`ELASTIC_STRAIN_MAX`).
 
     Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v`` (with a shell,
     the powder/shell interface has two nodes, ``left[n_powder]`` being the shell's); per element
@@ -107,6 +133,8 @@ class FemResult:
     steps: int
     runtime_s: float
     integrator: str = "explicit"
+    elastic_strain: float = 0.0
+    warnings: list = field(default_factory=list)
     r0: np.ndarray = None
     x: np.ndarray = None
     v: np.ndarray = None
@@ -129,7 +157,9 @@ class FemResult:
         out = {}
         for k in JSON_KEYS:
             v = getattr(self, k)
-            if isinstance(v, (str, bool, np.bool_)):
+            if k == "warnings":
+                out[k] = [str(w) for w in v]
+            elif isinstance(v, (str, bool, np.bool_)):
                 out[k] = v if isinstance(v, str) else bool(v)
             else:
                 out[k] = int(v) if k == "steps" else float(v)

@@ -89,7 +89,7 @@ def _keep(writer, scene, place, summary, err=None):
     with deferred_interrupt():
         writer.interrupt = None
         writer.close()
-        writer.write_summary(summary, scene.to_dict())
+        writer.write_summary(summary, scene.to_dict(), complete=False)
         where = place.finish(complete=False)
     if err is not None:
         err.out = str(where)

@@ -21,8 +21,10 @@ from .mesh import POWDER
 from .result import (
     HISTORY_KEYS,
     FemResult,
+    elastic_strain,
     loaded_density,
     reached_zero_porosity,
+    result_warnings,
     unloaded_density,
     unloaded_element_density,
 )
@@ -108,13 +110,15 @@ def _result(model, state, ended_by, runtime, integrator, history, times):
     en = state.en
     W = en[W_EXT]
     resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT]
+    strain = elastic_strain(hist)
     return FemResult(
         rho_end=rho_end, rho_loaded=loaded_density(model, state.x), theta_min=float(th.min()),
         theta_max=float(th.max()), theta_std=float(np.sqrt(np.sum(m * (th - tmean) ** 2) / m.sum())),
         theta_end=1.0 - rho_end / model.rho_max, reached_zero=bool(reached_zero_porosity(model, rho_end)),
         t_end=state.t, t_compacted=t_c, ended_by=ended_by, energy_residual=float(resid / W) if W > 0 else 0.0,
         max_tension=max_tension, dilation=float(state.dil.max()), gap_rod=gap_rod, gap_shell=gap_shell,
-        steps=int(state.steps), runtime_s=float(runtime), integrator=integrator,
+        steps=int(state.steps), runtime_s=float(runtime), integrator=integrator, elastic_strain=strain,
+        warnings=result_warnings(strain, hist, model.rho_max),
         r0=model.r0.copy(), x=state.x.copy(), v=state.v.copy(), theta=state.th.copy(), rho=rho,
         rho_unloaded=unloaded_element_density(model, state.th), sigma=state.sig.copy(),
         Gamma0=np.where(pw, state.Gm, 0.0), eps_p=state.ep.copy(), region=model.region.copy(),

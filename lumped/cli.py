@@ -7,9 +7,7 @@ summary in g/cm^3, us, GPa.
 Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-import json
-
-from . import cliutil
+from . import cliutil, outputs
 from .scene import load_scene, parse_overrides
 
 
@@ -23,7 +21,7 @@ def cmd_run(args):
     scene = _scene(args)
     r = solve(scene)
     if args.json:
-        print(json.dumps(r.summary()))
+        print(cliutil.dumps(r.summary()))
         return
     print(scene.title)
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (porosity {r.theta_end:.4f}, "
@@ -43,7 +41,7 @@ def cmd_threshold(args):
     scene = _scene(args)
     p = p_m0(scene, rtol=args.rtol)
     if args.json:
-        print(json.dumps({"p_m0": p}))
+        print(cliutil.dumps({"p_m0": p}))
         return
     where = "step limit (T -> 0)" if scene.pulse.shape == "step" else f"T = {scene.pulse.period * 1e6:g} us"
     print(f"{scene.title}\n  threshold amplitude p_m0 = {p / 1e9:.4f} GPa at {where}")
@@ -57,7 +55,7 @@ def cmd_figure(args):
         if n not in FIGURES:
             raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
                                      f"(got {n})")
-    cliutil.output_dir(args.out)
+    outputs.result_dir(args.out, "lumped figures")
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=not args.quiet)
         print(f"figure {n}: {csv} {png}")
@@ -98,7 +96,7 @@ def cmd_design(args):
         T = None if args.period is None else parse_period(args.period)
         r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
     if args.json:
-        print(json.dumps(r.summary()))
+        print(cliutil.dumps(r.summary()))
         return
     digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
     period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
@@ -123,15 +121,19 @@ def cmd_design_chart(args):
     import numpy as np
 
     from .design import parse_density
-    from .design_chart import make_chart
+    from .design_chart import check_cost, check_inputs, make_chart
 
     scene = _scene(args)
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
-    cliutil.output_dir(args.out)
+    if args.points < 2:
+        raise cliutil.InputError(f"--points must be at least 2 (got {args.points})")
+    check_inputs(scene, densities, args.rtol)  # all before anything is written
+    check_cost(args.points, len(densities), args.rtol, args.max_runs)
+    outputs.result_dir(args.out, "lumped design-chart")
     csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
                                     rtol=args.rtol, below_threshold=args.below_threshold,
-                                    progress=cliutil.show_progress(args))
+                                    progress=cliutil.show_progress(args), max_runs=args.max_runs)
     print(f"design chart: {csv_path} {png_path}")
 
 
@@ -153,6 +155,10 @@ def _add_design_commands(sub):
     p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
     p.add_argument("--points", type=cliutil.positive_int, default=61,
                    help="periods on the chart, log-spaced, at least 2 (default 61)")
+    from .design_chart import MAX_RUNS
+
+    p.add_argument("--max-runs", type=cliutil.positive_float, default=MAX_RUNS, metavar="N",
+                   help=f"refuse a chart estimated above N lumped runs (default {MAX_RUNS:g})")
     cliutil.add_common(p, json=False)
     p.set_defaults(fn=cmd_design_chart)
 

@@ -17,9 +17,10 @@ The same option names for the same things: ``--set SECTION.KEY=VALUE`` (repeatab
 bar; progress bars are drawn on a terminal only). :func:`add_common` adds them.
 """
 import argparse
+import json
 import math
-import os
 import sys
+import warnings
 from pathlib import Path
 
 #: The JSON keys every model's run summary has (``lumped run --json``, ``fem run --json`` and its
@@ -104,35 +105,54 @@ def float_in(lo, hi, *, lo_open=False, hi_open=False):
     return check
 
 
-def output_dir(path, name="--out"):
-    """Make (if needed) and check a writable output directory; :class:`InputError` naming
-    ``name`` if it is a file, below a file, or not writable."""
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"{name} '{path}' is a file, not a directory")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise InputError(f"{name} '{path}': cannot create the directory ({err.strerror})") from None
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise InputError(f"{name} '{path}': directory is not writable")
-    return p
+def _non_finite(obj, path="result"):
+    """The path (``result['key'][2]``) of the first non-finite float in ``obj``, or None."""
+    if isinstance(obj, float):
+        return None if math.isfinite(obj) else f"{path} = {obj!r}"
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, (list, tuple)):
+        items = enumerate(obj)
+    else:
+        return None
+    for k, v in items:
+        where = _non_finite(v, f"{path}[{k!r}]")
+        if where is not None:
+            return where
+    return None
 
 
-def output_file(path, name="--out", suffixes=None):
-    """Check an output file path before any work: its directory exists and is writable, it is not
-    a directory, and (if ``suffixes`` is given) its suffix is one of them (any case)."""
-    p = Path(path)
-    if suffixes is not None and p.suffix.lower() not in suffixes:
-        raise InputError(f"{name} '{path}' must end in one of {', '.join(suffixes)}")
-    if p.is_dir():
-        raise InputError(f"{name} '{path}' is a directory, not a file")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{name} '{path}': directory '{parent}' does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{name} '{path}': directory '{parent}' is not writable")
-    return p
+def _to_none(obj, test):
+    if isinstance(obj, float) and test(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _to_none(v, test) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_to_none(v, test) for v in obj]
+    return obj
+
+
+def dumps(obj, *, nulls="none", default=None, **kw):
+    """The one JSON writer of every result (``--json``, ``summary.json``, the stores, the CSVs'
+    provenance): strict JSON (``allow_nan=False``; numpy scalars and arrays as numbers and lists).
+    A non-finite number is a failed result: :class:`RunFailed` naming where it is. ``nulls="nan"``:
+    NaN marks a missing value (a study's table, e.g. a column of a failed case) and is written as
+    ``null``, an infinity is still refused; ``nulls="all"``: every non-finite number is written as
+    ``null`` (what a failed run leaves, metadata)."""
+    def plain(o):
+        if hasattr(o, "tolist"):  # numpy scalars and arrays
+            return o.tolist()
+        if default is not None:
+            return default(o)
+        raise TypeError(f"a value of type {type(o).__name__} is not JSON-serialisable")
+
+    obj = json.loads(json.dumps(obj, default=plain))  # plain data (numpy values as floats), NaN kept
+    if nulls != "none":
+        obj = _to_none(obj, math.isnan if nulls == "nan" else (lambda v: not math.isfinite(v)))
+    where = _non_finite(obj)
+    if where is not None:
+        raise RunFailed(f"a non-finite number in the result: {where} (refused: a result must be finite)")
+    return json.dumps(obj, allow_nan=False, **kw)
 
 
 def error(message, code):
@@ -142,21 +162,44 @@ def error(message, code):
     return code
 
 
+#: The modules whose numerical warnings are failures under :func:`run_command` (a regex of module names).
+OWN_MODULES = r"(lumped|fem|comparisons)(\.|$)"
+
+
+def _warning_text(err):
+    """``"overflow encountered in power (lumped/hardening.py:42)"``: the warning and our line it came from."""
+    import traceback
+
+    own = [f for f in traceback.extract_tb(err.__traceback__)
+           if any(f"/{p}/" in f.filename for p in ("lumped", "fem", "comparisons"))]
+    where = f" ({'/'.join(Path(own[-1].filename).parts[-2:])}:{own[-1].lineno})" if own else ""
+    return f"numerical trouble: {err}{where}; the result would not be trustworthy"
+
+
 def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     """Run ``fn(args)`` under the convention; returns the exit code (``fn``'s int, else 0).
 
     ``input_errors`` / ``run_errors``: a CLI's own exception classes for bad input (2) and failed
     runs (1), besides :class:`InputError` / :class:`RunFailed`. ``interrupted``: the line printed
-    on Ctrl-C (default ``"interrupted"``). An ``OSError`` (a path that cannot be read or written)
-    counts as bad input.
+    on Ctrl-C or SIGTERM (default ``"interrupted"``; SIGTERM is handled as Ctrl-C is,
+    :func:`lumped.interrupt.sigterm_as_interrupt`). An ``OSError`` (a path that cannot be read or
+    written) counts as bad input. A numerical warning (``RuntimeWarning``: overflow, invalid value,
+    division by zero) raised in this project's code is a failed run (1), never a warning printed
+    beside a result.
     """
+    from .interrupt import sigterm_as_interrupt
+
     try:
-        code = fn(args)
+        with sigterm_as_interrupt(), warnings.catch_warnings():
+            warnings.filterwarnings("error", category=RuntimeWarning, module=OWN_MODULES)
+            code = fn(args)
     except KeyboardInterrupt:
         print(interrupted or "interrupted", file=sys.stderr)
         return 130
     except (RunFailed, FloatingPointError, *run_errors) as err:
         return error(err, 1)
+    except RuntimeWarning as err:
+        return error(_warning_text(err), 1)
     except (InputError, *input_errors) as err:
         return error(err, 2)
     except OSError as err:

@@ -41,6 +41,7 @@ from scipy.optimize import brentq
 
 from . import kernel, units
 from .cliutil import InputError, RunFailed
+from .scene import AMPLITUDE_MAX
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
@@ -261,7 +262,8 @@ def _amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None, guess
                         monotone=monotone, message=msg)
 
 
-def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, prepared=None, p_max=1e12):
+def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, prepared=None,
+                  p_max=AMPLITUDE_MAX):
     """The amplitude (Pa) whose end density is ``rho`` (kg/m^3) at ``period`` (s; default the scene's).
 
     Bracketed root search of ``rho_end(p_m) = rho`` to relative ``rtol`` in density, between the start
@@ -282,7 +284,7 @@ def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, 
 
 
 def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rtol=1e-6,
-                  below_threshold=False, n_scan=25, prepared=None, p_max=1e12):
+                  below_threshold=False, n_scan=25, prepared=None, p_max=AMPLITUDE_MAX):
     """The pulse ``(T, p_m)`` of least amplitude whose end density is ``rho`` (kg/m^3).
 
     ``p_m(T)`` (from :func:`amplitude_for`'s search, to :data:`INNER_RTOL` in density) is scanned at

@@ -12,14 +12,16 @@ answer). Points without an answer (unreachable, or a run the design refused) kee
 empty ``p_m_Pa`` and the reason in ``note``.
 """
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from .cliutil import InputError
-from .design import CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
+from .design import P_M0_RTOL, CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
 from .provenance import utc_now, versions
+from .scene import AMPLITUDE_MAX
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
@@ -33,10 +35,34 @@ def provenance(scene):
             f"({scene.title}); {vers}; {utc_now()}")
 
 
-def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
-               prepared=None):
-    """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
-    :class:`lumped.solver.Prepared` of ``scene`` to use."""
+#: Default limit of a chart's estimated lumped runs (:func:`check_cost`).
+MAX_RUNS = 200_000
+
+
+def estimated_runs(n_periods, n_densities, rtol):
+    """An upper estimate of a chart's lumped runs: one search per point (the threshold at each
+    period to :data:`lumped.design.P_M0_RTOL`, an amplitude per density at each period and each
+    density's optimum to ``rtol``), each bracketing and bisecting: ``10 + log2(1/tolerance)`` runs
+    (the searches start from their neighbour's answer, so most take fewer)."""
+    per = 10 + math.log2(1.0 / rtol)
+    return int(n_periods * (10 + math.log2(1.0 / P_M0_RTOL)) + (n_periods + 1) * n_densities * per)
+
+
+def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS):
+    """Refuse (:class:`InputError`) a chart estimated above ``max_runs`` lumped runs, naming the
+    estimate and what sets it; returns the estimate."""
+    n = estimated_runs(n_periods, n_densities, rtol)
+    if n > max_runs:
+        raise InputError(f"the design chart is estimated at {n:.3g} lumped runs ({n_periods} periods "
+                         f"(--points) x {n_densities + 1} searches: the threshold and {n_densities} "
+                         f"densities, to --rtol {rtol:g}), more than --max-runs {max_runs:g}; use fewer "
+                         f"--points or --densities, or raise --max-runs")
+    return n
+
+
+def check_inputs(scene, densities, rtol):
+    """Refuse (:class:`InputError`) a chart of a scene without a period or of targets out of reach;
+    returns the densities as floats."""
     if scene.pulse.shape != "sin2":
         raise InputError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
     densities = [float(r) for r in densities]
@@ -44,6 +70,14 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         raise InputError("give at least one target density")
     for r in densities:
         _check_target(scene, r, rtol)
+    return densities
+
+
+def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=AMPLITUDE_MAX,
+               progress=False, prepared=None):
+    """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
+    :class:`lumped.solver.Prepared` of ``scene`` to use."""
+    densities = check_inputs(scene, densities, rtol)
     periods = np.asarray(periods, dtype=float)
     runs = CountedRuns(scene, prepared)
     rows = []
@@ -166,13 +200,17 @@ def plot(rows, path, title):
     plt.close(fig)
 
 
-def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshold=False, progress=False):
+def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshold=False, progress=False,
+               max_runs=MAX_RUNS):
     """Compute the chart and write ``design_chart.csv`` and ``design_chart.png`` into ``out``.
-    ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade)."""
+    ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade). A chart estimated above
+    ``max_runs`` lumped runs is refused before anything is written (:func:`check_cost`)."""
     periods = np.geomspace(1e-6, 1e-3, 61) if periods is None else np.asarray(periods, dtype=float)
     if periods.ndim != 1 or periods.size < 2 or not np.all(np.isfinite(periods)) or not np.all(periods > 0) \
             or not np.all(np.diff(periods) > 0):
         raise InputError("periods must be at least two increasing positive periods")
+    check_inputs(scene, densities, rtol)
+    check_cost(periods.size, len(densities), rtol, max_runs)
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

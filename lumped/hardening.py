@@ -19,6 +19,26 @@ from scipy.interpolate import PchipInterpolator
 
 from .porosity import Psi, phi
 
+#: The least saturation strength ``tau0_max`` a law may have (Pa): a matrix that yields below 1 kPa
+#: is a fluid, not a powder that a pulse compacts (metals and ceramics yield at MPa to GPa), and
+#: the low-porosity limit (8)-(10) scales its speeds by ``tau0^(-1/3)``, which overflows for
+#: strengths near the smallest doubles. 1 kPa is 1e-6 of a 1 GPa pulse: the no-strength limit is
+#: still within reach.
+TAU0_MIN = 1e3
+#: The largest exponent ``n`` of the saturating law: at ``n = 20`` the strength rises from 10 % to
+#: 90 % of ``tau0_max`` within 15 % of ``Gamma_s`` (the rise spans about ``3 Gamma_s / n``); a
+#: steeper law is a step, which the sampled laws of the models (splines through some thousand
+#: points, docs/powders.md) do not follow.
+N_MAX = 20.0
+
+
+def check_strength(tau0_max, what):
+    """Refuse (``ValueError``) a saturation strength below :data:`TAU0_MIN`."""
+    if not tau0_max >= TAU0_MIN:
+        raise ValueError(f"{what} must be at least {TAU0_MIN:g} Pa (got {float(tau0_max)!r}): a matrix that "
+                         f"yields below 1 kPa is a fluid, not a powder (metals and ceramics yield at MPa "
+                         f"to GPa), and the low-porosity limit overflows as the strength goes to 0")
+
 
 @dataclass(frozen=True)
 class SaturatingHardening:
@@ -36,15 +56,26 @@ class SaturatingHardening:
             value = getattr(self, key)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"hardening.{key} must be a positive number (got {value!r})")
+        check_strength(self.tau0_max, "hardening.tau0_max")
+        if self.n > N_MAX:
+            raise ValueError(f"hardening.n must be at most {N_MAX:g} (got {self.n!r}): the strength would "
+                             f"rise from 10 % to 90 % of tau0_max within {300 / N_MAX:.0f} % of Gamma_s or "
+                             f"less, a step that the models' sampled hardening laws do not follow")
 
     def tau0(self, Gamma0):
         g = np.maximum(np.asarray(Gamma0, dtype=float), 0.0) / self.Gamma_s
-        return self.tau0_max * -np.expm1(-(g**self.n))
+        with np.errstate(over="ignore"):  # g^n -> inf far beyond Gamma_s: tau0 = tau0_max there
+            return self.tau0_max * -np.expm1(-(g**self.n))
 
     def dtau0(self, Gamma0):
+        """``tau0_max n/Gamma_s g^(n-1) exp(-g^n)`` (``g = Gamma0/Gamma_s``): 0 where ``g^n``
+        overflows (far beyond ``Gamma_s``: saturated, not ``inf * 0``), ``inf`` at ``Gamma0 = 0`` for
+        ``n < 1``."""
         g = np.maximum(np.asarray(Gamma0, dtype=float), 0.0) / self.Gamma_s
-        with np.errstate(divide="ignore"):
-            return self.tau0_max * self.n / self.Gamma_s * g ** (self.n - 1.0) * np.exp(-(g**self.n))
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            gn = g**self.n
+            d = self.tau0_max * self.n / self.Gamma_s * g ** (self.n - 1.0) * np.exp(-gn)
+        return np.where(np.isinf(gn), 0.0, d)
 
     def to_dict(self):
         return {"kind": "saturating", "tau0_max": self.tau0_max, "Gamma_s": self.Gamma_s, "n": self.n}
@@ -73,6 +104,7 @@ class TableHardening:
             raise ValueError("hardening table: Gamma0 must start at 0 and increase strictly")
         if np.any(t < 0) or np.any(np.diff(t) < 0) or t[-1] <= 0:
             raise ValueError("hardening table: tau0 must be >= 0, non-decreasing and end above 0")
+        check_strength(t[-1], "hardening table: its last tau0 (the saturation strength tau0_max)")
         object.__setattr__(self, "Gamma0", tuple(G.tolist()))
         object.__setattr__(self, "tau0_values", tuple(t.tolist()))
         object.__setattr__(self, "_pchip", PchipInterpolator(G, t, extrapolate=False))

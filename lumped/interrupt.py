@@ -1,46 +1,72 @@
-"""Ctrl-C around compiled code: :class:`deferred_interrupt`.
+"""Ctrl-C (and SIGTERM, handled the same way: :func:`sigterm_as_interrupt`) around compiled code:
+:class:`deferred_interrupt`.
 
 A SIGINT that arrives while a numba-compiled function runs is raised by Python's default handler
 at the next Python bytecode, which can be inside numba's own return path; the call then ends in a
 ``SystemError`` instead of a ``KeyboardInterrupt``. Within ``with deferred_interrupt() as di:`` a
 SIGINT is only recorded; ``di.check()`` (between compiled calls) and the end of the block raise
-``KeyboardInterrupt`` if one came. Outside the main thread, or where SIGINT is ignored (worker
-processes), nothing changes.
+``KeyboardInterrupt`` if one came; so is a SIGTERM where :func:`sigterm_as_interrupt` made it
+Ctrl-C's twin. Outside the main thread, or where the signals do not raise (a worker process
+ignoring SIGINT, SIGTERM left to its default), nothing changes.
 """
 import contextlib
 import signal
 import threading
 
 
+def _terminate(signum, frame):
+    """SIGTERM's handler under :func:`sigterm_as_interrupt`: what Ctrl-C does."""
+    raise KeyboardInterrupt
+
+
 class deferred_interrupt:
     def __init__(self):
         self.pending = False
-        self._old = None
+        self._old = {}
 
     def _handler(self, signum, frame):
         self.pending = True
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            old = signal.getsignal(signal.SIGINT)
-            if old is signal.default_int_handler:  # only where Ctrl-C would raise anyway
-                self._old = old
-                signal.signal(signal.SIGINT, self._handler)
+            # only where the signal would raise KeyboardInterrupt anyway
+            for sig, raising in ((signal.SIGINT, signal.default_int_handler), (signal.SIGTERM, _terminate)):
+                old = signal.getsignal(sig)
+                if old is raising:
+                    self._old[sig] = old
+                    signal.signal(sig, self._handler)
         return self
 
     def check(self):
-        """Raise ``KeyboardInterrupt`` if a SIGINT came since the block began."""
+        """Raise ``KeyboardInterrupt`` if a SIGINT (or SIGTERM) came since the block began."""
         if self.pending:
             self.pending = False
             raise KeyboardInterrupt
 
     def __exit__(self, exc_type, exc, tb):
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
-            self._old = None
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
         if exc_type is None:
             self.check()
         return False
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """Within the block, SIGTERM (what ``timeout``, batch schedulers and systemd send) does what
+    Ctrl-C does: it raises ``KeyboardInterrupt`` (recorded for the next check within a
+    :class:`deferred_interrupt` block), so a run stops in the same orderly way and keeps what it
+    finished; also in a process started with SIGINT ignored (a background job of a script). Outside
+    the main thread nothing changes; the handler before the block is restored after it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 @contextlib.contextmanager

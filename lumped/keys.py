@@ -12,9 +12,18 @@ class SceneError(InputError):
 
 
 def did_you_mean(word, allowed):
-    """``" (did you mean 'x'?)"`` for the entry of ``allowed`` closest to ``word``, else ``""``."""
-    hint = difflib.get_close_matches(str(word), sorted(allowed), n=1)
-    return f" (did you mean '{hint[0]}'?)" if hint else ""
+    """``" (did you mean 'x'?)"`` for the entry of ``allowed`` closest to ``word`` ignoring case
+    (``gpa`` -> ``GPa``, ``lumpd`` -> ``lumped``), else ``""``: the one hint of every name the
+    project matches (scene keys and values, models, powders, units, options' names)."""
+    allowed = [str(a) for a in allowed]
+    folded = {}
+    for a in sorted(allowed):
+        folded.setdefault(a.lower(), a)
+    word = str(word)
+    if word.lower() in folded and folded[word.lower()] != word:
+        return f" (did you mean '{folded[word.lower()]}'?)"
+    hint = difflib.get_close_matches(word.lower(), sorted(folded), n=1)
+    return f" (did you mean '{folded[hint[0]]}'?)" if hint and folded[hint[0]] != word else ""
 
 
 def number(value, name, *, positive=False, nonnegative=False, integer=False, error=ValueError):
@@ -60,7 +69,7 @@ def key_choice(table, section, key, choices, default):
     v = table.get(key, default)
     if v not in choices:
         raise SceneError(f"scene key '{section}.{key}' must be one of {', '.join(map(repr, choices))} (got "
-                         f"{v!r})")
+                         f"{v!r}){did_you_mean(v, choices) if isinstance(v, str) else ''}")
     return v
 
 

@@ -10,7 +10,7 @@ Sections and keys::
                 "table" (Gamma0 = [...], tau0 = [...]) or "compaction_curve" (rho = [...], p = [...]).
                 A built-in powder with some of these keys starts from its own data (e.g.
                 powder.hardening.n changes only n of its saturating law).
-    [pulse]     amplitude (> 0), period (> 0), shape ("sin2" default | "step"),
+    [pulse]     amplitude (> 0, at most 1e12 Pa), period (> 0), shape ("sin2" default | "step"),
                 cycles (whole number >= 1; default endless; not with "step")
 
 Any other section belongs to a layer above (the FE's ``[fem]``): the caller that knows it passes its
@@ -162,6 +162,11 @@ def scene_keys(sections: Iterable[Section] = ()) -> dict:
 RADIUS_MAX = 1e3
 #: Smallest loose porosity: the lumped model hands over to eq. (10) at theta = 1e-4.
 THETA0_MIN = 1e-3
+#: Largest pulse amplitude a scene may give (Pa): 1 TPa, hundreds of times the pressures of magnetic
+#: pulse compaction (GPa) and the largest amplitude the threshold search tries
+#: (:func:`lumped.threshold.p_m0`); beyond it the materials' laws (a rigid-plastic powder, the
+#: elastic shell of eq. (14)) describe nothing real and the speeds grow without bound.
+AMPLITUDE_MAX = 1e12
 
 
 def _geometry(d):
@@ -230,7 +235,8 @@ def _powder(d):
     kind = h.get("kind", "saturating")
     if kind not in HARDENING_KEYS:
         raise SceneError(f"scene key 'powder.hardening.kind' must be one of "
-                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})")
+                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})"
+                         f"{did_you_mean(kind, HARDENING_KEYS)}")
     for key in h:
         if key not in HARDENING_KEYS[kind]:
             raise unknown_key(f"powder.hardening.{key}", HARDENING_KEYS[kind])
@@ -255,6 +261,10 @@ def _powder(d):
 def _pulse(d):
     shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
     amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
+    if amplitude > AMPLITUDE_MAX:
+        raise SceneError(f"scene key 'pulse.amplitude' must be at most {AMPLITUDE_MAX:g} Pa (got "
+                         f"{amplitude!r}): 1 TPa is hundreds of times the pressures of pulse compaction, "
+                         f"and beyond it the models' material laws describe nothing real")
     period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
     cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
     if cycles is not None and shape == "step":

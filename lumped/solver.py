@@ -175,6 +175,11 @@ class Prepared:
                "ended_by": ENDED_BY[code],
                "t_compacted": t_compacted(np.append(t, t_end),
                                           np.append(pw.rho_max * (1.0 - theta), rho_end))}
+        bad = [k for k, v in end.items() if isinstance(v, float) and not math.isfinite(v)]
+        if bad:  # never a silent inf or NaN (exit 1 in the CLIs)
+            what = ", ".join(f"{k} = {end[k]}" for k in bad)
+            raise FloatingPointError(f"lumped model: the end state is not finite ({what}; "
+                                     f"p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return end, t, R, buf[:n, 2].copy(), theta
 
     def summary(self, p_m, T):

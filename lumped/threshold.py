@@ -9,6 +9,7 @@ import math
 
 from . import kernel
 from .cliutil import InputError, RunFailed
+from .scene import AMPLITUDE_MAX
 from .solver import Prepared
 
 #: The smallest relative tolerance of the bisection: below it the midpoints of a geometric
@@ -31,7 +32,7 @@ def reaches_zero(prepared, p_m, T):
     return code == kernel.END_ZERO
 
 
-def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=1e12):
+def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=AMPLITUDE_MAX):
     """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
 
     ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a

@@ -1,5 +1,10 @@
 """Human units at the edges, SI inside: one table of units for every input and output that takes
-them (sweep axes, CSV export, design targets), and the one parser of a quantity with a unit."""
+them (sweep axes, CSV export, design targets), and the one parser of a quantity with a unit.
+
+Units are matched ignoring case (``gpa``, ``Gpa`` and ``GPa`` are one unit; ``US`` is ``us``): no
+two units of a dimension differ only in case (a test holds the table to that), so the match is
+never ambiguous. Names (models, powders, scene keys and values) are matched exactly, with a
+did-you-mean hint (:func:`lumped.keys.did_you_mean`)."""
 import math
 import re
 
@@ -26,14 +31,22 @@ DIMENSION = {
 _NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
 
-def factor(unit, dimension):
-    """SI factor of ``unit`` (a unit of ``dimension``); ``ValueError`` naming the allowed ones."""
+def canonical(unit, dimension):
+    """The unit of ``dimension``'s table that ``unit`` names (an alias, any case), or None."""
     table = UNITS[dimension]
-    unit = ALIASES.get(unit, unit)
-    if unit not in table:
+    folded = {u.lower(): u for u in table} | {a.lower(): u for a, u in ALIASES.items() if u in table}
+    return folded.get(str(unit).strip().lower())
+
+
+def factor(unit, dimension):
+    """SI factor of ``unit`` (a unit of ``dimension``, any case); ``ValueError`` naming the allowed
+    ones."""
+    table = UNITS[dimension]
+    name = canonical(unit, dimension)
+    if name is None:
         raise ValueError(f"unit must be one of {', '.join(table)} (a {dimension}; got {unit!r})"
-                         + did_you_mean(unit, table))
-    return table[unit]
+                         + did_you_mean(unit, [*table, *(a for a, u in ALIASES.items() if u in table)]))
+    return table[name]
 
 
 def to_human(value, dimension):
@@ -53,8 +66,10 @@ def parse(text, dimension, what, error=ValueError):
         raise error(f"{what} must be a number in {si} or a number with a unit ({forms}) (got {text!r})")
     value, unit = float(m.group(1)), m.group(2)
     if unit:
-        if ALIASES.get(unit, unit) not in table:
-            raise error(f"{what}: unknown unit {unit!r} in {text!r}; give {si} or one of {forms}")
+        if canonical(unit, dimension) is None:
+            raise error(f"{what}: unknown unit {unit!r} in {text!r}"
+                        f"{did_you_mean(unit, [*table, *(a for a, u in ALIASES.items() if u in table)])}; "
+                        f"give {si} or one of {forms}")
         value *= factor(unit, dimension)
     if not (math.isfinite(value) and value > 0):
         raise error(f"{what} must be a positive finite number (got {text!r})")

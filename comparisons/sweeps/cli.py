@@ -10,6 +10,7 @@ are stored).
 """
 import json
 import os
+import sqlite3
 import sys
 from pathlib import Path
 
@@ -28,7 +29,7 @@ INTERRUPTED = "interrupted; run the same command again to resume"
 #: The sweep engine's bad-input and failed-run errors (the studies that run on it add their own).
 INPUT_ERRORS = (BadInput, SceneError, spec_mod.SpecError, registry.ModelError, store_mod.StoreError,
                 runner.SchedulerError)
-RUN_ERRORS = (runner.SweepAborted,)
+RUN_ERRORS = (runner.SweepAborted, sqlite3.DatabaseError)  # a store damaged while in use
 COMMANDS = ("sweep", "sweep-export", "sweep-plot")
 
 

@@ -6,6 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from lumped import outputs
 from lumped.units import DIMENSION, HUMAN, to_human
 
 from .store import StoreError, is_sqlite
@@ -49,9 +50,7 @@ def _human(dimension):
 def check_export_target(out, store_path, force=False):
     """Refuse to write an export over its own store (or its WAL/journal files), ever, and over any
     other SQLite file unless ``force``."""
-    out, store_path = Path(out), Path(store_path)
-    if out.is_dir():
-        raise StoreError(f"cannot write '{out}': it is a directory")
+    out, store_path = outputs.output_file(out, "--csv"), Path(store_path)
     own = [store_path] + [store_path.with_name(store_path.name + s) for s in ("-wal", "-shm", "-journal")]
     if any(out.exists() and p.exists() and os.path.samefile(out, p) for p in own) or (
             out.resolve() in [p.resolve() for p in own]):

@@ -11,9 +11,10 @@ g/cm^3) where the key's dimension is known. Failed cases are drawn as grey cross
 (:mod:`comparisons.uniformity`) draws its maps with them.
 """
 import math
-from pathlib import Path
 
 import numpy as np
+
+from lumped import outputs
 
 from ..errors import BadInput
 from . import export
@@ -91,12 +92,28 @@ def points(store_path, keys, z, model=None, where=None, case_keys=None):
             continue
         vals = tuple(_lookup(inp, k) for k in keys)
         zv = (r["results"] or {}).get(z)
-        zv = (float(zv) if isinstance(zv, (int, float)) and not isinstance(zv, bool) and r["status"] == "ok"
-              else math.nan)
-        out.append((vals, zv, r["status"]))
+        if r["status"] == "ok" and zv is not None and not _is_number(zv):
+            numeric = [k for k in results_seen if any(_is_number((x["results"] or {}).get(k)) for x in rows)]
+            raise BadInput(f"result '{z}' is not a number (e.g. {zv!r}): sweep-plot draws numbers; numeric "
+                           f"results: {', '.join(numeric) or 'none'}")
+        out.append((vals, float(zv) if _is_number(zv) and r["status"] == "ok" else math.nan, r["status"]))
     if not out:
         raise BadInput("no stored case matches " + ", ".join(f"{k}={v}" for k, v in where.items()))
     return out
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_numeric(pts, keys, names):
+    """Refuse (:class:`BadInput`) an axis key whose values are not numbers (a name, a table): it can
+    split the cases (``--color``, ``--where``) but not be an axis."""
+    for i, (key, name) in enumerate(zip(keys, names, strict=True)):
+        bad = next((vals[i] for vals, _, _ in pts if not _is_number(vals[i])), None)
+        if bad is not None:
+            raise BadInput(f"{name} '{key}' is not numeric (e.g. {bad!r}): an axis takes numbers; such a key "
+                           f"can split the cases: --color {key} (line plots) or --where {key}=VALUE")
 
 
 def _same(a, b):
@@ -221,15 +238,12 @@ def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, con
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out)
-    if out.suffix.lower() not in SUFFIXES:
-        raise BadInput(f"--out must end in {', '.join(SUFFIXES)} (got '{out.name}')")
+    out = outputs.output_file(out, "--out", SUFFIXES)
     if y is not None and color is not None:
         raise BadInput("--color applies to line plots (without --y)")
-    if not out.parent.is_dir():
-        raise BadInput(f"--out: directory '{out.parent}' does not exist")
     keys = (x, y) if y else ((x, color) if color else (x,))
     pts = points(store, keys, z, model, where)
+    check_numeric(pts, (x, y) if y else (x,), ("--x", "--y") if y else ("--x",))
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     if y:
         cs = plot_map(ax, pts, x, y, z, contours=contours)

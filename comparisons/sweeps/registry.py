@@ -22,6 +22,9 @@ import time
 import traceback
 from pathlib import Path
 
+from lumped.cliutil import dumps
+from lumped.keys import did_you_mean
+
 MODELS = {
     "lumped": "comparisons.sweeps.registry:lumped_model",
     "fem": "comparisons.sweeps.registry:fem_model",
@@ -101,7 +104,7 @@ def resolve(name):
         return MODELS[name]
     if ":" in name:
         return name
-    raise ModelError(f"unknown model '{name}'; choose one of {', '.join(MODELS)} "
+    raise ModelError(f"unknown model '{name}'{did_you_mean(name, MODELS)}; choose one of {', '.join(MODELS)} "
                      f"or give an importable 'module:function'")
 
 
@@ -152,12 +155,6 @@ def model_version(name):
     return f"{package}+src.{h.hexdigest()[:12]}"
 
 
-def _jsonable(obj):
-    if hasattr(obj, "tolist"):  # numpy scalars and arrays
-        return obj.tolist()
-    raise TypeError(f"result value of type {type(obj).__name__} is not JSON-serialisable")
-
-
 def warmup(target, scene):
     """Run the model's ``warmup`` (if it has one) in this process; errors are the cases' business."""
     f = getattr(load(target), "warmup", None)
@@ -202,7 +199,7 @@ def run_case(target, scene_dict, f=None):
         results = (f or load(target))(scene)
         if not isinstance(results, dict):
             raise TypeError(f"model returned {type(results).__name__}, expected a dict")
-        text = json.dumps(results, default=_jsonable, sort_keys=True)
+        text = dumps(results, sort_keys=True, nulls="nan")  # strict JSON; NaN a missing value
         return {"status": "ok", "results": text, "error": None, "traceback": None,
                 "runtime_s": time.perf_counter() - t0}
     except (Exception, SystemExit) as err:

@@ -17,13 +17,13 @@ import collections
 import json
 import math
 import os
-import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 
 from tqdm import tqdm
+
+from lumped.interrupt import sigterm_as_interrupt
 
 from . import registry
 from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401
@@ -66,10 +66,6 @@ def _human_time(s):
     if s < 60:
         return f"{s:.1f} s"
     return f"{s / 60:.1f} min" if s < 3600 else f"{s / 3600:.2f} h"
-
-
-def _on_sigterm(signum, frame):
-    raise KeyboardInterrupt
 
 
 def chunk_size(n_cases, workers, batching):
@@ -163,8 +159,8 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         if runnable:
             yield runnable
 
-    old_term = (signal.signal(signal.SIGTERM, _on_sigterm)
-                if threading.current_thread() is threading.main_thread() else None)
+    sigterm = sigterm_as_interrupt()  # SIGTERM stops the sweep as Ctrl-C does
+    sigterm.__enter__()
     try:
         gen = (on_dask(chunks(), target, client) if client is not None
                else on_processes(chunks(), target, workers))
@@ -201,8 +197,7 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         store.finish_run(run_id, "complete")
     finally:
         bar.close()
-        if old_term is not None:
-            signal.signal(signal.SIGTERM, old_term)
+        sigterm.__exit__(None, None, None)
         if own_client:
             client.close()
     report.wall_s = time.perf_counter() - t_start

@@ -109,7 +109,11 @@ def pid_alive(pid):
 
 class Store:
     def __init__(self, path, create=True):
+        if not str(path).strip():
+            raise StoreError("the store path is empty (an unset variable?): give a file name")
         self.path = Path(path)
+        if self.path.is_dir():
+            raise StoreError(f"store '{self.path}' is a directory, not a file")
         if not create and not self.path.is_file():
             raise StoreError(f"store '{self.path}' not found")
         if create and not self.path.parent.is_dir():
@@ -119,10 +123,15 @@ class Store:
             # autocommit: every transaction below is explicit (BEGIN IMMEDIATE takes the write lock
             # before reading, so two drivers claiming cases at once wait for each other, in turn)
             self.db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
-            version = self.db.execute("PRAGMA user_version").fetchone()[0]
-            tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         except sqlite3.DatabaseError as err:
             raise StoreError(f"'{self.path}' is not a usable SQLite store: {err}") from None
+        try:
+            self._check_integrity()
+            version = self.db.execute("PRAGMA user_version").fetchone()[0]
+            tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        except BaseException:
+            self.db.close()
+            raise
         if tables and "cases" not in tables:
             raise StoreError(f"'{self.path}' is an SQLite file but not a sweep store "
                              f"(tables: {', '.join(sorted(tables))})")
@@ -152,6 +161,19 @@ class Store:
                 self.db.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.OperationalError:
             pass  # e.g. a file system without shared memory: keep the rollback journal
+
+    def _check_integrity(self):
+        """Refuse (:class:`StoreError`) a file that is not SQLite or whose pages are damaged
+        (``PRAGMA quick_check``: every page and record readable, in time linear in the file's
+        size), before anything is written to it."""
+        try:
+            problems = [r[0] for r in self.db.execute("PRAGMA quick_check(5)")]
+        except sqlite3.DatabaseError as err:
+            raise StoreError(f"'{self.path}' is not a usable SQLite store: {err}") from None
+        if problems != ["ok"]:
+            first = " ".join(str(problems[0]).replace("*** in database main ***", "").split())
+            raise StoreError(f"store '{self.path}' is damaged (SQLite quick_check: {first}); it is "
+                             f"not read or written: restore it from a copy, or start a new store")
 
     def close(self):
         self.db.close()

@@ -8,7 +8,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from lumped.cliutil import RunFailed
+from lumped import outputs
+from lumped.cliutil import InputError, RunFailed
 
 from .fields import RenderError
 from .profiles import render_profiles
@@ -32,20 +33,18 @@ def profiles_path(out):
 
 
 def check_out(out, profiles=True):
-    """``out`` as a Path if it can be written (suffix case-insensitive), else :class:`RenderError`."""
-    out = Path(out)
+    """``out`` as a Path if it can be written (suffix case-insensitive; the rules of every output
+    file, :func:`lumped.outputs.output_file`), else :class:`RenderError`."""
+    try:
+        out = outputs.output_file(out, "--out")
+        if profiles:
+            outputs.output_file(profiles_path(out), f"--out '{out}': its profiles file")
+    except InputError as err:
+        raise RenderError(str(err)) from None
     suffix = out.suffix.lower()
     if suffix not in IMAGE_SUFFIXES + ANIMATION_SUFFIXES:
         raise RenderError(f"--out '{out}': unknown suffix '{out.suffix}'; use one of "
                           f"{', '.join(IMAGE_SUFFIXES + ANIMATION_SUFFIXES)} (any case)")
-    targets = [out] + ([profiles_path(out)] if profiles else [])
-    for target in targets:
-        if target.is_dir():
-            raise RenderError(f"--out '{out}': '{target}' is a directory; give a file name")
-    if not out.parent.is_dir():
-        raise RenderError(f"--out '{out}': directory '{out.parent}' does not exist")
-    if not os.access(out.parent, os.W_OK | os.X_OK):
-        raise RenderError(f"--out '{out}': directory '{out.parent}' is not writable")
     if suffix == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped.keys import did_you_mean
+
 from .fields import FIELDS, RenderError
 
 GEOMETRY_RTOL = 1e-6  # of the outer radius: the mesh's radii against the summary's scene
@@ -213,7 +215,8 @@ class Result:
 
     def check_field(self, name):
         if name not in FIELDS:
-            raise RenderError(f"unknown field '{name}'; choose one of {', '.join(FIELDS)}")
+            raise RenderError(f"unknown field '{name}'{did_you_mean(name, FIELDS)}; choose one of "
+                              f"{', '.join(FIELDS)}")
         if name not in self.fields:
             have = [f for f in FIELDS if f in self.fields]
             raise RenderError(f"field '{name}' is not in '{self.path / 'result.xdmf'}'; it has "

@@ -110,13 +110,15 @@ def test_nan_reported_with_time_and_element(tmp_path):
 
 
 def test_inverted_element_reported():
-    """An absurd pressure (1e4 GPa) crushes an element within a step: stopped with the element named."""
+    """An absurd pressure (1e4 GPa, beyond what a scene may give: set on the model) crushes an
+    element within a step: stopped with the element named."""
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 10, "fem.elements_shell": 2,
-                                                    "pulse.amplitude": 1e13, "fem.cfl": 1.0,
-                                                    "fem.viscosity_linear": 0.0,
-                                                    "fem.viscosity_quadratic": 0.0})
+                                                    "fem.cfl": 1.0, "fem.viscosity_linear": 0.0,
+                                                    "fem.viscosity_quadratic": 0.0, "fem.t_max": 20e-6})
+    model = build_model(sc)
+    model.p_m = 1e13
     with pytest.raises(FemRunError, match=r"inverted element .* in element \d+ \((powder|shell)"):
-        run(sc)
+        solve(model, sc.fem, integrator="explicit")
 
 
 def test_implicit_newton_failure_reported(tmp_path):

@@ -10,7 +10,7 @@ from scipy.integrate import quad
 
 from helpers import ROOT
 from lumped.cliutil import InputError, RunFailed
-from lumped.hardening import SaturatingHardening
+from lumped.hardening import TAU0_MIN, SaturatingHardening
 from lumped.powders import AM
 from lumped.scene import SceneError, load_scene, scene_from_dict, with_overrides
 from lumped.solver import Prepared, solve
@@ -51,9 +51,11 @@ def test_capped_result_has_no_negative_speed():
 
 
 def test_absurd_amplitude_gives_no_negative_time_or_speed():
-    """1e100 Pa: everything happens within ~1e-28 s; the step floor follows the run's own time scale
-    (it was 1e-15 T, 1e-20 s, far above it: the run 'capped' while moving at -2e23 m/s)."""
-    r = solve(make_scene(p_m=1e100))
+    """1e100 Pa (beyond what a scene may give, 1e12 Pa, but the solver's own range): everything
+    happens within ~1e-28 s; the step floor follows the run's own time scale (it was 1e-15 T,
+    1e-20 s, far above it: the run 'capped' while moving at -2e23 m/s)."""
+    sc = make_scene()
+    r = Prepared(sc).result(1e100, sc.pulse.period)
     assert r.reached_zero and r.impact_speed > 0.0 and 0.0 < r.t_end < 1e-20
 
 
@@ -81,9 +83,10 @@ def test_low_porosity_time_against_quadrature(v, gamma):
 
 
 def test_soft_custom_powder_t_end():
+    """The softest powder a scene may give (tau0_max at the floor, 1 kPa; 1e-6 of the pulse)."""
     raw = {"geometry": {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
            "powder": {"name": "soft", "rho_max": 3660.0, "theta0": 0.5,
-                      "hardening": {"kind": "saturating", "tau0_max": 1e-3, "Gamma_s": 0.3, "n": 0.87}},
+                      "hardening": {"kind": "saturating", "tau0_max": TAU0_MIN, "Gamma_s": 0.3, "n": 0.87}},
            "pulse": {"amplitude": 0.5e9, "period": 29e-6}}
     r = solve(scene_from_dict(raw))
     assert r.reached_zero and 0.0 < r.t_end < 29e-6

@@ -1,0 +1,168 @@
+"""Where results go (lumped.outputs): every --out of every command refuses an empty path, the
+current directory and those above it, a directory holding files it did not write, and never
+deletes through a link; --force replaces only a result of the same command holding nothing else."""
+import json
+import os
+
+import pytest
+
+from helpers import ROOT
+from lumped.outputs import MARKER, marker_command
+
+SCENE = str(ROOT / "scenes" / "default.toml")
+SMALL_FE = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=5e-6"]
+#: every command that writes a result directory, its --out given as OUT
+DIR_COMMANDS = {
+    "fem run": ["fem", "run", SCENE, *SMALL_FE, "--out", "OUT"],
+    "fem run --force": ["fem", "run", SCENE, *SMALL_FE, "--out", "OUT", "--force"],
+    "lumped figure": ["lumped", "figure", "2", "--out", "OUT"],
+    "lumped figures": ["lumped", "figures", "--out", "OUT"],
+    "lumped design-chart": ["lumped", "design-chart", SCENE, "--densities", "2500", "--points", "2",
+                            "--out", "OUT"],
+    "crosscheck": ["comparisons", "crosscheck", SCENE, "--out", "OUT", "--elements", "16", "--levels", "2"],
+    "uniformity": ["comparisons", "uniformity", "--out", "OUT", "--periods", "10", "--rods", "0",
+                   "--shells", "1.5", "--powders", "AM", "--elements", "8", "--no-figures", "--no-thick"],
+    "work-precision": ["comparisons", "work-precision", "--quick", "--out", "OUT"],
+    "stability": ["comparisons", "stability", "--cases", "default", "--powders", "AM", "--out", "OUT"],
+}
+#: every command that writes a file, the file given as OUT (RESULT, STORE, SPEC: the inputs fixture's)
+FILE_COMMANDS = {
+    "fem render": ["fem", "render", "RESULT", "--out", "OUT", "--no-reference"],
+    "sweep-plot": ["comparisons", "sweep-plot", "STORE", "--x", "pulse.amplitude", "--z", "rho_end",
+                   "--out", "OUT"],
+    "sweep-export": ["comparisons", "sweep-export", "STORE", "--csv", "OUT"],
+    "sweep --store": ["comparisons", "sweep", "SPEC", "--store", "OUT", "--model", "sweep_fake:fake_model"],
+}
+
+
+def call(capsys, argv):
+    import importlib
+
+    cli = importlib.import_module({"fem": "fem.cli", "lumped": "lumped.cli",
+                                   "comparisons": "comparisons.cli"}[argv[0]])
+    try:
+        code = cli.main(argv[1:])
+    except SystemExit as e:
+        code = e.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def snapshot(root):
+    """Every path below ``root`` with its content (files) or None (directories, links)."""
+    out = {}
+    for dirpath, dirs, files in os.walk(root):
+        for name in dirs + files:
+            p = os.path.join(dirpath, name)
+            out[p] = None if os.path.isdir(p) or os.path.islink(p) else open(p, "rb").read()
+    return out
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    """``tmp/top/work`` as the current directory, holding the user's ``p.txt``; ``tmp/top/notmine``
+    holds one file of the user's, ``tmp/top/work/link`` points to it."""
+    work = tmp_path / "top" / "work"
+    work.mkdir(parents=True)
+    (work / "p.txt").write_text("precious")
+    (tmp_path / "top" / "notmine").mkdir()
+    (tmp_path / "top" / "notmine" / "q.txt").write_text("mine")
+    (work / "link").symlink_to(tmp_path / "top" / "notmine")
+    monkeypatch.chdir(work)
+    return tmp_path
+
+
+@pytest.mark.parametrize("command", DIR_COMMANDS)
+@pytest.mark.parametrize("target, what", [("", "is empty"), (".", "current directory"),
+                                          ("..", "above the current one"), ("./", "current directory"),
+                                          ("../notmine", "not a result of this tool"),
+                                          ("link", "not a result of this tool")])
+def test_every_out_refuses_a_path_that_is_not_its_own_and_touches_nothing(workdir, capsys, command,
+                                                                         target, what):
+    if command.startswith("fem run") and target == "link":
+        what = "symbolic link"  # replacing a directory is never done through a link
+    before = snapshot(workdir)
+    argv = [a.replace("OUT", target) for a in DIR_COMMANDS[command]]
+    code, out, err = call(capsys, argv)
+    assert code == 2, (command, target, out, err)
+    assert err.startswith("error: ") and err.count("\n") == 1 and what in err, (command, target, err)
+    assert snapshot(workdir) == before  # nothing deleted, nothing written, no marker left
+
+
+def test_force_replaces_only_a_result_of_fem_run_holding_nothing_else(workdir, capsys):
+    fem = DIR_COMMANDS["fem run"]
+    res = workdir / "top" / "res"
+    assert call(capsys, [a.replace("OUT", str(res)) for a in fem])[0] == 0
+    assert marker_command(res) == "fem run" and json.loads((res / "summary.json").read_text())["t_end"] > 0
+    code, _, err = call(capsys, [a.replace("OUT", str(res)) for a in fem])
+    assert code == 2 and "--force" in err  # a result is replaced only when asked
+    force = DIR_COMMANDS["fem run --force"]
+    assert call(capsys, [a.replace("OUT", str(res)) for a in force])[0] == 0  # its own result: replaced
+    (res / "notes.txt").write_text("mine")
+    before = snapshot(workdir)
+    code, _, err = call(capsys, [a.replace("OUT", str(res)) for a in force])
+    assert code == 2 and "'notes.txt'" in err and "did not write" in err
+    assert snapshot(workdir) == before
+    # a result of another command is not fem run's to replace; nor is a link to fem run's result
+    (res / "notes.txt").unlink()
+    link = workdir / "top" / "res-link"
+    link.symlink_to(res)
+    code, _, err = call(capsys, [a.replace("OUT", str(link)) for a in force])
+    assert code == 2 and "symbolic link" in err
+    chart = workdir / "top" / "chart"
+    assert call(capsys, [a.replace("OUT", str(chart)) for a in DIR_COMMANDS["lumped design-chart"]])[0] == 0
+    before = snapshot(workdir)
+    code, _, err = call(capsys, [a.replace("OUT", str(chart)) for a in force])
+    assert code == 2 and "lumped design-chart" in err
+    # where a failed run would go (RES.incomplete) is checked too, up front
+    (workdir / "top" / "res.incomplete").mkdir()
+    (workdir / "top" / "res.incomplete" / "x").write_text("mine")
+    before = snapshot(workdir)
+    code, _, err = call(capsys, [a.replace("OUT", str(res)) for a in force])
+    assert code == 2 and "res.incomplete" in err and snapshot(workdir) == before
+
+
+def test_a_study_reuses_its_own_directory_and_refuses_another_commands(workdir, capsys):
+    chart = workdir / "top" / "chart"
+    argv = [a.replace("OUT", str(chart)) for a in DIR_COMMANDS["lumped design-chart"]]
+    assert call(capsys, argv)[0] == 0
+    assert call(capsys, argv)[0] == 0  # the same command again: its files are overwritten
+    assert sorted(p.name for p in chart.iterdir()) == sorted([MARKER, "design_chart.csv", "design_chart.png"])
+    code, _, err = call(capsys, ["lumped", "figure", "2", "--out", str(chart)])
+    assert code == 2 and "holds a result of 'lumped design-chart'" in err
+    empty = workdir / "top" / "empty"
+    empty.mkdir()
+    assert call(capsys, [a.replace("OUT", str(empty)) for a in DIR_COMMANDS["lumped design-chart"]])[0] == 0
+
+
+@pytest.fixture
+def inputs(tmp_path):
+    """An FE result, a sweep store and a spec for the file-writing commands."""
+    from comparisons.sweeps import runner
+    from comparisons.sweeps.spec import load_spec
+    from comparisons.sweeps.store import Store
+    from fem import run
+    from fem.settings import load_scene
+    from sweep_fake import FAKE, write_spec
+
+    src = tmp_path / "in"
+    src.mkdir()
+    run(load_scene(SCENE, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 3e-6}),
+        out=src / "result")
+    spec = write_spec(src / "spec.toml", [0.1, 0.2], periods_us=[20])
+    with Store(src / "s.sqlite") as st:
+        runner.run_sweep(load_spec(spec), st, FAKE, workers=1, progress=False)
+    return {"RESULT": str(src / "result"), "STORE": str(src / "s.sqlite"), "SPEC": str(spec)}
+
+
+@pytest.mark.parametrize("command", FILE_COMMANDS)
+@pytest.mark.parametrize("target, what", [("", "empty"), (".", "directory"), ("sub/", "directory")])
+def test_every_output_file_refuses_an_empty_path_and_a_directory(workdir, inputs, capsys, command, target,
+                                                                  what):
+    (workdir / "top" / "work" / "sub").mkdir()
+    before = snapshot(workdir)
+    argv = [{"OUT": target, **inputs}.get(a, a) for a in FILE_COMMANDS[command]]
+    code, _, err = call(capsys, argv)
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, (command, target, err)
+    assert what in err, (command, target, err)
+    assert snapshot(workdir) == before
