@@ -281,6 +281,11 @@ def main(args):
         raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got "
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.set))
+    from fem.refine import check_levels
+    from lumped.scene import with_overrides
+
+    top = scene if args.elements is None else with_overrides(scene, {"fem.elements_powder": args.elements})
+    check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
     directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = not args.quiet and not args.json and sys.stderr.isatty()
     try:
