@@ -8,9 +8,12 @@ refused above ``--max-steps`` / ``--max-memory``; ``--out DIR`` is replaced as o
 :data:`fem.result.JSON_KEYS` and :class:`fem.result.FemResult`): ``rho_end`` (kg/m^3, the powder's
 unloaded density, the lumped model's counterpart), ``rho_loaded`` (under the final load),
 ``theta_min``, ``theta_max``, ``theta_std`` (mass-weighted), ``theta_end``, ``reached_zero``,
-``t_end`` (s), ``t_compacted`` (s), ``ended_by`` (``"rest"``, ``"zero_porosity"``,
-``"time_cap"``), ``energy_residual`` (fraction of the work of ``p_c``), ``max_tension`` (Pa),
-``dilation``, ``gap_rod``, ``gap_shell`` (m), ``steps``, ``runtime_s``, ``integrator``. Without
+``t_end`` (s), ``t_compacted`` (s), ``ended_by`` (``"rest"``, ``"recompacting"``,
+``"zero_porosity"``, ``"time_cap"``), ``energy_residual`` (fraction of the work of ``p_c``),
+``max_tension`` (Pa), ``dilation``, ``gap_rod``, ``gap_shell`` (m), ``steps``, ``runtime_s``,
+``integrator``, ``recompaction_rate`` (gain of the unloaded density per period over the last
+window, null without one), ``rho_limit`` (kg/m^3, the extrapolated limit of geometrically decaying
+gains, else null). Without
 ``--json``: a short summary in g/cm^3, us, GPa, mm. A run interrupted (Ctrl-C) or failed with
 ``--out`` leaves the frames written and ``summary.json`` with ``ended_by`` ``"interrupted"`` or
 ``"error"``.
@@ -56,6 +59,10 @@ def cmd_run(args):
     print(f"  interface     R = {r.x[int(rp.sum())] * 1e3:.4f} mm, outer R_c = {r.x[-1] * 1e3:.4f} mm")
     print(f"  ended by      {r.ended_by} at t = {r.t_end * 1e6:.3f} us after {r.steps} steps "
           f"({r.runtime_s:.2f} s); compacted at {r.t_compacted * 1e6:.3f} us")
+    if r.ended_by == "recompacting":
+        limit = (f"; the gains decay geometrically towards {r.rho_limit / 1e3:.4f} g/cm^3 (extrapolated)"
+                 if r.rho_limit is not None else "; the gains do not decay geometrically: no limit extrapolated")
+        print(f"  recompaction  {100 * r.recompaction_rate:+.3g} % per period under the endless train{limit}")
     print(f"  max tension   {r.max_tension / 1e9:.4f} GPa (radial or hoop, powder, after compaction); "
           f"dilation {r.dilation:.3g}")
     print(f"  gaps          rod {r.gap_rod * 1e6:.3g} um, shell {r.gap_shell * 1e6:.3g} um")

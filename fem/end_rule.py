@@ -27,6 +27,7 @@ density by less than ``rest_tol``, or by the cap. An endless train on a shell th
 period's elastic transit is refused (:func:`endless_train_refusal`).
 """
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,23 +38,43 @@ from .result import unloaded_density
 
 #: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
 KINETIC_REST = 1e-2
+#: ... or the largest kinetic energy of a window at least this fraction of the previous window's:
+#: it no longer decays, what moves is the elastic ringing under the constant load (undamped; in a
+#: nearly dense compact it carries more than KINETIC_REST of the work, there being little plastic
+#: work to compare with).
+KINETIC_PLATEAU = 0.8
 #: The cap is at least this many times the lumped model's time to rest.
 CAP_OVER_LUMPED = 10.0
-#: Elastic transit times of the whole radius a window spans at least.
+#: Elastic transit times of the powder a window spans at least (the compaction front's
+#: reverberations between rod and shell, and the creep of a train of short pulses, are measured
+#: over that many).
 WINDOW_TRANSITS = 5.0
+#: ... and round trips of the whole radius (inward through shell and powder and back out to the
+#: free surface): an echo of the load trapped in a thick shell returns once per round trip, so a
+#: window at least that long sees every echo come back.
+WINDOW_ROUND_TRIPS = 1.0
+
+
+def window_span(model):
+    """The least time a rest window spans: :data:`WINDOW_TRANSITS` elastic transit times of the
+    powder or :data:`WINDOW_ROUND_TRIPS` round trips of the whole radius, whichever is longer.
+    The window follows the powder, whose unloaded density is what the rule judges, unless a thick
+    shell's echoes take longer to come back."""
+    tau = model.element_transit_times()
+    return max(WINDOW_TRANSITS * float(np.sum(tau[model.powder])), WINDOW_ROUND_TRIPS * 2.0 * float(np.sum(tau)))
 
 
 def window(model):
     """The window over which rest is judged: whole periods ``k T`` spanning at least
-    :data:`WINDOW_TRANSITS` elastic transit times (one period unless the pulse is shorter than
-    that; a 0.5 us train compacts by creeping over many periods, each changing the density by less
-    than ``rest_tol``), or that many transit times under a step."""
-    transits = WINDOW_TRANSITS * model.transit_time()
+    :func:`window_span` (one period unless the pulse is shorter than that; a 0.5 us train compacts
+    by creeping over many periods, each changing the density by less than ``rest_tol``), or that
+    span itself under a step."""
+    span = window_span(model)
     if model.shape == STEP:
-        return transits
-    if not math.isfinite(transits):  # a broken model: the run reports it at its first step
+        return span
+    if not math.isfinite(span):  # a broken model: the run reports it at its first step
         return model.T
-    return model.T * max(1, math.ceil(transits / model.T - 1e-9))
+    return model.T * max(1, math.ceil(span / model.T - 1e-9))
 
 
 #: Rest windows the cap spans at least (rest is first possible at the end of the second).
@@ -62,8 +83,8 @@ CAP_WINDOWS = 3
 
 def default_time_cap(model):
     """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
-    train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a 1 m shell: its
-    window of 38 periods exceeded 30 periods, and the run could only end by the cap)."""
+    train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a window of many
+    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end)."""
     if model.shape == STEP:
         return max(100.0 * model.transit_time(), CAP_WINDOWS * window(model))
     if math.isfinite(model.cycles):
@@ -107,18 +128,85 @@ def time_cap(model, settings, lumped=None):
     return cap
 
 
+#: Per-window gains fitted when judging whether a train is still recompacting the compact.
+FIT_WINDOWS = 3
+#: A run whose fitted gains would fall below ``rest_tol`` within this many more windows goes on.
+MORE_WINDOWS = 5
+#: Fitted decay above which the gains are growing (the compaction itself still under way, e.g. a
+#: load arriving late through a thick shell), not a steady recompaction: the run goes on.
+GROWTH_MAX = 2.0
+#: The limit of the gains' geometric series is reported only when each window's gain is at most
+#: this fraction of the previous one's (nearer 1, ``1 / (1 - q)`` makes the limit ill-conditioned).
+DECAY_EXTRAPOLATE = 0.5
+
+
+@dataclass(frozen=True)
+class Recompaction:
+    """What the last windows of an endless train say: ``rate``, the gain of the unloaded density
+    per period (relative, signed) over the last window; ``decay``, the ratio of one window's gain
+    to the previous one fitted over the last :data:`FIT_WINDOWS` (None with fewer windows);
+    ``windows_to_rest``, how many more windows the fitted decay needs to bring a window's gain
+    below ``rest_tol`` (``inf`` if the gains do not decay); ``rho_limit``, the unloaded density the
+    geometric series of the fitted gains tends to (None unless the last gains decrease
+    monotonically with ``decay`` at most :data:`DECAY_EXTRAPOLATE`: only then is an extrapolation
+    worth reporting)."""
+
+    rate: float
+    decay: float | None
+    windows_to_rest: float
+    rho_limit: float | None
+
+
+def recompaction(rho, gains, periods_per_window, rest_tol):
+    """:class:`Recompaction` of a run at unloaded density ``rho`` whose windows gave ``gains``
+    (relative changes of the unloaded density, oldest first): a least-squares fit of
+    ``log |gain|`` over the last :data:`FIT_WINDOWS` windows against the window index."""
+    g = gains[-1]
+    rate = (1.0 + g) ** (1.0 / periods_per_window) - 1.0
+    if len(gains) < FIT_WINDOWS:
+        return Recompaction(rate, None, math.inf, None)
+    last = np.abs(np.asarray(gains[-FIT_WINDOWS:], dtype=float))
+    slope = float(np.polyfit(np.arange(FIT_WINDOWS), np.log(np.maximum(last, 1e-300)), 1)[0])
+    q = math.exp(slope)
+    if last[-1] < rest_tol:
+        more = 0.0
+    else:
+        more = math.log(rest_tol / last[-1]) / slope if slope < 0.0 else math.inf
+    limit = None
+    if q <= DECAY_EXTRAPOLATE and np.all(np.diff(last) < 0.0):
+        limit = rho * (1.0 + g * q / (1.0 - q))
+    return Recompaction(rate, q, max(more, 0.0), limit)
+
+
 class EndRule:
-    """The rest test at the end of each window (state: the unloaded density and step count at
-    the start of the current window)."""
+    """The end test at the end of each window (docs/fem.md, "End of a run", "Recompaction under a
+    pulse train"). State: the unloaded density and step count at the start of the current window,
+    the largest kinetic energy sampled in it, the gains of the windows so far.
+
+    :meth:`check` returns ``"rest"`` (the window's gain below ``rest_tol``, in more than one
+    step; under a step pulse, motion ceased too), ``"recompacting"`` (an endless ``sin2`` train
+    gaining at least ``rest_tol`` per period, whose gains, fitted over the last
+    :data:`FIT_WINDOWS` windows after the first, are steady or decaying (a fitted ratio at most
+    :data:`GROWTH_MAX`) but would not fall below ``rest_tol`` within :data:`MORE_WINDOWS` more
+    windows: every later hump keeps
+    recompacting the elastic compact, a physical effect the rigid-plastic lumped model leaves
+    out; :attr:`recompaction` holds the measured rate) or None (go on). A window of many short
+    periods whose gain is above ``rest_tol`` but each period's below is the slow creep of a train
+    of short pulses, which ends by rest (or the cap), not as recompaction."""
 
     def __init__(self, model, rest_tol):
         self.model = model
         self.rest_tol = rest_tol
         self.window = window(model)
         self.next_check = self.window
+        self.periods_per_window = self.window / model.T if model.shape == SIN2 else None
+        self.endless = model.shape == SIN2 and not math.isfinite(model.cycles)
+        self.gains = []
+        self.recompaction = None
         self._rho = None
         self._steps = 0
         self._kinetic = 0.0  # largest kinetic energy observed in the window
+        self._kinetic_before = math.inf  # the same in the previous window
 
     def observe(self, kinetic):
         """A sample of the kinetic energy within the current window."""
@@ -129,13 +217,24 @@ class EndRule:
         self._steps = steps
 
     def check(self, theta, steps, kinetic, work):
-        """At the end of a window: at rest? Starts the next window either way."""
+        """At the end of a window: ``"rest"``, ``"recompacting"`` or None; starts the next window."""
         self.observe(kinetic)
         rho = unloaded_density(self.model, theta)
-        change = abs(rho - self._rho) / rho
-        rest = change < self.rest_tol and steps - self._steps > 1
+        gain = (rho - self._rho) / rho
+        self.gains.append(gain)
+        if self.periods_per_window is not None:
+            self.recompaction = recompaction(rho, self.gains[1:] or self.gains, self.periods_per_window,
+                                             self.rest_tol)
+        rest = abs(gain) < self.rest_tol and steps - self._steps > 1
         if rest and self.model.shape == STEP:
-            rest = self._kinetic <= KINETIC_REST * max(work, 1e-300)
-        self._rho, self._steps, self._kinetic = rho, steps, 0.0
+            rest = (self._kinetic <= KINETIC_REST * max(work, 1e-300)
+                    or self._kinetic >= KINETIC_PLATEAU * self._kinetic_before)
+        self._rho, self._steps, self._kinetic_before, self._kinetic = rho, steps, self._kinetic, 0.0
         self.next_check += self.window
-        return rest
+        if rest:
+            return "rest"
+        rc = self.recompaction
+        if (self.endless and len(self.gains) > FIT_WINDOWS and abs(rc.rate) >= self.rest_tol
+                and rc.decay <= GROWTH_MAX and rc.windows_to_rest > MORE_WINDOWS):
+            return "recompacting"
+        return None

@@ -24,7 +24,7 @@ from lumped.pulse import p_c
 
 from .contact import AXIS, ActiveSet
 from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
-from .result import reached_zero_porosity, unloaded_density
+from .result import ends_at_zero_porosity
 from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, ZERO_POROSITY
 from .stepper import Stepper, StepReport
 
@@ -178,7 +178,7 @@ class HHTStepper(Stepper):
             self._accept(state, res, h)
             if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.sig))):
                 return StepReport.of(NAN, 0)
-            if reached_zero_porosity(m, unloaded_density(m, state.th)):
+            if ends_at_zero_porosity(m, state.th):
                 return StepReport.of(ZERO_POROSITY)
         return StepReport.of(OK)
 

@@ -17,7 +17,7 @@ import numpy as np
 #: The run's JSON keys (``python -m fem run --json``, ``summary.json``), in this order.
 JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end", "reached_zero",
              "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension", "dilation", "gap_rod",
-             "gap_shell", "steps", "runtime_s", "integrator")
+             "gap_shell", "steps", "runtime_s", "integrator", "recompaction_rate", "rho_limit")
 #: Time series of :attr:`FemResult.history` (sampled during the run).
 HISTORY_KEYS = ("t", "R", "R_c", "p_c", "kinetic", "work", "sigma_r_inner", "rho_unloaded", "rho_loaded",
                 "tension", "dilation", "gap_rod", "gap_shell")
@@ -55,9 +55,20 @@ def reached_zero_porosity(model, rho_unloaded):
 
 
 def zero_porosity_sum(model):
-    """The threshold on ``sum(m_e / (1 - theta_e))`` over the powder at or below which
-    :func:`reached_zero_porosity` holds (the compiled steps test this sum)."""
+    """The threshold on ``sum(m_e / (1 - theta_e))`` over the powder at or below which a run ends
+    by zero porosity (:func:`reached_zero_porosity`; the compiled steps test this sum), or 0 (never
+    met: the sum is positive) when the initial state already meets it: an end rule may end only a
+    run that moved (docs/fem.md, "End of a run"), so a powder that starts within the tolerance of
+    full density runs to rest like any other."""
+    if reached_zero_porosity(model, unloaded_density(model, model.theta0)):
+        return 0.0
     return float(model.mass_e[model.powder].sum() / (1.0 - ZERO_POROSITY_TOL))
+
+
+def ends_at_zero_porosity(model, theta):
+    """Whether the porosity field ``theta`` ends the run by zero porosity (:func:`zero_porosity_sum`)."""
+    pw = model.powder
+    return bool(pw.any() and np.sum(model.mass_e[pw] / (1.0 - theta[pw])) <= zero_porosity_sum(model))
 
 
 @dataclass
@@ -68,13 +79,18 @@ class FemResult:
     ``rho_loaded``, ``theta_min``, ``theta_max``, ``theta_std`` (mass-weighted), ``theta_end``
     (``1 - rho_end / rho_max``, the lumped model's counterpart), ``reached_zero``, ``t_end``,
     ``t_compacted`` (:func:`lumped.compaction_time.t_compacted` of the unloaded density's history),
-    ``ended_by`` (``"rest"``, ``"zero_porosity"``, ``"time_cap"``), ``energy_residual`` (fraction
+    ``ended_by`` (``"rest"``, ``"recompacting"``, ``"zero_porosity"``, ``"time_cap"``;
+    :mod:`fem.end_rule`), ``energy_residual`` (fraction
     of the work of ``p_c``), ``max_tension`` (largest radial or hoop stress in the powder after
     ``t_compacted``, Pa, 0 if none; sampled as the running maximum between history samples),
     ``dilation`` (largest rise of an element's porosity above its lowest value so far: only
     yielding in tension raises it; over the whole run, ``history["dilation"]`` says when),
     ``gap_rod``, ``gap_shell`` (final contact gaps, m),
-    ``steps``, ``runtime_s``, ``integrator``.
+    ``steps``, ``runtime_s``, ``integrator``; ``recompaction_rate``, the gain of the unloaded
+    density per period over the last rest window of a ``sin2`` run (relative; None without a whole
+    window, or under a step), and ``rho_limit``, the unloaded density an endless train's
+    geometrically decaying gains tend to (None unless they decrease monotonically;
+    :func:`fem.end_rule.recompaction`).
 
     Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v`` (with a shell,
     the powder/shell interface has two nodes, ``left[n_powder]`` being the shell's); per element
@@ -107,6 +123,8 @@ class FemResult:
     steps: int
     runtime_s: float
     integrator: str = "explicit"
+    recompaction_rate: float | None = None
+    rho_limit: float | None = None
     r0: np.ndarray = None
     x: np.ndarray = None
     v: np.ndarray = None
@@ -129,7 +147,9 @@ class FemResult:
         out = {}
         for k in JSON_KEYS:
             v = getattr(self, k)
-            if isinstance(v, (str, bool, np.bool_)):
+            if v is None:
+                out[k] = None
+            elif isinstance(v, (str, bool, np.bool_)):
                 out[k] = v if isinstance(v, str) else bool(v)
             else:
                 out[k] = int(v) if k == "steps" else float(v)

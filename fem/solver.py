@@ -87,7 +87,7 @@ def _element_name(model, state, e):
             f"now at r = {state.x[a] * 1e3:.4g} mm)")
 
 
-def _result(model, state, ended_by, runtime, integrator, history, times):
+def _result(model, state, ended_by, runtime, integrator, history, times, recomp=None):
     pw = model.powder
     rho = model.mass_e / model.volumes(state.x)
     m = model.mass_e[pw] if pw.any() else np.ones(1)
@@ -109,6 +109,8 @@ def _result(model, state, ended_by, runtime, integrator, history, times):
         t_end=state.t, t_compacted=t_c, ended_by=ended_by, energy_residual=float(resid / W) if W > 0 else 0.0,
         max_tension=max_tension, dilation=float(state.dil.max()), gap_rod=gap_rod, gap_shell=gap_shell,
         steps=int(state.steps), runtime_s=float(runtime), integrator=integrator,
+        recompaction_rate=None if recomp is None else float(recomp.rate),
+        rho_limit=None if recomp is None or recomp.rho_limit is None else float(recomp.rho_limit),
         r0=model.r0.copy(), x=state.x.copy(), v=state.v.copy(), theta=state.th.copy(), rho=rho,
         rho_unloaded=unloaded_element_density(model, state.th), sigma=state.sig.copy(),
         Gamma0=np.where(pw, state.Gm, 0.0), eps_p=state.ep.copy(), region=model.region.copy(),
@@ -188,8 +190,8 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
             if state.steps % every == 0:
                 _write(writer, model, state)
             if state.t >= end.next_check * (1.0 - 1e-12):
-                if end.check(state.th, state.steps, state.en[KE], state.en[W_EXT]):
-                    ended_by = "rest"
+                ended_by = end.check(state.th, state.steps, state.en[KE], state.en[W_EXT])
+                if ended_by is not None:  # "rest" or "recompacting"
                     break
             if state.t >= t_max * (1.0 - 1e-12):
                 ended_by = "time_cap"
@@ -202,4 +204,4 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     if writer is not None and (not writer.times or writer.times[-1] < state.t):
         _write(writer, model, state)
     return _result(model, state, ended_by, time.perf_counter() - t0, integrator, history,
-                   writer.times if writer is not None else [])
+                   writer.times if writer is not None else [], end.recompaction)
