@@ -1,4 +1,4 @@
-"""The crossover of the automatic integrator choice (issue 8 item 5); run
+"""The crossover of the automatic integrator choice; run
 ``python benchmarks/bench_integrators.py [--quick]``.
 
 Scene: the default geometry (rod 1 mm, powder 10 mm, shell 11 mm), AM, p_m 0.5 GPa, one sin^2 pulse
@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from fem import build_model, run  # noqa: E402
 from fem.auto import CROSSOVER, element_transit_time  # noqa: E402
-from lumped.scene import scene_from_dict  # noqa: E402
+from fem.settings import scene_from_dict  # noqa: E402
 
 TOL = 1e-3
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}

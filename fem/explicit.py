@@ -23,8 +23,18 @@ from numba import njit
 from lumped.pulse import p_c
 
 from .contact import explicit_contacts
-from .elements import (YIELD_TOL, Law, Points, bulk_viscosity, element_step, internal_forces, left_node, net_force,
-                       stable_step, strain_increment)
+from .elements import (
+    YIELD_TOL,
+    Law,
+    Points,
+    bulk_viscosity,
+    element_step,
+    internal_forces,
+    left_node,
+    net_force,
+    stable_step,
+    strain_increment,
+)
 from .materials import bulk_shear, copper_update
 from .mesh import POWDER
 from .result import zero_porosity_sum

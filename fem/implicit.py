@@ -163,7 +163,7 @@ class HHTStepper(Stepper):
             if t_stop - state.t - h < 1e-3 * h:
                 h = t_stop - state.t
             saved = self.contacts.save()
-            for cut in range(STEP_CUTS):
+            for cut in range(STEP_CUTS):  # noqa: B007 (read after the loop: was the step cut?)
                 res, e = self._attempt(state, h)
                 if res is not None:
                     break
