@@ -4,8 +4,8 @@ the default settings (automatic integrator and mesh); run
 
 Prints per scene: elements (powder + shell), the integrator "auto" chose and ``T / tau_min``
 (fem.auto), how the run ended, ``t_end``, steps, wall time (this machine), ``rho_end`` against the
-lumped model's. Each must end by rest or zero porosity, not by the time cap, or be
-refused with a reason (an endless train on a thick shell: :func:`fem.end_rule.endless_train_refusal`).
+lumped model's. Each must end by rest, zero porosity or (an endless train that keeps recompacting
+the elastic compact) "recompacting", not by the time cap.
 """
 import sys
 import time

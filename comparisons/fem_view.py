@@ -9,7 +9,8 @@ import numpy as np
 
 FEM_COLUMNS = ("elements_powder", "elements_shell", "dt", "integrator", "rho_end", "rho_loaded", "theta_min",
                "theta_max", "theta_std", "t_compacted", "t_end", "ended_by", "steps", "runtime_s",
-               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "reached_zero", "finite")
+               "energy_residual", "max_tension", "dilation", "gap_rod", "gap_shell", "reached_zero", "finite",
+               "recompaction_rate", "rho_limit")
 
 
 def powder_mask(result):
@@ -61,7 +62,8 @@ def fem_row(result, plan):
             "runtime_s": float(result.runtime_s), "energy_residual": float(result.energy_residual),
             "max_tension": float(result.max_tension), "dilation": float(result.dilation),
             "gap_rod": float(result.gap_rod), "gap_shell": float(result.gap_shell),
-            "reached_zero": bool(result.reached_zero), "finite": finite}
+            "reached_zero": bool(result.reached_zero), "finite": finite,
+            "recompaction_rate": result.recompaction_rate, "rho_limit": result.rho_limit}
 
 
 class Probe:

@@ -63,7 +63,7 @@ def cmd_run(args):
           f"({r.runtime_s:.2f} s); compacted at {r.t_compacted * 1e6:.3f} us")
     if r.ended_by == "recompacting":
         limit = (f"; the gains decay geometrically towards {r.rho_limit / 1e3:.4f} g/cm^3 (extrapolated)"
-                 if r.rho_limit is not None else "; the gains do not decay geometrically: no limit extrapolated")
+                 if r.rho_limit is not None else "; the gains do not decay geometrically: no limit")
         print(f"  recompaction  {100 * r.recompaction_rate:+.3g} % per period under the endless train{limit}")
     print(f"  max tension   {r.max_tension / 1e9:.4f} GPa (radial or hoop, powder, after compaction); "
           f"dilation {r.dilation:.3g}")

@@ -5,26 +5,31 @@ The quantity compared with the lumped model is the powder's unloaded density
 
 - ``"rest"``: over one whole window, the unloaded density changed by less than ``fem.rest_tol``
   (relative, default 1e-4), in more than one step. Under ``sin2`` the window is a period of the
-  pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``), or as many whole periods as span five
-  elastic transit times when the pulse is shorter (:func:`window`); the elastic ringing of compact and
-  shell after the compaction goes on undamped and may still yield a point a little without
-  changing the answer. Under a ``step`` (the pressure never returns to zero) the window is five
-  elastic transit times of the whole radius and the compaction's motion must also have ceased:
-  the largest kinetic energy sampled in the window below :data:`KINETIC_REST` of the work (the
-  elastic ringing that stays, undamped, carries ~0.3 % of it on the default geometry; the
-  compaction's motion 20-25 %). ``rho_end`` is the unloaded density there too; ``rho_loaded``
-  the density under the load.
+  pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``), or as many whole periods as span
+  :func:`window_span` when the pulse is shorter (:func:`window`); the elastic ringing of compact
+  and shell after the compaction goes on undamped and may still yield a point a little without
+  changing the answer. Under a ``step`` (the pressure never returns to zero) the window is that
+  span itself and the compaction's motion must also have ceased: the largest kinetic energy in
+  the window below :data:`KINETIC_REST` of the work, or no longer decaying from one window to the
+  next (:data:`KINETIC_PLATEAU`: the undamped ringing under the constant load is what moves).
+  ``rho_end`` is the unloaded density there too; ``rho_loaded`` the density under the load.
+- ``"recompacting"``: an endless ``sin2`` train whose per-period gain does not fall below
+  ``rest_tol`` (:class:`EndRule`), with the measured rate (``recompaction_rate``) and, when the
+  gains decay geometrically, their extrapolated limit (``rho_limit``).
 - ``"zero_porosity"``: the unloaded density within 1e-3 of ``rho_max``
   (:func:`fem.result.reached_zero_porosity`; a criterion on every point could hang on one
-  element, ``Psi ~ 1/theta``).
+  element, ``Psi ~ 1/theta``), entered during the run (:func:`fem.result.zero_porosity_sum`: an
+  end rule ends only a run that moved).
 - ``"time_cap"``: a safety net only, at ``fem.t_max`` or else :func:`time_cap`, which lies beyond
   the time the lumped model needs to come to rest in the same scene.
 
 A field model cannot follow the lumped model's creep through millions of periods (docs/model.md):
 where the lumped run ends by ``creep`` the FE is compared on a finite pulse train
-(``pulse.cycles``); with an endless train it ends by rest once a period changes the unloaded
-density by less than ``rest_tol``, or by the cap. An endless train on a shell thicker than one
-period's elastic transit is refused (:func:`endless_train_refusal`).
+(``pulse.cycles``). Under an endless train the elastic compact springs back between humps and
+every later hump recompacts it a little (docs/fem.md, "Recompaction under a pulse train"): the
+run ends by rest once a window's gain falls below ``rest_tol``, or as ``"recompacting"`` with the
+measured rate when the gains do not fall (:class:`EndRule`, :func:`recompaction`), never silently
+by the cap.
 """
 import math
 from dataclasses import dataclass
@@ -33,7 +38,6 @@ import numpy as np
 
 from lumped.pulse import SIN2, STEP
 
-from .mesh import SHELL
 from .result import unloaded_density
 
 #: Kinetic energy (fraction of the work of ``p_c``) below which motion has ceased (step pulse).
@@ -61,7 +65,8 @@ def window_span(model):
     The window follows the powder, whose unloaded density is what the rule judges, unless a thick
     shell's echoes take longer to come back."""
     tau = model.element_transit_times()
-    return max(WINDOW_TRANSITS * float(np.sum(tau[model.powder])), WINDOW_ROUND_TRIPS * 2.0 * float(np.sum(tau)))
+    powder = WINDOW_TRANSITS * float(np.sum(tau[model.powder]))
+    return max(powder, WINDOW_ROUND_TRIPS * 2.0 * float(np.sum(tau)))
 
 
 def window(model):
@@ -90,29 +95,6 @@ def default_time_cap(model):
     if math.isfinite(model.cycles):
         return max((model.cycles + 30.0) * model.T, CAP_WINDOWS * window(model))
     return max(30.0 * model.T, CAP_WINDOWS * window(model))
-
-
-#: An endless train is refused when the shell's elastic transit time exceeds this many periods.
-ECHO_PERIODS = 1.0
-
-
-def endless_train_refusal(model):
-    """Why the FE cannot bring an endless sin^2 train to rest on this model, or None.
-
-    When the shell's elastic transit time exceeds the period (:data:`ECHO_PERIODS`), its echoes
-    return under later pulses and the powder keeps compacting from window to window: measured on
-    a 0.3 m shell (transit 62 us, T = 29 us), the unloaded density rose 2763, 2914, 3009, 3067,
-    3110, 3144, 3175, 3199 kg/m^3 over eight 348 us windows, still +0.75 % per window at 3 ms. A
-    finite train (``pulse.cycles``) comes to rest (one pulse: at 696 us)."""
-    if model.shape != SIN2 or math.isfinite(model.cycles) or not (model.region == SHELL).any():
-        return None
-    shell = model.region == SHELL
-    t_shell = float(np.sum(model.element_transit_times()[shell]))
-    if t_shell <= ECHO_PERIODS * model.T:
-        return None
-    return (f"an endless pulse train with a shell whose elastic transit time ({t_shell * 1e6:.3g} us) "
-            f"exceeds the period ({model.T * 1e6:.3g} us) does not come to rest in the FE model (the shell's "
-            f"echoes keep compacting the powder under later pulses); set pulse.cycles")
 
 
 def time_cap(model, settings, lumped=None):

@@ -14,10 +14,9 @@ and kept in the plan (``plan.lumped``); the end rule never solves it.
 from dataclasses import dataclass
 
 from lumped.cliutil import InputError
-from lumped.scene import SceneError
 
 from .auto import resolve
-from .end_rule import endless_train_refusal, time_cap
+from .end_rule import time_cap
 from .estimate import (
     MAX_MEMORY,
     MAX_STEPS,
@@ -103,15 +102,11 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     ``lumped``: the scene's lumped result if the caller has it (else solved here when the cap
     needs it); ``integrator``: force one (else ``fem.integrator``). Refused up front
     (:class:`lumped.cliutil.InputError`, nothing of the run's size allocated): a custom powder
-    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``;
-    an endless train the FE cannot end (:func:`fem.end_rule.endless_train_refusal`,
-    :class:`lumped.scene.SceneError`). ``command`` names the command in the messages."""
+    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``.
+    ``command`` names the command in the messages."""
     check_elastic(scene)
     check_memory(sum(element_counts(scene)), max_memory, scene, command)
     model = build_model(scene)
-    refusal = endless_train_refusal(model)
-    if refusal is not None:
-        raise SceneError(refusal)
     chosen, settings = resolve(model, scene.fem, integrator)
     if lumped is None and settings.t_max is None:
         lumped = solve_lumped(scene)

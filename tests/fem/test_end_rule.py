@@ -128,8 +128,8 @@ def test_an_endless_train_that_keeps_recompacting_ends_as_such_with_its_rate(mod
     assert end.recompaction.rate == pytest.approx(3e-3 / (1 + 3e-3), rel=1e-6)
     growing, _ = _feed(model, [0.3] + [1e-3 * 3 ** k for k in range(5)])
     assert "recompacting" not in growing
-    finite = build_model(load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20,
-                                                                   "fem.elements_shell": 3, "pulse.cycles": 8}))
+    finite = build_model(load_scene(ROOT / "scenes/default.toml",
+                                    {"fem.elements_powder": 20, "fem.elements_shell": 3, "pulse.cycles": 8}))
     said, _ = _feed(finite, [0.3] + [3e-3] * 6 + [0.0])
     assert said[-1] == "rest" and "recompacting" not in said
 

@@ -8,7 +8,6 @@ import pytest
 
 from fem import build_model, run
 from fem.settings import load_scene
-from lumped.scene import SceneError
 from lumped.solver import solve as lumped_solve
 
 
@@ -60,19 +59,26 @@ def test_hard_powder_high_pressure_reaches_zero_porosity():
 
 
 @pytest.mark.parametrize("R_c0", [0.3, 1.0])
-def test_thick_shell_endless_train_refused_single_pulse_rests(R_c0):
-    """A shell of 0.3 m / 1 m (elastic transit 62 us / 216 us, T = 29 us): under the endless train
-    the FE keeps compacting from window to window (measured on 0.3 m over 3 ms), so the run is
-    refused with the reason; one pulse ends by rest (not the cap: the cap spans three rest windows,
-    each of whole periods over five transit times), after the load has crossed the shell."""
-    with pytest.raises(SceneError, match="pulse.cycles"):
-        run(scene({"geometry.shell_radius": R_c0}, n=20))
+def test_thick_shell_single_pulse_rests_after_the_round_trip(R_c0):
+    """A shell of 0.3 m / 1 m (elastic transit 62 us / 216 us, T = 29 us): one pulse ends by rest,
+    not the cap, once the load has crossed the shell and a window as long as the round trip of
+    its echo has seen the unloaded density unchanged."""
     sc = scene({"geometry.shell_radius": R_c0, "pulse.cycles": 1}, n=20)
     m = build_model(sc)
     r = run(sc)
     assert r.ended_by == "rest"
-    assert r.t_end > 5 * m.transit_time()
+    assert r.t_end > 2 * m.transit_time()
     assert r.rho_end > 1.05 * sc.powder.rho0  # it compacted
+    assert abs(r.energy_residual) < 1e-3
+
+
+def test_thick_shell_endless_train_ends_as_recompacting():
+    """0.3 m shell, endless train: the shell's echoes and every later hump keep compacting the
+    powder window after window; the run ends as "recompacting" with its rate (well above
+    rest_tol per period), not by the cap."""
+    r = run(scene({"geometry.shell_radius": 0.3}, n=20))
+    assert r.ended_by == "recompacting" and r.recompaction_rate > 1e-3
+    assert abs(r.energy_residual) < 1e-3
 
 
 def test_stiff_scene_ends():
