@@ -59,7 +59,7 @@ def build_parser():
     return p
 
 
-SCRIPTS = ("crosscheck", "uniformity", "work_precision", "stability", "sweep_plot")
+SCRIPTS = ("crosscheck", "uniformity", "work_precision", "stability", "sweep_plot", "design_report")
 
 
 def _fail(msg, code=2):

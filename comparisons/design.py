@@ -1,0 +1,341 @@
+"""FE-verified inverse design: the pulse whose FE (field-resolved) end density meets a target.
+
+The lumped model proposes, the FE corrects (docs/comparisons.md, "FE-verified design"):
+
+1. the lumped design (:func:`lumped.design.amplitude_for` at the scene's period or a given one;
+   :func:`lumped.design.optimal_pulse` with ``period="auto"``) gives ``p_m_lumped``;
+2. the FE's mesh error there: the FE at ``p_m_lumped`` on the cross-check's refinement (three meshes
+   refined by 2, the finest the scene's own; :func:`comparisons.fem_view.mesh_levels`), its
+   unloaded ``rho_end`` extrapolated by :func:`fem.refine.richardson`; a finer level is added while
+   the estimated error is not below :data:`ERR_FRACTION` of the tolerance (at most :data:`MAX_LEVELS`);
+   each level's offset from the extrapolated value is its mesh correction;
+3. the search: on the coarsest mesh (its density less its offset), a secant iteration in ``p_m`` whose
+   first slope is the lumped model's ``d rho_end / d p_m`` at ``p_m_lumped``, kept inside the bracket
+   of the runs so far (bisection where the secant step leaves it), to :data:`SEARCH_FRACTION` of the
+   tolerance;
+4. the check: the FE at the answer on the finest mesh, less its offset, is ``rho_fem``; its error
+   bar is the extrapolation's error plus the drift of the coarse-to-fine offset between
+   ``p_m_lumped`` and the answer (measured). Off by more than the tolerance, the search goes on on
+   the finest mesh.
+
+What is designed for: the scene's pulse train as given (``pulse.cycles``), ended as ``fem run``
+ends it (docs/fem.md, "End of a run"); under an endless train that is the state at rest by the
+FE's rest rule. With ``period="auto"`` one FE line search in the period at ``p_m_fem``
+(:data:`PERIOD_FACTORS` around the lumped optimum, on the runner) says where the FE's densest
+period lies.
+
+Refusals (:class:`lumped.cliutil.InputError`, exit 2): what the lumped design refuses (a target at
+or below the loose density, at or above ``rho_max``). A :class:`FeDesign` with ``reachable`` or
+``converged`` false (exit 1 at the CLI): a target in the FE's zero-porosity band (within
+:data:`fem.result.ZERO_POROSITY_TOL` of ``rho_max``), above the densest FE run below the FE's own
+threshold (``below_threshold``), in a jump of the FE's ``rho_end(p_m)``, a mesh error not below the
+tolerance, or a search that used ``max_runs`` FE runs.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lumped.cliutil import InputError
+
+from .fem_points import FemPoints, Mesh
+
+#: The estimated FE error must be at most this fraction of the tolerance ("well below").
+ERR_FRACTION = 0.25
+#: The search on the coarse mesh stops within this fraction of the tolerance.
+SEARCH_FRACTION = 0.25
+#: Most mesh levels of the error estimate (the cross-check's three, then finer ones).
+MAX_LEVELS = 4
+#: Default most FE runs of one design.
+MAX_RUNS = 12
+#: A bracket narrower than this (relative, in ``p_m``) is closed: the target is not between its ends.
+BRACKET_RTOL = 1e-6
+#: The periods of the FE line search with ``period="auto"``, relative to the lumped optimum.
+PERIOD_FACTORS = (0.8, 0.9, 1.0, 1.12, 1.25)
+#: Relative step of the lumped model's central difference ``d rho_end / d p_m``.
+SLOPE_STEP = 1e-3
+
+JSON_KEYS = ("p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err", "rho_lumped_at_p_m_fem",
+             "fem_evaluations", "converged", "reachable", "theta_min", "theta_max", "max_tension")
+#: Added with ``period="auto"``: the FE line search in the period at ``p_m_fem``.
+PERIOD_KEYS = ("period_fem", "rho_fem_at_period_fem")
+
+
+@dataclass(frozen=True)
+class MeshError:
+    """The FE's mesh error at one pulse: ``meshes`` coarsest first, ``points`` the runs on them,
+    ``extrapolation`` (:class:`fem.refine.Extrapolation`) the estimate of the converged value."""
+
+    meshes: tuple
+    points: tuple  # comparisons.fem_points.Point per mesh
+    extrapolation: object
+
+    @property
+    def values(self):
+        return tuple(pt.rho_end for pt in self.points)
+
+    def offset(self, k):
+        """Mesh ``k``'s density less the extrapolated one (its correction)."""
+        return self.values[k] - self.extrapolation.value
+
+
+@dataclass(frozen=True)
+class PeriodSearch:
+    """The FE at ``p_m`` over ``periods`` (its unloaded density, coarse mesh, corrected):
+    ``period_fem`` the densest (a parabola in ``ln T`` through the best three) and its density;
+    ``at_end`` if the densest lies at an end of the periods scanned."""
+
+    p_m: float
+    periods: tuple
+    rho: tuple
+    period_fem: float
+    rho_at_period_fem: float
+    at_end: bool
+
+
+@dataclass
+class FeDesign:
+    """An FE-corrected design (SI); :meth:`summary` the JSON dict."""
+
+    rho_target: float
+    period: float | None
+    tol: float
+    lumped: object  # lumped.design.DesignResult
+    p_m_fem: float | None = None
+    rho_fem: float | None = None
+    rho_fem_err: float | None = None
+    rho_fem_at_p_m_lumped: float | None = None
+    rho_lumped_at_p_m_fem: float | None = None
+    converged: bool = False
+    reachable: bool = True
+    message: str = ""
+    mesh_error: MeshError | None = None
+    final: object = None  # fem_points.Point of the answer on the finest mesh
+    runs: FemPoints | None = None
+    period_search: PeriodSearch | None = None
+    slope_lumped: float | None = None
+    below_threshold: bool = False
+    history: list = field(default_factory=list)  # (p_m, corrected rho, zero, mesh index)
+
+    @property
+    def p_m_lumped(self):
+        return self.lumped.p_m
+
+    @property
+    def fem_evaluations(self):
+        return 0 if self.runs is None else self.runs.evaluations
+
+    @property
+    def ok(self):
+        return self.converged and self.reachable
+
+    def summary(self):
+        f = self.final.summary if self.final is not None else {}
+        out = {"p_m_lumped": self.p_m_lumped, "p_m_fem": self.p_m_fem, "period": self.period,
+               "rho_target": self.rho_target, "rho_fem": self.rho_fem, "rho_fem_err": self.rho_fem_err,
+               "rho_lumped_at_p_m_fem": self.rho_lumped_at_p_m_fem, "fem_evaluations": self.fem_evaluations,
+               "converged": self.converged, "reachable": self.reachable, "theta_min": f.get("theta_min"),
+               "theta_max": f.get("theta_max"), "max_tension": f.get("max_tension")}
+        if self.period_search is not None:
+            out.update(period_fem=self.period_search.period_fem,
+                       rho_fem_at_period_fem=self.period_search.rho_at_period_fem)
+        return out
+
+
+def check_tol(tol):
+    if not (isinstance(tol, (int, float)) and 1e-6 <= tol <= 0.05):
+        raise InputError(f"--tol must lie in [1e-06, 0.05] (got {tol!r})")
+
+
+def lumped_slope(prepared, p_m, T):
+    """``d rho_end / d p_m`` of the lumped model at ``(p_m, T)`` (central difference)."""
+    h = SLOPE_STEP * p_m
+    return (prepared.summary(p_m + h, T)["rho_end"] - prepared.summary(p_m - h, T)["rho_end"]) / (2.0 * h)
+
+
+def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path, workers=None,
+              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False):
+    """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
+    docstring). ``period``: None (the scene's), a period in s, or ``"auto"``. FE runs are kept in
+    the SQLite store ``store_path``. Returns a :class:`FeDesign`."""
+    from fem.result import ZERO_POROSITY_TOL
+    from lumped.design import amplitude_for, optimal_pulse
+    from lumped.solver import Prepared
+
+    check_tol(tol)
+    if not (isinstance(max_runs, int) and max_runs >= 3):
+        raise InputError(f"--max-runs must be a whole number >= 3 (got {max_runs!r})")
+    prepared = Prepared(scene)
+    if period == "auto":
+        lum = optimal_pulse(scene, rho, below_threshold=below_threshold, prepared=prepared)
+    else:
+        lum = amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
+    T_l = lum.period if lum.period is not None else scene.pulse.period  # the lumped kernel's T (a step ignores it)
+    d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum, below_threshold=below_threshold)
+    top = scene.powder.rho_max * (1.0 - ZERO_POROSITY_TOL)
+    if rho >= top * (1.0 if below_threshold else 1.0 + tol):
+        d.reachable = False
+        d.message = (f"target {rho / 1e3:.6g} g/cm^3 lies in the FE's zero-porosity band (an FE run ends at "
+                     f"zero porosity once its unloaded density reaches {top / 1e3:.6g} g/cm^3, "
+                     f"rho_max (1 - {ZERO_POROSITY_TOL:g}))"
+                     + (": not reachable below the FE's threshold" if below_threshold else ""))
+        return d
+    d.slope_lumped = lumped_slope(prepared, lum.p_m, T_l)
+    d.runs = runs = FemPoints(scene, store_path, workers=workers, scheduler=scheduler,
+                              allow_mixed_versions=allow_mixed_versions, progress=progress)
+    d.mesh_error = err = mesh_error(runs, lum.p_m, lum.period, tol * rho)
+    d.rho_fem_at_p_m_lumped = err.extrapolation.value
+    if not err.extrapolation.error <= ERR_FRACTION * tol * rho:
+        d.converged = False
+        d.message = (f"the FE's estimated mesh error {err.extrapolation.error:.3g} kg/m^3 at p_m_lumped "
+                     f"(meshes {', '.join(m.label() for m in err.meshes)}) is not well below the tolerance "
+                     f"{tol * rho:.3g} kg/m^3 (at most {ERR_FRACTION:g} of it): refine the scene's mesh "
+                     "(fem.refinement) or loosen --tol")
+        return d
+    coarse, fine = 0, len(err.meshes) - 1
+
+    def evaluate(p, k):
+        pt = runs.one(p, lum.period, err.meshes[k], "search" if k == coarse else "check")
+        d.history.append(Step(p, pt.rho_end - err.offset(k), pt.zero, k, pt))
+
+    for k in sorted({coarse, fine}):  # the refinement's runs at p_m_lumped start the history
+        pt = err.points[k]
+        d.history.append(Step(lum.p_m, pt.rho_end - err.offset(k), pt.zero, k, pt))
+    status = secant(d, evaluate, coarse, d.slope_lumped, SEARCH_FRACTION * tol, max_runs)
+    if status is None and fine != coarse:  # the check on the finest mesh; the search goes on there if off
+        evaluate(d.history[-1].p_m, fine)
+        status = secant(d, evaluate, fine, d.slope_lumped, tol, max_runs)
+    _finish(d, prepared, T_l, status, fine)
+    if period == "auto" and d.ok:
+        d.period_search = period_line_search(runs, d.p_m_fem, lum.period, err, coarse)
+    return d
+
+
+def mesh_error(runs, p_m, period, abs_tol):
+    """:class:`MeshError` of the FE at ``(p_m, period)``: the cross-check's three levels (the
+    coarsest in this process, which loads the compiled kernels before the runner's pool forks; the
+    other two on the runner), then one finer level at a time while the estimated error exceeds
+    ``ERR_FRACTION * abs_tol`` (up to :data:`MAX_LEVELS`)."""
+    from fem.refine import richardson
+
+    from .fem_view import mesh_levels
+
+    levels = 3
+    meshes = [Mesh(n_p, n_s, 2.0 ** (levels - 1 - k))
+              for k, (n_p, n_s) in enumerate(mesh_levels(runs.scene_at(p_m, period), levels))]
+    pts = [runs.one(p_m, period, meshes[0], "mesh")]
+    pts += runs.at([(p_m, period, m) for m in meshes[1:]], "mesh")
+    ex = richardson([pt.rho_end for pt in pts])
+    while ex.error > ERR_FRACTION * abs_tol and len(meshes) < MAX_LEVELS:
+        m = meshes[-1]
+        meshes.append(Mesh(2 * m.elements_powder, None if m.elements_shell is None else 2 * m.elements_shell,
+                           m.dt_factor / 2.0))
+        pts.append(runs.one(p_m, period, meshes[-1], "mesh"))
+        ex = richardson([pt.rho_end for pt in pts])
+    return MeshError(tuple(meshes), tuple(pts), ex)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One FE evaluation of the search: amplitude, mesh-corrected density, zero porosity reached,
+    mesh index, the :class:`comparisons.fem_points.Point`."""
+
+    p_m: float
+    rho: float
+    zero: bool
+    mesh: int
+    point: object
+
+
+def secant(d, evaluate, k, slope, stop, max_runs):
+    """Search ``rho(p_m) = d.rho_target`` on mesh ``k`` from the history's points on it: secant
+    steps (the first with ``slope``), bisection in ``ln p_m`` where a step leaves the bracket of
+    the runs so far (a run at zero porosity counts as too dense when ``d.below_threshold``).
+    Returns None once the last run is within ``stop`` (relative) of the target, else why not:
+    ``"runs"`` (``max_runs`` used), ``"threshold"`` (the bracket closed on the FE's zero-porosity
+    threshold), ``"jump"`` (closed on a jump of ``rho_end(p_m)``)."""
+    target = d.rho_target
+
+    def g(h):
+        return h.rho / target - 1.0
+
+    def too_dense(h):
+        return (h.zero and d.below_threshold) or g(h) > 0
+
+    while True:
+        hk = [h for h in d.history if h.mesh == k]
+        last = hk[-1]
+        if abs(g(last)) <= stop and not (last.zero and d.below_threshold):
+            return None
+        if d.runs.evaluations >= max_runs:
+            return "runs"
+        lo = max((h.p_m for h in hk if not too_dense(h)), default=None)
+        hi = min((h.p_m for h in hk if too_dense(h)), default=None)
+        if lo is not None and hi is not None and hi <= lo * (1.0 + BRACKET_RTOL):
+            return "threshold" if any(h.zero and h.p_m == hi for h in hk) and d.below_threshold else "jump"
+        good = [h for h in hk if not (h.zero and d.below_threshold)]
+        s = slope
+        if len(good) >= 2 and good[-1].p_m != good[-2].p_m:
+            s = (good[-1].rho - good[-2].rho) / (good[-1].p_m - good[-2].p_m)
+        base = good[-1] if good else last
+        p = base.p_m - (base.rho - target) / s if s and s > 0 and math.isfinite(s) else None
+        if lo is not None and hi is not None and hi > lo:
+            if p is None or not lo < p < hi:
+                p = math.sqrt(lo * hi)
+        elif hi is not None:  # all too dense (or out of order): below the least of them
+            p = 0.9 * hi if p is None or p >= hi else max(p, 0.5 * hi)
+        elif lo is not None:
+            p = 1.1 * lo if p is None or p <= lo else min(p, 2.0 * lo)
+        evaluate(p, k)
+
+
+def _finish(d, prepared, T_l, status, fine):
+    """The answer from the search's history: the last run on the finest mesh searched (the best
+    one if the search failed), its error bar, the lumped density there, the message."""
+    err = d.mesh_error
+    k = max(h.mesh for h in d.history)
+    hk = [h for h in d.history if h.mesh == k]
+    ans = hk[-1] if status is None else min(
+        hk, key=lambda h: ((h.zero and d.below_threshold), abs(h.rho / d.rho_target - 1.0)))
+    d.p_m_fem, d.rho_fem, d.final = ans.p_m, ans.rho, ans.point
+    # the drift of the coarse-to-fine offset between p_m_lumped and the check (both meshes at one p_m)
+    drift = 0.0
+    if fine != 0:
+        pairs = {}
+        for h in d.history:
+            pairs.setdefault(h.p_m, {})[h.mesh] = h.point.rho_end
+        both = [v for v in pairs.values() if 0 in v and fine in v]
+        base = err.values[0] - err.values[fine]
+        drift = max((abs((v[0] - v[fine]) - base) for v in both), default=0.0)
+    d.rho_fem_err = err.extrapolation.error + drift
+    d.rho_lumped_at_p_m_fem = prepared.summary(d.p_m_fem, T_l)["rho_end"]
+    d.converged = status is None
+    d.reachable = status not in ("threshold", "jump")
+    tgt = f"target {d.rho_target / 1e3:.6g} g/cm^3"
+    best = f"FE {d.rho_fem / 1e3:.6g} g/cm^3 at p_m = {d.p_m_fem / 1e9:.6g} GPa"
+    zero = [h.p_m for h in d.history if h.zero and h.mesh == k]
+    d.message = {
+        None: f"{tgt} reached: {best} (within {d.tol:g})",
+        "runs": f"{tgt} not reached in {d.fem_evaluations} FE runs (--max-runs); closest: {best}",
+        "threshold": (f"{tgt} not reachable below the FE's zero-porosity threshold (zero porosity from "
+                      f"p_m = {min(zero, default=math.nan) / 1e9:.6g} GPa on); densest below it: {best}"),
+        "jump": f"{tgt} falls in a jump of the FE's rho_end(p_m); closest: {best}",
+    }[status]
+    if not d.lumped.reachable:
+        d.message += f"; the lumped design did not reach the target ({d.lumped.message})"
+
+
+def period_line_search(runs, p_m, T, err, k):
+    """:class:`PeriodSearch`: the FE at ``p_m`` over :data:`PERIOD_FACTORS` times ``T`` on mesh
+    ``k`` (on the runner), the densest period by a parabola in ``ln T`` through the best three."""
+    periods = tuple(T * f for f in PERIOD_FACTORS)
+    pts = runs.at([(p_m, t, err.meshes[k]) for t in periods], "period")
+    rho = tuple(pt.rho_end - err.offset(k) for pt in pts)
+    i = int(np.argmax(rho))
+    if i in (0, len(rho) - 1):
+        return PeriodSearch(p_m, periods, rho, periods[i], rho[i], at_end=True)
+    x = np.log(periods[i - 1:i + 2])
+    a, b, c = np.polyfit(x, rho[i - 1:i + 2], 2)
+    x_best = -b / (2.0 * a) if a < 0 else x[1]
+    return PeriodSearch(p_m, periods, rho, float(math.exp(x_best)), float(np.polyval([a, b, c], x_best)),
+                        at_end=False)

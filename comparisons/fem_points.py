@@ -1,0 +1,149 @@
+"""FE runs of one scene at chosen pulses and meshes, kept in a store (what the FE-verified design
+evaluates, :mod:`comparisons.design`).
+
+A point is the scene with the pulse ``(p_m, T)`` and one mesh level of the refinement the
+cross-check uses (:func:`comparisons.fem_view.mesh_levels`, :func:`comparisons.fem_view.refine_scene`).
+:meth:`FemPoints.at` runs the points the store does not hold yet: one point in this process, more
+than one on the sweep runner (:func:`comparisons.runner.run_sweep`, local processes or a Dask
+cluster), every result recorded in the store (so a design run again with the same ``--out``
+takes them from there). The result of a point is the FE's run summary (``fem run --json``, SI).
+"""
+from dataclasses import dataclass
+
+from lumped.cliutil import RunFailed
+from lumped.scene import with_overrides
+
+from .fem_view import refine_scene
+
+MODEL = "fem"  # the sweep registry's FE model (comparisons.models.fem_model)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """One mesh level: powder elements, shell elements (None: the automatic shell mesh) and the
+    implicit step's factor on the scene's own step (None for the scene's own mesh)."""
+
+    elements_powder: int
+    elements_shell: int | None
+    dt_factor: float | None
+
+    def label(self):
+        return f"{self.elements_powder} powder el." + ("" if self.elements_shell is None else
+                                                       f" + {self.elements_shell} shell el.")
+
+
+@dataclass(frozen=True)
+class Point:
+    """A finished FE run: pulse, mesh, what it was run for (``role``) and its summary (SI)."""
+
+    p_m: float
+    period: float | None
+    mesh: Mesh
+    role: str
+    summary: dict
+    stored: bool  # taken from the store (run by an earlier design), not run now
+
+    @property
+    def rho_end(self):
+        return float(self.summary["rho_end"])
+
+    @property
+    def zero(self):
+        return bool(self.summary["reached_zero"])
+
+
+def _case(scene, index):
+    from .spec import Case, case_key
+
+    pu = scene.pulse
+    axes = {"pulse.amplitude": pu.amplitude, "pulse.period": pu.period,
+            "fem.elements_powder": scene.fem.elements_powder, "fem.elements_shell": scene.fem.elements_shell,
+            "fem.dt": scene.fem.dt}
+    axes = {k: v for k, v in axes.items() if v is not None}
+    return Case(index, axes, case_key(axes), scene.to_dict(), scene)
+
+
+class FemPoints:
+    """FE runs of ``scene`` kept in the SQLite store at ``store_path``; ``workers`` (local
+    processes, default the CPU count) or ``scheduler`` (a Dask address) for the runner.
+    ``ran`` counts the runs made now, ``taken`` those found in the store, ``steps`` the steps of
+    all of them."""
+
+    def __init__(self, scene, store_path, *, workers=None, scheduler=None, allow_mixed_versions=False,
+                 progress=False):
+        self.scene = scene
+        self.store_path = str(store_path)
+        self.workers, self.scheduler = workers, scheduler
+        self.allow_mixed_versions = allow_mixed_versions
+        self.progress = progress
+        self.points = []  # every Point asked for, in order, once
+        self._asked = {}  # (case key, scene hash) -> Point
+        self.ran = self.taken = self.steps = 0
+
+    def scene_at(self, p_m, period, mesh=None):
+        """The scene with this pulse (``period`` None: the scene's) on this mesh level (None: the
+        scene's own mesh; else the integrator pinned to the one the scene at this pulse uses)."""
+        over = {"pulse.amplitude": float(p_m)}
+        if period is not None:
+            over["pulse.period"] = float(period)
+        scene = with_overrides(self.scene, over)
+        if mesh is None:
+            return scene
+        return refine_scene(scene, mesh.elements_powder, mesh.elements_shell, dt_factor=mesh.dt_factor)
+
+    def at(self, items, role):
+        """The :class:`Point` of each ``(p_m, period, mesh)`` of ``items`` (runs what the store
+        lacks: one in this process, more on the runner). A point asked for again in this design is
+        the same point (counted once). A run that fails, or is stopped by its time cap, raises
+        :class:`lumped.cliutil.RunFailed` naming its pulse and mesh."""
+        from . import models
+        from .caselist import CaseList
+        from .runner import run_sweep
+        from .store import Store
+
+        cases = [_case(self.scene_at(p, T, m), i) for i, (p, T, m) in enumerate(items)]
+        idents = [(c.key, c.scene_hash) for c in cases]
+        todo = list({i: c for i, c in zip(idents, cases) if i not in self._asked}.values())
+        if todo:
+            with Store(self.store_path) as st:
+                version = models.model_version(MODEL)
+                st.check_version(MODEL, version, self.allow_mixed_versions)
+                have = {k for k, s in st.statuses(MODEL).items() if s == "ok"}
+                run = [c for c in todo if (c.key, c.scene_hash) not in have]
+                if len(run) == 1:  # one point: in this process (no pool to start)
+                    outcome = models.run_case(models.resolve(MODEL), run[0].raw)
+                    st.record(MODEL, run[0], outcome, model_version=version)
+                elif run:
+                    run_sweep(CaseList(f"design:{role}", tuple(run)), st, MODEL, workers=self.workers,
+                              scheduler=self.scheduler, retry_failed=True, progress=self.progress,
+                              allow_mixed_versions=self.allow_mixed_versions)
+                rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(MODEL)}
+            fresh = {(c.key, c.scene_hash) for c in run}
+            for (p, T, m), ident in zip(items, idents):
+                if ident in self._asked:
+                    continue
+                self._asked[ident] = self._point(p, T, m, role, rows.get(ident), ident not in fresh)
+        return [self._asked[i] for i in idents]
+
+    def one(self, p_m, period, mesh, role):
+        return self.at([(p_m, period, mesh)], role)[0]
+
+    def _point(self, p, T, mesh, role, row, stored):
+        where = f"p_m = {p / 1e9:.6g} GPa" + ("" if T is None else f", T = {T * 1e6:.6g} us") + \
+            f" on {mesh.label()}"
+        if row is None or row["status"] != "ok":
+            raise RunFailed(f"the FE run at {where} failed: {'not run' if row is None else row['error']}")
+        pt = Point(float(p), T, mesh, role, row["results"], stored=stored)
+        if pt.summary.get("ended_by") == "time_cap":
+            raise RunFailed(f"the FE run at {where} was stopped by its time cap before its end state; "
+                            "not taken as an answer")
+        self.ran += not stored
+        self.taken += stored
+        self.steps += int(pt.summary.get("steps") or 0)
+        self.points.append(pt)
+        return pt
+
+    @property
+    def evaluations(self):
+        """FE runs this design used (run now or taken from the store)."""
+        return len(self.points)
