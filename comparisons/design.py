@@ -13,10 +13,11 @@ The lumped model proposes, the FE corrects (docs/comparisons.md, "FE-verified de
    first slope is the lumped model's ``d rho_end / d p_m`` at ``p_m_lumped``, kept inside the bracket
    of the runs so far (bisection where the secant step leaves it), to :data:`SEARCH_FRACTION` of the
    tolerance;
-4. the check: the FE at the answer on the finest mesh, less its offset, is ``rho_fem``; its error
-   bar is the extrapolation's error plus the drift of the coarse-to-fine offset between
-   ``p_m_lumped`` and the answer (measured). Off by more than the tolerance, the search goes on on
-   the finest mesh.
+4. the check: the FE at the answer on the scene's own mesh (what ``fem run`` runs), less its offset,
+   is ``rho_fem``; its error bar is the extrapolation's error plus the drift of the coarse mesh's
+   offset against the scene's between ``p_m_lumped`` and the answer (measured). Off by more than the
+   tolerance less the error bar, the search goes on on that mesh, which decides what is reachable
+   (with ``below_threshold``: no pulse at which ``fem run`` reaches zero porosity).
 
 What is designed for: the scene's pulse train as given (``pulse.cycles``), ended as ``fem run``
 ends it (docs/fem.md, "End of a run"); under an endless train that is the state at rest by the
@@ -48,8 +49,9 @@ SEARCH_FRACTION = 0.25
 MAX_LEVELS = 4
 #: Default most FE runs of one design.
 MAX_RUNS = 12
-#: A bracket narrower than this (relative, in ``p_m``) is closed: the target is not between its ends.
-BRACKET_RTOL = 1e-6
+#: A bracket narrower than this (relative, in ``p_m``) is closed: the target is not between its ends
+#: (the FE's threshold, or a jump of ``rho_end(p_m)``: the end rule's periods).
+BRACKET_RTOL = 1e-4
 #: The periods of the FE line search with ``period="auto"``, relative to the lumped optimum.
 PERIOD_FACTORS = (0.8, 0.9, 1.0, 1.12, 1.25)
 #: Relative step of the lumped model's central difference ``d rho_end / d p_m``.
@@ -110,11 +112,13 @@ class FeDesign:
     reachable: bool = True
     message: str = ""
     mesh_error: MeshError | None = None
-    final: object = None  # fem_points.Point of the answer on the finest mesh
+    final: object = None  # fem_points.Point of the answer (on the scene's own mesh if the search got there)
     runs: FemPoints | None = None
     period_search: PeriodSearch | None = None
     slope_lumped: float | None = None
     below_threshold: bool = False
+    check_mesh: int = 0  # index in mesh_error.meshes of the check's mesh (the scene's own)
+    rho_max: float = math.nan  # the powder's full density (kg/m^3)
     history: list = field(default_factory=list)  # (p_m, corrected rho, zero, mesh index)
 
     @property
@@ -171,7 +175,8 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
     else:
         lum = amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
     T_l = lum.period if lum.period is not None else scene.pulse.period  # the lumped kernel's T (a step ignores it)
-    d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum, below_threshold=below_threshold)
+    d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum, below_threshold=below_threshold,
+                 rho_max=scene.powder.rho_max)
     top = scene.powder.rho_max * (1.0 - ZERO_POROSITY_TOL)
     if rho >= top * (1.0 if below_threshold else 1.0 + tol):
         d.reachable = False
@@ -192,20 +197,25 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
                      f"{tol * rho:.3g} kg/m^3 (at most {ERR_FRACTION:g} of it): refine the scene's mesh "
                      "(fem.refinement) or loosen --tol")
         return d
-    coarse, fine = 0, len(err.meshes) - 1
+    coarse, own = 0, min(2, len(err.meshes) - 1)  # the search's mesh; the check's: the scene's own (`fem run`'s)
+    d.check_mesh = own
 
     def evaluate(p, k):
         pt = runs.one(p, lum.period, err.meshes[k], "search" if k == coarse else "check")
         d.history.append(Step(p, pt.rho_end - err.offset(k), pt.zero, k, pt))
 
-    for k in sorted({coarse, fine}):  # the refinement's runs at p_m_lumped start the history
+    for k in sorted({coarse, own}):  # the refinement's runs at p_m_lumped start the history
         pt = err.points[k]
         d.history.append(Step(lum.p_m, pt.rho_end - err.offset(k), pt.zero, k, pt))
-    status = secant(d, evaluate, coarse, d.slope_lumped, SEARCH_FRACTION * tol, max_runs)
-    if status is None and fine != coarse:  # the check on the finest mesh; the search goes on there if off
-        evaluate(d.history[-1].p_m, fine)
-        status = secant(d, evaluate, fine, d.slope_lumped, tol, max_runs)
-    _finish(d, prepared, T_l, status, fine)
+    status = secant(d, evaluate, coarse, d.slope_lumped, SEARCH_FRACTION * tol, max_runs, err.offset(coarse))
+    if status != "runs" and own != coarse:
+        # the check on the scene's own mesh, where the search goes on if it is off (that mesh decides
+        # what is reachable: its threshold is `fem run`'s)
+        evaluate(closest(d, coarse).p_m, own)
+        stop = max(0.5 * tol, tol - err.extrapolation.error / rho)  # the error bar inside the tolerance
+        status = secant(d, evaluate, own, stage_slope(d, coarse) or d.slope_lumped, stop, max_runs,
+                        err.offset(own))
+    _finish(d, prepared, T_l, status, own)
     if period == "auto" and d.ok:
         d.period_search = period_line_search(runs, d.p_m_fem, lum.period, err, coarse)
     return d
@@ -247,14 +257,36 @@ class Step:
     point: object
 
 
-def secant(d, evaluate, k, slope, stop, max_runs):
+def closest(d, k):
+    """The search's run on mesh ``k`` closest to the target (zero porosity last if ``below_threshold``),
+    the last of equals."""
+    hk = [h for h in d.history if h.mesh == k][::-1]
+    return min(hk, key=lambda h: (h.zero and d.below_threshold, abs(h.rho / d.rho_target - 1.0)))
+
+
+def stage_slope(d, k):
+    """The secant slope of the last two runs on mesh ``k`` below zero porosity (None if fewer)."""
+    good = [h for h in d.history if h.mesh == k and not h.zero]
+    if len(good) < 2 or good[-1].p_m == good[-2].p_m:
+        return None
+    s = (good[-1].rho - good[-2].rho) / (good[-1].p_m - good[-2].p_m)
+    return s if s > 0 else None
+
+
+def secant(d, evaluate, k, slope, stop, max_runs, offset=0.0):
     """Search ``rho(p_m) = d.rho_target`` on mesh ``k`` from the history's points on it: secant
     steps (the first with ``slope``), bisection in ``ln p_m`` where a step leaves the bracket of
     the runs so far (a run at zero porosity counts as too dense when ``d.below_threshold``).
     Returns None once the last run is within ``stop`` (relative) of the target, else why not:
-    ``"runs"`` (``max_runs`` used), ``"threshold"`` (the bracket closed on the FE's zero-porosity
-    threshold), ``"jump"`` (closed on a jump of ``rho_end(p_m)``)."""
+    ``"runs"`` (``max_runs`` used), ``"threshold"`` (the target, plus the mesh's ``offset``, lies in
+    the zero-porosity band, or the bracket closed on the FE's zero-porosity threshold), ``"jump"``
+    (closed on a jump of ``rho_end(p_m)``)."""
+    from fem.result import ZERO_POROSITY_TOL
+
     target = d.rho_target
+    band = d.rho_max * (1.0 - ZERO_POROSITY_TOL)  # this mesh's runs end at zero porosity there
+    if target + offset >= band * (1.0 if d.below_threshold else 1.0 + stop):
+        return "threshold"
 
     def g(h):
         return h.rho / target - 1.0
@@ -289,24 +321,22 @@ def secant(d, evaluate, k, slope, stop, max_runs):
         evaluate(p, k)
 
 
-def _finish(d, prepared, T_l, status, fine):
-    """The answer from the search's history: the last run on the finest mesh searched (the best
+def _finish(d, prepared, T_l, status, own):
+    """The answer from the search's history: the last run on the last mesh searched (the closest
     one if the search failed), its error bar, the lumped density there, the message."""
     err = d.mesh_error
-    k = max(h.mesh for h in d.history)
-    hk = [h for h in d.history if h.mesh == k]
-    ans = hk[-1] if status is None else min(
-        hk, key=lambda h: ((h.zero and d.below_threshold), abs(h.rho / d.rho_target - 1.0)))
+    k = d.history[-1].mesh  # the mesh the search ended on
+    ans = d.history[-1] if status is None else closest(d, k)
     d.p_m_fem, d.rho_fem, d.final = ans.p_m, ans.rho, ans.point
-    # the drift of the coarse-to-fine offset between p_m_lumped and the check (both meshes at one p_m)
+    # the drift of the coarse-to-own offset between p_m_lumped and the check (both meshes at one p_m)
     drift = 0.0
-    if fine != 0:
+    if own != 0:
         pairs = {}
         for h in d.history:
             pairs.setdefault(h.p_m, {})[h.mesh] = h.point.rho_end
-        both = [v for v in pairs.values() if 0 in v and fine in v]
-        base = err.values[0] - err.values[fine]
-        drift = max((abs((v[0] - v[fine]) - base) for v in both), default=0.0)
+        both = [v for v in pairs.values() if 0 in v and own in v]
+        base = err.values[0] - err.values[own]
+        drift = max((abs((v[0] - v[own]) - base) for v in both), default=0.0)
     d.rho_fem_err = err.extrapolation.error + drift
     d.rho_lumped_at_p_m_fem = prepared.summary(d.p_m_fem, T_l)["rho_end"]
     d.converged = status is None
@@ -317,8 +347,11 @@ def _finish(d, prepared, T_l, status, fine):
     d.message = {
         None: f"{tgt} reached: {best} (within {d.tol:g})",
         "runs": f"{tgt} not reached in {d.fem_evaluations} FE runs (--max-runs); closest: {best}",
-        "threshold": (f"{tgt} not reachable below the FE's zero-porosity threshold (zero porosity from "
-                      f"p_m = {min(zero, default=math.nan) / 1e9:.6g} GPa on); densest below it: {best}"),
+        "threshold": (f"{tgt} not reachable below the FE's zero-porosity threshold ("
+                      + (f"zero porosity from p_m = {min(zero) / 1e9:.6g} GPa on" if zero else
+                         f"on {d.mesh_error.meshes[k].label()} a run ends at zero porosity before its "
+                         "mesh-corrected density reaches the target")
+                      + f"); densest below it: {best}"),
         "jump": f"{tgt} falls in a jump of the FE's rho_end(p_m); closest: {best}",
     }[status]
     if not d.lumped.reachable:

@@ -33,15 +33,17 @@ def mesh_text(d):
     """How the FE's error was estimated, in words."""
     err = d.mesh_error
     ex = err.extrapolation
-    how = {"richardson": f"Richardson extrapolation, observed order {ex.order:.2f}",
-           "assumed_order": f"extrapolation at order {ex.order or 0:g}",
-           "non_monotone": "no clean order (the levels' differences do not shrink): the finest value, its "
+    order = 0.0 if ex.order is None else ex.order
+    how = {"richardson": f"Richardson extrapolation, observed order {order:.2f}",
+           "assumed_order": f"extrapolation at order {order:g}",
+           "non_monotone": "no clean order, the levels' differences do not shrink: the finest value, its "
                            "error the largest difference between levels",
            "single": "one mesh"}[ex.kind]
     return (f"the FE at the lumped pulse on {', '.join(str(m.elements_powder) for m in err.meshes)} powder "
             f"elements ({how}): converged rho_end {ex.value:.2f} +- {ex.error:.2g} kg/m^3; the search runs "
             f"on {err.meshes[0].label()} less its offset ({err.offset(0):+.3g} kg/m^3), the answer is "
-            f"checked on {err.meshes[-1].label()} (offset {err.offset(len(err.meshes) - 1):+.3g} kg/m^3)")
+            f"checked on {err.meshes[d.check_mesh].label()}, the scene's own (offset "
+            f"{err.offset(d.check_mesh):+.3g} kg/m^3)")
 
 
 def lines(d, scene):
