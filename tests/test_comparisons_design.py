@@ -183,3 +183,18 @@ def test_searches_that_fail_exit_1_naming_why(tmp_path, args, why):
     assert lines[-1].startswith("error:") and why in lines[-1]
     assert list(out) == KEYS and not (out["converged"] and out["reachable"])
     assert (tmp_path / "report.md").exists()
+
+
+def test_period_auto_corrects_the_amplitude_at_the_lumped_optimum_and_scans_the_fe(tmp_path):
+    mesh = "fem.elements_powder=40"
+    r, out = design(tmp_path, "--density", "3000", "--period", "auto", "--tol", "5e-3", "--set", mesh)
+    assert r.returncode == 0, r.stderr
+    assert list(out) == KEYS + ["period_fem", "rho_fem_at_period_fem"]
+    lum = subprocess.run([sys.executable, "-m", "lumped", "design", SCENE, "--density", "3000", "--period", "auto",
+                          "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out["period"] == pytest.approx(json.loads(lum.stdout)["period"], rel=1e-9)  # the lumped optimum
+    fe = fem_run(f"pulse.amplitude={out['p_m_fem']!r}", f"pulse.period={out['period']!r}", mesh)
+    assert abs(fe["rho_end"] / 3000.0 - 1) <= 5e-3
+    # the line search brackets the FE's densest period, which is at least as dense as the lumped optimum
+    assert 0.8 * out["period"] <= out["period_fem"] <= 1.25 * out["period"]
+    assert out["rho_fem_at_period_fem"] >= out["rho_fem"] - out["rho_fem_err"]
