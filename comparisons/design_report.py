@@ -230,6 +230,11 @@ def main(args):
     directory = rep.out_dir(args.out)
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = not args.quiet and not args.json and sys.stderr.isatty()
+    if progress:
+        from fem.estimate import estimate
+
+        print(f"design: at most {args.max_runs} FE runs, one on the scene's mesh at its own pulse: "
+              f"{estimate(scene).describe()}", file=sys.stderr)
     d = fe_design(scene, rho, period=period, below_threshold=args.below_threshold, tol=args.tol,
                   store_path=store_path, workers=args.workers, scheduler=args.scheduler,
                   allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress)

@@ -5,9 +5,13 @@ A point is the scene with the pulse ``(p_m, T)`` and one mesh level of the refin
 cross-check uses (:func:`comparisons.fem_view.mesh_levels`, :func:`comparisons.fem_view.refine_scene`).
 :meth:`FemPoints.at` runs the points the store does not hold yet: one point in this process, more
 than one on the sweep runner (:func:`comparisons.runner.run_sweep`, local processes or a Dask
-cluster), every result recorded in the store (so a design run again with the same ``--out``
+cluster), every result recorded in the store (a scene the FE refuses, or a run that fails, raises in
+this process at its first point: the CLI's exit 2 or 1) (so a design run again with the same ``--out``
 takes them from there). The result of a point is the FE's run summary (``fem run --json``, SI).
 """
+import json
+import sys
+import time
 from dataclasses import dataclass
 
 from lumped.cliutil import RunFailed
@@ -110,8 +114,13 @@ class FemPoints:
                 st.check_version(MODEL, version, self.allow_mixed_versions)
                 have = {k for k, s in st.statuses(MODEL).items() if s == "ok"}
                 run = [c for c in todo if (c.key, c.scene_hash) not in have]
-                if len(run) == 1:  # one point: in this process (no pool to start)
-                    outcome = models.run_case(models.resolve(MODEL), run[0].raw)
+                if len(run) == 1:  # one point: in this process (no pool to start); a scene the FE
+                    # refuses is bad input, a failed run fails: their exceptions propagate
+                    t0 = time.perf_counter()
+                    results = models.load(models.resolve(MODEL))(run[0].scene)
+                    outcome = {"status": "ok", "results": json.dumps(results, default=models._jsonable,
+                                                                     sort_keys=True),
+                               "error": None, "traceback": None, "runtime_s": time.perf_counter() - t0}
                     st.record(MODEL, run[0], outcome, model_version=version)
                 elif run:
                     run_sweep(CaseList(f"design:{role}", tuple(run)), st, MODEL, workers=self.workers,
@@ -141,6 +150,10 @@ class FemPoints:
         self.taken += stored
         self.steps += int(pt.summary.get("steps") or 0)
         self.points.append(pt)
+        if self.progress:
+            print(f"  FE run {len(self.points)} ({role}): {where}: rho_end {pt.rho_end:.2f} kg/m^3, ended by "
+                  f"{pt.summary['ended_by']}, {pt.summary['steps']} steps" + (" (from the store)" if stored else ""),
+                  file=sys.stderr)
         return pt
 
     @property
