@@ -17,7 +17,8 @@ import pytest
 from helpers import ROOT
 
 from comparisons import report as rep
-from comparisons.design import FeDesign, closest, secant
+from comparisons.design import FeDesign
+from comparisons.design_search import closest, secant
 
 SCENE = str(ROOT / "scenes" / "default.toml")
 NO_SHELL = "geometry.shell_radius=0.01"  # = powder_radius: no shell
