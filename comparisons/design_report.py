@@ -163,7 +163,8 @@ def write(d, scene, directory, prov):
         r.table(["", "p_m (GPa)", "lumped rho_end (g/cm^3)", "FE rho_end (g/cm^3)", "FE porosity"], rows)
         r.para(f"Period {'(step pulse)' if d.period is None else f'{d.period * 1e6:.5g} us'}. Max tension in "
                f"the powder after compaction at the FE-corrected pulse: {f['max_tension'] / 1e9:.3g} GPa (a crack "
-               f"risk: the FE's powder yields in tension instead of cracking, docs/fem.md). FE runs: "
+               f"risk: the FE's powder yields in tension instead of cracking, docs/fem.md). The FE run there ended by "
+               f"{f['ended_by']} at t = {f['t_end'] * 1e6:.4g} us. FE runs: "
                f"{d.fem_evaluations} ({d.runs.ran} run now, {d.runs.taken} from the store), {d.runs.steps} steps.")
         r.heading("FE error")
         r.para(mesh_text(d)[0].upper() + mesh_text(d)[1:] + ". The error bar of the FE density is the "
