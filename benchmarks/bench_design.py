@@ -44,7 +44,8 @@ def main(argv=None):
             t0 = time.perf_counter()
             d = fe_design(scene, rho, store_path=Path(tmp) / "store.sqlite", workers=args.workers)
             wall = time.perf_counter() - t0
-        print(f"{name:28s} {d.fem_evaluations:7d} {d.runs.steps:8d} {wall:9.2f} {one:8.2f} {wall / one:6.2f}  "
+        print(f"{name:28s} {d.fem_evaluations:7d} {d.runs.steps:8d} {wall:9.2f} {one:8.2f} "
+              f"{wall / one:6.2f}  "
               f"{d.p_m_lumped / 1e9:.6g} -> {d.p_m_fem / 1e9:.6g}" + ("" if d.ok else f"  ({d.message})"))
 
 

@@ -41,6 +41,7 @@ from lumped.cliutil import InputError
 
 from .design_search import Step, closest, secant, stage_slope
 from .fem_points import FemPoints, Mesh
+from .fem_points import mesh as fine_mesh
 
 #: The estimated FE error must be at most this fraction of the tolerance ("well below").
 ERR_FRACTION = 0.25
@@ -55,8 +56,9 @@ PERIOD_FACTORS = (0.8, 0.9, 1.0, 1.12, 1.25)
 #: Relative step of the lumped model's central difference ``d rho_end / d p_m``.
 SLOPE_STEP = 1e-3
 
-JSON_KEYS = ("p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err", "rho_lumped_at_p_m_fem",
-             "fem_evaluations", "converged", "reachable", "theta_min", "theta_max", "max_tension")
+JSON_KEYS = ("p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err",
+             "rho_lumped_at_p_m_fem", "fem_evaluations", "converged", "reachable", "theta_min", "theta_max",
+             "max_tension")
 #: Added with ``period="auto"``: the FE line search in the period at ``p_m_fem``.
 PERIOD_KEYS = ("period_fem", "rho_fem_at_period_fem")
 
@@ -172,9 +174,9 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
         lum = optimal_pulse(scene, rho, below_threshold=below_threshold, prepared=prepared)
     else:
         lum = amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
-    T_l = lum.period if lum.period is not None else scene.pulse.period  # the lumped kernel's T (a step ignores it)
-    d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum, below_threshold=below_threshold,
-                 rho_max=scene.powder.rho_max)
+    T_l = lum.period if lum.period is not None else scene.pulse.period  # the kernel's T (a step ignores it)
+    d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum,
+                 below_threshold=below_threshold, rho_max=scene.powder.rho_max)
     top = scene.powder.rho_max * (1.0 - ZERO_POROSITY_TOL)
     if rho >= top * (1.0 if below_threshold else 1.0 + tol):
         d.reachable = False
@@ -195,7 +197,7 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
                      f"{tol * rho:.3g} kg/m^3 (at most {ERR_FRACTION:g} of it): refine the scene's mesh "
                      "(fem.refinement) or loosen --tol")
         return d
-    coarse, own = 0, min(2, len(err.meshes) - 1)  # the search's mesh; the check's: the scene's own (`fem run`'s)
+    coarse, own = 0, min(2, len(err.meshes) - 1)  # the search's mesh; the check's: the scene's own
     d.check_mesh = own
 
     def evaluate(p, k):
@@ -220,24 +222,23 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
 
 
 def mesh_error(runs, p_m, period, abs_tol):
-    """:class:`MeshError` of the FE at ``(p_m, period)``: the cross-check's three levels (the
-    coarsest in this process, which loads the compiled kernels before the runner's pool forks; the
-    other two on the runner), then one finer level at a time while the estimated error exceeds
-    ``ERR_FRACTION * abs_tol`` (up to :data:`MAX_LEVELS`)."""
-    from fem.refine import richardson
-
-    from .fem_view import mesh_levels
+    """:class:`MeshError` of the FE at ``(p_m, period)``: the cross-check's three levels
+    (:func:`fem.refine.refined_plans`, the finest the scene's own mesh; each estimated before any
+    runs), the coarsest in this process (it loads the compiled kernels before the runner's pool
+    forks), the other two on the runner; then one finer level at a time while the estimated error
+    exceeds ``ERR_FRACTION * abs_tol`` (up to :data:`MAX_LEVELS`)."""
+    from fem.refine import refined_plans, richardson
 
     levels = 3
-    meshes = [Mesh(n_p, n_s, 2.0 ** (levels - 1 - k))
-              for k, (n_p, n_s) in enumerate(mesh_levels(runs.scene_at(p_m, period), levels))]
+    scene = runs.scene_at(p_m, period)
+    plans = refined_plans(scene, levels, finest=True, command="comparisons design")
+    meshes = [Mesh(2.0 ** (k - levels + 1), pl.elements_powder, pl.elements_shell)
+              for k, pl in enumerate(plans)]
     pts = [runs.one(p_m, period, meshes[0], "mesh")]
     pts += runs.at([(p_m, period, m) for m in meshes[1:]], "mesh")
     ex = richardson([pt.rho_end for pt in pts])
     while ex.error > ERR_FRACTION * abs_tol and len(meshes) < MAX_LEVELS:
-        m = meshes[-1]
-        meshes.append(Mesh(2 * m.elements_powder, None if m.elements_shell is None else 2 * m.elements_shell,
-                           m.dt_factor / 2.0))
+        meshes.append(fine_mesh(scene, 2.0 * meshes[-1].factor))
         pts.append(runs.one(p_m, period, meshes[-1], "mesh"))
         ex = richardson([pt.rho_end for pt in pts])
     return MeshError(tuple(meshes), tuple(pts), ex)

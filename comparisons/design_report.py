@@ -60,14 +60,17 @@ def lines(d, scene):
                    f"{d.rho_fem / 1e3:.6g} +- {d.rho_fem_err / 1e3:.2g} g/cm^3; lumped there "
                    f"{_gcc(d.rho_lumped_at_p_m_fem)}")
         f = d.final.summary
-        out.append(f"  FE porosity    {f['theta_min']:.4f} .. {f['theta_max']:.4f} at that pulse; max tension "
-                   f"after compaction {f['max_tension'] / 1e9:.3g} GPa (crack risk), ended by {f['ended_by']}")
-        out.append(f"  FE runs        {d.fem_evaluations} ({d.runs.ran} run now, {d.runs.taken} from the store; "
+        out.append(f"  FE porosity    {f['theta_min']:.4f} .. {f['theta_max']:.4f} at that pulse; max "
+                   f"tension after compaction {f['max_tension'] / 1e9:.3g} GPa (crack risk), ended by "
+                   f"{f['ended_by']}")
+        out.append(f"  FE runs        {d.fem_evaluations} ({d.runs.ran} run now, {d.runs.taken} from the "
+                   f"store; "
                    f"{d.runs.steps} steps)")
         out.append(f"  mesh error     {mesh_text(d)}")
     ps = d.period_search
     if ps is not None:
-        out.append(f"  period (FE)    at that amplitude the FE is densest at T = {ps.period_fem * 1e6:.4g} us "
+        out.append(f"  period (FE)    at that amplitude the FE is densest at T = "
+                   f"{ps.period_fem * 1e6:.4g} us "
                    f"({100 * (ps.period_fem / d.period - 1):+.3g} % from the lumped optimum"
                    + (", at an end of the periods scanned" if ps.at_end else "")
                    + f"): {_gcc(ps.rho_at_period_fem)}")
@@ -86,7 +89,8 @@ def csv_rows(d):
                      "elements_powder": pt.mesh.elements_powder, "elements_shell": pt.mesh.elements_shell,
                      "rho_end": s["rho_end"], "mesh_offset": err.offset(k),
                      "rho_corrected": s["rho_end"] - err.offset(k), "ended_by": s["ended_by"],
-                     "reached_zero": s["reached_zero"], "theta_min": s["theta_min"], "theta_max": s["theta_max"],
+                     "reached_zero": s["reached_zero"], "theta_min": s["theta_min"],
+                     "theta_max": s["theta_max"],
                      "max_tension": s["max_tension"], "steps": s["steps"], "runtime_s": s["runtime_s"],
                      "from_store": pt.stored})
     return rows
@@ -162,23 +166,28 @@ def write(d, scene, directory, prov):
                  f"{f['theta_min']:.4f} .. {f['theta_max']:.4f}"]]
         r.table(["", "p_m (GPa)", "lumped rho_end (g/cm^3)", "FE rho_end (g/cm^3)", "FE porosity"], rows)
         r.para(f"Period {'(step pulse)' if d.period is None else f'{d.period * 1e6:.5g} us'}. Max tension in "
-               f"the powder after compaction at the FE-corrected pulse: {f['max_tension'] / 1e9:.3g} GPa (a crack "
-               f"risk: the FE's powder yields in tension instead of cracking, docs/fem.md). The FE run there ended by "
+               f"the powder after compaction at the FE-corrected pulse: {f['max_tension'] / 1e9:.3g} GPa "
+               f"(a crack risk: the FE's powder yields in tension instead of cracking, docs/fem.md). The "
+               f"FE run there ended by "
                f"{f['ended_by']} at t = {f['t_end'] * 1e6:.4g} us. FE runs: "
-               f"{d.fem_evaluations} ({d.runs.ran} run now, {d.runs.taken} from the store), {d.runs.steps} steps.")
+               f"{d.fem_evaluations} ({d.runs.ran} run now, {d.runs.taken} from the store), "
+               f"{d.runs.steps} steps.")
         r.heading("FE error")
         r.para(mesh_text(d)[0].upper() + mesh_text(d)[1:] + ". The error bar of the FE density is the "
-               "extrapolation's error plus the drift of the coarse mesh's offset between the lumped pulse and "
+               "extrapolation's error plus the drift of the coarse mesh's offset between the lumped pulse "
+               "and "
                "the check (both meshes at one amplitude).")
         if d.period_search is not None:
             ps = d.period_search
             r.heading("Period")
-            r.para(f"The lumped optimum (least amplitude over the period) is T = {d.period * 1e6:.5g} us. The FE at "
+            r.para(f"The lumped optimum (least amplitude over the period) is T = {d.period * 1e6:.5g} us. "
+                   f"The FE at "
                    f"p_m = {ps.p_m / 1e9:.6g} GPa over T = "
                    + ", ".join(f"{t * 1e6:.4g}" for t in ps.periods)
                    + f" us is densest at T = {ps.period_fem * 1e6:.4g} us "
                    f"({100 * (ps.period_fem / d.period - 1):+.3g} %"
-                   + (", at an end of the periods scanned: the FE's optimum may lie beyond" if ps.at_end else "")
+                   + (", at an end of the periods scanned: the FE's optimum may lie beyond" if ps.at_end
+                      else "")
                    + f"), {_gcc(ps.rho_at_period_fem)} against {_gcc(ps.rho[PERIOD_FACTORS.index(1.0)])} "
                    "at the lumped optimum.")
         plot(d, scene, directory)
@@ -191,7 +200,8 @@ def add_parser(sub):
 
     from .cli_util import add_runner_options
 
-    p = sub.add_parser("design", help="the pulse whose FE end density meets a target: lumped design, FE-corrected")
+    p = sub.add_parser("design",
+                       help="the pulse whose FE end density meets a target: lumped design, FE-corrected")
     p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
     p.add_argument("--density", required=True, help="target end density: kg/m^3, or with a unit (3g/cm3)")
     p.add_argument("--period", default=None,
@@ -239,7 +249,8 @@ def main(args):
     d = fe_design(scene, rho, period=period, below_threshold=args.below_threshold, tol=args.tol,
                   store_path=store_path, workers=args.workers, scheduler=args.scheduler,
                   allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress)
-    prov = rep.provenance("design", {"file": str(args.scene), "overrides": args.set, "scene": scene.to_dict()},
+    source = {"file": str(args.scene), "overrides": args.set, "scene": scene.to_dict()}
+    prov = rep.provenance("design", source,
                           density=rho, period=args.period, tol=args.tol, below_threshold=args.below_threshold,
                           store=str(store_path), result=d.summary())
     write(d, scene, directory, prov)

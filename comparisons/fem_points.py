@@ -1,8 +1,8 @@
 """FE runs of one scene at chosen pulses and meshes, kept in a store (what the FE-verified design
 evaluates, :mod:`comparisons.design`).
 
-A point is the scene with the pulse ``(p_m, T)`` and one mesh level of the refinement the
-cross-check uses (:func:`comparisons.fem_view.mesh_levels`, :func:`comparisons.fem_view.refine_scene`).
+A point is the scene with the pulse ``(p_m, T)`` on one mesh level of the refinement the
+cross-check uses (:func:`fem.refine.refined_plans`, :func:`fem.refine.refined`).
 :meth:`FemPoints.at` runs the points the store does not hold yet: one point in this process, more
 than one on the sweep runner (:func:`comparisons.runner.run_sweep`, local processes or a Dask
 cluster), every result recorded in the store (a scene the FE refuses, or a run that fails, raises in
@@ -10,6 +10,7 @@ this process at its first point: the CLI's exit 2 or 1) (so a design run again w
 takes them from there). The result of a point is the FE's run summary (``fem run --json``, SI).
 """
 import json
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -17,23 +18,29 @@ from dataclasses import dataclass
 from lumped.cliutil import RunFailed
 from lumped.scene import with_overrides
 
-from .fem_view import refine_scene
-
 MODEL = "fem"  # the sweep registry's FE model (comparisons.models.fem_model)
 
 
 @dataclass(frozen=True)
 class Mesh:
-    """One mesh level: powder elements, shell elements (None: the automatic shell mesh) and the
-    implicit step's factor on the scene's own step (None for the scene's own mesh)."""
+    """One mesh level: element sizes divided by ``factor`` against the scene's own mesh
+    (:func:`fem.refine.refined`: 1/4, 1/2, 1, 2, ...), its powder and shell element counts."""
 
+    factor: float
     elements_powder: int
-    elements_shell: int | None
-    dt_factor: float | None
+    elements_shell: int
 
     def label(self):
-        return f"{self.elements_powder} powder el." + ("" if self.elements_shell is None else
-                                                       f" + {self.elements_shell} shell el.")
+        return f"{self.elements_powder} powder el." + (f" + {self.elements_shell} shell el."
+                                                       if self.elements_shell else "")
+
+
+def mesh(scene, factor):
+    """The :class:`Mesh` ``factor`` times finer than ``scene``'s (counts without building it)."""
+    from fem.model import element_counts
+    from fem.refine import refined
+
+    return Mesh(float(factor), *element_counts(refined(scene, factor)))
 
 
 @dataclass(frozen=True)
@@ -60,9 +67,10 @@ def _case(scene, index):
     from .spec import Case, case_key
 
     pu = scene.pulse
-    axes = {"pulse.amplitude": pu.amplitude, "pulse.period": pu.period,
-            "fem.elements_powder": scene.fem.elements_powder, "fem.elements_shell": scene.fem.elements_shell,
-            "fem.dt": scene.fem.dt}
+    fs = scene.fem
+    axes = {"pulse.amplitude": pu.amplitude, "pulse.period": pu.period, "fem.refinement": fs.refinement,
+            "fem.elements_powder": fs.elements_powder, "fem.elements_shell": fs.elements_shell,
+            "fem.integrator": fs.integrator, "fem.dt": fs.dt}
     axes = {k: v for k, v in axes.items() if v is not None}
     return Case(index, axes, case_key(axes), scene.to_dict(), scene)
 
@@ -86,14 +94,20 @@ class FemPoints:
 
     def scene_at(self, p_m, period, mesh=None):
         """The scene with this pulse (``period`` None: the scene's) on this mesh level (None: the
-        scene's own mesh; else the integrator pinned to the one the scene at this pulse uses)."""
+        scene's own mesh), as :func:`fem.refine.refined_plans` refines it: the integrator the
+        scene's own plan at this pulse uses, pinned, and (implicit) its step divided by the factor."""
+        from fem.plan import prepare
+        from fem.refine import refined
+
         over = {"pulse.amplitude": float(p_m)}
         if period is not None:
             over["pulse.period"] = float(period)
         scene = with_overrides(self.scene, over)
         if mesh is None:
             return scene
-        return refine_scene(scene, mesh.elements_powder, mesh.elements_shell, dt_factor=mesh.dt_factor)
+        own = prepare(scene, max_steps=math.inf, command="comparisons design")
+        dt = own.dt / mesh.factor if own.integrator == "implicit" else None
+        return refined(scene, mesh.factor, own.integrator, dt)
 
     def at(self, items, role):
         """The :class:`Point` of each ``(p_m, period, mesh)`` of ``items`` (runs what the store
@@ -107,7 +121,7 @@ class FemPoints:
 
         cases = [_case(self.scene_at(p, T, m), i) for i, (p, T, m) in enumerate(items)]
         idents = [(c.key, c.scene_hash) for c in cases]
-        todo = list({i: c for i, c in zip(idents, cases) if i not in self._asked}.values())
+        todo = list({i: c for i, c in zip(idents, cases, strict=True) if i not in self._asked}.values())
         if todo:
             with Store(self.store_path) as st:
                 version = models.model_version(MODEL)
@@ -128,7 +142,7 @@ class FemPoints:
                               allow_mixed_versions=self.allow_mixed_versions)
                 rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(MODEL)}
             fresh = {(c.key, c.scene_hash) for c in run}
-            for (p, T, m), ident in zip(items, idents):
+            for (p, T, m), ident in zip(items, idents, strict=True):
                 if ident in self._asked:
                     continue
                 self._asked[ident] = self._point(p, T, m, role, rows.get(ident), ident not in fresh)
@@ -152,7 +166,8 @@ class FemPoints:
         self.points.append(pt)
         if self.progress:
             print(f"  FE run {len(self.points)} ({role}): {where}: rho_end {pt.rho_end:.2f} kg/m^3, ended by "
-                  f"{pt.summary['ended_by']}, {pt.summary['steps']} steps" + (" (from the store)" if stored else ""),
+                  f"{pt.summary['ended_by']}, {pt.summary['steps']} steps"
+                  + (" (from the store)" if stored else ""),
                   file=sys.stderr)
         return pt
 

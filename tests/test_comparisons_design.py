@@ -13,7 +13,6 @@ import sys
 from types import SimpleNamespace
 
 import pytest
-
 from helpers import ROOT
 
 from comparisons import report as rep
@@ -27,13 +26,14 @@ KEYS = ["p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err
 
 
 def cli(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "comparisons", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "comparisons", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def fem_run(*sets):
-    r = subprocess.run([sys.executable, "-m", "fem", "run", SCENE, "--json", *[a for s in sets for a in ("--set", s)]],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    sets = [a for s in sets for a in ("--set", s)]
+    r = subprocess.run([sys.executable, "-m", "fem", "run", SCENE, "--json", *sets], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
 
@@ -46,7 +46,8 @@ def design(tmp_path, *args):
 
 # -- the search on synthetic curves (no FE) -------------------------------------------------------------
 def _search(curve, target, *, slope, below=False, stop=2.5e-4, max_runs=12, p0=1.0e9, rho_max=3660.0):
-    d = FeDesign(rho_target=target, period=None, tol=1e-3, lumped=None, below_threshold=below, rho_max=rho_max)
+    d = FeDesign(rho_target=target, period=None, tol=1e-3, lumped=None, below_threshold=below,
+                 rho_max=rho_max)
     d.runs = SimpleNamespace(evaluations=1)
 
     def evaluate(p, k):
@@ -191,8 +192,8 @@ def test_period_auto_corrects_the_amplitude_at_the_lumped_optimum_and_scans_the_
     r, out = design(tmp_path, "--density", "3000", "--period", "auto", "--tol", "5e-3", "--set", mesh)
     assert r.returncode == 0, r.stderr
     assert list(out) == KEYS + ["period_fem", "rho_fem_at_period_fem"]
-    lum = subprocess.run([sys.executable, "-m", "lumped", "design", SCENE, "--density", "3000", "--period", "auto",
-                          "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    lum = subprocess.run([sys.executable, "-m", "lumped", "design", SCENE, "--density", "3000", "--period",
+                          "auto", "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out["period"] == pytest.approx(json.loads(lum.stdout)["period"], rel=1e-9)  # the lumped optimum
     fe = fem_run(f"pulse.amplitude={out['p_m_fem']!r}", f"pulse.period={out['period']!r}", mesh)
     assert abs(fe["rho_end"] / 3000.0 - 1) <= 5e-3
