@@ -19,8 +19,9 @@ sys.path.insert(0, str(ROOT))
 
 import fem  # noqa: E402
 from comparisons.design import fe_design  # noqa: E402
+from fem.settings import load_scene  # noqa: E402
 from lumped.design import amplitude_for  # noqa: E402
-from lumped.scene import load_scene, with_overrides  # noqa: E402
+from lumped.scene import with_overrides  # noqa: E402
 
 CASES = (("default scene, 3000 kg/m^3", {}, 3000.0),
          ("no shell, 3000 kg/m^3", {"geometry.shell_radius": 10e-3}, 3000.0))

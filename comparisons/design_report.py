@@ -198,7 +198,7 @@ def write(d, scene, directory, prov):
 def add_parser(sub):
     from lumped import cliutil
 
-    from .cli_util import add_runner_options
+    from .sweeps.cli import add_runner_options
 
     p = sub.add_parser("design",
                        help="the pulse whose FE end density meets a target: lumped design, FE-corrected")
@@ -222,10 +222,11 @@ def add_parser(sub):
 
 
 def main(args):
+    from fem.settings import load_scene
     from lumped.design import parse_density, parse_period
-    from lumped.scene import load_scene, parse_overrides
+    from lumped.scene import parse_overrides
 
-    from .cli_util import BadInput
+    from .errors import BadInput
 
     rho = parse_density(args.density)
     period = args.period

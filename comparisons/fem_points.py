@@ -4,21 +4,19 @@ evaluates, :mod:`comparisons.design`).
 A point is the scene with the pulse ``(p_m, T)`` on one mesh level of the refinement the
 cross-check uses (:func:`fem.refine.refined_plans`, :func:`fem.refine.refined`).
 :meth:`FemPoints.at` runs the points the store does not hold yet: one point in this process, more
-than one on the sweep runner (:func:`comparisons.runner.run_sweep`, local processes or a Dask
+than one on the sweep runner (:func:`comparisons.sweeps.runner.run_sweep`, local processes or a Dask
 cluster), every result recorded in the store (a scene the FE refuses, or a run that fails, raises in
 this process at its first point: the CLI's exit 2 or 1) (so a design run again with the same ``--out``
 takes them from there). The result of a point is the FE's run summary (``fem run --json``, SI).
 """
-import json
 import math
 import sys
-import time
 from dataclasses import dataclass
 
 from lumped.cliutil import RunFailed
 from lumped.scene import with_overrides
 
-MODEL = "fem"  # the sweep registry's FE model (comparisons.models.fem_model)
+MODEL = "fem"  # the sweep registry's FE model (comparisons.sweeps.registry.fem_model)
 
 
 @dataclass(frozen=True)
@@ -64,7 +62,7 @@ class Point:
 
 
 def _case(scene, index):
-    from .spec import Case, case_key
+    from .sweeps.spec import Case, case_key
 
     pu = scene.pulse
     fs = scene.fem
@@ -114,10 +112,12 @@ class FemPoints:
         lacks: one in this process, more on the runner). A point asked for again in this design is
         the same point (counted once). A run that fails, or is stopped by its time cap, raises
         :class:`lumped.cliutil.RunFailed` naming its pulse and mesh."""
-        from . import models
-        from .caselist import CaseList
-        from .runner import run_sweep
-        from .store import Store
+        from fem.plan import prepare
+
+        from .sweeps import registry as models
+        from .sweeps.caselist import CaseList
+        from .sweeps.runner import run_sweep
+        from .sweeps.store import Store
 
         cases = [_case(self.scene_at(p, T, m), i) for i, (p, T, m) in enumerate(items)]
         idents = [(c.key, c.scene_hash) for c in cases]
@@ -129,12 +129,9 @@ class FemPoints:
                 have = {k for k, s in st.statuses(MODEL).items() if s == "ok"}
                 run = [c for c in todo if (c.key, c.scene_hash) not in have]
                 if len(run) == 1:  # one point: in this process (no pool to start); a scene the FE
-                    # refuses is bad input, a failed run fails: their exceptions propagate
-                    t0 = time.perf_counter()
-                    results = models.load(models.resolve(MODEL))(run[0].scene)
-                    outcome = {"status": "ok", "results": json.dumps(results, default=models._jsonable,
-                                                                     sort_keys=True),
-                               "error": None, "traceback": None, "runtime_s": time.perf_counter() - t0}
+                    # refuses raises here (bad input), a run that fails is recorded as failed
+                    prepare(run[0].scene, command="comparisons design")
+                    outcome = models.run_case(models.resolve(MODEL), run[0].raw)
                     st.record(MODEL, run[0], outcome, model_version=version)
                 elif run:
                     run_sweep(CaseList(f"design:{role}", tuple(run)), st, MODEL, workers=self.workers,

@@ -82,7 +82,8 @@ def dense_steps(model, settings, v_peak=0.0):
     x0, x1 = dense(a), dense(b)
     h, rc = x1 - x0, 0.5 * (x0 + x1)
     rho = model.mass_e / (np.pi * (x1 ** 2 - x0 ** 2))
-    c = np.array([wave_speed(int(g), E, n, 0.0, r) for g, E, n, r in zip(model.region, model.Eb, model.nu, rho)])
+    c = np.array([wave_speed(int(g), E, n, 0.0, r)
+                  for g, E, n, r in zip(model.region, model.Eb, model.nu, rho, strict=True)])
     d = -v_peak / np.maximum(h, 1e-300)  # compression at the rate of a jump v_peak across the element
     return np.frompyfunc(element_step, 6, 1)(h, rc, c, d, settings.viscosity_linear,
                                              settings.viscosity_quadratic).astype(float)

@@ -18,8 +18,14 @@ from .auto import resolve
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap, window
 from .mesh import POWDER
-from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
-                     unloaded_element_density)
+from .result import (
+    HISTORY_KEYS,
+    FemResult,
+    loaded_density,
+    reached_zero_porosity,
+    unloaded_density,
+    unloaded_element_density,
+)
 from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC, Status
 from .stepper import State
 
