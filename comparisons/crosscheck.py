@@ -1,175 +1,144 @@
-"""``python -m comparisons crosscheck [SCENE] --out DIR [--json]``: both models on one scene.
+"""``python -m comparisons crosscheck [SCENE] --out DIR [--json] [--quick]``: both models on one scene,
+and where their difference comes from.
 
 The lumped model once; the FE at ``levels`` meshes refined by 2 (finest: the scene's own mesh;
 the implicit step refined with it), its ``rho_end`` (the unloaded density, docs/fem.md) extrapolated
 by :func:`fem.refine.richardson` with the observed order and an estimated error; the verdict:
 the signed relative difference ``(fem - lumped) / lumped`` with its numerical uncertainty
-(``fem_rho_err / lumped``) and the FE's porosity spread against the uniform value.
+(``fem_rho_err / lumped``) and the FE's porosity spread against the uniform value; and the split of
+the difference by cause (:mod:`comparisons.causes`: uniformity, elastic, recompaction), from the
+runs it adds (one pulse, the stiff limit; ``--quick`` leaves the stiff limit out).
 
 Where the lumped run ends by creep (an endless train, docs/model.md) the FE cannot follow it: both are
-then run on a finite train of ``cycles`` periods (:data:`CREEP_CYCLES` at most), as the report says.
+then run on a finite train of ``cycles`` periods (:data:`comparisons.cause_runs.CREEP_CYCLES` at most),
+as the report says.
 """
 import json
-import math
 import sys
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
+from . import causes
 from . import report as rep
-from .fem_view import FEM_COLUMNS, density_history, fem_row, mesh_levels, refine_scene, theta_profile
+from .crosscheck_plot import ladders, plot, plot_causes
+from .fem_view import FEM_COLUMNS
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[1] / "scenes" / "default.toml"
 JSON_KEYS = ("lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min", "fem_theta_max",
-             "fem_theta_std", "lumped_runtime_s", "fem_runtime_s")
-CREEP_CYCLES = 5  # at most this many periods when the endless train creeps
+             "fem_theta_std", "lumped_runtime_s", "fem_runtime_s", "rel_diff_uniformity",
+             "rel_diff_uniformity_err", "rel_diff_elastic", "rel_diff_elastic_err", "rel_diff_recompaction",
+             "rel_diff_recompaction_err", "dominant_cause")
 
 
-@dataclass
+@dataclass(frozen=True)
 class CrossCheck:
-    scene: object  # the scene compared (with ``cycles`` set if the endless train crept)
-    lumped: object  # LumpedResult
+    """The comparison of one scene: ``split`` (:class:`comparisons.causes.Split`, all the runs) and
+    the lumped model's run time (s). The names below are those of the scene's train."""
+
+    split: causes.Split
     lumped_runtime_s: float
-    fem_rows: list  # one dict per mesh level, coarsest first (fem_view.fem_row)
-    fem_results: list  # FemResult per level
-    extrapolation: object  # fem.refine.Extrapolation of rho_end
-    creep_note: str | None = None  # set when the comparison uses a finite train instead
-    extra: dict = field(default_factory=dict)
+
+    @property
+    def scene(self):
+        return self.split.scene
+
+    @property
+    def lumped(self):
+        return self.split.lumped
+
+    @property
+    def fem_rows(self):
+        return list(self.split.train.rows)
+
+    @property
+    def fem_results(self):
+        return list(self.split.train.results)
+
+    @property
+    def extrapolation(self):
+        return self.split.train.extrapolation
+
+    @property
+    def notes(self):
+        return self.split.notes
 
     @property
     def rel_diff(self):
-        return (self.extrapolation.value - self.lumped.rho_end) / self.lumped.rho_end
+        return self.split.rel_diff
 
     @property
     def rel_err(self):
-        return self.extrapolation.error / self.lumped.rho_end
+        return self.split.rel_err
 
     def summary(self):
         fin = self.fem_rows[-1]
-        return {"lumped_rho_end": float(self.lumped.rho_end), "fem_rho_end": float(self.extrapolation.value),
-                "fem_rho_err": float(self.extrapolation.error), "rel_diff": float(self.rel_diff),
-                "fem_theta_min": fin["theta_min"], "fem_theta_max": fin["theta_max"],
-                "fem_theta_std": fin["theta_std"], "lumped_runtime_s": float(self.lumped_runtime_s),
-                "fem_runtime_s": float(sum(r["runtime_s"] for r in self.fem_rows))}
+        runs = ladders(self.split)
+        out = {"lumped_rho_end": float(self.lumped.rho_end), "fem_rho_end": float(self.extrapolation.value),
+               "fem_rho_err": float(self.extrapolation.error), "rel_diff": float(self.rel_diff),
+               "fem_theta_min": fin["theta_min"], "fem_theta_max": fin["theta_max"],
+               "fem_theta_std": fin["theta_std"], "lumped_runtime_s": float(self.lumped_runtime_s),
+               "fem_runtime_s": float(sum(r["runtime_s"] for lad in runs for r in lad.rows))}
+        out.update(self.split.summary())
+        return {k: out[k] for k in JSON_KEYS}
 
 
-def run_lumped(scene):
-    from lumped.solver import solve
+def warm_lumped(scene):
+    """Load the lumped model's compiled kernel (the first call in a process loads it from the cache,
+    which is not the model's cost): one step of the scene's run, no result."""
+    from lumped.solver import Prepared
 
-    solve(scene)  # the first call in a process loads the compiled kernels: not the model's cost
-    t0 = time.perf_counter()
-    r = solve(scene)
-    return r, time.perf_counter() - t0
+    Prepared(scene, max_steps=1).result(scene.pulse.amplitude, scene.pulse.period)
 
 
-def crosscheck(scene, levels=3, finest=None, progress=False):
+def crosscheck(scene, levels=3, finest=None, progress=False, quick=False):
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
-    import fem
-    from fem.refine import richardson
-    from lumped.scene import with_overrides
     from tqdm import tqdm
 
-    lum, t_lum = run_lumped(scene)
-    note = None
-    if lum.ended_by == "creep":
-        n = int(min(CREEP_CYCLES, max(1, math.ceil(lum.t_end / scene.pulse.period))))
-        crept = lum
-        scene = with_overrides(scene, {"pulse.cycles": n})
-        lum, t_lum = run_lumped(scene)
-        note = (f"The lumped model on the endless train ends by creep (rho_end {crept.rho_end:.1f} kg/m^3, "
-                "the quasi-static limit of infinitely many periods), which a field model cannot follow: "
-                f"both models are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
-    rows, results = [], []
-    lv = mesh_levels(scene, levels, finest)
-    bar = tqdm(lv, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
-    for k, (n_p, n_s) in enumerate(bar):
-        bar.set_postfix(powder_elements=n_p)
-        s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (levels - 1 - k))
-        r = fem.run(s, progress=False)
-        results.append(r)
-        rows.append(fem_row(r, s))
-    ex = richardson([r["rho_end"] for r in rows])
-    return CrossCheck(scene, lum, t_lum, rows, results, ex, note)
+    warm_lumped(scene)
+    bar = tqdm(desc="FE runs", unit="run", disable=not progress, file=sys.stderr, leave=False)
+
+    def tick(label):
+        bar.set_postfix_str(label)
+        bar.update(1)
+
+    try:
+        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick)
+    finally:
+        bar.close()
+    return CrossCheck(sp, sp.lumped_runtime_s)
 
 
 # -- output --------------------------------------------------------------------------------------
-def lumped_row(cc):
-    lum = cc.lumped
-    return {"model": "lumped", "rho_end": lum.rho_end, "theta_min": lum.theta_end, "theta_max": lum.theta_end,
-            "theta_std": 0.0, "t_compacted": lum.t_compacted, "t_end": lum.t_end, "ended_by": lum.ended_by,
-            "steps": int(len(lum.t)), "runtime_s": cc.lumped_runtime_s, "reached_zero": lum.reached_zero,
-            "impact_speed": lum.impact_speed}
+def lumped_row(lum, run, runtime_s=None):
+    return {"run": run, "model": "lumped", "rho_end": lum.rho_end, "theta_min": lum.theta_end,
+            "theta_max": lum.theta_end, "theta_std": 0.0, "t_compacted": lum.t_compacted, "t_end": lum.t_end,
+            "ended_by": lum.ended_by, "steps": int(len(lum.t)), "runtime_s": runtime_s,
+            "reached_zero": lum.reached_zero, "impact_speed": lum.impact_speed}
 
 
 def csv_rows(cc):
-    rows = [lumped_row(cc)]
-    for r in cc.fem_rows:
-        rows.append({"model": "fem", **r})
-    ex = cc.extrapolation
-    rows.append({"model": "fem_extrapolated", "rho_end": ex.value, "rho_err": ex.error, "order": ex.order,
-                 "extrapolation": ex.kind})
+    """One row per run: for each of the split's runs (``run``: train, one pulse, stiff limit) the
+    lumped model (where it has its own run), the FE per mesh and its extrapolation; then one row per
+    cause (``model`` the cause, ``rel_diff`` and ``rel_err`` its part)."""
+    sp = cc.split
+    rows = [lumped_row(sp.lumped, "train", cc.lumped_runtime_s)]
+    if sp.lumped_one is not sp.lumped:
+        rows.append(lumped_row(sp.lumped_one, "one pulse"))
+    for lad in ladders(sp):
+        scale = lad.scene.fem.elastic_scale
+        for r in lad.rows:
+            rows.append({"run": lad.label, "model": "fem", "elastic_scale": scale, **r})
+        ex = lad.extrapolation
+        rows.append({"run": lad.label, "model": "fem_extrapolated", "elastic_scale": scale, "rho_end": ex.value,
+                     "rho_err": ex.error, "order": ex.order, "extrapolation": ex.kind})
+    for c, (v, e) in sp.parts().items():
+        rows.append({"run": "cause", "model": c, "rel_diff": v, "rel_err": e})
+    rows.append({"run": "cause", "model": "total", "rel_diff": sp.rel_diff, "rel_err": sp.rel_err})
     return rows
 
 
-CSV_COLUMNS = ("model",) + FEM_COLUMNS + ("impact_speed", "rho_err", "order", "extrapolation")
-
-
-def plot(cc, directory):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    lum, sc = cc.lumped, cc.scene
-    fr = cc.fem_results[-1]
-    row = cc.fem_rows[-1]
-    label_fe = f"FE {row['elements_powder']}+{row['elements_shell']} el."
-    t_fe, rho_u, rho_l = density_history(fr)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    # time range: the compaction and a little after (the FE's ringing goes on to its end)
-    tc = max(lum.t_compacted, row["t_compacted"])
-    t_hi = min(max(lum.t_end, fr.t_end), max(3.0 * tc, 2.0 * sc.pulse.period, lum.t_end * 1.2))
-    t_l = np.append(lum.t, max(t_hi, lum.t_end))  # the lumped model rests after t_end
-    a1.plot(t_l * 1e6, np.append(lum.R, lum.R[-1]) * 1e3, "k-", lw=2, label="lumped")
-    a1.plot(np.asarray(fr.history["t"]) * 1e6, np.asarray(fr.history["R"]) * 1e3, "C0-", lw=1, label=label_fe)
-    a1.set_xlabel("t (us)")
-    a1.set_ylabel("interface radius R (mm)")
-    a1.legend()
-    a1.grid(alpha=0.3)
-    rho_lum = sc.powder.rho_max * (1.0 - np.append(lum.theta, lum.theta_end))
-    a2.plot(t_l * 1e6, rho_lum / 1e3, "k-", lw=2, label="lumped")
-    a2.plot(t_fe * 1e6, rho_u / 1e3, "C0-", lw=1.2, label=label_fe + ", unloaded")
-    a2.plot(t_fe * 1e6, rho_l / 1e3, "C1-", lw=0.8, alpha=0.8, label=label_fe + ", under load")
-    label = ("FE extrapolated rho_end" if cc.extrapolation.kind in ("richardson", "assumed_order")
-             else "FE rho_end (finest mesh)")
-    a2.axhline(cc.extrapolation.value / 1e3, color="C0", ls="--", lw=1, label=label)
-    a2.set_xlabel("t (us)")
-    a2.set_ylabel("mean powder density (g/cm^3)")
-    a2.legend(fontsize=8)
-    a2.grid(alpha=0.3)
-    for a in (a1, a2):
-        a.set_xlim(0, t_hi * 1e6)
-    fig.suptitle(sc.title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(Path(directory) / "crosscheck_history.png", dpi=120)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows)):
-        xm, th = theta_profile(r)
-        ax.plot(xm * 1e3, th, "-", color=f"C{k}", lw=1 + 0.5 * k,
-                label=f"FE {rw['elements_powder']}+{rw['elements_shell']} el.")
-    ax.axhline(lum.theta_end, color="k", ls="--", lw=2, label="lumped (uniform)")
-    ax.set_xlabel("current radius r (mm)")
-    ax.set_ylabel("final porosity theta")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title(sc.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(Path(directory) / "crosscheck_theta.png", dpi=120)
-    plt.close(fig)
+CSV_COLUMNS = (("run", "model") + FEM_COLUMNS
+               + ("elastic_scale", "impact_speed", "rho_err", "order", "extrapolation", "rel_diff", "rel_err"))
 
 
 def verdict(cc):
@@ -194,44 +163,76 @@ def verdict(cc):
                else "not uniform")
             + (f", while its mean density is within {abs(rd):.2g} % of the lumped one." if abs(rd) < 1
                else "."))
-    return out
+    return out + " " + causes.verdict(cc.split)
+
+
+def split_table(cc):
+    """(header, rows) of the split for the report."""
+    sp = cc.split
+    what = {"uniformity": "stiff-limit FE against lumped, one pulse",
+            "elastic": "elastic FE against lumped, one pulse, less the uniformity part",
+            "recompaction": "the scene's train less one pulse"}
+    rows = []
+    for c, (v, e) in sp.parts().items():
+        rows.append([c, what[c], "not run" if v is None else f"{100 * v:+.3f} %",
+                     "-" if e is None else f"{100 * e:.3f} %"])
+    rows.append(["total", "FE against lumped, the scene's train", f"{100 * sp.rel_diff:+.3f} %",
+                 f"{100 * sp.rel_err:.3f} %"])
+    return ["cause", "what is compared", "part of rel. difference", "error (meshes)"], rows
 
 
 def write(cc, directory, prov):
+    sp = cc.split
     rep.write_csv(Path(directory) / "crosscheck.csv", csv_rows(cc), prov, CSV_COLUMNS)
     plot(cc, directory)
+    plot_causes(cc, directory)
     r = rep.Report("Cross-check: lumped uniform-compaction model against the radial FE", prov)
     r.para(f"Scene: {cc.scene.title}. The lumped model once; the FE at {len(cc.fem_rows)} meshes refined by "
            "2, its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the "
-           f"quantity the lumped model predicts) extrapolated by Richardson with the observed order.")
-    if cc.creep_note:
-        r.para(cc.creep_note)
+           f"quantity the lumped model predicts) extrapolated by Richardson with the observed order. To split "
+           "the difference by cause, both models also on one pulse and the FE in the stiff limit "
+           "(elastic moduli scaled up) on one pulse.")
+    for note in cc.notes:
+        r.para(note)
     r.heading("Verdict")
     r.para(verdict(cc))
+    r.heading("Split by cause")
+    r.table(*split_table(cc))
+    if sp.stiff_limit is not None:
+        r.para(f"Stiff limit: {sp.stiff_limit.describe()}; its meshes: "
+               + ", ".join(str(x["elements_powder"]) for x in sp.stiff.rows) + " powder elements.")
+    r.figure("crosscheck_causes.png", "The runs of the split (unloaded density of each run's finest mesh) "
+                                      "and the parts of the difference")
     r.heading("Table")
-    lum = cc.lumped
-    hdr = ["model", "elements", "rho_end (g/cm^3)", "theta min", "theta max", "theta std", "t_compacted (us)",
-           "ended by", "t_end (us)", "steps", "run time (s)", "max tension (GPa)", "gap rod / shell (um)",
-           "energy resid.", "integrator"]
-    rows = [["lumped", "-", f"{lum.rho_end / 1e3:.5f}", lum.theta_end, lum.theta_end, 0.0,
-             f"{lum.t_compacted * 1e6:.2f}", lum.ended_by, f"{lum.t_end * 1e6:.1f}", len(lum.t),
-             f"{cc.lumped_runtime_s:.3f}", "-", "-", "-", "DOP853"]]
+    hdr = ["run", "model", "elements", "rho_end (g/cm^3)", "theta min", "theta max", "theta std",
+           "t_compacted (us)", "ended by", "t_end (us)", "steps", "run time (s)", "max tension (GPa)",
+           "gap rod / shell (um)", "energy resid.", "integrator"]
+    rows = []
 
     def um(v):
         return "-" if v is None else f"{v * 1e6:.2f}"
 
-    for rw in cc.fem_rows:
-        rows.append(["FE", f"{rw['elements_powder']}+{rw['elements_shell']}", f"{rw['rho_end'] / 1e3:.5f}",
-                     rw["theta_min"], rw["theta_max"], rw["theta_std"], f"{rw['t_compacted'] * 1e6:.2f}",
-                     rw["ended_by"], f"{rw['t_end'] * 1e6:.1f}", rw["steps"], f"{rw['runtime_s']:.2f}",
-                     f"{rw['max_tension'] / 1e9:.3f}", f"{um(rw['gap_rod'])} / {um(rw['gap_shell'])}",
-                     f"{rw['energy_residual']:.1e}", rw["integrator"]])
-    ex = cc.extrapolation
-    order = "-" if ex.order is None else f"{ex.order:.2f}"
-    rows.append(["FE extrapolated", f"order {order}", f"{ex.value / 1e3:.5f} +- {ex.error / 1e3:.5f}"]
-                + ["-"] * (len(hdr) - 3))
+    for lum, run, rt in ((sp.lumped, "train", f"{cc.lumped_runtime_s:.3f}"), (sp.lumped_one, "one pulse", "-")):
+        if run == "one pulse" and lum is sp.lumped:
+            continue
+        rows.append([run, "lumped", "-", f"{lum.rho_end / 1e3:.5f}", lum.theta_end, lum.theta_end, 0.0,
+                     f"{lum.t_compacted * 1e6:.2f}", lum.ended_by, f"{lum.t_end * 1e6:.1f}", len(lum.t), rt,
+                     "-", "-", "-", "DOP853"])
+    for lad in ladders(sp):
+        run = lad.label + (f" x{lad.scene.fem.elastic_scale:g}" if lad is sp.stiff else "")
+        for rw in lad.rows:
+            rows.append([run, "FE", f"{rw['elements_powder']}+{rw['elements_shell']}",
+                         f"{rw['rho_end'] / 1e3:.5f}", rw["theta_min"], rw["theta_max"], rw["theta_std"],
+                         f"{rw['t_compacted'] * 1e6:.2f}", rw["ended_by"], f"{rw['t_end'] * 1e6:.1f}",
+                         rw["steps"], f"{rw['runtime_s']:.2f}", f"{rw['max_tension'] / 1e9:.3f}",
+                         f"{um(rw['gap_rod'])} / {um(rw['gap_shell'])}", f"{rw['energy_residual']:.1e}",
+                         rw["integrator"]])
+        ex = lad.extrapolation
+        order = "-" if ex.order is None else f"{ex.order:.2f}"
+        rows.append([run, "FE extrapolated", f"order {order}", f"{ex.value / 1e3:.5f} +- {ex.error / 1e3:.5f}"]
+                    + ["-"] * (len(hdr) - 4))
     r.table(hdr, rows)
-    r.para("Loaded FE densities (M / V under the final load, elastic strain included): "
+    r.para("Loaded FE densities of the train (M / V under the final load, elastic strain included): "
            + ", ".join(f"{rw['rho_loaded'] / 1e3:.5f}" for rw in cc.fem_rows) + " g/cm^3.")
     r.figure("crosscheck_history.png", "Interface radius R(t) and mean powder density of both models")
     r.figure("crosscheck_theta.png",
@@ -243,13 +244,15 @@ def add_parser(sub):
     from lumped import cliutil
 
     p = sub.add_parser("crosscheck",
-                       help="both models on one scene: FE refined x3, extrapolated, the verdict")
+                       help="both models on one scene: FE refined x3, extrapolated, the verdict split by cause")
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
                    help="scene file (default scenes/default.toml)")
     p.add_argument("--out", default="out/crosscheck", help="output directory (default out/crosscheck)")
     p.add_argument("--levels", type=int, default=3, help="FE mesh levels, refined by 2 (>= 2, default 3)")
     p.add_argument("--elements", type=int, default=None,
                    help="powder elements of the finest FE mesh (default: the scene's)")
+    p.add_argument("--quick", action="store_true",
+                   help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic parts)")
     cliutil.add_common(p)  # --set, --json, --quiet
     p.set_defaults(func=main)
     return p
@@ -270,21 +273,21 @@ def main(args):
     directory = rep.out_dir(args.out)
     progress = not args.quiet and not args.json and sys.stderr.isatty()
     try:
-        cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress)
+        cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
     except (FemRunError, FloatingPointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.set,
                                          "scene": cc.scene.to_dict()},
-                          levels=args.levels)
+                          levels=args.levels, quick=args.quick)
     write(cc, directory, prov)
     if args.json:
         print(json.dumps(cc.summary()))
     else:
         print(cc.scene.title)
-        if cc.creep_note:
-            print("  " + cc.creep_note)
+        for note in cc.notes:
+            print("  " + note)
         print("  " + verdict(cc))
-        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_history.png, "
+        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_causes.png, crosscheck_history.png, "
               "crosscheck_theta.png")
     return 0

@@ -6,8 +6,6 @@ density, tension, gaps, energy residual, integrator, steps). :func:`mesh_levels`
 :func:`refine_scene` define the refinement used by the cross-check, the validity map and the
 work-precision study: element counts (and the implicit step) scaled together by 2 per level.
 """
-import math
-
 import numpy as np
 
 from lumped.scene import with_overrides
@@ -103,20 +101,29 @@ def integrator_of(scene):
     return choose_integrator(build_model(scene), "auto")
 
 
-def refine_scene(scene, n_powder, n_shell, dt_factor=None):
+def refine_scene(scene, n_powder, n_shell, dt_factor=None, integrator=None):
     """The scene with this mesh and the integrator of the scene itself (pinned: ``"auto"`` could
-    pick another one on another mesh); for the implicit integrator the step scaled by
-    ``dt_factor`` (from the scene's own step: ``fem.dt`` or the FE's default)."""
-    integ = integrator_of(scene)
+    pick another one on another mesh), or ``integrator``; for the implicit integrator the step
+    scaled by ``dt_factor`` (from the scene's own step: ``fem.dt``, or the step the FE takes by
+    default, :func:`fem.auto.resolve`)."""
+    integ = integrator or integrator_of(scene)
     over = {"fem.elements_powder": int(n_powder), "fem.integrator": integ}
     if n_shell is not None:
         over["fem.elements_shell"] = int(n_shell)
     if dt_factor is not None and integ == "implicit":
-        from fem.model import build_model
-        from fem.solver import implicit_dt
-
-        over["fem.dt"] = implicit_dt(build_model(scene), scene.fem) * dt_factor
+        over["fem.dt"] = default_dt(scene) * dt_factor
     return with_overrides(scene, over)
+
+
+def default_dt(scene):
+    """The implicit step the FE takes on ``scene`` as given (``fem.dt``, or its default for the
+    integrator asked, "auto" included: :func:`fem.auto.resolve`)."""
+    from fem.auto import resolve
+    from fem.model import build_model
+    from fem.solver import implicit_dt
+
+    model = build_model(scene)
+    return implicit_dt(model, resolve(model, scene.fem)[1])
 
 
 class Probe:

@@ -53,9 +53,11 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
               "--set", "pulse.cycles=1")
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
-    from comparisons.crosscheck import JSON_KEYS
-
-    assert list(s) == list(JSON_KEYS)
+    assert list(s) == ["lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min",
+                       "fem_theta_max", "fem_theta_std", "lumped_runtime_s", "fem_runtime_s",
+                       "rel_diff_uniformity", "rel_diff_uniformity_err", "rel_diff_elastic",
+                       "rel_diff_elastic_err", "rel_diff_recompaction", "rel_diff_recompaction_err",
+                       "dominant_cause"]
     scene = make_scene(cycles=1)
     lum = solve(scene)
     assert s["lumped_rho_end"] == pytest.approx(lum.rho_end, rel=1e-12)
@@ -85,11 +87,21 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
     prov, rows = rep.read_csv(out / "crosscheck.csv")
     assert (prov["what"] == "crosscheck" and prov["versions"]["numpy"]
             and prov["source"]["scene"]["pulse"]["cycles"] == 1)
-    assert [r["model"] for r in rows] == ["lumped", "fem", "fem", "fem", "fem_extrapolated"]
+    # one pulse: the train is the one pulse (no runs of its own), then the stiff limit, then the parts
+    train = [(r["model"]) for r in rows if r["run"] == "train"]
+    assert train == ["lumped", "fem", "fem", "fem", "fem_extrapolated"]
     assert [float(r["rho_end"]) for r in rows[1:4]] == pytest.approx(vals, rel=1e-12)
+    assert not [r for r in rows if r["run"] == "one pulse"]
+    stiff = [r for r in rows if r["run"] == "stiff limit" and r["model"] == "fem"]
+    assert len(stiff) >= 2 and all(float(r["elastic_scale"]) >= 10 for r in stiff)
+    parts = {r["model"]: float(r["rel_diff"]) for r in rows if r["run"] == "cause"}
+    assert list(parts) == ["uniformity", "elastic", "recompaction", "total"]
+    assert parts["recompaction"] == 0.0 and s["rel_diff_recompaction"] == 0.0
+    assert parts["uniformity"] + parts["elastic"] == pytest.approx(s["rel_diff"], abs=1e-14)
     text = (out / "report.md").read_text()
-    assert f"{100 * s['rel_diff']:+.3f} %" in text
-    for png in ("crosscheck_history.png", "crosscheck_theta.png"):
+    assert f"{100 * s['rel_diff']:+.3f} %" in text and "Split by cause" in text
+    assert f"Dominant cause: {s['dominant_cause']}" in text
+    for png in ("crosscheck_history.png", "crosscheck_theta.png", "crosscheck_causes.png"):
         assert (out / png).stat().st_size > 10_000
 
 
@@ -102,7 +114,7 @@ def test_same_inputs_same_numbers(tmp_path):
     sa, sb = json.loads(a.stdout), json.loads(b.stdout)
     for k in sa:
         if not k.endswith("runtime_s"):
-            assert sa[k] == sb[k] or (math.isnan(sa[k]) and math.isnan(sb[k])), k
+            assert sa[k] == sb[k] or (isinstance(sa[k], float) and math.isnan(sa[k]) and math.isnan(sb[k])), k
 
 
 @pytest.mark.parametrize("args, what", [

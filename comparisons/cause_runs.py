@@ -1,0 +1,223 @@
+"""The runs behind :mod:`comparisons.causes`: each model once per distinct scene, the FE as ladders of
+refined meshes (:class:`Ladder`), the stiff limit searched over the elastic scale (:class:`StiffLimit`).
+
+The lumped model's end on an endless train may be creep (docs/model.md), which a field model cannot
+follow; an endless train on a shell thicker than a period's elastic transit is refused by the FE
+(:func:`fem.end_rule.endless_train_refusal`). Both are then compared on a finite train
+(:data:`CREEP_CYCLES` periods at most), and a note says so.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lumped.scene import SceneError, with_overrides
+
+from .fem_view import default_dt, fem_row, integrator_of, mesh_levels, refine_scene
+
+#: At most this many periods when the endless train is compared on a finite one.
+CREEP_CYCLES = 5
+
+
+class TrainRefused(Exception):
+    """The FE refuses the scene's endless train (the message says why)."""
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """The FE's ``rho_end`` of one scene at meshes refined by 2 (coarsest first), extrapolated.
+
+    ``scene``: the scene (its own mesh settings); ``label``: what it is (``"train"``, ``"one pulse"``,
+    ``"stiff limit"``); ``rows``: :func:`comparisons.fem_view.fem_row` per level; ``results``:
+    the :class:`fem.result.FemResult` per level; ``extrapolation``: :class:`fem.refine.Extrapolation`."""
+
+    scene: object
+    label: str
+    rows: tuple
+    results: tuple
+    extrapolation: object
+
+    @property
+    def value(self):
+        return self.extrapolation.value
+
+    @property
+    def error(self):
+        return self.extrapolation.error
+
+
+@dataclass(frozen=True)
+class StiffLimit:
+    """The elastic scale of the stiff limit: ``scale`` (that of the stiff ladder); ``compared``: the
+    two scales last compared on the coarsest mesh (None if none could be); ``change``: the relative
+    change of ``rho_end`` between them; ``converged``: the ladder's scale and the next agree within
+    ``tolerance`` (relative); ``why``: what stopped the search otherwise."""
+
+    scale: float
+    compared: tuple | None
+    change: float
+    converged: bool
+    tolerance: float
+    why: str = ""
+
+    def describe(self):
+        if self.converged:
+            return (f"stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
+                    f"changes rho_end by {100 * self.change:.2g} % (within {100 * self.tolerance:.2g} %)")
+        return (f"The stiff limit is not shown to be reached ({self.why}); the uniformity part is the value at "
+                f"elastic scale {self.scale:g}, its error includes the last change ({100 * self.change:.2g} %).")
+
+
+def lumped(scene):
+    """The lumped model of ``scene``, solved once."""
+    return timed_lumped(scene)[0]
+
+
+def timed_lumped(scene):
+    """``(lumped result, run time in s)``."""
+    import time
+
+    from lumped.solver import solve
+
+    t0 = time.perf_counter()
+    r = solve(scene)
+    return r, time.perf_counter() - t0
+
+
+def lumped_train(scene):
+    """``(lumped result, scene compared, note or None, run time in s)``: the scene itself, or where its
+    endless train ends by creep, a finite train of as many periods as the creep's last stop needs (at
+    most :data:`CREEP_CYCLES`)."""
+    lum, t = timed_lumped(scene)
+    if lum.ended_by != "creep":
+        return lum, scene, None, t
+    n = int(min(CREEP_CYCLES, max(1, math.ceil(lum.t_end / scene.pulse.period))))
+    crept = lum
+    scene = with_overrides(scene, {"pulse.cycles": n})
+    note = (f"The lumped model on the endless train ends by creep (rho_end {crept.rho_end:.1f} kg/m^3, the "
+            "quasi-static limit of infinitely many periods), which a field model cannot follow: both models "
+            f"are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
+    lum, t = timed_lumped(scene)
+    return lum, scene, note, t
+
+
+def finite_train(scene, why):
+    """``(scene, lumped result, note, run time in s)`` on a train of :data:`CREEP_CYCLES` periods, where
+    the FE refuses the endless one (``why``)."""
+    n = CREEP_CYCLES
+    scene = with_overrides(scene, {"pulse.cycles": n})
+    lum, t = timed_lumped(scene)
+    return scene, lum, (f"The FE refuses the endless train ({why}): both models are compared on a finite "
+                        f"train of {n} periods (pulse.cycles = {n})."), t
+
+
+def one_pulse(scene):
+    return with_overrides(scene, {"pulse.cycles": 1})
+
+
+def levels_of(scene, levels, finest=None):
+    """The mesh levels ``(powder elements, shell elements or None)``, coarsest first
+    (:func:`comparisons.fem_view.mesh_levels`)."""
+    return mesh_levels(scene, levels, finest)
+
+
+def _run(scene, label, progress):
+    import fem
+
+    if progress is not None:
+        progress(label)
+    r = fem.run(scene, progress=False)
+    return r, fem_row(r, scene)
+
+
+def ladder(scene, lv, label, progress=None, integrator=None, upto=None, first=None):
+    """The FE of ``scene`` at the levels ``lv`` (the implicit step refined with the mesh): all of them,
+    or (``upto``: a tolerance, kg/m^3) from the coarsest until the extrapolation's error is within it
+    (at least two levels). ``integrator``: pinned (default the scene's own); ``first``: the coarsest
+    level's ``(result, row)`` when already run. Raises :class:`TrainRefused` when the FE refuses an
+    endless train."""
+    from fem.refine import richardson
+
+    integ = integrator or integrator_of(scene)
+    rows, results = ([first[1]], [first[0]]) if first is not None else ([], [])
+    for k, (n_p, n_s) in enumerate(lv):
+        if k < len(rows):
+            continue
+        s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (len(lv) - 1 - k), integrator=integ)
+        try:
+            r, row = _run(s, f"{label}, {row_label(n_p, n_s)}", progress)
+        except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
+            if scene.pulse.cycles is None and not rows:
+                raise TrainRefused(str(err)) from None
+            raise
+        results.append(r)
+        rows.append(row)
+        if upto is not None and len(rows) >= 2 and richardson([x["rho_end"] for x in rows]).error <= upto:
+            break
+    return Ladder(scene, label, tuple(rows), tuple(results), richardson([x["rho_end"] for x in rows]))
+
+
+def row_label(n_p, n_s):
+    return f"{n_p} powder elements" + ("" if n_s is None else f" + {n_s} shell")
+
+
+def stiff_ladder(one_scene, lv, lum_one, tol, scales, progress=None):
+    """The stiff limit of the one-pulse scene: on the coarsest mesh, the elastic scale raised along
+    ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that scale's
+    ladder over the levels its error ``tol`` needs. Returns ``(Ladder, StiffLimit)``."""
+    from lumped.cliutil import InputError
+
+    integ = integrator_of(one_scene)  # the integrator and step of the elastic runs: only the moduli differ
+    same = {"fem.dt": default_dt(one_scene)} if integ == "implicit" else {}
+    L1 = lum_one.rho_end
+    n_p, n_s = lv[0]
+
+    def stiffer(scale):
+        return with_overrides(one_scene, {"fem.elastic_scale": scale, **same})
+
+    def coarse(scale):
+        s = refine_scene(stiffer(scale), n_p, n_s, dt_factor=2.0 ** (len(lv) - 1), integrator=integ)
+        return _run(s, f"stiff limit x{scale:g}, {row_label(n_p, n_s)}", progress)
+
+    k, base = 0, coarse(scales[0])
+    compared, change, why = None, math.nan, ""
+    while k + 1 < len(scales):
+        try:
+            nxt = coarse(scales[k + 1])
+        except InputError as err:  # the FE's estimate refuses the stiffer run
+            why = f"the run at elastic scale {scales[k + 1]:g} is refused ({err})"
+            break
+        change, compared = abs(nxt[1]["rho_end"] - base[1]["rho_end"]) / L1, (scales[k], scales[k + 1])
+        if change * L1 <= tol:
+            break
+        base, k = nxt, k + 1
+    else:
+        why = f"no elastic scale beyond {scales[k]:g} is allowed"
+    converged = compared is not None and compared[0] == scales[k] and change * L1 <= tol
+    if not converged and not why:
+        why = f"x{compared[1] / compared[0]:g} still changes rho_end by {100 * change:.2g} %"
+    limit = StiffLimit(scales[k], compared, change if math.isfinite(change) else 0.0, converged, tol / L1, why)
+    stiff_scene = stiffer(scales[k])
+    return ladder(stiff_scene, lv, "stiff limit", progress, integ, upto=tol, first=base), limit
+
+
+def gain_per_period(result, T):
+    """The relative gain of the unloaded density over the last period of a run's history."""
+    t = np.asarray(result.history["t"])
+    rho = np.asarray(result.history["rho_unloaded"])
+    if t[-1] - t[0] < T:
+        return math.nan
+    before = np.interp(t[-1] - T, t, rho)
+    return float((rho[-1] - before) / rho[-1])
+
+
+def unrest_note(train, scene):
+    """A note when the FE under the train had not come to rest (finest mesh), else None."""
+    r = train.results[-1]
+    if r.ended_by in ("rest", "zero_porosity") or scene.pulse.cycles is not None:
+        return None
+    T = scene.pulse.period
+    rate = gain_per_period(r, T)
+    return (f"The FE under the endless train had not come to rest after {r.t_end / T:.0f} periods "
+            f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so the "
+            "recompaction part is the value measured there, not a converged rest.")
