@@ -13,7 +13,7 @@ import numpy as np
 
 from lumped.scene import SceneError, with_overrides
 
-from .fem_view import default_dt, fem_row, integrator_of, mesh_levels, refine_scene
+from .fem_view import fem_row
 
 #: At most this many periods when the endless train is compared on a finite one.
 CREEP_CYCLES = 5
@@ -28,11 +28,13 @@ class Ladder:
     """The FE's ``rho_end`` of one scene at meshes refined by 2 (coarsest first), extrapolated.
 
     ``scene``: the scene (its own mesh settings); ``label``: what it is (``"train"``, ``"one pulse"``,
-    ``"stiff limit"``); ``rows``: :func:`comparisons.fem_view.fem_row` per level; ``results``:
-    the :class:`fem.result.FemResult` per level; ``extrapolation``: :class:`fem.refine.Extrapolation`."""
+    ``"stiff limit"``); ``plans``: the :class:`fem.plan.RunPlan` per level (``fem.refine.refined_plans``);
+    ``rows``: :func:`comparisons.fem_view.fem_row` per level run; ``results``: the
+    :class:`fem.result.FemResult` per level run; ``extrapolation``: :class:`fem.refine.Extrapolation`."""
 
     scene: object
     label: str
+    plans: tuple
     rows: tuple
     results: tuple
     extrapolation: object
@@ -115,69 +117,71 @@ def one_pulse(scene):
     return with_overrides(scene, {"pulse.cycles": 1})
 
 
-def levels_of(scene, levels, finest=None):
-    """The mesh levels ``(powder elements, shell elements or None)``, coarsest first
-    (:func:`comparisons.fem_view.mesh_levels`)."""
-    return mesh_levels(scene, levels, finest)
-
-
-def _run(scene, label, progress):
+def _run(plan, label, progress):
     import fem
 
     if progress is not None:
-        progress(label)
-    r = fem.run(scene, progress=False)
-    return r, fem_row(r, scene)
+        progress(f"{label}, {plan.elements_powder} powder elements")
+    r = fem.run(plan, progress=False)
+    return r, fem_row(r, plan)
 
 
-def ladder(scene, lv, label, progress=None, integrator=None, upto=None, first=None):
-    """The FE of ``scene`` at the levels ``lv`` (the implicit step refined with the mesh): all of them,
-    or (``upto``: a tolerance, kg/m^3) from the coarsest until the extrapolation's error is within it
-    (at least two levels). ``integrator``: pinned (default the scene's own); ``first``: the coarsest
-    level's ``(result, row)`` when already run. Raises :class:`TrainRefused` when the FE refuses an
-    endless train."""
+def plans_of(scene, levels, lumped, finest=None):
+    """The run plans of ``levels`` meshes refined by 2, the finest with ``finest`` powder elements or
+    the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in). Raises
+    :class:`TrainRefused` when the FE refuses an endless train."""
+    from fem.refine import refined_plans
+
+    top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
+    try:
+        return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck")
+    except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
+        if scene.pulse.cycles is None:
+            raise TrainRefused(str(err)) from None
+        raise
+
+
+def ladder(plans, label, progress=None, upto=None, first=None):
+    """Run the plans (coarsest first): all of them, or (``upto``: a tolerance, kg/m^3) from the coarsest
+    until the extrapolation's error is within it (at least two levels); ``first``: the coarsest
+    level's ``(result, row)`` when already run."""
     from fem.refine import richardson
 
-    integ = integrator or integrator_of(scene)
     rows, results = ([first[1]], [first[0]]) if first is not None else ([], [])
-    for k, (n_p, n_s) in enumerate(lv):
-        if k < len(rows):
-            continue
-        s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (len(lv) - 1 - k), integrator=integ)
-        try:
-            r, row = _run(s, f"{label}, {row_label(n_p, n_s)}", progress)
-        except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
-            if scene.pulse.cycles is None and not rows:
-                raise TrainRefused(str(err)) from None
-            raise
+    for plan in plans[len(rows):]:
+        r, row = _run(plan, label, progress)
         results.append(r)
         rows.append(row)
         if upto is not None and len(rows) >= 2 and richardson([x["rho_end"] for x in rows]).error <= upto:
             break
-    return Ladder(scene, label, tuple(rows), tuple(results), richardson([x["rho_end"] for x in rows]))
+    return Ladder(plans[-1].scene, label, tuple(plans), tuple(rows), tuple(results),
+                  richardson([x["rho_end"] for x in rows]))
 
 
-def row_label(n_p, n_s):
-    return f"{n_p} powder elements" + ("" if n_s is None else f" + {n_s} shell")
-
-
-def stiff_ladder(one_scene, lv, lum_one, tol, scales, progress=None):
-    """The stiff limit of the one-pulse scene: on the coarsest mesh, the elastic scale raised along
-    ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that scale's
-    ladder over the levels its error ``tol`` needs. Returns ``(Ladder, StiffLimit)``."""
+def stiff_ladder(one, lum_one, tol, scales, progress=None):
+    """The stiff limit of the one-pulse ladder ``one``: on its coarsest mesh, the elastic scale raised
+    along ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that
+    scale's ladder over the levels its error ``tol`` needs (at least two). The integrator and the
+    implicit step are those of the elastic runs, so that only the moduli differ. Returns
+    ``(Ladder, StiffLimit)``."""
+    import fem
+    from fem.refine import refined
     from lumped.cliutil import InputError
 
-    integ = integrator_of(one_scene)  # the integrator and step of the elastic runs: only the moduli differ
-    same = {"fem.dt": default_dt(one_scene)} if integ == "implicit" else {}
+    top = one.plans[-1]
+    same = {"fem.integrator": top.integrator, **({"fem.dt": top.dt} if top.dt is not None else {})}
     L1 = lum_one.rho_end
-    n_p, n_s = lv[0]
+    levels = len(one.plans)
+    factor = 2.0 ** -(levels - 1)  # the coarsest level's element size, as refined_plans makes it
 
     def stiffer(scale):
-        return with_overrides(one_scene, {"fem.elastic_scale": scale, **same})
+        return with_overrides(top.scene, {"fem.elastic_scale": scale, **same})
 
     def coarse(scale):
-        s = refine_scene(stiffer(scale), n_p, n_s, dt_factor=2.0 ** (len(lv) - 1), integrator=integ)
-        return _run(s, f"stiff limit x{scale:g}, {row_label(n_p, n_s)}", progress)
+        dt = top.dt / factor if top.dt is not None else None  # the step grows with the elements
+        plan = fem.prepare(refined(stiffer(scale), factor, top.integrator, dt), lumped=lum_one,
+                           command="crosscheck")
+        return (*_run(plan, f"stiff limit x{scale:g}", progress), plan)
 
     k, base = 0, coarse(scales[0])
     compared, change, why = None, math.nan, ""
@@ -197,8 +201,9 @@ def stiff_ladder(one_scene, lv, lum_one, tol, scales, progress=None):
     if not converged and not why:
         why = f"x{compared[1] / compared[0]:g} still changes rho_end by {100 * change:.2g} %"
     limit = StiffLimit(scales[k], compared, change if math.isfinite(change) else 0.0, converged, tol / L1, why)
-    stiff_scene = stiffer(scales[k])
-    return ladder(stiff_scene, lv, "stiff limit", progress, integ, upto=tol, first=base), limit
+    # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
+    plans = [base[2]] + list(plans_of(stiffer(scales[k]), levels - 1, lum_one)) if levels > 1 else [base[2]]
+    return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit
 
 
 def gain_per_period(result, T):

@@ -138,13 +138,12 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)
-    lv = runs.levels_of(scene, levels, finest)
     try:
-        train = runs.ladder(scene, lv, "train", progress)
+        train = runs.ladder(runs.plans_of(scene, levels, lum, finest), "train", progress)
     except runs.TrainRefused as why:  # an endless train the FE cannot bring to rest: a finite one
         scene, lum, note, t_lum = runs.finite_train(scene, str(why))
         notes.append(note)
-        train = runs.ladder(scene, lv, "train", progress)
+        train = runs.ladder(runs.plans_of(scene, levels, lum, finest), "train", progress)
     note = runs.unrest_note(train, scene)
     if note:
         notes.append(note)
@@ -153,13 +152,13 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     else:
         one_scene = runs.one_pulse(scene)
         lum_one = runs.lumped(one_scene)
-        one = runs.ladder(one_scene, lv, "one pulse", progress)
+        one = runs.ladder(runs.plans_of(one_scene, levels, lum_one, finest), "one pulse", progress)
     if quick:
         notes.append("Quick run: the stiff limit was not run, so the one-pulse difference is not split into "
                      "uniformity and elastic parts.")
         return Split(scene, lum, lum_one, train, one, None, None, tuple(notes), t_lum)
     tol = max(one.error if math.isfinite(one.error) else 0.0, 0.5 * NEGLIGIBLE * lum_one.rho_end)
-    stiff, limit = runs.stiff_ladder(one.scene, lv, lum_one, tol, scales, progress)
+    stiff, limit = runs.stiff_ladder(one, lum_one, tol, scales, progress)
     if not limit.converged:
         notes.append(limit.describe())
     return Split(scene, lum, lum_one, train, one, stiff, limit, tuple(notes), t_lum)

@@ -25,12 +25,13 @@ from lumped.pulse import SHAPES
 from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
 from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
+from .mesh import element_counts as mesh_counts
 
 
 @dataclass
 class Model:
     """A scene as arrays. Nodes: ``r0`` (initial radii); the powder/shell interface has two nodes
-    when the bodies are in unilateral contact (``split < n``, :mod:`fem.kernels`), else one."""
+    when the bodies are in unilateral contact (``split < n``, :mod:`fem.elements`), else one."""
 
     r0: np.ndarray  # initial nodal radii, m
     region: np.ndarray  # per element: mesh.POWDER or mesh.SHELL
@@ -85,15 +86,15 @@ class Model:
         return np.pi * (x[self.left + 1] ** 2 - x[self.left] ** 2)
 
     def body(self):
-        """The :data:`fem.kernels.Body` bundle of the compiled steps."""
-        from .kernels import Body
+        """The :data:`fem.elements.Body` bundle of the compiled steps."""
+        from .elements import Body
 
         return Body(self.mass_node, self.mass_e, self.region, self.Eb, self.nu, int(self.split),
                     int(self.inner), float(self.r_rod), bool(self.copper_hardening))
 
     def element_transit_times(self):
         """Elastic wave transit time ``h_e / c_e`` of each element in the initial state, s."""
-        from .kernels import wave_speed
+        from .elements import wave_speed
 
         h = self.r0[self.left + 1] - self.r0[self.left]
         c = np.array([wave_speed(int(g), E, n, th, rho) for g, E, n, th, rho in
@@ -111,13 +112,21 @@ def _speeds(scene):
     under a step pulse)."""
     from lumped.pulse import SIN2
 
-    from .kernels import wave_speed
+    from .elements import wave_speed
 
     pw, s = scene.powder, scene.fem.elastic_scale
     c_p = wave_speed(POWDER, pw.E_s * s, pw.nu_s, pw.theta0, pw.rho0)
     c_s = wave_speed(SHELL, copper.E * s, copper.nu, 0.0, copper.rho_c)
     T = scene.pulse.period if scene.pulse.shape_code == SIN2 else float("inf")
     return c_s / c_p, c_s * T
+
+
+def element_counts(scene):
+    """``(powder, shell)`` element counts of the scene's mesh (:func:`fem.mesh.element_counts`),
+    without building it."""
+    g, fs = scene.geometry, scene.fem
+    return mesh_counts(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
+                       n_powder=fs.elements_powder, n_shell=fs.elements_shell, refinement=fs.refinement)
 
 
 def build_model(scene, copper_hardening=True):

@@ -86,9 +86,51 @@ def test_stiff_limit_that_keeps_moving_is_reported_not_converged():
     from lumped.solver import solve
 
     one = make_scene(cycles=1)
-    lv = cause_runs.levels_of(one, 2, 8)
-    lad, lim = cause_runs.stiff_ladder(one, lv, solve(one), tol=1e-12, scales=(10.0, 100.0))
+    lum = solve(one)
+    lad_one = cause_runs.ladder(cause_runs.plans_of(one, 2, lum, finest=8), "one pulse")
+    lad, lim = cause_runs.stiff_ladder(lad_one, lum, tol=1e-12, scales=(10.0, 100.0))
     assert not lim.converged and lim.scale == 100.0 and lim.compared == (10.0, 100.0)
     assert lim.change > 0 and "no elastic scale beyond 100" in lim.describe()
     assert lad.scene.fem.elastic_scale == 100.0 and len(lad.rows) == 2
     assert math.isfinite(lad.value)
+
+
+def test_crosscheck_prepares_each_scene_once_per_level_and_solves_the_lumped_model_once(monkeypatch):
+    # one crosscheck of 3 levels: at most 3 FE models built per distinct scene (the train, one pulse and
+    # each stiff scale are scenes of their own), the lumped model solved at most once per distinct scene
+    import collections
+    import json
+
+    import fem.plan
+    import lumped.solver
+
+    from comparisons.crosscheck import crosscheck
+
+    builds, solves = collections.Counter(), collections.Counter()
+
+    def key(scene, mesh=True):  # a distinct scene: its physics and FE settings; a level's mesh apart
+        d = scene.to_dict()
+        if not mesh:
+            return json.dumps({k: v for k, v in d.items() if k != "fem"}, sort_keys=True, default=str)
+        fs = {k: v for k, v in d["fem"].items() if k not in ("elements_powder", "elements_shell", "refinement", "dt",
+                                                                "integrator")}
+        return json.dumps({**d, "fem": fs}, sort_keys=True, default=str)
+
+    real_build, real_solve = fem.plan.build_model, lumped.solver.solve
+
+    def build(scene):
+        builds[key(scene)] += 1
+        return real_build(scene)
+
+    def solve(scene, **kw):
+        solves[key(scene, mesh=False)] += 1
+        return real_solve(scene, **kw)
+
+    monkeypatch.setattr(fem.plan, "build_model", build)
+    monkeypatch.setattr(lumped.solver, "solve", solve)
+    cc = crosscheck(make_scene(), levels=3, finest=16)
+    assert len(cc.fem_rows) == 3 and cc.split.stiff is not None
+    assert solves and max(solves.values()) == 1, solves
+    assert len(solves) == 2  # the train and one pulse (the stiff limit shares the one pulse's lumped run)
+    assert builds and max(builds.values()) <= 3, builds
+    assert sorted(builds.values())[-3:] == [3, 3, 3]  # train, one pulse, the stiff scale: a model per level
