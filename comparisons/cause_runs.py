@@ -66,8 +66,9 @@ class StiffLimit:
         if self.converged:
             return (f"stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
                     f"changes rho_end by {100 * self.change:.2g} % (within {100 * self.tolerance:.2g} %)")
-        return (f"The stiff limit is not shown to be reached ({self.why}); the uniformity part is the value at "
-                f"elastic scale {self.scale:g}, its error includes the last change ({100 * self.change:.2g} %).")
+        return (f"The stiff limit is not shown to be reached ({self.why}); the uniformity part is the value "
+                f"at elastic scale {self.scale:g}, its error includes the last change "
+                f"({100 * self.change:.2g} %).")
 
 
 def lumped(scene):
@@ -200,7 +201,8 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     converged = compared is not None and compared[0] == scales[k] and change * L1 <= tol
     if not converged and not why:
         why = f"x{compared[1] / compared[0]:g} still changes rho_end by {100 * change:.2g} %"
-    limit = StiffLimit(scales[k], compared, change if math.isfinite(change) else 0.0, converged, tol / L1, why)
+    change = change if math.isfinite(change) else 0.0
+    limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why)
     # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
     plans = [base[2]] + list(plans_of(stiffer(scales[k]), levels - 1, lum_one)) if levels > 1 else [base[2]]
     return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit
@@ -224,5 +226,5 @@ def unrest_note(train, scene):
     T = scene.pulse.period
     rate = gain_per_period(r, T)
     return (f"The FE under the endless train had not come to rest after {r.t_end / T:.0f} periods "
-            f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so the "
-            "recompaction part is the value measured there, not a converged rest.")
+            f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so "
+            "the recompaction part is the value measured there, not a converged rest.")

@@ -129,7 +129,8 @@ def csv_rows(cc):
         for r in lad.rows:
             rows.append({"run": lad.label, "model": "fem", "elastic_scale": scale, **r})
         ex = lad.extrapolation
-        rows.append({"run": lad.label, "model": "fem_extrapolated", "elastic_scale": scale, "rho_end": ex.value,
+        rows.append({"run": lad.label, "model": "fem_extrapolated", "elastic_scale": scale,
+                     "rho_end": ex.value,
                      "rho_err": ex.error, "order": ex.order, "extrapolation": ex.kind})
     for c, (v, e) in sp.parts().items():
         rows.append({"run": "cause", "model": c, "rel_diff": v, "rel_err": e})
@@ -138,7 +139,8 @@ def csv_rows(cc):
 
 
 CSV_COLUMNS = (("run", "model") + FEM_COLUMNS
-               + ("elastic_scale", "impact_speed", "rho_err", "order", "extrapolation", "rel_diff", "rel_err"))
+               + ("elastic_scale", "impact_speed", "rho_err", "order", "extrapolation", "rel_diff",
+                  "rel_err"))
 
 
 def verdict(cc):
@@ -189,8 +191,8 @@ def write(cc, directory, prov):
     r = rep.Report("Cross-check: lumped uniform-compaction model against the radial FE", prov)
     r.para(f"Scene: {cc.scene.title}. The lumped model once; the FE at {len(cc.fem_rows)} meshes refined by "
            "2, its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the "
-           f"quantity the lumped model predicts) extrapolated by Richardson with the observed order. To split "
-           "the difference by cause, both models also on one pulse and the FE in the stiff limit "
+           "quantity the lumped model predicts) extrapolated by Richardson with the observed order. To "
+           "split the difference by cause, both models also on one pulse and the FE in the stiff limit "
            "(elastic moduli scaled up) on one pulse.")
     for note in cc.notes:
         r.para(note)
@@ -212,7 +214,8 @@ def write(cc, directory, prov):
     def um(v):
         return "-" if v is None else f"{v * 1e6:.2f}"
 
-    for lum, run, rt in ((sp.lumped, "train", f"{cc.lumped_runtime_s:.3f}"), (sp.lumped_one, "one pulse", "-")):
+    for lum, run, rt in ((sp.lumped, "train", f"{cc.lumped_runtime_s:.3f}"),
+                         (sp.lumped_one, "one pulse", "-")):
         if run == "one pulse" and lum is sp.lumped:
             continue
         rows.append([run, "lumped", "-", f"{lum.rho_end / 1e3:.5f}", lum.theta_end, lum.theta_end, 0.0,
@@ -229,7 +232,8 @@ def write(cc, directory, prov):
                          rw["integrator"]])
         ex = lad.extrapolation
         order = "-" if ex.order is None else f"{ex.order:.2f}"
-        rows.append([run, "FE extrapolated", f"order {order}", f"{ex.value / 1e3:.5f} +- {ex.error / 1e3:.5f}"]
+        rows.append([run, "FE extrapolated", f"order {order}",
+                     f"{ex.value / 1e3:.5f} +- {ex.error / 1e3:.5f}"]
                     + ["-"] * (len(hdr) - 4))
     r.table(hdr, rows)
     r.para("Loaded FE densities of the train (M / V under the final load, elastic strain included): "
@@ -244,7 +248,8 @@ def add_parser(sub):
     from lumped import cliutil
 
     p = sub.add_parser("crosscheck",
-                       help="both models on one scene: FE refined x3, extrapolated, the verdict split by cause")
+                       help="both models on one scene: FE refined x3, extrapolated, the verdict split by "
+                            "cause")
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
                    help="scene file (default scenes/default.toml)")
     p.add_argument("--out", default="out/crosscheck", help="output directory (default out/crosscheck)")
@@ -252,17 +257,19 @@ def add_parser(sub):
     p.add_argument("--elements", type=int, default=None,
                    help="powder elements of the finest FE mesh (default: the scene's)")
     p.add_argument("--quick", action="store_true",
-                   help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic parts)")
+                   help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic "
+                        "parts)")
     cliutil.add_common(p)  # --set, --json, --quiet
     p.set_defaults(func=main)
     return p
 
 
 def main(args):
+    from fem.settings import load_scene
     from fem.solver import FemRunError
-    from lumped.scene import load_scene, parse_overrides
+    from lumped.scene import parse_overrides
 
-    from .cli_util import BadInput
+    from .errors import BadInput
 
     if args.levels < 2:
         raise BadInput(f"--levels must be >= 2 (got {args.levels})")
@@ -288,6 +295,7 @@ def main(args):
         for note in cc.notes:
             print("  " + note)
         print("  " + verdict(cc))
-        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_causes.png, crosscheck_history.png, "
+        print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_causes.png, "
+              "crosscheck_history.png, "
               "crosscheck_theta.png")
     return 0

@@ -54,7 +54,7 @@ def plot(cc, directory):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows)):
+    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows, strict=True)):
         xm, th = theta_profile(r)
         ax.plot(xm * 1e3, th, "-", color=f"C{k}", lw=1 + 0.5 * k,
                 label=f"FE {rw['elements_powder']}+{rw['elements_shell']} el.")
@@ -104,10 +104,11 @@ def plot_causes(cc, directory):
     errs = [parts[c][1] for c in causes.CAUSES] + [sp.rel_err]
     x = np.arange(len(names))
     ok = [v is not None for v in vals]
-    a2.bar(x[ok], [100 * v for v, o in zip(vals, ok) if o], yerr=[100 * e for e, o in zip(errs, ok) if o],
+    a2.bar(x[ok], [100 * v for v, o in zip(vals, ok, strict=True) if o],
+           yerr=[100 * e for e, o in zip(errs, ok, strict=True) if o],
            color=["C2", "C3", "C4", "0.4"][:len(names)] if all(ok) else "C0", capsize=4)
     a2.axhline(0, color="k", lw=0.8)
-    a2.set_xticks(x, [n if o else f"{n}\n(not run)" for n, o in zip(names, ok)], fontsize=8)
+    a2.set_xticks(x, [n if o else f"{n}\n(not run)" for n, o in zip(names, ok, strict=True)], fontsize=8)
     a2.set_ylabel("(FE - lumped) / lumped (%)")
     a2.set_title(f"dominant cause: {sp.dominant_cause}", fontsize=9)
     a2.grid(alpha=0.3, axis="y")

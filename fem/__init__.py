@@ -3,9 +3,10 @@
 1D radial, axisymmetric, plane-strain, updated-Lagrangian P1 finite elements (scikit-fem mesh,
 basis and forms; compiled kernels for the steps), with the material laws of :mod:`lumped`.
 
-    from fem import prepare, run
-    plan = prepare(scene)                # RunPlan: model, integrator, step, time cap, estimate
-    result = run(plan, out="out/")       # FemResult; result.summary() -> the JSON keys
+    import fem
+    scene = fem.load_scene("scenes/default.toml")  # scene.fem: the [fem] section (FemSettings)
+    plan = fem.prepare(scene)            # RunPlan: model, integrator, step, time cap, estimate
+    result = fem.run(plan, out="out/")   # FemResult; result.summary() -> the JSON keys
                                          # (run(scene) prepares the scene itself)
 
 Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
@@ -15,8 +16,9 @@ loops, the stable step, bulk viscosity), :mod:`fem.stepper` (the stepper contrac
 state), :mod:`fem.status` (status codes, energy slots), :mod:`fem.explicit` (central differences),
 :mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
 :mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
-:mod:`fem.plan` (a run prepared once), :mod:`fem.estimate`, :mod:`fem.output`, :mod:`fem.refine`. The names below load the compiled parts when first used
-(so that reading a scene's ``[fem]`` section does not).
+:mod:`fem.plan` (a run prepared once), :mod:`fem.estimate`, :mod:`fem.output`, :mod:`fem.refine`.
+The names below load the compiled parts when first used (so that reading a scene's ``[fem]``
+section does not).
 """
 import importlib
 
@@ -30,8 +32,8 @@ def _refresh_numba_cache():
 
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py", "uniform.py")]
-    srcs += [here / f for f in ("materials.py", "skorokhod.py", "mesh.py", "elements.py", "status.py", "explicit.py",
-                                  "contact.py")]
+    srcs += [here / f for f in ("materials.py", "skorokhod.py", "mesh.py", "elements.py", "status.py",
+                                "explicit.py", "contact.py")]
     refresh(here, [s for s in srcs if s.exists()])
 
 
@@ -40,7 +42,7 @@ _refresh_numba_cache()
 _EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "estimate",
             "refined_plans": "refine", "solve": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
-            "FemSettings": "settings"}
+            "FemSettings": "settings", "load_scene": "settings", "scene_from_dict": "settings"}
 __all__ = list(_EXPORTS)
 
 
