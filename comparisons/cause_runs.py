@@ -2,9 +2,8 @@
 refined meshes (:class:`Ladder`), the stiff limit searched over the elastic scale (:class:`StiffLimit`).
 
 The lumped model's end on an endless train may be creep (docs/model.md), which a field model cannot
-follow; an endless train on a shell thicker than a period's elastic transit is refused by the FE
-(:func:`fem.end_rule.endless_train_refusal`). Both are then compared on a finite train
-(:data:`CREEP_CYCLES` periods at most), and a note says so.
+follow; should the FE refuse a scene's endless train (:class:`TrainRefused`), both are then
+compared on a finite train (:data:`CREEP_CYCLES` periods at most), and a note says so.
 """
 import math
 from dataclasses import dataclass

@@ -5,7 +5,7 @@ The lumped model proposes, the FE corrects (docs/comparisons.md, "FE-verified de
 1. the lumped design (:func:`lumped.design.amplitude_for` at the scene's period or a given one;
    :func:`lumped.design.optimal_pulse` with ``period="auto"``) gives ``p_m_lumped``;
 2. the FE's mesh error there: the FE at ``p_m_lumped`` on the cross-check's refinement (three meshes
-   refined by 2, the finest the scene's own; :func:`comparisons.fem_view.mesh_levels`), its
+   refined by 2, the finest the scene's own; :func:`fem.refine.refined_plans`), its
    unloaded ``rho_end`` extrapolated by :func:`fem.refine.richardson`; a finer level is added while
    the estimated error is not below :data:`ERR_FRACTION` of the tolerance (at most :data:`MAX_LEVELS`);
    each level's offset from the extrapolated value is its mesh correction;
