@@ -1,20 +1,18 @@
 """What every comparison script writes into ``--out DIR``: the provenance, the CSV, ``report.md``.
 
-- :func:`provenance`: what was run (scene or spec), the package versions, the commit, the date;
-- :func:`write_csv`: one row per case, SI, the provenance as the first line (``# provenance: {json}``;
-  ``pandas.read_csv(path, comment="#")`` and :func:`read_csv` skip it);
+- :func:`provenance`, :func:`write_csv`, :func:`read_csv`: the project's one result-CSV form
+  (:mod:`lumped.provenance`: the provenance as the first line, ``# provenance: {json}``);
 - :class:`Report`: ``report.md`` built from sections, tables and figures;
 - :func:`out_dir`: the output directory, created, or :class:`OutputError` (a bad ``--out``).
 
 Human units (mm, us, GPa, g/cm^3) are for the report and plots only; the CSV is SI.
 """
-import csv
-import json
 import math
-import subprocess
 from pathlib import Path
 
-from lumped.provenance import utc_now, versions
+from lumped.provenance import provenance, read_csv, write_csv
+
+__all__ = ["OutputError", "Report", "fmt", "md_table", "out_dir", "provenance", "read_csv", "write_csv"]
 
 
 class OutputError(ValueError):
@@ -32,69 +30,6 @@ def out_dir(path):
     except OSError as err:
         raise OutputError(f"cannot write to --out '{path}': {err.strerror or err}") from None
     return p
-
-
-def _git_commit():
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "--short=12", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if out.returncode != 0:
-        return None
-    return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-
-
-def provenance(what, source, **extra):
-    """``{"what", "source", "versions", "commit", "date", **extra}`` (``source``: the scene or
-    spec as run, e.g. its file and its resolved data)."""
-    return {"what": what, "source": source, "versions": versions(), "commit": _git_commit(),
-            "date": utc_now(), **extra}
-
-
-def _cell(v):
-    if v is None:
-        return ""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, (int, str)):
-        return str(v)
-    if hasattr(v, "item"):  # numpy scalar
-        return _cell(v.item())
-    return json.dumps(v)
-
-
-def write_csv(path, rows, prov, columns=None):
-    """Write ``rows`` (dicts, SI) as CSV with the provenance as the first line; returns the path.
-    ``columns``: their order (default: the keys in order of first appearance)."""
-    if columns is None:
-        columns = []
-        for r in rows:
-            columns += [k for k in r if k not in columns]
-    path = Path(path)
-    with open(path, "w", newline="") as f:
-        f.write("# provenance: " + json.dumps(prov, sort_keys=True, default=str) + "\n")
-        w = csv.writer(f)
-        w.writerow(columns)
-        for r in rows:
-            w.writerow([_cell(r.get(k)) for k in columns])
-    return path
-
-
-def read_csv(path):
-    """(provenance dict, rows as dicts of strings) of a file written by :func:`write_csv`."""
-    with open(path, newline="") as f:
-        first = f.readline()
-        if not first.startswith("# provenance: "):
-            raise ValueError(f"'{path}' has no provenance line")
-        prov = json.loads(first[len("# provenance: "):])
-        rows = list(csv.DictReader(f))
-    return prov, rows
 
 
 def fmt(v, digits=4):

@@ -5,21 +5,21 @@ drawn: above it the compact reaches zero porosity with an elastic impact. Each l
 (:func:`lumped.design.optimal_pulse`) is marked. One :class:`lumped.solver.Prepared` serves the whole
 chart (only amplitude and period change); the threshold is found once per period.
 
-CSV (SI, one row per point; a first line ``# ...`` with the provenance: scene, package versions,
-date): ``kind`` (``line`` | ``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``,
-``rho_end_kg_m3``, ``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no
-answer). Points without an answer (unreachable, or a run the design refused) keep their row with an
-empty ``p_m_Pa`` and the reason in ``note``.
+CSV (:func:`lumped.provenance.write_csv`: SI, one row per point, the provenance as the first line:
+the scene's file, hash, title and data, package versions, commit, date): ``kind`` (``line`` |
+``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``, ``rho_end_kg_m3``,
+``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no answer). Points
+without an answer (unreachable, or a run the design refused) keep their row with an empty
+``p_m_Pa`` and the reason in ``note``.
 """
-import csv
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from . import provenance as prov
 from .cliutil import InputError
 from .design import CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
-from .provenance import utc_now, versions
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
@@ -27,10 +27,9 @@ COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_P
 
 
 def provenance(scene):
-    """The CSV's first line (without ``# ``): scene, package versions, date (UTC)."""
-    vers = ", ".join(f"{k} {v or '?'}" for k, v in versions().items())
-    return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} "
-            f"({scene.title}); {vers}; {utc_now()}")
+    """The CSV's provenance: the scene (file, hash, title, data), package versions, commit, date."""
+    return prov.provenance("design chart", {"file": scene.source, "sha256": scene.hash(),
+                                            "title": scene.title, "scene": scene.to_dict()})
 
 
 def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
@@ -95,34 +94,22 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     return rows
 
 
-def write_csv(rows, path, header):
-    with open(path, "w", newline="") as f:
-        f.write(f"# {header}\n")
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: "" if row.get(k) is None else row.get(k, "") for k in COLUMNS})
-
-
 def read_csv(path):
-    """Rows of a chart CSV (the provenance line skipped), numbers as floats, empty cells as ``None``."""
-    with open(path, newline="") as f:
-        first = f.readline()
-        if not first.startswith("#"):
-            f.seek(0)
-        rows = []
-        for row in csv.DictReader(f):
-            out = {}
-            for k, v in row.items():
-                if v == "":
-                    out[k] = None
-                elif k in ("kind", "ended_by", "note"):
-                    out[k] = v
-                elif k == "reachable":
-                    out[k] = v == "True"
-                else:
-                    out[k] = float(v)
-            rows.append(out)
+    """Rows of a chart CSV (:func:`lumped.provenance.read_csv`), numbers as floats, empty cells as
+    ``None``."""
+    rows = []
+    for row in prov.read_csv(path)[1]:
+        out = {}
+        for k, v in row.items():
+            if v == "":
+                out[k] = None
+            elif k in ("kind", "ended_by", "note"):
+                out[k] = v
+            elif k == "reachable":
+                out[k] = v == "true"
+            else:
+                out[k] = float(v)
+        rows.append(out)
     return rows
 
 
@@ -182,7 +169,7 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
                       progress=progress)
     csv_path, png_path = out / "design_chart.csv", out / "design_chart.png"
     try:
-        write_csv(rows, csv_path, provenance(scene))
+        prov.write_csv(csv_path, rows, provenance(scene), COLUMNS)
     except OSError as err:
         raise InputError(f"cannot write '{csv_path}': {err}") from None
     g, pw = scene.geometry, scene.powder

@@ -3,14 +3,15 @@
 Each figure is a list of curves; a curve is a base scene (``R0 = 10 mm`` throughout), a label and
 the values of the swept key. Fig. 1 sweeps the threshold ``p_m0(T)`` (with the step limit
 ``T -> 0`` as a dashed reference); Figs. 2-6 sweep ``rho_end``. CSV columns are SI with the unit
-in the name; the plots use GPa, us, mm and g/cm^3.
+in the name, the provenance as the first line (:func:`lumped.provenance.write_csv`); the plots use
+GPa, us, mm and g/cm^3.
 """
-import csv
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from . import provenance as prov
 from .scene import scene_from_dict, with_overrides
 from .solver import Prepared
 from .threshold import p_m0
@@ -95,14 +96,6 @@ def figure_data(n, progress=False):
     return rows
 
 
-def write_csv(rows, path):
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-
-
 def plot(n, rows, path):
     import matplotlib
 
@@ -154,6 +147,6 @@ def make_figure(n, out, progress=False):
     out.mkdir(parents=True, exist_ok=True)
     rows = figure_data(n, progress=progress)
     csv_path, png_path = out / f"fig{n}.csv", out / f"fig{n}.png"
-    write_csv(rows, csv_path)
+    prov.write_csv(csv_path, rows, prov.provenance(f"figure {n}", f"lumped.figures: Fig. {n}, {FIGURES[n]}"))
     plot(n, rows, png_path)
     return csv_path, png_path

@@ -6,21 +6,12 @@ import os
 import tempfile
 from pathlib import Path
 
+from lumped.provenance import cell
 from lumped.units import DIMENSION, HUMAN, to_human
 
 from .store import StoreError, is_sqlite
 
 META = ["model", "status", "error", "runtime_s", "attempts", "model_version", "scene_hash", "case_key"]
-
-
-def _cell(v):
-    if v is None:
-        return ""
-    if isinstance(v, str):
-        return v
-    if isinstance(v, float):
-        return repr(v)  # shortest repr: reads back to the same float
-    return json.dumps(v)  # ints, bools, lists, tables
 
 
 def _sort_key(axis_cols):
@@ -119,7 +110,7 @@ def _write_rows(w, rows, axis_cols, result_cols, result_names, ax, rs):
                + [k + u for k, (u, _) in zip(result_names, rs, strict=True)])
     for r in rows:
         res = r["results"] or {}
-        w.writerow([_cell(conv(r["inputs"]["axes"].get(k)))
+        w.writerow([cell(conv(r["inputs"]["axes"].get(k)))
                     for k, (_, conv) in zip(axis_cols, ax, strict=True)]
-                   + [_cell(r[k]) for k in META]
-                   + [_cell(conv(res.get(k))) for k, (_, conv) in zip(result_cols, rs, strict=True)])
+                   + [cell(r[k]) for k in META]
+                   + [cell(conv(res.get(k))) for k, (_, conv) in zip(result_cols, rs, strict=True)])

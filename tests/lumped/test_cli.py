@@ -1,5 +1,4 @@
 """The lumped CLI contract: JSON keys and units, human output, figures as CSV + PNG."""
-import csv
 import json
 import subprocess
 import sys
@@ -7,6 +6,7 @@ import sys
 import pytest
 
 from helpers import ROOT
+from lumped.provenance import read_csv
 
 RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by",
             "t_compacted"}
@@ -42,7 +42,8 @@ def test_threshold_json_matches_published_value():
 
 def test_figure_1_csv_and_png(tmp_path):
     lumped("figure", "1", "--out", str(tmp_path), "--quiet")
-    rows = list(csv.DictReader(open(tmp_path / "fig1.csv")))
+    prov, rows = read_csv(tmp_path / "fig1.csv")
+    assert prov["what"] == "figure 1" and prov["versions"]["numpy"]
     sin2 = [r for r in rows if r["shape"] == "sin2"]
     for powder in ("AM", "alpha-AM"):
         pts = [r for r in sin2 if r["curve"] == powder]

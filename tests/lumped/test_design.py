@@ -230,9 +230,10 @@ def test_cli_design_json_keys_and_unreachable_exit_0(capsys):
 def test_chart_csv_reproduces_solve(scene, tmp_path):
     periods = np.geomspace(10 * US, 100 * US, 5)
     csv_path, png_path = make_chart(scene, [2600.0, 3200.0], tmp_path, periods=periods)
-    first = csv_path.read_text().splitlines()[0]
-    assert first.startswith("# design chart of scene ") and "default.toml" in first
-    assert "numpy" in first and "scipy" in first and "pulsecompact" in first and "Z" in first
+    prov = json.loads(csv_path.read_text().splitlines()[0].removeprefix("# provenance: "))
+    assert prov["what"] == "design chart" and prov["source"]["file"].endswith("default.toml")
+    assert prov["source"]["sha256"] == scene.hash() and prov["source"]["scene"] == scene.to_dict()
+    assert all(prov["versions"][k] for k in ("numpy", "scipy", "pulsecompact")) and prov["date"].endswith("Z")
     rows = read_csv(csv_path)
     lines = [r for r in rows if r["kind"] == "line"]
     assert len(lines) == 10 and all(r["reachable"] for r in lines)
