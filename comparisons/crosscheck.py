@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lumped import cliutil
+
 from . import report as rep
 from .fem_view import FEM_COLUMNS, density_history, fem_row, theta_profile
 
@@ -66,7 +68,6 @@ def run_lumped(scene):
 
 def crosscheck(scene, levels=3, finest=None, progress=False):
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
-    from tqdm import tqdm
 
     import fem
     from fem.refine import refined_plans, richardson
@@ -85,7 +86,7 @@ def crosscheck(scene, levels=3, finest=None, progress=False):
     rows, results = [], []
     top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
     plans = refined_plans(top, levels, finest=True, lumped=lum, command="crosscheck")
-    bar = tqdm(plans, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
+    bar = cliutil.progress_bar(plans, desc="FE levels", unit="mesh", leave=False, enabled=progress)
     for plan in bar:
         bar.set_postfix(powder_elements=plan.elements_powder)
         r = fem.run(plan, progress=False)
@@ -241,8 +242,6 @@ def write(cc, directory, prov):
 
 
 def add_parser(sub):
-    from lumped import cliutil
-
     p = sub.add_parser("crosscheck",
                        help="both models on one scene: FE refined x3, extrapolated, the verdict")
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
@@ -270,7 +269,7 @@ def main(args):
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.set))
     directory = rep.out_dir(args.out)
-    progress = not args.quiet and not args.json and sys.stderr.isatty()
+    progress = cliutil.show_progress(args)
     try:
         cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress)
     except (FemRunError, FloatingPointError) as err:

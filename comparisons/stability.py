@@ -361,7 +361,7 @@ def main(args):
     try:
         with Store(store_path) as st:
             sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.quiet and sys.stderr.isatty(),
+                              scheduler=args.scheduler, progress=cliutil.show_progress(args),
                               allow_mixed_versions=args.allow_mixed_versions)
             stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     except SchedulerError as err:

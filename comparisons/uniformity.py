@@ -97,7 +97,6 @@ def threshold_minimum(powder):
 def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True, progress=False, cycles=1):
     """The cases of the map and of the figure subsets (``comparisons.sweeps.spec.Case``), and the group of
     each (``"rm"``, ``"rc"``, ``"fig<n>:<curve>"``)."""
-    from tqdm import tqdm
 
     from fem.settings import scene_from_dict
     from lumped.scene import SceneError
@@ -114,8 +113,7 @@ def build_cases(powders, periods, rods, shells, fraction, n_powder, figures=True
                 todo.append(("rc", p, T, RC_ROD * R0, rc * R0))
     amp = {p: fraction * threshold_minimum(p)[1] for p in powders}
     cases, groups, seen = [], [], set()
-    for group, p, T, r_m, R_c0 in tqdm(todo, desc="cases", disable=not progress, file=sys.stderr,
-                                       leave=False):
+    for group, p, T, r_m, R_c0 in cliutil.progress_bar(todo, desc="cases", leave=False, enabled=progress):
         _add(cases, groups, seen, group, _raw(p, T, r_m, R_c0, amp[p], n_powder, cycles), None)
     if figures:
         from lumped.figures import figure_curves
@@ -493,7 +491,7 @@ def main(args):
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     directory = rep.out_dir(args.out)
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = cliutil.show_progress(args)
     cases, groups, amplitudes = build_cases(powders, periods, rods, shells, args.fraction, args.elements,
                                 figures=not args.no_figures, progress=progress, cycles=args.cycles)
     try:

@@ -198,14 +198,13 @@ def warm_up(scene):
 
 
 def study(base, scenes, quick=False, progress=False):
-    from tqdm import tqdm
 
     from fem.model import build_model
 
     warm_up(base)
     plan = QUICK if quick else FULL
     total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
-    bar = tqdm(total=total, desc="FE runs", unit="run", disable=not progress, file=sys.stderr)
+    bar = cliutil.progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
     out = {}
     for name in scenes:
         scene = _scene(name, base, SCENES[name])
@@ -423,7 +422,7 @@ def main(args):
     base = load_scene(DEFAULT_SCENE)
     try:
         out, stiff = study(base, names, quick=args.quick,
-                           progress=not args.quiet and sys.stderr.isatty())
+                           progress=cliutil.show_progress(args))
     except FemRunError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

@@ -166,10 +166,11 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     hist_every = 1 if integrator == "implicit" else min(every, HISTORY_EVERY)
     bar = None
     if progress:
-        from tqdm import tqdm
+        from lumped.cliutil import progress_bar
 
-        bar = tqdm(total=round(t_max * 1e6, 3), unit="us", desc=f"fem {integrator}", leave=False,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} us [{elapsed}<{remaining}]")
+        bar = progress_bar(total=round(t_max * 1e6, 3), unit="us", desc=f"fem {integrator}", leave=False,
+                           enabled=True,
+                           bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} us [{elapsed}<{remaining}]")
     t0 = time.perf_counter()
     _write(writer, model, state)
     history.record(model, state)

@@ -59,7 +59,7 @@ def cmd_figure(args):
                                      f"(got {n})")
     cliutil.output_dir(args.out)
     for n in numbers:
-        csv, png = make_figure(n, args.out, progress=not args.quiet)
+        csv, png = make_figure(n, args.out, progress=cliutil.show_progress(args))
         print(f"figure {n}: {csv} {png}")
 
 

@@ -66,6 +66,15 @@ def show_progress(args):
     return not getattr(args, "quiet", False) and not getattr(args, "json", False) and sys.stderr.isatty()
 
 
+def progress_bar(iterable=None, *, enabled, **kw):
+    """The one progress bar of the project: ``tqdm`` on stderr (``enabled``: from
+    :func:`show_progress`, or a function's ``progress`` argument); ``kw`` as tqdm's (``total``,
+    ``desc``, ``unit``, ``leave``, ...). Disabled, it still counts and iterates, drawing nothing."""
+    from tqdm import tqdm
+
+    return tqdm(iterable, disable=not enabled, file=sys.stderr, dynamic_ncols=True, **kw)
+
+
 # argparse ``type=`` checkers: the message names what is allowed (argparse adds the argument)
 def positive_float(text):
     try:

@@ -15,10 +15,9 @@ without an answer (unreachable, or a run the design refused) keep their row with
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from . import provenance as prov
-from .cliutil import InputError
+from .cliutil import InputError, progress_bar
 from .design import CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
 
 US = 1e-6
@@ -46,8 +45,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     periods = np.asarray(periods, dtype=float)
     runs = CountedRuns(scene, prepared)
     rows = []
-    bar = tqdm(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart", unit="pt",
-               disable=not progress)
+    bar = progress_bar(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart",
+                       unit="pt", enabled=progress)
     guess = {r: None for r in densities}
     p0_guess = None
     for T in periods:

@@ -9,9 +9,9 @@ GPa, us, mm and g/cm^3.
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from . import provenance as prov
+from .cliutil import progress_bar
 from .scene import scene_from_dict, with_overrides
 from .solver import Prepared
 from .threshold import p_m0
@@ -71,7 +71,7 @@ def figure_data(n, progress=False):
     """Rows (dicts, SI) of figure ``n``."""
     curves = figure_curves(n)
     rows = []
-    bar = tqdm(total=sum(len(c[3]) for c in curves), desc=f"figure {n}", disable=not progress, unit="pt")
+    bar = progress_bar(total=sum(len(c[3]) for c in curves), desc=f"figure {n}", unit="pt", enabled=progress)
     for label, scene, key, values in curves:
         if n == 1:
             prepared = Prepared(scene)

@@ -1,6 +1,8 @@
 """One CLI convention for ``lumped``, ``fem`` and ``comparisons`` (lumped.cliutil): a test per
 point, across the three CLIs."""
+import argparse
 import json
+import sys
 
 import pytest
 
@@ -142,3 +144,20 @@ def test_interrupted_exit_code(capsys, monkeypatch):
     monkeypatch.setattr(lc, "cmd_run", interrupted)
     code, _, err = call(capsys, "lumped", "run", "scenes/default.toml")
     assert code == 130 and err == "interrupted\n"
+
+
+def test_progress_bars_on_a_terminal_only_never_with_quiet_or_json(monkeypatch, capsys):
+    from lumped import cliutil
+
+    args = argparse.Namespace(quiet=False, json=False)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    assert not cliutil.show_progress(args)  # a pipe or a file: no bar
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert cliutil.show_progress(args)
+    assert not cliutil.show_progress(argparse.Namespace(quiet=True, json=False))
+    assert not cliutil.show_progress(argparse.Namespace(quiet=False, json=True))
+    assert list(cliutil.progress_bar(range(3), desc="x", enabled=False)) == [0, 1, 2]
+    with cliutil.progress_bar(total=2, desc="drawn", enabled=True) as bar:
+        bar.update(2)
+    out, err = capsys.readouterr()
+    assert out == "" and "drawn" in err and "x:" not in err  # to stderr, and only when enabled

@@ -79,6 +79,14 @@ def test_no_private_name_is_imported_across_packages():
     assert not bad, "\n".join(bad)
 
 
+def test_one_progress_helper():
+    """Progress bars come from :func:`lumped.cliutil.progress_bar` (tqdm on stderr, off the terminal
+    and with --quiet/--json drawn nothing): no other module of the packages imports tqdm."""
+    users = [str(path.relative_to(ROOT)) for folder, path in _sources() if folder in PACKAGES
+             for module, _, _, _ in _imports(path) if module.split(".")[0] == "tqdm"]
+    assert users == ["lumped/cliutil.py"]
+
+
 def test_the_import_reader_sees_lazy_and_relative_imports():
     """What the checks above read, on a made-up module of lumped/ that breaks both rules."""
     text = ("from .keys import number\n"

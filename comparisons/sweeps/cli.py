@@ -13,8 +13,6 @@ import os
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from lumped import cliutil
 from lumped.scene import SceneError, parse_overrides
 
@@ -122,7 +120,8 @@ def _sweep(args):
         with store_mod.Store(args.store) as st:
             try:
                 report = runner.run_sweep(spec, st, model, workers=args.workers, scheduler=args.scheduler,
-                                          retry_failed=args.retry_failed, progress=not args.quiet,
+                                          retry_failed=args.retry_failed,
+                                          progress=cliutil.show_progress(args),
                                           allow_mixed_versions=args.allow_mixed_versions,
                                           max_cases=args.max_cases)
             except KeyboardInterrupt as err:
@@ -152,8 +151,8 @@ def _dry_run(args, spec, model):
         except store_mod.StoreError as err:
             return _fail(err)
     n_ok = n_failed = n_invalid = n_busy = 0
-    for c in tqdm(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting", file=sys.stderr,
-                  disable=args.quiet or spec.n_cases < 10_000, dynamic_ncols=True):
+    for c in cliutil.progress_bar(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting",
+                                  enabled=cliutil.show_progress(args) and spec.n_cases >= 10_000):
         status = stored.get((c.key, c.scene_hash))
         n_ok += status == "ok"
         n_failed += status == "failed"

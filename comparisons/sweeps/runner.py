@@ -18,12 +18,11 @@ import json
 import math
 import os
 import signal
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
 
-from tqdm import tqdm
+from lumped.cliutil import progress_bar
 
 from . import registry
 from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401
@@ -108,8 +107,7 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         backend = f"processes:{n_workers}"
     size = chunk_size(spec.n_cases, n_workers, batching)
     run_id = store.start_run(spec.path, model, backend, report.n_cases, version)
-    bar = tqdm(total=report.n_cases, unit="case", desc=f"{model} sweep", disable=not progress,
-               file=sys.stderr, dynamic_ncols=True)
+    bar = progress_bar(total=report.n_cases, unit="case", desc=f"{model} sweep", enabled=progress)
     t_start = time.perf_counter()
     buffer = []  # finished, not yet committed
     clock = {"flush": time.monotonic(), "beat": time.monotonic()}
