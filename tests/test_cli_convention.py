@@ -126,6 +126,7 @@ def test_both_models_report_the_common_json_core(capsys):
     code, out, _ = call(capsys, "fem", "run", "scenes/default.toml", *SMALL, "--json")
     assert code == 0
     fe = json.loads(out)
+    assert SUMMARY_KEYS == ("rho_end", "theta_end", "reached_zero", "t_end", "t_compacted", "ended_by")
     for d in (lumped, fe):
         assert set(SUMMARY_KEYS) <= set(d)
         assert isinstance(d["reached_zero"], bool) and isinstance(d["ended_by"], str)

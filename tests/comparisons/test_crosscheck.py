@@ -52,9 +52,9 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
               "--set", "pulse.cycles=1")
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
-    from comparisons.crosscheck import JSON_KEYS
-
-    assert list(s) == list(JSON_KEYS)
+    # the keys docs/comparisons.md documents, written out
+    assert list(s) == ["lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min",
+                       "fem_theta_max", "fem_theta_std", "lumped_runtime_s", "fem_runtime_s"]
     scene = make_fem_scene(cycles=1)
     lum = solve(scene)
     assert s["lumped_rho_end"] == pytest.approx(lum.rho_end, rel=1e-12)

@@ -21,11 +21,18 @@ def cli(*args):
     return subprocess.run([sys.executable, "-m", "fem", *args], capture_output=True, text=True, cwd=ROOT)
 
 
+#: ``fem run --json`` keys, in order, as docs/fem-usage.md documents them (written out: a key dropped
+#: from ``fem.result.JSON_KEYS`` must fail here).
+DOCUMENTED_KEYS = ["rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end",
+                   "reached_zero", "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension",
+                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator"]
+
+
 def test_cli_json_keys_exactly():
     p = cli("run", "scenes/default.toml", *SMALL, "--json")
     assert p.returncode == 0, p.stderr
     data = json.loads(p.stdout)
-    assert list(data) == list(JSON_KEYS)
+    assert list(data) == DOCUMENTED_KEYS and list(JSON_KEYS) == DOCUMENTED_KEYS
     assert data["ended_by"] == "time_cap" and data["t_end"] == pytest.approx(30e-6)
     assert 1675.0 < data["rho_end"] < 3660.0
     assert data["theta_min"] <= data["theta_max"] and data["steps"] > 0
@@ -71,7 +78,7 @@ def test_out_dir_contract(tmp_path):
                                                     "fem.t_max": 20e-6, "fem.output_every": 200})
     r = run(sc, out=tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert list(summary) == list(JSON_KEYS) + ["scene", "times"]
+    assert list(summary) == DOCUMENTED_KEYS + ["scene", "times"]
     assert summary["scene"] == sc.to_dict()
     assert summary["times"][0] == 0.0 and summary["times"][-1] == pytest.approx(r.t_end)
     assert (tmp_path / "result.h5").exists()
