@@ -38,13 +38,17 @@ def test_quick_study_numbers(tmp_path, capsys):
     # its reference is the Richardson extrapolation of the three levels, with that correction as its error
     from fem.refine import richardson
 
-    ex = richardson([float(r["rho_end"]) for r in by["fem-explicit"]])
     fem_rows = by["fem-explicit"] + by["fem-implicit"]
     refs = {float(r["reference"]) for r in fem_rows}
     assert len(refs) == 1  # one reference for both integrators of a scene
     ref = refs.pop()
-    if ref == pytest.approx(ex.value, rel=1e-12):
-        assert float(by["fem-explicit"][0]["reference_err"]) == pytest.approx(ex.error / ex.value, rel=1e-9)
+    # the reference is the extrapolation (of the integrators' series of three or more levels) whose
+    # estimated error is the smallest, and its relative error is that correction
+    exs = [richardson([float(r["rho_end"]) for r in by[k]]) for k in ("fem-explicit", "fem-implicit")
+           if len(by[k]) >= 3]
+    best = min(exs, key=lambda e: e.error)
+    assert ref == pytest.approx(best.value, rel=1e-12)
+    assert float(fem_rows[0]["reference_err"]) == pytest.approx(best.error / best.value, rel=1e-9)
     for r in fem_rows:
         assert float(r["error"]) == pytest.approx(abs(float(r["rho_end"]) - ref) / ref, rel=1e-9)
     # the lumped solver converges with its tolerance: 1e-12 is far more accurate than 1e-4

@@ -435,14 +435,13 @@ def test_real_small_fe_run(tmp_path):
     # the FE's densities are total mass over total volume (docs/fem.md): the written fields give the summary's
     res = R.Result(run_dir)
     last = [len(res.times) - 1]
-    if "rho_loaded" in res.summary:
-        assert R.compact_mean(res, "rho", res.frames("rho", last)[0]) == pytest.approx(
-            res.summary["rho_loaded"], rel=1e-9)
-    if "rho_unloaded" in res.fields:
-        assert R.compact_mean(res, "rho_unloaded", res.frames("rho_unloaded", last)[0]) \
-            == pytest.approx(res.summary["rho_end"], rel=1e-9)
-        assert R.compact_mean(res, "theta", res.frames("theta", last)[0]) \
-            == pytest.approx(res.summary["theta_end"], rel=1e-9)
+    assert R.compact_mean(res, "rho", res.frames("rho", last)[0]) == pytest.approx(
+        res.summary["rho_loaded"], rel=1e-9)
+    assert "rho_unloaded" in res.fields  # the FE writes the unloaded density (the contract's optional field)
+    assert R.compact_mean(res, "rho_unloaded", res.frames("rho_unloaded", last)[0]) \
+        == pytest.approx(res.summary["rho_end"], rel=1e-9)
+    assert R.compact_mean(res, "theta", res.frames("theta", last)[0]) \
+        == pytest.approx(res.summary["theta_end"], rel=1e-9)
     res.close()
     assert theta.max() - theta.min() > 0.02  # the FE compaction is not uniform ...
     assert _powder_samples(img, res, fr, lay, s).var(axis=0).sum() > 200.0  # ... and it shows
