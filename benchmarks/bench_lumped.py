@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lumped import kernel  # noqa: E402
+from lumped import kernel, path  # noqa: E402
 from lumped.pulse import next_start  # noqa: E402
 from lumped.scene import scene_from_dict  # noqa: E402
 from lumped.solver import Prepared  # noqa: E402
@@ -34,7 +34,7 @@ class SolveIvpReference(Prepared):
 
     def run(self, p_m, T, record=False):
         par = self.par.copy()
-        par[kernel.P_M], par[kernel.T] = p_m, T
+        par[path.P_M], par[path.T] = p_m, T
         x, c = self.x, self.c
         rho = self.scene.powder.rho0
         v_scale = math.sqrt(p_m / rho)
@@ -44,7 +44,7 @@ class SolveIvpReference(Prepared):
         def f(t, y):
             if y[0] <= R_min:  # trial stages beyond zero porosity: push back, the step is rejected
                 return [y[1], 1e30]
-            return [y[1], kernel.accel(t, y[0], y[1], par, x, c)]
+            return [y[1], path.accel(t, y[0], y[1], par, x, c)]
 
         def stop(t, y):
             return y[1]
@@ -54,11 +54,11 @@ class SolveIvpReference(Prepared):
 
         stop.terminal, stop.direction = True, 1
         switch.terminal, switch.direction = True, -1
-        shape, cycles = int(par[kernel.SHAPE]), par[kernel.CYCLES]
+        shape, cycles = int(par[path.SHAPE]), par[path.CYCLES]
         endless = cycles == math.inf and shape == 0
-        t, R, stops, R_prev = 0.0, par[kernel.R0], 0, par[kernel.R0]
+        t, R, stops, R_prev = 0.0, par[path.R0], 0, par[path.R0]
         while True:
-            t_r = next_start(t, kernel.resistance(R, par, x, c), p_m, T, shape, cycles)
+            t_r = next_start(t, path.resistance(R, par, x, c), p_m, T, shape, cycles)
             if t_r == math.inf:
                 return kernel.END_REST, t, R, 0.0, stops, None, 0
             if t_r >= t_cap:
@@ -69,7 +69,7 @@ class SolveIvpReference(Prepared):
                 return kernel.END_CAP, sol.t[-1], sol.y[0, -1], 0.0, stops, None, 0
             if sol.t_events[1].size:
                 t, (R, v) = sol.t_events[1][0], sol.y_events[1][0]
-                f = kernel.accel(t, R, v, par, x, c) - self.gamma / self.alpha / math.sqrt(R - R_min)
+                f = path.accel(t, R, v, par, x, c) - self.gamma / self.alpha / math.sqrt(R - R_min)
                 reached, R, impact, dt = finish(R, v, R_min, self.alpha, self.gamma, f)
                 t += dt
                 if reached:
@@ -77,8 +77,8 @@ class SolveIvpReference(Prepared):
             else:
                 t, R = sol.t_events[0][0], sol.y_events[0][0][0]
             stops += 1
-            if endless and kernel.resistance(R, par, x, c) < p_m:
-                R_qs = kernel.quasi_static_radius(R, par, self.xs, self.C)
+            if endless and path.resistance(R, par, x, c) < p_m:
+                R_qs = path.quasi_static_radius(R, par, self.xs, self.C)
                 if R_prev - R <= self.creep_fraction * (R - R_qs):
                     return kernel.END_CREEP, t, R_qs, 0.0, stops, None, 0
             R_prev = R

@@ -39,7 +39,7 @@ from itertools import pairwise
 import numpy as np
 from scipy.optimize import brentq
 
-from . import kernel, units
+from . import kernel, path, units
 from .cliutil import InputError, RunFailed
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
@@ -121,7 +121,7 @@ class CountedRuns:
         self.count = 0
         self._p_m0 = {}
         P = self.prepared
-        self.p_start = float(kernel.path_resistance(scene.geometry.powder_radius, P.par, P.xs, P.C))
+        self.p_start = float(path.path_resistance(scene.geometry.powder_radius, P.par, P.xs, P.C))
 
     def run(self, p_m, T):
         self.count += 1

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import copper, kernel
+from . import copper, kernel, path
 from .cliutil import InputError
 from .compaction_time import t_compacted
 from .interrupt import plain_interrupt
@@ -82,11 +82,11 @@ class Prepared:
                              f"{scene.title}") from None
         self.x, self.c = self.path.coefficients
         self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
-        par = np.zeros(kernel.N_PAR)
-        par[kernel.R_M], par[kernel.R0], par[kernel.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
-        par[kernel.THETA0], par[kernel.RHO_MAX], par[kernel.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
-        par[kernel.SHAPE], par[kernel.CYCLES] = pu.shape_code, pu.n_cycles
-        par[kernel.S_STEP] = self.path.s_uniform[1]
+        par = np.zeros(path.N_PAR)
+        par[path.R_M], par[path.R0], par[path.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
+        par[path.THETA0], par[path.RHO_MAX], par[path.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
+        par[path.SHAPE], par[path.CYCLES] = pu.shape_code, pu.n_cycles
+        par[path.S_STEP] = self.path.s_uniform[1]
         self.par = par
         self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
         self.R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
@@ -124,7 +124,7 @@ class Prepared:
         non-finite acceleration, or a step below round-off while moving, raises
         ``FloatingPointError`` (never a silent NaN)."""
         par = self.par.copy()
-        par[kernel.P_M], par[kernel.T] = p_m, T
+        par[path.P_M], par[path.T] = p_m, T
         rho = self.scene.powder.rho0
         t_nat = self.t_nat(p_m)
         t_cap = self.time_cap(p_m, T)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from helpers import ROOT
-from lumped import kernel
+from lumped import path
 from lumped.cli import main
 from lumped.design import (
     JSON_KEYS,
@@ -155,7 +155,7 @@ def test_creep_answers_are_the_quasi_static_amplitude(scene, prepared):
     g, pw = scene.geometry, scene.powder
     for rho in (1800.0, 3200.0):
         R = R_of_theta(1.0 - rho / pw.rho_max, g.rod_radius, g.powder_radius, pw.theta0)
-        p_qs = kernel.path_resistance(R, prepared.par, prepared.xs, prepared.C)
+        p_qs = path.path_resistance(R, prepared.par, prepared.xs, prepared.C)
         for T in (1 * US, 29 * US, 1000 * US):
             d = amplitude_for(scene, rho, period=T, prepared=prepared)
             assert d.p_m <= p_qs * (1 + 1e-6), (rho, T)

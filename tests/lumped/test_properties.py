@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lumped import kernel
+from lumped import path
 from lumped.scene import scene_from_dict
 from lumped.solver import Prepared
 
@@ -39,7 +39,7 @@ def test_random_scenes_end_sanely(scene):
     assert r.ended_by in ("rest", "creep", "zero_porosity")
     assert r.impact_speed >= 0 and r.t_end >= 0
     assert r.rho_end >= pw.rho0 * (1 - 1e-12)  # the powder never moves outwards
-    resist = kernel.resistance(r.R[-1], P.par, P.x, P.c)
+    resist = path.resistance(r.R[-1], P.par, P.x, P.c)
     if r.ended_by == "rest":
         # a rest no remaining pressure can move: the constant p_m/2 of a step, p_m of an endless train
         if pu.shape == "step":

@@ -7,7 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from helpers import make_scene
-from lumped import copper, kernel, motion
+from lumped import copper, motion
+from lumped.path import resistance as path_resistance_at
 from lumped.pulse import SIN2, p_c
 from lumped.scene import with_overrides
 from lumped.solver import Prepared, solve
@@ -18,7 +19,7 @@ from lumped.zero_porosity import finish
 
 def resistance(scene, R):
     P = Prepared(scene)
-    return kernel.resistance(R, P.par, P.x, P.c)
+    return path_resistance_at(R, P.par, P.x, P.c)
 
 
 def direct_acceleration(scene, path, R, v, p_c):
