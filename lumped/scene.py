@@ -13,11 +13,12 @@ Sections and keys::
     [pulse]     amplitude (> 0), period (> 0), shape ("sin2" default | "step"),
                 cycles (whole number >= 1; default endless; not with "step")
 
-Any other section belongs to a layer above (the FE's ``[fem]``): the caller that knows it passes its
-:class:`Section` (name, keys, parse function) to :func:`load_scene` / :func:`scene_from_dict`, which
-then validates it too (``scene.fem`` is what the section's parse function returned); without one, the
-section is kept as plain data (the lumped model ignores it). The scene remembers its sections, so
-:func:`with_overrides` validates again with the same ones.
+(validated by :mod:`lumped.sections`). Any other section belongs to a layer above (the FE's
+``[fem]``): the caller that knows it passes its :class:`Section` (name, keys, parse function) to
+:func:`load_scene` / :func:`scene_from_dict`, which then validates it too (``scene.fem`` is what the
+section's parse function returned); without one, the section is kept as plain data (the lumped model
+ignores it). The scene remembers its sections, so :func:`with_overrides` validates again with the
+same ones.
 
 ``--set section.key=value`` overrides (:func:`parse_overrides`). Bad input raises
 :class:`SceneError` naming the key and what is allowed.
@@ -26,53 +27,19 @@ import dataclasses
 import difflib
 import hashlib
 import json
-import math
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from .hardening import hardening_from_dict
-from .keys import REQUIRED, SceneError, did_you_mean, key_choice, key_number, key_numbers, unknown_key
-from .powders import POWDERS, Powder
-from .pulse import SHAPES
+from .keys import SceneError, unknown_key
+from .powders import Powder
+from .sections import HARDENING_KEYS, SCENE_KEYS, Geometry, Pulse, parse_geometry, parse_powder, parse_pulse
 
 __all__ = ["SCENE_KEYS", "HARDENING_KEYS", "Geometry", "Pulse", "Scene", "SceneError", "Section",
            "apply_overrides", "load_scene", "parse_overrides", "read_toml", "scene_from_dict", "scene_keys",
            "with_overrides"]
-
-
-@dataclass(frozen=True)
-class Geometry:
-    rod_radius: float  # r_m, m
-    powder_radius: float  # R0, m
-    shell_radius: float  # R_c0, m
-
-    @property
-    def has_rod(self):
-        return self.rod_radius > 0.0
-
-    @property
-    def has_shell(self):
-        return self.shell_radius > self.powder_radius
-
-
-@dataclass(frozen=True)
-class Pulse:
-    amplitude: float  # p_m, Pa
-    period: float  # T, s
-    shape: str = "sin2"
-    cycles: int | None = None  # None: endless (the paper's periodic signal)
-
-    @property
-    def shape_code(self):
-        return SHAPES[self.shape]
-
-    @property
-    def n_cycles(self):
-        """``cycles`` as a float, ``inf`` for an endless train (compiled code's form)."""
-        return math.inf if self.cycles is None else float(self.cycles)
 
 
 class Section(NamedTuple):
@@ -136,130 +103,9 @@ class Scene:
                 f"{shell}; {pulse}")
 
 
-# ---------------------------------------------------------------------------------------------
-# validation
-#: The keys of the sections the lumped model reads (public: sweeps check their axes against them,
-#: with the keys of the other sections: :func:`scene_keys`).
-SCENE_KEYS = {
-    "geometry": frozenset({"rod_radius", "powder_radius", "shell_radius"}),
-    "powder": frozenset({"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"}),
-    "pulse": frozenset({"amplitude", "period", "shape", "cycles"}),
-}
-#: The keys of a ``[powder.hardening]`` table, by kind.
-HARDENING_KEYS = {
-    "saturating": {"kind", "tau0_max", "Gamma_s", "n"},
-    "table": {"kind", "Gamma0", "tau0"},
-    "compaction_curve": {"kind", "rho", "p"},
-}
-
-
 def scene_keys(sections: Iterable[Section] = ()) -> dict:
     """The keys of each section of a scene read with ``sections``: ``{section: keys}``."""
     return {**SCENE_KEYS, **{s.name: frozenset(s.keys) for s in sections}}
-
-
-#: Largest radius a scene may give (m): far beyond any press, and far from overflow of R^2.
-RADIUS_MAX = 1e3
-#: Smallest loose porosity: the lumped model hands over to eq. (10) at theta = 1e-4.
-THETA0_MIN = 1e-3
-
-
-def _geometry(d):
-    r_m = key_number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
-    R0 = key_number(d, "geometry", "powder_radius", REQUIRED, positive=True)
-    R_c0 = key_number(d, "geometry", "shell_radius", R0, positive=True)
-    for key, value in (("rod_radius", r_m), ("powder_radius", R0), ("shell_radius", R_c0)):
-        if value > RADIUS_MAX:
-            raise SceneError(f"scene key 'geometry.{key}' must be at most {RADIUS_MAX:g} m (got {value!r})")
-    if 0.0 < r_m < 1e-6 * R0:
-        raise SceneError(f"scene key 'geometry.rod_radius' must be 0 (no rod) or at least 1e-6 powder_radius "
-                         f"(got {r_m!r})")
-    if r_m >= R0:
-        raise SceneError(f"scene key 'geometry.rod_radius' must be < powder_radius ({r_m!r} >= {R0!r})")
-    if R_c0 < R0:
-        raise SceneError(f"scene key 'geometry.shell_radius' must be >= powder_radius ({R_c0!r} < {R0!r})")
-    return Geometry(r_m, R0, R_c0)
-
-
-def _theta0(d, default):
-    theta0 = key_number(d, "powder", "theta0", default)
-    if theta0 is None or not THETA0_MIN <= theta0 < 1.0:
-        raise SceneError(f"scene key 'powder.theta0' must lie in [{THETA0_MIN:g}, 1) (got {theta0!r})")
-    return theta0
-
-
-def _powder(d):
-    E_s = key_number(d, "powder", "E_s", None, positive=True)
-    nu_s = key_number(d, "powder", "nu_s", None)
-    if nu_s is not None and not -1.0 < nu_s < 0.5:
-        raise SceneError(f"scene key 'powder.nu_s' must lie in (-1, 0.5) (got {nu_s!r})")
-    custom = "rho_max" in d or "hardening" in d
-    name = d.get("name", "custom" if custom else None)
-    if not isinstance(name, str):
-        raise SceneError(f"scene key 'powder.name' must be one of {', '.join(map(repr, POWDERS))} "
-                         f"or a custom powder with rho_max, theta0, [powder.hardening] (got {name!r})")
-    if custom and name in POWDERS:  # a built-in powder with some of its data changed: start from it
-        base = POWDERS[name]
-        h = d.get("hardening", {})
-        if not isinstance(h, dict):
-            raise SceneError("scene key 'powder.hardening' must be a table")
-        base_h = base.hardening.to_dict()
-        if h.get("kind", base_h["kind"]) == base_h["kind"]:
-            h = {**base_h, **h}
-        d = {"rho_max": base.rho_max, "theta0": base.theta0, "E_s": base.E_s, "nu_s": base.nu_s, **d,
-             "hardening": h}
-        E_s = base.E_s if E_s is None else E_s
-        nu_s = base.nu_s if nu_s is None else nu_s
-    if not custom:
-        if name not in POWDERS:
-            raise SceneError(f"unknown powder '{name}' in 'powder.name'{did_you_mean(name, POWDERS)}; "
-                             f"built-in: {', '.join(POWDERS)}; or give rho_max, theta0 and "
-                             "[powder.hardening]")
-        base = POWDERS[name]
-        return dataclasses.replace(base, theta0=_theta0(d, base.theta0),
-                                   E_s=base.E_s if E_s is None else E_s,
-                                   nu_s=base.nu_s if nu_s is None else nu_s)
-    rho_max = key_number(d, "powder", "rho_max", REQUIRED, positive=True)
-    if "theta0" not in d:
-        raise SceneError("missing scene key 'powder.theta0' (a custom powder needs rho_max, theta0, "
-                         "[powder.hardening])")
-    theta0 = _theta0(d, None)
-    h = d.get("hardening")
-    if not isinstance(h, dict):
-        raise SceneError("missing scene table '[powder.hardening]' (a custom powder needs one)")
-    kind = h.get("kind", "saturating")
-    if kind not in HARDENING_KEYS:
-        raise SceneError(f"scene key 'powder.hardening.kind' must be one of "
-                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})")
-    for key in h:
-        if key not in HARDENING_KEYS[kind]:
-            raise unknown_key(f"powder.hardening.{key}", HARDENING_KEYS[kind])
-    for key in HARDENING_KEYS[kind] - {"kind"}:
-        if key not in h:
-            raise SceneError(f"missing scene key 'powder.hardening.{key}' (kind {kind!r})")
-    spec = dict(h, kind=kind)
-    for key in HARDENING_KEYS[kind] - {"kind"}:
-        if kind == "saturating":
-            spec[key] = key_number(h, "powder.hardening", key, positive=True)
-        else:
-            spec[key] = key_numbers(h, "powder.hardening", key)
-    if kind == "compaction_curve":
-        spec.update(rho_max=rho_max, theta0=theta0)
-    try:
-        law = hardening_from_dict(spec)
-    except (ValueError, TypeError) as err:
-        raise SceneError(f"scene table 'powder.hardening': {err}") from None
-    return Powder(name, rho_max, theta0, law, E_s, nu_s)
-
-
-def _pulse(d):
-    shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
-    amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
-    period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
-    cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
-    if cycles is not None and shape == "step":
-        raise SceneError("scene key 'pulse.cycles' applies to shape 'sin2' only (a step never ends)")
-    return Pulse(amplitude, period, shape, cycles)
 
 
 def _check_keys(raw, sections):
@@ -292,8 +138,8 @@ def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[
             raise ValueError(f"a Section cannot be named '{s.name}' (a name of the Scene itself)")
     _check_keys(raw, sections)
     raw = json.loads(json.dumps(raw))
-    pulse = _pulse(raw["pulse"])
-    geometry, powder = _geometry(raw["geometry"]), _powder(raw["powder"])
+    pulse = parse_pulse(raw["pulse"])
+    geometry, powder = parse_geometry(raw["geometry"]), parse_powder(raw["powder"])
     owners = {s.name: s for s in sections}
     others = [(name, owners[name].parse(body, pulse) if name in owners else body)
               for name, body in raw.items() if name not in SCENE_KEYS]
