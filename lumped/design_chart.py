@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import provenance as prov
+from .amplitude import CountedRuns, DesignError, check_target, search_amplitude
 from .cliutil import InputError, progress_bar
-from .design import CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
+from .design import optimal_pulse
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
@@ -41,7 +42,7 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     if not densities:
         raise InputError("give at least one target density")
     for r in densities:
-        _check_target(scene, r, rtol)
+        check_target(scene, r, rtol)
     periods = np.asarray(periods, dtype=float)
     runs = CountedRuns(scene, prepared)
     rows = []
@@ -61,7 +62,7 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         for r in densities:
             row = {"kind": "line", "rho_target_kg_m3": r, "T_s": float(T), "p_m0_Pa": p0}
             try:
-                res = _amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r],
+                res = search_amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r],
                                  threshold=False)
             except DesignError as err:  # a time-capped run: skipped, with the reason
                 row.update(reachable=False, note=str(err))

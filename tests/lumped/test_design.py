@@ -262,9 +262,9 @@ def test_chart_skips_time_capped_points_with_the_reason(scene):
 
 def test_cli_time_capped_run_is_a_failed_run(monkeypatch, capsys):
     """Exit 1 with one ``error:`` line (a failed run), not an answer."""
-    import lumped.design
+    import lumped.amplitude
 
-    monkeypatch.setattr(lumped.design, "Prepared", lambda s: Prepared(s, max_periods=10))
+    monkeypatch.setattr(lumped.amplitude, "Prepared", lambda s: Prepared(s, max_periods=10))
     scene_file = str(ROOT / "scenes" / "default.toml")
     assert main(["design", scene_file, "--density", "3200", "--period", "1us"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
