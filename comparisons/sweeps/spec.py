@@ -32,42 +32,26 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from fem.settings import scene_from_dict
+from lumped.keys import SceneError, did_you_mean
+from lumped.scene import apply_overrides, read_toml
 
-from fem.settings import SCENE_KEYS, scene_from_dict
-from lumped import units
-from lumped.keys import SceneError, did_you_mean, number
-from lumped.scene import HARDENING_KEYS, apply_overrides, read_toml
+from .axes import (
+    FORMS,
+    MAX_CASES,
+    SpecError,
+    axis_values,
+    check_scene_keys,
+    flatten_axes,
+    scene_key_known,
+    unknown_key_message,
+)
 
-
-class SpecError(ValueError):
-    """Invalid sweep spec; the message names the spec file and the key."""
+__all__ = ["FORMS", "MAX_CASES", "TOP_KEYS", "Axis", "Case", "SpecError", "SweepSpec", "case_key",
+           "load_spec", "scene_key_known", "spec_from_dict"]
 
 
 TOP_KEYS = ("description", "base", "model", "scene", "axes")
-FORMS = ("linspace", "logspace", "values")
-#: Most cases a sweep may have unless ``--max-cases`` raises it (each case is a stored row of ~1-2 kB)
-MAX_CASES = 1_000_000
-
-_HARDENING_ALL = set().union(*HARDENING_KEYS.values())
-
-
-def _clean(v):
-    """Round a generated float to 15 significant digits (1e-06, not 1.0000000000000002e-06)."""
-    return float(f"{v:.15g}")
-
-
-def scene_key_known(key):
-    parts = key.split(".")
-    if len(parts) == 2:
-        return parts[0] in SCENE_KEYS and parts[1] in SCENE_KEYS[parts[0]]
-    return len(parts) == 3 and parts[:2] == ["powder", "hardening"] and parts[2] in _HARDENING_ALL
-
-
-def _unknown_key(where, key):
-    allowed = sorted(f"{s}.{k}" for s, ks in SCENE_KEYS.items() for k in ks)
-    allowed += sorted(f"powder.hardening.{k}" for k in _HARDENING_ALL)
-    return f"{where}: unknown scene key '{key}'{did_you_mean(key, allowed)}; allowed: {', '.join(allowed)}"
 
 
 @dataclass(frozen=True)
@@ -161,108 +145,6 @@ def _merge(a, b):
     return out
 
 
-def _check_scene_keys(where, raw):
-    if not isinstance(raw, dict):
-        raise SpecError(f"{where}: a scene must be a table of sections")
-    for section, body in raw.items():
-        if section not in SCENE_KEYS:
-            raise SpecError(_unknown_key(where, section))
-        if not isinstance(body, dict):
-            raise SpecError(f"{where}: scene section '{section}' must be a table")
-        for key, value in body.items():
-            if not scene_key_known(f"{section}.{key}"):
-                raise SpecError(_unknown_key(where, f"{section}.{key}"))
-            if section == "powder" and key == "hardening" and isinstance(value, dict):
-                for hk in value:
-                    if not scene_key_known(f"powder.hardening.{hk}"):
-                        raise SpecError(_unknown_key(where, f"powder.hardening.{hk}"))
-
-
-def _number(where, v, what):
-    return number(v, f"{where}: {what}", error=SpecError)
-
-
-def _axis_values(where, key, form, max_cases=MAX_CASES):
-    """Values of one axis (SI) from its written form (refusing a grid of more than ``max_cases``
-    values before it is allocated)."""
-    if isinstance(form, list):
-        form = {"values": form}
-    if not isinstance(form, dict):
-        raise SpecError(f"{where}: axis '{key}' must be a list or a table with one of "
-                        f"{', '.join(FORMS)} (got {form!r})")
-    kinds = [k for k in form if k in FORMS]
-    extra = [k for k in form if k not in FORMS and k != "unit"]
-    if len(kinds) != 1 or extra:
-        got = ", ".join(form) or "nothing"
-        raise SpecError(f"{where}: axis '{key}' needs exactly one of {', '.join(FORMS)} "
-                        f"and optionally unit (got {got})")
-    kind = kinds[0]
-    factor = 1.0
-    if "unit" in form:
-        unit, dim = form["unit"], units.DIMENSION.get(key)
-        if dim is None:
-            raise SpecError(f"{where}: axis '{key}' takes no unit (it is dimensionless or not a number; "
-                            f"give SI values); got unit {unit!r}")
-        try:
-            factor = units.factor(unit, dim)
-        except ValueError as err:
-            raise SpecError(f"{where}: axis '{key}': {err}") from None
-    return _check_distinct(where, key, _form_values(where, key, kind, form[kind], factor, max_cases))
-
-
-def _check_distinct(where, key, values):
-    """Refuse an axis that gives one value twice (it would be one case counted twice)."""
-    first = {}
-    for i, v in enumerate(values):
-        number_ = isinstance(v, (int, float)) and not isinstance(v, bool)
-        ident = float(v) if number_ else json.dumps(v, sort_keys=True)
-        if ident in first:
-            raise SpecError(f"{where}: axis '{key}' gives the value {v!r} twice (positions "
-                            f"{first[ident] + 1} and {i + 1}); give each value once")
-        first[ident] = i
-    return values
-
-
-def _form_values(where, key, kind, arg, factor, max_cases):
-    if kind == "values":
-        if not isinstance(arg, list) or not arg:
-            raise SpecError(f"{where}: axis '{key}': values must be a non-empty list (got {arg!r})")
-        if factor != 1.0:
-            return tuple(_clean(_number(where, v, f"axis '{key}' value") * factor) for v in arg)
-        return tuple(arg)
-    if (not isinstance(arg, list) or len(arg) != 3 or isinstance(arg[2], bool)
-            or not isinstance(arg[2], (int, float)) or not float(arg[2]).is_integer() or arg[2] < 1):
-        raise SpecError(f"{where}: axis '{key}': {kind} needs [start, stop, count] with count a whole "
-                        f"number >= 1 (got {arg!r})")
-    start = _number(where, arg[0], f"axis '{key}' {kind} start")
-    stop = _number(where, arg[1], f"axis '{key}' {kind} stop")
-    n = int(arg[2])
-    if n > max_cases:
-        raise SpecError(f"{where}: axis '{key}': {kind} of {n:,} values, more than the limit of "
-                        f"{max_cases:,} cases; thin the axis or raise the limit with --max-cases")
-    with np.errstate(over="ignore"):
-        grid = np.linspace(start, stop, n) if kind == "linspace" else np.logspace(start, stop, n)
-    if not np.all(np.isfinite(grid)):
-        raise SpecError(f"{where}: axis '{key}': {kind} {arg!r} overflows")
-    return tuple(_clean(float(v) * factor) for v in grid)
-
-
-def _flatten_axes(where, table, prefix=""):
-    """[axes] entries as (dotted key, form); nested tables ([axes.pulse]) are flattened."""
-    out = []
-    for k, v in table.items():
-        key = f"{prefix}{k}"
-        nested = (isinstance(v, dict) and key in (*SCENE_KEYS, "powder.hardening")
-                  and not any(f in v for f in (*FORMS, "unit")))
-        if nested:
-            out += _flatten_axes(where, v, key + ".")
-            continue
-        if not scene_key_known(key):
-            raise SpecError(_unknown_key(f"{where}: axis", key))
-        out.append((key, v))
-    return out
-
-
 def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     where = f"spec '{path}'"
     for k in data:
@@ -280,9 +162,9 @@ def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
             base = read_toml(base_path)
         except SceneError as err:
             raise SpecError(f"{where}: {err}") from None
-        _check_scene_keys(f"{where}: base scene '{base_path}'", base)
+        check_scene_keys(f"{where}: base scene '{base_path}'", base)
     if "scene" in data:
-        _check_scene_keys(f"{where}: [scene]", data["scene"])
+        check_scene_keys(f"{where}: [scene]", data["scene"])
         base = _merge(base, data["scene"])
     if "base" not in data and "scene" not in data:
         raise SpecError(f"{where}: no scene: give 'base' (a scene file) and/or a [scene] table")
@@ -290,11 +172,11 @@ def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     if not isinstance(axes_table, dict):
         raise SpecError(f"{where}: 'axes' must be a table of scene keys")
     axes, seen = [], set()
-    for key, form in _flatten_axes(where, axes_table):
+    for key, form in flatten_axes(where, axes_table):
         if key in seen:
             raise SpecError(f"{where}: axis '{key}' is given twice")
         seen.add(key)
-        axes.append(Axis(key, _axis_values(where, key, form, max_cases)))
+        axes.append(Axis(key, axis_values(where, key, form, max_cases)))
     model = data.get("model")
     if model is not None and not isinstance(model, str):
         raise SpecError(f"{where}: 'model' must be a string (got {model!r})")
@@ -320,7 +202,7 @@ def load_spec(path, overrides=None, max_cases=MAX_CASES):
     if overrides:
         for key in overrides:
             if not scene_key_known(key):
-                raise SpecError(_unknown_key("--set", key))
+                raise SpecError(unknown_key_message("--set", key))
             for axis in spec.axes:
                 if key == axis.key or axis.key.startswith(key + ".") or key.startswith(axis.key + "."):
                     raise SpecError(f"--set {key}: '{axis.key}' is an axis of spec '{path}' (each case sets "

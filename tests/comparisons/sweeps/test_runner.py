@@ -200,7 +200,7 @@ def test_dask_local_cluster_gives_the_same_rows_as_processes(tmp_path, monkeypat
                   "--scheduler", cluster.scheduler_address)
         assert res.returncode == 0, res.stderr
         assert "12 cases: 0 already stored, 12 run now, 3 of them failed" in res.stdout
-        assert "12/12" in res.stderr  # the progress bar's count
+        assert res.stderr == ""  # no progress bar off a terminal (stderr is a pipe here)
         with Store(tmp_path / "d.sqlite") as st:
             by_dask = st.rows()
     assert len(by_dask) == 12
