@@ -4,30 +4,23 @@ Each case (:data:`CASES`, for both powders) runs by both models on the sweep run
 store, ``--workers``, ``--scheduler``), each model under a wall-clock limit (``--time-limit``,
 default :data:`TIME_LIMIT_S` s per model and case; exceeding it is a failure the table shows): the
 model runs in a forked child process that is killed at the limit, so nothing hangs. A case a
-solver cannot do in reason is refused up front with the reason (:func:`refusal`), not attempted.
+solver cannot do in reason is refused up front with the reason, not attempted
+(:mod:`comparisons.stability_case`: one case; the steps here: cases, sweep, table, report).
 
 The sweep's model is ``comparisons.stability:limit_<seconds>`` (the limit is part of the model's
 name, so a store never mixes limits).
 """
 import json
 import math
-import multiprocessing
 import sys
-import time
 from pathlib import Path
-
-import numpy as np
 
 from lumped import cliutil
 
 from . import report as rep
 from .errors import BadInput
+from .stability_case import MAX_ELEMENT_STEPS, TIME_LIMIT_S, both_models
 from .sweeps.cli import add_runner_options
-
-TIME_LIMIT_S = 60.0
-#: explicit FE runs predicted to need more element-steps than this are refused (at ~0.1-0.2 us per
-#: element-step: about the default time limit)
-MAX_ELEMENT_STEPS = 3e8
 
 #: (name, what it probes, scene overrides over the default scene). ``"p_m0*0.99"``: 0.99 of the
 #: lumped threshold (a near-zero final porosity).
@@ -71,146 +64,6 @@ def __getattr__(name):  # ``limit_60`` -> the model under a 60 s limit (a sweep'
 
 def model_target(limit):
     return f"comparisons.stability:limit_{f'{limit:g}'.replace('.', 'p')}"
-
-
-# -- running one model under a limit ------------------------------------------------------------
-def _child(conn, fn, arg):
-    try:
-        conn.send(("ok", fn(arg)))
-    except BaseException as err:  # noqa: BLE001 - everything goes back to the parent as a failure
-        conn.send(("failed", f"{type(err).__name__}: {err}".splitlines()[0][:300]))
-    finally:
-        conn.close()
-
-
-def call_limited(fn, arg, limit):
-    """``(status, value, wall_s)``: ``fn(arg)`` in a forked child killed after ``limit`` s;
-    status ``"ok"``, ``"failed"`` (value: the message), ``"time_limit"`` or ``"died"``. Where a
-    child cannot be forked (a daemonic Dask worker) the call runs here, unlimited, as status says."""
-    t0 = time.perf_counter()
-    try:
-        ctx = multiprocessing.get_context("fork")
-        recv, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=_child, args=(send, fn, arg))
-        proc.start()
-    except (AssertionError, OSError, ValueError):
-        # e.g. "daemonic processes are not allowed to have children"
-        try:
-            return "ok (no limit)", fn(arg), time.perf_counter() - t0
-        except Exception as err:  # noqa: BLE001
-            return "failed", f"{type(err).__name__}: {err}", time.perf_counter() - t0
-    send.close()
-    try:
-        if recv.poll(limit):
-            try:
-                status, value = recv.recv()
-            except EOFError:
-                status, value = "died", None
-        else:
-            status, value = "time_limit", None
-    finally:
-        if proc.is_alive():
-            proc.kill()
-        proc.join()
-        recv.close()
-    if status == "died" or (status != "time_limit" and proc.exitcode not in (0, None) and status != "ok"):
-        value = value or f"the process running it died (exit code {proc.exitcode})"
-    return status, value, time.perf_counter() - t0
-
-
-def _lumped(scene):
-    from lumped.solver import solve
-
-    solve(scene)  # the first call in a process loads the compiled kernels: not the model's cost
-    t0 = time.perf_counter()
-    r = solve(scene)
-    rt = time.perf_counter() - t0
-    finite = bool(all(np.all(np.isfinite(a)) for a in (r.t, r.R, r.v, r.theta)))
-    return {"ended_by": r.ended_by, "rho_end": r.rho_end, "theta_end": r.theta_end,
-            "impact_speed": r.impact_speed, "t_end": r.t_end, "steps": int(len(r.t)), "runtime_s": rt,
-            "finite": finite and math.isfinite(r.rho_end)}
-
-
-def _fem(scene):
-    import fem
-
-    from .fem_view import fem_row
-
-    r = fem.run(scene)
-    row = fem_row(r, scene)
-    return {k: row[k] for k in ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end",
-                                "steps", "runtime_s", "energy_residual", "max_tension", "dilation",
-                                "integrator", "finite", "reached_zero", "elements_powder", "elements_shell")}
-
-
-def predicted_explicit_steps(scene):
-    """(steps, elements, stable step, duration): explicit steps to a likely end, the stable step of
-    the initial mesh with the powder at the lumped model's final porosity (the step shrinks as the
-    powder stiffens), against the lumped model's time to rest plus four periods (the FE's end rule
-    needs whole periods)."""
-    from fem.elements import wave_speed
-    from fem.model import build_model
-    from fem.result import unloaded_element_density
-    from lumped.solver import solve
-
-    m = build_model(scene)
-    lum = solve(scene)
-    h = m.r0[m.left + 1] - m.r0[m.left]
-    th = np.where(m.powder, max(lum.theta_end, 1e-3), 0.0)
-    rho = unloaded_element_density(m, th)
-    c = np.array([wave_speed(int(g), E, n, t, r)
-                  for g, E, n, t, r in zip(m.region, m.Eb, m.nu, th, rho, strict=True)])
-    dt = scene.fem.cfl * float(np.min(h / c))
-    window = 4 * scene.pulse.period if scene.pulse.shape == "sin2" else 5 * m.transit_time()
-    return (lum.t_end + window) / dt, m.n_elements, dt, lum.t_end + window
-
-
-def refusal(scene, which):
-    """The reason a solver is not run on this scene, or None."""
-    if which == "fem":
-        from fem.plan import prepare
-        from lumped.cliutil import InputError
-
-        try:
-            plan = prepare(scene, max_steps=math.inf)
-        except InputError as err:  # a scene the FE refuses (an endless train it cannot end, ...)
-            return str(err)
-        if plan.integrator != "explicit":
-            return None
-        n, ne, dt, dur = predicted_explicit_steps(scene)
-        if n * ne > MAX_ELEMENT_STEPS:
-            return (f"explicit FE would need ~{n:.2g} steps x {ne} elements (> {MAX_ELEMENT_STEPS:.0e} "
-                    f"element-steps): stable step {dt * 1e9:.3g} ns against ~{dur * 1e6:.4g} us to the end")
-    return None
-
-
-def both_models(scene, limit=TIME_LIMIT_S):
-    """The stability row of one scene: each model under ``limit`` s, or refused with a reason."""
-    out = {"time_limit_s": limit}
-    for which, fn in (("lumped", _lumped), ("fem", _fem)):
-        try:
-            why = refusal(scene, which)
-        except Exception as err:  # noqa: BLE001 - a prediction that fails is reported, the run still tried
-            why = None
-            out[f"{which}_note"] = f"no cost prediction: {type(err).__name__}: {err}"
-        if why:
-            out[f"{which}_outcome"] = "refused"
-            out[f"{which}_reason"] = why
-            continue
-        status, value, wall = call_limited(fn, scene, limit)
-        out[f"{which}_wall_s"] = wall
-        if status.startswith("ok"):
-            out.update({f"{which}_{k}": v for k, v in value.items()})
-            out[f"{which}_outcome"] = value["ended_by"]
-            if status != "ok":
-                out[f"{which}_note"] = "run without a time limit (no child process possible here)"
-        elif status == "time_limit":
-            out[f"{which}_outcome"] = "time_limit"
-            out[f"{which}_reason"] = f"not finished within {limit:g} s"
-        else:
-            out[f"{which}_outcome"] = "failed"
-            out[f"{which}_reason"] = value
-    return out
 
 
 # -- the sweep ---------------------------------------------------------------------------------

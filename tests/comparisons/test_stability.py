@@ -7,6 +7,7 @@ import pytest
 from comparisons import report as rep
 from comparisons import stability
 from comparisons.cli import main
+from comparisons.time_limit import call_limited
 
 
 def _sleep(seconds):
@@ -24,12 +25,12 @@ def _die(_):
 
 def test_time_limit_kills_a_hanging_call_and_failures_come_back():
     t0 = time.perf_counter()
-    status, value, wall = stability.call_limited(_sleep, 30.0, 0.5)
+    status, value, wall = call_limited(_sleep, 30.0, 0.5)
     assert status == "time_limit" and wall < 5 and time.perf_counter() - t0 < 5
-    assert stability.call_limited(_sleep, 0.0, 10)[:2] == ("ok", "woke")
-    status, value, _ = stability.call_limited(_raise, None, 10)
+    assert call_limited(_sleep, 0.0, 10)[:2] == ("ok", "woke")
+    status, value, _ = call_limited(_raise, None, 10)
     assert status == "failed" and "RuntimeError: bad thing" in value
-    status, value, _ = stability.call_limited(_die, None, 10)
+    status, value, _ = call_limited(_die, None, 10)
     assert status == "died" and "exit code 3" in value
 
 

@@ -5,19 +5,19 @@ from itertools import pairwise
 import pytest
 
 from comparisons import report as rep
-from comparisons import work_precision as wp
+from comparisons import work_precision_report as wpr
 from comparisons.cli import main
 
 
 def test_crossover_and_orders_on_synthetic_series():
     expl = [{"error": e, "runtime_s": 0.1 / e} for e in (1e-1, 1e-2, 1e-3)]
     impl = [{"error": e, "runtime_s": 0.4 / e} for e in (3e-2, 3e-3, 3e-4)]
-    c = wp.crossover(expl, impl)
+    c = wpr.crossover(expl, impl)
     assert c["ratio"] == pytest.approx(4.0, rel=1e-9)
-    assert wp.crossover(expl, [{"error": 1e-6, "runtime_s": 1}, {"error": 1e-7, "runtime_s": 2}]) is None
+    assert wpr.crossover(expl, [{"error": 1e-6, "runtime_s": 1}, {"error": 1e-7, "runtime_s": 2}]) is None
     rows = [{"knob": "elements", "elements_powder": n, "error": 0.3 / n ** 2} for n in (10, 20, 40)]
-    assert wp.orders(rows)[1:] == pytest.approx([2.0, 2.0])
-    assert wp.cheapest([{"error": 0.02, "runtime_s": 1}, {"error": 0.005, "runtime_s": 3},
+    assert wpr.orders(rows)[1:] == pytest.approx([2.0, 2.0])
+    assert wpr.cheapest([{"error": 0.02, "runtime_s": 1}, {"error": 0.005, "runtime_s": 3},
                         {"error": 0.001, "runtime_s": 2}], 1e-2)["runtime_s"] == 2
 
 
