@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lumped import cliutil
+from lumped.scene import Scene
 
 from . import report as rep
 from .fem_view import FEM_COLUMNS, density_history, fem_row, theta_profile
@@ -66,7 +67,8 @@ def run_lumped(scene):
     return r, time.perf_counter() - t0
 
 
-def crosscheck(scene, levels=3, finest=None, progress=False):
+def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None,
+               progress: bool = False) -> CrossCheck:
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
 
     import fem

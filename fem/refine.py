@@ -9,14 +9,16 @@ step) halved per level: the one definition of refinement levels, used by ``fem r
 :func:`richardson`) and by the comparisons (cross-check, validity map, work-precision).
 """
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from lumped.cliutil import InputError
-from lumped.scene import with_overrides
+from lumped.scene import Scene, with_overrides
+from lumped.solver import LumpedResult
 
 from .estimate import MAX_MEMORY, MAX_STEPS, check, check_memory
 from .model import element_counts
-from .plan import prepare
+from .plan import RunPlan, prepare
 from .scene_run import run
 
 
@@ -37,7 +39,7 @@ class Extrapolation:
     kind: str
 
 
-def richardson(values, ratio=2.0, order=None):
+def richardson(values: Sequence[float], ratio: float = 2.0, order: float | None = None) -> Extrapolation:
     """Extrapolate ``values`` (a sequence refined by ``ratio`` per level, finest last).
 
     Three or more values: the observed order ``p = log((b - a) / (c - b)) / log(ratio)`` of the
@@ -70,7 +72,7 @@ def richardson(values, ratio=2.0, order=None):
     return Extrapolation(c + corr, abs(corr), p, "assumed_order")
 
 
-def refined(scene, factor, integrator=None, dt=None):
+def refined(scene: Scene, factor: float, integrator: str | None = None, dt: float | None = None) -> Scene:
     """``scene`` with its element sizes divided by ``factor`` (a power of two; below 1 coarser):
     element counts the scene sets multiplied by it (rounded down), ``fem.refinement`` (the
     automatic sizes) multiplied by it; ``integrator`` pinned and, implicit, the step ``dt``, if
@@ -92,8 +94,9 @@ def refined(scene, factor, integrator=None, dt=None):
 MIN_LEVEL_ELEMENTS = 2
 
 
-def refined_plans(scene, levels, *, finest=False, lumped=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
-                  command="fem refine"):
+def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: LumpedResult | None = None,
+                  max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
+                  command: str = "fem refine") -> list[RunPlan]:
     """The :class:`fem.plan.RunPlan` of ``levels`` meshes refined by 2 per level, coarsest first
     (the one definition of a refinement study's levels: ``fem refine`` and the comparisons).
 
@@ -133,7 +136,8 @@ def refined_plans(scene, levels, *, finest=False, lumped=None, max_steps=MAX_STE
     return plans
 
 
-def refinement_study(scene, levels=3, progress=False, max_steps=MAX_STEPS, max_memory=MAX_MEMORY):
+def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_steps: float = MAX_STEPS,
+                     max_memory: float = MAX_MEMORY) -> dict:
     """``fem refine``: the scene's mesh and ``levels - 1`` refinements by 2 (:func:`refined_plans`),
     each run to its end; ``rho_end`` per level, the observed order and the Richardson
     extrapolation of the last three."""

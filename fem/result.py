@@ -124,7 +124,7 @@ class FemResult:
     history: dict = field(default_factory=dict)
     times: list = field(default_factory=list)
 
-    def summary(self):
+    def summary(self) -> dict:
         """The run's JSON keys (SI units) as a dict."""
         out = {}
         for k in JSON_KEYS:

@@ -7,18 +7,21 @@ unit (:class:`fem.output.ResultDir`); a run that fails or is interrupted (Ctrl-C
 readable result of what it computed: the XDMF series of the frames written and ``summary.json``
 with ``"ended_by": "error"`` (and ``"error"``) or ``"interrupted"``.
 """
+import os
 import sys
 
 from lumped.interrupt import deferred_interrupt, plain_interrupt
+from lumped.scene import Scene
 
 from .estimate import MAX_MEMORY, MAX_STEPS
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
-from .result import loaded_density, reached_zero_porosity, unloaded_density
+from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density
 from .solver import FemRunError, solve
 
 
-def run(plan, out=None, progress=False, force=False, max_steps=MAX_STEPS, max_memory=MAX_MEMORY):
+def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
+        force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY) -> FemResult:
     """Run a :class:`fem.plan.RunPlan`, or a validated :class:`lumped.scene.Scene` (prepared here
     by :func:`fem.plan.prepare` with the limits ``max_steps``, ``max_memory`` (bytes): a run above
     them, or one the FE cannot end, is refused before anything is written).

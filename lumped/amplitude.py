@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 
 from . import kernel, path
 from .cliutil import InputError, RunFailed
+from .scene import Scene
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
@@ -58,7 +59,7 @@ class DesignResult:
     period_bracket: tuple | None = None
     at_bound: bool = False
 
-    def summary(self):
+    def summary(self) -> dict:
         """The CLI's JSON dict (SI): exactly :data:`JSON_KEYS`."""
         return {k: getattr(self, k) for k in JSON_KEYS}
 
@@ -67,7 +68,7 @@ class CountedRuns:
     """A :class:`lumped.solver.Prepared` that counts its runs, refuses time-capped ones and
     remembers each period's threshold (the threshold search calls :meth:`run` too)."""
 
-    def __init__(self, scene, prepared=None):
+    def __init__(self, scene: Scene, prepared: Prepared | None = None) -> None:
         self.prepared = prepared if prepared is not None else Prepared(scene)
         if prepared is not None and prepared.scene != scene:
             raise InputError("prepared was built for another scene")
@@ -103,7 +104,7 @@ class CountedRuns:
         return self._p_m0[T]
 
 
-def check_target(scene, rho, rtol):
+def check_target(scene: Scene, rho: float, rtol: float) -> None:
     pw = scene.powder
     if not (isinstance(rho, (int, float)) and math.isfinite(rho)):
         raise InputError(f"target density must be a finite number in kg/m^3 (got {rho!r})")
@@ -217,7 +218,9 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
                         monotone=monotone, message=msg)
 
 
-def amplitude_for(scene, rho, *, period=None, rtol=1e-6, below_threshold=False, prepared=None, p_max=1e12):
+def amplitude_for(scene: Scene, rho: float, *, period: float | None = None, rtol: float = 1e-6,
+                  below_threshold: bool = False, prepared: Prepared | None = None,
+                  p_max: float = 1e12) -> DesignResult:
     """The amplitude (Pa) whose end density is ``rho`` (kg/m^3) at ``period`` (s; default the scene's).
 
     Bracketed root search of ``rho_end(p_m) = rho`` to relative ``rtol`` in density, between the start

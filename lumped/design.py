@@ -49,6 +49,8 @@ from .amplitude import (
     search_amplitude,
 )
 from .cliutil import InputError
+from .scene import Scene
+from .solver import Prepared
 
 __all__ = ["JSON_KEYS", "MONOTONE_RTOL", "P_M0_RTOL", "INNER_RTOL", "CountedRuns", "DesignError",
            "DesignResult", "amplitude_for", "optimal_pulse", "parse_density", "parse_period"]
@@ -60,18 +62,19 @@ INNER_RTOL = 1e-9
 
 # ---------------------------------------------------------------------------------------------
 # quantities at the CLI edge
-def parse_density(text):
+def parse_density(text: str) -> float:
     """``"3200"`` (kg/m^3), ``"3.2g/cm3"``, ``"3.2 g/cm^3"``, ``"3200kg/m3"`` -> kg/m^3."""
     return units.parse(text, "density", "density", error=InputError)
 
 
-def parse_period(text):
+def parse_period(text: str) -> float:
     """``"29e-6"`` (s), ``"29us"``, ``"0.029ms"`` -> s."""
     return units.parse(text, "time", "period", error=InputError)
 
 
-def optimal_pulse(scene, rho, *, period_range=(1e-6, 1e-3), period_rtol=1e-3, rtol=1e-6,
-                  below_threshold=False, n_scan=25, prepared=None, p_max=1e12):
+def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float] = (1e-6, 1e-3),
+                  period_rtol: float = 1e-3, rtol: float = 1e-6, below_threshold: bool = False,
+                  n_scan: int = 25, prepared: Prepared | None = None, p_max: float = 1e12) -> DesignResult:
     """The pulse ``(T, p_m)`` of least amplitude whose end density is ``rho`` (kg/m^3).
 
     ``p_m(T)`` (from :func:`amplitude_for`'s search, to :data:`INNER_RTOL` in density) is scanned at

@@ -12,6 +12,7 @@ from .cliutil import InputError
 from .compaction_time import t_compacted
 from .interrupt import plain_interrupt
 from .pulse import p_c
+from .scene import Scene
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
@@ -59,7 +60,7 @@ class LumpedResult:
     p_c_el: np.ndarray
     Gamma0: np.ndarray
 
-    def summary(self):
+    def summary(self) -> dict:
         """The CLI's JSON dict (SI)."""
         return {"rho_end": self.rho_end, "theta_end": self.theta_end, "reached_zero": self.reached_zero,
                 "impact_speed": self.impact_speed, "t_end": self.t_end, "stops": self.stops,
@@ -70,8 +71,9 @@ class Prepared:
     """What a scene's runs share: the uniform path, the kernel's parameter vector, the
     low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
 
-    def __init__(self, scene, rtol=1e-10, creep_fraction=1e-2, max_periods=None, theta_switch=THETA_SWITCH,
-                 max_steps=MAX_STEPS):
+    def __init__(self, scene: Scene, rtol: float = 1e-10, creep_fraction: float = 1e-2,
+                 max_periods: float | None = None, theta_switch: float = THETA_SWITCH,
+                 max_steps: int = MAX_STEPS) -> None:
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
         try:
@@ -98,11 +100,11 @@ class Prepared:
         self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
         self.max_steps, self.steps = int(max_steps), 0
 
-    def t_nat(self, p_m):
+    def t_nat(self, p_m: float) -> float:
         """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
         return self.scene.geometry.powder_radius * math.sqrt(self.scene.powder.rho0 / p_m)
 
-    def time_cap(self, p_m, T):
+    def time_cap(self, p_m: float, T: float) -> float:
         """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
         periods still get the inertial times the motion needs), ``1e4 t_nat`` (step); with
         ``max_periods`` given, ``max_periods T`` (``sin2``: the caller asked for a cap in periods)."""
@@ -112,7 +114,7 @@ class Prepared:
             return max(T * MAX_PERIODS, 1e4 * self.t_nat(p_m))
         return 1e4 * self.t_nat(p_m)
 
-    def run(self, p_m, T, record=False):
+    def run(self, p_m: float, T: float, record: bool = False) -> tuple:
         """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
         ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
 
@@ -155,7 +157,7 @@ class Prepared:
                                      f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return code, t_end, R_end, impact, stops, buf, n
 
-    def theta_end(self, code, R_end):
+    def theta_end(self, code: int, R_end: float) -> float:
         """The end porosity of a run that ended with kernel code ``code`` at radius ``R_end``
         (eq. (6); 0 at zero porosity)."""
         if code == kernel.END_ZERO:
@@ -177,12 +179,12 @@ class Prepared:
                                           np.append(pw.rho_max * (1.0 - theta), rho_end))}
         return end, t, R, buf[:n, 2].copy(), theta
 
-    def summary(self, p_m, T):
+    def summary(self, p_m: float, T: float) -> dict:
         """The end state's JSON dict (as :meth:`LumpedResult.summary`) without building the
         trajectory's pressures (what a sweep needs, at a fraction of :meth:`result`'s cost)."""
         return self._end_state(p_m, T)[0]
 
-    def result(self, p_m, T):
+    def result(self, p_m: float, T: float) -> LumpedResult:
         """A :class:`LumpedResult` with the trajectory."""
         end, t, R, v, theta = self._end_state(p_m, T)
         g = self.scene.geometry
@@ -199,7 +201,7 @@ class Prepared:
                             Gamma0=self.path.Gamma0(theta))
 
 
-def solve(scene, **options):
+def solve(scene: Scene, **options) -> LumpedResult:
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
     ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
     return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)

@@ -6,10 +6,21 @@ midpoints), to a requested relative tolerance. For shape ``"step"`` the amplitud
 (the step is ``p_m/2``), the ``T -> 0`` limit of the periodic pulse.
 """
 import math
+from typing import Protocol
 
 from . import kernel
 from .cliutil import InputError, RunFailed
+from .scene import Scene
 from .solver import Prepared
+
+
+class Runs(Protocol):
+    """What the search runs: a :class:`lumped.solver.Prepared`, or a wrapper of one with its
+    ``run`` (:class:`lumped.amplitude.CountedRuns`)."""
+
+    scene: Scene
+
+    def run(self, p_m: float, T: float) -> tuple: ...
 
 #: The smallest relative tolerance of the bisection: below it the midpoints of a geometric
 #: bisection no longer differ in double precision (and the runs themselves are integrated to 1e-10).
@@ -20,7 +31,7 @@ class NoThreshold(RunFailed):
     """No amplitude up to the search's limit reaches zero porosity (a result, not bad input)."""
 
 
-def reaches_zero(prepared, p_m, T):
+def reaches_zero(prepared: Runs, p_m: float, T: float) -> bool:
     """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity? A run ended by the
     time cap has no answer: :class:`RunFailed` (never taken for "no")."""
     code, t_end = prepared.run(p_m, T)[:2]
@@ -31,7 +42,8 @@ def reaches_zero(prepared, p_m, T):
     return code == kernel.END_ZERO
 
 
-def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_max=1e12):
+def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: float | None = None,
+         prepared: Runs | None = None, step: float = 1.25, p_max: float = 1e12) -> float:
     """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
 
     ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a
