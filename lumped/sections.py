@@ -21,11 +21,11 @@ class Geometry:
     shell_radius: float  # R_c0, m
 
     @property
-    def has_rod(self):
+    def has_rod(self) -> bool:
         return self.rod_radius > 0.0
 
     @property
-    def has_shell(self):
+    def has_shell(self) -> bool:
         return self.shell_radius > self.powder_radius
 
 
@@ -37,11 +37,11 @@ class Pulse:
     cycles: int | None = None  # None: endless (the paper's periodic signal)
 
     @property
-    def shape_code(self):
+    def shape_code(self) -> int:
         return SHAPES[self.shape]
 
     @property
-    def n_cycles(self):
+    def n_cycles(self) -> float:
         """``cycles`` as a float, ``inf`` for an endless train (compiled code's form)."""
         return math.inf if self.cycles is None else float(self.cycles)
 
