@@ -57,7 +57,7 @@ def cmd_figure(args):
                                      f"(got {n})")
     outputs.result_dir(args.out, "lumped figures")
     for n in numbers:
-        csv, png = make_figure(n, args.out, progress=not args.quiet)
+        csv, png = make_figure(n, args.out, progress=cliutil.show_progress(args))
         print(f"figure {n}: {csv} {png}")
 
 

@@ -5,23 +5,23 @@ drawn: above it the compact reaches zero porosity with an elastic impact. Each l
 (:func:`lumped.design.optimal_pulse`) is marked. One :class:`lumped.solver.Prepared` serves the whole
 chart (only amplitude and period change); the threshold is found once per period.
 
-CSV (SI, one row per point; a first line ``# ...`` with the provenance: scene, package versions,
-date): ``kind`` (``line`` | ``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``,
-``rho_end_kg_m3``, ``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no
-answer). Points without an answer (unreachable, or a run the design refused) keep their row with an
-empty ``p_m_Pa`` and the reason in ``note``.
+CSV (:func:`lumped.provenance.write_csv`: SI, one row per point, the provenance as the first line:
+the scene's file, hash, title and data, package versions, commit, date): ``kind`` (``line`` |
+``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``, ``rho_end_kg_m3``,
+``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no answer). Points
+without an answer (unreachable, or a run the design refused) keep their row with an empty
+``p_m_Pa`` and the reason in ``note``.
 """
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
-from .cliutil import InputError
-from .design import P_M0_RTOL, CountedRuns, DesignError, _amplitude, _check_target, optimal_pulse
-from .provenance import utc_now, versions
-from .scene import AMPLITUDE_MAX
+from . import provenance as prov
+from .amplitude import P_M0_RTOL, CountedRuns, DesignError, check_target, search_amplitude
+from .cliutil import InputError, progress_bar
+from .design import optimal_pulse
+from .sections import AMPLITUDE_MAX
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
@@ -29,10 +29,9 @@ COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_P
 
 
 def provenance(scene):
-    """The CSV's first line (without ``# ``): scene, package versions, date (UTC)."""
-    vers = ", ".join(f"{k} {v or '?'}" for k, v in versions().items())
-    return (f"design chart of scene {scene.source or '(in memory)'} sha256 {scene.hash()[:16]} "
-            f"({scene.title}); {vers}; {utc_now()}")
+    """The CSV's provenance: the scene (file, hash, title, data), package versions, commit, date."""
+    return prov.provenance("design chart", {"file": scene.source, "sha256": scene.hash(),
+                                            "title": scene.title, "scene": scene.to_dict()})
 
 
 #: Default limit of a chart's estimated lumped runs (:func:`check_cost`).
@@ -69,7 +68,7 @@ def check_inputs(scene, densities, rtol):
     if not densities:
         raise InputError("give at least one target density")
     for r in densities:
-        _check_target(scene, r, rtol)
+        check_target(scene, r, rtol)
     return densities
 
 
@@ -81,8 +80,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     periods = np.asarray(periods, dtype=float)
     runs = CountedRuns(scene, prepared)
     rows = []
-    bar = tqdm(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart", unit="pt",
-               disable=not progress)
+    bar = progress_bar(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart",
+                       unit="pt", enabled=progress)
     guess = {r: None for r in densities}
     p0_guess = None
     for T in periods:
@@ -97,7 +96,7 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         for r in densities:
             row = {"kind": "line", "rho_target_kg_m3": r, "T_s": float(T), "p_m0_Pa": p0}
             try:
-                res = _amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r],
+                res = search_amplitude(runs, r, float(T), rtol, below_threshold, p_max, guess=guess[r],
                                  threshold=False)
             except DesignError as err:  # a time-capped run: skipped, with the reason
                 row.update(reachable=False, note=str(err))
@@ -129,34 +128,22 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     return rows
 
 
-def write_csv(rows, path, header):
-    with open(path, "w", newline="") as f:
-        f.write(f"# {header}\n")
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: "" if row.get(k) is None else row.get(k, "") for k in COLUMNS})
-
-
 def read_csv(path):
-    """Rows of a chart CSV (the provenance line skipped), numbers as floats, empty cells as ``None``."""
-    with open(path, newline="") as f:
-        first = f.readline()
-        if not first.startswith("#"):
-            f.seek(0)
-        rows = []
-        for row in csv.DictReader(f):
-            out = {}
-            for k, v in row.items():
-                if v == "":
-                    out[k] = None
-                elif k in ("kind", "ended_by", "note"):
-                    out[k] = v
-                elif k == "reachable":
-                    out[k] = v == "True"
-                else:
-                    out[k] = float(v)
-            rows.append(out)
+    """Rows of a chart CSV (:func:`lumped.provenance.read_csv`), numbers as floats, empty cells as
+    ``None``."""
+    rows = []
+    for row in prov.read_csv(path)[1]:
+        out = {}
+        for k, v in row.items():
+            if v == "":
+                out[k] = None
+            elif k in ("kind", "ended_by", "note"):
+                out[k] = v
+            elif k == "reachable":
+                out[k] = v == "true"
+            else:
+                out[k] = float(v)
+        rows.append(out)
     return rows
 
 
@@ -220,7 +207,7 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
                       progress=progress)
     csv_path, png_path = out / "design_chart.csv", out / "design_chart.png"
     try:
-        write_csv(rows, csv_path, provenance(scene))
+        prov.write_csv(csv_path, rows, provenance(scene), COLUMNS)
     except OSError as err:
         raise InputError(f"cannot write '{csv_path}': {err}") from None
     g, pw = scene.geometry, scene.powder

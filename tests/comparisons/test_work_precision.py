@@ -5,19 +5,19 @@ from itertools import pairwise
 import pytest
 
 from comparisons import report as rep
-from comparisons import work_precision as wp
+from comparisons import work_precision_report as wpr
 from comparisons.cli import main
 
 
 def test_crossover_and_orders_on_synthetic_series():
     expl = [{"error": e, "runtime_s": 0.1 / e} for e in (1e-1, 1e-2, 1e-3)]
     impl = [{"error": e, "runtime_s": 0.4 / e} for e in (3e-2, 3e-3, 3e-4)]
-    c = wp.crossover(expl, impl)
+    c = wpr.crossover(expl, impl)
     assert c["ratio"] == pytest.approx(4.0, rel=1e-9)
-    assert wp.crossover(expl, [{"error": 1e-6, "runtime_s": 1}, {"error": 1e-7, "runtime_s": 2}]) is None
+    assert wpr.crossover(expl, [{"error": 1e-6, "runtime_s": 1}, {"error": 1e-7, "runtime_s": 2}]) is None
     rows = [{"knob": "elements", "elements_powder": n, "error": 0.3 / n ** 2} for n in (10, 20, 40)]
-    assert wp.orders(rows)[1:] == pytest.approx([2.0, 2.0])
-    assert wp.cheapest([{"error": 0.02, "runtime_s": 1}, {"error": 0.005, "runtime_s": 3},
+    assert wpr.orders(rows)[1:] == pytest.approx([2.0, 2.0])
+    assert wpr.cheapest([{"error": 0.02, "runtime_s": 1}, {"error": 0.005, "runtime_s": 3},
                         {"error": 0.001, "runtime_s": 2}], 1e-2)["runtime_s"] == 2
 
 
@@ -38,13 +38,17 @@ def test_quick_study_numbers(tmp_path, capsys):
     # its reference is the Richardson extrapolation of the three levels, with that correction as its error
     from fem.refine import richardson
 
-    ex = richardson([float(r["rho_end"]) for r in by["fem-explicit"]])
     fem_rows = by["fem-explicit"] + by["fem-implicit"]
     refs = {float(r["reference"]) for r in fem_rows}
     assert len(refs) == 1  # one reference for both integrators of a scene
     ref = refs.pop()
-    if ref == pytest.approx(ex.value, rel=1e-12):
-        assert float(by["fem-explicit"][0]["reference_err"]) == pytest.approx(ex.error / ex.value, rel=1e-9)
+    # the reference is the extrapolation (of the integrators' series of three or more levels) whose
+    # estimated error is the smallest, and its relative error is that correction
+    exs = [richardson([float(r["rho_end"]) for r in by[k]]) for k in ("fem-explicit", "fem-implicit")
+           if len(by[k]) >= 3]
+    best = min(exs, key=lambda e: e.error)
+    assert ref == pytest.approx(best.value, rel=1e-12)
+    assert float(fem_rows[0]["reference_err"]) == pytest.approx(best.error / best.value, rel=1e-9)
     for r in fem_rows:
         assert float(r["error"]) == pytest.approx(abs(float(r["rho_end"]) - ref) / ref, rel=1e-9)
     # the lumped solver converges with its tolerance: 1e-12 is far more accurate than 1e-4

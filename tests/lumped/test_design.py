@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from helpers import ROOT
-from lumped import kernel
+from lumped import path
 from lumped.cli import main
 from lumped.design import (
     JSON_KEYS,
@@ -155,7 +155,7 @@ def test_creep_answers_are_the_quasi_static_amplitude(scene, prepared):
     g, pw = scene.geometry, scene.powder
     for rho in (1800.0, 3200.0):
         R = R_of_theta(1.0 - rho / pw.rho_max, g.rod_radius, g.powder_radius, pw.theta0)
-        p_qs = kernel.path_resistance(R, prepared.par, prepared.xs, prepared.C)
+        p_qs = path.path_resistance(R, prepared.par, prepared.xs, prepared.C)
         for T in (1 * US, 29 * US, 1000 * US):
             d = amplitude_for(scene, rho, period=T, prepared=prepared)
             assert d.p_m <= p_qs * (1 + 1e-6), (rho, T)
@@ -217,6 +217,7 @@ def test_cli_design_json_keys_and_unreachable_exit_0(capsys):
     p = subprocess.run([*run, "--density", "3.2g/cm3"], capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
+    assert list(out) == ["p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations"]  # docs
     assert tuple(out) == JSON_KEYS and out["reachable"] is True and out["period"] == 29e-6
     assert abs(out["rho_end"] / 3200 - 1) <= 1e-6
     assert out["margin"] == pytest.approx(out["p_m0"] / out["p_m"] - 1)
@@ -230,9 +231,10 @@ def test_cli_design_json_keys_and_unreachable_exit_0(capsys):
 def test_chart_csv_reproduces_solve(scene, tmp_path):
     periods = np.geomspace(10 * US, 100 * US, 5)
     csv_path, png_path = make_chart(scene, [2600.0, 3200.0], tmp_path, periods=periods)
-    first = csv_path.read_text().splitlines()[0]
-    assert first.startswith("# design chart of scene ") and "default.toml" in first
-    assert "numpy" in first and "scipy" in first and "pulsecompact" in first and "Z" in first
+    prov = json.loads(csv_path.read_text().splitlines()[0].removeprefix("# provenance: "))
+    assert prov["what"] == "design chart" and prov["source"]["file"].endswith("default.toml")
+    assert prov["source"]["sha256"] == scene.hash() and prov["source"]["scene"] == scene.to_dict()
+    assert all(prov["versions"][k] for k in ("numpy", "scipy", "pulsecompact")) and prov["date"].endswith("Z")
     rows = read_csv(csv_path)
     lines = [r for r in rows if r["kind"] == "line"]
     assert len(lines) == 10 and all(r["reachable"] for r in lines)
@@ -260,9 +262,9 @@ def test_chart_skips_time_capped_points_with_the_reason(scene):
 
 def test_cli_time_capped_run_is_a_failed_run(monkeypatch, capsys):
     """Exit 1 with one ``error:`` line (a failed run), not an answer."""
-    import lumped.design
+    import lumped.amplitude
 
-    monkeypatch.setattr(lumped.design, "Prepared", lambda s: Prepared(s, max_periods=10))
+    monkeypatch.setattr(lumped.amplitude, "Prepared", lambda s: Prepared(s, max_periods=10))
     scene_file = str(ROOT / "scenes" / "default.toml")
     assert main(["design", scene_file, "--density", "3200", "--period", "1us"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
