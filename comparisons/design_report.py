@@ -7,11 +7,12 @@ the FE, a mesh error not below the tolerance, ``--max-runs`` used; the report an
 still written), 2 bad input (the density or period, a target at or below the loose density or at
 or above ``rho_max``), 130 interrupted (the FE runs finished are kept in the store).
 """
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from lumped import cliutil
 
 from . import report as rep
 from .design import MAX_RUNS, PERIOD_FACTORS, fe_design
@@ -239,9 +240,9 @@ def main(args):
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     scene = load_scene(args.scene, parse_overrides(args.set))
-    directory = rep.out_dir(args.out)
+    directory = rep.out_dir(args.out, "comparisons design")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = not args.quiet and not args.json and sys.stderr.isatty()
+    progress = cliutil.show_progress(args)
     if progress:
         from fem.estimate import estimate
 
@@ -256,7 +257,7 @@ def main(args):
                           store=str(store_path), result=d.summary())
     write(d, scene, directory, prov)
     if args.json:
-        print(json.dumps(d.summary()))
+        print(cliutil.dumps(d.summary(), nulls="nan"))
     else:
         print("\n".join(lines(d, scene)))
         print(f"  written: {directory}/report.md, design.csv" + (", design_rho_pm.png" if d.p_m_fem else ""))

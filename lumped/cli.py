@@ -129,7 +129,7 @@ def cmd_design_chart(args):
     if args.points < 2:
         raise cliutil.InputError(f"--points must be at least 2 (got {args.points})")
     check_inputs(scene, densities, args.rtol)  # all before anything is written
-    check_cost(args.points, len(densities), args.rtol, args.max_runs)
+    check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi))
     outputs.result_dir(args.out, "lumped design-chart")
     csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
                                     rtol=args.rtol, below_threshold=args.below_threshold,

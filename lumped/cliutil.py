@@ -68,12 +68,25 @@ def show_progress(args):
 
 
 def progress_bar(iterable=None, *, enabled, **kw):
-    """The one progress bar of the project: ``tqdm`` on stderr (``enabled``: from
-    :func:`show_progress`, or a function's ``progress`` argument); ``kw`` as tqdm's (``total``,
-    ``desc``, ``unit``, ``leave``, ...). Disabled, it still counts and iterates, drawing nothing."""
+    """The one progress bar of the project: ``tqdm`` on stderr, drawn only if ``enabled`` (from
+    :func:`show_progress`, or a function's ``progress`` argument) and stderr is a terminal, whoever
+    asks (a library caller's ``progress=True`` into a pipe or a file draws nothing); ``kw`` as
+    tqdm's (``total``, ``desc``, ``unit``, ``leave``, ...). Disabled, it still counts and iterates,
+    drawing nothing. :func:`run_command` clears every bar still open before its last line."""
     from tqdm import tqdm
 
-    return tqdm(iterable, disable=not enabled, file=sys.stderr, dynamic_ncols=True, **kw)
+    return tqdm(iterable, disable=not (enabled and sys.stderr.isatty()), file=sys.stderr, dynamic_ncols=True,
+                **kw)
+
+
+def close_bars():
+    """Clear every progress bar still open (one an exception left behind), so that no bar is drawn
+    after a command's last line (``interrupted``, ``error: ...``)."""
+    from tqdm import tqdm
+
+    for bar in list(getattr(tqdm, "_instances", ())):
+        bar.leave = False
+        bar.close()
 
 
 # argparse ``type=`` checkers: the message names what is allowed (argparse adds the argument)
@@ -203,15 +216,22 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
             warnings.filterwarnings("error", category=RuntimeWarning, module=OWN_MODULES)
             code = fn(args)
     except KeyboardInterrupt:
+        close_bars()
         print(interrupted or "interrupted", file=sys.stderr)
         return 130
     except (RunFailed, FloatingPointError, *run_errors) as err:
+        close_bars()
         return error(err, 1)
     except RuntimeWarning as err:
+        close_bars()
         return error(_warning_text(err), 1)
     except (InputError, *input_errors) as err:
+        close_bars()
         return error(err, 2)
     except OSError as err:
+        close_bars()
         where = f" '{err.filename}'" if getattr(err, "filename", None) else ""
         return error(f"{err.strerror or err}{where}", 2)
+    finally:
+        close_bars()
     return 0 if code is None else int(code)

@@ -59,6 +59,9 @@ __all__ = ["JSON_KEYS", "MONOTONE_RTOL", "P_M0_RTOL", "INNER_RTOL", "CountedRuns
 #: Density tolerance of the inner amplitude searches of the period search: the least amplitude is
 #: flat at the optimum, so it must be known to ~period_rtol^2 to place the optimum to period_rtol.
 INNER_RTOL = 1e-9
+#: Periods of :func:`optimal_pulse`'s scan, and its default relative tolerance of the optimal period.
+N_SCAN = 25
+PERIOD_RTOL = 1e-3
 
 
 # ---------------------------------------------------------------------------------------------
@@ -74,8 +77,8 @@ def parse_period(text: str) -> float:
 
 
 def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float] = (1e-6, 1e-3),
-                  period_rtol: float = 1e-3, rtol: float = 1e-6, below_threshold: bool = False,
-                  n_scan: int = 25, prepared: Prepared | None = None,
+                  period_rtol: float = PERIOD_RTOL, rtol: float = 1e-6, below_threshold: bool = False,
+                  n_scan: int = N_SCAN, prepared: Prepared | None = None,
                   p_max: float = AMPLITUDE_MAX) -> DesignResult:
     """The pulse ``(T, p_m)`` of least amplitude whose end density is ``rho`` (kg/m^3).
 

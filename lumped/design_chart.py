@@ -20,7 +20,7 @@ import numpy as np
 from . import provenance as prov
 from .amplitude import P_M0_RTOL, CountedRuns, DesignError, check_target, search_amplitude
 from .cliutil import InputError, progress_bar
-from .design import optimal_pulse
+from .design import INNER_RTOL, N_SCAN, PERIOD_RTOL, optimal_pulse
 from .sections import AMPLITUDE_MAX
 
 US = 1e-6
@@ -38,19 +38,29 @@ def provenance(scene):
 MAX_RUNS = 200_000
 
 
-def estimated_runs(n_periods, n_densities, rtol):
-    """An upper estimate of a chart's lumped runs: one search per point (the threshold at each
-    period to :data:`lumped.design.P_M0_RTOL`, an amplitude per density at each period and each
-    density's optimum to ``rtol``), each bracketing and bisecting: ``10 + log2(1/tolerance)`` runs
-    (the searches start from their neighbour's answer, so most take fewer)."""
-    per = 10 + math.log2(1.0 / rtol)
-    return int(n_periods * (10 + math.log2(1.0 / P_M0_RTOL)) + (n_periods + 1) * n_densities * per)
+def search_runs(tol):
+    """Lumped runs of one amplitude (or threshold) search to relative tolerance ``tol``, an upper
+    estimate: a bracketing (a few doublings) and a bisection (``log2(1/tol)``); a search that starts
+    from its neighbour's answer takes fewer."""
+    return 10.0 + math.log2(1.0 / tol)
 
 
-def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS):
+def estimated_runs(n_periods, n_densities, rtol, period_range=(1e-6, 1e-3)):
+    """An upper estimate of a chart's lumped runs: at each period the threshold (to
+    :data:`lumped.amplitude.P_M0_RTOL`) and one amplitude per density (to ``rtol``), and per density
+    the least amplitude over the period (:func:`lumped.design.optimal_pulse`: a scan of
+    :data:`lumped.design.N_SCAN` periods and golden-section steps down to
+    :data:`lumped.design.PERIOD_RTOL`, each an amplitude search to ``min(rtol, INNER_RTOL)``)."""
+    cell = 2.0 * math.log(period_range[1] / period_range[0]) / (N_SCAN - 1)  # the scan's best cell, ln T
+    golden = math.ceil(math.log(max(cell / PERIOD_RTOL, 1.0)) / math.log(2.0 / (math.sqrt(5.0) - 1.0)))
+    optimum = (N_SCAN + golden) * search_runs(min(rtol, INNER_RTOL))
+    return int(n_periods * (search_runs(P_M0_RTOL) + n_densities * search_runs(rtol)) + n_densities * optimum)
+
+
+def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS, period_range=(1e-6, 1e-3)):
     """Refuse (:class:`InputError`) a chart estimated above ``max_runs`` lumped runs, naming the
     estimate and what sets it; returns the estimate."""
-    n = estimated_runs(n_periods, n_densities, rtol)
+    n = estimated_runs(n_periods, n_densities, rtol, period_range)
     if n > max_runs:
         raise InputError(f"the design chart is estimated at {n:.3g} lumped runs ({n_periods} periods "
                          f"(--points) x {n_densities + 1} searches: the threshold and {n_densities} "
@@ -197,7 +207,7 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
             or not np.all(np.diff(periods) > 0):
         raise InputError("periods must be at least two increasing positive periods")
     check_inputs(scene, densities, rtol)
-    check_cost(periods.size, len(densities), rtol, max_runs)
+    check_cost(periods.size, len(densities), rtol, max_runs, (periods[0], periods[-1]))
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

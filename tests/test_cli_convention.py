@@ -162,3 +162,138 @@ def test_progress_bars_on_a_terminal_only_never_with_quiet_or_json(monkeypatch, 
         bar.update(2)
     out, err = capsys.readouterr()
     assert out == "" and "drawn" in err and "x:" not in err  # to stderr, and only when enabled
+
+
+def test_no_progress_bar_off_a_terminal_and_none_after_the_last_line(monkeypatch, capsys):
+    """One factory (cliutil.progress_bar): a caller's progress=True into a pipe draws nothing; a bar an
+    interruption or an error left open is cleared before the command's last line."""
+    from lumped import cliutil
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    with cliutil.progress_bar(total=3, desc="piped", enabled=True) as bar:
+        bar.update(3)
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    for exc, code, last in ((KeyboardInterrupt, 130, "interrupted\n"),
+                            (cliutil.RunFailed("went wrong"), 1, "error: went wrong\n"),
+                            (cliutil.InputError("bad key"), 2, "error: bad key\n")):
+        def work(args, exc=exc):
+            bar = cliutil.progress_bar(range(10), desc="stray", enabled=True)
+            next(iter(bar))  # an open bar, left behind by the exception
+            raise exc
+        assert cliutil.run_command(work, None) == code
+        err = capsys.readouterr().err
+        assert err.endswith(last) and "stray" not in err.rpartition(last.strip())[2], err
+
+
+def test_every_json_output_is_strict_and_a_non_finite_result_is_a_failed_run(monkeypatch, capsys):
+    """cliutil.dumps (every --json, summary.json, the stores, the CSVs' provenance): no NaN or
+    Infinity ever; a non-finite model result is exit 1 naming the key."""
+    import math
+
+    import fem.scene_run
+    import lumped.solver
+    from comparisons.sweeps import registry
+    from helpers import make_scene
+    from lumped.cliutil import RunFailed, dumps
+
+    assert dumps({"a": [1.0, {"b": 2}]}) == '{"a": [1.0, {"b": 2}]}'
+    for bad in ({"x": math.inf}, {"x": [0.0, {"y": math.nan}]}, [math.inf]):
+        with pytest.raises(RunFailed, match="non-finite"):
+            dumps(bad)
+    assert dumps({"x": math.nan, "y": [math.nan]}, nulls="nan") == '{"x": null, "y": [null]}'
+    with pytest.raises(RunFailed, match=r"\['x'\] = inf"):
+        dumps({"x": math.inf}, nulls="nan")  # a study's missing value may be NaN, never an infinity
+    assert dumps({"x": -math.inf}, nulls="all") == '{"x": null}'
+
+    class Inf:  # a result whose summary holds an infinity
+        def summary(self):
+            return {"rho_end": 3000.0, "impact_speed": math.inf}
+    monkeypatch.setattr(lumped.solver, "solve", lambda scene, **kw: Inf())
+    code, out, err = call(capsys, "lumped", "run", "scenes/default.toml", "--json")
+    assert code == 1 and out == "" and "impact_speed" in err and "non-finite" in err
+    monkeypatch.setattr(fem.scene_run, "run", lambda *a, **k: Inf())
+    code, out, err = call(capsys, "fem", "run", "scenes/default.toml", "--json")
+    assert code == 1 and out == "" and "impact_speed" in err
+    outcome = registry.run_case("x:y", json.loads(json.dumps(
+        {"geometry": {"powder_radius": 0.01}, "powder": {"name": "AM"},
+         "pulse": {"amplitude": 1e9, "period": 2e-5}})), lambda scene: {"rho_end": math.inf})
+    assert outcome["status"] == "failed" and "non-finite" in outcome["error"]  # a case, not a stored inf
+
+    # the lumped model itself never returns a non-finite end state (exit 1 at the CLI)
+    real = lumped.solver.Prepared.run
+
+    def infinite_impact(self, p_m, T, record=False):
+        out = real(self, p_m, T, record)
+        return (*out[:3], math.inf, *out[4:])
+    monkeypatch.setattr(lumped.solver.Prepared, "run", infinite_impact)
+    with pytest.raises(FloatingPointError, match="impact_speed = inf"):
+        lumped.solver.Prepared(make_scene()).summary(1e9, 29e-6)
+
+
+def test_a_numerical_warning_in_the_projects_code_is_a_failed_run_never_a_leak(capsys):
+    """run_command: a RuntimeWarning (overflow, invalid value) raised by a line of lumped, fem or
+    comparisons is exit 1 with one line naming the line; another package's warning is its own."""
+    from lumped import cliutil
+
+    def compile_in(module, path):
+        code = compile("def f(args):\n    import numpy as np\n    np.float64(1e308) * np.array([10.0])\n",
+                       path, "exec")
+        ns = {"__name__": module}
+        exec(code, ns)
+        return ns["f"]
+    for module, path in (("lumped.hardening", "/x/lumped/hardening.py"), ("fem.solver", "/x/fem/solver.py"),
+                         ("comparisons.sweeps.plot", "/x/comparisons/sweeps/plot.py")):
+        assert cliutil.run_command(compile_in(module, path), None) == 1
+        err = capsys.readouterr().err
+        one_error_line(err, "numerical trouble", "overflow", path.split("/x/")[1].split("/")[-1])
+    with pytest.warns(RuntimeWarning):
+        assert cliutil.run_command(compile_in("matplotlib.x", "/x/matplotlib/x.py"), None) == 0
+
+
+def test_did_you_mean_ignores_case_and_units_match_in_any_case(tmp_path, capsys):
+    """Names are matched exactly with a hint that ignores case (models, powders, scene choices,
+    studies' options); units are matched ignoring case (the table has no two units differing only
+    in case)."""
+    from comparisons.sweeps.registry import ModelError, resolve
+    from lumped import units
+    from lumped.keys import did_you_mean
+    from lumped.scene import SceneError, scene_from_dict
+
+    assert did_you_mean("lumpd", ["lumped", "fem"]) == " (did you mean 'lumped'?)"
+    assert did_you_mean("FEM", ["lumped", "fem"]) == " (did you mean 'fem'?)"
+    assert did_you_mean("gpa", ["Pa", "kPa", "MPa", "GPa"]) == " (did you mean 'GPa'?)"
+    for name in ("lumpd", "Lumped"):
+        with pytest.raises(ModelError, match="did you mean 'lumped'"):
+            resolve(name)
+    for dim, table in units.UNITS.items():
+        names = [*table, *(a for a, u in units.ALIASES.items() if u in table)]
+        assert len({n.lower() for n in table}) == len(table), dim  # unambiguous ignoring case
+        for n in names:
+            si = table[units.ALIASES.get(n, n)]
+            assert units.factor(n.upper(), dim) == units.factor(n.lower(), dim) == si
+    assert units.parse("3.2 G/CM3", "density", "d") == pytest.approx(3200.0)
+    assert units.parse("29US", "time", "T") == pytest.approx(29e-6)
+    with pytest.raises(ValueError, match="did you mean 'GPa'"):
+        units.factor("gpaa", "pressure")
+    raw = {"geometry": {"powder_radius": 0.01}, "powder": {"name": "am"},
+           "pulse": {"amplitude": 1e9, "period": 2e-5, "shape": "Sin2"}}
+    with pytest.raises(SceneError, match="did you mean 'sin2'"):
+        scene_from_dict(raw)
+    raw["pulse"]["shape"] = "sin2"
+    with pytest.raises(SceneError, match="did you mean 'AM'"):
+        scene_from_dict(raw)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'base = "{ROOT / "scenes" / "default.toml"}"\nmodel = "lumpd"\n[axes]\n'
+                    '"pulse.amplitude" = {values = [0.5, 0.6], unit = "gpa"}\n')
+    code, _, err = call(capsys, "comparisons", "sweep", str(spec), "--store", str(tmp_path / "s.sqlite"),
+                        "--dry-run")
+    one_error_line(err, "unknown model 'lumpd'", "did you mean 'lumped'")  # the unit was read as GPa
+    spec.write_text(spec.read_text().replace('model = "lumpd"\n', ""))
+    code, out, err = call(capsys, "comparisons", "sweep", str(spec), "--store", str(tmp_path / "s.sqlite"),
+                          "--dry-run")
+    assert code == 0 and out.startswith("2 cases"), err
+    for study in ("uniformity", "stability"):
+        code, _, err = call(capsys, "comparisons", study, "--powders", "am", "--out", str(tmp_path / study))
+        assert code == 2
+        one_error_line(err, "unknown powder 'am'", "did you mean 'AM'")

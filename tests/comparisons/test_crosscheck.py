@@ -134,3 +134,20 @@ def test_bad_input_is_one_error_line_and_exit_2(args, what, capsys):
     assert code == 2, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], err
+
+
+@pytest.mark.parametrize("args, what", [
+    (["--levels", "50"], "50 levels refined by 2 with the finest at 200 powder elements"),
+    (["--levels", "8"], "would leave the coarsest with 1.56"),
+])
+def test_levels_the_mesh_cannot_support_are_refused_before_anything_runs(args, what, tmp_path, capsys):
+    """crosscheck --levels 50 ran 44 levels clamped to 2 elements and reported '50 meshes refined by
+    2': a ladder whose coarsest level falls below 2 powder elements, or whose levels do not double,
+    is refused (fem.refine.check_levels), before the lumped run and before --out exists."""
+    from comparisons.cli import main
+
+    out = tmp_path / "cc"
+    code = main(["crosscheck", *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: crosscheck: ") and err.count("\n") == 1, err
+    assert what in err and not out.exists()

@@ -79,3 +79,22 @@ def test_bad_input_is_one_error_line_and_exit_2(tmp_path, capsys, args, what):
     assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], err
+
+
+def test_a_map_estimated_beyond_its_limit_is_refused_before_anything_is_written(tmp_path, capsys):
+    """The map's FE cost (element-steps of both meshes of every case, fem.estimate) grows with
+    --periods, --rods, --shells, --powders and --elements: estimated up front and refused above
+    --max-element-steps, before --out exists."""
+    from comparisons.uniformity import build_cases, check_cost
+
+    one = check_cost(build_cases(("AM",), (10e-6,), (0.0,), (1.5,), 0.75, 8, figures=False)[0])
+    two = check_cost(build_cases(("AM",), (10e-6, 40e-6), (0.0,), (1.5,), 0.75, 8, figures=False)[0])
+    finer = check_cost(build_cases(("AM",), (10e-6,), (0.0,), (1.5,), 0.75, 16, figures=False)[0])
+    assert 0 < one < two and finer > 2 * one  # a longer period, finer meshes: more steps, more elements
+    for periods, limit in (("10", one / 2), ("10,40", (one + two) / 2)):
+        out = tmp_path / "u"
+        code, _, err = run_cli(capsys, "--out", out, "--periods", periods, "--rods", "0", "--shells", "1.5",
+                               "--powders", "AM", "--elements", "8", "--no-figures", "--no-thick",
+                               "--max-element-steps", f"{limit:.6g}")
+        assert code == 2 and err.startswith("error: the map's FE runs are estimated at"), err
+        assert err.count("\n") == 1 and "--max-element-steps" in err and not out.exists()

@@ -104,3 +104,18 @@ def test_studies_the_mesh_cannot_support_are_refused_before_anything_is_built(le
     with pytest.raises(InputError, match=what):
         refined_plans(scene(**over), levels, finest="fewer" in what)
     assert time.perf_counter() - t0 < 5.0
+
+
+def test_levels_whose_powder_mesh_does_not_double_are_refused(monkeypatch):
+    """A report says 'refined by 2': a ladder on which a mesh stays at its fewest elements (an
+    automatic mesh clamped) is refused naming the levels; one whose counts double within the
+    rounding to whole elements (25 -> 12) is not."""
+    import fem.refine as refine
+
+    s25 = scene(**{"fem.elements_powder": 25})
+    assert [c[0] for c in refine.check_levels(s25, 3)] == [25, 50, 100]
+    assert [c[0] for c in refine.check_levels(s25, 2, finest=True)] == [12, 25]
+    real = refine.element_counts
+    monkeypatch.setattr(refine, "element_counts", lambda s: (max(real(s)[0], 6), real(s)[1]))
+    with pytest.raises(InputError, match=r"cannot be refined by 2 from level 1 to 2 \(6 -> 6 powder"):
+        refine.check_levels(scene(**{"fem.elements_powder": 8}), 3, finest=True, command="x")

@@ -60,17 +60,21 @@ def _wait_for_frames(d_partial_glob, parent, timeout=60):
     raise AssertionError("the run wrote no frames")
 
 
-def test_ctrl_c_leaves_a_readable_interrupted_result(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_and_sigterm_leave_a_readable_interrupted_result(tmp_path, sig):
+    """Ctrl-C, and SIGTERM the same way (it used to end the run at once: exit 143, no message, the
+    frames left in a hidden partial directory)."""
     d = tmp_path / "res"
     p = _start(["run", "scenes/default.toml", "--out", str(d), "--set", "fem.output_every=50"])
     try:
         _wait_for_frames(".res.partial-*", tmp_path)
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
         _, err = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 130 and "Traceback" not in err and "interrupted" in err, err
+    assert p.returncode == 130 and "Traceback" not in err and err.count("\n") == 1, err
+    assert err.startswith("interrupted") and str(d) in err
     summary = _readable(d)
     assert summary["ended_by"] == "interrupted" and 0 < summary["t_end"] < 580e-6
     assert 1675.0 < summary["rho_end"] < 3660.0
@@ -223,3 +227,28 @@ def test_ctrl_c_without_out_exits_130_with_one_line():
         if p.poll() is None:
             p.kill()
     assert p.returncode == 130 and err == "interrupted\n", err
+
+
+def test_a_strain_beyond_the_elastic_laws_range_is_flagged_in_the_result_and_the_cli(tmp_path, capsys):
+    """At 3 GPa the powder's loaded density passes rho_max (4178 kg/m^3 against 3660 on a fine
+    mesh): elastic_strain above ELASTIC_STRAIN_MAX puts a warning in the result, its JSON and the
+    summary; the default scene stays within the range and has none."""
+    from fem.result import ELASTIC_STRAIN_MAX
+
+    over = {**SMALL, "pulse.cycles": 1, "fem.t_max": 40e-6}
+    hard = run(load_scene(ROOT / "scenes/default.toml", {**over, "pulse.amplitude": 3e9}))
+    assert hard.elastic_strain > ELASTIC_STRAIN_MAX and len(hard.warnings) == 1
+    assert "elastic volume strain" in hard.warnings[0] and "rho_max" in hard.warnings[0]
+    h = hard.history
+    peak = max(1 - u / lo for u, lo in zip(h["rho_unloaded"], h["rho_loaded"], strict=True))
+    assert hard.elastic_strain == pytest.approx(peak, rel=1e-12)  # the largest over the run's samples
+    assert hard.summary()["warnings"] == hard.warnings
+    soft = run(load_scene(ROOT / "scenes/default.toml", over))
+    assert 0 < soft.elastic_strain < ELASTIC_STRAIN_MAX and soft.warnings == []
+    args = ["run", "scenes/default.toml", *[f"--set={k}={v}" for k, v in over.items()],
+            "--set", "pulse.amplitude=3e9"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "WARNING" in out and "elastic volume strain" in out
+    assert main([*args, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["warnings"] == hard.warnings

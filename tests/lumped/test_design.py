@@ -279,3 +279,37 @@ def test_cli_chart_refuses_bad_input_with_one_error_line(args, tmp_path, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ")
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+@pytest.mark.parametrize("args", [["--densities", "3200", "--points", "100000"],
+                                  ["--densities", ",".join(str(2000 + 10 * k) for k in range(150)),
+                                   "--points", "61"],
+                                  ["--densities", "3200", "--points", "5000", "--rtol", "1e-12"]])
+def test_cli_chart_estimates_its_runs_and_refuses_beyond_the_limit_before_writing(args, tmp_path, capsys):
+    """--points 100000 ran for hours: the chart's lumped runs are estimated from every option that
+    drives them (periods, densities, --rtol) and refused above --max-runs, before --out exists."""
+    out = tmp_path / "chart"
+    assert main(["design-chart", str(ROOT / "scenes" / "default.toml"), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: the design chart is estimated at") and "--max-runs" in err, err
+    assert err.count("\n") == 1 and not out.exists()
+
+
+def test_chart_run_estimate_bounds_the_runs_made(monkeypatch):
+    """estimated_runs is an upper estimate: the runs a chart makes (counted) stay below it."""
+    import lumped.amplitude
+    from lumped.design_chart import chart_data, estimated_runs
+
+    made = []
+    real = lumped.amplitude.CountedRuns.__init__
+
+    def counting(self, *a, **k):
+        real(self, *a, **k)
+        made.append(self)
+    monkeypatch.setattr(lumped.amplitude.CountedRuns, "__init__", counting)
+    scene = load_scene(ROOT / "scenes" / "default.toml")
+    for n, dens, rtol in ((6, [2500.0], 1e-6), (8, [2500.0, 3000.0, 3400.0], 1e-8)):
+        made.clear()
+        chart_data(scene, dens, np.geomspace(1e-6, 1e-3, n), rtol=rtol)
+        runs = sum(r.count for r in made)
+        assert 0 < runs <= estimated_runs(n, len(dens), rtol), (n, runs)

@@ -10,9 +10,10 @@ from scipy.integrate import quad
 
 from helpers import ROOT
 from lumped.cliutil import InputError, RunFailed
-from lumped.hardening import TAU0_MIN, SaturatingHardening
+from lumped.hardening import N_MAX, TAU0_MIN, SaturatingHardening
 from lumped.powders import AM
 from lumped.scene import SceneError, load_scene, scene_from_dict, with_overrides
+from lumped.sections import AMPLITUDE_MAX
 from lumped.solver import Prepared, solve
 from lumped.threshold import p_m0
 from lumped.zero_porosity import finish
@@ -127,20 +128,28 @@ def test_hardening_override_on_a_built_in_powder():
     assert solve(stiffer).rho_end < solve(base).rho_end
 
 
-def test_ctrl_c_stops_a_long_run_promptly():
-    """A real SIGINT to a long run (T = 1e-13 s: ~1e9 steps): exit 130 with one line, within
-    seconds (the compiled loop returns every 20k steps); it used to end 36 s later in a SystemError."""
+@pytest.mark.parametrize("sig, command, background", [
+    (signal.SIGINT, "run", False), (signal.SIGTERM, "run", False), (signal.SIGTERM, "threshold", False),
+    (signal.SIGTERM, "run", True)])
+def test_ctrl_c_and_sigterm_stop_a_long_run_promptly(sig, command, background):
+    """A real SIGINT or SIGTERM (what timeout, batch schedulers and systemd send) to a long run
+    (T = 1e-13 s: ~1e9 steps) or threshold search: exit 130 with one line, within seconds (the
+    compiled loop returns every 20k steps); SIGTERM also where SIGINT is ignored (a script's
+    background job). Ctrl-C used to end 36 s later in a SystemError, SIGTERM at once with 143 and
+    no message."""
     code = ("import sys, lumped.cli as c; c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
-            "sys.exit(c.main(['run', 'scenes/default.toml', '--set', 'pulse.period=1e-13']))")
+            f"sys.exit(c.main([{command!r}, 'scenes/default.toml', '--set', 'pulse.period=1e-13']))")
+    def ignore_sigint():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True, preexec_fn=ignore_sigint if background else None)
     try:
         while p.stdout.readline().strip() != "go":  # the warm-up run's summary first (compiled)
             assert p.poll() is None
         time.sleep(1.0)  # into the compiled loop
         assert p.poll() is None
         t0 = time.monotonic()
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
         _, err = p.communicate(timeout=30)
         waited = time.monotonic() - t0
     finally:
@@ -149,3 +158,64 @@ def test_ctrl_c_stops_a_long_run_promptly():
     assert p.returncode == 130 and err.strip() == "interrupted", err
     assert waited < 10.0
 
+
+def test_hardening_laws_below_the_strength_floor_are_refused_with_the_reason():
+    """A saturation strength below 1 kPa (TAU0_MIN) is no powder (and overflowed the low-porosity
+    limit: impact_speed inf, t_end NaN at 1e-300 Pa): every way of giving one is refused, naming it."""
+    base = {"name": "soft", "rho_max": 3660.0, "theta0": 0.5}
+    for h, what in (({"kind": "table", "Gamma0": [0, 0.5, 1], "tau0": [1e-300, 2e-300, 3e-300]}, "last tau0"),
+                    ({"kind": "saturating", "tau0_max": 999.0, "Gamma_s": 0.3, "n": 0.87}, "tau0_max"),
+                    ({"kind": "compaction_curve", "rho": [2000.0, 2500.0], "p": [1e-3, 2e-3]}, "last tau0")):
+        raw = {"geometry": {"powder_radius": 0.01}, "powder": {**base, "hardening": h},
+               "pulse": {"amplitude": 0.5e9, "period": 29e-6}}
+        with pytest.raises(SceneError, match=f"{what}.*at least 1000 Pa.*fluid"):
+            scene_from_dict(raw)
+    with pytest.raises(SceneError, match="tau0_max must be at least 1000 Pa"):
+        with_overrides(make_scene(), {"powder.hardening.tau0_max": 1.0})
+    assert solve(with_overrides(make_scene(), {"powder.hardening.tau0_max": TAU0_MIN})).reached_zero
+
+
+def test_steep_saturating_laws_are_refused_or_computed_without_overflow():
+    """n = 1e6 printed numpy overflow warnings and gave the FE a non-finite stress: refused above
+    N_MAX (a step, which the sampled laws do not follow); up to it the law and its slope are
+    evaluated without a warning anywhere (warnings are errors here), far beyond Gamma_s too."""
+    import warnings
+
+    import numpy as np
+
+    for n in (1e6, N_MAX * 1.01):
+        with pytest.raises(SceneError, match=f"hardening.n must be at most {N_MAX:g}"):
+            with_overrides(make_scene(), {"powder.hardening.n": n})
+    G = np.array([0.0, 1e-12, 0.3, 1.0, 50.0, 1e6, 1e300])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for n in (0.1, 0.87, 1.0, 2.0, N_MAX):
+            law = SaturatingHardening(1e9, 0.3, n)
+            t, d = law.tau0(G), law.dtau0(G)
+            assert np.all(np.diff(t) >= 0) and t[-1] == 1e9 and d[-1] == 0.0 and np.all(d[1:] >= 0)
+            assert np.isfinite(d[0]) == (n >= 1.0)  # the infinite slope at 0 of n < 1 (docs/powders.md)
+        r = solve(with_overrides(make_scene(), {"powder.hardening.n": N_MAX}))
+    assert r.ended_by == "rest" and 1675.0 < r.rho_end < 3660.0
+
+
+@pytest.mark.parametrize("give", ["scene", "set", "spec"])
+def test_amplitudes_beyond_1_tpa_are_refused_as_the_radii_are(give, tmp_path):
+    """pulse.amplitude = 1e300 was accepted (impact speeds of 4e75 m/s): above AMPLITUDE_MAX (the
+    searches' ceiling) it is refused with the reason, however it is given; the bound itself runs."""
+    from comparisons.sweeps.spec import load_spec
+
+    match = r"pulse\.amplitude.*at most 1e\+12 Pa"
+    if give == "scene":
+        with pytest.raises(SceneError, match=match):
+            make_scene(p_m=1e300)
+    elif give == "set":
+        with pytest.raises(SceneError, match=match):
+            with_overrides(make_scene(), {"pulse.amplitude": 2e12})
+    else:
+        spec = tmp_path / "s.toml"
+        spec.write_text(f'base = "{ROOT / "scenes" / "default.toml"}"\n[axes]\n'
+                        '"pulse.amplitude" = {values = [0.5, 2000], unit = "GPa"}\n')
+        cases = list(load_spec(spec).iter_cases())
+        assert cases[0].error is None and "at most 1e+12 Pa" in cases[1].error  # a case, refused
+    r = solve(make_scene(p_m=AMPLITUDE_MAX))
+    assert r.reached_zero and 0.0 < r.impact_speed < 1e5

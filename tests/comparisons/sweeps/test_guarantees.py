@@ -291,3 +291,60 @@ def test_spec_errors_are_refused_the_same_before_and_during_a_run(tmp_path):
             runner.run_sweep(load_spec(spec_path), st, FAKE, workers=1, progress=False, max_cases=1)
     with Store(tmp_path / "s.sqlite") as st:
         assert st.rows() == [] and st.db.execute("SELECT count(*) FROM runs").fetchone()[0] == 0
+
+
+def test_a_damaged_store_is_refused_by_every_command_and_never_written(tmp_path, small_store, capsys):
+    """One page overwritten (0xff): every command that opens the store refuses it with one error
+    line (exit 2) and leaves its bytes as they were (it used to take a sweep's 'runs' row, and end
+    in a traceback with new cases)."""
+    with sqlite3.connect(small_store) as db:  # everything into the main file
+        db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    for extra in ("-wal", "-shm"):
+        (tmp_path / f"s.sqlite{extra}").unlink(missing_ok=True)
+    good = small_store.read_bytes()
+    page = 4096
+    assert len(good) >= 6 * page
+    more = write_spec(tmp_path / "more.toml", [0.1, 0.2, 0.3], periods_us=[20])
+    commands = [["sweep", more, "--store", small_store, "--model", FAKE, "--workers", "1", "--quiet"],
+                ["sweep", more, "--store", small_store, "--model", FAKE, "--dry-run"],
+                ["sweep-export", small_store, "--csv", tmp_path / "x.csv"],
+                ["sweep-plot", small_store, "--x", "pulse.amplitude", "--z", "rho_end",
+                 "--out", tmp_path / "x.png"],
+                ["stability", "--cases", "default", "--powders", "AM", "--store", small_store,
+                 "--out", tmp_path / "stab"]]
+    for k in (1, 3, 5):  # a table's page, an index's, the last
+        bad = bytearray(good)
+        bad[k * page:(k + 1) * page] = b"\xff" * page
+        small_store.write_bytes(bytes(bad))
+        for args in commands:
+            code = main([str(a) for a in args])
+            err = capsys.readouterr().err
+            assert code == 2, (k, args[0], err)
+            assert err.startswith("error: ") and err.count("\n") == 1 and str(small_store) in err, err
+            assert "damaged" in err or "not a usable SQLite store" in err
+            assert small_store.read_bytes() == bytes(bad), (k, args[0])
+    assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.png").exists()
+
+
+def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_it_resumes(tmp_path):
+    spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], periods_us=[20])
+    store = tmp_path / "s.sqlite"
+    proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
+               env={"SWEEP_FAKE_SLEEP": "0.5"}, popen=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not store.exists() or n_rows(store) < 1:  # a case finished and stored
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and err.startswith("interrupted (") and err.count("\n") == 1, err
+    with Store(store) as st:
+        assert st.db.execute("SELECT outcome FROM runs").fetchone()[0] == "interrupted"
+        assert st.db.execute("SELECT count(*) FROM claims").fetchone()[0] == 0
+    res = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress")
+    assert res.returncode == 0 and n_rows(store) == 6, res.stderr

@@ -106,3 +106,34 @@ def test_bad_store_and_suffix(store, tmp_path, capsys):
         out = [] if "--out" in args else ["--out", tmp_path / "x.png"]
         code, err = main_inproc(capsys, *args, "--x", "pulse.period", "--z", "rho_end", *out)
         assert code == 2 and err.startswith("error:") and what in err, err
+
+
+def test_plots_of_nothing_are_refused_non_numeric_results_and_axes(tmp_path, capsys):
+    """--z ended_by drew empty axes and said 'N cases plotted': a result or an axis that is not a
+    number (a name, a boolean, a list) is refused naming the numeric ones; nothing is written.
+    (powder.name stays usable to split the cases: --color, --where.)"""
+    path = tmp_path / "cats.sqlite"
+    with Store(path) as st:
+        for i, (p, T) in enumerate((p, T) for p in ("AM", "alpha-AM") for T in PERIODS):
+            axes = {"powder.name": p, "pulse.period": T}
+            st.record("m", Case(i, axes, case_key(axes), {"powder": {"name": p}}),
+                      {"status": "ok", "error": None, "runtime_s": 0.1,
+                       "results": json.dumps({"rho_end": z_of(T, 0.0, p), "ended_by": "rest",
+                                              "reached_zero": False, "series": [1.0, 2.0]})})
+    for args, what in ((["--x", "pulse.period", "--color", "powder.name", "--z", "ended_by"], "'ended_by'"),
+                       (["--x", "pulse.period", "--color", "powder.name", "--z", "reached_zero"],
+                        "'reached_zero'"),
+                       (["--x", "pulse.period", "--color", "powder.name", "--z", "series"], "'series'"),
+                       (["--x", "powder.name", "--z", "rho_end", "--where", "pulse.period=1e-05"],
+                        "--x 'powder.name' is not numeric"),
+                       (["--x", "pulse.period", "--y", "powder.name", "--z", "rho_end"],
+                        "--y 'powder.name' is not numeric")):
+        code, err = main_inproc(capsys, path, *args, "--out", tmp_path / "x.png")
+        assert code == 2, (args, err)
+        assert err.startswith("error: ") and err.count("\n") == 1 and what in err, err
+        if "--z" in args and args[args.index("--z") + 1] != "rho_end":
+            assert "numeric results: rho_end" in err
+    assert not (tmp_path / "x.png").exists()
+    code, err = main_inproc(capsys, path, "--x", "pulse.period", "--color", "powder.name", "--z", "rho_end",
+                            "--out", tmp_path / "x.png")
+    assert code == 0 and (tmp_path / "x.png").exists(), err
