@@ -1,6 +1,8 @@
 #!/bin/sh
 # Regenerates every figure of docs/results.md (from the repository root): the paper's Figs. 1-6
 # (lumped model, about 10 s) and the default scene's FE run rendered (about a minute).
+# docs/figures holds the marker of a 'lumped figures' result (.pulsecompact-result), so that the
+# figures may be written into it again (docs/guarantees.md: every --out).
 set -e
 python -m lumped figures --out docs/figures --quiet
 out=$(mktemp -d)
