@@ -18,6 +18,9 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from lumped import cliutil
+from lumped.scene import Scene
+
 from . import causes
 from . import report as rep
 from .crosscheck_plot import ladders, plot, plot_causes
@@ -90,12 +93,11 @@ def warm_lumped(scene):
     Prepared(scene, max_steps=1).result(scene.pulse.amplitude, scene.pulse.period)
 
 
-def crosscheck(scene, levels=3, finest=None, progress=False, quick=False):
+def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
+               quick: bool = False) -> CrossCheck:
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
-    from tqdm import tqdm
-
     warm_lumped(scene)
-    bar = tqdm(desc="FE runs", unit="run", disable=not progress, file=sys.stderr, leave=False)
+    bar = cliutil.progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 
     def tick(label):
         bar.set_postfix_str(label)
@@ -245,8 +247,6 @@ def write(cc, directory, prov):
 
 
 def add_parser(sub):
-    from lumped import cliutil
-
     p = sub.add_parser("crosscheck",
                        help="both models on one scene: FE refined x3, extrapolated, the verdict split by "
                             "cause")
@@ -278,7 +278,7 @@ def main(args):
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.set))
     directory = rep.out_dir(args.out)
-    progress = not args.quiet and not args.json and sys.stderr.isatty()
+    progress = cliutil.show_progress(args)
     try:
         cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
     except (FemRunError, FloatingPointError) as err:
