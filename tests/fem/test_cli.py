@@ -25,7 +25,8 @@ def cli(*args):
 #: from ``fem.result.JSON_KEYS`` must fail here).
 DOCUMENTED_KEYS = ["rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end",
                    "reached_zero", "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension",
-                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator"]
+                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator", "recompaction_rate",
+                   "rho_limit"]
 
 
 def test_cli_json_keys_exactly():
@@ -36,6 +37,7 @@ def test_cli_json_keys_exactly():
     assert data["ended_by"] == "time_cap" and data["t_end"] == pytest.approx(30e-6)
     assert 1675.0 < data["rho_end"] < 3660.0
     assert data["theta_min"] <= data["theta_max"] and data["steps"] > 0
+    assert data["rho_limit"] is None and isinstance(data["recompaction_rate"], float)  # one window done
 
 
 def test_cli_human_summary():
