@@ -25,8 +25,8 @@ def cli(*args):
 #: from ``fem.result.JSON_KEYS`` must fail here).
 DOCUMENTED_KEYS = ["rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end",
                    "reached_zero", "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension",
-                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator", "recompaction_rate",
-                   "rho_limit"]
+                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator",
+                   "recompaction_rate", "rho_limit"]
 
 
 def test_cli_json_keys_exactly():
