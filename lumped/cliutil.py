@@ -73,18 +73,20 @@ def progress_bar(iterable=None, *, enabled, **kw):
     asks (a library caller's ``progress=True`` into a pipe or a file draws nothing); ``kw`` as
     tqdm's (``total``, ``desc``, ``unit``, ``leave``, ...). Disabled, it still counts and iterates,
     drawing nothing. :func:`run_command` clears every bar still open before its last line."""
+    return _tqdm()(iterable, disable=not (enabled and sys.stderr.isatty()), file=sys.stderr,
+                   dynamic_ncols=True, **kw)
+
+
+def _tqdm():
     from tqdm import tqdm
 
-    return tqdm(iterable, disable=not (enabled and sys.stderr.isatty()), file=sys.stderr, dynamic_ncols=True,
-                **kw)
+    return tqdm
 
 
 def close_bars():
     """Clear every progress bar still open (one an exception left behind), so that no bar is drawn
     after a command's last line (``interrupted``, ``error: ...``)."""
-    from tqdm import tqdm
-
-    for bar in list(getattr(tqdm, "_instances", ())):
+    for bar in list(getattr(_tqdm(), "_instances", ())):
         bar.leave = False
         bar.close()
 

@@ -26,7 +26,7 @@ def cli(*args):
 DOCUMENTED_KEYS = ["rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end",
                    "reached_zero", "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension",
                    "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator",
-                   "recompaction_rate", "rho_limit"]
+                   "recompaction_rate", "rho_limit", "elastic_strain", "warnings"]
 
 
 def test_cli_json_keys_exactly():
