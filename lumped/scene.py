@@ -35,7 +35,17 @@ from typing import Any, NamedTuple
 
 from .keys import SceneError, unknown_key
 from .powders import Powder
-from .sections import HARDENING_KEYS, SCENE_KEYS, Geometry, Pulse, parse_geometry, parse_powder, parse_pulse
+from .sections import (
+    HARDENING_KEYS,
+    SCENE_KEYS,
+    Geometry,
+    Pulse,
+    check_period,
+    inertial_time,
+    parse_geometry,
+    parse_powder,
+    parse_pulse,
+)
 
 __all__ = ["SCENE_KEYS", "HARDENING_KEYS", "Geometry", "Pulse", "Scene", "SceneError", "Section",
            "apply_overrides", "load_scene", "parse_overrides", "read_toml", "scene_from_dict", "scene_keys",
@@ -140,6 +150,9 @@ def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[
     raw = json.loads(json.dumps(raw))
     pulse = parse_pulse(raw["pulse"])
     geometry, powder = parse_geometry(raw["geometry"]), parse_powder(raw["powder"])
+    if pulse.shape == "sin2":  # the three sections together: the period against the motion's time scale
+        check_period(pulse.period, inertial_time(geometry.powder_radius, powder.rho0, pulse.amplitude),
+                     "scene key 'pulse.period'")
     owners = {s.name: s for s in sections}
     others = [(name, owners[name].parse(body, pulse) if name in owners else body)
               for name, body in raw.items() if name not in SCENE_KEYS]

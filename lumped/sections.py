@@ -70,6 +70,26 @@ THETA0_MIN = 1e-3
 #: (:func:`lumped.threshold.p_m0`); beyond it the materials' laws (a rigid-plastic powder, the
 #: elastic shell of eq. (14)) describe nothing real and the speeds grow without bound.
 AMPLITUDE_MAX = 1e12
+#: Largest ratio of a ``sin2`` pulse's period to the motion's inertial time ``R0 sqrt(rho0/p_m)``
+#: (:func:`inertial_time`): the times of a run reach ``T``, whose round-off (``T * 2.2e-16``) must
+#: stay far below the steps that resolve the motion (a fraction of the inertial time); at 1e12 it
+#: is ``2e-4`` of it. Far beyond (5e16 on the default scene, ``T = 1e12 s``) the run "rested" with
+#: nothing compacted; the quasi-static limit the long periods tend to is reached long before.
+PERIOD_RATIO_MAX = 1e12
+
+
+def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
+    """The motion's inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
+    return powder_radius * math.sqrt(rho0 / amplitude)
+
+
+def check_period(period: float, t_inertial: float, what: str, error=SceneError) -> None:
+    """Refuse (``error``) a period beyond :data:`PERIOD_RATIO_MAX` inertial times, naming ``what``."""
+    if period > PERIOD_RATIO_MAX * t_inertial:
+        raise error(f"{what} = {period:.6g} s is more than {PERIOD_RATIO_MAX:g} times the motion's inertial "
+                    f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: in double precision the run's times "
+                    f"would no longer resolve the motion (the quasi-static limit of long periods is "
+                    f"reached far below); give at most {PERIOD_RATIO_MAX * t_inertial:.3g} s")
 
 
 def parse_geometry(d):
