@@ -13,7 +13,7 @@ from .compaction_time import t_compacted
 from .interrupt import plain_interrupt
 from .pulse import p_c
 from .scene import Scene
-from .sections import check_period, inertial_time
+from .sections import inertial_time
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
@@ -130,8 +130,6 @@ class Prepared:
         par[path.P_M], par[path.T] = p_m, T
         rho = self.scene.powder.rho0
         t_nat = self.t_nat(p_m)
-        if self.scene.pulse.shape == "sin2":  # the searches' runs too (lumped.sections.check_period)
-            check_period(T, t_nat, f"the period at p_m = {p_m:.6g} Pa", InputError)
         t_cap = self.time_cap(p_m, T)
         h0 = 1e-2 * (min(T, t_nat) if self.scene.pulse.shape == "sin2" else t_nat)
         h_min = 1e-13 * h0

@@ -223,17 +223,16 @@ def test_amplitudes_beyond_1_tpa_are_refused_as_the_radii_are(give, tmp_path):
 
 def test_periods_beyond_the_time_resolution_are_refused_as_the_amplitudes_are():
     """T = 1e12 s on the default scene (5e16 inertial times) 'rested' at 3e10 s with nothing
-    compacted: a period beyond PERIOD_RATIO_MAX inertial times is refused, in a scene and in the
-    searches' runs; within it long periods reach the quasi-static end density (the same from 1e5 to
-    1e7 s)."""
+    compacted: a scene's period beyond PERIOD_RATIO_MAX inertial times is refused, however it is
+    given; within it long periods reach the quasi-static end density (the same from 1e5 to 1.6e7 s)."""
     from lumped.sections import PERIOD_RATIO_MAX, inertial_time
 
     sc = make_scene()
     t_in = inertial_time(sc.geometry.powder_radius, sc.powder.rho0, sc.pulse.amplitude)
     with pytest.raises(SceneError, match=r"pulse\.period.*inertial time"):
         make_scene(T=1e12)
-    with pytest.raises(InputError, match="inertial time"):
-        Prepared(sc).run(sc.pulse.amplitude, 2 * PERIOD_RATIO_MAX * t_in)
+    with pytest.raises(SceneError, match=r"pulse\.period.*inertial time"):
+        with_overrides(sc, {"pulse.period": 2 * PERIOD_RATIO_MAX * t_in})
     ends = [solve(make_scene(T=T)).rho_end for T in (1e5, 1e7, 0.9 * PERIOD_RATIO_MAX * t_in)]
     assert ends == pytest.approx([ends[0]] * 3, rel=1e-9) and 1675.0 < ends[0] < 3660.0
     assert solve(with_overrides(sc, {"pulse.shape": "step", "pulse.period": 1e300})).ended_by == "rest"
