@@ -53,7 +53,8 @@ class StiffLimit:
     """The elastic scale of the stiff limit: ``scale`` (that of the stiff ladder); ``compared``: the
     two scales last compared on the coarsest mesh (None if none could be); ``change``: the relative
     change of ``rho_end`` between them; ``converged``: the ladder's scale and the next agree within
-    ``tolerance`` (relative); ``why``: what stopped the search otherwise."""
+    ``tolerance`` (relative); ``why``: what stopped the search otherwise; ``search_runs``: the runs
+    of the search on the coarsest mesh."""
 
     scale: float
     compared: tuple | None
@@ -61,6 +62,7 @@ class StiffLimit:
     converged: bool
     tolerance: float
     why: str = ""
+    search_runs: int = 1
 
     def describe(self):
         if self.converged:
@@ -184,7 +186,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
                            command="crosscheck")
         return (*_run(plan, f"stiff limit x{scale:g}", progress), plan)
 
-    k, base = 0, coarse(scales[0])
+    k, base, runs = 0, coarse(scales[0]), 1
     compared, change, why = None, math.nan, ""
     while k + 1 < len(scales):
         try:
@@ -192,6 +194,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
         except InputError as err:  # the FE's estimate refuses the stiffer run
             why = f"the run at elastic scale {scales[k + 1]:g} is refused ({err})"
             break
+        runs += 1
         change, compared = abs(nxt[1]["rho_end"] - base[1]["rho_end"]) / L1, (scales[k], scales[k + 1])
         if change * L1 <= tol:
             break
@@ -202,7 +205,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     if not converged and not why:
         why = f"x{compared[1] / compared[0]:g} still changes rho_end by {100 * change:.2g} %"
     change = change if math.isfinite(change) else 0.0
-    limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why)
+    limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why, runs)
     # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
     plans = [base[2]] + list(plans_of(stiffer(scales[k]), levels - 1, lum_one)) if levels > 1 else [base[2]]
     return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit

@@ -2,8 +2,9 @@
 
 Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg/m^3),
 ``theta_end``, ``reached_zero``, ``impact_speed`` (m/s), ``t_end`` (s), ``t_compacted`` (s),
-``stops``, ``ended_by``; ``threshold --json`` gives ``p_m0`` (Pa). Without ``--json`` a short
-summary in g/cm^3, us, GPa.
+``stops``, ``ended_by``, ``validity`` (``expected_rel_error``, ``by_cause``, ``in_domain``,
+``basis``: :mod:`lumped.validity`; ``design --json`` has it too); ``threshold --json`` gives
+``p_m0`` (Pa). Without ``--json`` a short summary in g/cm^3, us, GPa.
 Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
@@ -23,7 +24,7 @@ def cmd_run(args):
     scene = _scene(args)
     r = solve(scene)
     if args.json:
-        print(json.dumps(r.summary()))
+        print(json.dumps({**r.summary(), "validity": r.validity.to_dict()}))
         return
     print(scene.title)
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (porosity {r.theta_end:.4f}, "
@@ -35,6 +36,16 @@ def cmd_run(args):
         print(f"  ended by      {r.ended_by} after {r.stops} stop(s), at t = {r.t_end * 1e6:.3f} us")
     if r.reached_zero:
         print(f"  zero porosity reached: elastic impact at {r.impact_speed:.2f} m/s (can crack the compact)")
+    print(validity_line(r.validity))
+
+
+def validity_line(v):
+    """The validity of an end density in one line (:mod:`lumped.validity`)."""
+    if not v.in_domain:
+        return f"  validity      unknown: {v.basis}"
+    parts = ", ".join(f"{c} {100 * x:+.2f} %" for c, x in v.by_cause.items())
+    return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % off this "
+            f"density ({parts}; from the validity atlas)")
 
 
 def cmd_threshold(args):
@@ -97,8 +108,11 @@ def cmd_design(args):
     else:
         T = None if args.period is None else parse_period(args.period)
         r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
+    from .validity import validity
+
+    v = validity(scene, r.p_m, scene.pulse.period if r.period is None else r.period)
     if args.json:
-        print(json.dumps(r.summary()))
+        print(json.dumps({**r.summary(), "validity": v.to_dict()}))
         return
     digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
     period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
@@ -115,6 +129,7 @@ def cmd_design(args):
         print(f"  threshold     p_m0 = {r.p_m0 / 1e9:.6g} GPa at that period, margin {100 * r.margin:.4g} % "
               f"({state})")
     print(f"  evaluations   {r.evaluations} lumped runs")
+    print(validity_line(v))
     if not r.reachable or r.ended_by != "rest" or r.at_bound or not r.monotone:
         print(f"  note          {r.message}")
 

@@ -39,7 +39,8 @@ class LumpedResult:
     stop), ``"zero_porosity"`` (reached ``theta = 0``; ``impact_speed`` > 0 is the elastic impact)
     or ``"time_cap"``. ``t_compacted``: when the density made 99.9 % of its increase
     (:func:`lumped.compaction_time.t_compacted`, the FE's definition too). The trajectory arrays
-    are at the accepted steps and events.
+    are at the accepted steps and events. ``validity``: the expected difference of ``rho_end``
+    from the field model, by cause, from the validity atlas (:class:`lumped.validity.Validity`).
     """
 
     rho_end: float
@@ -58,6 +59,7 @@ class LumpedResult:
     p_el: np.ndarray
     p_c_el: np.ndarray
     Gamma0: np.ndarray
+    validity: object = None
 
     def summary(self):
         """The CLI's JSON dict (SI)."""
@@ -196,7 +198,14 @@ class Prepared:
             pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
                            np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
-                            Gamma0=self.path.Gamma0(theta))
+                            Gamma0=self.path.Gamma0(theta), validity=self.validity(p_m, T))
+
+    def validity(self, p_m, T):
+        """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` (the atlas read once per
+        process; a few array operations)."""
+        from .validity import validity
+
+        return validity(self.scene, p_m, T)
 
 
 def solve(scene, **options):

@@ -1,0 +1,185 @@
+"""The validity atlas of the lumped model: the split by cause (:mod:`comparisons.causes`) over the
+parameters that decide it, per powder, on the sweep runner.
+
+Panels (per powder): ``(T, r_m/R0)`` without a shell and with the paper's shell ``R_c0/R0 = 1.1``;
+``(T, R_c0/R0)`` at ``r_m/R0 = 0.1``; ``(T, p_m/p_m0*)`` at ``r_m/R0 = 0.1``, ``R_c0/R0 = 1.1``
+(``p_m0*``: the powder's lowest threshold amplitude, :func:`threshold_minimum`). The first three are
+driven at :data:`FRACTION` of ``p_m0*``. ``R0 = 10 mm`` throughout (scale law 1 of docs/model.md).
+
+Each point is one case of :func:`point_model`: the split at two FE meshes (:func:`mesh_of`, the
+second twice as fine), the explicit integrator throughout (the FE's primary one); the endless
+train (the paper's signal), compared on a finite one where the lumped model creeps or the FE
+refuses the endless train (the column ``cycles``).
+"""
+import math
+
+import numpy as np
+
+R0 = 10e-3
+POINT = "comparisons.atlas:point_model"
+PERIODS_US = tuple(float(x) for x in np.round(np.geomspace(2.0, 300.0, 10), 3))
+RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
+SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
+FRACTIONS = (0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.75, 0.9)
+FRACTION = 0.45  # p_m / p_m0* of the r_m and R_c0 panels (the default scene's AM at 0.5 GPa)
+MAP_SHELL = 1.1  # the shell of the second (T, r_m/R0) panel
+RC_ROD = 0.1  # r_m/R0 of the (T, R_c0/R0) and (T, p_m/p_m0*) panels
+#: Powder elements of the finer mesh across a thick layer; elements are of one size,
+#: ``0.9 R0 / FINE``, across thinner layers, but never fewer than :data:`FINE_MIN`.
+FINE = 16
+FINE_MIN = 4
+#: The dominant causes, in the order of their code (``dominant_code``, for maps).
+DOMINANT = ("none", "uniformity", "elastic", "recompaction")
+
+#: (name, x key, y key, fixed values) of the panels; y is r_m/R0, R_c0/R0 or p_m/p_m0*.
+PANELS = (("rod, no shell", "r_m_R0", {"R_c0_R0": 1.0, "fraction": FRACTION}),
+          (f"rod, shell {MAP_SHELL:g}", "r_m_R0", {"R_c0_R0": MAP_SHELL, "fraction": FRACTION}),
+          (f"shell, rod {RC_ROD:g}", "R_c0_R0", {"r_m_R0": RC_ROD, "fraction": FRACTION}),
+          (f"amplitude, rod {RC_ROD:g}, shell {MAP_SHELL:g}", "fraction",
+           {"r_m_R0": RC_ROD, "R_c0_R0": MAP_SHELL}))
+
+
+def mesh_of(r_m_R0, fine=FINE):
+    """Powder elements of the finer mesh: ``fine`` across a layer of ``0.9 R0``, the same element size
+    across thinner ones, at least :data:`FINE_MIN`."""
+    return max(FINE_MIN, min(fine, round(fine * (1.0 - r_m_R0) / 0.9)))
+
+
+def point_model(scene):
+    """One point of the atlas: :func:`comparisons.causes.split` at two meshes (the scene's and half
+    of it); a JSON-able dict (SI)."""
+    from . import causes
+
+    sp = causes.split(scene, levels=2)
+    tr, one, st = sp.train, sp.one, sp.stiff
+    L, L1 = sp.lumped.rho_end, sp.lumped_one.rho_end
+
+    def conv(lad, ref):
+        return abs(lad.rows[-1]["rho_end"] - lad.rows[0]["rho_end"]) / ref
+
+    fin = tr.rows[-1]
+    runs = [tr] + [x for x in (one, st) if x is not tr]
+    summ = sp.summary()
+    out = {"rel_diff": sp.rel_diff, "rel_err": sp.rel_err, **summ,
+           "dominant_code": DOMINANT.index(summ["dominant_cause"]),
+           "one_pulse_rel_diff": sp.one_pulse_rel_diff,
+           "lumped_rho_end": L, "lumped_rho_one": L1, "lumped_ended_by": sp.lumped.ended_by,
+           "lumped_reached_zero": bool(sp.lumped.reached_zero), "lumped_theta_end": sp.lumped.theta_end,
+           "fem_rho_end": tr.value, "fem_rho_one": one.value, "fem_rho_stiff": st.value,
+           "conv_train": conv(tr, L), "conv_one": conv(one, L1), "conv_stiff": conv(st, L1),
+           "theta_spread": fin["theta_max"] - fin["theta_min"], "theta_std": fin["theta_std"],
+           "stiff_theta_spread": st.rows[-1]["theta_max"] - st.rows[-1]["theta_min"],
+           "stiff_scale": sp.stiff_limit.scale, "stiff_change": sp.stiff_limit.change,
+           "stiff_converged": sp.stiff_limit.converged,
+           "fem_ended_by": fin["ended_by"], "fem_t_end": fin["t_end"], "max_tension": fin["max_tension"],
+           "cycles": sp.scene.pulse.cycles or 0, "elements_powder": fin["elements_powder"],
+           "fem_runs": sum(len(x.rows) for x in runs) + sp.stiff_limit.search_runs - 1,
+           "fem_steps": sum(r["steps"] for x in runs for r in x.rows),
+           "notes": " ".join(sp.notes)}
+    from .cause_runs import gain_per_period
+
+    out["train_gain_per_period"] = (gain_per_period(tr.results[-1], scene.pulse.period)
+                                    if fin["ended_by"] not in ("rest", "zero_porosity") else 0.0)
+    return out
+
+
+def threshold_minimum(powder):
+    """(T*, p_m0*): the minimum over the period of the lumped threshold ``p_m0(T)`` of the powder in
+    the paper's reference geometry (Fig. 1: r_m = 1 mm, R_c0 = 11 mm; docs/model.md)."""
+    from scipy.optimize import minimize_scalar
+
+    from fem.settings import scene_from_dict
+    from lumped.solver import Prepared
+    from lumped.threshold import p_m0
+
+    s = scene_from_dict(raw_scene(powder, 29e-6, 0.1, 1.1, 1e9))
+    prep = Prepared(s)
+    f = minimize_scalar(lambda T: p_m0(s, T=T * 1e-6, rtol=1e-5, prepared=prep), bounds=(5.0, 80.0),
+                        method="bounded", options={"xatol": 0.2})
+    return f.x * 1e-6, float(f.fun)
+
+
+def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, fine=FINE):
+    """The scene of a point (plain data, SI): R0 = 10 mm, the endless train, :func:`mesh_of`."""
+    return {"geometry": {"rod_radius": r_m_R0 * R0, "powder_radius": R0, "shell_radius": R_c0_R0 * R0},
+            "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
+            "fem": {"elements_powder": mesh_of(r_m_R0, fine), "integrator": "explicit"}}
+
+
+def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None):
+    """The atlas's points: ``[(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, panel names)]``, each point
+    once (a point on two panels names both); ``panels``: the panel names to include (default all)."""
+    axes = {"r_m_R0": rods, "R_c0_R0": shells, "fraction": fractions}
+    seen = {}
+    for p in powders:
+        for name, ykey, fixed in PANELS:
+            if panels is not None and name not in panels:
+                continue
+            for T in periods_us:
+                for y in axes[ykey]:
+                    pt = {**fixed, ykey: y}
+                    key = (p, float(T), float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]))
+                    seen.setdefault(key, []).append(name)
+    return [(*k, tuple(v)) for k, v in seen.items()]
+
+
+def cases(pts, amplitudes, fine=FINE):
+    """The sweep cases (:class:`comparisons.spec.Case`) of the points; ``amplitudes``: ``{powder:
+    p_m0*}`` (Pa)."""
+    from fem.settings import scene_from_dict
+    from lumped.scene import SceneError
+
+    from .sweeps.spec import Case, case_key
+
+    out = []
+    for k, (p, T, x, rc, f, _) in enumerate(pts):
+        raw = raw_scene(p, T * 1e-6, x, rc, f * amplitudes[p], fine)
+        axes = {"powder.name": p, "pulse.period": raw["pulse"]["period"],
+                "pulse.amplitude": raw["pulse"]["amplitude"],
+                "geometry.rod_radius": raw["geometry"]["rod_radius"],
+                "geometry.shell_radius": raw["geometry"]["shell_radius"],
+                "fem.elements_powder": raw["fem"]["elements_powder"]}
+        try:
+            scene, err = scene_from_dict(raw, source="atlas"), None
+        except SceneError as e:
+            scene, err = None, str(e)
+        out.append(Case(k, axes, case_key(axes), raw, scene, err))
+    return out
+
+
+def run(case_list, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False):
+    """Run the cases on the sweep runner (resumable store); returns (SweepReport, stored row per case)."""
+    from .sweeps.caselist import CaseList
+    from .sweeps.runner import run_sweep
+    from .sweeps.store import Store
+
+    with Store(store_path) as st:
+        report = run_sweep(CaseList("atlas", tuple(case_list)), st, POINT, workers=workers,
+                           scheduler=scheduler, progress=progress, allow_mixed_versions=allow_mixed_versions)
+        rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(POINT)}
+    return report, [rows.get((c.key, c.scene_hash)) for c in case_list]
+
+
+#: The atlas table's leading columns (the point's coordinates); the point model's keys follow.
+COORDS = ("powder", "panels", "T", "r_m_R0", "R_c0_R0", "fraction", "p_m", "status", "error")
+
+
+def table(pts, stored, amplitudes):
+    """One row per point: its coordinates (:data:`COORDS`, SI) and the point model's results."""
+    out = []
+    for (p, T, x, rc, f, names), r in zip(pts, stored, strict=True):
+        res = (r or {}).get("results") or {}
+        row = {"powder": p, "panels": ";".join(names), "T": T * 1e-6, "r_m_R0": x, "R_c0_R0": rc,
+               "fraction": f, "p_m": f * amplitudes[p], "status": (r or {}).get("status", "not run"),
+               "error": (r or {}).get("error")}
+        row.update(res)
+        out.append(row)
+    return out
+
+
+def ok_rows(rows):
+    return [r for r in rows if r["status"] == "ok" and all(
+        isinstance(r.get(f"rel_diff_{c}"), (int, float)) and math.isfinite(r[f"rel_diff_{c}"])
+        for c in ("uniformity", "elastic", "recompaction"))]
+
+

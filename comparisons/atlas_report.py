@@ -1,0 +1,229 @@
+"""The validity atlas's plots and report (:mod:`comparisons.atlas`, :mod:`comparisons.criterion`): maps of
+each cause with their 1 % and 5 % contours (:func:`comparisons.sweeps.plot.plot_map`), of the FE
+porosity spread and of the dominant cause; the collapse of each cause on its groups with the fitted
+boundary; the prose, written from the measured numbers."""
+import math
+from pathlib import Path
+
+import numpy as np
+
+from lumped.groups import features, score
+
+from . import atlas as at
+from .causes import CAUSES, MEANING
+from .criterion import THRESHOLD, row_groups
+
+R0 = at.R0
+DOMINANT = at.DOMINANT
+COLOURS = ("0.85", "C2", "C3", "C4")
+#: (panel name) -> (y axis key, where-keys of the store beyond the powder)
+AXIS = {"r_m_R0": "geometry.rod_radius", "R_c0_R0": "geometry.shell_radius", "fraction": "pulse.amplitude"}
+
+
+def _where(fixed, amplitude):
+    w = {}
+    if "R_c0_R0" in fixed:
+        w["geometry.shell_radius"] = fixed["R_c0_R0"] * R0
+    if "r_m_R0" in fixed:
+        w["geometry.rod_radius"] = fixed["r_m_R0"] * R0
+    if "fraction" in fixed:
+        w["pulse.amplitude"] = fixed["fraction"] * amplitude
+    return w
+
+
+def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
+    """One figure per powder and panel: the three causes (1 % and 5 % contours), the FE porosity
+    spread and the dominant cause. Returns the file names."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from .errors import BadInput
+    from .sweeps.plot import grid, human, label, plot_map, points
+
+    files = []
+    for p in powders:
+        for k, (name, ykey, fixed) in enumerate(at.PANELS):
+            if name not in panels:
+                continue
+            y = AXIS[ykey]
+            where = {"powder.name": p, **_where(fixed, amplitudes[p])}
+            fig, axs = plt.subplots(1, 5, figsize=(24, 4.4))
+            try:
+                for ax, c in zip(axs[:3], CAUSES, strict=True):
+                    pts = points(store_path, ("pulse.period", y), f"rel_diff_{c}", at.POINT, where, case_keys)
+                    cs = plot_map(ax, pts, "pulse.period", y, f"rel_diff_{c}",
+                                  contours=[-0.05, -THRESHOLD, THRESHOLD, 0.05], center=0.0)
+                    fig.colorbar(cs, ax=ax, label="part of (FE - lumped) / lumped")
+                    ax.set_title(f"{p}, {name}: {c}", fontsize=9)
+                pts = points(store_path, ("pulse.period", y), "theta_spread", at.POINT, where, case_keys)
+                cs = plot_map(axs[3], pts, "pulse.period", y, "theta_spread", contours=[0.01, 0.05],
+                              cmap="magma_r", percent=False)
+                fig.colorbar(cs, ax=axs[3], label="FE theta_max - theta_min (train)")
+                axs[3].set_title(f"{p}, {name}: FE porosity spread", fontsize=9)
+                pts = points(store_path, ("pulse.period", y), "dominant_code", at.POINT, where, case_keys)
+                xs, ys, Z = grid(pts)
+                X, Y = human("pulse.period", xs), human(y, ys)
+                cmap = ListedColormap(COLOURS)
+                axs[4].pcolormesh(_edges(X, True), _edges(Y, at_log(Y)), np.ma.masked_invalid(Z), cmap=cmap,
+                                  norm=BoundaryNorm(np.arange(-0.5, 4), 4))
+                axs[4].set_xscale("log")
+                if at_log(Y):
+                    axs[4].set_yscale("log")
+                axs[4].set_xlabel(label("pulse.period"))
+                axs[4].set_ylabel(label(y))
+                handles = [plt.Rectangle((0, 0), 1, 1, color=col) for col in COLOURS]
+                axs[4].legend(handles, DOMINANT, fontsize=7, loc="best")
+                axs[4].set_title(f"{p}, {name}: dominant cause", fontsize=9)
+            except BadInput as err:
+                axs[0].text(0.5, 0.5, str(err), ha="center", transform=axs[0].transAxes, wrap=True)
+            fig.tight_layout()
+            f = f"atlas_{k}_{p}.png"
+            fig.savefig(Path(directory) / f, dpi=100)
+            plt.close(fig)
+            files.append(f)
+    return files
+
+
+def at_log(v):
+    v = np.asarray(v, dtype=float)
+    return bool(v.size > 2 and v.min() > 0 and v.max() / v.min() > 20)
+
+
+def _edges(v, log):
+    v = np.asarray(v, dtype=float)
+    if v.size == 1:
+        return np.array([v[0] * 0.9, v[0] * 1.1])
+    w = np.log(v) if log else v
+    mid = 0.5 * (w[1:] + w[:-1])
+    e = np.r_[w[0] - (mid[0] - w[0]), mid, w[-1] + (w[-1] - mid[-1])]
+    return np.exp(e) if log else e
+
+
+def plot_collapse(rows, crit, directory):
+    """Per cause: the atlas's points in the cause's two groups, coloured by the size of the part, with
+    the fitted 1 % boundary (top); the part against the first group (bottom)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    fig, axs = plt.subplots(2, 3, figsize=(16, 9))
+    feats = [features(row_groups(r, crit["p_m0_star"])) for r in rows]
+    for j, c in enumerate(CAUSES):
+        b = crit["causes"][c]
+        g1, g2 = b["groups"]
+        a = np.array([f[g1] for f in feats])
+        bb = np.array([f[g2] for f in feats])
+        v = np.array([abs(float(r[f"rel_diff_{c}"])) for r in rows])
+        ax = axs[0, j]
+        sc = ax.scatter(a, bb, c=np.maximum(v, 1e-5), norm=LogNorm(1e-4, max(0.2, v.max())), cmap="viridis",
+                        s=14, edgecolors=np.where(v > THRESHOLD, "r", "none"), linewidths=0.6)
+        fig.colorbar(sc, ax=ax, label=f"|{c} part|")
+        A, B = np.meshgrid(np.linspace(a.min(), a.max(), 200), np.linspace(bb.min(), bb.max(), 200))
+        S = score(b, A.ravel(), B.ravel()).reshape(A.shape)
+        ax.contour(A, B, S, levels=[0.0], colors="k", linewidths=1.5)
+        ax.set_xlabel(f"{coord_name(g1)}")
+        ax.set_ylabel(f"{coord_name(g2)}")
+        ax.set_title(f"{c}: the 1 % boundary (black; red edge: beyond 1 %); held-out misclassified "
+                     f"{100 * b['misclassified_test']:.1f} %", fontsize=8)
+        ax = axs[1, j]
+        for k, p in enumerate(sorted({r["powder"] for r in rows})):
+            sel = np.array([r["powder"] == p for r in rows])
+            ax.scatter(a[sel], np.maximum(v[sel], 1e-5), s=10, color=f"C{k}", label=p, alpha=0.7)
+        ax.axhline(THRESHOLD, color="k", ls="--", lw=1)
+        ax.set_yscale("log")
+        ax.set_xlabel(coord_name(g1))
+        ax.set_ylabel(f"|{c} part|")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(Path(directory) / "atlas_collapse.png", dpi=100)
+    plt.close(fig)
+    return "atlas_collapse.png"
+
+
+def coord_name(g):
+    return f"log10(1 + {g})" if g in ("shell_transit", "mass_ratio") else f"log10({g})"
+
+
+# -- prose from the numbers ---------------------------------------------------------------------
+def trusted(r):
+    return max(abs(float(r[f"rel_diff_{c}"])) for c in CAUSES) <= THRESHOLD
+
+
+def ranges(values):
+    """Sorted values as text (``a``, ``a - b``) of runs of consecutive grid values."""
+    return ", ".join(f"{a:g}" if a == b else f"{a:g}-{b:g}" for a, b in values)
+
+
+def panel_text(rows, powder, name, ykey, yname):
+    """Where a panel's points are trusted: for each y value the periods (us) with all three causes
+    within 1 %, and the dominant cause of the others."""
+    mine = [r for r in rows if r["powder"] == powder and name in r["panels"].split(";")]
+    if not mine:
+        return None
+    Ts = sorted({float(r["T"]) for r in mine})
+    parts = []
+    for yv in sorted({float(r[ykey]) for r in mine}):
+        ok = [Ts.index(float(r["T"])) for r in mine if float(r[ykey]) == yv and trusted(r)]
+        runs, start = [], None
+        for i in range(len(Ts) + 1):
+            if i in ok and start is None:
+                start = i
+            if i not in ok and start is not None:
+                runs.append((Ts[start] * 1e6, Ts[i - 1] * 1e6))
+                start = None
+        parts.append(f"{yname} {yv:g}: " + (f"T = {ranges(runs)} us" if runs else "none"))
+    n_ok = sum(trusted(r) for r in mine)
+    dom = {}
+    for r in mine:
+        if not trusted(r):
+            dom[r["dominant_cause"]] = dom.get(r["dominant_cause"], 0) + 1
+    why = ", ".join(f"{c} at {n}" for c, n in sorted(dom.items(), key=lambda kv: -kv[1]))
+    return (f"**{powder}, {name}**: within 1 % at {n_ok} of {len(mine)} points; " + "; ".join(parts)
+            + (f". Elsewhere the dominant cause is {why} point(s)." if why else "."))
+
+
+def engineer_text(rows, crit):
+    """A few sentences: where the lumped number may be trusted to 1 %, and why not elsewhere."""
+    n = len(rows)
+    ok = [r for r in rows if trusted(r)]
+    dom = {c: sum(r["dominant_cause"] == c for r in rows if not trusted(r)) for c in CAUSES}
+    worst = {c: max(rows, key=lambda r: abs(float(r[f"rel_diff_{c}"]))) for c in CAUSES}
+    out = [f"Of {n} atlas points the lumped end density is within 1 % of the field model's at {len(ok)} "
+           f"({100 * len(ok) / max(n, 1):.0f} %)."]
+    for c in CAUSES:
+        b = crit["causes"][c]
+        w = worst[c]
+        out.append(f"{c.capitalize()} ({MEANING[c]}) is the main reason at {dom[c]} of the other points; "
+                   f"it is decided by {b['groups'][0]} and {b['groups'][1]} (the boundary misclassifies "
+                   f"{100 * b['misclassified_test']:.1f} % of the held-out points), and reaches "
+                   f"{100 * float(w[f'rel_diff_{c}']):+.1f} % ({w['powder']}, "
+                   f"T = {float(w['T']) * 1e6:.3g} us, r_m/R0 = {float(w['r_m_R0']):g}, "
+                   f"R_c0/R0 = {float(w['R_c0_R0']):g}, p_m/p_m0* = {float(w['fraction']):g}).")
+    cb = crit["combined"]
+    out.append(f"The combined rule (all three within 1 %) misclassifies "
+               f"{100 * cb['misclassified_test']:.1f} % of the {crit['points']['test']} held-out points; it "
+               f"would trust {cb['false_trust_test']} of them wrongly.")
+    return " ".join(out)
+
+
+def convergence_text(rows):
+    """How converged the atlas is: the change between its two meshes and the stiff limit."""
+    def q(key):
+        v = np.array([float(r[key]) for r in rows if math.isfinite(float(r[key]))])
+        return (float(np.median(v)), float(v.max())) if v.size else (math.nan, math.nan)
+
+    parts = [f"{what} median {100 * q(k)[0]:.2g} %, at most {100 * q(k)[1]:.2g} %"
+             for what, k in (("train", "conv_train"), ("one pulse", "conv_one"),
+                             ("stiff limit", "conv_stiff"))]
+    scales = sorted({float(r["stiff_scale"]) for r in rows})
+    unconv = sum(str(r["stiff_converged"]).lower() not in ("true", "1") for r in rows)
+    return ("Mesh change between the two meshes (|fine - coarse| / lumped, the size of the first-order "
+            "correction: the extrapolated values' error is about this again): " + "; ".join(parts)
+            + f". Stiff limit at elastic scales {', '.join(f'{s:g}' for s in scales)}; not shown converged "
+            f"at {unconv} point(s).")

@@ -1,0 +1,58 @@
+"""The criterion of the validity atlas: the groups are the FE's physics (its wave speeds), the fit
+finds the group that decides a known boundary and misclassifies few held-out points of it."""
+import math
+
+import pytest
+
+from comparisons import atlas, criterion
+
+
+def test_group_wave_speeds_are_the_fe_ones():
+    from fem.elements import wave_speed
+    from fem.mesh import POWDER, SHELL
+    from lumped import copper
+    from lumped.groups import groups, longitudinal_speed
+    from lumped.powders import AM
+
+    c_p = wave_speed(POWDER, AM.E_s, AM.nu_s, AM.theta0, AM.rho0)
+    c_cu = wave_speed(SHELL, copper.E, copper.nu, 0.0, copper.rho_c)
+    from lumped.porosity import phi
+
+    E = AM.E_s * float(phi(AM.theta0))
+    assert longitudinal_speed(E, AM.nu_s, AM.rho0) == pytest.approx(c_p, rel=1e-12)
+    assert longitudinal_speed(copper.E, copper.nu, copper.rho_c) == pytest.approx(c_cu, rel=1e-12)
+    g = groups(1e-3, 10e-3, 11e-3, AM, 0.5e9, 29e-6, 1.11e9)
+    assert g["period_elastic"] == pytest.approx(29e-6 * c_p / 9e-3, rel=1e-12)
+    assert g["shell_transit"] == pytest.approx(1e-3 / c_cu / 29e-6, rel=1e-12)
+    assert g["period_wave"] == pytest.approx(29e-6 / (9e-3 * math.sqrt(AM.rho0 / 0.5e9)), rel=1e-12)
+    assert g["mass_ratio"] == pytest.approx(8960 * (11 ** 2 - 10 ** 2) / (AM.rho0 * (10 ** 2 - 1)), rel=1e-12)
+    assert groups(1e-3, 10e-3, 10e-3, AM, 0.5e9, 29e-6, 1.11e9)["shell_transit"] == 0.0
+
+
+def synthetic_rows(rule):
+    """The atlas grid of AM with parts set by ``rule(groups) -> (uniformity, elastic, recompaction)``."""
+    rows = []
+    for p, T, x, rc, f, names in atlas.points(("AM",)):
+        r = {"powder": p, "T": T * 1e-6, "r_m_R0": x, "R_c0_R0": rc, "fraction": f, "p_m": f * 1.11e9,
+             "panels": ";".join(names)}
+        u, e, c = rule(criterion.row_groups(r, {"AM": 1.11e9}))
+        r.update(rel_diff_uniformity=u, rel_diff_elastic=e, rel_diff_recompaction=c)
+        rows.append(r)
+    return rows
+
+
+def test_fit_finds_the_group_of_a_known_boundary_and_validates_it_on_held_out_points():
+    # uniformity beyond 1 % below a period_wave of 300, recompaction beyond 1 % for shells slower
+    # than a tenth of the period; elastic never
+    rows = synthetic_rows(lambda g: (0.03 if g["period_wave"] < 300 else 0.002, 0.001,
+                                     -0.02 if g["shell_transit"] > 0.1 else 0.0))
+    crit = criterion.fit(rows, {"AM": 1.11e9})
+    u, c = crit["causes"]["uniformity"], crit["causes"]["recompaction"]
+    assert "period_wave" in u["groups"]
+    assert {"shell_transit", "mass_ratio"} & set(c["groups"])  # no shell: both vanish
+    assert u["misclassified_test"] <= 0.03 and c["misclassified_test"] <= 0.03
+    assert crit["causes"]["elastic"]["beyond_threshold"] == 0
+    assert crit["points"]["test"] > 0.15 * len(rows) and crit["points"]["train"] > 0.6 * len(rows)
+    assert crit["combined"]["misclassified_test"] <= 0.05
+    # held-out points are fixed by their coordinates: the same points whatever the order
+    assert [criterion.held_out(r) for r in rows[::-1]] == [criterion.held_out(r) for r in rows][::-1]
