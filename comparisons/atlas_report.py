@@ -103,8 +103,10 @@ def _edges(v, log):
 
 
 def plot_collapse(rows, crit, directory):
-    """Per cause: the atlas's points in the cause's two groups, coloured by the size of the part, with
-    the fitted 1 % boundary (top); the part against the first group (bottom)."""
+    """Per cause: the atlas's points in the cause's first two groups, coloured by the size of the
+    part (red edge: beyond 1 %), with the fitted boundary (at the third group's median when there
+    are three); below, the part against the criterion's score, the one combination of its groups
+    the boundary is (> 0: beyond 1 %): the collapse."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -115,28 +117,31 @@ def plot_collapse(rows, crit, directory):
     feats = [features(row_groups(r, crit["p_m0_star"])) for r in rows]
     for j, c in enumerate(CAUSES):
         b = crit["causes"][c]
-        g1, g2 = b["groups"]
-        a = np.array([f[g1] for f in feats])
-        bb = np.array([f[g2] for f in feats])
+        gs = b["groups"]
+        X = [np.array([f[g] for f in feats]) for g in gs]
         v = np.array([abs(float(r[f"rel_diff_{c}"])) for r in rows])
         ax = axs[0, j]
-        sc = ax.scatter(a, bb, c=np.maximum(v, 1e-5), norm=LogNorm(1e-4, max(0.2, v.max())), cmap="viridis",
-                        s=14, edgecolors=np.where(v > THRESHOLD, "r", "none"), linewidths=0.6)
+        sc = ax.scatter(X[0], X[1], c=np.maximum(v, 1e-5), norm=LogNorm(1e-4, max(0.2, v.max())),
+                        cmap="viridis", s=14, edgecolors=np.where(v > THRESHOLD, "r", "none"), linewidths=0.6)
         fig.colorbar(sc, ax=ax, label=f"|{c} part|")
-        A, B = np.meshgrid(np.linspace(a.min(), a.max(), 200), np.linspace(bb.min(), bb.max(), 200))
-        S = score(b, A.ravel(), B.ravel()).reshape(A.shape)
+        A, B = np.meshgrid(np.linspace(X[0].min(), X[0].max(), 200), np.linspace(X[1].min(), X[1].max(), 200))
+        rest = [np.full(A.size, float(np.median(x))) for x in X[2:]]
+        S = score(b, A.ravel(), B.ravel(), *rest).reshape(A.shape)
         ax.contour(A, B, S, levels=[0.0], colors="k", linewidths=1.5)
-        ax.set_xlabel(f"{coord_name(g1)}")
-        ax.set_ylabel(f"{coord_name(g2)}")
-        ax.set_title(f"{c}: the 1 % boundary (black; red edge: beyond 1 %); held-out misclassified "
+        ax.set_xlabel(coord_name(gs[0]))
+        ax.set_ylabel(coord_name(gs[1]))
+        extra = f" (at the median {coord_name(gs[2])})" if len(gs) > 2 else ""
+        ax.set_title(f"{c}: the 1 % boundary{extra}; held-out misclassified "
                      f"{100 * b['misclassified_test']:.1f} %", fontsize=8)
         ax = axs[1, j]
+        s = score(b, *X)
         for k, p in enumerate(sorted({r["powder"] for r in rows})):
             sel = np.array([r["powder"] == p for r in rows])
-            ax.scatter(a[sel], np.maximum(v[sel], 1e-5), s=10, color=f"C{k}", label=p, alpha=0.7)
+            ax.scatter(s[sel], np.maximum(v[sel], 1e-5), s=10, color=f"C{k}", label=p, alpha=0.7)
         ax.axhline(THRESHOLD, color="k", ls="--", lw=1)
+        ax.axvline(0.0, color="k", lw=1)
         ax.set_yscale("log")
-        ax.set_xlabel(coord_name(g1))
+        ax.set_xlabel(f"criterion score in ({', '.join(gs)})")
         ax.set_ylabel(f"|{c} part|")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
@@ -196,12 +201,12 @@ def engineer_text(rows, crit):
     worst = {c: max(rows, key=lambda r: abs(float(r[f"rel_diff_{c}"]))) for c in CAUSES}
     out = [f"Of {n} atlas points the lumped end density is within 1 % of the field model's at {len(ok)} "
            f"({100 * len(ok) / max(n, 1):.0f} %)."]
-    for c in CAUSES:
+    for c in sorted(CAUSES, key=lambda c: -dom[c]):
         b = crit["causes"][c]
         w = worst[c]
-        out.append(f"{c.capitalize()} ({MEANING[c]}) is the main reason at {dom[c]} of the other points; "
-                   f"it is decided by {b['groups'][0]} and {b['groups'][1]} (the boundary misclassifies "
-                   f"{100 * b['misclassified_test']:.1f} % of the held-out points), and reaches "
+        out.append(f"{c.capitalize()} is the main reason at {dom[c]} of the other points: {MEANING[c]}. "
+                   f"Its size is decided by {' and '.join(b['groups'])} (the 1 % boundary "
+                   f"misclassifies {100 * b['misclassified_test']:.1f} % of the held-out points); at worst "
                    f"{100 * float(w[f'rel_diff_{c}']):+.1f} % ({w['powder']}, "
                    f"T = {float(w['T']) * 1e6:.3g} us, r_m/R0 = {float(w['r_m_R0']):g}, "
                    f"R_c0/R0 = {float(w['R_c0_R0']):g}, p_m/p_m0* = {float(w['fraction']):g}).")

@@ -60,21 +60,22 @@ def features(g):
             for k, v in g.items()}
 
 
-def design(a, b):
-    """The criterion's terms in the coordinates ``a``, ``b`` of two groups (arrays): the boundary of
-    a cause's 1 % region is a conic, ``w . design(a, b) + c = 0`` on standardized terms
-    (:func:`score`)."""
+def design(*coords):
+    """The criterion's terms in the coordinates of two or three groups (arrays): the linear terms,
+    then their squares and products (``a, b, a a, a b, b b`` for two); the boundary of a cause's
+    1 % region is ``w . terms + c = 0`` on standardized terms (:func:`score`), a conic (quadric)."""
     import numpy as np
 
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return np.column_stack([a, b, a * a, b * b, a * b])
+    x = [np.asarray(c, dtype=float) for c in coords]
+    quad = [x[i] * x[j] for i in range(len(x)) for j in range(i, len(x))]
+    return np.column_stack(x + quad)
 
 
-def score(boundary, a, b):
-    """The criterion's score of points with coordinates ``a``, ``b`` under a cause's fitted
-    ``boundary`` (``mean``, ``scale``, ``weights``, ``intercept``): > 0 where the cause exceeds the
-    threshold."""
+def score(boundary, *coords):
+    """The criterion's score of points with these coordinates (one array per group, in the order
+    of ``boundary["groups"]``) under a cause's fitted ``boundary`` (``mean``, ``scale``,
+    ``weights``, ``intercept``): > 0 where the cause exceeds the threshold."""
     import numpy as np
 
-    D = (design(a, b) - np.asarray(boundary["mean"])) / np.asarray(boundary["scale"])
+    D = (design(*coords) - np.asarray(boundary["mean"])) / np.asarray(boundary["scale"])
     return D @ np.asarray(boundary["weights"]) + boundary["intercept"]

@@ -3,8 +3,8 @@ docs/fem.md), by cause, from the validity atlas shipped with the package (docs/l
 
 The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons uniformity --atlas``) holds,
 per powder and point, the three parts of ``(fem - lumped) / lumped``: uniformity, elastic,
-recompaction; its criterion (``lumped/data/criterion.json``) names the two dimensionless groups of
-:mod:`lumped.groups` that decide each cause. :func:`validity` interpolates each cause in its two
+recompaction; its criterion (``lumped/data/criterion.json``) names the two or three dimensionless
+groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates each cause in its
 groups (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in
 the criterion's standardized coordinates) and says whether the scene lies in the atlas
 (``in_domain``): a built-in powder with the data the atlas was run with, a ``sin^2`` pulse, and,
@@ -54,12 +54,13 @@ class Validity:
 @dataclass(frozen=True)
 class Atlas:
     """The shipped atlas, read: per powder and cause the standardized coordinates of its points in
-    the cause's two groups and the cause's measured part; the criterion; the powders' data and
+    the cause's groups and the cause's measured part; the criterion; the powders' data and
     ``p_m0*``; the provenance."""
 
-    points: dict  # (powder, cause) -> (n, 2) standardized coordinates
+    points: dict  # (powder, cause) -> (n, k) standardized coordinates in the cause's k groups
     values: dict  # (powder, cause) -> (n,) measured parts
     spacing: dict  # (powder, cause) -> largest nearest-neighbour distance
+    bounds: dict  # (powder, cause) -> (lo, hi): the coordinates' range, with a 5 % margin
     criterion: dict
     powders: dict  # powder name -> Powder.to_dict() the atlas was run with
     provenance: dict
@@ -91,7 +92,7 @@ def load(directory=DATA):
     from .powders import powder_from_dict
 
     powders = prov["powders"]
-    pts, vals, spacing = {}, {}, {}
+    pts, vals, spacing, bounds = {}, {}, {}, {}
     for name, pdata in powders.items():
         pw = powder_from_dict(pdata)
         mine = [r for r in rows if r["powder"] == name and r["status"] == "ok"
@@ -100,13 +101,15 @@ def load(directory=DATA):
                                  float(r["T"]), crit["p_m0_star"][name])) for r in mine]
         for c in CAUSES:
             b = crit["causes"][c]
-            z = _standard(b, np.array([[f[b["groups"][0]], f[b["groups"][1]]] for f in feats]))
+            z = _standard(b, np.array([[f[g] for g in b["groups"]] for f in feats]))
             pts[name, c] = z
             vals[name, c] = np.array([float(r[f"rel_diff_{c}"]) for r in mine])
             d = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1))
             np.fill_diagonal(d, np.inf)
             spacing[name, c] = float(d.min(axis=1).max()) if len(z) > 1 else math.inf
-    return Atlas(pts, vals, spacing, crit, powders, prov)
+            lo, hi = z.min(axis=0), z.max(axis=0)
+            bounds[name, c] = (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    return Atlas(pts, vals, spacing, bounds, crit, powders, prov)
 
 
 def _num(x):
@@ -118,8 +121,9 @@ def _num(x):
 
 
 def _standard(boundary, xy):
-    """Coordinates in a cause's two groups, standardized as its criterion's linear terms."""
-    return (xy - np.asarray(boundary["mean"][:2])) / np.asarray(boundary["scale"][:2])
+    """Coordinates in a cause's groups, standardized as its criterion's linear terms."""
+    k = len(boundary["groups"])
+    return (xy - np.asarray(boundary["mean"][:k])) / np.asarray(boundary["scale"][:k])
 
 
 def outside(reason):
@@ -148,24 +152,26 @@ def validity(scene, p_m=None, T=None, atlas=None):
             by_cause[c] = 0.0  # one pulse: nothing to recompact
             continue
         b = atlas.criterion["causes"][c]
-        z = _standard(b, np.array([[f[b["groups"][0]], f[b["groups"][1]]]]))[0]
+        z = _standard(b, np.array([f[g] for g in b["groups"]]))
         P, V = atlas.points[pw.name, c], atlas.values[pw.name, c]
-        lo, hi = P.min(axis=0), P.max(axis=0)
-        d = np.sqrt(((P - z) ** 2).sum(axis=1))
-        if np.any(z < lo - 0.05 * (hi - lo)) or np.any(z > hi + 0.05 * (hi - lo)) or \
-                d.min() > NEAR * atlas.spacing[pw.name, c]:
-            why.append(f"{c}: ({b['groups'][0]}, {b['groups'][1]}) = ({_group(f, b['groups'][0]):.3g}, "
-                       f"{_group(f, b['groups'][1]):.3g}) lies outside the atlas's points")
+        lo, hi = atlas.bounds[pw.name, c]
+        d2 = ((P - z) ** 2).sum(axis=1)
+        near = np.argpartition(d2, NEIGHBOURS)[:NEIGHBOURS] if len(d2) > NEIGHBOURS else np.arange(len(d2))
+        near = near[np.argsort(d2[near])]
+        far = math.sqrt(d2[near[0]]) > NEAR * atlas.spacing[pw.name, c]
+        if far or np.any(z < lo) or np.any(z > hi):
+            why.append(f"{c}: ({', '.join(b['groups'])}) = ("
+                       + ", ".join(f"{_group(f, g):.3g}" for g in b["groups"])
+                       + ") lies outside the atlas's points")
             continue
-        near = np.argsort(d)[:NEIGHBOURS]
-        if d[near[0]] == 0.0:
+        if d2[near[0]] == 0.0:
             by_cause[c] = float(V[near[0]])
             continue
-        w = 1.0 / d[near] ** 2
-        by_cause[c] = float(np.sum(w * V[near]) / np.sum(w))
+        w = 1.0 / d2[near]
+        by_cause[c] = float(w @ V[near] / w.sum())
     if why:
         return outside("; ".join(why))
-    basis = (f"interpolated in {atlas.describe()}, each cause in its two groups: "
+    basis = (f"interpolated in {atlas.describe()}, each cause in its groups: "
              + "; ".join(f"{c} in ({', '.join(atlas.criterion['causes'][c]['groups'])})" for c in CAUSES))
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
               ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."

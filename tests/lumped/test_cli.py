@@ -8,7 +8,7 @@ import pytest
 
 from helpers import ROOT
 
-RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by",
+RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by", "validity",
             "t_compacted"}
 
 

@@ -217,7 +217,7 @@ def test_cli_design_json_keys_and_unreachable_exit_0(capsys):
     p = subprocess.run([*run, "--density", "3.2g/cm3"], capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
-    assert tuple(out) == JSON_KEYS and out["reachable"] is True and out["period"] == 29e-6
+    assert tuple(out) == (*JSON_KEYS, "validity") and out["reachable"] is True and out["period"] == 29e-6
     assert abs(out["rho_end"] / 3200 - 1) <= 1e-6
     assert out["margin"] == pytest.approx(out["p_m0"] / out["p_m"] - 1)
     # within 1e-9 of rho_max, asked to 1e-11: below the threshold the end density stops ~3e-9 short
