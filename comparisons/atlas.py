@@ -8,8 +8,9 @@ driven at :data:`FRACTION` of ``p_m0*``. ``R0 = 10 mm`` throughout (scale law 1 
 
 Each point is one case of :func:`point_model`: the split at two FE meshes (:func:`mesh_of`, the
 second twice as fine), the explicit integrator throughout (the FE's primary one); the endless
-train (the paper's signal), compared on a finite one where the lumped model creeps or the FE
-refuses the endless train (the column ``cycles``).
+train (the paper's signal), compared on a finite one where the lumped model creeps (the column
+``cycles``); where the FE under it ends ``recompacting``, the columns ``fem_ended_by``,
+``train_gain_per_period`` and ``train_rho_limit`` say so.
 """
 import math
 
@@ -78,8 +79,11 @@ def point_model(scene):
            "notes": " ".join(sp.notes)}
     from .cause_runs import gain_per_period
 
-    out["train_gain_per_period"] = (gain_per_period(tr.results[-1], scene.pulse.period)
-                                    if fin["ended_by"] not in ("rest", "zero_porosity") else 0.0)
+    last = tr.results[-1]
+    out["train_gain_per_period"] = (0.0 if fin["ended_by"] in ("rest", "zero_porosity") else
+                                    last.recompaction_rate if fin["ended_by"] == "recompacting" else
+                                    gain_per_period(last, scene.pulse.period))
+    out["train_rho_limit"] = last.rho_limit
     return out
 
 

@@ -2,9 +2,8 @@
 refined meshes (:class:`Ladder`), the stiff limit searched over the elastic scale (:class:`StiffLimit`).
 
 The lumped model's end on an endless train may be creep (docs/model.md), which a field model cannot
-follow; an endless train on a shell thicker than a period's elastic transit is refused by the FE
-(:func:`fem.end_rule.endless_train_refusal`). Both are then compared on a finite train
-(:data:`CREEP_CYCLES` periods at most), and a note says so.
+follow; should the FE refuse a scene's endless train (:class:`TrainRefused`), both are then
+compared on a finite train (:data:`CREEP_CYCLES` periods at most), and a note says so.
 """
 import math
 from dataclasses import dataclass
@@ -222,11 +221,18 @@ def gain_per_period(result, T):
 
 
 def unrest_note(train, scene):
-    """A note when the FE under the train had not come to rest (finest mesh), else None."""
+    """A note when the FE under the train had not come to rest (finest mesh), else None: it ended as
+    ``recompacting`` (with its measured rate, docs/fem.md "End of a run") or by the time cap."""
     r = train.results[-1]
     if r.ended_by in ("rest", "zero_porosity") or scene.pulse.cycles is not None:
         return None
     T = scene.pulse.period
+    if r.ended_by == "recompacting":
+        limit = ("" if r.rho_limit is None else
+                 f"; its gains, extrapolated, would level off at {r.rho_limit:.1f} kg/m^3")
+        return (f"The FE under the endless train keeps recompacting: it ended after {r.t_end / T:.0f} "
+                f"periods still gaining {100 * r.recompaction_rate:.2g} % per period{limit}. The "
+                "recompaction part is the value measured at that end, not a converged rest.")
     rate = gain_per_period(r, T)
     return (f"The FE under the endless train had not come to rest after {r.t_end / T:.0f} periods "
             f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so "

@@ -1,14 +1,14 @@
 """``python -m comparisons COMMAND``: the studies (``crosscheck``, ``uniformity``, ``work-precision``,
-``stability``), each adding its own subcommand, and the sweep engine's ``sweep``, ``sweep-export`` and
-``sweep-plot`` (:mod:`comparisons.sweeps.cli`); every command runs under the CLIs' one convention
-(:mod:`lumped.cliutil`): bad input is one ``error:`` line and exit 2, a run that fails exit 1 (its
-message), Ctrl-C 130."""
+``stability``, ``design``), each adding its own subcommand, and the sweep engine's ``sweep``,
+``sweep-export`` and ``sweep-plot`` (:mod:`comparisons.sweeps.cli`); every command runs under the
+CLIs' one convention (:mod:`lumped.cliutil`): bad input is one ``error:`` line and exit 2, a run that
+fails exit 1 (its message), Ctrl-C 130."""
 import importlib
 
 from lumped import cliutil
 
 #: The studies: each module adds its own subcommand (``add_parser(sub)``).
-STUDIES = ("crosscheck", "uniformity", "work_precision", "stability")
+STUDIES = ("crosscheck", "uniformity", "work_precision", "stability", "design_report")
 
 
 def build_parser():
