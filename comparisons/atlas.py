@@ -29,6 +29,9 @@ RC_ROD = 0.1  # r_m/R0 of the (T, R_c0/R0) and (T, p_m/p_m0*) panels
 #: ``0.9 R0 / FINE``, across thinner layers, but never fewer than :data:`FINE_MIN`.
 FINE = 16
 FINE_MIN = 4
+#: The FE runs' step limit, estimated to their time cap (the FE's default refuses a few slow points
+#: on thin layers, whose cap lies 30 periods out while they come to rest in two or three).
+MAX_STEPS = 1e8
 #: The dominant causes, in the order of their code (``dominant_code``, for maps).
 DOMINANT = ("none", "uniformity", "elastic", "recompaction")
 
@@ -51,7 +54,7 @@ def point_model(scene):
     of it); a JSON-able dict (SI)."""
     from . import causes
 
-    sp = causes.split(scene, levels=2)
+    sp = causes.split(scene, levels=2, max_steps=MAX_STEPS)
     tr, one, st = sp.train, sp.one, sp.stiff
     L, L1 = sp.lumped.rho_end, sp.lumped_one.rho_end
 

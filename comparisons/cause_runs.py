@@ -128,15 +128,18 @@ def _run(plan, label, progress):
     return r, fem_row(r, plan)
 
 
-def plans_of(scene, levels, lumped, finest=None):
+def plans_of(scene, levels, lumped, finest=None, max_steps=None):
     """The run plans of ``levels`` meshes refined by 2, the finest with ``finest`` powder elements or
-    the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in). Raises
+    the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in; a level
+    estimated above ``max_steps`` steps to its time cap refused, default the FE's limit). Raises
     :class:`TrainRefused` when the FE refuses an endless train."""
+    from fem.estimate import MAX_STEPS
     from fem.refine import refined_plans
 
     top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
     try:
-        return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck")
+        return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck",
+                             max_steps=max_steps or MAX_STEPS)
     except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
         if scene.pulse.cycles is None:
             raise TrainRefused(str(err)) from None
@@ -160,13 +163,14 @@ def ladder(plans, label, progress=None, upto=None, first=None):
                   richardson([x["rho_end"] for x in rows]))
 
 
-def stiff_ladder(one, lum_one, tol, scales, progress=None):
+def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
     """The stiff limit of the one-pulse ladder ``one``: on its coarsest mesh, the elastic scale raised
     along ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that
     scale's ladder over the levels its error ``tol`` needs (at least two). The integrator and the
     implicit step are those of the elastic runs, so that only the moduli differ. Returns
     ``(Ladder, StiffLimit)``."""
     import fem
+    from fem.estimate import MAX_STEPS
     from fem.refine import refined
     from lumped.cliutil import InputError
 
@@ -182,7 +186,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     def coarse(scale):
         dt = top.dt / factor if top.dt is not None else None  # the step grows with the elements
         plan = fem.prepare(refined(stiffer(scale), factor, top.integrator, dt), lumped=lum_one,
-                           command="crosscheck")
+                           command="crosscheck", max_steps=max_steps or MAX_STEPS)
         return (*_run(plan, f"stiff limit x{scale:g}", progress), plan)
 
     k, base, runs = 0, coarse(scales[0]), 1
@@ -206,7 +210,8 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     change = change if math.isfinite(change) else 0.0
     limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why, runs)
     # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
-    plans = [base[2]] + list(plans_of(stiffer(scales[k]), levels - 1, lum_one)) if levels > 1 else [base[2]]
+    finer = list(plans_of(stiffer(scales[k]), levels - 1, lum_one, max_steps=max_steps)) if levels > 1 else []
+    plans = [base[2]] + finer
     return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit
 
 

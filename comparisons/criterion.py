@@ -1,0 +1,133 @@
+"""The criterion of the validity atlas: which dimensionless groups (:mod:`lumped.groups`) decide each
+cause of the FE-lumped difference, and the boundary of the region where it stays within 1 %.
+
+For each cause, every pair and triple of groups is tried: a logistic boundary, quadratic in the
+groups' coordinates (:func:`lumped.groups.features`, :func:`lumped.groups.design`), between the
+points where the cause is within :data:`THRESHOLD` and those where it is not, fitted on the training
+points; the set with the fewest misclassified points in a cross-validation over the training points
+decides the cause (a triple only where it beats the best pair by :data:`THIRD_GROUP`). Its
+boundary, refitted on all training points, is the criterion; it is validated on the held-out points
+(:func:`held_out`: a fixed quarter of the atlas, never used for any fit). The lumped model is
+trusted to 1 % where all three boundaries say so; that combined rule is validated the same way,
+with the share of held-out points it would trust wrongly.
+
+The result (:func:`fit`) is plain data, written beside the atlas (``criterion.json``) and read by
+:mod:`lumped.validity`.
+"""
+import hashlib
+import itertools
+import math
+
+import numpy as np
+
+from lumped.groups import GROUPS, design, features, groups, score
+
+CAUSES = ("uniformity", "elastic", "recompaction")
+THRESHOLD = 0.01
+#: Folds of the cross-validation that picks the groups of a cause.
+FOLDS = 4
+#: L2 weight of the logistic fit (on standardized coordinates).
+RIDGE = 1e-2
+#: How much fewer misclassified points (a fraction of the training points) a third group must give.
+THIRD_GROUP = 0.02
+
+
+def held_out(row):
+    """A fixed quarter of the points (by a hash of their coordinates): never used for a fit."""
+    key = f"{row['powder']}|{float(row['T']):.6e}|{float(row['r_m_R0']):.4f}|{float(row['R_c0_R0']):.4f}|" \
+          f"{float(row['fraction']):.4f}"
+    return int(hashlib.sha256(key.encode()).hexdigest(), 16) % 4 == 0
+
+
+def row_groups(row, p_m0_star, R0=10e-3):
+    """The groups of an atlas row (its coordinates, SI) for its built-in powder."""
+    from lumped.powders import POWDERS
+
+    return groups(float(row["r_m_R0"]) * R0, R0, float(row["R_c0_R0"]) * R0, POWDERS[row["powder"]],
+                  float(row["p_m"]), float(row["T"]), p_m0_star[row["powder"]])
+
+
+def pair_design(X, cols):
+    """:func:`lumped.groups.design` of the columns ``cols`` of ``X``."""
+    return design(*(X[:, i] for i in cols))
+
+
+def logistic(D, y, iterations=50):
+    """Weights ``(mean, scale, w, b)`` of a ridge logistic fit of labels ``y`` (0/1) on ``D``
+    (standardized columns; Newton's method on the penalized log-likelihood, which is convex)."""
+    mu, sd = D.mean(axis=0), D.std(axis=0)
+    sd[sd == 0] = 1.0
+    Z = np.column_stack([(D - mu) / sd, np.ones(len(D))])
+    pen = np.r_[np.full(D.shape[1], RIDGE), 0.0]
+    p = np.zeros(Z.shape[1])
+    for _ in range(iterations):
+        s = 0.5 * (1.0 + np.tanh(0.5 * (Z @ p)))
+        grad = Z.T @ (s - y) + pen * p
+        H = (Z * (s * (1.0 - s))[:, None]).T @ Z + np.diag(pen + 1e-12)
+        step = np.linalg.solve(H, grad)
+        p -= step
+        if np.max(np.abs(step)) < 1e-8:
+            break
+    return mu, sd, p[:-1], float(p[-1])
+
+
+def predict(model, X, pair):
+    """True where the fitted boundary says the cause exceeds the threshold
+    (:func:`lumped.groups.score`, the rule the lumped model applies)."""
+    mu, sd, w, b = model
+    return score({"mean": mu, "scale": sd, "weights": w, "intercept": b}, *(X[:, i] for i in pair)) > 0.0
+
+
+def _cv_error(X, y, pair, fold):
+    wrong = 0
+    for k in range(FOLDS):
+        tr, te = fold != k, fold == k
+        if y[tr].min() == y[tr].max():  # one class only: predict it
+            wrong += int(np.sum(y[te] != y[tr][0]))
+            continue
+        m = logistic(pair_design(X[tr], pair), y[tr])
+        wrong += int(np.sum(predict(m, X[te], pair) != y[te]))
+    return wrong / len(y)
+
+
+def fit(rows, p_m0_star):
+    """The criterion from the atlas rows (those with the three parts): JSON-able dict (see the module)."""
+    names = list(GROUPS)
+    X = np.array([[features(row_groups(r, p_m0_star))[k] for k in names] for r in rows])
+    test = np.array([held_out(r) for r in rows])
+    fold = np.arange(len(rows)) % FOLDS
+    out = {"threshold": THRESHOLD, "groups": names, "p_m0_star": dict(p_m0_star), "causes": {},
+           "points": {"train": int((~test).sum()), "test": int(test.sum())}}
+    over = {}
+    for c in CAUSES:
+        v = np.array([abs(float(r[f"rel_diff_{c}"])) for r in rows])
+        y = (v > THRESHOLD).astype(float)
+        ytr, Xtr, ftr = y[~test], X[~test], fold[~test]
+        pairs = [p for n in (2, 3) for p in itertools.combinations(range(len(names)), n)]
+        cv = {p: _cv_error(Xtr, ytr, p, ftr) for p in pairs}
+        best = min((p for p in pairs if len(p) == 2), key=lambda p: (cv[p], p))
+        third = min((p for p in pairs if len(p) == 3), key=lambda p: (cv[p], p))
+        if cv[third] < cv[best] - THIRD_GROUP:
+            best = third
+        m = logistic(pair_design(Xtr, best), ytr)
+        pred = predict(m, X, best)
+        over[c] = pred
+        mu, sd, w, b = m
+        out["causes"][c] = {
+            "groups": [names[i] for i in best], "mean": mu.tolist(), "scale": sd.tolist(),
+            "weights": w.tolist(), "intercept": b, "cv_error": cv[best],
+            "cv_error_by_set": {", ".join(names[i] for i in p): cv[p] for p in pairs},
+            "misclassified_train": float(np.mean(pred[~test] != (y[~test] > 0))),
+            "misclassified_test": float(np.mean(pred[test] != (y[test] > 0))),
+            "beyond_threshold": int(y.sum())}
+    truth = np.array([max(abs(float(r[f"rel_diff_{c}"])) for c in CAUSES) > THRESHOLD for r in rows])
+    pred = np.any([over[c] for c in CAUSES], axis=0)
+    out["combined"] = {"misclassified_train": float(np.mean(pred[~test] != truth[~test])),
+                       "misclassified_test": float(np.mean(pred[test] != truth[test])),
+                       "trusted_test": int(np.sum(~truth[test])),
+                       "false_trust_test": int(np.sum(~pred[test] & truth[test]))}
+    return out
+
+
+def finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
