@@ -151,6 +151,10 @@ def plot_collapse(rows, crit, directory):
     return "atlas_collapse.png"
 
 
+def names(gs):
+    return gs[0] if len(gs) == 1 else ", ".join(gs[:-1]) + " and " + gs[-1]
+
+
 def coord_name(g):
     return f"log10(1 + {g})" if g in ("shell_transit", "mass_ratio") else f"log10({g})"
 
@@ -204,8 +208,8 @@ def engineer_text(rows, crit):
     for c in sorted(CAUSES, key=lambda c: -dom[c]):
         b = crit["causes"][c]
         w = worst[c]
-        out.append(f"{c.capitalize()} is the main reason at {dom[c]} of the other points: {MEANING[c]}. "
-                   f"Its size is decided by {' and '.join(b['groups'])} (the 1 % boundary "
+        out.append(f"{c.capitalize()} is the main reason at {dom[c]} of the other points ({MEANING[c]}). "
+                   f"Its size is decided by {names(b['groups'])} (the 1 % boundary "
                    f"misclassifies {100 * b['misclassified_test']:.1f} % of the held-out points); at worst "
                    f"{100 * float(w[f'rel_diff_{c}']):+.1f} % ({w['powder']}, "
                    f"T = {float(w['T']) * 1e6:.3g} us, r_m/R0 = {float(w['r_m_R0']):g}, "

@@ -32,9 +32,9 @@ STIFF_SCALES = (10.0, 100.0, 1e3, 1e4, 1e5)
 
 #: What each cause means, for the verdict (a process engineer's words).
 MEANING = {
-    "uniformity": "the powder does not compact uniformly (a compaction front runs through the layer), "
+    "uniformity": "the powder does not compact uniformly: a compaction front runs through the layer, "
                   "which the lumped model assumes away",
-    "elastic": "the compact's elasticity within the pulse (it springs back, and may stretch in tension), "
+    "elastic": "the compact's elasticity within the pulse: it springs back and may stretch in tension, "
                "which the rigid-plastic lumped model leaves out",
     "recompaction": "the later pulses of the train: the elastic compact springs back between pulses and "
                     "each later pulse presses it a little denser, while the rigid-plastic lumped model "
@@ -177,4 +177,4 @@ def verdict(sp):
         return out + " The dominant cause is not known without the stiff limit (quick run)."
     if dom == "none":
         return out + f" Dominant cause: none ({MEANING['none']})."
-    return out + f" Dominant cause: {dom}, {MEANING[dom]}."
+    return out + f" Dominant cause: {dom} ({MEANING[dom]})."

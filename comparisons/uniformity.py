@@ -212,11 +212,12 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
     r.table(["cause", "groups that decide it", "points beyond 1 %", "cross-validation", "misclassified (fit)",
              "misclassified (held out)"], rows_c)
     r.para(f"Fitted on {crit['points']['train']} points, validated on {crit['points']['test']} held-out "
-           "points (a fixed quarter of the atlas by a hash of the coordinates). Each boundary is a conic in "
-           "the coordinates of its two groups (log10; log10(1 + x) for shell_transit and mass_ratio), "
-           "criterion.json holds its coefficients; lumped.groups defines the groups.")
-    r.figure("atlas_collapse.png", "Each cause in its two groups with the fitted 1 % boundary, and against "
-                                   "the first group")
+           "points (a fixed quarter of the atlas by a hash of the coordinates). Each boundary is a quadric "
+           "in the coordinates of its two or three groups (log10; log10(1 + x) for shell_transit and "
+           "mass_ratio), criterion.json holds its coefficients; lumped.groups defines the groups.")
+    r.figure("atlas_collapse.png", "Each cause in its first two groups with the fitted 1 % boundary (top), "
+                                   "and against the criterion's score, the combination of its groups the "
+                                   "boundary is (bottom)")
     r.heading("How converged the atlas is")
     r.para(ar.convergence_text(panel_rows))
     r.heading("Maps")

@@ -110,7 +110,7 @@ def cmd_design(args):
         r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
     from .validity import validity
 
-    v = validity(scene, r.p_m, scene.pulse.period if r.period is None else r.period)
+    v = validity(scene, r.p_m, scene.pulse.period if r.period is None else r.period, ended_by=r.ended_by)
     if args.json:
         print(json.dumps({**r.summary(), "validity": v.to_dict()}))
         return

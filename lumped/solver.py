@@ -200,14 +200,15 @@ class Prepared:
             pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
                            np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
-                            Gamma0=self.path.Gamma0(theta), validity=self.validity(p_m, T))
+                            Gamma0=self.path.Gamma0(theta),
+                            validity=self.validity(p_m, T, end["ended_by"]))
 
-    def validity(self, p_m, T):
-        """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` (the atlas read once per
-        process; a few array operations)."""
+    def validity(self, p_m, T, ended_by=None):
+        """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` that ended by
+        ``ended_by`` (the atlas read once per process; a few array operations)."""
         from .validity import validity
 
-        return validity(self.scene, p_m, T)
+        return validity(self.scene, p_m, T, ended_by=ended_by)
 
 
 def solve(scene: Scene, **options) -> LumpedResult:

@@ -130,9 +130,10 @@ def outside(reason):
     return Validity(None, dict.fromkeys(CAUSES), False, reason)
 
 
-def validity(scene, p_m=None, T=None, atlas=None):
+def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
-    a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`)."""
+    a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
+    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared)."""
     atlas = atlas if atlas is not None else load()
     if atlas is None:
         return outside("no validity atlas is installed (lumped/data/atlas.csv)")
@@ -176,6 +177,9 @@ def validity(scene, p_m=None, T=None, atlas=None):
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
               ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."
                                                                 if pu.cycles else "."))
+    if ended_by == "creep":
+        basis += (" This run ends by creep (the limit of infinitely many pulses), which the field model "
+                  "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     return Validity(float(sum(by_cause.values())), by_cause, True, basis)
 
 

@@ -56,3 +56,35 @@ def test_fit_finds_the_group_of_a_known_boundary_and_validates_it_on_held_out_po
     assert crit["combined"]["misclassified_test"] <= 0.05
     # held-out points are fixed by their coordinates: the same points whatever the order
     assert [criterion.held_out(r) for r in rows[::-1]] == [criterion.held_out(r) for r in rows][::-1]
+
+
+def test_shipped_criterion_misclassifies_few_held_out_atlas_points():
+    # recomputed from the shipped atlas with lumped's own rule (lumped.groups.score), on the points no
+    # fit has seen: at most 15 % (docs/results.md reports the measured rate) and as criterion.json says
+    import json
+
+    import numpy as np
+
+    from helpers import ROOT
+    from lumped.groups import features, score
+    from lumped.validity import read_table
+
+    prov, rows = read_table(ROOT / "lumped" / "data" / "atlas.csv")
+    crit = json.loads((ROOT / "lumped" / "data" / "criterion.json").read_text())
+    rows = [r for r in rows if r["status"] == "ok" and criterion.held_out(r)]
+    assert len(rows) >= 100
+    wrong, wrong_by = 0, dict.fromkeys(criterion.CAUSES, 0)
+    for r in rows:
+        f = features(criterion.row_groups(r, crit["p_m0_star"]))
+        beyond = {}
+        for c in criterion.CAUSES:
+            b = crit["causes"][c]
+            beyond[c] = float(score(b, *(np.array([f[g]]) for g in b["groups"]))[0]) > 0
+            wrong_by[c] += beyond[c] != (abs(float(r[f"rel_diff_{c}"])) > criterion.THRESHOLD)
+        truth = max(abs(float(r[f"rel_diff_{c}"])) for c in criterion.CAUSES) > criterion.THRESHOLD
+        wrong += any(beyond.values()) != truth
+    rate = wrong / len(rows)
+    assert rate == pytest.approx(crit["combined"]["misclassified_test"], abs=1e-12)
+    assert rate <= 0.15
+    for c in criterion.CAUSES:
+        assert wrong_by[c] / len(rows) == pytest.approx(crit["causes"][c]["misclassified_test"], abs=1e-12)
