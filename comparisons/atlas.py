@@ -3,8 +3,9 @@ parameters that decide it, per powder, on the sweep runner.
 
 Panels (per powder): ``(T, r_m/R0)`` without a shell and with the paper's shell ``R_c0/R0 = 1.1``;
 ``(T, R_c0/R0)`` at ``r_m/R0 = 0.1``; ``(T, p_m/p_m0*)`` at ``r_m/R0 = 0.1``, ``R_c0/R0 = 1.1``
-(``p_m0*``: the powder's lowest threshold amplitude, :func:`threshold_minimum`). The first three are
-driven at :data:`FRACTION` of ``p_m0*``. ``R0 = 10 mm`` throughout (scale law 1 of docs/model.md).
+(``p_m0*``: the powder's lowest threshold amplitude, :func:`threshold_minimum`); ``(T, r_m/R0)``
+with the shell at :data:`LOW` ``p_m0*`` (the paper's amplitudes). The first three are driven at
+:data:`FRACTION` of ``p_m0*``. ``R0 = 10 mm`` throughout (scale law 1 of docs/model.md).
 
 Each point is one case of :func:`point_model`: the split at two FE meshes (:func:`mesh_of`, the
 second twice as fine), the explicit integrator throughout (the FE's primary one); the endless
@@ -23,6 +24,7 @@ RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
 SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
 FRACTIONS = (0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.75, 0.9)
 FRACTION = 0.45  # p_m / p_m0* of the r_m and R_c0 panels (the default scene's AM at 0.5 GPa)
+LOW = 0.15  # p_m / p_m0* of the low-amplitude r_m panel (the paper's Figs. 3-6: AM 0.2, alpha-AM 0.3 GPa)
 MAP_SHELL = 1.1  # the shell of the second (T, r_m/R0) panel
 RC_ROD = 0.1  # r_m/R0 of the (T, R_c0/R0) and (T, p_m/p_m0*) panels
 #: Powder elements of the finer mesh across a thick layer; elements are of one size,
@@ -40,7 +42,8 @@ PANELS = (("rod, no shell", "r_m_R0", {"R_c0_R0": 1.0, "fraction": FRACTION}),
           (f"rod, shell {MAP_SHELL:g}", "r_m_R0", {"R_c0_R0": MAP_SHELL, "fraction": FRACTION}),
           (f"shell, rod {RC_ROD:g}", "R_c0_R0", {"r_m_R0": RC_ROD, "fraction": FRACTION}),
           (f"amplitude, rod {RC_ROD:g}, shell {MAP_SHELL:g}", "fraction",
-           {"r_m_R0": RC_ROD, "R_c0_R0": MAP_SHELL}))
+           {"r_m_R0": RC_ROD, "R_c0_R0": MAP_SHELL}),
+          (f"rod, shell {MAP_SHELL:g}, p_m {LOW:g} p_m0*", "r_m_R0", {"R_c0_R0": MAP_SHELL, "fraction": LOW}))
 
 
 def mesh_of(r_m_R0, fine=FINE):

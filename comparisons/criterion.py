@@ -129,5 +129,38 @@ def fit(rows, p_m0_star):
     return out
 
 
+def interpolation(rows, prov, crit):
+    """How well :func:`lumped.validity.validity` estimates each part at the held-out points from an
+    atlas of the training points alone: the share of held-out points it places in the atlas, and the
+    median and 90th percentile of ``|estimate - measured|`` per cause there."""
+    from lumped.scene import scene_from_dict
+    from lumped.validity import build, validity
+
+    train = [r for r in rows if not held_out(r)]
+    atlas = build(prov, train, crit)
+    R0 = float(prov.get("R0", 10e-3))
+    err = {c: [] for c in CAUSES}
+    n_in = n = 0
+    for r in rows:
+        if not held_out(r):
+            continue
+        n += 1
+        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
+                                          "shell_radius": float(r["R_c0_R0"]) * R0},
+                             "powder": {"name": r["powder"]},
+                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
+        v = validity(s, atlas=atlas)
+        if not v.in_domain:
+            continue
+        n_in += 1
+        for c in CAUSES:
+            err[c].append(abs(v.by_cause[c] - float(r[f"rel_diff_{c}"])))
+    out = {"held_out": n, "in_domain": n_in}
+    for c in CAUSES:
+        e = np.array(err[c]) if err[c] else np.array([math.nan])
+        out[c] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90))}
+    return out
+
+
 def finite(x):
     return isinstance(x, (int, float)) and math.isfinite(x)

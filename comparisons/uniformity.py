@@ -139,6 +139,7 @@ def main(args):
     panel_rows = [r for r in at.ok_rows(rows) if any(not n.startswith("fig") for n in r["panels"].split(";"))]
     crit = criterion.fit(panel_rows, amplitudes) if panel_rows else None
     if crit is not None:
+        crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
         crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
         (directory / "criterion.json").write_text(json.dumps(crit, indent=1, sort_keys=True))
         if data_dir is not None:
@@ -188,7 +189,8 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            f"train less one pulse), the FE at {args.elements // 2} and {args.elements} powder elements "
            "across a thick layer (the same element size across thinner ones, at least 2 and 4), explicit, "
            f"extrapolated at first order; R0 = 10 mm; p_m0* (the powder's least threshold): {amps}; the "
-           f"(T, r_m/R0) and (T, R_c0/R0) panels at p_m = {at.FRACTION:g} p_m0*. {len(rows)} points, "
+           f"(T, r_m/R0) and (T, R_c0/R0) panels at p_m = {at.FRACTION:g} p_m0*, one more (T, r_m/R0) panel "
+           f"with the shell at {at.LOW:g} p_m0*. {len(rows)} points, "
            f"{sum(x['status'] != 'ok' for x in rows)} failed; this run: " + "; ".join(sweep.lines()) + ".")
     if not panel_rows:
         r.para("No point finished: nothing to report.")
@@ -215,6 +217,12 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            "points (a fixed quarter of the atlas by a hash of the coordinates). Each boundary is a quadric "
            "in the coordinates of its two or three groups (log10; log10(1 + x) for shell_transit and "
            "mass_ratio), criterion.json holds its coefficients; lumped.groups defines the groups.")
+    it = crit["interpolation"]
+    r.para(f"The lumped model's validity (lumped.validity: each part interpolated in its groups) from an "
+           f"atlas of the training points alone places {it['in_domain']} of the {it['held_out']} held-out "
+           "points in its domain; there its estimate is off the measured part by (median / 90th percentile) "
+           + "; ".join(f"{c} {100 * it[c]['median']:.2g} % / {100 * it[c]['p90']:.2g} %" for c in ar.CAUSES)
+           + ".")
     r.figure("atlas_collapse.png", "Each cause in its first two groups with the fitted 1 % boundary (top), "
                                    "and against the criterion's score, the combination of its groups the "
                                    "boundary is (bottom)")

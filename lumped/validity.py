@@ -87,7 +87,12 @@ def load(directory=DATA):
     if not (directory / ATLAS_FILE).exists() or not (directory / CRITERION_FILE).exists():
         return None
     prov, rows = read_table(directory / ATLAS_FILE)
-    crit = json.loads((directory / CRITERION_FILE).read_text())
+    return build(prov, rows, json.loads((directory / CRITERION_FILE).read_text()))
+
+
+def build(prov, rows, crit):
+    """The :class:`Atlas` of atlas rows (dicts of the table's columns), their provenance and the
+    criterion (e.g. of some rows only, to measure the interpolation on the others)."""
     R0 = float(prov.get("R0", 10e-3))
     from .powders import powder_from_dict
 

@@ -31,8 +31,9 @@ def test_small_atlas_numbers_and_resume(tmp_path, capsys):
     prov, rows = rep.read_csv(out / "atlas.csv")
     # the amplitude rule: p_m0* is AM's least threshold (1.11 GPa at ~29 us, docs/model.md)
     assert prov["what"] == "uniformity" and prov["p_m0_star"]["AM"] == pytest.approx(1.11e9, rel=3e-3)
-    # 2 periods x (2 rods x 2 shells + 1 shell of the R_c0 panel + 1 amplitude), each point once
-    assert len(rows) == 12 and all(r["status"] == "ok" for r in rows)
+    # 2 periods x (2 rods x 3 (no shell, shell, shell at low amplitude) + 1 shell of the R_c0 panel
+    # + 1 amplitude), each point once
+    assert len(rows) == 16 and all(r["status"] == "ok" for r in rows)
     for r in rows:
         parts = [float(r[f"rel_diff_{c}"]) for c in ("uniformity", "elastic", "recompaction")]
         assert sum(parts) == pytest.approx(float(r["rel_diff"]), abs=1e-12)
@@ -50,8 +51,9 @@ def test_small_atlas_numbers_and_resume(tmp_path, capsys):
     # the criterion, the maps, the report
     crit = json.loads((out / "criterion.json").read_text())
     assert set(crit["causes"]) == {"uniformity", "elastic", "recompaction"}
-    assert crit["points"]["train"] + crit["points"]["test"] == 12
-    for f in ("atlas_0_AM.png", "atlas_1_AM.png", "atlas_2_AM.png", "atlas_3_AM.png", "atlas_collapse.png"):
+    assert crit["points"]["train"] + crit["points"]["test"] == 16
+    for f in ("atlas_0_AM.png", "atlas_1_AM.png", "atlas_2_AM.png", "atlas_3_AM.png", "atlas_4_AM.png",
+              "atlas_collapse.png"):
         assert (out / f).stat().st_size > 1000
     text = (out / "report.md").read_text()
     assert "Where the lumped number may be trusted to 1 %" in text and "How converged the atlas is" in text
@@ -61,7 +63,7 @@ def test_small_atlas_numbers_and_resume(tmp_path, capsys):
     from comparisons.sweeps.store import Store
 
     with Store(out / "store.sqlite", create=False) as st:
-        assert all(x["attempts"] == 1 for x in st.rows()) and len(st.rows()) == 12
+        assert all(x["attempts"] == 1 for x in st.rows()) and len(st.rows()) == 16
 
 
 @pytest.mark.parametrize("args, what", [
