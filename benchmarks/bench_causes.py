@@ -69,15 +69,17 @@ def validity_cost(repeats=200):
             out.append(time.perf_counter() - t0)
         return min(out)
 
-    prep.result(p_m, T)
-    t_run = best(lambda: prep._end_state(p_m, T))  # the run and its end state, no validity
-    t_result = best(lambda: prep.result(p_m, T))
+    assert prep.result(p_m, T).validity.in_domain  # warm: the atlas read, the kernels loaded
+    t_result = best(lambda: prep.result(p_m, T))  # validity not read: only its recipe is made
+    t_read = best(lambda: prep.result(p_m, T).validity)
+    t_recipe = best(lambda: prep.validity(p_m, T, "rest"))
     t_val = best(lambda: validity(scene, p_m, T))
-    v = validity(scene)
-    print("2. lumped.solver.solve with validity (default scene; best of", repeats, "timings)")
-    print(f"   run to the end state {1e3 * t_run:.3f} ms, full result {1e3 * t_result:.3f} ms, validity "
-          f"{1e3 * t_val:.3f} ms: {100 * t_val / (t_result - t_val):.2f} % of the result without it")
-    print(f"   validity: {v.to_dict()}")
+    print("2. lumped.solver.solve with validity (default scene: 19 steps; best of", repeats, "timings)")
+    print(f"   a result {1e3 * t_result:.3f} ms, of which the validity's recipe {1e3 * t_recipe:.4f} ms "
+          f"({100 * t_recipe / (t_result - t_recipe):.2f} %: what a run that does not read it pays); reading "
+          f"r.validity {1e3 * (t_read - t_result):.3f} ms more (validity alone {1e3 * t_val:.3f} ms, "
+          f"{100 * t_val / (t_result - t_recipe):.0f} % of this 19-step run)")
+    print(f"   validity: {validity(scene).to_dict()}")
 
 
 def atlas_cost(sample):

@@ -65,7 +65,7 @@ class StiffLimit:
 
     def describe(self):
         if self.converged:
-            return (f"stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
+            return (f"Stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
                     f"changes rho_end by {100 * self.change:.2g} % (within {100 * self.tolerance:.2g} %)")
         return (f"The stiff limit is not shown to be reached ({self.why}); the uniformity part is the value "
                 f"at elastic scale {self.scale:g}, its error includes the last change "

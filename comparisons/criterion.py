@@ -32,11 +32,21 @@ RIDGE = 1e-2
 THIRD_GROUP = 0.02
 
 
-def held_out(row):
-    """A fixed quarter of the points (by a hash of their coordinates): never used for a fit."""
+def _hash(row):
     key = f"{row['powder']}|{float(row['T']):.6e}|{float(row['r_m_R0']):.4f}|{float(row['R_c0_R0']):.4f}|" \
           f"{float(row['fraction']):.4f}"
-    return int(hashlib.sha256(key.encode()).hexdigest(), 16) % 4 == 0
+    return int(hashlib.sha256(key.encode()).hexdigest(), 16)
+
+
+def held_out(row):
+    """A fixed quarter of the points (by a hash of their coordinates): never used for a fit."""
+    return _hash(row) % 4 == 0
+
+
+def fold_of(row):
+    """The cross-validation fold of a training point (by the same hash: folds as random as the
+    held-out points, not neighbours on the grid)."""
+    return (_hash(row) // 4) % FOLDS
 
 
 def row_groups(row, p_m0_star, R0=10e-3):
@@ -95,7 +105,7 @@ def fit(rows, p_m0_star):
     names = list(GROUPS)
     X = np.array([[features(row_groups(r, p_m0_star))[k] for k in names] for r in rows])
     test = np.array([held_out(r) for r in rows])
-    fold = np.arange(len(rows)) % FOLDS
+    fold = np.array([fold_of(r) for r in rows])
     out = {"threshold": THRESHOLD, "groups": names, "p_m0_star": dict(p_m0_star), "causes": {},
            "points": {"train": int((~test).sum()), "test": int(test.sum())}}
     over = {}
@@ -131,8 +141,9 @@ def fit(rows, p_m0_star):
 
 def interpolation(rows, prov, crit):
     """How well :func:`lumped.validity.validity` estimates each part at the held-out points from an
-    atlas of the training points alone: the share of held-out points it places in the atlas, and the
-    median and 90th percentile of ``|estimate - measured|`` per cause there."""
+    atlas of the training points alone: the share of held-out points it places in the atlas, the
+    median and 90th percentile of ``|estimate - measured|`` per cause there, and how many of them it
+    puts on the wrong side of :data:`THRESHOLD` (per cause, and for all three within it)."""
     from lumped.scene import scene_from_dict
     from lumped.validity import build, validity
 
@@ -140,7 +151,8 @@ def interpolation(rows, prov, crit):
     atlas = build(prov, train, crit)
     R0 = float(prov.get("R0", 10e-3))
     err = {c: [] for c in CAUSES}
-    n_in = n = 0
+    wrong = dict.fromkeys(CAUSES, 0)
+    wrong_all = false_trust = n_in = n = 0
     for r in rows:
         if not held_out(r):
             continue
@@ -153,12 +165,20 @@ def interpolation(rows, prov, crit):
         if not v.in_domain:
             continue
         n_in += 1
+        measured = {c: float(r[f"rel_diff_{c}"]) for c in CAUSES}
         for c in CAUSES:
-            err[c].append(abs(v.by_cause[c] - float(r[f"rel_diff_{c}"])))
-    out = {"held_out": n, "in_domain": n_in}
+            err[c].append(abs(v.by_cause[c] - measured[c]))
+            wrong[c] += (abs(v.by_cause[c]) > THRESHOLD) != (abs(measured[c]) > THRESHOLD)
+        said = max(abs(x) for x in v.by_cause.values()) > THRESHOLD
+        truth = max(abs(x) for x in measured.values()) > THRESHOLD
+        wrong_all += said != truth
+        false_trust += truth and not said
+    out = {"held_out": n, "in_domain": n_in, "misclassified": wrong_all / max(n_in, 1),
+           "false_trust": false_trust}
     for c in CAUSES:
         e = np.array(err[c]) if err[c] else np.array([math.nan])
-        out[c] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90))}
+        out[c] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90)),
+                  "misclassified": wrong[c] / max(n_in, 1)}
     return out
 
 

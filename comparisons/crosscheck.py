@@ -203,7 +203,7 @@ def write(cc, directory, prov):
     r.heading("Split by cause")
     r.table(*split_table(cc))
     if sp.stiff_limit is not None:
-        r.para(f"Stiff limit: {sp.stiff_limit.describe()}; its meshes: "
+        r.para(f"{sp.stiff_limit.describe()}; its meshes: "
                + ", ".join(str(x["elements_powder"]) for x in sp.stiff.rows) + " powder elements.")
     r.figure("crosscheck_causes.png", "The runs of the split (unloaded density of each run's finest mesh) "
                                       "and the parts of the difference")

@@ -218,11 +218,13 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            "in the coordinates of its two or three groups (log10; log10(1 + x) for shell_transit and "
            "mass_ratio), criterion.json holds its coefficients; lumped.groups defines the groups.")
     it = crit["interpolation"]
-    r.para(f"The lumped model's validity (lumped.validity: each part interpolated in its groups) from an "
-           f"atlas of the training points alone places {it['in_domain']} of the {it['held_out']} held-out "
+    r.para(f"The lumped model's validity (lumped.validity: the parts interpolated in the six groups) from "
+           f"an atlas of the training points alone places {it['in_domain']} of the {it['held_out']} held-out "
            "points in its domain; there its estimate is off the measured part by (median / 90th percentile) "
            + "; ".join(f"{c} {100 * it[c]['median']:.2g} % / {100 * it[c]['p90']:.2g} %" for c in ar.CAUSES)
-           + ".")
+           + f", and puts {100 * it['misclassified']:.1f} % of them on the wrong side of 1 % (all three "
+           f"within it or not; it would trust {it['false_trust']} wrongly): the lumped model's own "
+           "statement of its validity is this interpolation, the boundaries above are its explanation.")
     r.figure("atlas_collapse.png", "Each cause in its first two groups with the fitted 1 % boundary (top), "
                                    "and against the criterion's score, the combination of its groups the "
                                    "boundary is (bottom)")

@@ -3,7 +3,7 @@
 ``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,7 +41,8 @@ class LumpedResult:
     or ``"time_cap"``. ``t_compacted``: when the density made 99.9 % of its increase
     (:func:`lumped.compaction_time.t_compacted`, the FE's definition too). The trajectory arrays
     are at the accepted steps and events. ``validity``: the expected difference of ``rho_end``
-    from the field model, by cause, from the validity atlas (:class:`lumped.validity.Validity`).
+    from the field model, by cause, from the validity atlas (:class:`lumped.validity.Validity`;
+    worked out when first read, so that a run that does not read it does not pay for it).
     """
 
     rho_end: float
@@ -60,7 +61,15 @@ class LumpedResult:
     p_el: np.ndarray
     p_c_el: np.ndarray
     Gamma0: np.ndarray
-    validity: object = None
+    validity_of: object = field(default=None, repr=False, compare=False)  # () -> Validity, or one
+
+    @property
+    def validity(self):
+        v = self.validity_of
+        if callable(v):
+            v = v()
+            object.__setattr__(self, "validity_of", v)  # worked out once
+        return v
 
     def summary(self) -> dict:
         """The CLI's JSON dict (SI)."""
@@ -201,14 +210,17 @@ class Prepared:
                            np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
                             Gamma0=self.path.Gamma0(theta),
-                            validity=self.validity(p_m, T, end["ended_by"]))
+                            validity_of=self.validity(p_m, T, end["ended_by"]))
 
     def validity(self, p_m, T, ended_by=None):
         """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` that ended by
-        ``ended_by`` (the atlas read once per process; a few array operations)."""
+        ``ended_by``, as a callable that works it out (the atlas read once per process; a few array
+        operations; picklable)."""
+        import functools
+
         from .validity import validity
 
-        return validity(self.scene, p_m, T, ended_by=ended_by)
+        return functools.partial(validity, self.scene, p_m, T, ended_by=ended_by)
 
 
 def solve(scene: Scene, **options) -> LumpedResult:

@@ -4,14 +4,15 @@ docs/fem.md), by cause, from the validity atlas shipped with the package (docs/l
 The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons uniformity --atlas``) holds,
 per powder and point, the three parts of ``(fem - lumped) / lumped``: uniformity, elastic,
 recompaction; its criterion (``lumped/data/criterion.json``) names the two or three dimensionless
-groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates each cause in its
-groups (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in
-the criterion's standardized coordinates) and says whether the scene lies in the atlas
-(``in_domain``): a built-in powder with the data the atlas was run with, a ``sin^2`` pulse, and,
-per cause, coordinates within the atlas's range and near its points. A one-pulse scene has no
-recompaction (0); the atlas's trains are endless.
+groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates the three
+parts (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
+coordinates of all the groups, standardized over the atlas: the points nearest in every group that
+may matter) and says whether the scene lies in the atlas (``in_domain``): a built-in powder with the
+data the atlas was run with, a ``sin^2`` pulse, coordinates within the atlas's range and near its
+points. A one-pulse scene has no recompaction (0); the atlas's trains are endless.
 
-The atlas is read once per process (:func:`load`); a validity costs a few array operations.
+The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
+search (:mod:`lumped.nearest`) and a few array operations.
 """
 import csv
 import functools
@@ -22,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .groups import features, groups
+from .groups import GROUPS, features, groups
+from .nearest import weighted_nearest
 
 CAUSES = ("uniformity", "elastic", "recompaction")
 DATA = Path(__file__).resolve().parent / "data"
@@ -53,22 +55,26 @@ class Validity:
 
 @dataclass(frozen=True)
 class Atlas:
-    """The shipped atlas, read: per powder and cause the standardized coordinates of its points in
-    the cause's groups and the cause's measured part; the criterion; the powders' data and
-    ``p_m0*``; the provenance."""
+    """The shipped atlas, read: per powder the coordinates of its points in all the groups
+    (:func:`lumped.groups.features`, standardized over the atlas), the three measured parts
+    (rows in the order of :data:`CAUSES`), the largest nearest-neighbour distance and the
+    coordinates' range (a 5 % margin); the criterion; the powders the atlas was run with; the
+    provenance."""
 
-    points: dict  # (powder, cause) -> (n, k) standardized coordinates in the cause's k groups
-    values: dict  # (powder, cause) -> (n,) measured parts
-    spacing: dict  # (powder, cause) -> largest nearest-neighbour distance
-    bounds: dict  # (powder, cause) -> (lo, hi): the coordinates' range, with a 5 % margin
+    points: dict  # powder -> (n, len(GROUPS)) standardized coordinates
+    values: dict  # powder -> (3, n) measured parts
+    spacing: dict  # powder -> largest nearest-neighbour distance
+    lo: dict  # powder -> (len(GROUPS),)
+    hi: dict  # powder -> (len(GROUPS),)
+    mean: np.ndarray  # the standardization of the coordinates
+    scale: np.ndarray
     criterion: dict
-    powders: dict  # powder name -> Powder.to_dict() the atlas was run with
+    powders: dict  # powder name -> lumped.powders.Powder as the atlas ran it
     provenance: dict
+    description: str
 
     def describe(self):
-        n = sum(len(v) for (p, c), v in self.values.items() if c == CAUSES[0])
-        return (f"the validity atlas ({n} FE points, {', '.join(sorted(self.powders))}; "
-                f"made {self.provenance.get('date', '?')}, commit {self.provenance.get('commit', '?')})")
+        return self.description
 
 
 def read_table(path):
@@ -96,25 +102,35 @@ def build(prov, rows, crit):
     R0 = float(prov.get("R0", 10e-3))
     from .powders import powder_from_dict
 
-    powders = prov["powders"]
-    pts, vals, spacing, bounds = {}, {}, {}, {}
-    for name, pdata in powders.items():
-        pw = powder_from_dict(pdata)
+    powders = {name: powder_from_dict(d) for name, d in prov["powders"].items()}
+    feats, vals = {}, {}
+    for name, pw in powders.items():
         mine = [r for r in rows if r["powder"] == name and r["status"] == "ok"
                 and all(_num(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
-        feats = [features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw, float(r["p_m"]),
-                                 float(r["T"]), crit["p_m0_star"][name])) for r in mine]
-        for c in CAUSES:
-            b = crit["causes"][c]
-            z = _standard(b, np.array([[f[g] for g in b["groups"]] for f in feats]))
-            pts[name, c] = z
-            vals[name, c] = np.array([float(r[f"rel_diff_{c}"]) for r in mine])
-            d = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1))
-            np.fill_diagonal(d, np.inf)
-            spacing[name, c] = float(d.min(axis=1).max()) if len(z) > 1 else math.inf
-            lo, hi = z.min(axis=0), z.max(axis=0)
-            bounds[name, c] = (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-    return Atlas(pts, vals, spacing, bounds, crit, powders, prov)
+        feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
+                                                        pw, float(r["p_m"]), float(r["T"]),
+                                                        crit["p_m0_star"][name]))) for r in mine])
+        vals[name] = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
+    allf = np.vstack(list(feats.values()))
+    mean, scale = allf.mean(axis=0), allf.std(axis=0)
+    scale[scale == 0] = 1.0
+    pts, spacing, lo, hi = {}, {}, {}, {}
+    for name, F in feats.items():
+        z = (F - mean) / scale
+        pts[name] = np.ascontiguousarray(z)
+        d = ((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)
+        np.fill_diagonal(d, np.inf)
+        spacing[name] = float(np.sqrt(d.min(axis=1).max())) if len(z) > 1 else math.inf
+        zl, zh = z.min(axis=0), z.max(axis=0)
+        lo[name], hi[name] = zl - 0.05 * (zh - zl), zh + 0.05 * (zh - zl)
+    description = (f"the validity atlas ({sum(v.shape[1] for v in vals.values())} FE points, "
+                   f"{', '.join(sorted(powders))}; made {prov.get('date', '?')}, "
+                   f"commit {prov.get('commit', '?')})")
+    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description)
+
+
+def _coords(f):
+    return [f[g] for g in GROUPS]
 
 
 def _num(x):
@@ -123,12 +139,6 @@ def _num(x):
     except (TypeError, ValueError):
         return None
     return v if math.isfinite(v) else None
-
-
-def _standard(boundary, xy):
-    """Coordinates in a cause's groups, standardized as its criterion's linear terms."""
-    k = len(boundary["groups"])
-    return (xy - np.asarray(boundary["mean"][:k])) / np.asarray(boundary["scale"][:k])
 
 
 def outside(reason):
@@ -145,40 +155,25 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     pw, pu, g = scene.powder, scene.pulse, scene.geometry
     p_m = pu.amplitude if p_m is None else p_m
     T = pu.period if T is None else T
-    if pw.name not in atlas.powders or pw.to_dict() != atlas.powders[pw.name]:
+    if atlas.powders.get(pw.name) != pw:
         return outside(f"the powder '{pw.name}' is not one the atlas covers as it was run "
                        f"({', '.join(sorted(atlas.powders))}, built in, unchanged)")
     if pu.shape != "sin2":
         return outside(f"the atlas covers sin^2 pulse trains, not a '{pu.shape}' pulse")
     f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
                         atlas.criterion["p_m0_star"][pw.name]))
-    by_cause, why = {}, []
-    for c in CAUSES:
-        if c == "recompaction" and pu.cycles == 1:
-            by_cause[c] = 0.0  # one pulse: nothing to recompact
-            continue
-        b = atlas.criterion["causes"][c]
-        z = _standard(b, np.array([f[g] for g in b["groups"]]))
-        P, V = atlas.points[pw.name, c], atlas.values[pw.name, c]
-        lo, hi = atlas.bounds[pw.name, c]
-        d2 = ((P - z) ** 2).sum(axis=1)
-        near = np.argpartition(d2, NEIGHBOURS)[:NEIGHBOURS] if len(d2) > NEIGHBOURS else np.arange(len(d2))
-        near = near[np.argsort(d2[near])]
-        far = math.sqrt(d2[near[0]]) > NEAR * atlas.spacing[pw.name, c]
-        if far or np.any(z < lo) or np.any(z > hi):
-            why.append(f"{c}: ({', '.join(b['groups'])}) = ("
-                       + ", ".join(f"{_group(f, g):.3g}" for g in b["groups"])
-                       + ") lies outside the atlas's points")
-            continue
-        if d2[near[0]] == 0.0:
-            by_cause[c] = float(V[near[0]])
-            continue
-        w = 1.0 / d2[near]
-        by_cause[c] = float(w @ V[near] / w.sum())
-    if why:
-        return outside("; ".join(why))
-    basis = (f"interpolated in {atlas.describe()}, each cause in its groups: "
-             + "; ".join(f"{c} in ({', '.join(atlas.criterion['causes'][c]['groups'])})" for c in CAUSES))
+    z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
+    est, nearest = weighted_nearest(atlas.points[pw.name], atlas.values[pw.name], z, NEIGHBOURS)
+    off = (z < atlas.lo[pw.name]) | (z > atlas.hi[pw.name])
+    if off.any() or math.sqrt(nearest) > NEAR * atlas.spacing[pw.name]:
+        gs = [g for g, o in zip(GROUPS, off, strict=True) if o] or list(GROUPS)
+        where = "outside the atlas's range" if off.any() else "too far from the atlas's points"
+        return outside(f"the scene's groups lie {where}: "
+                       + ", ".join(f"{x} = {_group(f, x):.3g}" for x in gs))
+    by_cause = {}
+    for j, c in enumerate(CAUSES):
+        by_cause[c] = 0.0 if c == "recompaction" and pu.cycles == 1 else float(est[j])  # one pulse: none
+    basis = f"interpolated in {atlas.describe()} in the groups {', '.join(GROUPS)} (lumped.groups)"
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
               ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."
                                                                 if pu.cycles else "."))

@@ -32,6 +32,8 @@ MODELS = {
 SOURCES = {
     "comparisons.sweeps.registry:lumped_model": ("lumped",),
     "comparisons.sweeps.registry:fem_model": ("fem", "lumped"),
+    # the validity atlas's points run both models: a changed FE must not reuse stored points
+    "comparisons.atlas:point_model": ("comparisons", "fem", "lumped"),
 }
 
 

@@ -132,3 +132,14 @@ def test_crosscheck_prepares_each_scene_once_per_level_and_solves_the_lumped_mod
     assert len(solves) == 2  # the train and one pulse (the stiff limit shares the one pulse's lumped run)
     assert builds and max(builds.values()) <= 3, builds
     assert sorted(builds.values())[-3:] == [3, 3, 3]  # train, one pulse, the stiff scale: a model per level
+
+
+def test_quick_split_leaves_out_the_stiff_limit_and_says_so():
+    sp = causes.split(make_scene(), levels=2, finest=8, quick=True)
+    assert sp.stiff is None and sp.stiff_limit is None
+    s = sp.summary()
+    assert s["rel_diff_uniformity"] is None and s["rel_diff_elastic"] is None and s["dominant_cause"] is None
+    # what is left is exact: the recompaction part and the one-pulse difference add up to the total
+    assert s["rel_diff_recompaction"] + sp.one_pulse_rel_diff == pytest.approx(sp.rel_diff, abs=1e-15)
+    assert any("stiff limit was not run" in n for n in sp.notes)
+    assert "quick run" in causes.verdict(sp)

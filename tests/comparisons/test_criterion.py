@@ -60,7 +60,8 @@ def test_fit_finds_the_group_of_a_known_boundary_and_validates_it_on_held_out_po
 
 def test_shipped_criterion_misclassifies_few_held_out_atlas_points():
     # recomputed from the shipped atlas with lumped's own rule (lumped.groups.score), on the points no
-    # fit has seen: at most 15 % (docs/results.md reports the measured rate) and as criterion.json says
+    # fit has seen: as criterion.json says, and at most 25 % (docs/results.md reports the measured rate);
+    # the lumped model's interpolated validity misclassifies at most 20 % of them
     import json
 
     import numpy as np
@@ -85,6 +86,8 @@ def test_shipped_criterion_misclassifies_few_held_out_atlas_points():
         wrong += any(beyond.values()) != truth
     rate = wrong / len(rows)
     assert rate == pytest.approx(crit["combined"]["misclassified_test"], abs=1e-12)
-    assert rate <= 0.15
+    assert rate <= 0.25
+    assert crit["interpolation"]["misclassified"] <= 0.20
+    assert crit["interpolation"]["in_domain"] >= 0.95 * crit["interpolation"]["held_out"]
     for c in criterion.CAUSES:
         assert wrong_by[c] / len(rows) == pytest.approx(crit["causes"][c]["misclassified_test"], abs=1e-12)

@@ -22,7 +22,10 @@ def test_the_atlas_ships_with_the_package():
     at = load()
     assert at is not None, "lumped/data/{atlas.csv,criterion.json}: python -m comparisons uniformity --atlas"
     assert set(at.powders) == {"AM", "alpha-AM"}
-    assert all(len(at.values["AM", c]) >= 200 for c in CAUSES)
+    for p in at.powders:
+        assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
+    # a few hundred kB at most, as package data
+    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 400_000
 
 
 def test_run_json_has_validity_for_a_built_in_powder():

@@ -1,0 +1,42 @@
+"""Inverse-distance weights of the nearest points, compiled (the interpolation of
+:mod:`lumped.validity`, which runs with every lumped result that reads its validity)."""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def weighted_nearest(P, V, z, k):
+    """The ``k`` points of ``P`` (``(n, d)``) nearest to ``z`` (``(d,)``): each row of ``V``
+    (``(m, n)``) at them, weighted by the inverse squared distance (an exact hit: its value);
+    returns ``(estimates (m,), squared distance of the nearest)``."""
+    n, d = P.shape
+    bd = np.full(k, np.inf)
+    bi = np.zeros(k, dtype=np.int64)
+    for i in range(n):
+        s = 0.0
+        for q in range(d):
+            s += (P[i, q] - z[q]) ** 2
+        if s < bd[k - 1]:
+            p = k - 1
+            while p > 0 and bd[p - 1] > s:
+                bd[p] = bd[p - 1]
+                bi[p] = bi[p - 1]
+                p -= 1
+            bd[p] = s
+            bi[p] = i
+    m = V.shape[0]
+    est = np.zeros(m)
+    if bd[0] == 0.0:
+        for j in range(m):
+            est[j] = V[j, bi[0]]
+        return est, 0.0
+    w_sum = 0.0
+    for p in range(k):
+        if np.isfinite(bd[p]):
+            w = 1.0 / bd[p]
+            w_sum += w
+            for j in range(m):
+                est[j] += w * V[j, bi[p]]
+    for j in range(m):
+        est[j] /= w_sum
+    return est, bd[0]
