@@ -206,7 +206,9 @@ def test_every_json_output_is_strict_and_a_non_finite_result_is_a_failed_run(mon
         dumps({"x": math.inf}, nulls="nan")  # a study's missing value may be NaN, never an infinity
     assert dumps({"x": -math.inf}, nulls="all") == '{"x": null}'
 
-    class Inf:  # a result whose summary holds an infinity
+    class Inf:  # a result whose summary holds an infinity (and whose validity is fine)
+        validity = argparse.Namespace(to_dict=dict)
+
         def summary(self):
             return {"rho_end": 3000.0, "impact_speed": math.inf}
     monkeypatch.setattr(lumped.solver, "solve", lambda scene, **kw: Inf())
