@@ -67,15 +67,23 @@ def gaps(model, x):
     return gap_rod, gap_shell
 
 
+#: Contact force (a fraction of the step's force scale) below which a held contact would pull.
+PULL_TOL = 1e-9
+
+
 class ActiveSet:
     """The implicit integrator's contacts (:mod:`fem.implicit`): which unilateral contacts hold in
-    the current step, and what they do to its residual, Jacobian and end-of-step state.
+    the current step, what they do to its residual and Jacobian, and when they change.
 
-    The rod holds the inner node (``du_0 = r_m - x_0``) while its reaction is compressive; the
-    powder/shell interface nodes are tied (gap closed) while their contact force is compressive
-    (the axis, ``r_m = 0``, always holds its node). A tied pair or a node on the rod then moves
-    with the momentum-conserving common velocity (an impact's loss of kinetic energy is booked as
-    dissipated)."""
+    A holding contact is a constraint of the step: the rod holds the inner node at ``r_m`` (the
+    axis, ``r_m = 0``, always holds its node), a tied powder/shell pair moves as one node. Contacts
+    change at events, which the stepper places on step boundaries (it cuts the step there,
+    :meth:`event`): a contact is released when its force, compressive at the start of the step,
+    would pull at its end (the release at the zero of the force, interpolated linearly); a free
+    gap that the step would close is an impact (at the zero of the gap), an inelastic one
+    (:meth:`impact`: the node on the rod stops, the pair takes its momentum-conserving common
+    velocity; the kinetic energy lost is booked as dissipated). A persistent contact is a
+    constraint, not a sequence of impacts."""
 
     def __init__(self, model):
         self.inner = model.inner
@@ -84,13 +92,15 @@ class ActiveSet:
         self.pair = (p, p + 1) if p < model.n_elements else None
         self.rod = model.inner == ROD  # the compact starts on the rod
         self.tied = self.pair is not None  # and on the shell
+        self.force = [0.0, 0.0]  # contact forces (compressive > 0) at the end of the last step
 
     def save(self):
         """The active set, to :meth:`restore` after a failed attempt."""
-        return self.rod, self.tied
+        return self.rod, self.tied, tuple(self.force)
 
     def restore(self, saved):
-        self.rod, self.tied = saved
+        self.rod, self.tied = saved[0], saved[1]
+        self.force = list(saved[2])
 
     def holds_inner(self):
         """True when the inner node is held (the axis, or the compact on the rod)."""
@@ -129,40 +139,75 @@ class ActiveSet:
             if s + 1 < N:
                 ab[1, s + 1] = 0.0
 
-    def update(self, R, fscale, x1):
-        """Check the active set at a converged step (``R`` the unconstrained residual, ``fscale``
-        its force scale, ``x1`` the end-of-step radii): True if it holds, else switched (the step
-        is to be redone)."""
-        ok = True
-        if self.inner == ROD:
-            if self.rod and R[0] < -1e-9 * fscale:  # the rod would have to pull
-                self.rod, ok = False, False
-            elif not self.rod and x1[0] < self.r_rod:
-                self.rod, ok = True, False
-        if self.pair is not None:
-            p, s = self.pair
-            if self.tied and R[s] < -1e-9 * fscale:  # the contact force on the shell would pull it in
-                self.tied, ok = False, False
-            elif not self.tied and x1[s] < x1[p]:
-                self.tied, ok = True, False
-        return ok
+    def forces(self, R):
+        """Contact forces (compressive > 0) of the holding contacts at a converged step, from the
+        unconstrained residual ``R`` (what the rod or the powder must supply); 0 when free."""
+        f_rod = float(R[0]) if self.inner == ROD and self.rod else 0.0
+        f_pair = float(R[self.pair[1]]) if self.tied else 0.0
+        return [f_rod, f_pair]
 
-    def project(self, x1, v1, a1, mass_node):
-        """End of a step: a node on the rod (or the axis) at rest, a tied pair with the
-        momentum-conserving common velocity and acceleration (changed in place). Returns the
-        kinetic energy this dissipates (an impact's)."""
+    def event(self, x0, x1, R, fscale):
+        """The first contact event within a converged step from ``x0`` to ``x1`` (``R`` its
+        unconstrained residual): ``(s, k)`` with ``s`` the fraction of the step at which contact
+        ``k`` (0 the rod, 1 the powder/shell pair) changes, or None."""
+        first = None
+        f1 = self.forces(R)
+        for k, held in ((0, self.rod if self.inner == ROD else None), (1, self.tied if self.pair else None)):
+            if held is None:
+                continue
+            if held:
+                f0 = max(self.force[k], 0.0)
+                if f1[k] >= -PULL_TOL * fscale:
+                    continue
+                s = f0 / (f0 - f1[k])
+            else:
+                g0, g1 = self._gap(k, x0), self._gap(k, x1)
+                if g1 >= 0.0:
+                    continue
+                s = max(g0, 0.0) / (max(g0, 0.0) - g1)
+            if first is None or s < first[0]:
+                first = (s, k)
+        return first
+
+    def _gap(self, k, x):
+        if k == 0:
+            return x[0] - self.r_rod
+        p, s = self.pair
+        return x[s] - x[p]
+
+    def switch(self, k, v, a, mass_node):
+        """Contact ``k`` changes at the current step boundary (a release, or an impact:
+        :meth:`impact`); returns the kinetic energy the impact dissipates (0 for a release)."""
+        if k == 0:
+            self.rod = not self.rod
+            closing = self.rod
+        else:
+            self.tied = not self.tied
+            closing = self.tied
+        self.force[k] = 0.0
+        return self.impact(v, a, mass_node) if closing else 0.0
+
+    def impact(self, v, a, mass_node):
+        """The holding contacts' velocities and accelerations (changed in place): a node on the rod
+        (or the axis) at rest, a tied pair with the momentum-conserving common velocity and its
+        mass-weighted acceleration (the pair's equation of motion, the contact force being
+        internal to it). Returns the kinetic energy this dissipates (an impact's; zero to
+        round-off in a persistent contact)."""
         M = mass_node
-        ke0 = 0.5 * np.sum(M * v1 * v1)
-        if self.inner == ROD and self.rod:
-            v1[0] = a1[0] = 0.0
-            x1[0] = self.r_rod  # (to round-off already)
-        if self.inner == AXIS:
-            v1[0] = a1[0] = 0.0
+        ke0 = 0.5 * np.sum(M * v * v)
+        if self.holds_inner():
+            v[0] = a[0] = 0.0
         if self.tied:
             p, s = self.pair
-            x1[s] = x1[p]  # (to round-off already)
             mp, ms = M[p], M[s]
-            v1[p] = v1[s] = (mp * v1[p] + ms * v1[s]) / (mp + ms)
-            a1[p] = a1[s] = (mp * a1[p] + ms * a1[s]) / (mp + ms)
-        ke1 = 0.5 * np.sum(M * v1 * v1)
-        return ke0 - ke1
+            v[p] = v[s] = (mp * v[p] + ms * v[s]) / (mp + ms)
+            a[p] = a[s] = (mp * a[p] + ms * a[s]) / (mp + ms)
+        return ke0 - 0.5 * np.sum(M * v * v)
+
+    def hold(self, x1):
+        """Positions of the holding contacts at the end of a step (to round-off already)."""
+        if self.inner == ROD and self.rod:
+            x1[0] = self.r_rod
+        if self.tied:
+            p, s = self.pair
+            x1[s] = x1[p]

@@ -25,12 +25,16 @@ from lumped.pulse import p_c
 from .contact import AXIS, ActiveSet
 from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
 from .result import reached_zero_porosity, unloaded_density
-from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, ZERO_POROSITY
+from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_NUM, W_PL, ZERO_POROSITY
 from .stepper import Stepper, StepReport
 
 NEWTON_ITERATIONS = 40
 LINE_SEARCH = 8
 STEP_CUTS = 12
+#: Contact switches within one step at most (an event at the start of a step switches at once).
+EVENT_SWITCHES = 4
+#: An event closer than this fraction of the nominal step to the start of a step is taken there.
+MIN_EVENT_STEP = 1e-4
 
 
 class HHTStepper(Stepper):
@@ -58,6 +62,7 @@ class HHTStepper(Stepper):
         self.fi1 = np.empty(N)
         self.fi_n = np.zeros(N)
         self.fe_n = np.zeros(N)
+        self.g_n = np.zeros(N)  # HHT force (1 + alpha) n_n - alpha n_(n-1) at the start of the step
         self.scale_x = float(model.r0[-1])
         self.two_pi = 2.0 * math.pi
         self.contacts = ActiveSet(model)
@@ -69,6 +74,7 @@ class HHTStepper(Stepper):
     def start(self, state):
         m = self.model
         self.fe_n[-1] = -self.two_pi * state.x[-1] * self._p(state.t)
+        self.g_n = self.fi_n - self.fe_n
         state.a[:] = self.fe_n / m.mass_node
         if m.inner == AXIS:
             state.a[0] = 0.0
@@ -141,16 +147,48 @@ class HHTStepper(Stepper):
                 return (out, du), -1
         return None, min(int(np.argmax(np.abs(out[0]))), m.n_elements - 1)
 
-    def _attempt(self, state, dt):
-        """A step with the active set made consistent (at most a few switches)."""
-        for _ in range(4):
-            res, e = self._newton(state, dt)
-            if res is None:
-                return None, e
+    def _attempt(self, state, h):
+        """A step of at most ``h`` with the current active set, halved on failure (up to
+        :data:`STEP_CUTS` times): ``(res, h, None)``, or ``(None, h, report)`` on failure."""
+        for _ in range(STEP_CUTS):
+            res, e = self._newton(state, h)
+            if res is not None:
+                return res, h, None
+            h *= 0.5
+        inverted = e >= 0 and np.any(np.diff(state.x) < 0)
+        what = "inverted element" if inverted else "Newton without convergence"
+        return None, h, StepReport.of(INVERTED if inverted else NAN, max(e, 0),
+                                      f"{what} (step cut to {h * 1e6:.3g} us)")
+
+    def _step(self, state, h):
+        """One accepted step of at most ``h``, ending at the first contact event within it (the step
+        is cut there and the contact switched, :meth:`fem.contact.ActiveSet.event`). Returns None
+        or the failure's report."""
+        c = self.contacts
+        for switches in range(EVENT_SWITCHES + 1):
+            res, h_done, fail = self._attempt(state, h)
+            if fail is not None:
+                return fail
             (R, fscale, x1, _, _), _ = res
-            if self.contacts.update(R, fscale, x1):
-                return res, -1
-        return res, -1
+            ev = c.event(state.x, x1, R, fscale)
+            if ev is None or switches == EVENT_SWITCHES:
+                break
+            s, k = ev
+            if s * h_done <= MIN_EVENT_STEP * self.dt_nom:  # the event is at the start of the step
+                state.en[W_CONTACT] += c.switch(k, state.v, state.a, self.model.mass_node)
+                state.en[KE] = 0.5 * np.sum(self.model.mass_node * state.v * state.v)
+                continue
+            cut, h_cut, fail = self._attempt(state, s * h_done)
+            if fail is not None:
+                return fail
+            self._accept(state, cut, h_cut)
+            if h_cut == s * h_done:
+                state.en[W_CONTACT] += c.switch(k, state.v, state.a, self.model.mass_node)
+                state.en[KE] = 0.5 * np.sum(self.model.mass_node * state.v * state.v)
+            return None
+        self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)  # after a cut, recover by doubling
+        self._accept(state, res, h_done)
+        return None
 
     # -- stepping ------------------------------------------------------------------------------
     def advance(self, state, t_stop, nmax):
@@ -162,20 +200,9 @@ class HHTStepper(Stepper):
             h = min(self.dt, t_stop - state.t)
             if t_stop - state.t - h < 1e-3 * h:
                 h = t_stop - state.t
-            saved = self.contacts.save()
-            for cut in range(STEP_CUTS):
-                res, e = self._attempt(state, h)
-                if res is not None:
-                    break
-                self.contacts.restore(saved)
-                h *= 0.5
-            else:
-                inverted = e >= 0 and np.any(np.diff(state.x) < 0)
-                what = "inverted element" if inverted else "Newton without convergence"
-                return StepReport.of(INVERTED if inverted else NAN, max(e, 0),
-                                     f"{what} (step cut to {h * 1e6:.3g} us)")
-            self.dt = h if cut > 0 else min(self.dt_nom, 2.0 * self.dt)  # after a cut, recover by doubling
-            self._accept(state, res, h)
+            fail = self._step(state, h)
+            if fail is not None:
+                return fail
             if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.sig))):
                 return StepReport.of(NAN, 0)
             if reached_zero_porosity(m, unloaded_density(m, state.th)):
@@ -186,9 +213,20 @@ class HHTStepper(Stepper):
         (R, fscale, x1, a1, fe1), du = res
         m, en = self.model, state.en
         new = self.new
+        M = m.mass_node
         v1 = state.v + h * ((1.0 - self.gamma) * state.a + self.gamma * a1)
-        en[W_CONTACT] += self.contacts.project(x1, v1, a1, m.mass_node)
-        ke1 = 0.5 * np.sum(m.mass_node * v1 * v1)
+        # algorithmic dissipation (see the module): the kinetic energy change beyond the trapezoidal
+        # work of the inertial forces, and the HHT forces' difference from the trapezoidal ones
+        n0, n1 = self.fi_n - self.fe_n, self.fi1 - fe1
+        g1 = (1.0 + self.alpha) * n1 - self.alpha * n0
+        gain = (0.5 * np.sum(M * v1 * v1) - 0.5 * np.sum(M * state.v * state.v)
+                - 0.5 * np.dot(du, M * (state.a + a1)))
+        en[W_NUM] += 0.5 * np.dot(du, self.g_n + g1 - n0 - n1) - gain
+        self.g_n = g1
+        self.contacts.hold(x1)
+        en[W_CONTACT] += self.contacts.impact(v1, a1, M)
+        self.contacts.force = self.contacts.forces(R)
+        ke1 = 0.5 * np.sum(M * v1 * v1)
         xm = state.x + 0.5 * du
         Vm = m.volumes(xm)
         sm = 0.5 * (state.sig + new.sig)

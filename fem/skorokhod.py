@@ -1,10 +1,21 @@
 """The powder's Skorokhod return mapping (docs/fem.md, "Powder: elastic-plastic Skorokhod body").
 
-Backward Euler from the elastic trial state with the porosity (and so ``phi``, ``Psi`` and the
-moduli, :mod:`fem.materials`) frozen at the start of the step; the unknown of the scalar solve is the
-hardening increment ``dGamma0`` (the calibrated law has an infinite slope at ``Gamma0 = 0``, where a
-Newton iteration on ``dlambda`` stalls); the consistent tangent ``d sig / d deps`` for the implicit
-integrator. One point per call: the element loops of :mod:`fem.elements` call it for all points.
+Backward Euler from the elastic trial state (moduli, :mod:`fem.materials`, at the start of the step);
+the unknown of the scalar solve is the hardening increment ``dGamma0`` (the calibrated law has an
+infinite slope at ``Gamma0 = 0``, where a Newton iteration on ``dlambda`` stalls). Two forms:
+
+- :func:`powder_update` (the implicit integrator's): the yield surface at the end-of-step porosity,
+  ``phi(theta)``, ``Psi(theta)``, ``(1 - theta)``, with ``theta`` itself an unknown (fully backward
+  Euler), and the consistent tangent ``d sig / d deps`` of that map (the porosity's response
+  included), so that Newton converges quadratically. A surface frozen at the start-of-step porosity
+  lags the compaction by a step: the stress of a step is the yield stress of the porosity the step
+  started from, which makes the implicit answer first order in the step with a large constant
+  (docs/fem.md, "Accuracy of the implicit integrator").
+- :func:`powder_return` (the explicit integrator's): the surface at the start-of-step porosity, from
+  the point's cached quantities (:func:`powder_cache`). A CFL step changes the porosity by a tiny
+  fraction of what an implicit step does, and the explicit steps stay cheap.
+
+One point per call: the element loops of :mod:`fem.elements` call it for all points.
 """
 import math
 
@@ -16,6 +27,22 @@ from lumped.porosity import Psi, phi
 from .materials import bulk_shear, elastic_answer, elastic_trial, powder_young, tau0_eval
 
 THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
+#: Porosity iterations of :func:`powder_update` at most (Newton, bisection-safeguarded).
+POROSITY_ITERATIONS = 60
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def porosity_log_slopes(theta):
+    """``(d ln phi / d theta, d ln Psi / d theta)`` of eq. (2) of docs/model.md
+    (``phi = (1 - theta)^(5/3)``, ``Psi = (2/3) (1 - theta + theta^2/2) phi / theta``)."""
+    lphi = -(5.0 / 3.0) / (1.0 - theta)
+    return lphi, (theta - 1.0) / (1.0 - theta + 0.5 * theta * theta) + lphi - 1.0 / theta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def surface_terms(theta):
+    """``(phi, 1/Psi)`` of the yield surface at porosity ``theta`` (``1/Psi = 0`` for the dense solid)."""
+    return phi(theta), (1.0 / Psi(theta) if theta > THETA_DENSE else 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -48,42 +75,138 @@ def powder_cache(theta, Gamma0, E_s, nu_s, hx, hc, G_hi):
     """Quantities of a powder point that change only when it yields: ``(K, G, phi, 1/Psi,
     tau0)`` at ``(theta, Gamma0)`` (``1/Psi = 0`` for the dense solid)."""
     K, G = bulk_shear(powder_young(E_s, theta), nu_s)
-    iPs = 1.0 / Psi(theta) if theta > THETA_DENSE else 0.0
+    ph, iPs = surface_terms(theta)
     tau, _ = tau0_eval(hx, hc, G_hi, Gamma0)
-    return K, G, phi(theta), iPs, tau
+    return K, G, ph, iPs, tau
 
 
 @njit(cache=True, error_model="numpy")
 def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_tangent, sig, D, depsp):
-    """Skorokhod return mapping at one point (docs/fem.md, "Powder: elastic-plastic Skorokhod body").
+    """Skorokhod return mapping at one point with the yield surface at the end-of-step porosity (the
+    implicit integrator's; docs/fem.md, "Powder: elastic-plastic Skorokhod body").
 
     Elastic trial ``sig_tr = sig_n + C(theta_n) : deps``; yield
-    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0(Gamma0)^2``; return
-    ``s = s_tr / (1 + 4 G dlambda/phi)``, ``sigma_m = sigma_m,tr / (1 + 2 K dlambda/Psi)``; the
-    unknown is the hardening increment ``g = dGamma0`` (``dlambda = g / (2 tau0(Gamma0_n + g))``),
-    found by a safeguarded Newton (bracketing) solve of the monotone ``f(g) = 0``.
+    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0(Gamma0)^2`` at the new ``theta`` and
+    ``Gamma0``; return ``s = s_tr / (1 + 4 G dlambda/phi)``,
+    ``sigma_m = sigma_m,tr / (1 + 2 K dlambda/Psi)``; porosity from the plastic volume change,
+    ``1 - theta = (1 - theta_n) exp(-tr deps^p)`` (exact mass balance of the log strains). For a
+    given ``theta`` the unknown is the hardening increment ``g = dGamma0``
+    (``dlambda = g / (2 tau0(Gamma0_n + g))``), the root of a monotone scalar equation; ``theta`` is
+    the root of ``theta - theta_1(theta)`` (Newton with the exact slope, safeguarded by the bracket
+    ``(0, theta_n)`` under compression, ``(theta_n, 1)`` under tension). The pores close only in the
+    limit (``1/Psi -> 0`` as ``theta -> 0``).
 
     Writes the new stress ``sig`` (3), the plastic strain increment ``depsp`` (3) and, if
     ``want_tangent``, the consistent tangent ``D = d sig / d deps`` (3x3). Returns
-    ``(theta, Gamma0, dlambda, g)``; porosity from the plastic volume change,
-    ``1 - theta = (1 - theta_n) exp(-tr deps^p)`` (exact mass balance of the log strains).
+    ``(theta, Gamma0, dlambda, g)``.
     """
     K, G, ph, iPs, tau_n = powder_cache(theta_n, Gamma_n, E_s, nu_s, hx, hc, G_hi)
-    return powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
-                         sig, D, depsp)
+    th1, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, hx, hc, G_hi,
+                                  want_tangent, sig, D, depsp)
+    if dg == 0.0 or theta_n <= THETA_DENSE:  # elastic, or a dense solid (no plastic volume change)
+        return th1, g, dl, dg
+    lam = K - 2.0 * G / 3.0
+    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
+    m = (t0 + t1 + t2) / 3.0
+    s0, s1, s2 = t0 - m, t1 - m, t2 - m
+    ss = s0 * s0 + s1 * s1 + s2 * s2
+    if m < 0.0:
+        lo, hi = 0.0, theta_n
+    else:
+        lo, hi = theta_n, 1.0
+    th = min(max(th1, lo), hi)
+    if not lo < th < hi:
+        th = 0.5 * (lo + hi)
+    tol = max(1e-14 * theta_n, 4e-16)
+    for _ in range(POROSITY_ITERATIONS):
+        ph, iPs = surface_terms(th)
+        th1, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, th, ph, iPs, tau_n, hx, hc, G_hi,
+                                      False, sig, D, depsp)
+        h = th - th1
+        if abs(h) <= tol or hi - lo <= tol:
+            break
+        if h > 0.0:
+            hi = th
+        else:
+            lo = th
+        tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+        F1_dl, F1_th, X_dl, X_th = _porosity_partials(ss, m, K, G, th, dl, tau, dtau)[:4]
+        slope = 1.0 - (1.0 - th1) * (X_th - X_dl * F1_th / F1_dl)
+        tn = th - h / slope if slope > 0.0 else -1.0
+        th = tn if lo < tn < hi else 0.5 * (lo + hi)
+    if want_tangent:
+        tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+        _porosity_tangent(s0, s1, s2, m, ss, K, G, th1, dl, tau, dtau, D)
+    return th1, g, dl, dg
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _porosity_partials(ss, m, K, G, theta, dl, tau, dtau):
+    """Partial derivatives of the two equations of :func:`powder_update` in ``(dlambda, theta)``:
+    the yield condition ``F1 = Q - (1 - theta) tau0^2`` (``Q = a^2 s:s/phi + b^2 m^2/Psi`` of the
+    trial state, ``a = phi / (phi + 4 G dlambda)``, ``b = 1 / (1 + 2 K dlambda / Psi)``,
+    ``g = 2 tau0 dlambda``) and the plastic volume change ``X = tr deps^p = 2 dlambda b m / Psi``.
+    Returns ``(F1_dl, F1_th, X_dl, X_th, a, b, a_dl, b_dl, a_th, b_th)``."""
+    ph, iPs = surface_terms(theta)
+    lphi, lPsi = porosity_log_slopes(theta)
+    diPs = -iPs * lPsi
+    m2 = m * m
+    a = ph / (ph + 4.0 * G * dl)
+    b = 1.0 / (1.0 + 2.0 * K * dl * iPs)
+    a_dl = -4.0 * G * a * a / ph
+    b_dl = -2.0 * K * b * b * iPs
+    a_th = a * (1.0 - a) * lphi
+    b_th = -2.0 * K * dl * b * b * diPs
+    Q_dl = 2.0 * a * a_dl * ss / ph + 2.0 * b * b_dl * m2 * iPs
+    Q_th = 2.0 * a * a_th * ss / ph - a * a * ss * lphi / ph + 2.0 * b * b_th * m2 * iPs + b * b * m2 * diPs
+    den = 1.0 - 2.0 * dl * dtau
+    if den < 1e-12:
+        den = 1e-12
+    dg = 2.0 * tau / den
+    F1_dl = Q_dl - 2.0 * (1.0 - theta) * tau * dtau * dg
+    F1_th = Q_th + tau * tau
+    X_dl = 2.0 * m * iPs * (b + dl * b_dl)
+    X_th = 2.0 * dl * m * (b_th * iPs + b * diPs)
+    return F1_dl, F1_th, X_dl, X_th, a, b, a_dl, b_dl, a_th, b_th
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _porosity_tangent(s0, s1, s2, m, ss, K, G, theta, dl, tau, dtau, D):
+    """The consistent tangent of :func:`powder_update`: ``sig = a s_tr + b m_tr I`` with ``dlambda``
+    and ``theta`` responding to ``deps`` through the yield condition and the porosity equation
+    ``theta = 1 - (1 - theta_n) exp(-X)`` (linearised, a 2x2 solve per strain component)."""
+    F1_dl, F1_th, X_dl, X_th, a, b, a_dl, b_dl, a_th, b_th = _porosity_partials(ss, m, K, G, theta, dl, tau,
+                                                                              dtau)
+    ph, iPs = surface_terms(theta)
+    one_t = 1.0 - theta
+    F2_dl = -one_t * X_dl
+    F2_th = 1.0 - one_t * X_th
+    r2 = one_t * 2.0 * dl * b * iPs * K  # - dF2/deps_j (the same for every j: volumetric)
+    det = F1_dl * F2_th - F1_th * F2_dl
+    sv = (s0, s1, s2)
+    for j in range(3):
+        r1 = -((2.0 * a * a / ph) * 2.0 * G * sv[j] + 2.0 * b * b * iPs * m * K)  # - dF1/deps_j
+        dl_j = (r1 * F2_th - F1_th * r2) / det
+        th_j = (F1_dl * r2 - F2_dl * r1) / det
+        for i in range(3):
+            pd = (1.0 if i == j else 0.0) - 1.0 / 3.0
+            D[i, j] = a * 2.0 * G * pd + b * K + sv[i] * (a_dl * dl_j + a_th * th_j) + m * (b_dl * dl_j
+                                                                                           + b_th * th_j)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
                   depsp):
-    """:func:`powder_update` with the point's :func:`powder_cache` given (explicit steps keep it
-    per element and refresh it after plastic steps only).
+    """The return mapping with the yield surface at the start-of-step porosity ``theta_n`` (the
+    explicit integrator's, see the module), the point's :func:`powder_cache` given (explicit steps
+    keep it per element and refresh it after plastic steps only). Same returns as
+    :func:`powder_update`.
 
     Reaching zero porosity within a step (``Psi`` frozen at ``theta_n`` would take the plastic
     volume change past it): the step is redone with the plastic volume change fixed at what
     closes the pores, ``tr deps_p = ln(1 - theta_n)``, and a dense solid's return for the rest
     (``1/Psi = 0``), so that ``theta = 0`` exactly and no mass is lost in the porosity."""
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi,
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, hx, hc, G_hi,
                                  want_tangent, sig, D, depsp)
     if th >= 0.0:
         return th, g, dl, dg
@@ -91,7 +214,7 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     d2 = np.empty(3)
     for i in range(3):
         d2[i] = deps[i] - trp / 3.0
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, ph, 0.0, tau_n, hx, hc, G_hi,
+    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, theta_n, ph, 0.0, tau_n, hx, hc, G_hi,
                                  want_tangent, sig, D, depsp)
     for i in range(3):
         depsp[i] += trp / 3.0
@@ -99,16 +222,18 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig, D,
-                 depsp):
-    """The return mapping proper; returns a negative porosity if the pores would close."""
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig,
+                 D, depsp):
+    """The return mapping proper with the yield surface at porosity ``theta_s`` (``ph``, ``iPs`` its
+    ``phi``, ``1/Psi``); the porosity from ``theta_n`` and the plastic volume change. Returns a
+    negative porosity if the pores would close. The tangent (if wanted) holds ``theta_s`` fixed."""
     lam = K - 2.0 * G / 3.0
     tr = deps[0] + deps[1] + deps[2]
     t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
     m = (t0 + t1 + t2) / 3.0
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
-    one_t = 1.0 - theta_n
+    one_t = 1.0 - theta_s
     sq1t = math.sqrt(one_t)
     Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
     depsp[0] = depsp[1] = depsp[2] = 0.0
@@ -158,7 +283,7 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G_
     depsp[1] = dl * (2.0 * a * s1 / ph + vol)
     depsp[2] = dl * (2.0 * a * s2 / ph + vol)
     trp = depsp[0] + depsp[1] + depsp[2]
-    theta = 1.0 - one_t * math.exp(-trp)
+    theta = 1.0 - (1.0 - theta_n) * math.exp(-trp)
     if want_tangent:
         # consistency: Q(dl, s_tr, m_tr) = (1 - theta) tau0(Gamma_n + g)^2, g = 2 tau0 dl
         da = -4.0 * G * a * a / ph

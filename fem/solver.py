@@ -20,7 +20,7 @@ from .end_rule import EndRule, default_time_cap, window
 from .mesh import POWDER
 from .result import (HISTORY_KEYS, FemResult, loaded_density, reached_zero_porosity, unloaded_density,
                      unloaded_element_density)
-from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC, Status
+from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_NUM, W_PL, W_VISC, Status
 from .stepper import State
 
 #: Fewest steps per pulse period (rest window under a step) either integrator takes.
@@ -101,7 +101,7 @@ def _result(model, state, ended_by, runtime, integrator, history, times):
     gap_rod, gap_shell = gaps(model, state.x)
     en = state.en
     W = en[W_EXT]
-    resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT]
+    resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT] - en[W_NUM]
     return FemResult(
         rho_end=rho_end, rho_loaded=loaded_density(model, state.x), theta_min=float(th.min()),
         theta_max=float(th.max()), theta_std=float(np.sqrt(np.sum(m * (th - tmean) ** 2) / m.sum())),
@@ -115,7 +115,7 @@ def _result(model, state, ended_by, runtime, integrator, history, times):
         left=model.left.copy(),
         mass_e=model.mass_e.copy(), mass_node=model.mass_node.copy(),
         energy={"work": W, "kinetic": en[KE], "elastic": en[W_EL], "plastic": en[W_PL], "viscous": en[W_VISC],
-                "contact": en[W_CONTACT], "residual": resid},
+                "contact": en[W_CONTACT], "numerical": en[W_NUM], "residual": resid},
         history=hist, times=list(times))
 
 

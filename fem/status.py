@@ -22,7 +22,8 @@ OK, NAN, INVERTED, ZERO_POROSITY = (int(s) for s in Status)
 #: the work of ``p_c``, elastic, plastic and artificial-viscosity energy, kinetic energy;
 #: ``TENSION``, the largest radial or hoop stress in the powder since the caller last reset it;
 #: ``T_LAST_YIELD``, the time of the last plastic step; ``W_CONTACT``, the energy contact impacts
-#: dissipated (:mod:`fem.contact`).
-W_EXT, W_EL, W_PL, W_VISC, KE, TENSION, T_LAST_YIELD, W_CONTACT = range(8)
+#: dissipated (:mod:`fem.contact`); ``W_NUM``, the implicit integrator's algorithmic dissipation
+#: (:mod:`fem.implicit`; the explicit one's numerical dissipation is its artificial viscosity, ``W_VISC``).
+W_EXT, W_EL, W_PL, W_VISC, KE, TENSION, T_LAST_YIELD, W_CONTACT, W_NUM = range(9)
 #: Length of the energy vector.
-N_ENERGY = 8
+N_ENERGY = 9

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fem.materials import compile_hardening, copper_update, tau0_eval
-from fem.skorokhod import powder_cache, powder_update
+from fem.skorokhod import powder_cache, powder_return, powder_update
 from lumped import copper
 from lumped.hardening import TableHardening
 from lumped.porosity import Psi, phi
@@ -33,13 +33,20 @@ def test_compiled_table_hardening():
     assert np.max(np.abs(got - law.tau0(G))) <= 1e-5 * law.tau0_max
 
 
-def _powder_step(sig_n, theta, Gamma, deps, scale=1.0, powder=AM):
+def _powder_step(sig_n, theta, Gamma, deps, scale=1.0, powder=AM, frozen=False):
+    """One return mapping: the implicit integrator's (surface at the end-of-step porosity), or with
+    ``frozen`` the explicit one's (surface at the start-of-step porosity)."""
     hx, hc, G_hi = compile_hardening(powder.hardening)
     sig = np.empty(3)
     D = np.empty((3, 3))
     dp = np.empty(3)
-    out = powder_update(np.asarray(sig_n, float), theta, Gamma, np.asarray(deps, float), powder.E_s * scale,
-                        powder.nu_s, hx, hc, G_hi, True, sig, D, dp)
+    sig_n, deps = np.asarray(sig_n, float), np.asarray(deps, float)
+    if frozen:
+        cache = powder_cache(theta, Gamma, powder.E_s * scale, powder.nu_s, hx, hc, G_hi)
+        out = powder_return(sig_n, theta, Gamma, deps, *cache, hx, hc, G_hi, True, sig, D, dp)
+    else:
+        out = powder_update(sig_n, theta, Gamma, deps, powder.E_s * scale, powder.nu_s, hx, hc, G_hi, True, sig,
+                            D, dp)
     return out, sig, D, dp
 
 
@@ -51,33 +58,36 @@ def _on_surface(direction, theta, Gamma):
     return direction * math.sqrt((1 - theta) / F1) * float(AM.hardening.tau0(Gamma))
 
 
+@pytest.mark.parametrize("frozen", [False, True])
 @pytest.mark.parametrize("theta,Gamma", [(0.54224, 0.0), (0.4, 0.3), (0.1, 1.0), (0.01, 1.5)])
 @pytest.mark.parametrize("deps", [(-1e-3, -1e-3, 0.0), (-2e-3, 5e-4, 0.0), (3e-4, -1e-3, 0.0)])
-def test_return_mapping_on_yield_surface(theta, Gamma, deps):
+def test_return_mapping_on_yield_surface(theta, Gamma, deps, frozen):
     """After a plastic step the stress is on the yield surface F = 0, dGamma0 = 2 tau0 dlambda
     (tau0 at the new Gamma0), the plastic strain is the associated flow
     dlambda (2 s/phi + 2 sigma_m/(3 Psi) I), and dGamma0 equals the hardening rate
-    sqrt(phi d'p:d'p + Psi (tr dp)^2) / sqrt(1 - theta) (docs/fem.md)."""
+    sqrt(phi d'p:d'p + Psi (tr dp)^2) / sqrt(1 - theta) (docs/fem.md), all at the end-of-step
+    porosity (the implicit integrator's return mapping) or, ``frozen``, at the start-of-step one
+    (the explicit integrator's)."""
     law = AM.hardening
-    ph, Ps = phi(theta), Psi(theta)
     deps = np.asarray(deps)
     nu = AM.nu_s  # start on the surface, in the direction the elastic increment points to
     sig_n = _on_surface(nu / (1 - 2 * nu) * deps.sum() + deps + np.array([0, 0, 0.3 * deps.sum()]), theta,
                         Gamma)
-    (th1, G1, dl, g), sig, D, dp = _powder_step(sig_n, theta, Gamma, deps)
+    (th1, G1, dl, g), sig, D, dp = _powder_step(sig_n, theta, Gamma, deps, frozen=frozen)
     assert dl > 0 and g > 0
+    th_s = theta if frozen else th1  # the porosity of the yield surface
+    ph, Ps = phi(th_s), Psi(th_s)
     m = sig.mean()
     s = sig - m
     tau = law.tau0(G1)
-    tau_c = tau0_eval(*compile_hardening(law), G1)[0]
-    F = s @ s / ph + m * m / Ps - (1 - theta) * tau ** 2
+    F = s @ s / ph + m * m / Ps - (1 - th_s) * tau ** 2
     # tau0 of the law vs its compiled spline (1e-7 tau0_max, test above): F to 1e-6 relative
-    assert abs(F) <= 1e-6 * (1 - theta) * tau ** 2
+    assert abs(F) <= 1e-6 * (1 - th_s) * tau ** 2
     assert g == pytest.approx(2 * tau * dl, rel=1e-7)  # with the law's tau0
     flow = dl * (2 * s / ph + 2 * m / (3 * Ps))
     assert np.allclose(dp, flow, rtol=1e-10, atol=1e-16)
     dev = dp - dp.mean()
-    rate = math.sqrt(ph * dev @ dev + Ps * dp.sum() ** 2) / math.sqrt(1 - theta)
+    rate = math.sqrt(ph * dev @ dev + Ps * dp.sum() ** 2) / math.sqrt(1 - th_s)
     assert g == pytest.approx(rate, rel=1e-8)
     # porosity from the plastic volume change: 1 - theta1 = (1 - theta) exp(-tr dp)
     assert 1 - th1 == pytest.approx((1 - theta) * math.exp(-dp.sum()), rel=1e-14)
