@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import report as rep
-from .fem_view import FEM_COLUMNS, density_history, fem_row, mesh_levels, refine_scene, theta_profile
+from .fem_view import FEM_COLUMNS, density_history, fem_row, theta_profile
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[1] / "scenes" / "default.toml"
 JSON_KEYS = ("lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min", "fem_theta_max",
@@ -66,10 +66,11 @@ def run_lumped(scene):
 
 def crosscheck(scene, levels=3, finest=None, progress=False):
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
-    import fem
-    from fem.refine import richardson
-    from lumped.scene import with_overrides
     from tqdm import tqdm
+
+    import fem
+    from fem.refine import refined_plans, richardson
+    from lumped.scene import with_overrides
 
     lum, t_lum = run_lumped(scene)
     note = None
@@ -82,14 +83,14 @@ def crosscheck(scene, levels=3, finest=None, progress=False):
                 "the quasi-static limit of infinitely many periods), which a field model cannot follow: "
                 f"both models are compared on a finite train of {n} period(s) (pulse.cycles = {n}).")
     rows, results = [], []
-    lv = mesh_levels(scene, levels, finest)
-    bar = tqdm(lv, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
-    for k, (n_p, n_s) in enumerate(bar):
-        bar.set_postfix(powder_elements=n_p)
-        s = refine_scene(scene, n_p, n_s, dt_factor=2.0 ** (levels - 1 - k))
-        r = fem.run(s, progress=False)
+    top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
+    plans = refined_plans(top, levels, finest=True, lumped=lum, command="crosscheck")
+    bar = tqdm(plans, desc="FE levels", unit="mesh", disable=not progress, file=sys.stderr, leave=False)
+    for plan in bar:
+        bar.set_postfix(powder_elements=plan.elements_powder)
+        r = fem.run(plan, progress=False)
         results.append(r)
-        rows.append(fem_row(r, s))
+        rows.append(fem_row(r, plan))
     ex = richardson([r["rho_end"] for r in rows])
     return CrossCheck(scene, lum, t_lum, rows, results, ex, note)
 
@@ -157,7 +158,7 @@ def plot(cc, directory):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows)):
+    for k, (r, rw) in enumerate(zip(cc.fem_results, cc.fem_rows, strict=True)):
         xm, th = theta_profile(r)
         ax.plot(xm * 1e3, th, "-", color=f"C{k}", lw=1 + 0.5 * k,
                 label=f"FE {rw['elements_powder']}+{rw['elements_shell']} el.")
@@ -256,10 +257,11 @@ def add_parser(sub):
 
 
 def main(args):
+    from fem.settings import load_scene
     from fem.solver import FemRunError
-    from lumped.scene import load_scene, parse_overrides
+    from lumped.scene import parse_overrides
 
-    from .cli_util import BadInput
+    from .errors import BadInput
 
     if args.levels < 2:
         raise BadInput(f"--levels must be >= 2 (got {args.levels})")

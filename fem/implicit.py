@@ -25,7 +25,20 @@ from lumped.pulse import p_c
 from .contact import AXIS, ActiveSet
 from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
 from .result import reached_zero_porosity, unloaded_density
-from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_CONTACT, W_EL, W_EXT, W_NUM, W_PL, ZERO_POROSITY
+from .status import (
+    INVERTED,
+    KE,
+    NAN,
+    OK,
+    T_LAST_YIELD,
+    TENSION,
+    W_CONTACT,
+    W_EL,
+    W_EXT,
+    W_NUM,
+    W_PL,
+    ZERO_POROSITY,
+)
 from .stepper import Stepper, StepReport
 
 NEWTON_ITERATIONS = 40
@@ -186,7 +199,8 @@ class HHTStepper(Stepper):
                 state.en[W_CONTACT] += c.switch(k, state.v, state.a, self.model.mass_node)
                 state.en[KE] = 0.5 * np.sum(self.model.mass_node * state.v * state.v)
             return None
-        self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)  # after a cut, recover by doubling
+        # after a cut, recover by doubling
+        self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)
         self._accept(state, res, h_done)
         return None
 

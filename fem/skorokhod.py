@@ -222,8 +222,8 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent, sig,
-                 D, depsp):
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+                 sig, D, depsp):
     """The return mapping proper with the yield surface at porosity ``theta_s`` (``ph``, ``iPs`` its
     ``phi``, ``1/Psi``); the porosity from ``theta_n`` and the plastic volume change. Returns a
     negative porosity if the pores would close. The tangent (if wanted) holds ``theta_s`` fixed."""
