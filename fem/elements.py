@@ -74,10 +74,10 @@ def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
     The quadratic term captures the compaction fronts (plastic shocks; its dissipation depends on
     the velocity jump only), the linear one damps the ringing of elastic fronts. The usual linear
     term ``c_l c |d|`` on the whole rate dissipates, wherever the powder compacts plastically, in
-    proportion to the *elastic* speed ``c ~ sqrt(elastic_scale)``: at ``elastic_scale`` 100 it made
-    ``rho_end`` 1.3 % low at 200 elements, 3.6 % at 50. On the elastic part of the rate it vanishes
-    in the stiff limit (``d_el ~ 1/E``), and the error at a mesh no longer grows with the moduli
-    (README "Artificial viscosity"). The stable step keeps the full linear share
+    proportion to the *elastic* speed ``c ~ sqrt(elastic_scale)``, and its error grew with the
+    moduli. On the elastic part of the rate it vanishes in the stiff limit (``d_el ~ 1/E``), and the
+    error at a mesh no longer grows with the moduli (docs/fem.md, "Time integration"; measured in
+    docs/results.md). The stable step keeps the full linear share
     (:func:`element_step`), a bound whatever the split of the rate."""
     if d >= 0.0:
         return 0.0

@@ -1,19 +1,33 @@
 """Implicit HHT-alpha (Newmark family) integrator with Newton on the consistent tangent of the
-return mappings (docs/fem.md, "Time integration": long pulses, ``T`` in ms).
+return mappings (docs/fem.md, "Time integration", "Accuracy of the implicit integrator").
 
 ``beta = (1 - alpha)^2 / 4``, ``gamma = 1/2 - alpha`` (``alpha`` in ``[-1/3, 0]``; ``-1/3``
 damps unresolved elastic modes most). The unknown of a step is the displacement increment
 ``du``; the residual ``M a1 + (1 + alpha)(f_int1 - f_ext1) - alpha (f_int0 - f_ext0)`` with the
 pressure on the current outer surface; a tridiagonal (banded) Jacobian; a backtracking line
 search on ``|R|`` (elastic/plastic switching can make plain Newton cycle). A step that fails is
-cut in half (up to 12 times) and the step then recovers by doubling.
+cut in half (up to :data:`STEP_CUTS` times) and the step then recovers by doubling.
 
-Contacts by an active set (:class:`fem.contact.ActiveSet`): the rod holds the inner node while
-its reaction is compressive, the powder/shell interface nodes are tied while their contact force is
-compressive; a step is redone when the set it converged with does not hold.
+What makes the answer as accurate as the explicit one at a step of ``T/400``:
 
-Energies: trapezoidal on the stress power (no artificial viscosity here); the HHT dissipation of
-unresolved modes stays in the residual.
+- the powder's return mapping with the yield surface at the end-of-step porosity
+  (:func:`fem.skorokhod.powder_update`) and its consistent tangent;
+- contacts as constraints of the step (:class:`fem.contact.ActiveSet`), changed only at events
+  placed on step boundaries: the step is cut where a held contact's force would turn tensile
+  (release) or a free gap closes (impact, inelastic, momentum-conserving);
+- after an impact, :data:`IMPACT_STEPS` steps of the smallest element's elastic transit time
+  (then doubling back to the nominal step): the compaction wave the impact starts is resolved while
+  it leaves the contact; an unresolved impact over-compacts the powder next to the contact.
+
+Energies: trapezoidal on the stress power (no artificial viscosity here), the work of ``p_c``
+trapezoidal on the outer node, impacts as :meth:`fem.contact.ActiveSet.impact` dissipates them, and
+the algorithmic dissipation of HHT-alpha (slot :data:`fem.status.W_NUM`, the implicit's counterpart
+of the explicit's artificial viscosity) from the scheme's exact energy identity: per step,
+``du . (g_bar - n_bar)`` less the kinetic energy change beyond the trapezoidal work of the inertial
+forces ``du . M (a0 + a1) / 2``, with ``n = f_int - f_ext`` and ``g`` the HHT force
+``(1 + alpha) n1 - alpha n0`` (``M a = -g`` at every step end; bars: the two ends' mean). It is zero
+for the trapezoidal rule (``alpha = 0``); what remains in the residual is the trapezoidal stress
+power's difference from the nodal forces' work and the Newton tolerance.
 """
 import math
 
@@ -48,6 +62,9 @@ STEP_CUTS = 12
 EVENT_SWITCHES = 4
 #: An event closer than this fraction of the nominal step to the start of a step is taken there.
 MIN_EVENT_STEP = 1e-4
+#: Steps of the smallest element's elastic transit time that follow an impact (then the step
+#: recovers by doubling): the impact's wave is resolved while it leaves the contact.
+IMPACT_STEPS = 32
 
 
 class HHTStepper(Stepper):
@@ -79,6 +96,9 @@ class HHTStepper(Stepper):
         self.scale_x = float(model.r0[-1])
         self.two_pi = 2.0 * math.pi
         self.contacts = ActiveSet(model)
+        self.resolve_left = 0
+        self.iterations = 0  # Newton iterations so far (the cost besides the steps)
+        self.dt_impact = float(np.min(model.element_transit_times()))
 
     def _p(self, t):
         m = self.model
@@ -142,6 +162,7 @@ class HHTStepper(Stepper):
             return None, e
         r_norm = np.abs(self.contacts.residual(out[0], du, state.x)).max()
         for _ in range(NEWTON_ITERATIONS):
+            self.iterations += 1
             ab = self._jacobian(dt, p1)
             dx = solve_banded((1, 2), ab, -self.contacts.residual(out[0], du, state.x))
             step = 1.0
@@ -173,34 +194,45 @@ class HHTStepper(Stepper):
         return None, h, StepReport.of(INVERTED if inverted else NAN, max(e, 0),
                                       f"{what} (step cut to {h * 1e6:.3g} us)")
 
+    def _switch(self, state, k):
+        """Contact ``k`` changes at the current step boundary; an impact books what it dissipates
+        and starts the impact window (:data:`IMPACT_STEPS` steps of the smallest element's elastic
+        transit time)."""
+        M = self.model.mass_node
+        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M)
+        state.en[KE] = 0.5 * np.sum(M * state.v * state.v)
+        if self.contacts.rod if k == 0 else self.contacts.tied:
+            self.resolve_left = IMPACT_STEPS
+            self.dt = min(self.dt, self.dt_impact)
+
     def _step(self, state, h):
         """One accepted step of at most ``h``, ending at the first contact event within it (the step
         is cut there and the contact switched, :meth:`fem.contact.ActiveSet.event`). Returns None
         or the failure's report."""
-        c = self.contacts
         for switches in range(EVENT_SWITCHES + 1):
             res, h_done, fail = self._attempt(state, h)
             if fail is not None:
                 return fail
             (R, fscale, x1, _, _), _ = res
-            ev = c.event(state.x, x1, R, fscale)
+            ev = self.contacts.event(state.x, x1, R, fscale)
             if ev is None or switches == EVENT_SWITCHES:
                 break
             s, k = ev
             if s * h_done <= MIN_EVENT_STEP * self.dt_nom:  # the event is at the start of the step
-                state.en[W_CONTACT] += c.switch(k, state.v, state.a, self.model.mass_node)
-                state.en[KE] = 0.5 * np.sum(self.model.mass_node * state.v * state.v)
+                self._switch(state, k)
+                h = min(h, self.dt)
                 continue
             cut, h_cut, fail = self._attempt(state, s * h_done)
             if fail is not None:
                 return fail
             self._accept(state, cut, h_cut)
             if h_cut == s * h_done:
-                state.en[W_CONTACT] += c.switch(k, state.v, state.a, self.model.mass_node)
-                state.en[KE] = 0.5 * np.sum(self.model.mass_node * state.v * state.v)
+                self._switch(state, k)
             return None
-        # after a cut, recover by doubling
-        self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)
+        if self.resolve_left > 0:  # within an impact window: hold the step
+            self.resolve_left -= 1
+        else:  # after a cut, recover by doubling
+            self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)
         self._accept(state, res, h_done)
         return None
 
@@ -229,8 +261,7 @@ class HHTStepper(Stepper):
         new = self.new
         M = m.mass_node
         v1 = state.v + h * ((1.0 - self.gamma) * state.a + self.gamma * a1)
-        # algorithmic dissipation (see the module): the kinetic energy change beyond the trapezoidal
-        # work of the inertial forces, and the HHT forces' difference from the trapezoidal ones
+        # algorithmic dissipation (the module's energy identity)
         n0, n1 = self.fi_n - self.fe_n, self.fi1 - fe1
         g1 = (1.0 + self.alpha) * n1 - self.alpha * n0
         gain = (0.5 * np.sum(M * v1 * v1) - 0.5 * np.sum(M * state.v * state.v)

@@ -129,13 +129,13 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
             hi = th
         else:
             lo = th
-        tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+        tau, dtau = tau0_eval(hx, hc, G_hi, g)
         F1_dl, F1_th, X_dl, X_th = _porosity_partials(ss, m, K, G, th, dl, tau, dtau)[:4]
         slope = 1.0 - (1.0 - th1) * (X_th - X_dl * F1_th / F1_dl)
         tn = th - h / slope if slope > 0.0 else -1.0
         th = tn if lo < tn < hi else 0.5 * (lo + hi)
     if want_tangent:
-        tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+        tau, dtau = tau0_eval(hx, hc, G_hi, g)
         _porosity_tangent(s0, s1, s2, m, ss, K, G, th1, dl, tau, dtau, D)
     return th1, g, dl, dg
 

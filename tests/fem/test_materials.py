@@ -99,15 +99,20 @@ def test_return_mapping_elastic_inside():
 
 
 @pytest.mark.parametrize("deps", [(-1e-3, -1e-3, 0.0), (-2e-3, 5e-4, 0.0)])
-def test_powder_tangent_matches_finite_differences(deps):
+@pytest.mark.parametrize("sig_n,theta,Gamma", [([-1e7, -2e7, -1.5e7], 0.4, 0.3),
+                                               ([0.0, 0.0, 0.0], AM.theta0, 0.05)])
+def test_powder_tangent_matches_finite_differences(deps, sig_n, theta, Gamma):
+    """The consistent tangent of the implicit integrator's return mapping (the end-of-step
+    porosity's response included) is the derivative of its stress, by central differences; the
+    loose powder's step changes the porosity most."""
     deps = np.array(deps)
-    _, sig, D, _ = _powder_step([-1e7, -2e7, -1.5e7], 0.4, 0.3, deps)
+    _, sig, D, _ = _powder_step(sig_n, theta, Gamma, deps)
     h = 1e-9
     for j in range(2):
         e = np.zeros(3)
         e[j] = h
-        sp = _powder_step([-1e7, -2e7, -1.5e7], 0.4, 0.3, deps + e)[1]
-        sm = _powder_step([-1e7, -2e7, -1.5e7], 0.4, 0.3, deps - e)[1]
+        sp = _powder_step(sig_n, theta, Gamma, deps + e)[1]
+        sm = _powder_step(sig_n, theta, Gamma, deps - e)[1]
         assert np.allclose(D[:, j], (sp - sm) / (2 * h), rtol=1e-5, atol=1e-6 * np.abs(D).max())
 
 

@@ -92,15 +92,17 @@ def test_mass_exact_and_porosity_consistent(which, explicit_run, implicit_run):
 
 @pytest.mark.parametrize("which", ["explicit", "implicit"])
 def test_energy_balance(which, explicit_run, implicit_run):
-    """Work of p_c = kinetic + elastic + plastic + viscous energy, residual < 0.5 % of the work
-    (measured: ~1e-6 explicit, ~1e-4 implicit, where the HHT dissipation is in the residual)."""
+    """Work of p_c = kinetic + elastic + plastic + viscous (explicit) or algorithmic (implicit,
+    ``numerical``) dissipation + what impacts dissipate; the residual below 1e-3 of the work."""
     r = explicit_run if which == "explicit" else implicit_run
     e = r.energy
     assert e["work"] > 0 and e["plastic"] > 0.9 * e["work"]
     assert e["elastic"] >= 0 and e["kinetic"] >= 0
-    assert abs(r.energy_residual) < 5e-3
+    assert abs(r.energy_residual) < 1e-3
     if which == "explicit":
-        assert e["viscous"] > 0
+        assert e["viscous"] > 0 and e["numerical"] == 0
+    else:
+        assert e["numerical"] > 0 and e["viscous"] == 0
 
 
 def test_explicit_mesh_convergence():
@@ -116,18 +118,16 @@ def test_explicit_mesh_convergence():
     assert np.all(share > 0) and np.all(share[:-1] / share[1:] > 2.0)
 
 
-def test_implicit_step_convergence_order():
+def test_implicit_step_convergence_slow_pulse():
     """rho_end of a 2 ms pulse under step refinement (T/200 .. T/1600, 50 elements, HHT
-    alpha = -1/3): converges with an observed order between 1 and 2 (backward-Euler return
-    mapping; measured 1.8, 1.2) to within 0.2 % of the lumped model's value (unloaded density:
-    measured 2353.0 at T/1600, extrapolated 2352.6, against the lumped 2355.6, -0.13 %; the FE
-    shell spreads its plastic zone through its thickness, docs/fem.md)."""
+    alpha = -1/3): the four steps agree within 5e-4 (the return mapping's first-order error in
+    the step is this small with the yield surface at the end-of-step porosity, and irregular at this
+    level: points switch between elastic and plastic within a step), and within 0.2 % of the
+    lumped model's value (the FE shell spreads its plastic zone through its thickness,
+    docs/fem.md)."""
     rho = np.array([run(scene(T=2e-3, elements_powder=50, elements_shell=5, integrator="implicit",
                               dt=2e-3 / k)).rho_end for k in (200, 400, 800, 1600)])
-    d = np.diff(rho)
-    assert np.all(d < 0)
-    orders = np.log2(d[:-1] / d[1:])
-    assert np.all((orders > 0.8) & (orders < 2.5))
+    assert np.ptp(rho) < 5e-4 * rho[-1]
     lumped = lumped_solve(scene(T=2e-3)).rho_end
     assert rho[-1] == pytest.approx(lumped, rel=2e-3)
 
