@@ -146,14 +146,14 @@ class ActiveSet:
         f_pair = float(R[self.pair[1]]) if self.tied else 0.0
         return [f_rod, f_pair]
 
-    def event(self, x0, x1, R, fscale):
+    def event(self, x0, x1, R, fscale, skip=None):
         """The first contact event within a converged step from ``x0`` to ``x1`` (``R`` its
         unconstrained residual): ``(s, k)`` with ``s`` the fraction of the step at which contact
-        ``k`` (0 the rod, 1 the powder/shell pair) changes, or None."""
+        ``k`` (0 the rod, 1 the powder/shell pair; not ``skip``) changes, or None."""
         first = None
         f1 = self.forces(R)
         for k, held in ((0, self.rod if self.inner == ROD else None), (1, self.tied if self.pair else None)):
-            if held is None:
+            if held is None or k == skip:
                 continue
             if held:
                 f0 = max(self.force[k], 0.0)
@@ -169,23 +169,37 @@ class ActiveSet:
                 first = (s, k)
         return first
 
+    def event_value(self, k, x, R):
+        """What contact ``k``'s event is a zero of, at the end of a converged step (radii ``x``,
+        unconstrained residual ``R``): its force while held, its gap while free."""
+        held = self.rod if k == 0 else self.tied
+        return self.forces(R)[k] if held else self._gap(k, x)
+
     def _gap(self, k, x):
         if k == 0:
             return x[0] - self.r_rod
         p, s = self.pair
         return x[s] - x[p]
 
-    def switch(self, k, v, a, mass_node):
-        """Contact ``k`` changes at the current step boundary (a release, or an impact:
-        :meth:`impact`); returns the kinetic energy the impact dissipates (0 for a release)."""
+    def switch(self, k, v, a, mass_node, g):
+        """Contact ``k`` changes at the current step boundary: a release (the released nodes'
+        accelerations become those of free motion, ``-g / M`` with ``g`` the integrator's force,
+        so that no contact force acts after the release) or an impact (:meth:`impact`). Returns
+        the kinetic energy the impact dissipates (0 for a release)."""
         if k == 0:
             self.rod = not self.rod
             closing = self.rod
+            nodes = (0,)
         else:
             self.tied = not self.tied
             closing = self.tied
+            nodes = self.pair
         self.force[k] = 0.0
-        return self.impact(v, a, mass_node) if closing else 0.0
+        if closing:
+            return self.impact(v, a, mass_node)
+        for i in nodes:
+            a[i] = -g[i] / mass_node[i]
+        return 0.0
 
     def impact(self, v, a, mass_node):
         """The holding contacts' velocities and accelerations (changed in place): a node on the rod

@@ -61,7 +61,11 @@ STEP_CUTS = 12
 #: Contact switches within one step at most (an event at the start of a step switches at once).
 EVENT_SWITCHES = 4
 #: An event closer than this fraction of the nominal step to the start of a step is taken there.
-MIN_EVENT_STEP = 1e-4
+MIN_EVENT_STEP = 1e-8
+#: Regula-falsi iterations on an event's place within a step at most, and the tolerance on the
+#: event's value (force or gap) there, relative to its value at the start of the step.
+EVENT_ITERATIONS = 12
+EVENT_TOL = 1e-3
 #: Steps of the smallest element's elastic transit time that follow an impact (then the step
 #: recovers by doubling): the impact's wave is resolved while it leaves the contact.
 IMPACT_STEPS = 32
@@ -150,11 +154,12 @@ class HHTStepper(Stepper):
         self.contacts.jacobian(ab)
         return ab
 
-    def _newton(self, state, dt):
-        """One HHT step of length ``dt`` with the current active set: ``(out, element)``."""
+    def _newton(self, state, dt, predict=True):
+        """One HHT step of length ``dt`` with the current active set: ``(out, element)``. Newton
+        starts from the Newmark predictor ``dt v + dt^2 a / 2`` (``predict``) or from rest."""
         m = self.model
         p1 = self._p(state.t + dt)
-        du = dt * state.v + 0.5 * dt * dt * state.a
+        du = dt * state.v + 0.5 * dt * dt * state.a if predict else np.zeros(self.N)
         if m.inner == AXIS:
             du[0] = 0.0
         out, e = self._residual(state, du, dt, p1)
@@ -183,11 +188,14 @@ class HHTStepper(Stepper):
 
     def _attempt(self, state, h):
         """A step of at most ``h`` with the current active set, halved on failure (up to
-        :data:`STEP_CUTS` times): ``(res, h, None)``, or ``(None, h, report)`` on failure."""
+        :data:`STEP_CUTS` times; a failed Newton iteration from the predictor is tried again from
+        rest first: in a quasi-static step the acceleration of a light node just released is
+        meaningless): ``(res, h, None)``, or ``(None, h, report)`` on failure."""
         for _ in range(STEP_CUTS):
-            res, e = self._newton(state, h)
-            if res is not None:
-                return res, h, None
+            for predict in (True, False):
+                res, e = self._newton(state, h, predict)
+                if res is not None:
+                    return res, h, None
             h *= 0.5
         inverted = e >= 0 and np.any(np.diff(state.x) < 0)
         what = "inverted element" if inverted else "Newton without convergence"
@@ -199,7 +207,7 @@ class HHTStepper(Stepper):
         and starts the impact window (:data:`IMPACT_STEPS` steps of the smallest element's elastic
         transit time)."""
         M = self.model.mass_node
-        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M)
+        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M, self.g_n)
         state.en[KE] = 0.5 * np.sum(M * state.v * state.v)
         if self.contacts.rod if k == 0 else self.contacts.tied:
             self.resolve_left = IMPACT_STEPS
@@ -222,19 +230,73 @@ class HHTStepper(Stepper):
                 self._switch(state, k)
                 h = min(h, self.dt)
                 continue
-            cut, h_cut, fail = self._attempt(state, s * h_done)
-            if fail is not None:
-                return fail
-            self._accept(state, cut, h_cut)
-            if h_cut == s * h_done:
-                self._switch(state, k)
-            return None
+            return self._event_step(state, k, s, h_done, res)
         if self.resolve_left > 0:  # within an impact window: hold the step
             self.resolve_left -= 1
         else:  # after a cut, recover by doubling
             self.dt = h_done if h_done < h else min(self.dt_nom, 2.0 * self.dt)
         self._accept(state, res, h_done)
         return None
+
+    def _event_step(self, state, k, s, h, full, depth=0):
+        """The step from the current state to contact ``k``'s event at about ``s h`` (``full`` the
+        converged step of length ``h`` it lies in): the fraction refined (Illinois regula falsi on
+        the event's value, the contact force or the gap, zero at the event) until the value is
+        within :data:`EVENT_TOL` of its value at the start; if the other contact's event comes
+        first in the cut step, that one is taken instead. The step accepted and the contact
+        switched. Returns None or the failure's report."""
+        c = self.contacts
+        (R, _, x1, _, _), _ = full
+        lo, hi = 0.0, 1.0
+        v_lo = c.force[k] if (c.rod if k == 0 else c.tied) else c._gap(k, state.x)
+        v_hi = c.event_value(k, x1, R)
+        v0, side = v_lo, 0
+        for _ in range(EVENT_ITERATIONS if v_lo > 0.0 else 1):
+            cut, h_cut, fail = self._attempt(state, s * h)
+            if fail is not None:
+                return fail
+            (Rc, fc, xc, _, _), _ = cut
+            if h_cut < s * h:  # the cut step was halved: the event lies beyond it
+                return self._events_in(state, cut, h_cut, depth + 1)
+            other = c.event(state.x, xc, Rc, fc, skip=k)
+            if other is not None and depth < EVENT_SWITCHES:
+                if other[0] * h_cut <= MIN_EVENT_STEP * self.dt_nom:
+                    self._switch(state, other[1])
+                    return None
+                return self._event_step(state, other[1], other[0], h_cut, cut, depth + 1)
+            val = c.event_value(k, xc, Rc)
+            if abs(val) <= EVENT_TOL * v0:
+                break
+            if val > 0.0:
+                lo, v_lo = s, val
+                if side > 0:
+                    v_hi *= 0.5
+                side = 1
+            else:
+                hi, v_hi = s, val
+                if side < 0:
+                    v_lo *= 0.5
+                side = -1
+            s = lo + (hi - lo) * v_lo / (v_lo - v_hi)
+            if s * h <= MIN_EVENT_STEP * self.dt_nom:  # the event is at the start of the step
+                self._switch(state, k)
+                return None
+        self._accept(state, cut, h_cut)
+        self._switch(state, k)
+        return None
+
+    def _events_in(self, state, res, h, depth):
+        """Accept the converged step ``res`` of length ``h``, or, when a contact event lies within
+        it, the step to that event (:meth:`_event_step`)."""
+        (R, fscale, x1, _, _), _ = res
+        ev = self.contacts.event(state.x, x1, R, fscale)
+        if ev is None or depth > EVENT_SWITCHES:
+            self._accept(state, res, h)
+            return None
+        if ev[0] * h <= MIN_EVENT_STEP * self.dt_nom:
+            self._switch(state, ev[1])
+            return None
+        return self._event_step(state, ev[1], ev[0], h, res, depth)
 
     # -- stepping ------------------------------------------------------------------------------
     def advance(self, state, t_stop, nmax):
