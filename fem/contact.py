@@ -93,6 +93,7 @@ class ActiveSet:
         self.rod = model.inner == ROD  # the compact starts on the rod
         self.tied = self.pair is not None  # and on the shell
         self.force = [0.0, 0.0]  # contact forces (compressive > 0) at the end of the last step
+        self.switched_at = [-1.0, -1.0]  # when each contact last changed
 
     def save(self):
         """The active set, to :meth:`restore` after a failed attempt."""
@@ -146,14 +147,14 @@ class ActiveSet:
         f_pair = float(R[self.pair[1]]) if self.tied else 0.0
         return [f_rod, f_pair]
 
-    def event(self, x0, x1, R, fscale, skip=None):
+    def event(self, x0, x1, R, fscale, skip=()):
         """The first contact event within a converged step from ``x0`` to ``x1`` (``R`` its
         unconstrained residual): ``(s, k)`` with ``s`` the fraction of the step at which contact
-        ``k`` (0 the rod, 1 the powder/shell pair; not ``skip``) changes, or None."""
+        ``k`` (0 the rod, 1 the powder/shell pair; none in ``skip``) changes, or None."""
         first = None
         f1 = self.forces(R)
         for k, held in ((0, self.rod if self.inner == ROD else None), (1, self.tied if self.pair else None)):
-            if held is None or k == skip:
+            if held is None or k in skip:
                 continue
             if held:
                 f0 = max(self.force[k], 0.0)
@@ -181,7 +182,13 @@ class ActiveSet:
         p, s = self.pair
         return x[s] - x[p]
 
-    def switch(self, k, v, a, mass_node, g):
+    def frozen(self, t):
+        """The contacts that changed at time ``t``: they do not change again at ``t`` (a contact
+        that would close and open at one instant, free motion pressing and the held contact
+        pulling, keeps its state for a step instead of chattering)."""
+        return {k for k in (0, 1) if self.switched_at[k] == t}
+
+    def switch(self, k, v, a, mass_node, g, t):
         """Contact ``k`` changes at the current step boundary: a release (the released nodes'
         accelerations become those of free motion, ``-g / M`` with ``g`` the integrator's force,
         so that no contact force acts after the release) or an impact (:meth:`impact`). Returns
@@ -195,6 +202,7 @@ class ActiveSet:
             closing = self.tied
             nodes = self.pair
         self.force[k] = 0.0
+        self.switched_at[k] = t
         if closing:
             return self.impact(v, a, mass_node)
         for i in nodes:

@@ -207,7 +207,7 @@ class HHTStepper(Stepper):
         and starts the impact window (:data:`IMPACT_STEPS` steps of the smallest element's elastic
         transit time)."""
         M = self.model.mass_node
-        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M, self.g_n)
+        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M, self.g_n, state.t)
         state.en[KE] = 0.5 * np.sum(M * state.v * state.v)
         if self.contacts.rod if k == 0 else self.contacts.tied:
             self.resolve_left = IMPACT_STEPS
@@ -222,7 +222,7 @@ class HHTStepper(Stepper):
             if fail is not None:
                 return fail
             (R, fscale, x1, _, _), _ = res
-            ev = self.contacts.event(state.x, x1, R, fscale)
+            ev = self.contacts.event(state.x, x1, R, fscale, skip=self.contacts.frozen(state.t))
             if ev is None or switches == EVENT_SWITCHES:
                 break
             s, k = ev
@@ -258,7 +258,7 @@ class HHTStepper(Stepper):
             (Rc, fc, xc, _, _), _ = cut
             if h_cut < s * h:  # the cut step was halved: the event lies beyond it
                 return self._events_in(state, cut, h_cut, depth + 1)
-            other = c.event(state.x, xc, Rc, fc, skip=k)
+            other = c.event(state.x, xc, Rc, fc, skip=c.frozen(state.t) | {k})
             if other is not None and depth < EVENT_SWITCHES:
                 if other[0] * h_cut <= MIN_EVENT_STEP * self.dt_nom:
                     self._switch(state, other[1])
@@ -289,7 +289,7 @@ class HHTStepper(Stepper):
         """Accept the converged step ``res`` of length ``h``, or, when a contact event lies within
         it, the step to that event (:meth:`_event_step`)."""
         (R, fscale, x1, _, _), _ = res
-        ev = self.contacts.event(state.x, x1, R, fscale)
+        ev = self.contacts.event(state.x, x1, R, fscale, skip=self.contacts.frozen(state.t))
         if ev is None or depth > EVENT_SWITCHES:
             self._accept(state, res, h)
             return None

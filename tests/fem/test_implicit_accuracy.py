@@ -121,7 +121,7 @@ def test_impact_conserves_momentum_and_dissipates_the_relative_energy():
     a = np.zeros(M.size)
     v[p], v[s], a[p], a[s] = 30.0, -50.0, 1e7, -3e7
     mom, force = M[p] * v[p] + M[s] * v[s], M[p] * a[p] + M[s] * a[s]
-    lost = c.switch(1, v, a, M, np.zeros(M.size))
+    lost = c.switch(1, v, a, M, np.zeros(M.size), 0.0)
     assert c.tied and v[p] == v[s] and a[p] == a[s]
     assert M[p] * v[p] + M[s] * v[s] == pytest.approx(mom, rel=1e-14)
     assert M[p] * a[p] + M[s] * a[s] == pytest.approx(force, rel=1e-14)
@@ -129,7 +129,7 @@ def test_impact_conserves_momentum_and_dissipates_the_relative_energy():
     assert m.inner == ROD
     c.rod = False
     v[0] = -20.0
-    assert c.switch(0, v, a, M, np.zeros(M.size)) == pytest.approx(0.5 * M[0] * 400.0, rel=1e-14)
+    assert c.switch(0, v, a, M, np.zeros(M.size), 0.0) == pytest.approx(0.5 * M[0] * 400.0, rel=1e-14)
     assert v[0] == 0 == a[0]
 
 
