@@ -8,7 +8,7 @@ import importlib
 from lumped import cliutil
 
 #: The studies: each module adds its own subcommand (``add_parser(sub)``).
-STUDIES = ("crosscheck", "uniformity", "work_precision", "stability")
+STUDIES = ("crosscheck", "uniformity", "work_precision", "stability", "claims")
 
 
 def build_parser():

@@ -2,7 +2,8 @@
 the compact reaches zero porosity (and so, above it, an elastic impact).
 
 Found by bracketing and bisection of the boolean "reaches zero porosity" in ``p_m`` (geometric
-midpoints), to a requested relative tolerance. For shape ``"step"`` the amplitude is ``p_m``
+midpoints), to a requested relative tolerance (:func:`least_amplitude`, the search itself, which
+the FE's own threshold uses too). For shape ``"step"`` the amplitude is ``p_m``
 (the step is ``p_m/2``), the ``T -> 0`` limit of the periodic pulse.
 """
 import math
@@ -45,22 +46,36 @@ def p_m0(scene, *, T=None, rtol=1e-4, guess=None, prepared=None, step=1.25, p_ma
     T = scene.pulse.period if T is None else T
     if not T > 0:
         raise InputError(f"period must be > 0 (got {T!r})")
-    p = guess or scene.pulse.amplitude
-    if reaches_zero(prepared, p, T):
+    return least_amplitude(lambda p: reaches_zero(prepared, p, T), guess or scene.pulse.amplitude,
+                           rtol=rtol, step=step, p_max=p_max, what=f"at T = {T:.3g} s")
+
+
+def least_amplitude(reaches, guess, *, rtol=1e-4, step=1.25, p_max=1e12, what=""):
+    """The least amplitude (Pa) at which the boolean ``reaches(p)`` turns true, to relative ``rtol``:
+    bracketed from ``guess`` by factors ``step``, then bisected at geometric midpoints (the
+    threshold search of :func:`p_m0`, and of any model whose "reaches zero porosity" is monotone in
+    the amplitude). Raises :class:`NoThreshold` if nothing up to ``p_max`` reaches it (``what``
+    names the search in the message)."""
+    if not RTOL_MIN <= rtol < 1:
+        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r})")
+    if not guess > 0 or not step > 1:
+        raise InputError(f"the search needs guess > 0 and step > 1 (got {guess!r}, {step!r})")
+    p = guess
+    if reaches(p):
         hi = p
         lo = p / step
-        while reaches_zero(prepared, lo, T):
+        while reaches(lo):
             hi, lo = lo, lo / step
     else:
         lo = p
         hi = p * step
-        while not reaches_zero(prepared, hi, T):
+        while not reaches(hi):
             if hi > p_max:
-                raise NoThreshold(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity at T = {T:.3g} s")
+                raise NoThreshold(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity {what}".rstrip())
             lo, hi = hi, hi * step
     while hi / lo - 1.0 > rtol:
         mid = math.sqrt(lo * hi)
-        if reaches_zero(prepared, mid, T):
+        if reaches(mid):
             hi = mid
         else:
             lo = mid

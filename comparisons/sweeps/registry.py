@@ -9,7 +9,8 @@ A model may carry two optional attributes: ``batch``, a factory of a function ``
 runs many scenes faster than the model one by one (the lumped model's shares the
 :class:`lumped.solver.Prepared` of scenes that differ only in the pulse), and ``warmup(scene)``,
 run once in the sweep's driver before its worker processes fork (they then inherit the loaded
-compiled kernel instead of each loading it).
+compiled kernel instead of each loading it), and ``sources``, the modules and packages whose
+sources define it (its version hashes them; default: its top-level package).
 
 A model's version (:func:`model_version`) is the package version and a hash of the model's
 sources: a store refuses to mix the results of two versions unless asked.
@@ -124,18 +125,22 @@ def check_available(name):
     return target
 
 
+def _module_files(name):
+    """The source files of module or package ``name`` (a package: every module under it)."""
+    path = Path(importlib.import_module(name).__file__)
+    if path.name != "__init__.py":
+        return [path]
+    return [f for f in path.parent.rglob("*.py") if "__pycache__" not in f.parts]
+
+
 def _source_files(target):
     """The files whose content defines the model behind ``target``: the packages of
-    :data:`SOURCES` for a built-in model, else the module's top-level package (or its file)."""
-    if target in SOURCES:
-        dirs = [Path(importlib.import_module(p).__file__).parent for p in SOURCES[target]]
-    else:
-        top = importlib.import_module(target.partition(":")[0].split(".")[0])
-        path = Path(top.__file__)
-        if path.name != "__init__.py":
-            return [path]
-        dirs = [path.parent]
-    return sorted(f for d in dirs for f in d.rglob("*.py") if "__pycache__" not in f.parts)
+    :data:`SOURCES` for a built-in model, else the modules and packages the model names in its
+    ``sources`` attribute, else the module's top-level package (or its file)."""
+    names = SOURCES.get(target) or getattr(load(target), "sources", None)
+    if not names:
+        names = (target.partition(":")[0].split(".")[0],)
+    return sorted({f for name in names for f in _module_files(name)})
 
 
 def model_version(name):

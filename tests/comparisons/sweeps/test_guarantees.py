@@ -291,3 +291,17 @@ def test_spec_errors_are_refused_the_same_before_and_during_a_run(tmp_path):
             runner.run_sweep(load_spec(spec_path), st, FAKE, workers=1, progress=False, max_cases=1)
     with Store(tmp_path / "s.sqlite") as st:
         assert st.rows() == [] and st.db.execute("SELECT count(*) FROM runs").fetchone()[0] == 0
+
+
+def test_a_models_version_hashes_the_sources_it_names(tmp_path, monkeypatch):
+    (tmp_path / "named_sources_model.py").write_text(
+        MODEL_SOURCE + "f.sources = ('named_sources_model', 'named_sources_helper')\n")
+    (tmp_path / "named_sources_helper.py").write_text("X = 1\n")
+    (tmp_path / "named_sources_other.py").write_text("Y = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    model = "named_sources_model:f"
+    v1 = registry.model_version(model)
+    (tmp_path / "named_sources_other.py").write_text("Y = 2\n")  # not named: the same version
+    assert registry.model_version(model) == v1
+    (tmp_path / "named_sources_helper.py").write_text("X = 2\n")  # named: another version
+    assert registry.model_version(model) != v1

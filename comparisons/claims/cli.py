@@ -1,0 +1,79 @@
+"""``python -m comparisons claims --out DIR [--json] [--quick]``: the claims, with the FE on the
+sweep runner (``DIR/store.sqlite``, resumable; ``--workers``, ``--scheduler``). Running the same
+command again reuses the stored FE points and writes the verdicts, CSVs, figures and report anew.
+"""
+import json
+import sys
+import time
+from pathlib import Path
+
+from .. import report as rep
+from ..errors import BadInput
+
+
+def add_parser(sub):
+    from ..sweeps.cli import add_runner_options
+
+    p = sub.add_parser("claims", help="the paper's conclusions checked by the lumped model and the FE "
+                                      "(endless train and one pulse), with verdicts")
+    p.add_argument("--out", default="out/claims", help="output directory (default out/claims)")
+    p.add_argument("--quick", action="store_true",
+                   help="a small grid and coarse meshes (a smoke test of the pipeline, not a result)")
+    p.add_argument("--elements", type=int, default=None,
+                   help="powder elements of the finer FE mesh across a layer of R0 (default 40; quick 8)")
+    p.add_argument("--store", default=None, help="the sweep store (default DIR/store.sqlite)")
+    p.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    add_runner_options(p, "FE points")
+    p.set_defaults(func=main)
+    return p
+
+
+def main(args):
+    from .cases import GRIDS
+    from .catalog import judge
+    from .compute import compute
+    from .plots import plot_all
+    from .report import write
+    from .table import CSV_COLUMNS, convergence, csv_rows, to_json
+
+    if args.elements is not None and args.elements < 4:
+        raise BadInput(f"--elements must be >= 4 (got {args.elements})")
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
+    grid = "quick" if args.quick else "full"
+    directory = rep.out_dir(args.out)
+    store = Path(args.store) if args.store else directory / "store.sqlite"
+    progress = not args.quiet and not args.json and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    try:
+        computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,
+                           args.allow_mixed_versions)
+    except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
+        from ..sweeps.runner import SchedulerError, SweepAborted
+
+        if isinstance(err, SchedulerError):
+            raise BadInput(str(err)) from None
+        if isinstance(err, SweepAborted):
+            print(f"error: {err}", file=sys.stderr)
+            return 1
+        raise
+    verdicts = judge(computed.data)
+    info = {"grid": grid, "elements": args.elements or GRIDS[grid]["elements"],
+            "min_elements": GRIDS[grid]["min_elements"]}
+    prov = rep.provenance("claims", f"comparisons.claims (grid '{grid}')", store=str(store), **info)
+    rep.write_csv(directory / "claims.csv", csv_rows(verdicts), prov, CSV_COLUMNS)
+    rep.write_csv(directory / "points.csv", computed.rows, prov)
+    conv = convergence(computed.rows)
+    figures = plot_all(computed.data, directory)
+    write(directory, prov, computed, verdicts, conv, figures, info, time.perf_counter() - t0, args.workers)
+    out = to_json(verdicts)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        w = max(len(o["id"]) for o in out)
+        print(f"{'claim':{w}s}  lumped        fem           fem_one_pulse lumped_one_pulse")
+        for o in out:
+            print(f"{o['id']:{w}s}  " + " ".join(f"{o[m]:13s}" for m in ("lumped", "fem", "fem_one_pulse",
+                                                                          "lumped_one_pulse")))
+        print(f"written: {directory}/report.md, claims.csv, points.csv, {', '.join(figures)}")
+    return 0
