@@ -13,9 +13,8 @@ both trains (one pulse first): the coarser mesh's search starts from the lumped 
 pulse) or the one-pulse answer (the endless train) with brackets of :data:`FIRST_STEP`, the finer
 mesh's from the coarser one's answer with :data:`NEXT_STEP`.
 
-A train the FE refuses (an endless train on a shell thicker than a period's transit,
-:func:`fem.end_rule.endless_train_refusal`, or a run beyond the step limit) or a run that fails is
-a result (``status`` ``"refused"`` or ``"failed"`` with the reason), so that each point says so.
+A run the FE refuses (beyond its step or memory limit, :func:`fem.plan.prepare`) or one that fails
+is a result (``status`` ``"refused"`` or ``"failed"`` with the reason), so that each point says so.
 """
 from lumped.cliutil import InputError
 from lumped.scene import SceneError, with_overrides
@@ -63,8 +62,7 @@ def rho_at_two_meshes(scene):
         rows = []
         for plan in plans:
             r = fem.run(plan, progress=False)
-            rows.append({**fem_row(r, plan), "recompaction_rate": getattr(r, "recompaction_rate", None),
-                         "rho_limit": getattr(r, "rho_limit", None)})
+            rows.append(fem_row(r, plan))
     except _errors() as err:
         return _not_run(err)
     coarse, fine = rows
