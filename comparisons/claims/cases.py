@@ -29,10 +29,10 @@ GRIDS = {
     "full": {
         "T_us": (10, 14, 17, 20, 22, 24, 26, 28, 30, 33, 38, 46),
         "x3": (0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 0.99),
-        "T4_us": tuple(float(f"{t:.3g}") for t in np.geomspace(1.5, 200, 15)),
+        "T4_us": tuple(float(f"{t:.3g}") for t in np.geomspace(1.5, 200, 20)),
         "T5_us": tuple(float(f"{t:.3g}") for t in np.geomspace(5, 150, 14)),
         "Tr5_us": tuple(float(f"{t:.3g}") for t in np.geomspace(15, 300, 14)),
-        "d6_mm": (0, 0.25, 0.5, 0.75, 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8, 10),
+        "d6_mm": (0, 0.05, 0.1, 0.25, 0.5, 0.75, 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8, 10),
         "elements": 40,
         "min_elements": 8,
     },

@@ -64,6 +64,21 @@ CLAIMS = (
 IDS = tuple(c.id for c in CLAIMS)
 
 
+def point_ends(cs, figures):
+    """``{"points": n, "points_<end>": k, ...}``: how the claim's points ended where not plainly
+    (the FE ``recompacting`` or at its ``time_cap``, ``refused``, ``failed``; the lumped ``creep``)."""
+    out = {"points": 0}
+    for (n, _), (_, c) in cs.items():
+        if n not in figures:
+            continue
+        out["points"] += c.x.size
+        for f in c.flags:
+            if f:
+                key = "points_" + f.split(":")[0].split(" ")[0]
+                out[key] = out.get(key, 0) + 1
+    return out
+
+
 def judge(data):
     """The verdicts of every claim for every model in ``data`` (``{model: {(figure, index):
     (PaperCurve, Curve)}}``): ``{claim id: {model: Verdict}}``."""
@@ -73,5 +88,6 @@ def judge(data):
         for model, cs in data.items():
             missing = [n for n in claim.figures if not any(k[0] == n for k in cs)]
             parts, ev = ([Part(f"no curves of Fig. {missing[0]}", None)], {}) if missing else claim.check(cs)
+            ev.update(point_ends(cs, claim.figures))
             out[claim.id][model] = decide(claim.id, model, parts, ev, claim.tolerance)
     return out

@@ -88,7 +88,8 @@ def write(directory, prov, computed, verdicts, conv, figures, grid_info, wall_s,
            f"'{grid_info['grid']}') by {', '.join(WHAT[m] for m in MODELS)}. A verdict is decided by plain "
            "measures of the curves (an extremum's location and value, monotonicity, an exponent, the "
            "distance of rescaled curves), each within tolerances from the measured numerical errors: `holds` "
-           "(every part), `holds_partly` (the parts named), `fails` (none).")
+           "(every part), `holds_partly` (the parts named), `fails` (none). What the claims' words mean "
+           "(small, sharply, slight, near): docs/comparisons.md, `claims`.")
     r.heading("Verdicts")
     r.table(*verdict_table(verdicts))
     r.para(agreement(verdicts))

@@ -22,6 +22,12 @@ def figure(cs, n):
     return sorted((v for k, v in cs.items() if k[0] == n), key=lambda pc: pc[0].param)
 
 
+def ended(c, p):
+    """`` (how the point ended)`` for a flagged extreme point (recompacting, creep), else ``""``."""
+    f = c.valid().flags[p.index]
+    return f" ({f})" if f else ""
+
+
 def _peak_err(c, p):
     return float(c.valid().err[p.index])
 
@@ -49,7 +55,8 @@ def no_rod_best(cs):
         ev.update({f"T_star_us[{pc.param:g}]": p.x / US, f"T_star_u_us[{pc.param:g}]": p.u / US,
                    f"rho_star[{pc.param:g}]": p.y})
         parts.append(Part(lab, bool(lower and shorter),
-                          f"max {p.y:.1f} vs {p0.y:.1f} kg/m^3 +- {e + e0:.2g} at T* {p.x / US:.3g} "
+                          f"max {p.y:.1f}{ended(c, p)} vs {p0.y:.1f}{ended(c0, p0)} kg/m^3 +- {e + e0:.2g} "
+                          f"at T* {p.x / US:.3g} "
                           f"(could be {p.x_lo / US:.3g}..{p.x_hi / US:.3g}) vs {p0.x / US:.3g} us "
                           f"({p0.x_lo / US:.3g}..{p0.x_hi / US:.3g})"))
     return parts, ev
@@ -77,8 +84,9 @@ def falls_with_rod(cs):
             es.append(c.err[k] if ok else np.nan)
         ys, es = np.array(ys), np.array(es)
         have = np.isfinite(ys)
+        at = ("T", T / US, "us")
         if have.sum() < 2:
-            parts.append(Part(f"T = {T / US:.3g} us", None, "fewer than two rods with a value"))
+            parts.append(Part(f"T = {T / US:.3g} us", None, "fewer than two rods with a value", at))
             continue
         up = rises(rods[have], ys[have], es[have])
         y, e = ys[have], es[have]
@@ -88,7 +96,7 @@ def falls_with_rod(cs):
                 worst = (r, f"T = {T / US:.3g} us, r_m/R0 {a:g} -> {b:g}")
         why = (f"rises {', '.join(f'{a:g}->{b:g} by {r:.2g}' for a, b, r in up)} kg/m^3" if up else
                f"falls {y[0]:.1f} -> {y[-1]:.1f} kg/m^3" if falls else "no fall beyond the errors")
-        parts.append(Part(f"T = {T / US:.3g} us", bool(not up and falls), why))
+        parts.append(Part(f"T = {T / US:.3g} us", bool(not up and falls), why, at))
     ev["largest_rise_kg_m3"] = worst[0]
     ev["largest_rise_at"] = worst[1] or "-"
     ev["periods_checked"] = len(parts)
@@ -151,7 +159,7 @@ def short_period_max(cs):
         ev.update({f"x_star[{key}]": p.x / R0, f"x_star_u[{key}]": p.u / R0, f"rho_star[{key}]": p.y,
                    f"rise_slope[{key}]": rise * R0, f"fall_slope[{key}]": fall * R0})
         parts.append(Part(lab, bool(p.interior and fall > rise),
-                          f"max {p.y:.1f} kg/m^3 at r_m/R0 = {p.x / R0:.3g} +- {p.u / R0:.2g} "
+                          f"max {p.y:.1f} kg/m^3{ended(c, p)} at r_m/R0 = {p.x / R0:.3g} +- {p.u / R0:.2g} "
                           f"({'interior' if p.interior else 'not interior'}); rises {p.rise_left:.1f}, "
                           f"falls {p.rise_right:.1f} kg/m^3; slopes (per R0) {rise * R0:.3g} up, "
                           f"{fall * R0:.3g} down"))

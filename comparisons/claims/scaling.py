@@ -38,7 +38,7 @@ def _pair(a, b, scale_param):
         return distance(ca.scaled(scale_param(pa) ** m), cb.scaled(scale_param(pb) ** m))
 
     rivals = [d for d in (at(m) for m in RIVALS) if d is not None]
-    return f"{la}|{lb}", n, at(EXPONENT), min(rivals, key=lambda d: d.max_diff) if rivals else None
+    return f"{la} & {lb}", n, at(EXPONENT), min(rivals, key=lambda d: d.max_diff) if rivals else None
 
 
 def pair_scaling(curves, scale_param, name, exponent_part):

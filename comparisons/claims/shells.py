@@ -11,7 +11,7 @@ by less than the ``T*`` curve falls. "Near 0.2 R0" is the interval of the publis
 import numpy as np
 
 from .measures import peak, rises
-from .rods import figure
+from .rods import ended, figure
 from .verdict import Part, overlaps, published_interval
 
 US = 1e-6
@@ -63,8 +63,10 @@ def thin_shell_best(cs):
         sharp = bool(not up and fall - fall_e > abs(other) + other_e)
         ev.update({f"rho_at_0[{powder}]": y0, f"best_other[{powder}]": float(ys[k]),
                    f"fall_kg_m3[{powder}]": fall, f"long_period_change_kg_m3[{powder}]": -other})
+        xs = np.r_[v1.x[1:], v2.x]
         parts.append(Part(f"{lab}: densest at Delta0 = 0", best,
-                          f"{y0:.1f} kg/m^3 at 0 against at most {ys[k]:.1f} elsewhere"))
+                          f"{y0:.1f} kg/m^3 at 0 against at most {ys[k]:.1f} (at Delta0 = "
+                          f"{(xs[k] - R0) * 1e3:g} mm)"))
         parts.append(Part(f"{lab}: falls sharply", sharp,
                           (f"rises {where}; " if up else "") + f"falls {fall:.1f} kg/m^3 over the range, the "
                           f"T = {pc2.param / US:g} us curve changes {-other:+.1f}"))
@@ -90,7 +92,7 @@ def slight_max(cs):
         ev.update({f"Delta0_star_R0[{powder}]": d / R0, f"Delta0_star_u_R0[{powder}]": u / R0,
                    f"height_kg_m3[{powder}]": height, f"interior[{powder}]": p.interior})
         parts.append(Part(lab, bool(p.interior and near and slight),
-                          f"max {p.y:.1f} kg/m^3 at Delta0 = {d / R0:.3g} +- {u / R0:.2g} R0 "
+                          f"max {p.y:.1f} kg/m^3{ended(c2, p)} at Delta0 = {d / R0:.3g} +- {u / R0:.2g} R0 "
                           f"({'interior' if p.interior else 'at an end'}), {height:.1f} kg/m^3 above the "
                           f"higher end, the T* curve falls {fall:.1f}"))
     return parts, ev

@@ -69,7 +69,7 @@ def verdict_table(verdicts):
         for m in MODELS:
             v = verdicts[claim.id].get(m)
             where = f" ({v.holds_for})" if v and v.holds_for else ""
-            cells.append("-" if v is None else SHORT[v.verdict] + where)
+            cells.append("-" if v is None else (SHORT[v.verdict] + where).replace("|", "/"))
         rows.append(cells)
     return header, rows
 

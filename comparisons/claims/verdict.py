@@ -14,11 +14,14 @@ VERDICTS = ("holds", "holds_partly", "fails", "undecided")
 @dataclass(frozen=True)
 class Part:
     """One part of a claim: ``label`` (where or what, e.g. ``"r_m/R0 = 0.4"``), ``holds`` (True,
-    False, or None when it could not be evaluated), ``why`` (the deciding numbers in words)."""
+    False, or None when it could not be evaluated), ``why`` (the deciding numbers in words);
+    ``at``: ``(name, value, unit)`` where the part is one point of a range (a period), so that the
+    parts that hold are named as a range."""
 
     label: str
     holds: bool | None
     why: str = ""
+    at: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -52,10 +55,18 @@ def decide(claim, model, parts, evidence, tolerance, joiner="; "):
     elif all(p.holds for p in known) and len(known) == len(parts):
         verdict, where = "holds", None
     elif any(p.holds for p in known):
-        verdict, where = "holds_partly", joiner.join(p.label for p in known if p.holds)
+        verdict, where = "holds_partly", _where([p for p in known if p.holds], len(parts), joiner)
     else:
         verdict, where = "fails", None
     return Verdict(claim, model, verdict, where, dict(evidence), tuple(parts), tolerance)
+
+
+def _where(held, n, joiner):
+    """The parts that hold, in words: a range of their ``at`` values with the count, or their labels."""
+    if all(p.at is not None for p in held):
+        name, _, unit = held[0].at
+        return f"{name} = {ranges([p.at[1] for p in held])} {unit} ({len(held)} of {n})"
+    return joiner.join(p.label for p in held)
 
 
 def published_interval(value, unit):
@@ -70,8 +81,8 @@ def overlaps(x, u, interval):
     return x + u >= lo and x - u <= hi
 
 
-def ranges(values, fmt="{:g}"):
-    """``values`` (sorted numbers) as text: ``"a .. b"`` for a run, else a comma list."""
+def ranges(values, fmt="{:.3g}"):
+    """``values`` as text: ``"a"``, or ``"a .. b"`` (the smallest and largest)."""
     vs = sorted(values)
     if not vs:
         return "none"

@@ -152,7 +152,7 @@ def test_short_period_max_needs_an_interior_maximum_and_a_fast_fall():
 def test_thin_layer_scaling_flips_with_the_exponent():
     v = verdict(scaling.thin_layer_scaling, fig4())
     assert v.verdict == "holds", v.text()
-    key = "h0/R0=0.05|h0/R0=0.01"
+    key = "h0/R0=0.05 & h0/R0=0.01"
     assert v.evidence[f"exponent[{key}]"] == pytest.approx(0.5, abs=2 * v.evidence[f"exponent_sigma[{key}]"])
     linear = verdict(scaling.thin_layer_scaling, fig4(T_star=lambda x: 40e-6 * (1 - x)))
     assert linear.verdict != "holds"
