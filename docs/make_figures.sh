@@ -9,3 +9,9 @@ python -m fem render "$out/default" --out docs/figures/default_scene.png --times
 python -m fem render "$out/default" --out docs/figures/default_scene_rho_unloaded.png --field rho_unloaded \
     --times 10,20,40,end --window 1200,520
 rm -rf "$out"
+# CLAIMS=1: also the paper's figures redrawn with the FE by `comparisons claims` (the whole audit,
+# about 10 minutes on 2 cores; its store, data and report stay in out/claims)
+if [ -n "$CLAIMS" ]; then
+    python -m comparisons claims --out out/claims --workers 2 --quiet
+    cp out/claims/claims_fig*.png docs/figures/
+fi
