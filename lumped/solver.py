@@ -3,7 +3,7 @@
 ``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,7 +40,9 @@ class LumpedResult:
     stop), ``"zero_porosity"`` (reached ``theta = 0``; ``impact_speed`` > 0 is the elastic impact)
     or ``"time_cap"``. ``t_compacted``: when the density made 99.9 % of its increase
     (:func:`lumped.compaction_time.t_compacted`, the FE's definition too). The trajectory arrays
-    are at the accepted steps and events.
+    are at the accepted steps and events. ``validity``: the expected difference of ``rho_end``
+    from the field model, by cause, from the validity atlas (:class:`lumped.validity.Validity`;
+    worked out when first read, so that a run that does not read it does not pay for it).
     """
 
     rho_end: float
@@ -59,6 +61,15 @@ class LumpedResult:
     p_el: np.ndarray
     p_c_el: np.ndarray
     Gamma0: np.ndarray
+    validity_of: object = field(default=None, repr=False, compare=False)  # () -> Validity, or one
+
+    @property
+    def validity(self):
+        v = self.validity_of
+        if callable(v):
+            v = v()
+            object.__setattr__(self, "validity_of", v)  # worked out once
+        return v
 
     def summary(self) -> dict:
         """The CLI's JSON dict (SI)."""
@@ -198,7 +209,18 @@ class Prepared:
             pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
                            np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
-                            Gamma0=self.path.Gamma0(theta))
+                            Gamma0=self.path.Gamma0(theta),
+                            validity_of=self.validity(p_m, T, end["ended_by"]))
+
+    def validity(self, p_m, T, ended_by=None):
+        """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` that ended by
+        ``ended_by``, as a callable that works it out (the atlas read once per process; a few array
+        operations; picklable)."""
+        import functools
+
+        from .validity import validity
+
+        return functools.partial(validity, self.scene, p_m, T, ended_by=ended_by)
 
 
 def solve(scene: Scene, **options) -> LumpedResult:
