@@ -28,7 +28,7 @@ from .result import (
     unloaded_density,
     unloaded_element_density,
 )
-from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_PL, W_VISC, Status
+from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_NUM, W_PL, W_VISC, Status
 from .stepper import State
 
 #: Fewest steps per pulse period (rest window under a step) either integrator takes.
@@ -109,7 +109,7 @@ def _result(model, state, ended_by, runtime, integrator, history, times, recomp=
     gap_rod, gap_shell = gaps(model, state.x)
     en = state.en
     W = en[W_EXT]
-    resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT]
+    resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT] - en[W_NUM]
     strain = elastic_strain(hist)
     return FemResult(
         rho_end=rho_end, rho_loaded=loaded_density(model, state.x), theta_min=float(th.min()),
@@ -127,7 +127,7 @@ def _result(model, state, ended_by, runtime, integrator, history, times, recomp=
         left=model.left.copy(),
         mass_e=model.mass_e.copy(), mass_node=model.mass_node.copy(),
         energy={"work": W, "kinetic": en[KE], "elastic": en[W_EL], "plastic": en[W_PL], "viscous": en[W_VISC],
-                "contact": en[W_CONTACT], "residual": resid},
+                "contact": en[W_CONTACT], "numerical": en[W_NUM], "residual": resid},
         history=hist, times=list(times))
 
 

@@ -348,3 +348,17 @@ def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_it_resumes(tmp_path):
         assert st.db.execute("SELECT count(*) FROM claims").fetchone()[0] == 0
     res = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress")
     assert res.returncode == 0 and n_rows(store) == 6, res.stderr
+
+
+def test_a_models_version_hashes_the_sources_it_names(tmp_path, monkeypatch):
+    (tmp_path / "named_sources_model.py").write_text(
+        MODEL_SOURCE + "f.sources = ('named_sources_model', 'named_sources_helper')\n")
+    (tmp_path / "named_sources_helper.py").write_text("X = 1\n")
+    (tmp_path / "named_sources_other.py").write_text("Y = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    model = "named_sources_model:f"
+    v1 = registry.model_version(model)
+    (tmp_path / "named_sources_other.py").write_text("Y = 2\n")  # not named: the same version
+    assert registry.model_version(model) == v1
+    (tmp_path / "named_sources_helper.py").write_text("X = 2\n")  # named: another version
+    assert registry.model_version(model) != v1
