@@ -117,8 +117,8 @@ def main(args):
         pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
     cases = at.cases(pts, amplitudes, args.elements)
     check_cost(cases, args.max_element_steps)  # before anything is written
-    directory = rep.out_dir(args.out or ("out/atlas" if args.atlas else "out/uniformity"),
-                            "comparisons uniformity")
+    out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
+    directory = rep.out_dir(out, "comparisons uniformity")
     data_dir = rep.out_dir(args.data_dir, "comparisons uniformity --atlas") if args.atlas else None
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     try:

@@ -21,7 +21,9 @@ DIR_COMMANDS = {
                             "--out", "OUT"],
     "crosscheck": ["comparisons", "crosscheck", SCENE, "--out", "OUT", "--elements", "16", "--levels", "2"],
     "uniformity": ["comparisons", "uniformity", "--out", "OUT", "--periods", "10", "--rods", "0",
-                   "--shells", "1.5", "--powders", "AM", "--elements", "8", "--no-figures", "--no-thick"],
+                   "--shells", "1.5", "--powders", "AM", "--elements", "8"],
+    "claims": ["comparisons", "claims", "--quick", "--out", "OUT"],
+    "design": ["comparisons", "design", SCENE, "--density", "2500", "--out", "OUT"],
     "work-precision": ["comparisons", "work-precision", "--quick", "--out", "OUT"],
     "stability": ["comparisons", "stability", "--cases", "default", "--powders", "AM", "--out", "OUT"],
 }

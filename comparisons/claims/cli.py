@@ -41,7 +41,7 @@ def main(args):
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     grid = "quick" if args.quick else "full"
-    directory = rep.out_dir(args.out)
+    directory = rep.out_dir(args.out, "comparisons claims")
     store = Path(args.store) if args.store else directory / "store.sqlite"
     progress = not args.quiet and not args.json and sys.stderr.isatty()
     t0 = time.perf_counter()
