@@ -36,9 +36,12 @@ MODELS = {
 SOURCES = {
     "comparisons.sweeps.registry:lumped_model": ("lumped",),
     "comparisons.sweeps.registry:fem_model": ("fem", "lumped"),
-    # the validity atlas's points run both models: a changed FE must not reuse stored points
-    "comparisons.atlas:point_model": ("comparisons", "fem", "lumped"),
 }
+
+#: the project's packages, each standing on those after it (imports point one way): a model in
+#: one of them is defined by its package and every package below (a study's model that runs the
+#: FE must not reuse points stored by another FE)
+LAYERS = ("comparisons", "fem", "lumped")
 
 
 class ModelError(ValueError):
@@ -138,13 +141,15 @@ def _module_files(name):
     return [f for f in path.parent.rglob("*.py") if "__pycache__" not in f.parts]
 
 
-def _source_files(target):
+def source_files(target):
     """The files whose content defines the model behind ``target``: the packages of
     :data:`SOURCES` for a built-in model, else the modules and packages the model names in its
-    ``sources`` attribute, else the module's top-level package (or its file)."""
+    ``sources`` attribute, else the module's top-level package (or its file) and, for a package of
+    the project, the packages it stands on (:data:`LAYERS`)."""
     names = SOURCES.get(target) or getattr(load(target), "sources", None)
     if not names:
-        names = (target.partition(":")[0].split(".")[0],)
+        top = target.partition(":")[0].split(".")[0]
+        names = LAYERS[LAYERS.index(top):] if top in LAYERS else (top,)
     return sorted({f for name in names for f in _module_files(name)})
 
 
@@ -157,7 +162,7 @@ def model_version(name):
     except importlib.metadata.PackageNotFoundError:
         package = "unknown"
     h = hashlib.sha256()
-    for f in _source_files(target):
+    for f in source_files(target):
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     return f"{package}+src.{h.hexdigest()[:12]}"
 
