@@ -1,6 +1,6 @@
 import sys
 
-from .cli import main
+from lumped.cliutil import run_main
 
 if __name__ == "__main__":  # not when a spawned worker re-imports the main module
-    sys.exit(main())
+    sys.exit(run_main("comparisons.cli"))

@@ -10,7 +10,8 @@ Exit codes:
   one ``error: ...`` line naming the time, the element or the case;
 - ``2``: bad input (:class:`InputError`, argparse errors, a CLI's own input errors): one
   ``error: ...`` line naming the key or argument and what is allowed, no traceback;
-- ``130``: interrupted (Ctrl-C); what was finished is kept (each CLI says where).
+- ``130``: interrupted (Ctrl-C); what was finished is kept (each CLI says where);
+- ``141``: the reader of the output went away (``... | head``): no message, as a shell's own tools.
 
 The same option names for the same things: ``--set SECTION.KEY=VALUE`` (repeatable),
 ``--json`` (machine output, SI units), ``--out`` (where results go), ``--quiet`` (no progress
@@ -179,6 +180,37 @@ def dumps(obj, *, nulls="none", default=None, **kw):
     return json.dumps(obj, allow_nan=False, **kw)
 
 
+#: The optional packages of each extra of ``pyproject.toml``: a command that needs one which is not
+#: installed says which extra to install (exit 2), instead of a traceback.
+EXTRAS = {"skfem": "fem", "meshio": "fem", "h5py": "fem", "pyvista": "render", "imageio": "render",
+          "imageio_ffmpeg": "render", "dask": "dask", "distributed": "dask"}
+
+
+def missing_extra(err: ImportError) -> str | None:
+    """The install hint for ``err`` when it is an optional package of :data:`EXTRAS` missing, else None."""
+    top = (getattr(err, "name", None) or "").split(".")[0]
+    extra = EXTRAS.get(top)
+    if extra is None:
+        return None
+    return (f"this command needs the optional package '{top}', which is not installed: "
+            f"pip install -e \".[{extra}]\" (or \".[all]\")")
+
+
+def run_main(module: str) -> int:
+    """``python -m PACKAGE``: import the CLI ``module`` and run its ``main``; an optional package
+    missing (:func:`missing_extra`) is one ``error:`` line and exit 2."""
+    import importlib
+
+    try:
+        return importlib.import_module(module).main()
+    except ImportError as err:
+        hint = missing_extra(err)
+        if hint is None:
+            raise
+        close_bars()
+        return error(hint, 2)
+
+
 def error(message, code):
     """Print one ``error:`` line and return ``code``."""
     text = " ".join(str(message).split("\n")[0].split()) or type(message).__name__
@@ -204,7 +236,8 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     """Run ``fn(args)`` under the convention; returns the exit code (``fn``'s int, else 0).
 
     ``input_errors`` / ``run_errors``: a CLI's own exception classes for bad input (2) and failed
-    runs (1), besides :class:`InputError` / :class:`RunFailed`. ``interrupted``: the line printed
+    runs (1), besides :class:`InputError` / :class:`RunFailed`; an optional package missing is bad
+    input too (:func:`missing_extra`). ``interrupted``: the line printed
     on Ctrl-C or SIGTERM (default ``"interrupted"``; SIGTERM is handled as Ctrl-C is,
     :func:`lumped.interrupt.sigterm_as_interrupt`). An ``OSError`` (a path that cannot be read or
     written) counts as bad input. A numerical warning (``RuntimeWarning``: overflow, invalid value,
@@ -230,6 +263,17 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     except (InputError, *input_errors) as err:
         close_bars()
         return error(err, 2)
+    except ImportError as err:  # an optional package (an extra) not installed
+        close_bars()
+        hint = missing_extra(err)
+        if hint is None:
+            raise
+        return error(hint, 2)
+    except BrokenPipeError:  # the reader of our output stopped (``| head``): no message, the shell's code
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 141
     except OSError as err:
         close_bars()
         where = f" '{err.filename}'" if getattr(err, "filename", None) else ""

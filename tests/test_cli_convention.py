@@ -299,3 +299,39 @@ def test_did_you_mean_ignores_case_and_units_match_in_any_case(tmp_path, capsys)
         code, _, err = call(capsys, "comparisons", study, "--powders", "am", "--out", str(tmp_path / study))
         assert code == 2
         one_error_line(err, "unknown powder 'am'", "did you mean 'AM'")
+
+
+@pytest.mark.parametrize("blocked, argv, extra", [
+    ("skfem", ["fem", "run", "scenes/default.toml", "--json"], "fem"),
+    ("h5py", ["fem", "refine", "scenes/default.toml", "--levels", "2"], "fem"),
+    ("meshio", ["comparisons", "crosscheck", "--quick"], "fem"),
+    ("pyvista", ["fem.render", "RESULT", "--out", "x.png"], "render")])
+def test_a_missing_extra_is_one_line_naming_what_to_install(tmp_path, blocked, argv, extra):
+    """A lumped-only install (no [fem], [render]): the FE commands say which extra to install, exit
+    2, no traceback (the package is made unimportable with ``sys.modules[name] = None``)."""
+    import subprocess
+
+    if "RESULT" in argv:  # a result to draw (the reader needs meshio and h5py, not pyvista)
+        res = tmp_path / "res"
+        subprocess.run([sys.executable, "-m", "fem", "run", "scenes/default.toml", "--set",
+                        "fem.elements_powder=8", "--out", str(res)], cwd=ROOT, check=True,
+                       capture_output=True, timeout=120)
+        argv = [str(res) if a == "RESULT" else str(tmp_path / a) if a == "x.png" else a for a in argv]
+    code = (f"import runpy, sys; sys.modules[{blocked!r}] = None; sys.argv = {argv!r}; "
+            f"runpy.run_module(sys.argv[0], run_name='__main__', alter_sys=True)")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 2, res.stderr
+    one_error_line(res.stderr, f"'{blocked}'", f".[{extra}]")
+    assert res.stdout == ""
+
+
+def test_a_reader_that_stops_early_ends_the_command_quietly():
+    """``python -m lumped run d.toml | true`` (the reader gone before the first line): no 'Broken
+    pipe' error, no message at exit, the shell's 141 for the writer."""
+    import subprocess
+
+    res = subprocess.run(f"{sys.executable} -m lumped run scenes/default.toml --json | true; "
+                         "echo ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.stdout.split() == ["141"] and res.stderr == "", res

@@ -1,5 +1,5 @@
 import sys
 
-from .cli import main
+from lumped.cliutil import run_main
 
-sys.exit(main())
+sys.exit(run_main("fem.render.cli"))
