@@ -26,6 +26,7 @@ from .estimate import (
     estimate_model,
 )
 from .model import Model, build_model, element_counts
+from .settings import fem_scene
 from .solver import implicit_dt, max_step
 
 #: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3): near 0.5 the bulk wave, and so
@@ -103,7 +104,9 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     needs it); ``integrator``: force one (else ``fem.integrator``). Refused up front
     (:class:`lumped.cliutil.InputError`, nothing of the run's size allocated): a custom powder
     without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``.
-    ``command`` names the command in the messages."""
+    ``command`` names the command in the messages. A scene read by the lumped loader has its
+    ``[fem]`` section validated first (:func:`fem.settings.fem_scene`)."""
+    scene = fem_scene(scene)
     check_elastic(scene)
     check_memory(sum(element_counts(scene)), max_memory, scene, command)
     model = build_model(scene)

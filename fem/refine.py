@@ -21,6 +21,7 @@ from .estimate import MAX_MEMORY, MAX_STEPS, check, check_memory
 from .model import element_counts
 from .plan import RunPlan, prepare
 from .scene_run import run
+from .settings import fem_scene
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,7 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
     runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes), or with fewer than
     :data:`MIN_LEVEL_ELEMENTS` powder elements, or levels that do not double the elements
     (:func:`check_levels`), refuses the study (:class:`lumped.cliutil.InputError`)."""
+    scene = fem_scene(scene)
     top = levels - 1 if finest else 0
     for f in (2.0 ** (k - top) for k in range(levels)):  # the finest are the largest: refuse by count first
         s = refined(scene, f)

@@ -106,3 +106,15 @@ def load_scene(path, overrides: Mapping | None = None) -> lumped_scene.Scene:
     """:func:`lumped.scene.load_scene` with the ``[fem]`` section: ``scene.fem`` is a
     :class:`FemSettings`."""
     return lumped_scene.load_scene(path, overrides, (SECTION,))
+
+
+def fem_scene(scene: lumped_scene.Scene) -> lumped_scene.Scene:
+    """``scene`` as the FE needs it, with ``scene.fem`` a :class:`FemSettings`: a scene read by
+    :func:`lumped.scene.load_scene` (without the ``[fem]`` section's parser) keeps ``[fem]`` as
+    plain data, or has none; it is validated here (:data:`SECTION`, a bad key refused as
+    :class:`lumped.keys.SceneError`), once, at the edge of the FE."""
+    if isinstance(getattr(scene, "fem", None), FemSettings):
+        return scene
+    others = tuple(s for s in scene.sections if s.name != SECTION.name)
+    return scene_from_dict(scene.to_dict(), scene.source, others)
+

@@ -31,3 +31,28 @@ def test_fem_section_is_settings_with_defaults_and_survives_overrides():
         with_overrides(s, {"fem.cfl": 2.0})
     assert t.to_dict()["fem"]["elements_powder"] == 12
     assert scene_from_dict(t.to_dict()).hash() == t.hash()
+
+
+def test_a_scene_read_by_the_lumped_loader_is_validated_by_the_fe_at_its_edge():
+    """``lumped.scene.load_scene`` keeps ``[fem]`` as plain data (or none): the FE's entries
+    (``fem.prepare``, ``fem.run``, ``fem.refine.refined_plans``) validate it once, the same as the
+    FE loader does, and refuse a bad key naming it (it was an AttributeError deep in the model)."""
+    import fem
+    from fem.refine import refined_plans
+    from lumped.scene import load_scene as lumped_load
+    from lumped.scene import scene_from_dict as lumped_from_dict
+
+    over = {"fem.elements_powder": 8}
+    plain = lumped_load(ROOT / "scenes/default.toml", over)
+    assert plain.fem == {"elements_powder": 8}  # plain data: not the FE's business yet
+    plan = fem.prepare(plain)
+    assert isinstance(plan.scene.fem, FemSettings) and plan.scene.fem.elements_powder == 8
+    assert plan.scene == load_scene(ROOT / "scenes/default.toml", over)
+    assert [p.elements_powder for p in refined_plans(plain, 2)] == [8, 16]
+    no_fem = lumped_load(ROOT / "scenes/default.toml")
+    no_fem = lumped_from_dict({k: v for k, v in no_fem.to_dict().items() if k != "fem"})
+    with pytest.raises(AttributeError):
+        no_fem.fem  # noqa: B018 (no [fem] at all)
+    assert fem.prepare(no_fem).scene.fem == FemSettings()
+    with pytest.raises(SceneError, match="fem.cfl' must lie in"):
+        fem.prepare(lumped_load(ROOT / "scenes/default.toml", {"fem.cfl": 3}))
