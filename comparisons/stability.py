@@ -12,7 +12,6 @@ name, so a store never mixes limits).
 """
 import json
 import math
-import sys
 from pathlib import Path
 
 from lumped import cliutil
@@ -190,7 +189,7 @@ def main(args):
     from lumped.powders import POWDERS as KNOWN
 
     from .sweeps.caselist import CaseList
-    from .sweeps.runner import SchedulerError, SweepAborted, run_sweep
+    from .sweeps.runner import run_sweep
     from .sweeps.store import Store
 
     if not args.time_limit > 0 or not math.isfinite(args.time_limit):
@@ -214,17 +213,12 @@ def main(args):
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     cases, meta = build_cases(powders, names)
     target = model_target(args.time_limit)
-    try:
-        with Store(store_path) as st:
-            sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=cliutil.show_progress(args),
-                              allow_mixed_versions=args.allow_mixed_versions)
-            stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
-    except SchedulerError as err:
-        raise BadInput(str(err)) from None
-    except SweepAborted as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    with Store(store_path) as st:
+        sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
+                          scheduler=args.scheduler, progress=cliutil.show_progress(args),
+                          allow_mixed_versions=args.allow_mixed_versions)
+        stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     rows = rows_of(cases, meta, [stored.get((c.key, c.scene_hash)) for c in cases])
     prov = rep.provenance("stability", "comparisons.stability.CASES over scenes/default.toml",
                           time_limit_s=args.time_limit, powders=powders, store=str(store_path))

@@ -13,7 +13,6 @@ the atlas refreshes the data, the criterion and the report in one command. Witho
 ``--periods``, ``--rods``, ``--shells``, ``--fractions`` (a smaller map).
 """
 import math
-import sys
 from pathlib import Path
 
 from lumped import cliutil
@@ -121,18 +120,9 @@ def main(args):
     directory = rep.out_dir(out, "comparisons uniformity")
     data_dir = rep.out_dir(args.data_dir, "comparisons uniformity --atlas") if args.atlas else None
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    try:
-        sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
-                               args.allow_mixed_versions)
-    except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
-        from .sweeps.runner import SchedulerError, SweepAborted
-
-        if isinstance(err, SchedulerError):
-            raise BadInput(str(err)) from None
-        if isinstance(err, SweepAborted):
-            print(f"error: {err}", file=sys.stderr)
-            return 1
-        raise
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
+                           args.allow_mixed_versions)
     rows = at.table(pts, stored, amplitudes)
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods, shells=shells, fractions=fractions,

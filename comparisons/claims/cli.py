@@ -3,9 +3,10 @@ sweep runner (``DIR/store.sqlite``, resumable; ``--workers``, ``--scheduler``). 
 command again reuses the stored FE points and writes the verdicts, CSVs, figures and report anew.
 """
 import json
-import sys
 import time
 from pathlib import Path
+
+from lumped import cliutil
 
 from .. import report as rep
 from ..errors import BadInput
@@ -43,20 +44,11 @@ def main(args):
     grid = "quick" if args.quick else "full"
     directory = rep.out_dir(args.out, "comparisons claims")
     store = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = not args.quiet and not args.json and sys.stderr.isatty()
+    progress = cliutil.show_progress(args)
     t0 = time.perf_counter()
-    try:
-        computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,
-                           args.allow_mixed_versions)
-    except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
-        from ..sweeps.runner import SchedulerError, SweepAborted
-
-        if isinstance(err, SchedulerError):
-            raise BadInput(str(err)) from None
-        if isinstance(err, SweepAborted):
-            print(f"error: {err}", file=sys.stderr)
-            return 1
-        raise
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,
+                       args.allow_mixed_versions)
     verdicts = judge(computed.data)
     info = {"grid": grid, "elements": args.elements or GRIDS[grid]["elements"],
             "min_elements": GRIDS[grid]["min_elements"]}
