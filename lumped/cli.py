@@ -43,7 +43,8 @@ def validity_line(v):
         return f"  validity      unknown: {v.basis}"
     parts = ", ".join(f"{c} {100 * x:+.2f} %" for c, x in v.by_cause.items())
     return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % off this "
-            f"density ({parts}; from the validity atlas)")
+            f"density ({parts}; from the validity atlas, whose nearest points differ from it by up "
+            f"to {100 * v.spread:.2f} %)")
 
 
 def cmd_threshold(args):

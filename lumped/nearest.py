@@ -8,10 +8,11 @@ from numba import njit
 def weighted_nearest(P, V, z, k):
     """The ``k`` points of ``P`` (``(n, d)``) nearest to ``z`` (``(d,)``): each row of ``V``
     (``(m, n)``) at them, weighted by the inverse squared distance (an exact hit: its value);
-    returns ``(estimates (m,), squared distance of the nearest)``."""
+    returns ``(estimates (m,), squared distance of the nearest, indexes of the k nearest (k,))``
+    (an index -1 where ``P`` has fewer than ``k`` points)."""
     n, d = P.shape
     bd = np.full(k, np.inf)
-    bi = np.zeros(k, dtype=np.int64)
+    bi = np.full(k, -1, dtype=np.int64)
     for i in range(n):
         s = 0.0
         for q in range(d):
@@ -29,7 +30,7 @@ def weighted_nearest(P, V, z, k):
     if bd[0] == 0.0:
         for j in range(m):
             est[j] = V[j, bi[0]]
-        return est, 0.0
+        return est, 0.0, bi
     w_sum = 0.0
     for p in range(k):
         if np.isfinite(bd[p]):
@@ -39,4 +40,4 @@ def weighted_nearest(P, V, z, k):
                 est[j] += w * V[j, bi[p]]
     for j in range(m):
         est[j] /= w_sum
-    return est, bd[0]
+    return est, bd[0], bi

@@ -40,17 +40,20 @@ NEAR = 1.5
 class Validity:
     """``expected_rel_error``: the expected ``(fem - lumped) / lumped`` of this ``rho_end`` (the sum
     of ``by_cause``; None outside the atlas); ``by_cause``: ``{"uniformity", "elastic",
-    "recompaction"}`` parts (None each outside); ``in_domain``; ``basis``: what the numbers rest on,
-    or why the scene lies outside."""
+    "recompaction"}`` parts (None each outside); ``spread``: how far the atlas points interpolated
+    lie from that estimate, the largest ``|their total - expected_rel_error|`` (where the
+    difference changes fast between atlas points, the estimate is that rough; None outside);
+    ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
 
     expected_rel_error: float | None
     by_cause: dict
     in_domain: bool
     basis: str
+    spread: float | None = None
 
     def to_dict(self):
-        return {"expected_rel_error": self.expected_rel_error, "by_cause": dict(self.by_cause),
-                "in_domain": self.in_domain, "basis": self.basis}
+        return {"expected_rel_error": self.expected_rel_error, "spread": self.spread,
+                "by_cause": dict(self.by_cause), "in_domain": self.in_domain, "basis": self.basis}
 
 
 @dataclass(frozen=True)
@@ -163,7 +166,8 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
                         atlas.criterion["p_m0_star"][pw.name]))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
-    est, nearest = weighted_nearest(atlas.points[pw.name], atlas.values[pw.name], z, NEIGHBOURS)
+    values = atlas.values[pw.name]
+    est, nearest, near = weighted_nearest(atlas.points[pw.name], values, z, NEIGHBOURS)
     off = (z < atlas.lo[pw.name]) | (z > atlas.hi[pw.name])
     if off.any() or math.sqrt(nearest) > NEAR * atlas.spacing[pw.name]:
         gs = [g for g, o in zip(GROUPS, off, strict=True) if o] or list(GROUPS)
@@ -180,7 +184,10 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     if ended_by == "creep":
         basis += (" This run ends by creep (the limit of infinitely many pulses), which the field model "
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
-    return Validity(float(sum(by_cause.values())), by_cause, True, basis)
+    total = float(sum(by_cause.values()))
+    parts = [j for j, c in enumerate(CAUSES) if not (c == "recompaction" and pu.cycles == 1)]
+    totals = values[parts][:, near[near >= 0]].sum(axis=0)
+    return Validity(total, by_cause, True, basis, float(np.max(np.abs(totals - total))))
 
 
 def _group(feats, name):

@@ -31,7 +31,7 @@ def test_the_atlas_ships_with_the_package():
 def test_run_json_has_validity_for_a_built_in_powder():
     out = lumped_json("run", "scenes/default.toml")
     v = out["validity"]
-    assert list(v) == ["expected_rel_error", "by_cause", "in_domain", "basis"]
+    assert list(v) == ["expected_rel_error", "spread", "by_cause", "in_domain", "basis"]
     assert list(v["by_cause"]) == ["uniformity", "elastic", "recompaction"]
     assert v["in_domain"] is True and "atlas" in v["basis"]
     assert v["expected_rel_error"] == pytest.approx(sum(v["by_cause"].values()), abs=1e-15)
@@ -51,6 +51,7 @@ def test_run_json_outside_the_atlas_says_why(sets, why):
     v = lumped_json(*args)["validity"]
     assert v["in_domain"] is False and why in v["basis"]
     assert v["expected_rel_error"] is None and all(x is None for x in v["by_cause"].values())
+    assert v["spread"] is None
 
 
 def test_validity_is_the_atlas_at_its_own_points_and_solve_carries_it():
@@ -89,3 +90,18 @@ def test_design_says_the_validity_of_its_answer():
     # the same as the validity of a run at the pulse the design found
     s = with_overrides(load_scene(ROOT / "scenes" / "default.toml"), {"pulse.amplitude": out["p_m"]})
     assert v == validity(s).to_dict()
+
+
+def test_the_spread_brackets_the_measured_difference_of_the_default_scene():
+    """The default scene lies between atlas periods where the difference changes by per cents: its
+    estimate is rough, and says so. The cross-check's measured difference (FE extrapolated from 50,
+    100 and 200 powder elements against lumped: +0.157 % +- 0.004 %, docs/results.md) lies within
+    the estimate's spread, as a user reading the spread would assume; one pulse drops recompaction
+    from the spread as from the estimate."""
+    measured = 0.00157
+    v = validity(make_scene())
+    assert v.in_domain and v.spread > 0.0
+    assert abs(measured - v.expected_rel_error) <= v.spread
+    one = validity(make_scene(cycles=1))
+    assert one.spread is not None and one.spread >= 0.0
+    assert one.spread != v.spread
