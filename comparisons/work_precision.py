@@ -101,11 +101,10 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
 
 
 def auto_choice(scene):
-    """The integrator ``fem.integrator = "auto"`` picks for the scene."""
-    from fem.auto import choose_integrator
-    from fem.model import build_model
+    """The integrator ``fem.integrator = "auto"`` picks for the scene (its run plan's)."""
+    import fem
 
-    return choose_integrator(build_model(scene), "auto")
+    return fem.prepare(scene, max_steps=math.inf, max_work=math.inf).integrator
 
 
 def warm_up(scene):

@@ -1,27 +1,48 @@
-"""The automatic choice of the integrator, ``fem.integrator = "auto"`` (docs/fem.md, "Time integration").
+"""The automatic choice of the integrator, ``fem.integrator = "auto"`` (docs/fem.md, "Time integration":
+"the default picks the cheaper one for the scene"; "refining the mesh must never change the
+integrator into a less accurate one").
 
-The explicit integrator takes ``T / dt`` steps per pulse period, ``dt`` about the smallest elastic
-transit time of an element, ``tau_min = min h_e / c_e`` (:func:`element_transit_time`); the
-implicit one a fixed number (``T / 400``, a Newton solve each). ``"auto"`` picks the implicit
-integrator when ``T / tau_min`` exceeds :data:`CROSSOVER`, measured where the implicit one becomes
-the faster at equal error (within 1e-3 of the time-converged ``rho_end``):
-``benchmarks/bench_integrators.py``, numbers in the README ("Integrators"). At equal error: the
-implicit run it picks takes ``T /`` :data:`AUTO_STEPS_PER_PERIOD` unless ``fem.dt`` is set (the
-default T/400 is 1.5e-3 to 4.6e-3 off, first order in the step).
+The choice is by cost at equal error, on the scene's own mesh and pulse. The explicit run is the
+reference of its mesh (its step, set by stability, is far below what accuracy needs). The implicit
+run matches it only with a step that resolves (:func:`equal_error_steps`, constants measured by
+``benchmarks/bench_auto.py``):
+
+- the pulse in time: its ``rho_end`` error in the step, ``C / N^p`` with ``N`` steps per period
+  (:data:`TIME_ERROR`), within :data:`RHO_TOL`;
+- the compaction front in space: the powder moves at most ``1 /`` :data:`FRONT_STEPS` of its
+  smallest element per step (the lumped model's peak speed ``v``: ``N >= FRONT_STEPS T v / h_min``).
+  A finer mesh needs a proportionally shorter implicit step, so refining never makes the implicit
+  integrator's answer worse: it makes it dearer, until the explicit one is the cheaper;
+- the elastic waves: the implicit integrator damps the waves it does not resolve (HHT), which is
+  harmless only when the pulse is long against the elastic round trip of the whole radius, ``T >=``
+  :data:`QUASI_STATIC` ``x 2 t_transit``; else the explicit integrator is taken whatever the cost.
+
+Then each run's work (:func:`fem.estimate.estimate_model`: steps to the expected end times
+:func:`fem.estimate.step_cost`) decides. ``"explicit"`` and ``"implicit"`` force one (the implicit
+at ``fem.dt``, else ``T/400``).
 """
 import dataclasses
+import math
 
 import numpy as np
 
 from lumped.pulse import SIN2
 
-#: ``T / tau_min`` above which the implicit integrator is the faster at equal error: measured by
-#: benchmarks/bench_integrators.py on the default geometry (200 + 20 elements), explicit faster at
-#: T / tau_min = 18650 (T = 120 us), implicit at 38855 (250 us); geometric mean (README "Integrators").
-CROSSOVER = 2.7e4
-#: Implicit steps per period when "auto" picks the implicit integrator: T/1600 is within 1.1e-3 of
-#: the converged rho_end from T = 29 us to 500 us (T/800: 2.2e-3), the step the crossover was measured at.
-AUTO_STEPS_PER_PERIOD = 1600
+#: Equal error (docs/fem.md, "Accuracy of the implicit integrator"): an integrator is as accurate
+#: as the explicit one on the same mesh when its ``rho_end`` is within RHO_TOL (relative) and its
+#: porosity at the rod (``theta_min``) within THETA_TOL of the explicit's.
+RHO_TOL = 1e-3
+THETA_TOL = 5e-3
+#: The implicit integrator's ``rho_end`` error in the step: ``C / N^p`` at ``N`` steps per period,
+#: ``(C, p)``, measured by benchmarks/bench_auto.py (first order).
+TIME_ERROR = (2.0, 1.0)
+#: Implicit steps in which the compaction front may cross the smallest powder element at the
+#: lumped model's peak speed (fewer: the porosity field near the rod is smeared).
+FRONT_STEPS = 25.0
+#: The pulse period over the elastic round trip of the whole radius below which the implicit
+#: integrator's damping of unresolved waves changes the answer (the elastic rebound and the
+#: recompaction it drives).
+QUASI_STATIC = 100.0
 
 
 def element_transit_time(model):
@@ -29,24 +50,64 @@ def element_transit_time(model):
     return float(np.min(model.element_transit_times()))
 
 
-def choose_integrator(model, integrator="auto"):
-    """``"explicit"`` or ``"implicit"``: ``integrator`` itself unless ``"auto"``; then implicit iff
-    ``T / tau_min > CROSSOVER`` (a step pulse: its rest window in place of ``T``)."""
-    if integrator != "auto":
-        return integrator
+def _period(model):
     from .end_rule import window
 
-    T = model.T if model.shape == SIN2 else window(model)
-    return "implicit" if T / element_transit_time(model) > CROSSOVER else "explicit"
+    return model.T if model.shape == SIN2 else window(model)
 
 
-def resolve(model, settings, integrator=None):
-    """``(integrator, settings)`` of a run: the integrator :func:`choose_integrator` gives for
-    ``integrator or settings.integrator``, and the settings with ``dt = T /``
-    :data:`AUTO_STEPS_PER_PERIOD` when ``"auto"`` picked the implicit one under a sin^2 pulse and
-    ``fem.dt`` is unset."""
+def equal_error_steps(model, v_peak):
+    """Implicit steps per period (the rest window under a step) for the explicit run's accuracy on
+    this mesh (see the module), or None where the implicit integrator is not trusted at any step
+    (a pulse short against the elastic round trip)."""
+    period = _period(model)
+    if period < QUASI_STATIC * 2.0 * model.transit_time():
+        return None
+    C, p = TIME_ERROR
+    n_time = (C / RHO_TOL) ** (1.0 / p)
+    pw = model.powder
+    h = model.r0[model.left + 1] - model.r0[model.left]
+    h_min = float(h[pw].min()) if pw.any() else float(h.min())
+    return max(n_time, FRONT_STEPS * period * v_peak / h_min)
+
+
+@dataclasses.dataclass(frozen=True)
+class Choice:
+    """What ``"auto"`` weighed: the explicit and implicit work to the expected end (explicit
+    element-steps), the implicit steps per period at equal error (None: not trusted), the choice."""
+
+    integrator: str
+    explicit_work: float
+    implicit_work: float
+    implicit_steps_per_period: float | None
+
+
+def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf):
+    """The :class:`Choice` of ``"auto"`` for ``model`` expected to run until ``t_expected``."""
+    from .estimate import estimate_model
+
+    ex = estimate_model(model, settings, "explicit", t_expected, dt_max=dt_max, v_peak=v_peak).work
+    N = equal_error_steps(model, v_peak)
+    if N is None:
+        return Choice("explicit", ex, math.inf, None)
+    dt = min(_period(model) / N, dt_max)
+    im = estimate_model(model, settings, "implicit", t_expected, dt=dt).work
+    return Choice("implicit" if im < ex else "explicit", ex, im, N)
+
+
+def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0):
+    """``(integrator, settings)`` of a run: ``integrator or settings.integrator``, and for
+    ``"auto"`` the :func:`weigh` choice (to ``t_expected``, default the pulse's default cap), the
+    settings then with the implicit step at equal error (``fem.dt`` when set instead)."""
+    from .end_rule import default_time_cap
+    from .solver import max_step
+
     asked = integrator or settings.integrator
-    chosen = choose_integrator(model, asked)
-    if asked == "auto" and chosen == "implicit" and settings.dt is None and model.shape == SIN2:
-        settings = dataclasses.replace(settings, dt=model.T / AUTO_STEPS_PER_PERIOD)
-    return chosen, settings
+    if asked != "auto":
+        return asked, settings
+    t_expected = default_time_cap(model) if t_expected is None else t_expected
+    choice = weigh(model, settings, t_expected, v_peak, max_step(model))
+    if choice.integrator == "implicit" and settings.dt is None:
+        dt = min(_period(model) / choice.implicit_steps_per_period, max_step(model))
+        settings = dataclasses.replace(settings, dt=dt)
+    return choice.integrator, settings

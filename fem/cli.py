@@ -38,7 +38,8 @@ def cmd_run(args):
     scene = load_scene(args.scene, parse_overrides(args.set or []))
     try:
         r = run(scene, out=args.out, progress=cliutil.show_progress(args), force=args.force,
-                max_steps=args.max_steps, max_memory=args.max_memory * 1e9)
+                max_steps=args.max_steps, max_memory=args.max_memory * 1e9,
+                max_work=args.max_work)
     except FemRunError as err:
         cliutil.error(err, 1)
         if args.out:
@@ -79,7 +80,8 @@ def cmd_refine(args):
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
     out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args),
-                           max_steps=args.max_steps, max_memory=args.max_memory * 1e9)
+                           max_steps=args.max_steps, max_memory=args.max_memory * 1e9,
+                           max_work=args.max_work)
     if args.json:
         print(json.dumps(out))
         return 0
@@ -98,10 +100,13 @@ def cmd_refine(args):
 
 def add_limits(p, what):
     """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.estimate`)."""
-    from .estimate import MAX_MEMORY, MAX_STEPS
+    from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK
 
     p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
-                   help=f"refuse {what} estimated above N steps (default {MAX_STEPS:.3g})")
+                   help=f"refuse {what} estimated above N steps to the time cap (default {MAX_STEPS:.3g})")
+    p.add_argument("--max-work", type=cliutil.positive_float, default=MAX_WORK, metavar="N",
+                   help=f"refuse {what} estimated above N element-steps of work to its expected end "
+                        f"(default {MAX_WORK:.3g}; an implicit step counts as several)")
     p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
                    help=f"refuse {what} estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
 

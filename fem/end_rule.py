@@ -97,6 +97,25 @@ def default_time_cap(model):
     return max(30.0 * model.T, CAP_WINDOWS * window(model))
 
 
+def expected_end(model, lumped, t_max):
+    """When a run is expected to end, for its cost estimate (:mod:`fem.estimate`; the cap
+    ``t_max`` bounds it): the lumped model's end (rest or zero porosity) delayed by the load's
+    transit of the whole radius (the lumped shell is rigid), or a finite train's last period if
+    later, then the rest of that window and one more, the window that sees no change; an endless
+    train at least the windows :class:`EndRule` needs to judge a recompaction. Without a lumped end
+    to go by, the cap."""
+    if lumped is None or lumped.ended_by not in ("rest", "zero_porosity") or not math.isfinite(lumped.t_end):
+        return t_max
+    t = lumped.t_end + model.transit_time()
+    if model.shape == SIN2 and math.isfinite(model.cycles):
+        t = max(t, model.cycles * model.T)
+    w = window(model)
+    windows = math.floor(t / w) + 2
+    if model.shape == SIN2 and not math.isfinite(model.cycles):
+        windows = max(windows, FIT_WINDOWS + 1)
+    return min(windows * w, t_max)
+
+
 def time_cap(model, settings, lumped=None):
     """``fem.t_max`` if set, else the larger of :func:`default_time_cap` and
     :data:`CAP_OVER_LUMPED` times ``lumped.t_end`` when the lumped result ``lumped`` (of the same

@@ -7,12 +7,15 @@ at ``theta = 0``, ``E = E_s``, elements shortened by the compaction: the stiffes
 and with the artificial viscosity's share (its linear term at the element's sound speed, its
 quadratic term at a velocity jump across an element as large as the lumped model's peak speed),
 so ``steps`` is an upper estimate of the steps to the time cap. Implicit: the cap over the step.
+The work (the cost in explicit element-steps, :func:`step_cost`) is counted to the end the end rule
+is expected to reach (:func:`fem.end_rule.expected_end`), the limit a run is refused above.
 Memory: :data:`BYTES_PER_ELEMENT` per element (measured, see there), known from the element
-counts alone (:func:`memory`), so a mesh too large is refused before it is built.
+counts alone (:func:`memory`; before the integrator is chosen, the larger), so a mesh too large is
+refused before it is built.
 
 :func:`check` refuses (:class:`lumped.cliutil.InputError`) a run above either limit, with the
-estimate and what sets it. The limits: :data:`MAX_STEPS`, :data:`MAX_MEMORY`;
-``python -m fem run --max-steps N --max-memory GB`` raises them. :func:`estimate` is the estimate
+estimate and what sets it. The limits: :data:`MAX_STEPS`, :data:`MAX_WORK`, :data:`MAX_MEMORY`;
+``python -m fem run --max-steps N --max-work N --max-memory GB`` raises them. :func:`estimate` is the estimate
 of a scene's run (its plan's).
 """
 import math
@@ -24,20 +27,42 @@ from lumped.cliutil import InputError
 
 from .elements import element_step, wave_speed
 
-#: Peak bytes of a run per element: the tracemalloc peak of ``build_model`` + ``solve`` (kernels
-#: compiled) per element, with some room (``tests/test_fem_robust.py`` measures it against this).
-BYTES_PER_ELEMENT = 700
+#: Peak bytes of a run per element, by integrator: the tracemalloc peak of ``build_model`` +
+#: ``solve`` (kernels compiled) per element, with some room (``tests/fem/test_robust.py`` measures
+#: it against this); the implicit one keeps the banded tangent and Newton's work arrays.
+BYTES_PER_ELEMENT = {"explicit": 420, "implicit": 700}
 #: Default limits of one run (``--max-steps``, ``--max-memory``).
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
 _FIELDS_CELL, _FIELDS_POINT = 9, 2  # written per frame (fem.output)
 
 
+#: Default limit of the work of one run (``--max-work``), in explicit element-steps (the cost of
+#: one element in one explicit step; an implicit step costs :func:`step_cost`).
+MAX_WORK = 3e9
+#: The cost of one implicit step in explicit element-steps: a fixed part (the Newton iteration's
+#: and line search's overhead per step) and a part per element (a residual, a tangent and a banded
+#: solve per iteration, several iterations). Measured by ``benchmarks/bench_auto.py`` (a least-squares
+#: fit of the seconds per implicit step against the element count, in units of the median seconds
+#: per explicit element-step of the same process).
+IMPLICIT_STEP_FIXED = 2.0e3
+IMPLICIT_STEP_PER_ELEMENT = 37.0
+
+
+def step_cost(integrator, n_elements):
+    """The cost of one step of ``integrator`` on ``n_elements`` elements, in explicit element-steps."""
+    if integrator == "implicit":
+        return IMPLICIT_STEP_FIXED + IMPLICIT_STEP_PER_ELEMENT * n_elements
+    return float(n_elements)
+
+
 @dataclass(frozen=True)
 class Estimate:
-    """The cost of one run: ``steps`` (upper estimate to the time cap), ``dt`` (s, the smallest
-    step), ``t_max`` (s, the cap), ``memory`` (bytes of arrays), ``frames`` and ``output`` (bytes
-    written with ``--out``), ``elements``, ``integrator``."""
+    """The cost of one run: ``steps`` (an upper estimate of the steps to the time cap), ``dt`` (s,
+    the smallest step), ``t_max`` (s, the cap), ``t_expected`` (s, when the end rule is expected
+    to end it: :func:`fem.end_rule.expected_end`), ``work`` (explicit element-steps to
+    ``t_expected``, :func:`step_cost`), ``memory`` (bytes of arrays), ``frames`` and ``output``
+    (bytes written with ``--out``), ``elements``, ``integrator``."""
 
     steps: float
     dt: float
@@ -47,16 +72,25 @@ class Estimate:
     output: int
     elements: int
     integrator: str
+    t_expected: float = math.nan
+    work: float = math.nan
+
+    @property
+    def steps_expected(self):
+        return math.ceil(self.t_expected / self.dt) if self.dt > 0 else math.inf
 
     def describe(self):
-        return (f"~{self.steps:.3g} {self.integrator} steps of >= {self.dt * 1e9:.3g} ns to the cap at "
-                f"{self.t_max * 1e6:.4g} us, {self.elements} elements, {self.memory / 1e6:.4g} MB of arrays, "
-                f"{self.frames} frames ({self.output / 1e6:.4g} MB written)")
+        return (f"~{self.steps_expected:.3g} {self.integrator} steps of >= {self.dt * 1e9:.3g} ns to the "
+                f"expected end at {self.t_expected * 1e6:.4g} us (~{self.steps:.3g} to the cap at "
+                f"{self.t_max * 1e6:.4g} us), {self.elements} elements, ~{self.work:.3g} element-steps of "
+                f"work, {self.memory / 1e6:.4g} MB of arrays, {self.frames} frames "
+                f"({self.output / 1e6:.4g} MB written)")
 
 
-def memory(n_elements):
-    """Peak bytes of a run of ``n_elements`` elements."""
-    return BYTES_PER_ELEMENT * int(n_elements)
+def memory(n_elements, integrator=None):
+    """Peak bytes of a run of ``n_elements`` elements with ``integrator`` (None: either)."""
+    per = max(BYTES_PER_ELEMENT.values()) if integrator is None else BYTES_PER_ELEMENT[integrator]
+    return per * int(n_elements)
 
 
 def dense_steps(model, settings, v_peak=0.0):
@@ -84,24 +118,32 @@ def dense_steps(model, settings, v_peak=0.0):
     rho = model.mass_e / (np.pi * (x1 ** 2 - x0 ** 2))
     c = np.array([wave_speed(int(g), E, n, 0.0, r)
                   for g, E, n, r in zip(model.region, model.Eb, model.nu, rho, strict=True)])
-    d = -v_peak / np.maximum(h, 1e-300)  # compression at the rate of a jump v_peak across the element
+    # compression (the viscosity acts in compression only) at the rate of a jump v_peak across the element
+    d = -np.maximum(v_peak, 1e-300) / np.maximum(h, 1e-300)
     return np.frompyfunc(element_step, 6, 1)(h, rc, c, d, settings.viscosity_linear,
                                              settings.viscosity_quadratic).astype(float)
 
 
-def estimate_model(model, settings, integrator, t_max, dt=None, dt_max=math.inf, v_peak=0.0):
-    """The :class:`Estimate` of a run of ``model`` with ``integrator`` to ``t_max``: implicit at
-    the step ``dt``, explicit at :func:`dense_steps` (at most ``dt_max``)."""
-    if integrator == "implicit":
-        step = dt
-    else:
-        step = min(settings.cfl * float(dense_steps(model, settings, v_peak).min()), dt_max)
+def explicit_step(model, settings, dt_max=math.inf, v_peak=0.0):
+    """The smallest explicit step the run can meet: ``fem.cfl`` times the least of
+    :func:`dense_steps`, at most ``dt_max``."""
+    return min(settings.cfl * float(dense_steps(model, settings, v_peak).min()), dt_max)
+
+
+def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None, dt_max=math.inf,
+                   v_peak=0.0):
+    """The :class:`Estimate` of a run of ``model`` with ``integrator`` to ``t_max`` (expected to
+    end at ``t_expected``, default ``t_max``): implicit at the step ``dt``, explicit at
+    :func:`explicit_step`."""
+    step = dt if integrator == "implicit" else explicit_step(model, settings, dt_max, v_peak)
+    t_expected = t_max if t_expected is None else min(t_expected, t_max)
     steps = math.ceil(t_max / step) if step > 0 else math.inf
     n = model.n_elements
+    work = (math.ceil(t_expected / step) if step > 0 else math.inf) * step_cost(integrator, n)
     frames = int(min(steps, 1e18) // settings.output_every) + 2
     output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
-    return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n), frames=frames, output=output,
-                    elements=n, integrator=integrator)
+    return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n, integrator), frames=frames,
+                    output=output, elements=n, integrator=integrator, t_expected=t_expected, work=work)
 
 
 def estimate(scene, **options):
@@ -133,12 +175,15 @@ def check_memory(n_elements, max_memory=MAX_MEMORY, scene=None, command="fem run
                      f"--max-memory {max_memory / 1e9:.3g} GB{what}; change the scene or raise the limit")
 
 
-def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None, command="fem run"):
-    """Refuse (:class:`InputError`) a run above ``max_steps`` or ``max_memory`` (bytes), naming
-    the estimate, what sets it and how to raise the limit."""
+def check(est, max_steps=MAX_STEPS, max_memory=MAX_MEMORY, scene=None, command="fem run", max_work=MAX_WORK):
+    """Refuse (:class:`InputError`) a run above ``max_steps`` (to the cap), ``max_memory`` (bytes)
+    or ``max_work`` (element-steps to the expected end), naming the estimate, what sets it and how
+    to raise the limit."""
     over = []
     if est.steps > max_steps:
         over.append(f"more than --max-steps {max_steps:.3g}")
+    if est.work > max_work:
+        over.append(f"more than --max-work {max_work:.3g} element-steps")
     if est.memory > max_memory:
         over.append(f"more than --max-memory {max_memory / 1e9:.3g} GB")
     if not over:

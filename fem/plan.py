@@ -7,19 +7,21 @@ settings it runs with, the implicit step, the time cap and the cost estimate
 :mod:`fem.refine` prepares the plans of a refinement study; the comparisons share them, so a study
 of n meshes builds n models and solves the lumped model once.
 
-The time cap (:func:`fem.end_rule.time_cap`) lies beyond the lumped model's time to rest: the
-lumped result comes in as ``lumped=`` (a caller that has solved it) or is solved here, once,
-and kept in the plan (``plan.lumped``); the end rule never solves it.
+The time cap (:func:`fem.end_rule.time_cap`) lies beyond the lumped model's time to rest, and the
+estimate and the automatic integrator use its end and its peak speed: the lumped result comes in as
+``lumped=`` (a caller that has solved it) or is solved here, once, and kept in the plan
+(``plan.lumped``); the end rule never solves it.
 """
 from dataclasses import dataclass
 
 from lumped.cliutil import InputError
 
 from .auto import resolve
-from .end_rule import time_cap
+from .end_rule import expected_end, time_cap
 from .estimate import (
     MAX_MEMORY,
     MAX_STEPS,
+    MAX_WORK,
     Estimate,
     check,
     check_memory,
@@ -38,8 +40,8 @@ class RunPlan:
     """One FE run, fully resolved (see the module). ``settings``: the scene's ``[fem]`` settings
     as the run uses them (``dt`` set when ``"auto"`` chose the implicit integrator); ``dt``: the
     implicit step (None, explicit); ``dt_max``: the longest step either integrator takes;
-    ``t_max``: the time cap; ``lumped``: the lumped result the cap came from (None when
-    ``fem.t_max`` is set or the lumped model failed)."""
+    ``t_max``: the time cap; ``lumped``: the lumped result the cap came from (None when the
+    lumped model failed)."""
 
     scene: object
     model: Model
@@ -96,24 +98,27 @@ def peak_speed(lumped):
 
 
 def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
-            command="fem run"):
+            max_work=MAX_WORK, command="fem run"):
     """The :class:`RunPlan` of ``scene`` (a validated :class:`lumped.scene.Scene`).
 
-    ``lumped``: the scene's lumped result if the caller has it (else solved here when the cap
-    needs it); ``integrator``: force one (else ``fem.integrator``). Refused up front
+    ``lumped``: the scene's lumped result if the caller has it (else solved here: the cap, the
+    expected end and the compaction's speed come from it); ``integrator``: force one (else ``fem.integrator``). Refused up front
     (:class:`lumped.cliutil.InputError`, nothing of the run's size allocated): a custom powder
-    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``.
+    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``
+    steps to the cap or ``max_work`` element-steps to its expected end (:mod:`fem.estimate`).
     ``command`` names the command in the messages."""
     check_elastic(scene)
     check_memory(sum(element_counts(scene)), max_memory, scene, command)
     model = build_model(scene)
-    chosen, settings = resolve(model, scene.fem, integrator)
-    if lumped is None and settings.t_max is None:
+    if lumped is None:
         lumped = solve_lumped(scene)
-    t_max = time_cap(model, settings, lumped)
+    t_max = time_cap(model, scene.fem, lumped)
+    t_expected = expected_end(model, lumped, t_max)
+    v_peak = peak_speed(lumped)
+    chosen, settings = resolve(model, scene.fem, integrator, t_expected=t_expected, v_peak=v_peak)
     dt_max = max_step(model)
     dt = min(implicit_dt(model, settings), dt_max) if chosen == "implicit" else None
-    est = estimate_model(model, settings, chosen, t_max, dt=dt, dt_max=dt_max, v_peak=peak_speed(lumped))
-    check(est, max_steps, max_memory, scene, command)
+    est = estimate_model(model, settings, chosen, t_max, t_expected, dt=dt, dt_max=dt_max, v_peak=v_peak)
+    check(est, max_steps, max_memory, scene, command, max_work)
     return RunPlan(scene=scene, model=model, settings=settings, integrator=chosen, dt=dt, dt_max=dt_max,
                    t_max=t_max, estimate=est, lumped=lumped)

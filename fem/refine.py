@@ -16,7 +16,7 @@ from lumped.cliutil import InputError
 from lumped.scene import Scene, with_overrides
 from lumped.solver import LumpedResult
 
-from .estimate import MAX_MEMORY, MAX_STEPS, check, check_memory
+from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_memory
 from .model import element_counts
 from .plan import RunPlan, prepare
 from .scene_run import run
@@ -96,7 +96,7 @@ MIN_LEVEL_ELEMENTS = 2
 
 def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: LumpedResult | None = None,
                   max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
-                  command: str = "fem refine") -> list[RunPlan]:
+                  max_work: float = MAX_WORK, command: str = "fem refine") -> list[RunPlan]:
     """The :class:`fem.plan.RunPlan` of ``levels`` meshes refined by 2 per level, coarsest first
     (the one definition of a refinement study's levels: ``fem refine`` and the comparisons).
 
@@ -105,12 +105,14 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
     the integrator is the one the scene's own plan uses, pinned (``"auto"`` could pick another on
     another mesh); implicit, the step halves with the elements. The lumped model is solved once
     (or given, ``lumped``) for all levels. Every level is prepared, and so estimated, before any
-    runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes), or with fewer than
+    runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes, ``max_work``
+    element-steps; the study's total work too), or with fewer than
     :data:`MIN_LEVEL_ELEMENTS` powder elements, refuses the study
     (:class:`lumped.cliutil.InputError`)."""
     if levels < 1:
         raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
-    base = prepare(scene, lumped=lumped, max_steps=math.inf, max_memory=max_memory, command=command)
+    base = prepare(scene, lumped=lumped, max_steps=math.inf, max_memory=max_memory, max_work=math.inf,
+                   command=command)
     lumped = base.lumped
     top = levels - 1 if finest else 0
     n_p = base.elements_powder
@@ -129,20 +131,25 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
             continue
         dt = base.dt / f if base.integrator == "implicit" else None
         plans.append(prepare(refined(scene, f, base.integrator, dt), lumped=lumped, max_steps=math.inf,
-                             max_memory=max_memory, command=command))
+                             max_memory=max_memory, max_work=math.inf, command=command))
     for k, plan in enumerate(plans):
         check(plan.estimate, max_steps, max_memory, plan.scene,
-              f"{command} (level {k + 1} of {levels}, {plan.elements_powder} powder elements)")
+              f"{command} (level {k + 1} of {levels}, {plan.elements_powder} powder elements)", max_work)
+    total = sum(p.estimate.work for p in plans)
+    if total > max_work:
+        raise InputError(f"{command} refused: {levels} levels need ~{total:.3g} element-steps of work in "
+                         f"all (the finest: {plans[-1].estimate.describe()}): more than --max-work "
+                         f"{max_work:.3g}; use fewer levels or a coarser mesh, or raise the limit")
     return plans
 
 
 def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_steps: float = MAX_STEPS,
-                     max_memory: float = MAX_MEMORY) -> dict:
+                     max_memory: float = MAX_MEMORY, max_work: float = MAX_WORK) -> dict:
     """``fem refine``: the scene's mesh and ``levels - 1`` refinements by 2 (:func:`refined_plans`),
     each run to its end; ``rho_end`` per level, the observed order and the Richardson
     extrapolation of the last three."""
     rows = []
-    for plan in refined_plans(scene, levels, max_steps=max_steps, max_memory=max_memory):
+    for plan in refined_plans(scene, levels, max_steps=max_steps, max_memory=max_memory, max_work=max_work):
         r = run(plan, progress=progress)
         rows.append({"elements_powder": plan.elements_powder, "elements_shell": plan.elements_shell,
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,

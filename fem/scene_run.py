@@ -13,7 +13,7 @@ import sys
 from lumped.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
-from .estimate import MAX_MEMORY, MAX_STEPS
+from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
 from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density
@@ -21,10 +21,11 @@ from .solver import FemRunError, solve
 
 
 def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
-        force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY) -> FemResult:
+        force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
+        max_work: float = MAX_WORK) -> FemResult:
     """Run a :class:`fem.plan.RunPlan`, or a validated :class:`lumped.scene.Scene` (prepared here
-    by :func:`fem.plan.prepare` with the limits ``max_steps``, ``max_memory`` (bytes): a run above
-    them, or one the FE cannot end, is refused before anything is written).
+    by :func:`fem.plan.prepare` with the limits ``max_steps``, ``max_memory`` (bytes), ``max_work``
+    (element-steps): a run above them is refused before anything is written).
 
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
     :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
@@ -34,7 +35,7 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
     frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).
     """
     if not isinstance(plan, RunPlan):
-        plan = prepare(plan, max_steps=max_steps, max_memory=max_memory)
+        plan = prepare(plan, max_steps=max_steps, max_memory=max_memory, max_work=max_work)
     scene, model = plan.scene, plan.model
     if progress:
         print(f"fem: {plan.estimate.describe()}", file=sys.stderr)

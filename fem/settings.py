@@ -18,14 +18,14 @@ from lumped.keys import SceneError, key_choice, key_number
 from lumped.pulse import SHAPES, SIN2
 
 INTEGRATORS = ("auto", "explicit", "implicit")
-#: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse;
-#: measured on the default scene: T/20 gives rho_end +4.6 %, energy residual 2.7 %).
+#: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse:
+#: the answer and the energy balance are then off by percents; docs/fem-usage.md, "Integrators").
 MIN_STEPS_PER_PERIOD = 50
 
 
-#: Allowed ``fem.elastic_scale``: 1e-6 (far softer than any ceramic: such runs fail, exit 1) to 1e5
-#: (measured: 1e3 and 1e5 rest in 5 s with the auto (implicit) integrator, rho_end within 1e-5 of each
-#: other).
+#: Allowed ``fem.elastic_scale``: from far softer than any ceramic (such runs fail, exit 1) to well
+#: beyond the rigid-plastic limit (docs/results.md, the stiff limit), below where the implicit Newton
+#: iteration meets round-off.
 ELASTIC_SCALE_RANGE = (1e-6, 1e5)
 
 
@@ -71,8 +71,8 @@ def parse(d, pulse=None):
     if not ELASTIC_SCALE_RANGE[0] <= kw["elastic_scale"] <= ELASTIC_SCALE_RANGE[1]:
         raise SceneError(f"scene key 'fem.elastic_scale' must lie in [{ELASTIC_SCALE_RANGE[0]:g}, "
                          f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic "
-                         "limit is reached by 1e2-1e3 (rho_end within 1e-5), and beyond 1e5 the implicit "
-                         "Newton iteration meets round-off (a 1e12 run did not finish in 5 minutes)")
+                         "limit lies well inside it, and beyond it the implicit Newton iteration meets "
+                         "round-off (such runs do not finish)")
     kw["rest_tol"] = key_number(d, "fem", "rest_tol", f.rest_tol, positive=True)
     if kw["rest_tol"] >= 0.1:
         raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")

@@ -66,7 +66,7 @@ def test_small_table(tmp_path, capsys):
     # a step pulse never returns to zero: the FE ends when motion has ceased, not by its cap
     assert by["step 1GPa"]["fem_outcome"] in ("rest", "zero_porosity")
     text = (out / "report.md").read_text()
-    assert "refused: explicit FE would need" in text and "60 s" in text
+    assert "refused: the FE run would need" in text and "60 s" in text
 
 
 @pytest.mark.parametrize("args, what", [

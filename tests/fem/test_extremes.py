@@ -37,15 +37,17 @@ def test_long_pulse_goes_implicit():
 
 def test_thin_layer_mesh_and_end():
     """rod 9.99 mm in a 10 mm powder radius: a 10 um layer gets 4 elements (not 200 of 50 nm, a 5 ps
-    explicit step); "auto" takes the implicit integrator (T / tau_min = 8e4), which ends by rest
-    within 1 % of the lumped density (a nearly uniform layer; measured +0.6 %). One pulse
-    (``cycles = 1``) to keep the test short: 2 periods of T/1600."""
+    explicit step); the pulse is only ~70 elastic round trips long, too short for the implicit
+    integrator's damping of the ringing that drives the recompaction (fem.auto.QUASI_STATIC), so
+    "auto" takes the explicit one, which ends by rest within 1 % of the lumped density (a nearly
+    uniform layer), its energy balanced. One pulse (``cycles = 1``) to keep the test short."""
     sc = load_scene("scenes/default.toml", {"geometry.rod_radius": 9.99e-3, "pulse.cycles": 1})
     m = build_model(sc)
     assert int(m.powder.sum()) == 4
     r, L = run(sc), lumped_solve(sc)
-    assert r.integrator == "implicit" and r.ended_by == "rest" and r.steps <= 4 * 1600
+    assert r.integrator == "explicit" and r.ended_by == "rest"
     assert r.rho_end == pytest.approx(L.rho_end, rel=0.01)
+    assert abs(r.energy_residual) < 1e-3
 
 
 def test_hard_powder_high_pressure_reaches_zero_porosity():

@@ -51,7 +51,7 @@ def test_a_plan_is_frozen_and_resolved():
 
 def test_the_cap_comes_from_the_lumped_result_given_or_solved_once(counted):
     """The cap lies beyond the lumped model's rest time: from the result passed in (nothing solved
-    here) or solved once in prepare; with fem.t_max set the lumped model is not needed."""
+    here) or solved once in prepare; fem.t_max set is the cap."""
     builds, solves = counted
     sc = scene(**{"pulse.period": 0.5e-6})
     L = lumped_solve(sc)
@@ -59,7 +59,7 @@ def test_the_cap_comes_from_the_lumped_result_given_or_solved_once(counted):
     assert solves.calls == 0 and builds.calls == 1
     assert plan.lumped is L and plan.t_max >= 10 * L.t_end
     assert prepare(sc).t_max == plan.t_max and solves.calls == 1
-    assert prepare(scene(**{"fem.t_max": 7e-6})).t_max == 7e-6 and solves.calls == 1
+    assert prepare(scene(**{"fem.t_max": 7e-6}), lumped=L).t_max == 7e-6 and solves.calls == 1
 
 
 def test_a_study_of_three_levels_builds_three_models_and_solves_the_lumped_model_once(counted):

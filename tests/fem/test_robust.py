@@ -130,16 +130,61 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("override", [
-    {"fem.elements_powder": 10 ** 7},
+    {"fem.elements_powder": 10 ** 7},  # the memory, known from the counts before anything is built
     {"fem.cfl": 1e-9},
+    {"fem.viscosity_linear": 1e6},  # the viscosity's share of the stable step
+    {"fem.elastic_scale": 1e4, "fem.integrator": "explicit"},  # wave speeds x 100
+    {"fem.elements_powder": 30000},  # the work (element-steps), not the step count, is what is long
+    {"fem.integrator": "implicit", "fem.dt": 29e-6 / 5e6},  # the implicit step
+    {"fem.t_max": 1.0, "fem.integrator": "explicit"},  # the cap
+    {"fem.refinement": 64},
 ])
-def test_runs_beyond_the_limits_are_refused_up_front(override):
+def test_runs_beyond_the_limits_are_refused_up_front(override, tmp_path):
+    """Every setting that drives the cost is in the estimate: the run is refused before it writes
+    anything (no output directory), fast, with the estimate and the limit it exceeds."""
     sc = load_scene(ROOT / "scenes/default.toml", override)
     t0 = time.perf_counter()
     with pytest.raises(InputError, match=r"fem run refused: (~[\d.e+]+ (explicit|implicit) steps|"
-                                         r"\d+ elements, [\d.]+ MB of arrays).*--max-(steps|memory)"):
-        run(sc)
+                                         r"\d+ elements, [\d.]+ MB of arrays).*--max-(steps|memory|work)"):
+        run(sc, out=tmp_path / "out")
     assert time.perf_counter() - t0 < 5.0
+    assert not (tmp_path / "out").exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_estimate_follows_the_settings_that_drive_the_cost():
+    """Explicit steps: ~1/cfl, ~sqrt(elastic_scale) (wave speed), ~element count, up with the
+    linear viscosity; implicit: ~1/dt; work: steps times the elements (an implicit step costing
+    more per element than an explicit one)."""
+    def est(**over):
+        return estimate(load_scene(ROOT / "scenes/default.toml", {**SMALL, "fem.integrator": "explicit",
+                                                                   "fem.t_max": 100e-6, **over}))
+
+    base = est()
+    assert est(**{"fem.cfl": 0.45}).steps == pytest.approx(2 * base.steps, rel=1e-3)
+    # (the viscosity's quadratic share, at the compaction's speed, does not scale with the wave speed)
+    assert est(**{"fem.elastic_scale": 100.0}).steps == pytest.approx(10 * base.steps, rel=0.05)
+    assert est(**{"fem.elements_powder": 40, "fem.elements_shell": 6}).steps == pytest.approx(2 * base.steps,
+                                                                                              rel=0.05)
+    assert est(**{"fem.viscosity_linear": 1.0}).steps > 1.5 * base.steps
+    imp = est(**{"fem.integrator": "implicit", "fem.dt": 29e-6 / 400})
+    imp2 = est(**{"fem.integrator": "implicit", "fem.dt": 29e-6 / 800})
+    assert imp.steps == pytest.approx(100e-6 / (29e-6 / 400), abs=1) and imp2.steps == pytest.approx(
+        2 * imp.steps, abs=1)
+    assert base.work == pytest.approx(base.steps_expected * base.elements)
+    assert imp.work / imp.steps_expected > 10 * imp.elements
+
+
+@pytest.mark.parametrize("args, what", [
+    (["--levels", "30"], "--max-memory"),  # the finest level: 2^29 times the default mesh
+    (["--set", "fem.elements_powder=30000", "--levels", "2"], "--max-work"),
+    (["--levels", "6"], "--max-work"),  # the finest: 32 x 200 powder elements
+])
+def test_refine_estimates_every_level_before_running_any(args, what, capsys):
+    t0 = time.perf_counter()
+    assert main(["refine", "scenes/default.toml", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: fem refine") and err.count("\n") == 1 and what in err
+    assert time.perf_counter() - t0 < 10.0
 
 
 def test_a_29_s_pulse_is_quasi_static_and_cheap_with_the_auto_integrator():
@@ -184,10 +229,12 @@ def test_step_estimate_bounds_the_steps_taken():
     assert rate <= rate_est <= 2.0 * rate
 
 
-def test_memory_estimate_against_the_allocations():
+@pytest.mark.parametrize("integrator", ["explicit", "implicit"])
+def test_memory_estimate_against_the_allocations(integrator):
+    over = {"fem.t_max": 2e-9, "fem.integrator": integrator}
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20000, "fem.elements_shell": 2000,
-                                                    "fem.t_max": 2e-9})
-    small = load_scene(ROOT / "scenes/default.toml", {**SMALL, "fem.t_max": 2e-9})
+                                                    **over})
+    small = load_scene(ROOT / "scenes/default.toml", {**SMALL, **over})
     solve(build_model(small), small.fem)  # kernels loaded (numba's first call allocates too)
     tracemalloc.start()
     try:
@@ -196,7 +243,7 @@ def test_memory_estimate_against_the_allocations():
     finally:
         tracemalloc.stop()
     est = estimate(sc)
-    assert est.memory == BYTES_PER_ELEMENT * 22000
+    assert est.memory == BYTES_PER_ELEMENT[integrator] * 22000
     assert 0.6 * est.memory <= peak <= est.memory
 
 
