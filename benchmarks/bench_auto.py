@@ -33,8 +33,10 @@ from fem.auto import RHO_TOL, THETA_TOL  # noqa: E402
 from fem.settings import scene_from_dict  # noqa: E402
 
 GEOM = {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3}
-FULL = {"periods": [29e-6, 120e-6, 500e-6], "elements": [25, 200, 800], "steps": [400, 1600, 6400]}
-QUICK = {"periods": [29e-6, 500e-6], "elements": [25, 200], "steps": [400, 1600]}
+#: per period the powder meshes; the implicit steps per period
+FULL = {"grid": {29e-6: [25, 200, 800], 120e-6: [25, 200], 500e-6: [25, 200, 800], 10e-3: [25]},
+        "steps": [400, 1600, 6400]}
+QUICK = {"grid": {29e-6: [25, 200], 500e-6: [25, 200], 10e-3: [25]}, "steps": [400, 1600]}
 UNLIMITED = {"max_steps": math.inf, "max_work": math.inf}  # the benchmark's own limit below
 #: explicit runs above this many element-steps are skipped (minutes each)
 MAX_ELEMENT_STEPS = 4e8
@@ -63,8 +65,8 @@ def main():
     rows = []
     print(f"{'T us':>6} {'n':>5} {'integrator':>10} {'N':>6} {'steps':>8} {'s':>8} {'rho_end':>9} "
           f"{'theta_min':>9} {'d rho':>9} {'d theta':>8} ok")
-    for T in grid["periods"]:
-        for n in grid["elements"]:
+    for T, meshes in grid["grid"].items():
+        for n in meshes:
             pe = prepare(scene(T, n, integrator="explicit"), **UNLIMITED)
             if pe.estimate.work > MAX_ELEMENT_STEPS:
                 print(f"{T * 1e6:6.0f} {n:5d} explicit skipped (~{pe.estimate.work:.2g} element-steps)")

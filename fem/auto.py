@@ -35,10 +35,12 @@ RHO_TOL = 1e-3
 THETA_TOL = 5e-3
 #: The implicit integrator's ``rho_end`` error in the step: ``C / N^p`` at ``N`` steps per period,
 #: ``(C, p)``, measured by benchmarks/bench_auto.py (first order).
-TIME_ERROR = (2.0, 1.0)
+TIME_ERROR = (1.0, 1.0)
 #: Implicit steps in which the compaction front may cross the smallest powder element at the
-#: lumped model's peak speed (fewer: the porosity field near the rod is smeared).
-FRONT_STEPS = 25.0
+#: lumped model's peak speed (benchmarks/bench_auto.py: on pulses the implicit integrator is
+#: trusted with, its porosity at the rod moves by less than THETA_TOL from 25 to 800 elements at
+#: T/1600, about one step per element at 800).
+FRONT_STEPS = 1.0
 #: The pulse period over the elastic round trip of the whole radius below which the implicit
 #: integrator's damping of unresolved waves changes the answer (the elastic rebound and the
 #: recompaction it drives).

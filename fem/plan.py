@@ -102,10 +102,11 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     """The :class:`RunPlan` of ``scene`` (a validated :class:`lumped.scene.Scene`).
 
     ``lumped``: the scene's lumped result if the caller has it (else solved here: the cap, the
-    expected end and the compaction's speed come from it); ``integrator``: force one (else ``fem.integrator``). Refused up front
-    (:class:`lumped.cliutil.InputError`, nothing of the run's size allocated): a custom powder
-    without elastic data, a mesh above ``max_memory`` bytes, a run estimated above ``max_steps``
-    steps to the cap or ``max_work`` element-steps to its expected end (:mod:`fem.estimate`).
+    expected end and the compaction's speed come from it); ``integrator``: force one (else
+    ``fem.integrator``). Refused up front (:class:`lumped.cliutil.InputError`, nothing of the
+    run's size allocated): a custom powder without elastic data, a mesh above ``max_memory``
+    bytes, a run estimated above ``max_steps`` steps to the cap or ``max_work`` element-steps to
+    its expected end (:mod:`fem.estimate`).
     ``command`` names the command in the messages."""
     check_elastic(scene)
     check_memory(sum(element_counts(scene)), max_memory, scene, command)

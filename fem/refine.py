@@ -153,7 +153,8 @@ def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_
         r = run(plan, progress=progress)
         rows.append({"elements_powder": plan.elements_powder, "elements_shell": plan.elements_shell,
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,
-                     "runtime_s": r.runtime_s})
+                     "runtime_s": r.runtime_s, "energy_residual": r.energy_residual,
+                     "integrator": r.integrator})
     out = {"levels": rows, "order": None, "rho_extrapolated": None}
     if levels >= 3:
         ex = richardson([row["rho_end"] for row in rows])

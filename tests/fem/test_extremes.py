@@ -98,3 +98,18 @@ def test_forced_integrator_is_kept():
     assert run(sc).integrator == "explicit"
     sc = scene({"fem.integrator": "implicit", "fem.t_max": 5e-6}, n=10)
     assert run(sc).integrator == "implicit"
+
+
+def test_thin_layer_single_pulse_converges_under_refinement():
+    """A 100 um layer (r_m/R0 = 0.99), one pulse, 4 / 8 / 16 powder elements (the shell refined
+    with them): each level ends by rest with its energy balanced, and the levels agree within
+    0.1 % (the layer compacts nearly uniformly), near the lumped density."""
+    from fem.refine import refinement_study
+
+    sc = load_scene("scenes/default.toml", {"geometry.rod_radius": 9.9e-3, "pulse.cycles": 1})
+    out = refinement_study(sc, levels=3)
+    rho = [row["rho_end"] for row in out["levels"]]
+    assert [row["elements_powder"] for row in out["levels"]] == [4, 8, 16]
+    assert all(row["ended_by"] == "rest" and abs(row["energy_residual"]) < 1e-3 for row in out["levels"])
+    assert max(rho) / min(rho) - 1 < 1e-3
+    assert rho[-1] == pytest.approx(lumped_solve(sc).rho_end, rel=0.01)
