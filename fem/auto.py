@@ -84,11 +84,13 @@ class Choice:
     implicit_steps_per_period: float | None
 
 
-def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf):
-    """The :class:`Choice` of ``"auto"`` for ``model`` expected to run until ``t_expected``."""
+def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf, theta_end=0.0):
+    """The :class:`Choice` of ``"auto"`` for ``model`` expected to run until ``t_expected``
+    (``v_peak``, ``theta_end``: the lumped model's peak speed and end porosity)."""
     from .estimate import estimate_model
 
-    ex = estimate_model(model, settings, "explicit", t_expected, dt_max=dt_max, v_peak=v_peak).work
+    ex = estimate_model(model, settings, "explicit", t_expected, dt_max=dt_max, v_peak=v_peak,
+                        theta_end=theta_end).work
     N = equal_error_steps(model, v_peak)
     if N is None:
         return Choice("explicit", ex, math.inf, None)
@@ -97,7 +99,7 @@ def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf):
     return Choice("implicit" if im < ex else "explicit", ex, im, N)
 
 
-def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0):
+def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0, theta_end=0.0):
     """``(integrator, settings)`` of a run: ``integrator or settings.integrator``, and for
     ``"auto"`` the :func:`weigh` choice (to ``t_expected``, default the pulse's default cap), the
     settings then with the implicit step at equal error (``fem.dt`` when set instead)."""
@@ -108,7 +110,7 @@ def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0):
     if asked != "auto":
         return asked, settings
     t_expected = default_time_cap(model) if t_expected is None else t_expected
-    choice = weigh(model, settings, t_expected, v_peak, max_step(model))
+    choice = weigh(model, settings, t_expected, v_peak, max_step(model), theta_end)
     if choice.integrator == "implicit" and settings.dt is None:
         dt = min(_period(model) / choice.implicit_steps_per_period, max_step(model))
         settings = dataclasses.replace(settings, dt=dt)

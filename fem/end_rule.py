@@ -89,12 +89,15 @@ CAP_WINDOWS = 3
 def default_time_cap(model):
     """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
     train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a window of many
-    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end)."""
+    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end),
+    under an endless train as many as :class:`EndRule` may need to judge a recompaction."""
     if model.shape == STEP:
         return max(100.0 * model.transit_time(), CAP_WINDOWS * window(model))
     if math.isfinite(model.cycles):
         return max((model.cycles + 30.0) * model.T, CAP_WINDOWS * window(model))
-    return max(30.0 * model.T, CAP_WINDOWS * window(model))
+    # an endless train: as many windows as the recompaction rule may need (its fit judged from the
+    # end of window FIT_WINDOWS + 1 on, going on while it foresees rest within MORE_WINDOWS more)
+    return max(30.0 * model.T, (FIT_WINDOWS + 1 + MORE_WINDOWS) * window(model))
 
 
 def expected_end(model, lumped, t_max):

@@ -8,7 +8,9 @@ and with the artificial viscosity's share (its linear term at the element's soun
 quadratic term at a velocity jump across an element as large as the lumped model's peak speed),
 so ``steps`` is an upper estimate of the steps to the time cap. Implicit: the cap over the step.
 The work (the cost in explicit element-steps, :func:`step_cost`) is counted to the end the end rule
-is expected to reach (:func:`fem.end_rule.expected_end`), the limit a run is refused above.
+is expected to reach (:func:`fem.end_rule.expected_end`), at the step of the powder compacted to
+the lumped model's end porosity (about a run's mean step): what a run is expected to cost, the
+limit a run is refused above.
 Memory: :data:`BYTES_PER_ELEMENT` per element (measured, see there), known from the element
 counts alone (:func:`memory`; before the integrator is chosen, the larger), so a mesh too large is
 refused before it is built.
@@ -60,9 +62,10 @@ def step_cost(integrator, n_elements):
 class Estimate:
     """The cost of one run: ``steps`` (an upper estimate of the steps to the time cap), ``dt`` (s,
     the smallest step), ``t_max`` (s, the cap), ``t_expected`` (s, when the end rule is expected
-    to end it: :func:`fem.end_rule.expected_end`), ``work`` (explicit element-steps to
-    ``t_expected``, :func:`step_cost`), ``memory`` (bytes of arrays), ``frames`` and ``output``
-    (bytes written with ``--out``), ``elements``, ``integrator``."""
+    to end it: :func:`fem.end_rule.expected_end`), ``dt_typical`` (s, the step expected on the
+    way there), ``work`` (explicit element-steps to ``t_expected``, :func:`step_cost`), ``memory``
+    (bytes of arrays), ``frames`` and ``output`` (bytes written with ``--out``), ``elements``,
+    ``integrator``."""
 
     steps: float
     dt: float
@@ -74,14 +77,16 @@ class Estimate:
     integrator: str
     t_expected: float = math.nan
     work: float = math.nan
+    dt_typical: float = math.nan
 
     @property
     def steps_expected(self):
-        return math.ceil(self.t_expected / self.dt) if self.dt > 0 else math.inf
+        """Steps to the expected end at the typical step."""
+        return math.ceil(self.t_expected / self.dt_typical) if self.dt_typical > 0 else math.inf
 
     def describe(self):
-        return (f"~{self.steps_expected:.3g} {self.integrator} steps of >= {self.dt * 1e9:.3g} ns to the "
-                f"expected end at {self.t_expected * 1e6:.4g} us (~{self.steps:.3g} to the cap at "
+        return (f"~{self.steps_expected:.3g} {self.integrator} steps of ~{self.dt_typical * 1e9:.3g} ns to "
+                f"the expected end at {self.t_expected * 1e6:.4g} us (<= {self.steps:.3g} to the cap at "
                 f"{self.t_max * 1e6:.4g} us), {self.elements} elements, ~{self.work:.3g} element-steps of "
                 f"work, {self.memory / 1e6:.4g} MB of arrays, {self.frames} frames "
                 f"({self.output / 1e6:.4g} MB written)")
@@ -93,57 +98,66 @@ def memory(n_elements, integrator=None):
     return per * int(n_elements)
 
 
-def dense_steps(model, settings, v_peak=0.0):
-    """Each element's stable step (:func:`fem.elements.element_step`) with the powder fully dense:
-    ``theta = 0``, each powder annulus shrunk to full density by the uniform-compaction map (6),
-    the shell moved in at constant volume; the viscosity's linear term at the element's sound
-    speed and its quadratic term at a velocity jump ``v_peak`` across the element (m/s)."""
+def compacted_steps(model, settings, theta=0.0, v_peak=0.0):
+    """Each element's stable step (:func:`fem.elements.element_step`) with the powder compacted
+    uniformly to porosity ``theta`` (0: fully dense, ``E = E_s``, the stiffest state a run can
+    meet): each powder annulus moved by the uniform-compaction map (6), the shell moved in at
+    constant volume; the viscosity's linear term at the element's sound speed and its quadratic
+    term at a velocity jump ``v_peak`` across the element (m/s)."""
     from lumped.uniform import R_c_of_R, R_of_theta, powder_point_radius
 
     r0, powder = model.r0, model.powder
     r_m = r0[0]
     th0 = float(model.theta0[powder].max()) if powder.any() else 0.0
     R0 = float(r0[model.left[powder][-1] + 1]) if powder.any() else r_m
-    R_min = R_of_theta(0.0, r_m, R0, th0) if powder.any() else R0
+    R = R_of_theta(min(theta, th0), r_m, R0, th0) if powder.any() else R0
     a, b = r0[model.left], r0[model.left + 1]
 
-    def dense(r):  # the uniform-compaction map (6) at full density: powder, then incompressible shell
+    def moved(r):  # the uniform-compaction map (6): powder, then incompressible shell
         out = np.empty_like(r)
-        out[powder] = powder_point_radius(r[powder], R_min, r_m, R0)
-        out[~powder] = R_c_of_R(R_min, R0, r[~powder])
+        out[powder] = powder_point_radius(r[powder], R, r_m, R0)
+        out[~powder] = R_c_of_R(R, R0, r[~powder])
         return out
 
-    x0, x1 = dense(a), dense(b)
+    x0, x1 = moved(a), moved(b)
     h, rc = x1 - x0, 0.5 * (x0 + x1)
     rho = model.mass_e / (np.pi * (x1 ** 2 - x0 ** 2))
-    c = np.array([wave_speed(int(g), E, n, 0.0, r)
-                  for g, E, n, r in zip(model.region, model.Eb, model.nu, rho, strict=True)])
+    th = np.where(powder, min(theta, th0), 0.0)
+    c = np.array([wave_speed(int(g), E, n, t, r)
+                  for g, E, n, t, r in zip(model.region, model.Eb, model.nu, th, rho, strict=True)])
     # compression (the viscosity acts in compression only) at the rate of a jump v_peak across the element
     d = -np.maximum(v_peak, 1e-300) / np.maximum(h, 1e-300)
     return np.frompyfunc(element_step, 6, 1)(h, rc, c, d, settings.viscosity_linear,
                                              settings.viscosity_quadratic).astype(float)
 
 
-def explicit_step(model, settings, dt_max=math.inf, v_peak=0.0):
-    """The smallest explicit step the run can meet: ``fem.cfl`` times the least of
-    :func:`dense_steps`, at most ``dt_max``."""
-    return min(settings.cfl * float(dense_steps(model, settings, v_peak).min()), dt_max)
+def explicit_step(model, settings, dt_max=math.inf, v_peak=0.0, theta=0.0):
+    """``fem.cfl`` times the least of :func:`compacted_steps` (at most ``dt_max``): with ``theta =
+    0`` the smallest step the run can meet (a bound); at the lumped model's end porosity about the
+    run's mean step (the field is denser at the rod, looser before it compacted)."""
+    return min(settings.cfl * float(compacted_steps(model, settings, theta, v_peak).min()), dt_max)
 
 
 def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None, dt_max=math.inf,
-                   v_peak=0.0):
+                   v_peak=0.0, theta_end=0.0):
     """The :class:`Estimate` of a run of ``model`` with ``integrator`` to ``t_max`` (expected to
-    end at ``t_expected``, default ``t_max``): implicit at the step ``dt``, explicit at
-    :func:`explicit_step`."""
-    step = dt if integrator == "implicit" else explicit_step(model, settings, dt_max, v_peak)
+    end at ``t_expected``, default ``t_max``): implicit at the step ``dt``; explicit, the steps to
+    the cap at :func:`explicit_step` of the dense powder (an upper estimate), the work to the
+    expected end at the step of the powder at ``theta_end`` (the lumped model's end porosity)."""
     t_expected = t_max if t_expected is None else min(t_expected, t_max)
+    if integrator == "implicit":
+        step = typical = dt
+    else:
+        step = explicit_step(model, settings, dt_max, v_peak)
+        typical = explicit_step(model, settings, dt_max, v_peak, theta_end)
     steps = math.ceil(t_max / step) if step > 0 else math.inf
     n = model.n_elements
-    work = (math.ceil(t_expected / step) if step > 0 else math.inf) * step_cost(integrator, n)
+    work = (math.ceil(t_expected / typical) if typical > 0 else math.inf) * step_cost(integrator, n)
     frames = int(min(steps, 1e18) // settings.output_every) + 2
     output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
     return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n, integrator), frames=frames,
-                    output=output, elements=n, integrator=integrator, t_expected=t_expected, work=work)
+                    output=output, elements=n, integrator=integrator, t_expected=t_expected, work=work,
+                    dt_typical=typical)
 
 
 def estimate(scene, **options):

@@ -14,6 +14,8 @@ estimate and the automatic integrator use its end and its peak speed: the lumped
 """
 from dataclasses import dataclass
 
+import numpy as np
+
 from lumped.cliutil import InputError
 
 from .auto import resolve
@@ -89,12 +91,17 @@ def solve_lumped(scene):
 
 def peak_speed(lumped):
     """The lumped model's largest powder surface speed (m/s; 0 without a result)."""
-    import numpy as np
-
     if lumped is None or lumped.v is None or not len(lumped.v):
         return 0.0
     v = np.abs(np.asarray(lumped.v, dtype=float))
     return float(v[np.isfinite(v)].max()) if np.isfinite(v).any() else 0.0
+
+
+def end_porosity(lumped):
+    """The lumped model's end porosity (0, the densest, without a result)."""
+    if lumped is None or not np.isfinite(lumped.theta_end):
+        return 0.0
+    return float(max(lumped.theta_end, 0.0))
 
 
 def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
@@ -116,10 +123,12 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     t_max = time_cap(model, scene.fem, lumped)
     t_expected = expected_end(model, lumped, t_max)
     v_peak = peak_speed(lumped)
-    chosen, settings = resolve(model, scene.fem, integrator, t_expected=t_expected, v_peak=v_peak)
+    chosen, settings = resolve(model, scene.fem, integrator, t_expected=t_expected, v_peak=v_peak,
+                               theta_end=end_porosity(lumped))
     dt_max = max_step(model)
     dt = min(implicit_dt(model, settings), dt_max) if chosen == "implicit" else None
-    est = estimate_model(model, settings, chosen, t_max, t_expected, dt=dt, dt_max=dt_max, v_peak=v_peak)
+    est = estimate_model(model, settings, chosen, t_max, t_expected, dt=dt, dt_max=dt_max, v_peak=v_peak,
+                         theta_end=end_porosity(lumped))
     check(est, max_steps, max_memory, scene, command, max_work)
     return RunPlan(scene=scene, model=model, settings=settings, integrator=chosen, dt=dt, dt_max=dt_max,
                    t_max=t_max, estimate=est, lumped=lumped)
