@@ -11,6 +11,8 @@ with this checkout. Printed per
 case: how each ended, ``t_end``, steps, wall seconds, ``rho_end``, the energy residual, and the
 ratios after/before of steps and seconds (step counts are the machine-independent measure; the
 seconds of a shared machine are noisy). A run the baseline refused is shown as such.
+``--refine LEVELS``: instead, the one-pulse thin layers and thick shells under refinement
+(:func:`fem.refine.refinement_study`, this checkout): is their answer converged?
 """
 import argparse
 import json
@@ -58,8 +60,10 @@ except ImportError:
     from lumped.scene import load_scene
 import fem
 over = json.loads(sys.argv[1])
+from lumped.solver import solve
 small = {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}
-for integ in ("explicit", "implicit"):  # the compiled kernels loaded (or compiled) first
+solve(load_scene("scenes/default.toml"))  # the compiled kernels loaded (or compiled) first
+for integ in ("explicit", "implicit"):
     fem.run(load_scene("scenes/default.toml", {**small, "fem.integrator": integ}))
 sc = load_scene("scenes/default.toml", {"fem.output_every": 10 ** 7, **over})
 t0 = time.perf_counter()
@@ -114,13 +118,39 @@ def cell(r):
             f"{r['energy_residual']:+8.1e} {r['integrator'][:4]}")
 
 
+#: one-pulse cases whose convergence under refinement ``--refine`` measures (this checkout only)
+REFINE = ("r_m/R0=0.99, 1 pulse", "r_m/R0=0.999, 1 pulse", "R_c0/R0=30, 1 pulse", "R_c0/R0=100, 1 pulse")
+
+
+def refine(levels):
+    """``fem refine`` (the scene's mesh and ``levels - 1`` refinements by 2) on :data:`REFINE`."""
+    sys.path.insert(0, str(ROOT))
+    from fem.refine import refinement_study
+    from fem.settings import load_scene
+
+    cases = dict(CASES)
+    for name in REFINE:
+        sc = load_scene(ROOT / "scenes" / "default.toml", {"fem.output_every": 10 ** 7, **cases[name]})
+        out = refinement_study(sc, levels=levels, max_work=1e15, max_steps=1e15)
+        rows = out["levels"]
+        cells = "; ".join(f"{r['elements_powder']}+{r['elements_shell']}: {r['rho_end']:.2f} {r['ended_by']} "
+                          f"{r['steps']} steps {r['runtime_s']:.1f} s resid {r['energy_residual']:+.1e}"
+                          for r in rows)
+        change = rows[-1]["rho_end"] / rows[-2]["rho_end"] - 1 if len(rows) > 1 else float("nan")
+        print(f"{name:22s} | {cells} | last refinement changes rho_end by {change:+.2e}", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--baseline", default=BASELINE, help=f"the commit to compare with (default {BASELINE})")
     ap.add_argument("--cases", default=None, help="only these cases (names separated by commas)")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per run (default 1800)")
     ap.add_argument("--json", default=None, help="write the measurements to this file")
+    ap.add_argument("--refine", type=int, default=0, metavar="LEVELS",
+                    help="instead: one-pulse thin layers and thick shells under refinement (this checkout)")
     args = ap.parse_args()
+    if args.refine:
+        return refine(args.refine)
     names = [c.strip() for c in args.cases.split(",")] if args.cases else [c[0] for c in CASES]
     base = baseline_dir(args.baseline)
     hdr = f"{'ended by':>12s} {'t_end us':>7s} {'steps':>8s} {'s':>7s} {'rho_end':>8s} {'resid.':>8s} int."
