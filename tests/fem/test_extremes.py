@@ -1,8 +1,8 @@
 """The extreme scenes (short and long pulses, a thin layer, zero porosity, thick shells, stiff), each with
-the default settings but a coarser powder mesh (the suite's time budget): each must end by rest or zero
-porosity, not by the time cap, in reasonable time. The automatic integrator (fem.auto) and mesh
-(fem.mesh.scene_nodes) are what make them end; steps and times at the default mesh are in the README
-("Extreme scenes", benchmarks/bench_extremes.py).
+the default settings but a coarser powder mesh (the suite's time budget): each must end by rest, zero
+porosity or (an endless train) "recompacting", not by the time cap, in reasonable time. The automatic
+integrator (fem.auto) and mesh (fem.mesh.scene_nodes) are what make them end; steps and times at the
+default mesh are in docs/results.md ("Extreme scenes", benchmarks/bench_ends.py).
 """
 import pytest
 
