@@ -52,7 +52,8 @@ class StiffLimit:
     """The elastic scale of the stiff limit: ``scale`` (that of the stiff ladder); ``compared``: the
     two scales last compared on the coarsest mesh (None if none could be); ``change``: the relative
     change of ``rho_end`` between them; ``converged``: the ladder's scale and the next agree within
-    ``tolerance`` (relative); ``why``: what stopped the search otherwise."""
+    ``tolerance`` (relative); ``why``: what stopped the search otherwise; ``search_runs``: the runs
+    of the search on the coarsest mesh."""
 
     scale: float
     compared: tuple | None
@@ -60,10 +61,11 @@ class StiffLimit:
     converged: bool
     tolerance: float
     why: str = ""
+    search_runs: int = 1
 
     def describe(self):
         if self.converged:
-            return (f"stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
+            return (f"Stiff limit at elastic scale {self.scale:g}: x{self.compared[1] / self.compared[0]:g} "
                     f"changes rho_end by {100 * self.change:.2g} % (within {100 * self.tolerance:.2g} %)")
         return (f"The stiff limit is not shown to be reached ({self.why}); the uniformity part is the value "
                 f"at elastic scale {self.scale:g}, its error includes the last change "
@@ -126,15 +128,18 @@ def _run(plan, label, progress):
     return r, fem_row(r, plan)
 
 
-def plans_of(scene, levels, lumped, finest=None):
+def plans_of(scene, levels, lumped, finest=None, max_steps=None):
     """The run plans of ``levels`` meshes refined by 2, the finest with ``finest`` powder elements or
-    the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in). Raises
+    the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in; a level
+    estimated above ``max_steps`` steps to its time cap refused, default the FE's limit). Raises
     :class:`TrainRefused` when the FE refuses an endless train."""
+    from fem.estimate import MAX_STEPS
     from fem.refine import refined_plans
 
     top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
     try:
-        return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck")
+        return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck",
+                             max_steps=max_steps or MAX_STEPS)
     except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
         if scene.pulse.cycles is None:
             raise TrainRefused(str(err)) from None
@@ -158,13 +163,14 @@ def ladder(plans, label, progress=None, upto=None, first=None):
                   richardson([x["rho_end"] for x in rows]))
 
 
-def stiff_ladder(one, lum_one, tol, scales, progress=None):
+def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
     """The stiff limit of the one-pulse ladder ``one``: on its coarsest mesh, the elastic scale raised
     along ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that
     scale's ladder over the levels its error ``tol`` needs (at least two). The integrator and the
     implicit step are those of the elastic runs, so that only the moduli differ. Returns
     ``(Ladder, StiffLimit)``."""
     import fem
+    from fem.estimate import MAX_STEPS
     from fem.refine import refined
     from lumped.cliutil import InputError
 
@@ -180,10 +186,10 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     def coarse(scale):
         dt = top.dt / factor if top.dt is not None else None  # the step grows with the elements
         plan = fem.prepare(refined(stiffer(scale), factor, top.integrator, dt), lumped=lum_one,
-                           command="crosscheck")
+                           command="crosscheck", max_steps=max_steps or MAX_STEPS)
         return (*_run(plan, f"stiff limit x{scale:g}", progress), plan)
 
-    k, base = 0, coarse(scales[0])
+    k, base, runs = 0, coarse(scales[0]), 1
     compared, change, why = None, math.nan, ""
     while k + 1 < len(scales):
         try:
@@ -191,6 +197,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
         except InputError as err:  # the FE's estimate refuses the stiffer run
             why = f"the run at elastic scale {scales[k + 1]:g} is refused ({err})"
             break
+        runs += 1
         change, compared = abs(nxt[1]["rho_end"] - base[1]["rho_end"]) / L1, (scales[k], scales[k + 1])
         if change * L1 <= tol:
             break
@@ -201,9 +208,10 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None):
     if not converged and not why:
         why = f"x{compared[1] / compared[0]:g} still changes rho_end by {100 * change:.2g} %"
     change = change if math.isfinite(change) else 0.0
-    limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why)
+    limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why, runs)
     # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
-    plans = [base[2]] + list(plans_of(stiffer(scales[k]), levels - 1, lum_one)) if levels > 1 else [base[2]]
+    finer = list(plans_of(stiffer(scales[k]), levels - 1, lum_one, max_steps=max_steps)) if levels > 1 else []
+    plans = [base[2]] + finer
     return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit
 
 
@@ -218,11 +226,18 @@ def gain_per_period(result, T):
 
 
 def unrest_note(train, scene):
-    """A note when the FE under the train had not come to rest (finest mesh), else None."""
+    """A note when the FE under the train had not come to rest (finest mesh), else None: it ended as
+    ``recompacting`` (with its measured rate, docs/fem.md "End of a run") or by the time cap."""
     r = train.results[-1]
     if r.ended_by in ("rest", "zero_porosity") or scene.pulse.cycles is not None:
         return None
     T = scene.pulse.period
+    if r.ended_by == "recompacting":
+        limit = ("" if r.rho_limit is None else
+                 f"; its gains, extrapolated, would level off at {r.rho_limit:.1f} kg/m^3")
+        return (f"The FE under the endless train keeps recompacting: it ended after {r.t_end / T:.0f} "
+                f"periods still gaining {100 * r.recompaction_rate:.2g} % per period{limit}. The "
+                "recompaction part is the value measured at that end, not a converged rest.")
     rate = gain_per_period(r, T)
     return (f"The FE under the endless train had not come to rest after {r.t_end / T:.0f} periods "
             f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so "

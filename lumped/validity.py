@@ -1,0 +1,189 @@
+"""What a lumped ``rho_end`` is worth: its expected difference from the field model (the FE of
+docs/fem.md), by cause, from the validity atlas shipped with the package (docs/lumped.md, "Validity").
+
+The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons uniformity --atlas``) holds,
+per powder and point, the three parts of ``(fem - lumped) / lumped``: uniformity, elastic,
+recompaction; its criterion (``lumped/data/criterion.json``) names the two or three dimensionless
+groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates the three
+parts (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
+coordinates of all the groups, standardized over the atlas: the points nearest in every group that
+may matter) and says whether the scene lies in the atlas (``in_domain``): a built-in powder with the
+data the atlas was run with, a ``sin^2`` pulse, coordinates within the atlas's range and near its
+points. A one-pulse scene has no recompaction (0); the atlas's trains are endless.
+
+The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
+search (:mod:`lumped.nearest`) and a few array operations.
+"""
+import csv
+import functools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .groups import GROUPS, features, groups
+from .nearest import weighted_nearest
+
+CAUSES = ("uniformity", "elastic", "recompaction")
+DATA = Path(__file__).resolve().parent / "data"
+ATLAS_FILE, CRITERION_FILE = "atlas.csv", "criterion.json"
+#: Atlas points an interpolation weighs.
+NEIGHBOURS = 4
+#: A scene is near the atlas when its nearest atlas point is at most this many times the atlas's
+#: own largest nearest-neighbour spacing away (standardized coordinates).
+NEAR = 1.5
+
+
+@dataclass(frozen=True)
+class Validity:
+    """``expected_rel_error``: the expected ``(fem - lumped) / lumped`` of this ``rho_end`` (the sum
+    of ``by_cause``; None outside the atlas); ``by_cause``: ``{"uniformity", "elastic",
+    "recompaction"}`` parts (None each outside); ``in_domain``; ``basis``: what the numbers rest on,
+    or why the scene lies outside."""
+
+    expected_rel_error: float | None
+    by_cause: dict
+    in_domain: bool
+    basis: str
+
+    def to_dict(self):
+        return {"expected_rel_error": self.expected_rel_error, "by_cause": dict(self.by_cause),
+                "in_domain": self.in_domain, "basis": self.basis}
+
+
+@dataclass(frozen=True)
+class Atlas:
+    """The shipped atlas, read: per powder the coordinates of its points in all the groups
+    (:func:`lumped.groups.features`, standardized over the atlas), the three measured parts
+    (rows in the order of :data:`CAUSES`), the largest nearest-neighbour distance and the
+    coordinates' range (a 5 % margin); the criterion; the powders the atlas was run with; the
+    provenance."""
+
+    points: dict  # powder -> (n, len(GROUPS)) standardized coordinates
+    values: dict  # powder -> (3, n) measured parts
+    spacing: dict  # powder -> largest nearest-neighbour distance
+    lo: dict  # powder -> (len(GROUPS),)
+    hi: dict  # powder -> (len(GROUPS),)
+    mean: np.ndarray  # the standardization of the coordinates
+    scale: np.ndarray
+    criterion: dict
+    powders: dict  # powder name -> lumped.powders.Powder as the atlas ran it
+    provenance: dict
+    description: str
+
+    def describe(self):
+        return self.description
+
+
+def read_table(path):
+    """(provenance, rows) of a table whose first line is ``# provenance: {json}``."""
+    with open(path, newline="") as f:
+        first = f.readline()
+        if not first.startswith("# provenance: "):
+            raise ValueError(f"'{path}' has no provenance line")
+        return json.loads(first[len("# provenance: "):]), list(csv.DictReader(f))
+
+
+@functools.lru_cache(maxsize=4)
+def load(directory=DATA):
+    """The atlas in ``directory`` (default the package's data), or None where there is none."""
+    directory = Path(directory)
+    if not (directory / ATLAS_FILE).exists() or not (directory / CRITERION_FILE).exists():
+        return None
+    prov, rows = read_table(directory / ATLAS_FILE)
+    return build(prov, rows, json.loads((directory / CRITERION_FILE).read_text()))
+
+
+def build(prov, rows, crit):
+    """The :class:`Atlas` of atlas rows (dicts of the table's columns), their provenance and the
+    criterion (e.g. of some rows only, to measure the interpolation on the others)."""
+    R0 = float(prov.get("R0", 10e-3))
+    from .powders import powder_from_dict
+
+    powders = {name: powder_from_dict(d) for name, d in prov["powders"].items()}
+    feats, vals = {}, {}
+    for name, pw in powders.items():
+        mine = [r for r in rows if r["powder"] == name and r["status"] == "ok"
+                and all(_num(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
+        feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
+                                                        pw, float(r["p_m"]), float(r["T"]),
+                                                        crit["p_m0_star"][name]))) for r in mine])
+        vals[name] = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
+    allf = np.vstack(list(feats.values()))
+    mean, scale = allf.mean(axis=0), allf.std(axis=0)
+    scale[scale == 0] = 1.0
+    pts, spacing, lo, hi = {}, {}, {}, {}
+    for name, F in feats.items():
+        z = (F - mean) / scale
+        pts[name] = np.ascontiguousarray(z)
+        d = ((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)
+        np.fill_diagonal(d, np.inf)
+        spacing[name] = float(np.sqrt(d.min(axis=1).max())) if len(z) > 1 else math.inf
+        zl, zh = z.min(axis=0), z.max(axis=0)
+        lo[name], hi[name] = zl - 0.05 * (zh - zl), zh + 0.05 * (zh - zl)
+    description = (f"the validity atlas ({sum(v.shape[1] for v in vals.values())} FE points, "
+                   f"{', '.join(sorted(powders))}; made {prov.get('date', '?')}, "
+                   f"commit {prov.get('commit', '?')})")
+    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description)
+
+
+def _coords(f):
+    return [f[g] for g in GROUPS]
+
+
+def _num(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def outside(reason):
+    return Validity(None, dict.fromkeys(CAUSES), False, reason)
+
+
+def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
+    """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
+    a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
+    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared)."""
+    atlas = atlas if atlas is not None else load()
+    if atlas is None:
+        return outside("no validity atlas is installed (lumped/data/atlas.csv)")
+    pw, pu, g = scene.powder, scene.pulse, scene.geometry
+    p_m = pu.amplitude if p_m is None else p_m
+    T = pu.period if T is None else T
+    if atlas.powders.get(pw.name) != pw:
+        return outside(f"the powder '{pw.name}' is not one the atlas covers as it was run "
+                       f"({', '.join(sorted(atlas.powders))}, built in, unchanged)")
+    if pu.shape != "sin2":
+        return outside(f"the atlas covers sin^2 pulse trains, not a '{pu.shape}' pulse")
+    f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
+                        atlas.criterion["p_m0_star"][pw.name]))
+    z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
+    est, nearest = weighted_nearest(atlas.points[pw.name], atlas.values[pw.name], z, NEIGHBOURS)
+    off = (z < atlas.lo[pw.name]) | (z > atlas.hi[pw.name])
+    if off.any() or math.sqrt(nearest) > NEAR * atlas.spacing[pw.name]:
+        gs = [g for g, o in zip(GROUPS, off, strict=True) if o] or list(GROUPS)
+        where = "outside the atlas's range" if off.any() else "too far from the atlas's points"
+        return outside(f"the scene's groups lie {where}: "
+                       + ", ".join(f"{x} = {_group(f, x):.3g}" for x in gs))
+    by_cause = {}
+    for j, c in enumerate(CAUSES):
+        by_cause[c] = 0.0 if c == "recompaction" and pu.cycles == 1 else float(est[j])  # one pulse: none
+    basis = f"interpolated in {atlas.describe()} in the groups {', '.join(GROUPS)} (lumped.groups)"
+    basis += (". One pulse: no recompaction." if pu.cycles == 1 else
+              ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."
+                                                                if pu.cycles else "."))
+    if ended_by == "creep":
+        basis += (" This run ends by creep (the limit of infinitely many pulses), which the field model "
+                  "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
+    return Validity(float(sum(by_cause.values())), by_cause, True, basis)
+
+
+def _group(feats, name):
+    """A group's value from its coordinate (:func:`lumped.groups.features`)."""
+    x = 10.0 ** feats[name]
+    return x - 1.0 if name in ("shell_transit", "mass_ratio") else x
