@@ -34,12 +34,14 @@ from lumped.pulse import SIN2
 RHO_TOL = 1e-3
 THETA_TOL = 5e-3
 #: The implicit integrator's ``rho_end`` error in the step: ``C / N^p`` at ``N`` steps per period,
-#: ``(C, p)``, measured by benchmarks/bench_auto.py (first order).
-TIME_ERROR = (1.0, 1.0)
+#: ``(C, p)``: first order (the return mapping's backward Euler), ``C`` an upper bound of
+#: ``N |error|`` against the explicit run of the same mesh over the steps and meshes that
+#: benchmarks/bench_auto.py measures (with some room: docs/results.md, section 7).
+TIME_ERROR = (0.4, 1.0)
 #: Implicit steps in which the compaction front may cross the smallest powder element at the
-#: lumped model's peak speed (benchmarks/bench_auto.py: on pulses the implicit integrator is
-#: trusted with, its porosity at the rod moves by less than THETA_TOL from 25 to 800 elements at
-#: T/1600, about one step per element at 800).
+#: lumped model's peak speed (benchmarks/bench_auto.py: on the pulses the implicit integrator is
+#: trusted with, the porosity at the rod stays within THETA_TOL of the explicit run's on every
+#: mesh measured when the front crosses an element in about one step).
 FRONT_STEPS = 1.0
 #: The pulse period over the elastic round trip of the whole radius below which the implicit
 #: integrator's damping of unresolved waves changes the answer (the elastic rebound and the

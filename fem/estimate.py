@@ -47,8 +47,8 @@ MAX_WORK = 3e9
 #: solve per iteration, several iterations). Measured by ``benchmarks/bench_auto.py`` (a least-squares
 #: fit of the seconds per implicit step against the element count, in units of the median seconds
 #: per explicit element-step of the same process).
-IMPLICIT_STEP_FIXED = 2.2e3
-IMPLICIT_STEP_PER_ELEMENT = 16.0
+IMPLICIT_STEP_FIXED = 3.1e3
+IMPLICIT_STEP_PER_ELEMENT = 33.0
 
 
 def step_cost(integrator, n_elements):

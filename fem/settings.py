@@ -36,7 +36,7 @@ class FemSettings:
     elements_powder: int | None = None  # None: automatic (fem.mesh.powder_count: 200, fewer in thin layers)
     elements_shell: int | None = None  # None: automatic, graded (fem.mesh.scene_nodes)
     refinement: float = 1.0  # divides the automatic element sizes (refinement studies; fem.refine)
-    integrator: str = "auto"  # "auto" (fem.auto: by T / element transit time) | "explicit" | "implicit"
+    integrator: str = "auto"  # "auto" (fem.auto: the cheaper at equal error) | "explicit" | "implicit"
     elastic_scale: float = 1.0  # multiplies the elastic moduli (stiff limit: large)
     cfl: float = 0.9  # safety factor on the stable explicit step (viscosity and hoop terms included)
     t_max: float | None = None  # s; None: chosen from the pulse and the lumped model (fem.end_rule)

@@ -58,20 +58,21 @@ def test_the_implicit_equal_error_step_resolves_the_pulse_and_the_front():
 
 
 @pytest.mark.parametrize("n, T, chosen", [
-    (25, 500e-6, "explicit"),  # measured: explicit 0.72 s, implicit at T/1600 8.0 s
-    (200, 500e-6, "implicit"),  # measured: explicit 71 s, implicit at T/1600 19 s
+    (25, 500e-6, "explicit"),  # measured: explicit 0.24 s, the cheapest implicit at equal error 0.45 s
+    (200, 500e-6, "implicit"),  # measured: explicit 14.4 s, the implicit at T/400 1.8 s
     (200, 10e-3, "implicit"),  # explicit ~2e6 steps per period
     (200, 29.0, "implicit"),  # quasi-static: the implicit integrator in a few thousand steps
 ])
 def test_auto_picks_the_cheaper_at_equal_error(n, T, chosen):
     """Where benchmarks/bench_auto.py measured both integrators to equal error (RHO_TOL, THETA_TOL)
     the rule picks the one that was the cheaper; picking the implicit one it steps at the equal-error
-    step, not at the forced default T/400."""
+    step (its time error within RHO_TOL)."""
     p = plan(**{"fem.elements_powder": n, "pulse.period": T})
     assert p.integrator == chosen
     if chosen == "implicit":
         assert p.dt == pytest.approx(T / equal_error_steps(p.model, peak_speed(p.lumped)))
-        assert p.dt < T / 400
+        C, order = TIME_ERROR
+        assert C * (p.dt / T) ** order <= RHO_TOL * (1 + 1e-12)
 
 
 def test_forced_integrators_and_a_set_step_are_kept():
