@@ -34,7 +34,8 @@ SCENES = {"short": {"pulse.period": 5 * US, "pulse.cycles": 1}, "default": {},
           "long": {"pulse.period": 500 * US}}
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 #: (explicit element counts, implicit (elements, steps per period)) per scene; the implicit steps
-#: reach T/1600, the step "auto" takes when it picks the implicit integrator (fem.auto)
+#: reach T/1600, beyond the equal-error step "auto" takes when it picks the implicit integrator
+#: (fem.auto)
 FULL = {"short": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400))),
         "default": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 400), (200, 800),
                                          (200, 1600))),

@@ -20,8 +20,8 @@ def plan(**over):
 @pytest.mark.parametrize("n", [25, 200, 3000])
 def test_a_pulse_short_against_the_elastic_round_trip_stays_explicit_on_every_mesh(n):
     """The default scene's period is ~10 elastic round trips: the implicit integrator's damping of
-    the waves it does not resolve changes the rebound and the recompaction (measured: T/1600 on 200
-    elements put theta at the rod 0.012 off, T/6400 within 0.001), so "auto" keeps the explicit
+    the waves it does not resolve changes the rebound and the recompaction (measured: T/400 on 800
+    elements put theta at the rod 0.008 off the explicit run's), so "auto" keeps the explicit
     reference at 25, 200 and 3000 powder elements alike (the implicit one used to be picked at 3000:
     theta at the rod 0.037 against 0.121)."""
     p = plan(**{"fem.elements_powder": n})
