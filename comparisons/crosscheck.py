@@ -13,7 +13,6 @@ Where the lumped run ends by creep (an endless train, docs/model.md) the FE cann
 then run on a finite train of ``cycles`` periods (:data:`comparisons.cause_runs.CREEP_CYCLES` at most),
 as the report says.
 """
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -185,6 +184,15 @@ def split_table(cc):
     return ["cause", "what is compared", "part of rel. difference", "error (meshes)"], rows
 
 
+def warnings(cc):
+    """The FE levels' warnings (:func:`fem.result.result_warnings`), each naming its mesh."""
+    out = []
+    for rw in cc.fem_rows:
+        for w in filter(None, rw["warnings"].split("; ")):
+            out.append(f"FE {rw['elements_powder']}+{rw['elements_shell']} elements: {w}")
+    return out
+
+
 def write(cc, directory, prov):
     sp = cc.split
     rep.write_csv(Path(directory) / "crosscheck.csv", csv_rows(cc), prov, CSV_COLUMNS)
@@ -200,6 +208,8 @@ def write(cc, directory, prov):
         r.para(note)
     r.heading("Verdict")
     r.para(verdict(cc))
+    for w in warnings(cc):
+        r.para(f"**Warning**: {w}")
     r.heading("Split by cause")
     r.table(*split_table(cc))
     if sp.stiff_limit is not None:
@@ -277,7 +287,12 @@ def main(args):
         raise BadInput(f"--elements must be >= {2 ** args.levels} for {args.levels} levels (got "
                        f"{args.elements})")
     scene = load_scene(args.scene, parse_overrides(args.set))
-    directory = rep.out_dir(args.out)
+    from fem.refine import check_levels
+    from lumped.scene import with_overrides
+
+    top = scene if args.elements is None else with_overrides(scene, {"fem.elements_powder": args.elements})
+    check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
+    directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = cliutil.show_progress(args)
     try:
         cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
@@ -289,12 +304,14 @@ def main(args):
                           levels=args.levels, quick=args.quick)
     write(cc, directory, prov)
     if args.json:
-        print(json.dumps(cc.summary()))
+        print(cliutil.dumps(cc.summary(), nulls="nan"))
     else:
         print(cc.scene.title)
         for note in cc.notes:
             print("  " + note)
         print("  " + verdict(cc))
+        for w in warnings(cc):
+            print("  WARNING: " + w)
         print(f"  written: {directory}/report.md, crosscheck.csv, crosscheck_causes.png, "
               "crosscheck_history.png, "
               "crosscheck_theta.png")

@@ -3,33 +3,32 @@
 - :func:`provenance`, :func:`write_csv`, :func:`read_csv`: the project's one result-CSV form
   (:mod:`lumped.provenance`: the provenance as the first line, ``# provenance: {json}``);
 - :class:`Report`: ``report.md`` built from sections, tables and figures;
-- :func:`out_dir`: the output directory, created, or :class:`OutputError` (a bad ``--out``).
+- :func:`out_dir`: the output directory, created and marked as the study's, or :class:`OutputError` (a
+  bad ``--out``: :func:`lumped.outputs.result_dir`'s rules).
 
 Human units (mm, us, GPa, g/cm^3) are for the report and plots only; the CSV is SI.
 """
 import math
 from pathlib import Path
 
+from lumped import outputs
+from lumped.cliutil import InputError
 from lumped.provenance import provenance, read_csv, write_csv
 
 __all__ = ["OutputError", "Report", "fmt", "md_table", "out_dir", "provenance", "read_csv", "write_csv"]
 
 
-class OutputError(ValueError):
+class OutputError(InputError):
     """The output directory cannot be used."""
 
 
-def out_dir(path):
-    """Create ``path`` (and parents) and check it is a writable directory; returns a Path."""
-    p = Path(path)
+def out_dir(path, command="comparisons"):
+    """The study ``command``'s output directory ``path`` (created, or reused if it holds a result of
+    the same study; :func:`lumped.outputs.result_dir`); returns a Path."""
     try:
-        p.mkdir(parents=True, exist_ok=True)
-        probe = p / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as err:
-        raise OutputError(f"cannot write to --out '{path}': {err.strerror or err}") from None
-    return p
+        return outputs.result_dir(path, command)
+    except InputError as err:
+        raise OutputError(str(err)) from None
 
 
 def fmt(v, digits=4):

@@ -12,10 +12,10 @@ name, so a store never mixes limits).
 """
 import json
 import math
-import sys
 from pathlib import Path
 
 from lumped import cliutil
+from lumped.keys import did_you_mean
 
 from . import report as rep
 from .errors import BadInput
@@ -189,7 +189,7 @@ def main(args):
     from lumped.powders import POWDERS as KNOWN
 
     from .sweeps.caselist import CaseList
-    from .sweeps.runner import SchedulerError, SweepAborted, run_sweep
+    from .sweeps.runner import run_sweep
     from .sweeps.store import Store
 
     if not args.time_limit > 0 or not math.isfinite(args.time_limit):
@@ -199,35 +199,32 @@ def main(args):
     powders = tuple(x.strip() for x in args.powders.split(","))
     for p in powders:
         if p not in KNOWN:
-            raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(KNOWN)}")
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, KNOWN)}; built-in: "
+                           f"{', '.join(KNOWN)}")
     names = None
     if args.cases:
         names = [x.strip() for x in args.cases.split(",")]
         known = [c[0] for c in CASES]
         for n in names:
             if n not in known:
-                raise BadInput(f"--cases: unknown case '{n}'; cases: {', '.join(known)}")
-    directory = rep.out_dir(args.out)
+                raise BadInput(f"--cases: unknown case '{n}'{did_you_mean(n, known)}; cases: "
+                               f"{', '.join(known)}")
+    directory = rep.out_dir(args.out, "comparisons stability")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     cases, meta = build_cases(powders, names)
     target = model_target(args.time_limit)
-    try:
-        with Store(store_path) as st:
-            sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                              scheduler=args.scheduler, progress=cliutil.show_progress(args),
-                              allow_mixed_versions=args.allow_mixed_versions)
-            stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
-    except SchedulerError as err:
-        raise BadInput(str(err)) from None
-    except SweepAborted as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    with Store(store_path) as st:
+        sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
+                          scheduler=args.scheduler, progress=cliutil.show_progress(args),
+                          allow_mixed_versions=args.allow_mixed_versions)
+        stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     rows = rows_of(cases, meta, [stored.get((c.key, c.scene_hash)) for c in cases])
     prov = rep.provenance("stability", "comparisons.stability.CASES over scenes/default.toml",
                           time_limit_s=args.time_limit, powders=powders, store=str(store_path))
     write(directory, prov, rows, args.time_limit, sweep)
     if args.json:
-        print(json.dumps(rows, default=str))
+        print(cliutil.dumps(rows, default=str, nulls="nan"))
     else:
         for x in rows:
             print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: "

@@ -12,11 +12,11 @@ the collapse plots -> ``report.md`` (:mod:`comparisons.atlas_report`, prose from
 the atlas refreshes the data, the criterion and the report in one command. Without it the grid is
 ``--periods``, ``--rods``, ``--shells``, ``--fractions`` (a smaller map).
 """
-import json
-import sys
+import math
 from pathlib import Path
 
 from lumped import cliutil
+from lumped.keys import did_you_mean
 
 from . import atlas as at
 from . import atlas_report as ar
@@ -29,6 +29,8 @@ MAP_RODS = (0.0, 0.3, 0.6, 0.9)
 MAP_SHELLS = (1.0, 1.1, 1.5, 3.0)
 MAP_FRACTIONS = (0.2, 0.45, 0.75)
 DATA_DIR = Path(__file__).resolve().parents[1] / "lumped" / "data"
+#: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`).
+MAX_ELEMENT_STEPS = 3e10
 
 
 def _floats(text, what, positive=True):
@@ -63,6 +65,9 @@ def add_parser(sub):
                    help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
                         f"default {at.FINE})")
     p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
+    p.add_argument("--max-element-steps", type=cliutil.positive_float, default=MAX_ELEMENT_STEPS, metavar="N",
+                   help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
+                        f"elements, summed; default {MAX_ELEMENT_STEPS:.3g})")
     add_runner_options(p)
     cliutil.add_common(p, set_=False, quiet=False)  # --json
     p.set_defaults(func=main)
@@ -96,14 +101,12 @@ def main(args):
     powders = tuple(x.strip() for x in args.powders.split(","))
     for p in powders:
         if p not in POWDERS:
-            raise BadInput(f"--powders: unknown powder '{p}'; built-in: {', '.join(POWDERS)}")
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, POWDERS)}; built-in: "
+                           f"{', '.join(POWDERS)}")
     if args.elements < 4:
         raise BadInput(f"--elements must be >= 4 (got {args.elements})")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
-    directory = rep.out_dir(args.out or ("out/atlas" if args.atlas else "out/uniformity"))
-    data_dir = rep.out_dir(args.data_dir) if args.atlas else None
-    store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = cliutil.show_progress(args)
     amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
     pts = at.points(powders, periods, rods, shells, fractions)
@@ -112,18 +115,14 @@ def main(args):
 
         pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
     cases = at.cases(pts, amplitudes, args.elements)
-    try:
-        sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
-                               args.allow_mixed_versions)
-    except Exception as err:  # SchedulerError, SweepAborted: the store keeps what finished
-        from .sweeps.runner import SchedulerError, SweepAborted
-
-        if isinstance(err, SchedulerError):
-            raise BadInput(str(err)) from None
-        if isinstance(err, SweepAborted):
-            print(f"error: {err}", file=sys.stderr)
-            return 1
-        raise
+    check_cost(cases, args.max_element_steps)  # before anything is written
+    out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
+    directory = rep.out_dir(out, "comparisons uniformity")
+    data_dir = rep.out_dir(args.data_dir, "comparisons uniformity --atlas") if args.atlas else None
+    store_path = Path(args.store) if args.store else directory / "store.sqlite"
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
+                           args.allow_mixed_versions)
     rows = at.table(pts, stored, amplitudes)
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods, shells=shells, fractions=fractions,
@@ -141,11 +140,12 @@ def main(args):
     if crit is not None:
         crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
         crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
-        (directory / "criterion.json").write_text(json.dumps(crit, indent=1, sort_keys=True))
+        text = cliutil.dumps(crit, indent=1, sort_keys=True, nulls="nan")
+        (directory / "criterion.json").write_text(text)
         if data_dir is not None:
             rep.write_csv(data_dir / "atlas.csv", [{k: r.get(k) for k in SHIPPED} for r in rows], prov,
                           SHIPPED)
-            (data_dir / "criterion.json").write_text(json.dumps(crit, indent=1, sort_keys=True))
+            (data_dir / "criterion.json").write_text(text)
     panels = {n for *_, names in pts for n in names}
     maps = ar.plot_maps(store_path, powders, amplitudes, {c.key for c in cases}, directory, panels)
     extra = [ar.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
@@ -160,7 +160,7 @@ def main(args):
            "misclassified_test": None if crit is None else crit["combined"]["misclassified_test"],
            "wall_s": sweep.wall_s}
     if args.json:
-        print(json.dumps(out))
+        print(cliutil.dumps(out, nulls="nan"))
     else:
         print(f"{out['points']} points ({out['failed']} failed), {out['fem_runs']} FE runs; within 1 % at "
               f"{out['within_1pct']} of {len(panel_rows)}"
@@ -169,6 +169,42 @@ def main(args):
         print(f"written: {directory}/report.md, atlas.csv, criterion.json, " + ", ".join(maps + extra)
               + (f"; the shipped data in {data_dir}" if data_dir is not None else ""))
     return 0
+
+
+def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
+    """Estimate the map's FE cost before anything runs and refuse (:class:`BadInput`) a map above
+    ``max_element_steps``, naming the estimate and the largest point. Each point's split
+    (:func:`comparisons.causes.split`) runs two ladders of two meshes, the scene's train and one
+    pulse (:func:`fem.refine.refined_plans`: each level's step estimate, :mod:`fem.estimate`, an
+    upper estimate), and the stiff-limit search (not counted: the estimate is what the ladders alone
+    need, so a map refused needs at least that). A point the FE refuses by its own limits is left to
+    fail when run (at once). Returns the estimate (element-steps: steps x elements, summed)."""
+    from fem.refine import refined_plans
+    from lumped.cliutil import InputError
+    from lumped.scene import with_overrides
+
+    total, worst = 0.0, (0.0, None)
+    for c in cases:
+        if c.scene is None:
+            continue
+        cost = 0.0
+        for scene in (c.scene, with_overrides(c.scene, {"pulse.cycles": 1})):
+            try:
+                plans = refined_plans(scene, 2, finest=True, max_steps=math.inf, command="uniformity")
+            except InputError:
+                continue
+            cost += sum(p.estimate.steps * p.estimate.elements for p in plans)
+        total += cost
+        worst = max(worst, (cost, c), key=lambda w: w[0])
+    if total > max_element_steps:
+        c = worst[1]
+        raise BadInput(f"the map's FE ladders are estimated at {total:.3g} element-steps (steps x elements, "
+                       f"{len(cases)} points at --elements {c.axes['fem.elements_powder']} and half of it, "
+                       f"the train and one pulse), more than --max-element-steps {max_element_steps:.3g}; "
+                       f"the largest point, T = {c.axes['pulse.period'] * 1e6:g} us, R_c0 = "
+                       f"{c.axes['geometry.shell_radius'] * 1e3:g} mm, {worst[0]:.3g}: use fewer or shorter "
+                       f"periods, fewer points, fewer elements, or raise the limit")
+    return total
 
 
 #: The columns of the shipped atlas (lumped/data/atlas.csv): coordinates, the parts and what

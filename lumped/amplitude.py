@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 from . import kernel, path
 from .cliutil import InputError, RunFailed
 from .scene import Scene
+from .sections import AMPLITUDE_MAX
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
@@ -220,7 +221,7 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
 
 def amplitude_for(scene: Scene, rho: float, *, period: float | None = None, rtol: float = 1e-6,
                   below_threshold: bool = False, prepared: Prepared | None = None,
-                  p_max: float = 1e12) -> DesignResult:
+                  p_max: float = AMPLITUDE_MAX) -> DesignResult:
     """The amplitude (Pa) whose end density is ``rho`` (kg/m^3) at ``period`` (s; default the scene's).
 
     Bracketed root search of ``rho_end(p_m) = rho`` to relative ``rtol`` in density, between the start

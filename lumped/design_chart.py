@@ -12,14 +12,16 @@ the scene's file, hash, title and data, package versions, commit, date): ``kind`
 without an answer (unreachable, or a run the design refused) keep their row with an empty
 ``p_m_Pa`` and the reason in ``note``.
 """
+import math
 from pathlib import Path
 
 import numpy as np
 
 from . import provenance as prov
-from .amplitude import CountedRuns, DesignError, check_target, search_amplitude
+from .amplitude import P_M0_RTOL, CountedRuns, DesignError, check_target, search_amplitude
 from .cliutil import InputError, progress_bar
-from .design import optimal_pulse
+from .design import INNER_RTOL, N_SCAN, PERIOD_RTOL, optimal_pulse
+from .sections import AMPLITUDE_MAX
 
 US = 1e-6
 COLUMNS = ("kind", "rho_target_kg_m3", "T_s", "p_m_Pa", "rho_end_kg_m3", "p_m0_Pa", "margin", "reachable",
@@ -32,10 +34,44 @@ def provenance(scene):
                                             "title": scene.title, "scene": scene.to_dict()})
 
 
-def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=1e12, progress=False,
-               prepared=None):
-    """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
-    :class:`lumped.solver.Prepared` of ``scene`` to use."""
+#: Default limit of a chart's estimated lumped runs (:func:`check_cost`).
+MAX_RUNS = 200_000
+
+
+def search_runs(tol):
+    """Lumped runs of one amplitude (or threshold) search to relative tolerance ``tol``, an upper
+    estimate: a bracketing (a few doublings) and a bisection (``log2(1/tol)``); a search that starts
+    from its neighbour's answer takes fewer."""
+    return 10.0 + math.log2(1.0 / tol)
+
+
+def estimated_runs(n_periods, n_densities, rtol, period_range=(1e-6, 1e-3)):
+    """An upper estimate of a chart's lumped runs: at each period the threshold (to
+    :data:`lumped.amplitude.P_M0_RTOL`) and one amplitude per density (to ``rtol``), and per density
+    the least amplitude over the period (:func:`lumped.design.optimal_pulse`: a scan of
+    :data:`lumped.design.N_SCAN` periods and golden-section steps down to
+    :data:`lumped.design.PERIOD_RTOL`, each an amplitude search to ``min(rtol, INNER_RTOL)``)."""
+    cell = 2.0 * math.log(period_range[1] / period_range[0]) / (N_SCAN - 1)  # the scan's best cell, ln T
+    golden = math.ceil(math.log(max(cell / PERIOD_RTOL, 1.0)) / math.log(2.0 / (math.sqrt(5.0) - 1.0)))
+    optimum = (N_SCAN + golden) * search_runs(min(rtol, INNER_RTOL))
+    return int(n_periods * (search_runs(P_M0_RTOL) + n_densities * search_runs(rtol)) + n_densities * optimum)
+
+
+def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS, period_range=(1e-6, 1e-3)):
+    """Refuse (:class:`InputError`) a chart estimated above ``max_runs`` lumped runs, naming the
+    estimate and what sets it; returns the estimate."""
+    n = estimated_runs(n_periods, n_densities, rtol, period_range)
+    if n > max_runs:
+        raise InputError(f"the design chart is estimated at {n:.3g} lumped runs ({n_periods} periods "
+                         f"(--points) x {n_densities + 1} searches: the threshold and {n_densities} "
+                         f"densities, to --rtol {rtol:g}), more than --max-runs {max_runs:g}; use fewer "
+                         f"--points or --densities, or raise --max-runs")
+    return n
+
+
+def check_inputs(scene, densities, rtol):
+    """Refuse (:class:`InputError`) a chart of a scene without a period or of targets out of reach;
+    returns the densities as floats."""
     if scene.pulse.shape != "sin2":
         raise InputError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
     densities = [float(r) for r in densities]
@@ -43,6 +79,14 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         raise InputError("give at least one target density")
     for r in densities:
         check_target(scene, r, rtol)
+    return densities
+
+
+def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p_max=AMPLITUDE_MAX,
+               progress=False, prepared=None):
+    """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
+    :class:`lumped.solver.Prepared` of ``scene`` to use."""
+    densities = check_inputs(scene, densities, rtol)
     periods = np.asarray(periods, dtype=float)
     runs = CountedRuns(scene, prepared)
     rows = []
@@ -153,13 +197,17 @@ def plot(rows, path, title):
     plt.close(fig)
 
 
-def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshold=False, progress=False):
+def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshold=False, progress=False,
+               max_runs=MAX_RUNS):
     """Compute the chart and write ``design_chart.csv`` and ``design_chart.png`` into ``out``.
-    ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade)."""
+    ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade). A chart estimated above
+    ``max_runs`` lumped runs is refused before anything is written (:func:`check_cost`)."""
     periods = np.geomspace(1e-6, 1e-3, 61) if periods is None else np.asarray(periods, dtype=float)
     if periods.ndim != 1 or periods.size < 2 or not np.all(np.isfinite(periods)) or not np.all(periods > 0) \
             or not np.all(np.diff(periods) > 0):
         raise InputError("periods must be at least two increasing positive periods")
+    check_inputs(scene, densities, rtol)
+    check_cost(periods.size, len(densities), rtol, max_runs, (periods[0], periods[-1]))
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,8 @@ import platform
 import subprocess
 from pathlib import Path
 
+from .cliutil import dumps
+
 #: The packages whose versions a result file records.
 PACKAGES = ("pulsecompact", "numpy", "scipy", "numba", "scikit-fem", "matplotlib")
 #: The start of a result CSV's first line.
@@ -82,7 +84,7 @@ def write_csv(path, rows, prov, columns=None):
         columns = list(dict.fromkeys(k for r in rows for k in r))
     path = Path(path)
     with open(path, "w", newline="") as f:
-        f.write(PREFIX + json.dumps(prov, sort_keys=True, default=str) + "\n")
+        f.write(PREFIX + dumps(prov, sort_keys=True, default=str, nulls="all") + "\n")
         w = csv.writer(f)
         w.writerow(columns)
         for r in rows:

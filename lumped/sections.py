@@ -65,6 +65,31 @@ HARDENING_KEYS = {
 RADIUS_MAX = 1e3
 #: Smallest loose porosity: the lumped model hands over to eq. (10) at theta = 1e-4.
 THETA0_MIN = 1e-3
+#: Largest pulse amplitude a scene may give (Pa): 1 TPa, hundreds of times the pressures of magnetic
+#: pulse compaction (GPa) and the largest amplitude the threshold search tries
+#: (:func:`lumped.threshold.p_m0`); beyond it the materials' laws (a rigid-plastic powder, the
+#: elastic shell of eq. (14)) describe nothing real and the speeds grow without bound.
+AMPLITUDE_MAX = 1e12
+#: Largest ratio of a ``sin2`` pulse's period to the motion's inertial time ``R0 sqrt(rho0/p_m)``
+#: (:func:`inertial_time`): the times of a run reach ``T``, whose round-off (``T * 2.2e-16``) must
+#: stay far below the steps that resolve the motion (a fraction of the inertial time); at 1e12 it
+#: is ``2e-4`` of it. Far beyond (5e16 on the default scene, ``T = 1e12 s``) the run "rested" with
+#: nothing compacted; the quasi-static limit the long periods tend to is reached long before.
+PERIOD_RATIO_MAX = 1e12
+
+
+def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
+    """The motion's inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
+    return powder_radius * math.sqrt(rho0 / amplitude)
+
+
+def check_period(period: float, t_inertial: float, what: str, error=SceneError) -> None:
+    """Refuse (``error``) a period beyond :data:`PERIOD_RATIO_MAX` inertial times, naming ``what``."""
+    if period > PERIOD_RATIO_MAX * t_inertial:
+        raise error(f"{what} = {period:.6g} s is more than {PERIOD_RATIO_MAX:g} times the motion's inertial "
+                    f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: in double precision the run's times "
+                    f"would no longer resolve the motion (the quasi-static limit of long periods is "
+                    f"reached far below); give at most {PERIOD_RATIO_MAX * t_inertial:.3g} s")
 
 
 def parse_geometry(d):
@@ -133,7 +158,8 @@ def parse_powder(d):
     kind = h.get("kind", "saturating")
     if kind not in HARDENING_KEYS:
         raise SceneError(f"scene key 'powder.hardening.kind' must be one of "
-                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})")
+                         f"{', '.join(map(repr, HARDENING_KEYS))} (got {kind!r})"
+                         f"{did_you_mean(kind, HARDENING_KEYS)}")
     for key in h:
         if key not in HARDENING_KEYS[kind]:
             raise unknown_key(f"powder.hardening.{key}", HARDENING_KEYS[kind])
@@ -158,6 +184,10 @@ def parse_powder(d):
 def parse_pulse(d):
     shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
     amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
+    if amplitude > AMPLITUDE_MAX:
+        raise SceneError(f"scene key 'pulse.amplitude' must be at most {AMPLITUDE_MAX:g} Pa (got "
+                         f"{amplitude!r}): 1 TPa is hundreds of times the pressures of pulse compaction, "
+                         f"and beyond it the models' material laws describe nothing real")
     period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
     cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
     if cycles is not None and shape == "step":

@@ -13,6 +13,7 @@ from .compaction_time import t_compacted
 from .interrupt import plain_interrupt
 from .pulse import p_c
 from .scene import Scene
+from .sections import inertial_time
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
@@ -112,8 +113,8 @@ class Prepared:
         self.max_steps, self.steps = int(max_steps), 0
 
     def t_nat(self, p_m: float) -> float:
-        """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s)."""
-        return self.scene.geometry.powder_radius * math.sqrt(self.scene.powder.rho0 / p_m)
+        """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s; :func:`lumped.sections.inertial_time`)."""
+        return inertial_time(self.scene.geometry.powder_radius, self.scene.powder.rho0, p_m)
 
     def time_cap(self, p_m: float, T: float) -> float:
         """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
@@ -188,6 +189,11 @@ class Prepared:
                "ended_by": ENDED_BY[code],
                "t_compacted": t_compacted(np.append(t, t_end),
                                           np.append(pw.rho_max * (1.0 - theta), rho_end))}
+        bad = [k for k, v in end.items() if isinstance(v, float) and not math.isfinite(v)]
+        if bad:  # never a silent inf or NaN (exit 1 in the CLIs)
+            what = ", ".join(f"{k} = {end[k]}" for k in bad)
+            raise FloatingPointError(f"lumped model: the end state is not finite ({what}; "
+                                     f"p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return end, t, R, buf[:n, 2].copy(), theta
 
     def summary(self, p_m: float, T: float) -> dict:

@@ -12,6 +12,7 @@ from typing import Protocol
 from . import kernel
 from .cliutil import InputError, RunFailed
 from .scene import Scene
+from .sections import AMPLITUDE_MAX
 from .solver import Prepared
 
 
@@ -44,7 +45,7 @@ def reaches_zero(prepared: Runs, p_m: float, T: float) -> bool:
 
 
 def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: float | None = None,
-         prepared: Runs | None = None, step: float = 1.25, p_max: float = 1e12) -> float:
+         prepared: Runs | None = None, step: float = 1.25, p_max: float = AMPLITUDE_MAX) -> float:
     """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
 
     ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a

@@ -23,6 +23,9 @@ import time
 import traceback
 from pathlib import Path
 
+from lumped.cliutil import dumps
+from lumped.keys import did_you_mean
+
 MODELS = {
     "lumped": "comparisons.sweeps.registry:lumped_model",
     "fem": "comparisons.sweeps.registry:fem_model",
@@ -33,9 +36,12 @@ MODELS = {
 SOURCES = {
     "comparisons.sweeps.registry:lumped_model": ("lumped",),
     "comparisons.sweeps.registry:fem_model": ("fem", "lumped"),
-    # the validity atlas's points run both models: a changed FE must not reuse stored points
-    "comparisons.atlas:point_model": ("comparisons", "fem", "lumped"),
 }
+
+#: the project's packages, each standing on those after it (imports point one way): a model in
+#: one of them is defined by its package and every package below (a study's model that runs the
+#: FE must not reuse points stored by another FE)
+LAYERS = ("comparisons", "fem", "lumped")
 
 
 class ModelError(ValueError):
@@ -104,7 +110,7 @@ def resolve(name):
         return MODELS[name]
     if ":" in name:
         return name
-    raise ModelError(f"unknown model '{name}'; choose one of {', '.join(MODELS)} "
+    raise ModelError(f"unknown model '{name}'{did_you_mean(name, MODELS)}; choose one of {', '.join(MODELS)} "
                      f"or give an importable 'module:function'")
 
 
@@ -135,13 +141,15 @@ def _module_files(name):
     return [f for f in path.parent.rglob("*.py") if "__pycache__" not in f.parts]
 
 
-def _source_files(target):
+def source_files(target):
     """The files whose content defines the model behind ``target``: the packages of
     :data:`SOURCES` for a built-in model, else the modules and packages the model names in its
-    ``sources`` attribute, else the module's top-level package (or its file)."""
+    ``sources`` attribute, else the module's top-level package (or its file) and, for a package of
+    the project, the packages it stands on (:data:`LAYERS`)."""
     names = SOURCES.get(target) or getattr(load(target), "sources", None)
     if not names:
-        names = (target.partition(":")[0].split(".")[0],)
+        top = target.partition(":")[0].split(".")[0]
+        names = LAYERS[LAYERS.index(top):] if top in LAYERS else (top,)
     return sorted({f for name in names for f in _module_files(name)})
 
 
@@ -154,15 +162,9 @@ def model_version(name):
     except importlib.metadata.PackageNotFoundError:
         package = "unknown"
     h = hashlib.sha256()
-    for f in _source_files(target):
+    for f in source_files(target):
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     return f"{package}+src.{h.hexdigest()[:12]}"
-
-
-def _jsonable(obj):
-    if hasattr(obj, "tolist"):  # numpy scalars and arrays
-        return obj.tolist()
-    raise TypeError(f"result value of type {type(obj).__name__} is not JSON-serialisable")
 
 
 def warmup(target, scene):
@@ -209,7 +211,7 @@ def run_case(target, scene_dict, f=None):
         results = (f or load(target))(scene)
         if not isinstance(results, dict):
             raise TypeError(f"model returned {type(results).__name__}, expected a dict")
-        text = json.dumps(results, default=_jsonable, sort_keys=True)
+        text = dumps(results, sort_keys=True, nulls="nan")  # strict JSON; NaN a missing value
         return {"status": "ok", "results": text, "error": None, "traceback": None,
                 "runtime_s": time.perf_counter() - t0}
     except (Exception, SystemExit) as err:

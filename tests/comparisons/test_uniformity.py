@@ -76,3 +76,25 @@ def test_bad_input_is_one_error_line_and_exit_2(tmp_path, capsys, args, what):
     assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], err
+
+
+def test_a_map_estimated_beyond_its_limit_is_refused_before_anything_is_written(tmp_path, capsys):
+    """The map's FE cost (element-steps of the train's and one pulse's ladders of every point,
+    fem.estimate) grows with the grid and --elements: estimated up front and refused above
+    --max-element-steps, before --out exists."""
+    from comparisons import atlas
+    from comparisons.uniformity import check_cost
+
+    amp = {"AM": 1.1e9}
+
+    def cost(periods, fine=8):
+        return check_cost(atlas.cases(atlas.points(("AM",), periods, (0.0,), (1.5,), (0.3,)), amp, fine))
+    one, two, finer = cost((10.0,)), cost((10.0, 40.0)), cost((10.0,), 16)
+    assert 0 < one < two and finer > 2 * one  # a longer period, finer meshes: more steps, more elements
+    for periods, limit in (("10", one / 2), ("10,40", (one + two) / 2)):
+        out = tmp_path / "u"
+        code, _, err = run_cli(capsys, "--out", out, "--periods", periods, "--rods", "0", "--shells", "1.5",
+                               "--fractions", "0.3", "--powders", "AM", "--elements", "8",
+                               "--max-element-steps", f"{limit:.6g}")
+        assert code == 2 and err.startswith("error: the map's FE ladders are estimated at"), err
+        assert err.count("\n") == 1 and "--max-element-steps" in err and not out.exists()
