@@ -89,12 +89,34 @@ CAP_WINDOWS = 3
 def default_time_cap(model):
     """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
     train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a window of many
-    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end)."""
+    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end),
+    under an endless train as many as :class:`EndRule` may need to judge a recompaction."""
     if model.shape == STEP:
         return max(100.0 * model.transit_time(), CAP_WINDOWS * window(model))
     if math.isfinite(model.cycles):
         return max((model.cycles + 30.0) * model.T, CAP_WINDOWS * window(model))
-    return max(30.0 * model.T, CAP_WINDOWS * window(model))
+    # an endless train: as many windows as the recompaction rule may need (its fit judged from the
+    # end of window FIT_WINDOWS + 1 on, going on while it foresees rest within MORE_WINDOWS more)
+    return max(30.0 * model.T, (FIT_WINDOWS + 1 + MORE_WINDOWS) * window(model))
+
+
+def expected_end(model, lumped, t_max):
+    """When a run is expected to end, for its cost estimate (:mod:`fem.estimate`; the cap
+    ``t_max`` bounds it): the lumped model's end (rest or zero porosity) delayed by the load's
+    transit of the whole radius (the lumped shell is rigid), or a finite train's last period if
+    later, then the rest of that window and one more, the window that sees no change; an endless
+    train at least the windows :class:`EndRule` needs to judge a recompaction. Without a lumped end
+    to go by, the cap."""
+    if lumped is None or lumped.ended_by not in ("rest", "zero_porosity") or not math.isfinite(lumped.t_end):
+        return t_max
+    t = lumped.t_end + model.transit_time()
+    if model.shape == SIN2 and math.isfinite(model.cycles):
+        t = max(t, model.cycles * model.T)
+    w = window(model)
+    windows = math.floor(t / w) + 2
+    if model.shape == SIN2 and not math.isfinite(model.cycles):
+        windows = max(windows, FIT_WINDOWS + 1)
+    return min(windows * w, t_max)
 
 
 def time_cap(model, settings, lumped=None):

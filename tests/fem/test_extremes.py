@@ -1,8 +1,8 @@
 """The extreme scenes (short and long pulses, a thin layer, zero porosity, thick shells, stiff), each with
-the default settings but a coarser powder mesh (the suite's time budget): each must end by rest or zero
-porosity, not by the time cap, in reasonable time. The automatic integrator (fem.auto) and mesh
-(fem.mesh.scene_nodes) are what make them end; steps and times at the default mesh are in the README
-("Extreme scenes", benchmarks/bench_extremes.py).
+the default settings but a coarser powder mesh (the suite's time budget): each must end by rest, zero
+porosity or (an endless train) "recompacting", not by the time cap, in reasonable time. The automatic
+integrator (fem.auto) and mesh (fem.mesh.scene_nodes) are what make them end; steps and times at the
+default mesh are in docs/results.md ("Extreme scenes", benchmarks/bench_ends.py).
 """
 import pytest
 
@@ -37,15 +37,17 @@ def test_long_pulse_goes_implicit():
 
 def test_thin_layer_mesh_and_end():
     """rod 9.99 mm in a 10 mm powder radius: a 10 um layer gets 4 elements (not 200 of 50 nm, a 5 ps
-    explicit step); "auto" takes the implicit integrator (T / tau_min = 8e4), which ends by rest
-    within 1 % of the lumped density (a nearly uniform layer; measured +0.6 %). One pulse
-    (``cycles = 1``) to keep the test short: 2 periods of T/1600."""
+    explicit step); the pulse is only ~70 elastic round trips long, too short for the implicit
+    integrator's damping of the ringing that drives the recompaction (fem.auto.QUASI_STATIC), so
+    "auto" takes the explicit one, which ends by rest within 1 % of the lumped density (a nearly
+    uniform layer), its energy balanced. One pulse (``cycles = 1``) to keep the test short."""
     sc = load_scene("scenes/default.toml", {"geometry.rod_radius": 9.99e-3, "pulse.cycles": 1})
     m = build_model(sc)
     assert int(m.powder.sum()) == 4
     r, L = run(sc), lumped_solve(sc)
-    assert r.integrator == "implicit" and r.ended_by == "rest" and r.steps <= 4 * 1600
+    assert r.integrator == "explicit" and r.ended_by == "rest"
     assert r.rho_end == pytest.approx(L.rho_end, rel=0.01)
+    assert abs(r.energy_residual) < 1e-3
 
 
 def test_hard_powder_high_pressure_reaches_zero_porosity():
@@ -96,3 +98,18 @@ def test_forced_integrator_is_kept():
     assert run(sc).integrator == "explicit"
     sc = scene({"fem.integrator": "implicit", "fem.t_max": 5e-6}, n=10)
     assert run(sc).integrator == "implicit"
+
+
+def test_thin_layer_single_pulse_converges_under_refinement():
+    """A 100 um layer (r_m/R0 = 0.99), one pulse, 4 / 8 / 16 powder elements (the shell refined
+    with them): each level ends by rest with its energy balanced, and the levels agree within
+    0.1 % (the layer compacts nearly uniformly), near the lumped density."""
+    from fem.refine import refinement_study
+
+    sc = load_scene("scenes/default.toml", {"geometry.rod_radius": 9.9e-3, "pulse.cycles": 1})
+    out = refinement_study(sc, levels=3)
+    rho = [row["rho_end"] for row in out["levels"]]
+    assert [row["elements_powder"] for row in out["levels"]] == [4, 8, 16]
+    assert all(row["ended_by"] == "rest" and abs(row["energy_residual"]) < 1e-3 for row in out["levels"])
+    assert max(rho) / min(rho) - 1 < 1e-3
+    assert rho[-1] == pytest.approx(lumped_solve(sc).rho_end, rel=0.01)
