@@ -9,9 +9,9 @@ case: steps, wall seconds, ``rho_end`` and ``theta_min``; for the implicit runs 
 the explicit of the same mesh (relative in ``rho_end``, absolute in ``theta_min``) and whether it
 is within the tolerances of "equal error" (:data:`fem.auto.RHO_TOL`, :data:`fem.auto.THETA_TOL`). Then:
 
-- the cost model of :mod:`fem.estimate` against the measured seconds (the implicit step's cost in
+- the cost model of :mod:`fem.cost` against the measured seconds (the implicit step's cost in
   explicit element-steps: its fixed part and its part per element, fitted here; the constants in
-  :mod:`fem.estimate` are what this prints, on the machine it ran on);
+  :mod:`fem.cost` are what this prints, on the machine it ran on);
 - per case, the cheaper integrator at equal error as measured (the explicit, or the cheapest
   implicit step within the tolerances) against the one ``fem.integrator = "auto"`` picks.
 

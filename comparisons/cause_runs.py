@@ -133,7 +133,7 @@ def plans_of(scene, levels, lumped, finest=None, max_steps=None):
     the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in; a level
     estimated above ``max_steps`` steps to its time cap refused, default the FE's limit). Raises
     :class:`TrainRefused` when the FE refuses an endless train."""
-    from fem.estimate import MAX_STEPS
+    from fem.cost import MAX_STEPS
     from fem.refine import refined_plans
 
     top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
@@ -170,7 +170,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
     implicit step are those of the elastic runs, so that only the moduli differ. Returns
     ``(Ladder, StiffLimit)``."""
     import fem
-    from fem.estimate import MAX_STEPS
+    from fem.cost import MAX_STEPS
     from fem.refine import refined
     from lumped.cliutil import InputError
 

@@ -244,7 +244,7 @@ def main(args):
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = cliutil.show_progress(args)
     if progress:
-        from fem.estimate import estimate
+        from fem.plan import estimate
 
         print(f"design: at most {args.max_runs} FE runs, one on the scene's mesh at its own pulse: "
               f"{estimate(scene).describe()}", file=sys.stderr)

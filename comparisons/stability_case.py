@@ -1,7 +1,7 @@
 """One case of the stability study (:mod:`comparisons.stability`): both models under a wall-clock limit
 (:func:`both_models`, each in a child process, :func:`comparisons.time_limit.call_limited`), or
 refused up front with the reason (:func:`fem_plan`: a scene the FE refuses, or an FE run whose
-estimate (:mod:`fem.estimate`) exceeds :data:`MAX_ELEMENT_STEPS` element-steps of work)."""
+estimate (:mod:`fem.cost`) exceeds :data:`MAX_ELEMENT_STEPS` element-steps of work)."""
 import math
 import time
 
@@ -10,7 +10,7 @@ import numpy as np
 from .time_limit import call_limited
 
 TIME_LIMIT_S = 60.0
-#: FE runs estimated to need more work than this (explicit element-steps, fem.estimate.step_cost)
+#: FE runs estimated to need more work than this (explicit element-steps, fem.cost.step_cost)
 #: are refused: at the explicit kernel's cost per element-step, about the default time limit
 MAX_ELEMENT_STEPS = 3e8
 
@@ -46,7 +46,7 @@ def _fem(plan):
 def fem_plan(scene):
     """``(plan, None)``: the FE's :class:`fem.plan.RunPlan` of the scene (prepared once, run by the
     child), or ``(None, reason)``: a scene the FE refuses, or a run whose estimated work to its
-    expected end (:mod:`fem.estimate`, either integrator) exceeds :data:`MAX_ELEMENT_STEPS`."""
+    expected end (:mod:`fem.cost`, either integrator) exceeds :data:`MAX_ELEMENT_STEPS`."""
     import fem
     from lumped.cliutil import InputError
 

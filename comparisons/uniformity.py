@@ -175,7 +175,7 @@ def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
     """Estimate the map's FE cost before anything runs and refuse (:class:`BadInput`) a map above
     ``max_element_steps``, naming the estimate and the largest point. Each point's split
     (:func:`comparisons.causes.split`) runs two ladders of two meshes, the scene's train and one
-    pulse (:func:`fem.refine.refined_plans`: each level's step estimate, :mod:`fem.estimate`, an
+    pulse (:func:`fem.refine.refined_plans`: each level's step estimate, :mod:`fem.cost`, an
     upper estimate), and the stiff-limit search (not counted: the estimate is what the ladders alone
     need, so a map refused needs at least that). A point the FE refuses by its own limits is left to
     fail when run (at once). Returns the estimate (element-steps: steps x elements, summed)."""

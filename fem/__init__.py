@@ -16,7 +16,7 @@ loops, the stable step, bulk viscosity), :mod:`fem.stepper` (the stepper contrac
 state), :mod:`fem.status` (status codes, energy slots), :mod:`fem.explicit` (central differences),
 :mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
 :mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
-:mod:`fem.plan` (a run prepared once), :mod:`fem.estimate`, :mod:`fem.output`, :mod:`fem.refine`.
+:mod:`fem.plan` (a run prepared once), :mod:`fem.cost`, :mod:`fem.output`, :mod:`fem.refine`.
 The names below load the compiled parts when first used (so that reading a scene's ``[fem]``
 section does not).
 """
@@ -39,7 +39,7 @@ def _refresh_numba_cache():
 
 _refresh_numba_cache()
 
-_EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "estimate",
+_EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "plan",
             "refined_plans": "refine", "solve": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
             "FemSettings": "settings", "load_scene": "settings", "scene_from_dict": "settings"}

@@ -17,8 +17,8 @@ run matches it only with a step that resolves (:func:`equal_error_steps`, consta
   harmless only when the pulse is long against the elastic round trip of the whole radius, ``T >=``
   :data:`QUASI_STATIC` ``x 2 t_transit``; else the explicit integrator is taken whatever the cost.
 
-Then each run's work (:func:`fem.estimate.estimate_model`: steps to the expected end times
-:func:`fem.estimate.step_cost`) decides. ``"explicit"`` and ``"implicit"`` force one (the implicit
+Then each run's work (:func:`fem.cost.estimate_model`: steps to the expected end times
+:func:`fem.cost.step_cost`) decides. ``"explicit"`` and ``"implicit"`` force one (the implicit
 at ``fem.dt``, else ``T/400``).
 """
 import dataclasses
@@ -26,7 +26,9 @@ import math
 
 import numpy as np
 
-from lumped.pulse import SIN2
+from lumped.pulse import SIN2, STEP
+
+from .end_rule import default_time_cap, window
 
 #: Equal error (docs/fem.md, "Accuracy of the implicit integrator"): an integrator is as accurate
 #: as the explicit one on the same mesh when its ``rho_end`` is within RHO_TOL (relative) and its
@@ -55,7 +57,6 @@ def element_transit_time(model):
 
 
 def _period(model):
-    from .end_rule import window
 
     return model.T if model.shape == SIN2 else window(model)
 
@@ -89,7 +90,7 @@ class Choice:
 def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf, theta_end=0.0):
     """The :class:`Choice` of ``"auto"`` for ``model`` expected to run until ``t_expected``
     (``v_peak``, ``theta_end``: the lumped model's peak speed and end porosity)."""
-    from .estimate import estimate_model
+    from .cost import estimate_model
 
     ex = estimate_model(model, settings, "explicit", t_expected, dt_max=dt_max, v_peak=v_peak,
                         theta_end=theta_end).work
@@ -101,12 +102,27 @@ def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf, theta_end=0.
     return Choice("implicit" if im < ex else "explicit", ex, im, N)
 
 
+#: Fewest steps per pulse period (rest window under a step) either integrator takes.
+MIN_STEPS_PER_WINDOW = 20
+
+
+def max_step(model):
+    """The longest step either integrator takes: 1/:data:`MIN_STEPS_PER_WINDOW` of the pulse period
+    (of the rest window under a step)."""
+    return (window(model) if model.shape == STEP else model.T) / MIN_STEPS_PER_WINDOW
+
+
+def implicit_dt(model, settings):
+    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the rest window (step)."""
+    if settings.dt is not None:
+        return settings.dt
+    return model.T / 400.0 if model.shape == SIN2 else window(model) / 100.0
+
+
 def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0, theta_end=0.0):
     """``(integrator, settings)`` of a run: ``integrator or settings.integrator``, and for
     ``"auto"`` the :func:`weigh` choice (to ``t_expected``, default the pulse's default cap), the
     settings then with the implicit step at equal error (``fem.dt`` when set instead)."""
-    from .end_rule import default_time_cap
-    from .solver import max_step
 
     asked = integrator or settings.integrator
     if asked != "auto":

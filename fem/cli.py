@@ -1,6 +1,6 @@
 """Command line: ``python -m fem run SCENE [--set k=v ...] [--out DIR] [--json]``,
 ``python -m fem refine SCENE [--levels N]`` (see :mod:`fem.refine`) and ``python -m fem render``
-(see :mod:`fem.render`). ``run`` is estimated first (steps, memory: :mod:`fem.estimate`) and
+(see :mod:`fem.render`). ``run`` is estimated first (steps, memory: :mod:`fem.cost`) and
 refused above ``--max-steps`` / ``--max-memory``; ``--out DIR`` is replaced as one unit
 (``--force`` to replace a result it holds; :class:`fem.output.ResultDir`).
 
@@ -102,8 +102,8 @@ def cmd_refine(args):
 
 
 def add_limits(p, what):
-    """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.estimate`)."""
-    from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK
+    """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.cost`)."""
+    from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
 
     p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
                    help=f"refuse {what} estimated above N steps to the time cap (default {MAX_STEPS:.3g})")

@@ -101,7 +101,7 @@ def default_time_cap(model):
 
 
 def expected_end(model, lumped, t_max):
-    """When a run is expected to end, for its cost estimate (:mod:`fem.estimate`; the cap
+    """When a run is expected to end, for its cost estimate (:mod:`fem.cost`; the cap
     ``t_max`` bounds it): the lumped model's end (rest or zero porosity) delayed by the load's
     transit of the whole radius (the lumped shell is rigid), or a finite train's last period if
     later, then the rest of that window and one more, the window that sees no change; an endless

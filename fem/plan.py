@@ -3,7 +3,7 @@
 A :class:`RunPlan` is everything a run of a scene is decided by, resolved once and frozen: the
 built model (mesh and materials), the integrator (``"auto"`` resolved, :mod:`fem.auto`), the
 settings it runs with, the implicit step, the time cap and the cost estimate
-(:mod:`fem.estimate`). :func:`fem.run` runs a plan (or prepares a scene itself);
+(:mod:`fem.cost`). :func:`fem.run` runs a plan (or prepares a scene itself);
 :mod:`fem.refine` prepares the plans of a refinement study; the comparisons share them, so a study
 of n meshes builds n models and solves the lumped model once.
 
@@ -12,15 +12,15 @@ estimate and the automatic integrator use its end and its peak speed: the lumped
 ``lumped=`` (a caller that has solved it) or is solved here, once, and kept in the plan
 (``plan.lumped``); the end rule never solves it.
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from lumped.cliutil import InputError
 
-from .auto import resolve
-from .end_rule import expected_end, time_cap
-from .estimate import (
+from .auto import implicit_dt, max_step, resolve
+from .cost import (
     MAX_MEMORY,
     MAX_STEPS,
     MAX_WORK,
@@ -29,9 +29,9 @@ from .estimate import (
     check_memory,
     estimate_model,
 )
+from .end_rule import expected_end, time_cap
 from .model import Model, build_model, element_counts
 from .settings import fem_scene
-from .solver import implicit_dt, max_step
 
 #: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3): near 0.5 the bulk wave, and so
 #: the explicit step count, grows without bound.
@@ -114,7 +114,7 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     ``fem.integrator``). Refused up front (:class:`lumped.cliutil.InputError`, nothing of the
     run's size allocated): a custom powder without elastic data, a mesh above ``max_memory``
     bytes, a run estimated above ``max_steps`` steps to the cap or ``max_work`` element-steps to
-    its expected end (:mod:`fem.estimate`).
+    its expected end (:mod:`fem.cost`).
     ``command`` names the command in the messages. A scene read by the lumped loader has its
     ``[fem]`` section validated first (:func:`fem.settings.fem_scene`)."""
     scene = fem_scene(scene)
@@ -135,3 +135,10 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     check(est, max_steps, max_memory, scene, command, max_work)
     return RunPlan(scene=scene, model=model, settings=settings, integrator=chosen, dt=dt, dt_max=dt_max,
                    t_max=t_max, estimate=est, lumped=lumped)
+
+
+def estimate(scene, **options) -> Estimate:
+    """The :class:`fem.cost.Estimate` of the FE run of ``scene`` (its :func:`prepare` plan's, with
+    ``options`` passed on; no limit on the steps)."""
+    return prepare(scene, max_steps=math.inf, **options).estimate
+

@@ -17,7 +17,7 @@ from lumped.cliutil import InputError
 from lumped.scene import Scene, with_overrides
 from lumped.solver import LumpedResult
 
-from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_memory
+from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_memory
 from .model import element_counts
 from .plan import RunPlan, prepare
 from .scene_run import run

@@ -13,7 +13,7 @@ import sys
 from lumped.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
-from .estimate import MAX_MEMORY, MAX_STEPS, MAX_WORK
+from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
 from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density

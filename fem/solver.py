@@ -12,11 +12,11 @@ import time
 import numpy as np
 
 from lumped.compaction_time import t_compacted
-from lumped.pulse import SIN2, STEP, p_c
+from lumped.pulse import p_c
 
-from .auto import resolve
+from .auto import implicit_dt, max_step, resolve
 from .contact import gaps
-from .end_rule import EndRule, default_time_cap, window
+from .end_rule import EndRule, default_time_cap
 from .mesh import POWDER
 from .result import (
     HISTORY_KEYS,
@@ -31,8 +31,6 @@ from .result import (
 from .status import KE, TENSION, W_CONTACT, W_EL, W_EXT, W_NUM, W_PL, W_VISC, Status
 from .stepper import State
 
-#: Fewest steps per pulse period (rest window under a step) either integrator takes.
-MIN_STEPS_PER_WINDOW = 20
 #: Steps between history samples of the explicit integrator (the implicit one samples every step).
 HISTORY_EVERY = 100
 
@@ -44,19 +42,6 @@ class FemRunError(RuntimeError):
     def __init__(self, message, t=None, element=None, result=None):
         super().__init__(message)
         self.t, self.element, self.result = t, element, result
-
-
-def max_step(model):
-    """The longest step either integrator takes: 1/:data:`MIN_STEPS_PER_WINDOW` of the pulse period
-    (of the rest window under a step)."""
-    return (window(model) if model.shape == STEP else model.T) / MIN_STEPS_PER_WINDOW
-
-
-def implicit_dt(model, settings):
-    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the rest window (step)."""
-    if settings.dt is not None:
-        return settings.dt
-    return model.T / 400.0 if model.shape == SIN2 else window(model) / 100.0
 
 
 class History:

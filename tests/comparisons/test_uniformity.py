@@ -80,7 +80,7 @@ def test_bad_input_is_one_error_line_and_exit_2(tmp_path, capsys, args, what):
 
 def test_a_map_estimated_beyond_its_limit_is_refused_before_anything_is_written(tmp_path, capsys):
     """The map's FE cost (element-steps of the train's and one pulse's ladders of every point,
-    fem.estimate) grows with the grid and --elements: estimated up front and refused above
+    fem.cost) grows with the grid and --elements: estimated up front and refused above
     --max-element-steps, before --out exists."""
     from comparisons import atlas
     from comparisons.uniformity import check_cost

@@ -12,8 +12,9 @@ import pytest
 
 from fem import run
 from fem.cli import main
-from fem.estimate import BYTES_PER_ELEMENT, estimate
+from fem.cost import BYTES_PER_ELEMENT
 from fem.model import build_model
+from fem.plan import estimate
 from fem.settings import load_scene
 from fem.solver import solve
 from helpers import ROOT

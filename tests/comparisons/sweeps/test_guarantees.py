@@ -372,5 +372,5 @@ def test_a_study_models_version_hashes_the_packages_it_stands_on():
         return {f.relative_to(ROOT).parts[0] for f in registry.source_files(target)}
 
     assert packages("comparisons.atlas:point_model") == {"comparisons", "fem", "lumped"}
-    assert packages("fem.solver:max_step") == {"fem", "lumped"}
+    assert packages("fem.auto:max_step") == {"fem", "lumped"}
     assert packages("comparisons.sweeps.registry:lumped_model") == {"lumped"}

@@ -17,8 +17,8 @@ refused before it is built.
 
 :func:`check` refuses (:class:`lumped.cliutil.InputError`) a run above either limit, with the
 estimate and what sets it. The limits: :data:`MAX_STEPS`, :data:`MAX_WORK`, :data:`MAX_MEMORY`;
-``python -m fem run --max-steps N --max-work N --max-memory GB`` raises them. :func:`estimate` is the estimate
-of a scene's run (its plan's).
+``python -m fem run --max-steps N --max-work N --max-memory GB`` raises them.
+:func:`fem.plan.estimate` (``fem.estimate``) is the estimate of a scene's run (its plan's).
 """
 import math
 from dataclasses import dataclass
@@ -158,14 +158,6 @@ def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None,
     return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n, integrator), frames=frames,
                     output=output, elements=n, integrator=integrator, t_expected=t_expected, work=work,
                     dt_typical=typical)
-
-
-def estimate(scene, **options):
-    """The :class:`Estimate` of the FE run of ``scene`` (its :func:`fem.plan.prepare` plan's, with
-    ``options`` passed on; no limit on the steps)."""
-    from .plan import prepare
-
-    return prepare(scene, max_steps=math.inf, **options).estimate
 
 
 def drivers(scene):
