@@ -127,3 +127,58 @@ def test_test_folders_shadow_no_package():
 
     for mod in (lumped, fem, comparisons):
         assert mod.__file__ == str(ROOT / mod.__name__ / "__init__.py")
+
+
+def _module_graph():
+    """``{module: {modules of the project it imports}}`` over lumped/, fem/ and comparisons/
+    (a ``from package import name`` that names a submodule counts as importing it)."""
+    mods = {}
+    for folder, path in _sources():
+        if folder in PACKAGES:
+            mods[".".join(_module_of(path))] = path
+    graph = {m: set() for m in mods}
+    for m, path in mods.items():
+        for module, names, _, _ in _imports(path):
+            for target in [module] + [f"{module}.{n}" for n in names]:
+                if target in mods and target != m:
+                    graph[m].add(target)
+    return graph
+
+
+def _cycle(graph):
+    """One import cycle of ``graph`` as a list of modules, or None (depth-first search)."""
+    state, stack = {}, []
+
+    def visit(m):
+        state[m] = 1
+        stack.append(m)
+        for n in sorted(graph[m]):
+            if state.get(n) == 1:
+                return stack[stack.index(n):] + [n]
+            if n not in state and (found := visit(n)):
+                return found
+        stack.pop()
+        state[m] = 2
+        return None
+
+    for m in sorted(graph):
+        if m not in state and (found := visit(m)):
+            return found
+    return None
+
+
+def test_no_module_imports_itself_back():
+    """Within a package too, imports point one way (lazy imports in functions count: a circle
+    hidden in a function is still a circle); a package's ``__init__`` may re-export its modules."""
+    graph = {m: {n for n in deps if not m.startswith(n + ".") and n != m.rsplit(".", 1)[0]}
+             for m, deps in _module_graph().items()}
+    assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]  # the search finds one
+
+
+def test_fem_estimate_is_the_function_whatever_was_imported():
+    import fem
+    import fem.cost  # noqa: F401 (the cost module imported: fem.estimate stays the function)
+
+    fem.prepare  # noqa: B018
+    assert callable(fem.estimate) and fem.estimate.__module__ == "fem.plan"
