@@ -107,6 +107,11 @@ def _kill_pool(pool):
     for p in processes:
         p.join(timeout=5)
     pool.shutdown(wait=False, cancel_futures=True)
+    # let the pool's manager thread see its workers gone and end before the interpreter closes its
+    # pipes (else, rarely, it prints a traceback, "Bad file descriptor", after "interrupted")
+    manager = getattr(pool, "_executor_manager_thread", None)  # no public API either
+    if manager is not None:
+        manager.join(timeout=5)
 
 
 def _exit_text(code):
