@@ -2,10 +2,12 @@
 and pulse; a finer mesh never trades the explicit answer for a worse implicit one."""
 import math
 
+import numpy as np
 import pytest
 
 from fem import prepare, run
 from fem.auto import FRONT_STEPS, RHO_TOL, TIME_ERROR, equal_error_steps
+from fem.mesh import POWDER
 from fem.plan import peak_speed
 from fem.settings import load_scene
 from helpers import ROOT
@@ -39,6 +41,23 @@ def test_coarse_and_fine_meshes_give_the_same_answer():
     assert r25.integrator == r200.integrator == "explicit"
     assert r25.rho_end == pytest.approx(r200.rho_end, rel=5e-4)
     assert abs(r25.theta_min - r200.theta_min) < 6e-3
+    # like with like: the 200-element field over the 25-element mesh's innermost element (the
+    # porosity of the unloaded volume of the fine elements inside it) is the coarse value (measured
+    # 0.1268 against 0.1263; 800 elements 0.1273): the gap above is the coarse mesh's resolution
+    a, b, _ = powder_elements(r25)
+    i = int(np.argmin(r25.theta[r25.region == POWDER]))
+    fa, fb, m = powder_elements(r200)
+    th = r200.theta[r200.region == POWDER]
+    inside = (0.5 * (fa + fb) >= a[i]) & (0.5 * (fa + fb) <= b[i])
+    assert inside.sum() >= 6
+    averaged = 1.0 - m[inside].sum() / (m[inside] / (1.0 - th[inside])).sum()
+    assert abs(averaged - r25.theta_min) < 2e-3
+
+
+def powder_elements(r):
+    """(inner radius, outer radius, mass) of each powder element of an FE result, at the end."""
+    pw = r.region == POWDER
+    return r.x[r.left][pw], r.x[r.left + 1][pw], r.mass_e[pw]
 
 
 def test_the_implicit_equal_error_step_resolves_the_pulse_and_the_front():
