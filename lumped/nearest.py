@@ -41,3 +41,18 @@ def weighted_nearest(P, V, z, k):
     for j in range(m):
         est[j] /= w_sum
     return est, bd[0], bi
+
+
+@njit(cache=True, error_model="numpy")
+def spread(V, rows, idx, total):
+    """The largest ``|sum of V[rows, i] - total|`` over the points ``idx`` (``-1``: none): how far
+    the points an estimate interpolates lie from it."""
+    out = 0.0
+    for i in idx:
+        if i < 0:
+            continue
+        s = 0.0
+        for j in rows:
+            s += V[j, i]
+        out = max(out, abs(s - total))
+    return out

@@ -24,9 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from .groups import GROUPS, features, groups
-from .nearest import weighted_nearest
+from .nearest import spread, weighted_nearest
 
 CAUSES = ("uniformity", "elastic", "recompaction")
+#: The rows of the atlas's parts a total sums: all three, or (one pulse) all but recompaction.
+ALL_ROWS = np.arange(len(CAUSES))
+ONE_PULSE_ROWS = np.array([j for j, c in enumerate(CAUSES) if c != "recompaction"])
 DATA = Path(__file__).resolve().parent / "data"
 ATLAS_FILE, CRITERION_FILE = "atlas.csv", "criterion.json"
 #: Atlas points an interpolation weighs.
@@ -185,9 +188,8 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
         basis += (" This run ends by creep (the limit of infinitely many pulses), which the field model "
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     total = float(sum(by_cause.values()))
-    parts = [j for j, c in enumerate(CAUSES) if not (c == "recompaction" and pu.cycles == 1)]
-    totals = values[parts][:, near[near >= 0]].sum(axis=0)
-    return Validity(total, by_cause, True, basis, float(np.max(np.abs(totals - total))))
+    rows = ONE_PULSE_ROWS if pu.cycles == 1 else ALL_ROWS
+    return Validity(total, by_cause, True, basis, float(spread(values, rows, near, total)))
 
 
 def _group(feats, name):
