@@ -69,6 +69,15 @@ def test_export_never_writes_over_its_store_nor_another_sqlite_file_unless_force
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
 
 
+def wait_until(proc, condition, timeout=60.0):
+    """Poll ``condition()`` until it holds, while the process ``proc`` still runs (at most ``timeout`` s)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+
+
 def _children(pid):
     try:
         return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
@@ -82,11 +91,7 @@ def test_sigkill_of_the_driver_leaves_no_worker_alive_and_the_sweep_resumes(tmp_
     proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
                env={"SWEEP_FAKE_SLEEP": "1.0"}, popen=True)
     try:
-        deadline = time.monotonic() + 60
-        while len(_children(proc.pid)) < 2:  # the pool's two workers are up (and running cases)
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        wait_until(proc, lambda: len(_children(proc.pid)) >= 2)  # the pool's two workers are up
         time.sleep(0.3)
         workers = _children(proc.pid)
         proc.send_signal(signal.SIGKILL)  # the driver alone, not its process group
@@ -332,11 +337,7 @@ def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_it_resumes(tmp_path):
     proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
                env={"SWEEP_FAKE_SLEEP": "0.5"}, popen=True)
     try:
-        deadline = time.monotonic() + 60
-        while not store.exists() or n_rows(store) < 1:  # a case finished and stored
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        wait_until(proc, lambda: store.exists() and n_rows(store) >= 1)  # a case finished and stored
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=30)
     finally:
