@@ -26,8 +26,12 @@ def _sort_key(axis_cols):
     return key
 
 
-# result columns with a dimension (--units human shows them in lumped.units.HUMAN, header "key [unit]")
-RESULT_DIMENSION = {"rho_end": "density", "t_end": "time", "t_compacted": "time", "max_tension": "pressure"}
+#: result keys with a dimension, the models' and the studies' (``sweep-export --units human`` shows
+#: them in lumped.units.HUMAN, header "key [unit]"; ``sweep-plot`` labels its axes with them)
+RESULT_DIMENSION = {"rho_end": "density", "t_end": "time", "t_compacted": "time", "max_tension": "pressure",
+                    **dict.fromkeys(("rho_loaded", "lumped_rho_end", "fem_rho_end", "fem_rho_err",
+                                     "fem_rho_coarse", "fem_rho_fine"), "density"),
+                    "gap_rod": "length", "gap_shell": "length", "amplitude": "pressure", "p_m0": "pressure"}
 
 
 def _human(dimension):

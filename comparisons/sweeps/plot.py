@@ -19,10 +19,6 @@ from lumped import outputs
 from ..errors import BadInput
 from . import export
 
-#: results with a dimension: the export's table (comparisons.sweeps.export) and the comparisons' own keys
-RESULT_DIMENSION = {**export.RESULT_DIMENSION, **{k: "density" for k in (
-    "rho_loaded", "lumped_rho_end", "fem_rho_end", "fem_rho_err", "fem_rho_coarse", "fem_rho_fine")},
-    "gap_rod": "length", "gap_shell": "length", "amplitude": "pressure", "p_m0": "pressure"}
 NAMES = {"pulse.period": "T", "pulse.amplitude": "p_m", "geometry.rod_radius": "r_m",
          "geometry.powder_radius": "R0", "geometry.shell_radius": "R_c0", "powder.name": "powder"}
 SUFFIXES = (".png", ".pdf", ".svg")
@@ -31,7 +27,7 @@ SUFFIXES = (".png", ".pdf", ".svg")
 def dimension(key):
     from lumped.units import DIMENSION
 
-    return DIMENSION.get(key) or RESULT_DIMENSION.get(key)
+    return DIMENSION.get(key) or export.RESULT_DIMENSION.get(key)
 
 
 def unit_of(key):

@@ -70,6 +70,9 @@ def test_map_grid_holds_the_stored_values_and_nan_for_the_failed_case(store):
     assert plot.label("pulse.period") == "T (us)" and plot.label("rho_end") == "rho_end (g/cm^3)"
     assert plot.human("pulse.period", [29e-6])[0] == pytest.approx(29.0)
     assert plot.human("geometry.rod_radius", [1e-3])[0] == pytest.approx(1.0)
+    # the studies' result keys too, from the one table the export uses
+    assert plot.label("fem_rho_end") == "fem_rho_end (g/cm^3)" and plot.label("gap_rod") == "gap_rod (mm)"
+    assert plot.human("gap_rod", [2e-5])[0] == pytest.approx(0.02)
 
 
 def test_cli_line_and_map(store, tmp_path):
