@@ -13,7 +13,6 @@ Where the lumped run ends by creep (an endless train, docs/model.md) the FE cann
 then run on a finite train of ``cycles`` periods (:data:`comparisons.cause_runs.CREEP_CYCLES` at most),
 as the report says.
 """
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -193,7 +192,13 @@ def warnings(cc):
     return out
 
 
-def write(cc, directory, prov):
+def write(cc, directory, prov=None):
+    """``report.md``, ``crosscheck.csv`` and the plots of ``cc`` into ``directory`` (made if new;
+    under the output rule of every study, :func:`comparisons.report.out_dir`); ``prov``: the
+    provenance of the CSV and the report (default: the scene as run and the levels)."""
+    directory = rep.out_dir(directory, "comparisons crosscheck")
+    if prov is None:
+        prov = rep.provenance("crosscheck", {"scene": cc.scene.to_dict()}, levels=len(cc.fem_rows))
     sp = cc.split
     rep.write_csv(Path(directory) / "crosscheck.csv", csv_rows(cc), prov, CSV_COLUMNS)
     plot(cc, directory)
@@ -276,7 +281,6 @@ def add_parser(sub):
 
 def main(args):
     from fem.settings import load_scene
-    from fem.solver import FemRunError
     from lumped.scene import parse_overrides
 
     from .errors import BadInput
@@ -294,11 +298,8 @@ def main(args):
     check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
     directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = cliutil.show_progress(args)
-    try:
-        cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
-    except (FemRunError, FloatingPointError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
+    # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
+    cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
     prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.set,
                                          "scene": cc.scene.to_dict()},
                           levels=args.levels, quick=args.quick)

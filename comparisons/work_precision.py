@@ -17,7 +17,6 @@ another limit; its distance from the lumped model is reported). Run time: the FE
 (:mod:`comparisons.work_precision_report`).
 """
 import math
-import sys
 import time
 
 from lumped import cliutil
@@ -173,7 +172,6 @@ def add_parser(sub):
 
 def main(args):
     from fem.settings import load_scene
-    from fem.solver import FemRunError
 
     from .crosscheck import DEFAULT_SCENE
 
@@ -188,12 +186,8 @@ def main(args):
         names = ["default"]
     directory = rep.out_dir(args.out, "comparisons work-precision")
     base = load_scene(DEFAULT_SCENE)
-    try:
-        out, stiff = study(base, names, quick=args.quick,
-                           progress=cliutil.show_progress(args))
-    except FemRunError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
+    # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
+    out, stiff = study(base, names, quick=args.quick, progress=cliutil.show_progress(args))
     prov = rep.provenance("work-precision",
                           {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
                           quick=args.quick)

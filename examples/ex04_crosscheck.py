@@ -16,7 +16,6 @@ from pathlib import Path
 
 import fem
 from comparisons.crosscheck import crosscheck, write
-from comparisons.report import provenance
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/examples")
 
@@ -32,7 +31,6 @@ for cause, (value, error) in cc.split.parts().items():
     print(f"    {cause:12s} {100 * value:+.3f} % +- {100 * error:.3f} %")
 print(f"  dominant_cause = {cc.split.dominant_cause}")
 
-(out / "crosscheck").mkdir(parents=True, exist_ok=True)
-write(cc, out / "crosscheck", provenance("crosscheck", {"scene": scene.to_dict()}, levels=2))
+write(cc, out / "crosscheck")  # made if new; the provenance: the scene as run, the levels
 print(f"  written: {out / 'crosscheck'}/report.md, crosscheck.csv, crosscheck_causes.png, "
       "crosscheck_history.png, crosscheck_theta.png")

@@ -335,3 +335,20 @@ def test_a_reader_that_stops_early_ends_the_command_quietly():
                          "echo ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=ROOT,
                          capture_output=True, text=True, timeout=120)
     assert res.stdout.split() == ["141"] and res.stderr == "", res
+
+
+@pytest.mark.parametrize("study, target", [("crosscheck", "comparisons.crosscheck.crosscheck"),
+                                           ("work-precision", "comparisons.work_precision.study")])
+def test_a_failed_fe_run_in_a_study_exits_1_with_one_line(capsys, monkeypatch, tmp_path, study, target):
+    import importlib
+
+    from fem.solver import FemRunError
+
+    def fail(*args, **kw):
+        raise FemRunError("NaN at t = 12.5 us in powder element 3")
+
+    module, name = target.rsplit(".", 1)
+    monkeypatch.setattr(importlib.import_module(module), name, fail)
+    code, out, err = call(capsys, "comparisons", study, "--out", str(tmp_path / "o"), "--quick")
+    assert code == 1, err
+    one_error_line(err, "NaN at t = 12.5 us", "element 3")
