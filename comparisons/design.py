@@ -157,11 +157,12 @@ def lumped_slope(prepared, p_m, T):
     return (prepared.summary(p_m + h, T)["rho_end"] - prepared.summary(p_m - h, T)["rho_end"]) / (2.0 * h)
 
 
-def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path, workers=None,
+def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path=None, workers=None,
               scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False):
     """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
     docstring). ``period``: None (the scene's), a period in s, or ``"auto"``. FE runs are kept in
-    the SQLite store ``store_path``. Returns a :class:`FeDesign`."""
+    the SQLite store ``store_path`` (None: a temporary one, gone with the result; a store given is
+    reused by the next design of the same scene). Returns a :class:`FeDesign`."""
     from fem.result import ZERO_POROSITY_TOL
     from lumped.design import amplitude_for, optimal_pulse
     from lumped.solver import Prepared

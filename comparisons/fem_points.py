@@ -74,14 +74,21 @@ def _case(scene, index):
 
 
 class FemPoints:
-    """FE runs of ``scene`` kept in the SQLite store at ``store_path``; ``workers`` (local
+    """FE runs of ``scene`` kept in the SQLite store at ``store_path`` (None: a temporary store of
+    this object's own, removed with it); ``workers`` (local
     processes, default the CPU count) or ``scheduler`` (a Dask address) for the runner.
     ``ran`` counts the runs made now, ``taken`` those found in the store, ``steps`` the steps of
     all of them."""
 
-    def __init__(self, scene, store_path, *, workers=None, scheduler=None, allow_mixed_versions=False,
+    def __init__(self, scene, store_path=None, *, workers=None, scheduler=None, allow_mixed_versions=False,
                  progress=False):
         self.scene = scene
+        if store_path is None:  # a store of this object's own, gone with it
+            import tempfile
+            from pathlib import Path
+
+            self._own_store = tempfile.TemporaryDirectory(prefix="pulsecompact-points-")
+            store_path = Path(self._own_store.name) / "store.sqlite"
         self.store_path = str(store_path)
         self.workers, self.scheduler = workers, scheduler
         self.allow_mixed_versions = allow_mixed_versions

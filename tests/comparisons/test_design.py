@@ -10,6 +10,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -200,3 +201,23 @@ def test_period_auto_corrects_the_amplitude_at_the_lumped_optimum_and_scans_the_
     # the line search brackets the FE's densest period, which is at least as dense as the lumped optimum
     assert 0.8 * out["period"] <= out["period_fem"] <= 1.25 * out["period"]
     assert out["rho_fem_at_period_fem"] >= out["rho_fem"] - out["rho_fem_err"]
+
+
+def test_points_without_a_store_keep_a_temporary_one_of_their_own():
+    """``fe_design(..., store_path=None)`` from Python: its FE points go to a temporary store that
+    lives as long as the result and is removed with it (nothing left behind)."""
+    import gc
+
+    import fem
+    from comparisons.fem_points import FemPoints, mesh
+
+    scene = fem.load_scene(SCENE, {"fem.elements_powder": 8, "pulse.cycles": 1})
+    runs = FemPoints(scene)
+    pt = runs.one(0.5e9, None, mesh(scene, 1.0), "check")
+    again = runs.one(0.5e9, None, mesh(scene, 1.0), "check")  # the same point: counted once
+    assert 2000.0 < pt.rho_end < 3660.0 and again is pt and runs.ran == 1
+    store = Path(runs.store_path)
+    assert store.exists() and store.parent.name.startswith("pulsecompact-points-")
+    del runs
+    gc.collect()
+    assert not store.parent.exists()
