@@ -57,7 +57,7 @@ def element_transit_time(model):
 
 
 def _period(model):
-
+    """The pulse period (the rest window under a step)."""
     return model.T if model.shape == SIN2 else window(model)
 
 
@@ -123,7 +123,6 @@ def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0, theta
     """``(integrator, settings)`` of a run: ``integrator or settings.integrator``, and for
     ``"auto"`` the :func:`weigh` choice (to ``t_expected``, default the pulse's default cap), the
     settings then with the implicit step at equal error (``fem.dt`` when set instead)."""
-
     asked = integrator or settings.integrator
     if asked != "auto":
         return asked, settings
