@@ -157,24 +157,33 @@ def lumped_slope(prepared, p_m, T):
     return (prepared.summary(p_m + h, T)["rho_end"] - prepared.summary(p_m - h, T)["rho_end"]) / (2.0 * h)
 
 
+def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=None):
+    """The lumped model's design the FE starts from (``period`` as :func:`fe_design`'s): a target the
+    lumped model cannot reach is refused here (:class:`lumped.cliutil.InputError`), before any FE
+    run and before the command writes anything."""
+    from lumped.design import amplitude_for, optimal_pulse
+
+    if period == "auto":
+        return optimal_pulse(scene, rho, below_threshold=below_threshold, prepared=prepared)
+    return amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
+
+
 def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path=None, workers=None,
-              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False):
+              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False, lumped=None):
     """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
     docstring). ``period``: None (the scene's), a period in s, or ``"auto"``. FE runs are kept in
     the SQLite store ``store_path`` (None: a temporary one, gone with the result; a store given is
-    reused by the next design of the same scene). Returns a :class:`FeDesign`."""
+    reused by the next design of the same scene). ``lumped``: the :func:`lumped_design` of the same
+    arguments, if the caller has it. Returns a :class:`FeDesign`."""
     from fem.result import ZERO_POROSITY_TOL
-    from lumped.design import amplitude_for, optimal_pulse
     from lumped.solver import Prepared
 
     check_tol(tol)
     if not (isinstance(max_runs, int) and max_runs >= 3):
         raise InputError(f"--max-runs must be a whole number >= 3 (got {max_runs!r})")
     prepared = Prepared(scene)
-    if period == "auto":
-        lum = optimal_pulse(scene, rho, below_threshold=below_threshold, prepared=prepared)
-    else:
-        lum = amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
+    lum = lumped if lumped is not None else lumped_design(scene, rho, period=period,
+                                                          below_threshold=below_threshold, prepared=prepared)
     T_l = lum.period if lum.period is not None else scene.pulse.period  # the kernel's T (a step ignores it)
     d = FeDesign(rho_target=float(rho), period=lum.period, tol=tol, lumped=lum,
                  below_threshold=below_threshold, rho_max=scene.powder.rho_max)

@@ -15,7 +15,7 @@ import numpy as np
 from lumped import cliutil
 
 from . import report as rep
-from .design import MAX_RUNS, PERIOD_FACTORS, fe_design
+from .design import MAX_RUNS, PERIOD_FACTORS, check_tol, fe_design, lumped_design
 
 CSV_COLUMNS = ("role", "p_m", "period", "elements_powder", "elements_shell", "rho_end", "mesh_offset",
                "rho_corrected", "ended_by", "reached_zero", "theta_min", "theta_max", "max_tension", "steps",
@@ -240,6 +240,8 @@ def main(args):
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     scene = load_scene(args.scene, parse_overrides(args.set))
+    check_tol(args.tol)
+    lum = lumped_design(scene, rho, period=period, below_threshold=args.below_threshold)  # refusals first
     directory = rep.out_dir(args.out, "comparisons design")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = cliutil.show_progress(args)
@@ -250,7 +252,8 @@ def main(args):
               f"{estimate(scene).describe()}", file=sys.stderr)
     d = fe_design(scene, rho, period=period, below_threshold=args.below_threshold, tol=args.tol,
                   store_path=store_path, workers=args.workers, scheduler=args.scheduler,
-                  allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress)
+                  allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress,
+                  lumped=lum)
     source = {"file": str(args.scene), "overrides": args.set, "scene": scene.to_dict()}
     prov = rep.provenance("design", source,
                           density=rho, period=args.period, tol=args.tol, below_threshold=args.below_threshold,

@@ -92,9 +92,11 @@ def cmd_refine(args):
     for row in out["levels"]:
         print(f"  {row['elements_powder']:5d} + {row['elements_shell']:4d} elements: rho_end "
               f"{row['rho_end'] / 1e3:.5f} g/cm^3 ({row['ended_by']} at {row['t_end'] * 1e6:.1f} us)")
-    if out["order"] is not None:
-        extra = (f", extrapolated rho_end {out['rho_extrapolated'] / 1e3:.5f} g/cm^3"
-                 if out["rho_extrapolated"] is not None else "")
+    if len(out["levels"]) < 3:
+        print(f"  {len(out['levels'])} level(s): an observed order needs three (--levels 3)")
+    elif out["order"] is not None:
+        extra = (f", extrapolated rho_end {out['rho_extrapolated'] / 1e3:.5f} +- "
+                 f"{out['rho_error'] / 1e3:.5f} g/cm^3" if out["rho_extrapolated"] is not None else "")
         print(f"  observed order {out['order']:.2f}{extra}")
     else:
         print("  no monotone convergence over the last three levels: no order")

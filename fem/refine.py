@@ -182,7 +182,7 @@ def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,
                      "runtime_s": r.runtime_s, "energy_residual": r.energy_residual,
                      "integrator": r.integrator})
-    out = {"levels": rows, "order": None, "rho_extrapolated": None}
+    out = {"levels": rows, "order": None, "rho_extrapolated": None, "rho_error": None}
     if levels >= 3:
         ex = richardson([row["rho_end"] for row in rows])
         out["order"] = ex.order

@@ -91,7 +91,9 @@ def _result(model, state, ended_by, runtime, integrator, history, times, recomp=
     t_c = t_compacted(hist["t"], hist["rho_unloaded"])
     after = hist["t"] > t_c
     max_tension = float(hist["tension"][after].max()) if after.any() else 0.0
-    gap_rod, gap_shell = gaps(model, state.x)
+    # a closed contact's gap is zero up to the round-off of the radii (the last bits of x): report 0
+    eps = 16.0 * np.finfo(float).eps * float(np.max(np.abs(state.x)))
+    gap_rod, gap_shell = (0.0 if abs(g) <= eps else g for g in gaps(model, state.x))
     en = state.en
     W = en[W_EXT]
     resid = W - en[KE] - en[W_EL] - en[W_PL] - en[W_VISC] - en[W_CONTACT] - en[W_NUM]

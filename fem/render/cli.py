@@ -69,6 +69,8 @@ def _configure(parser):
     parser.add_argument("--fps", type=float, default=8.0,
                         help=f"animation frames per second, {FPS_RANGE[0]:g}..{FPS_RANGE[1]:g} (default 8)")
     parser.add_argument("--no-profiles", action="store_true", help="skip the radial-profile PNG")
+    parser.add_argument("--quiet", "--no-progress", action="store_true",
+                        help="accepted as by every command (render draws no progress bar)")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the lumped model's reference line (saves its run)")
     parser.set_defaults(fn=render_main)

@@ -225,7 +225,7 @@ class Result:
 
     def steps_for(self, times_us, default_count):
         """Step indices for the requested times (us; nearest written step; ``inf``: the last), or
-        evenly spread ones."""
+        evenly spread ones; two times nearest the same written step give it once."""
         t = self.times
         if times_us is None:
             n = len(t)
@@ -242,7 +242,7 @@ class Result:
             if not t[0] - tol <= ts <= t[-1] + tol:
                 raise RenderError(f"time {tu:g} us is outside the run ({t[0] * 1e6:g} .. {t[-1] * 1e6:g} us)")
             steps.append(int(np.argmin(np.abs(t - ts))))
-        return steps
+        return list(dict.fromkeys(steps))  # each written step once, in the order asked
 
     def frames(self, name, steps):
         """The field and the current radii at the given steps (only those steps are read)."""

@@ -164,13 +164,17 @@ def test_below_threshold_never_a_pulse_at_which_fem_run_reaches_zero_porosity(tm
                                           ("3.66g/cm3", "at or above the full density"),
                                           ("4000", "at or above the full density"),
                                           ("three", "must be a number"),
-                                          ("3 furlongs", "unknown unit")])
+                                          ("3 furlongs", "unknown unit"),
+                                          ("3g/cm3 --period auto --set pulse.shape=step", "step")])
 def test_bad_targets_are_bad_input(tmp_path, density, why):
-    r = cli("design", SCENE, "--density", density, "--out", tmp_path)
+    density, *more = density.split(" --")
+    more = [a for m in more for a in ("--" + m).split(" ", 1)]
+    out = tmp_path / "out"
+    r = cli("design", SCENE, "--density", density, "--out", out, *more)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:") and why in lines[0]
-    assert not (tmp_path / "store.sqlite").exists()  # refused before any FE run
+    assert len(lines) == 1 and lines[0].startswith("error:") and why in lines[0], lines
+    assert not out.exists()  # refused before anything is written (its --out not even made)
 
 
 @pytest.mark.parametrize("args, why", [

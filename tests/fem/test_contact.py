@@ -111,3 +111,12 @@ def test_rod_stops_an_approaching_node():
     explicit_contacts(x, v, -1.0, 0.0, 0.0, b, dt, en)
     assert x[0] + dt * v[0] == pytest.approx(0.5, abs=1e-15)
     assert en[W_CONTACT] == pytest.approx(0.5 * 1.0 * (1.0 - v[0] ** 2), rel=1e-12)
+
+
+def test_a_closed_contact_reports_a_gap_of_zero_never_a_negative_one():
+    """Under a step load the compact ends pressed on the rod and the shell on the compact: both gaps
+    are closed, and reported as 0 (the radii's round-off gave -1.7e-18 m at the shell)."""
+    r = run(scene_from_dict({"geometry": GEOM, "powder": {"name": "AM"},
+                             "pulse": {"amplitude": 0.5e9, "shape": "step"},
+                             "fem": {"elements_powder": 16}}))
+    assert r.gap_rod == 0.0 and r.gap_shell == 0.0

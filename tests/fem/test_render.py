@@ -175,6 +175,9 @@ class TestReader:
 
         res = R.Result(dirs["uniform"])
         assert res.steps_for([0.0, math.inf], 2) == [0, 10]
+        # times nearest the same written step draw it once (it was drawn twice, side by side)
+        t_end = res.times[-1] * 1e6
+        assert res.steps_for([0.0, t_end, math.inf], 3) == [0, 10]
         res.close()
         with pytest.raises(SystemExit) as exit_:
             R.main([str(dirs["uniform"]), "--out", "x.png", "--times", "5,ending"])

@@ -238,6 +238,8 @@ def test_single_pulse_extrapolates_to_the_lumped_value():
     lumped = lumped_solve(sc).rho_end
     assert out["rho_extrapolated"] == pytest.approx(lumped, rel=1e-3)
     assert all(row["rho_end"] == pytest.approx(lumped, rel=1e-3) for row in out["levels"])
+    assert list(out) == ["levels", "order", "rho_extrapolated", "rho_error"]  # the documented keys
+    assert 0.0 < out["rho_error"] < abs(out["levels"][-1]["rho_end"] - out["levels"][0]["rho_end"])
 
 
 @pytest.mark.parametrize("scale", [1.0, 10.0])
