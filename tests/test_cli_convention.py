@@ -109,7 +109,7 @@ def test_a_result_is_not_bad_input_a_failed_run_exits_1(capsys, monkeypatch):
     ("lumped", "figures", ["--out", "--quiet"]),
     ("fem", "run", ["--set", "--json", "--out", "--quiet"]),
     ("fem", "refine", ["--set", "--json", "--quiet"]),
-    ("fem", "render", ["--out"]),
+    ("fem", "render", ["--out", "--quiet"]),
     ("comparisons", "sweep", ["--set"]),
 ])
 def test_same_option_names_for_the_same_things(capsys, cli, sub, options):
