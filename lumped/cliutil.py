@@ -196,6 +196,15 @@ def missing_extra(err: ImportError) -> str | None:
             f"pip install -e \".[{extra}]\" (or \".[all]\")")
 
 
+def missing_extra_exit(err: ImportError) -> int:
+    """Exit 2 with the install hint of :func:`missing_extra` (re-raises any other ImportError)."""
+    hint = missing_extra(err)
+    if hint is None:
+        raise err
+    close_bars()
+    return error(hint, 2)
+
+
 def run_main(module: str) -> int:
     """``python -m PACKAGE``: import the CLI ``module`` and run its ``main``; an optional package
     missing (:func:`missing_extra`) is one ``error:`` line and exit 2."""
@@ -204,11 +213,7 @@ def run_main(module: str) -> int:
     try:
         return importlib.import_module(module).main()
     except ImportError as err:
-        hint = missing_extra(err)
-        if hint is None:
-            raise
-        close_bars()
-        return error(hint, 2)
+        return missing_extra_exit(err)
 
 
 def error(message, code):
@@ -264,11 +269,7 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
         close_bars()
         return error(err, 2)
     except ImportError as err:  # an optional package (an extra) not installed
-        close_bars()
-        hint = missing_extra(err)
-        if hint is None:
-            raise
-        return error(hint, 2)
+        return missing_extra_exit(err)
     except BrokenPipeError:  # the reader of our output stopped (``| head``): no message, the shell's code
         import os
 
