@@ -169,19 +169,21 @@ def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=No
 
 
 def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path=None, workers=None,
-              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False, lumped=None):
+              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False, lumped=None,
+              prepared=None):
     """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
     docstring). ``period``: None (the scene's), a period in s, or ``"auto"``. FE runs are kept in
     the SQLite store ``store_path`` (None: a temporary one, gone with the result; a store given is
     reused by the next design of the same scene). ``lumped``: the :func:`lumped_design` of the same
-    arguments, if the caller has it. Returns a :class:`FeDesign`."""
+    arguments, and ``prepared``: the scene's :class:`lumped.solver.Prepared`, if the caller has
+    them. Returns a :class:`FeDesign`."""
     from fem.result import ZERO_POROSITY_TOL
     from lumped.solver import Prepared
 
     check_tol(tol)
     if not (isinstance(max_runs, int) and max_runs >= 3):
         raise InputError(f"--max-runs must be a whole number >= 3 (got {max_runs!r})")
-    prepared = Prepared(scene)
+    prepared = prepared if prepared is not None else Prepared(scene)
     lum = lumped if lumped is not None else lumped_design(scene, rho, period=period,
                                                           below_threshold=below_threshold, prepared=prepared)
     T_l = lum.period if lum.period is not None else scene.pulse.period  # the kernel's T (a step ignores it)

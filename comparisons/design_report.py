@@ -226,6 +226,7 @@ def main(args):
     from fem.settings import load_scene
     from lumped.design import parse_density, parse_period
     from lumped.scene import parse_overrides
+    from lumped.solver import Prepared
 
     from .errors import BadInput
 
@@ -241,7 +242,9 @@ def main(args):
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     scene = load_scene(args.scene, parse_overrides(args.set))
     check_tol(args.tol)
-    lum = lumped_design(scene, rho, period=period, below_threshold=args.below_threshold)  # refusals first
+    prepared = Prepared(scene)  # the lumped model of the scene, once for the design
+    lum = lumped_design(scene, rho, period=period, below_threshold=args.below_threshold,
+                        prepared=prepared)  # its refusals before anything is written
     directory = rep.out_dir(args.out, "comparisons design")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     progress = cliutil.show_progress(args)
@@ -253,7 +256,7 @@ def main(args):
     d = fe_design(scene, rho, period=period, below_threshold=args.below_threshold, tol=args.tol,
                   store_path=store_path, workers=args.workers, scheduler=args.scheduler,
                   allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress,
-                  lumped=lum)
+                  lumped=lum, prepared=prepared)
     source = {"file": str(args.scene), "overrides": args.set, "scene": scene.to_dict()}
     prov = rep.provenance("design", source,
                           density=rho, period=args.period, tol=args.tol, below_threshold=args.below_threshold,
