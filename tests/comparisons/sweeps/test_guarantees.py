@@ -69,6 +69,16 @@ def test_export_never_writes_over_its_store_nor_another_sqlite_file_unless_force
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
 
 
+def start_sweep(tmp_path, sleep):
+    """A sweep of six fake cases of ``sleep`` s each on two workers, started in the background:
+    ``(spec, store, process)``."""
+    spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], periods_us=[20])
+    store = tmp_path / "s.sqlite"
+    proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
+               env={"SWEEP_FAKE_SLEEP": f"{sleep}"}, popen=True)
+    return spec, store, proc
+
+
 def wait_until(proc, condition, timeout=60.0):
     """Poll ``condition()`` until it holds, while the process ``proc`` still runs (at most ``timeout`` s)."""
     deadline = time.monotonic() + timeout
@@ -86,10 +96,7 @@ def _children(pid):
 
 
 def test_sigkill_of_the_driver_leaves_no_worker_alive_and_the_sweep_resumes(tmp_path):
-    spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], periods_us=[20])
-    store = tmp_path / "s.sqlite"
-    proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
-               env={"SWEEP_FAKE_SLEEP": "1.0"}, popen=True)
+    spec, store, proc = start_sweep(tmp_path, sleep=1.0)
     try:
         wait_until(proc, lambda: len(_children(proc.pid)) >= 2)  # the pool's two workers are up
         time.sleep(0.3)
@@ -332,10 +339,7 @@ def test_a_damaged_store_is_refused_by_every_command_and_never_written(tmp_path,
 
 
 def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_it_resumes(tmp_path):
-    spec = write_spec(tmp_path / "spec.toml", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], periods_us=[20])
-    store = tmp_path / "s.sqlite"
-    proc = cli("sweep", spec, "--store", store, "--model", FAKE, "--workers", "2", "--no-progress",
-               env={"SWEEP_FAKE_SLEEP": "0.5"}, popen=True)
+    spec, store, proc = start_sweep(tmp_path, sleep=0.5)
     try:
         wait_until(proc, lambda: store.exists() and n_rows(store) >= 1)  # a case finished and stored
         proc.send_signal(signal.SIGTERM)
