@@ -1,6 +1,6 @@
 import sys
 
-from lumped.cliutil import run_main
+from base.cli import run_main
 
 if __name__ == "__main__":  # not when a spawned worker re-imports the main module
     sys.exit(run_main("comparisons.cli"))

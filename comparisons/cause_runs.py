@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base.errors import InputError
 from lumped.scene import SceneError, with_overrides
 
 from .fem_view import fem_row
@@ -18,8 +19,9 @@ from .fem_view import fem_row
 CREEP_CYCLES = 5
 
 
-class TrainRefused(Exception):
-    """The FE refuses the scene's endless train (the message says why)."""
+class TrainRefused(InputError):
+    """The FE refuses the scene's endless train (the message says why; bad input to the FE, caught by
+    :func:`comparisons.causes.split`, which then compares a finite train)."""
 
 
 @dataclass(frozen=True)
@@ -172,7 +174,6 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
     import fem
     from fem.cost import MAX_STEPS
     from fem.refine import refined
-    from lumped.cliutil import InputError
 
     top = one.plans[-1]
     same = {"fem.integrator": top.integrator, **({"fem.dt": top.dt} if top.dt is not None else {})}

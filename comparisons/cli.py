@@ -1,11 +1,12 @@
 """``python -m comparisons COMMAND``: the studies (``crosscheck``, ``uniformity``, ``work-precision``,
 ``stability``, ``design``), each adding its own subcommand, and the sweep engine's ``sweep``,
 ``sweep-export`` and ``sweep-plot`` (:mod:`comparisons.sweeps.cli`); every command runs under the
-CLIs' one convention (:mod:`lumped.cliutil`): bad input is one ``error:`` line and exit 2, a run that
+CLIs' one convention (:mod:`base.cli`): bad input is one ``error:`` line and exit 2, a run that
 fails exit 1 (its message), Ctrl-C 130."""
 import importlib
 
-from lumped import cliutil
+import base.cli
+from base.cli import ArgumentParser
 
 #: The studies: each module adds its own subcommand (``add_parser(sub)``).
 STUDIES = ("crosscheck", "uniformity", "work_precision", "stability", "design_report", "claims")
@@ -14,9 +15,9 @@ STUDIES = ("crosscheck", "uniformity", "work_precision", "stability", "design_re
 def build_parser():
     from .sweeps import cli as sweeps_cli
 
-    p = cliutil.ArgumentParser(prog="python -m comparisons",
-                               description="Studies and parameter sweeps of the compaction models.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
+    p = ArgumentParser(prog="python -m comparisons",
+                       description="Studies and parameter sweeps of the compaction models.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     sweeps_cli.add_parsers(sub)
     for name in STUDIES:
         importlib.import_module(f".{name}", __package__).add_parser(sub)
@@ -30,8 +31,8 @@ def run_command(func, args):
     from .report import OutputError
     from .sweeps import cli as sweeps_cli
 
-    return cliutil.run_command(func, args, input_errors=(OutputError, *sweeps_cli.INPUT_ERRORS),
-                               run_errors=(FemRunError, FloatingPointError, *sweeps_cli.RUN_ERRORS))
+    return base.cli.run_command(func, args, input_errors=(OutputError, *sweeps_cli.INPUT_ERRORS),
+                                run_errors=(FemRunError, FloatingPointError, *sweeps_cli.RUN_ERRORS))
 
 
 def main(argv=None):

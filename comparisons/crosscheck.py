@@ -16,7 +16,9 @@ as the report says.
 from dataclasses import dataclass
 from pathlib import Path
 
-from lumped import cliutil
+from base.cli import add_common
+from base.progress import progress_bar, show_progress
+from base.strict_json import dumps
 from lumped.scene import Scene
 
 from . import causes
@@ -95,7 +97,7 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
                quick: bool = False) -> CrossCheck:
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
     warm_lumped(scene)
-    bar = cliutil.progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
+    bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 
     def tick(label):
         bar.set_postfix_str(label)
@@ -274,7 +276,7 @@ def add_parser(sub):
     p.add_argument("--quick", action="store_true",
                    help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic "
                         "parts)")
-    cliutil.add_common(p)  # --set, --json, --quiet
+    add_common(p)  # --set, --json, --quiet
     p.set_defaults(func=main)
     return p
 
@@ -297,7 +299,7 @@ def main(args):
     top = scene if args.elements is None else with_overrides(scene, {"fem.elements_powder": args.elements})
     check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
     directory = rep.out_dir(args.out, "comparisons crosscheck")
-    progress = cliutil.show_progress(args)
+    progress = show_progress(args)
     # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
     cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
     prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.set,
@@ -305,7 +307,7 @@ def main(args):
                           levels=args.levels, quick=args.quick)
     write(cc, directory, prov)
     if args.json:
-        print(cliutil.dumps(cc.summary(), nulls="nan"))
+        print(dumps(cc.summary(), nulls="nan"))
     else:
         print(cc.scene.title)
         for note in cc.notes:

@@ -25,7 +25,7 @@ FE's rest rule. With ``period="auto"`` one FE line search in the period at ``p_m
 (:data:`PERIOD_FACTORS` around the lumped optimum, on the runner) says where the FE's densest
 period lies.
 
-Refusals (:class:`lumped.cliutil.InputError`, exit 2): what the lumped design refuses (a target at
+Refusals (:class:`base.errors.InputError`, exit 2): what the lumped design refuses (a target at
 or below the loose density, at or above ``rho_max``). A :class:`FeDesign` with ``reachable`` or
 ``converged`` false (exit 1 at the CLI): a target in the FE's zero-porosity band (within
 :data:`fem.result.ZERO_POROSITY_TOL` of ``rho_max``), above the densest FE run below the FE's own
@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 
 from .design_search import Step, closest, secant, stage_slope
 from .fem_points import FemPoints, Mesh
@@ -159,7 +159,7 @@ def lumped_slope(prepared, p_m, T):
 
 def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=None):
     """The lumped model's design the FE starts from (``period`` as :func:`fe_design`'s): a target the
-    lumped model cannot reach is refused here (:class:`lumped.cliutil.InputError`), before any FE
+    lumped model cannot reach is refused here (:class:`base.errors.InputError`), before any FE
     run and before the command writes anything."""
     from lumped.design import amplitude_for, optimal_pulse
 

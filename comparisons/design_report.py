@@ -1,7 +1,7 @@
 """``python -m comparisons design SCENE --density RHO``: the FE-verified design's command line and
 what it writes (``report.md``, ``design.csv``, ``design_rho_pm.png`` in ``--out``).
 
-The search is :func:`comparisons.design.fe_design`. Exit codes (:mod:`lumped.cliutil`): 0 a pulse
+The search is :func:`comparisons.design.fe_design`. Exit codes (:mod:`base.cli`): 0 a pulse
 whose FE density is within ``--tol`` of the target, 1 a search that fails (named: unreachable by
 the FE, a mesh error not below the tolerance, ``--max-runs`` used; the report and ``--json`` are
 still written), 2 bad input (the density or period, a target at or below the loose density or at
@@ -12,7 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from lumped import cliutil
+from base.argtypes import float_in, positive_int
+from base.cli import add_common
+from base.progress import show_progress
+from base.strict_json import dumps
 
 from . import report as rep
 from .design import MAX_RUNS, PERIOD_FACTORS, check_tol, fe_design, lumped_design
@@ -197,7 +200,6 @@ def write(d, scene, directory, prov):
 
 
 def add_parser(sub):
-    from lumped import cliutil
 
     from .sweeps.cli import add_runner_options
 
@@ -210,14 +212,14 @@ def add_parser(sub):
                         "with a unit (29us); default the scene's")
     p.add_argument("--below-threshold", action="store_true",
                    help="never a pulse at which the FE (or the lumped model) reaches zero porosity")
-    p.add_argument("--tol", type=cliutil.float_in(1e-6, 0.05), default=1e-3,
+    p.add_argument("--tol", type=float_in(1e-6, 0.05), default=1e-3,
                    help="relative tolerance of the FE density, in [1e-6, 0.05] (default 1e-3)")
-    p.add_argument("--max-runs", type=cliutil.positive_int, default=MAX_RUNS,
+    p.add_argument("--max-runs", type=positive_int, default=MAX_RUNS,
                    help=f"most FE runs (>= 3; default {MAX_RUNS})")
     p.add_argument("--out", default="out/design", help="output directory (default out/design)")
     p.add_argument("--store", default=None, help="SQLite store of the FE runs (default OUT/store.sqlite)")
     add_runner_options(p, what="FE runs")
-    cliutil.add_common(p, quiet=False)  # --set, --json
+    add_common(p, quiet=False)  # --set, --json
     p.set_defaults(func=main)
     return p
 
@@ -247,7 +249,7 @@ def main(args):
                         prepared=prepared)  # its refusals before anything is written
     directory = rep.out_dir(args.out, "comparisons design")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = cliutil.show_progress(args)
+    progress = show_progress(args)
     if progress:
         from fem.plan import estimate
 
@@ -263,7 +265,7 @@ def main(args):
                           store=str(store_path), result=d.summary())
     write(d, scene, directory, prov)
     if args.json:
-        print(cliutil.dumps(d.summary(), nulls="nan"))
+        print(dumps(d.summary(), nulls="nan"))
     else:
         print("\n".join(lines(d, scene)))
         print(f"  written: {directory}/report.md, design.csv" + (", design_rho_pm.png" if d.p_m_fem else ""))

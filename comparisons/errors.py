@@ -1,7 +1,7 @@
-"""The comparison scripts' bad command-line values (:mod:`lumped.cliutil`'s convention: one
+"""The comparison scripts' bad command-line values (:mod:`base.cli`'s convention: one
 ``error:`` line and exit 2); scenes, specs, stores and output paths have their own error types."""
-from lumped import cliutil
+from base.errors import InputError
 
 
-class BadInput(cliutil.InputError):
+class BadInput(InputError):
     """A bad command-line value of a comparison script."""

@@ -13,7 +13,7 @@ import math
 import sys
 from dataclasses import dataclass
 
-from lumped.cliutil import RunFailed
+from base.errors import RunFailed
 from lumped.scene import with_overrides
 
 MODEL = "fem"  # the sweep registry's FE model (comparisons.sweeps.registry.fem_model)
@@ -118,7 +118,7 @@ class FemPoints:
         """The :class:`Point` of each ``(p_m, period, mesh)`` of ``items`` (runs what the store
         lacks: one in this process, more on the runner). A point asked for again in this design is
         the same point (counted once). A run that fails, or is stopped by its time cap, raises
-        :class:`lumped.cliutil.RunFailed` naming its pulse and mesh."""
+        :class:`base.errors.RunFailed` naming its pulse and mesh."""
         from fem.plan import prepare
 
         from .sweeps import registry as models

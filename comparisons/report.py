@@ -1,19 +1,19 @@
 """What every comparison script writes into ``--out DIR``: the provenance, the CSV, ``report.md``.
 
 - :func:`provenance`, :func:`write_csv`, :func:`read_csv`: the project's one result-CSV form
-  (:mod:`lumped.provenance`: the provenance as the first line, ``# provenance: {json}``);
+  (:mod:`base.provenance`: the provenance as the first line, ``# provenance: {json}``);
 - :class:`Report`: ``report.md`` built from sections, tables and figures;
 - :func:`out_dir`: the output directory, created and marked as the study's, or :class:`OutputError` (a
-  bad ``--out``: :func:`lumped.outputs.result_dir`'s rules).
+  bad ``--out``: :func:`base.outputs.result_dir`'s rules).
 
 Human units (mm, us, GPa, g/cm^3) are for the report and plots only; the CSV is SI.
 """
 import math
 from pathlib import Path
 
-from lumped import outputs
-from lumped.cliutil import InputError
-from lumped.provenance import provenance, read_csv, write_csv
+from base import outputs
+from base.errors import InputError
+from base.provenance import provenance, read_csv, write_csv
 
 __all__ = ["OutputError", "Report", "fmt", "md_table", "out_dir", "provenance", "read_csv", "write_csv"]
 
@@ -24,7 +24,7 @@ class OutputError(InputError):
 
 def out_dir(path, command="comparisons"):
     """The study ``command``'s output directory ``path`` (created, or reused if it holds a result of
-    the same study; :func:`lumped.outputs.result_dir`); returns a Path."""
+    the same study; :func:`base.outputs.result_dir`); returns a Path."""
     try:
         return outputs.result_dir(path, command)
     except InputError as err:

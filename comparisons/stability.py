@@ -14,8 +14,10 @@ import json
 import math
 from pathlib import Path
 
-from lumped import cliutil
-from lumped.keys import did_you_mean
+from base.checks import did_you_mean
+from base.cli import add_common
+from base.progress import show_progress
+from base.strict_json import dumps
 
 from . import report as rep
 from .errors import BadInput
@@ -180,7 +182,7 @@ def add_parser(sub):
     p.add_argument("--cases", default=None,
                    help="only these cases (names separated by commas; see the report)")
     add_runner_options(p)
-    cliutil.add_common(p, set_=False, quiet=False)  # --json
+    add_common(p, set_=False, quiet=False)  # --json
     p.set_defaults(func=main)
     return p
 
@@ -216,7 +218,7 @@ def main(args):
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     with Store(store_path) as st:
         sweep = run_sweep(CaseList("stability", tuple(cases)), st, target, workers=args.workers,
-                          scheduler=args.scheduler, progress=cliutil.show_progress(args),
+                          scheduler=args.scheduler, progress=show_progress(args),
                           allow_mixed_versions=args.allow_mixed_versions)
         stored = {(r["case_key"], r["scene_hash"]): r for r in st.rows(target)}
     rows = rows_of(cases, meta, [stored.get((c.key, c.scene_hash)) for c in cases])
@@ -224,7 +226,7 @@ def main(args):
                           time_limit_s=args.time_limit, powders=powders, store=str(store_path))
     write(directory, prov, rows, args.time_limit, sweep)
     if args.json:
-        print(cliutil.dumps(rows, default=str, nulls="nan"))
+        print(dumps(rows, default=str, nulls="nan"))
     else:
         for x in rows:
             print(f"{x['case']:20s} {x['powder']:9s} lumped: {_outcome(x, 'lumped')[:60]:60s} FE: "

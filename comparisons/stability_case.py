@@ -48,7 +48,7 @@ def fem_plan(scene):
     child), or ``(None, reason)``: a scene the FE refuses, or a run whose estimated work to its
     expected end (:mod:`fem.cost`, either integrator) exceeds :data:`MAX_ELEMENT_STEPS`."""
     import fem
-    from lumped.cliutil import InputError
+    from base.errors import InputError
 
     try:
         plan = fem.prepare(scene, max_steps=math.inf, max_work=math.inf)

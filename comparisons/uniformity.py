@@ -15,8 +15,11 @@ the atlas refreshes the data, the criterion and the report in one command. Witho
 import math
 from pathlib import Path
 
-from lumped import cliutil
-from lumped.keys import did_you_mean
+from base.argtypes import positive_float
+from base.checks import did_you_mean
+from base.cli import add_common
+from base.progress import show_progress
+from base.strict_json import dumps
 
 from . import atlas as at
 from . import atlas_report as ar
@@ -65,11 +68,11 @@ def add_parser(sub):
                    help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
                         f"default {at.FINE})")
     p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
-    p.add_argument("--max-element-steps", type=cliutil.positive_float, default=MAX_ELEMENT_STEPS, metavar="N",
+    p.add_argument("--max-element-steps", type=positive_float, default=MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {MAX_ELEMENT_STEPS:.3g})")
     add_runner_options(p)
-    cliutil.add_common(p, set_=False, quiet=False)  # --json
+    add_common(p, set_=False, quiet=False)  # --json
     p.set_defaults(func=main)
     return p
 
@@ -107,7 +110,7 @@ def main(args):
         raise BadInput(f"--elements must be >= 4 (got {args.elements})")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
-    progress = cliutil.show_progress(args)
+    progress = show_progress(args)
     amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
     pts = at.points(powders, periods, rods, shells, fractions)
     if args.figures:
@@ -140,7 +143,7 @@ def main(args):
     if crit is not None:
         crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
         crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
-        text = cliutil.dumps(crit, indent=1, sort_keys=True, nulls="nan")
+        text = dumps(crit, indent=1, sort_keys=True, nulls="nan")
         (directory / "criterion.json").write_text(text)
         if data_dir is not None:
             rep.write_csv(data_dir / "atlas.csv", [{k: r.get(k) for k in SHIPPED} for r in rows], prov,
@@ -160,7 +163,7 @@ def main(args):
            "misclassified_test": None if crit is None else crit["combined"]["misclassified_test"],
            "wall_s": sweep.wall_s}
     if args.json:
-        print(cliutil.dumps(out, nulls="nan"))
+        print(dumps(out, nulls="nan"))
     else:
         print(f"{out['points']} points ({out['failed']} failed), {out['fem_runs']} FE runs; within 1 % at "
               f"{out['within_1pct']} of {len(panel_rows)}"
@@ -179,8 +182,8 @@ def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
     upper estimate), and the stiff-limit search (not counted: the estimate is what the ladders alone
     need, so a map refused needs at least that). A point the FE refuses by its own limits is left to
     fail when run (at once). Returns the estimate (element-steps: steps x elements, summed)."""
+    from base.errors import InputError
     from fem.refine import refined_plans
-    from lumped.cliutil import InputError
     from lumped.scene import with_overrides
 
     total, worst = 0.0, (0.0, None)

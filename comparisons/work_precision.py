@@ -19,8 +19,10 @@ another limit; its distance from the lumped model is reported). Run time: the FE
 import math
 import time
 
-from lumped import cliutil
-from lumped.keys import did_you_mean
+from base.checks import did_you_mean
+from base.cli import add_common
+from base.progress import progress_bar, show_progress
+from base.strict_json import dumps
 
 from . import report as rep
 from .errors import BadInput
@@ -125,7 +127,7 @@ def study(base, scenes, quick=False, progress=False):
     warm_up(base)
     plan = QUICK if quick else FULL
     total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
-    bar = cliutil.progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
+    bar = progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
     out = {}
     for name in scenes:
         scene = _scene(name, base, SCENES[name])
@@ -165,7 +167,7 @@ def add_parser(sub):
                    help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
     p.add_argument("--quick", action="store_true",
                    help="a small version (default scene, coarse meshes): seconds")
-    cliutil.add_common(p, set_=False)  # --json, --quiet
+    add_common(p, set_=False)  # --json, --quiet
     p.set_defaults(func=main)
     return p
 
@@ -187,14 +189,14 @@ def main(args):
     directory = rep.out_dir(args.out, "comparisons work-precision")
     base = load_scene(DEFAULT_SCENE)
     # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
-    out, stiff = study(base, names, quick=args.quick, progress=cliutil.show_progress(args))
+    out, stiff = study(base, names, quick=args.quick, progress=show_progress(args))
     prov = rep.provenance("work-precision",
                           {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
                           quick=args.quick)
     write(directory, prov, out, stiff)
     s = summary(out, stiff)
     if args.json:
-        print(cliutil.dumps(s, nulls="nan"))
+        print(dumps(s, nulls="nan"))
     else:
         for n in names:
             d = s[n]

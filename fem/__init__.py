@@ -25,10 +25,10 @@ import importlib
 
 def _refresh_numba_cache():
     """The fem kernels compile in the laws of lumped/ (phi, Psi, sigma_y, p_c, cubic): drop fem's
-    cached kernels whenever any of those sources changed (see lumped.jitcache)."""
+    cached kernels whenever any of those sources changed (see base.jitcache)."""
     from pathlib import Path
 
-    from lumped.jitcache import refresh
+    from base.jitcache import refresh
 
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py", "uniform.py")]

@@ -19,13 +19,16 @@ elastic law's range; :func:`fem.result.result_warnings`). Without
 ``--json``: a short summary in g/cm^3, us, GPa, mm. A run interrupted (Ctrl-C) or failed with
 ``--out`` leaves the frames written and ``summary.json`` with ``ended_by`` ``"interrupted"`` or
 ``"error"``.
-Exit codes (:mod:`lumped.cliutil`, shared with ``lumped`` and ``comparisons``): 0 done, 1 a run
+Exit codes (:mod:`base.cli`, shared with ``lumped`` and ``comparisons``): 0 done, 1 a run
 that went wrong (one ``error:`` line naming time and element), 2 bad input (one ``error:`` line
 naming the key or argument), 130 interrupted.
 """
 import sys
 
-from lumped import cliutil
+from base.argtypes import positive_float, positive_int
+from base.cli import ArgumentParser, add_common, error, run_command
+from base.progress import show_progress
+from base.strict_json import dumps
 from lumped.scene import parse_overrides
 
 from .settings import load_scene
@@ -38,11 +41,11 @@ def cmd_run(args):
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
     try:
-        r = run(scene, out=args.out, progress=cliutil.show_progress(args), force=args.force,
+        r = run(scene, out=args.out, progress=show_progress(args), force=args.force,
                 max_steps=args.max_steps, max_memory=args.max_memory * 1e9,
                 max_work=args.max_work)
     except FemRunError as err:
-        cliutil.error(err, 1)
+        error(err, 1)
         if args.out:
             print(f"  frames written so far are in {err.out}", file=sys.stderr)
         return 1
@@ -51,7 +54,7 @@ def cmd_run(args):
         print(f"interrupted{where}", file=sys.stderr)
         return 130
     if args.json:
-        print(cliutil.dumps(r.summary()))
+        print(dumps(r.summary()))
         return 0
     pw = scene.powder
     rp = r.region == POWDER
@@ -82,11 +85,11 @@ def cmd_refine(args):
     from .refine import refinement_study
 
     scene = load_scene(args.scene, parse_overrides(args.set or []))
-    out = refinement_study(scene, levels=args.levels, progress=cliutil.show_progress(args),
+    out = refinement_study(scene, levels=args.levels, progress=show_progress(args),
                            max_steps=args.max_steps, max_memory=args.max_memory * 1e9,
                            max_work=args.max_work)
     if args.json:
-        print(cliutil.dumps(out, nulls="nan"))
+        print(dumps(out, nulls="nan"))
         return 0
     print(scene.title)
     for row in out["levels"]:
@@ -107,12 +110,12 @@ def add_limits(p, what):
     """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.cost`)."""
     from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
 
-    p.add_argument("--max-steps", type=cliutil.positive_float, default=MAX_STEPS, metavar="N",
+    p.add_argument("--max-steps", type=positive_float, default=MAX_STEPS, metavar="N",
                    help=f"refuse {what} estimated above N steps to the time cap (default {MAX_STEPS:.3g})")
-    p.add_argument("--max-work", type=cliutil.positive_float, default=MAX_WORK, metavar="N",
+    p.add_argument("--max-work", type=positive_float, default=MAX_WORK, metavar="N",
                    help=f"refuse {what} estimated above N element-steps of work to its expected end "
                         f"(default {MAX_WORK:.3g}; an implicit step counts as several)")
-    p.add_argument("--max-memory", type=cliutil.positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
+    p.add_argument("--max-memory", type=positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
                    help=f"refuse {what} estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
 
 
@@ -120,11 +123,11 @@ def main(argv=None):
     from .render.cli import add_render_parser, render_main
     from .solver import FemRunError
 
-    ap = cliutil.ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
+    ap = ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     p = sub.add_parser("run", help="run the FE model of a scene to its end")
     p.add_argument("scene", help="scene file (TOML)")
-    cliutil.add_common(p, out="directory for result.xdmf (+ .h5) and summary.json")
+    add_common(p, out="directory for result.xdmf (+ .h5) and summary.json")
     p.add_argument("--force", action="store_true",
                    help="replace the result --out holds (once the new run is complete)")
     add_limits(p, "a run")
@@ -132,8 +135,8 @@ def main(argv=None):
     p = sub.add_parser("refine",
                        help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
     p.add_argument("scene", help="scene file (TOML)")
-    cliutil.add_common(p)
-    p.add_argument("--levels", type=cliutil.positive_int, default=3,
+    add_common(p)
+    p.add_argument("--levels", type=positive_int, default=3,
                    help="refinement levels, x2 each (default 3)")
     add_limits(p, "the study if a level is")
     p.set_defaults(fn=cmd_refine)
@@ -141,4 +144,4 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.fn is render_main:  # render maps its own errors (RenderError, RenderFailed)
         return render_main(args)
-    return cliutil.run_command(args.fn, args, run_errors=(FemRunError,))
+    return run_command(args.fn, args, run_errors=(FemRunError,))

@@ -15,7 +15,7 @@ Memory: :data:`BYTES_PER_ELEMENT` per element (measured, see there), known from 
 counts alone (:func:`memory`; before the integrator is chosen, the larger), so a mesh too large is
 refused before it is built.
 
-:func:`check` refuses (:class:`lumped.cliutil.InputError`) a run above either limit, with the
+:func:`check` refuses (:class:`base.errors.InputError`) a run above either limit, with the
 estimate and what sets it. The limits: :data:`MAX_STEPS`, :data:`MAX_WORK`, :data:`MAX_MEMORY`;
 ``python -m fem run --max-steps N --max-work N --max-memory GB`` raises them.
 :func:`fem.plan.estimate` (``fem.estimate``) is the estimate of a scene's run (its plan's).
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 
 from .elements import element_step, wave_speed
 

@@ -25,11 +25,12 @@ import h5py
 import meshio
 import numpy as np
 
-from lumped import outputs
-from lumped.cliutil import InputError, dumps
-from lumped.interrupt import deferred_interrupt
+from base import outputs
+from base.errors import InputError
+from base.interrupt import deferred_interrupt
+from base.strict_json import dumps
 
-#: The files a run writes into its result directory (besides the marker, :data:`lumped.outputs.MARKER`).
+#: The files a run writes into its result directory (besides the marker, :data:`base.outputs.MARKER`).
 FILES = ("result.xdmf", "result.h5", "summary.json")
 COMMAND = "fem run"  # the command a result directory's marker names
 
@@ -38,13 +39,13 @@ class ResultDir:
     """Where a run's result goes, written beside ``out`` and moved into place as one unit.
 
     ``dir``: where to write now (a fresh ``.NAME.partial-PID`` next to ``out``, marked as a result of
-    ``fem run`` from the start, :mod:`lumped.outputs`). The lock is an ``flock`` on ``.NAME.lock``
+    ``fem run`` from the start, :mod:`base.outputs`). The lock is an ``flock`` on ``.NAME.lock``
     next to ``out`` (the system releases it when the process dies, also by ``kill -9``; a partial
     directory left by a killed run is removed by the next run). Raises :class:`InputError` if
     ``out`` is empty, the current directory or one above it, a file, a symbolic link, cannot be
     created, is being written by another run, or holds files and ``force`` is false; with
     ``force``, ``out`` (and ``out.incomplete``, where a failed run would go) are replaced only if they
-    hold a result of ``fem run`` and nothing else (:func:`lumped.outputs.check_replaceable`).
+    hold a result of ``fem run`` and nothing else (:func:`base.outputs.check_replaceable`).
     """
 
     def __init__(self, out, force=False, name="--out"):
@@ -152,7 +153,7 @@ class FrameWriter:
 
     def write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
         """Write one frame; a Ctrl-C waits until the frame is whole. ``interrupt`` (a
-        :class:`lumped.interrupt.deferred_interrupt` around the whole run, set by
+        :class:`base.interrupt.deferred_interrupt` around the whole run, set by
         :func:`fem.scene_run.run`) is checked after each frame: a Ctrl-C during the compiled steps
         surfaces here, between frames."""
         with deferred_interrupt():
@@ -176,7 +177,7 @@ class FrameWriter:
             self._open = False
 
     def write_summary(self, summary, scene_dict, complete=True):
-        """``summary.json`` (strict JSON, :func:`lumped.cliutil.dumps`): a complete run's summary must
+        """``summary.json`` (strict JSON, :func:`base.strict_json.dumps`): a complete run's summary must
         be finite; an incomplete run's non-finite numbers are written as ``null``."""
         data = dict(summary)
         data["scene"] = scene_dict

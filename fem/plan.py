@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 
 from .auto import implicit_dt, max_step, resolve
 from .cost import (
@@ -111,7 +111,7 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
 
     ``lumped``: the scene's lumped result if the caller has it (else solved here: the cap, the
     expected end and the compaction's speed come from it); ``integrator``: force one (else
-    ``fem.integrator``). Refused up front (:class:`lumped.cliutil.InputError`, nothing of the
+    ``fem.integrator``). Refused up front (:class:`base.errors.InputError`, nothing of the
     run's size allocated): a custom powder without elastic data, a mesh above ``max_memory``
     bytes, a run estimated above ``max_steps`` steps to the cap or ``max_work`` element-steps to
     its expected end (:mod:`fem.cost`).

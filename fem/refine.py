@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 from lumped.scene import Scene, with_overrides
 from lumped.solver import LumpedResult
 
@@ -100,7 +100,7 @@ LEVEL_RATIO = (1.5, 2.5)
 
 
 def check_levels(scene, levels, *, finest=False, command="fem refine"):
-    """Refuse (:class:`lumped.cliutil.InputError`) a study of ``levels`` meshes refined by 2 that the
+    """Refuse (:class:`base.errors.InputError`) a study of ``levels`` meshes refined by 2 that the
     mesh cannot support, from the element counts alone (nothing is built or solved): a coarsest
     level below :data:`MIN_LEVEL_ELEMENTS` powder elements, or successive levels whose powder element
     counts do not double (:data:`LEVEL_RATIO`), so that a report's "refined by 2" is what ran (the
@@ -140,7 +140,7 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
     runs: a level above the limits (``max_steps`` steps, ``max_memory`` bytes, ``max_work``
     element-steps; the study's total work too), or with fewer than :data:`MIN_LEVEL_ELEMENTS`
     powder elements, or levels that do not double the elements (:func:`check_levels`), refuses
-    the study (:class:`lumped.cliutil.InputError`)."""
+    the study (:class:`base.errors.InputError`)."""
     scene = fem_scene(scene)
     top = levels - 1 if finest else 0
     for f in (2.0 ** (k - top) for k in range(levels)):  # the finest are the largest: refuse by count first

@@ -10,7 +10,7 @@ with ``"ended_by": "error"`` (and ``"error"``) or ``"interrupted"``.
 import os
 import sys
 
-from lumped.interrupt import deferred_interrupt, plain_interrupt
+from base.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
 from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK

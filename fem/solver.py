@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from base.errors import RunFailed
 from lumped.compaction_time import t_compacted
 from lumped.pulse import p_c
 
@@ -35,7 +36,7 @@ from .stepper import State
 HISTORY_EVERY = 100
 
 
-class FemRunError(RuntimeError):
+class FemRunError(RunFailed):
     """A run that went wrong (NaN, inverted element, Newton without convergence). The message
     names the time and the element; ``result`` holds the state reached (if any)."""
 
@@ -159,7 +160,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     hist_every = 1 if integrator == "implicit" else min(every, HISTORY_EVERY)
     bar = None
     if progress:
-        from lumped.cliutil import progress_bar
+        from base.progress import progress_bar
 
         bar = progress_bar(total=round(t_max * 1e6, 3), unit="us", desc=f"fem {integrator}", leave=False,
                            enabled=True,

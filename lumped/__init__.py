@@ -10,7 +10,7 @@
 """
 from pathlib import Path as _Path
 
-from .jitcache import refresh as _refresh
+from base.jitcache import refresh as _refresh
 
 _here = _Path(__file__).resolve().parent
 # the sources that define compiled functions (editing another file, the CLI say, keeps the cache)

@@ -1,5 +1,5 @@
 import sys
 
-from lumped.cliutil import run_main
+from base.cli import run_main
 
 sys.exit(run_main("lumped.cli"))

@@ -9,8 +9,9 @@ from itertools import pairwise
 
 from scipy.optimize import brentq
 
+from base.errors import InputError, RunFailed
+
 from . import kernel, path
-from .cliutil import InputError, RunFailed
 from .scene import Scene
 from .sections import AMPLITUDE_MAX
 from .solver import ENDED_BY, Prepared

@@ -5,10 +5,16 @@ Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg
 ``stops``, ``ended_by``, ``validity`` (``expected_rel_error``, ``by_cause``, ``in_domain``,
 ``basis``: :mod:`lumped.validity`; ``design --json`` has it too); ``threshold --json`` gives
 ``p_m0`` (Pa). Without ``--json`` a short summary in g/cm^3, us, GPa.
-Exit codes (:mod:`lumped.cliutil`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
+Exit codes (:mod:`base.cli`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-from . import cliutil, outputs
+from base import outputs
+from base.argtypes import float_in, positive_float, positive_int
+from base.cli import ArgumentParser, add_common, run_command
+from base.errors import InputError
+from base.progress import show_progress
+from base.strict_json import dumps
+
 from .scene import load_scene, parse_overrides
 
 
@@ -22,7 +28,7 @@ def cmd_run(args):
     scene = _scene(args)
     r = solve(scene)
     if args.json:
-        print(cliutil.dumps({**r.summary(), "validity": r.validity.to_dict()}))
+        print(dumps({**r.summary(), "validity": r.validity.to_dict()}))
         return
     print(scene.title)
     print(f"  end density   {r.rho_end / 1e3:.4f} g/cm^3  (porosity {r.theta_end:.4f}, "
@@ -53,7 +59,7 @@ def cmd_threshold(args):
     scene = _scene(args)
     p = p_m0(scene, rtol=args.rtol)
     if args.json:
-        print(cliutil.dumps({"p_m0": p}))
+        print(dumps({"p_m0": p}))
         return
     where = "step limit (T -> 0)" if scene.pulse.shape == "step" else f"T = {scene.pulse.period * 1e6:g} us"
     print(f"{scene.title}\n  threshold amplitude p_m0 = {p / 1e9:.4f} GPa at {where}")
@@ -65,18 +71,18 @@ def cmd_figure(args):
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
-            raise cliutil.InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
-                                     f"(got {n})")
+            raise InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
+                             f"(got {n})")
     outputs.result_dir(args.out, "lumped figures")
     for n in numbers:
-        csv, png = make_figure(n, args.out, progress=cliutil.show_progress(args))
+        csv, png = make_figure(n, args.out, progress=show_progress(args))
         print(f"figure {n}: {csv} {png}")
 
 
 # --- design and design-chart: the pulse for a target end density (lumped.design) ------------
 def _design_common(p):
     p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
-    p.add_argument("--rtol", type=cliutil.float_in(1e-12, 1e-2, lo_open=False, hi_open=True), default=1e-6,
+    p.add_argument("--rtol", type=float_in(1e-12, 1e-2, lo_open=False, hi_open=True), default=1e-6,
                    help="relative tolerance in density, in [1e-12, 0.01) (default 1e-6)")
     p.add_argument("--below-threshold", action="store_true",
                    help="require p_m < p_m0(T): no zero porosity, no elastic impact")
@@ -87,10 +93,10 @@ def _periods(text):
 
     parts = text.split(",")
     if len(parts) != 2:
-        raise cliutil.InputError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
+        raise InputError(f"a period range is T_MIN,T_MAX, e.g. 1us,1ms (got {text!r})")
     lo, hi = (parse_period(x) for x in parts)
     if not lo < hi:
-        raise cliutil.InputError(f"a period range needs T_MIN < T_MAX (got {text!r})")
+        raise InputError(f"a period range needs T_MIN < T_MAX (got {text!r})")
     return lo, hi
 
 
@@ -111,7 +117,7 @@ def cmd_design(args):
 
     v = validity(scene, r.p_m, scene.pulse.period if r.period is None else r.period, ended_by=r.ended_by)
     if args.json:
-        print(cliutil.dumps({**r.summary(), "validity": v.to_dict()}))
+        print(dumps({**r.summary(), "validity": v.to_dict()}))
         return
     digits = min(12, max(5, 2 - math.floor(math.log10(args.rtol))))  # enough to see the tolerance
     period = "step pulse" if r.period is None else f"T = {r.period * 1e6:.5g} us"
@@ -143,13 +149,13 @@ def cmd_design_chart(args):
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
     if args.points < 2:
-        raise cliutil.InputError(f"--points must be at least 2 (got {args.points})")
+        raise InputError(f"--points must be at least 2 (got {args.points})")
     check_inputs(scene, densities, args.rtol)  # all before anything is written
     check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi))
     outputs.result_dir(args.out, "lumped design-chart")
     csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
                                     rtol=args.rtol, below_threshold=args.below_threshold,
-                                    progress=cliutil.show_progress(args), max_runs=args.max_runs)
+                                    progress=show_progress(args), max_runs=args.max_runs)
     print(f"design chart: {csv_path} {png_path}")
 
 
@@ -160,46 +166,46 @@ def _add_design_commands(sub):
     p.add_argument("--period", help="'auto' (least amplitude over T) or a period: s, or with a unit (29us); "
                                     "default the scene's")
     p.add_argument("--period-range", default="1us,1ms", help="T_MIN,T_MAX of --period auto (default 1us,1ms)")
-    p.add_argument("--period-rtol", type=cliutil.float_in(0.0, 0.5, lo_open=True, hi_open=True), default=1e-3,
+    p.add_argument("--period-rtol", type=float_in(0.0, 0.5, lo_open=True, hi_open=True), default=1e-3,
                    help="relative tolerance of the optimal T, in (0, 0.5) (default 1e-3)")
-    cliutil.add_common(p, quiet=False)
+    add_common(p, quiet=False)
     p.set_defaults(fn=cmd_design)
     p = sub.add_parser("design-chart", help="amplitude needed against the period, per density (CSV, PNG)")
     _design_common(p)
     p.add_argument("--densities", required=True, help="comma-separated densities (kg/m^3, or with units)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
-    p.add_argument("--points", type=cliutil.positive_int, default=61,
+    p.add_argument("--points", type=positive_int, default=61,
                    help="periods on the chart, log-spaced, at least 2 (default 61)")
     from .design_chart import MAX_RUNS
 
-    p.add_argument("--max-runs", type=cliutil.positive_float, default=MAX_RUNS, metavar="N",
+    p.add_argument("--max-runs", type=positive_float, default=MAX_RUNS, metavar="N",
                    help=f"refuse a chart estimated above N lumped runs (default {MAX_RUNS:g})")
-    cliutil.add_common(p, json=False)
+    add_common(p, json=False)
     p.set_defaults(fn=cmd_design_chart)
 
 
 def main(argv=None):
-    ap = cliutil.ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=cliutil.ArgumentParser)
+    ap = ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name, fn, helptext in (("run", cmd_run, "run a scene to its end state"),
                                ("threshold", cmd_threshold,
                                 "threshold amplitude p_m0 at the scene's period")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("scene", help="scene file (TOML)")
-        cliutil.add_common(p, quiet=False)
+        add_common(p, quiet=False)
         p.set_defaults(fn=fn)
     from .threshold import RTOL_MIN
 
-    sub.choices["threshold"].add_argument("--rtol", type=cliutil.float_in(RTOL_MIN, 1.0, hi_open=True),
+    sub.choices["threshold"].add_argument("--rtol", type=float_in(RTOL_MIN, 1.0, hi_open=True),
                                           default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
     p.add_argument("number", type=int)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")
-        cliutil.add_common(sub.choices[name], set_=False, json=False)
+        add_common(sub.choices[name], set_=False, json=False)
         sub.choices[name].set_defaults(fn=cmd_figure)
     _add_design_commands(sub)
     args = ap.parse_args(argv)
-    return cliutil.run_command(args.fn, args)
+    return run_command(args.fn, args)

@@ -36,7 +36,9 @@ import math
 
 import numpy as np
 
-from . import units
+from base import units
+from base.errors import InputError
+
 from .amplitude import (
     JSON_KEYS,
     MONOTONE_RTOL,
@@ -48,7 +50,6 @@ from .amplitude import (
     check_target,
     search_amplitude,
 )
-from .cliutil import InputError
 from .scene import Scene
 from .sections import AMPLITUDE_MAX
 from .solver import Prepared

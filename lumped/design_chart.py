@@ -5,7 +5,7 @@ drawn: above it the compact reaches zero porosity with an elastic impact. Each l
 (:func:`lumped.design.optimal_pulse`) is marked. One :class:`lumped.solver.Prepared` serves the whole
 chart (only amplitude and period change); the threshold is found once per period.
 
-CSV (:func:`lumped.provenance.write_csv`: SI, one row per point, the provenance as the first line:
+CSV (:func:`base.provenance.write_csv`: SI, one row per point, the provenance as the first line:
 the scene's file, hash, title and data, package versions, commit, date): ``kind`` (``line`` |
 ``optimum`` | ``threshold``), ``rho_target_kg_m3``, ``T_s``, ``p_m_Pa``, ``rho_end_kg_m3``,
 ``p_m0_Pa``, ``margin``, ``reachable``, ``ended_by``, ``note`` (why a point has no answer). Points
@@ -17,9 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import provenance as prov
+from base import provenance as prov
+from base.errors import InputError
+from base.progress import progress_bar
+
 from .amplitude import P_M0_RTOL, CountedRuns, DesignError, check_target, search_amplitude
-from .cliutil import InputError, progress_bar
 from .design import INNER_RTOL, N_SCAN, PERIOD_RTOL, optimal_pulse
 from .sections import AMPLITUDE_MAX
 
@@ -139,7 +141,7 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
 
 
 def read_csv(path):
-    """Rows of a chart CSV (:func:`lumped.provenance.read_csv`), numbers as floats, empty cells as
+    """Rows of a chart CSV (:func:`base.provenance.read_csv`), numbers as floats, empty cells as
     ``None``."""
     rows = []
     for row in prov.read_csv(path)[1]:

@@ -3,15 +3,16 @@
 Each figure is a list of curves; a curve is a base scene (``R0 = 10 mm`` throughout), a label and
 the values of the swept key. Fig. 1 sweeps the threshold ``p_m0(T)`` (with the step limit
 ``T -> 0`` as a dashed reference); Figs. 2-6 sweep ``rho_end``. CSV columns are SI with the unit
-in the name, the provenance as the first line (:func:`lumped.provenance.write_csv`); the plots use
+in the name, the provenance as the first line (:func:`base.provenance.write_csv`); the plots use
 GPa, us, mm and g/cm^3.
 """
 from pathlib import Path
 
 import numpy as np
 
-from . import provenance as prov
-from .cliutil import progress_bar
+from base import provenance as prov
+from base.progress import progress_bar
+
 from .scene import scene_from_dict, with_overrides
 from .solver import Prepared
 from .threshold import p_m0

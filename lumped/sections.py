@@ -8,8 +8,10 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from base.checks import did_you_mean
+
 from .hardening import hardening_from_dict
-from .keys import REQUIRED, SceneError, did_you_mean, key_choice, key_number, key_numbers, unknown_key
+from .keys import REQUIRED, SceneError, key_choice, key_number, key_numbers, unknown_key
 from .powders import POWDERS, Powder
 from .pulse import SHAPES
 

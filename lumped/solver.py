@@ -7,10 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from base.errors import InputError
+from base.interrupt import plain_interrupt
+
 from . import copper, kernel, path
-from .cliutil import InputError
 from .compaction_time import t_compacted
-from .interrupt import plain_interrupt
 from .pulse import p_c
 from .scene import Scene
 from .sections import inertial_time

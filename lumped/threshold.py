@@ -9,8 +9,9 @@ the FE's own threshold uses too). For shape ``"step"`` the amplitude is ``p_m``
 import math
 from typing import Protocol
 
+from base.errors import InputError, RunFailed
+
 from . import kernel
-from .cliutil import InputError, RunFailed
 from .scene import Scene
 from .sections import AMPLITUDE_MAX
 from .solver import Prepared

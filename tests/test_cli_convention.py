@@ -1,4 +1,4 @@
-"""One CLI convention for ``lumped``, ``fem`` and ``comparisons`` (lumped.cliutil): a test per
+"""One CLI convention for ``lumped``, ``fem`` and ``comparisons`` (base.cli): a test per
 point, across the three CLIs."""
 import argparse
 import json
@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
+from base.summary import SUMMARY_KEYS
 from helpers import ROOT
-from lumped.cliutil import SUMMARY_KEYS
 
 SMALL = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=60e-6"]
 
@@ -148,54 +148,57 @@ def test_interrupted_exit_code(capsys, monkeypatch):
 
 
 def test_progress_bars_on_a_terminal_only_never_with_quiet_or_json(monkeypatch, capsys):
-    from lumped import cliutil
+    from base.progress import progress_bar, show_progress
 
     args = argparse.Namespace(quiet=False, json=False)
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
-    assert not cliutil.show_progress(args)  # a pipe or a file: no bar
+    assert not show_progress(args)  # a pipe or a file: no bar
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    assert cliutil.show_progress(args)
-    assert not cliutil.show_progress(argparse.Namespace(quiet=True, json=False))
-    assert not cliutil.show_progress(argparse.Namespace(quiet=False, json=True))
-    assert list(cliutil.progress_bar(range(3), desc="x", enabled=False)) == [0, 1, 2]
-    with cliutil.progress_bar(total=2, desc="drawn", enabled=True) as bar:
+    assert show_progress(args)
+    assert not show_progress(argparse.Namespace(quiet=True, json=False))
+    assert not show_progress(argparse.Namespace(quiet=False, json=True))
+    assert list(progress_bar(range(3), desc="x", enabled=False)) == [0, 1, 2]
+    with progress_bar(total=2, desc="drawn", enabled=True) as bar:
         bar.update(2)
     out, err = capsys.readouterr()
     assert out == "" and "drawn" in err and "x:" not in err  # to stderr, and only when enabled
 
 
 def test_no_progress_bar_off_a_terminal_and_none_after_the_last_line(monkeypatch, capsys):
-    """One factory (cliutil.progress_bar): a caller's progress=True into a pipe draws nothing; a bar an
+    """One factory (progress_bar): a caller's progress=True into a pipe draws nothing; a bar an
     interruption or an error left open is cleared before the command's last line."""
-    from lumped import cliutil
+    from base.cli import run_command
+    from base.errors import InputError, RunFailed
+    from base.progress import progress_bar
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
-    with cliutil.progress_bar(total=3, desc="piped", enabled=True) as bar:
+    with progress_bar(total=3, desc="piped", enabled=True) as bar:
         bar.update(3)
     assert capsys.readouterr().err == ""
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     for exc, code, last in ((KeyboardInterrupt, 130, "interrupted\n"),
-                            (cliutil.RunFailed("went wrong"), 1, "error: went wrong\n"),
-                            (cliutil.InputError("bad key"), 2, "error: bad key\n")):
+                            (RunFailed("went wrong"), 1, "error: went wrong\n"),
+                            (InputError("bad key"), 2, "error: bad key\n")):
         def work(args, exc=exc):
-            bar = cliutil.progress_bar(range(10), desc="stray", enabled=True)
+            bar = progress_bar(range(10), desc="stray", enabled=True)
             next(iter(bar))  # an open bar, left behind by the exception
             raise exc
-        assert cliutil.run_command(work, None) == code
+        assert run_command(work, None) == code
         err = capsys.readouterr().err
         assert err.endswith(last) and "stray" not in err.rpartition(last.strip())[2], err
 
 
 def test_every_json_output_is_strict_and_a_non_finite_result_is_a_failed_run(monkeypatch, capsys):
-    """cliutil.dumps (every --json, summary.json, the stores, the CSVs' provenance): no NaN or
+    """dumps (every --json, summary.json, the stores, the CSVs' provenance): no NaN or
     Infinity ever; a non-finite model result is exit 1 naming the key."""
     import math
 
     import fem.scene_run
     import lumped.solver
+    from base.errors import RunFailed
+    from base.strict_json import dumps
     from comparisons.sweeps import registry
     from helpers import make_scene
-    from lumped.cliutil import RunFailed, dumps
 
     assert dumps({"a": [1.0, {"b": 2}]}) == '{"a": [1.0, {"b": 2}]}'
     for bad in ({"x": math.inf}, {"x": [0.0, {"y": math.nan}]}, [math.inf]):
@@ -236,7 +239,7 @@ def test_every_json_output_is_strict_and_a_non_finite_result_is_a_failed_run(mon
 def test_a_numerical_warning_in_the_projects_code_is_a_failed_run_never_a_leak(capsys):
     """run_command: a RuntimeWarning (overflow, invalid value) raised by a line of lumped, fem or
     comparisons is exit 1 with one line naming the line; another package's warning is its own."""
-    from lumped import cliutil
+    from base.cli import run_command
 
     def compile_in(module, path):
         code = compile("def f(args):\n    import numpy as np\n    np.float64(1e308) * np.array([10.0])\n",
@@ -246,20 +249,20 @@ def test_a_numerical_warning_in_the_projects_code_is_a_failed_run_never_a_leak(c
         return ns["f"]
     for module, path in (("lumped.hardening", "/x/lumped/hardening.py"), ("fem.solver", "/x/fem/solver.py"),
                          ("comparisons.sweeps.plot", "/x/comparisons/sweeps/plot.py")):
-        assert cliutil.run_command(compile_in(module, path), None) == 1
+        assert run_command(compile_in(module, path), None) == 1
         err = capsys.readouterr().err
         one_error_line(err, "numerical trouble", "overflow", path.split("/x/")[1].split("/")[-1])
     with pytest.warns(RuntimeWarning):
-        assert cliutil.run_command(compile_in("matplotlib.x", "/x/matplotlib/x.py"), None) == 0
+        assert run_command(compile_in("matplotlib.x", "/x/matplotlib/x.py"), None) == 0
 
 
 def test_did_you_mean_ignores_case_and_units_match_in_any_case(tmp_path, capsys):
     """Names are matched exactly with a hint that ignores case (models, powders, scene choices,
     studies' options); units are matched ignoring case (the table has no two units differing only
     in case)."""
+    from base import units
+    from base.checks import did_you_mean
     from comparisons.sweeps.registry import ModelError, resolve
-    from lumped import units
-    from lumped.keys import did_you_mean
     from lumped.scene import SceneError, scene_from_dict
 
     assert did_you_mean("lumpd", ["lumped", "fem"]) == " (did you mean 'lumped'?)"
@@ -352,3 +355,35 @@ def test_a_failed_fe_run_in_a_study_exits_1_with_one_line(capsys, monkeypatch, t
     code, out, err = call(capsys, "comparisons", study, "--out", str(tmp_path / "o"), "--quick")
     assert code == 1, err
     one_error_line(err, "NaN at t = 12.5 us", "element 3")
+
+
+def test_every_error_class_of_the_packages_is_in_the_one_tree():
+    """Every exception class the packages define is a bad input (``InputError``, exit 2) or a failed
+    run (``RunFailed``, exit 1) under the one root, and keeps its old base (``except ValueError`` /
+    ``except RuntimeError`` callers): found by importing every module, so that a new one is held too."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    from base.errors import InputError, PulsecompactError, RunFailed
+
+    found = {}
+    for top in ("base", "lumped", "fem", "comparisons"):
+        pkg = importlib.import_module(top)
+        for m in pkgutil.walk_packages(pkg.__path__, top + "."):
+            if m.name.endswith("__main__"):
+                continue
+            mod = importlib.import_module(m.name)
+            for name, obj in vars(mod).items():
+                if inspect.isclass(obj) and issubclass(obj, BaseException) and obj.__module__ == m.name:
+                    found[f"{m.name}.{name}"] = obj
+    assert len(found) >= 15, sorted(found)  # the project's ~15 error classes, and the roots
+    outside = [n for n, c in found.items() if not issubclass(c, PulsecompactError)]
+    assert not outside, outside
+    both = [n for n, c in found.items() if issubclass(c, InputError) and issubclass(c, RunFailed)]
+    assert not both, both
+    for name, cls in found.items():
+        if cls not in (PulsecompactError,):
+            assert issubclass(cls, ValueError if issubclass(cls, InputError) else RuntimeError), name
+    assert {"lumped.keys.SceneError", "fem.solver.FemRunError", "comparisons.sweeps.axes.SpecError",
+            "comparisons.sweeps.backends.SweepAborted"} <= set(found)

@@ -1,6 +1,7 @@
-"""The packages' layers: imports point one way (benchmarks > comparisons > fem > lumped), no private
-name is imported across packages (tests included), and the lumped model loads none of the FE's,
-the renderer's or the cluster's dependencies (a user of the lumped model need not install them)."""
+"""The packages' layers: imports point one way (benchmarks > comparisons > fem > lumped > base), no
+private name is imported across packages (tests included), base imports nothing of the project, and
+the lumped model loads none of the FE's, the renderer's or the cluster's dependencies (a user of the
+lumped model need not install them)."""
 import ast
 import json
 import subprocess
@@ -8,10 +9,11 @@ import sys
 
 from helpers import ROOT
 
-PACKAGES = ("lumped", "fem", "comparisons")
-#: what each package may not import
-FORBIDDEN = {"lumped": {"fem", "comparisons"}, "fem": {"comparisons"}}
-FOLDERS = ("lumped", "fem", "comparisons", "benchmarks", "tests", "examples")
+PACKAGES = ("base", "lumped", "fem", "comparisons")
+#: what each package may not import (lazy imports in functions count)
+FORBIDDEN = {"base": {"lumped", "fem", "comparisons"}, "lumped": {"fem", "comparisons"},
+             "fem": {"comparisons"}}
+FOLDERS = ("base", "lumped", "fem", "comparisons", "benchmarks", "tests", "examples")
 
 
 def _sources():
@@ -80,21 +82,50 @@ def test_no_private_name_is_imported_across_packages():
 
 
 def test_one_progress_helper():
-    """Progress bars come from :func:`lumped.cliutil.progress_bar` (tqdm on stderr, off the terminal
+    """Progress bars come from :func:`base.progress.progress_bar` (tqdm on stderr, off the terminal
     and with --quiet/--json drawn nothing): no other module of the packages imports tqdm."""
     users = [str(path.relative_to(ROOT)) for folder, path in _sources() if folder in PACKAGES
              for module, _, _, _ in _imports(path) if module.split(".")[0] == "tqdm"]
-    assert users == ["lumped/cliutil.py"]
+    assert users == ["base/progress.py"]
 
 
 def test_the_import_reader_sees_lazy_and_relative_imports():
-    """What the checks above read, on a made-up module of lumped/ that breaks both rules."""
-    text = ("from .keys import number\n"
+    """What the checks above read, on a made-up module of lumped/ that breaks both rules, and one of
+    base/ that imports the model lazily."""
+    text = ("from .keys import key_number\n"
             "def f():\n    import fem.solver\n    from comparisons.sweeps.store import _x\n")
     found = list(_imports(ROOT / "lumped" / "made_up.py", text))
-    assert ("lumped.keys", ("number",), 1, None) in found
+    assert ("lumped.keys", ("key_number",), 1, None) in found
     assert ("fem.solver", (), 3, "fem") in found
     assert ("comparisons.sweeps.store", ("_x",), 4, None) in found
+    found = list(_imports(ROOT / "base" / "made_up.py", "from .errors import InputError\n"
+                                                      "def g():\n    from lumped import solver\n"))
+    assert ("base.errors", ("InputError",), 1, None) in found
+    assert ("lumped", ("solver",), 3, None) in found
+    assert "lumped" in FORBIDDEN["base"] and "base" not in FORBIDDEN["lumped"]
+
+
+def test_base_loads_nothing_of_the_project():
+    """Every module of base/ imported (and the CLI convention run once) loads none of lumped, fem or
+    comparisons, nor numpy or the FE's, the renderer's and the cluster's dependencies."""
+    code = """
+import importlib, json, pkgutil, sys
+import base
+for m in pkgutil.iter_modules(base.__path__):
+    importlib.import_module("base." + m.name)
+from base.cli import run_command
+from base.errors import InputError
+def bad(args):
+    raise InputError("bad key")
+assert run_command(bad, None) == 2
+print(json.dumps(sorted(sys.modules)))
+"""
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    loaded = {m.split(".")[0] for m in json.loads(p.stdout.strip().splitlines()[-1])}
+    assert "base" in loaded
+    assert not loaded & {"lumped", "fem", "comparisons", "numpy", "numba", "skfem", "pyvista", "dask"}, \
+        sorted(loaded & {"lumped", "fem", "comparisons", "numpy", "numba", "skfem", "pyvista", "dask"})
 
 
 def test_lumped_loads_no_dependency_of_the_fe_the_renderer_or_the_cluster():
@@ -121,16 +152,17 @@ print(json.dumps(sorted(sys.modules)))
 
 def test_test_folders_shadow_no_package():
     """tests/lumped, tests/fem, tests/comparisons are not packages: ``import lumped`` is the real one."""
+    import base
     import comparisons
     import fem
     import lumped
 
-    for mod in (lumped, fem, comparisons):
+    for mod in (base, lumped, fem, comparisons):
         assert mod.__file__ == str(ROOT / mod.__name__ / "__init__.py")
 
 
 def _module_graph():
-    """``{module: {modules of the project it imports}}`` over lumped/, fem/ and comparisons/
+    """``{module: {modules of the project it imports}}`` over base/, lumped/, fem/ and comparisons/
     (a ``from package import name`` that names a submodule counts as importing it)."""
     mods = {}
     for folder, path in _sources():

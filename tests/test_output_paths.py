@@ -1,4 +1,4 @@
-"""Where results go (lumped.outputs): every --out of every command refuses an empty path, the
+"""Where results go (base.outputs): every --out of every command refuses an empty path, the
 current directory and those above it, a directory holding files it did not write, and never
 deletes through a link; --force replaces only a result of the same command holding nothing else."""
 import json
@@ -6,8 +6,8 @@ import os
 
 import pytest
 
+from base.outputs import MARKER, marker_command
 from helpers import ROOT
-from lumped.outputs import MARKER, marker_command
 
 SCENE = str(ROOT / "scenes" / "default.toml")
 SMALL_FE = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=5e-6"]

@@ -6,7 +6,7 @@ import json
 import time
 from pathlib import Path
 
-from lumped import cliutil
+from base.progress import show_progress
 
 from .. import report as rep
 from ..errors import BadInput
@@ -44,7 +44,7 @@ def main(args):
     grid = "quick" if args.quick else "full"
     directory = rep.out_dir(args.out, "comparisons claims")
     store = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = cliutil.show_progress(args)
+    progress = show_progress(args)
     t0 = time.perf_counter()
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,

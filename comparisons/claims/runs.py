@@ -16,7 +16,7 @@ mesh's from the coarser one's answer with :data:`NEXT_STEP`.
 A run the FE refuses (beyond its step or memory limit, :func:`fem.plan.prepare`) or one that fails
 is a result (``status`` ``"refused"`` or ``"failed"`` with the reason), so that each point says so.
 """
-from lumped.cliutil import InputError
+from base.errors import InputError
 from lumped.scene import SceneError, with_overrides
 
 #: The FE's pulse trains: the paper's endless one (``None``, ``pulse.cycles`` unset) and one pulse.
@@ -121,7 +121,7 @@ def fem_threshold(scene):
     return out
 
 
-fem_point.sources = fem_threshold.sources = ("fem", "lumped", __name__, "comparisons.fem_view")
+fem_point.sources = fem_threshold.sources = ("fem", "lumped", "base", __name__, "comparisons.fem_view")
 
 
 def lumped_point(prepared, scene, rtols=(1e-10, 1e-8)):

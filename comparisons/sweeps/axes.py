@@ -7,13 +7,14 @@ import json
 
 import numpy as np
 
+from base import units
+from base.checks import did_you_mean, number
+from base.errors import InputError
 from fem.settings import SCENE_KEYS
-from lumped import units
-from lumped.keys import did_you_mean, number
 from lumped.scene import HARDENING_KEYS
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """Invalid sweep spec; the message names the spec file and the key."""
 
 

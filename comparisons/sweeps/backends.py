@@ -22,6 +22,8 @@ import threading
 import time
 from concurrent.futures.process import BrokenProcessPool
 
+from base.errors import InputError, RunFailed
+
 from . import registry
 
 MAX_POOL_RESTARTS = 3  # pool breakages with no case to blame before giving up
@@ -31,11 +33,11 @@ PARENT_POLL_S = 0.2  # how often a worker checks that its driver is alive
 IN_FLIGHT = 2  # chunks in flight per worker
 
 
-class SchedulerError(ValueError):
+class SchedulerError(InputError):
     """The Dask scheduler cannot be reached."""
 
 
-class SweepAborted(RuntimeError):
+class SweepAborted(RunFailed):
     """The sweep could not go on (workers keep dying); what finished is stored."""
 
 

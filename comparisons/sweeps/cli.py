@@ -14,7 +14,9 @@ import sqlite3
 import sys
 from pathlib import Path
 
-from lumped import cliutil
+from base.argtypes import positive_int
+from base.cli import add_common, error, run_command
+from base.progress import progress_bar, show_progress
 from lumped.scene import SceneError, parse_overrides
 
 from ..errors import BadInput
@@ -34,14 +36,14 @@ COMMANDS = ("sweep", "sweep-export", "sweep-plot")
 def add_runner_options(p, what="results"):
     """The sweep runner's options, the same in ``sweep``, ``uniformity`` and ``stability``:
     ``--workers``, ``--scheduler``, ``--allow-mixed-versions``, and ``--quiet``
-    (:func:`lumped.cliutil.add_common`)."""
+    (:func:`base.cli.add_common`)."""
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None,
                    help="run on a dask.distributed cluster: scheduler address (tcp://host:8786) or "
                         "scheduler file")
     p.add_argument("--allow-mixed-versions", action="store_true",
                    help=f"add to a store that holds {what} of another version of the model")
-    cliutil.add_common(p, set_=False, json=False, quiet=True)
+    add_common(p, set_=False, json=False, quiet=True)
 
 
 def add_parsers(sub):
@@ -55,7 +57,7 @@ def add_parsers(sub):
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a key of the base scene (repeatable)")
     s.add_argument("--dry-run", action="store_true", help="only count the cases and what is stored")
-    s.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
+    s.add_argument("--max-cases", type=positive_int, default=spec_mod.MAX_CASES,
                    help=f"refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
     add_runner_options(s)
     s.set_defaults(func=_sweep)
@@ -71,7 +73,7 @@ def add_parsers(sub):
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
-    e.add_argument("--max-cases", type=cliutil.positive_int, default=spec_mod.MAX_CASES,
+    e.add_argument("--max-cases", type=positive_int, default=spec_mod.MAX_CASES,
                    help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
     e.set_defaults(func=_export)
     p = sub.add_parser("sweep-plot", help="line plot or filled map of a stored result over axis keys")
@@ -90,7 +92,7 @@ def add_parsers(sub):
 
 
 def _fail(msg, code=2):
-    return cliutil.error(msg, code)
+    return error(msg, code)
 
 
 def _sweep(args):
@@ -122,7 +124,7 @@ def _sweep(args):
             try:
                 report = runner.run_sweep(spec, st, model, workers=args.workers, scheduler=args.scheduler,
                                           retry_failed=args.retry_failed,
-                                          progress=cliutil.show_progress(args),
+                                          progress=show_progress(args),
                                           allow_mixed_versions=args.allow_mixed_versions,
                                           max_cases=args.max_cases)
             except KeyboardInterrupt as err:
@@ -152,8 +154,8 @@ def _dry_run(args, spec, model):
         except store_mod.StoreError as err:
             return _fail(err)
     n_ok = n_failed = n_invalid = n_busy = 0
-    for c in cliutil.progress_bar(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting",
-                                  enabled=cliutil.show_progress(args) and spec.n_cases >= 10_000):
+    for c in progress_bar(spec.iter_cases(), total=spec.n_cases, unit="case", desc="counting",
+                          enabled=show_progress(args) and spec.n_cases >= 10_000):
         status = stored.get((c.key, c.scene_hash))
         n_ok += status == "ok"
         n_failed += status == "failed"
@@ -203,5 +205,5 @@ def _plot(args):
 
 def run(args):
     """Run the sweep command of ``args`` under the CLIs' convention (without loading the FE)."""
-    return cliutil.run_command(args.func, args, input_errors=INPUT_ERRORS, run_errors=RUN_ERRORS,
-                               interrupted=INTERRUPTED)
+    return run_command(args.func, args, input_errors=INPUT_ERRORS, run_errors=RUN_ERRORS,
+                       interrupted=INTERRUPTED)

@@ -6,9 +6,9 @@ import os
 import tempfile
 from pathlib import Path
 
-from lumped import outputs
-from lumped.provenance import cell
-from lumped.units import DIMENSION, HUMAN, to_human
+from base import outputs
+from base.provenance import cell
+from base.units import DIMENSION, HUMAN, to_human
 
 from .store import StoreError, is_sqlite
 
@@ -27,7 +27,7 @@ def _sort_key(axis_cols):
 
 
 #: result keys with a dimension, the models' and the studies' (``sweep-export --units human`` shows
-#: them in lumped.units.HUMAN, header "key [unit]"; ``sweep-plot`` labels its axes with them)
+#: them in base.units.HUMAN, header "key [unit]"; ``sweep-plot`` labels its axes with them)
 RESULT_DIMENSION = {"rho_end": "density", "t_end": "time", "t_compacted": "time", "max_tension": "pressure",
                     **dict.fromkeys(("rho_loaded", "lumped_rho_end", "fem_rho_end", "fem_rho_err",
                                      "fem_rho_coarse", "fem_rho_fine"), "density"),

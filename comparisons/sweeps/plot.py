@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from lumped import outputs
+from base import outputs
 
 from ..errors import BadInput
 from . import export
@@ -25,14 +25,14 @@ SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def dimension(key):
-    from lumped.units import DIMENSION
+    from base.units import DIMENSION
 
     return DIMENSION.get(key) or export.RESULT_DIMENSION.get(key)
 
 
 def unit_of(key):
-    """(human unit, its SI factor) of ``key``, or (None, 1.0) (lumped.units: one table)."""
-    from lumped.units import HUMAN, UNITS
+    """(human unit, its SI factor) of ``key``, or (None, 1.0) (base.units: one table)."""
+    from base.units import HUMAN, UNITS
 
     dim = dimension(key)
     return (HUMAN[dim], UNITS[dim][HUMAN[dim]]) if dim else (None, 1.0)

@@ -23,8 +23,9 @@ import time
 import traceback
 from pathlib import Path
 
-from lumped.cliutil import dumps
-from lumped.keys import did_you_mean
+from base.checks import did_you_mean
+from base.errors import InputError
+from base.strict_json import dumps
 
 MODELS = {
     "lumped": "comparisons.sweeps.registry:lumped_model",
@@ -34,17 +35,17 @@ MODELS = {
 
 #: the packages whose sources define each built-in model (its version hashes them)
 SOURCES = {
-    "comparisons.sweeps.registry:lumped_model": ("lumped",),
-    "comparisons.sweeps.registry:fem_model": ("fem", "lumped"),
+    "comparisons.sweeps.registry:lumped_model": ("lumped", "base"),
+    "comparisons.sweeps.registry:fem_model": ("fem", "lumped", "base"),
 }
 
 #: the project's packages, each standing on those after it (imports point one way): a model in
 #: one of them is defined by its package and every package below (a study's model that runs the
 #: FE must not reuse points stored by another FE)
-LAYERS = ("comparisons", "fem", "lumped")
+LAYERS = ("comparisons", "fem", "lumped", "base")
 
 
-class ModelError(ValueError):
+class ModelError(InputError):
     """Unknown or unimportable model."""
 
 

@@ -20,8 +20,8 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from lumped.cliutil import progress_bar
-from lumped.interrupt import sigterm_as_interrupt
+from base.interrupt import sigterm_as_interrupt
+from base.progress import progress_bar
 
 from . import registry
 from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401

@@ -16,7 +16,7 @@ A spec is a TOML file::
     "powder.name" = {values = ["AM", "alpha-AM"]}                   # `values` (+ optional unit)
 
 ``unit`` converts the written numbers to SI (for ``logspace`` the exponents are of the value in
-that unit; the table is :mod:`lumped.units`). An axis may not give a value twice (compared in SI).
+that unit; the table is :mod:`base.units`). An axis may not give a value twice (compared in SI).
 Cases whose combination is not a valid scene are still cases: they are recorded as failed with the
 scene's message, not refused here. Everything wrong with the spec itself raises
 :class:`SpecError` with a message naming the spec and the key. The cases are counted from the
@@ -32,8 +32,9 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from base.checks import did_you_mean
 from fem.settings import scene_from_dict
-from lumped.keys import SceneError, did_you_mean
+from lumped.keys import SceneError
 from lumped.scene import apply_overrides, read_toml
 
 from .axes import (

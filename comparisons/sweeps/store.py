@@ -22,6 +22,8 @@ import sqlite3
 import time
 from pathlib import Path
 
+from base.errors import InputError
+
 from .schema import MIGRATE_1_2, SCHEMA, SCHEMA_VERSION
 
 STALE_S = 60.0  # a run whose heartbeat is older than this is dead (its claims are free)
@@ -29,7 +31,7 @@ STALE_S = 60.0  # a run whose heartbeat is older than this is dead (its claims a
 SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
-class StoreError(ValueError):
+class StoreError(InputError):
     """The store file cannot be used (or would be misused)."""
 
 

@@ -1,13 +1,13 @@
 """``python -m fem render RESULT_DIR --out FILE [...]``: the command line of the renderer.
 
-Exit codes (:mod:`lumped.cliutil`, the convention of all three CLIs): 0 written; 2 bad input (one
+Exit codes (:mod:`base.cli`, the convention of all three CLIs): 0 written; 2 bad input (one
 ``error:`` line naming the argument and what is allowed, nothing written); 1 the drawing failed
 (nothing written); 130 interrupted.
 """
 import argparse
 import math
 
-from lumped import cliutil
+from base.cli import ArgumentParser, run_command
 
 from .draw import FPS_RANGE, MAX_FRAMES, RenderFailed, render
 from .fields import FIELDS, RenderError
@@ -88,8 +88,8 @@ def add_render_parser(subparsers):
 
 def render_main(args):
     """Run the parsed ``render`` arguments; returns the exit code (2 bad input, 1 failed drawing)."""
-    return cliutil.run_command(_render, args, input_errors=(RenderError,), run_errors=(RenderFailed,),
-                               interrupted="interrupted: nothing written")
+    return run_command(_render, args, input_errors=(RenderError,), run_errors=(RenderFailed,),
+                       interrupted="interrupted: nothing written")
 
 
 def _render(args):
@@ -106,6 +106,6 @@ def _render(args):
 
 
 def main(argv=None):
-    parser = _configure(cliutil.ArgumentParser(prog="python -m fem.render",
-                                                description="Draw an FE result dir off-screen."))
+    parser = _configure(ArgumentParser(prog="python -m fem.render",
+                                        description="Draw an FE result dir off-screen."))
     return render_main(parser.parse_args(argv))

@@ -8,8 +8,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from lumped import outputs
-from lumped.cliutil import InputError, RunFailed
+from base import outputs
+from base.errors import InputError, RunFailed
 
 from .fields import RenderError
 from .profiles import render_profiles
@@ -34,7 +34,7 @@ def profiles_path(out):
 
 def check_out(out, profiles=True):
     """``out`` as a Path if it can be written (suffix case-insensitive; the rules of every output
-    file, :func:`lumped.outputs.output_file`), else :class:`RenderError`."""
+    file, :func:`base.outputs.output_file`), else :class:`RenderError`."""
     try:
         out = outputs.output_file(out, "--out")
         if profiles:

@@ -1,7 +1,7 @@
 """The fields a result holds and how people see them (label, human unit, colour map)."""
 from dataclasses import dataclass
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 
 
 class RenderError(InputError):

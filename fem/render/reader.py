@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lumped.keys import did_you_mean
+from base.checks import did_you_mean
 
 from .fields import FIELDS, RenderError
 

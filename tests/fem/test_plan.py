@@ -7,11 +7,11 @@ import time
 import pytest
 
 import fem.plan
+from base.errors import InputError
 from fem.plan import RunPlan, prepare
 from fem.refine import refined_plans
 from fem.settings import load_scene
 from helpers import ROOT
-from lumped.cliutil import InputError
 from lumped.solver import solve as lumped_solve
 
 SMALL = {"fem.elements_powder": 20, "fem.elements_shell": 3}

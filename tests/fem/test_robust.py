@@ -10,6 +10,7 @@ import tracemalloc
 import meshio
 import pytest
 
+from base.errors import InputError
 from fem import run
 from fem.cli import main
 from fem.cost import BYTES_PER_ELEMENT
@@ -18,7 +19,6 @@ from fem.plan import estimate
 from fem.settings import load_scene
 from fem.solver import solve
 from helpers import ROOT
-from lumped.cliutil import InputError
 from lumped.solver import solve as lumped_solve
 
 SMALL = {"fem.elements_powder": 20, "fem.elements_shell": 3}

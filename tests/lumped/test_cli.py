@@ -5,8 +5,8 @@ import sys
 
 import pytest
 
+from base.provenance import read_csv
 from helpers import ROOT
-from lumped.provenance import read_csv
 
 RUN_KEYS = {"rho_end", "theta_end", "reached_zero", "impact_speed", "t_end", "stops", "ended_by", "validity",
             "t_compacted"}

@@ -3,7 +3,7 @@ monotone yes/no turns to yes, bracketed from either side of the guess, to the to
 refused bad arguments; no threshold up to the limit is a failed search."""
 import pytest
 
-from lumped.cliutil import InputError
+from base.errors import InputError
 from lumped.threshold import NoThreshold, least_amplitude
 
 

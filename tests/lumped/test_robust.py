@@ -8,8 +8,8 @@ import time
 import pytest
 from scipy.integrate import quad
 
+from base.errors import InputError, RunFailed
 from helpers import ROOT
-from lumped.cliutil import InputError, RunFailed
 from lumped.hardening import N_MAX, TAU0_MIN, SaturatingHardening
 from lumped.powders import AM
 from lumped.scene import SceneError, load_scene, scene_from_dict, with_overrides

@@ -371,11 +371,11 @@ def test_a_models_version_hashes_the_sources_it_names(tmp_path, monkeypatch):
 
 def test_a_study_models_version_hashes_the_packages_it_stands_on():
     """A model under comparisons/ without ``sources`` (the atlas's point) is defined by comparisons/,
-    fem/ and lumped/: a changed FE or lumped model must not reuse its stored points; a model under
-    fem/ by fem/ and lumped/ only."""
+    fem/, lumped/ and base/: a changed FE or lumped model must not reuse its stored points; a model
+    under fem/ by fem/, lumped/ and base/ only."""
     def packages(target):
         return {f.relative_to(ROOT).parts[0] for f in registry.source_files(target)}
 
-    assert packages("comparisons.atlas:point_model") == {"comparisons", "fem", "lumped"}
-    assert packages("fem.auto:max_step") == {"fem", "lumped"}
-    assert packages("comparisons.sweeps.registry:lumped_model") == {"lumped"}
+    assert packages("comparisons.atlas:point_model") == {"comparisons", "fem", "lumped", "base"}
+    assert packages("fem.auto:max_step") == {"fem", "lumped", "base"}
+    assert packages("comparisons.sweeps.registry:lumped_model") == {"lumped", "base"}

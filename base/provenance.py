@@ -16,7 +16,7 @@ import platform
 import subprocess
 from pathlib import Path
 
-from .cliutil import dumps
+from .strict_json import dumps
 
 #: The packages whose versions a result file records.
 PACKAGES = ("pulsecompact", "numpy", "scipy", "numba", "scikit-fem", "matplotlib")

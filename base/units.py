@@ -4,11 +4,11 @@ them (sweep axes, CSV export, design targets), and the one parser of a quantity 
 Units are matched ignoring case (``gpa``, ``Gpa`` and ``GPa`` are one unit; ``US`` is ``us``): no
 two units of a dimension differ only in case (a test holds the table to that), so the match is
 never ambiguous. Names (models, powders, scene keys and values) are matched exactly, with a
-did-you-mean hint (:func:`lumped.keys.did_you_mean`)."""
+did-you-mean hint (:func:`base.checks.did_you_mean`)."""
 import math
 import re
 
-from .keys import did_you_mean
+from .checks import did_you_mean
 
 #: SI factor of each unit, by dimension (the first unit of each is the SI one)
 UNITS = {

@@ -12,13 +12,13 @@ three CLIs (docs/guarantees.md, "Output paths").
 - An output file (:func:`output_file`) is written in an existing, writable directory and is never a
   directory.
 
-Each refusal is an :class:`lumped.cliutil.InputError` (exit 2) naming the option and the path.
+Each refusal is an :class:`base.errors.InputError` (exit 2) naming the option and the path.
 """
 import json
 import os
 from pathlib import Path
 
-from .cliutil import InputError
+from .errors import InputError
 
 #: The marker file of a result directory: ``{"tool": TOOL, "command": ...}`` (JSON).
 MARKER = ".pulsecompact-result"

@@ -1,0 +1,7 @@
+"""What every layer of the project uses (lumped, fem and comparisons stand on it; it imports none of
+them): :mod:`base.errors` (the one exception tree), :mod:`base.cli` (the CLIs' one convention: the
+parser, the shared options, the exit-code runner), :mod:`base.argtypes` (argparse number types),
+:mod:`base.progress`, :mod:`base.warning_policy`, :mod:`base.extras` (optional packages),
+:mod:`base.strict_json`, :mod:`base.summary` (the run summary both models give),
+:mod:`base.checks` (names and numbers: did-you-mean), :mod:`base.units`, :mod:`base.outputs` (the
+``--out`` rule), :mod:`base.provenance`, :mod:`base.interrupt` and :mod:`base.jitcache`."""
