@@ -19,8 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from comparisons import atlas, causes  # noqa: E402
-from comparisons.crosscheck import warm_lumped  # noqa: E402
+from comparisons.atlas import study as atlas  # noqa: E402
+from comparisons.crosscheck import causes, warm_lumped  # noqa: E402
 from fem.settings import load_scene, scene_from_dict  # noqa: E402
 from lumped.solver import Prepared  # noqa: E402
 from lumped.validity import load, validity  # noqa: E402

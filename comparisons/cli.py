@@ -1,6 +1,7 @@
-"""``python -m comparisons COMMAND``: the studies (``crosscheck``, ``uniformity``, ``work-precision``,
-``stability``, ``design``), each adding its own subcommand, and the sweep engine's ``sweep``,
-``sweep-export`` and ``sweep-plot`` (:mod:`comparisons.sweeps.cli`); every command runs under the
+"""``python -m comparisons COMMAND``: the studies (``crosscheck``, ``atlas`` and ``uniformity``,
+``work-precision``, ``stability``, ``design``, ``claims``), each adding its own subcommand from its
+package's ``cli`` module, and the sweep engine's ``sweep``, ``sweep-export`` and ``sweep-plot``
+(:mod:`comparisons.sweeps.cli`); every command runs under the
 CLIs' one convention (:mod:`base.cli`): bad input is one ``error:`` line and exit 2, a run that
 fails exit 1 (its message), Ctrl-C 130."""
 import importlib
@@ -8,8 +9,8 @@ import importlib
 import base.cli
 from base.cli import ArgumentParser
 
-#: The studies: each module adds its own subcommand (``add_parser(sub)``).
-STUDIES = ("crosscheck", "uniformity", "work_precision", "stability", "design_report", "claims")
+#: The studies' command lines: each module adds its own subcommand(s) (``add_parser(sub)``).
+STUDIES = ("crosscheck.cli", "atlas.cli", "work_precision.cli", "stability.cli", "design.cli", "claims.cli")
 
 
 def build_parser():

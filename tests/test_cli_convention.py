@@ -2,6 +2,7 @@
 point, across the three CLIs."""
 import argparse
 import json
+import re
 import sys
 
 import pytest
@@ -126,7 +127,11 @@ def test_both_models_report_the_common_json_core(capsys):
     code, out, _ = call(capsys, "fem", "run", "scenes/default.toml", *SMALL, "--json")
     assert code == 0
     fe = json.loads(out)
-    assert SUMMARY_KEYS == ("rho_end", "theta_end", "reached_zero", "t_end", "t_compacted", "ended_by")
+    # the shared core is what both summaries have in common, and what docs/guarantees.md names
+    assert set(lumped) & set(fe) == set(SUMMARY_KEYS)
+    doc = (ROOT / "docs" / "guarantees.md").read_text()
+    shared = doc[doc.index("summaries\nshare "):doc.index("(`base.summary.SUMMARY_KEYS`")]
+    assert tuple(re.findall(r"`(\w+)`", shared)) == SUMMARY_KEYS
     for d in (lumped, fe):
         assert set(SUMMARY_KEYS) <= set(d)
         assert isinstance(d["reached_zero"], bool) and isinstance(d["ended_by"], str)
@@ -136,7 +141,9 @@ def test_both_models_report_the_common_json_core(capsys):
 
 
 def test_interrupted_exit_code(capsys, monkeypatch):
-    """Ctrl-C is exit 130 with one line (real signals: test_lumped_robust, test_fem_robust)."""
+    """Ctrl-C is exit 130 with one line (real signals: tests/lumped/test_robust.py
+    test_ctrl_c_and_sigterm_stop_a_long_run_promptly, tests/fem/test_robust.py
+    test_ctrl_c_and_sigterm_leave_a_readable_interrupted_result)."""
     import lumped.cli as lc
 
     def interrupted(args):
@@ -340,8 +347,9 @@ def test_a_reader_that_stops_early_ends_the_command_quietly():
     assert res.stdout.split() == ["141"] and res.stderr == "", res
 
 
-@pytest.mark.parametrize("study, target", [("crosscheck", "comparisons.crosscheck.crosscheck"),
-                                           ("work-precision", "comparisons.work_precision.study")])
+@pytest.mark.parametrize("study, target", [
+    ("crosscheck", "comparisons.crosscheck.cli.crosscheck"),
+    ("work-precision", "comparisons.work_precision.cli.work_precision")])
 def test_a_failed_fe_run_in_a_study_exits_1_with_one_line(capsys, monkeypatch, tmp_path, study, target):
     import importlib
 

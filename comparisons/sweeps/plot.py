@@ -8,7 +8,7 @@ with that value (repeatable; values in SI as stored, or a name). Axes in human u
 g/cm^3) where the key's dimension is known. Failed cases are drawn as grey crosses on maps.
 
 :func:`points`, :func:`plot_line` and :func:`plot_map` are the Python side; the validity map
-(:mod:`comparisons.uniformity`) draws its maps with them.
+(:mod:`comparisons.atlas.cli`) draws its maps with them.
 """
 import math
 

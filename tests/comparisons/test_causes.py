@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from comparisons import causes
+from comparisons.crosscheck import causes
 from helpers import make_fem_scene as make_scene
 
 
@@ -81,7 +81,7 @@ def test_dominant_cause_is_the_largest_part_beyond_its_error_and_0_1_percent(par
 
 def test_stiff_limit_that_keeps_moving_is_reported_not_converged():
     # a tolerance no scale pair can meet: the search climbs the scales and says it did not converge
-    from comparisons import cause_runs
+    from comparisons.crosscheck import runs as cause_runs
     from lumped.solver import solve
 
     one = make_scene(cycles=1)

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from comparisons import atlas, criterion
+from comparisons.atlas import criterion
+from comparisons.atlas import study as atlas
 
 
 def test_group_wave_speeds_are_the_fe_ones():

@@ -17,7 +17,7 @@ import pytest
 
 from comparisons import report as rep
 from comparisons.design import FeDesign
-from comparisons.design_search import closest, secant
+from comparisons.design.search import closest, secant
 from helpers import ROOT
 
 SCENE = str(ROOT / "scenes" / "default.toml")
@@ -213,7 +213,7 @@ def test_points_without_a_store_keep_a_temporary_one_of_their_own():
     import gc
 
     import fem
-    from comparisons.fem_points import FemPoints, mesh
+    from comparisons.design.runs import FemPoints, mesh
 
     scene = fem.load_scene(SCENE, {"fem.elements_powder": 8, "pulse.cycles": 1})
     runs = FemPoints(scene)

@@ -5,9 +5,9 @@ import time
 import pytest
 
 from comparisons import report as rep
-from comparisons import stability
 from comparisons.cli import main
-from comparisons.time_limit import call_limited
+from comparisons.stability import study as stability
+from comparisons.stability.time_limit import call_limited
 
 
 def _sleep(seconds):

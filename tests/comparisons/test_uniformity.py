@@ -22,7 +22,8 @@ SMALL = ["--periods", "10,40", "--rods", "0,0.6", "--shells", "1.5", "--fraction
 
 
 def test_small_atlas_numbers_and_resume(tmp_path, capsys):
-    from comparisons import atlas, causes
+    from comparisons.atlas import study as atlas
+    from comparisons.crosscheck import causes
     from fem.settings import scene_from_dict
 
     out = tmp_path / "u"
@@ -66,6 +67,24 @@ def test_small_atlas_numbers_and_resume(tmp_path, capsys):
         assert all(x["attempts"] == 1 for x in st.rows()) and len(st.rows()) == 16
 
 
+def test_atlas_is_uniformity_with_atlas(capsys):
+    """``atlas`` is ``uniformity --atlas``: the same arguments, and the grid options (refused with
+    --atlas) are not among its own."""
+    from comparisons.cli import build_parser
+
+    p = build_parser()
+    a = vars(p.parse_args(["atlas", "--out", "x", "--powders", "AM", "--elements", "8", "--workers", "1"]))
+    u = vars(p.parse_args(["uniformity", "--atlas", "--out", "x", "--powders", "AM", "--elements", "8",
+                           "--workers", "1"]))
+    assert a.pop("command") == "atlas" and u.pop("command") == "uniformity"
+    assert a == u and a["atlas"] and a["func"] is u["func"]
+    code, out, err = run_cli(capsys, "--atlas", "--periods", "10")
+    assert code == 2 and "--periods" in err
+    with pytest.raises(SystemExit) as e:
+        main(["atlas", "--periods", "10"])
+    assert e.value.code == 2 and "--periods" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("args, what", [
     (["--periods", "10,x"], "--periods"), (["--rods", "1.2"], "--rods"), (["--shells", "0.5"], "--shells"),
     (["--powders", "XX"], "XX"), (["--fractions", "1.5"], "--fractions"), (["--elements", "2"], "--elements"),
@@ -82,8 +101,8 @@ def test_a_map_estimated_beyond_its_limit_is_refused_before_anything_is_written(
     """The map's FE cost (element-steps of the train's and one pulse's ladders of every point,
     fem.cost) grows with the grid and --elements: estimated up front and refused above
     --max-element-steps, before --out exists."""
-    from comparisons import atlas
-    from comparisons.uniformity import check_cost
+    from comparisons.atlas import check_cost
+    from comparisons.atlas import study as atlas
 
     amp = {"AM": 1.1e9}
 

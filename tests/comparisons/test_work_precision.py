@@ -5,8 +5,8 @@ from itertools import pairwise
 import pytest
 
 from comparisons import report as rep
-from comparisons import work_precision_report as wpr
 from comparisons.cli import main
+from comparisons.work_precision import measures as wpr
 
 
 def test_crossover_and_orders_on_synthetic_series():

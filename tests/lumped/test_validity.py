@@ -20,7 +20,7 @@ def lumped_json(*args):
 
 def test_the_atlas_ships_with_the_package():
     at = load()
-    assert at is not None, "lumped/data/{atlas.csv,criterion.json}: python -m comparisons uniformity --atlas"
+    assert at is not None, "lumped/data/{atlas.csv,criterion.json}: python -m comparisons atlas"
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300

@@ -376,6 +376,6 @@ def test_a_study_models_version_hashes_the_packages_it_stands_on():
     def packages(target):
         return {f.relative_to(ROOT).parts[0] for f in registry.source_files(target)}
 
-    assert packages("comparisons.atlas:point_model") == {"comparisons", "fem", "lumped", "base"}
+    assert packages("comparisons.atlas.study:point_model") == {"comparisons", "fem", "lumped", "base"}
     assert packages("fem.auto:max_step") == {"fem", "lumped", "base"}
     assert packages("comparisons.sweeps.registry:lumped_model") == {"lumped", "base"}

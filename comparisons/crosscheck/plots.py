@@ -1,11 +1,11 @@
-"""The cross-check's plots (:mod:`comparisons.crosscheck`): the histories of both models, the final
+"""The cross-check's plots (:mod:`comparisons.crosscheck.study`): the histories of both models, the final
 porosity field, and the split by cause."""
 from pathlib import Path
 
 import numpy as np
 
+from ..fem_view import density_history, theta_profile
 from . import causes
-from .fem_view import density_history, theta_profile
 
 
 def ladders(sp):

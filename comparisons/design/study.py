@@ -1,4 +1,5 @@
-"""FE-verified inverse design: the pulse whose FE (field-resolved) end density meets a target.
+"""FE-verified inverse design (``python -m comparisons design``): the pulse whose FE (field-resolved)
+end density meets a target.
 
 The lumped model proposes, the FE corrects (docs/comparisons.md, "FE-verified design"):
 
@@ -39,9 +40,9 @@ import numpy as np
 
 from base.errors import InputError
 
-from .design_search import Step, closest, secant, stage_slope
-from .fem_points import FemPoints, Mesh
-from .fem_points import mesh as fine_mesh
+from .runs import FemPoints, Mesh
+from .runs import mesh as fine_mesh
+from .search import Step, closest, secant, stage_slope
 
 #: The estimated FE error must be at most this fraction of the tolerance ("well below").
 ERR_FRACTION = 0.25
@@ -69,7 +70,7 @@ class MeshError:
     ``extrapolation`` (:class:`fem.refine.Extrapolation`) the estimate of the converged value."""
 
     meshes: tuple
-    points: tuple  # comparisons.fem_points.Point per mesh
+    points: tuple  # comparisons.design.runs.Point per mesh
     extrapolation: object
 
     @property

@@ -1,5 +1,6 @@
-"""The runs behind :mod:`comparisons.causes`: each model once per distinct scene, the FE as ladders of
-refined meshes (:class:`Ladder`), the stiff limit searched over the elastic scale (:class:`StiffLimit`).
+"""The runs behind :mod:`comparisons.crosscheck.causes`: each model once per distinct scene, the FE as
+ladders of refined meshes (:class:`Ladder`), the stiff limit searched over the elastic scale
+(:class:`StiffLimit`).
 
 The lumped model's end on an endless train may be creep (docs/model.md), which a field model cannot
 follow; should the FE refuse a scene's endless train (:class:`TrainRefused`), both are then
@@ -13,7 +14,7 @@ import numpy as np
 from base.errors import InputError
 from lumped.scene import SceneError, with_overrides
 
-from .fem_view import fem_row
+from ..fem_view import fem_row
 
 #: At most this many periods when the endless train is compared on a finite one.
 CREEP_CYCLES = 5
@@ -21,7 +22,7 @@ CREEP_CYCLES = 5
 
 class TrainRefused(InputError):
     """The FE refuses the scene's endless train (the message says why; bad input to the FE, caught by
-    :func:`comparisons.causes.split`, which then compares a finite train)."""
+    :func:`comparisons.crosscheck.causes.split`, which then compares a finite train)."""
 
 
 @dataclass(frozen=True)

@@ -1,24 +1,18 @@
-"""``python -m comparisons design SCENE --density RHO``: the FE-verified design's command line and
-what it writes (``report.md``, ``design.csv``, ``design_rho_pm.png`` in ``--out``).
+"""What the FE-verified design writes (``report.md``, ``design.csv`` and the plot of
+:mod:`comparisons.design.plots` in ``--out``) and prints (:func:`lines`).
 
-The search is :func:`comparisons.design.fe_design`. Exit codes (:mod:`base.cli`): 0 a pulse
+The search is :func:`comparisons.design.study.fe_design`, the command line
+:mod:`comparisons.design.cli`. Exit codes (:mod:`base.cli`): 0 a pulse
 whose FE density is within ``--tol`` of the target, 1 a search that fails (named: unreachable by
 the FE, a mesh error not below the tolerance, ``--max-runs`` used; the report and ``--json`` are
 still written), 2 bad input (the density or period, a target at or below the loose density or at
 or above ``rho_max``), 130 interrupted (the FE runs finished are kept in the store).
 """
-import sys
 from pathlib import Path
 
-import numpy as np
-
-from base.argtypes import float_in, positive_int
-from base.cli import add_common
-from base.progress import show_progress
-from base.strict_json import dumps
-
-from . import report as rep
-from .design import MAX_RUNS, PERIOD_FACTORS, check_tol, fe_design, lumped_design
+from .. import report as rep
+from .plots import plot
+from .study import PERIOD_FACTORS
 
 CSV_COLUMNS = ("role", "p_m", "period", "elements_powder", "elements_shell", "rho_end", "mesh_offset",
                "rho_corrected", "ended_by", "reached_zero", "theta_min", "theta_max", "max_tension", "steps",
@@ -100,58 +94,6 @@ def csv_rows(d):
     return rows
 
 
-def plot(d, scene, directory):
-    """``design_rho_pm.png``: ``rho_end(p_m)`` of both models around the answer (and, with the period
-    search, the FE density against the period)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from lumped.solver import Prepared
-
-    T = d.period if d.period is not None else scene.pulse.period
-    ps = [h.p_m for h in d.history]
-    p = np.geomspace(0.98 * min(ps), 1.02 * max(ps), 41)
-    prep = Prepared(scene)
-    rho_l = np.array([prep.summary(x, T)["rho_end"] for x in p])
-    panels = 2 if d.period_search is not None else 1
-    fig, axes = plt.subplots(1, panels, figsize=(6.8 * panels, 4.4), squeeze=False)
-    ax = axes[0, 0]
-    ax.plot(p / 1e9, rho_l / 1e3, "k-", lw=1.8, label="lumped")
-    for k, m in enumerate(d.mesh_error.meshes):
-        hk = sorted((h.p_m, h.rho) for h in d.history if h.mesh == k)
-        if hk:
-            x, y = np.array(hk).T
-            ax.plot(x / 1e9, y / 1e3, "o-" if k == 0 else "s", color=f"C{min(k, 3)}", ms=5, lw=0.8,
-                    label=f"FE, {m.label()} (mesh-corrected)")
-    ax.axhline(d.rho_target / 1e3, color="0.4", ls="--", lw=1, label="target")
-    ax.axhspan(d.rho_target * (1 - d.tol) / 1e3, d.rho_target * (1 + d.tol) / 1e3, color="0.85", zorder=0,
-               label=f"tolerance {d.tol:g}")
-    ax.axvline(d.lumped.p_m / 1e9, color="k", ls=":", lw=1, label="lumped pulse")
-    if d.p_m_fem is not None:
-        ax.axvline(d.p_m_fem / 1e9, color="C0", ls=":", lw=1, label="FE-corrected pulse")
-    ax.set_xlabel("amplitude p_m (GPa)")
-    ax.set_ylabel("end density rho_end, unloaded (g/cm^3)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    if d.period_search is not None:
-        sr = d.period_search
-        a2 = axes[0, 1]
-        a2.plot(np.array(sr.periods) * 1e6, np.array(sr.rho) / 1e3, "o-", color="C0",
-                label=f"FE at p_m = {sr.p_m / 1e9:.4g} GPa")
-        a2.axvline(d.period * 1e6, color="k", ls=":", lw=1, label="lumped optimum")
-        a2.axvline(sr.period_fem * 1e6, color="C0", ls="--", lw=1, label="FE densest")
-        a2.set_xlabel("period T (us)")
-        a2.set_ylabel("FE rho_end, mesh-corrected (g/cm^3)")
-        a2.grid(alpha=0.3)
-        a2.legend(fontsize=7)
-    fig.suptitle(scene.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(Path(directory) / "design_rho_pm.png", dpi=120)
-    plt.close(fig)
-
-
 def write(d, scene, directory, prov):
     rep.write_csv(Path(directory) / "design.csv", csv_rows(d), prov, CSV_COLUMNS)
     r = rep.Report("FE-verified design: the pulse whose FE end density meets the target", prov)
@@ -197,79 +139,3 @@ def write(d, scene, directory, prov):
         plot(d, scene, directory)
         r.figure("design_rho_pm.png", "rho_end(p_m) of both models around the answer (FE mesh-corrected)")
     r.write(directory)
-
-
-def add_parser(sub):
-
-    from .sweeps.cli import add_runner_options
-
-    p = sub.add_parser("design",
-                       help="the pulse whose FE end density meets a target: lumped design, FE-corrected")
-    p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
-    p.add_argument("--density", required=True, help="target end density: kg/m^3, or with a unit (3g/cm3)")
-    p.add_argument("--period", default=None,
-                   help="'auto' (the lumped optimum, then an FE line search around it) or a period: s, or "
-                        "with a unit (29us); default the scene's")
-    p.add_argument("--below-threshold", action="store_true",
-                   help="never a pulse at which the FE (or the lumped model) reaches zero porosity")
-    p.add_argument("--tol", type=float_in(1e-6, 0.05), default=1e-3,
-                   help="relative tolerance of the FE density, in [1e-6, 0.05] (default 1e-3)")
-    p.add_argument("--max-runs", type=positive_int, default=MAX_RUNS,
-                   help=f"most FE runs (>= 3; default {MAX_RUNS})")
-    p.add_argument("--out", default="out/design", help="output directory (default out/design)")
-    p.add_argument("--store", default=None, help="SQLite store of the FE runs (default OUT/store.sqlite)")
-    add_runner_options(p, what="FE runs")
-    add_common(p, quiet=False)  # --set, --json
-    p.set_defaults(func=main)
-    return p
-
-
-def main(args):
-    from fem.settings import load_scene
-    from lumped.design import parse_density, parse_period
-    from lumped.scene import parse_overrides
-    from lumped.solver import Prepared
-
-    from .errors import BadInput
-
-    rho = parse_density(args.density)
-    period = args.period
-    if period is not None and period.strip().lower() != "auto":
-        period = parse_period(period)
-    elif period is not None:
-        period = "auto"
-    if args.max_runs < 3:
-        raise BadInput(f"--max-runs must be >= 3 (got {args.max_runs})")
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
-    scene = load_scene(args.scene, parse_overrides(args.set))
-    check_tol(args.tol)
-    prepared = Prepared(scene)  # the lumped model of the scene, once for the design
-    lum = lumped_design(scene, rho, period=period, below_threshold=args.below_threshold,
-                        prepared=prepared)  # its refusals before anything is written
-    directory = rep.out_dir(args.out, "comparisons design")
-    store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    progress = show_progress(args)
-    if progress:
-        from fem.plan import estimate
-
-        print(f"design: at most {args.max_runs} FE runs, one on the scene's mesh at its own pulse: "
-              f"{estimate(scene).describe()}", file=sys.stderr)
-    d = fe_design(scene, rho, period=period, below_threshold=args.below_threshold, tol=args.tol,
-                  store_path=store_path, workers=args.workers, scheduler=args.scheduler,
-                  allow_mixed_versions=args.allow_mixed_versions, max_runs=args.max_runs, progress=progress,
-                  lumped=lum, prepared=prepared)
-    source = {"file": str(args.scene), "overrides": args.set, "scene": scene.to_dict()}
-    prov = rep.provenance("design", source,
-                          density=rho, period=args.period, tol=args.tol, below_threshold=args.below_threshold,
-                          store=str(store_path), result=d.summary())
-    write(d, scene, directory, prov)
-    if args.json:
-        print(dumps(d.summary(), nulls="nan"))
-    else:
-        print("\n".join(lines(d, scene)))
-        print(f"  written: {directory}/report.md, design.csv" + (", design_rho_pm.png" if d.p_m_fem else ""))
-    if not d.ok:
-        print(f"error: {d.message}", file=sys.stderr)
-        return 1
-    return 0

@@ -1,4 +1,4 @@
-"""``python -m comparisons work-precision --out DIR``: error against run time.
+"""The work-precision study (``python -m comparisons work-precision --out DIR``): error against run time.
 
 For each scene (a short pulse, the default scene, a long pulse): the lumped solver over its
 tolerance ``rtol``; the FE explicit over the mesh (element counts x2 per level, the step follows
@@ -13,20 +13,16 @@ sequence with the smaller estimated error (explicit or implicit), the same refer
 FE integrators of a scene. The stiff runs have their own reference (the stiff FE converges to
 another limit; its distance from the lumped model is reported). Run time: the FE's own
 ``runtime_s``, the lumped solver's best of three (warm). The steps: the cases (:data:`SCENES`,
-:data:`FULL`, :data:`QUICK`), the series (:func:`study`), then the table, plot and report
-(:mod:`comparisons.work_precision_report`).
+:data:`FULL`, :data:`QUICK`), the series (:func:`work_precision`), then the table and report
+(:mod:`comparisons.work_precision.report`, its measures :mod:`comparisons.work_precision.measures`, its
+plot :mod:`comparisons.work_precision.plots`).
 """
 import math
 import time
 
-from base.checks import did_you_mean
-from base.cli import add_common
-from base.progress import progress_bar, show_progress
-from base.strict_json import dumps
+from base.progress import progress_bar
 
-from . import report as rep
-from .errors import BadInput
-from .work_precision_report import RTOL_REF, crossover, reference, summary, winners, write
+from .measures import RTOL_REF, crossover, reference, winners
 
 US = 1e-6
 #: the short pulse is a single hump: under the endless 5 us train the FE ratchets on to its time cap
@@ -75,7 +71,7 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
     import fem
     from lumped.scene import with_overrides
 
-    from .fem_view import fem_row
+    from ..fem_view import fem_row
 
     rows = []
     seq = elements if implicit is None else implicit
@@ -120,7 +116,7 @@ def warm_up(scene):
                                        "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period}))
 
 
-def study(base, scenes, quick=False, progress=False):
+def work_precision(base, scenes, quick=False, progress=False):
 
     from fem.model import build_model
 
@@ -156,53 +152,3 @@ def study(base, scenes, quick=False, progress=False):
             stiff[sc] = {"rows": rows, "ref": ref, "ref_err": err / ref, "from": which}
     bar.close()
     return out, stiff
-
-
-def add_parser(sub):
-    p = sub.add_parser("work-precision",
-                       help="error against run time: lumped over rtol, FE over mesh and step")
-    p.add_argument("--out", default="out/work_precision",
-                   help="output directory (default out/work_precision)")
-    p.add_argument("--scenes", default="short,default,long",
-                   help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
-    p.add_argument("--quick", action="store_true",
-                   help="a small version (default scene, coarse meshes): seconds")
-    add_common(p, set_=False)  # --json, --quiet
-    p.set_defaults(func=main)
-    return p
-
-
-def main(args):
-    from fem.settings import load_scene
-
-    from .crosscheck import DEFAULT_SCENE
-
-    names = [x.strip() for x in args.scenes.split(",")]
-    for n in names:
-        if n not in SCENES:
-            raise BadInput(f"--scenes: unknown scene '{n}'{did_you_mean(n, SCENES)}; scenes: "
-                           f"{', '.join(SCENES)}")
-    if args.quick and names != ["default"]:
-        if args.scenes != "short,default,long":
-            raise BadInput("--quick runs the default scene only")
-        names = ["default"]
-    directory = rep.out_dir(args.out, "comparisons work-precision")
-    base = load_scene(DEFAULT_SCENE)
-    # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
-    out, stiff = study(base, names, quick=args.quick, progress=show_progress(args))
-    prov = rep.provenance("work-precision",
-                          {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
-                          quick=args.quick)
-    write(directory, prov, out, stiff)
-    s = summary(out, stiff)
-    if args.json:
-        print(dumps(s, nulls="nan"))
-    else:
-        for n in names:
-            d = s[n]
-            c = d["crossover"]
-            print(f"{n}: FE reference {d['fem_reference']:.3f} +- "
-                  f"{d['fem_reference'] * d['fem_reference_err']:.3f} kg/m^3"
-                  + ("" if c is None else f"; implicit/explicit cost at equal error {c['ratio']:.3g}"))
-        print(f"written: {directory}/report.md, work_precision.csv, work_precision.png")
-    return 0

@@ -1,4 +1,4 @@
-"""The search of the FE-verified design (:mod:`comparisons.design`) on one mesh: a secant iteration in
+"""The search of the FE-verified design (:mod:`comparisons.design.study`) on one mesh: a secant iteration in
 ``p_m`` on the mesh-corrected FE density, safeguarded by the bracket of the runs so far.
 
 The first step takes a given slope (the lumped model's ``d rho_end / d p_m``), the next ones the
@@ -17,7 +17,7 @@ BRACKET_RTOL = 1e-4
 @dataclass(frozen=True)
 class Step:
     """One FE evaluation of the search: amplitude, mesh-corrected density, zero porosity reached,
-    mesh index, the :class:`comparisons.fem_points.Point`."""
+    mesh index, the :class:`comparisons.design.runs.Point`."""
 
     p_m: float
     rho: float

@@ -21,7 +21,7 @@ train is its one pulse; the stiff limit runs on the coarsest meshes its error ne
 import math
 from dataclasses import dataclass
 
-from . import cause_runs as runs
+from . import runs
 
 CAUSES = ("uniformity", "elastic", "recompaction")
 #: Below this relative size a part counts as no cause ("none"), whatever its error.
@@ -50,8 +50,8 @@ class Split:
     ``scene``: the scene compared (with ``pulse.cycles`` set where the endless train is compared on
     a finite one); ``lumped``, ``lumped_one``: :class:`lumped.solver.LumpedResult` of the train and
     of one pulse (the same object for a one-pulse scene); ``train``, ``one``, ``stiff``:
-    :class:`comparisons.cause_runs.Ladder` (``one is train`` for a one-pulse scene; ``stiff`` None
-    when skipped, ``quick``); ``stiff_limit``: :class:`comparisons.cause_runs.StiffLimit`;
+    :class:`comparisons.crosscheck.runs.Ladder` (``one is train`` for a one-pulse scene; ``stiff`` None
+    when skipped, ``quick``); ``stiff_limit``: :class:`comparisons.crosscheck.runs.StiffLimit`;
     ``notes``: what the comparison did differently from the scene as given, in words;
     ``lumped_runtime_s``: the run time of the lumped model on the train compared (s)."""
 

@@ -1,11 +1,11 @@
 """The paper's curves (subsets of Figs. 2-6, :mod:`lumped.figures`) with FE points of the atlas's point
-model on them (``python -m comparisons uniformity --figures``)."""
+model on them (``python -m comparisons atlas --figures``, ``uniformity --figures``)."""
 import math
 from pathlib import Path
 
 import numpy as np
 
-from . import atlas as at
+from . import study as at
 
 #: (figure, curve index, key, values SI) of the FE points.
 FIG_POINTS = (
@@ -47,7 +47,7 @@ def plot(rows, directory):
 
     from lumped.figures import figure_curves, figure_data
 
-    from .sweeps.plot import unit_of
+    from ..sweeps.plot import unit_of
 
     figs = sorted({n for n, *_ in FIG_POINTS})
     ncol = 3

@@ -1,5 +1,5 @@
-"""One case of the stability study (:mod:`comparisons.stability`): both models under a wall-clock limit
-(:func:`both_models`, each in a child process, :func:`comparisons.time_limit.call_limited`), or
+"""One case of the stability study (:mod:`comparisons.stability.study`): both models under a wall-clock limit
+(:func:`both_models`, each in a child process, :func:`comparisons.stability.time_limit.call_limited`), or
 refused up front with the reason (:func:`fem_plan`: a scene the FE refuses, or an FE run whose
 estimate (:mod:`fem.cost`) exceeds :data:`MAX_ELEMENT_STEPS` element-steps of work)."""
 import math
@@ -36,7 +36,7 @@ FEM_KEYS = ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_en
 def _fem(plan):
     import fem
 
-    from .fem_view import fem_row
+    from ..fem_view import fem_row
 
     r = fem.run(plan)
     row = fem_row(r, plan)

@@ -1,5 +1,5 @@
-"""The validity atlas of the lumped model: the split by cause (:mod:`comparisons.causes`) over the
-parameters that decide it, per powder, on the sweep runner.
+"""The validity atlas of the lumped model: the split by cause (:mod:`comparisons.crosscheck.causes`)
+over the parameters that decide it, per powder, on the sweep runner.
 
 Panels (per powder): ``(T, r_m/R0)`` without a shell and with the paper's shell ``R_c0/R0 = 1.1``;
 ``(T, R_c0/R0)`` at ``r_m/R0 = 0.1``; ``(T, p_m/p_m0*)`` at ``r_m/R0 = 0.1``, ``R_c0/R0 = 1.1``
@@ -17,8 +17,10 @@ import math
 
 import numpy as np
 
+from ..errors import BadInput
+
 R0 = 10e-3
-POINT = "comparisons.atlas:point_model"
+POINT = "comparisons.atlas.study:point_model"
 PERIODS_US = tuple(float(x) for x in np.round(np.geomspace(2.0, 300.0, 10), 3))
 RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
 SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
@@ -53,9 +55,9 @@ def mesh_of(r_m_R0, fine=FINE):
 
 
 def point_model(scene):
-    """One point of the atlas: :func:`comparisons.causes.split` at two meshes (the scene's and half
+    """One point of the atlas: :func:`comparisons.crosscheck.causes.split` at two meshes (the scene's and half
     of it); a JSON-able dict (SI)."""
-    from . import causes
+    from ..crosscheck import causes
 
     sp = causes.split(scene, levels=2, max_steps=MAX_STEPS)
     tr, one, st = sp.train, sp.one, sp.stiff
@@ -83,7 +85,7 @@ def point_model(scene):
            "fem_runs": sum(len(x.rows) for x in runs) + sp.stiff_limit.search_runs - 1,
            "fem_steps": sum(r["steps"] for x in runs for r in x.rows),
            "notes": " ".join(sp.notes)}
-    from .cause_runs import gain_per_period
+    from ..crosscheck.runs import gain_per_period
 
     last = tr.results[-1]
     out["train_gain_per_period"] = (0.0 if fin["ended_by"] in ("rest", "zero_porosity") else
@@ -139,7 +141,7 @@ def cases(pts, amplitudes, fine=FINE):
     from fem.settings import scene_from_dict
     from lumped.scene import SceneError
 
-    from .sweeps.spec import Case, case_key
+    from ..sweeps.spec import Case, case_key
 
     out = []
     for k, (p, T, x, rc, f, _) in enumerate(pts):
@@ -159,9 +161,9 @@ def cases(pts, amplitudes, fine=FINE):
 
 def run(case_list, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False):
     """Run the cases on the sweep runner (resumable store); returns (SweepReport, stored row per case)."""
-    from .sweeps.caselist import CaseList
-    from .sweeps.runner import run_sweep
-    from .sweeps.store import Store
+    from ..sweeps.caselist import CaseList
+    from ..sweeps.runner import run_sweep
+    from ..sweeps.store import Store
 
     with Store(store_path) as st:
         report = run_sweep(CaseList("atlas", tuple(case_list)), st, POINT, workers=workers,
@@ -193,3 +195,41 @@ def ok_rows(rows):
         for c in ("uniformity", "elastic", "recompaction"))]
 
 
+#: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`).
+MAX_ELEMENT_STEPS = 3e10
+
+
+def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
+    """Estimate the map's FE cost before anything runs and refuse (:class:`BadInput`) a map above
+    ``max_element_steps``, naming the estimate and the largest point. Each point's split
+    (:func:`comparisons.crosscheck.causes.split`) runs two ladders of two meshes, the scene's train and one
+    pulse (:func:`fem.refine.refined_plans`: each level's step estimate, :mod:`fem.cost`, an
+    upper estimate), and the stiff-limit search (not counted: the estimate is what the ladders alone
+    need, so a map refused needs at least that). A point the FE refuses by its own limits is left to
+    fail when run (at once). Returns the estimate (element-steps: steps x elements, summed)."""
+    from base.errors import InputError
+    from fem.refine import refined_plans
+    from lumped.scene import with_overrides
+
+    total, worst = 0.0, (0.0, None)
+    for c in cases:
+        if c.scene is None:
+            continue
+        cost = 0.0
+        for scene in (c.scene, with_overrides(c.scene, {"pulse.cycles": 1})):
+            try:
+                plans = refined_plans(scene, 2, finest=True, max_steps=math.inf, command="uniformity")
+            except InputError:
+                continue
+            cost += sum(p.estimate.steps * p.estimate.elements for p in plans)
+        total += cost
+        worst = max(worst, (cost, c), key=lambda w: w[0])
+    if total > max_element_steps:
+        c = worst[1]
+        raise BadInput(f"the map's FE ladders are estimated at {total:.3g} element-steps (steps x elements, "
+                       f"{len(cases)} points at --elements {c.axes['fem.elements_powder']} and half of it, "
+                       f"the train and one pulse), more than --max-element-steps {max_element_steps:.3g}; "
+                       f"the largest point, T = {c.axes['pulse.period'] * 1e6:g} us, R_c0 = "
+                       f"{c.axes['geometry.shell_radius'] * 1e3:g} mm, {worst[0]:.3g}: use fewer or shorter "
+                       f"periods, fewer points, fewer elements, or raise the limit")
+    return total

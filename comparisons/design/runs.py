@@ -1,5 +1,5 @@
 """FE runs of one scene at chosen pulses and meshes, kept in a store (what the FE-verified design
-evaluates, :mod:`comparisons.design`).
+evaluates, :mod:`comparisons.design.study`).
 
 A point is the scene with the pulse ``(p_m, T)`` on one mesh level of the refinement the
 cross-check uses (:func:`fem.refine.refined_plans`, :func:`fem.refine.refined`).
@@ -62,7 +62,7 @@ class Point:
 
 
 def _case(scene, index):
-    from .sweeps.spec import Case, case_key
+    from ..sweeps.spec import Case, case_key
 
     pu = scene.pulse
     fs = scene.fem
@@ -121,10 +121,10 @@ class FemPoints:
         :class:`base.errors.RunFailed` naming its pulse and mesh."""
         from fem.plan import prepare
 
-        from .sweeps import registry as models
-        from .sweeps.caselist import CaseList
-        from .sweeps.runner import run_sweep
-        from .sweeps.store import Store
+        from ..sweeps import registry as models
+        from ..sweeps.caselist import CaseList
+        from ..sweeps.runner import run_sweep
+        from ..sweeps.store import Store
 
         cases = [_case(self.scene_at(p, T, m), i) for i, (p, T, m) in enumerate(items)]
         idents = [(c.key, c.scene_hash) for c in cases]

@@ -1,21 +1,19 @@
-"""The validity atlas's plots and report (:mod:`comparisons.atlas`, :mod:`comparisons.criterion`): maps of
-each cause with their 1 % and 5 % contours (:func:`comparisons.sweeps.plot.plot_map`), of the FE
-porosity spread and of the dominant cause; the collapse of each cause on its groups with the fitted
-boundary; the prose, written from the measured numbers."""
-import math
+"""The validity atlas's plots: maps of each cause with their 1 % and 5 % contours
+(:func:`comparisons.sweeps.plot.plot_map`), of the FE porosity spread and of the dominant cause; the
+collapse of each cause on its groups with the fitted boundary."""
 from pathlib import Path
 
 import numpy as np
 
 from lumped.groups import features, score
 
-from . import atlas as at
-from .causes import CAUSES, MEANING
+from ..crosscheck.causes import CAUSES
+from . import study as at
 from .criterion import THRESHOLD, row_groups
 
-R0 = at.R0
-DOMINANT = at.DOMINANT
 COLOURS = ("0.85", "C2", "C3", "C4")
+
+
 #: (panel name) -> (y axis key, where-keys of the store beyond the powder)
 AXIS = {"r_m_R0": "geometry.rod_radius", "R_c0_R0": "geometry.shell_radius", "fraction": "pulse.amplitude"}
 
@@ -23,9 +21,9 @@ AXIS = {"r_m_R0": "geometry.rod_radius", "R_c0_R0": "geometry.shell_radius", "fr
 def _where(fixed, amplitude):
     w = {}
     if "R_c0_R0" in fixed:
-        w["geometry.shell_radius"] = fixed["R_c0_R0"] * R0
+        w["geometry.shell_radius"] = fixed["R_c0_R0"] * at.R0
     if "r_m_R0" in fixed:
-        w["geometry.rod_radius"] = fixed["r_m_R0"] * R0
+        w["geometry.rod_radius"] = fixed["r_m_R0"] * at.R0
     if "fraction" in fixed:
         w["pulse.amplitude"] = fixed["fraction"] * amplitude
     return w
@@ -40,8 +38,8 @@ def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
     import matplotlib.pyplot as plt
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
-    from .errors import BadInput
-    from .sweeps.plot import grid, human, label, plot_map, points
+    from ..errors import BadInput
+    from ..sweeps.plot import grid, human, label, plot_map, points
 
     files = []
     for p in powders:
@@ -75,7 +73,7 @@ def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
                 axs[4].set_xlabel(label("pulse.period"))
                 axs[4].set_ylabel(label(y))
                 handles = [plt.Rectangle((0, 0), 1, 1, color=col) for col in COLOURS]
-                axs[4].legend(handles, DOMINANT, fontsize=7, loc="best")
+                axs[4].legend(handles, at.DOMINANT, fontsize=7, loc="best")
                 axs[4].set_title(f"{p}, {name}: dominant cause", fontsize=9)
             except BadInput as err:
                 axs[0].text(0.5, 0.5, str(err), ha="center", transform=axs[0].transAxes, wrap=True)
@@ -151,88 +149,5 @@ def plot_collapse(rows, crit, directory):
     return "atlas_collapse.png"
 
 
-def names(gs):
-    return gs[0] if len(gs) == 1 else ", ".join(gs[:-1]) + " and " + gs[-1]
-
-
 def coord_name(g):
     return f"log10(1 + {g})" if g in ("shell_transit", "mass_ratio") else f"log10({g})"
-
-
-# -- prose from the numbers ---------------------------------------------------------------------
-def trusted(r):
-    return max(abs(float(r[f"rel_diff_{c}"])) for c in CAUSES) <= THRESHOLD
-
-
-def ranges(values):
-    """Sorted values as text (``a``, ``a - b``) of runs of consecutive grid values."""
-    return ", ".join(f"{a:g}" if a == b else f"{a:g}-{b:g}" for a, b in values)
-
-
-def panel_text(rows, powder, name, ykey, yname):
-    """Where a panel's points are trusted: for each y value the periods (us) with all three causes
-    within 1 %, and the dominant cause of the others."""
-    mine = [r for r in rows if r["powder"] == powder and name in r["panels"].split(";")]
-    if not mine:
-        return None
-    Ts = sorted({float(r["T"]) for r in mine})
-    parts = []
-    for yv in sorted({float(r[ykey]) for r in mine}):
-        ok = [Ts.index(float(r["T"])) for r in mine if float(r[ykey]) == yv and trusted(r)]
-        runs, start = [], None
-        for i in range(len(Ts) + 1):
-            if i in ok and start is None:
-                start = i
-            if i not in ok and start is not None:
-                runs.append((Ts[start] * 1e6, Ts[i - 1] * 1e6))
-                start = None
-        parts.append(f"{yname} {yv:g}: " + (f"T = {ranges(runs)} us" if runs else "none"))
-    n_ok = sum(trusted(r) for r in mine)
-    dom = {}
-    for r in mine:
-        if not trusted(r):
-            dom[r["dominant_cause"]] = dom.get(r["dominant_cause"], 0) + 1
-    why = ", ".join(f"{c} at {n}" for c, n in sorted(dom.items(), key=lambda kv: -kv[1]))
-    return (f"**{powder}, {name}**: within 1 % at {n_ok} of {len(mine)} points; " + "; ".join(parts)
-            + (f". Elsewhere the dominant cause is {why} point(s)." if why else "."))
-
-
-def engineer_text(rows, crit):
-    """A few sentences: where the lumped number may be trusted to 1 %, and why not elsewhere."""
-    n = len(rows)
-    ok = [r for r in rows if trusted(r)]
-    dom = {c: sum(r["dominant_cause"] == c for r in rows if not trusted(r)) for c in CAUSES}
-    worst = {c: max(rows, key=lambda r: abs(float(r[f"rel_diff_{c}"]))) for c in CAUSES}
-    out = [f"Of {n} atlas points the lumped end density is within 1 % of the field model's at {len(ok)} "
-           f"({100 * len(ok) / max(n, 1):.0f} %)."]
-    for c in sorted(CAUSES, key=lambda c: -dom[c]):
-        b = crit["causes"][c]
-        w = worst[c]
-        out.append(f"{c.capitalize()} is the main reason at {dom[c]} of the other points ({MEANING[c]}). "
-                   f"Its size is decided by {names(b['groups'])} (the 1 % boundary "
-                   f"misclassifies {100 * b['misclassified_test']:.1f} % of the held-out points); at worst "
-                   f"{100 * float(w[f'rel_diff_{c}']):+.1f} % ({w['powder']}, "
-                   f"T = {float(w['T']) * 1e6:.3g} us, r_m/R0 = {float(w['r_m_R0']):g}, "
-                   f"R_c0/R0 = {float(w['R_c0_R0']):g}, p_m/p_m0* = {float(w['fraction']):g}).")
-    cb = crit["combined"]
-    out.append(f"The combined rule (all three within 1 %) misclassifies "
-               f"{100 * cb['misclassified_test']:.1f} % of the {crit['points']['test']} held-out points; it "
-               f"would trust {cb['false_trust_test']} of them wrongly.")
-    return " ".join(out)
-
-
-def convergence_text(rows):
-    """How converged the atlas is: the change between its two meshes and the stiff limit."""
-    def q(key):
-        v = np.array([float(r[key]) for r in rows if math.isfinite(float(r[key]))])
-        return (float(np.median(v)), float(v.max())) if v.size else (math.nan, math.nan)
-
-    parts = [f"{what} median {100 * q(k)[0]:.2g} %, at most {100 * q(k)[1]:.2g} %"
-             for what, k in (("train", "conv_train"), ("one pulse", "conv_one"),
-                             ("stiff limit", "conv_stiff"))]
-    scales = sorted({float(r["stiff_scale"]) for r in rows})
-    unconv = sum(str(r["stiff_converged"]).lower() not in ("true", "1") for r in rows)
-    return ("Mesh change between the two meshes (|fine - coarse| / lumped, the size of the first-order "
-            "correction: the extrapolated values' error is about this again): " + "; ".join(parts)
-            + f". Stiff limit at elastic scales {', '.join(f'{s:g}' for s in scales)}; not shown converged "
-            f"at {unconv} point(s).")

@@ -1,0 +1,196 @@
+"""``python -m comparisons atlas --out DIR`` (also spelled ``uniformity --atlas``) and ``python -m
+comparisons uniformity --out DIR``: where the lumped model holds, by cause.
+
+The steps: the points (:mod:`comparisons.atlas.study`: panels over ``(T, r_m/R0)`` without a shell
+and with the paper's, ``(T, R_c0/R0)`` and ``(T, p_m/p_m0*)``; ``--figures`` adds points on the
+paper's curves, :mod:`comparisons.atlas.paper_points`) -> the split by cause at each (the sweep
+runner: a resumable store in ``DIR/store.sqlite``, ``--workers``, ``--scheduler``) -> the table
+(``atlas.csv``) -> the criterion (:mod:`comparisons.atlas.criterion`, ``criterion.json``) -> the
+maps and the collapse plots (:mod:`comparisons.atlas.plots`) -> ``report.md``
+(:mod:`comparisons.atlas.report`, prose from the numbers).
+
+``atlas`` (``uniformity --atlas``) runs the atlas's own grid and writes its table and criterion into
+``--data-dir`` (default ``lumped/data``, the data the package ships and :mod:`lumped.validity`
+reads): regenerating the atlas refreshes the data, the criterion and the report in one command.
+Without it the grid is
+``--periods``, ``--rods``, ``--shells``, ``--fractions`` (``uniformity``: a smaller map).
+"""
+from pathlib import Path
+
+from base.argtypes import positive_float
+from base.checks import did_you_mean
+from base.cli import add_common
+from base.progress import show_progress
+from base.strict_json import dumps
+
+from .. import report as rep
+from ..errors import BadInput
+from ..sweeps.cli import add_runner_options
+from . import plots as ap
+from . import report as ar
+from . import study as at
+
+MAP_PERIODS_US = (5.0, 15.0, 50.0, 150.0)
+MAP_RODS = (0.0, 0.3, 0.6, 0.9)
+MAP_SHELLS = (1.0, 1.1, 1.5, 3.0)
+MAP_FRACTIONS = (0.2, 0.45, 0.75)
+DATA_DIR = Path(__file__).resolve().parents[2] / "lumped" / "data"
+
+
+def _floats(text, what, positive=True):
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise BadInput(f"{what} must be numbers separated by commas (got '{text}')") from None
+    if positive and any(not x > 0 for x in v):
+        raise BadInput(f"{what} must be > 0 (got '{text}')")
+    return v
+
+
+def add_parser(sub):
+    """``uniformity`` (a map over ``--periods``, ``--rods``, ``--shells``, ``--fractions``; with
+    ``--atlas`` the atlas's own grid) and ``atlas`` (the same as ``uniformity --atlas``)."""
+    p = sub.add_parser("uniformity", help="where the lumped model holds: the split by cause over (T, r_m), "
+                                          "(T, R_c0), (T, p_m); --atlas: the shipped validity atlas")
+    p.add_argument("--atlas", action="store_true",
+                   help="the atlas's own grid; writes atlas.csv and criterion.json into --data-dir too")
+    _options(p, "--atlas writes", "out/uniformity, out/atlas", grid_options=True)
+    a = sub.add_parser("atlas", help="the shipped validity atlas of the lumped model (the atlas's own grid; "
+                                     "writes atlas.csv and criterion.json into --data-dir too)")
+    _options(a, "it writes", "out/atlas", grid_options=False)
+    a.set_defaults(atlas=True, periods=None, rods=None, shells=None, fractions=None)
+    return p
+
+
+def _options(p, writes, default_out, grid_options):
+    p.add_argument("--data-dir", default=str(DATA_DIR), help=f"where {writes} the shipped data "
+                                                             "(default the package's lumped/data)")
+    p.add_argument("--out", default=None, help=f"output directory (default {default_out})")
+    p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
+    if grid_options:
+        p.add_argument("--periods", default=None, help="pulse periods T in us (default "
+                                                       + ",".join(f"{v:g}" for v in MAP_PERIODS_US) + ")")
+        p.add_argument("--rods", default=None, help="r_m/R0 of the (T, r_m) panels (default "
+                                                    + ",".join(f"{v:g}" for v in MAP_RODS) + ")")
+        p.add_argument("--shells", default=None, help="R_c0/R0 of the (T, R_c0) panel (default "
+                                                      + ",".join(f"{v:g}" for v in MAP_SHELLS) + ")")
+        p.add_argument("--fractions", default=None, help="p_m/p_m0* of the (T, p_m) panel (default "
+                                                         + ",".join(f"{v:g}" for v in MAP_FRACTIONS) + ")")
+    p.add_argument("--powders", default="AM,alpha-AM", help="powders (default %(default)s)")
+    p.add_argument("--elements", type=int, default=at.FINE,
+                   help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
+                        f"default {at.FINE})")
+    p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
+    p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
+                   help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
+                        f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
+    add_runner_options(p)
+    add_common(p, set_=False, quiet=False)  # --json
+    p.set_defaults(func=main)
+
+
+def grid(args):
+    """(periods us, rods, shells, fractions) of the run."""
+    if args.atlas:
+        given = [k for k in ("periods", "rods", "shells", "fractions") if getattr(args, k) is not None]
+        if given:
+            raise BadInput(f"--atlas runs the atlas's own grid: drop --{', --'.join(given)}")
+        return at.PERIODS_US, at.RODS, at.SHELLS, at.FRACTIONS
+    periods = _floats(args.periods, "--periods") if args.periods else MAP_PERIODS_US
+    rods = _floats(args.rods, "--rods", positive=False) if args.rods else MAP_RODS
+    shells = _floats(args.shells, "--shells") if args.shells else MAP_SHELLS
+    fractions = _floats(args.fractions, "--fractions") if args.fractions else MAP_FRACTIONS
+    if any(not 0 <= x < 1 for x in rods):
+        raise BadInput(f"--rods: r_m/R0 must lie in [0, 1) (got '{args.rods}')")
+    if any(x < 1 for x in shells):
+        raise BadInput(f"--shells: R_c0/R0 must be >= 1 (got '{args.shells}')")
+    if any(not 0 < x < 1 for x in fractions):
+        raise BadInput(f"--fractions: p_m/p_m0* must lie in (0, 1) (got '{args.fractions}')")
+    return periods, rods, shells, fractions
+
+
+def main(args):
+    from lumped.powders import POWDERS
+
+    periods, rods, shells, fractions = grid(args)
+    powders = tuple(x.strip() for x in args.powders.split(","))
+    for p in powders:
+        if p not in POWDERS:
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, POWDERS)}; built-in: "
+                           f"{', '.join(POWDERS)}")
+    if args.elements < 4:
+        raise BadInput(f"--elements must be >= 4 (got {args.elements})")
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
+    progress = show_progress(args)
+    amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
+    pts = at.points(powders, periods, rods, shells, fractions)
+    if args.figures:
+        from . import paper_points
+
+        pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
+    cases = at.cases(pts, amplitudes, args.elements)
+    at.check_cost(cases, args.max_element_steps)  # before anything is written
+    out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
+    directory = rep.out_dir(out, "comparisons uniformity")
+    data_dir = rep.out_dir(args.data_dir, "comparisons uniformity --atlas") if args.atlas else None
+    store_path = Path(args.store) if args.store else directory / "store.sqlite"
+    # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
+    sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
+                           args.allow_mixed_versions)
+    rows = at.table(pts, stored, amplitudes)
+    prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
+                          periods_us=periods, rods=rods, shells=shells, fractions=fractions,
+                          fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
+                          p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
+                          sweep=sweep.lines())
+    cols = list(at.COORDS)
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    rep.write_csv(directory / "atlas.csv", rows, prov, cols)
+    from . import criterion
+
+    panel_rows = [r for r in at.ok_rows(rows) if any(not n.startswith("fig") for n in r["panels"].split(";"))]
+    crit = criterion.fit(panel_rows, amplitudes) if panel_rows else None
+    if crit is not None:
+        crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
+        crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
+        text = dumps(crit, indent=1, sort_keys=True, nulls="nan")
+        (directory / "criterion.json").write_text(text)
+        if data_dir is not None:
+            rep.write_csv(data_dir / "atlas.csv", [{k: r.get(k) for k in SHIPPED} for r in rows], prov,
+                          SHIPPED)
+            (data_dir / "criterion.json").write_text(text)
+    panels = {n for *_, names in pts for n in names}
+    maps = ap.plot_maps(store_path, powders, amplitudes, {c.key for c in cases}, directory, panels)
+    extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
+    if args.figures:
+        from . import paper_points
+
+        extra.append(paper_points.plot(rows, directory))
+    ar.write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, sweep, args)
+    out = {"points": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
+           "within_1pct": sum(ar.trusted(r) for r in panel_rows), "fem_runs": sum(
+               int(r.get("fem_runs") or 0) for r in rows),
+           "misclassified_test": None if crit is None else crit["combined"]["misclassified_test"],
+           "wall_s": sweep.wall_s}
+    if args.json:
+        print(dumps(out, nulls="nan"))
+    else:
+        print(f"{out['points']} points ({out['failed']} failed), {out['fem_runs']} FE runs; within 1 % at "
+              f"{out['within_1pct']} of {len(panel_rows)}"
+              + ("" if crit is None else f"; the criterion misclassifies "
+                 f"{100 * out['misclassified_test']:.1f} % of the held-out points"))
+        print(f"written: {directory}/report.md, atlas.csv, criterion.json, " + ", ".join(maps + extra)
+              + (f"; the shipped data in {data_dir}" if data_dir is not None else ""))
+    return 0
+
+
+#: The columns of the shipped atlas (lumped/data/atlas.csv): coordinates, the parts and what
+#: qualifies them.
+SHIPPED = (list(at.COORDS) + ["rel_diff", "rel_err", "rel_diff_uniformity", "rel_diff_uniformity_err",
+                              "rel_diff_elastic", "rel_diff_elastic_err", "rel_diff_recompaction",
+                              "rel_diff_recompaction_err", "dominant_cause", "lumped_rho_end",
+                              "lumped_ended_by", "fem_rho_end", "theta_spread", "stiff_scale",
+                              "stiff_converged", "conv_train", "conv_one", "conv_stiff", "fem_ended_by",
+                              "train_gain_per_period", "cycles", "elements_powder"])

@@ -1,0 +1,109 @@
+"""The cross-check (``python -m comparisons crosscheck [SCENE] --out DIR [--json] [--quick]``): both
+models on one scene, and where their difference comes from.
+
+The lumped model once; the FE at ``levels`` meshes refined by 2 (finest: the scene's own mesh;
+the implicit step refined with it), its ``rho_end`` (the unloaded density, docs/fem.md) extrapolated
+by :func:`fem.refine.richardson` with the observed order and an estimated error; the verdict:
+the signed relative difference ``(fem - lumped) / lumped`` with its numerical uncertainty
+(``fem_rho_err / lumped``) and the FE's porosity spread against the uniform value; and the split of
+the difference by cause (:mod:`comparisons.crosscheck.causes`: uniformity, elastic, recompaction), from the
+runs it adds (one pulse, the stiff limit; ``--quick`` leaves the stiff limit out).
+
+Where the lumped run ends by creep (an endless train, docs/model.md) the FE cannot follow it: both are
+then run on a finite train of ``cycles`` periods (:data:`comparisons.crosscheck.runs.CREEP_CYCLES` at most),
+as the report says (:mod:`comparisons.crosscheck.report`, its plots :mod:`comparisons.crosscheck.plots`).
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+from base.progress import progress_bar
+from lumped.scene import Scene
+
+from . import causes
+from .plots import ladders
+
+DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "default.toml"
+JSON_KEYS = ("lumped_rho_end", "fem_rho_end", "fem_rho_err", "rel_diff", "fem_theta_min", "fem_theta_max",
+             "fem_theta_std", "lumped_runtime_s", "fem_runtime_s", "rel_diff_uniformity",
+             "rel_diff_uniformity_err", "rel_diff_elastic", "rel_diff_elastic_err", "rel_diff_recompaction",
+             "rel_diff_recompaction_err", "dominant_cause")
+
+
+@dataclass(frozen=True)
+class CrossCheck:
+    """The comparison of one scene: ``split`` (:class:`comparisons.crosscheck.causes.Split`, all the runs) and
+    the lumped model's run time (s). The names below are those of the scene's train."""
+
+    split: causes.Split
+    lumped_runtime_s: float
+
+    @property
+    def scene(self):
+        return self.split.scene
+
+    @property
+    def lumped(self):
+        return self.split.lumped
+
+    @property
+    def fem_rows(self):
+        return list(self.split.train.rows)
+
+    @property
+    def fem_results(self):
+        return list(self.split.train.results)
+
+    @property
+    def extrapolation(self):
+        return self.split.train.extrapolation
+
+    @property
+    def notes(self):
+        return self.split.notes
+
+    @property
+    def rel_diff(self):
+        return self.split.rel_diff
+
+    @property
+    def rel_err(self):
+        return self.split.rel_err
+
+    def summary(self):
+        fin = self.fem_rows[-1]
+        runs = ladders(self.split)
+        out = {"lumped_rho_end": float(self.lumped.rho_end), "fem_rho_end": float(self.extrapolation.value),
+               "fem_rho_err": float(self.extrapolation.error), "rel_diff": float(self.rel_diff),
+               "fem_theta_min": fin["theta_min"], "fem_theta_max": fin["theta_max"],
+               "fem_theta_std": fin["theta_std"], "lumped_runtime_s": float(self.lumped_runtime_s),
+               "fem_runtime_s": float(sum(r["runtime_s"] for lad in runs for r in lad.rows))}
+        out.update(self.split.summary())
+        return {k: out[k] for k in JSON_KEYS}
+
+
+def warm_lumped(scene):
+    """Load the lumped model's compiled kernel (the first call in a process loads it from the cache,
+    which is not the model's cost): one step of the scene's run, no result."""
+    from lumped.solver import Prepared
+
+    Prepared(scene, max_steps=1).result(scene.pulse.amplitude, scene.pulse.period)
+
+
+def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
+               quick: bool = False) -> CrossCheck:
+    """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
+    warm_lumped(scene)
+    bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
+
+    def tick(label):
+        bar.set_postfix_str(label)
+        bar.update(1)
+
+    try:
+        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick)
+    finally:
+        bar.close()
+    return CrossCheck(sp, sp.lumped_runtime_s)
+
+
+# -- output --------------------------------------------------------------------------------------
