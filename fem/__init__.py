@@ -40,7 +40,7 @@ def _refresh_numba_cache():
 _refresh_numba_cache()
 
 _EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "plan",
-            "refined_plans": "refine", "solve": "solver", "FemRunError": "solver", "build_model": "model",
+            "refined_plans": "refine", "integrate": "solver", "FemRunError": "solver", "build_model": "model",
             "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
             "FemSettings": "settings", "load_scene": "settings", "scene_from_dict": "settings"}
 __all__ = list(_EXPORTS)

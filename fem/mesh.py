@@ -35,11 +35,12 @@ def graded(a, b, n, ratio=1.0):
     return a + (b - a) * np.r_[0.0, np.cumsum(h) / h.sum()]
 
 
-def radial_nodes(r_m, R0, R_c0, n_powder, n_shell, shell_grading=1.0):
+def radial_nodes(r_m, R0, R_c0, elements_powder, elements_shell, shell_grading=1.0):
     """Nodal radii and element regions for given element counts (no shell region if ``R_c0 = R0``):
     uniform powder elements, shell elements graded by ``shell_grading`` (outermost / innermost
     element size)."""
-    return _join(graded(r_m, R0, n_powder), graded(R0, R_c0, n_shell, shell_grading) if R_c0 > R0 else None)
+    return _join(graded(r_m, R0, elements_powder),
+                 graded(R0, R_c0, elements_shell, shell_grading) if R_c0 > R0 else None)
 
 
 def _join(rp, rs):
@@ -100,27 +101,30 @@ def shell_sizes(L, h0, h_max):
     return sizes * (L / sizes.sum())
 
 
-def _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement):
+def _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, elements_powder, refinement):
     """``(L, h0, h_max)`` of the automatic shell mesh (:func:`scene_nodes`)."""
     L = R_c0 - R0
-    return L, (R0 - r_m) / n_p * c_ratio, min(L / N_SHELL, wavelength / N_WAVE) / refinement
+    return L, (R0 - r_m) / elements_powder * c_ratio, min(L / N_SHELL, wavelength / N_WAVE) / refinement
 
 
-def element_counts(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, refinement=1.0):
+def scene_counts(r_m, R0, R_c0, c_ratio, wavelength=math.inf, elements_powder=None, elements_shell=None,
+                 refinement=1.0):
     """``(powder, shell)`` element counts of :func:`scene_nodes` with the same arguments, computed
-    without building the mesh (a run is refused on its size before anything of that size exists)."""
-    n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
+    without building the mesh (a run is refused on its size before anything of that size exists;
+    a scene's: :func:`fem.model.element_counts`)."""
+    n = powder_count(r_m, R0, refinement) if elements_powder is None else int(elements_powder)
     if not R_c0 > R0:
-        return n_p, 0
-    if n_shell is not None:
-        return n_p, int(n_shell)
-    return n_p, shell_count(*_shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement))
+        return n, 0
+    if elements_shell is not None:
+        return n, int(elements_shell)
+    return n, shell_count(*_shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n, refinement))
 
 
-def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_shell=None, shell_grading=1.0,
-                refinement=1.0):
+def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, elements_powder=None, elements_shell=None,
+                shell_grading=1.0, refinement=1.0):
     """Nodal radii and element regions of a scene's mesh (docs/fem.md "Mesh": no region dictates the
-    step for the other). A count given (``n_powder``, ``n_shell``) is used as given (uniform powder,
+    step for the other). A count given (``elements_powder``, ``elements_shell``, the scene's ``[fem]``
+    keys) is used as given (uniform powder,
     shell graded by ``shell_grading``); ``None`` is the automatic mesh:
 
     - powder: :func:`powder_count` uniform elements of size ``h_p``;
@@ -133,13 +137,13 @@ def scene_nodes(r_m, R0, R_c0, c_ratio, wavelength=math.inf, n_powder=None, n_sh
 
     ``refinement`` divides the automatic sizes (refinement studies; a power of two there, below 1
     on the coarse levels of a study whose finest level is the scene's own mesh)."""
-    n_p = powder_count(r_m, R0, refinement) if n_powder is None else int(n_powder)
-    rp = np.linspace(r_m, R0, n_p + 1)
+    n = powder_count(r_m, R0, refinement) if elements_powder is None else int(elements_powder)
+    rp = np.linspace(r_m, R0, n + 1)
     if not R_c0 > R0:
         return _join(rp, None)
-    if n_shell is not None:
-        return _join(rp, graded(R0, R_c0, int(n_shell), shell_grading))
-    L, h0, h_max = _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n_p, refinement)
+    if elements_shell is not None:
+        return _join(rp, graded(R0, R_c0, int(elements_shell), shell_grading))
+    L, h0, h_max = _shell_limits(r_m, R0, R_c0, c_ratio, wavelength, n, refinement)
     return _join(rp, R0 + np.r_[0.0, np.cumsum(shell_sizes(L, h0, h_max))])
 
 

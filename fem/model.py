@@ -24,8 +24,7 @@ from lumped.pulse import SHAPES
 
 from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
-from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_nodes
-from .mesh import element_counts as mesh_counts
+from .mesh import POWDER, SHELL, element_masses, lumped_mass, scene_counts, scene_nodes
 
 
 @dataclass
@@ -122,18 +121,19 @@ def _speeds(scene):
 
 
 def element_counts(scene):
-    """``(powder, shell)`` element counts of the scene's mesh (:func:`fem.mesh.element_counts`),
+    """``(powder, shell)`` element counts of the scene's mesh (:func:`fem.mesh.scene_counts`),
     without building it."""
     g, fs = scene.geometry, scene.fem
-    return mesh_counts(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
-                       n_powder=fs.elements_powder, n_shell=fs.elements_shell, refinement=fs.refinement)
+    return scene_counts(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
+                        elements_powder=fs.elements_powder, elements_shell=fs.elements_shell,
+                        refinement=fs.refinement)
 
 
 def build_model(scene, copper_hardening=True):
     """The model of a scene (docs/fem.md). ``copper_hardening=False`` is for tests only."""
     g, pw, pu, fs = scene.geometry, scene.powder, scene.pulse, scene.fem
     r0, region = scene_nodes(g.rod_radius, g.powder_radius, g.shell_radius, *_speeds(scene),
-                             n_powder=fs.elements_powder, n_shell=fs.elements_shell,
+                             elements_powder=fs.elements_powder, elements_shell=fs.elements_shell,
                              shell_grading=fs.shell_grading, refinement=fs.refinement)
     powder = region == POWDER
     split = -1

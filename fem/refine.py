@@ -14,14 +14,14 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 from base.errors import InputError
-from lumped.scene import Scene, with_overrides
+from lumped.scene import Scene
 from lumped.solver import LumpedResult
 
 from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_memory
 from .model import element_counts
 from .plan import RunPlan, prepare
 from .scene_run import run
-from .settings import fem_scene
+from .settings import fem_scene, with_settings
 
 
 @dataclass(frozen=True)
@@ -79,17 +79,18 @@ def refined(scene: Scene, factor: float, integrator: str | None = None, dt: floa
     element counts the scene sets multiplied by it (rounded down), ``fem.refinement`` (the
     automatic sizes) multiplied by it; ``integrator`` pinned and, implicit, the step ``dt``, if
     given."""
+    scene = fem_scene(scene)
     fs = scene.fem
-    over = {"fem.refinement": fs.refinement * factor}
+    changes = {"refinement": fs.refinement * factor}
     for key in ("elements_powder", "elements_shell"):
         n = getattr(fs, key)
         if n is not None:
-            over[f"fem.{key}"] = max(1, math.floor(n * factor + 1e-9))
+            changes[key] = max(1, math.floor(n * factor + 1e-9))
     if integrator is not None:
-        over["fem.integrator"] = integrator
+        changes["integrator"] = integrator
     if dt is not None:
-        over["fem.dt"] = dt
-    return with_overrides(scene, over)
+        changes["dt"] = dt
+    return with_settings(scene, **changes)
 
 
 #: Fewest powder elements a level of a refinement study may have.
@@ -109,11 +110,11 @@ def check_levels(scene, levels, *, finest=False, command="fem refine"):
     if levels < 1:
         raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
     top = levels - 1 if finest else 0
-    n_p = element_counts(scene)[0]
-    if n_p * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
-        raise InputError(f"{command}: {levels} levels refined by 2 with the finest at {n_p} powder elements "
-                         f"would leave the coarsest with {n_p * 2.0 ** -top:.3g} (fewer than "
-                         f"{MIN_LEVEL_ELEMENTS}); use fewer levels or a finer mesh")
+    elements_powder = element_counts(scene)[0]
+    if elements_powder * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
+        raise InputError(f"{command}: {levels} levels refined by 2 with the finest at {elements_powder} "
+                         f"powder elements would leave the coarsest with {elements_powder * 2.0 ** -top:.3g} "
+                         f"(fewer than {MIN_LEVEL_ELEMENTS}); use fewer levels or a finer mesh")
     counts = [element_counts(refined(scene, 2.0 ** (k - top))) for k in range(levels)]
     lo, hi = LEVEL_RATIO
     for k, (a, b) in enumerate(pairwise(counts)):

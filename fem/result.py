@@ -120,7 +120,7 @@ class FemResult:
     (:func:`result_warnings`: e.g. the strain beyond :data:`ELASTIC_STRAIN_MAX`).
 
     Arrays are the final state: ``r0`` (initial nodal radii), ``x`` (current), ``v`` (with a shell,
-    the powder/shell interface has two nodes, ``left[n_powder]`` being the shell's); per element
+    the powder/shell interface has two nodes, ``left[elements_powder]`` being the shell's); per element
     ``left`` (its inner node: element ``e`` spans ``x[left[e]] .. x[left[e] + 1]``),
     ``theta``, ``rho`` (``m_e / V_e``), ``rho_unloaded``, ``sigma`` (n, 3: r, theta, z),
     ``Gamma0``, ``eps_p`` (copper), ``region``. ``mass_e`` (element masses) and ``mass_node``

@@ -17,7 +17,7 @@ from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
 from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density
-from .solver import FemRunError, solve
+from .solver import FemRunError, integrate
 
 
 def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
@@ -49,11 +49,11 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
     options = {"progress": progress, "integrator": plan.integrator, "t_max": plan.t_max}
     if writer is None:
         with plain_interrupt():  # Ctrl-C inside numba's return path: a plain KeyboardInterrupt
-            return solve(model, plan.settings, writer=None, **options)
+            return integrate(model, plan.settings, writer=None, **options)
     with deferred_interrupt() as interrupt:  # Ctrl-C surfaces between frames (FrameWriter.write)
         writer.interrupt = interrupt
         try:
-            result = solve(model, plan.settings, writer=writer, **options)
+            result = integrate(model, plan.settings, writer=writer, **options)
         except FemRunError as err:
             summary = partial_summary(model, writer, "error", error=str(err), t_end=err.t)
             _keep(writer, scene, place, summary, err)

@@ -98,14 +98,24 @@ SCENE_KEYS = lumped_scene.scene_keys((SECTION,))
 
 def scene_from_dict(raw: Mapping, source: str | None = None,
                     sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
-    """:func:`lumped.scene.scene_from_dict` with the ``[fem]`` section (and ``sections``)."""
+    """The one scene validator, :func:`lumped.scene.scene_from_dict`, called with the ``[fem]``
+    section (and ``sections``): ``scene.fem`` is a :class:`FemSettings`."""
     return lumped_scene.scene_from_dict(raw, source, (SECTION, *sections))
 
 
-def load_scene(path, overrides: Mapping | None = None) -> lumped_scene.Scene:
-    """:func:`lumped.scene.load_scene` with the ``[fem]`` section: ``scene.fem`` is a
-    :class:`FemSettings`."""
-    return lumped_scene.load_scene(path, overrides, (SECTION,))
+def load_scene(path, overrides: Mapping | None = None,
+               sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
+    """The one scene loader, :func:`lumped.scene.load_scene`, called with the ``[fem]`` section (and
+    ``sections``): ``scene.fem`` is a :class:`FemSettings`."""
+    return lumped_scene.load_scene(path, overrides, (SECTION, *sections))
+
+
+def with_settings(scene: lumped_scene.Scene, **changes) -> lumped_scene.Scene:
+    """``scene`` with fields of its ``[fem]`` section changed (``with_settings(s, refinement=2.0)``):
+    the parsed :class:`FemSettings` replaced (:func:`lumped.scene.with_section`: validated again,
+    once), the other sections kept as they are; equal to the scene :func:`lumped.scene.with_overrides`
+    gives for ``{"fem.<key>": value}``, without reading the scene again."""
+    return lumped_scene.with_section(fem_scene(scene), SECTION.name, **changes)
 
 
 def fem_scene(scene: lumped_scene.Scene) -> lumped_scene.Scene:

@@ -1,4 +1,4 @@
-"""A run: ``solve(model, settings)`` for a built model (docs/fem.md, "Time integration", "What every run
+"""A run: ``integrate(model, settings)`` for a built model (docs/fem.md, "Time integration", "What every run
 must report"); :func:`fem.scene_run.run` runs a scene end to end (estimate, output directory, Ctrl-C).
 
 The run's state (:class:`fem.stepper.State`) is advanced by a stepper (the contract
@@ -139,7 +139,7 @@ def _stepper(model, settings, integrator):
     return HHTStepper(model, settings, min(implicit_dt(model, settings), max_step(model)))
 
 
-def solve(model, settings, writer=None, progress=False, integrator=None, t_max=None):
+def integrate(model, settings, writer=None, progress=False, integrator=None, t_max=None):
     """Run ``model`` with the ``[fem]`` settings (:class:`fem.settings.FemSettings`) to the end
     rule; returns a :class:`fem.result.FemResult`.
 

@@ -1,5 +1,5 @@
 """The stepper contract (as scipy's ``OdeSolver``): what a time integrator of the FE model offers the
-run (:func:`fem.solver.solve`) and what a call returns.
+run (:func:`fem.solver.integrate`) and what a call returns.
 
 A stepper is built for one :class:`fem.model.Model` and its settings. :meth:`Stepper.start` prepares
 it for a :class:`State` at its initial time (forces, accelerations); :meth:`Stepper.advance` takes

@@ -49,7 +49,7 @@ from .sections import (
 
 __all__ = ["SCENE_KEYS", "HARDENING_KEYS", "Geometry", "Pulse", "Scene", "SceneError", "Section",
            "apply_overrides", "load_scene", "parse_overrides", "read_toml", "scene_from_dict", "scene_keys",
-           "with_overrides"]
+           "with_overrides", "with_section"]
 
 
 class Section(NamedTuple):
@@ -207,6 +207,22 @@ def load_scene(path, overrides: Mapping | None = None, sections: Iterable[Sectio
     """Read, override and validate a scene file (``sections``: as :func:`scene_from_dict`)."""
     raw = apply_overrides(read_toml(path), overrides or {})
     return scene_from_dict(raw, source=str(path), sections=sections)
+
+
+def with_section(scene: Scene, name: str, **changes) -> Scene:
+    """``scene`` with fields of its parsed section ``name`` (a dataclass, as its :class:`Section`
+    parsed it, e.g. the FE's ``[fem]``) changed: ``dataclasses.replace``, then validated again by the
+    section's parse function (once; the other sections are kept as they are), and the scene's input
+    (``raw``, what :func:`with_overrides` starts from) changed alike. The same scene as
+    ``with_overrides(scene, {"name.key": value, ...})``, without a round trip through plain data."""
+    section = next((s for s in scene.sections if s.name == name), None)
+    if section is None or not dataclasses.is_dataclass(getattr(scene, name, None)):
+        raise ValueError(f"with_section: '{name}' is not a parsed section of the scene")
+    value = section.parse(_plain(dataclasses.replace(getattr(scene, name), **changes)), scene.pulse)
+    base = scene.raw if scene.raw is not None else scene.to_dict()
+    raw = json.loads(json.dumps({**base, name: {**base.get(name, {}), **changes}}))
+    others = tuple((n, value if n == name else v) for n, v in scene.others)
+    return dataclasses.replace(scene, others=others, raw=raw)
 
 
 def with_overrides(scene: Scene, overrides: Mapping) -> Scene:

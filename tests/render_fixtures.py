@@ -33,7 +33,7 @@ NO_ROD_NO_SHELL = {
 }
 
 
-def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_shell=6,
+def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, elements_powder=40, elements_shell=6,
                  times=None, theta_end=0.2, gradient=0.6, unloaded=False):
     """Write a synthetic result dir at ``out``; returns its path.
 
@@ -50,18 +50,18 @@ def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_s
     theta0, rho_max = scene.powder.theta0, scene.powder.rho_max
     times = np.linspace(0.0, 20e-6, 11) if times is None else np.asarray(times, float)
 
-    r0_p = np.linspace(g.rod_radius, g.powder_radius, n_powder + 1)
+    r0_p = np.linspace(g.rod_radius, g.powder_radius, elements_powder + 1)
     nodes = [r0_p]
     if g.has_shell:
-        nodes.append(np.linspace(g.powder_radius, g.shell_radius, n_shell + 1)[1:])
+        nodes.append(np.linspace(g.powder_radius, g.shell_radius, elements_shell + 1)[1:])
     else:
-        n_shell = 0
+        elements_shell = 0
     r0 = np.concatenate(nodes)
-    n_el = n_powder + n_shell
+    n_el = elements_powder + elements_shell
     points = np.column_stack([r0, np.zeros_like(r0), np.zeros_like(r0)])
     cells = [("line", np.column_stack([np.arange(n_el), np.arange(1, n_el + 1)]))]
-    region = np.r_[np.zeros(n_powder), np.ones(n_shell)]
-    x = (np.arange(n_powder) + 0.5) / n_powder
+    region = np.r_[np.zeros(elements_powder), np.ones(elements_shell)]
+    x = (np.arange(elements_powder) + 0.5) / elements_powder
 
     frames = []
     r_prev = r0.copy()
@@ -69,29 +69,29 @@ def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_s
         s = (t - times[0]) / (times[-1] - times[0]) if len(times) > 1 else 1.0
         progress = 3 * s ** 2 - 2 * s ** 3
         theta_mean = theta0 + (theta_end - theta0) * progress
-        theta = np.full(n_powder, theta_mean)
+        theta = np.full(elements_powder, theta_mean)
         if nonuniform:
             theta = theta_mean * (1.0 - gradient * progress * (x - 0.5))
         # current radii: element mass conserved, inner node fixed; incompressible shell
         area0 = np.diff(r0_p ** 2) * (1.0 - theta0) / (1.0 - theta)
         r_p = np.sqrt(g.rod_radius ** 2 + np.r_[0.0, np.cumsum(area0)])
         r = r_p
-        if n_shell:
-            r_s = np.sqrt(r0[n_powder + 1:] ** 2 - g.powder_radius ** 2 + r_p[-1] ** 2)
+        if elements_shell:
+            r_s = np.sqrt(r0[elements_powder + 1:] ** 2 - g.powder_radius ** 2 + r_p[-1] ** 2)
             r = np.r_[r_p, r_s]
         u = r - r0
         dt = (times[k] - times[k - 1]) if k else 1.0
         v = (r - r_prev) / dt if k else np.zeros_like(r)
         r_prev = r
         p = scene.pulse.amplitude * np.sin(np.pi * t / scene.pulse.period) ** 2
-        theta_all = np.r_[theta, np.zeros(n_shell)]
-        rho_unl = np.r_[rho_max * (1.0 - theta), np.full(n_shell, 8960.0)]
-        rho = rho_unl * np.r_[np.full(n_powder, 1.01 if unloaded else 1.0), np.ones(n_shell)]
-        sig_r = -p * np.r_[0.5 + 0.5 * x, np.ones(n_shell)]
+        theta_all = np.r_[theta, np.zeros(elements_shell)]
+        rho_unl = np.r_[rho_max * (1.0 - theta), np.full(elements_shell, 8960.0)]
+        rho = rho_unl * np.r_[np.full(elements_powder, 1.01 if unloaded else 1.0), np.ones(elements_shell)]
+        sig_r = -p * np.r_[0.5 + 0.5 * x, np.ones(elements_shell)]
         frames.append((t, {"u": u, "v": v}, {
             "theta": [theta_all], "rho": [rho], "sigma_r": [sig_r], "sigma_theta": [1.2 * sig_r],
-            "sigma_z": [0.8 * sig_r], "Gamma0": [np.r_[2.0 * (theta0 - theta), np.zeros(n_shell)]],
-            "plastic": [np.r_[np.full(n_powder, float(progress < 1)), np.zeros(n_shell)]],
+            "sigma_z": [0.8 * sig_r], "Gamma0": [np.r_[2.0 * (theta0 - theta), np.zeros(elements_shell)]],
+            "plastic": [np.r_[np.full(elements_powder, float(progress < 1)), np.zeros(elements_shell)]],
             "region": [region], **({"rho_unloaded": [rho_unl]} if unloaded else {})}))
 
     # meshio 5.3's TimeSeriesWriter opens its .h5 in the working directory: write from ``out``
@@ -100,7 +100,7 @@ def write_result(out, scene_dict=WITH_ROD, *, nonuniform=False, n_powder=40, n_s
         for t, pd, cd in frames:
             writer.write_data(t, point_data=pd, cell_data=cd)
 
-    last_theta = frames[-1][2]["theta"][0][:n_powder]
+    last_theta = frames[-1][2]["theta"][0][:elements_powder]
     w = np.diff(r0_p ** 2)
     mean = float(np.average(last_theta, weights=w))
     summary = {

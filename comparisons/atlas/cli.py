@@ -77,9 +77,9 @@ def _options(p, writes, default_out, grid_options):
         p.add_argument("--fractions", default=None, help="p_m/p_m0* of the (T, p_m) panel (default "
                                                          + ",".join(f"{v:g}" for v in MAP_FRACTIONS) + ")")
     p.add_argument("--powders", default="AM,alpha-AM", help="powders (default %(default)s)")
-    p.add_argument("--elements", type=int, default=at.FINE,
+    p.add_argument("--elements", type=int, default=at.ELEMENTS_POWDER,
                    help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
-                        f"default {at.FINE})")
+                        f"default {at.ELEMENTS_POWDER})")
     p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "

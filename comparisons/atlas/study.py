@@ -7,7 +7,7 @@ Panels (per powder): ``(T, r_m/R0)`` without a shell and with the paper's shell 
 with the shell at :data:`LOW` ``p_m0*`` (the paper's amplitudes). The first three are driven at
 :data:`FRACTION` of ``p_m0*``. ``R0 = 10 mm`` throughout (scale law 1 of docs/model.md).
 
-Each point is one case of :func:`point_model`: the split at two FE meshes (:func:`mesh_of`, the
+Each point is one case of :func:`point_model`: the split at two FE meshes (:func:`elements_powder`, the
 second twice as fine), the explicit integrator throughout (the FE's primary one); the endless
 train (the paper's signal), compared on a finite one where the lumped model creeps (the column
 ``cycles``); where the FE under it ends ``recompacting``, the columns ``fem_ended_by``,
@@ -30,9 +30,10 @@ LOW = 0.15  # p_m / p_m0* of the low-amplitude r_m panel (the paper's Figs. 3-6:
 MAP_SHELL = 1.1  # the shell of the second (T, r_m/R0) panel
 RC_ROD = 0.1  # r_m/R0 of the (T, R_c0/R0) and (T, p_m/p_m0*) panels
 #: Powder elements of the finer mesh across a thick layer; elements are of one size,
-#: ``0.9 R0 / FINE``, across thinner layers, but never fewer than :data:`FINE_MIN`.
-FINE = 16
-FINE_MIN = 4
+#: ``0.9 R0 / ELEMENTS_POWDER``, across thinner layers, but never fewer than
+#: :data:`ELEMENTS_POWDER_MIN`.
+ELEMENTS_POWDER = 16
+ELEMENTS_POWDER_MIN = 4
 #: The FE runs' step limit, estimated to their time cap (the FE's default refuses a few slow points
 #: on thin layers, whose cap lies 30 periods out while they come to rest in two or three).
 MAX_STEPS = 1e8
@@ -48,10 +49,11 @@ PANELS = (("rod, no shell", "r_m_R0", {"R_c0_R0": 1.0, "fraction": FRACTION}),
           (f"rod, shell {MAP_SHELL:g}, p_m {LOW:g} p_m0*", "r_m_R0", {"R_c0_R0": MAP_SHELL, "fraction": LOW}))
 
 
-def mesh_of(r_m_R0, fine=FINE):
-    """Powder elements of the finer mesh: ``fine`` across a layer of ``0.9 R0``, the same element size
-    across thinner ones, at least :data:`FINE_MIN`."""
-    return max(FINE_MIN, min(fine, round(fine * (1.0 - r_m_R0) / 0.9)))
+def elements_powder(r_m_R0, elements=ELEMENTS_POWDER):
+    """Powder elements of a point's finer mesh (its ``fem.elements_powder``): ``elements`` across a
+    layer of ``0.9 R0``, the same element size across thinner ones, at least
+    :data:`ELEMENTS_POWDER_MIN`."""
+    return max(ELEMENTS_POWDER_MIN, min(elements, round(elements * (1.0 - r_m_R0) / 0.9)))
 
 
 def point_model(scene):
@@ -111,11 +113,11 @@ def threshold_minimum(powder):
     return f.x * 1e-6, float(f.fun)
 
 
-def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, fine=FINE):
-    """The scene of a point (plain data, SI): R0 = 10 mm, the endless train, :func:`mesh_of`."""
+def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, elements=ELEMENTS_POWDER):
+    """The scene of a point (plain data, SI): R0 = 10 mm, the endless train, :func:`elements_powder`."""
     return {"geometry": {"rod_radius": r_m_R0 * R0, "powder_radius": R0, "shell_radius": R_c0_R0 * R0},
             "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
-            "fem": {"elements_powder": mesh_of(r_m_R0, fine), "integrator": "explicit"}}
+            "fem": {"elements_powder": elements_powder(r_m_R0, elements), "integrator": "explicit"}}
 
 
 def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None):
@@ -135,7 +137,7 @@ def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=F
     return [(*k, tuple(v)) for k, v in seen.items()]
 
 
-def cases(pts, amplitudes, fine=FINE):
+def cases(pts, amplitudes, elements=ELEMENTS_POWDER):
     """The sweep cases (:class:`comparisons.spec.Case`) of the points; ``amplitudes``: ``{powder:
     p_m0*}`` (Pa)."""
     from fem.settings import scene_from_dict
@@ -145,7 +147,7 @@ def cases(pts, amplitudes, fine=FINE):
 
     out = []
     for k, (p, T, x, rc, f, _) in enumerate(pts):
-        raw = raw_scene(p, T * 1e-6, x, rc, f * amplitudes[p], fine)
+        raw = raw_scene(p, T * 1e-6, x, rc, f * amplitudes[p], elements)
         axes = {"powder.name": p, "pulse.period": raw["pulse"]["period"],
                 "pulse.amplitude": raw["pulse"]["amplitude"],
                 "geometry.rod_radius": raw["geometry"]["rod_radius"],

@@ -22,7 +22,7 @@ US = 1e-6
 #: ``x3``: Fig. 3's ``r_m/R0``; ``T4_us``: Fig. 4's periods (one grid for all rods, so that the
 #: curves compare at equal T); ``T5_us``: Fig. 5 without a shell, ``Tr5_us``: the shells' grid in
 #: ``T_r``; ``d6_mm``: Fig. 6's ``Delta0``; ``elements``: the finer FE mesh's powder elements across a
-#: layer of ``R0`` (:func:`elements_for`), at least ``min_elements``; ``rods4`` (optional): Fig. 4's
+#: layer of ``R0`` (:func:`elements_for`), at least ``elements_powder_min``; ``rods4`` (optional): Fig. 4's
 #: curves to keep (the quick grid leaves out the thinnest layer, whose endless train is the FE's
 #: slowest run).
 GRIDS = {
@@ -34,7 +34,7 @@ GRIDS = {
         "Tr5_us": tuple(float(f"{t:.3g}") for t in np.geomspace(15, 300, 14)),
         "d6_mm": (0, 0.05, 0.1, 0.25, 0.5, 0.75, 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8, 10),
         "elements": 40,
-        "min_elements": 8,
+        "elements_powder_min": 8,
     },
     "quick": {
         "T_us": (20, 29, 40),
@@ -45,7 +45,7 @@ GRIDS = {
         "Tr5_us": (30, 100, 250),
         "d6_mm": (0, 2, 10),
         "elements": 8,
-        "min_elements": 4,
+        "elements_powder_min": 4,
     },
 }
 
@@ -81,14 +81,14 @@ class PaperCurve:
         return apply_overrides(self.raw, over)
 
 
-def elements_for(raw, elements, min_elements):
+def elements_for(raw, elements, elements_powder_min):
     """Powder elements of the finer FE mesh of a point: ``elements`` across a layer of ``R0``, in
     proportion to the layer ``R0 - r_m`` (the element size of the thick layer: a thin layer compacts
     nearly uniformly, and the explicit step is the thinnest element's transit), at least
-    ``min_elements``; even, so that the coarser mesh has half."""
+    ``elements_powder_min``; even, so that the coarser mesh has half."""
     g = raw["geometry"]
     n = math.ceil(elements * (g["powder_radius"] - g["rod_radius"]) / R0 - 1e-9)
-    n = max(int(min_elements), n)
+    n = max(int(elements_powder_min), n)
     return n + n % 2
 
 
@@ -127,7 +127,7 @@ def paper_curves(grid_name="full"):
     return out
 
 
-def fem_cases(curves, elements, min_elements):
+def fem_cases(curves, elements, elements_powder_min):
     """The FE cases of ``curves``: ``{(figure, index, value): Case}`` (``comparisons.sweeps.spec.Case``;
     a point two curves share is one case) and the list of distinct cases; the mesh of
     :func:`elements_for`."""
@@ -140,7 +140,7 @@ def fem_cases(curves, elements, min_elements):
     for c in curves:
         for v in c.values:
             raw = c.point_raw(v)
-            raw = c.point_raw(v, elements_for(raw, elements, min_elements))
+            raw = c.point_raw(v, elements_for(raw, elements, elements_powder_min))
             g, p = raw["geometry"], raw["pulse"]
             axes = {"powder.name": raw["powder"]["name"], "pulse.period": p["period"],
                     "pulse.amplitude": p["amplitude"], "geometry.rod_radius": g["rod_radius"],

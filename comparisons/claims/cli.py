@@ -51,7 +51,7 @@ def main(args):
                        args.allow_mixed_versions)
     verdicts = judge(computed.data)
     info = {"grid": grid, "elements": args.elements or GRIDS[grid]["elements"],
-            "min_elements": GRIDS[grid]["min_elements"]}
+            "elements_powder_min": GRIDS[grid]["elements_powder_min"]}
     prov = rep.provenance("claims", f"comparisons.claims (grid '{grid}')", store=str(store), **info)
     rep.write_csv(directory / "claims.csv", csv_rows(verdicts), prov, CSV_COLUMNS)
     rep.write_csv(directory / "points.csv", computed.rows, prov)

@@ -35,7 +35,7 @@ class Computed:
     sweeps: tuple
 
 
-def run_fem(curves, elements, min_elements, store_path, workers=None, scheduler=None, progress=True,
+def run_fem(curves, elements, elements_powder_min, store_path, workers=None, scheduler=None, progress=True,
             allow_mixed_versions=False, run=True):
     """The FE results ``{(figure, index, value): {train: result}}`` of the curves' points, run on
     the sweep runner where the store lacks them (``run=False``: only what the store holds)."""
@@ -50,7 +50,7 @@ def run_fem(curves, elements, min_elements, store_path, workers=None, scheduler=
         for target, cs in groups:
             if not cs:
                 continue
-            at, cases = fem_cases(cs, elements, min_elements)
+            at, cases = fem_cases(cs, elements, elements_powder_min)
             if run:
                 reports.append(run_sweep(CaseList(f"claims:{target.rpartition(':')[2]}", tuple(cases)), st,
                                          target, workers=workers, scheduler=scheduler, progress=progress,
@@ -144,7 +144,7 @@ def compute(grid="full", store_path=None, elements=None, workers=None, scheduler
 
     curves = paper_curves(grid)
     g = GRIDS[grid]
-    fem, reports = run_fem(curves, elements or g["elements"], g["min_elements"], store_path, workers,
+    fem, reports = run_fem(curves, elements or g["elements"], g["elements_powder_min"], store_path, workers,
                            scheduler, progress, allow_mixed_versions, run)
     data, rows = assemble(curves, fem)
     return Computed(curves, data, rows, reports)

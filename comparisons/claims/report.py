@@ -44,9 +44,9 @@ def numerics_text(computed, conv, grid_info):
     """The meshes, the FE's mesh change over the points, its ends and refusals, the lumped creep."""
     lines = [f"Each FE point comes from two meshes: the finer with {grid_info['elements']} powder elements "
              "across a layer of R0 (in proportion to a thinner layer, at least "
-             f"{grid_info['min_elements']}), the coarser with half as many; the value is the finer mesh's, "
-             "its error the change between the two (the first-order estimate of the finer mesh's error), and "
-             "every tolerance below is built from these errors."]
+             f"{grid_info['elements_powder_min']}), the coarser with half as many; the value is the finer "
+             "mesh's, its error the change between the two (the first-order estimate of the finer mesh's "
+             "error), and every tolerance below is built from these errors."]
     for m, c in conv.items():
         ends = ", ".join(f"{n} {k}" for k, n in sorted(c["ends"].items(), key=lambda kv: -kv[1]))
         lines.append(f"{_cap(WHAT[m])}: {c['with_value']} of {c['points']} points with a "

@@ -76,21 +76,24 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
     rows = []
     seq = elements if implicit is None else implicit
     for item in seq:
-        n_p, steps = (item, None) if implicit is None else item
-        over = {"fem.elements_powder": n_p, "fem.integrator": "explicit" if implicit is None else "implicit"}
+        elements_powder, steps = (item, None) if implicit is None else item
+        over = {"fem.elements_powder": elements_powder,
+                "fem.integrator": "explicit" if implicit is None else "implicit"}
         if steps is not None:
             over["fem.dt"] = scene.pulse.period / steps
         if scale is not None:
             over["fem.elastic_scale"] = scale
         s = with_overrides(scene, over)
         if bar is not None:
-            bar.set_postfix_str(f"{over['fem.integrator']} {n_p} el." + (f" T/{steps}" if steps else ""))
+            bar.set_postfix_str(f"{over['fem.integrator']} {elements_powder} el."
+                                + (f" T/{steps}" if steps else ""))
         r = fem.run(s)
         row = fem_row(r, s)
         name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale
                                                                            else "")
         rows.append({"model": name, "knob": "elements" if implicit is None else "dt",
-                     "value": n_p if implicit is None else s.fem.dt, "elements_powder": n_p,
+                     "value": elements_powder if implicit is None else s.fem.dt,
+                     "elements_powder": elements_powder,
                      "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"],
                      "steps": row["steps"], "ended_by": row["ended_by"], "integrator": row["integrator"]})
         if bar is not None:

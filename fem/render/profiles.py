@@ -18,17 +18,17 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
     fig, ax = plt.subplots(figsize=(8.0, 5.0), dpi=100)
     colours = plt.cm.plasma(np.linspace(0.0, 0.85, max(len(frames), 2)))
     cells = result.cells
-    n_p = result.n_powder
+    elements_powder = result.elements_powder
     drew_ref = False
     for frame, c in zip(frames, colours, strict=False):
         label = f"t = {frame.t * 1e6:.4g} us"
         if field.center == "point":
-            last = len(result.r0) if field.shell else cells[n_p - 1, 1] + 1
+            last = len(result.r0) if field.shell else cells[elements_powder - 1, 1] + 1
             order = np.argsort(frame.r[:last])
             ax.plot(frame.r[:last][order] * 1e3, frame.values[:last][order] * field.scale, color=c,
                     label=label)
         else:
-            ne = len(cells) if field.shell else n_p
+            ne = len(cells) if field.shell else elements_powder
             edges = np.r_[frame.r[cells[:ne, 0]], frame.r[cells[ne - 1, 1]]] * 1e3
             ax.stairs(frame.values[:ne] * field.scale, edges, color=c, label=label, linewidth=1.6,
                       baseline=None)
@@ -37,15 +37,15 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
             if prof is not None:
                 ax.plot(prof[0] * 1e3, prof[1] * field.scale, "--", color=c, linewidth=1.2, alpha=0.9)
                 drew_ref = True
-        if n_p < len(cells):
-            ax.axvline(frame.r[cells[n_p - 1, 1]] * 1e3, color=c, linestyle=":", linewidth=0.8)
+        if elements_powder < len(cells):
+            ax.axvline(frame.r[cells[elements_powder - 1, 1]] * 1e3, color=c, linestyle=":", linewidth=0.8)
     if reference is None and note:
         ax.text(0.01, 0.01, f"no reference: {note}", transform=ax.transAxes, fontsize=7, color="grey")
     elif reference is not None and not drew_ref:
         ax.text(0.01, 0.01, f"no lumped counterpart of {field_name}", transform=ax.transAxes, fontsize=7,
                 color="grey")
     ax.set_xlabel("current radius r [mm]"
-                  + ("  (dotted: powder/shell interface)" if n_p < len(cells) else ""))
+                  + ("  (dotted: powder/shell interface)" if elements_powder < len(cells) else ""))
     ax.set_ylabel(bar_title(field))
     lines = [result.summary_text()]
     if reference is not None and reference.rho_end is not None:

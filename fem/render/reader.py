@@ -133,9 +133,9 @@ class Result:
         if len(self.region) != len(self.cells):
             raise RenderError(f"'{path / 'result.xdmf'}': 'region' has {len(self.region)} values for "
                               f"{len(self.cells)} elements")
-        self.n_powder = int((self.region == 0).sum())
-        if self.n_powder == 0 or not (self.region[: self.n_powder] == 0).all() \
-                or not (self.region[self.n_powder:] == 1).all():
+        self.elements_powder = int((self.region == 0).sum())
+        if self.elements_powder == 0 or not (self.region[: self.elements_powder] == 0).all() \
+                or not (self.region[self.elements_powder:] == 1).all():
             raise RenderError(f"'{path / 'result.xdmf'}': 'region' must list the powder elements (0) first, "
                               "then the shell (1)")
         self._check_mesh()
@@ -149,7 +149,7 @@ class Result:
         # a chain of elements; powder and shell may be two bodies with their own interface point
         # (the FE's unilateral contact: one more point, at the same initial radius)
         n = len(cells)
-        split = n if len(r0) == n + 1 or self.n_powder >= n else self.n_powder
+        split = n if len(r0) == n + 1 or self.elements_powder >= n else self.elements_powder
         left = np.arange(n) + (np.arange(n) >= split)
         r_chain = np.delete(r0, split + 1) if split < n and len(r0) == n + 2 else r0
         if not np.all(np.isfinite(r0)) or len(r0) != n + 1 + (split < n) \
@@ -158,9 +158,9 @@ class Result:
             raise RenderError(f"{where}: the mesh is not a chain of elements of increasing radius "
                               "(a truncated or overwritten file?)")
         outer = max(g.shell_radius, g.powder_radius)
-        mesh = (r0[0], r0[cells[self.n_powder - 1, 1]], r0[-1])
+        mesh = (r0[0], r0[cells[self.elements_powder - 1, 1]], r0[-1])
         scene = (g.rod_radius, g.powder_radius, outer)
-        has_shell_mesh = self.n_powder < len(cells)
+        has_shell_mesh = self.elements_powder < len(cells)
         if has_shell_mesh != g.has_shell or not all(_close(a, b, outer)
                                                     for a, b in zip(mesh, scene, strict=True)):
             def mm(x):
@@ -267,7 +267,7 @@ class Result:
 
     def powder_mass_weights(self):
         """Weights proportional to the powder elements' masses (their initial areas times (1 - theta0))."""
-        cells = self.cells[: self.n_powder]
+        cells = self.cells[: self.elements_powder]
         return self.r0[cells[:, 1]] ** 2 - self.r0[cells[:, 0]] ** 2
 
 

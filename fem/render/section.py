@@ -42,24 +42,24 @@ def annulus(radii, n_phi=N_PHI):
 
 def powder_cell_values(result, field, frame):
     """Per-powder-element values of the field, in human units (point fields: mean of the 2 nodes)."""
-    cells = result.cells[: result.n_powder]
+    cells = result.cells[: result.elements_powder]
     v = frame.values
     if field.center == "point":
         v = 0.5 * (v[cells[:, 0]] + v[cells[:, 1]])
     else:
-        v = v[: result.n_powder]
+        v = v[: result.elements_powder]
     return v * field.scale
 
 
 def _powder_radii(result, frame):
-    cells = result.cells[: result.n_powder]
+    cells = result.cells[: result.elements_powder]
     return np.r_[frame.r[cells[:, 0]], frame.r[cells[-1, 1]]]
 
 
 def _shell_radii(result, frame):
-    if result.n_powder == len(result.cells):
+    if result.elements_powder == len(result.cells):
         return None
-    cells = result.cells[result.n_powder:]
+    cells = result.cells[result.elements_powder:]
     return np.array([frame.r[cells[0, 0]], frame.r[cells[-1, 1]]])
 
 
@@ -176,7 +176,7 @@ def compact_mean(result, field_name, frame):
     over total volume (``M / sum(m_e / rho_e)``), and the pores' share of the unloaded volume
     (``sum(V_e theta_e) / sum(V_e)``, ``V_e = m_e / (rho_max (1 - theta_e))``); None for other fields."""
     m = result.powder_mass_weights()
-    values = frame.values[: result.n_powder]
+    values = frame.values[: result.elements_powder]
     if field_name == "theta":
         V = m / (1.0 - values)
         return float(np.sum(V * values) / np.sum(V))

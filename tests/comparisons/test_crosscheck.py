@@ -63,8 +63,9 @@ def test_crosscheck_numbers_are_those_of_the_two_models_run_independently(tmp_pa
     # the FE at 10, 20, 40 powder elements (the automatic shell mesh follows), the unloaded density,
     # extrapolated
     vals, spread = [], []
-    for n_p in (10, 20, 40):
-        r = fem.run(with_overrides(scene, {"fem.elements_powder": n_p, "fem.integrator": "explicit"}))
+    for elements_powder in (10, 20, 40):
+        r = fem.run(with_overrides(scene, {"fem.elements_powder": elements_powder,
+                                           "fem.integrator": "explicit"}))
         from comparisons.fem_view import fem_row
 
         row = fem_row(r, scene)

@@ -106,8 +106,8 @@ def test_a_map_estimated_beyond_its_limit_is_refused_before_anything_is_written(
 
     amp = {"AM": 1.1e9}
 
-    def cost(periods, fine=8):
-        return check_cost(atlas.cases(atlas.points(("AM",), periods, (0.0,), (1.5,), (0.3,)), amp, fine))
+    def cost(periods, elements=8):
+        return check_cost(atlas.cases(atlas.points(("AM",), periods, (0.0,), (1.5,), (0.3,)), amp, elements))
     one, two, finer = cost((10.0,)), cost((10.0, 40.0)), cost((10.0,), 16)
     assert 0 < one < two and finer > 2 * one  # a longer period, finer meshes: more steps, more elements
     for periods, limit in (("10", one / 2), ("10,40", (one + two) / 2)):

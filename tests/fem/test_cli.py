@@ -7,7 +7,7 @@ import meshio
 import numpy as np
 import pytest
 
-from fem import JSON_KEYS, FemRunError, run, solve
+from fem import JSON_KEYS, FemRunError, integrate, run
 from fem.model import build_model
 from fem.output import FrameWriter
 from fem.settings import load_scene, scene_from_dict
@@ -109,7 +109,7 @@ def test_nan_reported_with_time_and_element(tmp_path):
     model.Eb[7] = np.nan
     writer = FrameWriter(tmp_path, model.r0, model.region, model.left)
     with pytest.raises(FemRunError) as err:
-        solve(model, sc.fem, writer=writer)
+        integrate(model, sc.fem, writer=writer)
     writer.close()
     msg = str(err.value)
     assert "element 7" in msg and "t = " in msg and " us" in msg
@@ -127,7 +127,7 @@ def test_inverted_element_reported():
     model = build_model(sc)
     model.p_m = 1e13
     with pytest.raises(FemRunError, match=r"inverted element .* in element \d+ \((powder|shell)"):
-        solve(model, sc.fem, integrator="explicit")
+        integrate(model, sc.fem, integrator="explicit")
 
 
 def test_implicit_newton_failure_reported(tmp_path):
@@ -136,7 +136,7 @@ def test_implicit_newton_failure_reported(tmp_path):
     model = build_model(sc)
     model.Eb[3] = np.inf
     with pytest.raises(FemRunError) as err:
-        solve(model, sc.fem)
+        integrate(model, sc.fem)
     assert "element" in str(err.value) and "t = " in str(err.value)
 
 

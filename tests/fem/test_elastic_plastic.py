@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from fem import solve, tube_model
+from fem import integrate, tube_model
 from fem.settings import FemSettings
 from lumped import copper
 
@@ -21,7 +21,7 @@ def test_lame_thick_cylinder_quasi_static():
     """External pressure p (a sin^2 pulse of 1 ms, read at its peak: quasi-static, the wave transit
     is ~1 us), free inner surface, plane strain: stresses and displacements of Lame's solution."""
     p = 10e6  # below first yield (Mises 47 MPa at the bore vs sigma_y(0) = 54 MPa)
-    r = solve(tube_model(A, B, 40, p, 1e-3), implicit(0.5e-3, 1e-5))
+    r = integrate(tube_model(A, B, 40, p, 1e-3), implicit(0.5e-3, 1e-5))
     assert r.ended_by == "time_cap" and r.t_end == pytest.approx(0.5e-3)
     assert np.all(r.eps_p == 0)
     E, nu = copper.E, copper.nu
@@ -50,7 +50,7 @@ def test_elastic_wave_arrival_at_rod():
         h = (b - a) / n
         t_arr = (b - a - h / 2) / c  # to the first element's quadrature point
         m = tube_model(a, b, n, 2 * p, 1.0, shape="step", fixed_inner=True)  # step = p_m / 2
-        r = solve(m, dataclasses.replace(FemSettings(), t_max=1.3 * t_arr, output_every=1))
+        r = integrate(m, dataclasses.replace(FemSettings(), t_max=1.3 * t_arr, output_every=1))
         t, s0 = r.history["t"], -r.history["sigma_r_inner"]
         assert np.all(s0[t < 0.9 * t_arr] < 0.05 * p)  # nothing before the wave
         i = int(np.argmax(s0 >= p))
@@ -72,7 +72,7 @@ def test_elastic_perfectly_plastic_thick_cylinder(c):
     p = Y * (math.log(c / A) + 0.5 * (1 - c * c / B ** 2))
     n = 100
     h = (B - A) / n
-    r = solve(tube_model(A, B, n, p, 1e-3, copper_hardening=False, nu=0.49), implicit(0.5e-3, 5e-6))
+    r = integrate(tube_model(A, B, n, p, 1e-3, copper_hardening=False, nu=0.49), implicit(0.5e-3, 5e-6))
     rc = 0.5 * (r.x[1:] + r.x[:-1])
     plastic = r.eps_p > 0
     assert plastic[0] and not plastic[-1]

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from fem import run, scene_from_dict, solve
+from fem import integrate, run, scene_from_dict
 from fem.contact import FREE, ROD, ActiveSet
 from fem.materials import compile_hardening
 from fem.model import build_model, tube_model
@@ -43,7 +43,7 @@ def test_elastic_tube_second_order_in_the_step():
     (HHT-alpha, alpha = -1/3), and the energy balance closes to 1e-6 once the algorithmic
     dissipation is booked (positive; zero to round-off for the trapezoidal rule, alpha = 0)."""
     def u_out(k, alpha=-1.0 / 3.0):
-        r = solve(tube_model(5e-3, 10e-3, 2, 10e6, T, cycles=1), implicit(k, 0.75 * T, alpha))
+        r = integrate(tube_model(5e-3, 10e-3, 2, 10e6, T, cycles=1), implicit(k, 0.75 * T, alpha))
         assert np.all(r.eps_p == 0) and abs(r.energy_residual) < 1e-6
         return r.x[-1] - r.r0[-1], r.energy["numerical"] / r.energy["work"]
     runs = [u_out(k) for k in (100, 200, 400, 3200)]
@@ -99,7 +99,7 @@ def test_powder_alone_first_order_and_small():
     trapezoidal stress power from the nodal forces' work, second order in the step)."""
     m = build_model(scene({**GEOM, "shell_radius": 10e-3}, elements_powder=20))
     m.inner = FREE
-    runs = [solve(m, implicit(k, T)) for k in (200, 400, 800, 3200)]
+    runs = [integrate(m, implicit(k, T)) for k in (200, 400, 800, 3200)]
     rho = [r.rho_end for r in runs]
     p = orders(rho[:-1], rho[-1])
     assert np.all((p > 0.8) & (p < 1.6))

@@ -137,13 +137,13 @@ def test_automatic_powder_count():
     """200 powder elements across a thick layer (the default scene), 4 across a 10 um layer (not 200
     of 50 nm: a 5 ps step), R0/400 elements in between; fem.refinement multiplies the count and
     divides the shell's sizes."""
-    def n_powder(over):
+    def elements_powder(over):
         return int(build_model(load_scene("scenes/default.toml", over)).powder.sum())
 
-    assert n_powder({}) == 200
-    assert n_powder({"geometry.rod_radius": 9.99e-3}) == 4
-    assert n_powder({"geometry.rod_radius": 9e-3}) == 40  # 1 mm / (10 mm / 400)
-    assert n_powder({"geometry.rod_radius": 9e-3, "fem.refinement": 2}) == 80
+    assert elements_powder({}) == 200
+    assert elements_powder({"geometry.rod_radius": 9.99e-3}) == 4
+    assert elements_powder({"geometry.rod_radius": 9e-3}) == 40  # 1 mm / (10 mm / 400)
+    assert elements_powder({"geometry.rod_radius": 9e-3, "fem.refinement": 2}) == 80
     m1 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3}))
     m2 = build_model(load_scene("scenes/default.toml", {"geometry.shell_radius": 0.3, "fem.refinement": 2}))
     h1, h2 = (m.r0[m.left + 1] - m.r0[m.left] for m in (m1, m2))

@@ -63,7 +63,7 @@ def _pixel(img, layout, scale, r, angle=0.0):
 
 def _powder_samples(img, res, frame, layout, scale, n=40):
     """Pixel colours along four rays across the middle 80 % of the powder annulus."""
-    r_in, r_out = frame.r[0], frame.r[res.n_powder]
+    r_in, r_out = frame.r[0], frame.r[res.elements_powder]
     rs = r_in + (r_out - r_in) * np.linspace(0.1, 0.9, n)
     return np.array([_pixel(img, layout, scale, r, a) for a in (0.3, 1.9, 3.5, 5.0) for r in rs])
 
@@ -112,7 +112,7 @@ class TestCrossSection:
         lo, hi = R.colour_limits(res_n, field, [fr_n])
         cmap = matplotlib.colormaps[field.cmap]
         for x in (0.2, 0.5, 0.8):
-            r = fr_n.r[0] + x * (fr_n.r[res_n.n_powder] - fr_n.r[0])
+            r = fr_n.r[0] + x * (fr_n.r[res_n.elements_powder] - fr_n.r[0])
             e = np.searchsorted(fr_n.r, r) - 1
             expected = np.array(cmap((vals[e] - lo) / (hi - lo))[:3]) * 255
             assert np.abs(_pixel(img_n, lay, s, r, 0.7) - expected).max() < 15
@@ -121,7 +121,7 @@ class TestCrossSection:
         grey, copper, white = _colour(R.ROD_COLOUR), _colour(R.SHELL_COLOUR), np.full(3, 255.0)
         img, res, fr, lay, s = _single(dirs["nonuniform"], tmp_path / "rod.png")
         assert np.abs(_pixel(img, lay, s, 0.0) - grey).max() < 12
-        r_int, r_out = fr.r[res.n_powder], fr.r[-1]
+        r_int, r_out = fr.r[res.elements_powder], fr.r[-1]
         assert np.abs(_pixel(img, lay, s, 0.5 * (r_int + r_out), 1.0) - copper).max() < 12
         assert np.abs(_pixel(img, lay, s, 1.05 * r_out, 1.0) - white).max() < 3
 
@@ -198,7 +198,7 @@ class TestReader:
         """The split is the written ``region``, not a guess from geometry: a region that puts the
         interface at another node than the scene's powder radius is refused."""
         res = R.Result(dirs["nonuniform"])
-        assert res.n_powder == 40 and len(res.cells) == 46
+        assert res.elements_powder == 40 and len(res.cells) == 46
         res.close()
         d = _copy(dirs["nonuniform"], tmp_path / "region")
         with h5py.File(d / "result.h5", "r+") as f:
@@ -214,9 +214,10 @@ class TestReader:
         fr_loaded = res.frames("rho", [2])[0]
         fr_theta = res.frames("theta", [2])[0]
         res.close()
-        theta = fr_theta.values[: res.n_powder]
-        assert fr.values[: res.n_powder] == pytest.approx(res.scene.powder.rho_max * (1 - theta), rel=1e-12)
-        assert fr_loaded.values[: res.n_powder] == pytest.approx(1.01 * fr.values[: res.n_powder], rel=1e-12)
+        n = res.elements_powder
+        theta = fr_theta.values[:n]
+        assert fr.values[:n] == pytest.approx(res.scene.powder.rho_max * (1 - theta), rel=1e-12)
+        assert fr_loaded.values[:n] == pytest.approx(1.01 * fr.values[:n], rel=1e-12)
         # the compact's porosity (pores over unloaded volume) and density (mass over volume) agree
         rho_max = res.scene.powder.rho_max
         theta_c = R.compact_mean(res, "theta", fr_theta)
@@ -432,9 +433,9 @@ def test_real_small_fe_run(tmp_path):
     assert Image.open(out).size == (900, 400) and Path(prof).is_file()
     img, res, fr, lay, s = _single(run_dir, tmp_path / "end.png", t_us=t_end_us)
     assert np.abs(_pixel(img, lay, s, 0.0) - _colour(R.ROD_COLOUR)).max() < 12
-    assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.n_powder] + fr.r[-1]), 2.0)
+    assert np.abs(_pixel(img, lay, s, 0.5 * (fr.r[res.elements_powder] + fr.r[-1]), 2.0)
                   - _colour(R.SHELL_COLOUR)).max() < 12
-    theta = fr.values[: res.n_powder]
+    theta = fr.values[: res.elements_powder]
     # the FE's densities are total mass over total volume (docs/fem.md): the written fields give the summary's
     res = R.Result(run_dir)
     last = [len(res.times) - 1]

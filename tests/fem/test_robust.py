@@ -17,7 +17,7 @@ from fem.cost import BYTES_PER_ELEMENT
 from fem.model import build_model
 from fem.plan import estimate
 from fem.settings import load_scene
-from fem.solver import solve
+from fem.solver import integrate
 from helpers import ROOT
 from lumped.solver import solve as lumped_solve
 
@@ -240,10 +240,10 @@ def test_memory_estimate_against_the_allocations(integrator):
     sc = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 20000, "fem.elements_shell": 2000,
                                                     **over})
     small = load_scene(ROOT / "scenes/default.toml", {**SMALL, **over})
-    solve(build_model(small), small.fem)  # kernels loaded (numba's first call allocates too)
+    integrate(build_model(small), small.fem)  # kernels loaded (numba's first call allocates too)
     tracemalloc.start()
     try:
-        solve(build_model(sc), sc.fem)
+        integrate(build_model(sc), sc.fem)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

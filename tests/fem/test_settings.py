@@ -56,3 +56,36 @@ def test_a_scene_read_by_the_lumped_loader_is_validated_by_the_fe_at_its_edge():
     assert fem.prepare(no_fem).scene.fem == FemSettings()
     with pytest.raises(SceneError, match="fem.cfl' must lie in"):
         fem.prepare(lumped_load(ROOT / "scenes/default.toml", {"fem.cfl": 3}))
+
+
+@pytest.mark.parametrize("over, changes", [
+    ({}, {"refinement": 2.0}),
+    ({"fem.elements_powder": 12, "fem.elements_shell": 5}, {"refinement": 0.5, "elements_powder": 6,
+                                                           "elements_shell": 2}),
+    ({"fem.refinement": 2}, {"refinement": 4.0, "integrator": "implicit", "dt": 1e-7}),
+    ({"geometry.shell_radius": 10e-3, "pulse.cycles": 1}, {"integrator": "explicit", "cfl": 0.5}),
+])
+def test_with_settings_is_the_scene_with_overrides_gives(over, changes):
+    """Replacing the parsed [fem] section (fem.settings.with_settings, what fem.refine.refined uses)
+    gives the scene, the input and the hash that a round trip through the input does."""
+    from fem.settings import with_settings
+
+    s = load_scene(ROOT / "scenes/default.toml", over)
+    new = with_settings(s, **changes)
+    old = with_overrides(s, {f"fem.{k}": v for k, v in changes.items()})
+    assert new == old and new.raw == old.raw and new.hash() == old.hash() and new.sections == old.sections
+    assert all(getattr(new.fem, k) == v for k, v in changes.items()) and s.fem == load_scene(
+        ROOT / "scenes/default.toml", over).fem  # the scene it started from is unchanged
+    assert with_overrides(new, {"pulse.cycles": 2}) == with_overrides(old, {"pulse.cycles": 2})
+
+
+def test_with_settings_validates_the_section_again():
+    from fem.settings import with_settings
+
+    s = load_scene(ROOT / "scenes/default.toml")
+    with pytest.raises(SceneError, match="fem.cfl' must lie in"):
+        with_settings(s, cfl=2.0)
+    with pytest.raises(SceneError, match="fem.integrator' must be one of"):
+        with_settings(s, integrator="rk4")
+    with pytest.raises(TypeError):  # not a key of [fem]
+        with_settings(s, elements=3)
