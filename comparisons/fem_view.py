@@ -66,23 +66,3 @@ def fem_row(result, plan):
             "gap_rod": float(result.gap_rod), "gap_shell": float(result.gap_shell),
             "reached_zero": bool(result.reached_zero), "finite": finite,
             "recompaction_rate": result.recompaction_rate, "rho_limit": result.rho_limit}
-
-
-class Probe:
-    """A frame writer for :func:`fem.solve` that keeps, at every written frame, the time and a few
-    per-element fields in memory (no files): for looking at the fields of a run."""
-
-    def __init__(self):
-        self.times, self.frames = [], []
-
-    def write(self, t, u, v, theta, *per_element):
-        sig = next(np.asarray(a) for a in per_element if np.ndim(a) == 2)  # the (n, 3) stresses
-        self.times.append(float(t))
-        self.frames.append({"u": np.array(u), "v": np.array(v), "theta": np.array(theta),
-                            "sigma_r": sig[:, 0].copy()})
-
-    def close(self):
-        pass
-
-    def write_summary(self, *a, **k):
-        pass

@@ -95,14 +95,6 @@ class ActiveSet:
         self.force = [0.0, 0.0]  # contact forces (compressive > 0) at the end of the last step
         self.switched_at = [-1.0, -1.0]  # when each contact last changed
 
-    def save(self):
-        """The active set, to :meth:`restore` after a failed attempt."""
-        return self.rod, self.tied, tuple(self.force)
-
-    def restore(self, saved):
-        self.rod, self.tied = saved[0], saved[1]
-        self.force = list(saved[2])
-
     def holds_inner(self):
         """True when the inner node is held (the axis, or the compact on the rod)."""
         return self.inner == AXIS or (self.inner == ROD and self.rod)

@@ -36,6 +36,7 @@ from scipy.linalg import solve_banded
 
 from lumped.pulse import p_c
 
+from .auto import element_transit_time
 from .contact import AXIS, ActiveSet
 from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
 from .result import ends_at_zero_porosity
@@ -102,7 +103,7 @@ class HHTStepper(Stepper):
         self.contacts = ActiveSet(model)
         self.resolve_left = 0
         self.iterations = 0  # Newton iterations so far (the cost besides the steps)
-        self.dt_impact = float(np.min(model.element_transit_times()))
+        self.dt_impact = element_transit_time(model)
 
     def _p(self, t):
         m = self.model

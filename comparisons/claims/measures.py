@@ -58,10 +58,6 @@ class Curve:
         k = int(np.argmin(np.abs(self.x - x)))
         return float(self.y[k]), float(self.err[k])
 
-    def flag_at(self, x):
-        """The flag of the grid point at ``x`` (``""``: an ordinary point)."""
-        return self.flags[int(np.argmin(np.abs(self.x - x)))]
-
     def scaled(self, factor):
         """The curve with its abscissa divided by ``factor``."""
         return replace(self, x=self.x / factor)

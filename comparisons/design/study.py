@@ -142,8 +142,8 @@ class FeDesign:
                "converged": self.converged, "reachable": self.reachable, "theta_min": f.get("theta_min"),
                "theta_max": f.get("theta_max"), "max_tension": f.get("max_tension")}
         if self.period_search is not None:
-            out.update(period_fem=self.period_search.period_fem,
-                       rho_fem_at_period_fem=self.period_search.rho_at_period_fem)
+            ps = self.period_search
+            out.update(zip(PERIOD_KEYS, (ps.period_fem, ps.rho_at_period_fem), strict=True))
         return out
 
 
