@@ -121,8 +121,8 @@ def expected_end(model, lumped, t_max):
 
 def time_cap(model, settings, lumped=None):
     """``fem.t_max`` if set, else the larger of :func:`default_time_cap` and
-    :data:`CAP_OVER_LUMPED` times ``lumped.t_end`` when the lumped result ``lumped`` (of the same
-    scene, solved by the caller: :func:`fem.plan.prepare`) ended by rest or zero porosity; a
+    :data:`CAP_OVER_LUMPED` times the lumped end time (``t_end``) when the lumped result ``lumped``
+    (of the same scene, solved by the caller: :func:`fem.plan.prepare`) ended by rest or zero porosity; a
     creeping or capped lumped run, or none, does not set the cap."""
     if settings.t_max is not None:
         return settings.t_max

@@ -12,7 +12,7 @@ Forms (scikit-fem style, plain functions):
 - :data:`internal_force` ``(sigma_r v' + sigma_theta v / r) 2 pi r`` (current configuration),
 
 and :func:`internal_force_kernel`, the same linear form hand-vectorised for the explicit steps
-(checked against scikit-fem's assembly in ``tests/test_fem_mesh.py``).
+(checked against scikit-fem's assembly in ``tests/fem/test_mesh.py``).
 """
 import math
 

@@ -138,7 +138,7 @@ def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=F
 
 
 def cases(pts, amplitudes, elements=ELEMENTS_POWDER):
-    """The sweep cases (:class:`comparisons.spec.Case`) of the points; ``amplitudes``: ``{powder:
+    """The sweep cases (:class:`comparisons.sweeps.spec.Case`) of the points; ``amplitudes``: ``{powder:
     p_m0*}`` (Pa)."""
     from fem.settings import scene_from_dict
     from lumped.scene import SceneError

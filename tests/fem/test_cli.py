@@ -21,12 +21,35 @@ def cli(*args):
     return subprocess.run([sys.executable, "-m", "fem", *args], capture_output=True, text=True, cwd=ROOT)
 
 
-#: ``fem run --json`` keys, in order, as docs/fem-usage.md documents them (written out: a key dropped
-#: from ``fem.result.JSON_KEYS`` must fail here).
-DOCUMENTED_KEYS = ["rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end",
-                   "reached_zero", "t_end", "t_compacted", "ended_by", "energy_residual", "max_tension",
-                   "dilation", "gap_rod", "gap_shell", "steps", "runtime_s", "integrator",
-                   "recompaction_rate", "rho_limit", "elastic_strain", "warnings"]
+def documented_keys():
+    """The ``fem run --json`` keys, in order, as docs/fem-usage.md lists them ("`--json` keys (SI;
+    ...):" up to the paragraph's next sentence after the list): the backticked names outside the
+    parentheses that explain them."""
+    import re
+
+    text = (ROOT / "docs" / "fem-usage.md").read_text()
+    head = "`--json` keys (SI; `fem.result.JSON_KEYS`):"
+    start = text.index(head) + len(head)
+    body = text[start:text.index("A mean density is", start)]
+    flat, depth = [], 0
+    for ch in body:  # drop the (possibly nested) parenthesised explanations
+        depth += ch == "("
+        if depth == 0:
+            flat.append(ch)
+        depth -= ch == ")" and depth > 0
+    return re.findall(r"`([a-z_]+)`", "".join(flat))
+
+
+#: ``fem run --json`` keys, in order, read from docs/fem-usage.md (a key dropped from, added to or
+#: moved in ``fem.result.JSON_KEYS`` without the documentation must fail here).
+DOCUMENTED_KEYS = documented_keys()
+
+
+def test_the_documented_keys_are_read_from_the_doc():
+    """The reader finds the list itself: the keys it must see, and none of the explanations'."""
+    assert DOCUMENTED_KEYS[:3] == ["rho_end", "rho_loaded", "theta_min"] and DOCUMENTED_KEYS[-1] == "warnings"
+    assert len(DOCUMENTED_KEYS) == len(set(DOCUMENTED_KEYS)) >= 20
+    assert "rho_max" not in DOCUMENTED_KEYS and "json" not in DOCUMENTED_KEYS
 
 
 def test_cli_json_keys_exactly():

@@ -1,5 +1,5 @@
-"""The artificial viscosity in the stiff limit (fem.viscosity): the FE error at a
-given mesh must not grow with elastic_scale.
+"""The artificial viscosity in the stiff limit (fem.viscosity_linear, fem.viscosity_quadratic): the FE
+error at a given mesh must not grow with elastic_scale.
 
 One sin^2 pulse on the default geometry, run to t = 2T, 25 against 50 powder elements (automatic
 shell) at elastic_scale 1, 10, 100. Measured (README "Artificial viscosity", 25/50/200 elements):
