@@ -69,9 +69,9 @@ def validity_cost(repeats=200):
             out.append(time.perf_counter() - t0)
         return min(out)
 
-    assert prep.result(p_m, T).validity.in_domain  # warm: the atlas read, the kernels loaded
-    t_result = best(lambda: prep.result(p_m, T))  # validity not read: only its recipe is made
-    t_read = best(lambda: prep.result(p_m, T).validity)
+    assert prep.result(prep.at(p_m, T)).validity.in_domain  # warm: the atlas read, the kernels loaded
+    t_result = best(lambda: prep.result(prep.at(p_m, T)))  # validity not read: only its recipe is made
+    t_read = best(lambda: prep.result(prep.at(p_m, T)).validity)
     t_recipe = best(lambda: prep.validity(p_m, T, "rest"))
     t_val = best(lambda: validity(scene, p_m, T))
     print("2. lumped.solver.solve with validity (default scene: 19 steps; best of", repeats, "timings)")

@@ -19,11 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lumped import kernel, path  # noqa: E402
-from lumped.pulse import next_start  # noqa: E402
+from lumped.pulse import endless, next_start  # noqa: E402
 from lumped.scene import scene_from_dict  # noqa: E402
 from lumped.solver import Prepared  # noqa: E402
 from lumped.threshold import p_m0  # noqa: E402
-from lumped.uniform import theta_of_R  # noqa: E402
 from lumped.zero_porosity import finish  # noqa: E402
 
 
@@ -32,19 +31,21 @@ class SolveIvpReference(Prepared):
 
     RTOL = 1e-9
 
-    def run(self, p_m, T, record=False):
-        par = self.par.copy()
-        par[path.P_M], par[path.T] = p_m, T
-        x, c = self.x, self.c
+    def run(self, pulse):
+        par = self.par
+        p_m = pulse.p_m
         rho = self.scene.powder.rho0
         v_scale = math.sqrt(p_m / rho)
-        t_cap = self.time_cap(p_m, T)
-        R_min, R_sw = self.R_min, self.R_sw
+        t_cap = self.time_cap(pulse)
+        R_min, R_sw = par.R_min, par.R_sw
+
+        def end(code, t, R, impact, stops):
+            return kernel.End(code, t, R, impact, stops, 0)
 
         def f(t, y):
             if y[0] <= R_min:  # trial stages beyond zero porosity: push back, the step is rejected
                 return [y[1], 1e30]
-            return [y[1], path.accel(t, y[0], y[1], par, x, c)]
+            return [y[1], path.accel(t, y[0], y[1], pulse, par)]
 
         def stop(t, y):
             return y[1]
@@ -54,33 +55,31 @@ class SolveIvpReference(Prepared):
 
         stop.terminal, stop.direction = True, 1
         switch.terminal, switch.direction = True, -1
-        shape, cycles = int(par[path.SHAPE]), par[path.CYCLES]
-        endless = cycles == math.inf and shape == 0
-        t, R, stops, R_prev = 0.0, par[path.R0], 0, par[path.R0]
+        t, R, stops, R_prev = 0.0, par.R0, 0, par.R0
         while True:
-            t_r = next_start(t, path.resistance(R, par, x, c), p_m, T, shape, cycles)
+            t_r = next_start(t, path.resistance(R, par), pulse)
             if t_r == math.inf:
-                return kernel.END_REST, t, R, 0.0, stops, None, 0
+                return end(kernel.END_REST, t, R, 0.0, stops)
             if t_r >= t_cap:
-                return kernel.END_CAP, t_cap, R, 0.0, stops, None, 0
+                return end(kernel.END_CAP, t_cap, R, 0.0, stops)
             sol = solve_ivp(f, (t_r, t_cap), [R, 0.0], method="DOP853", rtol=self.RTOL,
                             atol=[self.RTOL * R, self.RTOL * v_scale], events=[stop, switch])
             if sol.status != 1:
-                return kernel.END_CAP, sol.t[-1], sol.y[0, -1], 0.0, stops, None, 0
+                return end(kernel.END_CAP, sol.t[-1], sol.y[0, -1], 0.0, stops)
             if sol.t_events[1].size:
                 t, (R, v) = sol.t_events[1][0], sol.y_events[1][0]
-                f = path.accel(t, R, v, par, x, c) - self.gamma / self.alpha / math.sqrt(R - R_min)
-                reached, R, impact, dt = finish(R, v, R_min, self.alpha, self.gamma, f)
+                a = path.accel(t, R, v, pulse, par) - par.gamma / par.alpha / math.sqrt(R - R_min)
+                reached, R, impact, dt = finish(R, v, R_min, par.alpha, par.gamma, a)
                 t += dt
                 if reached:
-                    return kernel.END_ZERO, t, R, impact, stops, None, 0
+                    return end(kernel.END_ZERO, t, R, impact, stops)
             else:
                 t, R = sol.t_events[0][0], sol.y_events[0][0][0]
             stops += 1
-            if endless and path.resistance(R, par, x, c) < p_m:
-                R_qs = path.quasi_static_radius(R, par, self.xs, self.C)
+            if endless(pulse) and path.resistance(R, par) < p_m:
+                R_qs = path.quasi_static_radius(R, p_m, par)
                 if R_prev - R <= self.creep_fraction * (R - R_qs):
-                    return kernel.END_CREEP, t, R_qs, 0.0, stops, None, 0
+                    return end(kernel.END_CREEP, t, R_qs, 0.0, stops)
             R_prev = R
 
 
@@ -90,10 +89,7 @@ def scene(powder="AM", r_m=1e-3, R_c0=11e-3):
 
 
 def rho_end(prepared, p_m, T):
-    code, _, R_end, _, _, _, _ = prepared.run(p_m, T)
-    g, pw = prepared.scene.geometry, prepared.scene.powder
-    theta = 0.0 if code == kernel.END_ZERO else theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)
-    return pw.rho_max * (1 - theta)
+    return prepared.rho_end(prepared.run(prepared.at(p_m, T)))
 
 
 def timed(fn, *args, repeat=1):
@@ -125,8 +121,8 @@ def main():
         rtol *= 2
     ours = {id(s): Prepared(s, rtol=rtol) for s, _, _ in cases}
     for s, p, T in cases[:2]:  # compile (or load the numba cache) outside the timing
-        ours[id(s)].run(p, T)
-        refs[id(s)].run(p, T)
+        ours[id(s)].run(ours[id(s)].at(p, T))
+        refs[id(s)].run(refs[id(s)].at(p, T))
     t_ours = t_ref = 0.0
     err_ours, err_ref = [], []
     for (s, p, T), x in zip(cases, exact, strict=True):

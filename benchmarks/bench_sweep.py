@@ -67,7 +67,7 @@ def kernel_alone(cases):
     for group in groups.values():
         prep = Prepared(group[0].scene)
         for c in group:
-            prep.run(c.scene.pulse.amplitude, c.scene.pulse.period)
+            prep.run(c.scene.pulse.load())
     return time.perf_counter() - t0
 
 

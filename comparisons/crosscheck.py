@@ -88,7 +88,7 @@ def warm_lumped(scene):
     which is not the model's cost): one step of the scene's run, no result."""
     from lumped.solver import Prepared
 
-    Prepared(scene, max_steps=1).result(scene.pulse.amplitude, scene.pulse.period)
+    Prepared(scene, max_steps=1).result()
 
 
 def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,

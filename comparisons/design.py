@@ -154,7 +154,8 @@ def check_tol(tol):
 def lumped_slope(prepared, p_m, T):
     """``d rho_end / d p_m`` of the lumped model at ``(p_m, T)`` (central difference)."""
     h = SLOPE_STEP * p_m
-    return (prepared.summary(p_m + h, T)["rho_end"] - prepared.summary(p_m - h, T)["rho_end"]) / (2.0 * h)
+    return (prepared.summary(prepared.at(p_m + h, T))["rho_end"]
+            - prepared.summary(prepared.at(p_m - h, T))["rho_end"]) / (2.0 * h)
 
 
 def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=None):
@@ -273,7 +274,7 @@ def _finish(d, prepared, T_l, status, own):
         base = err.values[0] - err.values[own]
         drift = max((abs((v[0] - v[own]) - base) for v in both), default=0.0)
     d.rho_fem_err = err.extrapolation.error + drift
-    d.rho_lumped_at_p_m_fem = prepared.summary(d.p_m_fem, T_l)["rho_end"]
+    d.rho_lumped_at_p_m_fem = prepared.summary(prepared.at(d.p_m_fem, T_l))["rho_end"]
     d.converged = status is None
     d.reachable = status not in ("threshold", "jump")
     tgt = f"target {d.rho_target / 1e3:.6g} g/cm^3"

@@ -111,7 +111,7 @@ def plot(d, scene, directory):
     ps = [h.p_m for h in d.history]
     p = np.geomspace(0.98 * min(ps), 1.02 * max(ps), 41)
     prep = Prepared(scene)
-    rho_l = np.array([prep.summary(x, T)["rho_end"] for x in p])
+    rho_l = np.array([prep.summary(prep.at(x, T))["rho_end"] for x in p])
     panels = 2 if d.period_search is not None else 1
     fig, axes = plt.subplots(1, panels, figsize=(6.8 * panels, 4.4), squeeze=False)
     ax = axes[0, 0]

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from lumped.pulse import SIN2, STEP
+from lumped.pulse import STEP
 
 from .end_rule import default_time_cap, window
 
@@ -57,8 +57,8 @@ def element_transit_time(model):
 
 
 def _period(model):
-    """The pulse period (the rest window under a step)."""
-    return model.T if model.shape == SIN2 else window(model)
+    """The pulse's period or time scale (:data:`lumped.pulse.Load`'s ``T``; the rest window under a step)."""
+    return window(model) if model.pulse.shape == STEP else model.pulse.T
 
 
 def equal_error_steps(model, v_peak):
@@ -109,14 +109,15 @@ MIN_STEPS_PER_WINDOW = 20
 def max_step(model):
     """The longest step either integrator takes: 1/:data:`MIN_STEPS_PER_WINDOW` of the pulse period
     (of the rest window under a step)."""
-    return (window(model) if model.shape == STEP else model.T) / MIN_STEPS_PER_WINDOW
+    return _period(model) / MIN_STEPS_PER_WINDOW
 
 
 def implicit_dt(model, settings):
-    """The implicit step: ``fem.dt``, else ``T/400`` (sin^2) or 1/100 of the rest window (step)."""
+    """The implicit step: ``fem.dt``, else ``T/400`` (the pulse's time scale) or 1/100 of the rest
+    window (step)."""
     if settings.dt is not None:
         return settings.dt
-    return model.T / 400.0 if model.shape == SIN2 else window(model) / 100.0
+    return window(model) / 100.0 if model.pulse.shape == STEP else model.pulse.T / 400.0
 
 
 def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0, theta_end=0.0):

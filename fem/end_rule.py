@@ -6,16 +6,19 @@ The quantity compared with the lumped model is the powder's unloaded density
 - ``"rest"``: over one whole window, the unloaded density changed by less than ``fem.rest_tol``
   (relative, default 1e-4), in more than one step. Under ``sin2`` the window is a period of the
   pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``), or as many whole periods as span
-  :func:`window_span` when the pulse is shorter (:func:`window`); the elastic ringing of compact
+  :func:`window_span` when the pulse is shorter (:func:`window`); under a trace the same in its
+  time scale ``T`` (its first hump's duration), and only a window after the trace's last point
+  counts (the load is over); the elastic ringing of compact
   and shell after the compaction goes on undamped and may still yield a point a little without
   changing the answer. Under a ``step`` (the pressure never returns to zero) the window is that
   span itself and the compaction's motion must also have ceased: the largest kinetic energy in
   the window below :data:`KINETIC_REST` of the work, or no longer decaying from one window to the
   next (:data:`KINETIC_PLATEAU`: the undamped ringing under the constant load is what moves).
   ``rho_end`` is the unloaded density there too; ``rho_loaded`` the density under the load.
-- ``"recompacting"``: an endless ``sin2`` train whose per-period gain does not fall below
+- ``"recompacting"``: an endless undamped ``sin2`` train whose per-period gain does not fall below
   ``rest_tol`` (:class:`EndRule`), with the measured rate (``recompaction_rate``) and, when the
-  gains decay geometrically, their extrapolated limit (``rho_limit``).
+  gains decay geometrically, their extrapolated limit (``rho_limit``). A damped train
+  (``decrement < 1``) comes to rest: its humps, and so their recompaction, die away.
 - ``"zero_porosity"``: the unloaded density within 1e-3 of ``rho_max``
   (:func:`fem.result.reached_zero_porosity`; a criterion on every point could hang on one
   element, ``Psi ~ 1/theta``), entered during the run (:func:`fem.result.zero_porosity_sum`: an
@@ -36,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lumped.pulse import SIN2, STEP
+from lumped.pulse import SHAPES, SIN2, STEP, TRACES, duration, endless, envelope_end
 
 from .result import unloaded_density
 
@@ -75,46 +78,69 @@ def window(model):
     by creeping over many periods, each changing the density by less than ``rest_tol``), or that
     span itself under a step."""
     span = window_span(model)
-    if model.shape == STEP:
+    T = model.pulse.T
+    if model.pulse.shape == STEP:
         return span
     if not math.isfinite(span):  # a broken model: the run reports it at its first step
-        return model.T
-    return model.T * max(1, math.ceil(span / model.T - 1e-9))
+        return T
+    return T * max(1, math.ceil(span / T - 1e-9))
 
 
+#: The compiled codes of the trace shapes.
+TRACE_CODES = tuple(SHAPES[s] for s in TRACES)
 #: Rest windows the cap spans at least (rest is first possible at the end of the second).
 CAP_WINDOWS = 3
+#: A damped train counts as over, for the cap, once its envelope is below this fraction of
+#: ``p_m``: a thousandth of the pressure moves the compact elastically only.
+ENVELOPE_FLOOR = 1e-3
+
+
+def load_end(model):
+    """When the pulse is over, for the cap and the expected end (s): a finite train's ``cycles T``,
+    a trace's last point, a damped train's first period whose envelope is below
+    :data:`ENVELOPE_FLOOR`; ``inf`` for the undamped endless train and a step."""
+    pulse = model.pulse
+    if pulse.shape == SIN2 and pulse.ln_decrement < 0.0:
+        return envelope_end(pulse, ENVELOPE_FLOOR)
+    return duration(pulse)
 
 
 def default_time_cap(model):
-    """The cap from the pulse alone: 100 transit times (step), ``cycles + 30`` periods (a finite
-    train), 30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (a window of many
-    periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the only end),
-    under an endless train as many as :class:`EndRule` may need to judge a recompaction."""
-    if model.shape == STEP:
+    """The cap from the pulse alone: 100 transit times (step), 30 periods after the pulse's end
+    (:func:`load_end`: a finite or damped train), 30 time scales ``T`` after a trace's last point,
+    30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (after a trace's end: a window
+    of many periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the
+    only end), under an endless train as many as :class:`EndRule` may need to judge a
+    recompaction."""
+    pulse = model.pulse
+    if pulse.shape == STEP:
         return max(100.0 * model.transit_time(), CAP_WINDOWS * window(model))
-    if math.isfinite(model.cycles):
-        return max((model.cycles + 30.0) * model.T, CAP_WINDOWS * window(model))
-    # an endless train: as many windows as the recompaction rule may need (its fit judged from the
-    # end of window FIT_WINDOWS + 1 on, going on while it foresees rest within MORE_WINDOWS more)
-    return max(30.0 * model.T, (FIT_WINDOWS + 1 + MORE_WINDOWS) * window(model))
+    if endless(pulse):
+        # as many windows as the recompaction rule may need (its fit judged from the end of window
+        # FIT_WINDOWS + 1 on, going on while it foresees rest within MORE_WINDOWS more)
+        return max(30.0 * pulse.T, (FIT_WINDOWS + 1 + MORE_WINDOWS) * window(model))
+    end = load_end(model)
+    if pulse.shape in TRACE_CODES:
+        return end + max(30.0 * pulse.T, CAP_WINDOWS * window(model))
+    return max(end + 30.0 * pulse.T, CAP_WINDOWS * window(model))
 
 
 def expected_end(model, lumped, t_max):
     """When a run is expected to end, for its cost estimate (:mod:`fem.cost`; the cap
     ``t_max`` bounds it): the lumped model's end (rest or zero porosity) delayed by the load's
-    transit of the whole radius (the lumped shell is rigid), or a finite train's last period if
-    later, then the rest of that window and one more, the window that sees no change; an endless
-    train at least the windows :class:`EndRule` needs to judge a recompaction. Without a lumped end
-    to go by, the cap."""
+    transit of the whole radius (the lumped shell is rigid), or a finite train's last period or a
+    trace's last point if later, then the rest of that window and one more, the window that sees no
+    change; an endless train (damped or not) at least the windows :class:`EndRule` needs to judge a
+    recompaction or its end. Without a lumped end to go by, the cap."""
     if lumped is None or lumped.ended_by not in ("rest", "zero_porosity") or not math.isfinite(lumped.t_end):
         return t_max
     t = lumped.t_end + model.transit_time()
-    if model.shape == SIN2 and math.isfinite(model.cycles):
-        t = max(t, model.cycles * model.T)
+    pulse = model.pulse
+    if pulse.shape in TRACE_CODES or (pulse.shape == SIN2 and math.isfinite(pulse.cycles)):
+        t = max(t, duration(pulse))
     w = window(model)
     windows = math.floor(t / w) + 2
-    if model.shape == SIN2 and not math.isfinite(model.cycles):
+    if pulse.shape == SIN2 and not math.isfinite(pulse.cycles):
         windows = max(windows, FIT_WINDOWS + 1)
     return min(windows * w, t_max)
 
@@ -188,7 +214,8 @@ class EndRule:
     the largest kinetic energy sampled in it, the gains of the windows so far.
 
     :meth:`check` returns ``"rest"`` (the window's gain below ``rest_tol``, in more than one
-    step; under a step pulse, motion ceased too), ``"recompacting"`` (an endless ``sin2`` train
+    step; under a step pulse, motion ceased too; under a trace, a window after its last point),
+    ``"recompacting"`` (an endless undamped ``sin2`` train
     gaining at least ``rest_tol`` per period, whose gains, fitted over the last
     :data:`FIT_WINDOWS` windows after the first, are steady or decaying (a fitted ratio at most
     :data:`GROWTH_MAX`) but would not fall below ``rest_tol`` within :data:`MORE_WINDOWS` more
@@ -203,8 +230,10 @@ class EndRule:
         self.rest_tol = rest_tol
         self.window = window(model)
         self.next_check = self.window
-        self.periods_per_window = self.window / model.T if model.shape == SIN2 else None
-        self.endless = model.shape == SIN2 and not math.isfinite(model.cycles)
+        pulse = model.pulse
+        self.periods_per_window = self.window / pulse.T if pulse.shape == SIN2 else None
+        self.endless = endless(pulse)
+        self.rest_from = duration(pulse) if pulse.shape in TRACE_CODES else 0.0  # a window starting here
         self.gains = []
         self.recompaction = None
         self._rho = None
@@ -229,8 +258,9 @@ class EndRule:
         if self.periods_per_window is not None:
             self.recompaction = recompaction(rho, self.gains[1:] or self.gains, self.periods_per_window,
                                              self.rest_tol)
-        rest = abs(gain) < self.rest_tol and steps - self._steps > 1
-        if rest and self.model.shape == STEP:
+        rest = abs(gain) < self.rest_tol and steps - self._steps > 1 and \
+            self.next_check - self.window >= self.rest_from * (1.0 - 1e-12)
+        if rest and self.model.pulse.shape == STEP:
             rest = (self._kinetic <= KINETIC_REST * max(work, 1e-300)
                     or self._kinetic >= KINETIC_PLATEAU * self._kinetic_before)
         self._rho, self._steps, self._kinetic_before, self._kinetic = rho, steps, self._kinetic, 0.0

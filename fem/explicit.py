@@ -42,8 +42,6 @@ from .skorokhod import powder_cache, powder_return
 from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
 from .stepper import Stepper, StepReport
 
-#: The pressure ``p_c(t)`` of the scene (:func:`lumped.pulse.p_c`).
-Load = namedtuple("Load", "p_m T shape cycles")
 #: The explicit integrator's numbers: viscosity coefficients, ``cfl``, the longest step, and the
 #: zero-porosity threshold on ``sum(m_e / (1 - theta_e))`` (:func:`fem.result.zero_porosity_sum`).
 Numerics = namedtuple("Numerics", "cl cq cfl dt_max s_zero")
@@ -59,7 +57,8 @@ def explicit_steps(fl, pt, body, law, load, num, t, dt_prev, t_stop, nmax):
     """At most ``nmax`` central-difference steps, not beyond ``t_stop`` (see the module).
 
     ``fl``: :data:`Fields` (``f`` holds the net nodal force at ``(t, x)`` on entry and is kept
-    current); ``pt``: :data:`fem.elements.Points`. Zero porosity: ``sum(m_e / (1 - theta_e))``
+    current); ``pt``: :data:`fem.elements.Points`; ``load``: the pulse, :data:`lumped.pulse.Load`.
+    Zero porosity: ``sum(m_e / (1 - theta_e))``
     over the powder at or below ``num.s_zero``.
 
     Returns ``(status, element, steps, t, dt_prev)``.
@@ -180,8 +179,8 @@ def explicit_steps(fl, pt, body, law, load, num, t, dt_prev, t_stop, nmax):
             if region[e] == POWDER:
                 tmax = max(tmax, s1[0], s1[1])
         internal_forces(x1, split, sr, st, fi)
-        fext0 = -two_pi * x[N - 1] * p_c(t, load.p_m, load.T, load.shape, load.cycles)
-        fext1 = -two_pi * x1[N - 1] * p_c(t1, load.p_m, load.T, load.shape, load.cycles)
+        fext0 = -two_pi * x[N - 1] * p_c(t, load)
+        fext1 = -two_pi * x1[N - 1] * p_c(t1, load)
         en[W_EXT] += 0.5 * (fext0 + fext1) * du[N - 1]
         ke = 0.0
         for i in range(N):
@@ -214,7 +213,7 @@ class ExplicitStepper(Stepper):
         self.model = model
         self.body = model.body()
         self.law = Law(*model.hardening)
-        self.load = Load(model.p_m, model.T, model.shape, model.cycles)
+        self.load = model.pulse  # p_c(t): a lumped.pulse.Load
         self.num = Numerics(settings.viscosity_linear, settings.viscosity_quadratic, settings.cfl, dt_max,
                             zero_porosity_sum(model))
         self.dt_prev = 0.0
@@ -222,7 +221,7 @@ class ExplicitStepper(Stepper):
     def start(self, state):
         """Net force at ``t = 0``."""
         m = self.model
-        net_force(state.x, m.split, state.sig, state.q, p_c(state.t, m.p_m, m.T, m.shape, m.cycles), state.f)
+        net_force(state.x, m.split, state.sig, state.q, p_c(state.t, m.pulse), state.f)
 
     def advance(self, state, t_stop, nmax):
         """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""

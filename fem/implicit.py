@@ -106,7 +106,7 @@ class HHTStepper(Stepper):
 
     def _p(self, t):
         m = self.model
-        return p_c(t, m.p_m, m.T, m.shape, m.cycles)
+        return p_c(t, m.pulse)
 
     def start(self, state):
         m = self.model

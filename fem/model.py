@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lumped import copper
-from lumped.pulse import SHAPES
+from lumped import pulse as pulses
+from lumped.pulse import STEP, Load
 
 from .contact import AXIS, FREE, ROD
 from .materials import compile_hardening
@@ -41,10 +42,7 @@ class Model:
     theta0: np.ndarray  # per element initial porosity (0 in the shell)
     inner: int  # the inner boundary: contact.FREE, AXIS or ROD
     hardening: tuple  # compiled powder hardening (x, c, Gamma_hi)
-    p_m: float
-    T: float
-    shape: int
-    cycles: float
+    pulse: Load  # p_c(t) on the outer surface (lumped.pulse.p_c)
     rho_max: float = 1.0
     copper_hardening: bool = True  # False only for the elastic-perfectly-plastic test
     split: int = -1  # first element of the second body (own interface node); -1: none
@@ -108,16 +106,14 @@ class Model:
 
 def _speeds(scene):
     """``(c_shell / c_powder, c_shell T)`` for the automatic mesh (:func:`fem.mesh.scene_nodes`):
-    the powder's longitudinal speed in its initial state, the shell's elastic wavelength (infinite
-    under a step pulse)."""
-    from lumped.pulse import SIN2
-
+    the powder's longitudinal speed in its initial state, the shell's elastic wavelength over the pulse's time
+    scale (infinite under a step pulse)."""
     from .elements import wave_speed
 
     pw, s = scene.powder, scene.fem.elastic_scale
     c_p = wave_speed(POWDER, pw.E_s * s, pw.nu_s, pw.theta0, pw.rho0)
     c_s = wave_speed(SHELL, copper.E * s, copper.nu, 0.0, copper.rho_c)
-    T = scene.pulse.period if scene.pulse.shape_code == SIN2 else float("inf")
+    T = float("inf") if scene.pulse.shape_code == STEP else scene.pulse.period
     return c_s / c_p, c_s * T
 
 
@@ -146,8 +142,8 @@ def build_model(scene, copper_hardening=True):
     rho0 = np.where(powder, pw.rho0, copper.rho_c)
     theta0 = np.where(powder, pw.theta0, 0.0)
     return Model(r0, region, Eb, nu, rho0, theta0, ROD if g.has_rod else AXIS,
-                 compile_hardening(pw.hardening), pu.amplitude, pu.period, pu.shape_code, pu.n_cycles,
-                 pw.rho_max, copper_hardening, split, g.rod_radius)
+                 compile_hardening(pw.hardening), pu.load(), pw.rho_max, copper_hardening, split,
+                 g.rod_radius)
 
 
 def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, copper_hardening=True,
@@ -161,7 +157,7 @@ def tube_model(a, b, n, p_m, T, shape="sin2", cycles=np.inf, fixed_inner=False, 
     r0 = np.linspace(a, b, n + 1)
     region = np.full(n, SHELL, dtype=np.int64)
     law = hardening or SaturatingHardening(1e9, 0.3, 0.87)
+    load = pulses.step(p_m, T) if shape == "step" else pulses.sin2(p_m, T, cycles=cycles)
     return Model(r0, region, np.full(n, copper.E if E is None else E),
                  np.full(n, copper.nu if nu is None else nu), np.full(n, copper.rho_c), np.zeros(n),
-                 AXIS if fixed_inner else FREE, compile_hardening(law), p_m, T, SHAPES[shape], float(cycles),
-                 1.0, copper_hardening)
+                 AXIS if fixed_inner else FREE, compile_hardening(law), load, 1.0, copper_hardening)

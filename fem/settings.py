@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from lumped import scene as lumped_scene
 from lumped.keys import SceneError, key_choice, key_number
-from lumped.pulse import SHAPES, SIN2
+from lumped.pulse import SHAPES, STEP
 
 INTEGRATORS = ("auto", "explicit", "implicit")
 #: Fewest steps per pulse period a set ``fem.dt`` must give (a longer step cannot resolve the pulse:
@@ -82,7 +82,7 @@ def parse(d, pulse=None):
     kw["hht_alpha"] = key_number(d, "fem", "hht_alpha", f.hht_alpha)
     if not -1.0 / 3.0 <= kw["hht_alpha"] <= 0.0:
         raise SceneError(f"scene key 'fem.hht_alpha' must lie in [-1/3, 0] (got {kw['hht_alpha']!r})")
-    if pulse is not None and kw["dt"] is not None and SHAPES[pulse.shape] == SIN2:
+    if pulse is not None and kw["dt"] is not None and SHAPES[pulse.shape] != STEP:
         if kw["dt"] > pulse.period / MIN_STEPS_PER_PERIOD:
             raise SceneError(f"scene key 'fem.dt' must be at most pulse.period / {MIN_STEPS_PER_PERIOD} = "
                              f"{pulse.period / MIN_STEPS_PER_PERIOD:.6g} s to resolve the pulse "

@@ -55,7 +55,7 @@ class History:
         d["t"].append(state.t)
         d["R"].append(state.x[model.n_powder_nodes])
         d["R_c"].append(state.x[-1])
-        d["p_c"].append(p_c(state.t, model.p_m, model.T, model.shape, model.cycles))
+        d["p_c"].append(p_c(state.t, model.pulse))
         d["kinetic"].append(state.en[KE])
         d["work"].append(state.en[W_EXT])
         d["sigma_r_inner"].append(state.sig[0, 0])

@@ -77,22 +77,23 @@ class CountedRuns:
         self.count = 0
         self._p_m0 = {}
         P = self.prepared
-        self.p_start = float(path.path_resistance(scene.geometry.powder_radius, P.par, P.xs, P.C))
+        self.p_start = float(path.path_resistance(scene.geometry.powder_radius, P.par))
 
-    def run(self, p_m, T):
+    def run(self, pulse):
+        """The :data:`lumped.kernel.End` of the run under ``pulse``; a time-capped one refused."""
         self.count += 1
-        out = self.prepared.run(p_m, T)
-        if out[0] == kernel.END_CAP:
-            cap = self.prepared.time_cap(p_m, T)
-            raise DesignError(f"the lumped run at p_m = {p_m / 1e9:.6g} GPa, T = {T * 1e6:.6g} us was "
-                              f"stopped by the time cap ({cap * 1e6:.6g} us) before its end "
-                              "state; not taken as an answer")
+        out = self.prepared.run(pulse)
+        if out.code == kernel.END_CAP:
+            cap = self.prepared.time_cap(pulse)
+            raise DesignError(f"the lumped run at p_m = {pulse.p_m / 1e9:.6g} GPa, "
+                              f"T = {pulse.T * 1e6:.6g} us was stopped by the time cap ({cap * 1e6:.6g} us) "
+                              "before its end state; not taken as an answer")
         return out
 
     def end(self, p_m, T):
         """``(rho_end, ended_by)`` of the run at ``(p_m, T)``."""
-        code, _, R_end = self.run(p_m, T)[:3]
-        return self.scene.powder.rho_max * (1.0 - self.prepared.theta_end(code, R_end)), ENDED_BY[code]
+        end = self.run(self.prepared.at(p_m, T))
+        return self.prepared.rho_end(end), ENDED_BY[end.code]
 
     def threshold(self, T, p_max, guess=None):
         """``p_m0(T)`` to :data:`P_M0_RTOL`, or ``None`` if no amplitude up to ``p_max`` reaches zero."""

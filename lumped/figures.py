@@ -86,7 +86,7 @@ def figure_data(n, progress=False):
         shared = Prepared(scene) if key in ("pulse.amplitude", "pulse.period") else None
         for x in values:
             s = with_overrides(scene, {key: float(x)})
-            r = (shared or Prepared(s)).result(s.pulse.amplitude, s.pulse.period)
+            r = (shared or Prepared(s)).result(s.pulse.load())
             rows.append({"curve": label, _COLUMN[key]: float(x), "p_m_Pa": s.pulse.amplitude,
                          "T_s": s.pulse.period, "r_m_m": s.geometry.rod_radius,
                          "R_c0_m": s.geometry.shell_radius, "rho_end_kg_m3": r.rho_end,

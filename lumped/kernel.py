@@ -3,16 +3,19 @@ DOP853 steps with error control, located events, and the stop / restart / creep 
 logic of docs/model.md.
 
 Everything here runs under numba; :mod:`lumped.solver` prepares the inputs and wraps the output.
-The scene enters as the parameter vector of :mod:`lumped.path`.
+The scene enters as named bundles: the pulse (:data:`lumped.pulse.Load`), the path and its
+hand-over to zero porosity (:data:`lumped.path.Path`), the integration's control
+(:data:`Control`) and the resumable state (:data:`State`); a run returns its :data:`End`.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 from scipy.integrate import DOP853
 
-from .path import CYCLES, P_M, SHAPE, T, path_accel, path_accel_at, path_resistance, quasi_static_radius
-from .pulse import SIN2, next_start, p_c
+from .path import Path, path_accel, path_accel_at, path_resistance, quasi_static_radius
+from .pulse import SIN2, TABLE, Load, impulse, next_start, p_c
 from .zero_porosity import finish
 
 # how a motion phase ends (BUDGET: its share of steps is used up, to be resumed)
@@ -20,9 +23,23 @@ STOPPED, SWITCHED, CAPPED, NO_MOTION, FAILED, BUDGET = range(6)
 # how a run ends (the names are lumped.solver.ENDED_BY; END_FAILED is raised as an error; END_MORE:
 # the call's step budget is used up, call again with the returned state to go on)
 END_REST, END_CREEP, END_ZERO, END_CAP, END_FAILED, END_MORE = range(6)
-# the resumable state of a run (a float vector): time, radius, speed, step, stops, R at the last
-# stop, phase (0 at rest, 1 moving)
-ST_T, ST_R, ST_V, ST_H, ST_STOPS, ST_R_PREV, ST_PHASE, N_ST = range(8)
+#: How a run is integrated: its cap in time ``t_cap`` (s), the first step of each motion phase
+#: ``h0`` and the least step ``h_min`` (s), the relative tolerance ``rtol`` and the speed scale of
+#: the absolute one ``v_scale`` (m/s), the creep rule's ``creep_fraction``, and whether to
+#: ``record`` the trajectory.
+Control = namedtuple("Control", "t_cap h0 h_min rtol v_scale creep_fraction record")
+#: The resumable state of a run: time, radius, speed, step, stops so far, ``R`` at the last stop,
+#: ``phase`` (0 at rest, 1 moving). :func:`start` is the state at ``t = 0``.
+State = namedtuple("State", "t R v h stops R_prev phase")
+#: How a run ended: ``code`` (``END_*``; ``END_MORE``: call again with the returned state),
+#: ``t_end`` (s), ``R_end`` (m), ``impact_speed`` (m/s, at zero porosity), ``stops`` and the step
+#: ``attempts`` made (this call's, in :func:`run`).
+End = namedtuple("End", "code t_end R_end impact_speed stops attempts")
+
+
+def start(R0, h0):
+    """The :data:`State` at rest at ``R0``, ``t = 0``, first step ``h0``."""
+    return State(0.0, float(R0), 0.0, float(h0), 0, float(R0), 0)
 
 # Dormand-Prince 8(5,3) tableau, as scipy has it
 _A = np.ascontiguousarray(DOP853.A)
@@ -35,16 +52,61 @@ _C_EXTRA = np.ascontiguousarray(DOP853.C_EXTRA)
 _D = np.ascontiguousarray(DOP853.D)
 
 
+def _trace_weights(degree=8):
+    """The stage pressures of a trace from its impulse (see :func:`trace_stages`): ``(x, W)``, the
+    Chebyshev-Lobatto nodes ``x_j`` on ``[0, 1]`` and ``W[s, j]``, the derivative at the time of
+    stage ``s`` (the 13 stages and the 3 of the dense output) of the polynomial interpolating at
+    ``x_j`` (Lagrange basis ``j``): ``p_s = sum_j W[s, j] (I(t + x_j h) - I(t)) / h``."""
+    x = 0.5 * (1.0 - np.cos(np.pi * np.arange(degree + 1) / degree))
+    c = np.concatenate((DOP853.C, [1.0], DOP853.C_EXTRA))
+    W = np.zeros((c.size, x.size))
+    for j in range(x.size):
+        others = np.delete(x, j)
+        denom = np.prod(x[j] - others)
+        for s, cs in enumerate(c):  # d/dc prod_(k != j) (c - x_k)
+            W[s, j] = sum(np.prod(np.delete(cs - others, m)) for m in range(others.size)) / denom
+    return np.ascontiguousarray(x), np.ascontiguousarray(W)
+
+
+_X_TRACE, _W_TRACE = _trace_weights()
+
+
 @njit(cache=True, error_model="numpy")
-def dop853_step(t, R, v, h, par, xs, C, a0, K):
+def trace_stages(t, h, pulse, K):
+    """``K[:, 2]``, the pressure of a trace at the 16 stage times of a step ``h`` from ``t``, from
+    its exact impulse over the step (:func:`lumped.pulse.impulse`): the derivative of the degree-8
+    polynomial interpolating the impulse at 9 Chebyshev-Lobatto points of the step. A trace is
+    linear between its points: a kink at every one, which a high-order step would resolve only by
+    stepping onto each (its error estimate sees them all); through its impulse the step takes the
+    pulse's integral over the step exactly and sees the pulse's shape, not its sampling (for a
+    smooth pressure, the stage pressures to ``O(h^8)``: the step keeps its order)."""
+    I0 = impulse(t, pulse)
+    q = np.empty(_X_TRACE.size)
+    q[0] = 0.0
+    for j in range(1, _X_TRACE.size):
+        q[j] = impulse(t + _X_TRACE[j] * h, pulse) - I0
+    for s in range(16):
+        acc = 0.0
+        for j in range(1, _X_TRACE.size):
+            acc += _W_TRACE[s, j] * q[j]
+        K[s, 2] = acc / h
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def dop853_step(t, R, v, h, pulse, par, a0, K):
     """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
     Returns ``(R_new, v_new, K)``; ``K[:, 0:2]`` are the stages' rates of ``(R, v)``, ``K[:, 2]``
     the pulse at the stage times, which does not depend on the state: it is evaluated first, all
-    at once (the sines then overlap instead of queueing)."""
-    shape, p_m, T_, cycles = int(par[SHAPE]), par[P_M], par[T], par[CYCLES]
-    for s in range(1, 12):
-        K[s, 2] = p_c(t + _C[s] * h, p_m, T_, shape, cycles)
-    K[12, 2] = p_c(t + h, p_m, T_, shape, cycles)
+    at once (the sines then overlap instead of queueing). A trace's stage pressures are
+    :func:`trace_stages` (the three of the dense output too), and ``a0`` is then taken at its
+    own."""
+    if pulse.shape >= TABLE:
+        trace_stages(t, h, pulse, K)
+        a0 = path_accel_at(K[0, 2], R, v, par)
+    else:
+        for s in range(1, 12):
+            K[s, 2] = p_c(t + _C[s] * h, pulse)
+        K[12, 2] = p_c(t + h, pulse)
     K[0, 0] = v
     K[0, 1] = a0
     for s in range(1, 12):
@@ -56,7 +118,7 @@ def dop853_step(t, R, v, h, par, xs, C, a0, K):
         Rs = R + h * dR
         vs = v + h * dv
         K[s, 0] = vs
-        K[s, 1] = path_accel_at(K[s, 2], Rs, vs, par, xs, C)
+        K[s, 1] = path_accel_at(K[s, 2], Rs, vs, par)
     dR = 0.0
     dv = 0.0
     for j in range(12):
@@ -65,7 +127,7 @@ def dop853_step(t, R, v, h, par, xs, C, a0, K):
     R1 = R + h * dR
     v1 = v + h * dv
     K[12, 0] = v1
-    K[12, 1] = path_accel_at(K[12, 2], R1, v1, par, xs, C)
+    K[12, 1] = path_accel_at(K[12, 2], R1, v1, par)
     return R1, v1, K
 
 
@@ -98,7 +160,7 @@ def dense_value(F, y0, comp, x):
 
 
 @njit(cache=True, error_model="numpy")
-def locate(t, R, v, R1, v1, h, which, target, par, xs, C, K):
+def locate(t, R, v, R1, v1, h, which, target, pulse, par, K):
     """Where, within the accepted step from ``(t, R, v)`` to ``(t + h, R1, v1)`` (stages in ``K``),
     ``v`` (``which = 0``) or ``R`` (``which = 1``) reaches ``target``: on DOP853's 7th-order dense
     output (three more stages, as scipy's event location does), by Illinois regula falsi.
@@ -111,7 +173,9 @@ def locate(t, R, v, R1, v1, h, which, target, par, xs, C, K):
             dR += _A_EXTRA[e, j] * K[j, 0]
             dv += _A_EXTRA[e, j] * K[j, 1]
         K[row, 0] = v + h * dv
-        K[row, 1] = path_accel(t + _C_EXTRA[e] * h, R + h * dR, v + h * dv, par, xs, C)
+        if pulse.shape < TABLE:  # a trace's are set by its step (trace_stages)
+            K[row, 2] = p_c(t + _C_EXTRA[e] * h, pulse)
+        K[row, 1] = path_accel_at(K[row, 2], R + h * dR, v + h * dv, par)
     F = np.empty((7, 2))
     for comp in range(2):
         dy = (R1 - R) if comp == 0 else (v1 - v)
@@ -168,20 +232,23 @@ def push(buf, n, t, R, v):
 
 
 @njit(cache=True, error_model="numpy")
-def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf, n, record, h_min, budget):
-    """Integrate inward motion from ``(t, R, v)`` until the body stops (``v`` back to 0), reaches
-    ``R_sw`` (near zero porosity), the time cap, or ``budget`` step attempts (``BUDGET``: resume
-    from the returned state; a phase resumed with ``v < 0`` is moving). A step that would have to
-    be shorter than ``h_min`` (or ``1e-15 t``) ends the phase as ``FAILED`` once moving (no
-    answer can be integrated) and as ``NO_MOTION`` before. A body started from rest counts as moving only
-    once a step has given it an inward speed, so the start itself is never taken for a stop.
+def motion_phase(t, R, v, h, pulse, par, ctl, buf, n, budget):
+    """Integrate inward motion from ``(t, R, v)`` with first step ``h`` until the body stops (``v``
+    back to 0), reaches ``par.R_sw`` (near zero porosity), the time cap, or ``budget`` step attempts
+    (``BUDGET``: resume from the returned state; a phase resumed with ``v < 0`` is moving). A step
+    that would have to be shorter than ``ctl.h_min`` (or ``1e-15 t``) ends the phase as ``FAILED``
+    once moving (no answer can be integrated) and as ``NO_MOTION`` before. A body started from
+    rest counts as moving only once a step has given it an inward speed, so the start itself is
+    never taken for a stop.
     Steps are kept from jumping past ``R_min`` (where (1) has no value); right after a rejected
     step the next one shrinks by the ratio that the rejection needed (the error grows step by step
     on the approach to zero porosity, where a plain controller alternates rejections and
     acceptances). Returns ``(code, t, R, v, h, buf, n, attempts)``."""
     K = np.empty((16, 3))
+    R_sw, R_min = par.R_sw, par.R_min
+    t_cap, rtol, v_scale, record = ctl.t_cap, ctl.rtol, ctl.v_scale, ctl.record
     moving = v < 0.0
-    a0 = path_accel(t, R, v, par, xs, C)
+    a0 = path_accel(t, R, v, pulse, par)
     if not math.isfinite(a0):
         return FAILED, t, R, v, h, buf, n, 0
     h_rejected = 0.0  # size of the step rejected just before, 0 if none
@@ -192,11 +259,11 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
         if attempts >= budget:
             return BUDGET, t, R, v, h, buf, n, attempts
         attempts += 1
-        h_floor = max(h_min, 1e-15 * abs(t))
+        h_floor = max(ctl.h_min, 1e-15 * abs(t))
         h = min(h, t_cap - t)
         if v < 0.0:
             h = min(h, 0.9 * (R - R_min) / -v)
-        R1, v1, K = dop853_step(t, R, v, h, par, xs, C, a0, K)
+        R1, v1, K = dop853_step(t, R, v, h, pulse, par, a0, K)
         err = error_norm(R, v, R1, v1, h, K, rtol, v_scale)
         if not (err <= 1.0) or not (R1 > 0.0):  # NaN (stages beyond zero porosity) or too large
             h_rejected = h
@@ -205,13 +272,13 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
                 return NO_MOTION if not moving else FAILED, t, R, v, h, buf, n, attempts
             continue
         if moving and v1 >= 0.0:
-            hh, R1, v1 = locate(t, R, v, R1, v1, h, 0, 0.0, par, xs, C, K)
+            hh, R1, v1 = locate(t, R, v, R1, v1, h, 0, 0.0, pulse, par, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, 0.0)
             return STOPPED, t, R1, 0.0, h, buf, n, attempts
         if R1 <= R_sw:
-            hh, R1, v1 = locate(t, R, v, R1, v1, h, 1, R_sw, par, xs, C, K)
+            hh, R1, v1 = locate(t, R, v, R1, v1, h, 1, R_sw, pulse, par, K)
             t += hh
             if record:
                 buf, n = push(buf, n, t, R1, v1)
@@ -235,58 +302,77 @@ def motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale, buf,
 
 
 @njit(cache=True, error_model="numpy")
-def run(par, xs, C, R_sw, R_min, alpha, gamma, t_cap, h0, h_min, rtol, v_scale, creep_fraction, record,
-        st, buf, n, budget):
-    """The lumped run from rest at ``R0``, resumable: ``st`` (layout ``ST_*``, updated in place)
-    holds the state to go on from, ``buf[:n]`` the trajectory so far. At most ``budget`` step
-    attempts are made per call (so that the caller gets control back now and then: Ctrl-C, a
-    step limit). Returns ``(ended_by, t_end, R_end, impact_speed, stops, buf, n, attempts)``;
-    ``ended_by == END_MORE``: call again with ``st``, ``buf``, ``n``."""
-    t, R, v, h = st[ST_T], st[ST_R], st[ST_V], st[ST_H]
-    stops, R_prev, phase = int(st[ST_STOPS]), st[ST_R_PREV], int(st[ST_PHASE])
-    if record and n == 0:
+def _out(code, t, R, impact, stops, used, v, h, R_prev, phase, buf, n):
+    return End(code, t, R, impact, stops, used), State(t, R, v, h, stops, R_prev, phase), buf, n
+
+
+@njit(cache=True, error_model="numpy")
+def run(pulse, par, ctl, st, buf, n, budget):
+    """The lumped run from rest at ``R0`` under ``pulse`` (:data:`lumped.pulse.Load`) along the
+    path ``par`` (:data:`lumped.path.Path`), resumable: ``st`` (:data:`State`) is the state to go
+    on from, ``buf[:n]`` the trajectory so far. At most ``budget`` step attempts are made per call
+    (so that the caller gets control back now and then: Ctrl-C, a step limit). Returns ``(end,
+    state, buf, n)``: the :data:`End`, the :data:`State` reached and the trajectory;
+    ``end.code == END_MORE``: call again with ``state``, ``buf``, ``n``. A body at rest restarts
+    at :func:`lumped.pulse.next_start`; it creeps (``END_CREEP``) under the undamped endless train
+    only."""
+    t, R, v, h = st.t, st.R, st.v, st.h
+    stops, R_prev, phase = st.stops, st.R_prev, st.phase
+    if ctl.record and n == 0:
         buf, n = push(buf, n, t, R, v)
-    endless = par[CYCLES] == math.inf and int(par[SHAPE]) == SIN2
+    endless = pulse.shape == SIN2 and pulse.cycles == math.inf and pulse.ln_decrement == 0.0
+    t_cap, record = ctl.t_cap, ctl.record
     used = 0
     while True:
         if phase == 0:
-            t_r = next_start(t, path_resistance(R, par, xs, C), par[P_M], par[T], int(par[SHAPE]),
-                             par[CYCLES])
+            t_r = next_start(t, path_resistance(R, par), pulse)
             if t_r == math.inf:
-                return END_REST, t, R, 0.0, stops, buf, n, used
+                return _out(END_REST, t, R, 0.0, stops, used, 0.0, h, R_prev, 0, buf, n)
             if t_r >= t_cap:
-                return END_CAP, t_cap, R, 0.0, stops, buf, n, used
+                return _out(END_CAP, t_cap, R, 0.0, stops, used, 0.0, h, R_prev, 0, buf, n)
             if record and t_r > t:
                 buf, n = push(buf, n, t_r, R, 0.0)
             t, v, phase = t_r, 0.0, 1
-        code, t, R, v, h, buf, n, k = motion_phase(t, R, v, par, xs, C, R_sw, R_min, t_cap, h, rtol, v_scale,
-                                                   buf, n, record, h_min, budget - used)
+        code, t, R, v, h, buf, n, k = motion_phase(t, R, v, h, pulse, par, ctl, buf, n, budget - used)
         used += k
         if code == BUDGET:
-            st[ST_T], st[ST_R], st[ST_V], st[ST_H] = t, R, v, h
-            st[ST_STOPS], st[ST_R_PREV], st[ST_PHASE] = stops, R_prev, 1
-            return END_MORE, t, R, 0.0, stops, buf, n, used
+            return _out(END_MORE, t, R, 0.0, stops, used, v, h, R_prev, 1, buf, n)
         phase = 0
         if code == NO_MOTION:
-            return END_REST, t, R, 0.0, stops, buf, n, used
+            return _out(END_REST, t, R, 0.0, stops, used, 0.0, h, R_prev, 0, buf, n)
         if code == FAILED:
-            return END_FAILED, t, R, v, stops, buf, n, used
+            return _out(END_FAILED, t, R, v, stops, used, v, h, R_prev, 0, buf, n)
         if code == CAPPED:  # still moving at the cap: no impact (the speed is not one)
-            return END_CAP, t, R, 0.0, stops, buf, n, used
+            return _out(END_CAP, t, R, 0.0, stops, used, v, h, R_prev, 0, buf, n)
         if code == SWITCHED:
-            f = path_accel(t, R, v, par, xs, C) - gamma / alpha / math.sqrt(R - R_min)
-            reached, R, impact, dt = finish(R, v, R_min, alpha, gamma, f)
+            f = path_accel(t, R, v, pulse, par) - par.gamma / par.alpha / math.sqrt(R - par.R_min)
+            reached, R, impact, dt = finish(R, v, par.R_min, par.alpha, par.gamma, f)
             t += dt
             if record:
                 buf, n = push(buf, n, t, R, -impact)
             if reached:
-                return END_ZERO, t, R, impact, stops, buf, n, used
+                return _out(END_ZERO, t, R, impact, stops, used, 0.0, h, R_prev, 0, buf, n)
         stops += 1
-        if endless and path_resistance(R, par, xs, C) < par[P_M]:
-            R_qs = quasi_static_radius(R, par, xs, C)
-            if R_prev - R <= creep_fraction * (R - R_qs):
+        if endless and path_resistance(R, par) < pulse.p_m:
+            R_qs = quasi_static_radius(R, pulse.p_m, par)
+            if R_prev - R <= ctl.creep_fraction * (R - R_qs):
                 if record:
                     buf, n = push(buf, n, t, R_qs, 0.0)
-                return END_CREEP, t, R_qs, 0.0, stops, buf, n, used
+                return _out(END_CREEP, t, R_qs, 0.0, stops, used, 0.0, h, R_prev, 0, buf, n)
         R_prev = R
-        h = h0
+        h = ctl.h0
+
+
+@njit(cache=True, error_model="numpy")
+def _run_plain(pulse, par, ctl, st, buf, n, budget):
+    end, st, buf, n = run(Load(*pulse), Path(*par), Control(*ctl), State(*st), buf, n, budget)
+    return (end.code, end.t_end, end.R_end, end.impact_speed, end.stops, end.attempts), (
+        st.t, st.R, st.v, st.h, st.stops, st.R_prev, st.phase), buf, n
+
+
+def run_from_python(pulse, par, ctl, st, buf, n, budget):
+    """:func:`run` called from Python, the same arguments and results. numba types a namedtuple
+    argument field by field in Python (about 1.5 us each, as long as a short run's integration),
+    a plain tuple in C: the bundles cross as plain tuples and are named again on either side."""
+    end, st, buf, n = _run_plain(tuple(pulse), tuple(par), tuple(ctl), tuple(st), buf, n, budget)
+    return End._make(end), State._make(st), buf, n

@@ -10,8 +10,13 @@ Sections and keys::
                 "table" (Gamma0 = [...], tau0 = [...]) or "compaction_curve" (rho = [...], p = [...]).
                 A built-in powder with some of these keys starts from its own data (e.g.
                 powder.hardening.n changes only n of its saturating law).
-    [pulse]     amplitude (> 0, at most 1e12 Pa), period (> 0), shape ("sin2" default | "step"),
-                cycles (whole number >= 1; default endless; not with "step")
+    [pulse]     shape ("sin2" default | "step" | "table" | "current"), amplitude (p_m > 0, at most
+                1e12 Pa), period (T > 0); "sin2": cycles (whole number >= 1; default endless),
+                decrement (in (0, 1], default 1: each hump's envelope over the previous one's);
+                "table": time = [...], pressure = [...] (SI) or file = "trace.csv" (relative to
+                the scene file; units in its header), scale; "current": the same with
+                current = [...] and field_per_ampere (H / I, 1/m). A trace's amplitude is its
+                peak pressure, its period its first hump's duration (both optional).
 
 (validated by :mod:`lumped.sections`). Any other section belongs to a layer above (the FE's
 ``[fem]``): the caller that knows it passes its :class:`Section` (name, keys, parse function) to
@@ -93,8 +98,7 @@ class Scene:
         """The full resolved scene as plain data (round-trips through :func:`scene_from_dict`)."""
         powder = self.powder.to_dict()
         powder = {k: v for k, v in powder.items() if v is not None}
-        pulse = {k: v for k, v in dataclasses.asdict(self.pulse).items() if v is not None}
-        out = {"geometry": dataclasses.asdict(self.geometry), "powder": powder, "pulse": pulse}
+        out = {"geometry": dataclasses.asdict(self.geometry), "powder": powder, "pulse": self.pulse.to_dict()}
         out.update((name, _plain(value)) for name, value in self.others)
         return out
 
@@ -104,13 +108,10 @@ class Scene:
 
     @property
     def title(self) -> str:
-        g, p = self.geometry, self.pulse
+        g = self.geometry
         shell = f", shell {g.shell_radius * 1e3:g} mm" if g.has_shell else ", no shell"
-        pulse = f"step {p.amplitude / 2e9:g} GPa" if p.shape == "step" else (
-            f"p_m {p.amplitude / 1e9:g} GPa, T {p.period * 1e6:g} us"
-            + ("" if p.cycles is None else f", {p.cycles} cycle(s)"))
         return (f"{self.powder.name}: rod {g.rod_radius * 1e3:g} mm, powder {g.powder_radius * 1e3:g} mm"
-                f"{shell}; {pulse}")
+                f"{shell}; {self.pulse.describe()}")
 
 
 def scene_keys(sections: Iterable[Section] = ()) -> dict:
@@ -141,16 +142,18 @@ def _check_keys(raw, sections):
 
 def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[Section] = ()) -> Scene:
     """Validate plain data (as read from TOML) into a :class:`Scene`; ``sections``: the
-    :class:`Section` of each section beyond geometry, powder and pulse that the caller validates."""
+    :class:`Section` of each section beyond geometry, powder and pulse that the caller validates.
+    A trace's ``pulse.file`` is relative to the directory of ``source`` (the scene file), else to
+    the current one."""
     sections = tuple(sections)
     for s in sections:
         if s.name in SCENE_KEYS or hasattr(Scene, s.name) or s.name in Scene.__dataclass_fields__:
             raise ValueError(f"a Section cannot be named '{s.name}' (a name of the Scene itself)")
     _check_keys(raw, sections)
     raw = json.loads(json.dumps(raw))
-    pulse = parse_pulse(raw["pulse"])
+    pulse = parse_pulse(raw["pulse"], None if source is None else Path(source).parent)
     geometry, powder = parse_geometry(raw["geometry"]), parse_powder(raw["powder"])
-    if pulse.shape == "sin2":  # the three sections together: the period against the motion's time scale
+    if pulse.shape != "step":  # the three sections together: the period against the motion's time scale
         check_period(pulse.period, inertial_time(geometry.powder_radius, powder.rho0, pulse.amplitude),
                      "scene key 'pulse.period'")
     owners = {s.name: s for s in sections}

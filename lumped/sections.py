@@ -5,13 +5,19 @@ keys allowed (:data:`SCENE_KEYS`, :data:`HARDENING_KEYS`) and the messages of ba
 (:class:`lumped.keys.SceneError`, naming the key). :mod:`lumped.scene` puts them together.
 """
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from scipy.constants import mu_0
+
+from . import pulse
 from .hardening import hardening_from_dict
 from .keys import REQUIRED, SceneError, did_you_mean, key_choice, key_number, key_numbers, unknown_key
 from .powders import POWDERS, Powder
-from .pulse import SHAPES
+from .pulse import SHAPES, TRACES, Load, first_hump_end
+from .trace import VALUE_KEY, Trace, inline_trace, read_trace
 
 
 @dataclass(frozen=True)
@@ -31,10 +37,21 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Pulse:
+    """The scene's ``[pulse]`` (docs/scenes.md): ``amplitude`` (``p_m``, Pa: the envelope at
+    ``t = 0`` of ``"sin2"``, twice the level of ``"step"``, the peak pressure of a trace),
+    ``period`` (``T``, s: the period of ``"sin2"``, the first hump's duration of a trace, nominal
+    for ``"step"``), ``shape``, ``cycles`` (None: endless), ``decrement`` (``"sin2"``: each hump's
+    envelope over the previous one's), ``trace`` (a :class:`lumped.trace.Trace` for ``"table"`` and
+    ``"current"``) and the coil's ``field_per_ampere`` (``H / I``, 1/m; ``"current"``).
+    :meth:`load` is its compiled bundle (:data:`lumped.pulse.Load`)."""
+
     amplitude: float  # p_m, Pa
     period: float  # T, s
     shape: str = "sin2"
     cycles: int | None = None  # None: endless (the paper's periodic signal)
+    decrement: float = 1.0  # sin2: each hump's envelope over the previous one's; 1: undamped
+    trace: Trace | None = None  # table, current
+    field_per_ampere: float | None = None  # current: H / I, 1/m
 
     @property
     def shape_code(self) -> int:
@@ -45,13 +62,63 @@ class Pulse:
         """``cycles`` as a float, ``inf`` for an endless train (compiled code's form)."""
         return math.inf if self.cycles is None else float(self.cycles)
 
+    @functools.cached_property
+    def _load(self) -> Load:
+        """The bundle at the scene's amplitude and period (a trace's arrays built once)."""
+        if self.shape == "sin2":
+            return pulse.sin2(self.amplitude, self.period, self.decrement, self.n_cycles)
+        if self.shape == "step":
+            return pulse.step(self.amplitude, self.period)
+        tr = self.trace
+        return pulse.trace(SHAPES[self.shape], tr.t / trace_hump(tr), tr.values / np.max(np.abs(tr.values)),
+                           self.amplitude, self.period)
+
+    def load(self, p_m: float | None = None, T: float | None = None) -> Load:
+        """The compiled bundle of this pulse (:data:`lumped.pulse.Load`), at amplitude ``p_m`` and
+        time scale ``T`` when given (the threshold search, the design: cheap, the arrays shared)."""
+        base = self._load
+        if p_m is None and T is None:
+            return base
+        return base._replace(p_m=base.p_m if p_m is None else float(p_m), T=base.T if T is None else float(T))
+
+    def to_dict(self) -> dict:
+        """The pulse's keys as a scene gives them (SI; round-trips through :func:`parse_pulse`)."""
+        out = {"amplitude": self.amplitude, "period": self.period, "shape": self.shape}
+        if self.cycles is not None:
+            out["cycles"] = self.cycles
+        if self.decrement != 1.0:
+            out["decrement"] = self.decrement
+        if self.trace is not None:
+            out.update(self.trace.to_dict())
+        if self.field_per_ampere is not None:
+            out["field_per_ampere"] = self.field_per_ampere
+        return out
+
+    def describe(self) -> str:
+        """The pulse in words, human units (a scene's title)."""
+        if self.shape == "step":
+            return f"step {self.amplitude / 2e9:g} GPa"
+        if self.shape == "sin2":
+            return (f"p_m {self.amplitude / 1e9:g} GPa, T {self.period * 1e6:g} us"
+                    + ("" if self.decrement == 1.0 else f", decrement {self.decrement:g}")
+                    + ("" if self.cycles is None else f", {self.cycles} cycle(s)"))
+        what = "pressure table" if self.shape == "table" else "current trace"
+        return (f"{what} of {self.trace.time.size} points, peak {self.amplitude / 1e9:g} GPa, first hump "
+                f"{self.period * 1e6:g} us")
+
+
+def trace_hump(tr: Trace) -> float:
+    """The duration of a trace's own first hump (s; :func:`lumped.pulse.first_hump_end`)."""
+    return first_hump_end(tr.t, tr.pressure_fraction)
+
 
 #: The keys of the sections the lumped model reads (public: sweeps check their axes against them,
 #: with the keys of the other sections: :func:`scene_keys`).
 SCENE_KEYS = {
     "geometry": frozenset({"rod_radius", "powder_radius", "shell_radius"}),
     "powder": frozenset({"name", "theta0", "rho_max", "hardening", "E_s", "nu_s"}),
-    "pulse": frozenset({"amplitude", "period", "shape", "cycles"}),
+    "pulse": frozenset({"amplitude", "period", "shape", "cycles", "decrement", "time", "pressure", "current",
+                        "file", "sha256", "scale", "field_per_ampere"}),
 }
 #: The keys of a ``[powder.hardening]`` table, by kind.
 HARDENING_KEYS = {
@@ -181,15 +248,87 @@ def parse_powder(d):
     return Powder(name, rho_max, theta0, law, E_s, nu_s)
 
 
-def parse_pulse(d):
-    shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
+#: The ``[pulse]`` keys each shape takes (any other is refused, naming the shape).
+PULSE_KEYS = {
+    "sin2": frozenset({"amplitude", "period", "shape", "cycles", "decrement"}),
+    "step": frozenset({"amplitude", "period", "shape"}),
+    "table": frozenset({"amplitude", "period", "shape", "time", "pressure", "file", "sha256", "scale"}),
+    "current": frozenset({"amplitude", "period", "shape", "time", "current", "file", "sha256", "scale",
+                          "field_per_ampere"}),
+}
+
+
+def _refuse_keys(d, shape):
+    for key in sorted(set(d) - PULSE_KEYS[shape]):
+        takes = [s for s, keys in PULSE_KEYS.items() if key in keys]
+        why = {"cycles": " (a trace ends after its last point; a step never ends)"}.get(key, "")
+        raise SceneError(f"scene key 'pulse.{key}' does not apply to shape {shape!r} (it applies to "
+                         f"{', '.join(map(repr, takes))}){why}")
+
+
+def _amplitude(d, what):
     amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
+    _check_amplitude(amplitude, what)
+    return amplitude
+
+
+def _check_amplitude(amplitude, what):
     if amplitude > AMPLITUDE_MAX:
-        raise SceneError(f"scene key 'pulse.amplitude' must be at most {AMPLITUDE_MAX:g} Pa (got "
-                         f"{amplitude!r}): 1 TPa is hundreds of times the pressures of pulse compaction, "
-                         f"and beyond it the models' material laws describe nothing real")
-    period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
-    cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
-    if cycles is not None and shape == "step":
-        raise SceneError("scene key 'pulse.cycles' applies to shape 'sin2' only (a step never ends)")
-    return Pulse(amplitude, period, shape, cycles)
+        raise SceneError(f"{what} must be at most {AMPLITUDE_MAX:g} Pa (got {amplitude!r}): 1 TPa is "
+                         f"hundreds of times the pressures of pulse compaction, and beyond it the models' "
+                         f"material laws describe nothing real")
+
+
+def _trace(d, shape, base):
+    """The :class:`Trace` of a trace shape: from ``file`` or inline, not both."""
+    inline = [k for k in ("time", VALUE_KEY[shape]) if k in d]
+    if "file" in d:
+        if inline:
+            raise SceneError(f"scene key 'pulse.file' and the inline 'pulse.{inline[0]}' both given: give "
+                             "the trace one way")
+        if not isinstance(d["file"], str) or not d["file"]:
+            raise SceneError(f"scene key 'pulse.file' must be a file name (got {d['file']!r})")
+        tr = read_trace(d["file"], shape, base)
+        if "sha256" in d and d["sha256"] != tr.sha256:
+            raise SceneError(f"scene key 'pulse.file': file '{d['file']}' is not the one this scene was "
+                             f"made with (its SHA-256 differs from pulse.sha256): it changed since")
+        return tr
+    if "sha256" in d:
+        raise SceneError("scene key 'pulse.sha256' applies to a trace from 'pulse.file' only")
+    if len(inline) < 2:
+        raise SceneError(f"shape {shape!r} needs its trace: 'pulse.file' (a CSV file) or both 'pulse.time' "
+                         f"and 'pulse.{VALUE_KEY[shape]}' (lists, SI)")
+    return inline_trace(d, shape)
+
+
+def parse_pulse(d, base=None):
+    """The scene's :class:`Pulse` from its ``[pulse]`` table ``d``; a trace's ``file`` is relative
+    to the directory ``base`` (the scene file's; default the current one)."""
+    shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
+    _refuse_keys(d, shape)
+    if shape not in TRACES:
+        amplitude = _amplitude(d, "scene key 'pulse.amplitude'")
+        period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
+        cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
+        decrement = key_number(d, "pulse", "decrement", 1.0)
+        if not 0.0 < decrement <= 1.0:
+            raise SceneError(f"scene key 'pulse.decrement' must lie in (0, 1] (got {decrement!r}): each "
+                             "hump's envelope over the previous one's (1: the undamped train)")
+        return Pulse(amplitude, period, shape, cycles, decrement)
+    tr = _trace(d, shape, base)
+    k = key_number(d, "pulse", "field_per_ampere", REQUIRED, positive=True) if shape == "current" else None
+    if "amplitude" in d and "scale" in d:
+        raise SceneError("scene keys 'pulse.amplitude' and 'pulse.scale' both given: the amplitude is the "
+                         "trace's peak pressure, the scale a factor on the trace; give one")
+    if "amplitude" in d:
+        amplitude = _amplitude(d, "scene key 'pulse.amplitude'")
+    else:
+        scale = key_number(d, "pulse", "scale", 1.0, positive=True)
+        peak = scale * float(np.max(np.abs(tr.values)))
+        amplitude = peak if shape == "table" else 0.5 * mu_0 * (k * peak) ** 2
+        if not 0.0 < amplitude < math.inf:
+            raise SceneError(f"the trace's peak pressure {amplitude!r} Pa (pulse.scale {scale!r}) must be "
+                             "positive and finite")
+        _check_amplitude(amplitude, "the trace's peak pressure" + (" (pulse.scale)" if "scale" in d else ""))
+    period = key_number(d, "pulse", "period", None, positive=True)
+    return Pulse(amplitude, trace_hump(tr) if period is None else period, shape, None, 1.0, tr, k)

@@ -11,7 +11,7 @@ from . import copper, kernel, path
 from .cliutil import InputError
 from .compaction_time import t_compacted
 from .interrupt import plain_interrupt
-from .pulse import p_c
+from .pulse import SIN2, STEP, Load, duration, p_c
 from .scene import Scene
 from .sections import inertial_time
 from .tables import path_tables
@@ -80,13 +80,16 @@ class LumpedResult:
 
 
 class Prepared:
-    """What a scene's runs share: the uniform path, the kernel's parameter vector, the
-    low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
+    """What a scene's runs share: the uniform path and its hand-over to zero porosity
+    (:data:`lumped.path.Path`), the scene's pulse (:attr:`pulse`, a
+    :data:`lumped.pulse.Load`). Each run takes a pulse bundle: amplitude and time scale changed
+    cheaply by ``prepared.pulse._replace(p_m=..., T=...)`` or ``scene.pulse.load(p_m, T)`` (the
+    threshold search, the design)."""
 
     def __init__(self, scene: Scene, rtol: float = 1e-10, creep_fraction: float = 1e-2,
                  max_periods: float | None = None, theta_switch: float = THETA_SWITCH,
                  max_steps: int = MAX_STEPS) -> None:
-        g, pw, pu = scene.geometry, scene.powder, scene.pulse
+        g, pw = scene.geometry, scene.powder
         self.scene = scene
         try:
             self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
@@ -96,39 +99,54 @@ class Prepared:
                              f"{scene.title}") from None
         self.x, self.c = self.path.coefficients
         self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
-        par = np.zeros(path.N_PAR)
-        par[path.R_M], par[path.R0], par[path.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
-        par[path.THETA0], par[path.RHO_MAX], par[path.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
-        par[path.SHAPE], par[path.CYCLES] = pu.shape_code, pu.n_cycles
-        par[path.S_STEP] = self.path.s_uniform[1]
-        self.par = par
         self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
-        self.R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
+        R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
         R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
-        self.alpha, self.gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
-                                             float(self.path.tau0(0.0)))
-        self.rtol, self.creep_fraction = rtol, creep_fraction
+        alpha, gamma = alpha_gamma(g.rod_radius, self.R_min, R_c_min, pw.rho_max, copper.rho_c,
+                                   float(self.path.tau0(0.0)))
+        self.par = path.Path(float(g.rod_radius), float(g.powder_radius), float(g.shell_radius),
+                             float(pw.theta0), float(pw.rho_max), float(copper.rho_c), self.x, self.c,
+                             self.xs, self.C, float(self.path.s_uniform[1]), float(R_sw), float(self.R_min),
+                             float(alpha), float(gamma))
+        self._par_plain = tuple(self.par)  # what kernel.run_from_python passes
+        self.pulse = scene.pulse.load()
+        self.rtol, self.creep_fraction, self.rho0 = float(rtol), float(creep_fraction), float(pw.rho0)
         # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
         self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
         self.max_steps, self.steps = int(max_steps), 0
+
+    def at(self, p_m: float, T: float | None = None) -> Load:
+        """The scene's pulse at amplitude ``p_m`` (and time scale ``T``):
+        :meth:`lumped.sections.Pulse.load`."""
+        return self.scene.pulse.load(p_m, T)
 
     def t_nat(self, p_m: float) -> float:
         """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s; :func:`lumped.sections.inertial_time`)."""
         return inertial_time(self.scene.geometry.powder_radius, self.scene.powder.rho0, p_m)
 
-    def time_cap(self, p_m: float, T: float) -> float:
+    def time_cap(self, pulse: Load) -> float:
         """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
-        periods still get the inertial times the motion needs), ``1e4 t_nat`` (step); with
-        ``max_periods`` given, ``max_periods T`` (``sin2``: the caller asked for a cap in periods)."""
-        if self.scene.pulse.shape == "sin2":
-            if self._periods_only:
-                return T * self.max_periods
-            return max(T * MAX_PERIODS, 1e4 * self.t_nat(p_m))
-        return 1e4 * self.t_nat(p_m)
+        periods still get the inertial times the motion needs), a trace's duration plus ``1e4 t_nat``
+        (after its last point the body stops within a few inertial times), ``1e4 t_nat`` (step);
+        with ``max_periods`` given, ``max_periods T`` (not a step: the caller asked for a cap in
+        periods, of a trace's first hump)."""
+        t_nat = self.t_nat(pulse.p_m)
+        if pulse.shape == STEP:
+            return 1e4 * t_nat
+        if self._periods_only:
+            return pulse.T * self.max_periods
+        if pulse.shape == SIN2:
+            return max(pulse.T * MAX_PERIODS, 1e4 * t_nat)
+        return duration(pulse) + 1e4 * t_nat
 
-    def run(self, p_m: float, T: float, record: bool = False) -> tuple:
-        """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
-        ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
+    def first_step(self, pulse: Load) -> float:
+        """The first step of a run (s): ``1e-2 min(T, t_nat)``, ``1e-2 t_nat`` under a step."""
+        t_nat = self.t_nat(pulse.p_m)
+        return 1e-2 * (t_nat if pulse.shape == STEP else min(pulse.T, t_nat))
+
+    def run(self, pulse: Load) -> kernel.End:
+        """Kernel run under ``pulse`` (a :data:`lumped.pulse.Load`, e.g. :attr:`pulse`); returns its
+        :data:`lumped.kernel.End` (``attempts``: the run's step attempts, also :attr:`steps`).
 
         The run is capped in time (:meth:`time_cap`; ``t_nat = R0 sqrt(rho0/p_m)``) and at
         ``max_steps`` step attempts; either ends it as
@@ -137,76 +155,79 @@ class Prepared:
         comes out as a ``SystemError``) stops a long run within a fraction of a second. A run that meets a
         non-finite acceleration, or a step below round-off while moving, raises
         ``FloatingPointError`` (never a silent NaN)."""
-        par = self.par.copy()
-        par[path.P_M], par[path.T] = p_m, T
-        rho = self.scene.powder.rho0
-        t_nat = self.t_nat(p_m)
-        t_cap = self.time_cap(p_m, T)
-        h0 = 1e-2 * (min(T, t_nat) if self.scene.pulse.shape == "sin2" else t_nat)
-        h_min = 1e-13 * h0
-        v_scale = math.sqrt(p_m / rho)
-        st = np.zeros(kernel.N_ST)
-        st[kernel.ST_R] = st[kernel.ST_R_PREV] = self.scene.geometry.powder_radius
-        st[kernel.ST_H] = h0
+        return self._run(pulse, False)[0]
+
+    def _run(self, pulse, record):
+        """:meth:`run`, and the trajectory ``(n, 3)`` (``t, R, v``) when ``record``."""
+        p_m = pulse.p_m
+        h0 = self.first_step(pulse)
+        ctl = kernel.Control(self.time_cap(pulse), h0, 1e-13 * h0, self.rtol, math.sqrt(p_m / self.rho0),
+                             self.creep_fraction, record)
+        st = kernel.State(0.0, self.par.R0, 0.0, h0, 0, self.par.R0, 0)
+        par = self._par_plain
         buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
         while True:
             budget = min(CHUNK, self.max_steps - steps)
             with plain_interrupt():  # Ctrl-C inside numba's return path: a plain KeyboardInterrupt
-                code, t_end, R_end, impact, stops, buf, n, used = kernel.run(
-                    par, self.xs, self.C, self.R_sw, self.R_min, self.alpha, self.gamma, t_cap, h0, h_min,
-                    self.rtol, v_scale, self.creep_fraction, record, st, buf, n, budget)
-            steps += used
-            if code != kernel.END_MORE:
+                end, st, buf, n = kernel.run_from_python(pulse, par, ctl, st, buf, n, budget)
+            steps += end.attempts
+            if end.code != kernel.END_MORE:
                 break
             if steps >= self.max_steps:
-                code, impact = kernel.END_CAP, 0.0
+                end = end._replace(code=kernel.END_CAP, impact_speed=0.0)
                 break
         self.steps = steps
-        if code == kernel.END_FAILED:
+        if end.attempts != steps:
+            end = end._replace(attempts=steps)
+        if end.code == kernel.END_FAILED:
             raise FloatingPointError(f"lumped model: the integration failed (non-finite acceleration or a "
-                                     f"step below round-off) at t = {t_end * 1e6:.6g} us, "
-                                     f"R = {R_end * 1e3:.6g} mm "
-                                     f"(p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
-        return code, t_end, R_end, impact, stops, buf, n
+                                     f"step below round-off) at t = {end.t_end * 1e6:.6g} us, "
+                                     f"R = {end.R_end * 1e3:.6g} mm "
+                                     f"(p_m = {p_m:.6g} Pa, T = {pulse.T:.6g} s; {self.scene.title})")
+        return end, buf[:n]
 
-    def theta_end(self, code: int, R_end: float) -> float:
-        """The end porosity of a run that ended with kernel code ``code`` at radius ``R_end``
-        (eq. (6); 0 at zero porosity)."""
-        if code == kernel.END_ZERO:
+    def theta_end(self, end: kernel.End) -> float:
+        """The end porosity of a run that ended by ``end`` (eq. (6); 0 at zero porosity)."""
+        if end.code == kernel.END_ZERO:
             return 0.0
         g, pw = self.scene.geometry, self.scene.powder
-        return max(float(theta_of_R(R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
+        return max(float(theta_of_R(end.R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
 
-    def _end_state(self, p_m, T):
-        code, t_end, R_end, impact, stops, buf, n = self.run(p_m, T, record=True)
+    def rho_end(self, end: kernel.End) -> float:
+        """The end density of a run that ended by ``end`` (kg/m^3)."""
+        return self.scene.powder.rho_max * (1.0 - self.theta_end(end))
+
+    def _end_state(self, pulse):
+        e, traj = self._run(pulse, True)
         g, pw = self.scene.geometry, self.scene.powder
-        t, R = buf[:n, 0].copy(), buf[:n, 1].copy()
+        t, R = traj[:, 0].copy(), traj[:, 1].copy()
         theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)
-        theta_end = self.theta_end(code, R_end)
+        theta_end = self.theta_end(e)
         rho_end = pw.rho_max * (1.0 - theta_end)
-        end = {"rho_end": rho_end, "theta_end": theta_end, "reached_zero": code == kernel.END_ZERO,
-               "impact_speed": float(impact), "t_end": float(t_end), "stops": int(stops),
-               "ended_by": ENDED_BY[code],
-               "t_compacted": t_compacted(np.append(t, t_end),
+        end = {"rho_end": rho_end, "theta_end": theta_end, "reached_zero": e.code == kernel.END_ZERO,
+               "impact_speed": float(e.impact_speed), "t_end": float(e.t_end), "stops": int(e.stops),
+               "ended_by": ENDED_BY[e.code],
+               "t_compacted": t_compacted(np.append(t, e.t_end),
                                           np.append(pw.rho_max * (1.0 - theta), rho_end))}
         bad = [k for k, v in end.items() if isinstance(v, float) and not math.isfinite(v)]
         if bad:  # never a silent inf or NaN (exit 1 in the CLIs)
             what = ", ".join(f"{k} = {end[k]}" for k in bad)
             raise FloatingPointError(f"lumped model: the end state is not finite ({what}; "
-                                     f"p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
-        return end, t, R, buf[:n, 2].copy(), theta
+                                     f"p_m = {pulse.p_m:.6g} Pa, T = {pulse.T:.6g} s; {self.scene.title})")
+        return end, t, R, traj[:, 2].copy(), theta
 
-    def summary(self, p_m: float, T: float) -> dict:
-        """The end state's JSON dict (as :meth:`LumpedResult.summary`) without building the
-        trajectory's pressures (what a sweep needs, at a fraction of :meth:`result`'s cost)."""
-        return self._end_state(p_m, T)[0]
+    def summary(self, pulse: Load | None = None) -> dict:
+        """The end state's JSON dict (as :meth:`LumpedResult.summary`) under ``pulse`` (default the
+        scene's) without building the trajectory's pressures (what a sweep needs, at a fraction
+        of :meth:`result`'s cost)."""
+        return self._end_state(self.pulse if pulse is None else pulse)[0]
 
-    def result(self, p_m: float, T: float) -> LumpedResult:
-        """A :class:`LumpedResult` with the trajectory."""
-        end, t, R, v, theta = self._end_state(p_m, T)
+    def result(self, pulse: Load | None = None) -> LumpedResult:
+        """A :class:`LumpedResult` with the trajectory, under ``pulse`` (default the scene's)."""
+        pulse = self.pulse if pulse is None else pulse
+        end, t, R, v, theta = self._end_state(pulse)
         g = self.scene.geometry
-        pu = self.scene.pulse
-        pc = np.array([p_c(ti, p_m, T, pu.shape_code, pu.n_cycles) for ti in t])
+        pc = np.array([p_c(ti, pulse) for ti in t])
         if g.has_shell:
             pcel = copper.p_c_el(R, R_c_of_R(R, g.powder_radius, g.shell_radius), g.powder_radius)
         else:
@@ -216,20 +237,21 @@ class Prepared:
                            np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
                             Gamma0=self.path.Gamma0(theta),
-                            validity_of=self.validity(p_m, T, end["ended_by"]))
+                            validity_of=self.validity(pulse, end["ended_by"]))
 
-    def validity(self, p_m, T, ended_by=None):
-        """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` that ended by
-        ``ended_by``, as a callable that works it out (the atlas read once per process; a few array
-        operations; picklable)."""
+    def validity(self, pulse: Load | None = None, ended_by=None):
+        """The :class:`lumped.validity.Validity` of a run under ``pulse`` (default the scene's) that
+        ended by ``ended_by``, as a callable that works it out (the atlas read once per process; a
+        few array operations; picklable)."""
         import functools
 
         from .validity import validity
 
-        return functools.partial(validity, self.scene, p_m, T, ended_by=ended_by)
+        pulse = self.pulse if pulse is None else pulse
+        return functools.partial(validity, self.scene, pulse.p_m, pulse.T, ended_by=ended_by)
 
 
 def solve(scene: Scene, **options) -> LumpedResult:
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
     ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
-    return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)
+    return Prepared(scene, **options).result()

@@ -11,6 +11,7 @@ from typing import Protocol
 
 from . import kernel
 from .cliutil import InputError, RunFailed
+from .pulse import Load
 from .scene import Scene
 from .sections import AMPLITUDE_MAX
 from .solver import Prepared
@@ -18,11 +19,12 @@ from .solver import Prepared
 
 class Runs(Protocol):
     """What the search runs: a :class:`lumped.solver.Prepared`, or a wrapper of one with its
-    ``run`` (:class:`lumped.amplitude.CountedRuns`)."""
+    ``run`` (:class:`lumped.amplitude.CountedRuns`): a pulse bundle in, a :data:`lumped.kernel.End`
+    out."""
 
     scene: Scene
 
-    def run(self, p_m: float, T: float) -> tuple: ...
+    def run(self, pulse: Load) -> kernel.End: ...
 
 #: The smallest relative tolerance of the bisection: below it the midpoints of a geometric
 #: bisection no longer differ in double precision (and the runs themselves are integrated to 1e-10).
@@ -33,15 +35,15 @@ class NoThreshold(RunFailed):
     """No amplitude up to the search's limit reaches zero porosity (a result, not bad input)."""
 
 
-def reaches_zero(prepared: Runs, p_m: float, T: float) -> bool:
-    """Does the run at amplitude ``p_m`` and period ``T`` reach zero porosity? A run ended by the
-    time cap has no answer: :class:`RunFailed` (never taken for "no")."""
-    code, t_end = prepared.run(p_m, T)[:2]
-    if code == kernel.END_CAP:
-        raise RunFailed(f"threshold search: the run at p_m = {p_m:.6g} Pa, T = {T:.6g} s ended by the "
-                        f"time cap (t = {t_end:.3g} s, {prepared.steps} steps) before an end state; "
+def reaches_zero(prepared: Runs, pulse: Load) -> bool:
+    """Does the run under ``pulse`` reach zero porosity? A run ended by the time cap has no answer:
+    :class:`RunFailed` (never taken for "no")."""
+    end = prepared.run(pulse)
+    if end.code == kernel.END_CAP:
+        raise RunFailed(f"threshold search: the run at p_m = {pulse.p_m:.6g} Pa, T = {pulse.T:.6g} s ended "
+                        f"by the time cap (t = {end.t_end:.3g} s, {end.attempts} steps) before an end state; "
                         f"{prepared.scene.title}")
-    return code == kernel.END_ZERO
+    return end.code == kernel.END_ZERO
 
 
 def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: float | None = None,
@@ -59,8 +61,10 @@ def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: flo
     T = scene.pulse.period if T is None else T
     if not T > 0:
         raise InputError(f"period must be > 0 (got {T!r})")
-    return least_amplitude(lambda p: reaches_zero(prepared, p, T), guess or scene.pulse.amplitude,
-                           rtol=rtol, step=step, p_max=p_max, what=f"at T = {T:.3g} s")
+    base = scene.pulse.load(T=T)
+    return least_amplitude(lambda p: reaches_zero(prepared, base._replace(p_m=p)),
+                           guess or scene.pulse.amplitude, rtol=rtol, step=step, p_max=p_max,
+                           what=f"at T = {T:.3g} s")
 
 
 def least_amplitude(reaches, guess, *, rtol=1e-4, step=1.25, p_max=1e12, what=""):

@@ -16,11 +16,12 @@ UNITS = {
     "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9},
     "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
     "density": {"kg/m^3": 1.0, "g/cm^3": 1e3},
+    "current": {"A": 1.0, "kA": 1e3},
 }
 #: other spellings
 ALIASES = {"kg/m3": "kg/m^3", "g/cm3": "g/cm^3", "g/cc": "g/cm^3"}
 #: the unit each dimension is shown in (the README's mm, us, GPa, g/cm^3)
-HUMAN = {"length": "mm", "time": "us", "pressure": "GPa", "density": "g/cm^3"}
+HUMAN = {"length": "mm", "time": "us", "pressure": "GPa", "density": "g/cm^3", "current": "kA"}
 #: scene keys that have a dimension
 DIMENSION = {
     "geometry.rod_radius": "length", "geometry.powder_radius": "length", "geometry.shell_radius": "length",

@@ -223,14 +223,15 @@ def test_every_json_output_is_strict_and_a_non_finite_result_is_a_failed_run(mon
     assert outcome["status"] == "failed" and "non-finite" in outcome["error"]  # a case, not a stored inf
 
     # the lumped model itself never returns a non-finite end state (exit 1 at the CLI)
-    real = lumped.solver.Prepared.run
+    real = lumped.solver.Prepared._run
 
-    def infinite_impact(self, p_m, T, record=False):
-        out = real(self, p_m, T, record)
-        return (*out[:3], math.inf, *out[4:])
-    monkeypatch.setattr(lumped.solver.Prepared, "run", infinite_impact)
+    def infinite_impact(self, pulse, record):
+        end, trajectory = real(self, pulse, record)
+        return end._replace(impact_speed=math.inf), trajectory
+    monkeypatch.setattr(lumped.solver.Prepared, "_run", infinite_impact)
     with pytest.raises(FloatingPointError, match="impact_speed = inf"):
-        lumped.solver.Prepared(make_scene()).summary(1e9, 29e-6)
+        P = lumped.solver.Prepared(make_scene())
+        P.summary(P.at(1e9, 29e-6))
 
 
 def test_a_numerical_warning_in_the_projects_code_is_a_failed_run_never_a_leak(capsys):

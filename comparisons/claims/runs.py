@@ -134,7 +134,7 @@ def lumped_point(prepared, scene, rtols=(1e-10, 1e-8)):
     for rtol in rtols:
         if rtol not in prepared:
             prepared[rtol] = Prepared(scene, rtol=rtol)
-        res.append(prepared[rtol].result(scene.pulse.amplitude, scene.pulse.period))
+        res.append(prepared[rtol].result(scene.pulse.load()))
     return res[0].rho_end, abs(res[0].rho_end - res[1].rho_end), res[1].rho_end, res[0].ended_by
 
 

@@ -75,7 +75,7 @@ def _lumped_batch():
         if key not in last:
             last.clear()
             last[key] = Prepared(scene)
-        return last[key].summary(scene.pulse.amplitude, scene.pulse.period)
+        return last[key].summary(scene.pulse.load())
 
     return run
 
@@ -83,7 +83,7 @@ def _lumped_batch():
 def _lumped_warmup(scene):
     from lumped.solver import Prepared
 
-    Prepared(scene).run(scene.pulse.amplitude, scene.pulse.period)
+    Prepared(scene).run(scene.pulse.load())
 
 
 lumped_model.batch = _lumped_batch

@@ -125,7 +125,7 @@ def test_inverted_element_reported():
                                                     "fem.cfl": 1.0, "fem.viscosity_linear": 0.0,
                                                     "fem.viscosity_quadratic": 0.0, "fem.t_max": 20e-6})
     model = build_model(sc)
-    model.p_m = 1e13
+    model.pulse = model.pulse._replace(p_m=1e13)
     with pytest.raises(FemRunError, match=r"inverted element .* in element \d+ \((powder|shell)"):
         solve(model, sc.fem, integrator="explicit")
 

@@ -56,7 +56,7 @@ def test_time_cap_beyond_the_lumped_rest_time():
                                                     "fem.elements_shell": 3})
     m = build_model(sc)
     L = lumped_solve(sc)
-    assert L.ended_by == "rest" and L.t_end > 30 * m.T
+    assert L.ended_by == "rest" and L.t_end > 30 * m.pulse.T
     assert time_cap(m, sc.fem, L) >= 2 * L.t_end
     assert time_cap(m, sc.fem) < time_cap(m, sc.fem, L)  # without the lumped result: the pulse's own cap
     assert time_cap(m, load_scene(ROOT / "scenes/default.toml", {"fem.t_max": 1e-5}).fem, L) == 1e-5

@@ -116,7 +116,7 @@ def test_below_threshold_never_at_or_above_p_m0(scene, prepared):
         for rho in (2600.0, 3500.0, 3659.9, 3659.9999):
             d = amplitude_for(scene, rho, period=T, below_threshold=True, prepared=prepared)
             assert d.p_m < d.p_m0 and d.margin > 0 and d.ended_by != "zero_porosity", (T, rho)
-            assert not prepared.result(d.p_m, T).reached_zero
+            assert not prepared.result(prepared.at(d.p_m, T)).reached_zero
     o = optimal_pulse(scene, 3659.99, below_threshold=True, prepared=prepared)
     assert o.reachable and o.p_m < o.p_m0 and o.rho_end < pw.rho_max
 
@@ -154,7 +154,7 @@ def test_creep_answers_are_the_quasi_static_amplitude(scene, prepared):
     g, pw = scene.geometry, scene.powder
     for rho in (1800.0, 3200.0):
         R = R_of_theta(1.0 - rho / pw.rho_max, g.rod_radius, g.powder_radius, pw.theta0)
-        p_qs = path.path_resistance(R, prepared.par, prepared.xs, prepared.C)
+        p_qs = path.path_resistance(R, prepared.par)
         for T in (1 * US, 29 * US, 1000 * US):
             d = amplitude_for(scene, rho, period=T, prepared=prepared)
             assert d.p_m <= p_qs * (1 + 1e-6), (rho, T)

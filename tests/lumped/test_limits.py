@@ -93,7 +93,7 @@ def test_scale_law_1_radii_and_period(T):
 def optimal_period(scene, lo, hi):
     """Golden-section search of the period that maximises rho_end."""
     prepared = Prepared(scene)
-    f = lambda T: -prepared.result(scene.pulse.amplitude, T).rho_end  # noqa: E731
+    f = lambda T: -prepared.result(prepared.at(scene.pulse.amplitude, T)).rho_end  # noqa: E731
     g = (math.sqrt(5) - 1) / 2
     a, b = lo, hi
     c, d = b - g * (b - a), a + g * (b - a)
@@ -123,7 +123,7 @@ def test_scale_law_3_thick_shell_curves_collapse_in_reduced_period():
     for k in (10.0, 30.0):
         s = make_scene(powder="alpha-AM", p_m=0.3e9, R_c0=k * 10e-3)
         T_opt = optimal_period(s, 60e-6, 400e-6)
-        peaks.append((T_opt / math.sqrt(math.log(k)), Prepared(s).result(0.3e9, T_opt).rho_end))
+        peaks.append((T_opt / math.sqrt(math.log(k)), Prepared(s).result(s.pulse.load(0.3e9, T_opt)).rho_end))
     assert peaks[1][0] == pytest.approx(peaks[0][0], rel=0.03)
     assert peaks[1][1] == pytest.approx(peaks[0][1], rel=0.003)
 

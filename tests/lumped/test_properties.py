@@ -33,13 +33,13 @@ def scenes(draw):
 def test_random_scenes_end_sanely(scene):
     P = Prepared(scene)
     pu, pw = scene.pulse, scene.powder
-    r = P.result(pu.amplitude, pu.period)
+    r = P.result()
     for value in (r.rho_end, r.theta_end, r.impact_speed, r.t_end):
         assert math.isfinite(value)
     assert r.ended_by in ("rest", "creep", "zero_porosity")
     assert r.impact_speed >= 0 and r.t_end >= 0
     assert r.rho_end >= pw.rho0 * (1 - 1e-12)  # the powder never moves outwards
-    resist = path.resistance(r.R[-1], P.par, P.x, P.c)
+    resist = path.resistance(r.R[-1], P.par)
     if r.ended_by == "rest":
         # a rest no remaining pressure can move: the constant p_m/2 of a step, p_m of an endless train
         if pu.shape == "step":
@@ -58,6 +58,6 @@ def test_one_more_period_never_decompacts(scene):
 
     n = scene.pulse.cycles
     longer = with_overrides(scene, {"pulse.cycles": n + 1})
-    a = Prepared(scene).result(scene.pulse.amplitude, scene.pulse.period)
-    b = Prepared(longer).result(scene.pulse.amplitude, scene.pulse.period)
+    a = Prepared(scene).result()
+    b = Prepared(longer).result()
     assert b.rho_end >= a.rho_end * (1 - 1e-9)

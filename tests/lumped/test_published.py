@@ -46,8 +46,8 @@ def test_fig5_curve1_maximum_value_and_location(powder, p_m, T_pub, rho_pub):
     assert not scene.geometry.has_shell
     prepared = Prepared(scene)
     T = np.arange(T_pub - 6, T_pub + 6.5, 1.0) * US
-    rho = np.array([prepared.result(p_m, Ti).rho_end for Ti in T])
+    rho = np.array([prepared.result(prepared.at(p_m, Ti)).rho_end for Ti in T])
     T_max, rho_max = parabola_vertex(T / US, -rho)
     assert abs(T_max - T_pub) < 1.5
     assert -rho_max == pytest.approx(rho_pub, rel=0.01)
-    assert prepared.result(p_m, T_pub * US).rho_end == pytest.approx(rho_pub, rel=0.01)
+    assert prepared.result(prepared.at(p_m, T_pub * US)).rho_end == pytest.approx(rho_pub, rel=0.01)

@@ -39,9 +39,9 @@ def test_very_short_period_behaves_as_the_step_limit(p_m, reached):
 def test_time_capped_run_never_answers_a_threshold_search():
     sc = make_scene()
     capped = Prepared(sc, max_steps=5)
-    code, t_end, _, impact, *_ = capped.run(sc.pulse.amplitude, sc.pulse.period)
-    assert code == 3 and capped.steps == 5  # END_CAP by the step limit
-    assert impact == 0.0 and t_end > 0.0
+    end = capped.run(capped.pulse)
+    assert end.code == 3 and capped.steps == 5 == end.attempts  # END_CAP by the step limit
+    assert end.impact_speed == 0.0 and end.t_end > 0.0
     with pytest.raises(RunFailed, match="time cap"):
         p_m0(sc, prepared=capped)
 
@@ -56,7 +56,7 @@ def test_absurd_amplitude_gives_no_negative_time_or_speed():
     happens within ~1e-28 s; the step floor follows the run's own time scale (it was 1e-15 T,
     1e-20 s, far above it: the run 'capped' while moving at -2e23 m/s)."""
     sc = make_scene()
-    r = Prepared(sc).result(1e100, sc.pulse.period)
+    r = Prepared(sc).result(sc.pulse.load(1e100))
     assert r.reached_zero and r.impact_speed > 0.0 and 0.0 < r.t_end < 1e-20
 
 

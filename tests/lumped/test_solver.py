@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from helpers import make_scene
 from lumped import copper, motion
 from lumped.path import resistance as path_resistance_at
-from lumped.pulse import SIN2, p_c
+from lumped.pulse import p_c
 from lumped.scene import with_overrides
 from lumped.solver import Prepared, solve
 from lumped.threshold import p_m0
@@ -19,7 +19,7 @@ from lumped.zero_porosity import finish
 
 def resistance(scene, R):
     P = Prepared(scene)
-    return path_resistance_at(R, P.par, P.x, P.c)
+    return path_resistance_at(R, P.par)
 
 
 def direct_acceleration(scene, path, R, v, p_c):
@@ -120,7 +120,7 @@ def test_finite_trains_end_at_the_first_rest_after_them_and_never_beyond_the_end
         assert one.rho_end < two.rho_end <= endless.rho_end
         assert one.t_end < two.t_end  # the second hump moved it again
         s = make_scene(T=T, cycles=1)
-        assert resistance(s, one.R[-1]) >= p_c(one.t_end, s.pulse.amplitude, T, SIN2, 1.0)
+        assert resistance(s, one.R[-1]) >= p_c(one.t_end, s.pulse.load())
 
 
 def test_stick_slip_restarts_from_rest_many_times():
@@ -165,8 +165,8 @@ def test_zero_porosity_end_reports_impact_speed_growing_with_amplitude():
 
 def test_result_is_converged_in_rtol_and_insensitive_to_the_switch_porosity():
     s = make_scene()
-    base = Prepared(s).result(0.5e9, 29e-6).rho_end
-    assert Prepared(s, rtol=1e-13).result(0.5e9, 29e-6).rho_end == pytest.approx(base, rel=1e-8)
+    base = Prepared(s).result(s.pulse.load(0.5e9, 29e-6)).rho_end
+    assert Prepared(s, rtol=1e-13).result(s.pulse.load(0.5e9, 29e-6)).rho_end == pytest.approx(base, rel=1e-8)
     p = [p_m0(s, rtol=1e-8, prepared=Prepared(s, theta_switch=ts, rtol=1e-12)) for ts in (1e-3, 1e-4, 1e-9)]
     assert p[1] == pytest.approx(p[2], rel=2e-6) and p[0] == pytest.approx(p[2], rel=5e-5)
 
@@ -177,9 +177,9 @@ def test_hand_over_correction_removes_the_leading_bias():
 
     s = make_scene()
     P = Prepared(s, theta_switch=1e-3, rtol=1e-12)
-    R, v = P.R_sw, -150.0
-    corrected = zero_porosity.finish(R, v, P.R_min, P.alpha, P.gamma, 3e9)
-    plain = zero_porosity.finish(R, v, P.R_min, P.alpha, P.gamma)
+    R, v, par = P.par.R_sw, -150.0, P.par
+    corrected = zero_porosity.finish(R, v, par.R_min, par.alpha, par.gamma, 3e9)
+    plain = zero_porosity.finish(R, v, par.R_min, par.alpha, par.gamma)
     assert corrected[2] < plain[2]  # a decelerating regular part takes energy
     exact = p_m0(s, rtol=1e-8, prepared=Prepared(s, theta_switch=1e-9, rtol=1e-12))
     assert abs(p_m0(s, rtol=1e-8, prepared=P) / exact - 1) < 5e-5
