@@ -7,8 +7,8 @@ The quantity compared with the lumped model is the powder's unloaded density
   (relative, default 1e-4), in more than one step. Under ``sin2`` the window is a period of the
   pulse (a zero of ``p_c`` to the next, ``k T .. (k+1) T``), or as many whole periods as span
   :func:`window_span` when the pulse is shorter (:func:`window`); under a trace the same in its
-  time scale ``T`` (its first hump's duration), and only a window after the trace's last point
-  counts (the load is over); the elastic ringing of compact
+  time scale ``T`` (its first hump's duration), and only a window after the trace's end counts
+  (:func:`load_end`: the load is over); the elastic ringing of compact
   and shell after the compaction goes on undamped and may still yield a point a little without
   changing the answer. Under a ``step`` (the pressure never returns to zero) the window is that
   span itself and the compaction's motion must also have ceased: the largest kinetic energy in
@@ -90,24 +90,26 @@ def window(model):
 TRACE_CODES = tuple(SHAPES[s] for s in TRACES)
 #: Rest windows the cap spans at least (rest is first possible at the end of the second).
 CAP_WINDOWS = 3
-#: A damped train counts as over, for the cap, once its envelope is below this fraction of
-#: ``p_m``: a thousandth of the pressure moves the compact elastically only.
+#: A damped train or a trace counts as over once its pressure stays below this fraction of
+#: ``p_m``: a thousandth of the pressure moves the compact elastically only (a trace's quiet tail,
+#: a scope's record after the pulse, then costs no run time).
 ENVELOPE_FLOOR = 1e-3
 
 
 def load_end(model):
-    """When the pulse is over, for the cap and the expected end (s): a finite train's ``cycles T``,
-    a trace's last point, a damped train's first period whose envelope is below
-    :data:`ENVELOPE_FLOOR`; ``inf`` for the undamped endless train and a step."""
+    """When the pulse is over (s): a finite train's ``cycles T``; a damped train's first period
+    whose envelope is below :data:`ENVELOPE_FLOOR`, a trace's first point after which its pressure
+    stays below it (:func:`lumped.pulse.envelope_end`); ``inf`` for the undamped endless train and
+    a step."""
     pulse = model.pulse
-    if pulse.shape == SIN2 and pulse.ln_decrement < 0.0:
+    if pulse.shape in TRACE_CODES or (pulse.shape == SIN2 and pulse.ln_decrement < 0.0):
         return envelope_end(pulse, ENVELOPE_FLOOR)
     return duration(pulse)
 
 
 def default_time_cap(model):
     """The cap from the pulse alone: 100 transit times (step), 30 periods after the pulse's end
-    (:func:`load_end`: a finite or damped train), 30 time scales ``T`` after a trace's last point,
+    (:func:`load_end`: a finite or damped train), 30 time scales ``T`` after a trace's end,
     30 periods (endless); at least :data:`CAP_WINDOWS` rest windows (after a trace's end: a window
     of many periods, a thick shell's, could otherwise exceed 30 periods and leave the cap as the
     only end), under an endless train as many as :class:`EndRule` may need to judge a
@@ -137,7 +139,7 @@ def expected_end(model, lumped, t_max):
     t = lumped.t_end + model.transit_time()
     pulse = model.pulse
     if pulse.shape in TRACE_CODES or (pulse.shape == SIN2 and math.isfinite(pulse.cycles)):
-        t = max(t, duration(pulse))
+        t = max(t, load_end(model))
     w = window(model)
     windows = math.floor(t / w) + 2
     if pulse.shape == SIN2 and not math.isfinite(pulse.cycles):
@@ -214,7 +216,7 @@ class EndRule:
     the largest kinetic energy sampled in it, the gains of the windows so far.
 
     :meth:`check` returns ``"rest"`` (the window's gain below ``rest_tol``, in more than one
-    step; under a step pulse, motion ceased too; under a trace, a window after its last point),
+    step; under a step pulse, motion ceased too; under a trace, a window after its end),
     ``"recompacting"`` (an endless undamped ``sin2`` train
     gaining at least ``rest_tol`` per period, whose gains, fitted over the last
     :data:`FIT_WINDOWS` windows after the first, are steady or decaying (a fitted ratio at most
@@ -233,7 +235,7 @@ class EndRule:
         pulse = model.pulse
         self.periods_per_window = self.window / pulse.T if pulse.shape == SIN2 else None
         self.endless = endless(pulse)
-        self.rest_from = duration(pulse) if pulse.shape in TRACE_CODES else 0.0  # a window starting here
+        self.rest_from = load_end(model) if pulse.shape in TRACE_CODES else 0.0  # a window starting here
         self.gains = []
         self.recompaction = None
         self._rho = None

@@ -316,15 +316,17 @@ HUMP_RISE = 0.01
 
 
 def first_hump_end(t, p):
-    """The end of a trace's first hump (its first local minimum, docs/model.md): the lowest point
-    of the first valley below half the peak so far, once the pressure ``p`` rises again by
-    :data:`HUMP_RISE` of that peak above it; without such a rise (a hump that dies away), the
-    valley's first local minimum below ``HUMP_RISE`` of the peak; else (a trace that ends in its
-    first hump, a crowbarred tail) the trace's last time. ``t`` increasing, ``p >= 0``."""
+    """The end of a trace's first hump (its first local minimum, docs/model.md), the first hump
+    being the first to reach half the trace's peak (noise before it, a scope's pre-trigger, is no
+    hump): the lowest point of the first valley after it below half the peak so far, once the
+    pressure ``p`` rises again by :data:`HUMP_RISE` of that peak above it; without such a rise (a
+    hump that dies away), the valley's first local minimum below ``HUMP_RISE`` of the peak; else
+    (a trace that ends in its first hump, a crowbarred tail) the trace's last time. ``t``
+    increasing, ``p >= 0``."""
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     peak = np.maximum.accumulate(p)
-    falling = np.nonzero(p < 0.5 * peak)[0]
+    falling = np.nonzero((p < 0.5 * peak) & (peak >= 0.5 * peak[-1]))[0]
     if not falling.size:
         return float(t[-1])
     i0 = int(falling[0])
