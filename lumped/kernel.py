@@ -52,7 +52,7 @@ _C_EXTRA = np.ascontiguousarray(DOP853.C_EXTRA)
 _D = np.ascontiguousarray(DOP853.D)
 
 
-def _trace_weights(degree=8):
+def _trace_weights(degree=7):
     """The stage pressures of a trace from its impulse (see :func:`trace_stages`): ``(x, W)``, the
     Chebyshev-Lobatto nodes ``x_j`` on ``[0, 1]`` and ``W[s, j]``, the derivative at the time of
     stage ``s`` (the 13 stages and the 3 of the dense output) of the polynomial interpolating at
@@ -72,36 +72,42 @@ _X_TRACE, _W_TRACE = _trace_weights()
 
 
 @njit(cache=True, error_model="numpy")
-def trace_stages(t, h, pulse, K):
+def trace_stages(t, h, pulse, K, q):
     """``K[:, 2]``, the pressure of a trace at the 16 stage times of a step ``h`` from ``t``, from
-    its exact impulse over the step (:func:`lumped.pulse.impulse`): the derivative of the degree-8
-    polynomial interpolating the impulse at 9 Chebyshev-Lobatto points of the step. A trace is
+    its exact impulse over the step (:func:`lumped.pulse.impulse`): the derivative of the degree-7
+    polynomial interpolating the impulse at 8 Chebyshev-Lobatto points of the step. A trace is
     linear between its points: a kink at every one, which a high-order step would resolve only by
     stepping onto each (its error estimate sees them all); through its impulse the step takes the
     pulse's integral over the step exactly and sees the pulse's shape, not its sampling (for a
-    smooth pressure, the stage pressures to ``O(h^8)``: the step keeps its order)."""
-    I0 = impulse(t, pulse)
-    q = np.empty(_X_TRACE.size)
-    q[0] = 0.0
-    for j in range(1, _X_TRACE.size):
+    smooth pressure, the stage pressures to ``O(h^7)``: the step's local error in the pulse
+    ``O(h^8)``; a higher degree amplifies the kinks' trace in the impulse: benchmarks/bench_pulse.py
+    measured degrees 6-10, 7 the cheapest at the same accuracy). ``a0`` is then taken at the step's
+    own stage pressure (the last step's, another polynomial's, would make the step inconsistent:
+    errors of ~1e-9 whatever ``rtol``). ``q``: work space, ``q[:8]`` the impulses over the step,
+    ``q[8:10]`` the impulse at the last step's end ``(t, I)`` (the next step's start, once
+    accepted)."""
+    n = _X_TRACE.size
+    I0 = q[n + 1] if q[n] == t else impulse(t, pulse)
+    for j in range(1, n):
         q[j] = impulse(t + _X_TRACE[j] * h, pulse) - I0
+    q[n], q[n + 1] = t + h, q[n - 1] + I0
     for s in range(16):
         acc = 0.0
-        for j in range(1, _X_TRACE.size):
+        for j in range(1, n):
             acc += _W_TRACE[s, j] * q[j]
         K[s, 2] = acc / h
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def dop853_step(t, R, v, h, pulse, par, a0, K):
+def dop853_step(t, R, v, h, pulse, par, a0, K, q):
     """One DOP853 step of ``(R, v)`` from ``t`` with the acceleration ``a0`` at the start.
     Returns ``(R_new, v_new, K)``; ``K[:, 0:2]`` are the stages' rates of ``(R, v)``, ``K[:, 2]``
     the pulse at the stage times, which does not depend on the state: it is evaluated first, all
     at once (the sines then overlap instead of queueing). A trace's stage pressures are
-    :func:`trace_stages` (the three of the dense output too), and ``a0`` is then taken at its
-    own."""
+    :func:`trace_stages` (the three of the dense output too; ``q`` its work space), and ``a0`` is
+    then taken at its own."""
     if pulse.shape >= TABLE:
-        trace_stages(t, h, pulse, K)
+        trace_stages(t, h, pulse, K, q)
         a0 = path_accel_at(K[0, 2], R, v, par)
     else:
         for s in range(1, 12):
@@ -245,6 +251,7 @@ def motion_phase(t, R, v, h, pulse, par, ctl, buf, n, budget):
     on the approach to zero porosity, where a plain controller alternates rejections and
     acceptances). Returns ``(code, t, R, v, h, buf, n, attempts)``."""
     K = np.empty((16, 3))
+    q = np.full(_X_TRACE.size + 2, np.nan)  # trace_stages' work space
     R_sw, R_min = par.R_sw, par.R_min
     t_cap, rtol, v_scale, record = ctl.t_cap, ctl.rtol, ctl.v_scale, ctl.record
     moving = v < 0.0
@@ -263,7 +270,7 @@ def motion_phase(t, R, v, h, pulse, par, ctl, buf, n, budget):
         h = min(h, t_cap - t)
         if v < 0.0:
             h = min(h, 0.9 * (R - R_min) / -v)
-        R1, v1, K = dop853_step(t, R, v, h, pulse, par, a0, K)
+        R1, v1, K = dop853_step(t, R, v, h, pulse, par, a0, K, q)
         err = error_norm(R, v, R1, v1, h, K, rtol, v_scale)
         if not (err <= 1.0) or not (R1 > 0.0):  # NaN (stages beyond zero porosity) or too large
             h_rejected = h

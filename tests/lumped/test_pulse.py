@@ -206,15 +206,12 @@ def test_a_sampled_sin2_trace_reproduces_sin2():
 def test_a_coarse_trace_against_an_integration_onto_each_of_its_points():
     """60 points over a hump and a half of a rough trace: the kernel (the trace through its impulse
     in each step) against solve_ivp restarted at every point of the trace (DOP853, rtol 1e-12:
-    the piecewise-linear pressure integrated exactly, segment by segment)."""
+    the piecewise-linear pressure integrated exactly, segment by segment), converging with rtol."""
     rng = np.random.default_rng(5)
     t = np.linspace(0.0, 1.5 * T, 60)
     p = 0.6e9 * np.sin(np.pi * t / T) ** 2 * (1.0 + 0.2 * rng.uniform(-1, 1, t.size))
     s = table_scene(t, p)
-    P = Prepared(s, rtol=1e-12)
-    r = P.result()
-    par, b = P.par, P.pulse
-    assert r.stops == 1 and r.ended_by == "rest"
+    par, b = Prepared(s).par, s.pulse.load()
     t0 = pulse.next_start(0.0, path.resistance(par.R0, par), b)
     R, v = par.R0, 0.0
     stop = lambda _t, y: y[1] if _t > t0 else -1.0  # noqa: E731
@@ -225,8 +222,11 @@ def test_a_coarse_trace_against_an_integration_onto_each_of_its_points():
         R, v = sol.y[0, -1], sol.y[1, -1]
         if sol.status == 1:
             break
-    assert sol.status == 1 and sol.t_events[0][0] == pytest.approx(r.t_end, rel=1e-8)
-    assert R == pytest.approx(r.R[-1], rel=1e-10)
+    assert sol.status == 1
+    for rtol, tol in ((1e-10, 2e-9), (1e-12, 3e-10)):
+        r = Prepared(s, rtol=rtol).result()
+        assert r.stops == 1 and r.ended_by == "rest"
+        assert sol.t_events[0][0] == pytest.approx(r.t_end, rel=tol) and R == pytest.approx(r.R[-1], rel=tol)
 
 
 def test_a_current_trace_reproduces_its_pressure_table():
