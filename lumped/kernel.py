@@ -380,6 +380,8 @@ def _run_plain(pulse, par, ctl, st, buf, n, budget):
 def run_from_python(pulse, par, ctl, st, buf, n, budget):
     """:func:`run` called from Python, the same arguments and results. numba types a namedtuple
     argument field by field in Python (about 1.5 us each, as long as a short run's integration),
-    a plain tuple in C: the bundles cross as plain tuples and are named again on either side."""
+    a plain tuple in C: the bundles cross as plain tuples and are named again on either side (the
+    state only when the run is to go on: :data:`END_MORE`)."""
     end, st, buf, n = _run_plain(tuple(pulse), tuple(par), tuple(ctl), tuple(st), buf, n, budget)
-    return End._make(end), State._make(st), buf, n
+    end = End._make(end)
+    return end, State._make(st) if end.code == END_MORE else st, buf, n

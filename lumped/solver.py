@@ -124,13 +124,13 @@ class Prepared:
         """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s; :func:`lumped.sections.inertial_time`)."""
         return inertial_time(self.scene.geometry.powder_radius, self.scene.powder.rho0, p_m)
 
-    def time_cap(self, pulse: Load) -> float:
+    def time_cap(self, pulse: Load, t_nat: float | None = None) -> float:
         """The run's cap in time (s): ``max(MAX_PERIODS T, 1e4 t_nat)`` (``sin2``; so that very short
         periods still get the inertial times the motion needs), a trace's duration plus ``1e4 t_nat``
         (after its last point the body stops within a few inertial times), ``1e4 t_nat`` (step);
         with ``max_periods`` given, ``max_periods T`` (not a step: the caller asked for a cap in
-        periods, of a trace's first hump)."""
-        t_nat = self.t_nat(pulse.p_m)
+        periods, of a trace's first hump). ``t_nat``: the inertial time at ``pulse.p_m`` if known."""
+        t_nat = self.t_nat(pulse.p_m) if t_nat is None else t_nat
         if pulse.shape == STEP:
             return 1e4 * t_nat
         if self._periods_only:
@@ -139,9 +139,9 @@ class Prepared:
             return max(pulse.T * MAX_PERIODS, 1e4 * t_nat)
         return duration(pulse) + 1e4 * t_nat
 
-    def first_step(self, pulse: Load) -> float:
+    def first_step(self, pulse: Load, t_nat: float | None = None) -> float:
         """The first step of a run (s): ``1e-2 min(T, t_nat)``, ``1e-2 t_nat`` under a step."""
-        t_nat = self.t_nat(pulse.p_m)
+        t_nat = self.t_nat(pulse.p_m) if t_nat is None else t_nat
         return 1e-2 * (t_nat if pulse.shape == STEP else min(pulse.T, t_nat))
 
     def run(self, pulse: Load) -> kernel.End:
@@ -160,9 +160,10 @@ class Prepared:
     def _run(self, pulse, record):
         """:meth:`run`, and the trajectory ``(n, 3)`` (``t, R, v``) when ``record``."""
         p_m = pulse.p_m
-        h0 = self.first_step(pulse)
-        ctl = kernel.Control(self.time_cap(pulse), h0, 1e-13 * h0, self.rtol, math.sqrt(p_m / self.rho0),
-                             self.creep_fraction, record)
+        t_nat = self.t_nat(p_m)
+        h0 = self.first_step(pulse, t_nat)
+        ctl = kernel.Control(self.time_cap(pulse, t_nat), h0, 1e-13 * h0, self.rtol,
+                             math.sqrt(p_m / self.rho0), self.creep_fraction, record)
         st = kernel.State(0.0, self.par.R0, 0.0, h0, 0, self.par.R0, 0)
         par = self._par_plain
         buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
