@@ -15,7 +15,7 @@ from numba import njit
 from scipy.integrate import DOP853
 
 from .path import Path, path_accel, path_accel_at, path_resistance, quasi_static_radius
-from .pulse import SIN2, TABLE, Load, impulse, next_start, p_c
+from .pulse import TABLE, Load, endless, impulse, next_start, p_c
 from .zero_porosity import finish
 
 # how a motion phase ends (BUDGET: its share of steps is used up, to be resumed)
@@ -327,7 +327,7 @@ def run(pulse, par, ctl, st, buf, n, budget):
     stops, R_prev, phase = st.stops, st.R_prev, st.phase
     if ctl.record and n == 0:
         buf, n = push(buf, n, t, R, v)
-    endless = pulse.shape == SIN2 and pulse.cycles == math.inf and pulse.ln_decrement == 0.0
+    creeps = endless(pulse)
     t_cap, record = ctl.t_cap, ctl.record
     used = 0
     while True:
@@ -360,7 +360,7 @@ def run(pulse, par, ctl, st, buf, n, budget):
             if reached:
                 return _out(END_ZERO, t, R, impact, stops, used, 0.0, h, R_prev, 0, buf, n)
         stops += 1
-        if endless and path_resistance(R, par) < pulse.p_m:
+        if creeps and path_resistance(R, par) < pulse.p_m:
             R_qs = quasi_static_radius(R, pulse.p_m, par)
             if R_prev - R <= ctl.creep_fraction * (R - R_qs):
                 if record:

@@ -279,10 +279,11 @@ def next_start(t, P, pulse):
     return start
 
 
+@njit(cache=True, error_model="numpy", inline="always")
 def endless(pulse):
     """Does ``pulse`` go on for ever at full strength (the undamped endless ``SIN2`` train, whose
     lumped run may creep, docs/model.md)?"""
-    return pulse.shape == SIN2 and pulse.ln_decrement == 0.0 and math.isinf(pulse.cycles)
+    return pulse.shape == SIN2 and pulse.ln_decrement == 0.0 and pulse.cycles == math.inf
 
 
 def duration(pulse):

@@ -70,8 +70,8 @@ class Pulse:
         if self.shape == "step":
             return pulse.step(self.amplitude, self.period)
         tr = self.trace
-        return pulse.trace(SHAPES[self.shape], tr.t / trace_hump(tr), tr.values / np.max(np.abs(tr.values)),
-                           self.amplitude, self.period)
+        return pulse.trace(SHAPES[self.shape], tr.t / trace_hump(tr), tr.fraction, self.amplitude,
+                           self.period)
 
     def load(self, p_m: float | None = None, T: float | None = None) -> Load:
         """The compiled bundle of this pulse (:data:`lumped.pulse.Load`), at amplitude ``p_m`` and

@@ -77,9 +77,14 @@ class Trace:
         return self.time - self.time[0]
 
     @property
+    def fraction(self) -> np.ndarray:
+        """The values over their largest magnitude (:data:`lumped.pulse.Load`'s ``f``)."""
+        return self.values / np.max(np.abs(self.values))
+
+    @property
     def pressure_fraction(self) -> np.ndarray:
         """The pressure at the points over its peak (a current's squared)."""
-        y = self.values / np.max(np.abs(self.values))
+        y = self.fraction
         return y * y if self.kind == "current" else y
 
     def to_dict(self) -> dict:
