@@ -89,7 +89,7 @@ def test_a_current_trace_gives_its_pressure_table_and_the_run_ends_after_the_tra
 def test_implicit_under_a_trace():
     """The implicit integrator takes a trace's pressure at its step times: a smooth one gives
     sin^2's answer (a long pulse, where it is trusted)."""
-    over = {"pulse.period": 2e-3, "pulse.cycles": 1, "fem.integrator": "implicit"}
+    over = {"pulse.period": 2e-3, "pulse.cycles": 1, "fem.integrator": "implicit", "fem.dt": 2e-3 / 100}
     ref = fem.run(scene(over))
     sc = scene({k: v for k, v in over.items() if k != "pulse.cycles"})
     tab = fem.run(with_trace(sc, *sampled(sc, 4001, 1)))

@@ -126,15 +126,15 @@ def test_the_largest_trace_is_read(tmp_path):
     """10^6 points, 1 ns apart: read (and its bundle built) within a few seconds."""
     import time
 
-    t = np.arange(MAX_POINTS) * 1e-9
-    p = 1e9 * np.sin(np.pi * t / 20e-6) ** 2
-    lines = "\n".join(f"{a:.6e},{b:.6e}" for a, b in zip(t * 1e6, p / 1e6, strict=True))
-    trace_file(tmp_path, "t [us], p [MPa]\n" + lines + "\n")
+    ns = np.arange(MAX_POINTS)
+    kpa = np.rint(1e6 * np.sin(np.pi * ns / 20_000) ** 2).astype(np.int64)  # 1 GPa, 20 us humps
+    lines = "\n".join(map(",".join, zip(map(str, ns), map(str, kpa), strict=True)))
+    trace_file(tmp_path, "t [ns], p [kPa]\n" + lines + "\n")
     t0 = time.perf_counter()
     s = load_scene(write_scene(tmp_path, 'shape = "table"\nfile = "trace.csv"'))
     b = s.pulse.load()
     assert time.perf_counter() - t0 < 10.0
-    assert b.tau.size == MAX_POINTS and s.pulse.period == pytest.approx(20e-6, rel=1e-6)
+    assert b.tau.size == MAX_POINTS and s.pulse.period == pytest.approx(20e-6, rel=1e-3)  # kPa: 0 for +-4 ns
 
 
 @pytest.mark.parametrize("pulse,words", [
