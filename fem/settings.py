@@ -49,6 +49,35 @@ class FemSettings:
     rest_tol: float = 1e-4  # rest: relative change of the unloaded density over a whole period below this
 
 
+#: Most elements of one region (and the largest ``output_every``): far beyond what the memory limit
+#: admits (2 GB: some 5e6 elements, :mod:`fem.cost`), and exact in double precision.
+COUNT_MAX = 1e9
+#: The range of each number key of ``[fem]`` (:func:`lumped.keys.key_number`'s ``lo``, ``hi``, ...,
+#: with the reason): every key is read by the one number reader with its range.
+_VISCOSITY_WHY = ("the usual coefficients are 0.06 and 1.2 (docs/fem.md); beyond 10 the viscosity, "
+                  "not the powder, carries the load")
+RANGES = {
+    "elements_powder": dict(lo=1, hi=COUNT_MAX, integer=True),
+    "elements_shell": dict(lo=1, hi=COUNT_MAX, integer=True),
+    "output_every": dict(lo=1, hi=COUNT_MAX, integer=True),
+    "refinement": dict(lo=1e-3, hi=1e4, why="1e-3 coarsens every mesh to its fewest elements, 1e4 makes "
+                                            "millions of elements, beyond the memory limit"),
+    "elastic_scale": dict(lo=ELASTIC_SCALE_RANGE[0], hi=ELASTIC_SCALE_RANGE[1],
+                          why="the rigid-plastic limit lies well inside it, and beyond it the implicit "
+                              "Newton iteration meets round-off (such runs do not finish)"),
+    "t_max": dict(lo=0.0, lo_open=True, hi=1e6, unit="s",
+                  why="11 days of simulated time is 1e10 times any pulse; the run's estimate refuses "
+                      "far less"),
+    "dt": dict(lo=0.0, lo_open=True, unit="s"),
+    "shell_grading": dict(lo=1e-2, hi=1e2, why="an element 100 times its neighbour's size across the "
+                                              "shell resolves neither"),
+    "viscosity_linear": dict(lo=0.0, hi=10.0, why=_VISCOSITY_WHY),
+    "viscosity_quadratic": dict(lo=0.0, hi=10.0, why=_VISCOSITY_WHY),
+    "rest_tol": dict(lo=0.0, hi=0.1, lo_open=True, hi_open=True),
+    "cfl": dict(lo=0.0, hi=1.0, lo_open=True),
+    "hht_alpha": dict(lo=-1.0 / 3.0, hi=0.0),
+}
+
 #: The keys of the ``[fem]`` section.
 KEYS = frozenset(f.name for f in dataclasses.fields(FemSettings))
 
@@ -59,29 +88,8 @@ def parse(d, pulse=None):
     checked its keys against :data:`KEYS`. Raises :class:`lumped.keys.SceneError` naming the key and
     what is allowed."""
     f = FemSettings()
-    kw = {}
-    for key in ("elements_powder", "elements_shell", "output_every"):
-        kw[key] = key_number(d, "fem", key, getattr(f, key), positive=True, integer=True)
-    kw["refinement"] = key_number(d, "fem", "refinement", f.refinement, positive=True)
+    kw = {key: key_number(d, "fem", key, getattr(f, key), **RANGES[key]) for key in RANGES}
     kw["integrator"] = key_choice(d, "fem", "integrator", INTEGRATORS, f.integrator)
-    for key in ("elastic_scale", "t_max", "dt", "shell_grading"):
-        kw[key] = key_number(d, "fem", key, getattr(f, key), positive=True)
-    for key in ("viscosity_linear", "viscosity_quadratic"):
-        kw[key] = key_number(d, "fem", key, getattr(f, key), nonnegative=True)
-    if not ELASTIC_SCALE_RANGE[0] <= kw["elastic_scale"] <= ELASTIC_SCALE_RANGE[1]:
-        raise SceneError(f"scene key 'fem.elastic_scale' must lie in [{ELASTIC_SCALE_RANGE[0]:g}, "
-                         f"{ELASTIC_SCALE_RANGE[1]:g}] (got {kw['elastic_scale']!r}): the rigid-plastic "
-                         "limit lies well inside it, and beyond it the implicit Newton iteration meets "
-                         "round-off (such runs do not finish)")
-    kw["rest_tol"] = key_number(d, "fem", "rest_tol", f.rest_tol, positive=True)
-    if kw["rest_tol"] >= 0.1:
-        raise SceneError(f"scene key 'fem.rest_tol' must lie in (0, 0.1) (got {kw['rest_tol']!r})")
-    kw["cfl"] = key_number(d, "fem", "cfl", f.cfl, positive=True)
-    if kw["cfl"] > 1.0:
-        raise SceneError(f"scene key 'fem.cfl' must lie in (0, 1] (got {kw['cfl']!r})")
-    kw["hht_alpha"] = key_number(d, "fem", "hht_alpha", f.hht_alpha)
-    if not -1.0 / 3.0 <= kw["hht_alpha"] <= 0.0:
-        raise SceneError(f"scene key 'fem.hht_alpha' must lie in [-1/3, 0] (got {kw['hht_alpha']!r})")
     if pulse is not None and kw["dt"] is not None and SHAPES[pulse.shape] == SIN2:
         if kw["dt"] > pulse.period / MIN_STEPS_PER_PERIOD:
             raise SceneError(f"scene key 'fem.dt' must be at most pulse.period / {MIN_STEPS_PER_PERIOD} = "

@@ -9,11 +9,12 @@ from itertools import pairwise
 
 from scipy.optimize import brentq
 
+from base.checks import Number
 from base.errors import InputError, RunFailed
 
 from . import kernel, path
 from .scene import Scene
-from .sections import AMPLITUDE_MAX
+from .sections import AMPLITUDE, AMPLITUDE_MAX, AMPLITUDE_MIN, check_pulse
 from .solver import ENDED_BY, Prepared
 from .threshold import NoThreshold
 from .threshold import p_m0 as _threshold
@@ -24,6 +25,13 @@ P_M0_RTOL = 1e-7
 #: end density is smooth to ~1e-10 in ``p_m`` on the default scene; alpha-AM at T = 75 us, 1.82 GPa
 #: shows steps of 3e-9 between amplitudes 1e-9 apart).
 MONOTONE_RTOL = 1e-8
+#: The options of a design (``amplitude_for``, ``optimal_pulse``, ``design_chart``, ``lumped design
+#: --rtol``, ``--density``), each read by the one number reader wherever it is given.
+RTOL = Number("rtol", 1e-12, 1e-2, hi_open=True,
+              why="the relative tolerance in density: below 1e-12 the end density is not resolved by the "
+                  "runs themselves (integrated to 1e-10)")
+DENSITY = Number("target density", 0.0, lo_open=True, unit="kg/m^3")
+P_MAX = AMPLITUDE.named("p_max")
 #: The keys of ``lumped design --json`` (:meth:`DesignResult.summary`).
 JSON_KEYS = ("p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations")
 
@@ -106,12 +114,11 @@ class CountedRuns:
         return self._p_m0[T]
 
 
-def check_target(scene: Scene, rho: float, rtol: float) -> None:
+def check_target(scene: Scene, rho: float, rtol: float) -> float:
+    """The target density ``rho`` (kg/m^3) checked against the scene's powder (between its loose and
+    its full density) and ``rtol`` (:data:`RTOL`); returns it as a float."""
     pw = scene.powder
-    if not (isinstance(rho, (int, float)) and math.isfinite(rho)):
-        raise InputError(f"target density must be a finite number in kg/m^3 (got {rho!r})")
-    if not 1e-12 <= rtol < 1e-2:
-        raise InputError(f"rtol must lie in [1e-12, 0.01) (got {rtol!r})")
+    rho, rtol = DENSITY(rho), RTOL(rtol)
     if rho <= pw.rho0 * (1.0 + rtol):
         hint = f" (numbers without a unit are kg/m^3: did you mean {rho:g}g/cm3?)" \
             if pw.rho0 < rho * 1e3 < pw.rho_max else ""
@@ -123,6 +130,14 @@ def check_target(scene: Scene, rho: float, rtol: float) -> None:
         raise InputError(f"target density {rho / 1e3:.6g} g/cm^3 is at or above the full density rho_max = "
                          f"{pw.rho_max / 1e3:.6g} g/cm^3 of {pw.name}: not reachable by compaction "
                          f"(zero porosity is reached from the threshold p_m0 on, with an elastic impact)")
+    return rho
+
+
+def check_period(scene: Scene, T, what="period") -> float:
+    """A design's period ``T`` (s), checked as the scene's ``pulse.period`` is, at the scene's
+    amplitude (:func:`lumped.sections.check_pulse`); returns it as a float."""
+    return check_pulse(scene.pulse.amplitude, T, scene.geometry, scene.powder, "sin2", what=f"{what}: ",
+                       error=InputError)[1]
 
 
 def is_monotone(evals):
@@ -160,6 +175,8 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
     # bracket: nothing moves at or below the start resistance (rho_end = rho0 < rho); step up by 2
     # from the guess until the target is passed, or zero porosity reached, or p_max
     lo, hi, p0 = runs.p_start, None, None
+    if 0.0 < lo < AMPLITUDE_MIN:  # no run below the least amplitude (at it, nothing moves measurably)
+        lo = AMPLITUDE_MIN
     p = min(max(guess or scene.pulse.amplitude, lo * 2.0), p_max)  # lo = 0 if nothing resists at first
     while hi is None:
         r = end(p)
@@ -177,7 +194,7 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
     if lo <= 0.0:  # no start resistance (tau0(0) = 0 and no shell): step down until below the target
         lo = hi
         while dev(end(lo)) >= -stop_rtol:
-            if lo < 1e-12 * hi:
+            if lo / 4.0 < max(1e-12 * hi, AMPLITUDE_MIN):
                 raise DesignError(f"no amplitude down to {lo:.3g} Pa ends below the target {rho:.9g} kg/m^3")
             lo /= 4.0
     if dev(end(hi)) > stop_rtol or seen[hi][1] == "zero_porosity":
@@ -232,11 +249,10 @@ def amplitude_for(scene: Scene, rho: float, *, period: float | None = None, rtol
     to reuse. Returns a :class:`DesignResult`; a target at or below the loose density, at or above
     ``rho_max``, raises ``InputError`` (a ``ValueError``); a time-capped run raises :class:`DesignError`.
     """
-    check_target(scene, rho, rtol)
+    rho = check_target(scene, rho, rtol)
+    p_max = P_MAX(p_max)
     if period is not None and scene.pulse.shape == "step":
         raise InputError("a step pulse has no period: leave the period out (the step is p_m/2)")
-    T = scene.pulse.period if period is None else float(period)
-    if not (math.isfinite(T) and T > 0):
-        raise InputError(f"period must be a positive finite number of seconds (got {period!r})")
+    T = scene.pulse.period if period is None else check_period(scene, period)
     runs = CountedRuns(scene, prepared)
-    return search_amplitude(runs, float(rho), T, rtol, below_threshold, p_max)
+    return search_amplitude(runs, rho, T, rtol, below_threshold, p_max)

@@ -9,7 +9,7 @@ Exit codes (:mod:`base.cli`, shared with ``fem`` and ``comparisons``): 0 done, 1
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
 from base import outputs
-from base.argtypes import float_in, positive_float, positive_int
+from base.checks import Number
 from base.cli import ArgumentParser, add_common, run_command
 from base.errors import InputError
 from base.progress import show_progress
@@ -80,10 +80,20 @@ def cmd_figure(args):
 
 
 # --- design and design-chart: the pulse for a target end density (lumped.design) ------------
+#: ``design-chart --points``: periods on the chart.
+POINTS = Number("--points", 2, 100_000, integer=True)
+
+
 def _design_common(p):
     p.add_argument("scene", help="scene file (TOML): geometry, powder, pulse shape and cycles")
-    p.add_argument("--rtol", type=float_in(1e-12, 1e-2, lo_open=False, hi_open=True), default=1e-6,
+    from .amplitude import RTOL
+    from .design import MAX_RUNS, MAX_RUNS_OPTION
+
+    p.add_argument("--rtol", type=RTOL.arg, default=1e-6,
                    help="relative tolerance in density, in [1e-12, 0.01) (default 1e-6)")
+    p.add_argument("--max-runs", type=MAX_RUNS_OPTION.arg, default=MAX_RUNS, metavar="N",
+                   help=f"refuse a search estimated above N lumped runs, each counted by its cost "
+                        f"(default {MAX_RUNS:g})")
     p.add_argument("--below-threshold", action="store_true",
                    help="require p_m < p_m0(T): no zero porosity, no elastic impact")
 
@@ -109,7 +119,7 @@ def cmd_design(args):
     rho = parse_density(args.density)
     if args.period == "auto":
         r = optimal_pulse(scene, rho, period_range=_periods(args.period_range), period_rtol=args.period_rtol,
-                          rtol=args.rtol, below_threshold=args.below_threshold)
+                          rtol=args.rtol, below_threshold=args.below_threshold, max_runs=args.max_runs)
     else:
         T = None if args.period is None else parse_period(args.period)
         r = amplitude_for(scene, rho, period=T, rtol=args.rtol, below_threshold=args.below_threshold)
@@ -143,17 +153,16 @@ def cmd_design_chart(args):
     import numpy as np
 
     from .design import parse_density
-    from .design_chart import check_cost, check_inputs, make_chart
+    from .design_chart import check_cost, check_inputs, check_periods, make_chart
 
     scene = _scene(args)
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
-    if args.points < 2:
-        raise InputError(f"--points must be at least 2 (got {args.points})")
-    check_inputs(scene, densities, args.rtol)  # all before anything is written
-    check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi))
+    periods = check_periods(scene, np.geomspace(lo, hi, args.points))  # all before anything is written
+    check_inputs(scene, densities, args.rtol)
+    check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi), scene)
     outputs.result_dir(args.out, "lumped design-chart")
-    csv_path, png_path = make_chart(scene, densities, args.out, periods=np.geomspace(lo, hi, args.points),
+    csv_path, png_path = make_chart(scene, densities, args.out, periods=periods,
                                     rtol=args.rtol, below_threshold=args.below_threshold,
                                     progress=show_progress(args), max_runs=args.max_runs)
     print(f"design chart: {csv_path} {png_path}")
@@ -166,21 +175,19 @@ def _add_design_commands(sub):
     p.add_argument("--period", help="'auto' (least amplitude over T) or a period: s, or with a unit (29us); "
                                     "default the scene's")
     p.add_argument("--period-range", default="1us,1ms", help="T_MIN,T_MAX of --period auto (default 1us,1ms)")
-    p.add_argument("--period-rtol", type=float_in(0.0, 0.5, lo_open=True, hi_open=True), default=1e-3,
-                   help="relative tolerance of the optimal T, in (0, 0.5) (default 1e-3)")
-    add_common(p, quiet=False)
+    from .design import PERIOD_RTOL_OPTION
+
+    p.add_argument("--period-rtol", type=PERIOD_RTOL_OPTION.arg, default=1e-3,
+                   help="relative tolerance of the optimal T, in [1e-5, 0.5) (default 1e-3)")
+    add_common(p)
     p.set_defaults(fn=cmd_design)
     p = sub.add_parser("design-chart", help="amplitude needed against the period, per density (CSV, PNG)")
     _design_common(p)
     p.add_argument("--densities", required=True, help="comma-separated densities (kg/m^3, or with units)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--periods", default="1us,1ms", help="T_MIN,T_MAX of the chart (default 1us,1ms)")
-    p.add_argument("--points", type=positive_int, default=61,
+    p.add_argument("--points", type=POINTS.arg, default=61,
                    help="periods on the chart, log-spaced, at least 2 (default 61)")
-    from .design_chart import MAX_RUNS
-
-    p.add_argument("--max-runs", type=positive_float, default=MAX_RUNS, metavar="N",
-                   help=f"refuse a chart estimated above N lumped runs (default {MAX_RUNS:g})")
     add_common(p, json=False)
     p.set_defaults(fn=cmd_design_chart)
 
@@ -193,14 +200,15 @@ def main(argv=None):
                                 "threshold amplitude p_m0 at the scene's period")):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("scene", help="scene file (TOML)")
-        add_common(p, quiet=False)
+        add_common(p)  # --quiet too, as every subcommand (nothing of theirs draws a bar)
         p.set_defaults(fn=fn)
-    from .threshold import RTOL_MIN
+    from .figures import FIGURE
+    from .threshold import RTOL, RTOL_MIN
 
-    sub.choices["threshold"].add_argument("--rtol", type=float_in(RTOL_MIN, 1.0, hi_open=True),
+    sub.choices["threshold"].add_argument("--rtol", type=RTOL.arg,
                                           default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
-    p.add_argument("number", type=int)
+    p.add_argument("number", type=FIGURE.arg)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")

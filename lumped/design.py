@@ -37,19 +37,23 @@ import math
 import numpy as np
 
 from base import units
+from base.checks import Number
 from base.errors import InputError
 
 from .amplitude import (
     JSON_KEYS,
     MONOTONE_RTOL,
     P_M0_RTOL,
+    P_MAX,
     CountedRuns,
     DesignError,
     DesignResult,
     amplitude_for,
+    check_period,
     check_target,
     search_amplitude,
 )
+from .cost import run_weight
 from .scene import Scene
 from .sections import AMPLITUDE_MAX
 from .solver import Prepared
@@ -63,6 +67,52 @@ INNER_RTOL = 1e-9
 #: Periods of :func:`optimal_pulse`'s scan, and its default relative tolerance of the optimal period.
 N_SCAN = 25
 PERIOD_RTOL = 1e-3
+#: The options of the period search, read by the one number reader wherever they are given
+#: (:func:`optimal_pulse`, ``lumped design --period-rtol``). The least amplitude is flat at the optimum:
+#: placing it to ``period_rtol`` needs the amplitudes to ``period_rtol^2``, and they are known to
+#: :data:`INNER_RTOL` = 1e-9, so a ``period_rtol`` below 1e-5 resolves nothing more (``1e-300``
+#: looped without end: golden-section steps below the round-off of ``ln T``).
+PERIOD_RTOL_OPTION = Number("period_rtol", 1e-5, 0.5, hi_open=True,
+                            why="the least amplitude is flat at the optimum and known to 1e-9 in density: "
+                                "below 1e-5 the period is not resolved any better")
+N_SCAN_OPTION = Number("n_scan", 3, 1000, integer=True)
+#: Default limit of a design's (or a chart's) estimated lumped runs, each counted by its cost in
+#: typical runs (:func:`lumped.cost.run_weight`); ``--max-runs``.
+MAX_RUNS = 200_000
+MAX_RUNS_OPTION = Number("max_runs", 1.0, inf_ok=True)
+
+
+def search_runs(tol):
+    """Lumped runs of one amplitude (or threshold) search to relative tolerance ``tol``, an upper
+    estimate: a bracketing (a few doublings) and a bisection (``log2(1/tol)``); a search that starts
+    from its neighbour's answer takes fewer."""
+    return 10.0 + math.log2(1.0 / tol)
+
+
+def optimum_runs(scene, period_range, rtol, period_rtol=PERIOD_RTOL, n_scan=N_SCAN):
+    """An upper estimate of :func:`optimal_pulse`'s lumped runs, each counted by its cost
+    (:func:`lumped.cost.run_weight`; ``scene`` None: each run as one): a scan of ``n_scan`` periods
+    and the golden-section steps down to ``period_rtol``, each an amplitude search to
+    ``min(rtol, INNER_RTOL)``."""
+    lo, hi = period_range
+    cell = 2.0 * math.log(hi / lo) / (n_scan - 1)  # the scan's best cell, in ln T
+    golden = math.ceil(math.log(max(cell / period_rtol, 1.0)) / math.log(2.0 / (math.sqrt(5.0) - 1.0)))
+    each = search_runs(min(rtol, INNER_RTOL))
+    if scene is None:
+        return (n_scan + golden) * each
+    scan = np.geomspace(lo, hi, n_scan)
+    return each * (sum(run_weight(scene, T) for T in scan) + golden * max(run_weight(scene, lo),
+                                                                          run_weight(scene, hi)))
+
+
+def check_runs(n, max_runs, what, drivers):
+    """Refuse (:class:`InputError`) ``what`` estimated at ``n`` lumped runs above ``max_runs``,
+    naming the estimate and what sets it (``drivers``); returns ``n``."""
+    if n > max_runs:
+        raise InputError(f"{what} is estimated at {n:.3g} lumped runs ({drivers}; a run at a period far "
+                         f"from the motion's inertial time counts as several, by its steps: lumped.cost), "
+                         f"more than --max-runs {max_runs:g}; narrow it or raise --max-runs")
+    return n
 
 
 # ---------------------------------------------------------------------------------------------
@@ -80,7 +130,7 @@ def parse_period(text: str) -> float:
 def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float] = (1e-6, 1e-3),
                   period_rtol: float = PERIOD_RTOL, rtol: float = 1e-6, below_threshold: bool = False,
                   n_scan: int = N_SCAN, prepared: Prepared | None = None,
-                  p_max: float = AMPLITUDE_MAX) -> DesignResult:
+                  p_max: float = AMPLITUDE_MAX, max_runs: float = MAX_RUNS) -> DesignResult:
     """The pulse ``(T, p_m)`` of least amplitude whose end density is ``rho`` (kg/m^3).
 
     ``p_m(T)`` (from :func:`amplitude_for`'s search, to :data:`INNER_RTOL` in density) is scanned at
@@ -89,18 +139,19 @@ def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float]
     found to a relative ``period_rtol`` in ``T`` (``period_bracket`` holds it). An optimum at an end of
     the range is reported with ``at_bound``. If the target is reached at no scanned period, the result
     is the densest scanned run (below the threshold if ``below_threshold``), ``reachable`` false.
+    A search estimated above ``max_runs`` lumped runs (:func:`optimum_runs`, each counted by its cost)
+    is refused before it starts.
     """
-    check_target(scene, rho, rtol)
+    rho = check_target(scene, rho, rtol)
     if scene.pulse.shape != "sin2":
         raise InputError("the period search needs a periodic pulse (shape 'sin2'); a step has no period")
-    T_lo, T_hi = (float(x) for x in period_range)
-    if not (math.isfinite(T_lo) and math.isfinite(T_hi) and 0 < T_lo < T_hi):
-        raise InputError(f"period_range must be two periods 0 < T_min < T_max (got {period_range!r})")
-    if not 0 < period_rtol < 0.5:
-        raise InputError(f"period_rtol must lie in (0, 0.5) (got {period_rtol!r})")
-    if int(n_scan) < 3:
-        raise InputError(f"n_scan must be at least 3 (got {n_scan!r})")
-    rho = float(rho)
+    T_lo, T_hi = check_period_range(scene, period_range)
+    period_rtol, n_scan = PERIOD_RTOL_OPTION(period_rtol), N_SCAN_OPTION(n_scan)
+    p_max, max_runs = P_MAX(p_max), MAX_RUNS_OPTION(max_runs)
+    check_runs(optimum_runs(scene, (T_lo, T_hi), rtol, period_rtol, n_scan), max_runs,
+               "the period search",
+               f"{n_scan} scanned periods in {T_lo * 1e6:g} - {T_hi * 1e6:g} us and the golden-section steps "
+               f"to --period-rtol {period_rtol:g}, each an amplitude search to {min(rtol, INNER_RTOL):g}")
     runs = CountedRuns(scene, prepared)
     inner = min(rtol, INNER_RTOL)
     cache, skipped = {}, {}
@@ -165,6 +216,19 @@ def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float]
                 f"{math.exp(min(skipped)) * 1e6:.4g} us")
     return _with_threshold(runs, best, p_max, message=msg, period_bracket=(math.exp(a), math.exp(b)),
                            at_bound=at_bound, monotone=monotone)
+
+
+def check_period_range(scene, period_range, what="period_range"):
+    """``(T_min, T_max)``: two periods ``T_min < T_max``, each checked as the scene's
+    ``pulse.period`` is (:func:`lumped.amplitude.check_period`)."""
+    try:
+        T_lo, T_hi = period_range
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be two periods (T_min, T_max) (got {period_range!r})") from None
+    T_lo, T_hi = check_period(scene, T_lo, f"{what} T_min"), check_period(scene, T_hi, f"{what} T_max")
+    if not T_lo < T_hi:
+        raise InputError(f"{what} must be two periods T_min < T_max (got {period_range!r})")
+    return T_lo, T_hi
 
 
 def _with_threshold(runs, result, p_max, **changes):

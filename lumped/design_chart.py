@@ -21,8 +21,17 @@ from base import provenance as prov
 from base.errors import InputError
 from base.progress import progress_bar
 
-from .amplitude import P_M0_RTOL, CountedRuns, DesignError, check_target, search_amplitude
-from .design import INNER_RTOL, N_SCAN, PERIOD_RTOL, optimal_pulse
+from .amplitude import (
+    P_M0_RTOL,
+    P_MAX,
+    CountedRuns,
+    DesignError,
+    check_period,
+    check_target,
+    search_amplitude,
+)
+from .cost import run_weight
+from .design import MAX_RUNS, MAX_RUNS_OPTION, check_runs, optimal_pulse, optimum_runs, search_runs
 from .sections import AMPLITUDE_MAX
 
 US = 1e-6
@@ -36,39 +45,40 @@ def provenance(scene):
                                             "title": scene.title, "scene": scene.to_dict()})
 
 
-#: Default limit of a chart's estimated lumped runs (:func:`check_cost`).
-MAX_RUNS = 200_000
-
-
-def search_runs(tol):
-    """Lumped runs of one amplitude (or threshold) search to relative tolerance ``tol``, an upper
-    estimate: a bracketing (a few doublings) and a bisection (``log2(1/tol)``); a search that starts
-    from its neighbour's answer takes fewer."""
-    return 10.0 + math.log2(1.0 / tol)
-
-
-def estimated_runs(n_periods, n_densities, rtol, period_range=(1e-6, 1e-3)):
+def estimated_runs(n_periods, n_densities, rtol, period_range=(1e-6, 1e-3), scene=None):
     """An upper estimate of a chart's lumped runs: at each period the threshold (to
     :data:`lumped.amplitude.P_M0_RTOL`) and one amplitude per density (to ``rtol``), and per density
-    the least amplitude over the period (:func:`lumped.design.optimal_pulse`: a scan of
-    :data:`lumped.design.N_SCAN` periods and golden-section steps down to
-    :data:`lumped.design.PERIOD_RTOL`, each an amplitude search to ``min(rtol, INNER_RTOL)``)."""
-    cell = 2.0 * math.log(period_range[1] / period_range[0]) / (N_SCAN - 1)  # the scan's best cell, ln T
-    golden = math.ceil(math.log(max(cell / PERIOD_RTOL, 1.0)) / math.log(2.0 / (math.sqrt(5.0) - 1.0)))
-    optimum = (N_SCAN + golden) * search_runs(min(rtol, INNER_RTOL))
-    return int(n_periods * (search_runs(P_M0_RTOL) + n_densities * search_runs(rtol)) + n_densities * optimum)
+    the least amplitude over the period (:func:`lumped.design.optimum_runs`). With ``scene``, each run
+    counts by its cost in typical runs (:func:`lumped.cost.run_weight`: the periods far from the
+    motion's inertial time cost more)."""
+    periods = np.geomspace(period_range[0], period_range[1], int(n_periods))
+    weights = [1.0] * len(periods) if scene is None else [run_weight(scene, T) for T in periods]
+    per_period = search_runs(P_M0_RTOL) + n_densities * search_runs(rtol)
+    return int(sum(weights) * per_period + n_densities * optimum_runs(scene, period_range, rtol))
 
 
-def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS, period_range=(1e-6, 1e-3)):
+def check_cost(n_periods, n_densities, rtol, max_runs=MAX_RUNS, period_range=(1e-6, 1e-3), scene=None):
     """Refuse (:class:`InputError`) a chart estimated above ``max_runs`` lumped runs, naming the
     estimate and what sets it; returns the estimate."""
-    n = estimated_runs(n_periods, n_densities, rtol, period_range)
-    if n > max_runs:
-        raise InputError(f"the design chart is estimated at {n:.3g} lumped runs ({n_periods} periods "
-                         f"(--points) x {n_densities + 1} searches: the threshold and {n_densities} "
-                         f"densities, to --rtol {rtol:g}), more than --max-runs {max_runs:g}; use fewer "
-                         f"--points or --densities, or raise --max-runs")
-    return n
+    max_runs = MAX_RUNS_OPTION(max_runs)
+    n = estimated_runs(n_periods, n_densities, rtol, period_range, scene)
+    return check_runs(n, max_runs, "the design chart",
+                      f"{n_periods} periods (--points) in {period_range[0] * 1e6:g} - "
+                      f"{period_range[1] * 1e6:g} us (--periods) x {n_densities + 1} searches: the "
+                      f"threshold and {n_densities} densities (--densities), to --rtol {rtol:g}")
+
+
+def check_periods(scene, periods):
+    """The chart's periods (s): at least two, increasing, each checked as the scene's
+    ``pulse.period`` is (:func:`lumped.amplitude.check_period`); returns them as an array."""
+    try:
+        periods = [float(T) if isinstance(T, np.floating) else T for T in np.ravel(periods).tolist()]
+    except (TypeError, ValueError):
+        raise InputError(f"periods must be a list of periods (got {periods!r})") from None
+    periods = np.array([check_period(scene, T, "periods") for T in periods])
+    if periods.size < 2 or not np.all(np.diff(periods) > 0):
+        raise InputError("periods must be at least two increasing positive periods")
+    return periods
 
 
 def check_inputs(scene, densities, rtol):
@@ -76,11 +86,11 @@ def check_inputs(scene, densities, rtol):
     returns the densities as floats."""
     if scene.pulse.shape != "sin2":
         raise InputError("a design chart needs a periodic pulse (shape 'sin2'); a step has no period")
-    densities = [float(r) for r in densities]
+    if isinstance(densities, (str, bytes)) or not hasattr(densities, "__iter__"):
+        raise InputError(f"densities must be a list of target densities (got {densities!r})")
+    densities = [check_target(scene, r, rtol) for r in densities]
     if not densities:
         raise InputError("give at least one target density")
-    for r in densities:
-        check_target(scene, r, rtol)
     return densities
 
 
@@ -89,7 +99,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
     """Rows (dicts, SI) of the chart for target ``densities`` (kg/m^3) at ``periods`` (s); ``prepared``: a
     :class:`lumped.solver.Prepared` of ``scene`` to use."""
     densities = check_inputs(scene, densities, rtol)
-    periods = np.asarray(periods, dtype=float)
+    periods = check_periods(scene, periods)
+    p_max = P_MAX(p_max)
     runs = CountedRuns(scene, prepared)
     rows = []
     bar = progress_bar(total=len(periods) * (len(densities) + 1) + len(densities), desc="design chart",
@@ -125,7 +136,8 @@ def chart_data(scene, densities, periods, *, rtol=1e-6, below_threshold=False, p
         row = {"kind": "optimum", "rho_target_kg_m3": r}
         try:
             res = optimal_pulse(scene, r, period_range=(periods[0], periods[-1]), rtol=rtol,
-                                below_threshold=below_threshold, prepared=runs.prepared, p_max=p_max)
+                                below_threshold=below_threshold, prepared=runs.prepared, p_max=p_max,
+                                max_runs=math.inf)  # the chart's estimate counted these
         except DesignError as err:
             row.update(reachable=False, note=str(err))
         else:
@@ -204,12 +216,9 @@ def make_chart(scene, densities, out, *, periods=None, rtol=1e-6, below_threshol
     """Compute the chart and write ``design_chart.csv`` and ``design_chart.png`` into ``out``.
     ``periods`` default: 61 log-spaced from 1 us to 1 ms (20 a decade). A chart estimated above
     ``max_runs`` lumped runs is refused before anything is written (:func:`check_cost`)."""
-    periods = np.geomspace(1e-6, 1e-3, 61) if periods is None else np.asarray(periods, dtype=float)
-    if periods.ndim != 1 or periods.size < 2 or not np.all(np.isfinite(periods)) or not np.all(periods > 0) \
-            or not np.all(np.diff(periods) > 0):
-        raise InputError("periods must be at least two increasing positive periods")
-    check_inputs(scene, densities, rtol)
-    check_cost(periods.size, len(densities), rtol, max_runs, (periods[0], periods[-1]))
+    periods = check_periods(scene, np.geomspace(1e-6, 1e-3, 61) if periods is None else periods)
+    densities = check_inputs(scene, densities, rtol)
+    check_cost(periods.size, len(densities), rtol, max_runs, (periods[0], periods[-1]), scene)
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from base import provenance as prov
+from base.checks import Number
+from base.errors import InputError
 from base.progress import progress_bar
 
 from .scene import scene_from_dict, with_overrides
@@ -58,9 +60,11 @@ def figure_curves(n):
                  "geometry.shell_radius", R0 + delta)
                 for p, pm, T in (("AM", 0.2, 34.4), ("AM", 0.2, 150), ("alpha-AM", 0.3, 27.6),
                                  ("alpha-AM", 0.3, 70))]
-    raise ValueError(f"figure must be 1..6 (got {n})")
+    raise InputError(f"figure must be 1..6 (got {n!r})")
 
 
+#: A figure's number, as every way of giving it reads it (``lumped figure N``, :func:`make_figure`).
+FIGURE = Number("figure", 1, 6, integer=True)
 FIGURES = {1: "threshold amplitude p_m0(T)", 2: "rho_end(p_m)", 3: "rho_end(r_m)", 4: "rho_end(T), rods",
            5: "rho_end(T), shells", 6: "rho_end(Delta0)"}
 
@@ -70,6 +74,7 @@ _COLUMN = {"pulse.period": "T_s", "pulse.amplitude": "p_m_Pa", "geometry.rod_rad
 
 def figure_data(n, progress=False):
     """Rows (dicts, SI) of figure ``n``."""
+    n = FIGURE(n)
     curves = figure_curves(n)
     rows = []
     bar = progress_bar(total=sum(len(c[3]) for c in curves), desc=f"figure {n}", unit="pt", enabled=progress)
@@ -144,6 +149,7 @@ def plot(n, rows, path):
 
 def make_figure(n, out, progress=False):
     """Compute figure ``n`` and write ``fig{n}.csv`` and ``fig{n}.png`` into ``out``."""
+    n = FIGURE(n)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = figure_data(n, progress=progress)

@@ -17,6 +17,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.interpolate import PchipInterpolator
 
+from base.checks import number
+
 from .porosity import Psi, phi
 
 #: The least saturation strength ``tau0_max`` a law may have (Pa): a matrix that yields below 1 kPa
@@ -30,6 +32,38 @@ TAU0_MIN = 1e3
 #: steeper law is a step, which the sampled laws of the models (splines through some thousand
 #: points, docs/powders.md) do not follow.
 N_MAX = 20.0
+#: The least exponent ``n``: at ``n = 0.1`` the strength is at 37 % of ``tau0_max`` at
+#: ``Gamma0 = 1e-4 Gamma_s`` already; a smaller ``n`` is a jump at ``Gamma0 = 0``, which the sampled
+#: laws do not follow either.
+N_MIN = 0.1
+#: The largest saturation strength (Pa): 100 GPa is beyond the ideal shear strength of any solid
+#: (about a tenth of its shear modulus: diamond's is ~500 GPa). Far beyond it (1e300 Pa) the
+#: sampled laws overflowed.
+TAU0_MAX = 1e11
+#: The range of ``Gamma_s``, the shape-change strain at which the saturating law saturates: the
+#: strain of a compaction to full density is of order 1 (docs/powders.md, calibrated 0.30486); a
+#: law saturating within 1e-4 of it is a constant strength, one at 1e2 never hardens on the way.
+GAMMA_S_RANGE = (1e-4, 1e2)
+#: The ranges of the numbers of a hardening law (a table's and a compaction curve's lists: each
+#: element), as :class:`base.checks.Number` takes them: the one definition that the laws here and
+#: the scene's ``[powder.hardening]`` (:mod:`lumped.sections`) check.
+RANGES = {
+    "tau0_max": dict(lo=TAU0_MIN, hi=TAU0_MAX, unit="Pa",
+                     why="a matrix that yields below 1 kPa is a fluid, not a powder (metals and ceramics "
+                         "yield at MPa to GPa), and the low-porosity limit overflows as the strength goes "
+                         "to 0; 100 GPa is beyond the ideal shear strength of any solid"),
+    "Gamma_s": dict(lo=GAMMA_S_RANGE[0], hi=GAMMA_S_RANGE[1],
+                    why="the shape-change strain of a compaction to full density is of order 1: a law "
+                        "saturating within 1e-4 of it is a constant strength, one at 1e2 never hardens"),
+    "n": dict(lo=N_MIN, hi=N_MAX,
+              why=f"below {N_MIN:g} the strength jumps at Gamma0 = 0, above {N_MAX:g} it rises from 10 % to "
+                  f"90 % of tau0_max within {300 / N_MAX:.0f} % of Gamma_s: steps that the models' sampled "
+                  "hardening laws do not follow"),
+    "Gamma0": dict(lo=0.0, hi=GAMMA_S_RANGE[1] * 10),
+    "tau0": dict(lo=0.0, hi=TAU0_MAX, unit="Pa"),
+    "rho": dict(lo=0.0, lo_open=True, hi=25e3, unit="kg/m^3"),
+    "p": dict(lo=0.0, lo_open=True, hi=1e12, unit="Pa"),
+}
 
 
 def check_strength(tau0_max, what):
@@ -53,14 +87,7 @@ class SaturatingHardening:
 
     def __post_init__(self):
         for key in ("tau0_max", "Gamma_s", "n"):
-            value = getattr(self, key)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"hardening.{key} must be a positive number (got {value!r})")
-        check_strength(self.tau0_max, "hardening.tau0_max")
-        if self.n > N_MAX:
-            raise ValueError(f"hardening.n must be at most {N_MAX:g} (got {self.n!r}): the strength would "
-                             f"rise from 10 % to 90 % of tau0_max within {300 / N_MAX:.0f} % of Gamma_s or "
-                             f"less, a step that the models' sampled hardening laws do not follow")
+            object.__setattr__(self, key, number(getattr(self, key), f"hardening.{key}", **RANGES[key]))
 
     def tau0(self, Gamma0):
         g = np.maximum(np.asarray(Gamma0, dtype=float), 0.0) / self.Gamma_s
@@ -94,12 +121,12 @@ class TableHardening:
     _pchip: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        G = np.asarray(self.Gamma0, dtype=float)
-        t = np.asarray(self.tau0_values, dtype=float)
-        if G.ndim != 1 or G.shape != t.shape or G.size < 2:
+        G = np.array([number(x, f"hardening table: Gamma0[{i}]", **RANGES["Gamma0"])
+                      for i, x in enumerate(np.ravel(self.Gamma0))])
+        t = np.array([number(x, f"hardening table: tau0[{i}]", **RANGES["tau0"])
+                      for i, x in enumerate(np.ravel(self.tau0_values))])
+        if np.ndim(self.Gamma0) != 1 or G.shape != t.shape or G.size < 2:
             raise ValueError("hardening table: Gamma0 and tau0 must be lists of equal length >= 2")
-        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(t))):
-            raise ValueError("hardening table: values must be finite numbers")
         if G[0] != 0.0 or np.any(np.diff(G) <= 0):
             raise ValueError("hardening table: Gamma0 must start at 0 and increase strictly")
         if np.any(t < 0) or np.any(np.diff(t) < 0) or t[-1] <= 0:
@@ -150,8 +177,10 @@ def hardening_from_compaction_curve(rho, p, rho_max, theta0):
     ``tau0 = p / sqrt((Psi + 2 phi/3)(1 - theta))``; the point ``(0, 0)`` (loose powder) is added.
     Returns a :class:`TableHardening`.
     """
-    rho = np.asarray(rho, dtype=float)
-    p = np.asarray(p, dtype=float)
+    if np.ndim(rho) != 1 or np.ndim(p) != 1:
+        raise ValueError("compaction curve: rho and p must be lists of equal length >= 2")
+    rho = np.array([number(x, f"compaction curve: rho[{i}]", **RANGES["rho"]) for i, x in enumerate(rho)])
+    p = np.array([number(x, f"compaction curve: p[{i}]", **RANGES["p"]) for i, x in enumerate(p)])
     if rho.ndim != 1 or rho.shape != p.shape or rho.size < 2:
         raise ValueError("compaction curve: rho and p must be lists of equal length >= 2")
     rho0 = rho_max * (1.0 - theta0)

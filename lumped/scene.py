@@ -33,7 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from .keys import SceneError, unknown_key
+from base.inputs import read_text
+
+from .keys import SceneError, plain_data, unknown_key
 from .powders import Powder
 from .sections import (
     HARDENING_KEYS,
@@ -125,6 +127,9 @@ def _check_keys(raw, sections):
     if not isinstance(raw, dict):
         raise SceneError("a scene must be a table of sections")
     keys = scene_keys(sections)
+    if "" in raw or any(not str(s).strip() for s in raw):
+        raise SceneError(f"a scene section name is empty (got {sorted(map(repr, raw))}); sections: "
+                         f"{', '.join(sorted(keys))}")
     for section, body in raw.items():
         if section not in keys and (sections or difflib.get_close_matches(section, SCENE_KEYS, n=1)
                                     or hasattr(Scene, section) or section in Scene.__dataclass_fields__):
@@ -146,8 +151,8 @@ def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[
     for s in sections:
         if s.name in SCENE_KEYS or hasattr(Scene, s.name) or s.name in Scene.__dataclass_fields__:
             raise ValueError(f"a Section cannot be named '{s.name}' (a name of the Scene itself)")
+    raw = plain_data(raw)  # a TOML date or time anywhere: refused naming its key
     _check_keys(raw, sections)
-    raw = json.loads(json.dumps(raw))
     pulse = parse_pulse(raw["pulse"])
     geometry, powder = parse_geometry(raw["geometry"]), parse_powder(raw["powder"])
     if pulse.shape == "sin2":  # the three sections together: the period against the motion's time scale
@@ -169,6 +174,9 @@ def parse_overrides(items):
         key = key.strip()
         if not sep or "." not in key:
             raise SceneError(f"--set expects section.key=value (got {item!r})")
+        if any(not part.strip() for part in key.split(".")):
+            raise SceneError(f"--set expects section.key=value with no empty name in 'section.key' "
+                             f"(got {item!r})")
         try:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -179,7 +187,7 @@ def parse_overrides(items):
 
 def apply_overrides(raw, overrides):
     """A copy of the raw scene dict with ``{"section.key": value}`` set (nested keys allowed)."""
-    raw = json.loads(json.dumps(raw))
+    raw = plain_data(raw)
     for dotted, value in overrides.items():
         parts = dotted.split(".")
         node = raw
@@ -187,16 +195,14 @@ def apply_overrides(raw, overrides):
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise SceneError(f"cannot set '{dotted}': '{part}' is not a table")
-        node[parts[-1]] = value
+        node[parts[-1]] = plain_data(value, dotted)
     return raw
 
 
 def read_toml(path):
+    """The tables of the TOML file ``path`` (a bounded read: :func:`base.inputs.read_text`)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise SceneError(f"cannot read scene file '{path}': {err}") from None
+    text = read_text(path, "scene file", SceneError)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -220,7 +226,7 @@ def with_section(scene: Scene, name: str, **changes) -> Scene:
         raise ValueError(f"with_section: '{name}' is not a parsed section of the scene")
     value = section.parse(_plain(dataclasses.replace(getattr(scene, name), **changes)), scene.pulse)
     base = scene.raw if scene.raw is not None else scene.to_dict()
-    raw = json.loads(json.dumps({**base, name: {**base.get(name, {}), **changes}}))
+    raw = plain_data({**base, name: {**base.get(name, {}), **changes}})
     others = tuple((n, value if n == name else v) for n, v in scene.others)
     return dataclasses.replace(scene, others=others, raw=raw)
 

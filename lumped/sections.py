@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 from base.checks import did_you_mean
 
+from .hardening import RANGES as HARDENING_RANGES
 from .hardening import hardening_from_dict
-from .keys import REQUIRED, SceneError, key_choice, key_number, key_numbers, unknown_key
+from .keys import REQUIRED, SceneError, key_choice, key_number, key_numbers, key_range, unknown_key
 from .powders import POWDERS, Powder
 from .pulse import SHAPES
 
@@ -65,19 +66,50 @@ HARDENING_KEYS = {
 
 #: Largest radius a scene may give (m): far beyond any press, and far from overflow of R^2.
 RADIUS_MAX = 1e3
+#: Smallest powder radius (m): 1 um holds a few dozen of the nanopowders' particles (10-100 nm)
+#: across; below it the layer is no continuum.
+RADIUS_MIN = 1e-6
+#: Thinnest powder layer ``R0 - r_m``, as a fraction of ``R0`` (the rod's largest radius is
+#: ``(1 - LAYER_MIN) R0``): 1e-4 of a 10 mm radius is 1 um, a few dozen particles. A thinner
+#: layer's compaction path (its table of ``Gamma0(theta)``) is not resolved in double precision
+#: (a rod one ulp below the powder radius failed in the spline).
+LAYER_MIN = 1e-4
 #: Smallest loose porosity: the lumped model hands over to eq. (10) at theta = 1e-4.
 THETA0_MIN = 1e-3
+#: Largest loose porosity: a powder of more than 99 % pores is a foam, whose loose density
+#: ``rho_max (1 - theta0)`` the laws of docs/powders.md were never calibrated near.
+THETA0_MAX = 0.99
+#: The solid's density range (kg/m^3): from the lightest solids (lithium 534, polymers ~900) to
+#: beyond the densest (osmium 22,590).
+RHO_MAX_RANGE = (500.0, 25e3)
+#: The solid's Young modulus range (Pa), FE data: from soft polymers (MPa) to beyond diamond
+#: (1.2 TPa).
+E_S_RANGE = (1e6, 1e13)
 #: Largest pulse amplitude a scene may give (Pa): 1 TPa, hundreds of times the pressures of magnetic
 #: pulse compaction (GPa) and the largest amplitude the threshold search tries
 #: (:func:`lumped.threshold.p_m0`); beyond it the materials' laws (a rigid-plastic powder, the
 #: elastic shell of eq. (14)) describe nothing real and the speeds grow without bound.
 AMPLITUDE_MAX = 1e12
+#: Smallest pulse amplitude (Pa): the least strength a powder's matrix may have
+#: (:data:`lumped.hardening.TAU0_MIN`, 1 kPa, 1e-6 of the GPa of pulse compaction). Far below it
+#: the dimensionless groups of :mod:`lumped.groups` underflow (``amplitude = 1e-320`` gave a math
+#: domain error) and the inertial time ``R0 sqrt(rho0/p_m)`` grows without bound.
+AMPLITUDE_MIN = 1e3
 #: Largest ratio of a ``sin2`` pulse's period to the motion's inertial time ``R0 sqrt(rho0/p_m)``
 #: (:func:`inertial_time`): the times of a run reach ``T``, whose round-off (``T * 2.2e-16``) must
 #: stay far below the steps that resolve the motion (a fraction of the inertial time); at 1e12 it
 #: is ``2e-4`` of it. Far beyond (5e16 on the default scene, ``T = 1e12 s``) the run "rested" with
 #: nothing compacted; the quasi-static limit the long periods tend to is reached long before.
 PERIOD_RATIO_MAX = 1e12
+#: Smallest ratio of a ``sin2`` pulse's period to the inertial time: the run resolves every
+#: period (some 30 steps each) over the few inertial times the motion takes, some 3.5 / ratio
+#: steps (measured: 3.2e5 at 1.1e-5); at 1e-6 that is ~4e6 steps, ~15 s, and below it the run
+#: would end at the step limit (``T = 5e-324 s`` ran 100 s to a "time_cap" at t = 0). Such a
+#: pulse train acts as its mean, the step limit: ``pulse.shape = "step"`` computes it directly.
+PERIOD_RATIO_MIN = 1e-6
+#: Most pulses of a finite train: counted in double precision by the compiled loop (exact up to
+#: 2^53); a longer train is the endless one (leave ``cycles`` out).
+CYCLES_MAX = 2.0 ** 53
 
 
 def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
@@ -86,43 +118,64 @@ def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
 
 
 def check_period(period: float, t_inertial: float, what: str, error=SceneError) -> None:
-    """Refuse (``error``) a period beyond :data:`PERIOD_RATIO_MAX` inertial times, naming ``what``."""
+    """Refuse (``error``) a ``sin2`` period beyond :data:`PERIOD_RATIO_MAX` inertial times or
+    below :data:`PERIOD_RATIO_MIN` of one, naming ``what``."""
     if period > PERIOD_RATIO_MAX * t_inertial:
         raise error(f"{what} = {period:.6g} s is more than {PERIOD_RATIO_MAX:g} times the motion's inertial "
                     f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: in double precision the run's times "
                     f"would no longer resolve the motion (the quasi-static limit of long periods is "
                     f"reached far below); give at most {PERIOD_RATIO_MAX * t_inertial:.3g} s")
+    if period < PERIOD_RATIO_MIN * t_inertial:
+        raise error(f"{what} = {period:.6g} s is less than {PERIOD_RATIO_MIN:g} of the motion's inertial "
+                    f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: resolving every period over the "
+                    f"motion would take more than ~{3.5 / PERIOD_RATIO_MIN:.0e} steps; such a train acts as "
+                    f"its mean, the step limit: give pulse.shape = \"step\" (the step is p_m/2), or a "
+                    f"period of at least {PERIOD_RATIO_MIN * t_inertial:.3g} s")
+
+
+def check_pulse(p_m, T, geometry, powder, shape="sin2", what="", error=SceneError):
+    """The amplitude ``p_m`` and period ``T`` of a run, checked as a scene's ``pulse.amplitude``
+    and ``pulse.period`` are (:data:`AMPLITUDE_MIN` to :data:`AMPLITUDE_MAX`; a ``sin2`` period
+    against the inertial time, :func:`check_period`); ``what``: how the message names them
+    (default the scene keys). Returns ``(p_m, T)`` as floats."""
+    p_m = AMPLITUDE.named(what and f"{what}p_m" or AMPLITUDE.name).read(p_m, error=error)
+    T = PERIOD.named(what and f"{what}T" or PERIOD.name).read(T, error=error)
+    if shape == "sin2":
+        check_period(T, inertial_time(geometry.powder_radius, powder.rho0, p_m),
+                     f"{what}T" if what else "scene key 'pulse.period'", error)
+    return p_m, T
 
 
 def parse_geometry(d):
-    r_m = key_number(d, "geometry", "rod_radius", 0.0, nonnegative=True)
-    R0 = key_number(d, "geometry", "powder_radius", REQUIRED, positive=True)
-    R_c0 = key_number(d, "geometry", "shell_radius", R0, positive=True)
-    for key, value in (("rod_radius", r_m), ("powder_radius", R0), ("shell_radius", R_c0)):
-        if value > RADIUS_MAX:
-            raise SceneError(f"scene key 'geometry.{key}' must be at most {RADIUS_MAX:g} m (got {value!r})")
+    R0 = key_number(d, "geometry", "powder_radius", REQUIRED, lo=RADIUS_MIN, hi=RADIUS_MAX, unit="m",
+                    why="a radius below 1 um holds a few nanopowder particles; beyond 1 km no press")
+    r_m = key_number(d, "geometry", "rod_radius", 0.0, lo=0.0, hi=RADIUS_MAX, unit="m")
+    R_c0 = key_number(d, "geometry", "shell_radius", R0, positive=True, hi=RADIUS_MAX, unit="m")
     if 0.0 < r_m < 1e-6 * R0:
         raise SceneError(f"scene key 'geometry.rod_radius' must be 0 (no rod) or at least 1e-6 powder_radius "
                          f"(got {r_m!r})")
     if r_m >= R0:
         raise SceneError(f"scene key 'geometry.rod_radius' must be < powder_radius ({r_m!r} >= {R0!r})")
+    if R0 - r_m < LAYER_MIN * R0:
+        raise SceneError(f"scene key 'geometry.rod_radius' must be at most (1 - {LAYER_MIN:g}) "
+                         f"powder_radius = {(1 - LAYER_MIN) * R0:.6g} m (got {r_m!r}): a powder layer "
+                         f"thinner than {LAYER_MIN:g} of its radius is a few particles thick, and its "
+                         "compaction path is not resolved in double precision")
     if R_c0 < R0:
         raise SceneError(f"scene key 'geometry.shell_radius' must be >= powder_radius ({R_c0!r} < {R0!r})")
     return Geometry(r_m, R0, R_c0)
 
 
 def _theta0(d, default):
-    theta0 = key_number(d, "powder", "theta0", default)
-    if theta0 is None or not THETA0_MIN <= theta0 < 1.0:
-        raise SceneError(f"scene key 'powder.theta0' must lie in [{THETA0_MIN:g}, 1) (got {theta0!r})")
-    return theta0
+    return key_number(d, "powder", "theta0", default, lo=THETA0_MIN, hi=THETA0_MAX,
+                      why=f"below {THETA0_MIN:g} the lumped model's hand-over to eq. (10) at theta = 1e-4 "
+                          f"comes at once; above {THETA0_MAX:g} the powder is a foam")
 
 
 def parse_powder(d):
-    E_s = key_number(d, "powder", "E_s", None, positive=True)
-    nu_s = key_number(d, "powder", "nu_s", None)
-    if nu_s is not None and not -1.0 < nu_s < 0.5:
-        raise SceneError(f"scene key 'powder.nu_s' must lie in (-1, 0.5) (got {nu_s!r})")
+    E_s = key_number(d, "powder", "E_s", None, lo=E_S_RANGE[0], hi=E_S_RANGE[1], unit="Pa",
+                     why="from soft polymers (MPa) to beyond diamond (1.2 TPa)")
+    nu_s = key_number(d, "powder", "nu_s", None, lo=-1.0, hi=0.5, lo_open=True, hi_open=True)
     custom = "rho_max" in d or "hardening" in d
     name = d.get("name", "custom" if custom else None)
     if not isinstance(name, str):
@@ -149,7 +202,9 @@ def parse_powder(d):
         return dataclasses.replace(base, theta0=_theta0(d, base.theta0),
                                    E_s=base.E_s if E_s is None else E_s,
                                    nu_s=base.nu_s if nu_s is None else nu_s)
-    rho_max = key_number(d, "powder", "rho_max", REQUIRED, positive=True)
+    rho_max = key_number(d, "powder", "rho_max", REQUIRED, lo=RHO_MAX_RANGE[0], hi=RHO_MAX_RANGE[1],
+                         unit="kg/m^3", why="from the lightest solids (lithium 534 kg/m^3) to beyond the "
+                                            "densest (osmium 22,590 kg/m^3)")
     if "theta0" not in d:
         raise SceneError("missing scene key 'powder.theta0' (a custom powder needs rho_max, theta0, "
                          "[powder.hardening])")
@@ -169,11 +224,11 @@ def parse_powder(d):
         if key not in h:
             raise SceneError(f"missing scene key 'powder.hardening.{key}' (kind {kind!r})")
     spec = dict(h, kind=kind)
-    for key in HARDENING_KEYS[kind] - {"kind"}:
+    for key in sorted(HARDENING_KEYS[kind] - {"kind"}):
         if kind == "saturating":
-            spec[key] = key_number(h, "powder.hardening", key, positive=True)
+            spec[key] = key_number(h, "powder.hardening", key, **HARDENING_RANGES[key])
         else:
-            spec[key] = key_numbers(h, "powder.hardening", key)
+            spec[key] = key_numbers(h, "powder.hardening", key, **HARDENING_RANGES[key])
     if kind == "compaction_curve":
         spec.update(rho_max=rho_max, theta0=theta0)
     try:
@@ -183,15 +238,22 @@ def parse_powder(d):
     return Powder(name, rho_max, theta0, law, E_s, nu_s)
 
 
+#: ``pulse.amplitude`` and ``pulse.period`` (a ``sin2`` period also against the inertial time,
+#: :func:`check_period`), read as every way of giving them reads them (:func:`check_pulse`).
+AMPLITUDE = key_range("pulse.amplitude", lo=AMPLITUDE_MIN, hi=AMPLITUDE_MAX, unit="Pa",
+                      why="below 1 kPa (the least strength of a powder's matrix) nothing is compacted; 1 TPa "
+                          "is hundreds of times the pressures of pulse compaction, and beyond it the "
+                          "models' material laws describe nothing real")
+PERIOD = key_range("pulse.period", positive=True, unit="s")
+
+
 def parse_pulse(d):
     shape = key_choice(d, "pulse", "shape", tuple(SHAPES), "sin2")
-    amplitude = key_number(d, "pulse", "amplitude", REQUIRED, positive=True)
-    if amplitude > AMPLITUDE_MAX:
-        raise SceneError(f"scene key 'pulse.amplitude' must be at most {AMPLITUDE_MAX:g} Pa (got "
-                         f"{amplitude!r}): 1 TPa is hundreds of times the pressures of pulse compaction, "
-                         f"and beyond it the models' material laws describe nothing real")
-    period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True)
-    cycles = key_number(d, "pulse", "cycles", None, positive=True, integer=True)
+    if "amplitude" not in d:
+        raise SceneError("missing scene key 'pulse.amplitude'")
+    amplitude = AMPLITUDE.read(d["amplitude"], error=SceneError)
+    period = key_number(d, "pulse", "period", REQUIRED if shape == "sin2" else 1.0, positive=True, unit="s")
+    cycles = key_number(d, "pulse", "cycles", None, lo=1, hi=CYCLES_MAX, integer=True)
     if cycles is not None and shape == "step":
         raise SceneError("scene key 'pulse.cycles' applies to shape 'sin2' only (a step never ends)")
     return Pulse(amplitude, period, shape, cycles)

@@ -2,11 +2,13 @@
 
 ``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
 """
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from base.checks import Number
 from base.errors import InputError
 from base.interrupt import plain_interrupt
 
@@ -14,7 +16,7 @@ from . import copper, kernel, path
 from .compaction_time import t_compacted
 from .pulse import p_c
 from .scene import Scene
-from .sections import inertial_time
+from .sections import check_pulse, inertial_time
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
@@ -31,6 +33,18 @@ CHUNK = 20_000
 MAX_PERIODS = 100_000
 #: Default limit of step attempts of one run (then ``"time_cap"``); ``Prepared(max_steps=...)``.
 MAX_STEPS = 50_000_000
+
+#: The options of a run (:func:`solve`, :class:`Prepared`), each read by the one number reader
+#: (:class:`base.checks.Number`, an ``InputError`` naming it) wherever it is given.
+RTOL = Number("rtol", 1e-14, 1e-2, why="below 1e-14 the step's error estimate is round-off; above 1e-2 "
+                                      "the step control no longer follows the motion (rtol = 10 gave the "
+                                      "loose density)")
+CREEP_FRACTION = Number("creep_fraction", 0.0, 0.5, lo_open=True)
+MAX_PERIODS_OPTION = Number("max_periods", 0.0, 1e15, lo_open=True)
+THETA_SWITCH_OPTION = Number("theta_switch", 1e-12, 1e-3,
+                      why="the hand-over porosity to eq. (10): at most the least loose porosity "
+                          "(lumped.sections.THETA0_MIN), at least where R meets round-off")
+MAX_STEPS_OPTION = Number("max_steps", 1, 2.0 ** 53, integer=True)
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,19 @@ class LumpedResult:
                 "ended_by": self.ended_by, "t_compacted": self.t_compacted}
 
 
+def checked_pulse(method):
+    """A :class:`Prepared` method ``f(self, p_m, T, ...)`` whose amplitude and period are checked
+    first, as a scene's are (:func:`lumped.sections.check_pulse`: an ``InputError`` naming them)."""
+
+    @functools.wraps(method)
+    def checked(self, p_m, T, *args, **kwargs):
+        p_m, T = check_pulse(p_m, T, self.scene.geometry, self.scene.powder, self.scene.pulse.shape,
+                             what=f"Prepared.{method.__name__}: ", error=InputError)
+        return method(self, p_m, T, *args, **kwargs)
+
+    return checked
+
+
 class Prepared:
     """What a scene's runs share: the uniform path, the kernel's parameter vector, the
     low-porosity coefficients (8). Amplitude and period can be changed cheaply (threshold search)."""
@@ -87,16 +114,21 @@ class Prepared:
     def __init__(self, scene: Scene, rtol: float = 1e-10, creep_fraction: float = 1e-2,
                  max_periods: float | None = None, theta_switch: float = THETA_SWITCH,
                  max_steps: int = MAX_STEPS) -> None:
+        if not isinstance(scene, Scene):
+            raise InputError(f"Prepared needs a lumped.scene.Scene (got {type(scene).__name__})")
+        rtol, creep_fraction = RTOL(rtol), CREEP_FRACTION(creep_fraction)
+        max_periods = MAX_PERIODS_OPTION.optional(max_periods)
+        theta_switch, max_steps = THETA_SWITCH_OPTION(theta_switch), MAX_STEPS_OPTION(max_steps)
         g, pw, pu = scene.geometry, scene.powder, scene.pulse
         self.scene = scene
         try:
             self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+            self.x, self.c = self.path.coefficients
+            self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
             raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
                              f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
                              f"{scene.title}") from None
-        self.x, self.c = self.path.coefficients
-        self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         par = np.zeros(path.N_PAR)
         par[path.R_M], par[path.R0], par[path.RC0] = g.rod_radius, g.powder_radius, g.shell_radius
         par[path.THETA0], par[path.RHO_MAX], par[path.RHO_C] = pw.theta0, pw.rho_max, copper.rho_c
@@ -127,6 +159,7 @@ class Prepared:
             return max(T * MAX_PERIODS, 1e4 * self.t_nat(p_m))
         return 1e4 * self.t_nat(p_m)
 
+    @checked_pulse
     def run(self, p_m: float, T: float, record: bool = False) -> tuple:
         """Kernel run at amplitude ``p_m`` and period ``T``; returns the kernel's tuple
         ``(ended_by, t_end, R_end, impact_speed, stops, buf, n)``.
@@ -197,11 +230,13 @@ class Prepared:
                                      f"p_m = {p_m:.6g} Pa, T = {T:.6g} s; {self.scene.title})")
         return end, t, R, buf[:n, 2].copy(), theta
 
+    @checked_pulse
     def summary(self, p_m: float, T: float) -> dict:
         """The end state's JSON dict (as :meth:`LumpedResult.summary`) without building the
         trajectory's pressures (what a sweep needs, at a fraction of :meth:`result`'s cost)."""
         return self._end_state(p_m, T)[0]
 
+    @checked_pulse
     def result(self, p_m: float, T: float) -> LumpedResult:
         """A :class:`LumpedResult` with the trajectory."""
         end, t, R, v, theta = self._end_state(p_m, T)
@@ -219,6 +254,7 @@ class Prepared:
                             Gamma0=self.path.Gamma0(theta),
                             validity_of=self.validity(p_m, T, end["ended_by"]))
 
+    @checked_pulse
     def validity(self, p_m, T, ended_by=None):
         """The :class:`lumped.validity.Validity` of a run at ``p_m``, ``T`` that ended by
         ``ended_by``, as a callable that works it out (the atlas read once per process; a few array
@@ -232,5 +268,10 @@ class Prepared:
 
 def solve(scene: Scene, **options) -> LumpedResult:
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
-    ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
+    ``theta_switch``, ``max_steps``, checked as :class:`Prepared` checks them); returns a
+    :class:`LumpedResult`."""
+    unknown = sorted(set(options) - {"rtol", "creep_fraction", "max_periods", "theta_switch", "max_steps"})
+    if unknown:
+        raise InputError(f"solve: unknown option(s) {', '.join(unknown)}; options: rtol, creep_fraction, "
+                         "max_periods, theta_switch, max_steps")
     return Prepared(scene, **options).result(scene.pulse.amplitude, scene.pulse.period)

@@ -9,11 +9,12 @@ the FE's own threshold uses too). For shape ``"step"`` the amplitude is ``p_m``
 import math
 from typing import Protocol
 
+from base.checks import Number
 from base.errors import InputError, RunFailed
 
 from . import kernel
 from .scene import Scene
-from .sections import AMPLITUDE_MAX
+from .sections import AMPLITUDE, AMPLITUDE_MAX, check_pulse
 from .solver import Prepared
 
 
@@ -28,6 +29,13 @@ class Runs(Protocol):
 #: The smallest relative tolerance of the bisection: below it the midpoints of a geometric
 #: bisection no longer differ in double precision (and the runs themselves are integrated to 1e-10).
 RTOL_MIN = 1e-12
+#: The options of the threshold search (``p_m0`` and ``threshold --rtol``; :func:`least_amplitude`),
+#: each read by the one number reader wherever it is given.
+RTOL = Number("rtol", RTOL_MIN, 1.0, hi_open=True,
+              why=f"below {RTOL_MIN:g} the bisection cannot resolve the amplitude in double precision")
+STEP = Number("step", 1.0, 100.0, lo_open=True, why="the bracketing's factor between amplitudes")
+P_MAX = AMPLITUDE.named("p_max")
+GUESS = Number("guess", 0.0, AMPLITUDE_MAX, lo_open=True, unit="Pa")
 
 
 class NoThreshold(RunFailed):
@@ -53,13 +61,14 @@ def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: flo
     :class:`lumped.solver.Prepared` of the same scene. Raises :class:`NoThreshold` (a failed
     search, exit code 1 at the CLI) if no amplitude up to ``p_max`` reaches zero porosity.
     """
-    if not RTOL_MIN <= rtol < 1:
-        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r}; below {RTOL_MIN:g} the "
-                         f"bisection cannot resolve the amplitude in double precision)")
-    prepared = prepared or Prepared(scene)
+    rtol, step, p_max = RTOL(rtol), STEP(step), P_MAX(p_max)
+    guess = GUESS.optional(guess)
+    if prepared is not None and prepared.scene != scene:
+        raise InputError("p_m0: prepared was built for another scene")
     T = scene.pulse.period if T is None else T
-    if not T > 0:
-        raise InputError(f"period must be > 0 (got {T!r})")
+    T = check_pulse(guess or scene.pulse.amplitude, T, scene.geometry, scene.powder, scene.pulse.shape,
+                    what="p_m0: ", error=InputError)[1]
+    prepared = prepared or Prepared(scene)
     return least_amplitude(lambda p: reaches_zero(prepared, p, T), guess or scene.pulse.amplitude,
                            rtol=rtol, step=step, p_max=p_max, what=f"at T = {T:.3g} s")
 
@@ -70,11 +79,9 @@ def least_amplitude(reaches, guess, *, rtol=1e-4, step=1.25, p_max=1e12, what=""
     threshold search of :func:`p_m0`, and of any model whose "reaches zero porosity" is monotone in
     the amplitude). Raises :class:`NoThreshold` if nothing up to ``p_max`` reaches it (``what``
     names the search in the message)."""
-    if not RTOL_MIN <= rtol < 1:
-        raise InputError(f"rtol must lie in [{RTOL_MIN:g}, 1) (got {rtol!r})")
-    if not guess > 0 or not step > 1:
-        raise InputError(f"the search needs guess > 0 and step > 1 (got {guess!r}, {step!r})")
-    p = guess
+    rtol, step = RTOL(rtol), STEP(step)
+    p_max = Number("p_max", 0.0, lo_open=True)(p_max)
+    p = GUESS(guess)
     if reaches(p):
         hi = p
         lo = p / step
@@ -82,11 +89,11 @@ def least_amplitude(reaches, guess, *, rtol=1e-4, step=1.25, p_max=1e12, what=""
             hi, lo = lo, lo / step
     else:
         lo = p
-        hi = p * step
+        hi = min(p * step, max(p_max, p))  # never beyond the search's ceiling
         while not reaches(hi):
-            if hi > p_max:
+            if hi >= p_max:
                 raise NoThreshold(f"no amplitude up to {p_max:.3g} Pa reaches zero porosity {what}".rstrip())
-            lo, hi = hi, hi * step
+            lo, hi = hi, min(hi * step, p_max)
     while hi / lo - 1.0 > rtol:
         mid = math.sqrt(lo * hi)
         if reaches(mid):

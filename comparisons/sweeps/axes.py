@@ -11,6 +11,7 @@ from base import units
 from base.checks import did_you_mean, number
 from base.errors import InputError
 from fem.settings import SCENE_KEYS
+from lumped.keys import SceneError, plain_data
 from lumped.scene import HARDENING_KEYS
 
 
@@ -92,8 +93,37 @@ def axis_values(where, key, form, max_cases=MAX_CASES):
     return _check_distinct(where, key, _form_values(where, key, kind, form[kind], factor, max_cases))
 
 
+def _check_values(where, key, values):
+    """Refuse an axis value that cannot be a case's key: a TOML date or time (or any value no scene
+    key holds), a number that is not finite (NaN, infinity) or beyond double precision; a value
+    that is a number but out of its key's range is a case, recorded as failed with the scene's
+    message."""
+    for i, v in enumerate(values):
+        try:
+            plain_data(v, f"{key}[{i}]")
+        except SceneError as err:
+            raise SpecError(f"{where}: axis '{key}' value {i + 1}: {err}") from None
+        for x in _numbers_in(v):
+            try:
+                number(x, f"{where}: axis '{key}' value {i + 1}", error=SpecError)
+            except SpecError as err:
+                raise SpecError(f"{err} (an axis value is a case's key: it must be a finite number, a "
+                                f"string, a boolean, a list or a table)") from None
+    return values
+
+
+def _numbers_in(v):
+    """The numbers in a plain value (a list's, a table's)."""
+    if isinstance(v, dict):
+        return [x for w in v.values() for x in _numbers_in(w)]
+    if isinstance(v, list):
+        return [x for w in v for x in _numbers_in(w)]
+    return [v] if isinstance(v, (int, float)) and not isinstance(v, bool) else []
+
+
 def _check_distinct(where, key, values):
     """Refuse an axis that gives one value twice (it would be one case counted twice)."""
+    _check_values(where, key, values)
     first = {}
     for i, v in enumerate(values):
         number_ = isinstance(v, (int, float)) and not isinstance(v, bool)

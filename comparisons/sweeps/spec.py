@@ -33,8 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from base.checks import did_you_mean
+from base.inputs import read_text
 from fem.settings import scene_from_dict
-from lumped.keys import SceneError
+from lumped.keys import SceneError, plain_data
 from lumped.scene import apply_overrides, read_toml
 
 from .axes import (
@@ -148,6 +149,12 @@ def _merge(a, b):
 
 def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     where = f"spec '{path}'"
+    if not isinstance(data, dict):
+        raise SpecError(f"{where}: a spec must be a table")
+    try:
+        data = plain_data(data, what="spec key")  # a TOML date or time anywhere: refused naming its key
+    except SceneError as err:
+        raise SpecError(f"{where}: {err}") from None
     for k in data:
         if k not in TOP_KEYS:
             raise SpecError(f"{where}: unknown key '{k}'{did_you_mean(k, TOP_KEYS)}; "
@@ -191,12 +198,10 @@ def load_spec(path, overrides=None, max_cases=MAX_CASES):
     """Read a spec file; ``overrides`` ({"section.key": value}, from --set) change the base scene.
     An axis grid of more than ``max_cases`` values is refused before it is built."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise SpecError(f"spec file '{path}' not found")
     try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise SpecError(f"cannot read spec file '{path}': {err}") from None
+        data = tomllib.loads(read_text(path, "spec file", SpecError))
     except tomllib.TOMLDecodeError as err:
         raise SpecError(f"spec file '{path}' is not valid TOML: {err}") from None
     spec = spec_from_dict(data, str(path), path.parent, max_cases)

@@ -8,7 +8,7 @@ from lumped.scene import SceneError, with_overrides
 
 BAD = [
     ({"fem.integrator": "rk4"}, "fem.integrator' must be one of"),
-    ({"fem.elements_powder": 0}, "fem.elements_powder' must be > 0"),
+    ({"fem.elements_powder": 0}, "fem.elements_powder' must be a whole number >= 1"),
     ({"fem.elements_powdr": 10}, "unknown scene key 'fem.elements_powdr' (did you mean 'elements_powder'?)"),
     ({"extra.key": 1}, "unknown scene key 'extra'"),
 ]
@@ -27,7 +27,7 @@ def test_fem_section_is_settings_with_defaults_and_survives_overrides():
     s = load_scene(ROOT / "scenes/default.toml", {"fem.elements_powder": 12})
     t = with_overrides(s, {"pulse.cycles": 1})
     assert isinstance(t.fem, FemSettings) and t.fem.elements_powder == 12
-    with pytest.raises(SceneError, match="fem.cfl' must lie in"):
+    with pytest.raises(SceneError, match="fem.cfl' must be at most 1"):
         with_overrides(s, {"fem.cfl": 2.0})
     assert t.to_dict()["fem"]["elements_powder"] == 12
     assert scene_from_dict(t.to_dict()).hash() == t.hash()
@@ -54,7 +54,7 @@ def test_a_scene_read_by_the_lumped_loader_is_validated_by_the_fe_at_its_edge():
     with pytest.raises(AttributeError):
         no_fem.fem  # noqa: B018 (no [fem] at all)
     assert fem.prepare(no_fem).scene.fem == FemSettings()
-    with pytest.raises(SceneError, match="fem.cfl' must lie in"):
+    with pytest.raises(SceneError, match="fem.cfl' must be at most 1"):
         fem.prepare(lumped_load(ROOT / "scenes/default.toml", {"fem.cfl": 3}))
 
 
@@ -83,7 +83,7 @@ def test_with_settings_validates_the_section_again():
     from fem.settings import with_settings
 
     s = load_scene(ROOT / "scenes/default.toml")
-    with pytest.raises(SceneError, match="fem.cfl' must lie in"):
+    with pytest.raises(SceneError, match="fem.cfl' must be at most 1"):
         with_settings(s, cfl=2.0)
     with pytest.raises(SceneError, match="fem.integrator' must be one of"):
         with_settings(s, integrator="rk4")

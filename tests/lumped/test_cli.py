@@ -61,4 +61,4 @@ def test_figure_1_csv_and_png(tmp_path):
 def test_unknown_figure_refused():
     p = subprocess.run([sys.executable, "-m", "lumped", "figure", "7", "--out", "/tmp/x"],
                        capture_output=True, text=True, cwd=ROOT)
-    assert p.returncode == 2 and "figure must be one of" in p.stderr
+    assert p.returncode == 2 and "argument number: must be a whole number <= 6" in p.stderr

@@ -275,7 +275,11 @@ def test_cli_time_capped_run_is_a_failed_run(monkeypatch, capsys):
                                   ["--densities", "3200", "--periods", "1us"],
                                   ["--densities", "3200", "--points", "1"]])
 def test_cli_chart_refuses_bad_input_with_one_error_line(args, tmp_path, capsys):
-    assert main(["design-chart", str(ROOT / "scenes" / "default.toml"), "--out", str(tmp_path), *args]) == 2
+    try:
+        code = main(["design-chart", str(ROOT / "scenes" / "default.toml"), "--out", str(tmp_path), *args])
+    except SystemExit as exit_:  # refused by the argument's type (argparse)
+        code = exit_.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ")
     assert not list(tmp_path.iterdir())  # nothing written

@@ -51,13 +51,16 @@ def test_capped_result_has_no_negative_speed():
     assert r.ended_by == "time_cap" and r.impact_speed == 0.0 and r.t_end > 0.0
 
 
-def test_absurd_amplitude_gives_no_negative_time_or_speed():
-    """1e100 Pa (beyond what a scene may give, 1e12 Pa, but the solver's own range): everything
-    happens within ~1e-28 s; the step floor follows the run's own time scale (it was 1e-15 T,
-    1e-20 s, far above it: the run 'capped' while moving at -2e23 m/s)."""
+def test_absurd_amplitude_is_refused_and_the_largest_gives_no_negative_time_or_speed():
+    """1e100 Pa was the solver's own range from Python (everything within ~1e-28 s): the Python API
+    is as strict as a scene now, so it is refused naming the argument; at the largest amplitude a
+    scene may give the step floor follows the run's own time scale (it was 1e-15 T, far above it:
+    a run 'capped' while moving at -2e23 m/s)."""
     sc = make_scene()
-    r = Prepared(sc).result(1e100, sc.pulse.period)
-    assert r.reached_zero and r.impact_speed > 0.0 and 0.0 < r.t_end < 1e-20
+    with pytest.raises(InputError, match="Prepared.result: p_m must be at most 1e"):
+        Prepared(sc).result(1e100, sc.pulse.period)
+    r = Prepared(sc).result(AMPLITUDE_MAX, sc.pulse.period)
+    assert r.reached_zero and r.impact_speed > 0.0 and 0.0 < r.t_end < 1e-5
 
 
 @pytest.mark.parametrize("v", [-1.0, -30.0, -3000.0])
@@ -133,12 +136,12 @@ def test_hardening_override_on_a_built_in_powder():
     (signal.SIGTERM, "run", True)])
 def test_ctrl_c_and_sigterm_stop_a_long_run_promptly(sig, command, background):
     """A real SIGINT or SIGTERM (what timeout, batch schedulers and systemd send) to a long run
-    (T = 1e-13 s: ~1e9 steps) or threshold search: exit 130 with one line, within seconds (the
-    compiled loop returns every 20k steps); SIGTERM also where SIGINT is ignored (a script's
-    background job). Ctrl-C used to end 36 s later in a SystemError, SIGTERM at once with 143 and
-    no message."""
+    (T = 2e-11 s, near the shortest period a scene may have: ~4e6 steps) or threshold search: exit
+    130 with one line, within seconds (the compiled loop returns every 20k steps); SIGTERM also where
+    SIGINT is ignored (a script's background job). Ctrl-C used to end 36 s later in a SystemError,
+    SIGTERM at once with 143 and no message."""
     code = ("import sys, lumped.cli as c; c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
-            f"sys.exit(c.main([{command!r}, 'scenes/default.toml', '--set', 'pulse.period=1e-13']))")
+            f"sys.exit(c.main([{command!r}, 'scenes/default.toml', '--set', 'pulse.period=2e-11']))")
     def ignore_sigint():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE,
@@ -170,7 +173,7 @@ def test_hardening_laws_below_the_strength_floor_are_refused_with_the_reason():
                "pulse": {"amplitude": 0.5e9, "period": 29e-6}}
         with pytest.raises(SceneError, match=f"{what}.*at least 1000 Pa.*fluid"):
             scene_from_dict(raw)
-    with pytest.raises(SceneError, match="tau0_max must be at least 1000 Pa"):
+    with pytest.raises(SceneError, match="tau0_max' must be at least 1000 Pa"):
         with_overrides(make_scene(), {"powder.hardening.tau0_max": 1.0})
     assert solve(with_overrides(make_scene(), {"powder.hardening.tau0_max": TAU0_MIN})).reached_zero
 
@@ -184,7 +187,7 @@ def test_steep_saturating_laws_are_refused_or_computed_without_overflow():
     import numpy as np
 
     for n in (1e6, N_MAX * 1.01):
-        with pytest.raises(SceneError, match=f"hardening.n must be at most {N_MAX:g}"):
+        with pytest.raises(SceneError, match=f"hardening.n' must be at most {N_MAX:g}"):
             with_overrides(make_scene(), {"powder.hardening.n": n})
     G = np.array([0.0, 1e-12, 0.3, 1.0, 50.0, 1e6, 1e300])
     with warnings.catch_warnings():
