@@ -25,7 +25,6 @@ naming the key or argument), 130 interrupted.
 """
 import sys
 
-from base.argtypes import positive_float, positive_int
 from base.cli import ArgumentParser, add_common, error, run_command
 from base.progress import show_progress
 from base.strict_json import dumps
@@ -43,7 +42,7 @@ def cmd_run(args):
     try:
         r = run(scene, out=args.out, progress=show_progress(args), force=args.force,
                 max_steps=args.max_steps, max_memory=args.max_memory * 1e9,
-                max_work=args.max_work)
+                max_work=args.max_work, max_output=args.max_output * 1e6)
     except FemRunError as err:
         error(err, 1)
         if args.out:
@@ -108,14 +107,14 @@ def cmd_refine(args):
 
 def add_limits(p, what):
     """``--max-steps``, ``--max-memory``: refuse ``what`` estimated above them (:mod:`fem.cost`)."""
-    from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
+    from .cost import MAX_MEMORY, MAX_MEMORY_OPTION, MAX_STEPS, MAX_STEPS_OPTION, MAX_WORK, MAX_WORK_OPTION
 
-    p.add_argument("--max-steps", type=positive_float, default=MAX_STEPS, metavar="N",
+    p.add_argument("--max-steps", type=MAX_STEPS_OPTION.arg, default=MAX_STEPS, metavar="N",
                    help=f"refuse {what} estimated above N steps to the time cap (default {MAX_STEPS:.3g})")
-    p.add_argument("--max-work", type=positive_float, default=MAX_WORK, metavar="N",
+    p.add_argument("--max-work", type=MAX_WORK_OPTION.arg, default=MAX_WORK, metavar="N",
                    help=f"refuse {what} estimated above N element-steps of work to its expected end "
                         f"(default {MAX_WORK:.3g}; an implicit step counts as several)")
-    p.add_argument("--max-memory", type=positive_float, default=MAX_MEMORY / 1e9, metavar="GB",
+    p.add_argument("--max-memory", type=MAX_MEMORY_OPTION.arg, default=MAX_MEMORY / 1e9, metavar="GB",
                    help=f"refuse {what} estimated above GB of arrays (default {MAX_MEMORY / 1e9:g})")
 
 
@@ -131,12 +130,19 @@ def main(argv=None):
     p.add_argument("--force", action="store_true",
                    help="replace the result --out holds (once the new run is complete)")
     add_limits(p, "a run")
+    from .cost import MAX_OUTPUT, MAX_OUTPUT_OPTION
+
+    p.add_argument("--max-output", type=MAX_OUTPUT_OPTION.arg, default=MAX_OUTPUT / 1e6, metavar="MB",
+                   help=f"with --out: refuse a run estimated to write more than MB of frames (default "
+                        f"{MAX_OUTPUT / 1e6:g})")
     p.set_defaults(fn=cmd_run)
     p = sub.add_parser("refine",
                        help="rho_end under mesh (and implicit step) refinement: order, extrapolation")
     p.add_argument("scene", help="scene file (TOML)")
     add_common(p)
-    p.add_argument("--levels", type=positive_int, default=3,
+    from .refine import LEVELS
+
+    p.add_argument("--levels", type=LEVELS.arg, default=3,
                    help="refinement levels, x2 each (default 3)")
     add_limits(p, "the study if a level is")
     p.set_defaults(fn=cmd_refine)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base.checks import Number
 from base.errors import InputError
 
 from .elements import element_step, wave_speed
@@ -37,6 +38,27 @@ BYTES_PER_ELEMENT = {"explicit": 420, "implicit": 700}
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
 _FIELDS_CELL, _FIELDS_POINT = 9, 2  # written per frame (fem.output)
+
+
+#: Default limit of the bytes a run with ``--out`` writes (``--max-output``, in MB at the CLI): the
+#: frames of ``fem.output_every`` steps (``fem.output_every = 1`` wrote 800 MB of the default scene).
+MAX_OUTPUT = 500e6
+#: The limits as options (``fem run``/``fem refine`` and :func:`fem.prepare`, :func:`fem.run`,
+#: :func:`fem.refine.refinement_study`), each read by the one number reader (``inf``: no limit).
+MAX_STEPS_OPTION = Number("max_steps", 0.0, lo_open=True, inf_ok=True)
+MAX_WORK_OPTION = Number("max_work", 0.0, lo_open=True, inf_ok=True)
+MAX_MEMORY_OPTION = Number("max_memory", 0.0, lo_open=True, inf_ok=True, unit="bytes")
+MAX_OUTPUT_OPTION = Number("max_output", 0.0, lo_open=True, inf_ok=True, unit="bytes")
+
+
+def check_limits(max_steps=MAX_STEPS, max_memory=MAX_MEMORY, max_work=3e9):
+    """The limits of a run, each checked (:class:`base.checks.Number`: an ``InputError`` naming it)."""
+    return MAX_STEPS_OPTION(max_steps), MAX_MEMORY_OPTION(max_memory), MAX_WORK_OPTION(max_work)
+
+
+def _ceil(x):
+    """``ceil(x)`` as an int where finite, else ``inf`` (steps of a step near 0, or a huge cap)."""
+    return math.ceil(x) if math.isfinite(x) else math.inf
 
 
 #: Default limit of the work of one run (``--max-work``), in explicit element-steps (the cost of
@@ -64,8 +86,8 @@ class Estimate:
     the smallest step), ``t_max`` (s, the cap), ``t_expected`` (s, when the end rule is expected
     to end it: :func:`fem.end_rule.expected_end`), ``dt_typical`` (s, the step expected on the
     way there), ``work`` (explicit element-steps to ``t_expected``, :func:`step_cost`), ``memory``
-    (bytes of arrays), ``frames`` and ``output`` (bytes written with ``--out``), ``elements``,
-    ``integrator``."""
+    (bytes of arrays), ``frames`` and ``output`` (bytes written with ``--out``, to the cap),
+    ``output_expected`` (bytes written to the expected end), ``elements``, ``integrator``."""
 
     steps: float
     dt: float
@@ -78,18 +100,19 @@ class Estimate:
     t_expected: float = math.nan
     work: float = math.nan
     dt_typical: float = math.nan
+    output_expected: float = math.nan  # bytes written with --out to the expected end
 
     @property
     def steps_expected(self):
         """Steps to the expected end at the typical step."""
-        return math.ceil(self.t_expected / self.dt_typical) if self.dt_typical > 0 else math.inf
+        return _ceil(self.t_expected / self.dt_typical) if self.dt_typical > 0 else math.inf
 
     def describe(self):
         return (f"~{self.steps_expected:.3g} {self.integrator} steps of ~{self.dt_typical * 1e9:.3g} ns to "
                 f"the expected end at {self.t_expected * 1e6:.4g} us (<= {self.steps:.3g} to the cap at "
                 f"{self.t_max * 1e6:.4g} us), {self.elements} elements, ~{self.work:.3g} element-steps of "
-                f"work, {self.memory / 1e6:.4g} MB of arrays, {self.frames} frames "
-                f"({self.output / 1e6:.4g} MB written)")
+                f"work, {self.memory / 1e6:.4g} MB of arrays, ~{self.output_expected / 1e6:.4g} MB written "
+                f"with --out ({self.frames} frames, {self.output / 1e6:.4g} MB, to the cap)")
 
 
 def memory(n_elements, integrator=None):
@@ -150,14 +173,16 @@ def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None,
     else:
         step = explicit_step(model, settings, dt_max, v_peak)
         typical = explicit_step(model, settings, dt_max, v_peak, theta_end)
-    steps = math.ceil(t_max / step) if step > 0 else math.inf
+    steps = _ceil(t_max / step) if step > 0 else math.inf
     n = model.n_elements
-    work = (math.ceil(t_expected / typical) if typical > 0 else math.inf) * step_cost(integrator, n)
+    work = (_ceil(t_expected / typical) if typical > 0 else math.inf) * step_cost(integrator, n)
     frames = int(min(steps, 1e18) // settings.output_every) + 2
-    output = frames * 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
+    frame_bytes = 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
+    steps_expected = _ceil(t_expected / typical) if typical > 0 else math.inf
+    frames_expected = min(frames, int(min(steps_expected, 1e18) // settings.output_every) + 2)
     return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n, integrator), frames=frames,
-                    output=output, elements=n, integrator=integrator, t_expected=t_expected, work=work,
-                    dt_typical=typical)
+                    output=frames * frame_bytes, elements=n, integrator=integrator, t_expected=t_expected,
+                    work=work, dt_typical=typical, output_expected=float(frames_expected * frame_bytes))
 
 
 def drivers(scene):
@@ -169,6 +194,19 @@ def drivers(scene):
             f"({fs.cfl:g}), fem.viscosity_linear ({fs.viscosity_linear:g}), sqrt(fem.elastic_scale) "
             f"({fs.elastic_scale:g}), powder.nu_s near 0.5 ({pw.nu_s!r}) and, implicit, 1/fem.dt; the "
             "memory with the element count")
+
+
+def check_output(est, max_output=MAX_OUTPUT, command="fem run"):
+    """Refuse (:class:`InputError`) a run whose frames, written with ``--out`` to its expected end
+    (``est.output_expected`` bytes), exceed ``max_output`` bytes, naming the estimate and what
+    sets it."""
+    max_output = MAX_OUTPUT_OPTION(max_output)
+    if est.output_expected > max_output:
+        raise InputError(f"{command} refused: {est.describe()}: more than --max-output "
+                         f"{max_output / 1e6:.4g} MB written; the output grows with the frames "
+                         f"(steps / fem.output_every) and the element count: raise fem.output_every, or "
+                         f"raise the limit")
+    return est
 
 
 def check_memory(n_elements, max_memory=MAX_MEMORY, scene=None, command="fem run"):

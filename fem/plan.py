@@ -26,6 +26,7 @@ from .cost import (
     MAX_WORK,
     Estimate,
     check,
+    check_limits,
     check_memory,
     estimate_model,
 )
@@ -117,6 +118,9 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     its expected end (:mod:`fem.cost`).
     ``command`` names the command in the messages. A scene read by the lumped loader has its
     ``[fem]`` section validated first (:func:`fem.settings.fem_scene`)."""
+    max_steps, max_memory, max_work = check_limits(max_steps, max_memory, max_work)
+    if integrator is not None and integrator not in ("explicit", "implicit", "auto"):
+        raise InputError(f"integrator must be 'auto', 'explicit' or 'implicit' (got {integrator!r})")
     scene = fem_scene(scene)
     check_elastic(scene)
     check_memory(sum(element_counts(scene)), max_memory, scene, command)

@@ -13,11 +13,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 
+from base.checks import Number
 from base.errors import InputError
 from lumped.scene import Scene
 from lumped.solver import LumpedResult
 
-from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_memory
+from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK, check, check_limits, check_memory
 from .model import element_counts
 from .plan import RunPlan, prepare
 from .scene_run import run
@@ -100,6 +101,11 @@ MIN_LEVEL_ELEMENTS = 2
 LEVEL_RATIO = (1.5, 2.5)
 
 
+#: The levels of a refinement study (``fem refine --levels``, :func:`refinement_study`, the
+#: comparisons' ``--levels``): each doubles the elements, so 20 levels are a million times the mesh.
+LEVELS = Number("levels", 1, 20, integer=True)
+
+
 def check_levels(scene, levels, *, finest=False, command="fem refine"):
     """Refuse (:class:`base.errors.InputError`) a study of ``levels`` meshes refined by 2 that the
     mesh cannot support, from the element counts alone (nothing is built or solved): a coarsest
@@ -107,8 +113,7 @@ def check_levels(scene, levels, *, finest=False, command="fem refine"):
     counts do not double (:data:`LEVEL_RATIO`), so that a report's "refined by 2" is what ran (the
     shell follows the automatic mesh, at least one element: the reports list its counts). Returns
     the counts ``[(powder, shell), ...]``, coarsest first."""
-    if levels < 1:
-        raise InputError(f"{command}: --levels must be at least 1 (got {levels})")
+    levels = LEVELS.read(levels, f"{command}: --levels")
     top = levels - 1 if finest else 0
     elements_powder = element_counts(scene)[0]
     if elements_powder * 2.0 ** -top < MIN_LEVEL_ELEMENTS:
@@ -142,6 +147,8 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
     element-steps; the study's total work too), or with fewer than :data:`MIN_LEVEL_ELEMENTS`
     powder elements, or levels that do not double the elements (:func:`check_levels`), refuses
     the study (:class:`base.errors.InputError`)."""
+    levels = LEVELS.read(levels, f"{command}: --levels")
+    max_steps, max_memory, max_work = check_limits(max_steps, max_memory, max_work)
     scene = fem_scene(scene)
     top = levels - 1 if finest else 0
     for f in (2.0 ** (k - top) for k in range(levels)):  # the finest are the largest: refuse by count first

@@ -13,7 +13,7 @@ import sys
 from base.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
-from .cost import MAX_MEMORY, MAX_STEPS, MAX_WORK
+from .cost import MAX_MEMORY, MAX_OUTPUT, MAX_STEPS, MAX_WORK, check_output
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
 from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density
@@ -22,10 +22,11 @@ from .solver import FemRunError, integrate
 
 def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
         force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
-        max_work: float = MAX_WORK) -> FemResult:
+        max_work: float = MAX_WORK, max_output: float = MAX_OUTPUT) -> FemResult:
     """Run a :class:`fem.plan.RunPlan`, or a validated :class:`lumped.scene.Scene` (prepared here
     by :func:`fem.plan.prepare` with the limits ``max_steps``, ``max_memory`` (bytes), ``max_work``
-    (element-steps): a run above them is refused before anything is written).
+    (element-steps): a run above them is refused before anything is written; with ``out``, a run
+    whose frames would exceed ``max_output`` bytes too, :func:`fem.cost.check_output`).
 
     ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
     :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
@@ -36,6 +37,8 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
     """
     if not isinstance(plan, RunPlan):
         plan = prepare(plan, max_steps=max_steps, max_memory=max_memory, max_work=max_work)
+    if out is not None:
+        check_output(plan.estimate, max_output)
     scene, model = plan.scene, plan.model
     if progress:
         print(f"fem: {plan.estimate.describe()}", file=sys.stderr)

@@ -18,7 +18,7 @@ Without it the grid is
 from pathlib import Path
 
 from base.argtypes import positive_float
-from base.checks import did_you_mean
+from base.checks import Number, did_you_mean
 from base.cli import add_common
 from base.progress import show_progress
 from base.strict_json import dumps
@@ -45,6 +45,10 @@ def _floats(text, what, positive=True):
     if positive and any(not x > 0 for x in v):
         raise BadInput(f"{what} must be > 0 (got '{text}')")
     return v
+
+
+#: ``--elements``: powder elements of the finer FE mesh.
+ELEMENTS = Number("--elements", 4, 1e6, integer=True)
 
 
 def add_parser(sub):
@@ -77,7 +81,7 @@ def _options(p, writes, default_out, grid_options):
         p.add_argument("--fractions", default=None, help="p_m/p_m0* of the (T, p_m) panel (default "
                                                          + ",".join(f"{v:g}" for v in MAP_FRACTIONS) + ")")
     p.add_argument("--powders", default="AM,alpha-AM", help="powders (default %(default)s)")
-    p.add_argument("--elements", type=int, default=at.ELEMENTS_POWDER,
+    p.add_argument("--elements", type=ELEMENTS.arg, default=at.ELEMENTS_POWDER,
                    help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
                         f"default {at.ELEMENTS_POWDER})")
     p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
@@ -118,10 +122,6 @@ def main(args):
         if p not in POWDERS:
             raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, POWDERS)}; built-in: "
                            f"{', '.join(POWDERS)}")
-    if args.elements < 4:
-        raise BadInput(f"--elements must be >= 4 (got {args.elements})")
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     progress = show_progress(args)
     amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
     pts = at.points(powders, periods, rods, shells, fractions)

@@ -6,10 +6,13 @@ import json
 import time
 from pathlib import Path
 
+from base.checks import Number
 from base.progress import show_progress
 
 from .. import report as rep
-from ..errors import BadInput
+
+#: ``--elements``: powder elements of the finer FE mesh.
+ELEMENTS = Number("--elements", 4, 1e6, integer=True)
 
 
 def add_parser(sub):
@@ -20,7 +23,7 @@ def add_parser(sub):
     p.add_argument("--out", default="out/claims", help="output directory (default out/claims)")
     p.add_argument("--quick", action="store_true",
                    help="a small grid and coarse meshes (a smoke test of the pipeline, not a result)")
-    p.add_argument("--elements", type=int, default=None,
+    p.add_argument("--elements", type=ELEMENTS.arg, default=None,
                    help="powder elements of the finer FE mesh across a layer of R0 (default 40; quick 8)")
     p.add_argument("--store", default=None, help="the sweep store (default DIR/store.sqlite)")
     p.add_argument("--json", action="store_true", help="print the verdicts as JSON")
@@ -37,10 +40,6 @@ def main(args):
     from .report import write
     from .table import CSV_COLUMNS, convergence, csv_rows, to_json
 
-    if args.elements is not None and args.elements < 4:
-        raise BadInput(f"--elements must be >= 4 (got {args.elements})")
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     grid = "quick" if args.quick else "full"
     directory = rep.out_dir(args.out, "comparisons claims")
     store = Path(args.store) if args.store else directory / "store.sqlite"

@@ -7,7 +7,7 @@ from base.strict_json import dumps
 
 from .. import report as rep
 from .report import verdict, warnings, write
-from .study import DEFAULT_SCENE, crosscheck
+from .study import DEFAULT_SCENE, ELEMENTS, LEVELS, crosscheck
 
 
 def add_parser(sub):
@@ -17,8 +17,9 @@ def add_parser(sub):
     p.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE),
                    help="scene file (default scenes/default.toml)")
     p.add_argument("--out", default="out/crosscheck", help="output directory (default out/crosscheck)")
-    p.add_argument("--levels", type=int, default=3, help="FE mesh levels, refined by 2 (>= 2, default 3)")
-    p.add_argument("--elements", type=int, default=None,
+    p.add_argument("--levels", type=LEVELS.arg, default=3,
+                   help="FE mesh levels, refined by 2 (>= 2, default 3)")
+    p.add_argument("--elements", type=ELEMENTS.arg, default=None,
                    help="powder elements of the finest FE mesh (default: the scene's)")
     p.add_argument("--quick", action="store_true",
                    help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic "

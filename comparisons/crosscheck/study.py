@@ -16,6 +16,7 @@ as the report says (:mod:`comparisons.crosscheck.report`, its plots :mod:`compar
 from dataclasses import dataclass
 from pathlib import Path
 
+from base.checks import Number
 from base.progress import progress_bar
 from lumped.scene import Scene
 
@@ -89,9 +90,19 @@ def warm_lumped(scene):
     Prepared(scene, max_steps=1).result(scene.pulse.amplitude, scene.pulse.period)
 
 
+#: The cross-check's options (``crosscheck --levels``, ``--elements`` and :func:`crosscheck`).
+LEVELS = Number("levels", 2, 20, integer=True, why="FE mesh levels, refined by 2")
+ELEMENTS = Number("elements", 4, 1e9, integer=True, why="powder elements of the finest FE mesh")
+
+
 def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
                quick: bool = False) -> CrossCheck:
     """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
+    levels, finest = LEVELS(levels), ELEMENTS.optional(finest)
+    if not isinstance(scene, Scene):
+        from base.errors import InputError
+
+        raise InputError(f"crosscheck needs a lumped.scene.Scene (got {type(scene).__name__})")
     warm_lumped(scene)
     bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 

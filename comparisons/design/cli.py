@@ -3,14 +3,13 @@
 import sys
 from pathlib import Path
 
-from base.argtypes import float_in, positive_int
 from base.cli import add_common
 from base.progress import show_progress
 from base.strict_json import dumps
 
 from .. import report as rep
 from .report import lines, write
-from .study import MAX_RUNS, check_tol, fe_design, lumped_design
+from .study import MAX_RUNS, MAX_RUNS_OPTION, TOL, check_tol, fe_design, lumped_design
 
 
 def add_parser(sub):
@@ -26,9 +25,9 @@ def add_parser(sub):
                         "with a unit (29us); default the scene's")
     p.add_argument("--below-threshold", action="store_true",
                    help="never a pulse at which the FE (or the lumped model) reaches zero porosity")
-    p.add_argument("--tol", type=float_in(1e-6, 0.05), default=1e-3,
+    p.add_argument("--tol", type=TOL.arg, default=1e-3,
                    help="relative tolerance of the FE density, in [1e-6, 0.05] (default 1e-3)")
-    p.add_argument("--max-runs", type=positive_int, default=MAX_RUNS,
+    p.add_argument("--max-runs", type=MAX_RUNS_OPTION.arg, default=MAX_RUNS,
                    help=f"most FE runs (>= 3; default {MAX_RUNS})")
     p.add_argument("--out", default="out/design", help="output directory (default out/design)")
     p.add_argument("--store", default=None, help="SQLite store of the FE runs (default OUT/store.sqlite)")
@@ -44,7 +43,6 @@ def main(args):
     from lumped.scene import parse_overrides
     from lumped.solver import Prepared
 
-    from ..errors import BadInput
 
     rho = parse_density(args.density)
     period = args.period
@@ -52,10 +50,6 @@ def main(args):
         period = parse_period(period)
     elif period is not None:
         period = "auto"
-    if args.max_runs < 3:
-        raise BadInput(f"--max-runs must be >= 3 (got {args.max_runs})")
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     scene = load_scene(args.scene, parse_overrides(args.set))
     check_tol(args.tol)
     prepared = Prepared(scene)  # the lumped model of the scene, once for the design

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from base.errors import InputError
+from base.checks import Number
 
 from .runs import FemPoints, Mesh
 from .runs import mesh as fine_mesh
@@ -147,9 +147,15 @@ class FeDesign:
         return out
 
 
+#: The FE-verified design's options (``comparisons design --tol``, ``--max-runs`` and
+#: :func:`fe_design`), each read by the one number reader wherever it is given.
+TOL = Number("tol", 1e-6, 0.05, why="the relative tolerance of the FE density")
+MAX_RUNS_OPTION = Number("max_runs", 3, 10_000, integer=True)
+
+
 def check_tol(tol):
-    if not (isinstance(tol, (int, float)) and 1e-6 <= tol <= 0.05):
-        raise InputError(f"--tol must lie in [1e-06, 0.05] (got {tol!r})")
+    """``tol`` checked (:data:`TOL`); returns it."""
+    return TOL(tol)
 
 
 def lumped_slope(prepared, p_m, T):
@@ -179,11 +185,13 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
     arguments, and ``prepared``: the scene's :class:`lumped.solver.Prepared`, if the caller has
     them. Returns a :class:`FeDesign`."""
     from fem.result import ZERO_POROSITY_TOL
+    from lumped.amplitude import DENSITY
     from lumped.solver import Prepared
 
-    check_tol(tol)
-    if not (isinstance(max_runs, int) and max_runs >= 3):
-        raise InputError(f"--max-runs must be a whole number >= 3 (got {max_runs!r})")
+    from ..sweeps.runner import WORKERS
+
+    tol, max_runs, rho = check_tol(tol), MAX_RUNS_OPTION(max_runs), DENSITY(rho)
+    workers = WORKERS.optional(workers)
     prepared = prepared if prepared is not None else Prepared(scene)
     lum = lumped if lumped is not None else lumped_design(scene, rho, period=period,
                                                           below_threshold=below_threshold, prepared=prepared)

@@ -1,6 +1,5 @@
 """``python -m comparisons stability --out DIR``: the stability study's command line
 (:mod:`comparisons.stability.study`)."""
-import math
 from pathlib import Path
 
 from base.checks import did_you_mean
@@ -12,7 +11,7 @@ from .. import report as rep
 from ..errors import BadInput
 from ..sweeps.cli import add_runner_options
 from .report import outcome, write
-from .runs import TIME_LIMIT_S
+from .runs import TIME_LIMIT, TIME_LIMIT_S
 from .study import CASES, POWDERS, build_cases, model_target, rows_of
 
 
@@ -20,7 +19,7 @@ def add_parser(sub):
     p = sub.add_parser("stability", help="stiff and extreme cases by both models, each under a time limit")
     p.add_argument("--out", default="out/stability", help="output directory (default out/stability)")
     p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
-    p.add_argument("--time-limit", type=float, default=TIME_LIMIT_S,
+    p.add_argument("--time-limit", type=TIME_LIMIT.arg, default=TIME_LIMIT_S,
                    help=f"wall-clock seconds per model and case (default {TIME_LIMIT_S:g})")
     p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")
     p.add_argument("--cases", default=None,
@@ -38,10 +37,6 @@ def main(args):
     from ..sweeps.runner import run_sweep
     from ..sweeps.store import Store
 
-    if not args.time_limit > 0 or not math.isfinite(args.time_limit):
-        raise BadInput(f"--time-limit must be a positive number of seconds (got {args.time_limit})")
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers must be >= 1 (got {args.workers})")
     powders = tuple(x.strip() for x in args.powders.split(","))
     for p in powders:
         if p not in KNOWN:

@@ -7,9 +7,13 @@ import time
 
 import numpy as np
 
+from base.checks import Number
+
 from .time_limit import call_limited
 
 TIME_LIMIT_S = 60.0
+#: ``stability --time-limit``: wall-clock seconds per model and case.
+TIME_LIMIT = Number("--time-limit", 0.0, 86400.0, lo_open=True, unit="s")
 #: FE runs estimated to need more work than this (explicit element-steps, fem.cost.step_cost)
 #: are refused: at the explicit kernel's cost per element-step, about the default time limit
 MAX_ELEMENT_STEPS = 3e8

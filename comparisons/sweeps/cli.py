@@ -14,7 +14,6 @@ import sqlite3
 import sys
 from pathlib import Path
 
-from base.argtypes import positive_int
 from base.cli import add_common, error, run_command
 from base.progress import progress_bar, show_progress
 from lumped.scene import SceneError, parse_overrides
@@ -37,7 +36,8 @@ def add_runner_options(p, what="results"):
     """The sweep runner's options, the same in ``sweep``, ``uniformity`` and ``stability``:
     ``--workers``, ``--scheduler``, ``--allow-mixed-versions``, and ``--quiet``
     (:func:`base.cli.add_common`)."""
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--workers", type=runner.WORKERS.arg, default=None,
+                   help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None,
                    help="run on a dask.distributed cluster: scheduler address (tcp://host:8786) or "
                         "scheduler file")
@@ -57,7 +57,7 @@ def add_parsers(sub):
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a key of the base scene (repeatable)")
     s.add_argument("--dry-run", action="store_true", help="only count the cases and what is stored")
-    s.add_argument("--max-cases", type=positive_int, default=spec_mod.MAX_CASES,
+    s.add_argument("--max-cases", type=runner.MAX_CASES_OPTION.arg, default=spec_mod.MAX_CASES,
                    help=f"refuse a spec of more cases than this (default {spec_mod.MAX_CASES:,})")
     add_runner_options(s)
     s.set_defaults(func=_sweep)
@@ -73,7 +73,7 @@ def add_parsers(sub):
     e.add_argument("--spec", default=None, help="only the cases of this spec (in its order)")
     e.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="with --spec: the --set overrides the sweep was run with")
-    e.add_argument("--max-cases", type=positive_int, default=spec_mod.MAX_CASES,
+    e.add_argument("--max-cases", type=runner.MAX_CASES_OPTION.arg, default=spec_mod.MAX_CASES,
                    help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
     e.set_defaults(func=_export)
     p = sub.add_parser("sweep-plot", help="line plot or filled map of a stored result over axis keys")
@@ -86,7 +86,7 @@ def add_parsers(sub):
     p.add_argument("--model", default=None, help="only the cases of this model")
     p.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
                    help="only cases with this value of a key (SI, or a name; repeatable)")
-    p.add_argument("--contours", default=None, metavar="V1,V2,...",
+    p.add_argument("--contours", type=plot.parse_contours, default=None, metavar="V1,V2,...",
                    help="map: contour lines at these values of --z (SI)")
     p.set_defaults(func=_plot)
 
@@ -96,8 +96,6 @@ def _fail(msg, code=2):
 
 
 def _sweep(args):
-    if args.workers is not None and args.workers < 1:
-        return _fail(f"--workers must be >= 1 (got {args.workers})")
     if args.workers is not None and args.workers > MAX_WORKERS_PER_CPU * (os.cpu_count() or 1):
         return _fail(f"--workers {args.workers} is more than {MAX_WORKERS_PER_CPU} per CPU "
                      f"({MAX_WORKERS_PER_CPU * (os.cpu_count() or 1)} here); each worker is a process "
@@ -108,7 +106,7 @@ def _sweep(args):
         overrides = parse_overrides(args.overrides)
         spec = spec_mod.load_spec(args.spec, overrides, args.max_cases)
         spec.check_size(args.max_cases)
-        model = args.model or spec.model or "lumped"
+        model = next(m for m in (args.model, spec.model, "lumped") if m is not None)  # '': refused
         registry.check_available(model)
     except (spec_mod.SpecError, SceneError, registry.ModelError) as err:
         return _fail(err)
@@ -190,15 +188,8 @@ def _export(args):
 
 
 def _plot(args):
-    contours = None
-    if args.contours:
-        try:
-            contours = [float(v) for v in args.contours.split(",")]
-        except ValueError:
-            raise BadInput(f"--contours must be numbers separated by commas "
-                           f"(got '{args.contours}')") from None
     n = plot.sweep_plot(args.store, args.x, args.z, args.out, y=args.y, color=args.color, model=args.model,
-                   where=plot.parse_where(args.where), contours=contours)
+                        where=plot.parse_where(args.where), contours=args.contours)
     print(f"{n} cases plotted to {args.out}")
     return 0
 

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from base import outputs
+from base.checks import Number
 
 from ..errors import BadInput
 from . import export
@@ -219,6 +220,23 @@ def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None,
     return cs
 
 
+#: A contour level of a map (``sweep-plot --contours``, :func:`sweep_plot`'s ``contours``).
+CONTOUR = Number("contour level")
+
+
+def parse_contours(text):
+    """``--contours V1,V2,...``: the argument's type (each a finite number)."""
+    import argparse
+
+    out = []
+    for part in str(text).split(","):
+        try:
+            out.append(CONTOUR.arg(part.strip()))
+        except argparse.ArgumentTypeError as err:
+            raise argparse.ArgumentTypeError(f"numbers separated by commas: {err}") from None
+    return out
+
+
 def parse_where(items):
     from lumped.scene import SceneError, parse_overrides
 
@@ -234,6 +252,8 @@ def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, con
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if contours is not None:
+        contours = [CONTOUR.read(c, error=BadInput) for c in contours]
     out = outputs.output_file(out, "--out", SUFFIXES)
     if y is not None and color is not None:
         raise BadInput("--color applies to line plots (without --y)")

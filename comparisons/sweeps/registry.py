@@ -106,10 +106,17 @@ def register(name, target):
 
 
 def resolve(name):
-    """The import path of model ``name`` (a registered name or ``module:function``)."""
+    """The import path of model ``name`` (a registered name or ``module:function``; an empty name,
+    or a ``module:function`` with either part empty, is refused)."""
+    if not isinstance(name, str) or not name.strip():
+        raise ModelError(f"the model name is empty (got {name!r}); choose one of {', '.join(MODELS)} or "
+                         f"give an importable 'module:function'")
     if name in MODELS:
         return MODELS[name]
     if ":" in name:
+        module, _, func = name.partition(":")
+        if not module.strip() or not func.strip():
+            raise ModelError(f"model '{name}' must be 'module:function' with both parts given")
         return name
     raise ModelError(f"unknown model '{name}'{did_you_mean(name, MODELS)}; choose one of {', '.join(MODELS)} "
                      f"or give an importable 'module:function'")
@@ -124,6 +131,10 @@ def load(target):
         raise ModelError(f"cannot load model '{target}': {type(err).__name__}: {err}") from None
     if not callable(f):
         raise ModelError(f"model '{target}' is not callable")
+    if getattr(importlib.import_module(module), "__file__", None) is None:
+        raise ModelError(f"model '{target}' is in a built-in module without source files: a model is a "
+                         f"function of a module of yours, f(scene) -> dict of results (its version hashes "
+                         f"its sources)")
     return f
 
 

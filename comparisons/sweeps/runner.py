@@ -20,12 +20,18 @@ import os
 import time
 from dataclasses import dataclass, field
 
+from base.checks import Number
 from base.interrupt import sigterm_as_interrupt
 from base.progress import progress_bar
 
 from . import registry
 from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401
 from .spec import MAX_CASES
+
+#: The runner's options (``--workers``, ``--max-cases`` of every command that sweeps, and
+#: :func:`run_sweep`), each read by the one number reader wherever it is given.
+WORKERS = Number("workers", 1, 4096, integer=True)
+MAX_CASES_OPTION = Number("max_cases", 1, 2.0 ** 53, integer=True)
 
 FLUSH_S = 0.1  # longest time a finished case waits for its commit
 HEARTBEAT_S = 5.0  # the run's sign of life in the store (its claims are free after store.STALE_S without)
@@ -85,6 +91,7 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
     ``allow_mixed_versions``. KeyboardInterrupt propagates after the workers are stopped and the
     finished cases committed; the report up to then is attached to it as ``.report``.
     """
+    workers, max_cases = WORKERS.optional(workers), MAX_CASES_OPTION(max_cases)
     spec.check_size(max_cases)
     target = registry.check_available(model)
     version = registry.model_version(model)

@@ -64,6 +64,9 @@ class Store:
     def __init__(self, path, create=True):
         if not str(path).strip():
             raise StoreError("the store path is empty (an unset variable?): give a file name")
+        if str(path).endswith(("/", os.sep)):
+            raise StoreError(f"store '{path}' ends with '/': a store is a file, not a directory; give a "
+                             f"file name (e.g. {str(path).rstrip('/' + os.sep) or 'store'}.sqlite)")
         self.path = Path(path)
         if self.path.is_dir():
             raise StoreError(f"store '{self.path}' is a directory, not a file")

@@ -137,7 +137,7 @@ def test_failed_run_never_replaces_a_good_result(tmp_path, capsys):
 @pytest.mark.parametrize("override", [
     {"fem.elements_powder": 10 ** 7},  # the memory, known from the counts before anything is built
     {"fem.cfl": 1e-9},
-    {"fem.viscosity_linear": 1e6},  # the viscosity's share of the stable step
+    {"fem.viscosity_linear": 10.0, "fem.elements_powder": 2000},  # the viscosity's share of the stable step
     {"fem.elastic_scale": 1e4, "fem.integrator": "explicit"},  # wave speeds x 100
     {"fem.elements_powder": 30000},  # the work (element-steps), not the step count, is what is long
     {"fem.integrator": "implicit", "fem.dt": 29e-6 / 5e6},  # the implicit step
