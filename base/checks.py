@@ -120,6 +120,8 @@ class Number:
         low = self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo)
         high = self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi)
         if low or high:
+            if self.lo is not None and self.hi is not None:  # the whole range too
+                got = f"{got[:-1]}; allowed: {rng.split(' in ', 1)[1]})"
             return f"must {self._bound(low)} {got}" + (f": {self.why}" if self.why else ""), None
         return None, (int(value) if self.integer and math.isfinite(v) else v)
 

@@ -102,8 +102,9 @@ LEVEL_RATIO = (1.5, 2.5)
 
 
 #: The levels of a refinement study (``fem refine --levels``, :func:`refinement_study`, the
-#: comparisons' ``--levels``): each doubles the elements, so 20 levels are a million times the mesh.
-LEVELS = Number("levels", 1, 20, integer=True)
+#: comparisons' ``--levels``): each doubles the elements (the memory estimate refuses the fine
+#: levels of a long ladder first); 50 levels would be 1e15 times the mesh.
+LEVELS = Number("levels", 1, 50, integer=True)
 
 
 def check_levels(scene, levels, *, finest=False, command="fem refine"):

@@ -60,8 +60,9 @@ RANGES = {
     "elements_powder": dict(lo=1, hi=COUNT_MAX, integer=True),
     "elements_shell": dict(lo=1, hi=COUNT_MAX, integer=True),
     "output_every": dict(lo=1, hi=COUNT_MAX, integer=True),
-    "refinement": dict(lo=1e-3, hi=1e4, why="1e-3 coarsens every mesh to its fewest elements, 1e4 makes "
-                                            "millions of elements, beyond the memory limit"),
+    "refinement": dict(lo=1e-9, hi=1e15, why="a factor of the automatic element sizes: beyond 1e15 the "
+                                             "element counts leave the exact integers of double precision "
+                                             "(the memory limit refuses far below)"),
     "elastic_scale": dict(lo=ELASTIC_SCALE_RANGE[0], hi=ELASTIC_SCALE_RANGE[1],
                           why="the rigid-plastic limit lies well inside it, and beyond it the implicit "
                               "Newton iteration meets round-off (such runs do not finish)"),

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import atlas_data
+from .atlas_data import AtlasDamaged
 from .groups import GROUPS, features, groups
 from .nearest import spread, weighted_nearest
 
@@ -92,14 +94,26 @@ def read_table(path):
         return json.loads(first[len("# provenance: "):]), list(csv.DictReader(f))
 
 
+def load(directory=None):
+    """The atlas in ``directory`` (default the package's data, :data:`DATA`), or None where there
+    is none; :class:`lumped.atlas_data.AtlasDamaged` naming what is damaged (read and checked by
+    :func:`lumped.atlas_data.read`). Read once per process and directory."""
+    atlas, damage = _load(Path(DATA if directory is None else directory).resolve())
+    if damage is not None:
+        raise AtlasDamaged(damage)
+    return atlas
+
+
 @functools.lru_cache(maxsize=4)
-def load(directory=DATA):
-    """The atlas in ``directory`` (default the package's data), or None where there is none."""
-    directory = Path(directory)
-    if not (directory / ATLAS_FILE).exists() or not (directory / CRITERION_FILE).exists():
-        return None
-    prov, rows = read_table(directory / ATLAS_FILE)
-    return build(prov, rows, json.loads((directory / CRITERION_FILE).read_text()))
+def _load(directory):
+    """``(Atlas or None, None)``, or ``(None, why it is damaged)`` (an outcome cached either way)."""
+    try:
+        data = atlas_data.read(directory)
+        return (None if data is None else build(data.provenance, data.rows, data.criterion)), None
+    except AtlasDamaged as err:
+        return None, str(err)
+    except (ValueError, KeyError, TypeError, ZeroDivisionError, FloatingPointError) as err:
+        return None, f"the atlas in '{directory}' cannot be built ({type(err).__name__}: {err})"
 
 
 def build(prov, rows, crit):
@@ -155,7 +169,12 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
     a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
     ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared)."""
-    atlas = atlas if atlas is not None else load()
+    if atlas is None:
+        try:
+            atlas = load()
+        except AtlasDamaged as err:
+            return outside(f"the shipped validity atlas is damaged, so this density has no validity "
+                           f"estimate: {err}")
     if atlas is None:
         return outside("no validity atlas is installed (lumped/data/atlas.csv)")
     pw, pu, g = scene.powder, scene.pulse, scene.geometry
@@ -189,7 +208,11 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     total = float(sum(by_cause.values()))
     rows = ONE_PULSE_ROWS if pu.cycles == 1 else ALL_ROWS
-    return Validity(total, by_cause, True, basis, float(spread(values, rows, near, total)))
+    width = float(spread(values, rows, near, total))
+    if not (math.isfinite(total) and math.isfinite(width)):  # never a silent inf or NaN
+        return outside(f"the atlas's interpolation gave no finite estimate here (expected {total!r}, spread "
+                       f"{width!r}): the atlas data are damaged")
+    return Validity(total, by_cause, True, basis, width)
 
 
 def _group(feats, name):

@@ -45,7 +45,7 @@ def _cwd(monkeypatch):
 
 
 @pytest.mark.parametrize("cli,args,words", [
-    ("lumped", ["run", "scenes/default.toml", "--set", "pulse.amplitude=-1"], ["pulse.amplitude", "> 0"]),
+    ("lumped", ["run", "scenes/default.toml", "--set", "pulse.amplitude=-1"], ["pulse.amplitude", "1000 Pa"]),
     ("lumped", ["threshold", "scenes/default.toml", "--set", "pulse.shap=1"], ["pulse.shap", "shape"]),
     ("fem", ["run", "scenes/default.toml", "--set", "fem.cfl=2"], ["fem.cfl", "(0, 1]"]),
     ("fem", ["refine", "scenes/missing.toml"], ["missing.toml"]),

@@ -22,6 +22,7 @@ from base.checks import Number, did_you_mean
 from base.cli import add_common
 from base.progress import show_progress
 from base.strict_json import dumps
+from lumped.atlas_data import write_checksums
 
 from .. import report as rep
 from ..errors import BadInput
@@ -161,6 +162,7 @@ def main(args):
             rep.write_csv(data_dir / "atlas.csv", [{k: r.get(k) for k in SHIPPED} for r in rows], prov,
                           SHIPPED)
             (data_dir / "criterion.json").write_text(text)
+            write_checksums(data_dir)  # what lumped.atlas_data checks the shipped data against
     panels = {n for *_, names in pts for n in names}
     maps = ap.plot_maps(store_path, powders, amplitudes, {c.key for c in cases}, directory, panels)
     extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
