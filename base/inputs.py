@@ -11,13 +11,26 @@ from .errors import InputError
 MAX_INPUT_BYTES = 16 * 2 ** 20
 
 
+def read_bounded(path, limit):
+    """At most ``limit + 1`` bytes of ``path``, read in chunks (a buffer of ``limit`` bytes is
+    never allocated for a small file)."""
+    chunks, size = [], 0
+    with open(path, "rb") as f:
+        while size <= limit:
+            chunk = f.read(min(1 << 16, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    return b"".join(chunks)
+
+
 def read_text(path, what, error=InputError, limit=MAX_INPUT_BYTES):
     """The text of file ``path`` (UTF-8), refused (``error`` naming ``what`` and the path) if it
     cannot be read, is a directory, is not UTF-8 text or is longer than ``limit`` bytes."""
     path = Path(path)
     try:
-        with open(path, "rb") as f:
-            data = f.read(limit + 1)
+        data = read_bounded(path, limit)
     except IsADirectoryError:
         raise error(f"cannot read {what} '{path}': it is a directory") from None
     except OSError as err:

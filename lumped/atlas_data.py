@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from base.errors import InputError
+from base.inputs import read_bounded
 
 from .sections import (
     AMPLITUDE_MAX,
@@ -81,8 +82,7 @@ def write_checksums(directory):
 
 
 def _bytes(path):
-    with open(path, "rb") as f:
-        data = f.read(MAX_BYTES + 1)
+    data = read_bounded(path, MAX_BYTES)
     if len(data) > MAX_BYTES:
         raise AtlasDamaged(f"'{path}' is larger than {MAX_BYTES // 2 ** 20} MiB")
     return data

@@ -91,6 +91,10 @@ def add_parsers(sub):
     p.set_defaults(func=_plot)
 
 
+def _warn(line):
+    print(f"warning: {line}", file=sys.stderr)
+
+
 def _fail(msg, code=2):
     return error(msg, code)
 
@@ -178,7 +182,7 @@ def _export(args):
         export.check_export_target(args.csv, args.store, args.force)
         with store_mod.Store(args.store, create=False) as st:
             n = export.export_csv(st, args.csv, model=args.model, cases=cases, units=args.units,
-                                     force=args.force)
+                                  force=args.force, warn=_warn)
     except (spec_mod.SpecError, SceneError, store_mod.StoreError) as err:
         return _fail(err)
     except OSError as err:
@@ -189,7 +193,7 @@ def _export(args):
 
 def _plot(args):
     n = plot.sweep_plot(args.store, args.x, args.z, args.out, y=args.y, color=args.color, model=args.model,
-                        where=plot.parse_where(args.where), contours=args.contours)
+                        where=plot.parse_where(args.where), contours=args.contours, warn=_warn)
     print(f"{n} cases plotted to {args.out}")
     return 0
 

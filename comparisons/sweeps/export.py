@@ -56,7 +56,7 @@ def check_export_target(out, store_path, force=False):
                          f"or --force to replace it")
 
 
-def export_csv(store, out, model=None, cases=None, units="si", force=False):
+def export_csv(store, out, model=None, cases=None, units="si", force=False, warn=None):
     """Write the store (or the given ``cases`` of a spec, in spec order) as CSV; returns the row count.
 
     Columns: one per axis, the meta columns, one per result key. Values in SI (``units="si"``,
@@ -64,12 +64,15 @@ def export_csv(store, out, model=None, cases=None, units="si", force=False):
     densities in g/cm^3 where the key is known to have that dimension (header ``key [unit]``).
     Floats are written with ``repr`` (exact round trip); lists, tables and booleans as JSON;
     missing values empty. ``out`` is written beside and moved into place (never half a file), never
-    over the store itself, nor over another SQLite file unless ``force``.
+    over the store itself, nor over another SQLite file unless ``force``. Damaged rows are left out
+    (:meth:`comparisons.sweeps.store.Store.rows`), and ``warn(line)`` is told of them.
     """
     check_export_target(out, store.path, force)
     if units not in ("si", "human"):
         raise StoreError(f"units must be 'si' or 'human' (got {units!r})")
     rows = store.rows(model)
+    if warn is not None and store.damage_note():
+        warn(store.damage_note())
     if cases is not None:
         order = {(c.key, c.scene_hash): c.index for c in cases}
         rows = sorted((r for r in rows if (r["case_key"], r["scene_hash"]) in order),

@@ -62,13 +62,16 @@ def _lookup(inputs, key):
     return node
 
 
-def points(store_path, keys, z, model=None, where=None, case_keys=None):
+def points(store_path, keys, z, model=None, where=None, case_keys=None, warn=None):
     """``[(values of keys, z value or nan, status)]`` of the stored cases (``where``: {key: value};
-    ``case_keys``: only the cases with these keys)."""
+    ``case_keys``: only the cases with these keys); damaged rows are left out, and ``warn(line)``
+    is told of them (:meth:`comparisons.sweeps.store.Store.rows`)."""
     from .store import Store
 
     with Store(store_path, create=False) as st:
         rows = st.rows(model)
+        if warn is not None and st.damage_note():
+            warn(st.damage_note())
     if case_keys is not None:
         rows = [r for r in rows if r["case_key"] in case_keys]
     if not rows:
@@ -246,7 +249,8 @@ def parse_where(items):
         raise BadInput(str(err).replace("--set", "--where")) from None
 
 
-def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, contours=None, title=None):
+def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, contours=None, title=None,
+               warn=None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -258,7 +262,7 @@ def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, con
     if y is not None and color is not None:
         raise BadInput("--color applies to line plots (without --y)")
     keys = (x, y) if y else ((x, color) if color else (x,))
-    pts = points(store, keys, z, model, where)
+    pts = points(store, keys, z, model, where, warn=warn)
     check_numeric(pts, (x, y) if y else (x,), ("--x", "--y") if y else ("--x",))
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     if y:

@@ -30,7 +30,7 @@ from .spec import MAX_CASES
 
 #: The runner's options (``--workers``, ``--max-cases`` of every command that sweeps, and
 #: :func:`run_sweep`), each read by the one number reader wherever it is given.
-WORKERS = Number("workers", 1, 4096, integer=True)
+WORKERS = Number("workers", 1, integer=True)
 MAX_CASES_OPTION = Number("max_cases", 1, 2.0 ** 53, integer=True)
 
 FLUSH_S = 0.1  # longest time a finished case waits for its commit

@@ -89,8 +89,10 @@ class Store:
             self.db.close()
             raise
         if tables and "cases" not in tables:
+            self.db.close()
             raise StoreError(f"'{self.path}' is an SQLite file but not a sweep store "
                              f"(tables: {', '.join(sorted(tables))})")
+        self.damaged = []  # (case id, case key, what is wrong) of the rows rows() skipped
         if "cases" in tables and version not in (1, SCHEMA_VERSION):
             raise StoreError(f"store '{self.path}' has schema version {version}, this code reads "
                              f"{SCHEMA_VERSION}")
@@ -117,6 +119,19 @@ class Store:
                 self.db.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.OperationalError:
             pass  # e.g. a file system without shared memory: keep the rollback journal
+        self._check_columns()
+
+    def _check_columns(self):
+        """Refuse (:class:`StoreError`) a store whose ``cases`` table lacks a column of the schema
+        (a column dropped by hand): one line naming the store and the columns, before anything
+        reads or writes a row."""
+        have = {r[1] for r in self.db.execute("PRAGMA table_info(cases)")}
+        missing = [c for c in CASE_COLUMNS if c not in have]
+        if missing:
+            self.db.close()
+            raise StoreError(f"store '{self.path}' is damaged: its table 'cases' lacks the column(s) "
+                             f"{', '.join(missing)}; it is not read or written: restore it from a copy, or "
+                             f"start a new store")
 
     def _check_integrity(self):
         """Refuse (:class:`StoreError`) a file that is not SQLite or whose pages are damaged
@@ -278,16 +293,57 @@ class Store:
                 self.db.execute("UPDATE runs SET heartbeat = ? WHERE run_id = ?", (time.time(), run_id))
 
     def rows(self, model=None):
-        """Stored cases as dicts (inputs and results decoded), in insertion order."""
+        """Stored cases as dicts (inputs and results decoded), in insertion order. A row whose
+        contents are damaged (inputs or results that are not the JSON the store writes: not JSON,
+        ``null`` inputs, axes that are not a table) is skipped and listed in :attr:`damaged`
+        (``(id, case key, what is wrong)``; :meth:`damage_note` says it in one line), so that the
+        commands that read a store (export, plots) go on with the rest."""
         cols = ["id", "model", "case_key", "scene_hash", "inputs", "results", "status", "error", "runtime_s",
                 "attempts", "run_id", "finished", "model_version"]
         q, args = f"SELECT {', '.join(cols)} FROM cases", ()
         if model is not None:
             q, args = q + " WHERE model = ?", (model,)
-        out = []
+        out, self.damaged = [], []
         for r in self.db.execute(q + " ORDER BY id", args):
             d = dict(zip(cols, r, strict=True))
-            d["inputs"] = json.loads(d["inputs"])
-            d["results"] = None if d["results"] is None else json.loads(d["results"])
+            what = _decode(d)
+            if what is not None:
+                self.damaged.append((d["id"], d["case_key"], what))
+                continue
             out.append(d)
         return out
+
+    def damage_note(self):
+        """One line on the damaged rows the last :meth:`rows` skipped, or None."""
+        if not self.damaged:
+            return None
+        first = "; ".join(f"case {i} ({k!r}): {w}" for i, k, w in self.damaged[:3])
+        more = f"; and {len(self.damaged) - 3} more" if len(self.damaged) > 3 else ""
+        return (f"store '{self.path}': {len(self.damaged)} damaged case(s) skipped ({first}{more}); restore "
+                f"the store from a copy, or run the sweep again into a new store")
+
+
+#: The columns of the ``cases`` table that the store reads (:data:`comparisons.sweeps.schema.SCHEMA`).
+CASE_COLUMNS = ("id", "model", "case_key", "scene_hash", "inputs", "results", "status", "error", "runtime_s",
+                "attempts", "run_id", "finished", "model_version")
+
+
+def _decode(d):
+    """Decode a row's ``inputs`` and ``results`` in place; what is wrong with them, or None."""
+    try:
+        inputs = json.loads(d["inputs"]) if isinstance(d["inputs"], (str, bytes)) else None
+    except ValueError:
+        return "its inputs are not JSON"
+    if not isinstance(inputs, dict) or not isinstance(inputs.get("axes", {}), dict) \
+            or not isinstance(inputs.get("scene", {}), dict):
+        return f"its inputs are not a table of axes and scene (got {str(d['inputs'])[:40]!r})"
+    try:
+        results = None if d["results"] is None else json.loads(d["results"])
+    except (TypeError, ValueError):
+        return "its results are not JSON"
+    if results is not None and not isinstance(results, dict):
+        return f"its results are not a table (got {str(d['results'])[:40]!r})"
+    if d["status"] not in ("ok", "failed"):
+        return f"its status is {d['status']!r}"
+    d["inputs"], d["results"] = inputs, results
+    return None

@@ -202,7 +202,7 @@ def test_example_specs_load():
     (["sweep", "BAD_FORM"], "axis 'pulse.period': logspace needs [start, stop, count]"),
     (["sweep", "GOOD", "--model", "lumpd"],
      "error: unknown model 'lumpd' (did you mean 'lumped'?); choose one of lumped, fem"),
-    (["sweep", "GOOD", "--workers", "0"], "error: --workers must be >= 1"),
+    (["sweep", "GOOD", "--workers", "0"], "error: argument --workers: must be a whole number >= 1"),
     (["sweep", "GOOD", "--workers", "100000"], "error: --workers 100000 is more than 8 per CPU"),
     (["sweep", "GOOD", "--max-cases", "0"], "error: argument --max-cases: must be a whole number >= 1"),
     (["sweep", "GOOD", "--set", "pulse.x=1"], "unknown scene key 'pulse.x'"),
