@@ -119,8 +119,18 @@ def add_limits(p, what):
 
 
 def main(argv=None):
-    from .render.cli import add_render_parser, render_main
+    from .render.cli import render_main
     from .solver import FemRunError
+
+    args = build_parser().parse_args(argv)
+    if args.fn is render_main:  # render maps its own errors (RenderError, RenderFailed)
+        return render_main(args)
+    return run_command(args.fn, args, run_errors=(FemRunError,))
+
+
+def build_parser():
+    """The parser of ``python -m fem`` and its subcommands."""
+    from .render.cli import add_render_parser
 
     ap = ArgumentParser(prog="python -m fem", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
@@ -147,7 +157,4 @@ def main(argv=None):
     add_limits(p, "the study if a level is")
     p.set_defaults(fn=cmd_refine)
     add_render_parser(sub)
-    args = ap.parse_args(argv)
-    if args.fn is render_main:  # render maps its own errors (RenderError, RenderFailed)
-        return render_main(args)
-    return run_command(args.fn, args, run_errors=(FemRunError,))
+    return ap

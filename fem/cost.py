@@ -38,6 +38,9 @@ BYTES_PER_ELEMENT = {"explicit": 420, "implicit": 700}
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes
 _FIELDS_CELL, _FIELDS_POINT = 9, 2  # written per frame (fem.output)
+#: Bytes written per frame beside its fields' values: the HDF5 datasets' headers (~4.3 kB) and the
+#: frame's XDMF text (~2.1 kB), measured on meshes of 24 and 404 elements.
+FRAME_OVERHEAD = 6500
 
 
 #: Default limit of the bytes a run with ``--out`` writes (``--max-output``, in MB at the CLI): the
@@ -177,7 +180,7 @@ def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None,
     n = model.n_elements
     work = (_ceil(t_expected / typical) if typical > 0 else math.inf) * step_cost(integrator, n)
     frames = int(min(steps, 1e18) // settings.output_every) + 2
-    frame_bytes = 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1))
+    frame_bytes = 8 * (_FIELDS_CELL * n + _FIELDS_POINT * (n + 1)) + FRAME_OVERHEAD
     steps_expected = _ceil(t_expected / typical) if typical > 0 else math.inf
     frames_expected = min(frames, int(min(steps_expected, 1e18) // settings.output_every) + 2)
     return Estimate(steps=steps, dt=step, t_max=t_max, memory=memory(n, integrator), frames=frames,

@@ -13,7 +13,7 @@ import sys
 from base.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
-from .cost import MAX_MEMORY, MAX_OUTPUT, MAX_STEPS, MAX_WORK, check_output
+from .cost import MAX_MEMORY, MAX_OUTPUT, MAX_OUTPUT_OPTION, MAX_STEPS, MAX_WORK, check_output
 from .output import FrameWriter, ResultDir
 from .plan import RunPlan, prepare
 from .result import FemResult, loaded_density, reached_zero_porosity, unloaded_density
@@ -35,6 +35,7 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
     ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
     frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).
     """
+    max_output = MAX_OUTPUT_OPTION(max_output)
     if not isinstance(plan, RunPlan):
         plan = prepare(plan, max_steps=max_steps, max_memory=max_memory, max_work=max_work)
     if out is not None:

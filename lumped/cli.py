@@ -193,6 +193,12 @@ def _add_design_commands(sub):
 
 
 def main(argv=None):
+    args = build_parser().parse_args(argv)
+    return run_command(args.fn, args)
+
+
+def build_parser():
+    """The parser of ``python -m lumped`` and its subcommands."""
     ap = ArgumentParser(prog="python -m lumped", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name, fn, helptext in (("run", cmd_run, "run a scene to its end state"),
@@ -215,5 +221,4 @@ def main(argv=None):
         add_common(sub.choices[name], set_=False, json=False)
         sub.choices[name].set_defaults(fn=cmd_figure)
     _add_design_commands(sub)
-    args = ap.parse_args(argv)
-    return run_command(args.fn, args)
+    return ap

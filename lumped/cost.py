@@ -3,13 +3,14 @@ motion's inertial time (:func:`run_steps`), and a run's cost in typical runs (:f
 with which the searches' estimates (:mod:`lumped.design`, :mod:`lumped.design_chart`) count what
 their runs cost rather than how many there are.
 
-The steps of a ``sin2`` run, measured on the default scene (AM, rod 1 mm, powder 10 mm, shell 11 mm)
-at 0.3, 1 and 2 GPa over periods from 1e-6 to 1e8 inertial times ``t_in = R0 sqrt(rho0/p_m)``:
-some 30 when the period is near the inertial time; ``3.5 t_in / T`` for short periods (every period
-is resolved over the few inertial times the motion takes: 3.2e5 at ``T = 1.1e-5 t_in``); and for long
-periods, where an endless train creeps towards the quasi-static state one period at a time, up to
-``3 (T / t_in)^0.85`` (1.3e7 steps, 30-55 s, at ``T = 4e7 t_in``). :func:`run_steps` is the sum of
-the three, an upper estimate within a factor of a few.
+The steps of a ``sin2`` run, measured on four scenes (the default; no shell; no rod and a 10 mm
+shell; alpha-AM) at 0.1 to 3 GPa over periods from 1e-5 to 1e5 inertial times
+``t_in = R0 sqrt(rho0/p_m)``: some 15-60 when the period is near the inertial time; up to
+``20 t_in / T`` for short periods (every period is resolved over the few inertial times the motion
+takes: 6.9e5 steps at ``T = 1e-5 t_in``); and for long periods, where an endless train creeps towards
+the quasi-static state one period at a time, up to ``5 (T / t_in)^0.92`` (6.6e4 at ``1e5 t_in``;
+1.3e7 steps, 30-55 s, at ``4e7 t_in``). :func:`run_steps` is the sum of the three, an upper estimate
+within a factor of a few (``tests/test_estimates.py`` holds it to the steps taken).
 """
 from .sections import inertial_time
 
@@ -24,7 +25,7 @@ def run_steps(scene, p_m, T):
     if scene.pulse.shape != "sin2":
         return TYPICAL_STEPS
     ratio = T / inertial_time(scene.geometry.powder_radius, scene.powder.rho0, p_m)
-    return 30.0 + 3.5 / ratio + 3.0 * ratio ** 0.85
+    return 30.0 + 20.0 / ratio + 5.0 * ratio ** 0.92
 
 
 def run_weight(scene, T, amplitudes=None):

@@ -75,6 +75,7 @@ def add_parsers(sub):
                    help="with --spec: the --set overrides the sweep was run with")
     e.add_argument("--max-cases", type=runner.MAX_CASES_OPTION.arg, default=spec_mod.MAX_CASES,
                    help=f"with --spec: refuse a spec of more cases (default {spec_mod.MAX_CASES:,})")
+    add_common(e, set_=False, json=False)  # --quiet, as every subcommand (nothing here draws a bar)
     e.set_defaults(func=_export)
     p = sub.add_parser("sweep-plot", help="line plot or filled map of a stored result over axis keys")
     p.add_argument("store", help="SQLite store written by 'sweep' (or by the comparison scripts)")
@@ -88,6 +89,7 @@ def add_parsers(sub):
                    help="only cases with this value of a key (SI, or a name; repeatable)")
     p.add_argument("--contours", type=plot.parse_contours, default=None, metavar="V1,V2,...",
                    help="map: contour lines at these values of --z (SI)")
+    add_common(p, set_=False, json=False)  # --quiet
     p.set_defaults(func=_plot)
 
 
