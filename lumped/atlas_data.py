@@ -168,7 +168,7 @@ def _atlas(path, raw):
         if r["powder"] not in powders:
             raise AtlasDamaged(f"{where}: the powder is not one of the provenance's "
                                f"({', '.join(powders)})")
-        x = {c: _float(r[c]) for c in ("T", "r_m_R0", "R_c0_R0", "p_m")}
+        x = {c: finite_or_none(r[c]) for c in ("T", "r_m_R0", "R_c0_R0", "p_m")}
         if x["p_m"] is None or not AMPLITUDE_MIN <= x["p_m"] <= AMPLITUDE_MAX:
             raise AtlasDamaged(f"{where}: the amplitude p_m = {r['p_m']!r} Pa must lie in "
                                f"[{AMPLITUDE_MIN:g}, {AMPLITUDE_MAX:g}] (a scene's range)")
@@ -181,7 +181,7 @@ def _atlas(path, raw):
                 or not 1.0 <= x["R_c0_R0"] <= RADIUS_MAX / R0:
             raise AtlasDamaged(f"{where}: r_m/R0 = {r['r_m_R0']!r} must lie in [0, {1 - LAYER_MIN:g}] and "
                                f"R_c0/R0 = {r['R_c0_R0']!r} in [1, {RADIUS_MAX / R0:g}] (a scene's range)")
-        parts = [_float(r[f"rel_diff_{c}"]) for c in CAUSES]
+        parts = [finite_or_none(r[f"rel_diff_{c}"]) for c in CAUSES]
         if any(v is None for v in parts):
             continue  # a point whose split failed: not used (the writer leaves it empty)
         lo, hi = bounds[r["powder"]]
@@ -214,7 +214,8 @@ def _criterion(path, raw, powders):
     return crit
 
 
-def _float(text):
+def finite_or_none(text):
+    """``text`` as a finite float, or None (empty, not a number, NaN, infinite)."""
     try:
         v = float(text)
     except (TypeError, ValueError):

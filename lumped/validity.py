@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import atlas_data
-from .atlas_data import AtlasDamaged
+from .atlas_data import AtlasDamaged, finite_or_none
 from .groups import GROUPS, features, groups
 from .nearest import spread, weighted_nearest
 
@@ -126,7 +126,7 @@ def build(prov, rows, crit):
     feats, vals = {}, {}
     for name, pw in powders.items():
         mine = [r for r in rows if r["powder"] == name and r["status"] == "ok"
-                and all(_num(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
+                and all(finite_or_none(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
         feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
                                                         pw, float(r["p_m"]), float(r["T"]),
                                                         crit["p_m0_star"][name]))) for r in mine])
@@ -151,14 +151,6 @@ def build(prov, rows, crit):
 
 def _coords(f):
     return [f[g] for g in GROUPS]
-
-
-def _num(x):
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
 
 
 def outside(reason):

@@ -39,13 +39,17 @@ DATA_DIR = Path(__file__).resolve().parents[2] / "lumped" / "data"
 
 
 def _floats(text, what, positive=True):
-    try:
-        v = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        raise BadInput(f"{what} must be numbers separated by commas (got '{text}')") from None
-    if positive and any(not x > 0 for x in v):
-        raise BadInput(f"{what} must be > 0 (got '{text}')")
-    return v
+    """``--periods``, ``--rods``, ...: numbers separated by commas, each read by the one number
+    reader (finite; ``positive``: > 0)."""
+    each = Number(f"{what}: each value", lo=0.0 if positive else None, lo_open=positive)
+    out = []
+    for x in text.split(","):
+        try:
+            v = float(x)
+        except ValueError:
+            raise BadInput(f"{what} must be numbers separated by commas (got '{text}')") from None
+        out.append(each.read(v, error=BadInput))
+    return tuple(out)
 
 
 #: ``--elements``: powder elements of the finer FE mesh.

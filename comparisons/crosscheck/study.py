@@ -91,7 +91,7 @@ def warm_lumped(scene):
 
 
 #: The cross-check's options (``crosscheck --levels``, ``--elements`` and :func:`crosscheck`).
-LEVELS = Number("levels", 2, 20, integer=True, why="FE mesh levels, refined by 2")
+LEVELS = Number("levels", 2, 50, integer=True, why="FE mesh levels, refined by 2")
 ELEMENTS = Number("elements", 4, 1e9, integer=True, why="powder elements of the finest FE mesh")
 
 
