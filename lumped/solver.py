@@ -2,11 +2,13 @@
 
 ``solve(scene)`` returns a :class:`LumpedResult` in the manner of scipy's ``OdeResult``.
 """
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from base.checks import Number
 from base.errors import InputError
 from base.interrupt import plain_interrupt
 
@@ -14,7 +16,7 @@ from . import copper, kernel, path
 from .compaction_time import t_compacted
 from .pulse import SIN2, STEP, Load, duration, p_c
 from .scene import Scene
-from .sections import inertial_time
+from .sections import check_pulse, inertial_time
 from .tables import path_tables
 from .uniform import R_c_of_R, R_of_theta, UniformPath, p_el, theta_of_R
 from .zero_porosity import alpha_gamma
@@ -31,6 +33,18 @@ CHUNK = 20_000
 MAX_PERIODS = 100_000
 #: Default limit of step attempts of one run (then ``"time_cap"``); ``Prepared(max_steps=...)``.
 MAX_STEPS = 50_000_000
+
+#: The options of a run (:func:`solve`, :class:`Prepared`), each read by the one number reader
+#: (:class:`base.checks.Number`, an ``InputError`` naming it) wherever it is given.
+RTOL = Number("rtol", 1e-14, 1e-2, why="below 1e-14 the step's error estimate is round-off; above 1e-2 "
+                                      "the step control no longer follows the motion (rtol = 10 gave the "
+                                      "loose density)")
+CREEP_FRACTION = Number("creep_fraction", 0.0, 0.5, lo_open=True)
+MAX_PERIODS_OPTION = Number("max_periods", 0.0, 1e15, lo_open=True)
+THETA_SWITCH_OPTION = Number("theta_switch", 1e-12, 1e-3,
+                      why="the hand-over porosity to eq. (10): at most the least loose porosity "
+                          "(lumped.sections.THETA0_MIN), at least where R meets round-off")
+MAX_STEPS_OPTION = Number("max_steps", 1, 2.0 ** 53, integer=True)
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,25 @@ class LumpedResult:
                 "ended_by": self.ended_by, "t_compacted": self.t_compacted}
 
 
+def checked_pulse(method):
+    """A :class:`Prepared` method ``f(self, pulse=None, ...)`` whose pulse bundle's amplitude and
+    time scale are checked first, as a scene's are (:func:`lumped.sections.check_pulse`: an
+    ``InputError`` naming them); ``None`` is the scene's own pulse, already checked."""
+
+    @functools.wraps(method)
+    def checked(self, pulse=None, *args, **kwargs):
+        if pulse is not None:
+            if not isinstance(pulse, Load):
+                raise InputError(f"Prepared.{method.__name__}: the pulse must be a lumped.pulse.Load "
+                                 f"(prepared.at(p_m, T) or scene.pulse.load(p_m, T); got "
+                                 f"{type(pulse).__name__})")
+            check_pulse(pulse.p_m, pulse.T, self.scene.geometry, self.scene.powder, self.scene.pulse.shape,
+                        what=f"Prepared.{method.__name__}: ", error=InputError)
+        return method(self, pulse, *args, **kwargs)
+
+    return checked
+
+
 class Prepared:
     """What a scene's runs share: the uniform path and its hand-over to zero porosity
     (:data:`lumped.path.Path`), the scene's pulse (:attr:`pulse`, a
@@ -90,10 +123,17 @@ class Prepared:
     def __init__(self, scene: Scene, rtol: float = 1e-10, creep_fraction: float = 1e-2,
                  max_periods: float | None = None, theta_switch: float = THETA_SWITCH,
                  max_steps: int = MAX_STEPS) -> None:
+        if not isinstance(scene, Scene):
+            raise InputError(f"Prepared needs a lumped.scene.Scene (got {type(scene).__name__})")
+        rtol, creep_fraction = RTOL(rtol), CREEP_FRACTION(creep_fraction)
+        max_periods = MAX_PERIODS_OPTION.optional(max_periods)
+        theta_switch, max_steps = THETA_SWITCH_OPTION(theta_switch), MAX_STEPS_OPTION(max_steps)
         g, pw = scene.geometry, scene.powder
         self.scene = scene
         try:
             self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
+            self.x, self.c = self.path.coefficients
+            self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
             raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
                              f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
@@ -145,8 +185,10 @@ class Prepared:
         t_nat = self.t_nat(pulse.p_m) if t_nat is None else t_nat
         return 1e-2 * (t_nat if pulse.shape == STEP else min(pulse.T, t_nat))
 
-    def run(self, pulse: Load) -> kernel.End:
-        """Kernel run under ``pulse`` (a :data:`lumped.pulse.Load`, e.g. :attr:`pulse`); returns its
+    @checked_pulse
+    def run(self, pulse: Load | None = None) -> kernel.End:
+        """Kernel run under ``pulse`` (a :data:`lumped.pulse.Load`; default :attr:`pulse`, the
+        scene's); returns its
         :data:`lumped.kernel.End` (``attempts``: the run's step attempts, also :attr:`steps`).
 
         The run is capped in time (:meth:`time_cap`; ``t_nat = R0 sqrt(rho0/p_m)``) and at
@@ -156,7 +198,7 @@ class Prepared:
         comes out as a ``SystemError``) stops a long run within a fraction of a second. A run that meets a
         non-finite acceleration, or a step below round-off while moving, raises
         ``FloatingPointError`` (never a silent NaN)."""
-        return self._run(pulse, False)[0]
+        return self._run(self.pulse if pulse is None else pulse, False)[0]
 
     def _run(self, pulse, record):
         """:meth:`run`, and the trajectory ``(n, 3)`` (``t, R, v``) when ``record``."""
@@ -218,12 +260,14 @@ class Prepared:
                                      f"p_m = {pulse.p_m:.6g} Pa, T = {pulse.T:.6g} s; {self.scene.title})")
         return end, t, R, traj[:, 2].copy(), theta
 
+    @checked_pulse
     def summary(self, pulse: Load | None = None) -> dict:
         """The end state's JSON dict (as :meth:`LumpedResult.summary`) under ``pulse`` (default the
         scene's) without building the trajectory's pressures (what a sweep needs, at a fraction
         of :meth:`result`'s cost)."""
         return self._end_state(self.pulse if pulse is None else pulse)[0]
 
+    @checked_pulse
     def result(self, pulse: Load | None = None) -> LumpedResult:
         """A :class:`LumpedResult` with the trajectory, under ``pulse`` (default the scene's)."""
         pulse = self.pulse if pulse is None else pulse
@@ -241,6 +285,7 @@ class Prepared:
                             Gamma0=self.path.Gamma0(theta),
                             validity_of=self.validity(pulse, end["ended_by"]))
 
+    @checked_pulse
     def validity(self, pulse: Load | None = None, ended_by=None):
         """The :class:`lumped.validity.Validity` of a run under ``pulse`` (default the scene's) that
         ended by ``ended_by``, as a callable that works it out (the atlas read once per process; a
@@ -255,5 +300,10 @@ class Prepared:
 
 def solve(scene: Scene, **options) -> LumpedResult:
     """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
-    ``theta_switch``, ``max_steps``); returns a :class:`LumpedResult`."""
+    ``theta_switch``, ``max_steps``, checked as :class:`Prepared` checks them); returns a
+    :class:`LumpedResult`."""
+    unknown = sorted(set(options) - {"rtol", "creep_fraction", "max_periods", "theta_switch", "max_steps"})
+    if unknown:
+        raise InputError(f"solve: unknown option(s) {', '.join(unknown)}; options: rtol, creep_fraction, "
+                         "max_periods, theta_switch, max_steps")
     return Prepared(scene, **options).result()

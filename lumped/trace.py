@@ -19,7 +19,7 @@ import numpy as np
 
 from base.units import UNITS, factor
 
-from .keys import SceneError
+from .keys import SceneError, key_numbers
 
 #: Most points a trace may have: a 1 ns sampled trace of 1 ms, ten times the longest pulse train
 #: a press makes (a capacitor discharge decays within ~100 us); 16 MB of arrays. Beyond it the
@@ -129,13 +129,8 @@ def inline_trace(d, kind):
     """The trace of the inline keys ``pulse.time`` and ``pulse.pressure`` / ``pulse.current``
     (lists of numbers, SI)."""
     arrays = []
-    for key in ("time", VALUE_KEY[kind]):
-        v = d.get(key)
-        if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                              for x in v):
-            raise SceneError(f"scene key 'pulse.{key}' must be a list of numbers (SI; got "
-                             f"{type(v).__name__})")
-        arrays.append(np.array(v, dtype=float))
+    for key in ("time", VALUE_KEY[kind]):  # each number read by the one reader (naming its element)
+        arrays.append(np.array(key_numbers(d, "pulse", key), dtype=float))
     time, values = arrays
     if time.size != values.size:
         raise SceneError(f"scene keys 'pulse.time' and 'pulse.{VALUE_KEY[kind]}' must have as many "

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from base import outputs
+from base.checks import Number
 
 from ..errors import BadInput
 from . import export
@@ -61,13 +62,16 @@ def _lookup(inputs, key):
     return node
 
 
-def points(store_path, keys, z, model=None, where=None, case_keys=None):
+def points(store_path, keys, z, model=None, where=None, case_keys=None, warn=None):
     """``[(values of keys, z value or nan, status)]`` of the stored cases (``where``: {key: value};
-    ``case_keys``: only the cases with these keys)."""
+    ``case_keys``: only the cases with these keys); damaged rows are left out, and ``warn(line)``
+    is told of them (:meth:`comparisons.sweeps.store.Store.rows`)."""
     from .store import Store
 
     with Store(store_path, create=False) as st:
         rows = st.rows(model)
+        if warn is not None and st.damage_note():
+            warn(st.damage_note())
     if case_keys is not None:
         rows = [r for r in rows if r["case_key"] in case_keys]
     if not rows:
@@ -219,6 +223,23 @@ def plot_map(ax, pts, x, y, z, contours=None, cmap=None, center=None, clim=None,
     return cs
 
 
+#: A contour level of a map (``sweep-plot --contours``, :func:`sweep_plot`'s ``contours``).
+CONTOUR = Number("contour level")
+
+
+def parse_contours(text):
+    """``--contours V1,V2,...``: the argument's type (each a finite number)."""
+    import argparse
+
+    out = []
+    for part in str(text).split(","):
+        try:
+            out.append(CONTOUR.arg(part.strip()))
+        except argparse.ArgumentTypeError as err:
+            raise argparse.ArgumentTypeError(f"numbers separated by commas: {err}") from None
+    return out
+
+
 def parse_where(items):
     from lumped.scene import SceneError, parse_overrides
 
@@ -228,17 +249,20 @@ def parse_where(items):
         raise BadInput(str(err).replace("--set", "--where")) from None
 
 
-def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, contours=None, title=None):
+def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, contours=None, title=None,
+               warn=None):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if contours is not None:
+        contours = [CONTOUR.read(c, error=BadInput) for c in contours]
     out = outputs.output_file(out, "--out", SUFFIXES)
     if y is not None and color is not None:
         raise BadInput("--color applies to line plots (without --y)")
     keys = (x, y) if y else ((x, color) if color else (x,))
-    pts = points(store, keys, z, model, where)
+    pts = points(store, keys, z, model, where, warn=warn)
     check_numeric(pts, (x, y) if y else (x,), ("--x", "--y") if y else ("--x",))
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     if y:

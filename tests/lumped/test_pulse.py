@@ -14,6 +14,7 @@ from scipy.integrate import quad, solve_ivp
 from helpers import make_scene, scene_dict
 from lumped import kernel, path, pulse
 from lumped.scene import scene_from_dict
+from lumped.sections import DECREMENT_MIN
 from lumped.solver import Prepared
 
 T = 29e-6
@@ -174,12 +175,12 @@ def test_the_damped_train_compacts_less_as_it_decays_faster_and_comes_to_rest():
 
 
 def test_decrement_to_zero_leaves_the_first_hump_alone():
-    """decrement -> 0: the later humps vanish; the train is its first hump (cycles = 1) to the last
-    digit. (It is not the paper's hump, cycles = 1 at decrement 1: p_m is the envelope at t = 0 and
-    the hump itself shrinks, docs/scenes.md.)"""
+    """decrement -> 0 (its least value, 1e-6): the later humps vanish; the train is its first hump
+    (cycles = 1) to the last digit. (It is not the paper's hump, cycles = 1 at decrement 1: p_m is
+    the envelope at t = 0 and the hump itself shrinks, docs/scenes.md.)"""
     for p_m in (50e9, 500e9):  # amplitudes whose vanishing hump still compacts
-        endless = Prepared(make_scene(p_m=p_m, decrement=1e-12)).result()
-        one = Prepared(make_scene(p_m=p_m, decrement=1e-12, cycles=1)).result()
+        endless = Prepared(make_scene(p_m=p_m, decrement=DECREMENT_MIN)).result()
+        one = Prepared(make_scene(p_m=p_m, decrement=DECREMENT_MIN, cycles=1)).result()
         assert endless.rho_end > make_scene().powder.rho0 * 1.01
         assert endless.summary() == one.summary()
 

@@ -55,7 +55,7 @@ def test_a_trace_file_with_units_relative_to_the_scene_file(tmp_path, monkeypatc
 
 
 @pytest.mark.parametrize("header,values,scale", [
-    ("t [ms], p [GPa]", (1e-3, 1e9), 1.0), ("t [ns], p [Pa]", (1e-9, 1.0), 1.0),
+    ("t [ms], p [GPa]", (1e-3, 1e9), 1.0), ("t [ns], p [kPa]", (1e-9, 1e3), 1.0),
     ("time [s], pressure [kPa]", (1.0, 1e3), 1.0), ("T [US], P [mpa]", (1e-6, 1e6), 1.0)])
 def test_units_of_a_table(tmp_path, header, values, scale):
     trace_file(tmp_path, f"{header}\n0, 0\n2, 7\n4, 1\n")
@@ -138,9 +138,9 @@ def test_the_largest_trace_is_read(tmp_path):
 
 
 @pytest.mark.parametrize("pulse,words", [
-    ({"amplitude": 1e9, "period": 1e-5, "decrement": 0.0}, ["pulse.decrement", "(0, 1]"]),
-    ({"amplitude": 1e9, "period": 1e-5, "decrement": 1.5}, ["pulse.decrement", "(0, 1]"]),
-    ({"amplitude": 1e9, "period": 1e-5, "decrement": -0.1}, ["pulse.decrement", "(0, 1]"]),
+    ({"amplitude": 1e9, "period": 1e-5, "decrement": 0.0}, ["pulse.decrement", "[1e-06, 1]"]),
+    ({"amplitude": 1e9, "period": 1e-5, "decrement": 1.5}, ["pulse.decrement", "[1e-06, 1]"]),
+    ({"amplitude": 1e9, "period": 1e-5, "decrement": -0.1}, ["pulse.decrement", "[1e-06, 1]"]),
     ({"amplitude": 1e9, "period": 1e-5, "decrement": math.nan}, ["pulse.decrement", "finite"]),
     ({"amplitude": 1e9, "shape": "step", "decrement": 0.5}, ["pulse.decrement", "'step'"]),
     ({"amplitude": 1e9, "shape": "step", "cycles": 2}, ["pulse.cycles", "never ends"]),
@@ -151,10 +151,10 @@ def test_the_largest_trace_is_read(tmp_path):
      ["pulse.field_per_ampere"]),
     ({"shape": "table", "time": [0, 1e-6]}, ["pulse.file", "pulse.pressure"]),
     ({"shape": "table", "time": [0, 1e-6], "pressure": [0, 1e9, 2e9]}, ["as many points", "2 and 3"]),
-    ({"shape": "table", "time": [0, 1e-6], "pressure": [0, "x"]}, ["pulse.pressure", "list of numbers"]),
+    ({"shape": "table", "time": [0, 1e-6], "pressure": [0, "x"]}, ["pulse.pressure[1]", "must be a number"]),
     ({"shape": "table", "time": [0, 2e-6, 1e-6], "pressure": [0, 1, 2]}, ["point 3", "increase"]),
     ({"shape": "table", "time": [0, 1e-6], "pressure": [0, -1]}, ["point 2", "negative"]),
-    ({"shape": "table", "time": [0, math.inf], "pressure": [0, 1]}, ["point 2", "finite"]),
+    ({"shape": "table", "time": [0, math.inf], "pressure": [0, 1]}, ["pulse.time[1]", "finite"]),
     ({"shape": "table", "time": [0, 1e-6], "pressure": [0, 1e9], "amplitude": 1e9, "scale": 2.0},
      ["pulse.amplitude", "pulse.scale", "give one"]),
     ({"shape": "table", "time": [0, 1e-6], "pressure": [0, 1e9], "scale": 0.0}, ["pulse.scale", "> 0"]),
