@@ -6,8 +6,9 @@ Exit codes:
 
 - ``0``: done (a result, whatever it says: "no amplitude reaches zero porosity" is a result only
   when the command's job is to say so; see below);
-- ``1``: a run that failed (:class:`base.errors.RunFailed`, ``FloatingPointError`` or a CLI's own run errors):
-  one ``error: ...`` line naming the time, the element or the case;
+- ``1``: a run that failed (:class:`base.errors.RunFailed`, ``FloatingPointError`` or a CLI's own run errors;
+  a full disk, :class:`base.errors.WriteFailed`; a closed standard output): one ``error: ...`` line
+  naming the time, the element, the case or the file;
 - ``2``: bad input (:class:`base.errors.InputError`, argparse errors, a CLI's own input errors): one
   ``error: ...`` line naming the key or argument and what is allowed, no traceback;
 - ``130``: interrupted (Ctrl-C); what was finished is kept (each CLI says where);
@@ -20,7 +21,7 @@ bar; progress bars are drawn on a terminal only). :func:`add_common` adds them.
 import argparse
 import sys
 
-from .errors import InputError, RunFailed
+from .errors import InputError, RunFailed, WriteFailed
 from .extras import missing_extra
 from .progress import close_bars
 
@@ -77,6 +78,32 @@ def error(message, code):
     return code
 
 
+class _Stdout:
+    """The standard output, whose write errors (a full disk behind it, ``> /dev/full``) are a
+    failed run (:class:`RunFailed`: the result is lost); a reader gone stays ``BrokenPipeError``."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _call(self, name, *args):
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as err:
+            raise RunFailed(f"cannot write the standard output: {err.strerror or err}; the result is "
+                            f"lost") from None
+
+    def write(self, text):
+        return self._call("write", text)
+
+    def flush(self):
+        return self._call("flush")
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     """Run ``fn(args)`` under the convention; returns the exit code (``fn``'s int, else 0).
 
@@ -90,17 +117,26 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     beside a result (:mod:`base.warning_policy`).
     """
     from .interrupt import sigterm_as_interrupt
+    from .outputs import discard_new_dirs, is_disk_full
     from .warning_policy import numerical_warnings_fail, warning_text
 
+    if sys.stdout is None:  # started with its standard output closed (>&-): the result would be lost
+        return error("standard output is closed: the result would be lost; redirect it to a file or to "
+                     "/dev/null", 1)
+    stdout = sys.stdout
+    sys.stdout = _Stdout(stdout)
     try:
         with sigterm_as_interrupt(), numerical_warnings_fail():
             code = fn(args)
+            sys.stdout.flush()  # a full disk or a lost reader behind stdout shows here, not at exit
     except KeyboardInterrupt:
         close_bars()
         print(interrupted or "interrupted", file=sys.stderr)
         return 130
     except (RunFailed, FloatingPointError, *run_errors) as err:
         close_bars()
+        if isinstance(err, WriteFailed):  # a full disk: the result directories it made are removed
+            discard_new_dirs()
         return error(err, 1)
     except RuntimeWarning as err:
         close_bars()
@@ -118,7 +154,12 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     except OSError as err:
         close_bars()
         where = f" '{err.filename}'" if getattr(err, "filename", None) else ""
+        # a full disk is a run that failed (1); a path that cannot be read or written, bad input (2)
+        if is_disk_full(err):
+            discard_new_dirs()
+            return error(f"cannot write{where}: {err.strerror or err}", 1)
         return error(f"{err.strerror or err}{where}", 2)
     finally:
+        sys.stdout = stdout
         close_bars()
     return 0 if code is None else int(code)

@@ -18,3 +18,8 @@ class InputError(PulsecompactError, ValueError):
 
 class RunFailed(PulsecompactError, RuntimeError):
     """A run that failed: the message names the time, the element or the case (exit code 1)."""
+
+
+class WriteFailed(RunFailed):
+    """A result file could not be written: the disk (or the user's quota, or the file-size limit,
+    ``ulimit -f``) is full. The message names the file; nothing half-written is left (exit code 1)."""

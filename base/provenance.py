@@ -16,6 +16,7 @@ import platform
 import subprocess
 from pathlib import Path
 
+from .outputs import staged
 from .strict_json import dumps
 
 #: The packages whose versions a result file records.
@@ -79,11 +80,12 @@ def cell(v):
 
 def write_csv(path, rows, prov, columns=None):
     """Write ``rows`` (dicts, SI) as CSV with the provenance as the first line; returns the path.
-    ``columns``: their order (default: the keys in order of first appearance)."""
+    ``columns``: their order (default: the keys in order of first appearance). The file is written
+    whole or not at all (:func:`base.outputs.staged`: a full disk leaves the older file, if any)."""
     if columns is None:
         columns = list(dict.fromkeys(k for r in rows for k in r))
     path = Path(path)
-    with open(path, "w", newline="") as f:
+    with staged(path) as tmp, open(tmp, "w", newline="") as f:
         f.write(PREFIX + dumps(prov, sort_keys=True, default=str, nulls="all") + "\n")
         w = csv.writer(f)
         w.writerow(columns)

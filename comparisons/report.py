@@ -15,18 +15,28 @@ from base import outputs
 from base.errors import InputError
 from base.provenance import provenance, read_csv, write_csv
 
-__all__ = ["OutputError", "Report", "fmt", "md_table", "out_dir", "provenance", "read_csv", "write_csv"]
+__all__ = ["OutputError", "Report", "check_out_dir", "fmt", "md_table", "out_dir", "provenance", "read_csv",
+           "write_csv"]
 
 
 class OutputError(InputError):
     """The output directory cannot be used."""
 
 
-def out_dir(path, command="comparisons"):
+def out_dir(path, command="comparisons", name="--out"):
     """The study ``command``'s output directory ``path`` (created, or reused if it holds a result of
     the same study; :func:`base.outputs.result_dir`); returns a Path."""
     try:
-        return outputs.result_dir(path, command)
+        return outputs.result_dir(path, command, name)
+    except InputError as err:
+        raise OutputError(str(err)) from None
+
+
+def check_out_dir(path, command="comparisons", name="--out"):
+    """Check, creating nothing, that :func:`out_dir` would accept ``path`` (a study with several
+    outputs checks them all first: :func:`base.outputs.check_result_dir`)."""
+    try:
+        return outputs.check_result_dir(path, command, name)
     except InputError as err:
         raise OutputError(str(err)) from None
 
@@ -85,5 +95,5 @@ class Report:
 
     def write(self, directory):
         path = Path(directory) / "report.md"
-        path.write_text(self.text())
+        outputs.write_text(path, self.text())
         return path

@@ -16,9 +16,11 @@ finished result is moved into place; one run at a time may write to a directory 
 directory holding files is replaced only when asked (``force``), and a run that failed or was
 interrupted never replaces an older result (it goes to ``DIR.incomplete`` then).
 """
+import contextlib
 import fcntl
 import os
-import shutil
+import resource
+import sys
 from pathlib import Path
 
 import h5py
@@ -26,13 +28,16 @@ import meshio
 import numpy as np
 
 from base import outputs
-from base.errors import InputError
+from base.errors import InputError, WriteFailed
 from base.interrupt import deferred_interrupt
 from base.strict_json import dumps
 
 #: The files a run writes into its result directory (besides the marker, :data:`base.outputs.MARKER`).
 FILES = ("result.xdmf", "result.h5", "summary.json")
 COMMAND = "fem run"  # the command a result directory's marker names
+#: The cell data of a frame (:meth:`FrameWriter._write`).
+CELL_FIELDS = ("theta", "rho", "rho_unloaded", "sigma_r", "sigma_theta", "sigma_z", "Gamma0", "plastic",
+               "region")
 
 
 class ResultDir:
@@ -62,6 +67,8 @@ class ResultDir:
             parent.mkdir(parents=True, exist_ok=True)
             lock = open(parent / f".{final.name}.lock", "a")
         except OSError as err:
+            if outputs.is_disk_full(err):
+                raise outputs.disk_full_error(err, parent / f".{final.name}.lock") from None
             raise InputError(f"{name} '{out}': cannot write there ({err.strerror})") from None
         try:
             fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -69,17 +76,21 @@ class ResultDir:
             lock.close()
             raise InputError(f"{name} '{out}': another run is writing to it (lock {lock.name}); wait for "
                              f"it or choose another directory") from None
-        self._lock, self.final = lock, final
+        self._lock, self.final, self.dir = lock, final, None
         try:
             self._check(final, force, out, name)  # again, under the lock
             for stale in parent.glob(f".{final.name}.partial-*"):  # left by a killed run (we hold the lock)
                 if not stale.is_symlink() and stale.is_dir() and outputs.marker_command(stale) == COMMAND:
-                    shutil.rmtree(stale, ignore_errors=True)
+                    outputs.remove_result(stale, FILES)  # file by file: only what a run wrote
             self.dir = parent / f".{final.name}.partial-{os.getpid()}"
             self.dir.mkdir()
-            outputs.write_marker(self.dir, COMMAND)
-        except BaseException:
+            outputs.write_marker(self.dir, COMMAND, files=FILES)  # what it writes, for a later --force
+        except BaseException as err:
+            if getattr(self, "dir", None) is not None:
+                outputs.remove_result(self.dir, FILES)
             self._release()
+            if isinstance(err, OSError) and outputs.is_disk_full(err):
+                raise outputs.disk_full_error(err, self.dir) from None
             raise
 
     @staticmethod
@@ -115,7 +126,10 @@ class ResultDir:
                     aside = target.with_name(f".{target.name}.old-{os.getpid()}")
                     os.rename(target, aside)
                     os.rename(self.dir, target)
-                    shutil.rmtree(aside, ignore_errors=True)
+                    left = outputs.remove_result(aside, FILES)  # file by file: only what a run wrote
+                    if left:  # appeared since the check (under our lock): kept, and said so
+                        print(f"note: '{aside}' keeps {', '.join(left)}, which fem run did not write",
+                              file=sys.stderr)
                 else:
                     os.rename(self.dir, target)
                 return target
@@ -123,40 +137,142 @@ class ResultDir:
                 self._release()
 
     def abandon(self):
-        """Remove what was written (nothing to keep) and release the lock."""
-        shutil.rmtree(self.dir, ignore_errors=True)
-        self._release()
+        """Remove what was written (nothing to keep: file by file, :func:`base.outputs.remove_result`)
+        and release the lock; ``out`` keeps what it held."""
+        try:
+            outputs.remove_result(self.dir, FILES)
+        finally:
+            self._release()
+
+
+#: Bytes to keep free beside a frame's arrays: the HDF5 metadata of its datasets, and some room.
+FRAME_SLACK = 64 * 1024
+#: Bytes of the XDMF text (written when the file is closed) and of ``summary.json``, per frame.
+TEXT_PER_FRAME = 3 * 1024
+#: Room kept free on the file system in any case (the marker, the lock, what others write).
+MARGIN = 256 * 1024
+
+
+@contextlib.contextmanager
+def _hdf5_errors(path, writer=None):
+    """Within the block, a write of h5py/meshio that fails on a full disk is
+    :class:`base.errors.WriteFailed` naming ``path``, raised at the block's end: h5py reports a
+    failed write of a dataset not as an exception but as an "Exception ignored" message (with its
+    traceback) when the dataset's handle is released, and then goes on writing; those messages are
+    taken here instead of printed, from then on (the file is broken, each later release says so
+    again)."""
+    failed, hook, excepthook = [], sys.unraisablehook, sys.excepthook
+
+    def take(unraisable):
+        if outputs.is_disk_full(unraisable.exc_value):
+            failed.append(unraisable.exc_value)
+        else:
+            hook(unraisable)
+
+    def take_printed(kind, value, tb):  # Cython prints the traceback through sys.excepthook first
+        if outputs.is_disk_full(value):
+            failed.append(value)
+        else:
+            excepthook(kind, value, tb)
+
+    def restore():
+        sys.unraisablehook, sys.excepthook = hook, excepthook
+
+    sys.unraisablehook, sys.excepthook = take, take_printed
+    try:
+        yield
+    except (OSError, RuntimeError) as err:
+        if outputs.is_disk_full(err):
+            failed.append(err)
+        else:
+            restore()
+            raise
+    if not failed:
+        restore()
+        return
+    # the file is broken: the rest of its handles' messages are taken too, and its objects are kept
+    # (releasing one makes HDF5 close the file, which crashes the process)
+    if writer is not None:
+        writer.failed = True
+        _BROKEN.append(writer._writer)
+    raise outputs.disk_full_error(failed[0], path) from None
+
+
+#: HDF5 writers left broken by a full disk, kept until the process ends (:meth:`FrameWriter.discard`).
+_BROKEN = []
 
 
 class FrameWriter:
     """Writes frames as they come; :meth:`close` finishes the XDMF file (also after an error,
-    so that what was written stays readable)."""
+    so that what was written stays readable).
+
+    A full disk never reaches HDF5 (whose writer crashes the process when a write fails: "No
+    space left on device", then a segmentation fault): before each frame the room for it and for
+    the text written at the end is checked (:meth:`check_room`: the file system's free space and
+    the file-size limit, ``ulimit -f``) and a frame that would not fit is
+    :class:`base.errors.WriteFailed` (the run then writes nothing more and leaves nothing,
+    :func:`fem.scene_run.run`)."""
 
     def __init__(self, out, r0, region, left=None):
         self.dir = Path(out)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.times = []
-        self._writer = meshio.xdmf.TimeSeriesWriter(str(self.dir / "result.xdmf"))
-        # meshio's __enter__ opens the .h5 in the working directory; open it next to the .xdmf
-        # (the XDMF refers to it by base name)
-        self._writer.h5_filename = str(self.dir / "result.h5")
-        self._writer.h5_file = h5py.File(self._writer.h5_filename, "w")
-        pts = np.zeros((r0.size, 3))
-        pts[:, 0] = r0
-        left = np.arange(region.size) if left is None else np.asarray(left)
-        cells = [("line", np.c_[left, left + 1])]
-        self._writer.write_points_cells(pts, cells)
+        self.h5 = self.dir / "result.h5"
+        n_cells, n_points = region.size, r0.size
+        self.frame_bytes = 8 * (len(CELL_FIELDS) * n_cells + 2 * n_points)
+        self._open, self.failed = False, False  # failed: an HDF5 write failed (the disk filled)
+        self.check_room(8 * (5 * n_points + 2 * n_cells), "the mesh")
+        try:
+            self._writer = meshio.xdmf.TimeSeriesWriter(str(self.dir / "result.xdmf"))
+            # meshio's __enter__ opens the .h5 in the working directory; open it next to the .xdmf
+            # (the XDMF refers to it by base name)
+            self._writer.h5_filename = str(self.h5)
+            self._writer.h5_file = h5py.File(self._writer.h5_filename, "w")
+            self._open = True
+            pts = np.zeros((r0.size, 3))
+            pts[:, 0] = r0
+            left = np.arange(region.size) if left is None else np.asarray(left)
+            cells = [("line", np.c_[left, left + 1])]
+            with _hdf5_errors(self.h5, self):
+                self._writer.write_points_cells(pts, cells)
+        except (OSError, RuntimeError) as err:
+            if outputs.is_disk_full(err):
+                raise outputs.disk_full_error(err, self.h5) from None
+            raise
         self._region = region.astype(np.int64)
-        self._open = True
         self.last = None  # (t, u, theta) of the last frame written
         self.interrupt = None
+
+    def check_room(self, nbytes, what):
+        """Refuse (:class:`base.errors.WriteFailed`) to write ``nbytes`` more into ``result.h5`` when
+        the file system, or the file-size limit, has not room for them, the HDF5 metadata and the text
+        files written at the end."""
+        text = TEXT_PER_FRAME * (len(self.times) + 2)
+        need = nbytes + FRAME_SLACK + text
+        try:
+            st = os.statvfs(self.dir)
+            free = st.f_bavail * st.f_frsize
+            size = self.h5.stat().st_size if self.h5.exists() else 0
+        except OSError:
+            return
+        soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        why = None
+        if need + MARGIN > free:
+            why = f"{free / 1e6:.4g} MB are free on its file system"
+        elif soft != resource.RLIM_INFINITY and max(size + nbytes + FRAME_SLACK, text) > soft:
+            why = f"the file-size limit (ulimit -f) is {soft / 1e6:.4g} MB"
+        if why is not None:
+            raise WriteFailed(f"cannot write {what} of the FE result into '{self.h5}': it needs about "
+                              f"{(need + MARGIN) / 1e6:.4g} MB more and {why}; the run is stopped and its "
+                              f"files removed (free some space, or raise fem.output_every)")
 
     def write(self, t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic):
         """Write one frame; a Ctrl-C waits until the frame is whole. ``interrupt`` (a
         :class:`base.interrupt.deferred_interrupt` around the whole run, set by
         :func:`fem.scene_run.run`) is checked after each frame: a Ctrl-C during the compiled steps
         surfaces here, between frames."""
-        with deferred_interrupt():
+        self.check_room(self.frame_bytes, f"frame {len(self.times) + 1}")
+        with deferred_interrupt(), _hdf5_errors(self.h5, self):
             self._write(t, u, v, theta, rho, rho_unloaded, sig, Gamma0, plastic)
         if self.interrupt is not None:
             self.interrupt.check()
@@ -172,9 +288,24 @@ class FrameWriter:
         self.last = (float(t), np.array(u, dtype=float), np.array(theta, dtype=float))
 
     def close(self):
+        """Finish the XDMF file and close the HDF5 file (a full disk: :class:`WriteFailed`)."""
         if self._open:
-            self._writer.__exit__(None, None, None)
             self._open = False
+            with _hdf5_errors(self.dir / "result.xdmf", self):
+                self._writer.__exit__(None, None, None)
+
+    def discard(self):
+        """Close the files without finishing them (their directory is about to be removed). An HDF5
+        file left in a failed state (a write that failed although the room was checked: the disk
+        filled meanwhile) would crash the process when the HDF5 library closes it at exit: the
+        process then ends without closing it (:data:`base.outputs.EXIT_AT_ONCE`)."""
+        if self._open:
+            self._open = False
+            if self.failed:  # closing it would crash HDF5 now (a segmentation fault), and so at exit
+                outputs.EXIT_AT_ONCE = True
+                return
+            with contextlib.suppress(Exception), _hdf5_errors(self.h5):
+                self._writer.h5_file.close()
 
     def write_summary(self, summary, scene_dict, complete=True):
         """``summary.json`` (strict JSON, :func:`base.strict_json.dumps`): a complete run's summary must
@@ -182,4 +313,5 @@ class FrameWriter:
         data = dict(summary)
         data["scene"] = scene_dict
         data["times"] = list(self.times)
-        (self.dir / "summary.json").write_text(dumps(data, indent=2, nulls="none" if complete else "all"))
+        text = dumps(data, indent=2, nulls="none" if complete else "all")
+        outputs.write_text(self.dir / "summary.json", text)

@@ -10,6 +10,7 @@ with ``"ended_by": "error"`` (and ``"error"``) or ``"interrupted"``.
 import os
 import sys
 
+from base.errors import WriteFailed
 from base.interrupt import deferred_interrupt, plain_interrupt
 from lumped.scene import Scene
 
@@ -41,10 +42,14 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
         print(f"fem: {plan.estimate.describe()}", file=sys.stderr)
     place = ResultDir(out, force=force) if out is not None else None
     try:
+        if place is not None:
+            check_output_space(plan, place.dir)
         writer = FrameWriter(place.dir, model.r0, model.region, model.left) if place is not None else None
-    except BaseException:
+    except BaseException as err:
         if place is not None:
             place.abandon()
+            if isinstance(err, WriteFailed):
+                raise _named(err, place) from None
         raise
     options = {"progress": progress, "integrator": plan.integrator, "t_max": plan.t_max}
     if writer is None:
@@ -54,6 +59,9 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
         writer.interrupt = interrupt
         try:
             result = integrate(model, plan.settings, writer=writer, **options)
+        except WriteFailed as err:  # a full disk: nothing of the run is kept (the older result stays)
+            _discard(writer, place)
+            raise _named(err, place) from None
         except FemRunError as err:
             summary = partial_summary(model, writer, "error", error=str(err), t_end=err.t)
             _keep(writer, scene, place, summary, err)
@@ -65,11 +73,31 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
             _keep(writer, scene, place, partial_summary(model, writer, "error", error=f"stopped by {err!r}"))
             raise
         writer.interrupt = None
-        writer.close()
-        writer.write_summary(result.summary(), scene.to_dict())
+        try:
+            writer.close()
+            writer.write_summary(result.summary(), scene.to_dict())
+        except WriteFailed as err:
+            _discard(writer, place)
+            raise _named(err, place) from None
         place.finish(complete=True)
         interrupt.pending = False  # a Ctrl-C after the last step: the result is complete and kept
     return result
+
+
+def check_output_space(plan, directory):
+    """Refuse (:class:`base.errors.WriteFailed`) a run whose frames, to the end it is expected to
+    reach, would not fit on the file system of ``directory`` (or under the file-size limit):
+    before its first step (:class:`fem.output.FrameWriter` checks each frame again)."""
+    import math
+
+    from base import outputs
+
+    est = plan.estimate
+    per_frame = est.output / max(est.frames, 1)
+    steps = min(est.steps_expected, est.steps)
+    frames = (steps // plan.settings.output_every + 2) if math.isfinite(steps) else est.frames
+    outputs.check_space(directory, per_frame * frames, f"the FE result (~{frames:.3g} frames expected, "
+                        f"fem.output_every = {plan.settings.output_every})")
 
 
 def partial_summary(model, writer, ended_by, **extra):
@@ -89,11 +117,30 @@ def partial_summary(model, writer, ended_by, **extra):
 
 
 def _keep(writer, scene, place, summary, err=None):
-    """Finish the files of a run that did not complete and move them into place."""
+    """Finish the files of a run that did not complete and move them into place (a full disk
+    meanwhile: nothing is kept, :class:`base.errors.WriteFailed`)."""
     with deferred_interrupt():
         writer.interrupt = None
-        writer.close()
-        writer.write_summary(summary, scene.to_dict(), complete=False)
+        try:
+            writer.close()
+            writer.write_summary(summary, scene.to_dict(), complete=False)
+        except WriteFailed as err:
+            _discard(writer, place)
+            raise _named(err, place) from None
         where = place.finish(complete=False)
     if err is not None:
         err.out = str(where)
+
+
+def _named(err, place):
+    """``err`` naming the result directory asked for, not the hidden one the run wrote into."""
+    return WriteFailed(str(err).replace(str(place.dir), str(place.final)))
+
+
+def _discard(writer, place):
+    """A full disk: close the files unfinished and remove them, file by file; ``out`` keeps what it
+    held before the run."""
+    with deferred_interrupt():
+        writer.interrupt = None
+        writer.discard()
+        place.abandon()

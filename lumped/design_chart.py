@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
 from base import provenance as prov
 from base.errors import InputError
 from base.progress import progress_bar
@@ -195,7 +196,7 @@ def plot(rows, path, title):
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    fig.savefig(path)
+    outputs.save_figure(fig, path)
     plt.close(fig)
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
 from base import provenance as prov
 from base.progress import progress_bar
 
@@ -138,7 +139,7 @@ def plot(n, rows, path):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path)
+    outputs.save_figure(fig, path)
     plt.close(fig)
 
 

@@ -168,3 +168,134 @@ def test_every_output_file_refuses_an_empty_path_and_a_directory(workdir, inputs
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, (command, target, err)
     assert what in err, (command, target, err)
     assert snapshot(workdir) == before
+
+
+# -- an output is never what the command reads; a store persists; --force removes file by file ------
+@pytest.fixture
+def readable(inputs, tmp_path):
+    """The inputs fixture's result and store, a spec whose base scene is a copy of the user's (so
+    that a refusal that fails could only hurt the copy), and a study's result directory."""
+    import shutil
+
+    from sweep_fake import write_spec
+
+    src = tmp_path / "in"
+    shutil.copy(ROOT / "scenes" / "default.toml", src / "base.toml")
+    spec = write_spec(src / "own.toml", [0.1, 0.2], periods_us=[20])
+    spec.write_text(spec.read_text().replace(f'"{ROOT / "scenes" / "default.toml"}"', '"base.toml"'))
+    png = src / "s.png"  # the store given a picture's name
+    shutil.copy(inputs["STORE"], png)
+    return {**inputs, "SPEC": str(spec), "BASE": str(src / "base.toml"), "PNGSTORE": str(png)}
+
+
+#: (argv, the output that is one of its inputs, words of the refusal)
+AS_INPUT = {
+    "sweep-plot over its store": (["comparisons", "sweep-plot", "PNGSTORE", "--x", "pulse.amplitude", "--z",
+                                   "rho_end", "--out", "PNGSTORE"], "the store being plotted"),
+    "sweep-export over its store": (["comparisons", "sweep-export", "STORE", "--csv", "STORE", "--force"],
+                                    "the store being exported"),
+    "sweep-export over its spec": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv", "SPEC"],
+                                   "the spec"),
+    "sweep-export over the spec's scene": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv",
+                                            "BASE"], "the spec's base scene"),
+    "sweep-export over another store": (["comparisons", "sweep-export", "STORE", "--csv", "PNGSTORE"],
+                                        "SQLite file"),
+    "sweep-plot over another store": (["comparisons", "sweep-plot", "STORE", "--x", "pulse.amplitude", "--z",
+                                       "rho_end", "--out", "PNGSTORE"], "SQLite file"),
+    "sweep --store over its spec": (["comparisons", "sweep", "SPEC", "--store", "SPEC", "--model",
+                                     "sweep_fake:fake_model"], "the spec"),
+    "sweep --store over the spec's scene": (["comparisons", "sweep", "SPEC", "--store", "BASE", "--model",
+                                             "sweep_fake:fake_model"], "the spec's base scene"),
+    "fem render over its result": (["fem", "render", "RESULT", "--out", "RESULT/result.h5"], "result.h5"),
+    "sweep-export over a result's file": (["comparisons", "sweep-export", "STORE", "--csv",
+                                           "RESULT/summary.json"], "a result of 'fem run'"),
+    "sweep-export over a result's marker": (["comparisons", "sweep-export", "STORE", "--csv",
+                                             f"RESULT/{MARKER}"], "a result of 'fem run'"),
+}
+
+
+@pytest.mark.parametrize("case", AS_INPUT)
+def test_an_output_is_never_what_the_command_reads_nor_a_store_or_result_file(workdir, readable, capsys,
+                                                                                case):
+    """Any output path (--out, --csv, --store) that is the command's own store, spec, scene or
+    result, another store, or a file a result directory's marker records, is refused (exit 2)
+    before anything is written."""
+    argv, words = AS_INPUT[case]
+    argv = [readable.get(a, a) for a in argv]
+    argv = [a.replace("RESULT/", readable["RESULT"] + "/") for a in argv]
+    before = snapshot(workdir)
+    code, _, err = call(capsys, argv)
+    assert code == 2, (case, err)
+    assert err.startswith("error: ") and err.count("\n") == 1 and words in err, (case, err)
+    assert snapshot(workdir) == before
+
+
+def test_a_derived_name_replaces_only_what_the_tool_drew(workdir, inputs, capsys):
+    """``fem render R --out pic.png`` derives ``pic_profiles.png``: a file of the user's of that name is
+    refused (exit 2, nothing drawn); one the tool drew (its PNG metadata) is replaced."""
+    pic = workdir / "top" / "pic.png"
+    prof = workdir / "top" / "pic_profiles.png"
+    prof.write_bytes(b"\x89PNG\r\n\x1a\n the user's own picture")
+    argv = ["fem", "render", inputs["RESULT"], "--out", str(pic), "--no-reference"]
+    before = snapshot(workdir)
+    code, _, err = call(capsys, argv)
+    assert code == 2 and "pic_profiles.png" in err and "not written by this tool" in err, err
+    assert snapshot(workdir) == before
+    prof.unlink()
+    assert call(capsys, argv)[0] == 0
+    drawn = prof.read_bytes()
+    assert b"pulsecompact fem render" in drawn[:4096]
+    assert call(capsys, argv)[0] == 0  # its own drawing: replaced
+    assert prof.read_bytes() != b"" and b"pulsecompact fem render" in prof.read_bytes()[:4096]
+
+
+@pytest.mark.parametrize("store", [":memory:", "file:u.sqlite?mode=memory", "file:u.sqlite", "FILE:x.db",
+                                   "sub/"])
+@pytest.mark.parametrize("command", ["sweep", "uniformity"])
+def test_a_store_must_persist(workdir, capsys, store, command):
+    """``--store :memory:`` and SQLite URIs would run and keep nothing: refused (exit 2) before
+    anything is created, by the sweep and by the studies on the engine."""
+    from sweep_fake import write_spec
+
+    (workdir / "top" / "work" / "sub").mkdir()
+    spec = write_spec(workdir / "top" / "spec.toml", [0.1], periods_us=[20])
+    argv = {"sweep": ["comparisons", "sweep", str(spec), "--model", "sweep_fake:fake_model"],
+            "uniformity": ["comparisons", "uniformity", "--periods", "10", "--rods", "0", "--shells", "1.5",
+                           "--powders", "AM", "--elements", "8", "--out", str(workdir / "top" / "o")]}[command]
+    before = snapshot(workdir)
+    code, _, err = call(capsys, argv + ["--store", store, "--workers", "1"])
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
+    assert "must persist" in err or "directory" in err, err
+    assert snapshot(workdir) == before
+
+
+def test_force_removes_only_what_the_tool_wrote_file_by_file(workdir, capsys):
+    """A directory of the user's put where a result file was (``R/result.h5``) is refused by
+    ``--force`` and survives; what a result is removed with is its marker's files, one by one."""
+    from base.outputs import remove_result, write_marker
+
+    res = workdir / "top" / "res"
+    argv = [a.replace("OUT", str(res)) for a in DIR_COMMANDS["fem run --force"]]
+    assert call(capsys, argv)[0] == 0
+    assert set(json.loads((res / MARKER).read_text())["files"]) == {"result.xdmf", "result.h5", "summary.json"}
+    (res / "result.h5").unlink()
+    (res / "result.h5").mkdir()
+    (res / "result.h5" / "mine.txt").write_text("the user's")
+    before = snapshot(workdir)
+    code, _, err = call(capsys, argv)
+    assert code == 2 and "'result.h5' is a directory" in err, err
+    assert snapshot(workdir) == before
+    # the removal itself: the recorded regular files and the marker go, the user's directory stays
+    d = workdir / "top" / "made"
+    d.mkdir()
+    write_marker(d, "fem run", files=["result.h5", "summary.json"])
+    (d / "summary.json").write_text("{}")
+    (d / "result.h5").mkdir()
+    (d / "result.h5" / "mine.txt").write_text("the user's")
+    assert remove_result(d, ["result.xdmf"]) == ["result.h5"]
+    assert (d / "result.h5" / "mine.txt").read_text() == "the user's" and not (d / "summary.json").exists()
+    (d / "result.h5" / "mine.txt").unlink()
+    (d / "result.h5").rmdir()
+    write_marker(d, "fem run", files=["a.csv"])
+    (d / "a.csv").write_text("x")
+    assert remove_result(d, []) == [] and not d.exists()

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
+
 from . import study as at
 
 #: (figure, curve index, key, values SI) of the FE points.
@@ -87,6 +89,6 @@ def plot(rows, directory):
         ax.legend(fontsize=6)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "atlas_figures.png", dpi=110)
+    outputs.save_figure(fig, Path(directory) / "atlas_figures.png", dpi=110)
     plt.close(fig)
     return "atlas_figures.png"

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
 from lumped.groups import features, score
 
 from ..crosscheck.causes import CAUSES
@@ -79,7 +80,7 @@ def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
                 axs[0].text(0.5, 0.5, str(err), ha="center", transform=axs[0].transAxes, wrap=True)
             fig.tight_layout()
             f = f"atlas_{k}_{p}.png"
-            fig.savefig(Path(directory) / f, dpi=100)
+            outputs.save_figure(fig, Path(directory) / f, dpi=100)
             plt.close(fig)
             files.append(f)
     return files
@@ -144,7 +145,7 @@ def plot_collapse(rows, crit, directory):
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "atlas_collapse.png", dpi=100)
+    outputs.save_figure(fig, Path(directory) / "atlas_collapse.png", dpi=100)
     plt.close(fig)
     return "atlas_collapse.png"
 

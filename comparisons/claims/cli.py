@@ -10,6 +10,7 @@ from base.progress import show_progress
 
 from .. import report as rep
 from ..errors import BadInput
+from ..sweeps.store import store_arg
 
 
 def add_parser(sub):
@@ -22,7 +23,7 @@ def add_parser(sub):
                    help="a small grid and coarse meshes (a smoke test of the pipeline, not a result)")
     p.add_argument("--elements", type=int, default=None,
                    help="powder elements of the finer FE mesh across a layer of R0 (default 40; quick 8)")
-    p.add_argument("--store", default=None, help="the sweep store (default DIR/store.sqlite)")
+    p.add_argument("--store", default=None, type=store_arg, help="the sweep store (default DIR/store.sqlite)")
     p.add_argument("--json", action="store_true", help="print the verdicts as JSON")
     add_runner_options(p, "FE points")
     p.set_defaults(func=main)

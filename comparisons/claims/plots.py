@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
+
 R0 = 10e-3
 US = 1e-6
 TITLES = {1: "threshold amplitude p_m0(T)", 3: "rho_end(r_m)", 4: "rho_end(T), rods", 5: "rho_end(T), shells",
@@ -68,7 +70,7 @@ def plot_figure(n, data, path):
                      "or at the bottom: FE refused)", fontsize=8)
     axs[1].set_title(f"Fig. {n}: {TITLES[n]}, one pulse", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    outputs.save_figure(fig, path)
     plt.close(fig)
     return path
 

@@ -4,6 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
+
 from ..fem_view import density_history, theta_profile
 from . import causes
 
@@ -50,7 +52,7 @@ def plot(cc, directory):
         a.set_xlim(0, t_hi * 1e6)
     fig.suptitle(sc.title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "crosscheck_history.png", dpi=120)
+    outputs.save_figure(fig, Path(directory) / "crosscheck_history.png", dpi=120)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
@@ -65,7 +67,7 @@ def plot(cc, directory):
     ax.grid(alpha=0.3)
     ax.set_title(sc.title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "crosscheck_theta.png", dpi=120)
+    outputs.save_figure(fig, Path(directory) / "crosscheck_theta.png", dpi=120)
     plt.close(fig)
 
 
@@ -114,5 +116,5 @@ def plot_causes(cc, directory):
     a2.grid(alpha=0.3, axis="y")
     fig.suptitle(sp.scene.title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "crosscheck_causes.png", dpi=120)
+    outputs.save_figure(fig, Path(directory) / "crosscheck_causes.png", dpi=120)
     plt.close(fig)

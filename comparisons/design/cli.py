@@ -9,6 +9,7 @@ from base.progress import show_progress
 from base.strict_json import dumps
 
 from .. import report as rep
+from ..sweeps.store import store_arg
 from .report import lines, write
 from .study import MAX_RUNS, check_tol, fe_design, lumped_design
 
@@ -31,7 +32,8 @@ def add_parser(sub):
     p.add_argument("--max-runs", type=positive_int, default=MAX_RUNS,
                    help=f"most FE runs (>= 3; default {MAX_RUNS})")
     p.add_argument("--out", default="out/design", help="output directory (default out/design)")
-    p.add_argument("--store", default=None, help="SQLite store of the FE runs (default OUT/store.sqlite)")
+    p.add_argument("--store", default=None, type=store_arg,
+                   help="SQLite store of the FE runs (default OUT/store.sqlite)")
     add_runner_options(p, what="FE runs")
     add_common(p, quiet=False)  # --set, --json
     p.set_defaults(func=main)

@@ -4,6 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
+from base import outputs
+
 
 def plot(d, scene, directory):
     """``design_rho_pm.png``: ``rho_end(p_m)`` of both models around the answer (and, with the period
@@ -53,5 +55,5 @@ def plot(d, scene, directory):
         a2.legend(fontsize=7)
     fig.suptitle(scene.title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(Path(directory) / "design_rho_pm.png", dpi=120)
+    outputs.save_figure(fig, Path(directory) / "design_rho_pm.png", dpi=120)
     plt.close(fig)

@@ -11,6 +11,7 @@ from base.strict_json import dumps
 from .. import report as rep
 from ..errors import BadInput
 from ..sweeps.cli import add_runner_options
+from ..sweeps.store import store_arg
 from .report import outcome, write
 from .runs import TIME_LIMIT_S
 from .study import CASES, POWDERS, build_cases, model_target, rows_of
@@ -19,7 +20,8 @@ from .study import CASES, POWDERS, build_cases, model_target, rows_of
 def add_parser(sub):
     p = sub.add_parser("stability", help="stiff and extreme cases by both models, each under a time limit")
     p.add_argument("--out", default="out/stability", help="output directory (default out/stability)")
-    p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
+    p.add_argument("--store", default=None, type=store_arg,
+                    help="SQLite store (default OUT/store.sqlite; resumable)")
     p.add_argument("--time-limit", type=float, default=TIME_LIMIT_S,
                    help=f"wall-clock seconds per model and case (default {TIME_LIMIT_S:g})")
     p.add_argument("--powders", default=",".join(POWDERS), help="powders (default %(default)s)")

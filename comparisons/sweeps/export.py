@@ -2,15 +2,14 @@
 (:func:`check_export_target`)."""
 import csv
 import json
-import os
-import tempfile
 from pathlib import Path
 
 from base import outputs
+from base.errors import InputError
 from base.provenance import cell
 from base.units import DIMENSION, HUMAN, to_human
 
-from .store import StoreError, is_sqlite
+from .store import StoreError
 
 META = ["model", "status", "error", "runtime_s", "attempts", "model_version", "scene_hash", "case_key"]
 
@@ -42,18 +41,34 @@ def _human(dimension):
         to_human(v, dimension) if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
 
 
-def check_export_target(out, store_path, force=False):
-    """Refuse to write an export over its own store (or its WAL/journal files), ever, and over any
-    other SQLite file unless ``force``."""
-    out, store_path = outputs.output_file(out, "--csv"), Path(store_path)
-    own = [store_path] + [store_path.with_name(store_path.name + s) for s in ("-wal", "-shm", "-journal")]
-    if any(out.exists() and p.exists() and os.path.samefile(out, p) for p in own) or (
-            out.resolve() in [p.resolve() for p in own]):
-        raise StoreError(f"'{out}' is the store being exported (or one of its files): "
-                         f"give another output file")
-    if out.exists() and is_sqlite(out) and not force:
-        raise StoreError(f"'{out}' is an SQLite file (a store?): not overwritten; give another output file, "
-                         f"or --force to replace it")
+def spec_inputs(spec):
+    """``{what: path}`` of the files a spec makes a command read: the spec and its base scene
+    (:func:`base.outputs.check_not_input`); empty without a spec."""
+    if spec is None:
+        return {}
+    import tomllib
+
+    out = {"the spec": spec}
+    try:
+        with open(spec, "rb") as f:
+            base = tomllib.load(f).get("base")
+    except (OSError, ValueError):
+        return out  # the spec's own loader says what is wrong with it
+    if isinstance(base, str) and base.strip():
+        out["the spec's base scene"] = Path(spec).parent / base
+    return out
+
+
+def check_export_target(out, store_path, force=False, spec=None):
+    """Refuse to write an export over what it reads, ever: its own store (or the store's WAL/journal
+    files), its spec and the spec's base scene; and over any other SQLite file unless ``force``
+    (:func:`base.outputs.output_file`). Returns the output as a Path."""
+    try:
+        inputs = {"the store being exported": store_path, **spec_inputs(spec)}
+        return outputs.output_file(out, "--csv", inputs=inputs, sqlite_ok=force)
+    except InputError as err:
+        hint = "; or --force to replace it" if "SQLite" in str(err) and not force else ""
+        raise StoreError(f"{err}{hint}") from None
 
 
 def export_csv(store, out, model=None, cases=None, units="si", force=False):
@@ -89,23 +104,9 @@ def export_csv(store, out, model=None, cases=None, units="si", force=False):
     human = units == "human"
     ax = [_human(DIMENSION.get(k) if human else None) for k in axis_cols]
     rs = [_human(RESULT_DIMENSION.get(k) if human else None) for k in result_cols]
-    out = Path(out)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            _write_rows(csv.writer(f), rows, axis_cols, result_cols, result_names, ax, rs)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with outputs.staged(out) as tmp, open(tmp, "w", newline="") as f:  # whole or not at all
+        _write_rows(csv.writer(f), rows, axis_cols, result_cols, result_names, ax, rs)
     return len(rows)
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _write_rows(w, rows, axis_cols, result_cols, result_names, ax, rs):

@@ -234,7 +234,7 @@ def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, con
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = outputs.output_file(out, "--out", SUFFIXES)
+    out = outputs.output_file(out, "--out", SUFFIXES, inputs={"the store being plotted": store})
     if y is not None and color is not None:
         raise BadInput("--color applies to line plots (without --y)")
     keys = (x, y) if y else ((x, color) if color else (x,))
@@ -250,9 +250,7 @@ def sweep_plot(store, x, z, out, y=None, color=None, model=None, where=None, con
     ax.set_title(title or (f"{z}" + (f" ({filt})" if filt else "")), fontsize=9)
     fig.tight_layout()
     try:
-        fig.savefig(out, dpi=120)
-    except OSError as err:
-        raise BadInput(f"cannot write '{out}': {err.strerror or err}") from None
+        outputs.save_figure(fig, out, "sweep-plot", dpi=120)  # whole or not at all
     finally:
         plt.close(fig)
     return len(pts)

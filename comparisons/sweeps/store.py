@@ -22,13 +22,15 @@ import sqlite3
 import time
 from pathlib import Path
 
-from base.errors import InputError
+from base import outputs
+from base.errors import InputError, WriteFailed
 
 from .schema import MIGRATE_1_2, SCHEMA, SCHEMA_VERSION
 
 STALE_S = 60.0  # a run whose heartbeat is older than this is dead (its claims are free)
 
-SQLITE_MAGIC = b"SQLite format 3\x00"
+#: What a store path may not be: SQLite's in-memory and temporary databases keep nothing.
+NOT_PERSISTENT = (":memory:",)
 
 
 class StoreError(InputError):
@@ -39,12 +41,64 @@ def _now():
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
-def is_sqlite(path):
+is_sqlite = outputs.is_sqlite  # a regular file that starts as SQLite does (never reads a terminal)
+
+
+def check_store_path(path, name="store"):
+    """Refuse (:class:`StoreError`) a store path that does not name a file that persists: empty (an
+    unset variable), SQLite's ``:memory:``, a ``file:`` URI (``file:u.sqlite?mode=memory``: the
+    tool opens plain paths only), a path ending in a separator, a symbolic link loop. Returns it as
+    a Path."""
+    text = "" if path is None else str(path)
+    if not text.strip():
+        raise StoreError(f"the {name} path is empty (an unset variable?): give a file name")
+    if text in NOT_PERSISTENT or text.lower().startswith("file:"):
+        raise StoreError(f"{name} '{text}' is not a file: a store must persist on disk (SQLite's "
+                         f"in-memory databases and URIs are refused); give a file name such as "
+                         f"out/sweep.sqlite")
+    if text.endswith(os.sep) or Path(text).is_dir():
+        raise StoreError(f"{name} '{text}' is a directory, not a file")
+    try:
+        outputs.resolve(text, name)
+    except InputError as err:
+        raise StoreError(str(err)) from None
+    return Path(text)
+
+
+def store_arg(text):
+    """argparse type of every ``--store``: :func:`check_store_path` while the arguments are parsed
+    (before a command creates anything)."""
+    import argparse
+
+    try:
+        return str(check_store_path(text, "store"))
+    except StoreError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _full(err):
+    """Whether an SQLite error is a write that failed: the disk full (``SQLITE_FULL``), or an I/O
+    error writing (``SQLITE_IOERR_*``: what SQLite makes of ``EFBIG``, the file-size limit)."""
+    name = getattr(err, "sqlite_errorname", "") or ""
+    return (getattr(err, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or name.startswith("SQLITE_IOERR")
+            or "disk is full" in str(err) or "disk I/O error" in str(err))
+
+
+def _uri(path, **query):
+    """The SQLite URI of a plain file path (``mode=ro``, ``immutable=1``, ...)."""
+    from urllib.parse import quote
+
+    return f"file:{quote(str(Path(path).absolute()))}?" + "&".join(f"{k}={v}" for k, v in query.items())
+
+
+def _wal_mode(path):
+    """Whether the database file ``path`` is in WAL mode (its header's read/write versions are 2)."""
     try:
         with open(path, "rb") as f:
-            return f.read(16) == SQLITE_MAGIC
+            head = f.read(20)
     except OSError:
         return False
+    return len(head) == 20 and head[18] == 2 and head[19] == 2
 
 
 def pid_alive(pid):
@@ -61,21 +115,26 @@ def pid_alive(pid):
 
 
 class Store:
-    def __init__(self, path, create=True):
-        if not str(path).strip():
-            raise StoreError("the store path is empty (an unset variable?): give a file name")
-        self.path = Path(path)
-        if self.path.is_dir():
-            raise StoreError(f"store '{self.path}' is a directory, not a file")
+    """A sweep store. ``create``: create the file if it is missing (a sweep); else it must exist.
+    ``readonly`` (default: ``not create``, what the readers use: export, plot, dry run): open it
+    read-only, writing nothing beside it (no ``-wal``, ``-shm`` or journal file, no schema upgrade),
+    so that a store in a read-only directory, a read-only store file, or another user's store
+    can be read."""
+
+    def __init__(self, path, create=True, readonly=None):
+        self.path = check_store_path(path)
+        self.readonly = (not create) if readonly is None else bool(readonly)
         if not create and not self.path.is_file():
             raise StoreError(f"store '{self.path}' not found")
         if create and not self.path.parent.is_dir():
             raise StoreError(f"cannot create store '{self.path}': directory '{self.path.parent}' "
                              f"does not exist")
+        self._made = not self.path.exists()
         try:
             # autocommit: every transaction below is explicit (BEGIN IMMEDIATE takes the write lock
             # before reading, so two drivers claiming cases at once wait for each other, in turn)
-            self.db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            self.db = self._connect_readonly() if self.readonly else sqlite3.connect(
+                self.path, timeout=60.0, isolation_level=None)
         except sqlite3.DatabaseError as err:
             raise StoreError(f"'{self.path}' is not a usable SQLite store: {err}") from None
         try:
@@ -92,7 +151,12 @@ class Store:
             raise StoreError(f"store '{self.path}' has schema version {version}, this code reads "
                              f"{SCHEMA_VERSION}")
         if not tables and not create:
+            self.db.close()
             raise StoreError(f"'{self.path}' is an empty file, not a sweep store")
+        self._tables, self._columns = tables, None
+        if self.readonly:
+            self._columns = {r[1] for r in self.db.execute("PRAGMA table_info(cases)")}
+            return
         if version != SCHEMA_VERSION:
             try:
                 with self.transaction():
@@ -104,8 +168,17 @@ class Store:
                             self.db.execute(stmt)
                     self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
             except sqlite3.DatabaseError as err:
+                self.db.close()
                 what = "create" if not tables else f"upgrade (schema {version} to {SCHEMA_VERSION})"
+                if _full(err):
+                    self._remove_if_made()  # a store this run made is not left half made
+                    raise WriteFailed(f"cannot {what} store '{self.path}': {err} (the disk full, or "
+                                      f"the file-size limit?)") from None
                 raise StoreError(f"cannot {what} store '{self.path}': {err}") from None
+            except WriteFailed:
+                self.db.close()
+                self._remove_if_made()
+                raise
         try:
             # WAL with synchronous=NORMAL: a committed row survives the process being killed at any
             # point (only an OS crash or power loss could drop the last commits), and a commit costs
@@ -114,6 +187,30 @@ class Store:
                 self.db.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.OperationalError:
             pass  # e.g. a file system without shared memory: keep the rollback journal
+
+    def _remove_if_made(self):
+        """Remove the store file (and SQLite's files beside it) if this object created it."""
+        if self._made:
+            for suffix in ("", *outputs.SQLITE_SIDECARS):
+                Path(f"{self.path}{suffix}").unlink(missing_ok=True)
+
+    def _connect_readonly(self):
+        """A read-only connection that creates no file: a WAL store in use (its ``-wal`` file is
+        there) is read as SQLite's readers do, sharing the writer's index (``mode=ro``); a store that
+        no connection has open is read as it lies on disk (``immutable=1``: nothing to create, also
+        in a read-only directory)."""
+        wal = Path(f"{self.path}-wal")
+        if wal.exists() or not _wal_mode(self.path):
+            try:
+                db = sqlite3.connect(_uri(self.path, mode="ro"), uri=True, timeout=60.0, isolation_level=None)
+                db.execute("SELECT count(*) FROM sqlite_master").fetchone()
+                return db
+            except sqlite3.OperationalError as err:
+                if wal.exists() and wal.stat().st_size > 0:
+                    raise StoreError(f"store '{self.path}' has commits in '{wal.name}' that cannot be read "
+                                     f"without write access to its directory ({err}): read it where it "
+                                     f"can be written, or copy the store and its -wal file") from None
+        return sqlite3.connect(_uri(self.path, mode="ro", immutable=1), uri=True, isolation_level=None)
 
     def _check_integrity(self):
         """Refuse (:class:`StoreError`) a file that is not SQLite or whose pages are damaged
@@ -128,6 +225,10 @@ class Store:
             raise StoreError(f"store '{self.path}' is damaged (SQLite quick_check: {first}); it is "
                              f"not read or written: restore it from a copy, or start a new store")
 
+    def _column(self, name):
+        """``name``, or ``NULL`` where a store of the first schema, read without its upgrade, lacks it."""
+        return name if self._columns is None or name in self._columns else f"NULL AS {name}"
+
     def close(self):
         self.db.close()
 
@@ -140,13 +241,23 @@ class Store:
     @contextlib.contextmanager
     def transaction(self):
         """One write transaction (the write lock is taken at its start)."""
-        self.db.execute("BEGIN IMMEDIATE")
         try:
-            yield self.db
-        except BaseException:
-            self.db.execute("ROLLBACK")
-            raise
-        self.db.execute("COMMIT")
+            self.db.execute("BEGIN IMMEDIATE")
+            try:
+                yield self.db
+            except BaseException:
+                with contextlib.suppress(sqlite3.Error):
+                    self.db.execute("ROLLBACK")
+                raise
+            self.db.execute("COMMIT")
+        except sqlite3.OperationalError as err:
+            if not _full(err):
+                raise
+            with contextlib.suppress(sqlite3.Error):
+                self.db.execute("ROLLBACK")
+            raise WriteFailed(f"cannot write the store '{self.path}': {err} (the disk full, or the file-size "
+                              f"limit?); what was committed before is kept: free some space and run the "
+                              f"same command again to resume") from None
 
     # -- runs ---------------------------------------------------------------------------------
     def start_run(self, spec, model, backend, n_cases, model_version=None):
@@ -182,8 +293,8 @@ class Store:
     # -- versions -----------------------------------------------------------------------------
     def versions(self, model):
         """{model_version: number of rows} of ``model`` (``None``: rows older than versions)."""
-        rows = self.db.execute("SELECT model_version, count(*) FROM cases WHERE model = ? "
-                               "GROUP BY model_version", (model,))
+        version = self._column("model_version")
+        rows = self.db.execute(f"SELECT {version}, count(*) FROM cases WHERE model = ? GROUP BY 1", (model,))
         return dict(rows.fetchall())
 
     def check_version(self, model, version, allow_mixed=False):
@@ -205,6 +316,8 @@ class Store:
     def claimed(self, model):
         """{(case_key, scene_hash): run_id} of the cases of ``model`` claimed by live runs."""
         host, alive, out = socket.gethostname(), {}, {}
+        if "claims" not in self._tables and self.readonly:  # a store of the first schema: no claims
+            return out
         rows = self.db.execute("SELECT case_key, scene_hash, run_id FROM claims WHERE model = ?", (model,))
         for k, h, r in rows.fetchall():
             if r not in alive:
@@ -278,7 +391,7 @@ class Store:
         """Stored cases as dicts (inputs and results decoded), in insertion order."""
         cols = ["id", "model", "case_key", "scene_hash", "inputs", "results", "status", "error", "runtime_s",
                 "attempts", "run_id", "finished", "model_version"]
-        q, args = f"SELECT {', '.join(cols)} FROM cases", ()
+        q, args = f"SELECT {', '.join(map(self._column, cols))} FROM cases", ()
         if model is not None:
             q, args = q + " WHERE model = ?", (model,)
         out = []

@@ -2,6 +2,8 @@
 integrator against its own reference."""
 from pathlib import Path
 
+from base import outputs
+
 from .measures import RTOL_REF, TOLERANCES
 
 
@@ -51,5 +53,5 @@ def plot(out, stiff, directory):
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=6, loc="lower left")
     fig.tight_layout()
-    fig.savefig(Path(directory) / "work_precision.png", dpi=110)
+    outputs.save_figure(fig, Path(directory) / "work_precision.png", dpi=110)
     plt.close(fig)

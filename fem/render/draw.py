@@ -4,7 +4,7 @@ cross-section (image or animation) and the radial profiles beside it.
 Files are written beside their target under a temporary name and moved into place when complete:
 a failed drawing leaves no partial file, and an existing file of that name is replaced whole.
 """
-import os
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,13 +32,17 @@ def profiles_path(out):
     return out.with_name(out.stem + "_profiles.png")
 
 
-def check_out(out, profiles=True):
+def check_out(out, profiles=True, result_dir=None):
     """``out`` as a Path if it can be written (suffix case-insensitive; the rules of every output
-    file, :func:`base.outputs.output_file`), else :class:`RenderError`."""
+    file, :func:`base.outputs.output_file`: never a file of the result ``result_dir`` it draws),
+    and its profiles file (a derived name: an existing file there is replaced only if the tool
+    drew it, :func:`base.outputs.derived_file`), else :class:`RenderError`."""
+    files = ("result.xdmf", "result.h5", "summary.json") if result_dir is not None else ()
+    inputs = {f"the FE result's {f} being drawn": Path(result_dir) / f for f in files}
     try:
-        out = outputs.output_file(out, "--out")
+        out = outputs.output_file(out, "--out", inputs=inputs)
         if profiles:
-            outputs.output_file(profiles_path(out), f"--out '{out}': its profiles file")
+            outputs.derived_file(profiles_path(out), f"--out '{out}': its profiles file", inputs=inputs)
     except InputError as err:
         raise RenderError(str(err)) from None
     suffix = out.suffix.lower()
@@ -61,24 +65,6 @@ def check_fps(fps):
     return fps
 
 
-class _Staged:
-    """A temporary file beside ``target`` with a lower-case suffix; :meth:`commit` moves it into place."""
-
-    def __init__(self, target):
-        self.target = Path(target)
-        self.path = self.target.with_name(f".{self.target.stem}.{os.getpid()}"
-                                          f".part{self.target.suffix.lower()}")
-
-    def commit(self):
-        if not self.path.is_file() or self.path.stat().st_size == 0:
-            raise RenderFailed(f"drawing '{self.target}' wrote nothing")
-        os.replace(self.path, self.target)
-        return self.target
-
-    def discard(self):
-        self.path.unlink(missing_ok=True)
-
-
 @dataclass(frozen=True)
 class Rendered:
     out: Path
@@ -96,7 +82,7 @@ def render(result_dir, out, field="theta", times_us=None, window=None, clim=None
     :class:`RenderError` before anything is drawn; a drawing that fails raises :class:`RenderFailed`
     (or the drawing library's error) and leaves no file behind.
     """
-    out = check_out(out, profiles)
+    out = check_out(out, profiles, result_dir)
     suffix = out.suffix.lower()
     animate = suffix in ANIMATION_SUFFIXES
     if animate:
@@ -106,24 +92,31 @@ def render(result_dir, out, field="theta", times_us=None, window=None, clim=None
     if clim is not None and not clim[0] < clim[1]:
         raise RenderError(f"--clim: MIN must be < MAX (got {clim[0]:g},{clim[1]:g})")
     result = Result(result_dir)
-    staged = [_Staged(out)] + ([_Staged(profiles_path(out))] if profiles else [])
     try:
         result.check_field(field)
         steps = result.steps_for(times_us, MAX_FRAMES if animate else 4)
         if animate and times_us is None and len(steps) < 2:
             raise RenderError("an animation needs at least two written steps; this run has one")
         frames = result.frames(field, steps)
-        render_cross_sections(result, field, frames, staged[0].path, window=window, clim=clim, fps=fps,
-                              animate=animate)
         note = None
-        if profiles:
-            ref = None
-            if reference:
-                ref, note = lumped_reference(result.scene)
-            render_profiles(result, field, frames, staged[1].path, ref, note)
-        written = [s.commit() for s in staged]
-        return Rendered(written[0], written[1] if profiles else None, note, [f.t for f in frames])
+        with contextlib.ExitStack() as stack:  # both files moved into place once both are drawn
+            image = stack.enter_context(outputs.staged(out))
+            render_cross_sections(result, field, frames, image, window=window, clim=clim, fps=fps,
+                                  animate=animate)
+            _drew(image, out)
+            if profiles:
+                ref = None
+                if reference:
+                    ref, note = lumped_reference(result.scene)
+                staged = stack.enter_context(outputs.staged(profiles_path(out)))
+                render_profiles(result, field, frames, staged, ref, note)
+                _drew(staged, profiles_path(out))
+        return Rendered(out, profiles_path(out) if profiles else None, note, [f.t for f in frames])
     finally:
-        for s in staged:
-            s.discard()
         result.close()
+
+
+def _drew(path, target):
+    """Refuse (:class:`RenderFailed`) a drawing that wrote nothing to ``path``."""
+    if not path.is_file() or path.stat().st_size == 0:
+        raise RenderFailed(f"drawing '{target}' wrote nothing")

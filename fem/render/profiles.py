@@ -2,6 +2,8 @@
 lumped model's uniform-compaction value for the same scene as a dashed line of the same colour."""
 import numpy as np
 
+from base import outputs
+
 from .fields import FIELDS, bar_title
 
 
@@ -61,6 +63,6 @@ def render_profiles(result, field_name, frames, out, reference=None, note=None, 
         labels.append("lumped model, uniform compaction (same colour: same time)")
     ax.legend(handles, labels, fontsize=8, loc="best")
     fig.tight_layout()
-    fig.savefig(out, format="png")
+    fig.savefig(out, format="png", metadata=outputs.stamp("fem render"))  # a derived name: ours
     plt.close(fig)
     return out
