@@ -194,8 +194,8 @@ AS_INPUT = {
                                    "rho_end", "--out", "PNGSTORE"], "the store being plotted"),
     "sweep-export over its store": (["comparisons", "sweep-export", "STORE", "--csv", "STORE", "--force"],
                                     "the store being exported"),
-    "sweep-export over its spec": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv", "SPEC"],
-                                   "the spec"),
+    "sweep-export over its spec": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv",
+                                    "SPEC"], "the spec"),
     "sweep-export over the spec's scene": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv",
                                             "BASE"], "the spec's base scene"),
     "sweep-export over another store": (["comparisons", "sweep-export", "STORE", "--csv", "PNGSTORE"],
@@ -261,7 +261,8 @@ def test_a_store_must_persist(workdir, capsys, store, command):
     spec = write_spec(workdir / "top" / "spec.toml", [0.1], periods_us=[20])
     argv = {"sweep": ["comparisons", "sweep", str(spec), "--model", "sweep_fake:fake_model"],
             "uniformity": ["comparisons", "uniformity", "--periods", "10", "--rods", "0", "--shells", "1.5",
-                           "--powders", "AM", "--elements", "8", "--out", str(workdir / "top" / "o")]}[command]
+                           "--powders", "AM", "--elements", "8", "--out",
+                           str(workdir / "top" / "o")]}[command]
     before = snapshot(workdir)
     code, _, err = call(capsys, argv + ["--store", store, "--workers", "1"])
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
@@ -277,7 +278,8 @@ def test_force_removes_only_what_the_tool_wrote_file_by_file(workdir, capsys):
     res = workdir / "top" / "res"
     argv = [a.replace("OUT", str(res)) for a in DIR_COMMANDS["fem run --force"]]
     assert call(capsys, argv)[0] == 0
-    assert set(json.loads((res / MARKER).read_text())["files"]) == {"result.xdmf", "result.h5", "summary.json"}
+    recorded = json.loads((res / MARKER).read_text())["files"]
+    assert set(recorded) == {"result.xdmf", "result.h5", "summary.json"}
     (res / "result.h5").unlink()
     (res / "result.h5").mkdir()
     (res / "result.h5" / "mine.txt").write_text("the user's")

@@ -17,6 +17,7 @@ Without it the grid is
 """
 from pathlib import Path
 
+from base import outputs
 from base.argtypes import positive_float
 from base.checks import did_you_mean
 from base.cli import add_common
@@ -26,6 +27,7 @@ from base.strict_json import dumps
 from .. import report as rep
 from ..errors import BadInput
 from ..sweeps.cli import add_runner_options
+from ..sweeps.store import store_arg
 from . import plots as ap
 from . import report as ar
 from . import study as at
@@ -66,7 +68,8 @@ def _options(p, writes, default_out, grid_options):
     p.add_argument("--data-dir", default=str(DATA_DIR), help=f"where {writes} the shipped data "
                                                              "(default the package's lumped/data)")
     p.add_argument("--out", default=None, help=f"output directory (default {default_out})")
-    p.add_argument("--store", default=None, help="SQLite store (default OUT/store.sqlite; resumable)")
+    p.add_argument("--store", default=None, type=store_arg,
+                    help="SQLite store (default OUT/store.sqlite; resumable)")
     if grid_options:
         p.add_argument("--periods", default=None, help="pulse periods T in us (default "
                                                        + ",".join(f"{v:g}" for v in MAP_PERIODS_US) + ")")
@@ -122,6 +125,8 @@ def main(args):
         raise BadInput(f"--elements must be >= 4 (got {args.elements})")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be >= 1 (got {args.workers})")
+    out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
+    check_outputs(args, out)  # the cheap checks first: the outputs, before the points are computed
     progress = show_progress(args)
     amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
     pts = at.points(powders, periods, rods, shells, fractions)
@@ -131,9 +136,9 @@ def main(args):
         pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
     cases = at.cases(pts, amplitudes, args.elements)
     at.check_cost(cases, args.max_element_steps)  # before anything is written
-    out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
     directory = rep.out_dir(out, "comparisons uniformity")
-    data_dir = rep.out_dir(args.data_dir, "comparisons uniformity --atlas") if args.atlas else None
+    data_dir = (rep.out_dir(args.data_dir, "comparisons uniformity --atlas", "--data-dir") if args.atlas
+                else None)
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
@@ -156,11 +161,11 @@ def main(args):
         crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
         crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
         text = dumps(crit, indent=1, sort_keys=True, nulls="nan")
-        (directory / "criterion.json").write_text(text)
+        outputs.write_text(directory / "criterion.json", text)
         if data_dir is not None:
             rep.write_csv(data_dir / "atlas.csv", [{k: r.get(k) for k in SHIPPED} for r in rows], prov,
                           SHIPPED)
-            (data_dir / "criterion.json").write_text(text)
+            outputs.write_text(data_dir / "criterion.json", text)
     panels = {n for *_, names in pts for n in names}
     maps = ap.plot_maps(store_path, powders, amplitudes, {c.key for c in cases}, directory, panels)
     extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
@@ -184,6 +189,19 @@ def main(args):
         print(f"written: {directory}/report.md, atlas.csv, criterion.json, " + ", ".join(maps + extra)
               + (f"; the shipped data in {data_dir}" if data_dir is not None else ""))
     return 0
+
+
+def check_outputs(args, out):
+    """Check every output before any is created: ``--out`` and, for the atlas, ``--data-dir`` (and
+    that they are two directories: the report's ``atlas.csv`` and the shipped one differ)."""
+    checks = [(out, "comparisons uniformity", "--out")]
+    if args.atlas:
+        if outputs.resolve(out, "--out") == outputs.resolve(args.data_dir, "--data-dir"):
+            raise BadInput(f"--out '{out}' and --data-dir '{args.data_dir}' are one directory: the report's "
+                           f"atlas.csv and the shipped one differ; give two directories")
+        checks.append((args.data_dir, "comparisons uniformity --atlas", "--data-dir"))
+    for path, command, name in checks:
+        rep.check_out_dir(path, command, name)
 
 
 #: The columns of the shipped atlas (lumped/data/atlas.csv): coordinates, the parts and what

@@ -45,6 +45,13 @@ def main(args):
 
     top = scene if args.elements is None else with_overrides(scene, {"fem.elements_powder": args.elements})
     check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
+    rep.check_out_dir(args.out, "comparisons crosscheck")
+    from .runs import TrainRefused, plans_of
+
+    try:  # every level estimated (and refused above the FE's limits) before --out is made
+        plans_of(scene, args.levels, None, args.elements)
+    except TrainRefused:
+        pass  # an endless train the FE cannot run: the split runs a finite one, planned as it goes
     directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = show_progress(args)
     # a failed FE run is exit 1 with its one line: comparisons.cli.run_command

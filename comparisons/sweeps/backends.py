@@ -12,8 +12,11 @@ was running is recorded as failed if its worker dies a second time. A worker who
 reschedules the tasks of a lost worker itself; a task that keeps killing workers ends as failed
 (``KilledWorker``).
 """
+import asyncio
 import collections
 import concurrent.futures as cf
+import contextlib
+import json
 import multiprocessing
 import os
 import signal
@@ -225,22 +228,185 @@ def on_processes(chunks, target, workers):
                 _kill_pool(pool)
 
 
+#: The largest scheduler file read (a Dask scheduler file is a few hundred bytes of JSON).
+SCHEDULER_FILE_MAX = 1 << 20
+#: The largest first message accepted from a Dask scheduler when checking it (its handshake is
+#: some hundred bytes): a service that is not Dask announces some other length, or nothing.
+HANDSHAKE_MAX = 1 << 20
+PROBE_TIMEOUT_S = 10.0
+DEFAULT_PORT = 8786
+
+
+def _scheduler_file(path):
+    """The address in the Dask scheduler file ``path`` (JSON with an ``"address"``), read bounded."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(SCHEDULER_FILE_MAX + 1)
+    except OSError as err:
+        raise SchedulerError(f"cannot read the scheduler file '{path}': {err.strerror or err}") from None
+    if len(data) > SCHEDULER_FILE_MAX:
+        raise SchedulerError(f"'{path}' is not a Dask scheduler file (larger than {SCHEDULER_FILE_MAX} "
+                             f"bytes)")
+    try:
+        info = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        raise SchedulerError(f"'{path}' is not a Dask scheduler file (not JSON)") from None
+    address = info.get("address") if isinstance(info, dict) else None
+    if not isinstance(address, str) or not address.strip():
+        raise SchedulerError(f"'{path}' is not a Dask scheduler file (no \"address\")")
+    return address
+
+
+def _host_port(address, what):
+    """(protocol, host, port) of a Dask address ``tcp://host:port`` (or ``host:port``, ``host``;
+    ``[v6]:port``); the port defaults to Dask's."""
+    proto, sep, rest = address.partition("://")
+    proto, rest = (proto, rest) if sep else ("tcp", address)
+    if rest.startswith("["):
+        host, _, tail = rest[1:].partition("]")
+        port = tail[1:] if tail.startswith(":") else str(DEFAULT_PORT)
+    else:
+        host, colon, port = rest.partition(":")
+        port = port if colon else str(DEFAULT_PORT)
+    if not host or "/" in host:
+        raise SchedulerError(f"{what}: no host in the address '{address}' (tcp://HOST:PORT)")
+    if not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise SchedulerError(f"{what}: the port of '{address}' must be a number in 1..65535")
+    return proto, host, int(port)
+
+
+def _probe(proto, host, port, what, timeout=None):
+    """Connect to a TCP scheduler and check that it opens with a Dask handshake (the scheduler
+    speaks first: a frame length, then that many bytes), reading a bounded amount within
+    ``timeout`` seconds; :class:`SchedulerError` otherwise."""
+    import socket
+    import struct
+
+    timeout = PROBE_TIMEOUT_S if timeout is None else timeout
+    result = {}
+
+    def resolve():
+        try:
+            result["addr"] = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+        except OSError as err:
+            result["err"] = err
+
+    t = threading.Thread(target=resolve, daemon=True, name="resolve-scheduler")
+    t.start()
+    t.join(timeout)
+    if "err" in result or "addr" not in result:
+        why = result["err"].strerror if "err" in result and result["err"].strerror else (
+            str(result["err"]) if "err" in result else f"no answer within {timeout:g} s")
+        raise SchedulerError(f"{what}: cannot resolve host '{host}' ({why})")
+    family, kind, pnum, _, sockaddr = result["addr"][0]
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.socket(family, kind, pnum) as sock:
+            sock.settimeout(timeout)
+            sock.connect(sockaddr)
+
+            def read(n):
+                buf = b""
+                while len(buf) < n:
+                    sock.settimeout(max(0.01, deadline - time.monotonic()))
+                    chunk = sock.recv(n - len(buf))
+                    if not chunk:
+                        break
+                    buf += chunk
+                return buf
+
+            head = read(8)
+            if len(head) < 8:
+                raise SchedulerError(f"{what}: {host}:{port} closed the connection without a Dask handshake: "
+                                     f"not a Dask scheduler")
+            (n,) = struct.unpack("<Q", head)
+            if not 0 < n <= HANDSHAKE_MAX or len(read(n)) < n:
+                raise SchedulerError(f"{what}: {host}:{port} does not answer as a Dask scheduler does "
+                                     f"(another service on that port?)")
+    except TimeoutError:
+        raise SchedulerError(f"{what}: {host}:{port} sent no Dask handshake within {timeout:g} s (another "
+                             f"service on that port, or a firewall?)") from None
+    except OSError as err:
+        raise SchedulerError(f"{what}: cannot connect to {host}:{port} ({err.strerror or err})") from None
+
+
+def check_scheduler(scheduler, name="--scheduler"):
+    """Check ``scheduler`` (a Dask address or scheduler file) before anything is created: not
+    empty, a scheduler file that exists and holds JSON with an address (read bounded), an address
+    with a host and a port in 1..65535, and, for TCP, a server there that opens with a Dask
+    handshake. Returns the address; :class:`SchedulerError` (exit 2) naming what is wrong."""
+    text = "" if scheduler is None else str(scheduler)
+    if not text.strip():
+        raise SchedulerError(f"{name or 'it'} is empty (an unset variable?): give tcp://HOST:PORT or a "
+                             f"scheduler file")
+    what = f"{name} '{text}'" if name else f"'{text}'"
+    if "://" not in text and (os.path.exists(text) or "/" in text or text.endswith(".json")):
+        if not os.path.isfile(text):
+            raise SchedulerError(f"{what}: scheduler file not found")
+        address = _scheduler_file(text)
+        what = f"{what} (address {address})"
+    else:
+        address = text
+    proto, host, port = _host_port(address, what)
+    if proto == "tcp":
+        _probe(proto, host, port, what)
+    return address
+
+
+def scheduler_arg(text):
+    """argparse type of ``--scheduler``: :func:`check_scheduler` while the arguments are parsed, so
+    that every command refuses a scheduler it cannot use before it creates anything."""
+    import argparse
+
+    try:
+        check_scheduler(text, name="")
+    except SchedulerError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
 def connect(scheduler):
+    """A ``distributed.Client`` of the checked ``scheduler`` (:func:`check_scheduler`)."""
+    import logging
+
     from distributed import Client
 
-    kw = {"scheduler_file": scheduler} if os.path.isfile(scheduler) else {"address": scheduler}
+    address = check_scheduler(scheduler)
+    # a lost scheduler is said in one line (lost_scheduler), not also by the client's log
+    logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
     try:
-        return Client(timeout=CONNECT_TIMEOUT, **kw)
-    except (OSError, TimeoutError, ValueError) as err:
-        raise SchedulerError(f"cannot connect to the Dask scheduler '{scheduler}': {err}") from None
+        return Client(address=address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, AssertionError, MemoryError, RuntimeError) as err:
+        raise SchedulerError(f"cannot connect to the Dask scheduler '{scheduler}': {type(err).__name__}: "
+                             f"{err}") from None
+
+
+#: What a lost scheduler looks like to the client (besides distributed's own classes, added below).
+LOST = (OSError, TimeoutError, cf.CancelledError, asyncio.CancelledError)
+
+
+def lost_scheduler(err, client):
+    """:class:`SweepAborted` of a sweep whose cluster went away (``err``: what the client raised)."""
+    address = getattr(getattr(client, "scheduler", None), "address", None) or "the scheduler"
+    why = " ".join(str(err).split("\n")[0].split()).rstrip(":")
+    what = f"{type(err).__name__}: {why}" if why else type(err).__name__
+    return SweepAborted(f"the Dask cluster was lost ({address}: {what}); the finished cases are stored: run "
+                        f"the same command again to resume, on the cluster once it is back, or without "
+                        f"--scheduler on local processes")
 
 
 def on_dask(chunks, target, client):
-    """Yield lists of (case, outcome) as the Dask cluster behind ``client`` finishes the ``chunks``."""
+    """Yield lists of (case, outcome) as the Dask cluster behind ``client`` finishes the ``chunks``.
+    A scheduler that goes away (killed, its host down) ends the sweep as :class:`SweepAborted`
+    (exit 1; what finished is stored and the same command resumes)."""
     from distributed import wait
     from distributed.scheduler import KilledWorker
 
-    limit = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+    lost = LOST  # FuturesCancelledError is an asyncio/concurrent CancelledError, CommClosedError an OSError
+    try:
+        limit = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+    except lost as err:
+        raise lost_scheduler(err, client) from None
     source = iter(chunks)
     futures, cancelled, exhausted = {}, 0, False
     try:
@@ -265,6 +431,8 @@ def on_dask(chunks, target, client):
             for fut in done:
                 cases = futures.pop(fut)
                 if fut.status == "cancelled":  # by someone else (the scheduler or another client): not run
+                    if client.status not in ("running", "connecting"):
+                        raise lost_scheduler(RuntimeError(f"client {client.status}"), client)
                     cancelled += len(cases)
                     continue
                 if fut.status == "error":
@@ -286,6 +454,9 @@ def on_dask(chunks, target, client):
         if cancelled:
             raise SweepAborted(f"{cancelled} cases were cancelled on the cluster and not run; "
                                f"re-run the same command to resume")
+    except lost as err:
+        raise lost_scheduler(err, client) from None
     finally:
         if futures:
-            client.cancel(list(futures))
+            with contextlib.suppress(Exception):  # the cluster may be gone
+                client.cancel(list(futures))

@@ -14,13 +14,15 @@ import sqlite3
 import sys
 from pathlib import Path
 
+from base import outputs
 from base.argtypes import positive_int
 from base.cli import add_common, error, run_command
+from base.errors import InputError
 from base.progress import progress_bar, show_progress
 from lumped.scene import SceneError, parse_overrides
 
 from ..errors import BadInput
-from . import export, plot, registry, runner
+from . import backends, export, plot, registry, runner
 from . import spec as spec_mod
 from . import store as store_mod
 
@@ -38,7 +40,7 @@ def add_runner_options(p, what="results"):
     ``--workers``, ``--scheduler``, ``--allow-mixed-versions``, and ``--quiet``
     (:func:`base.cli.add_common`)."""
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
-    p.add_argument("--scheduler", default=None,
+    p.add_argument("--scheduler", default=None, type=backends.scheduler_arg,
                    help="run on a dask.distributed cluster: scheduler address (tcp://host:8786) or "
                         "scheduler file")
     p.add_argument("--allow-mixed-versions", action="store_true",
@@ -50,7 +52,8 @@ def add_parsers(sub):
     """Add ``sweep``, ``sweep-export`` and ``sweep-plot`` to the subparsers ``sub``."""
     s = sub.add_parser("sweep", help="run a sweep spec, storing every finished case (resumable)")
     s.add_argument("spec", help="sweep spec (TOML): base scene and axes")
-    s.add_argument("--store", required=True, help="SQLite file of results (created if missing)")
+    s.add_argument("--store", required=True, type=store_mod.store_arg,
+                    help="SQLite file of results (created if missing)")
     s.add_argument("--model", default=None,
                    help="lumped (default, or the spec's 'model'), fem, or an importable module:function")
     s.add_argument("--retry-failed", action="store_true", help="run again the cases stored as failed")
@@ -111,6 +114,11 @@ def _sweep(args):
         model = args.model or spec.model or "lumped"
         registry.check_available(model)
     except (spec_mod.SpecError, SceneError, registry.ModelError) as err:
+        return _fail(err)
+    try:  # a store that keeps nothing, or that is the spec or its scene, is refused before it is made
+        store_mod.check_store_path(args.store, "--store")
+        outputs.check_not_input(Path(args.store), export.spec_inputs(args.spec), "--store")
+    except InputError as err:
         return _fail(err)
     first = next(iter(spec.iter_cases()))
     if first.error is not None and all(c.error is not None for c in spec.iter_cases()):
@@ -177,7 +185,7 @@ def _export(args):
             cases = spec.iter_cases()
         elif args.overrides:
             return _fail("--set needs --spec")
-        export.check_export_target(args.csv, args.store, args.force)
+        export.check_export_target(args.csv, args.store, args.force, args.spec)
         with store_mod.Store(args.store, create=False) as st:
             n = export.export_csv(st, args.csv, model=args.model, cases=cases, units=args.units,
                                      force=args.force)

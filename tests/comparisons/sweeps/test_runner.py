@@ -289,28 +289,6 @@ def test_real_fem_sweep(tmp_path):
     assert lo["results"]["rho_end"] < hi["results"]["rho_end"]
 
 
-@pytest.mark.parametrize("study", ["sweep", "stability", "uniformity", "claims"])
-def test_unreachable_scheduler_is_one_clear_error(tmp_path, monkeypatch, capsys, study):
-    """The engine and every study on it: one error line, exit 2, nothing stored."""
-    from comparisons.cli import main
-
-    monkeypatch.setattr(backends, "CONNECT_TIMEOUT", "0.5s")
-    store = tmp_path / "s.sqlite"
-    spec_path = write_spec(tmp_path / "spec.toml", [0.1], periods_us=[20])
-    argv = {"sweep": ["sweep", spec_path, "--model", FAKE],
-            "stability": ["stability", "--cases", "default", "--powders", "AM", "--out", tmp_path / "o"],
-            "uniformity": ["uniformity", "--periods", "10", "--rods", "0", "--shells", "1.5", "--powders",
-                           "AM", "--elements", "8", "--out", tmp_path / "o"],
-            "claims": ["claims", "--quick", "--out", tmp_path / "o"]}[study]
-    code = main([str(a) for a in argv] + ["--store", str(store), "--scheduler", "tcp://127.0.0.1:1"])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.startswith("error: cannot connect to the Dask scheduler 'tcp://127.0.0.1:1'"), err
-    assert err.count("\n") == 1 and "Traceback" not in err
-    with Store(store) as st:
-        assert st.rows() == []
-
-
 def test_repeated_axis_values_are_refused_alike_by_dry_run_and_run(tmp_path):
     spec_path = write_spec(tmp_path / "spec.toml", [0.1, 0.1, 0.2], periods_us=[20])
     store = tmp_path / "s.sqlite"
