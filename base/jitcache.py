@@ -1,26 +1,134 @@
-"""Keep numba's on-disk cache honest.
+"""Keep numba's on-disk cache honest, and possible wherever the package is installed.
 
 numba keys a cached kernel to its own source file only, yet compiled functions here call compiled
 functions of other files (the kernel compiles in the laws of porosity.py, copper.py, ...). A
 package calls :func:`refresh` on import with every source its kernels compile in: when any of them
 changed, the package's cached kernels are dropped and numba compiles afresh.
+
+Where the cache goes (:func:`cache_dir`, decided before the first kernel is compiled): numba's own
+choice (``NUMBA_CACHE_DIR`` if set and writable, else the package's ``__pycache__``, else the
+user's cache directory) when one of them can be written; on a read-only install run without a
+writable home (a system-wide or container install run by another user, a read-only
+``NUMBA_CACHE_DIR``) a private directory of the user's in the temporary directory (created mode
+0700 and used only if the user owns it and nobody else can write it: the cache holds pickles);
+and if nothing at all can be written, numba compiles in memory (no cache). The kernels then
+compile once per process instead of failing with numba's "cannot cache function ...: no locator
+available". A cache file that cannot be written (a full disk) is skipped, not a failed call.
 """
 import hashlib
+import os
+import stat
+import tempfile
 from pathlib import Path
+
+#: The private cache directory in the temporary directory, per user (``{uid}``).
+PRIVATE = "pulsecompact-numba-cache-{uid}"
+
+
+def _writable(directory):
+    """Whether ``directory`` exists (or can be made) and a file can be created in it."""
+    try:
+        os.makedirs(directory, exist_ok=True)
+        tempfile.TemporaryFile(dir=directory).close()
+        return True
+    except OSError:
+        return False
+
+
+def _subpath(package_dir):
+    """numba's subdirectory of a cache directory for the sources in ``package_dir``."""
+    from numba.core.caching import _CacheLocator
+
+    return _CacheLocator.get_suitable_cache_subpath(str(Path(package_dir) / "__init__.py"))
+
+
+def private_dir(pattern=PRIVATE):
+    """The user's private directory ``pattern`` (``{uid}`` filled in) in the temporary directory,
+    created mode 0700; None if it cannot be made or is not safe (a link, another user's, writable
+    by others: a cache there could be planted)."""
+    try:
+        root = Path(tempfile.gettempdir()) / pattern.format(uid=os.geteuid())
+    except (OSError, FileNotFoundError):
+        return None
+    try:
+        root.mkdir(mode=0o700, exist_ok=True)
+        st = os.lstat(root)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.geteuid() or st.st_mode & 0o022:
+        return None  # a link, or another user's: its pickles would run as us
+    return root if _writable(root) else None
+
+
+def cache_dir(package_dir):
+    """The directory numba caches ``package_dir``'s kernels in, choosing one if numba has none
+    (see the module docstring); None when nothing can be written (numba then compiles without a
+    cache: :func:`_compile_in_memory`)."""
+    from numba.core import config
+    from numba.misc.appdirs import AppDirs
+
+    if config.CACHE_DIR and _writable(config.CACHE_DIR):
+        return Path(config.CACHE_DIR) / _subpath(package_dir)
+    if _writable(Path(package_dir) / "__pycache__"):
+        return Path(package_dir) / "__pycache__"
+    user = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+    if _writable(user / _subpath(package_dir)):
+        return user / _subpath(package_dir)
+    private = private_dir()
+    if private is not None:
+        config.CACHE_DIR = str(private)  # read by numba's locator when a kernel is defined
+        os.environ["NUMBA_CACHE_DIR"] = str(private)  # the same for worker processes
+        return private / _subpath(package_dir)
+    _compile_in_memory()
+    return None
+
+
+def _tolerate_unwritable_cache():
+    """A cache file numba cannot write (the disk full, ``ulimit -f``, the directory made read-only
+    meanwhile) is not written, and the kernel runs compiled in memory; numba would otherwise fail
+    the call with the ``OSError``."""
+    from numba.core.caching import Cache
+
+    if getattr(Cache.save_overload, "_pulsecompact", False):
+        return
+    save = Cache.save_overload
+
+    def save_overload(self, sig, data):
+        try:
+            save(self, sig, data)
+        except OSError:
+            pass
+
+    save_overload._pulsecompact = True
+    Cache.save_overload = save_overload
+
+
+def _compile_in_memory():
+    """Nothing can be written anywhere: numba's kernels are compiled without a cache (``cache=True``
+    becomes a no-op in this process)."""
+    from numba.core.dispatcher import Dispatcher
+
+    Dispatcher.enable_caching = lambda self: None
 
 
 def refresh(package_dir, sources):
-    """Drop ``package_dir/__pycache__/*.nbi|*.nbc`` unless ``sources`` (paths) are unchanged since
-    the last call (a SHA-256 stamp beside them)."""
-    cache = Path(package_dir) / "__pycache__"
+    """Choose the cache directory (:func:`cache_dir`), then drop its ``*.nbi|*.nbc`` unless
+    ``sources`` (paths) are unchanged since the last call (a SHA-256 stamp beside them)."""
     digest = hashlib.sha256(b"".join(Path(p).read_bytes() for p in sources if Path(p).exists())).hexdigest()
+    try:
+        cache = cache_dir(package_dir)
+        _tolerate_unwritable_cache()
+    except ImportError:  # no numba: nothing is compiled
+        return
+    if cache is None:
+        return
     stamp = cache / "numba-sources.sha256"
     try:
         if stamp.exists() and stamp.read_text() == digest:
             return
         for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
             f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
         stamp.write_text(digest)
-    except OSError:  # read-only install: numba then recompiles in memory
+    except OSError:  # the cache became unwritable meanwhile: numba then recompiles
         pass
