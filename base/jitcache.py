@@ -13,11 +13,16 @@ writable home (a system-wide or container install run by another user, a read-on
 0700 and used only if the user owns it and nobody else can write it: the cache holds pickles);
 and if nothing at all can be written, numba compiles in memory (no cache). The kernels then
 compile once per process instead of failing with numba's "cannot cache function ...: no locator
-available". A cache file that cannot be written (a full disk) is skipped, not a failed call.
+available".
+
+Deciding imports nothing heavy while the package's own ``__pycache__`` (or ``NUMBA_CACHE_DIR``) is
+writable: a package's import stays light, so that a command line installs its signal handlers
+first (:mod:`base.startup`).
 """
 import hashlib
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 
@@ -36,10 +41,29 @@ def _writable(directory):
 
 
 def _subpath(package_dir):
-    """numba's subdirectory of a cache directory for the sources in ``package_dir``."""
-    from numba.core.caching import _CacheLocator
+    """numba's subdirectory of a cache directory for the sources in ``package_dir``
+    (``numba.core.caching._CacheLocator.get_suitable_cache_subpath``: the directory's name and the
+    SHA-1 of its path; a test holds the two equal)."""
+    path = os.path.abspath(package_dir)
+    return "_".join([os.path.split(path)[-1], hashlib.sha1(path.encode()).hexdigest()])
 
-    return _CacheLocator.get_suitable_cache_subpath(str(Path(package_dir) / "__init__.py"))
+
+def _user_cache():
+    """numba's user-wide cache directory (its ``AppDirs("numba").user_cache_dir``)."""
+    if sys.platform.startswith("linux"):
+        return Path(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache")) / "numba"
+    from numba.misc.appdirs import AppDirs
+
+    return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+
+
+def _set_cache_dir(path):
+    """Make ``path`` numba's cache directory: the environment (numba reads it when imported, and
+    worker processes inherit it) and, if numba is imported already, its configuration."""
+    os.environ["NUMBA_CACHE_DIR"] = str(path)
+    config = sys.modules.get("numba.core.config")
+    if config is not None:
+        config.CACHE_DIR = str(path)
 
 
 def private_dir(pattern=PRIVATE):
@@ -64,43 +88,21 @@ def cache_dir(package_dir):
     """The directory numba caches ``package_dir``'s kernels in, choosing one if numba has none
     (see the module docstring); None when nothing can be written (numba then compiles without a
     cache: :func:`_compile_in_memory`)."""
-    from numba.core import config
-    from numba.misc.appdirs import AppDirs
-
-    if config.CACHE_DIR and _writable(config.CACHE_DIR):
-        return Path(config.CACHE_DIR) / _subpath(package_dir)
+    config = sys.modules.get("numba.core.config")
+    configured = config.CACHE_DIR if config is not None else os.environ.get("NUMBA_CACHE_DIR", "")
+    if configured and _writable(configured):
+        return Path(configured) / _subpath(package_dir)
     if _writable(Path(package_dir) / "__pycache__"):
         return Path(package_dir) / "__pycache__"
-    user = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
-    if _writable(user / _subpath(package_dir)):
-        return user / _subpath(package_dir)
+    user = _user_cache() / _subpath(package_dir)
+    if _writable(user):
+        return user
     private = private_dir()
     if private is not None:
-        config.CACHE_DIR = str(private)  # read by numba's locator when a kernel is defined
-        os.environ["NUMBA_CACHE_DIR"] = str(private)  # the same for worker processes
+        _set_cache_dir(private)
         return private / _subpath(package_dir)
     _compile_in_memory()
     return None
-
-
-def _tolerate_unwritable_cache():
-    """A cache file numba cannot write (the disk full, ``ulimit -f``, the directory made read-only
-    meanwhile) is not written, and the kernel runs compiled in memory; numba would otherwise fail
-    the call with the ``OSError``."""
-    from numba.core.caching import Cache
-
-    if getattr(Cache.save_overload, "_pulsecompact", False):
-        return
-    save = Cache.save_overload
-
-    def save_overload(self, sig, data):
-        try:
-            save(self, sig, data)
-        except OSError:
-            pass
-
-    save_overload._pulsecompact = True
-    Cache.save_overload = save_overload
 
 
 def _compile_in_memory():
@@ -117,7 +119,6 @@ def refresh(package_dir, sources):
     digest = hashlib.sha256(b"".join(Path(p).read_bytes() for p in sources if Path(p).exists())).hexdigest()
     try:
         cache = cache_dir(package_dir)
-        _tolerate_unwritable_cache()
     except ImportError:  # no numba: nothing is compiled
         return
     if cache is None:

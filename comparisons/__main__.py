@@ -1,6 +1,4 @@
-import sys
-
-from base.cli import run_main
-
 if __name__ == "__main__":  # not when a spawned worker re-imports the main module
-    sys.exit(run_main("comparisons.cli"))
+    from base.startup import main  # first: signals, the environment (before the heavy imports)
+
+    main("comparisons.cli")

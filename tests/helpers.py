@@ -1,4 +1,5 @@
 """Helpers shared by the tests (imported as ``helpers``: pytest's ``pythonpath`` puts tests/ on the path)."""
+import os
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,3 +21,27 @@ def make_fem_scene(**kw):
     from fem.settings import scene_from_dict
 
     return scene_from_dict(scene_dict(**kw))
+
+
+def call(capsys, argv):
+    """Run ``argv`` (``["fem" | "lumped" | "comparisons", ...]``) in-process; (exit code, stdout, stderr)."""
+    import importlib
+
+    cli = importlib.import_module({"fem": "fem.cli", "lumped": "lumped.cli",
+                                   "comparisons": "comparisons.cli"}[argv[0]])
+    try:
+        code = cli.main(argv[1:])
+    except SystemExit as e:
+        code = e.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def snapshot(root):
+    """Every path below ``root`` with its content (files) or None (directories, links)."""
+    out = {}
+    for dirpath, dirs, files in os.walk(root):
+        for name in dirs + files:
+            p = os.path.join(dirpath, name)
+            out[p] = None if os.path.isdir(p) or os.path.islink(p) else open(p, "rb").read()
+    return out

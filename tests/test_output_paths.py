@@ -2,12 +2,11 @@
 current directory and those above it, a directory holding files it did not write, and never
 deletes through a link; --force replaces only a result of the same command holding nothing else."""
 import json
-import os
 
 import pytest
 
 from base.outputs import MARKER, marker_command
-from helpers import ROOT
+from helpers import ROOT, call, snapshot
 
 SCENE = str(ROOT / "scenes" / "default.toml")
 SMALL_FE = ["--set", "fem.elements_powder=20", "--set", "fem.elements_shell=3", "--set", "fem.t_max=5e-6"]
@@ -35,29 +34,6 @@ FILE_COMMANDS = {
     "sweep-export": ["comparisons", "sweep-export", "STORE", "--csv", "OUT"],
     "sweep --store": ["comparisons", "sweep", "SPEC", "--store", "OUT", "--model", "sweep_fake:fake_model"],
 }
-
-
-def call(capsys, argv):
-    import importlib
-
-    cli = importlib.import_module({"fem": "fem.cli", "lumped": "lumped.cli",
-                                   "comparisons": "comparisons.cli"}[argv[0]])
-    try:
-        code = cli.main(argv[1:])
-    except SystemExit as e:
-        code = e.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def snapshot(root):
-    """Every path below ``root`` with its content (files) or None (directories, links)."""
-    out = {}
-    for dirpath, dirs, files in os.walk(root):
-        for name in dirs + files:
-            p = os.path.join(dirpath, name)
-            out[p] = None if os.path.isdir(p) or os.path.islink(p) else open(p, "rb").read()
-    return out
 
 
 @pytest.fixture

@@ -11,9 +11,9 @@ import threading
 import time
 
 import pytest
-from test_output_paths import call, snapshot
 
 from comparisons.sweeps import backends
+from helpers import call, snapshot
 from sweep_fake import FAKE, write_spec
 
 #: --scheduler values no command can use, and words of the refusal

@@ -12,33 +12,22 @@ for; the written ``region`` field splits powder and shell; the summary's scene i
 the mesh), :mod:`.fields` names the fields and their human units, :mod:`.cli` is the command line.
 SI units inside; mm, us, %, g/cm^3 and GPa only at the edges (labels, ``--times``, ``--clim``).
 """
-from .cli import add_render_parser, main, render_main
-from .draw import (
-                   ANIMATION_SUFFIXES,
-                   FPS_RANGE,
-                   IMAGE_SUFFIXES,
-                   MAX_FRAMES,
-                   Rendered,
-                   RenderFailed,
-                   check_out,
-                   profiles_path,
-                   render,
-)
-from .fields import FIELDS, Field, RenderError
-from .reader import Frame, Result
-from .reference import Reference, lumped_reference
-from .section import (
-                   ROD_COLOUR,
-                   SHELL_COLOUR,
-                   Layout,
-                   colour_limits,
-                   compact_mean,
-                   default_window,
-                   powder_cell_values,
-)
+import importlib
 
-__all__ = ["ANIMATION_SUFFIXES", "FIELDS", "FPS_RANGE", "Field", "Frame", "IMAGE_SUFFIXES", "Layout",
-           "MAX_FRAMES", "ROD_COLOUR", "Reference", "RenderError", "RenderFailed", "Rendered", "Result",
-           "SHELL_COLOUR", "add_render_parser", "check_out", "colour_limits", "compact_mean",
-           "default_window", "lumped_reference", "main", "powder_cell_values", "profiles_path", "render",
-           "render_main"]
+_EXPORTS = {**dict.fromkeys(("add_render_parser", "main", "render_main"), "cli"),
+            **dict.fromkeys(("ANIMATION_SUFFIXES", "FPS_RANGE", "IMAGE_SUFFIXES", "MAX_FRAMES", "Rendered",
+                             "RenderFailed", "check_out", "profiles_path", "render"), "draw"),
+            **dict.fromkeys(("FIELDS", "Field", "RenderError"), "fields"),
+            **dict.fromkeys(("Frame", "Result"), "reader"),
+            **dict.fromkeys(("Reference", "lumped_reference"), "reference"),
+            **dict.fromkeys(("ROD_COLOUR", "SHELL_COLOUR", "Layout", "colour_limits", "compact_mean",
+                             "default_window", "powder_cell_values"), "section")}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """The names above, each loaded from its module when first used (so that ``python -m fem.render``
+    installs its signal handlers before numpy, meshio and pyvista are imported: :mod:`base.startup`)."""
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'fem.render' has no attribute {name!r}")

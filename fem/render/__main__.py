@@ -1,5 +1,3 @@
-import sys
+from base.startup import main  # first: signals, the environment (before the heavy imports)
 
-from base.cli import run_main
-
-sys.exit(run_main("fem.render.cli"))
+main("fem.render.cli")
