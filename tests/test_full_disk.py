@@ -18,7 +18,8 @@ from sweep_fake import TESTS
 SCENE = str(ROOT / "scenes" / "default.toml")
 SMALL_FE = ["--set", "fem.elements_powder=12", "--set", "fem.elements_shell=2", "--set", "fem.t_max=4e-6"]
 
-#: Runs CLI commands in one process under a file-size limit each: argv on stdin as JSON
+#: Runs CLI commands in one process under a file-size limit each: on stdin as JSON ``[warm, cases]``,
+#: ``warm`` commands run first without a limit (``[[cli, [args...]], ...]``), then the
 #: ``[[limit_bytes, cli, [args...]], ...]``; prints ``[[code, stderr], ...]``. ``race`` in a
 #: command's place makes the FE's room check pass (the disk filling between the check and the write).
 DRIVER = r"""
@@ -26,8 +27,12 @@ import contextlib, io, json, os, resource, signal, sys
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 from base.startup import install
 install()
+warm, cases = json.load(sys.stdin)
+for cli, argv in warm:  # load (or compile) the kernels first: numba's own cache is not the test
+    with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+        __import__(f"{cli}.cli", fromlist=["main"]).main(argv)
 out = []
-for limit, cli, argv in json.load(sys.stdin):
+for limit, cli, argv in cases:
     if cli == "race":
         import fem.output, fem.scene_run
         fem.output.FrameWriter.check_room = lambda self, n, what: None
@@ -51,7 +56,8 @@ os._exit(0)  # as the CLIs do after a broken HDF5 file (base.outputs.EXIT_AT_ONC
 
 def run_limited(cases, cwd):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(TESTS)]))
-    res = subprocess.run([sys.executable, "-c", DRIVER], input=json.dumps(cases), capture_output=True,
+    warm = [["lumped", ["run", SCENE, "--json"]], ["fem", ["run", SCENE, *SMALL_FE, "--json"]]]
+    res = subprocess.run([sys.executable, "-c", DRIVER], input=json.dumps([warm, cases]), capture_output=True,
                          text=True, cwd=cwd, env=env, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
     return json.loads(res.stdout)

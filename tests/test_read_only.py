@@ -88,6 +88,11 @@ def install(tmp_path_factory):
         for f in (ROOT / name / "__pycache__").glob("*"):
             if f.suffix in (".nbi", ".nbc") or f.name == "numba-sources.sha256":
                 shutil.copy(f, seeded)
+    from fem import run
+    from fem.settings import load_scene
+
+    run(load_scene(SCENE, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 3e-6}),
+        out=ro / "result")
     spec = write_spec(ro / "spec.toml", [0.1, 0.2], periods_us=[20])
     with Store(ro / "s.sqlite") as st:
         runner.run_sweep(load_spec(spec), st, FAKE, workers=1, progress=False)
@@ -129,13 +134,18 @@ def test_a_read_only_install_runs_every_command_and_reads_a_read_only_store(inst
                          "--out", str(out / "p.png")]],
         ["comparisons", ["sweep", str(install["spec"]), "--store", str(ro / "s.sqlite"), "--model", FAKE,
                          "--dry-run"]],
+        ["fem", ["render", str(ro / "result"), "--out", str(out / "r.png"), "--no-reference"]],
+        ["comparisons", ["sweep", str(install["spec"]), "--store", str(ro / "s.sqlite"), "--model", FAKE]],
     ]
-    for (cli, argv), (code, err) in zip(cases, _run(install, cases), strict=True):
+    results = _run(install, cases)
+    for (cli, argv), (code, err) in zip(cases[:-1], results[:-1], strict=True):
         assert code == 0, (cli, argv, err)
         assert err == "", (argv, err)  # no traceback, no warning (numba's locator, matplotlib's cache)
+    code, err = results[-1]  # a sweep writes: refused up front, in one line
+    assert code == 2 and err.count("\n") == 1 and "is read-only" in err and "--dry-run" in err, err
     assert sorted(p.name for p in ro.iterdir()) == before  # no -wal, -shm or journal beside the store
     assert (out / "fig" / "fig2.csv").is_file() and (out / "res" / "summary.json").is_file()
-    assert (out / "s.csv").read_text().count("\n") == 3
+    assert (out / "s.csv").read_text().count("\n") == 3 and (out / "r_profiles.png").is_file()
 
 
 def test_a_read_only_numba_cache_dir(install):

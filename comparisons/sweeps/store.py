@@ -71,9 +71,13 @@ def store_arg(text):
     import argparse
 
     try:
-        return str(check_store_path(text, "store"))
+        path = check_store_path(text, "store")
+        if path.is_file() and path.stat().st_size > 0 and not is_sqlite(path):
+            raise StoreError(f"store '{text}' is a file that is not an SQLite store (a scene, a spec?): "
+                             f"give a new file or a store written by 'sweep'")
     except StoreError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
+    return str(path)
 
 
 def _full(err):
@@ -129,6 +133,8 @@ class Store:
         if create and not self.path.parent.is_dir():
             raise StoreError(f"cannot create store '{self.path}': directory '{self.path.parent}' "
                              f"does not exist")
+        if not self.readonly:
+            self._check_writable()
         self._made = not self.path.exists()
         try:
             # autocommit: every transaction below is explicit (BEGIN IMMEDIATE takes the write lock
@@ -187,6 +193,19 @@ class Store:
                 self.db.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.OperationalError:
             pass  # e.g. a file system without shared memory: keep the rollback journal
+
+    def _check_writable(self):
+        """Refuse (:class:`StoreError`) to write a store that cannot be written (a read-only file,
+        or one in a read-only directory, where SQLite keeps its journal) before anything is run."""
+        parent = self.path.parent if str(self.path.parent) else Path(".")
+        if self.path.exists() and not os.access(self.path, os.W_OK):
+            what = "the file"
+        elif not os.access(parent, os.W_OK | os.X_OK):
+            what = "its directory"
+        else:
+            return
+        raise StoreError(f"store '{self.path}' is read-only ({what} cannot be written) and a sweep writes "
+                         f"its cases into it; sweep-export, sweep-plot and --dry-run read it as it is")
 
     def _remove_if_made(self):
         """Remove the store file (and SQLite's files beside it) if this object created it."""
