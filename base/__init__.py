@@ -4,4 +4,5 @@ parser, the shared options, the exit-code runner), :mod:`base.argtypes` (argpars
 :mod:`base.progress`, :mod:`base.warning_policy`, :mod:`base.extras` (optional packages),
 :mod:`base.strict_json`, :mod:`base.summary` (the run summary both models give),
 :mod:`base.checks` (names and numbers: did-you-mean), :mod:`base.units`, :mod:`base.outputs` (the
-``--out`` rule), :mod:`base.provenance`, :mod:`base.interrupt` and :mod:`base.jitcache`."""
+``--out`` rule, files written whole), :mod:`base.provenance` and :mod:`base.versions`,
+:mod:`base.interrupt`, :mod:`base.startup` (what every CLI does first) and :mod:`base.jitcache`."""

@@ -40,7 +40,7 @@ def _writable(directory):
         return False
 
 
-def _subpath(package_dir):
+def cache_subpath(package_dir):
     """numba's subdirectory of a cache directory for the sources in ``package_dir``
     (``numba.core.caching._CacheLocator.get_suitable_cache_subpath``: the directory's name and the
     SHA-1 of its path; a test holds the two equal)."""
@@ -91,16 +91,16 @@ def cache_dir(package_dir):
     config = sys.modules.get("numba.core.config")
     configured = config.CACHE_DIR if config is not None else os.environ.get("NUMBA_CACHE_DIR", "")
     if configured and _writable(configured):
-        return Path(configured) / _subpath(package_dir)
+        return Path(configured) / cache_subpath(package_dir)
     if _writable(Path(package_dir) / "__pycache__"):
         return Path(package_dir) / "__pycache__"
-    user = _user_cache() / _subpath(package_dir)
+    user = _user_cache() / cache_subpath(package_dir)
     if _writable(user):
         return user
     private = private_dir()
     if private is not None:
         _set_cache_dir(private)
-        return private / _subpath(package_dir)
+        return private / cache_subpath(package_dir)
     _compile_in_memory()
     return None
 

@@ -36,6 +36,7 @@ import stat
 from pathlib import Path
 
 from .errors import InputError, PulsecompactError, WriteFailed
+from .versions import utc_now, versions
 
 #: The marker file of a result directory: ``{"tool": TOOL, "command": ..., "files": [...]}`` (JSON).
 MARKER = ".pulsecompact-result"
@@ -138,8 +139,6 @@ def _write_marker_data(directory, data):
 
 def write_marker(directory, command, files=()):
     """Mark ``directory`` as a result of ``command`` that holds ``files`` (names the tool wrote)."""
-    from .provenance import utc_now, versions
-
     _write_marker_data(directory, {"tool": TOOL, "command": command, "versions": versions(),
                                    "created": utc_now(), "files": sorted(set(files))})
 

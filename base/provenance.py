@@ -9,36 +9,16 @@ comparison studies' tables, :mod:`comparisons.report`).
   values empty (:func:`cell`).
 """
 import csv
-import datetime
-import importlib.metadata
 import json
-import platform
 import subprocess
 from pathlib import Path
 
 from .outputs import staged
 from .strict_json import dumps
+from .versions import utc_now, versions
 
-#: The packages whose versions a result file records.
-PACKAGES = ("pulsecompact", "numpy", "scipy", "numba", "scikit-fem", "matplotlib")
 #: The start of a result CSV's first line.
 PREFIX = "# provenance: "
-
-
-def versions():
-    """``{"python": ..., package: version or None}`` of :data:`PACKAGES`."""
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def utc_now():
-    """The current time, UTC, ISO 8601 to the second (``...Z``)."""
-    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def git_commit():

@@ -69,7 +69,7 @@ def install(tmp_path_factory):
     """A copy of the packages in a read-only directory, a read-only home, a read-only store beside a
     writable output directory; the private numba cache seeded from the checkout's (the kernels
     compile once otherwise, as they would on a first run)."""
-    from base.jitcache import PRIVATE, _subpath
+    from base.jitcache import PRIVATE, cache_subpath
     from comparisons.sweeps import runner
     from comparisons.sweeps.spec import load_spec
     from comparisons.sweeps.store import Store
@@ -83,7 +83,7 @@ def install(tmp_path_factory):
     private = tmp / PRIVATE.format(uid=os.geteuid())
     private.mkdir(mode=0o700)
     for name in ("lumped", "fem"):
-        seeded = private / _subpath(pkg / name)
+        seeded = private / cache_subpath(pkg / name)
         seeded.mkdir()
         for f in (ROOT / name / "__pycache__").glob("*"):
             if f.suffix in (".nbi", ".nbc") or f.name == "numba-sources.sha256":
