@@ -144,8 +144,12 @@ def write_marker(directory, command, files=()):
 
 
 def record_file(path):
-    """Record ``path`` in the marker of its directory, if that is a result directory of the tool."""
+    """Record ``path`` in the marker of its directory if this process writes that directory's result
+    (it made or reused it for its command, :func:`make_result_dir`): a file another command puts
+    there (``fem render R --out R/pic.png``) stays the user's, never one ``--force`` removes."""
     path = Path(path)
+    if os.path.realpath(path.parent) not in _OWN_DIRS:
+        return
     data = _marker(path.parent)
     if data is None or path.name == MARKER:
         return
@@ -190,9 +194,11 @@ def check_result_dir(path, command, name="--out"):
 
 
 #: The result directories this process created (:func:`make_result_dir`), so that a run ended by a
-#: full disk leaves none of them behind (:func:`discard_new_dirs`): the one record of what the
-#: process made, kept for that cleanup only.
+#: full disk leaves none of them behind (:func:`discard_new_dirs`), and those it writes its result
+#: into (made or reused), whose markers record the files it writes (:func:`record_file`): the
+#: process's record of what it made, for those two only.
 _NEW_DIRS = []
+_OWN_DIRS = set()
 
 
 def discard_new_dirs():
@@ -216,6 +222,7 @@ def make_result_dir(path, command, name="--out"):
             made = [p.absolute(), *(a for a in p.absolute().parents if not a.exists())]
             p.mkdir(parents=True)
             _NEW_DIRS.append(made)
+        _OWN_DIRS.add(os.path.realpath(p))
         if marker_command(p) is None:
             write_marker(p, command)
     except WriteFailed:

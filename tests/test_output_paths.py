@@ -266,6 +266,11 @@ def test_force_removes_only_what_the_tool_wrote_file_by_file(workdir, capsys):
     code, _, err = call(capsys, argv)
     assert code == 2 and "'result.h5' is a directory" in err, err
     assert snapshot(workdir) == before
+    # a file another command writes into the result (render's picture) is not recorded as fem run's
+    from base.outputs import write_text
+
+    write_text(res / "pic.csv", "the user's export\n")
+    assert "pic.csv" not in json.loads((res / MARKER).read_text())["files"]
     # the removal itself: the recorded regular files and the marker go, the user's directory stays
     d = workdir / "top" / "made"
     d.mkdir()
