@@ -76,7 +76,7 @@ def test_a_scheduler_that_cannot_be_used_is_refused_before_anything_is_created(t
                                                                              services, command, scheduler):
     from helpers import ROOT
 
-    monkeypatch.setattr(backends, "PROBE_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(backends, "PROBE_TIMEOUT_S", 0.6)
     work = tmp_path / "work"
     work.mkdir()
     monkeypatch.chdir(work)

@@ -206,7 +206,7 @@ def test_example_specs_load():
     (["sweep", "GOOD", "--workers", "100000"], "error: --workers 100000 is more than 8 per CPU"),
     (["sweep", "GOOD", "--max-cases", "0"], "error: argument --max-cases: must be a whole number >= 1"),
     (["sweep", "GOOD", "--set", "pulse.x=1"], "unknown scene key 'pulse.x'"),
-    (["sweep", "GOOD", "--store", "NOT_A_DB"], "is not a usable SQLite store"),
+    (["sweep", "GOOD", "--store", "NOT_A_DB"], "is a file that is not an SQLite store"),
     (["sweep", "GOOD", "--store", "/nonexistent/dir/s.sqlite"],
      "directory '/nonexistent/dir' does not exist"),
     (["sweep-export", "missing.sqlite", "--csv", "o.csv"], "error: store 'missing.sqlite' not found"),
