@@ -347,8 +347,9 @@ def check_scheduler(scheduler, name="--scheduler"):
         what = f"{what} (address {address})"
     else:
         address = text
-    proto, host, port = _host_port(address, what)
-    if proto == "tcp":
+    proto = address.partition("://")[0] if "://" in address else "tcp"
+    if proto == "tcp":  # tls://, ucx://, inproc:// (an in-process LocalCluster): distributed's to check
+        _, host, port = _host_port(address, what)
         _probe(proto, host, port, what)
     return address
 
