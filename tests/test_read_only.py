@@ -74,6 +74,10 @@ def install(tmp_path_factory):
     from comparisons.sweeps.spec import load_spec
     from comparisons.sweeps.store import Store
 
+    try:
+        subprocess.run([sys.executable, "-c", "pass"], preexec_fn=_unprivileged, check=True, timeout=60)
+    except subprocess.SubprocessError:
+        pytest.skip("root without CAP_SETPCAP: no process here respects file permissions")
     top = tmp_path_factory.mktemp("ro")
     pkg, home, tmp, ro, out = (top / n for n in ("pkg", "home", "tmp", "ro", "out"))
     for d in (pkg, home, tmp, ro, out):
