@@ -9,35 +9,16 @@ comparison studies' tables, :mod:`comparisons.report`).
   values empty (:func:`cell`).
 """
 import csv
-import datetime
-import importlib.metadata
 import json
-import platform
 import subprocess
 from pathlib import Path
 
+from .outputs import staged
 from .strict_json import dumps
+from .versions import utc_now, versions
 
-#: The packages whose versions a result file records.
-PACKAGES = ("pulsecompact", "numpy", "scipy", "numba", "scikit-fem", "matplotlib")
 #: The start of a result CSV's first line.
 PREFIX = "# provenance: "
-
-
-def versions():
-    """``{"python": ..., package: version or None}`` of :data:`PACKAGES`."""
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def utc_now():
-    """The current time, UTC, ISO 8601 to the second (``...Z``)."""
-    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def git_commit():
@@ -79,11 +60,12 @@ def cell(v):
 
 def write_csv(path, rows, prov, columns=None):
     """Write ``rows`` (dicts, SI) as CSV with the provenance as the first line; returns the path.
-    ``columns``: their order (default: the keys in order of first appearance)."""
+    ``columns``: their order (default: the keys in order of first appearance). The file is written
+    whole or not at all (:func:`base.outputs.staged`: a full disk leaves the older file, if any)."""
     if columns is None:
         columns = list(dict.fromkeys(k for r in rows for k in r))
     path = Path(path)
-    with open(path, "w", newline="") as f:
+    with staged(path) as tmp, open(tmp, "w", newline="") as f:
         f.write(PREFIX + dumps(prov, sort_keys=True, default=str, nulls="all") + "\n")
         w = csv.writer(f)
         w.writerow(columns)

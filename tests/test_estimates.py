@@ -22,7 +22,7 @@ def test_the_run_cost_model_is_an_upper_estimate_of_the_steps_taken(ratio, p_m, 
     sc = make_scene(**kw)
     T = ratio * inertial_time(sc.geometry.powder_radius, sc.powder.rho0, p_m)
     P = Prepared(sc)
-    P.run(p_m, T)
+    P.run(P.at(p_m, T))
     assert 0 < P.steps <= run_steps(sc, p_m, T), (P.steps, run_steps(sc, p_m, T))
     assert P.steps >= run_steps(sc, p_m, T) / 30.0  # and not far above it
 
