@@ -62,6 +62,19 @@ def compile_hardening(law, n=3000):
     return np.ascontiguousarray(spline.x), np.ascontiguousarray(spline.c), G_hi
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def knot_interval(x, s):
+    """:func:`lumped.uniform.ppoly_interval` on the knots of :func:`compile_hardening` (uniform in
+    ``s`` above the cluster at 0), found without a search: the interval the uniform spacing of the
+    last knots puts ``s`` in, checked (``x[i] < s <= x[i + 1]``, the search's own convention), and
+    the search itself when the check fails (the cluster, the ends, a guess off by round-off)."""
+    last = x.size - 1
+    j = last - int((x[last] - s) / (x[last] - x[last - 1]))
+    if 1 <= j <= last and x[j - 1] < s <= x[j]:
+        return j - 1, s - x[j - 1]
+    return ppoly_interval(x, s)
+
+
 @njit(cache=True, error_model="numpy")
 def tau0_eval(x, c, G_hi, G):
     """``(tau0, dtau0/dGamma0)`` of the compiled law at ``Gamma0 = G`` (the spline's cubics are
@@ -70,7 +83,7 @@ def tau0_eval(x, c, G_hi, G):
         i = x.size - 2
         return cubic(c[:, i], x[i + 1] - x[i]), 0.0
     s = math.sqrt(max(G, 0.0) / G_hi)
-    i, d = ppoly_interval(x, s)
+    i, d = knot_interval(x, s)
     val = cubic(c[:, i], d)
     if s > 0.0:
         der = cubic((0.0, 3.0 * c[0, i], 2.0 * c[1, i], c[2, i]), d) / (2.0 * G_hi * s)
