@@ -44,17 +44,18 @@ def left_node(e, split):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def strain_increment(h0, rc0, dh, drc, de):
-    """Logarithmic strain increments of an element (length ``h0``, midpoint ``rc0``) whose length
-    and midpoint change by ``dh``, ``drc``: from the increments themselves (``log1p``), not from
-    differences of positions, which lose digits on small steps. Writes ``de``; False if the
-    element inverts."""
-    if not (h0 + dh > 0.0 and rc0 + drc > 0.0):
-        return False
-    de[0] = math.log1p(dh / h0)
-    de[1] = math.log1p(drc / rc0)
-    de[2] = 0.0
-    return True
+def strain_increment(h0, rc0, dh, drc):
+    """Logarithmic strain increments ``(deps_r, deps_theta)`` of an element (length ``h0``,
+    midpoint ``rc0``) whose length and midpoint change by ``dh``, ``drc``: from the increments
+    themselves (``log1p``), not from differences of positions, which lose digits on small steps
+    (``deps_z = 0``). Call only for an element that does not invert (:func:`inverts`)."""
+    return math.log1p(dh / h0), math.log1p(drc / rc0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def inverts(h0, rc0, dh, drc):
+    """True if the step inverts the element (non-positive length or midpoint radius)."""
+    return not (h0 + dh > 0.0 and rc0 + drc > 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,8 +158,11 @@ def update_elements(x0, du, body, law, old, new, want_tangent, dplast, deps, dep
         a = left_node(e, body.split)
         h0 = x0[a + 1] - x0[a]
         rc0 = 0.5 * (x0[a + 1] + x0[a])
-        if not strain_increment(h0, rc0, du[a + 1] - du[a], 0.5 * (du[a + 1] + du[a]), de):
+        dh, drc = du[a + 1] - du[a], 0.5 * (du[a + 1] + du[a])
+        if inverts(h0, rc0, dh, drc):
             return e
+        de[0], de[1] = strain_increment(h0, rc0, dh, drc)
+        de[2] = 0.0
         if body.region[e] == POWDER:
             th, g, dl, dg = powder_update(old.sig[e], old.th[e], old.Gm[e], de, body.Eb[e], body.nu[e], law.x,
                                           law.c, law.G_hi, want_tangent, tmp_s, tmp_D, tmp_p)

@@ -109,11 +109,12 @@ def powder_young(E_s, theta):
 # ---------------------------------------------------------------------------------------------
 # elastic trial state (both bodies)
 @njit(cache=True, error_model="numpy", inline="always")
-def elastic_trial(sig_n, deps, lam, G):
-    """Isotropic elastic trial stress ``sig_n + lam tr(deps) I + 2 G deps`` (principal components)."""
-    tr = deps[0] + deps[1] + deps[2]
-    return (sig_n[0] + lam * tr + 2.0 * G * deps[0], sig_n[1] + lam * tr + 2.0 * G * deps[1],
-            sig_n[2] + lam * tr + 2.0 * G * deps[2])
+def elastic_trial(s0, s1, s2, d0, d1, d2, lam, G):
+    """Isotropic elastic trial stress ``sig_n + lam tr(deps) I + 2 G deps`` (principal components
+    ``sig_n = (s0, s1, s2)``, ``deps = (d0, d1, d2)``; scalars, so that the element loops keep them
+    in registers)."""
+    tr = d0 + d1 + d2
+    return s0 + lam * tr + 2.0 * G * d0, s1 + lam * tr + 2.0 * G * d1, s2 + lam * tr + 2.0 * G * d2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -131,29 +132,14 @@ def elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D):
 
 # ---------------------------------------------------------------------------------------------
 # copper: Mises radial return
-@njit(cache=True, error_model="numpy", inline="always")
-def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, depsp):
-    """Radial return of the copper shell (docs/fem.md, "Copper shell"): Mises yield with the isotropic
-    hardening ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` of :mod:`lumped.copper`.
-
-    ``hardening = False`` freezes ``sigma_y`` at ``sigma_y(0)`` (elastic-perfectly-plastic copper:
-    for the verification test against the classical thick-cylinder solution only; no scene key).
-    Returns ``deps_p`` (equivalent plastic strain increment); writes ``sig``, ``depsp``, ``D``.
-    """
-    K, G = bulk_shear(E, nu)
-    lam = K - 2.0 * G / 3.0
-    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
-    m = (t0 + t1 + t2) / 3.0
-    s = (t0 - m, t1 - m, t2 - m)
-    ns = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
-    q = math.sqrt(1.5) * ns
-    sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
-    depsp[0] = depsp[1] = depsp[2] = 0.0
-    if q <= sy:
-        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
-        return 0.0
+@njit(cache=True, error_model="numpy")
+def copper_plastic(q, ep_n, G, hardening):
+    """The radial return's scalar solve for a trial stress outside the surface (Mises stress ``q``):
+    ``(deps_p, beta, H)``, the equivalent plastic strain increment, the factor on the deviator and the
+    hardening slope at the end of the step."""
     dp = 0.0
     H = 0.0
+    sy = _copper.sigma_y(0.0)
     for _ in range(50):
         if hardening:
             sy = _copper.sigma_y(ep_n + dp)
@@ -164,11 +150,47 @@ def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, dep
             break
     if hardening:
         H = _copper.dsigma_y(ep_n + dp)
-    beta = 1.0 - 3.0 * G * dp / q
-    for i in range(3):
-        sig[i] = m + beta * s[i]
-        depsp[i] = 1.5 * dp * s[i] / q
+    return dp, 1.0 - 3.0 * G * dp / q, H
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def copper_return(t0, t1, t2, ep_n, G, hardening):
+    """The radial return of a copper trial stress ``(t0, t1, t2)`` (scalars, for the element loops):
+    ``(inside, sig0, sig1, sig2, p0, p1, p2, deps_p, beta, H, s0, s1, s2, |s|)``: the stress, the
+    plastic strain increment, its equivalent, the factor ``beta`` on the trial deviator ``s``, the
+    hardening slope ``H`` (see :func:`copper_update`); ``inside``: the trial stress is the answer."""
+    m = (t0 + t1 + t2) / 3.0
+    s0, s1, s2 = t0 - m, t1 - m, t2 - m
+    ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    q = math.sqrt(1.5) * ns
+    sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
+    if q <= sy:
+        return True, t0, t1, t2, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, s0, s1, s2, ns
+    dp, beta, H = copper_plastic(q, ep_n, G, hardening)
+    return (False, m + beta * s0, m + beta * s1, m + beta * s2, 1.5 * dp * s0 / q, 1.5 * dp * s1 / q,
+            1.5 * dp * s2 / q, dp, beta, H, s0, s1, s2, ns)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, depsp):
+    """Radial return of the copper shell (docs/fem.md, "Copper shell"): Mises yield with the isotropic
+    hardening ``sigma_y(eps_p) = 10 K sqrt(eps0 + eps_p)`` of :mod:`lumped.copper`
+    (:func:`copper_return`).
+
+    ``hardening = False`` freezes ``sigma_y`` at ``sigma_y(0)`` (elastic-perfectly-plastic copper:
+    for the verification test against the classical thick-cylinder solution only; no scene key).
+    Returns ``deps_p`` (equivalent plastic strain increment); writes ``sig``, ``depsp``, ``D``.
+    """
+    K, G = bulk_shear(E, nu)
+    lam = K - 2.0 * G / 3.0
+    t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
+    inside, sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], dp, beta, H, s0, s1, s2, ns = copper_return(
+        t0, t1, t2, ep_n, G, hardening)
+    if inside:
+        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
+        return 0.0
     if want_tangent:
+        s = (s0, s1, s2)
         gbar = 3.0 * G / (3.0 * G + H) - (1.0 - beta)
         for i in range(3):
             for j in range(3):

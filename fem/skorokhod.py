@@ -48,12 +48,13 @@ def surface_terms(theta):
 @njit(cache=True, error_model="numpy")
 def _powder_residual(g, Gn, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi):
     """``f(g) = |stress|_F(dlambda(g)) - sqrt(1 - theta) tau0(Gamma0_n + g)`` and ``df/dg``,
-    with ``dlambda = g / (2 tau0)`` (docs/fem.md: the hardening increment as the unknown)."""
+    with ``dlambda = g / (2 tau0)`` (docs/fem.md: the hardening increment as the unknown); also
+    ``dlambda`` and ``(tau0, dtau0/dGamma0)`` at ``Gamma0_n + g``."""
     tau, dtau = tau0_eval(hx, hc, G_hi, Gn + g)
     if tau <= 0.0:
         dl, ddl = 0.0, 0.0
         if g > 0.0:
-            return -1.0, -1.0, 0.0  # no strength at all: cannot happen for a yielding point
+            return -1.0, -1.0, 0.0, tau, dtau  # no strength at all: cannot happen for a yielding point
     else:
         dl = g / (2.0 * tau)
         ddl = (tau - g * dtau) / (2.0 * tau * tau)
@@ -67,15 +68,23 @@ def _powder_residual(g, Gn, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi):
     dN = dQ / (2.0 * N) if N > 0.0 else 0.0
     f = N - sq1t * tau
     df = dN * ddl - sq1t * dtau
-    return f, df, dl
+    return f, df, dl, tau, dtau
+
+
+@njit(cache=True, error_model="numpy")
+def powder_moduli(theta, E_s, nu_s):
+    """``(K, G, phi, 1/Psi)`` of a powder point at porosity ``theta`` (``1/Psi = 0`` for the dense
+    solid): what changes only when it yields, besides ``tau0``."""
+    K, G = bulk_shear(powder_young(E_s, theta), nu_s)
+    ph, iPs = surface_terms(theta)
+    return K, G, ph, iPs
 
 
 @njit(cache=True, error_model="numpy")
 def powder_cache(theta, Gamma0, E_s, nu_s, hx, hc, G_hi):
     """Quantities of a powder point that change only when it yields: ``(K, G, phi, 1/Psi,
-    tau0)`` at ``(theta, Gamma0)`` (``1/Psi = 0`` for the dense solid)."""
-    K, G = bulk_shear(powder_young(E_s, theta), nu_s)
-    ph, iPs = surface_terms(theta)
+    tau0)`` at ``(theta, Gamma0)`` (:func:`powder_moduli` and the hardening law)."""
+    K, G, ph, iPs = powder_moduli(theta, E_s, nu_s)
     tau, _ = tau0_eval(hx, hc, G_hi, Gamma0)
     return K, G, ph, iPs, tau
 
@@ -106,7 +115,7 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
     if dg == 0.0 or theta_n <= THETA_DENSE:  # elastic, or a dense solid (no plastic volume change)
         return th1, g, dl, dg
     lam = K - 2.0 * G / 3.0
-    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
+    t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
     m = (t0 + t1 + t2) / 3.0
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
@@ -222,33 +231,78 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
-                 sig, D, depsp):
-    """The return mapping proper with the yield surface at porosity ``theta_s`` (``ph``, ``iPs`` its
-    ``phi``, ``1/Psi``); the porosity from ``theta_n`` and the plastic volume change. Returns a
-    negative porosity if the pores would close. The tangent (if wanted) holds ``theta_s`` fixed."""
+def powder_explicit(s0n, s1n, s2n, theta_n, Gamma_n, d0, d1, d2, K, G, ph, iPs, tau_n, hx, hc, G_hi):
+    """:func:`powder_return` on scalars (the explicit element loop's form: no arrays in or out):
+    ``(sig0, sig1, sig2, p0, p1, p2, theta, Gamma0, g, tau0)`` with ``tau0`` the hardening law at the
+    new ``Gamma0`` (what :func:`powder_cache` would evaluate). The elastic trial and the yield
+    check are inline; a yielding point calls the scalar solve (:func:`yield_return`)."""
     lam = K - 2.0 * G / 3.0
-    tr = deps[0] + deps[1] + deps[2]
-    t0, t1, t2 = elastic_trial(sig_n, deps, lam, G)
+    t0, t1, t2 = elastic_trial(s0n, s1n, s2n, d0, d1, d2, lam, G)
+    one_t = 1.0 - theta_n
+    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, iPs, one_t, tau_n)
+    if inside:
+        return t0, t1, t2, 0.0, 0.0, 0.0, theta_n, Gamma_n, 0.0, tau_n
+    out = plastic_explicit(m, s0, s1, s2, ss, d0, d1, d2, theta_n, Gamma_n, K, G, ph, iPs, tau_n, hx, hc,
+                           G_hi)
+    if out[6] >= 0.0:
+        return out
+    # the pores close within the step (see powder_return)
+    trp = math.log(1.0 - theta_n)
+    e0, e1, e2 = d0 - trp / 3.0, d1 - trp / 3.0, d2 - trp / 3.0
+    t0, t1, t2 = elastic_trial(s0n, s1n, s2n, e0, e1, e2, lam, G)
+    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, 0.0, one_t, tau_n)
+    if inside:
+        n0, n1, n2, p0, p1, p2, g, tau = t0, t1, t2, 0.0, 0.0, 0.0, 0.0, tau_n
+    else:
+        n0, n1, n2, p0, p1, p2, _, _, g, tau = plastic_explicit(m, s0, s1, s2, ss, e0, e1, e2, theta_n,
+                                                                 Gamma_n, K, G, ph, 0.0, tau_n, hx, hc, G_hi)
+    return n0, n1, n2, p0 + trp / 3.0, p1 + trp / 3.0, p2 + trp / 3.0, 0.0, Gamma_n + g, g, tau
+
+
+@njit(cache=True, error_model="numpy")
+def plastic_explicit(m, s0, s1, s2, ss, d0, d1, d2, theta_n, Gamma_n, K, G, ph, iPs, tau_n, hx, hc, G_hi):
+    """The plastic part of :func:`powder_explicit`, out of line: :func:`yield_return` and the state it
+    gives, ``(sig0, sig1, sig2, p0, p1, p2, theta, Gamma0, g, tau0)`` (a negative ``theta`` when the
+    pores would close)."""
+    g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, 1.0 - theta_n, ph, iPs,
+                                       tau_n, hx, hc, G_hi)
+    n0, n1, n2, p0, p1, p2, theta = plastic_state(m, s0, s1, s2, dl, a, b, ph, iPs, theta_n)
+    return n0, n1, n2, p0, p1, p2, theta, Gamma_n + g, g, tau
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def yield_check(t0, t1, t2, ph, iPs, one_t, tau_n):
+    """The trial stress ``(t0, t1, t2)`` against the yield surface
+    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0^2`` (``one_t = 1 - theta``):
+    ``(inside, m, s0, s1, s2, s:s)`` with its mean and deviatoric parts; ``inside`` also for a zero
+    stress."""
     m = (t0 + t1 + t2) / 3.0
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
-    one_t = 1.0 - theta_s
-    sq1t = math.sqrt(one_t)
     Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
-    depsp[0] = depsp[1] = depsp[2] = 0.0
-    if Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0:
-        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
-        return theta_n, Gamma_n, 0.0, 0.0
+    inside = Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0
+    return inside, m, s0, s1, s2, ss
+
+
+@njit(cache=True, error_model="numpy")
+def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+    """The scalar solve of the return mapping for a yielding trial state (mean ``m``, deviator
+    ``s``, ``s:s``; strain increment ``d``; surface ``phi``, ``1/Psi``, ``one_t = 1 - theta`` of
+    the porosity it is taken at): the hardening increment ``g`` from a bracket (the rigid-plastic
+    rate's estimate, then doubling), regula falsi and a safeguarded Newton iteration.
+    Returns ``(g, dlambda, tau0, dtau0, a, b)`` at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G
+    dlambda)`` and ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean."""
+    sq1t = math.sqrt(one_t)
     m2 = m * m
     # bracket: estimate from the rigid-plastic rate (docs/fem.md hardening rate), then expand
+    tr = d0 + d1 + d2
     dev_tr = tr / 3.0
-    e0, e1, e2 = deps[0] - dev_tr, deps[1] - dev_tr, deps[2] - dev_tr
+    e0, e1, e2 = d0 - dev_tr, d1 - dev_tr, d2 - dev_tr
     est = math.sqrt(ph * (e0 * e0 + e1 * e1 + e2 * e2) + (tr * tr / iPs if iPs > 0.0 else 0.0)) / sq1t
     lo, hi = 0.0, max(est, 1e-14)
     flo = math.sqrt(ss / ph + m2 * iPs) - sq1t * tau_n  # f(0) > 0 (the trial state yields)
     for _ in range(200):
-        fhi, df, dl = _powder_residual(hi, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
+        fhi, df, dl, tau, dtau = _powder_residual(hi, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
         if fhi < 0.0:
             break
         lo = hi
@@ -258,34 +312,64 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, h
     if not (lo < g < hi):
         g = 0.5 * (lo + hi)
     scale = sq1t * max(tau_n, 1.0) + math.sqrt(ss / ph + m2 * iPs)
+    at_g = False  # tau, dtau are the law's at Gamma_n + g (the last residual was evaluated at g)
     for _ in range(100):
-        f, df, dl = _powder_residual(g, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
+        f, df, dl, tau, dtau = _powder_residual(g, Gamma_n, ss, m2, K, G, ph, iPs, sq1t, hx, hc, G_hi)
         if f > 0.0:
             lo = g
         else:
             hi = g
         if abs(f) <= 1e-14 * scale or (hi - lo) <= 1e-15 * hi:
+            at_g = True
             break
         gn = g - f / df if df < 0.0 else -1.0
         if gn <= lo or gn >= hi:
             gn = 0.5 * (lo + hi)
         g = gn
-    tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
+    if not at_g:
+        tau, dtau = tau0_eval(hx, hc, G_hi, Gamma_n + g)
     dl = g / (2.0 * tau)
     a = ph / (ph + 4.0 * G * dl)
     b = 1.0 / (1.0 + 2.0 * K * dl * iPs)
+    return g, dl, tau, dtau, a, b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def plastic_state(m, s0, s1, s2, dl, a, b, ph, iPs, theta_n):
+    """The state the return gives: the stress ``a s_tr + b m_tr I``, the plastic strain increment
+    ``dlambda (2 s / phi + (2 sigma_m / (3 Psi)) I)`` and the porosity from its trace,
+    ``1 - theta = (1 - theta_n) exp(-tr deps^p)``: ``(sig0, sig1, sig2, p0, p1, p2, theta)``."""
     sm = b * m
-    sig[0] = a * s0 + sm
-    sig[1] = a * s1 + sm
-    sig[2] = a * s2 + sm
     vol = 2.0 * sm * iPs / 3.0
-    depsp[0] = dl * (2.0 * a * s0 / ph + vol)
-    depsp[1] = dl * (2.0 * a * s1 / ph + vol)
-    depsp[2] = dl * (2.0 * a * s2 / ph + vol)
-    trp = depsp[0] + depsp[1] + depsp[2]
+    p0 = dl * (2.0 * a * s0 / ph + vol)
+    p1 = dl * (2.0 * a * s1 / ph + vol)
+    p2 = dl * (2.0 * a * s2 / ph + vol)
+    trp = p0 + p1 + p2
     theta = 1.0 - (1.0 - theta_n) * math.exp(-trp)
+    return a * s0 + sm, a * s1 + sm, a * s2 + sm, p0, p1, p2, theta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+                 sig, D, depsp):
+    """The return mapping proper with the yield surface at porosity ``theta_s`` (``ph``, ``iPs`` its
+    ``phi``, ``1/Psi``); the porosity from ``theta_n`` and the plastic volume change. Returns a
+    negative porosity if the pores would close. The tangent (if wanted) holds ``theta_s`` fixed."""
+    lam = K - 2.0 * G / 3.0
+    t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
+    one_t = 1.0 - theta_s
+    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, iPs, one_t, tau_n)
+    depsp[0] = depsp[1] = depsp[2] = 0.0
+    if inside:
+        elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
+        return theta_n, Gamma_n, 0.0, 0.0
+    g, dl, tau, dtau, a, b = yield_return(m, s0, s1, s2, ss, deps[0], deps[1], deps[2], Gamma_n, K, G, one_t,
+                                          ph, iPs, tau_n, hx, hc, G_hi)
+    sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], theta = plastic_state(m, s0, s1, s2, dl, a, b, ph,
+                                                                                iPs, theta_n)
     if want_tangent:
         # consistency: Q(dl, s_tr, m_tr) = (1 - theta) tau0(Gamma_n + g)^2, g = 2 tau0 dl
+        m2 = m * m
         da = -4.0 * G * a * a / ph
         db = -2.0 * K * b * b * iPs
         dQ = 2.0 * a * da * ss / ph + 2.0 * b * db * m2 * iPs
