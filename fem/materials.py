@@ -92,6 +92,17 @@ def tau0_eval(x, c, G_hi, G):
     return val, der
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def tau0_taylor(x, c, j, s_n):
+    """The cubic of the compiled law's interval ``j`` re-expanded about ``s = s_n``:
+    ``(t0, t1, t2, t3)`` with ``tau0 = t0 + t1 u + t2 u^2 + t3 u^3`` at ``s = s_n + u``, exact
+    (the same polynomial) while ``s`` stays in the interval; the return mapping iterates on ``u``
+    with no square root and no search (:func:`fem.skorokhod.yield_return`)."""
+    d = s_n - x[j]
+    c0, c1, c2, c3 = c[0, j], c[1, j], c[2, j], c[3, j]
+    return ((c0 * d + c1) * d + c2) * d + c3, (3.0 * c0 * d + 2.0 * c1) * d + c2, 3.0 * c0 * d + c1, c0
+
+
 # ---------------------------------------------------------------------------------------------
 # elastic moduli (FE-only assumption, docs/fem.md "Elastic moduli")
 @njit(cache=True, error_model="numpy")

@@ -24,7 +24,15 @@ from numba import njit
 
 from lumped.porosity import Psi, phi
 
-from .materials import bulk_shear, elastic_answer, elastic_trial, powder_young, tau0_eval
+from .materials import (
+    bulk_shear,
+    elastic_answer,
+    elastic_trial,
+    knot_interval,
+    powder_young,
+    tau0_eval,
+    tau0_taylor,
+)
 
 THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
 #: Porosity iterations of :func:`powder_update` at most (Newton, bisection-safeguarded).
@@ -284,14 +292,119 @@ def yield_check(t0, t1, t2, ph, iPs, one_t, tau_n):
     return inside, m, s0, s1, s2, ss
 
 
+#: The spline form of the return's scalar solve (:func:`yield_return`) iterates at most this often.
+SPLINE_ITERATIONS = 30
+#: ... and is used from this ``s = sqrt(Gamma0 / Gamma_hi)`` and ``tau0`` (Pa) on (below: the loose
+#: powder's first steps, where the bracketing solve, :func:`_return_bracket`, takes over).
+SPLINE_S_MIN = 1e-6
+SPLINE_TAU_MIN = 1.0
+
+
 @njit(cache=True, error_model="numpy")
 def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
     """The scalar solve of the return mapping for a yielding trial state (mean ``m``, deviator
     ``s``, ``s:s``; strain increment ``d``; surface ``phi``, ``1/Psi``, ``one_t = 1 - theta`` of
-    the porosity it is taken at): the hardening increment ``g`` from a bracket (the rigid-plastic
-    rate's estimate, then doubling), regula falsi and a safeguarded Newton iteration.
-    Returns ``(g, dlambda, tau0, dtau0, a, b)`` at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G
-    dlambda)`` and ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean."""
+    the porosity it is taken at): the hardening increment ``g``, root of
+    ``|stress|_F(dlambda(g)) = sqrt(1 - theta) tau0(Gamma0_n + g)`` (docs/fem.md), to the same
+    tolerance either way: :func:`_return_spline` (fast, on the spline's own variable), or where it
+    does not apply or fails, :func:`_return_bracket`. Returns ``(g, dlambda, tau0, dtau0, a, b)``
+    at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G dlambda)`` and
+    ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean."""
+    out = _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi)
+    if out[0] >= 0.0:
+        return out
+    return _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi)
+
+
+@njit(cache=True, error_model="numpy")
+def _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+    """:func:`yield_return` by Newton's method on ``u = s - s_n``, the increment of the compiled
+    law's own variable ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`),
+    in which ``tau0`` is one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root,
+    no search while ``s`` stays in it; the next interval's cubic when it leaves) and
+    ``g = Gamma_hi u (2 s_n + u)`` has no cancellation. The equation is written as
+    ``P(u) = sqrt(1 - theta) tau0 / |stress|_F - 1 = 0`` (the return's ``|stress|_F`` is nearly
+    the reciprocal of a linear function of ``dlambda``: ``P`` is nearly linear, two Newton steps
+    from ``u = 0`` usually bring it to round-off). Stops at ``|P| <= 1e-14`` (as tight as the
+    bracketing solve's tolerance), or one Newton step after the corrections show quadratic
+    convergence at round-off. Returns ``g = -1`` where it does not apply (the loose powder's first
+    steps, the law's saturation) or fails."""
+    fail = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if not (tau_n >= SPLINE_TAU_MIN and Gamma_n < G_hi):
+        return fail
+    s_n = math.sqrt(Gamma_n / G_hi)
+    if not s_n >= SPLINE_S_MIN:
+        return fail
+    last = hx.size - 1
+    j, _ = knot_interval(hx, s_n)
+    T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
+    x_hi = hx[j + 1]
+    A = ss / ph
+    B = m * m * iPs
+    ka = 4.0 * G / ph
+    kb = 2.0 * K * iPs
+    sq1t = math.sqrt(one_t)
+    H = 1.0 / math.sqrt(A + B)
+    P = sq1t * T0 * H - 1.0  # < 0: the trial state yields
+    # dP/du at u = 0: sq1t (tau0' H + tau0 dH/ddlambda ddlambda/du), ddlambda/du = Gamma_hi s_n / tau0
+    dP = sq1t * (T1 * H + (ka * A + kb * B) * H * H * H * G_hi * s_n)
+    lo, hi = 0.0, math.inf
+    u = 0.0
+    kappa = -1.0  # P'' / (2 P') of the iteration, from its first correction
+    newton = True  # no bisection and no change of interval so far (kappa holds)
+    for it in range(SPLINE_ITERATIONS):
+        un = u - P / dP if dP > 0.0 else -1.0
+        if not lo < un < hi:
+            newton = False
+            un = 0.5 * (lo + hi) if hi < math.inf else 2.0 * u
+            if not un > 0.0:
+                return fail
+        step = un - u
+        if it == 1:
+            kappa = abs(step) / (u * u)
+        u = un
+        s = s_n + u
+        while s > x_hi and j < last - 1:
+            j += 1
+            newton = False
+            T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
+            x_hi = hx[j + 1]
+        if s > x_hi:  # beyond Gamma_hi (the law's saturation)
+            return fail
+        tau = ((T3 * u + T2) * u + T1) * u + T0
+        dtau_s = (3.0 * T3 * u + 2.0 * T2) * u + T1
+        g = G_hi * u * (2.0 * s_n + u)
+        dg = 2.0 * G_hi * s
+        if newton and it >= 2 and kappa * step * step <= 1e-17 * u and abs(P) <= 1e-8:
+            break  # the last correction was quadratic at round-off: u is the root
+        r = 1.0 / tau
+        dl = 0.5 * g * r
+        ua = 1.0 + ka * dl
+        ub = 1.0 + kb * dl
+        w = 1.0 / (ua * ub)
+        a = ub * w
+        b = ua * w
+        H = 1.0 / math.sqrt(a * a * A + b * b * B)
+        P = sq1t * tau * H - 1.0
+        if abs(P) <= 1e-14:
+            break
+        if P < 0.0:
+            lo = u
+        else:
+            hi = u
+        ddl = 0.5 * r * (dg - g * dtau_s * r)
+        dP = sq1t * (dtau_s * H + tau * (ka * a * a * a * A + kb * b * b * b * B) * H * H * H * ddl)
+    else:
+        return fail
+    dl = g / (2.0 * tau)
+    return g, dl, tau, dtau_s / dg, ph / (ph + 4.0 * G * dl), 1.0 / (1.0 + 2.0 * K * dl * iPs)
+
+
+@njit(cache=True, error_model="numpy")
+def _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+    """:func:`yield_return` from a bracket (the rigid-plastic rate's estimate, then doubling),
+    regula falsi and a safeguarded Newton iteration on ``g`` (the loose powder, ``Gamma0 -> 0``,
+    where ``tau0`` has an infinite slope; the fallback of :func:`_return_spline`)."""
     sq1t = math.sqrt(one_t)
     m2 = m * m
     # bracket: estimate from the rigid-plastic rate (docs/fem.md hardening rate), then expand
