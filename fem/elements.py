@@ -43,13 +43,36 @@ def left_node(e, split):
     return e + 1 if e >= split else e
 
 
+#: Below this ``|x|`` :func:`log1p` sums the series (its first neglected term, ``x^8 / 8``, is below
+#: half an ulp of the sum there), above it calls ``math.log1p``.
+LOG1P_SERIES = 6e-3
+THIRD, SIXTH, SEVENTH = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 7.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def log1p(x):
+    """``ln(1 + x)``: the series ``x - x^2/2 + ... - x^6/6 + x^7/7`` for ``|x| <`` :data:`LOG1P_SERIES`
+    (the strain increments of explicit steps: a few multiply-adds instead of a call), else
+    ``math.log1p``; both to round-off."""
+    if abs(x) < LOG1P_SERIES:
+        return x * (1.0 - x * (0.5 - x * (THIRD - x * (0.25 - x * (0.2 - x * (SIXTH - x * SEVENTH))))))
+    return math.log1p(x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def log_strains(rh, rc):
+    """Logarithmic strain increments ``(deps_r, deps_theta) = (ln(1 + rh), ln(1 + rc))`` of an element
+    whose length and midpoint radius change by the fractions ``rh = dh / h0``, ``rc = drc / r_c0``:
+    from the increments themselves, not from differences of positions, which lose digits on small
+    steps (``deps_z = 0``)."""
+    return log1p(rh), log1p(rc)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def strain_increment(h0, rc0, dh, drc):
-    """Logarithmic strain increments ``(deps_r, deps_theta)`` of an element (length ``h0``,
-    midpoint ``rc0``) whose length and midpoint change by ``dh``, ``drc``: from the increments
-    themselves (``log1p``), not from differences of positions, which lose digits on small steps
-    (``deps_z = 0``). Call only for an element that does not invert (:func:`inverts`)."""
-    return math.log1p(dh / h0), math.log1p(drc / rc0)
+    """:func:`log_strains` of an element (length ``h0``, midpoint ``rc0``) whose length and midpoint
+    change by ``dh``, ``drc``. Call only for an element that does not invert (:func:`inverts`)."""
+    return log_strains(dh / h0, drc / rc0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -67,10 +90,10 @@ def wave_speed(region, Eb, nu, theta, rho):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
+def bulk_viscosity(rho_h, h, c, d, d_el, cl, cq):
     """Artificial bulk viscosity (docs/fem.md) for a volume rate ``d = tr(d) < 0`` (compression), 0
-    otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)``, ``d_el`` the *elastic* part of the
-    volume rate (``d`` less the plastic volume rate of the return mapping).
+    otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)`` (``rho_h = rho h``), ``d_el`` the
+    *elastic* part of the volume rate (``d`` less the plastic volume rate of the return mapping).
 
     The quadratic term captures the compaction fronts (plastic shocks; its dissipation depends on
     the velocity jump only), the linear one damps the ringing of elastic fronts. The usual linear
@@ -82,17 +105,30 @@ def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
     (:func:`element_step`), a bound whatever the split of the rate."""
     if d >= 0.0:
         return 0.0
-    return rho * h * (cl * c * max(-d_el, 0.0) + cq * h * d * d)
+    return rho_h * (cl * c * max(-d_el, 0.0) + cq * h * d * d)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def element_rate2(ih, irc, c2, d, cl, cq):
+    """The square of the reciprocal of :func:`element_step`, from ``1/h``, ``1/r_c`` and ``c^2``:
+    ``(Q/l + sqrt((Q/l)^2 + c^2/l^2))^2`` with ``1/l^2 = 1/h^2 + 1/r_c^2`` and
+    ``Q/l = c_l c/l + c_q |d|`` (compression; ``c^2/l^2`` alone otherwise, no root at all). The
+    explicit steps take the largest over the elements: the element of the smallest step."""
+    S = ih * ih + irc * irc
+    if d >= 0.0:
+        return c2 * S
+    cL = math.sqrt(c2 * S)
+    QL = cl * cL - cq * d
+    r = QL + math.sqrt(QL * QL + c2 * S)
+    return r * r
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def element_step(h, rc, c, d, cl, cq):
     """Stable step of one element ``l / (Q + sqrt(Q^2 + c^2))``, with the viscosity's share
     ``Q = c_l c + c_q l |d|`` (compression only) and ``l = h / sqrt(1 + (h/r_c)^2)`` (the hoop
-    stiffness shortens it near the axis)."""
-    ll = h / math.sqrt(1.0 + (h / rc) ** 2)
-    Q = cl * c + cq * ll * (-d) if d < 0.0 else 0.0
-    return ll / (Q + math.sqrt(Q * Q + c * c))
+    stiffness shortens it near the axis); :func:`element_rate2` computes it."""
+    return 1.0 / math.sqrt(element_rate2(1.0 / h, 1.0 / rc, c * c, d, cl, cq))
 
 
 @njit(cache=True, error_model="numpy")

@@ -165,18 +165,27 @@ def copper_plastic(q, ep_n, G, hardening):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def copper_return(t0, t1, t2, ep_n, G, hardening):
-    """The radial return of a copper trial stress ``(t0, t1, t2)`` (scalars, for the element loops):
-    ``(inside, sig0, sig1, sig2, p0, p1, p2, deps_p, beta, H, s0, s1, s2, |s|)``: the stress, the
-    plastic strain increment, its equivalent, the factor ``beta`` on the trial deviator ``s``, the
-    hardening slope ``H`` (see :func:`copper_update`); ``inside``: the trial stress is the answer."""
+def copper_yield2(ep_n, hardening):
+    """``sigma_y(eps_p)^2`` of the copper at plastic strain ``ep_n`` (``sigma_y(0)^2`` without
+    hardening): the Mises surface's radius squared, ``3/2 s:s <= sigma_y^2``."""
+    sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
+    return sy * sy
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def copper_return(t0, t1, t2, Y2, ep_n, G, hardening):
+    """The radial return of a copper trial stress ``(t0, t1, t2)`` (scalars, for the element loops;
+    ``Y2`` is :func:`copper_yield2` at ``ep_n``): ``(inside, sig0, sig1, sig2, p0, p1, p2, deps_p,
+    beta, H, s0, s1, s2, |s|)``: the stress, the plastic strain increment, its equivalent, the factor
+    ``beta`` on the trial deviator ``s``, the hardening slope ``H`` (see :func:`copper_update`);
+    ``inside``: the trial stress is the answer."""
     m = (t0 + t1 + t2) / 3.0
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
-    ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    ss = s0 * s0 + s1 * s1 + s2 * s2
+    if 1.5 * ss <= Y2:
+        return True, t0, t1, t2, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, s0, s1, s2, math.sqrt(ss)
+    ns = math.sqrt(ss)
     q = math.sqrt(1.5) * ns
-    sy = _copper.sigma_y(ep_n) if hardening else _copper.sigma_y(0.0)
-    if q <= sy:
-        return True, t0, t1, t2, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, s0, s1, s2, ns
     dp, beta, H = copper_plastic(q, ep_n, G, hardening)
     return (False, m + beta * s0, m + beta * s1, m + beta * s2, 1.5 * dp * s0 / q, 1.5 * dp * s1 / q,
             1.5 * dp * s2 / q, dp, beta, H, s0, s1, s2, ns)
@@ -196,7 +205,7 @@ def copper_update(sig_n, ep_n, deps, E, nu, hardening, want_tangent, sig, D, dep
     lam = K - 2.0 * G / 3.0
     t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
     inside, sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], dp, beta, H, s0, s1, s2, ns = copper_return(
-        t0, t1, t2, ep_n, G, hardening)
+        t0, t1, t2, copper_yield2(ep_n, hardening), ep_n, G, hardening)
     if inside:
         elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return 0.0

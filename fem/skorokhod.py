@@ -18,6 +18,7 @@ infinite slope at ``Gamma0 = 0``, where a Newton iteration on ``dlambda`` stalls
 One point per call: the element loops of :mod:`fem.elements` call it for all points.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -37,6 +38,7 @@ from .materials import (
 THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
 #: Porosity iterations of :func:`powder_update` at most (Newton, bisection-safeguarded).
 POROSITY_ITERATIONS = 60
+THIRD = 1.0 / 3.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -238,57 +240,61 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     return 0.0, g, dl, dg
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def powder_explicit(s0n, s1n, s2n, theta_n, Gamma_n, d0, d1, d2, K, G, ph, iPs, tau_n, hx, hc, G_hi):
-    """:func:`powder_return` on scalars (the explicit element loop's form: no arrays in or out):
-    ``(sig0, sig1, sig2, p0, p1, p2, theta, Gamma0, g, tau0)`` with ``tau0`` the hardening law at the
-    new ``Gamma0`` (what :func:`powder_cache` would evaluate). The elastic trial and the yield
-    check are inline; a yielding point calls the scalar solve (:func:`yield_return`)."""
-    lam = K - 2.0 * G / 3.0
-    t0, t1, t2 = elastic_trial(s0n, s1n, s2n, d0, d1, d2, lam, G)
-    one_t = 1.0 - theta_n
-    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, iPs, one_t, tau_n)
-    if inside:
-        return t0, t1, t2, 0.0, 0.0, 0.0, theta_n, Gamma_n, 0.0, tau_n
-    out = plastic_explicit(m, s0, s1, s2, ss, d0, d1, d2, theta_n, Gamma_n, K, G, ph, iPs, tau_n, hx, hc,
-                           G_hi)
-    if out[6] >= 0.0:
-        return out
-    # the pores close within the step (see powder_return)
-    trp = math.log(1.0 - theta_n)
-    e0, e1, e2 = d0 - trp / 3.0, d1 - trp / 3.0, d2 - trp / 3.0
-    t0, t1, t2 = elastic_trial(s0n, s1n, s2n, e0, e1, e2, lam, G)
-    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, 0.0, one_t, tau_n)
-    if inside:
-        n0, n1, n2, p0, p1, p2, g, tau = t0, t1, t2, 0.0, 0.0, 0.0, 0.0, tau_n
-    else:
-        n0, n1, n2, p0, p1, p2, _, _, g, tau = plastic_explicit(m, s0, s1, s2, ss, e0, e1, e2, theta_n,
-                                                                 Gamma_n, K, G, ph, 0.0, tau_n, hx, hc, G_hi)
-    return n0, n1, n2, p0 + trp / 3.0, p1 + trp / 3.0, p2 + trp / 3.0, 0.0, Gamma_n + g, g, tau
+#: A powder point's quantities that change only when it yields (the explicit steps keep them per
+#: element, :func:`powder_point`): moduli ``K``, ``G``, ``lam = K - 2 G / 3``; ``phi``, ``1/phi``,
+#: ``1/Psi``; ``tau0``; ``R2 = (1 - theta) tau0^2``, the yield surface's radius squared;
+#: ``sq1t = sqrt(1 - theta)``.
+PowderPoint = namedtuple("PowderPoint", "K G lam ph iph iPs tau R2 sq1t")
 
 
 @njit(cache=True, error_model="numpy")
-def plastic_explicit(m, s0, s1, s2, ss, d0, d1, d2, theta_n, Gamma_n, K, G, ph, iPs, tau_n, hx, hc, G_hi):
-    """The plastic part of :func:`powder_explicit`, out of line: :func:`yield_return` and the state it
-    gives, ``(sig0, sig1, sig2, p0, p1, p2, theta, Gamma0, g, tau0)`` (a negative ``theta`` when the
-    pores would close)."""
-    g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, 1.0 - theta_n, ph, iPs,
-                                       tau_n, hx, hc, G_hi)
-    n0, n1, n2, p0, p1, p2, theta = plastic_state(m, s0, s1, s2, dl, a, b, ph, iPs, theta_n)
-    return n0, n1, n2, p0, p1, p2, theta, Gamma_n + g, g, tau
+def powder_point(theta, tau, E_s, nu_s):
+    """The :data:`PowderPoint` of a point at porosity ``theta`` whose hardening law gives ``tau``."""
+    K, G, ph, iPs = powder_moduli(theta, E_s, nu_s)
+    one_t = 1.0 - theta
+    return PowderPoint(K, G, K - 2.0 * G / 3.0, ph, 1.0 / ph, iPs, tau, one_t * tau * tau, math.sqrt(one_t))
+
+
+@njit(cache=True, error_model="numpy")
+def powder_yield(sn0, sn1, sn2, m, s0, s1, s2, ss, theta_n, Gamma_n, d0, d1, d2, P, hx, hc, G_hi):
+    """:func:`powder_return` on scalars for the explicit element loop (no arrays in or out but the
+    law's), which has found the trial stress outside the surface (:func:`yield_check`; start
+    stress ``sn``, trial mean ``m`` and deviator ``s``, strain increment ``d``), the point's
+    :data:`PowderPoint` ``P`` given: :func:`yield_return` and the state it gives, with the closing
+    of the pores within the step as :func:`powder_return` treats it. Returns ``(sig0, sig1, sig2,
+    p0, p1, p2, theta, Gamma0, g, tau0)``, ``tau0`` the law at the new ``Gamma0``."""
+    one_t = 1.0 - theta_n
+    g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, P.K, P.G, one_t, P.sq1t, P.ph,
+                                       P.iph, P.iPs, P.tau, hx, hc, G_hi)
+    n0, n1, n2, p0, p1, p2, theta = plastic_state(m, s0, s1, s2, dl, a, b, P.iph, P.iPs, theta_n)
+    if theta >= 0.0:
+        return n0, n1, n2, p0, p1, p2, theta, Gamma_n + g, g, tau
+    # the pores close within the step: the plastic volume change that closes them, a dense solid's
+    # return (1/Psi = 0) for the rest
+    trp = math.log(one_t)
+    e0, e1, e2 = d0 - trp / 3.0, d1 - trp / 3.0, d2 - trp / 3.0
+    t0, t1, t2 = elastic_trial(sn0, sn1, sn2, e0, e1, e2, P.lam, P.G)
+    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, P.iph, 0.0, P.R2)
+    if inside:
+        n0, n1, n2, p0, p1, p2, g, tau = t0, t1, t2, 0.0, 0.0, 0.0, 0.0, P.tau
+    else:
+        g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, e0, e1, e2, Gamma_n, P.K, P.G, one_t, P.sq1t,
+                                           P.ph, P.iph, 0.0, P.tau, hx, hc, G_hi)
+        n0, n1, n2, p0, p1, p2, _ = plastic_state(m, s0, s1, s2, dl, a, b, P.iph, 0.0, theta_n)
+    return n0, n1, n2, p0 + trp / 3.0, p1 + trp / 3.0, p2 + trp / 3.0, 0.0, Gamma_n + g, g, tau
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def yield_check(t0, t1, t2, ph, iPs, one_t, tau_n):
+def yield_check(t0, t1, t2, iph, iPs, R2):
     """The trial stress ``(t0, t1, t2)`` against the yield surface
-    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0^2`` (``one_t = 1 - theta``):
-    ``(inside, m, s0, s1, s2, s:s)`` with its mean and deviatoric parts; ``inside`` also for a zero
-    stress."""
-    m = (t0 + t1 + t2) / 3.0
+    ``F = s:s/phi + sigma_m^2/Psi - (1 - theta) tau0^2`` (``iph = 1/phi``, ``R2 = (1 - theta)
+    tau0^2``): ``(inside, m, s0, s1, s2, s:s)`` with its mean and deviatoric parts; ``inside`` also
+    for a zero stress."""
+    m = (t0 + t1 + t2) * THIRD
     s0, s1, s2 = t0 - m, t1 - m, t2 - m
     ss = s0 * s0 + s1 * s1 + s2 * s2
-    Ftr = ss / ph + m * m * iPs - one_t * tau_n * tau_n
-    inside = Ftr <= 1e-24 * (ss / ph + m * m * iPs) or (ss + m * m) == 0.0
+    Fs = ss * iph + m * m * iPs
+    inside = Fs - R2 <= 1e-24 * Fs or (ss + m * m) == 0.0
     return inside, m, s0, s1, s2, ss
 
 
@@ -300,24 +306,26 @@ SPLINE_S_MIN = 1e-6
 SPLINE_TAU_MIN = 1.0
 
 
-@njit(cache=True, error_model="numpy")
-def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+@njit(cache=True, error_model="numpy", inline="always")
+def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, iph, iPs, tau_n, hx, hc,
+                 G_hi):
     """The scalar solve of the return mapping for a yielding trial state (mean ``m``, deviator
-    ``s``, ``s:s``; strain increment ``d``; surface ``phi``, ``1/Psi``, ``one_t = 1 - theta`` of
-    the porosity it is taken at): the hardening increment ``g``, root of
+    ``s``, ``s:s``; strain increment ``d``; surface ``phi``, ``1/phi``, ``1/Psi``,
+    ``one_t = 1 - theta``, ``sq1t = sqrt(one_t)`` of the porosity it is taken at): the hardening
+    increment ``g``, root of
     ``|stress|_F(dlambda(g)) = sqrt(1 - theta) tau0(Gamma0_n + g)`` (docs/fem.md), to the same
     tolerance either way: :func:`_return_spline` (fast, on the spline's own variable), or where it
     does not apply or fails, :func:`_return_bracket`. Returns ``(g, dlambda, tau0, dtau0, a, b)``
     at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G dlambda)`` and
     ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean."""
-    out = _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi)
+    out = _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi)
     if out[0] >= 0.0:
         return out
     return _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi)
 
 
-@njit(cache=True, error_model="numpy")
-def _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+@njit(cache=True, error_model="numpy", inline="always")
+def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
     """:func:`yield_return` by Newton's method on ``u = s - s_n``, the increment of the compiled
     law's own variable ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`),
     in which ``tau0`` is one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root,
@@ -339,11 +347,10 @@ def _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
     j, _ = knot_interval(hx, s_n)
     T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
     x_hi = hx[j + 1]
-    A = ss / ph
+    A = ss * iph
     B = m * m * iPs
-    ka = 4.0 * G / ph
+    ka = 4.0 * G * iph
     kb = 2.0 * K * iPs
-    sq1t = math.sqrt(one_t)
     H = 1.0 / math.sqrt(A + B)
     P = sq1t * T0 * H - 1.0  # < 0: the trial state yields
     # dP/du at u = 0: sq1t (tau0' H + tau0 dH/ddlambda ddlambda/du), ddlambda/du = Gamma_hi s_n / tau0
@@ -397,7 +404,7 @@ def _return_spline(m, ss, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
     else:
         return fail
     dl = g / (2.0 * tau)
-    return g, dl, tau, dtau_s / dg, ph / (ph + 4.0 * G * dl), 1.0 / (1.0 + 2.0 * K * dl * iPs)
+    return g, dl, tau, dtau_s / dg, 1.0 / (1.0 + ka * dl), 1.0 / (1.0 + kb * dl)
 
 
 @njit(cache=True, error_model="numpy")
@@ -448,15 +455,16 @@ def _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def plastic_state(m, s0, s1, s2, dl, a, b, ph, iPs, theta_n):
+def plastic_state(m, s0, s1, s2, dl, a, b, iph, iPs, theta_n):
     """The state the return gives: the stress ``a s_tr + b m_tr I``, the plastic strain increment
     ``dlambda (2 s / phi + (2 sigma_m / (3 Psi)) I)`` and the porosity from its trace,
     ``1 - theta = (1 - theta_n) exp(-tr deps^p)``: ``(sig0, sig1, sig2, p0, p1, p2, theta)``."""
     sm = b * m
-    vol = 2.0 * sm * iPs / 3.0
-    p0 = dl * (2.0 * a * s0 / ph + vol)
-    p1 = dl * (2.0 * a * s1 / ph + vol)
-    p2 = dl * (2.0 * a * s2 / ph + vol)
+    vol = 2.0 * THIRD * sm * iPs
+    ka = 2.0 * a * iph
+    p0 = dl * (ka * s0 + vol)
+    p1 = dl * (ka * s1 + vol)
+    p2 = dl * (ka * s2 + vol)
     trp = p0 + p1 + p2
     theta = 1.0 - (1.0 - theta_n) * math.exp(-trp)
     return a * s0 + sm, a * s1 + sm, a * s2 + sm, p0, p1, p2, theta
@@ -471,14 +479,15 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, h
     lam = K - 2.0 * G / 3.0
     t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
     one_t = 1.0 - theta_s
-    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, ph, iPs, one_t, tau_n)
+    iph = 1.0 / ph
+    inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, iph, iPs, one_t * tau_n * tau_n)
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if inside:
         elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return theta_n, Gamma_n, 0.0, 0.0
     g, dl, tau, dtau, a, b = yield_return(m, s0, s1, s2, ss, deps[0], deps[1], deps[2], Gamma_n, K, G, one_t,
-                                          ph, iPs, tau_n, hx, hc, G_hi)
-    sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], theta = plastic_state(m, s0, s1, s2, dl, a, b, ph,
+                                          math.sqrt(one_t), ph, iph, iPs, tau_n, hx, hc, G_hi)
+    sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], theta = plastic_state(m, s0, s1, s2, dl, a, b, iph,
                                                                                 iPs, theta_n)
     if want_tangent:
         # consistency: Q(dl, s_tr, m_tr) = (1 - theta) tau0(Gamma_n + g)^2, g = 2 tau0 dl
