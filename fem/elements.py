@@ -23,6 +23,7 @@ from numba import njit
 
 from .materials import bulk_shear, copper_update, powder_young
 from .mesh import POWDER, internal_force_kernel
+from .series import log1p
 from .skorokhod import powder_update
 
 #: A model's fixed arrays: lumped nodal masses, element masses, regions, moduli (``E`` times
@@ -41,22 +42,6 @@ YIELD_TOL = 1e-12  # plastic increment per step below which a point counts as no
 def left_node(e, split):
     """The inner node of element ``e``."""
     return e + 1 if e >= split else e
-
-
-#: Below this ``|x|`` :func:`log1p` sums the series (its first neglected term, ``x^8 / 8``, is below
-#: half an ulp of the sum there), above it calls ``math.log1p``.
-LOG1P_SERIES = 6e-3
-THIRD, SIXTH, SEVENTH = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 7.0
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def log1p(x):
-    """``ln(1 + x)``: the series ``x - x^2/2 + ... - x^6/6 + x^7/7`` for ``|x| <`` :data:`LOG1P_SERIES`
-    (the strain increments of explicit steps: a few multiply-adds instead of a call), else
-    ``math.log1p``; both to round-off."""
-    if abs(x) < LOG1P_SERIES:
-        return x * (1.0 - x * (0.5 - x * (THIRD - x * (0.25 - x * (0.2 - x * (SIXTH - x * SEVENTH))))))
-    return math.log1p(x)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

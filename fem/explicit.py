@@ -35,9 +35,10 @@ from .elements import (
     net_force,
     stable_step,
 )
-from .materials import bulk_shear, copper_return, copper_yield2, elastic_trial, tau0_eval
+from .materials import bulk_shear, copper_return, copper_yield2, elastic_trial, mises_check, tau0_eval
 from .mesh import POWDER
 from .result import zero_porosity_sum
+from .series import LOG1P_SERIES, log1p_series
 from .skorokhod import PowderPoint, powder_point, powder_yield, yield_check
 from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
 from .stepper import Stepper, StepReport
@@ -50,34 +51,45 @@ Numerics = namedtuple("Numerics", "cl cq cfl dt_max s_zero")
 #: The run's mutable arrays besides the material state: nodal ``x``, half-step ``v``, net force
 #: ``f``; per element viscosity ``q``, ``yflag`` (yielded since the last frame), ``thmin`` (lowest
 #: porosity so far), ``dil`` (largest rise above it); ``en`` (energy slots of :mod:`fem.status`);
-#: ``x1``, the stepper's work space for the nodal radii at the end of a step.
-Fields = namedtuple("Fields", "x v f q yflag thmin dil en x1")
+#: the stepper's: ``x1`` (work space for the nodal radii at the end of a step), ``imn`` (the
+#: reciprocals of the nodal masses).
+Fields = namedtuple("Fields", "x v f q yflag thmin dil en x1 imn")
 
-#: Columns of the explicit steps' per element cache (an ``(n, N_CACHE)`` array kept by the stepper,
-#: one row per element): what changes only when the element yields, refreshed then: moduli ``K``,
-#: ``G``, ``LAM = K - 2 G / 3``, ``M = K + 4 G / 3`` (longitudinal); ``Y2``, the yield surface's
-#: radius squared (the powder's ``(1 - theta) tau0^2``, the copper's ``sigma_y^2``); the powder's
-#: ``phi``, ``1/phi``, ``1/Psi``, ``tau0``, ``sqrt(1 - theta)`` and ``W = m_e / (1 - theta)`` (its
-#: share of the zero-porosity sum; 0 in the shell); ``IM = 1/m_e``; and the element's ``1/h`` and
-#: ``1/r_c`` at the current radii (``IH``, ``IRC``, every step).
+#: Rows of the explicit steps' per element cache (an ``(N_CACHE, n)`` array kept by the stepper,
+#: one column per element): what changes only when the element yields, refreshed then: moduli
+#: ``K``, ``G``, ``LAM = K - 2 G / 3``, ``M = K + 4 G / 3`` (longitudinal); ``Y2``, the yield
+#: surface's radius squared (the powder's ``(1 - theta) tau0^2``, the copper's ``sigma_y^2``); the
+#: powder's ``phi``, ``1/phi``, ``1/Psi``, ``tau0``, ``sqrt(1 - theta)`` and
+#: ``W = m_e / (1 - theta)`` (its share of the zero-porosity sum; 0 in the shell); ``IM = 1/m_e``;
+#: and the element's ``1/h`` and ``1/r_c`` at the current radii (``IH``, ``IRC``, every step).
 C_K, C_G, C_LAM, C_M, C_Y2, C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W, C_IM, C_IH, C_IRC = range(14)
 N_CACHE = 14
+#: Rows of the steps' work space (``(N_WORK, n)``, one column per element, the values of the step
+#: under way): the strain increments ``D0``, ``D1``; the new stress ``N0..N2``; the plastic strain
+#: increment ``P0..P2`` and its measure ``DPL`` (``dGamma0`` or ``d eps_p``); ``FLAG`` (1: the trial
+#: stress yields, +2: a strain increment beyond the series of :func:`fem.elements.log1p_series`);
+#: the element's plastic, elastic and viscous energy increments ``EPL``, ``EEL``, ``EV``; its nodal
+#: force terms ``FA``, ``FB`` (``-f_int = (fa - fb, -(fa + fb))`` on its two nodes); ``R2`` (its
+#: :func:`fem.elements.element_rate2`).
+(W_D0, W_D1, W_N0, W_N1, W_N2, W_P0, W_P1, W_P2, W_DPL, W_FLAG, W_EPL, W_EEL, W_EV, W_FA, W_FB,
+ W_R2) = range(16)
+N_WORK = 16
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def cached_point(C, e):
     """The :data:`fem.skorokhod.PowderPoint` of powder element ``e`` from the cache ``C``."""
-    return PowderPoint(C[e, C_K], C[e, C_G], C[e, C_LAM], C[e, C_PH], C[e, C_IPH], C[e, C_IPS], C[e, C_TAU],
-                       C[e, C_Y2], C[e, C_SQ1T])
+    return PowderPoint(C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_PH, e], C[C_IPH, e], C[C_IPS, e], C[C_TAU, e],
+                       C[C_Y2, e], C[C_SQ1T, e])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def store_powder(C, e, P, m_e, theta):
     """Write a powder point's :data:`fem.skorokhod.PowderPoint` ``P`` (porosity ``theta``, element
-    mass ``m_e``) into row ``e`` of the cache ``C``."""
-    C[e, C_K], C[e, C_G], C[e, C_LAM], C[e, C_M] = P.K, P.G, P.lam, P.K + 4.0 * P.G / 3.0
-    C[e, C_PH], C[e, C_IPH], C[e, C_IPS], C[e, C_TAU] = P.ph, P.iph, P.iPs, P.tau
-    C[e, C_Y2], C[e, C_SQ1T], C[e, C_W] = P.R2, P.sq1t, m_e / (1.0 - theta)
+    mass ``m_e``) into column ``e`` of the cache ``C``."""
+    C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_M, e] = P.K, P.G, P.lam, P.K + 4.0 * P.G / 3.0
+    C[C_PH, e], C[C_IPH, e], C[C_IPS, e], C[C_TAU, e] = P.ph, P.iph, P.iPs, P.tau
+    C[C_Y2, e], C[C_SQ1T, e], C[C_W, e] = P.R2, P.sq1t, m_e / (1.0 - theta)
 
 
 @njit(cache=True, error_model="numpy")
@@ -90,35 +102,125 @@ def start_cache(C, x, pt, body, law):
             store_powder(C, e, P, body.mass_e[e], pt.th[e])
         else:
             K, G = bulk_shear(body.Eb[e], body.nu[e])
-            C[e, C_K], C[e, C_G], C[e, C_LAM], C[e, C_M] = K, G, K - 2.0 * G / 3.0, K + 4.0 * G / 3.0
-            C[e, C_Y2] = copper_yield2(pt.ep[e], body.copper_hardening)
+            C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_M, e] = K, G, K - 2.0 * G / 3.0, K + 4.0 * G / 3.0
+            C[C_Y2, e] = copper_yield2(pt.ep[e], body.copper_hardening)
             for k in (C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W):
-                C[e, k] = 0.0
-        C[e, C_IM] = 1.0 / body.mass_e[e]
+                C[k, e] = 0.0
+        C[C_IM, e] = 1.0 / body.mass_e[e]
         a = left_node(e, body.split)
-        C[e, C_IH] = 1.0 / (x[a + 1] - x[a])
-        C[e, C_IRC] = 1.0 / (0.5 * (x[a + 1] + x[a]))
+        C[C_IH, e] = 1.0 / (x[a + 1] - x[a])
+        C[C_IRC, e] = 1.0 / (0.5 * (x[a + 1] + x[a]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _geometry(x, v, dt, a):
+    """Length, midpoint radius and their increments ``(h0, rc0, dh, drc)`` of the element on nodes
+    ``a``, ``a + 1`` over a step ``dt`` at the half-step velocities ``v``."""
+    xa, xb = x[a], x[a + 1]
+    ua, ub = dt * v[a], dt * v[a + 1]
+    return xb - xa, 0.5 * (xb + xa), ub - ua, 0.5 * (ub + ua)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _trial_pass(e0, e1, off, powder, x, v, dt, C, S, W):
+    """The elements ``e0 <= e < e1`` of one body (nodes ``e + off``, ``e + off + 1``; ``powder``: its
+    material): strain increments (the series), elastic trial stress, yield check, into ``W`` with
+    no plastic increment (no branch, no call: the loop vectorizes). Returns how many invert."""
+    inverted = 0
+    for e in range(e0, e1):
+        h0, rc0, dh, drc = _geometry(x, v, dt, e + off)
+        inverted += inverts(h0, rc0, dh, drc)
+        rh, rr = dh * C[C_IH, e], drc * C[C_IRC, e]
+        d0, d1 = log1p_series(rh), log1p_series(rr)
+        n0, n1, n2 = elastic_trial(S[0, e], S[1, e], S[2, e], d0, d1, 0.0, C[C_LAM, e], C[C_G, e])
+        if powder:
+            inside = yield_check(n0, n1, n2, C[C_IPH, e], C[C_IPS, e], C[C_Y2, e])[0]
+        else:
+            inside = mises_check(n0, n1, n2, C[C_Y2, e])[0]
+        big = max(abs(rh), abs(rr)) >= LOG1P_SERIES
+        W[W_D0, e], W[W_D1, e], W[W_N0, e], W[W_N1, e], W[W_N2, e] = d0, d1, n0, n1, n2
+        W[W_P0, e] = W[W_P1, e] = W[W_P2, e] = W[W_DPL, e] = 0.0
+        W[W_FLAG, e] = (0.0 if inside else 1.0) + (2.0 if big else 0.0)
+    return inverted
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _finish_pass(e0, e1, off, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W):
+    """The rest of the step for the elements ``e0 <= e < e1`` of one body (see
+    :func:`_trial_pass`), their new stress in ``W``: artificial viscosity, stable rate, energy
+    increments, nodal force terms into ``W``, the stress and viscosity stored, ``1/h``, ``1/r_c`` at
+    the new radii into ``C``. Returns how many have a non-finite stress."""
+    two_pi = 2.0 * math.pi
+    i_two_pi = 1.0 / two_pi
+    bad = 0
+    for e in range(e0, e1):
+        a = e + off
+        h0, rc0, dh, drc = _geometry(x, v, dt, a)
+        xa1, xb1 = x1[a], x1[a + 1]
+        hx1 = xb1 - xa1
+        rcx1 = 0.5 * (xb1 + xa1)
+        ih1 = 1.0 / hx1
+        irc1 = 1.0 / rcx1
+        C[C_IH, e], C[C_IRC, e] = ih1, irc1
+        h1 = h0 + dh
+        V1 = two_pi * (rc0 + drc) * h1
+        Vm = two_pi * (rc0 + 0.5 * drc) * (h0 + 0.5 * dh)
+        d0, d1 = W[W_D0, e], W[W_D1, e]
+        n0, n1, n2 = W[W_N0, e], W[W_N1, e], W[W_N2, e]
+        p0, p1, p2 = W[W_P0, e], W[W_P1, e], W[W_P2, e]
+        bad += not (math.isfinite(n0) and math.isfinite(n1) and math.isfinite(n2))
+        trd = d0 + d1
+        d = trd * i_dt
+        c2 = C[C_M, e] * V1 * C[C_IM, e]
+        qn = bulk_viscosity(mass_e[e] * irc1 * i_two_pi, h1, math.sqrt(c2), d, (trd - p0 - p1 - p2) * i_dt,
+                            cl, cq)
+        W[W_R2, e] = element_rate2(ih1, irc1, c2, d, cl, cq)
+        o0, o1, o2 = S[0, e], S[1, e], S[2, e]
+        sm0, sm1, sm2 = 0.5 * (o0 + n0), 0.5 * (o1 + n1), 0.5 * (o2 + n2)
+        W[W_EPL, e] = (sm0 * p0 + sm1 * p1 + sm2 * p2) * Vm
+        W[W_EEL, e] = (sm0 * (d0 - p0) + sm1 * (d1 - p1) - sm2 * p2) * Vm
+        W[W_EV, e] = 0.5 * (q[e] + qn) * trd * Vm
+        S[0, e], S[1, e], S[2, e] = n0, n1, n2
+        q[e] = qn
+        # nodal forces -f_int (fem.mesh.internal_force_kernel) at the end of the step
+        W[W_FA, e] = two_pi * rcx1 * (n0 - qn)
+        W[W_FB, e] = math.pi * hx1 * (n1 - qn)
+    return bad
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _body_forces(e0, e1, off, W, f):
+    """The net nodal forces ``-f_int`` of one body's nodes ``e0 + off .. e1 + off`` from its elements'
+    force terms, each node's two contributions in element order (as the assembly adds them)."""
+    f[e0 + off] = -(W[W_FB, e0] - W[W_FA, e0])
+    for e in range(e0 + 1, e1):
+        f[e + off] = -(W[W_FA, e - 1] + W[W_FB, e - 1]) - (W[W_FB, e] - W[W_FA, e])
+    f[e1 + off] = -(W[W_FA, e1 - 1] + W[W_FB, e1 - 1])
 
 
 @njit(cache=True, error_model="numpy")
-def explicit_steps(fl, pt, C, body, law, load, num, t, dt_prev, dt_cfl, t_stop, nmax):
+def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_stop, nmax):
     """At most ``nmax`` central-difference steps, not beyond ``t_stop`` (see the module), the first
     of at most ``dt_cfl``.
 
     ``fl``: :data:`Fields` (``f`` holds the net nodal force at ``(t, x)`` on entry and is kept
-    current); ``pt``: :data:`fem.elements.Points`; ``C``: the cache (:data:`N_CACHE` columns) of
-    ``pt`` and ``x``, kept current. Zero porosity: ``sum(m_e / (1 - theta_e))`` over the powder at
-    or below ``num.s_zero``.
+    current); ``pt``: :data:`fem.elements.Points` (its stresses unused: ``S``, the stresses as a
+    ``(3, n)`` array, is the state here); ``C``: the cache (:data:`N_CACHE` rows) of the state,
+    kept current; ``W``: work space (:data:`N_WORK` rows). Zero porosity: ``sum(m_e / (1 -
+    theta_e))`` over the powder at or below ``num.s_zero``.
 
-    One loop over the elements per step does all of an element's work: strain increment,
-    constitutive update (elastic trial and yield check inline, the return mapping only where the
-    point yields), viscosity, stable step, energies and its nodal forces.
+    Each step: the nodes; per body, one loop over its elements for the strain increments, trial
+    stresses and yield checks (no branch: it vectorizes); one loop over the elements that yield
+    (the return mappings, their caches refreshed) or whose strain increment is beyond the series;
+    per body a loop for viscosity, stable step, energies and force terms (vectorizes); the sums;
+    the nodal forces. Every element is in the same body's material throughout (the powder
+    elements first, :mod:`fem.model`).
 
     Returns ``(status, element, steps, t, dt_prev, dt_cfl)``, ``dt_cfl`` the next step's.
     """
-    x, v, f, q, en, x1 = fl.x, fl.v, fl.f, fl.q, fl.en, fl.x1
+    x, v, f, q, en, x1, imn = fl.x, fl.v, fl.f, fl.q, fl.en, fl.x1, fl.imn
     yflag, thmin, dil = fl.yflag, fl.thmin, fl.dil
-    sig, th, Gm, ep = pt.sig, pt.th, pt.Gm, pt.ep
+    th, Gm, ep = pt.th, pt.Gm, pt.ep
     region, Eb, nu, split = body.region, body.Eb, body.nu, body.split
     mass_e, mnode = body.mass_e, body.mass_node
     hx, hc, G_hi = law.x, law.c, law.G_hi
@@ -127,7 +229,10 @@ def explicit_steps(fl, pt, C, body, law, load, num, t, dt_prev, dt_cfl, t_stop, 
     n = region.size
     N = x.size
     two_pi = 2.0 * math.pi
-    i_two_pi = 1.0 / two_pi
+    b1 = min(split, n)  # body 1: elements 0 .. b1 - 1 on nodes e, e + 1; body 2: b1 .. n - 1 on e + 1, e + 2
+    powder1 = region[0] == POWDER
+    powder2 = b1 < n and region[b1] == POWDER
+    n_powder = b1 * powder1 + (n - b1) * powder2
     ip = min(split, N - 2)  # the powder's interface node (unused without a second body)
     fext0 = -two_pi * x[N - 1] * p_c(t, load.p_m, load.T, load.shape, load.cycles)
     steps = 0
@@ -139,99 +244,89 @@ def explicit_steps(fl, pt, C, body, law, load, num, t, dt_prev, dt_cfl, t_stop, 
         dt_mid = 0.5 * (dt_prev + dt)
         v_inner, v_p, v_s = v[0], v[ip], v[ip + 1]
         for i in range(N):
-            v[i] += dt_mid * f[i] / mnode[i]
+            v[i] += dt_mid * f[i] * imn[i]
         explicit_contacts(x, v, v_inner, v_p, v_s, body, dt, en)
-        ok = True
+        finite = 0
         for i in range(N):
             x1[i] = x[i] + dt * v[i]
-            f[i] = 0.0
-            if not math.isfinite(x1[i]):
-                ok = False
-        if not ok:
+            finite += math.isfinite(x1[i])
+        if finite < N:
             for i in range(N):
                 if not math.isfinite(x1[i]):
                     return NAN, min(i, n - 1), steps, t, dt_prev, dt_cfl
         t1 = t + dt
+        inverted = _trial_pass(0, b1, 0, powder1, x, v, dt, C, S, W)
+        inverted += _trial_pass(b1, n, 1, powder2, x, v, dt, C, S, W)
+        if inverted:
+            for e in range(n):
+                h0, rc0, dh, drc = _geometry(x, v, dt, left_node(e, split))
+                if inverts(h0, rc0, dh, drc):
+                    return INVERTED, e, steps, t, dt_prev, dt_cfl
         yielded = False
-        tmax = en[TENSION]
-        w_el, w_pl, w_visc = en[W_EL], en[W_PL], en[W_VISC]
-        svol = 0.0
-        anyp = False
-        best = 0.0  # the largest element_rate2
-        for e in range(n):
-            a = left_node(e, split)
-            xa, xb = x[a], x[a + 1]
-            ua, ub = dt * v[a], dt * v[a + 1]
-            h0 = xb - xa
-            rc0 = 0.5 * (xb + xa)
-            dh = ub - ua
-            drc = 0.5 * (ub + ua)
-            if inverts(h0, rc0, dh, drc):
-                return INVERTED, e, steps, t, dt_prev, dt_cfl
-            d0, d1 = log_strains(dh * C[e, C_IH], drc * C[e, C_IRC])
-            o0, o1, o2 = sig[e, 0], sig[e, 1], sig[e, 2]
-            G = C[e, C_G]
-            n0, n1, n2 = elastic_trial(o0, o1, o2, d0, d1, 0.0, C[e, C_LAM], G)
-            p0 = p1 = p2 = dpl = 0.0
-            if region[e] == POWDER:
-                inside, m, s0, s1, s2, ss = yield_check(n0, n1, n2, C[e, C_IPH], C[e, C_IPS], C[e, C_Y2])
-                if not inside:
-                    n0, n1, n2, p0, p1, p2, thn, gn, dpl, tau = powder_yield(
-                        o0, o1, o2, m, s0, s1, s2, ss, th[e], Gm[e], d0, d1, 0.0, cached_point(C, e), hx, hc,
-                        G_hi)
-                    th[e] = thn
-                    Gm[e] = gn
-                    store_powder(C, e, powder_point(thn, tau, Eb[e], nu[e]), mass_e[e], thn)
-                    if thn < thmin[e]:
-                        thmin[e] = thn
-                    elif thn - thmin[e] > dil[e]:
-                        dil[e] = thn - thmin[e]
-                anyp = True
-                svol += C[e, C_W]
-                tmax = max(tmax, n0, n1)
+        for e in range(n):  # the elements that yield (or strain beyond the series)
+            flag = W[W_FLAG, e]
+            if flag == 0.0:
+                continue
+            powder = region[e] == POWDER
+            o0, o1, o2 = S[0, e], S[1, e], S[2, e]
+            if flag >= 2.0:  # the strain increments by math.log1p, the trial and its check again
+                h0, rc0, dh, drc = _geometry(x, v, dt, left_node(e, split))
+                d0, d1 = log_strains(dh * C[C_IH, e], drc * C[C_IRC, e])
+                n0, n1, n2 = elastic_trial(o0, o1, o2, d0, d1, 0.0, C[C_LAM, e], C[C_G, e])
+                W[W_D0, e], W[W_D1, e], W[W_N0, e], W[W_N1, e], W[W_N2, e] = d0, d1, n0, n1, n2
+            d0, d1 = W[W_D0, e], W[W_D1, e]
+            n0, n1, n2 = W[W_N0, e], W[W_N1, e], W[W_N2, e]
+            if powder:
+                inside, m, s0, s1, s2, ss = yield_check(n0, n1, n2, C[C_IPH, e], C[C_IPS, e], C[C_Y2, e])
+                if inside:
+                    continue
+                n0, n1, n2, p0, p1, p2, thn, gn, dpl, tau = powder_yield(
+                    o0, o1, o2, m, s0, s1, s2, ss, th[e], Gm[e], d0, d1, 0.0, cached_point(C, e), hx, hc,
+                    G_hi)
+                th[e] = thn
+                Gm[e] = gn
+                store_powder(C, e, powder_point(thn, tau, Eb[e], nu[e]), mass_e[e], thn)
+                if thn < thmin[e]:
+                    thmin[e] = thn
+                elif thn - thmin[e] > dil[e]:
+                    dil[e] = thn - thmin[e]
             else:
-                out = copper_return(n0, n1, n2, C[e, C_Y2], ep[e], G, hardening)
-                if not out[0]:
-                    n0, n1, n2, p0, p1, p2, dpl = out[1:8]
-                    ep[e] += dpl
-                    C[e, C_Y2] = copper_yield2(ep[e], hardening)
-            if not (math.isfinite(n0) and math.isfinite(n1) and math.isfinite(n2)):
-                return NAN, e, steps, t, dt_prev, dt_cfl
-            h1 = h0 + dh
-            rc1 = rc0 + drc
-            xa1, xb1 = x1[a], x1[a + 1]
-            hx1 = xb1 - xa1
-            rcx1 = 0.5 * (xb1 + xa1)
-            ih1 = 1.0 / hx1
-            irc1 = 1.0 / rcx1
-            C[e, C_IH], C[e, C_IRC] = ih1, irc1
-            V1 = two_pi * rc1 * h1
-            Vm = two_pi * (rc0 + 0.5 * drc) * (h0 + 0.5 * dh)
-            trd = d0 + d1
-            d = trd * i_dt
-            c2 = C[e, C_M] * V1 * C[e, C_IM]
-            qn = 0.0
-            if d < 0.0:
-                qn = bulk_viscosity(mass_e[e] * irc1 * i_two_pi, h1, math.sqrt(c2), d,
-                                    (trd - p0 - p1 - p2) * i_dt, cl, cq)
-            r2 = element_rate2(ih1, irc1, c2, d, cl, cq)
-            if r2 > best:
-                best = r2
-            sm0, sm1, sm2 = 0.5 * (o0 + n0), 0.5 * (o1 + n1), 0.5 * (o2 + n2)
-            w_pl += (sm0 * p0 + sm1 * p1 + sm2 * p2) * Vm
-            w_el += (sm0 * (d0 - p0) + sm1 * (d1 - p1) - sm2 * p2) * Vm
-            w_visc -= 0.5 * (q[e] + qn) * trd * Vm
-            sig[e, 0], sig[e, 1], sig[e, 2] = n0, n1, n2
-            q[e] = qn
+                out = copper_return(n0, n1, n2, C[C_Y2, e], ep[e], C[C_G, e], hardening)
+                if out[0]:
+                    continue
+                n0, n1, n2, p0, p1, p2, dpl = out[1:8]
+                ep[e] += dpl
+                C[C_Y2, e] = copper_yield2(ep[e], hardening)
+            W[W_N0, e], W[W_N1, e], W[W_N2, e] = n0, n1, n2
+            W[W_P0, e], W[W_P1, e], W[W_P2, e], W[W_DPL, e] = p0, p1, p2, dpl
             if dpl > YIELD_TOL:
                 yielded = True
                 yflag[e] = 1
-            # nodal forces -f_int (fem.mesh.internal_force_kernel) at the end of the step
-            fa = two_pi * rcx1 * (n0 - qn)
-            fb = math.pi * hx1 * (n1 - qn)
-            f[a] -= fb - fa
-            f[a + 1] -= fa + fb
+        bad = _finish_pass(0, b1, 0, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W)
+        bad += _finish_pass(b1, n, 1, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W)
+        if bad:
+            for e in range(n):
+                if not (math.isfinite(S[0, e]) and math.isfinite(S[1, e]) and math.isfinite(S[2, e])):
+                    return NAN, e, steps, t, dt_prev, dt_cfl
+        # the sums over the elements, in element order
+        best = 0.0  # the largest element_rate2
+        w_el, w_pl, w_visc = en[W_EL], en[W_PL], en[W_VISC]
+        for e in range(n):
+            best = max(best, W[W_R2, e])
+            w_pl += W[W_EPL, e]
+            w_el += W[W_EEL, e]
+            w_visc -= W[W_EV, e]
         en[W_EL], en[W_PL], en[W_VISC] = w_el, w_pl, w_visc
+        tmax = en[TENSION]
+        svol = 0.0
+        for e in range(n):
+            if region[e] == POWDER:
+                tmax = max(tmax, S[0, e], S[1, e])
+                svol += C[C_W, e]
+        en[TENSION] = tmax
+        _body_forces(0, b1, 0, W, f)
+        if b1 < n:
+            _body_forces(b1, n, 1, W, f)
         fext1 = -two_pi * x1[N - 1] * p_c(t1, load.p_m, load.T, load.shape, load.cycles)
         en[W_EXT] += 0.5 * (fext0 + fext1) * (dt * v[N - 1])
         fext0 = fext1
@@ -246,11 +341,10 @@ def explicit_steps(fl, pt, C, body, law, load, num, t, dt_prev, dt_cfl, t_stop, 
         steps += 1
         if yielded:
             en[T_LAST_YIELD] = t
-        en[TENSION] = tmax
         dt_cfl = min(num.cfl / math.sqrt(best), num.dt_max)
         if not (math.isfinite(dt_cfl) and dt_cfl > 0.0):
             return NAN, 0, steps, t, dt_prev, dt_cfl
-        if anyp and svol <= num.s_zero:
+        if n_powder > 0 and svol <= num.s_zero:
             return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl
     return OK, -1, steps, t, dt_prev, dt_cfl
 
@@ -273,9 +367,14 @@ class ExplicitStepper(Stepper):
     def start(self, state):
         """Net force, the cache and the first step at the state's time."""
         m = self.model
+        if not (np.all(m.region[:m.split] == m.region[0]) and np.all(m.region[m.split:] == m.region[-1])):
+            raise ValueError("fem.explicit: each body must be of one material")
         net_force(state.x, m.split, state.sig, state.q, p_c(state.t, m.p_m, m.T, m.shape, m.cycles), state.f)
-        self.cache = np.empty((m.n_elements, N_CACHE))
+        n = m.n_elements
+        self.cache = np.empty((N_CACHE, n))
+        self.work = np.empty((N_WORK, n))
         self.x1 = np.empty(state.x.size)
+        self.imn = 1.0 / m.mass_node
         start_cache(self.cache, state.x, self._points(state), self.body, self.law)
         dt, _ = stable_step(state.x, self.body, state.th, state.dvol, self.num.cl, self.num.cq)
         self.dt_cfl = min(self.num.cfl * dt, self.num.dt_max)
@@ -287,10 +386,12 @@ class ExplicitStepper(Stepper):
     def advance(self, state, t_stop, nmax):
         """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
         fl = Fields(state.x, state.v, state.f, state.q, state.yflag, state.thmin, state.dil, state.en,
-                    self.x1)
+                    self.x1, self.imn)
+        S = np.ascontiguousarray(state.sig.T)
         status, e, k, t, self.dt_prev, self.dt_cfl = explicit_steps(
-            fl, self._points(state), self.cache, self.body, self.law, self.load, self.num, state.t,
-            self.dt_prev, self.dt_cfl, t_stop, nmax)
+            fl, self._points(state), self.cache, S, self.work, self.body, self.law, self.load, self.num,
+            state.t, self.dt_prev, self.dt_cfl, t_stop, nmax)
+        state.sig[:] = S.T
         state.steps += k
         state.t = t
         if status == OK and not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.en))):

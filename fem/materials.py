@@ -173,16 +173,24 @@ def copper_yield2(ep_n, hardening):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def mises_check(t0, t1, t2, Y2):
+    """The Mises check of a trial stress ``(t0, t1, t2)`` against ``3/2 s:s <= sigma_y^2 = Y2``:
+    ``(inside, m, s0, s1, s2, s:s)`` with its mean and deviatoric parts."""
+    m = (t0 + t1 + t2) / 3.0
+    s0, s1, s2 = t0 - m, t1 - m, t2 - m
+    ss = s0 * s0 + s1 * s1 + s2 * s2
+    return 1.5 * ss <= Y2, m, s0, s1, s2, ss
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def copper_return(t0, t1, t2, Y2, ep_n, G, hardening):
     """The radial return of a copper trial stress ``(t0, t1, t2)`` (scalars, for the element loops;
     ``Y2`` is :func:`copper_yield2` at ``ep_n``): ``(inside, sig0, sig1, sig2, p0, p1, p2, deps_p,
     beta, H, s0, s1, s2, |s|)``: the stress, the plastic strain increment, its equivalent, the factor
     ``beta`` on the trial deviator ``s``, the hardening slope ``H`` (see :func:`copper_update`);
     ``inside``: the trial stress is the answer."""
-    m = (t0 + t1 + t2) / 3.0
-    s0, s1, s2 = t0 - m, t1 - m, t2 - m
-    ss = s0 * s0 + s1 * s1 + s2 * s2
-    if 1.5 * ss <= Y2:
+    inside, m, s0, s1, s2, ss = mises_check(t0, t1, t2, Y2)
+    if inside:
         return True, t0, t1, t2, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, s0, s1, s2, math.sqrt(ss)
     ns = math.sqrt(ss)
     q = math.sqrt(1.5) * ns

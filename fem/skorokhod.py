@@ -34,6 +34,7 @@ from .materials import (
     tau0_eval,
     tau0_taylor,
 )
+from .series import exp
 
 THETA_DENSE = 1e-12  # below this porosity the powder is a dense solid (Psi -> inf, docs/fem.md)
 #: Porosity iterations of :func:`powder_update` at most (Newton, bisection-safeguarded).
@@ -255,10 +256,10 @@ def powder_point(theta, tau, E_s, nu_s):
     return PowderPoint(K, G, K - 2.0 * G / 3.0, ph, 1.0 / ph, iPs, tau, one_t * tau * tau, math.sqrt(one_t))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def powder_yield(sn0, sn1, sn2, m, s0, s1, s2, ss, theta_n, Gamma_n, d0, d1, d2, P, hx, hc, G_hi):
-    """:func:`powder_return` on scalars for the explicit element loop (no arrays in or out but the
-    law's), which has found the trial stress outside the surface (:func:`yield_check`; start
+    """:func:`powder_return` on scalars for the explicit steps' loop over the yielding elements (no
+    arrays in or out but the law's; inline: no call, no reference counting), which has found the trial stress outside the surface (:func:`yield_check`; start
     stress ``sn``, trial mean ``m`` and deviator ``s``, strain increment ``d``), the point's
     :data:`PowderPoint` ``P`` given: :func:`yield_return` and the state it gives, with the closing
     of the pores within the step as :func:`powder_return` treats it. Returns ``(sig0, sig1, sig2,
@@ -325,22 +326,40 @@ def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, 
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb):
+    """The return at ``u = s - s_n`` (:func:`_return_spline`): ``(tau0, dtau0/ds, g, dg/du, a, b,
+    1/tau0)`` with ``a = 1 / (1 + 4 G dlambda / phi)``, ``b = 1 / (1 + 2 K dlambda / Psi)``,
+    ``dlambda = g / (2 tau0)`` (``ka = 4 G / phi``, ``kb = 2 K / Psi``), from one division."""
+    tau = ((T3 * u + T2) * u + T1) * u + T0
+    dtau_s = (3.0 * T3 * u + 2.0 * T2) * u + T1
+    g = G_hi * u * (2.0 * s_n + u)
+    dg = 2.0 * G_hi * (s_n + u)
+    ea = 2.0 * tau + ka * g
+    eb = 2.0 * tau + kb * g
+    w = 1.0 / (tau * ea * eb)
+    t2 = 2.0 * tau * tau * w
+    return tau, dtau_s, g, dg, t2 * eb, t2 * ea, ea * eb * w
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
-    """:func:`yield_return` by Newton's method on ``u = s - s_n``, the increment of the compiled
-    law's own variable ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`),
-    in which ``tau0`` is one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root,
-    no search while ``s`` stays in it; the next interval's cubic when it leaves) and
-    ``g = Gamma_hi u (2 s_n + u)`` has no cancellation. The equation is written as
-    ``P(u) = sqrt(1 - theta) tau0 / |stress|_F - 1 = 0`` (the return's ``|stress|_F`` is nearly
-    the reciprocal of a linear function of ``dlambda``: ``P`` is nearly linear, two Newton steps
-    from ``u = 0`` usually bring it to round-off). Stops at ``|P| <= 1e-14`` (as tight as the
-    bracketing solve's tolerance), or one Newton step after the corrections show quadratic
-    convergence at round-off. Returns ``g = -1`` where it does not apply (the loose powder's first
-    steps, the law's saturation) or fails."""
+    """:func:`yield_return` on ``u = s - s_n``, the increment of the compiled law's own variable
+    ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`), in which ``tau0`` is
+    one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root, no search while
+    ``s`` stays in it; the next interval's cubic when it leaves) and ``g = Gamma_hi u (2 s_n + u)``
+    has no cancellation. The equation is written as
+    ``P(u) = sqrt(1 - theta) tau0 / |stress|_F - 1 = 0`` (the return's ``|stress|_F`` is nearly the
+    reciprocal of a linear function of ``dlambda``: ``P`` is nearly linear). A Halley step from
+    ``u = 0`` (the derivatives there in closed form) and one Newton step from where it lands
+    usually meet the tolerance: the root is taken at ``|P| <= 1e-14`` (as tight as the bracketing
+    solve's), or after a Newton step whose predicted residual ``P' kappa step^2`` is that small
+    (``kappa = P'' / (2 P')`` from ``u = 0``; ``P`` is nearly linear, ``kappa`` hardly changes up
+    to the root). Returns ``g = -1`` where it does
+    not apply (the loose powder's first steps, the law's saturation) or fails."""
     fail = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if not (tau_n >= SPLINE_TAU_MIN and Gamma_n < G_hi):
         return fail
-    s_n = math.sqrt(Gamma_n / G_hi)
+    s_n = math.sqrt(Gamma_n * (1.0 / G_hi))
     if not s_n >= SPLINE_S_MIN:
         return fail
     last = hx.size - 1
@@ -351,46 +370,46 @@ def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
     B = m * m * iPs
     ka = 4.0 * G * iph
     kb = 2.0 * K * iPs
+    # P and its first two derivatives at u = 0 (dlambda = 0, a = b = 1)
     H = 1.0 / math.sqrt(A + B)
+    r0 = 1.0 / T0
     P = sq1t * T0 * H - 1.0  # < 0: the trial state yields
-    # dP/du at u = 0: sq1t (tau0' H + tau0 dH/ddlambda ddlambda/du), ddlambda/du = Gamma_hi s_n / tau0
-    dP = sq1t * (T1 * H + (ka * A + kb * B) * H * H * H * G_hi * s_n)
+    g1 = 2.0 * G_hi * s_n  # dg/du, d2g/du2 = 2 Gamma_hi
+    l1 = 0.5 * g1 * r0  # ddlambda/du
+    l2 = (G_hi - g1 * T1 * r0) * r0  # d2dlambda/du2
+    Ql = -2.0 * (ka * A + kb * B)  # dQ/ddlambda (Q = |stress|_F^2)
+    Qll = 6.0 * (ka * ka * A + kb * kb * B)
+    H3 = H * H * H
+    Hl = -0.5 * H3 * Ql
+    Hll = 0.75 * H3 * H * H * Ql * Ql - 0.5 * H3 * Qll
+    Hp = Hl * l1
+    dP = sq1t * (T1 * H + T0 * Hp)
+    d2P = sq1t * (2.0 * T2 * H + 2.0 * T1 * Hp + T0 * (Hll * l1 * l1 + Hl * l2))
+    kappa = abs(d2P) / (2.0 * dP) if dP > 0.0 else math.inf
+    den = 2.0 * dP * dP - P * d2P
+    u_first = -2.0 * P * dP / den if den > 0.0 else -P / dP
     lo, hi = 0.0, math.inf
     u = 0.0
-    kappa = -1.0  # P'' / (2 P') of the iteration, from its first correction
     newton = True  # no bisection and no change of interval so far (kappa holds)
     for it in range(SPLINE_ITERATIONS):
-        un = u - P / dP if dP > 0.0 else -1.0
+        un = u_first if it == 0 else (u - P / dP if dP > 0.0 else -1.0)
         if not lo < un < hi:
             newton = False
             un = 0.5 * (lo + hi) if hi < math.inf else 2.0 * u
             if not un > 0.0:
                 return fail
         step = un - u
-        if it == 1:
-            kappa = abs(step) / (u * u)
         u = un
-        s = s_n + u
-        while s > x_hi and j < last - 1:
+        while s_n + u > x_hi and j < last - 1:
             j += 1
             newton = False
             T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
             x_hi = hx[j + 1]
-        if s > x_hi:  # beyond Gamma_hi (the law's saturation)
+        if s_n + u > x_hi:  # beyond Gamma_hi (the law's saturation)
             return fail
-        tau = ((T3 * u + T2) * u + T1) * u + T0
-        dtau_s = (3.0 * T3 * u + 2.0 * T2) * u + T1
-        g = G_hi * u * (2.0 * s_n + u)
-        dg = 2.0 * G_hi * s
-        if newton and it >= 2 and kappa * step * step <= 1e-17 * u and abs(P) <= 1e-8:
-            break  # the last correction was quadratic at round-off: u is the root
-        r = 1.0 / tau
-        dl = 0.5 * g * r
-        ua = 1.0 + ka * dl
-        ub = 1.0 + kb * dl
-        w = 1.0 / (ua * ub)
-        a = ub * w
-        b = ua * w
+        tau, dtau_s, g, dg, a, b, r = _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb)
+        if newton and it >= 1 and abs(P) <= 1e-6 and dP * kappa * step * step <= 1e-14:
+            break  # the last Newton step's residual is below the tolerance: u is the root
         H = 1.0 / math.sqrt(a * a * A + b * b * B)
         P = sq1t * tau * H - 1.0
         if abs(P) <= 1e-14:
@@ -403,8 +422,7 @@ def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
         dP = sq1t * (dtau_s * H + tau * (ka * a * a * a * A + kb * b * b * b * B) * H * H * H * ddl)
     else:
         return fail
-    dl = g / (2.0 * tau)
-    return g, dl, tau, dtau_s / dg, 1.0 / (1.0 + ka * dl), 1.0 / (1.0 + kb * dl)
+    return g, 0.5 * g * r, tau, dtau_s / dg, a, b
 
 
 @njit(cache=True, error_model="numpy")
@@ -466,7 +484,7 @@ def plastic_state(m, s0, s1, s2, dl, a, b, iph, iPs, theta_n):
     p1 = dl * (ka * s1 + vol)
     p2 = dl * (ka * s2 + vol)
     trp = p0 + p1 + p2
-    theta = 1.0 - (1.0 - theta_n) * math.exp(-trp)
+    theta = 1.0 - (1.0 - theta_n) * exp(-trp)
     return a * s0 + sm, a * s1 + sm, a * s2 + sm, p0, p1, p2, theta
 
 
