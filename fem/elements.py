@@ -23,7 +23,7 @@ from numba import njit
 
 from .materials import bulk_shear, copper_update, powder_young
 from .mesh import POWDER, internal_force_kernel
-from .series import log1p
+from .series import log1p, sqrt1p
 from .skorokhod import powder_update
 
 #: A model's fixed arrays: lumped nodal masses, element masses, regions, moduli (``E`` times
@@ -94,17 +94,18 @@ def bulk_viscosity(rho_h, h, c, d, d_el, cl, cq):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def element_rate2(ih, irc, c2, d, cl, cq):
-    """The square of the reciprocal of :func:`element_step`, from ``1/h``, ``1/r_c`` and ``c^2``:
-    ``(Q/l + sqrt((Q/l)^2 + c^2/l^2))^2`` with ``1/l^2 = 1/h^2 + 1/r_c^2`` and
-    ``Q/l = c_l c/l + c_q |d|`` (compression; ``c^2/l^2`` alone otherwise, no root at all). The
-    explicit steps take the largest over the elements: the element of the smallest step."""
-    S = ih * ih + irc * irc
+def element_rate2(ih, hr, c, c2, d, cl, cq):
+    """The square of the reciprocal of :func:`element_step`, from ``1/h``, ``h/r_c``, ``c`` and
+    ``c^2``: ``(Q/l + sqrt((Q/l)^2 + c^2/l^2))^2`` with ``1/l = sqrt(1 + (h/r_c)^2) / h`` and
+    ``Q/l = c_l c/l + c_q |d|`` (compression; ``c^2/l^2`` alone otherwise: no root, and ``c``
+    unused). The explicit steps take the largest over the elements: the element of the smallest
+    step."""
+    y = hr * hr
     if d >= 0.0:
-        return c2 * S
-    cL = math.sqrt(c2 * S)
+        return c2 * (ih * ih * (1.0 + y))
+    cL = c * ih * sqrt1p(y)
     QL = cl * cL - cq * d
-    r = QL + math.sqrt(QL * QL + c2 * S)
+    r = QL + math.sqrt(QL * QL + cL * cL)
     return r * r
 
 
@@ -113,7 +114,7 @@ def element_step(h, rc, c, d, cl, cq):
     """Stable step of one element ``l / (Q + sqrt(Q^2 + c^2))``, with the viscosity's share
     ``Q = c_l c + c_q l |d|`` (compression only) and ``l = h / sqrt(1 + (h/r_c)^2)`` (the hoop
     stiffness shortens it near the axis); :func:`element_rate2` computes it."""
-    return 1.0 / math.sqrt(element_rate2(1.0 / h, 1.0 / rc, c * c, d, cl, cq))
+    return 1.0 / math.sqrt(element_rate2(1.0 / h, h / rc, c, c * c, d, cl, cq))
 
 
 @njit(cache=True, error_model="numpy")

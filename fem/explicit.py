@@ -35,11 +35,11 @@ from .elements import (
     net_force,
     stable_step,
 )
-from .materials import bulk_shear, copper_return, copper_yield2, elastic_trial, mises_check, tau0_eval
+from .materials import bulk_shear, copper_return, copper_yield2, elastic_trial, mises_check
 from .mesh import POWDER
 from .result import zero_porosity_sum
 from .series import LOG1P_SERIES, log1p_series
-from .skorokhod import PowderPoint, powder_point, powder_yield, yield_check
+from .skorokhod import PowderPoint, powder_point, powder_yield, spline_start, yield_check
 from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
 from .stepper import Stepper, StepReport
 
@@ -61,9 +61,12 @@ Fields = namedtuple("Fields", "x v f q yflag thmin dil en x1 imn")
 #: surface's radius squared (the powder's ``(1 - theta) tau0^2``, the copper's ``sigma_y^2``); the
 #: powder's ``phi``, ``1/phi``, ``1/Psi``, ``tau0``, ``sqrt(1 - theta)`` and
 #: ``W = m_e / (1 - theta)`` (its share of the zero-porosity sum; 0 in the shell); ``IM = 1/m_e``;
-#: and the element's ``1/h`` and ``1/r_c`` at the current radii (``IH``, ``IRC``, every step).
-C_K, C_G, C_LAM, C_M, C_Y2, C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W, C_IM, C_IH, C_IRC = range(14)
-N_CACHE = 14
+#: where the powder's compiled hardening law stands (``S``, the interval ``J``, the cubic's ``T1..T3``:
+#: :func:`fem.skorokhod.spline_start`); and the element's ``1/h`` and ``1/r_c`` at the current radii
+#: (``IH``, ``IRC``, every step).
+(C_K, C_G, C_LAM, C_M, C_Y2, C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W, C_IM, C_S, C_J, C_T1, C_T2, C_T3, C_IH,
+ C_IRC) = range(19)
+N_CACHE = 19
 #: Rows of the steps' work space (``(N_WORK, n)``, one column per element, the values of the step
 #: under way): the strain increments ``D0``, ``D1``; the new stress ``N0..N2``; the plastic strain
 #: increment ``P0..P2`` and its measure ``DPL`` (``dGamma0`` or ``d eps_p``); ``FLAG`` (1: the trial
@@ -80,7 +83,8 @@ N_WORK = 16
 def cached_point(C, e):
     """The :data:`fem.skorokhod.PowderPoint` of powder element ``e`` from the cache ``C``."""
     return PowderPoint(C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_PH, e], C[C_IPH, e], C[C_IPS, e], C[C_TAU, e],
-                       C[C_Y2, e], C[C_SQ1T, e])
+                       C[C_Y2, e], C[C_SQ1T, e], C[C_S, e], int(C[C_J, e]), C[C_T1, e], C[C_T2, e],
+                       C[C_T3, e])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -90,6 +94,7 @@ def store_powder(C, e, P, m_e, theta):
     C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_M, e] = P.K, P.G, P.lam, P.K + 4.0 * P.G / 3.0
     C[C_PH, e], C[C_IPH, e], C[C_IPS, e], C[C_TAU, e] = P.ph, P.iph, P.iPs, P.tau
     C[C_Y2, e], C[C_SQ1T, e], C[C_W, e] = P.R2, P.sq1t, m_e / (1.0 - theta)
+    C[C_S, e], C[C_J, e], C[C_T1, e], C[C_T2, e], C[C_T3, e] = P.s, float(P.j), P.T1, P.T2, P.T3
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,14 +102,14 @@ def start_cache(C, x, pt, body, law):
     """The cache ``C`` of every element from the material state ``pt`` at nodal radii ``x``."""
     for e in range(body.region.size):
         if body.region[e] == POWDER:
-            tau, _ = tau0_eval(law.x, law.c, law.G_hi, pt.Gm[e])
-            P = powder_point(pt.th[e], tau, body.Eb[e], body.nu[e])
+            s, j = spline_start(pt.Gm[e], law.x, law.c, law.G_hi)[:2]
+            P = powder_point(pt.th[e], s, j, body.Eb[e], body.nu[e], law.x, law.c, law.G_hi)
             store_powder(C, e, P, body.mass_e[e], pt.th[e])
         else:
             K, G = bulk_shear(body.Eb[e], body.nu[e])
             C[C_K, e], C[C_G, e], C[C_LAM, e], C[C_M, e] = K, G, K - 2.0 * G / 3.0, K + 4.0 * G / 3.0
             C[C_Y2, e] = copper_yield2(pt.ep[e], body.copper_hardening)
-            for k in (C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W):
+            for k in (C_PH, C_IPH, C_IPS, C_TAU, C_SQ1T, C_W, C_S, C_J, C_T1, C_T2, C_T3):
                 C[k, e] = 0.0
         C[C_IM, e] = 1.0 / body.mass_e[e]
         a = left_node(e, body.split)
@@ -159,8 +164,9 @@ def _finish_pass(e0, e1, off, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W):
         xa1, xb1 = x1[a], x1[a + 1]
         hx1 = xb1 - xa1
         rcx1 = 0.5 * (xb1 + xa1)
-        ih1 = 1.0 / hx1
-        irc1 = 1.0 / rcx1
+        inv = 1.0 / (hx1 * rcx1)
+        ih1 = rcx1 * inv
+        irc1 = hx1 * inv
         C[C_IH, e], C[C_IRC, e] = ih1, irc1
         h1 = h0 + dh
         V1 = two_pi * (rc0 + drc) * h1
@@ -172,9 +178,9 @@ def _finish_pass(e0, e1, off, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W):
         trd = d0 + d1
         d = trd * i_dt
         c2 = C[C_M, e] * V1 * C[C_IM, e]
-        qn = bulk_viscosity(mass_e[e] * irc1 * i_two_pi, h1, math.sqrt(c2), d, (trd - p0 - p1 - p2) * i_dt,
-                            cl, cq)
-        W[W_R2, e] = element_rate2(ih1, irc1, c2, d, cl, cq)
+        c = math.sqrt(c2) if d < 0.0 else 0.0  # only compression needs the wave speed itself
+        qn = bulk_viscosity(mass_e[e] * irc1 * i_two_pi, h1, c, d, (trd - p0 - p1 - p2) * i_dt, cl, cq)
+        W[W_R2, e] = element_rate2(ih1, hx1 * irc1, c, c2, d, cl, cq)
         o0, o1, o2 = S[0, e], S[1, e], S[2, e]
         sm0, sm1, sm2 = 0.5 * (o0 + n0), 0.5 * (o1 + n1), 0.5 * (o2 + n2)
         W[W_EPL, e] = (sm0 * p0 + sm1 * p1 + sm2 * p2) * Vm
@@ -280,12 +286,13 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
                 inside, m, s0, s1, s2, ss = yield_check(n0, n1, n2, C[C_IPH, e], C[C_IPS, e], C[C_Y2, e])
                 if inside:
                     continue
-                n0, n1, n2, p0, p1, p2, thn, gn, dpl, tau = powder_yield(
+                n0, n1, n2, p0, p1, p2, thn, gn, dpl, s_new, j_new = powder_yield(
                     o0, o1, o2, m, s0, s1, s2, ss, th[e], Gm[e], d0, d1, 0.0, cached_point(C, e), hx, hc,
                     G_hi)
                 th[e] = thn
                 Gm[e] = gn
-                store_powder(C, e, powder_point(thn, tau, Eb[e], nu[e]), mass_e[e], thn)
+                P = powder_point(thn, s_new, j_new, Eb[e], nu[e], hx, hc, G_hi)
+                store_powder(C, e, P, mass_e[e], thn)
                 if thn < thmin[e]:
                     thmin[e] = thn
                 elif thn - thmin[e] > dil[e]:

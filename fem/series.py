@@ -11,8 +11,10 @@ from numba import njit
 #: Below this ``|x|`` :func:`log1p` sums :func:`log1p_series` (its first neglected term, ``x^8 / 8``,
 #: is below half an ulp of the sum there), above it calls ``math.log1p``.
 LOG1P_SERIES = 6e-3
-#: Below this ``|x|`` :func:`exp` sums :func:`exp_series` (first neglected term ``x^7 / 5040``).
+#: Below this ``|x|`` :func:`exp` sums its series (first neglected term ``x^7 / 5040``).
 EXP_SERIES = 4e-3
+#: Below this ``y >= 0`` :func:`sqrt1p` sums its series (first neglected term ``7 y^5 / 256``).
+SQRT1P_SERIES = 1e-4
 THIRD, SIXTH, SEVENTH = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 7.0
 C24, C120, C720 = 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0
 
@@ -39,3 +41,12 @@ def exp(x):
     if abs(x) < EXP_SERIES:
         return 1.0 + x * (1.0 + x * (0.5 + x * (SIXTH + x * (C24 + x * (C120 + x * C720)))))
     return math.exp(x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sqrt1p(y):
+    """``sqrt(1 + y)`` for ``y >= 0``: the series ``1 + y/2 - y^2/8 + y^3/16 - 5 y^4/128`` below
+    :data:`SQRT1P_SERIES`, else ``math.sqrt``."""
+    if y < SQRT1P_SERIES:
+        return 1.0 + y * (0.5 - y * (0.125 - y * (0.0625 - y * 0.0390625)))
+    return math.sqrt(1.0 + y)

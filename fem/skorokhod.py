@@ -244,32 +244,56 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
 #: A powder point's quantities that change only when it yields (the explicit steps keep them per
 #: element, :func:`powder_point`): moduli ``K``, ``G``, ``lam = K - 2 G / 3``; ``phi``, ``1/phi``,
 #: ``1/Psi``; ``tau0``; ``R2 = (1 - theta) tau0^2``, the yield surface's radius squared;
-#: ``sq1t = sqrt(1 - theta)``.
-PowderPoint = namedtuple("PowderPoint", "K G lam ph iph iPs tau R2 sq1t")
+#: ``sq1t = sqrt(1 - theta)``; and where the compiled law stands, :func:`spline_start`: ``s``, the
+#: interval ``j`` and the cubic's coefficients ``T1..T3`` about ``s`` (``T0`` is ``tau``).
+PowderPoint = namedtuple("PowderPoint", "K G lam ph iph iPs tau R2 sq1t s j T1 T2 T3")
 
 
-@njit(cache=True, error_model="numpy")
-def powder_point(theta, tau, E_s, nu_s):
-    """The :data:`PowderPoint` of a point at porosity ``theta`` whose hardening law gives ``tau``."""
+@njit(cache=True, error_model="numpy", inline="always")
+def spline_start(Gamma0, hx, hc, G_hi):
+    """Where the compiled law (:func:`fem.materials.compile_hardening`) stands at ``Gamma0``:
+    ``(s, j, t0, t1, t2, t3)``, ``s = sqrt(Gamma0 / Gamma_hi)``, its interval ``j`` and the interval's
+    cubic about ``s`` (:func:`fem.materials.tau0_taylor`; ``t0 = tau0``); beyond ``Gamma_hi`` the
+    saturated law (``tau0_max``, no slope)."""
+    s = math.sqrt(max(Gamma0, 0.0) * (1.0 / G_hi))
+    if Gamma0 >= G_hi:
+        return s, hx.size - 2, tau0_eval(hx, hc, G_hi, Gamma0)[0], 0.0, 0.0, 0.0
+    j, _ = knot_interval(hx, s)
+    t0, t1, t2, t3 = tau0_taylor(hx, hc, j, s)
+    return s, j, t0, t1, t2, t3
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def powder_point(theta, s, j, E_s, nu_s, hx, hc, G_hi):
+    """The :data:`PowderPoint` of a point at porosity ``theta`` whose hardening stands at ``s`` in
+    the compiled law's interval ``j`` (``s >= 1``: saturated)."""
+    if s >= 1.0:
+        t0, t1, t2, t3 = tau0_eval(hx, hc, G_hi, G_hi)[0], 0.0, 0.0, 0.0
+    else:
+        t0, t1, t2, t3 = tau0_taylor(hx, hc, j, s)
     K, G, ph, iPs = powder_moduli(theta, E_s, nu_s)
     one_t = 1.0 - theta
-    return PowderPoint(K, G, K - 2.0 * G / 3.0, ph, 1.0 / ph, iPs, tau, one_t * tau * tau, math.sqrt(one_t))
+    return PowderPoint(K, G, K - 2.0 * G * THIRD, ph, 1.0 / ph, iPs, t0, one_t * t0 * t0, math.sqrt(one_t), s,
+                       j, t1, t2, t3)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def powder_yield(sn0, sn1, sn2, m, s0, s1, s2, ss, theta_n, Gamma_n, d0, d1, d2, P, hx, hc, G_hi):
     """:func:`powder_return` on scalars for the explicit steps' loop over the yielding elements (no
-    arrays in or out but the law's; inline: no call, no reference counting), which has found the trial stress outside the surface (:func:`yield_check`; start
-    stress ``sn``, trial mean ``m`` and deviator ``s``, strain increment ``d``), the point's
-    :data:`PowderPoint` ``P`` given: :func:`yield_return` and the state it gives, with the closing
-    of the pores within the step as :func:`powder_return` treats it. Returns ``(sig0, sig1, sig2,
-    p0, p1, p2, theta, Gamma0, g, tau0)``, ``tau0`` the law at the new ``Gamma0``."""
+    arrays in or out but the law's; inline: no call, no reference counting), which has found the
+    trial stress outside the surface (:func:`yield_check`; start stress ``sn``, trial mean ``m`` and
+    deviator ``s``, strain increment ``d``), the point's :data:`PowderPoint` ``P`` given:
+    :func:`yield_return` and the state it gives, with the closing of the pores within the step as
+    :func:`powder_return` treats it. Returns ``(sig0, sig1, sig2, p0, p1, p2, theta, Gamma0, g, s,
+    j)``, ``s``, ``j`` where the law stands at the new ``Gamma0`` (:func:`spline_start`)."""
     one_t = 1.0 - theta_n
-    g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, P.K, P.G, one_t, P.sq1t, P.ph,
-                                       P.iph, P.iPs, P.tau, hx, hc, G_hi)
+    sp = (P.s, P.j, P.T1, P.T2, P.T3)
+    g, dl, tau, _, a, b, s_new, j_new = yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, P.K, P.G,
+                                                     one_t, P.sq1t, P.ph, P.iph, P.iPs, P.tau, sp, hx, hc,
+                                                     G_hi)
     n0, n1, n2, p0, p1, p2, theta = plastic_state(m, s0, s1, s2, dl, a, b, P.iph, P.iPs, theta_n)
     if theta >= 0.0:
-        return n0, n1, n2, p0, p1, p2, theta, Gamma_n + g, g, tau
+        return n0, n1, n2, p0, p1, p2, theta, Gamma_n + g, g, s_new, j_new
     # the pores close within the step: the plastic volume change that closes them, a dense solid's
     # return (1/Psi = 0) for the rest
     trp = math.log(one_t)
@@ -277,12 +301,13 @@ def powder_yield(sn0, sn1, sn2, m, s0, s1, s2, ss, theta_n, Gamma_n, d0, d1, d2,
     t0, t1, t2 = elastic_trial(sn0, sn1, sn2, e0, e1, e2, P.lam, P.G)
     inside, m, s0, s1, s2, ss = yield_check(t0, t1, t2, P.iph, 0.0, P.R2)
     if inside:
-        n0, n1, n2, p0, p1, p2, g, tau = t0, t1, t2, 0.0, 0.0, 0.0, 0.0, P.tau
+        n0, n1, n2, p0, p1, p2, g, s_new, j_new = t0, t1, t2, 0.0, 0.0, 0.0, 0.0, P.s, P.j
     else:
-        g, dl, tau, _, a, b = yield_return(m, s0, s1, s2, ss, e0, e1, e2, Gamma_n, P.K, P.G, one_t, P.sq1t,
-                                           P.ph, P.iph, 0.0, P.tau, hx, hc, G_hi)
+        g, dl, tau, _, a, b, s_new, j_new = yield_return(m, s0, s1, s2, ss, e0, e1, e2, Gamma_n, P.K, P.G,
+                                                         one_t, P.sq1t, P.ph, P.iph, 0.0, P.tau, sp, hx, hc,
+                                                         G_hi)
         n0, n1, n2, p0, p1, p2, _ = plastic_state(m, s0, s1, s2, dl, a, b, P.iph, 0.0, theta_n)
-    return n0, n1, n2, p0 + trp / 3.0, p1 + trp / 3.0, p2 + trp / 3.0, 0.0, Gamma_n + g, g, tau
+    return n0, n1, n2, p0 + trp / 3.0, p1 + trp / 3.0, p2 + trp / 3.0, 0.0, Gamma_n + g, g, s_new, j_new
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -308,21 +333,28 @@ SPLINE_TAU_MIN = 1.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, iph, iPs, tau_n, hx, hc,
+def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, iph, iPs, tau_n, sp, hx, hc,
                  G_hi):
     """The scalar solve of the return mapping for a yielding trial state (mean ``m``, deviator
     ``s``, ``s:s``; strain increment ``d``; surface ``phi``, ``1/phi``, ``1/Psi``,
-    ``one_t = 1 - theta``, ``sq1t = sqrt(one_t)`` of the porosity it is taken at): the hardening
+    ``one_t = 1 - theta``, ``sq1t = sqrt(one_t)`` of the porosity it is taken at; ``sp = (s, j, t1,
+    t2, t3)`` where the law stands at ``Gamma0_n``, :func:`spline_start`): the hardening
     increment ``g``, root of
     ``|stress|_F(dlambda(g)) = sqrt(1 - theta) tau0(Gamma0_n + g)`` (docs/fem.md), to the same
     tolerance either way: :func:`_return_spline` (fast, on the spline's own variable), or where it
-    does not apply or fails, :func:`_return_bracket`. Returns ``(g, dlambda, tau0, dtau0, a, b)``
-    at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G dlambda)`` and
-    ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean."""
-    out = _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi)
-    if out[0] >= 0.0:
-        return out
-    return _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi)
+    does not apply or fails, :func:`_return_bracket`. Returns ``(g, dlambda, tau0, dtau0, a, b, s,
+    j)`` at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G dlambda)`` and
+    ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean, ``s``, ``j``
+    where the law stands there."""
+    s_n, j, T1, T2, T3 = sp
+    if tau_n >= SPLINE_TAU_MIN and Gamma_n < G_hi and s_n >= SPLINE_S_MIN:
+        out = _return_spline(m, ss, s_n, j, tau_n, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi)
+        if out[0] >= 0.0:
+            return out
+    g, dl, tau, dtau, a, b = _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs,
+                                             tau_n, hx, hc, G_hi)
+    s_new, j_new = spline_start(Gamma_n + g, hx, hc, G_hi)[:2]
+    return g, dl, tau, dtau, a, b, s_new, j_new
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -342,12 +374,12 @@ def _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
+def _return_spline(m, ss, s_n, j, T0, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi):
     """:func:`yield_return` on ``u = s - s_n``, the increment of the compiled law's own variable
     ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`), in which ``tau0`` is
     one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root, no search while
-    ``s`` stays in it; the next interval's cubic when it leaves) and ``g = Gamma_hi u (2 s_n + u)``
-    has no cancellation. The equation is written as
+    ``s`` stays in it; the cubic of the interval it enters when it leaves, either way) and
+    ``g = Gamma_hi u (2 s_n + u)`` has no cancellation. The equation is written as
     ``P(u) = sqrt(1 - theta) tau0 / |stress|_F - 1 = 0`` (the return's ``|stress|_F`` is nearly the
     reciprocal of a linear function of ``dlambda``: ``P`` is nearly linear). A Halley step from
     ``u = 0`` (the derivatives there in closed form) and one Newton step from where it lands
@@ -355,16 +387,11 @@ def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
     solve's), or after a Newton step whose predicted residual ``P' kappa step^2`` is that small
     (``kappa = P'' / (2 P')`` from ``u = 0``; ``P`` is nearly linear, ``kappa`` hardly changes up
     to the root). Returns ``g = -1`` where it does
-    not apply (the loose powder's first steps, the law's saturation) or fails."""
-    fail = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if not (tau_n >= SPLINE_TAU_MIN and Gamma_n < G_hi):
-        return fail
-    s_n = math.sqrt(Gamma_n * (1.0 / G_hi))
-    if not s_n >= SPLINE_S_MIN:
-        return fail
+    fails (beyond ``Gamma_hi``, or no convergence). The law at the start is given: ``s_n``, its
+    interval ``j``, the cubic's coefficients ``T0..T3`` about ``s_n`` (:func:`spline_start`).
+    Returns ``(g, dlambda, tau0, dtau0, a, b, s, j)`` (:func:`yield_return`)."""
+    fail = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
     last = hx.size - 1
-    j, _ = knot_interval(hx, s_n)
-    T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
     x_hi = hx[j + 1]
     A = ss * iph
     B = m * m * iPs
@@ -400,13 +427,16 @@ def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
                 return fail
         step = un - u
         u = un
-        while s_n + u > x_hi and j < last - 1:
-            j += 1
+        if not hx[j] < s_n + u <= x_hi:  # another interval's cubic (the search's convention)
+            while s_n + u > hx[j + 1] and j < last - 1:
+                j += 1
+            while s_n + u <= hx[j] and j > 0:
+                j -= 1
+            if s_n + u > hx[j + 1]:  # beyond Gamma_hi (the law's saturation)
+                return fail
             newton = False
             T0, T1, T2, T3 = tau0_taylor(hx, hc, j, s_n)
             x_hi = hx[j + 1]
-        if s_n + u > x_hi:  # beyond Gamma_hi (the law's saturation)
-            return fail
         tau, dtau_s, g, dg, a, b, r = _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb)
         if newton and it >= 1 and abs(P) <= 1e-6 and dP * kappa * step * step <= 1e-14:
             break  # the last Newton step's residual is below the tolerance: u is the root
@@ -422,7 +452,7 @@ def _return_spline(m, ss, Gamma_n, K, G, sq1t, iph, iPs, tau_n, hx, hc, G_hi):
         dP = sq1t * (dtau_s * H + tau * (ka * a * a * a * A + kb * b * b * b * B) * H * H * H * ddl)
     else:
         return fail
-    return g, 0.5 * g * r, tau, dtau_s / dg, a, b
+    return g, 0.5 * g * r, tau, dtau_s / dg, a, b, s_n + u, j
 
 
 @njit(cache=True, error_model="numpy")
@@ -503,8 +533,10 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, h
     if inside:
         elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
         return theta_n, Gamma_n, 0.0, 0.0
-    g, dl, tau, dtau, a, b = yield_return(m, s0, s1, s2, ss, deps[0], deps[1], deps[2], Gamma_n, K, G, one_t,
-                                          math.sqrt(one_t), ph, iph, iPs, tau_n, hx, hc, G_hi)
+    s_n, j, _, T1, T2, T3 = spline_start(Gamma_n, hx, hc, G_hi)
+    g, dl, tau, dtau, a, b, _, _ = yield_return(m, s0, s1, s2, ss, deps[0], deps[1], deps[2], Gamma_n, K, G,
+                                                one_t, math.sqrt(one_t), ph, iph, iPs, tau_n,
+                                                (s_n, j, T1, T2, T3), hx, hc, G_hi)
     sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], theta = plastic_state(m, s0, s1, s2, dl, a, b, iph,
                                                                                 iPs, theta_n)
     if want_tangent:
