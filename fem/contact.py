@@ -23,6 +23,8 @@ central-difference energy identity (half-step velocities before and after the st
 dissipation is ``-sum J (v_old + v_new) / 2`` (zero in lasting contact, where the two nodes move
 together; ``m v^2 / 2`` of the relative motion at an impact).
 """
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -69,6 +71,42 @@ def gaps(model, x):
 
 #: Contact force (a fraction of the step's force scale) below which a held contact would pull.
 PULL_TOL = 1e-9
+#: The holding contacts of a step, as the compiled Newton iteration takes them (:class:`ActiveSet`):
+#: ``hold`` (the inner node held at ``x0 + target``), ``tied`` (the pair ``p``, ``s`` moves as one).
+Holding = namedtuple("Holding", "hold target tied p s")
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def constrained_residual(R, du, x, c, Rc):
+    """:meth:`ActiveSet.residual` into ``Rc`` for the :data:`Holding` ``c``."""
+    for i in range(R.size):
+        Rc[i] = R[i]
+    if c.hold:
+        Rc[0] = du[0] - c.target
+    if c.tied:
+        p, s = c.p, c.s
+        Rc[p] = R[p] + R[s]
+        Rc[s] = (x[s] + du[s]) - (x[p] + du[p])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def constrain_band(ab, c):
+    """:meth:`ActiveSet.jacobian` on the band ``ab`` for the :data:`Holding` ``c``."""
+    N = ab.shape[1]
+    if c.hold:
+        ab[2, 0] = 1.0
+        ab[1, 1] = 0.0
+    if c.tied:
+        p, s = c.p, c.s
+        # row p += row s: row s has (s, s) and (s, s + 1); row p has no (p, s) coupling (split)
+        ab[1, s] = ab[2, s]  # (p, s)
+        if s + 1 < N:
+            ab[0, s + 1] = ab[1, s + 1]  # (p, s + 1)
+        # row s: x_s - x_p
+        ab[2, s] = 1.0
+        ab[3, p] = -1.0
+        if s + 1 < N:
+            ab[1, s + 1] = 0.0
 
 
 class ActiveSet:
@@ -107,38 +145,24 @@ class ActiveSet:
         """True when the inner node is held (the axis, or the compact on the rod)."""
         return self.inner == AXIS or (self.inner == ROD and self.rod)
 
+    def holding(self, x):
+        """The holding contacts at the start of a step from radii ``x`` (:data:`Holding`)."""
+        p, s = self.pair if self.pair is not None else (0, 0)
+        target = 0.0 if self.inner == AXIS else self.r_rod - float(x[0])
+        return Holding(bool(self.holds_inner()), target, bool(self.tied), int(p), int(s))
+
     def residual(self, R, du, x):
         """The residual ``R`` with the active contacts at increment ``du`` from ``x``: the held
         inner node's row its position error; the tied pair's force rows summed into the powder
-        node, the shell node's row the closed gap."""
-        Rc = R.copy()
-        if self.holds_inner():
-            target = 0.0 if self.inner == AXIS else self.r_rod - x[0]
-            Rc[0] = du[0] - target
-        if self.tied:
-            p, s = self.pair
-            Rc[p] = R[p] + R[s]
-            Rc[s] = (x[s] + du[s]) - (x[p] + du[p])
+        node, the shell node's row the closed gap (:func:`constrained_residual`)."""
+        Rc = np.empty_like(R)
+        constrained_residual(R, du, x, self.holding(x), Rc)
         return Rc
 
-    def jacobian(self, ab):
+    def jacobian(self, ab, x):
         """The rows of :meth:`residual` in the banded Jacobian ``ab`` (``l = 1``, ``u = 2``, the
-        unconstrained one on entry; changed in place)."""
-        N = ab.shape[1]
-        if self.holds_inner():
-            ab[2, 0] = 1.0
-            ab[1, 1] = 0.0
-        if self.tied:
-            p, s = self.pair
-            # row p += row s: row s has (s, s) and (s, s + 1); row p has no (p, s) coupling (split)
-            ab[1, s] = ab[2, s]  # (p, s)
-            if s + 1 < N:
-                ab[0, s + 1] = ab[1, s + 1]  # (p, s + 1)
-            # row s: x_s - x_p
-            ab[2, s] = 1.0
-            ab[3, p] = -1.0
-            if s + 1 < N:
-                ab[1, s + 1] = 0.0
+        unconstrained one on entry; changed in place; :func:`constrain_band`)."""
+        constrain_band(ab, self.holding(x))
 
     def forces(self, R):
         """Contact forces (compressive > 0) of the holding contacts at a converged step, from the

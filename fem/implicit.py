@@ -30,15 +30,17 @@ for the trapezoidal rule (``alpha = 0``); what remains in the residual is the tr
 power's difference from the nodal forces' work and the Newton tolerance.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
-from scipy.linalg import solve_banded
+from numba import njit
 
 from lumped.pulse import p_c
 
-from .contact import AXIS, ActiveSet
+from .contact import AXIS, ActiveSet, constrain_band, constrained_residual
 from .elements import YIELD_TOL, Law, Points, tangent_force, update_elements
-from .result import ends_at_zero_porosity
+from .mesh import POWDER
+from .result import zero_porosity_sum
 from .status import (
     INVERTED,
     KE,
@@ -71,6 +73,153 @@ EVENT_TOL = 1e-3
 IMPACT_STEPS = 32
 
 
+#: One step's numbers for the compiled Newton iteration: HHT's ``alpha``, ``beta``, the step
+#: ``dt``, the pressure ``p1`` at its end, the length scale ``scale_x`` of its convergence test.
+Step = namedtuple("Step", "alpha beta dt p1 scale_x")
+#: The stepper's work arrays: the residual ``R`` (and ``Rc``, constrained), the trial increment
+#: ``dut`` and the Newton correction ``dx``, the end-of-step radii ``x1`` and accelerations ``a1``,
+#: the internal force ``fi1`` and its tridiagonal tangent ``lo``, ``di``, ``up``, the banded
+#: Jacobian ``ab`` (scipy's layout, ``l = 1``, ``u = 2``), the solver's ``lu`` (n, 4) and ``y``;
+#: the elements' plastic increments ``dpl``, strain and plastic strain increments ``deps``,
+#: ``depsp`` and tangents ``D`` (:func:`fem.elements.update_elements`).
+Work = namedtuple("Work", "R Rc dut dx rhs x1 a1 fi1 lo di up ab lu y dpl deps depsp D")
+
+
+@njit(cache=True, error_model="numpy")
+def band_solve(ab, b, x, lu, y):
+    """Solve the banded system ``ab`` (scipy's layout with ``l = 1``, ``u = 2``) for ``b`` into
+    ``x``: Gaussian elimination with partial pivoting (between a row and the next, LAPACK's
+    ``gbsv`` for one sub-diagonal: the upper band grows by one), ``lu`` and ``y`` work space."""
+    N = b.size
+    c0, c1 = ab[2, 0], ab[1, 1] if N > 1 else 0.0
+    c2 = ab[0, 2] if N > 2 else 0.0
+    c3 = 0.0
+    yc = b[0]
+    for k in range(N):
+        if k + 1 < N:  # the next row, on columns k .. k + 3
+            n0 = ab[3, k]
+            n1 = ab[2, k + 1]
+            n2 = ab[1, k + 2] if k + 2 < N else 0.0
+            n3 = ab[0, k + 3] if k + 3 < N else 0.0
+            yn = b[k + 1]
+            if abs(n0) > abs(c0):
+                c0, c1, c2, c3, n0, n1, n2, n3 = n0, n1, n2, n3, c0, c1, c2, c3
+                yc, yn = yn, yc
+            f = n0 / c0
+            lu[k, 0], lu[k, 1], lu[k, 2], lu[k, 3] = c0, c1, c2, c3
+            y[k] = yc
+            c0, c1, c2, c3 = n1 - f * c1, n2 - f * c2, n3 - f * c3, 0.0
+            yc = yn - f * yc
+        else:
+            lu[k, 0], lu[k, 1], lu[k, 2], lu[k, 3] = c0, c1, c2, c3
+            y[k] = yc
+    for k in range(N - 1, -1, -1):
+        r = y[k]
+        if k + 1 < N:
+            r -= lu[k, 1] * x[k + 1]
+        if k + 2 < N:
+            r -= lu[k, 2] * x[k + 2]
+        if k + 3 < N:
+            r -= lu[k, 3] * x[k + 3]
+        x[k] = r / lu[k, 0]
+
+
+@njit(cache=True, error_model="numpy")
+def hht_residual(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st):
+    """The HHT residual at increment ``du`` from the state ``x``, ``v``, ``a`` (start-of-step
+    forces ``fi_n``, ``fe_n``) into ``w.R``, with the end-of-step radii, accelerations, internal
+    force and its tangent, the elements' new state ``new`` (:func:`fem.elements.update_elements`):
+    ``M a1 + (1 + alpha)(f_int1 - f_ext1) - alpha (f_int0 - f_ext0)``, the pressure ``st.p1`` on the
+    current outer surface. Returns ``(element, fscale)``: ``element >= 0`` when an element inverts
+    or the residual is not finite, ``fscale`` the scale of the element contributions (the net
+    nodal force is their small difference)."""
+    N = x.size
+    beta, dt, alpha = st.beta, st.dt, st.alpha
+    for i in range(N):
+        w.x1[i] = x[i] + du[i]
+        w.a1[i] = (du[i] - dt * v[i]) / (beta * dt * dt) - (0.5 / beta - 1.0) * a[i]
+    bad = update_elements(x, du, body, law, old, new, True, w.dpl, w.deps, w.depsp, w.D)
+    if bad >= 0:
+        return bad, 0.0
+    tangent_force(x, du, body.split, new.sig, w.D, w.lo, w.di, w.up, w.fi1)
+    fe_last = -2.0 * math.pi * w.x1[N - 1] * st.p1
+    scale = 0.0
+    for i in range(N):
+        fe = fe_last if i == N - 1 else 0.0
+        w.R[i] = M[i] * w.a1[i] + (1.0 + alpha) * (w.fi1[i] - fe) - alpha * (fi_n[i] - fe_n[i])
+        scale = max(scale, abs(M[i] * w.a1[i]))
+    for i in range(N):
+        if not math.isfinite(w.R[i]):
+            return (i if i < N - 1 else 0), 0.0
+    smax = 0.0
+    for e in range(new.sig.shape[0]):
+        smax = max(smax, abs(new.sig[e, 0]), abs(new.sig[e, 1]))
+    return -1, max(2.0 * math.pi * w.x1[N - 1] * smax, abs(fe_last), scale, 1e-300)
+
+
+@njit(cache=True, error_model="numpy")
+def hht_newton(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st, c, iterations, line_search):
+    """One HHT step by Newton's method on the increment ``du`` (the start on entry, the solution on
+    return) with the holding contacts ``c`` (:data:`fem.contact.Holding`): the banded Jacobian of
+    the constrained residual (the tangent of the last residual), a backtracking line search on
+    ``|R|`` (``line_search`` halvings), converged when the correction and the residual are small
+    (``1e-12 scale_x``, ``1e-8`` of the force scale). Returns ``(ok, element, iterations done,
+    fscale)``; the work arrays ``w`` and ``new`` hold the last residual's (the solution's)."""
+    N = x.size
+    alpha, beta, dt = st.alpha, st.beta, st.dt
+    e, fscale = hht_residual(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st)
+    if e >= 0:
+        return False, e, 0, fscale
+    constrained_residual(w.R, du, x, c, w.Rc)
+    r_norm = 0.0
+    for i in range(N):
+        r_norm = max(r_norm, abs(w.Rc[i]))
+    ab = w.ab
+    done = 0
+    for _ in range(iterations):
+        done += 1
+        for i in range(N):
+            ab[0, i] = 0.0
+            ab[1, i] = (1.0 + alpha) * w.up[i - 1] if i > 0 else 0.0
+            ab[2, i] = M[i] / (beta * dt * dt) + (1.0 + alpha) * w.di[i]
+            ab[3, i] = (1.0 + alpha) * w.lo[i] if i < N - 1 else 0.0
+            w.rhs[i] = -w.Rc[i]
+        ab[2, N - 1] += (1.0 + alpha) * 2.0 * math.pi * st.p1
+        constrain_band(ab, c)
+        band_solve(ab, w.rhs, w.dx, w.lu, w.y)
+        step = 1.0
+        ok = False
+        r_trial = 0.0
+        fs_trial = 0.0
+        for ls in range(line_search):
+            for i in range(N):
+                w.dut[i] = du[i] + step * w.dx[i]
+            e, fs_trial = hht_residual(x, v, a, w.dut, M, fi_n, fe_n, body, law, old, new, w, st)
+            ok = e < 0
+            if ok:
+                constrained_residual(w.R, w.dut, x, c, w.Rc)
+                r_trial = 0.0
+                for i in range(N):
+                    r_trial = max(r_trial, abs(w.Rc[i]))
+                if r_trial < (1.0 - 1e-4 * step) * r_norm or ls == line_search - 1:
+                    break
+            step *= 0.5
+        if not ok:
+            return False, e, done, fscale
+        dxmax = 0.0
+        for i in range(N):
+            du[i] = w.dut[i]
+            dxmax = max(dxmax, abs(w.dx[i]))
+        r_norm, fscale = r_trial, fs_trial
+        if step * dxmax <= 1e-12 * st.scale_x and r_norm <= 1e-8 * fscale:
+            return True, -1, done, fscale
+    k = 0
+    for i in range(N):
+        if abs(w.R[i]) > abs(w.R[k]):
+            k = i
+    return False, min(k, body.region.size - 1), done, fscale
+
+
 class HHTStepper(Stepper):
     """HHT-alpha on a :class:`fem.model.Model`: the stepper holds its buffers, the previous step's
     forces and the active contacts; :meth:`advance` takes steps on a :class:`fem.stepper.State`."""
@@ -89,11 +238,10 @@ class HHTStepper(Stepper):
         n, N = model.n_elements, model.r0.size
         self.N = N
         self.new = Points(np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n))
-        self.dpl = np.empty(n)
-        self.deps, self.depsp = np.empty((n, 3)), np.empty((n, 3))
-        self.D = np.empty((n, 3, 3))
-        self.K = (np.empty(N), np.empty(N), np.empty(N))  # lower, diagonal, upper
-        self.fi1 = np.empty(N)
+        nodal = [np.zeros(N) for _ in range(11)]  # R .. up
+        self.w = Work(*nodal, np.zeros((4, N)), np.zeros((N, 4)), np.zeros(N), np.zeros(n), np.zeros((n, 3)),
+                      np.zeros((n, 3)), np.zeros((n, 3, 3)))
+        self.dpl, self.deps, self.depsp, self.fi1 = self.w.dpl, self.w.deps, self.w.depsp, self.w.fi1
         self.fi_n = np.zeros(N)
         self.fe_n = np.zeros(N)
         self.g_n = np.zeros(N)  # HHT force (1 + alpha) n_n - alpha n_(n-1) at the start of the step
@@ -103,6 +251,9 @@ class HHTStepper(Stepper):
         self.resolve_left = 0
         self.iterations = 0  # Newton iterations so far (the cost besides the steps)
         self.dt_impact = float(np.min(model.element_transit_times()))
+        self.n_powder = int(np.count_nonzero(model.powder))
+        self.s_zero = zero_porosity_sum(model)
+        self.svol, self.finite = math.inf, True
 
     def _p(self, t):
         m = self.model
@@ -117,74 +268,27 @@ class HHTStepper(Stepper):
             state.a[0] = 0.0
 
     # -- one Newton solve ----------------------------------------------------------------------
-    def _residual(self, state, du, dt, p1):
-        """HHT residual, the force scale and the end-of-step quantities at increment ``du``;
-        ``None, element`` if an element inverts or a stress is not finite."""
-        m = self.model
-        x1 = state.x + du
-        a1 = (du - dt * state.v) / (self.beta * dt * dt) - (0.5 / self.beta - 1.0) * state.a
-        old = Points(state.sig, state.th, state.Gm, state.ep)
-        bad = update_elements(state.x, du, self.body, self.law, old, self.new, True, self.dpl, self.deps,
-                              self.depsp, self.D)
-        if bad >= 0:
-            return None, bad
-        tangent_force(state.x, du, m.split, self.new.sig, self.D, *self.K, self.fi1)
-        fe1 = np.zeros(self.N)
-        fe1[-1] = -self.two_pi * x1[-1] * p1
-        R = m.mass_node * a1 + (1.0 + self.alpha) * (self.fi1 - fe1) - self.alpha * (self.fi_n - self.fe_n)
-        if not np.all(np.isfinite(R)):
-            return None, int(np.argmax(~np.isfinite(R[:-1])))
-        # scale of the element contributions (the net nodal force is their small difference)
-        fscale = max(self.two_pi * x1[-1] * np.abs(self.new.sig[:, :2]).max(), np.abs(fe1).max(),
-                     np.abs(m.mass_node * a1).max(), 1e-300)
-        return (R, fscale, x1, a1, fe1), -1
-
-    def _jacobian(self, dt, p1):
-        """Banded Jacobian (``l = 1``, ``u = 2``) of the constrained residual
-        (:meth:`fem.contact.ActiveSet.residual`)."""
-        lo, di, up = self.K
-        N = self.N
-        a = self.alpha
-        ab = np.zeros((4, N))
-        ab[0, 2:] = 0.0  # second upper diagonal: only the tied pair
-        ab[1, 1:] = (1.0 + a) * up[:-1]
-        ab[2, :] = self.model.mass_node / (self.beta * dt * dt) + (1.0 + a) * di
-        ab[2, -1] += (1.0 + a) * self.two_pi * p1
-        ab[3, :-1] = (1.0 + a) * lo[:-1]
-        self.contacts.jacobian(ab)
-        return ab
-
     def _newton(self, state, dt, predict=True):
-        """One HHT step of length ``dt`` with the current active set: ``(out, element)``. Newton
-        starts from the Newmark predictor ``dt v + dt^2 a / 2`` (``predict``) or from rest."""
+        """One HHT step of length ``dt`` with the current active set (:func:`hht_newton`):
+        ``(out, element)``, ``out = ((R, fscale, x1, a1, fe1), du)`` or None. Newton starts from
+        the Newmark predictor ``dt v + dt^2 a / 2`` (``predict``) or from rest."""
         m = self.model
         p1 = self._p(state.t + dt)
         du = dt * state.v + 0.5 * dt * dt * state.a if predict else np.zeros(self.N)
         if m.inner == AXIS:
             du[0] = 0.0
-        out, e = self._residual(state, du, dt, p1)
-        if out is None:
+        old = Points(state.sig, state.th, state.Gm, state.ep)
+        st = Step(self.alpha, self.beta, dt, p1, self.scale_x)
+        ok, e, done, fscale = hht_newton(state.x, state.v, state.a, du, m.mass_node, self.fi_n, self.fe_n,
+                                         self.body, self.law, old, self.new, self.w, st,
+                                         self.contacts.holding(state.x), NEWTON_ITERATIONS, LINE_SEARCH)
+        self.iterations += done
+        if not ok:
             return None, e
-        r_norm = np.abs(self.contacts.residual(out[0], du, state.x)).max()
-        for _ in range(NEWTON_ITERATIONS):
-            self.iterations += 1
-            ab = self._jacobian(dt, p1)
-            dx = solve_banded((1, 2), ab, -self.contacts.residual(out[0], du, state.x))
-            step = 1.0
-            for ls in range(LINE_SEARCH):
-                trial, e = self._residual(state, du + step * dx, dt, p1)
-                if trial is not None:
-                    r_trial = np.abs(self.contacts.residual(trial[0], du + step * dx, state.x)).max()
-                    if r_trial < (1.0 - 1e-4 * step) * r_norm or ls == LINE_SEARCH - 1:
-                        break
-                step *= 0.5
-            if trial is None:
-                return None, e
-            du = du + step * dx
-            out, r_norm = trial, r_trial
-            if step * np.abs(dx).max() <= 1e-12 * self.scale_x and r_norm <= 1e-8 * out[1]:
-                return (out, du), -1
-        return None, min(int(np.argmax(np.abs(out[0]))), m.n_elements - 1)
+        w = self.w
+        fe1 = np.zeros(self.N)
+        fe1[-1] = -self.two_pi * w.x1[-1] * p1
+        return ((w.R.copy(), fscale, w.x1.copy(), w.a1.copy(), fe1), du), -1
 
     def _attempt(self, state, h):
         """A step of at most ``h`` with the current active set, halved on failure (up to
@@ -301,7 +405,6 @@ class HHTStepper(Stepper):
     # -- stepping ------------------------------------------------------------------------------
     def advance(self, state, t_stop, nmax):
         """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
-        m = self.model
         for _ in range(nmax):
             if state.t >= t_stop * (1.0 - 1e-14):
                 return StepReport.of(OK)
@@ -311,51 +414,100 @@ class HHTStepper(Stepper):
             fail = self._step(state, h)
             if fail is not None:
                 return fail
-            if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.sig))):
+            if not self.finite:
                 return StepReport.of(NAN, 0)
-            if ends_at_zero_porosity(m, state.th):
+            if self.n_powder and self.svol <= self.s_zero:  # fem.result.ends_at_zero_porosity
                 return StepReport.of(ZERO_POROSITY)
         return StepReport.of(OK)
 
     def _accept(self, state, res, h):
         (R, fscale, x1, a1, fe1), du = res
-        m, en = self.model, state.en
-        new = self.new
+        m, en, w, new = self.model, state.en, self.w, self.new
         M = m.mass_node
-        v1 = state.v + h * ((1.0 - self.gamma) * state.a + self.gamma * a1)
-        # algorithmic dissipation (the module's energy identity)
-        n0, n1 = self.fi_n - self.fe_n, self.fi1 - fe1
-        g1 = (1.0 + self.alpha) * n1 - self.alpha * n0
-        gain = (0.5 * np.sum(M * v1 * v1) - 0.5 * np.sum(M * state.v * state.v)
-                - 0.5 * np.dot(du, M * (state.a + a1)))
-        en[W_NUM] += 0.5 * np.dot(du, self.g_n + g1 - n0 - n1) - gain
+        v1 = np.empty_like(state.v)
+        g1 = np.empty_like(state.v)
+        en[W_NUM] += accept_work(state.v, state.a, du, a1, M, h, self.gamma, self.alpha, self.fi_n, self.fe_n,
+                                 self.fi1, fe1[-1], self.g_n, v1, g1)
         self.g_n = g1
         self.contacts.hold(x1)
         en[W_CONTACT] += self.contacts.impact(v1, a1, M)
         self.contacts.force = self.contacts.forces(R)
-        ke1 = 0.5 * np.sum(M * v1 * v1)
-        xm = state.x + 0.5 * du
-        Vm = m.volumes(xm)
-        sm = 0.5 * (state.sig + new.sig)
-        en[W_PL] += np.sum(np.sum(sm * self.depsp, axis=1) * Vm)
-        en[W_EL] += np.sum(np.sum(sm * (self.deps - self.depsp), axis=1) * Vm)
         en[W_EXT] += 0.5 * (self.fe_n[-1] + fe1[-1]) * du[-1]
-        en[KE] = ke1
-        yielded = self.dpl > YIELD_TOL
-        state.yflag[yielded] = 1
+        old = Points(state.sig, state.th, state.Gm, state.ep)
+        yielded, self.svol, self.finite = accept_state(state.x, du, x1, v1, M, m.left, m.region, m.mass_e,
+                                                       old, new, w.deps, w.depsp, w.dpl, state.yflag,
+                                                       state.thmin, state.dil, en)
         state.x, state.v, state.a = x1, v1, a1
-        state.sig[:] = new.sig
-        state.th[:] = new.th
-        state.Gm[:] = new.Gm
-        state.ep[:] = new.ep
         self.fi_n, self.fe_n = self.fi1.copy(), fe1
         state.t += h
         state.steps += 1
-        if yielded.any():
+        if yielded:
             en[T_LAST_YIELD] = state.t
-        pw = m.powder
-        if pw.any():
-            en[TENSION] = max(en[TENSION], new.sig[pw, :2].max())
-        lower = pw & (new.th < state.thmin)
-        state.thmin[lower] = new.th[lower]
-        state.dil[:] = np.maximum(state.dil, np.where(pw, new.th - state.thmin, 0.0))
+
+
+@njit(cache=True, error_model="numpy")
+def accept_work(v, a, du, a1, M, h, gamma, alpha, fi_n, fe_n, fi1, fe1_last, g_n, v1, g1):
+    """The velocities ``v1`` at the end of an accepted step and the HHT force ``g1``; returns the
+    step's algorithmic dissipation (the module's energy identity): ``du . (g_bar - n_bar)`` less
+    the kinetic energy change beyond the trapezoidal work of the inertial forces."""
+    N = v.size
+    ke1 = ke0 = inert = work = 0.0
+    for i in range(N):
+        v1[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * a1[i])
+        n0 = fi_n[i] - fe_n[i]
+        n1 = fi1[i] - (fe1_last if i == N - 1 else 0.0)
+        g1[i] = (1.0 + alpha) * n1 - alpha * n0
+        ke1 += M[i] * v1[i] * v1[i]
+        ke0 += M[i] * v[i] * v[i]
+        inert += du[i] * (M[i] * (a[i] + a1[i]))
+        work += du[i] * (g_n[i] + g1[i] - n0 - n1)
+    gain = 0.5 * ke1 - 0.5 * ke0 - 0.5 * inert
+    return 0.5 * work - gain
+
+
+@njit(cache=True, error_model="numpy")
+def accept_state(x, du, x1, v1, M, left, region, mass_e, old, new, deps, depsp, dpl, yflag, thmin, dil, en):
+    """Book an accepted step's kinetic, plastic and elastic energy (trapezoidal stress power on the
+    midpoint volumes), the largest tension in the powder and the porosity's lowest value and rise
+    (``thmin``, ``dil``), the yield flags; the elements' new state ``new`` into the state's points
+    ``old``. Returns ``(yielded, svol, finite)``: whether a point yielded, the powder's
+    ``sum(m_e / (1 - theta_e))`` (:func:`fem.result.zero_porosity_sum`), whether the new radii and
+    stresses are finite."""
+    sig = old.sig
+    ke = 0.0
+    finite = True
+    for i in range(v1.size):
+        ke += M[i] * v1[i] * v1[i]
+        finite = finite and math.isfinite(x1[i])
+    en[KE] = 0.5 * ke
+    svol = 0.0
+    w_pl = w_el = 0.0
+    tmax = en[TENSION]
+    yielded = False
+    for e in range(region.size):
+        a = left[e]
+        xa, xb = x[a] + 0.5 * du[a], x[a + 1] + 0.5 * du[a + 1]
+        Vm = math.pi * (xb * xb - xa * xa)
+        pl = el = 0.0
+        for i in range(3):
+            sm = 0.5 * (sig[e, i] + new.sig[e, i])
+            pl += sm * depsp[e, i]
+            el += sm * (deps[e, i] - depsp[e, i])
+            sig[e, i] = new.sig[e, i]
+            finite = finite and math.isfinite(sig[e, i])
+        w_pl += pl * Vm
+        w_el += el * Vm
+        old.th[e], old.Gm[e], old.ep[e] = new.th[e], new.Gm[e], new.ep[e]
+        if dpl[e] > YIELD_TOL:
+            yflag[e] = 1
+            yielded = True
+        if region[e] == POWDER:
+            svol += mass_e[e] / (1.0 - new.th[e])
+            tmax = max(tmax, new.sig[e, 0], new.sig[e, 1])
+            if new.th[e] < thmin[e]:
+                thmin[e] = new.th[e]
+            dil[e] = max(dil[e], new.th[e] - thmin[e])
+    en[W_PL] += w_pl
+    en[W_EL] += w_el
+    en[TENSION] = tmax
+    return yielded, svol, finite

@@ -67,6 +67,9 @@ class Model:
         else:
             self.mass_e = element_masses(self.r0, self.rho0)
             self.mass_node = lumped_mass(self.r0, self.rho0)
+        #: per element: in the powder; the powder elements' masses (the regions are fixed)
+        self.powder = self.region == POWDER
+        self.powder_mass = self.mass_e[self.powder]
 
     @property
     def n_elements(self):
@@ -75,11 +78,7 @@ class Model:
     @property
     def n_powder_nodes(self):
         """Index of the powder's outer node (``R``)."""
-        return int(np.count_nonzero(self.region == POWDER))
-
-    @property
-    def powder(self):
-        return self.region == POWDER
+        return int(np.count_nonzero(self.powder))
 
     def volumes(self, x):
         """Element volumes per unit length at nodal radii ``x``."""

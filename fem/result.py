@@ -63,7 +63,7 @@ def unloaded_density(model, theta):
     pw = model.powder
     if not pw.any():
         return float("nan")
-    m = model.mass_e[pw]
+    m = model.powder_mass
     return float(m.sum() / np.sum(m / (model.rho_max * (1.0 - theta[pw]))))
 
 

@@ -121,8 +121,10 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
     ``(theta, Gamma0, dlambda, g)``.
     """
     K, G, ph, iPs, tau_n = powder_cache(theta_n, Gamma_n, E_s, nu_s, hx, hc, G_hi)
-    th1, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, hx, hc, G_hi,
-                                  want_tangent, sig, D, depsp)
+    s_n, j, _, T1, T2, T3 = spline_start(Gamma_n, hx, hc, G_hi)
+    sp = (s_n, j, T1, T2, T3)
+    th1, g, dl, dg, tau, dtau = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, sp,
+                                             hx, hc, G_hi, want_tangent, sig, D, depsp)
     if dg == 0.0 or theta_n <= THETA_DENSE:  # elastic, or a dense solid (no plastic volume change)
         return th1, g, dl, dg
     lam = K - 2.0 * G / 3.0
@@ -140,8 +142,8 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
     tol = max(1e-14 * theta_n, 4e-16)
     for _ in range(POROSITY_ITERATIONS):
         ph, iPs = surface_terms(th)
-        th1, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, th, ph, iPs, tau_n, hx, hc, G_hi,
-                                      False, sig, D, depsp)
+        th1, g, dl, dg, tau, dtau = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, th, ph, iPs, tau_n, sp,
+                                                 hx, hc, G_hi, False, sig, D, depsp)
         h = th - th1
         if abs(h) <= tol or hi - lo <= tol:
             break
@@ -149,13 +151,11 @@ def powder_update(sig_n, theta_n, Gamma_n, deps, E_s, nu_s, hx, hc, G_hi, want_t
             hi = th
         else:
             lo = th
-        tau, dtau = tau0_eval(hx, hc, G_hi, g)
         F1_dl, F1_th, X_dl, X_th = _porosity_partials(ss, m, K, G, th, dl, tau, dtau)[:4]
         slope = 1.0 - (1.0 - th1) * (X_th - X_dl * F1_th / F1_dl)
         tn = th - h / slope if slope > 0.0 else -1.0
         th = tn if lo < tn < hi else 0.5 * (lo + hi)
     if want_tangent:
-        tau, dtau = tau0_eval(hx, hc, G_hi, g)
         _porosity_tangent(s0, s1, s2, m, ss, K, G, th1, dl, tau, dtau, D)
     return th1, g, dl, dg
 
@@ -226,16 +226,18 @@ def powder_return(sig_n, theta_n, Gamma_n, deps, K, G, ph, iPs, tau_n, hx, hc, G
     volume change past it): the step is redone with the plastic volume change fixed at what
     closes the pores, ``tr deps_p = ln(1 - theta_n)``, and a dense solid's return for the rest
     (``1/Psi = 0``), so that ``theta = 0`` exactly and no mass is lost in the porosity."""
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, hx, hc, G_hi,
-                                 want_tangent, sig, D, depsp)
+    s_n, j, _, T1, T2, T3 = spline_start(Gamma_n, hx, hc, G_hi)
+    sp = (s_n, j, T1, T2, T3)
+    th, g, dl, dg, _, _ = _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_n, ph, iPs, tau_n, sp, hx,
+                                       hc, G_hi, want_tangent, sig, D, depsp)
     if th >= 0.0:
         return th, g, dl, dg
     trp = math.log(1.0 - theta_n)
     d2 = np.empty(3)
     for i in range(3):
         d2[i] = deps[i] - trp / 3.0
-    th, g, dl, dg = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, theta_n, ph, 0.0, tau_n, hx, hc, G_hi,
-                                 want_tangent, sig, D, depsp)
+    th, g, dl, dg, _, _ = _powder_core(sig_n, theta_n, Gamma_n, d2, K, G, theta_n, ph, 0.0, tau_n, sp, hx, hc,
+                                       G_hi, want_tangent, sig, D, depsp)
     for i in range(3):
         depsp[i] += trp / 3.0
     return 0.0, g, dl, dg
@@ -519,11 +521,13 @@ def plastic_state(m, s0, s1, s2, dl, a, b, iph, iPs, theta_n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, hx, hc, G_hi, want_tangent,
+def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, sp, hx, hc, G_hi, want_tangent,
                  sig, D, depsp):
     """The return mapping proper with the yield surface at porosity ``theta_s`` (``ph``, ``iPs`` its
-    ``phi``, ``1/Psi``); the porosity from ``theta_n`` and the plastic volume change. Returns a
-    negative porosity if the pores would close. The tangent (if wanted) holds ``theta_s`` fixed."""
+    ``phi``, ``1/Psi``; ``sp`` where the law stands at ``Gamma_n``, :func:`spline_start`); the
+    porosity from ``theta_n`` and the plastic volume change. Returns ``(theta, Gamma0, dlambda, g,
+    tau0, dtau0)``, a negative porosity if the pores would close. The tangent (if wanted) holds
+    ``theta_s`` fixed."""
     lam = K - 2.0 * G / 3.0
     t0, t1, t2 = elastic_trial(sig_n[0], sig_n[1], sig_n[2], deps[0], deps[1], deps[2], lam, G)
     one_t = 1.0 - theta_s
@@ -532,11 +536,11 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, h
     depsp[0] = depsp[1] = depsp[2] = 0.0
     if inside:
         elastic_answer(t0, t1, t2, lam, G, want_tangent, sig, D)
-        return theta_n, Gamma_n, 0.0, 0.0
-    s_n, j, _, T1, T2, T3 = spline_start(Gamma_n, hx, hc, G_hi)
+        s_n, T1 = sp[0], sp[2]  # the law's slope at Gamma_n from the spline start (tau0_eval's)
+        return theta_n, Gamma_n, 0.0, 0.0, tau_n, (T1 / (2.0 * G_hi * s_n) if s_n > 0.0 else 1e300)
     g, dl, tau, dtau, a, b, _, _ = yield_return(m, s0, s1, s2, ss, deps[0], deps[1], deps[2], Gamma_n, K, G,
-                                                one_t, math.sqrt(one_t), ph, iph, iPs, tau_n,
-                                                (s_n, j, T1, T2, T3), hx, hc, G_hi)
+                                                one_t, math.sqrt(one_t), ph, iph, iPs, tau_n, sp, hx, hc,
+                                                G_hi)
     sig[0], sig[1], sig[2], depsp[0], depsp[1], depsp[2], theta = plastic_state(m, s0, s1, s2, dl, a, b, iph,
                                                                                 iPs, theta_n)
     if want_tangent:
@@ -560,4 +564,4 @@ def _powder_core(sig_n, theta_n, Gamma_n, deps, K, G, theta_s, ph, iPs, tau_n, h
             for j in range(3):
                 pd = (1.0 if i == j else 0.0) - 1.0 / 3.0
                 D[i, j] = a * 2.0 * G * pd + b * K - avec[i] * nvec[j] / H
-    return theta, Gamma_n + g, dl, g
+    return theta, Gamma_n + g, dl, g, tau, dtau
