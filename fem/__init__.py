@@ -33,7 +33,7 @@ def _refresh_numba_cache():
     here = Path(__file__).resolve().parent
     srcs = [here.parent / "lumped" / f for f in ("porosity.py", "copper.py", "pulse.py", "uniform.py")]
     srcs += [here / f for f in ("materials.py", "skorokhod.py", "mesh.py", "elements.py", "status.py",
-                                "explicit.py", "contact.py", "series.py", "implicit.py")]
+                                "explicit.py", "contact.py", "series.py", "implicit.py", "result.py")]
     refresh(here, [s for s in srcs if s.exists()])
 
 

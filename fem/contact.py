@@ -61,12 +61,19 @@ def explicit_contacts(x, v, v_inner, v_p, v_s, body, dt, en):
             v[s] = vs
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def gaps_of(x, inner, r_rod, split, n):
+    """``(gap_rod, gap_shell)`` at nodal radii ``x`` (:func:`gaps`; ``split``, ``n``: the body split
+    and the element count of :mod:`fem.elements`)."""
+    gap_rod = x[0] - r_rod if inner == ROD else 0.0
+    gap_shell = x[split + 1] - x[split] if split < n else 0.0
+    return gap_rod, gap_shell
+
+
 def gaps(model, x):
     """``(gap_rod, gap_shell)`` at nodal radii ``x`` (m; 0 where there is no such contact)."""
-    gap_rod = float(x[0] - model.r_rod) if model.inner == ROD else 0.0
-    p = model.split
-    gap_shell = float(x[p + 1] - x[p]) if p < model.n_elements else 0.0
-    return gap_rod, gap_shell
+    g_rod, g_shell = gaps_of(x, model.inner, model.r_rod, model.split, model.n_elements)
+    return float(g_rod), float(g_shell)
 
 
 #: Contact force (a fraction of the step's force scale) below which a held contact would pull.

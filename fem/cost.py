@@ -31,8 +31,9 @@ from .elements import element_step, wave_speed
 
 #: Peak bytes of a run per element, by integrator: the tracemalloc peak of ``build_model`` +
 #: ``solve`` (kernels compiled) per element, with some room (``tests/fem/test_robust.py`` measures
-#: it against this); the implicit one keeps the banded tangent and Newton's work arrays.
-BYTES_PER_ELEMENT = {"explicit": 420, "implicit": 700}
+#: it against this); the explicit one keeps a cache and work space of 35 numbers per element, the
+#: implicit one the banded tangent, its factors and Newton's work arrays.
+BYTES_PER_ELEMENT = {"explicit": 760, "implicit": 820}
 #: Default limits of one run (``--max-steps``, ``--max-memory``).
 MAX_STEPS = 20_000_000
 MAX_MEMORY = 2e9  # bytes

@@ -22,7 +22,7 @@ from numba import njit
 
 from lumped.pulse import p_c
 
-from .contact import explicit_contacts
+from .contact import explicit_contacts, gaps_of
 from .elements import (
     YIELD_TOL,
     Law,
@@ -37,7 +37,7 @@ from .elements import (
 )
 from .materials import bulk_shear, copper_return, copper_yield2, elastic_trial, mises_check
 from .mesh import POWDER
-from .result import zero_porosity_sum
+from .result import HISTORY_KEYS, loaded_of, unloaded_of, zero_porosity_sum
 from .series import LOG1P_SERIES, log1p_series
 from .skorokhod import PowderPoint, powder_point, powder_yield, spline_start, yield_check
 from .status import INVERTED, KE, NAN, OK, T_LAST_YIELD, TENSION, W_EL, W_EXT, W_PL, W_VISC, ZERO_POROSITY
@@ -204,10 +204,39 @@ def _body_forces(e0, e1, off, W, f):
     f[e1 + off] = -(W[W_FA, e1 - 1] + W[W_FB, e1 - 1])
 
 
+#: What the steps sample for the run's history (:class:`fem.solver.History`) every ``every`` steps
+#: (``every = 0``: nothing): ``i_R``, the powder's outer node; ``n_powder``, its elements (the
+#: first ones); ``left`` (:attr:`fem.model.Model.left`); ``rho_max``.
+Sampling = namedtuple("Sampling", "every i_R n_powder left rho_max")
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sample(row, t, pc, x, S, th, dil, en, mass_e, body, smp):
+    """One history sample (:data:`fem.result.HISTORY_KEYS`) into ``row``; the running tension is
+    reset, as :meth:`fem.solver.History.record` does."""
+    n = body.region.size
+    N = x.size
+    row[0], row[1], row[2], row[3] = t, x[smp.i_R], x[N - 1], pc
+    row[4], row[5], row[6] = en[KE], en[W_EXT], S[0, 0]
+    if smp.n_powder > 0:
+        row[7] = unloaded_of(mass_e[:smp.n_powder], th[:smp.n_powder], smp.rho_max)
+        row[8] = loaded_of(mass_e[:smp.n_powder], x, smp.left[:smp.n_powder])
+    else:
+        row[7] = row[8] = math.nan
+    row[9] = max(en[TENSION], 0.0)
+    en[TENSION] = 0.0
+    dmax = dil[0]
+    for e in range(1, n):
+        dmax = max(dmax, dil[e])
+    row[10] = dmax
+    row[11], row[12] = gaps_of(x, body.inner, body.r_rod, body.split, n)
+
+
 @njit(cache=True, error_model="numpy")
-def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_stop, nmax):
+def explicit_steps(fl, pt, C, S, W, body, law, load, num, smp, hist, step0, t, dt_prev, dt_cfl, t_stop, nmax):
     """At most ``nmax`` central-difference steps, not beyond ``t_stop`` (see the module), the first
-    of at most ``dt_cfl``.
+    of at most ``dt_cfl``; every ``smp.every`` steps of the run (``step0`` done before) a history
+    sample into the next row of ``hist`` (:data:`Sampling`, :func:`_sample`).
 
     ``fl``: :data:`Fields` (``f`` holds the net nodal force at ``(t, x)`` on entry and is kept
     current); ``pt``: :data:`fem.elements.Points` (its stresses unused: ``S``, the stresses as a
@@ -222,7 +251,7 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
     the nodal forces. Every element is in the same body's material throughout (the powder
     elements first, :mod:`fem.model`).
 
-    Returns ``(status, element, steps, t, dt_prev, dt_cfl)``, ``dt_cfl`` the next step's.
+    Returns ``(status, element, steps, t, dt_prev, dt_cfl, samples)``, ``dt_cfl`` the next step's.
     """
     x, v, f, q, en, x1, imn = fl.x, fl.v, fl.f, fl.q, fl.en, fl.x1, fl.imn
     yflag, thmin, dil = fl.yflag, fl.thmin, fl.dil
@@ -242,6 +271,7 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
     ip = min(split, N - 2)  # the powder's interface node (unused without a second body)
     fext0 = -two_pi * x[N - 1] * p_c(t, load.p_m, load.T, load.shape, load.cycles)
     steps = 0
+    ns = 0  # history samples taken
     while steps < nmax and t < t_stop * (1.0 - 1e-14):
         dt = min(dt_cfl, t_stop - t)
         if t_stop - t - dt < 1e-3 * dt:
@@ -259,7 +289,7 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
         if finite < N:
             for i in range(N):
                 if not math.isfinite(x1[i]):
-                    return NAN, min(i, n - 1), steps, t, dt_prev, dt_cfl
+                    return NAN, min(i, n - 1), steps, t, dt_prev, dt_cfl, ns
         t1 = t + dt
         inverted = _trial_pass(0, b1, 0, powder1, x, v, dt, C, S, W)
         inverted += _trial_pass(b1, n, 1, powder2, x, v, dt, C, S, W)
@@ -267,7 +297,7 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
             for e in range(n):
                 h0, rc0, dh, drc = _geometry(x, v, dt, left_node(e, split))
                 if inverts(h0, rc0, dh, drc):
-                    return INVERTED, e, steps, t, dt_prev, dt_cfl
+                    return INVERTED, e, steps, t, dt_prev, dt_cfl, ns
         yielded = False
         for e in range(n):  # the elements that yield (or strain beyond the series)
             flag = W[W_FLAG, e]
@@ -314,7 +344,7 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
         if bad:
             for e in range(n):
                 if not (math.isfinite(S[0, e]) and math.isfinite(S[1, e]) and math.isfinite(S[2, e])):
-                    return NAN, e, steps, t, dt_prev, dt_cfl
+                    return NAN, e, steps, t, dt_prev, dt_cfl, ns
         # the sums over the elements, in element order
         best = 0.0  # the largest element_rate2
         w_el, w_pl, w_visc = en[W_EL], en[W_PL], en[W_VISC]
@@ -334,7 +364,8 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
         _body_forces(0, b1, 0, W, f)
         if b1 < n:
             _body_forces(b1, n, 1, W, f)
-        fext1 = -two_pi * x1[N - 1] * p_c(t1, load.p_m, load.T, load.shape, load.cycles)
+        pc1 = p_c(t1, load.p_m, load.T, load.shape, load.cycles)
+        fext1 = -two_pi * x1[N - 1] * pc1
         en[W_EXT] += 0.5 * (fext0 + fext1) * (dt * v[N - 1])
         fext0 = fext1
         ke = 0.0
@@ -349,11 +380,14 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, t, dt_prev, dt_cfl, t_
         if yielded:
             en[T_LAST_YIELD] = t
         dt_cfl = min(num.cfl / math.sqrt(best), num.dt_max)
+        if smp.every > 0 and (step0 + steps) % smp.every == 0 and ns < hist.shape[0]:
+            _sample(hist[ns], t, pc1, x, S, th, dil, en, mass_e, body, smp)
+            ns += 1
         if not (math.isfinite(dt_cfl) and dt_cfl > 0.0):
-            return NAN, 0, steps, t, dt_prev, dt_cfl
+            return NAN, 0, steps, t, dt_prev, dt_cfl, ns
         if n_powder > 0 and svol <= num.s_zero:
-            return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl
-    return OK, -1, steps, t, dt_prev, dt_cfl
+            return ZERO_POROSITY, -1, steps, t, dt_prev, dt_cfl, ns
+    return OK, -1, steps, t, dt_prev, dt_cfl, ns
 
 
 class ExplicitStepper(Stepper):
@@ -382,6 +416,7 @@ class ExplicitStepper(Stepper):
         self.work = np.empty((N_WORK, n))
         self.x1 = np.empty(state.x.size)
         self.imn = 1.0 / m.mass_node
+        self.hist = np.empty((0, len(HISTORY_KEYS)))
         start_cache(self.cache, state.x, self._points(state), self.body, self.law)
         dt, _ = stable_step(state.x, self.body, state.th, state.dvol, self.num.cl, self.num.cq)
         self.dt_cfl = min(self.num.cfl * dt, self.num.dt_max)
@@ -390,17 +425,26 @@ class ExplicitStepper(Stepper):
     def _points(state):
         return Points(state.sig, state.th, state.Gm, state.ep)
 
-    def advance(self, state, t_stop, nmax):
-        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
+    def advance(self, state, t_stop, nmax, history=None):
+        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`), the
+        history samples taken in the steps themselves."""
         fl = Fields(state.x, state.v, state.f, state.q, state.yflag, state.thmin, state.dil, state.en,
                     self.x1, self.imn)
         S = np.ascontiguousarray(state.sig.T)
-        status, e, k, t, self.dt_prev, self.dt_cfl = explicit_steps(
-            fl, self._points(state), self.cache, S, self.work, self.body, self.law, self.load, self.num,
-            state.t, self.dt_prev, self.dt_cfl, t_stop, nmax)
+        every = history.every if history is not None else 0
+        rows = nmax // every + 2 if every else 0
+        if self.hist.shape[0] < rows:
+            self.hist = np.empty((rows, len(HISTORY_KEYS)))
+        m = self.model
+        smp = Sampling(every, m.n_powder_nodes, int(np.count_nonzero(m.powder)), m.left, float(m.rho_max))
+        status, e, k, t, self.dt_prev, self.dt_cfl, ns = explicit_steps(
+            fl, self._points(state), self.cache, S, self.work, self.body, self.law, self.load, self.num, smp,
+            self.hist, state.steps, state.t, self.dt_prev, self.dt_cfl, t_stop, nmax)
         state.sig[:] = S.T
         state.steps += k
         state.t = t
+        if ns:
+            history.extend(self.hist[:ns])
         if status == OK and not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.en))):
             return StepReport.of(NAN, int(np.argmax(~np.isfinite(state.x[:-1]))))
         return StepReport.of(status, e)

@@ -403,8 +403,9 @@ class HHTStepper(Stepper):
         return self._event_step(state, ev[1], ev[0], h, res, depth)
 
     # -- stepping ------------------------------------------------------------------------------
-    def advance(self, state, t_stop, nmax):
-        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`)."""
+    def advance(self, state, t_stop, nmax, history=None):
+        """Up to ``nmax`` steps, not beyond ``t_stop`` (:meth:`fem.stepper.Stepper.advance`); a history
+        sample after every step (``history.every`` is 1 for this integrator)."""
         for _ in range(nmax):
             if state.t >= t_stop * (1.0 - 1e-14):
                 return StepReport.of(OK)
@@ -414,6 +415,8 @@ class HHTStepper(Stepper):
             fail = self._step(state, h)
             if fail is not None:
                 return fail
+            if history is not None and state.steps % history.every == 0:
+                history.record(self.model, state)
             if not self.finite:
                 return StepReport.of(NAN, 0)
             if self.n_powder and self.svol <= self.s_zero:  # fem.result.ends_at_zero_porosity

@@ -10,9 +10,11 @@ Densities (docs/fem.md, "Densities"), all means being total mass over total volu
 - ``rho_loaded``, the powder's density under the final load, ``M / sum(V_e)`` (includes the
   elastic volume strain and swings with the ringing).
 """
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 #: The run's JSON keys (``python -m fem run --json``, ``summary.json``), in this order.
 JSON_KEYS = ("rho_end", "rho_loaded", "theta_min", "theta_max", "theta_std", "theta_end", "reached_zero",
@@ -57,22 +59,45 @@ def unloaded_element_density(model, theta):
     return np.where(model.powder, model.rho_max * (1.0 - theta), model.rho0)
 
 
+@njit(cache=True, error_model="numpy")
+def unloaded_of(mass, theta, rho_max):
+    """``M / sum(m_e / (rho_max (1 - theta_e)))`` over elements of masses ``mass`` and porosities
+    ``theta`` (:func:`unloaded_density`; the explicit steps sample it with it)."""
+    M = s = 0.0
+    for e in range(mass.size):
+        M += mass[e]
+        s += mass[e] / (rho_max * (1.0 - theta[e]))
+    return M / s
+
+
+@njit(cache=True, error_model="numpy")
+def loaded_of(mass, x, left):
+    """``M / sum(V_e)`` over elements of masses ``mass`` on the nodes ``left[e]``, ``left[e] + 1`` of
+    the radii ``x`` (:func:`loaded_density`)."""
+    M = V = 0.0
+    for e in range(mass.size):
+        a = left[e]
+        M += mass[e]
+        V += math.pi * (x[a + 1] ** 2 - x[a] ** 2)
+    return M / V
+
+
 def unloaded_density(model, theta):
-    """The powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))`` (docs/fem.md); NaN
-    without powder (the verification tubes)."""
+    """The powder's unloaded density ``M / sum(m_e / (rho_max (1 - theta_e)))`` (docs/fem.md,
+    :func:`unloaded_of`); NaN without powder (the verification tubes)."""
     pw = model.powder
     if not pw.any():
         return float("nan")
-    m = model.powder_mass
-    return float(m.sum() / np.sum(m / (model.rho_max * (1.0 - theta[pw]))))
+    return float(unloaded_of(model.powder_mass, theta[pw], model.rho_max))
 
 
 def loaded_density(model, x):
-    """The powder's density under load ``M / sum(V_e)`` at nodal radii ``x`` (NaN without powder)."""
+    """The powder's density under load ``M / sum(V_e)`` at nodal radii ``x`` (:func:`loaded_of`; NaN
+    without powder)."""
     pw = model.powder
     if not pw.any():
         return float("nan")
-    return float(model.mass_e[pw].sum() / model.volumes(x)[pw].sum())
+    return float(loaded_of(model.powder_mass, x, model.left[pw]))
 
 
 def reached_zero_porosity(model, rho_unloaded):

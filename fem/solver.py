@@ -33,6 +33,9 @@ from .stepper import State
 
 #: Steps between history samples of the explicit integrator (the implicit one samples every step).
 HISTORY_EVERY = 100
+#: Element-steps the explicit integrator takes per call at most (about a second's work): between
+#: calls the run writes frames, shows its progress, notices Ctrl-C.
+BATCH_WORK = 2e7
 
 
 class FemRunError(RuntimeError):
@@ -45,13 +48,35 @@ class FemRunError(RuntimeError):
 
 
 class History:
-    """Time series sampled during a run (:data:`fem.result.HISTORY_KEYS`)."""
+    """Time series sampled during a run (:data:`fem.result.HISTORY_KEYS`), every ``every`` steps (the
+    steppers sample it, :meth:`fem.stepper.Stepper.advance`), and the largest kinetic energy sampled
+    since the run last asked (:meth:`kinetic_max`, what the end rule observes)."""
 
-    def __init__(self):
+    def __init__(self, every=1):
+        self.every = every
         self.data = {k: [] for k in HISTORY_KEYS}
+        self._kinetic = None
 
-    def record(self, model, state):
+    def kinetic_max(self):
+        """The largest kinetic energy sampled since the last call (None if none)."""
+        k, self._kinetic = self._kinetic, None
+        return k
+
+    def _observe(self, kinetic):
+        self._kinetic = kinetic if self._kinetic is None else max(self._kinetic, kinetic)
+
+    def extend(self, rows):
+        """Samples taken by compiled steps: one row per sample, the columns in
+        :data:`fem.result.HISTORY_KEYS` order."""
+        for k, col in zip(HISTORY_KEYS, rows.T, strict=True):
+            self.data[k].extend(col.tolist())
+        self._observe(float(rows[:, HISTORY_KEYS.index("kinetic")].max()))
+
+    def record(self, model, state, observed=True):
+        """A sample of ``state`` (``observed``: its kinetic energy counts for the end rule)."""
         d = self.data
+        if observed:
+            self._observe(state.en[KE])
         d["t"].append(state.t)
         d["R"].append(state.x[model.n_powder_nodes])
         d["R_c"].append(state.x[-1])
@@ -150,13 +175,14 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
     if t_max is None:
         t_max = settings.t_max if settings.t_max is not None else default_time_cap(model)
     state = State(model)
-    history = History()
+    every = settings.output_every
+    history = History(1 if integrator == "implicit" else min(every, HISTORY_EVERY))
     end = EndRule(model, settings.rest_tol)
     end.start(state.th, 0)
     stepper = _stepper(model, settings, integrator)
     stepper.start(state)
-    every = settings.output_every
-    hist_every = 1 if integrator == "implicit" else min(every, HISTORY_EVERY)
+    # steps per call: to the next frame if frames are written, else about a second's work
+    batch = max(history.every, round(BATCH_WORK / model.n_elements / history.every) * history.every)
     bar = None
     if progress:
         from lumped.cliutil import progress_bar
@@ -166,12 +192,12 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
                            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} us [{elapsed}<{remaining}]")
     t0 = time.perf_counter()
     _write(writer, model, state)
-    history.record(model, state)
+    history.record(model, state, observed=False)
     try:
         while True:
             t_before = state.t
-            nmax = hist_every - state.steps % hist_every
-            report = stepper.advance(state, min(end.next_check, t_max), nmax)
+            nmax = every - state.steps % every if writer is not None else batch
+            report = stepper.advance(state, min(end.next_check, t_max), nmax, history)
             if bar is not None:
                 bar.update(round((state.t - t_before) * 1e6, 6))
             if report.failed:
@@ -182,9 +208,9 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
             if report.status == Status.ZERO_POROSITY:
                 ended_by = "zero_porosity"
                 break
-            if state.steps % hist_every == 0:
-                end.observe(state.en[KE])
-                history.record(model, state)
+            kinetic = history.kinetic_max()
+            if kinetic is not None:
+                end.observe(kinetic)
             if state.steps % every == 0:
                 _write(writer, model, state)
             if state.t >= end.next_check * (1.0 - 1e-12):
@@ -198,7 +224,7 @@ def solve(model, settings, writer=None, progress=False, integrator=None, t_max=N
         if bar is not None:
             bar.close()
     if history.data["t"][-1] < state.t:
-        history.record(model, state)
+        history.record(model, state, observed=False)
     if writer is not None and (not writer.times or writer.times[-1] < state.t):
         _write(writer, model, state)
     return _result(model, state, ended_by, time.perf_counter() - t0, integrator, history,

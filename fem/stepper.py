@@ -5,8 +5,10 @@ A stepper is built for one :class:`fem.model.Model` and its settings. :meth:`Ste
 it for a :class:`State` at its initial time (forces, accelerations); :meth:`Stepper.advance` takes
 steps on the state, in place, up to a number of steps or a time, and returns a :class:`StepReport`:
 the :class:`fem.status.Status`, the element concerned (a failure's) and a message. The run never
-reads anything else off a stepper. The two steppers: :class:`fem.explicit.ExplicitStepper` (central
-differences) and :class:`fem.implicit.HHTStepper` (HHT-alpha; docs/fem.md, "Time integration").
+reads anything else off a stepper; it hands it its :class:`fem.solver.History`, which the stepper
+samples (the explicit one within its compiled steps, so that a call takes many steps). The two
+steppers: :class:`fem.explicit.ExplicitStepper` (central differences) and
+:class:`fem.implicit.HHTStepper` (HHT-alpha; docs/fem.md, "Time integration").
 """
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -79,6 +81,7 @@ class Stepper(ABC):
         """Prepare for ``state`` at its current time (initial forces and accelerations)."""
 
     @abstractmethod
-    def advance(self, state: State, t_stop: float, nmax: int) -> StepReport:
+    def advance(self, state: State, t_stop: float, nmax: int, history=None) -> StepReport:
         """Take up to ``nmax`` steps on ``state`` (in place), none beyond ``t_stop``; stop early on a
-        failure or at zero porosity."""
+        failure or at zero porosity. ``history`` (a :class:`fem.solver.History`, or None): a sample
+        after every step of the run whose count is a multiple of ``history.every``."""
