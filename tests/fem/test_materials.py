@@ -176,3 +176,40 @@ def test_copper_radial_return():
 def test_powder_cache_dense_limit():
     K, G, ph, iPs, tau = powder_cache(0.0, 1.0, AM.E_s, AM.nu_s, *compile_hardening(AM.hardening))
     assert iPs == 0.0 and ph == 1.0 and K > G > 0
+
+
+@pytest.mark.parametrize("powder", [AM, ALPHA_AM])
+def test_spline_return_agrees_with_the_bracketing_solve(powder):
+    """The return's solve on the compiled law's own variable (fem.skorokhod._return_spline: Newton
+    on one cubic per interval) against the bracketing solve on Gamma0 it falls back on: the same
+    hardening increment within both tolerances (1e-9 relative) over 2000 yielding states, from the
+    loose powder's first hardening to near the law's saturation, with increments from 1e-9 to 10
+    times Gamma0, so that the iteration crosses the law's intervals, and comes back across them."""
+    from fem.skorokhod import _return_bracket, spline_start, yield_check, yield_return
+
+    hx, hc, G_hi = compile_hardening(powder.hardening)
+    rng = np.random.default_rng(27)
+    checked = 0
+    for _ in range(2000):
+        theta = rng.uniform(0.02, powder.theta0)
+        Gamma = G_hi * 10.0 ** rng.uniform(-8.0, -0.1)
+        K, G, ph, iPs, tau = powder_cache(theta, Gamma, powder.E_s, powder.nu_s, hx, hc, G_hi)
+        # a stress on the surface, loaded by a strain increment of the size a step may take
+        d = rng.normal(size=3)
+        s = d - d.mean()
+        m = -abs(rng.normal()) * 1e8
+        scale = math.sqrt((1 - theta) * tau * tau / (s @ s / ph + m * m * iPs))
+        deps = -np.abs(rng.normal(size=3)) * 10.0 ** rng.uniform(-7.0, -2.0)
+        lam = K - 2.0 * G / 3.0
+        trial = (s + m) * scale + lam * deps.sum() + 2.0 * G * deps
+        inside, mt, s0, s1, s2, ss = yield_check(*trial, 1.0 / ph, iPs, (1 - theta) * tau * tau)
+        if inside:
+            continue
+        s_n, j, _, t1, t2, t3 = spline_start(Gamma, hx, hc, G_hi)
+        fast = yield_return(mt, s0, s1, s2, ss, *deps, Gamma, K, G, 1 - theta, math.sqrt(1 - theta), ph,
+                            1 / ph, iPs, tau, (s_n, j, t1, t2, t3), hx, hc, G_hi)
+        slow = _return_bracket(mt, s0, s1, s2, ss, *deps, Gamma, K, G, 1 - theta, ph, iPs, tau, hx, hc, G_hi)
+        assert fast[0] == pytest.approx(slow[0], rel=1e-9)
+        assert fast[2] == pytest.approx(slow[2], rel=1e-12)  # tau0 at Gamma0 + g
+        checked += 1
+    assert checked > 1500
