@@ -23,6 +23,7 @@ Compiled form of the hardening law
 beyond ``Gamma_hi`` the law is at ``tau0_max``. The spline's error against the law is checked in
 the tests (against the law itself, for the built-in powders).
 """
+import functools
 import math
 
 import numpy as np
@@ -41,8 +42,21 @@ def compile_hardening(law, n=3000):
 
     ``Gamma_hi`` is where the law has saturated (``tau0_max - tau0 < 1e-13 tau0_max``, or the
     end of a table); the knots are uniform in ``s = sqrt(Gamma0/Gamma_hi)`` with a geometric
-    cluster near 0, values and slopes taken from the law itself.
+    cluster near 0, values and slopes taken from the law itself. A law (immutable) is sampled once
+    per process: the runs of a study share its arrays (which nothing writes to).
     """
+    try:
+        return _compiled_hardening(law, n)
+    except TypeError:  # a law that cannot be hashed: sampled every time
+        return _compile_hardening(law, n)
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled_hardening(law, n):
+    return _compile_hardening(law, n)
+
+
+def _compile_hardening(law, n):
     tmax = float(law.tau0_max)
     G_hi = 1.0
     for _ in range(60):
