@@ -32,9 +32,9 @@ import argparse
 import json
 import subprocess
 import sys
-import tarfile
-import tempfile
 from pathlib import Path
+
+from bench_ends import baseline_dir  # a clean checkout of a commit, extracted once
 
 ROOT = Path(__file__).resolve().parents[1]
 #: main as this work found it (before the kernel work of issue 27)
@@ -217,21 +217,6 @@ print("RESULT " + json.dumps(out))
 '''
 
 
-def baseline_dir(commit):
-    """A clean checkout of ``commit`` (``git archive``), extracted once."""
-    full = subprocess.run(["git", "rev-parse", "--short", commit], cwd=ROOT, capture_output=True, text=True,
-                          check=True).stdout.strip()
-    d = Path(tempfile.gettempdir()) / f"pulsecompact-baseline-{full}"
-    if not (d / "fem").is_dir():
-        d.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile() as f:
-            subprocess.run(["git", "archive", full], cwd=ROOT, stdout=f, check=True)
-            f.seek(0)
-            with tarfile.open(fileobj=f) as tar:
-                tar.extractall(d, filter="data")
-    return d
-
-
 def measure(cwd, what):
     """One child process with the code of ``cwd``: the measurements ``what`` (see :data:`CHILD`)."""
     p = subprocess.run([sys.executable, "-c", CHILD, json.dumps(what)], cwd=cwd, capture_output=True,
@@ -260,6 +245,13 @@ def merge(runs):
     return out
 
 
+def _vs(r, b, keys):
+    """The ratios this / baseline of the measurements ``keys`` (``(name, key)`` pairs), or ""."""
+    if b is None:
+        return ""
+    return "; this/baseline " + ", ".join(f"{name} {r[k] / b[k]:.3f}" for name, k in keys)
+
+
 def report(label, res, base=None):
     print(f"{label}:")
     print(f"  {'powder el.':>10s} {'elements':>8s} {'steps':>8s} {'FE ns/el-step':>14s} {'floor ns':>9s} "
@@ -272,33 +264,25 @@ def report(label, res, base=None):
             line += f" {r['ns'] / b['ns']:17.3f} {r['floor_ns'] / b['floor_ns']:20.3f}"
         print(line + f"   rho_end {r['rho_end']:.3f}, energy residual {r['energy_residual']:+.1e}")
     for k, r in enumerate(res.get("implicit", [])):
-        line = (f"  implicit, {r['n_powder']} powder elements: {r['steps']} steps, {r['iterations']} Newton "
-                f"iterations, {r['us_step']:.1f} us per step, {r['us_iteration']:.1f} us per iteration, "
-                f"{r['ns']:.0f} ns per element-step")
-        if base:
-            b = base["implicit"][k]
-            line += (f"; this/baseline: per step {r['us_step'] / b['us_step']:.3f}, per iteration "
-                     f"{r['us_iteration'] / b['us_iteration']:.3f}")
-        print(line + f"; rho_end {r['rho_end']:.3f}, energy residual {r['energy_residual']:+.1e}")
+        b = base["implicit"][k] if base else None
+        print(f"  implicit, {r['n_powder']} powder elements: {r['steps']} steps, {r['iterations']} Newton "
+              f"iterations, {r['us_step']:.1f} us per step, {r['us_iteration']:.1f} us per iteration, "
+              f"{r['ns']:.0f} ns per element-step"
+              + _vs(r, b, (("per step", "us_step"), ("per iteration", "us_iteration")))
+              + f"; rho_end {r['rho_end']:.3f}, energy residual {r['energy_residual']:+.1e}")
     for k, r in enumerate(res.get("small", [])):
-        line = (f"  small run, {r['n_powder']} powder elements, {r['integrator']}: prepare "
-                f"{r['prepare_ms']:.1f} ms + run {r['run_ms']:.1f} ms = {r['total_ms']:.1f} ms "
-                f"({r['steps']} steps)")
-        if base:
-            b = base["small"][k]
-            line += f"; this/baseline {r['total_ms'] / b['total_ms']:.3f}"
-        print(line)
+        b = base["small"][k] if base else None
+        print(f"  small run, {r['n_powder']} powder elements, {r['integrator']}: prepare "
+              f"{r['prepare_ms']:.1f} ms + run {r['run_ms']:.1f} ms = {r['total_ms']:.1f} ms "
+              f"({r['steps']} steps)" + _vs(r, b, (("per run", "total_ms"),)))
     if "reference" in res:
         r = res["reference"]
+        b = base["reference"] if base else None
         ok = abs(r["rho_end"] / REFERENCE_RHO - 1.0) <= REFERENCE_TOL
-        line = (f"  3000 powder elements: rho_end {r['rho_end']:.2f} ({'within' if ok else 'NOT within'} "
-                f"{100 * REFERENCE_TOL:g} % of {REFERENCE_RHO}), {r['steps']} steps, {r['cpu_s']:.1f} CPU s "
-                f"({r['wall_s']:.1f} s wall), {r['ns']:.1f} ns per element-step = "
-                f"{r['ns'] / r['floor_ns']:.2f}x the floor")
-        if base:
-            b = base["reference"]
-            line += f"; CPU time this/baseline {r['cpu_s'] / b['cpu_s']:.3f} (baseline {b['cpu_s']:.1f} s)"
-        print(line)
+        print(f"  3000 powder elements: rho_end {r['rho_end']:.2f} ({'within' if ok else 'NOT within'} "
+              f"{100 * REFERENCE_TOL:g} % of {REFERENCE_RHO}), {r['steps']} steps, {r['cpu_s']:.1f} CPU s "
+              f"({r['wall_s']:.1f} s wall), {r['ns']:.1f} ns per element-step = "
+              f"{r['ns'] / r['floor_ns']:.2f}x the floor" + _vs(r, b, (("CPU time", "cpu_s"),)))
 
 
 def main():
