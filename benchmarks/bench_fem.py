@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fem import run  # noqa: E402
+from fem import prepare, run  # noqa: E402
 from fem.settings import load_scene  # noqa: E402
 from lumped.solver import solve  # noqa: E402
 
@@ -80,10 +80,11 @@ def main():
     run(load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6}))
 
     sc = load_scene(default)
+    plan = prepare(sc)
     t0 = time.perf_counter()
-    r = run(sc)
+    r = run(plan)
     wall = time.perf_counter() - t0
-    ne = sc.fem.elements_powder + sc.fem.elements_shell
+    ne = plan.model.n_elements  # the automatic mesh
     print(f"default scene ({sc.title}), {ne} elements, explicit:")
     print(f"  {wall:.2f} s wall to its end: ended by {r.ended_by} at {r.t_end * 1e6:.1f} us, {r.steps} "
           f"steps, {wall / (r.steps * ne) * 1e6:.3f} us per element-step; rho_end {r.rho_end / 1e3:.4f} "
