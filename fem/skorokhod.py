@@ -329,7 +329,7 @@ def yield_check(t0, t1, t2, iph, iPs, R2):
 #: The spline form of the return's scalar solve (:func:`yield_return`) iterates at most this often.
 SPLINE_ITERATIONS = 30
 #: ... and is used from this ``s = sqrt(Gamma0 / Gamma_hi)`` and ``tau0`` (Pa) on (below: the loose
-#: powder's first steps, where the bracketing solve, :func:`_return_bracket`, takes over).
+#: powder's first steps, where the bracketing solve, :func:`bracket_return`, takes over).
 SPLINE_S_MIN = 1e-6
 SPLINE_TAU_MIN = 1.0
 
@@ -343,17 +343,17 @@ def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, 
     t2, t3)`` where the law stands at ``Gamma0_n``, :func:`spline_start`): the hardening
     increment ``g``, root of
     ``|stress|_F(dlambda(g)) = sqrt(1 - theta) tau0(Gamma0_n + g)`` (docs/fem.md), to the same
-    tolerance either way: :func:`_return_spline` (fast, on the spline's own variable), or where it
-    does not apply or fails, :func:`_return_bracket`. Returns ``(g, dlambda, tau0, dtau0, a, b, s,
+    tolerance either way: :func:`spline_return` (fast, on the spline's own variable), or where it
+    does not apply or fails, :func:`bracket_return`. Returns ``(g, dlambda, tau0, dtau0, a, b, s,
     j)`` at ``Gamma0_n + g``, with ``a = phi / (phi + 4 G dlambda)`` and
     ``b = 1 / (1 + 2 K dlambda / Psi)`` the factors on the deviator and the mean, ``s``, ``j``
     where the law stands there."""
     s_n, j, T1, T2, T3 = sp
     if tau_n >= SPLINE_TAU_MIN and Gamma_n < G_hi and s_n >= SPLINE_S_MIN:
-        out = _return_spline(m, ss, s_n, j, tau_n, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi)
+        out = spline_return(m, ss, s_n, j, tau_n, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi)
         if out[0] >= 0.0:
             return out
-    g, dl, tau, dtau, a, b = _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs,
+    g, dl, tau, dtau, a, b = bracket_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs,
                                              tau_n, hx, hc, G_hi)
     s_new, j_new = spline_start(Gamma_n + g, hx, hc, G_hi)[:2]
     return g, dl, tau, dtau, a, b, s_new, j_new
@@ -361,7 +361,7 @@ def yield_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, sq1t, ph, 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb):
-    """The return at ``u = s - s_n`` (:func:`_return_spline`): ``(tau0, dtau0/ds, g, dg/du, a, b,
+    """The return at ``u = s - s_n`` (:func:`spline_return`): ``(tau0, dtau0/ds, g, dg/du, a, b,
     1/tau0)`` with ``a = 1 / (1 + 4 G dlambda / phi)``, ``b = 1 / (1 + 2 K dlambda / Psi)``,
     ``dlambda = g / (2 tau0)`` (``ka = 4 G / phi``, ``kb = 2 K / Psi``), from one division."""
     tau = ((T3 * u + T2) * u + T1) * u + T0
@@ -376,7 +376,7 @@ def _spline_point(u, s_n, T0, T1, T2, T3, G_hi, ka, kb):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _return_spline(m, ss, s_n, j, T0, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi):
+def spline_return(m, ss, s_n, j, T0, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, G_hi):
     """:func:`yield_return` on ``u = s - s_n``, the increment of the compiled law's own variable
     ``s = sqrt(Gamma0 / Gamma_hi)`` (:func:`fem.materials.compile_hardening`), in which ``tau0`` is
     one cubic per interval (:func:`fem.materials.tau0_taylor`: no square root, no search while
@@ -458,10 +458,10 @@ def _return_spline(m, ss, s_n, j, T0, T1, T2, T3, K, G, sq1t, iph, iPs, hx, hc, 
 
 
 @njit(cache=True, error_model="numpy")
-def _return_bracket(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
+def bracket_return(m, s0, s1, s2, ss, d0, d1, d2, Gamma_n, K, G, one_t, ph, iPs, tau_n, hx, hc, G_hi):
     """:func:`yield_return` from a bracket (the rigid-plastic rate's estimate, then doubling),
     regula falsi and a safeguarded Newton iteration on ``g`` (the loose powder, ``Gamma0 -> 0``,
-    where ``tau0`` has an infinite slope; the fallback of :func:`_return_spline`)."""
+    where ``tau0`` has an infinite slope; the fallback of :func:`spline_return`)."""
     sq1t = math.sqrt(one_t)
     m2 = m * m
     # bracket: estimate from the rigid-plastic rate (docs/fem.md hardening rate), then expand

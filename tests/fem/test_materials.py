@@ -180,12 +180,12 @@ def test_powder_cache_dense_limit():
 
 @pytest.mark.parametrize("powder", [AM, ALPHA_AM])
 def test_spline_return_agrees_with_the_bracketing_solve(powder):
-    """The return's solve on the compiled law's own variable (fem.skorokhod._return_spline: Newton
+    """The return's solve on the compiled law's own variable (fem.skorokhod.spline_return: Newton
     on one cubic per interval) against the bracketing solve on Gamma0 it falls back on: the same
     hardening increment within both tolerances (1e-9 relative) over 2000 yielding states, from the
     loose powder's first hardening to near the law's saturation, with increments from 1e-9 to 10
     times Gamma0, so that the iteration crosses the law's intervals, and comes back across them."""
-    from fem.skorokhod import _return_bracket, spline_start, yield_check, yield_return
+    from fem.skorokhod import bracket_return, spline_start, yield_check, yield_return
 
     hx, hc, G_hi = compile_hardening(powder.hardening)
     rng = np.random.default_rng(27)
@@ -208,7 +208,7 @@ def test_spline_return_agrees_with_the_bracketing_solve(powder):
         s_n, j, _, t1, t2, t3 = spline_start(Gamma, hx, hc, G_hi)
         fast = yield_return(mt, s0, s1, s2, ss, *deps, Gamma, K, G, 1 - theta, math.sqrt(1 - theta), ph,
                             1 / ph, iPs, tau, (s_n, j, t1, t2, t3), hx, hc, G_hi)
-        slow = _return_bracket(mt, s0, s1, s2, ss, *deps, Gamma, K, G, 1 - theta, ph, iPs, tau, hx, hc, G_hi)
+        slow = bracket_return(mt, s0, s1, s2, ss, *deps, Gamma, K, G, 1 - theta, ph, iPs, tau, hx, hc, G_hi)
         assert fast[0] == pytest.approx(slow[0], rel=1e-9)
         assert fast[2] == pytest.approx(slow[2], rel=1e-12)  # tau0 at Gamma0 + g
         checked += 1
