@@ -5,8 +5,8 @@ local worker processes and by the CLI run as a subprocess):
 - ``SWEEP_FAKE_SLEEP``: seconds to sleep per case;
 - ``SWEEP_FAKE_FAIL``: comma-separated pulse amplitudes (Pa) at which the model raises;
 - ``SWEEP_FAKE_DIE`` / ``SWEEP_FAKE_INTERRUPT``: ``AMPLITUDE:MARKER_FILE``: at that amplitude, the
-  first time (the marker file does not exist yet), kill the worker process (``os._exit``) /
-  raise KeyboardInterrupt;
+  first time (the marker file does not exist yet; it is written with the case's period), kill the
+  worker process (``os._exit``) / raise KeyboardInterrupt;
 - ``SWEEP_FAKE_DIE_ALWAYS``: a pulse amplitude (Pa) at which the worker process dies every time.
 """
 import os
@@ -22,14 +22,16 @@ TESTS = Path(__file__).resolve().parent  # on sys.path through pytest's pythonpa
 FAKE = "sweep_fake:fake_model"
 
 
-def _once(var, amplitude):
+def _once(var, amplitude, period=None):
+    """True the first time a case at ``amplitude`` comes (the marker file written, holding the
+    case's ``period``, so that a test knows which of the cases at that amplitude it was)."""
     spec = os.environ.get(var)
     if not spec:
         return False
     amp, _, marker = spec.partition(":")
     if float(amp) != amplitude or os.path.exists(marker):
         return False
-    Path(marker).write_text("hit")
+    Path(marker).write_text(repr(period))
     return True
 
 
@@ -41,9 +43,9 @@ def fake_model(scene):
     fail = [float(x) for x in os.environ.get("SWEEP_FAKE_FAIL", "").split(",") if x]
     if p_m in fail:
         raise RuntimeError(f"fake failure at p_m = {p_m!r}")
-    if _once("SWEEP_FAKE_DIE", p_m):
+    if _once("SWEEP_FAKE_DIE", p_m, T):
         os._exit(3)
-    if _once("SWEEP_FAKE_INTERRUPT", p_m):
+    if _once("SWEEP_FAKE_INTERRUPT", p_m, T):
         raise KeyboardInterrupt
     return {"rho_end": 1000.0 + p_m / 1e6 + T * 1e6 / 3.0, "reached_zero": p_m > 1e9,
             "series": [p_m, T], "label": scene.powder.name}

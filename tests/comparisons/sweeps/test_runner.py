@@ -91,8 +91,11 @@ def test_keyboard_interrupt_inside_a_case_stops_the_sweep_and_it_resumes(tmp_pat
         assert info.value.report.interrupted
         rows = st.rows(FAKE)
         assert len(rows) < 12
+        # the interrupted case (of the two at 0.4 GPa, the one a worker took first: its period is in
+        # the marker) is not stored
+        T_hit = float((tmp_path / "marker").read_text())
         assert not any(r["inputs"]["axes"]["pulse.amplitude"] == 0.4e9 and r["inputs"]["axes"]["pulse.period"]
-                       == 20e-6 for r in rows)
+                       == T_hit for r in rows)
         report = runner.run_sweep(spec, st, FAKE, workers=2, progress=False)
         assert report.stored_before == len(rows) and report.ran == 12 - len(rows)
     assert_complete_once(store, spec_path)
