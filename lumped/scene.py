@@ -203,13 +203,21 @@ def apply_overrides(raw, overrides):
 
 
 def read_toml(path):
-    """The tables of the TOML file ``path`` (a bounded read: :func:`base.inputs.read_text`)."""
+    """The tables of the TOML file ``path`` (a bounded read: :func:`base.inputs.read_text`), a
+    relative ``pulse.file`` made absolute against the file's directory (a trace is relative to the
+    scene file that names it, also when the scene is merged into data validated elsewhere: a sweep
+    spec's base scene, a study's scene)."""
     path = Path(path)
     text = read_text(path, "scene file", SceneError)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise SceneError(f"scene file '{path}' is not valid TOML: {err}") from None
+    pulse = data.get("pulse")
+    if isinstance(pulse, dict) and isinstance(pulse.get("file"), str) and pulse["file"] \
+            and not Path(pulse["file"]).is_absolute():
+        pulse["file"] = str((path.parent / pulse["file"]).absolute())
+    return data
 
 
 def load_scene(path, overrides: Mapping | None = None, sections: Iterable[Section] = ()) -> Scene:

@@ -161,7 +161,15 @@ def readable(inputs, tmp_path):
     spec.write_text(spec.read_text().replace(f'"{ROOT / "scenes" / "default.toml"}"', '"base.toml"'))
     png = src / "s.png"  # the store given a picture's name
     shutil.copy(inputs["STORE"], png)
-    return {**inputs, "SPEC": str(spec), "BASE": str(src / "base.toml"), "PNGSTORE": str(png)}
+    # a spec whose base scene (in another directory) reads a pressure trace beside it
+    (src / "scenes").mkdir()
+    (src / "scenes" / "trace.csv").write_text("t [us], p [MPa]\n0, 0\n10, 300\n20, 0\n")
+    (src / "scenes" / "traced.toml").write_text((src / "base.toml").read_text().replace(
+        'shape = "sin2"', 'shape = "table"\nfile = "trace.csv"', 1))
+    traced = src / "traced_spec.toml"
+    traced.write_text('base = "scenes/traced.toml"\n[axes]\n"pulse.scale" = {values = [1.0, 1.1]}\n')
+    return {**inputs, "SPEC": str(spec), "BASE": str(src / "base.toml"), "PNGSTORE": str(png),
+            "TRACESPEC": str(traced), "TRACE": str(src / "scenes" / "trace.csv")}
 
 
 #: (argv, the output that is one of its inputs, words of the refusal)
@@ -174,6 +182,8 @@ AS_INPUT = {
                                     "SPEC"], "the spec"),
     "sweep-export over the spec's scene": (["comparisons", "sweep-export", "STORE", "--spec", "SPEC", "--csv",
                                             "BASE"], "the spec's base scene"),
+    "sweep-export over the spec's scene's trace": (["comparisons", "sweep-export", "STORE", "--spec",
+                                                    "TRACESPEC", "--csv", "TRACE"], "the spec's pulse trace"),
     "sweep-export over another store": (["comparisons", "sweep-export", "STORE", "--csv", "PNGSTORE"],
                                         "SQLite file"),
     "sweep-plot over another store": (["comparisons", "sweep-plot", "STORE", "--x", "pulse.amplitude", "--z",

@@ -42,20 +42,34 @@ def _human(dimension):
 
 
 def spec_inputs(spec):
-    """``{what: path}`` of the files a spec makes a command read: the spec and its base scene
-    (:func:`base.outputs.check_not_input`); empty without a spec."""
+    """``{what: path}`` of the files a spec makes a command read: the spec, its base scene and the
+    pulse trace either names (``pulse.file``: relative to the scene file, or to the spec for its
+    inline ``[scene.pulse]``) (:func:`base.outputs.check_not_input`); empty without a spec."""
     if spec is None:
         return {}
     import tomllib
 
+    from lumped.scene import read_toml
+
     out = {"the spec": spec}
     try:
         with open(spec, "rb") as f:
-            base = tomllib.load(f).get("base")
+            data = tomllib.load(f)
     except (OSError, ValueError):
         return out  # the spec's own loader says what is wrong with it
+    base = data.get("base")
+    scenes = [(Path(spec).parent, data.get("scene"))]
     if isinstance(base, str) and base.strip():
         out["the spec's base scene"] = Path(spec).parent / base
+        try:
+            scenes.append((Path(spec).parent, read_toml(Path(spec).parent / base)))
+        except ValueError:
+            pass  # the spec's own loader says what is wrong with its base scene
+    for where, scene in scenes:
+        pulse = scene.get("pulse") if isinstance(scene, dict) else None
+        trace = pulse.get("file") if isinstance(pulse, dict) else None
+        if isinstance(trace, str) and trace:
+            out.setdefault("the spec's pulse trace", where / trace)
     return out
 
 

@@ -82,6 +82,27 @@ def test_base_file_inline_scene_and_set_overrides(tmp_path):
     assert inline.cases()[0].scene.pulse.period == 1e-5
 
 
+def test_a_trace_is_read_relative_to_the_scene_file_that_names_it(tmp_path):
+    """A base scene in another directory naming ``pulse.file = "trace.csv"`` reads the trace beside
+    itself (it was looked for beside the spec); an inline ``[scene.pulse]`` file is the spec's own."""
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "specs").mkdir()
+    (tmp_path / "scenes" / "trace.csv").write_text("t [us], p [MPa]\n0, 0\n10, 300\n20, 0\n")
+    (tmp_path / "specs" / "own.csv").write_text("t [us], p [MPa]\n0, 0\n5, 300\n10, 0\n")
+    (tmp_path / "scenes" / "s.toml").write_text((ROOT / "scenes" / "default.toml").read_text().replace(
+        'shape = "sin2"', 'shape = "table"\nfile = "trace.csv"').replace("amplitude = 0.5e9\n", ""))
+    f = tmp_path / "specs" / "spec.toml"
+    f.write_text('base = "../scenes/s.toml"\n[axes]\n"pulse.scale" = [1.0, 1.1]\n')
+    cases = load_spec(f).cases()
+    assert [c.error for c in cases] == [None, None]
+    trace = cases[0].scene.pulse.trace
+    assert trace.file == str(tmp_path / "scenes" / "trace.csv") and trace.time[-1] == pytest.approx(20e-6)
+    f.write_text('base = "../scenes/s.toml"\n[scene.pulse]\nfile = "own.csv"\n[axes]\n'
+                 '"pulse.scale" = [1.0]\n')
+    (case,) = load_spec(f).cases()
+    assert case.error is None and case.scene.pulse.trace.time[-1] == pytest.approx(10e-6)
+
+
 def test_invalid_combination_is_a_failed_case_not_a_spec_error():
     cases = spec({"geometry.rod_radius": {"values": [1, 10], "unit": "mm"}}).cases()
     assert cases[0].error is None
