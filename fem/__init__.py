@@ -3,22 +3,19 @@
 1D radial, axisymmetric, plane-strain, updated-Lagrangian P1 finite elements (scikit-fem mesh,
 basis and forms; compiled kernels for the steps), with the material laws of :mod:`lumped`.
 
+The public face (:data:`__all__`; each name loads its module, and the compiled parts, when first
+used, so that reading a scene's ``[fem]`` section does not): :func:`load_scene` and
+:func:`scene_from_dict` (a scene with its ``[fem]`` section, :mod:`fem.settings`), :func:`prepare`
+and :func:`estimate` (a run prepared once: :mod:`fem.plan`), :func:`run` (:mod:`fem.scene_run`),
+:func:`refinement_study` (``fem refine``: :mod:`fem.refine`).
+
     import fem
     scene = fem.load_scene("scenes/default.toml")  # scene.fem: the [fem] section (FemSettings)
     plan = fem.prepare(scene)            # RunPlan: model, integrator, step, time cap, estimate
     result = fem.run(plan, out="out/")   # FemResult; result.summary() -> the JSON keys
                                          # (run(scene) prepares the scene itself)
 
-Modules by concept: :mod:`fem.settings` (the scene's ``[fem]`` section), :mod:`fem.mesh`,
-:mod:`fem.materials` (moduli, compiled hardening, copper's return mapping), :mod:`fem.skorokhod`
-(the powder's return mapping), :mod:`fem.model` (a scene as arrays), :mod:`fem.elements` (element
-loops, the stable step, bulk viscosity), :mod:`fem.stepper` (the stepper contract and the run's
-state), :mod:`fem.status` (status codes, energy slots), :mod:`fem.explicit` (central differences),
-:mod:`fem.implicit` (HHT-alpha stepper), :mod:`fem.contact` (rod and powder/shell contacts),
-:mod:`fem.end_rule`, :mod:`fem.result`, :mod:`fem.solver` (a run: state, history, output),
-:mod:`fem.plan` (a run prepared once), :mod:`fem.cost`, :mod:`fem.output`, :mod:`fem.refine`.
-The names below load the compiled parts when first used (so that reading a scene's ``[fem]``
-section does not).
+The modules, one line each: docs/layout.md.
 """
 import importlib
 
@@ -39,10 +36,9 @@ def _refresh_numba_cache():
 
 _refresh_numba_cache()
 
-_EXPORTS = {"run": "scene_run", "prepare": "plan", "RunPlan": "plan", "estimate": "plan",
-            "refined_plans": "refine", "integrate": "solver", "FemRunError": "solver", "build_model": "model",
-            "tube_model": "model", "Model": "model", "FemResult": "result", "JSON_KEYS": "result",
-            "FemSettings": "settings", "load_scene": "settings", "scene_from_dict": "settings"}
+#: Each public name and the module that defines it (loaded when the name is first used).
+_EXPORTS = {"load_scene": "settings", "scene_from_dict": "settings", "prepare": "plan", "estimate": "plan",
+            "run": "scene_run", "refinement_study": "refine"}
 __all__ = list(_EXPORTS)
 
 
@@ -50,3 +46,7 @@ def __getattr__(name):
     if name in _EXPORTS:
         return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
     raise AttributeError(f"module 'fem' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -1,13 +1,22 @@
 """Lumped uniform-compaction model of radial magnetic-pulse compaction (docs/model.md, eqs. (1)-(14)).
 
-    from lumped.scene import load_scene
-    from lumped.solver import solve
-    from lumped.threshold import p_m0
+The public face (:data:`__all__`; each name loads its module when first used, so that
+``import lumped`` stays light):
 
-    scene = load_scene("scenes/default.toml")
-    result = solve(scene)          # LumpedResult: rho_end, ended_by, trajectory ...
-    p_m0(scene)                    # threshold amplitude of Fig. 1 at the scene's period
+- :func:`load_scene`, :func:`scene_from_dict`, :func:`with_overrides`: a validated, immutable
+  scene (:mod:`lumped.scene`);
+- :func:`solve`: the end state and trajectory of a scene (:mod:`lumped.solver`);
+- :func:`p_m0`: the threshold amplitude of Fig. 1 (:mod:`lumped.threshold`);
+- :func:`amplitude_for`, :func:`optimal_pulse`: the pulse for a target density
+  (:mod:`lumped.amplitude`, :mod:`lumped.design`).
+
+    import lumped
+
+    scene = lumped.load_scene("scenes/default.toml")
+    result = lumped.solve(scene)   # LumpedResult: rho_end, ended_by, trajectory ...
+    lumped.p_m0(scene)             # threshold amplitude of Fig. 1 at the scene's period
 """
+import importlib as _importlib
 from pathlib import Path as _Path
 
 from base.jitcache import refresh as _refresh
@@ -15,3 +24,18 @@ from base.jitcache import refresh as _refresh
 _here = _Path(__file__).resolve().parent
 # the sources that define compiled functions (editing another file, the CLI say, keeps the cache)
 _refresh(_here, [p for p in sorted(_here.glob("*.py")) if b"njit" in p.read_bytes()])
+
+#: Each public name and the module that defines it (loaded when the name is first used).
+_EXPORTS = {"load_scene": "scene", "scene_from_dict": "scene", "with_overrides": "scene", "solve": "solver",
+            "p_m0": "threshold", "amplitude_for": "amplitude", "optimal_pulse": "design"}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(_importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'lumped' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -245,10 +245,38 @@ def amplitude_for(scene: Scene, rho: float, *, period: float | None = None, rtol
 
     Bracketed root search of ``rho_end(p_m) = rho`` to relative ``rtol`` in density, between the start
     resistance and the threshold ``p_m0(period)`` (or ``p_max`` if none), Brent's method in ``ln p_m``;
-    the least amplitude found within ``rtol`` is returned. ``below_threshold``: the search stays below
-    ``p_m0`` (no zero porosity, no impact). ``prepared``: a :class:`lumped.solver.Prepared` of ``scene``
-    to reuse. Returns a :class:`DesignResult`; a target at or below the loose density, at or above
-    ``rho_max``, raises ``InputError`` (a ``ValueError``); a time-capped run raises :class:`DesignError`.
+    the least amplitude found within ``rtol`` is returned.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (its amplitude is not used).
+    rho : float
+        The target end density (kg/m^3), between the loose density and ``rho_max``.
+    period : float, optional
+        The period (s); default the scene's (a step pulse has none).
+    rtol : float
+        Relative tolerance in density.
+    below_threshold : bool
+        The search stays below ``p_m0`` (no zero porosity, no impact).
+    prepared : Prepared, optional
+        A :class:`lumped.solver.Prepared` of ``scene`` to reuse.
+    p_max : float
+        The largest amplitude tried (Pa).
+
+    Returns
+    -------
+    DesignResult
+        ``p_m``, ``rho_end``, ``p_m0``, ``margin``, ``reachable`` ...; a target at or below the loose
+        density, at or above ``rho_max``, raises ``InputError`` (a ``ValueError``); a time-capped run
+        raises :class:`DesignError`.
+
+    Examples
+    --------
+    >>> import lumped
+    >>> d = lumped.amplitude_for(lumped.load_scene("scenes/default.toml"), 3000.0, rtol=1e-4)
+    >>> print(f"p_m {d.p_m / 1e9:.3f} GPa, rho_end {d.rho_end:.0f} kg/m^3, margin {d.margin:.2f}")
+    p_m 0.537 GPa, rho_end 3000 kg/m^3, margin 1.07
     """
     rho = check_target(scene, rho, rtol)
     p_max = P_MAX(p_max)

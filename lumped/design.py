@@ -141,6 +141,42 @@ def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float]
     is the densest scanned run (below the threshold if ``below_threshold``), ``reachable`` false.
     A search estimated above ``max_runs`` lumped runs (:func:`optimum_runs`, each counted by its cost)
     is refused before it starts.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene (a ``sin2`` pulse; its amplitude and period are not used).
+    rho : float
+        The target end density (kg/m^3).
+    period_range : tuple of float
+        The periods searched (s).
+    period_rtol : float
+        Relative width in ``T`` of the final bracket.
+    rtol : float
+        Relative tolerance in density.
+    below_threshold : bool
+        Only amplitudes below the threshold ``p_m0(T)``.
+    n_scan : int
+        Periods of the first scan.
+    prepared : Prepared, optional
+        A :class:`lumped.solver.Prepared` of ``scene`` to reuse.
+    p_max : float
+        The largest amplitude tried (Pa).
+    max_runs : float
+        The most lumped runs the search may cost.
+
+    Returns
+    -------
+    DesignResult
+        ``p_m``, ``period``, ``rho_end``, ``period_bracket``, ``at_bound``, ``reachable`` ...
+
+    Examples
+    --------
+    >>> import lumped
+    >>> scene = lumped.load_scene("scenes/default.toml")
+    >>> o = lumped.optimal_pulse(scene, 3000.0, rtol=1e-4, period_rtol=1e-2)
+    >>> print(f"T {o.period * 1e6:.1f} us, p_m {o.p_m / 1e9:.3f} GPa, at_bound {o.at_bound}")
+    T 41.3 us, p_m 0.499 GPa, at_bound False
     """
     rho = check_target(scene, rho, rtol)
     if scene.pulse.shape != "sin2":

@@ -146,10 +146,38 @@ def _check_keys(raw, sections):
 
 
 def scene_from_dict(raw: Mapping, source: str | None = None, sections: Iterable[Section] = ()) -> Scene:
-    """Validate plain data (as read from TOML) into a :class:`Scene`; ``sections``: the
-    :class:`Section` of each section beyond geometry, powder and pulse that the caller validates.
-    A trace's ``pulse.file`` is relative to the directory of ``source`` (the scene file), else to
-    the current one."""
+    """Validate plain data (as read from TOML) into a :class:`Scene`.
+
+    Parameters
+    ----------
+    raw : Mapping
+        The scene's sections as TOML gives them, SI units: ``geometry``, ``powder``, ``pulse`` and
+        any other (docs/scenes.md).
+    source : str, optional
+        The scene file's path: a trace's ``pulse.file`` is relative to its directory (else to the
+        current one).
+    sections : iterable of Section
+        The :class:`Section` of each section beyond geometry, powder and pulse that the caller
+        validates (the FE's ``[fem]``: :func:`fem.scene_from_dict`).
+
+    Returns
+    -------
+    Scene
+        The validated, immutable scene; a bad key or value raises :class:`lumped.keys.SceneError`
+        (an ``InputError``) naming it.
+
+    Examples
+    --------
+    >>> import lumped
+    >>> scene = lumped.scene_from_dict({
+    ...     "geometry": {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
+    ...     "powder": {"name": "AM"},
+    ...     "pulse": {"amplitude": 0.5e9, "period": 29e-6, "shape": "sin2"}})
+    >>> scene.title
+    'AM: rod 1 mm, powder 10 mm, shell 11 mm; p_m 0.5 GPa, T 29 us'
+    >>> round(lumped.solve(scene).rho_end, 1)   # kg/m^3: the default scene's
+    2908.2
+    """
     sections = tuple(sections)
     for s in sections:
         if s.name in SCENE_KEYS or hasattr(Scene, s.name) or s.name in Scene.__dataclass_fields__:
@@ -213,7 +241,29 @@ def read_toml(path):
 
 
 def load_scene(path, overrides: Mapping | None = None, sections: Iterable[Section] = ()) -> Scene:
-    """Read, override and validate a scene file (``sections``: as :func:`scene_from_dict`)."""
+    """Read, override and validate a scene file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML scene file (docs/scenes.md), SI units.
+    overrides : Mapping, optional
+        ``{"section.key": value}`` set before validation (as ``--set section.key=value``).
+    sections : iterable of Section
+        As :func:`scene_from_dict`.
+
+    Returns
+    -------
+    Scene
+        The validated, immutable scene (:func:`scene_from_dict`).
+
+    Examples
+    --------
+    >>> import lumped
+    >>> scene = lumped.load_scene("scenes/default.toml", {"pulse.period": 21e-6})
+    >>> scene.pulse.amplitude, scene.pulse.period, scene.powder.name
+    (500000000.0, 2.1e-05, 'AM')
+    """
     raw = apply_overrides(read_toml(path), overrides or {})
     return scene_from_dict(raw, source=str(path), sections=sections)
 
@@ -235,8 +285,28 @@ def with_section(scene: Scene, name: str, **changes) -> Scene:
 
 
 def with_overrides(scene: Scene, overrides: Mapping) -> Scene:
-    """A new validated scene: ``scene``'s input with ``{"section.key": value}`` set (so that
-    ``powder.name`` selects another built-in powder rather than renaming this one), validated with
-    the sections ``scene`` was read with."""
+    """A new validated scene: ``scene``'s input with ``{"section.key": value}`` set.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene to start from (it is not changed: scenes are immutable).
+    overrides : Mapping
+        ``{"section.key": value}``, SI units; ``powder.name`` selects another built-in powder rather
+        than renaming this one.
+
+    Returns
+    -------
+    Scene
+        The new scene, validated with the sections ``scene`` was read with.
+
+    Examples
+    --------
+    >>> import lumped
+    >>> scene = lumped.load_scene("scenes/default.toml")
+    >>> hard = lumped.with_overrides(scene, {"pulse.amplitude": 2e9})   # above the threshold
+    >>> lumped.solve(hard).ended_by, scene.pulse.amplitude
+    ('zero_porosity', 500000000.0)
+    """
     base = scene.raw if scene.raw is not None else scene.to_dict()
     return scene_from_dict(apply_overrides(base, overrides), source=scene.source, sections=scene.sections)

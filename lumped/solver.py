@@ -299,9 +299,29 @@ class Prepared:
 
 
 def solve(scene: Scene, **options) -> LumpedResult:
-    """Run the lumped model of ``scene`` (options: ``rtol``, ``creep_fraction``, ``max_periods``,
-    ``theta_switch``, ``max_steps``, checked as :class:`Prepared` checks them); returns a
-    :class:`LumpedResult`."""
+    """Run the lumped model of ``scene`` (eqs. (1)-(10) of docs/model.md) to its end.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene (:func:`lumped.scene.load_scene`).
+    **options
+        ``rtol``, ``creep_fraction``, ``max_periods``, ``theta_switch``, ``max_steps``, checked as
+        :class:`Prepared` checks them (an unknown one raises ``InputError``).
+
+    Returns
+    -------
+    LumpedResult
+        The end state (``rho_end`` in kg/m^3, ``theta_end``, ``ended_by``, ``t_end``,
+        ``impact_speed`` ...) and the trajectory (``t``, ``R``, ``v``, ``theta`` ...), SI units.
+
+    Examples
+    --------
+    >>> import lumped
+    >>> r = lumped.solve(lumped.load_scene("scenes/default.toml"))
+    >>> print(f"rho_end {r.rho_end:.1f} kg/m^3, theta_end {r.theta_end:.4f}, ended_by {r.ended_by}")
+    rho_end 2908.2 kg/m^3, theta_end 0.2054, ended_by rest
+    """
     unknown = sorted(set(options) - {"rtol", "creep_fraction", "max_periods", "theta_switch", "max_steps"})
     if unknown:
         raise InputError(f"solve: unknown option(s) {', '.join(unknown)}; options: rtol, creep_fraction, "

@@ -57,11 +57,39 @@ def reaches_zero(prepared: Runs, pulse: Load) -> bool:
 
 def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: float | None = None,
          prepared: Runs | None = None, step: float = 1.25, p_max: float = AMPLITUDE_MAX) -> float:
-    """Threshold amplitude (Pa) at period ``T`` (default: the scene's), to relative ``rtol``.
+    """Threshold amplitude ``p_m0`` (Pa): the least amplitude whose run reaches zero porosity.
 
-    ``guess`` (Pa) starts the bracketing (default: the scene's amplitude); ``prepared`` reuses a
-    :class:`lumped.solver.Prepared` of the same scene. Raises :class:`NoThreshold` (a failed
-    search, exit code 1 at the CLI) if no amplitude up to ``p_max`` reaches zero porosity.
+    Parameters
+    ----------
+    scene : Scene
+        The scene (its geometry, powder and pulse shape).
+    T : float, optional
+        The period (s); default the scene's.
+    rtol : float
+        Relative tolerance of the bisection.
+    guess : float, optional
+        Starts the bracketing (Pa); default the scene's amplitude.
+    prepared : Prepared, optional
+        A :class:`lumped.solver.Prepared` of the same scene to reuse (a curve over periods).
+    step : float
+        The bracketing's factor between amplitudes.
+    p_max : float
+        The largest amplitude tried (Pa).
+
+    Returns
+    -------
+    float
+        ``p_m0`` (Pa). Raises :class:`NoThreshold` (a failed search, exit code 1 at the CLI) if no
+        amplitude up to ``p_max`` reaches zero porosity.
+
+    Examples
+    --------
+    The AM powder's published minimum, 1.11 GPa at 29 us (docs/model.md, Fig. 1):
+
+    >>> import lumped
+    >>> scene = lumped.load_scene("scenes/default.toml")
+    >>> print(f"{lumped.p_m0(scene, rtol=1e-3) / 1e9:.2f} GPa")
+    1.11 GPa
     """
     rtol, step, p_max = RTOL(rtol), STEP(step), P_MAX(p_max)
     guess = GUESS.optional(guess)

@@ -7,10 +7,12 @@ import meshio
 import numpy as np
 import pytest
 
-from fem import JSON_KEYS, FemRunError, integrate, run
+from fem import run
 from fem.model import build_model
 from fem.output import FrameWriter
+from fem.result import JSON_KEYS
 from fem.settings import load_scene, scene_from_dict
+from fem.solver import FemRunError, integrate
 from helpers import ROOT
 from lumped.scene import SceneError
 

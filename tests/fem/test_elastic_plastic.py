@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from fem import integrate, tube_model
+from fem.model import tube_model
 from fem.settings import FemSettings
+from fem.solver import integrate
 from lumped import copper
 
 A, B = 5e-3, 10e-3

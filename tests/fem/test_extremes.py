@@ -6,7 +6,8 @@ default mesh are in docs/results.md ("Extreme scenes", benchmarks/bench_ends.py)
 """
 import pytest
 
-from fem import build_model, run
+from fem import run
+from fem.model import build_model
 from fem.settings import load_scene
 from lumped.solver import solve as lumped_solve
 

@@ -10,12 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from fem import integrate, run, scene_from_dict
+from fem import run, scene_from_dict
 from fem.contact import FREE, ROD, ActiveSet
 from fem.materials import compile_hardening
 from fem.model import build_model, tube_model
 from fem.settings import FemSettings
 from fem.skorokhod import powder_cache, powder_return, powder_update
+from fem.solver import integrate
 from lumped.powders import AM
 
 T = 29e-6
