@@ -5,8 +5,12 @@ shape (its study, runs, report, plots, cli modules). They run on the sweep engin
 what several share: :mod:`.report` (provenance, CSV, the report writer), :mod:`.fem_view` (the FE
 result as the studies' rows), :mod:`.errors`. ``python -m comparisons COMMAND`` (:mod:`.cli`).
 
+The public face: the study packages (:data:`__all__`), each loaded when first used, each with a
+flat ``__all__`` of the functions a user calls (:func:`comparisons.crosscheck.crosscheck`,
+:func:`comparisons.design.fe_design`, :func:`comparisons.design.lumped_design`, ...):
+
     import comparisons
-    cc = comparisons.crosscheck.crosscheck(scene)   # each study package loaded when first used
+    cc = comparisons.crosscheck.crosscheck(scene)   # a CrossCheck: rel_diff, rel_err, split ...
 """
 import importlib
 

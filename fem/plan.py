@@ -108,16 +108,41 @@ def end_porosity(lumped):
 
 def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
             max_work=MAX_WORK, command="fem run"):
-    """The :class:`RunPlan` of ``scene`` (a validated :class:`lumped.scene.Scene`).
+    """The :class:`RunPlan` of ``scene``: the run prepared once (mesh, integrator, step, time cap,
+    cost estimate), to be passed to :func:`fem.run`.
 
-    ``lumped``: the scene's lumped result if the caller has it (else solved here: the cap, the
-    expected end and the compaction's speed come from it); ``integrator``: force one (else
-    ``fem.integrator``). Refused up front (:class:`base.errors.InputError`, nothing of the
-    run's size allocated): a custom powder without elastic data, a mesh above ``max_memory``
-    bytes, a run estimated above ``max_steps`` steps to the cap or ``max_work`` element-steps to
-    its expected end (:mod:`fem.cost`).
-    ``command`` names the command in the messages. A scene read by the lumped loader has its
-    ``[fem]`` section validated first (:func:`fem.settings.fem_scene`)."""
+    Refused up front (:class:`base.errors.InputError`, nothing of the run's size allocated): a
+    custom powder without elastic data, a mesh above ``max_memory`` bytes, a run estimated above
+    ``max_steps`` steps to the cap or ``max_work`` element-steps to its expected end (:mod:`fem.cost`).
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene; one read by the lumped loader has its ``[fem]`` section validated first
+        (:func:`fem.settings.fem_scene`).
+    lumped : LumpedResult, optional
+        The scene's lumped result if the caller has it (else solved here: the cap, the expected end
+        and the compaction's speed come from it).
+    integrator : {"explicit", "implicit", "auto"}, optional
+        Force one (else the scene's ``fem.integrator``).
+    max_steps, max_memory, max_work : float
+        The limits above which the run is refused (steps to the cap, bytes, element-steps).
+    command : str
+        Names the command in the messages.
+
+    Returns
+    -------
+    RunPlan
+        ``scene``, ``model``, ``settings``, ``integrator``, ``dt``, ``t_max``, ``estimate``,
+        ``lumped``, ``elements_powder``, ``elements_shell``.
+
+    Examples
+    --------
+    >>> import fem
+    >>> plan = fem.prepare(fem.load_scene("scenes/default.toml", {"fem.refinement": 0.125}))
+    >>> plan.integrator, plan.elements_powder, plan.elements_shell, plan.t_max   # t_max: s
+    ('explicit', 25, 3, 0.00087)
+    """
     max_steps, max_memory, max_work = check_limits(max_steps, max_memory, max_work)
     if integrator is not None and integrator not in ("explicit", "implicit", "auto"):
         raise InputError(f"integrator must be 'auto', 'explicit' or 'implicit' (got {integrator!r})")
@@ -142,7 +167,27 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
 
 
 def estimate(scene, **options) -> Estimate:
-    """The :class:`fem.cost.Estimate` of the FE run of ``scene`` (its :func:`prepare` plan's, with
-    ``options`` passed on; no limit on the steps)."""
+    """The cost of the FE run of ``scene``, before it runs: its :func:`prepare` plan's estimate.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+    **options
+        Passed on to :func:`prepare` (no limit on the steps).
+
+    Returns
+    -------
+    fem.cost.Estimate
+        ``steps`` (to the time cap), ``t_expected``, ``work`` (element-steps to the expected end),
+        ``memory`` and ``output`` (bytes) ...; ``describe()`` in words.
+
+    Examples
+    --------
+    >>> import fem
+    >>> e = fem.estimate(fem.load_scene("scenes/default.toml", {"fem.refinement": 0.125}))
+    >>> e.integrator, e.elements, e.steps, e.t_expected   # t_expected: s
+    ('explicit', 28, 54254, 0.000116)
+    """
     return prepare(scene, max_steps=math.inf, **options).estimate
 

@@ -183,7 +183,36 @@ def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_
                      max_memory: float = MAX_MEMORY, max_work: float = MAX_WORK) -> dict:
     """``fem refine``: the scene's mesh and ``levels - 1`` refinements by 2 (:func:`refined_plans`),
     each run to its end; ``rho_end`` per level, the observed order and the Richardson
-    extrapolation of the last three."""
+    extrapolation of the last three.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene; its mesh is the coarsest level.
+    levels : int
+        Meshes, each refined by 2 (at least 3 for an order and an extrapolation).
+    progress : bool
+        Progress bars on stderr.
+    max_steps, max_memory, max_work : float
+        The limits of each run (:func:`fem.prepare`), checked for all levels before the first runs.
+
+    Returns
+    -------
+    dict
+        ``levels`` (one row per mesh: ``elements_powder``, ``rho_end``, ``ended_by``, ``steps`` ...),
+        ``order`` (observed), ``rho_extrapolated`` and ``rho_error`` (kg/m^3; ``None`` without a
+        Richardson extrapolation).
+
+    Examples
+    --------
+    >>> import fem
+    >>> scene = fem.load_scene("scenes/default.toml", {"fem.elements_powder": 8, "fem.elements_shell": 2})
+    >>> study = fem.refinement_study(scene, levels=3)
+    >>> [row["elements_powder"] for row in study["levels"]]
+    [8, 16, 32]
+    >>> print(f"order {study['order']:.2f}, rho {study['rho_extrapolated']:.1f} +- {study['rho_error']:.2f}")
+    order 2.65, rho 2913.5 +- 0.16
+    """
     rows = []
     for plan in refined_plans(scene, levels, max_steps=max_steps, max_memory=max_memory, max_work=max_work):
         r = run(plan, progress=progress)

@@ -24,17 +24,44 @@ from .solver import FemRunError, integrate
 def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
         force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
         max_work: float = MAX_WORK, max_output: float = MAX_OUTPUT) -> FemResult:
-    """Run a :class:`fem.plan.RunPlan`, or a validated :class:`lumped.scene.Scene` (prepared here
-    by :func:`fem.plan.prepare` with the limits ``max_steps``, ``max_memory`` (bytes), ``max_work``
-    (element-steps): a run above them is refused before anything is written; with ``out``, a run
-    whose frames would exceed ``max_output`` bytes too, :func:`fem.cost.check_output`).
+    """Run the FE model to the run's end (docs/fem-usage.md, "The end of a run").
 
-    ``out``: directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (see
-    :mod:`fem.output`); ``force``: replace the result ``out`` holds (once this run is complete).
-    Returns a :class:`fem.result.FemResult`; ``.summary()`` is the JSON dict. Raises
-    :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong and
-    ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
+    Raises :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong
+    and ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the
     frames written (``out``, or ``out.incomplete`` if ``out`` held an older result).
+
+    Parameters
+    ----------
+    plan : RunPlan or Scene
+        A :class:`fem.plan.RunPlan` (:func:`fem.prepare`), or a validated scene, prepared here with
+        the limits ``max_steps``, ``max_memory`` (bytes), ``max_work`` (element-steps): a run above
+        them is refused before anything is written.
+    out : str or os.PathLike, optional
+        Directory for ``result.xdmf`` (+ ``result.h5``) and ``summary.json`` (:mod:`fem.output`);
+        a run whose frames would exceed ``max_output`` bytes is refused
+        (:func:`fem.cost.check_output`).
+    progress : bool
+        A progress bar on stderr.
+    force : bool
+        Replace the result ``out`` holds (once this run is complete).
+    max_steps, max_memory, max_work, max_output : float
+        The limits above.
+
+    Returns
+    -------
+    FemResult
+        ``rho_end`` (kg/m^3, unloaded), ``theta_min``/``theta_max``/``theta_std``, ``ended_by``,
+        ``t_end``, ``steps``, ``energy_residual``, the history ...; ``.summary()`` is the JSON dict.
+
+    Examples
+    --------
+    >>> import fem
+    >>> plan = fem.prepare(fem.load_scene("scenes/default.toml", {"fem.refinement": 0.125}))
+    >>> r = fem.run(plan)
+    >>> print(f"rho_end {r.rho_end:.1f} kg/m^3, theta {r.theta_min:.3f} to {r.theta_max:.3f}, {r.ended_by}")
+    rho_end 2913.1 kg/m^3, theta 0.127 to 0.232, rest
+    >>> abs(r.energy_residual) < 1e-4
+    True
     """
     max_output = MAX_OUTPUT_OPTION(max_output)
     if not isinstance(plan, RunPlan):

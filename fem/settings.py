@@ -107,15 +107,64 @@ SCENE_KEYS = lumped_scene.scene_keys((SECTION,))
 
 def scene_from_dict(raw: Mapping, source: str | None = None,
                     sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
-    """The one scene validator, :func:`lumped.scene.scene_from_dict`, called with the ``[fem]``
-    section (and ``sections``): ``scene.fem`` is a :class:`FemSettings`."""
+    """The one scene validator, :func:`lumped.scene.scene_from_dict`, called with the ``[fem]`` section.
+
+    Parameters
+    ----------
+    raw : Mapping
+        The scene's sections as TOML gives them, SI units; ``fem`` may be left out (the automatic
+        mesh and integrator; its keys: docs/scenes.md, "[fem]").
+    source : str, optional
+        The scene file's path (a trace's ``pulse.file`` is relative to its directory).
+    sections : iterable of Section
+        Further sections the caller validates.
+
+    Returns
+    -------
+    Scene
+        The validated scene; ``scene.fem`` is a :class:`FemSettings`.
+
+    Examples
+    --------
+    >>> import fem
+    >>> scene = fem.scene_from_dict({
+    ...     "geometry": {"rod_radius": 1e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
+    ...     "powder": {"name": "AM"},
+    ...     "pulse": {"amplitude": 0.5e9, "period": 29e-6, "shape": "sin2"},
+    ...     "fem": {"elements_powder": 25, "elements_shell": 3}})
+    >>> scene.fem.elements_powder, scene.fem.integrator
+    (25, 'auto')
+    >>> print(f"{fem.run(scene).rho_end:.1f} kg/m^3")
+    2913.2 kg/m^3
+    """
     return lumped_scene.scene_from_dict(raw, source, (SECTION, *sections))
 
 
 def load_scene(path, overrides: Mapping | None = None,
                sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
-    """The one scene loader, :func:`lumped.scene.load_scene`, called with the ``[fem]`` section (and
-    ``sections``): ``scene.fem`` is a :class:`FemSettings`."""
+    """The one scene loader, :func:`lumped.scene.load_scene`, called with the ``[fem]`` section.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML scene file (docs/scenes.md), SI units.
+    overrides : Mapping, optional
+        ``{"section.key": value}`` set before validation (as ``--set section.key=value``).
+    sections : iterable of Section
+        Further sections the caller validates.
+
+    Returns
+    -------
+    Scene
+        The validated scene; ``scene.fem`` is a :class:`FemSettings`.
+
+    Examples
+    --------
+    >>> import fem
+    >>> scene = fem.load_scene("scenes/default.toml", {"fem.refinement": 0.25})
+    >>> scene.fem.refinement, scene.fem.integrator, scene.fem.elements_powder is None
+    (0.25, 'auto', True)
+    """
     return lumped_scene.load_scene(path, overrides, (SECTION, *sections))
 
 

@@ -5,9 +5,15 @@ By concept: :mod:`.study` (the comparison: :func:`crosscheck`, :class:`CrossChec
 (the split of the difference by cause), :mod:`.runs` (the runs behind the split), :mod:`.report`
 (the verdict, ``crosscheck.csv``, ``report.md``), :mod:`.plots`, :mod:`.cli` (the command line).
 """
-from .causes import CAUSES, Split, split
-from .report import verdict, write
-from .study import DEFAULT_SCENE, CrossCheck, crosscheck, warm_lumped
+from .causes import CAUSES as CAUSES
+from .causes import Split as Split
+from .causes import split as split
+from .report import verdict as verdict
+from .report import write as write
+from .study import DEFAULT_SCENE as DEFAULT_SCENE
+from .study import CrossCheck as CrossCheck
+from .study import crosscheck
+from .study import warm_lumped as warm_lumped
 
-__all__ = ["CAUSES", "DEFAULT_SCENE", "CrossCheck", "Split", "crosscheck", "split", "verdict", "warm_lumped",
-           "write"]
+#: The public face (the functions a user calls; the names above it are the study's parts).
+__all__ = ["crosscheck"]

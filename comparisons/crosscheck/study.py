@@ -97,7 +97,40 @@ ELEMENTS = Number("elements", 4, 1e9, integer=True, why="powder elements of the 
 
 def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
                quick: bool = False) -> CrossCheck:
-    """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
+    """Run the comparison (see the module docstring): the lumped model once, the FE on ``levels``
+    meshes, and the runs that split the difference by cause.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene (:func:`fem.load_scene`).
+    levels : int
+        FE meshes, refined by 2, the finest ``finest``.
+    finest : int, optional
+        Powder elements of the finest mesh (default: the scene's own mesh).
+    progress : bool
+        A progress bar of the FE runs on stderr.
+    quick : bool
+        Leave the stiff limit out (``split.dominant_cause`` is then ``None``).
+
+    Returns
+    -------
+    CrossCheck
+        ``lumped``, ``fem_rows``, ``fem_results``, ``extrapolation``, ``rel_diff`` (``(fem - lumped) /
+        lumped``) and ``rel_err`` (its numerical uncertainty), ``split`` (by cause), ``summary()``
+        (the JSON keys); :func:`comparisons.crosscheck.write` writes its report.
+
+    Examples
+    --------
+    Coarse meshes (8 and 16 powder elements) so that it takes a fraction of a second:
+
+    >>> import fem
+    >>> from comparisons.crosscheck import crosscheck
+    >>> cc = crosscheck(fem.load_scene("scenes/default.toml"), levels=2, finest=16)
+    >>> print(f"lumped {cc.lumped.rho_end:.1f}, FE {cc.extrapolation.value:.1f} kg/m^3: "
+    ...       f"{100 * cc.rel_diff:+.2f} % +- {100 * cc.rel_err:.2f} %, {cc.split.dominant_cause}")
+    lumped 2908.2, FE 2918.0 kg/m^3: +0.34 % +- 0.20 %, uniformity
+    """
     levels, finest = LEVELS(levels), ELEMENTS.optional(finest)
     if not isinstance(scene, Scene):
         from base.errors import InputError

@@ -166,9 +166,37 @@ def lumped_slope(prepared, p_m, T):
 
 
 def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=None):
-    """The lumped model's design the FE starts from (``period`` as :func:`fe_design`'s): a target the
-    lumped model cannot reach is refused here (:class:`base.errors.InputError`), before any FE
-    run and before the command writes anything."""
+    """The lumped model's design the FE starts from: a target the lumped model cannot reach is
+    refused here (:class:`base.errors.InputError`), before any FE run and before the command writes
+    anything.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+    rho : float
+        The target end density (kg/m^3).
+    period : float or "auto", optional
+        As :func:`fe_design`'s: None (the scene's), a period in s, or ``"auto"`` (the period of
+        least amplitude, :func:`lumped.optimal_pulse`; else :func:`lumped.amplitude_for`).
+    below_threshold : bool
+        Only amplitudes below the threshold ``p_m0``.
+    prepared : Prepared, optional
+        The scene's :class:`lumped.solver.Prepared`, if the caller has it.
+
+    Returns
+    -------
+    lumped.amplitude.DesignResult
+        ``p_m``, ``period``, ``rho_end``, ``p_m0``, ``margin`` ...
+
+    Examples
+    --------
+    >>> import lumped
+    >>> from comparisons.design import lumped_design
+    >>> d = lumped_design(lumped.load_scene("scenes/default.toml"), 3000.0)
+    >>> print(f"p_m {d.p_m / 1e9:.4f} GPa, rho_end {d.rho_end:.2f} kg/m^3")
+    p_m 0.5372 GPa, rho_end 3000.00 kg/m^3
+    """
     from lumped.design import amplitude_for, optimal_pulse
 
     if period == "auto":
@@ -180,11 +208,54 @@ def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store
               scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False, lumped=None,
               prepared=None):
     """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
-    docstring). ``period``: None (the scene's), a period in s, or ``"auto"``. FE runs are kept in
-    the SQLite store ``store_path`` (None: a temporary one, gone with the result; a store given is
-    reused by the next design of the same scene). ``lumped``: the :func:`lumped_design` of the same
-    arguments, and ``prepared``: the scene's :class:`lumped.solver.Prepared`, if the caller has
-    them. Returns a :class:`FeDesign`."""
+    docstring): the FE's mesh error at the lumped answer, a secant search on a coarse mesh, the
+    check on the scene's own mesh.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with its ``[fem]`` section (:func:`fem.load_scene`); its mesh is the
+        check's.
+    rho : float
+        The target end density (kg/m^3).
+    period : float or "auto", optional
+        None (the scene's), a period in s, or ``"auto"``.
+    below_threshold : bool
+        Only amplitudes below the threshold.
+    tol : float
+        Relative tolerance of the FE density.
+    store_path : str or os.PathLike, optional
+        The SQLite store the FE runs are kept in (None: a temporary one, gone with the result; a
+        store given is reused by the next design of the same scene).
+    workers, scheduler, allow_mixed_versions
+        Where the FE runs go (as the sweep runner's: local processes or a Dask scheduler).
+    max_runs : int
+        The most FE runs of the search.
+    progress : bool
+        Progress bars on stderr.
+    lumped : DesignResult, optional
+        The :func:`lumped_design` of the same arguments, if the caller has it.
+    prepared : Prepared, optional
+        The scene's :class:`lumped.solver.Prepared`, if the caller has it.
+
+    Returns
+    -------
+    FeDesign
+        ``p_m_fem``, ``rho_fem`` and ``rho_fem_err`` (kg/m^3), ``fem_evaluations``, ``converged``,
+        ``reachable``, ``message``, the lumped design it started from (``lumped``) ...
+
+    Examples
+    --------
+    A coarse mesh (a tenth of the automatic one) and a 1 % tolerance, so that it takes a second:
+
+    >>> import fem
+    >>> from comparisons.design import fe_design
+    >>> scene = fem.load_scene("scenes/default.toml", {"fem.refinement": 0.1})
+    >>> d = fe_design(scene, 3000.0, tol=1e-2, workers=1)
+    >>> print(f"p_m {d.p_m_fem / 1e9:.4f} GPa: rho_fem {d.rho_fem:.1f} +- {d.rho_fem_err:.1f} kg/m^3, "
+    ...       f"{d.fem_evaluations} FE runs, converged {d.converged}")
+    p_m 0.5372 GPa: rho_fem 2996.5 +- 0.8 kg/m^3, 3 FE runs, converged True
+    """
     from fem.result import ZERO_POROSITY_TOL
     from lumped.amplitude import DENSITY
     from lumped.solver import Prepared

@@ -1,0 +1,69 @@
+"""The public face of each package: a flat ``__all__`` of the functions a user calls, each with a
+numpydoc docstring (Parameters, Returns, Examples) whose example runs and asserts its values
+(doctest, from the repository root as the README's snippets run). ``import lumped`` stays light:
+the names load their modules when first used (PEP 562)."""
+import doctest
+import importlib
+import inspect
+import re
+import subprocess
+import sys
+
+import pytest
+
+from helpers import ROOT
+
+#: The packages whose ``__all__`` is the public face. comparisons' face is its study packages
+#: (each with its own flat ``__all__``): a study and its main function share a name.
+FACES = ("lumped", "fem", "comparisons.crosscheck", "comparisons.design")
+PUBLIC = [(pkg, name) for pkg in FACES for name in importlib.import_module(pkg).__all__]
+SECTIONS = ("Parameters", "Returns", "Examples")
+
+
+def test_the_faces_are_flat_lists_of_functions():
+    for pkg in FACES:
+        names = importlib.import_module(pkg).__all__
+        assert names and len(set(names)) == len(names), pkg
+    assert ("lumped", "solve") in PUBLIC and ("fem", "run") in PUBLIC
+    assert ("comparisons.crosscheck", "crosscheck") in PUBLIC
+    comparisons = importlib.import_module("comparisons")
+    for study in comparisons.__all__:
+        assert inspect.ismodule(getattr(comparisons, study)), study
+
+
+@pytest.mark.parametrize(("pkg", "name"), PUBLIC, ids=[f"{p}.{n}" for p, n in PUBLIC])
+def test_public_name_documented(pkg, name):
+    f = getattr(importlib.import_module(pkg), name)
+    assert inspect.isfunction(f), f"{pkg}.{name} is not a function"
+    doc = inspect.getdoc(f) or ""
+    for section in SECTIONS:
+        assert re.search(rf"^{section}\n-{{{len(section)}}}$", doc, re.M), f"{pkg}.{name}: no {section} section"
+    params = [p for p in inspect.signature(f).parameters.values() if p.kind is not p.VAR_KEYWORD]
+    listed = doc.split("Parameters\n----------", 1)[1].split("\nReturns\n", 1)[0]
+    for p in params:  # every parameter has its entry ("a, b : float" lists several)
+        assert re.search(rf"^(\w+, )*{p.name}(, \w+)*( :|$)", listed, re.M), f"{pkg}.{name}: {p.name} undocumented"
+
+
+@pytest.mark.parametrize(("pkg", "name"), PUBLIC, ids=[f"{p}.{n}" for p, n in PUBLIC])
+def test_public_example_runs(pkg, name, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the examples read scenes/default.toml, as the README's do
+    f = getattr(importlib.import_module(pkg), name)
+    tests = doctest.DocTestFinder(recurse=False).find(f, f"{pkg}.{name}", globs={})
+    assert tests and tests[0].examples, f"{pkg}.{name}: no example"
+    assert any(ex.want.strip() for ex in tests[0].examples), f"{pkg}.{name}: the example asserts no value"
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    out = []
+    for t in tests:
+        runner.run(t, out=out.append)
+    assert runner.failures == 0, "".join(out)
+
+
+def test_import_stays_light():
+    # the public names load their modules when first used: importing the packages loads no solver
+    code = ("import sys, lumped, fem, comparisons\n"
+            "heavy = ('lumped.solver', 'fem.plan', 'fem.scene_run', 'comparisons.crosscheck')\n"
+            "print(sorted(m for m in heavy if m in sys.modules))\n"
+            "lumped.solve\n"
+            "print('lumped.solver' in sys.modules)")
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert p.stdout.split() == ["[]", "True"], p.stdout
