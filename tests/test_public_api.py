@@ -37,11 +37,13 @@ def test_public_name_documented(pkg, name):
     assert inspect.isfunction(f), f"{pkg}.{name} is not a function"
     doc = inspect.getdoc(f) or ""
     for section in SECTIONS:
-        assert re.search(rf"^{section}\n-{{{len(section)}}}$", doc, re.M), f"{pkg}.{name}: no {section} section"
+        underline = "-" * len(section)
+        assert re.search(rf"^{section}\n{underline}$", doc, re.M), f"{pkg}.{name}: no {section} section"
     params = [p for p in inspect.signature(f).parameters.values() if p.kind is not p.VAR_KEYWORD]
     listed = doc.split("Parameters\n----------", 1)[1].split("\nReturns\n", 1)[0]
     for p in params:  # every parameter has its entry ("a, b : float" lists several)
-        assert re.search(rf"^(\w+, )*{p.name}(, \w+)*( :|$)", listed, re.M), f"{pkg}.{name}: {p.name} undocumented"
+        entry = rf"^(\w+, )*{p.name}(, \w+)*( :|$)"
+        assert re.search(entry, listed, re.M), f"{pkg}.{name}: parameter {p.name} undocumented"
 
 
 @pytest.mark.parametrize(("pkg", "name"), PUBLIC, ids=[f"{p}.{n}" for p, n in PUBLIC])
