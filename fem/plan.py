@@ -14,6 +14,7 @@ estimate and the automatic integrator use its end and its peak speed: the lumped
 """
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,7 +33,11 @@ from .cost import (
 )
 from .end_rule import expected_end, time_cap
 from .model import Model, build_model, element_counts
-from .settings import fem_scene
+from .settings import FemSettings, fem_scene
+
+if TYPE_CHECKING:
+    from lumped.scene import Scene
+    from lumped.solver import LumpedResult
 
 #: Largest matrix Poisson ratio the FE accepts (ceramics: 0.2-0.3): near 0.5 the bulk wave, and so
 #: the explicit step count, grows without bound.
@@ -47,15 +52,15 @@ class RunPlan:
     ``t_max``: the time cap; ``lumped``: the lumped result the cap came from (None when the
     lumped model failed)."""
 
-    scene: object
+    scene: "Scene"
     model: Model
-    settings: object
+    settings: FemSettings
     integrator: str
     dt: float | None
     dt_max: float
     t_max: float
     estimate: Estimate
-    lumped: object = None
+    lumped: "LumpedResult | None" = None
 
     @property
     def elements_powder(self):
@@ -106,8 +111,9 @@ def end_porosity(lumped):
     return float(max(lumped.theta_end, 0.0))
 
 
-def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_memory=MAX_MEMORY,
-            max_work=MAX_WORK, command="fem run"):
+def prepare(scene: "Scene", *, lumped: "LumpedResult | None" = None, integrator: str | None = None,
+            max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY, max_work: float = MAX_WORK,
+            command: str = "fem run") -> RunPlan:
     """The :class:`RunPlan` of ``scene``: the run prepared once (mesh, integrator, step, time cap,
     cost estimate), to be passed to :func:`fem.run`.
 
@@ -166,7 +172,7 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
                    t_max=t_max, estimate=est, lumped=lumped)
 
 
-def estimate(scene, **options) -> Estimate:
+def estimate(scene: "Scene", **options: Any) -> Estimate:
     """The cost of the FE run of ``scene``, before it runs: its :func:`prepare` plan's estimate.
 
     Parameters

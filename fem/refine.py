@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import Any
 
 from base.checks import Number
 from base.errors import InputError
@@ -165,7 +166,7 @@ def refined_plans(scene: Scene, levels: int, *, finest: bool = False, lumped: Lu
         if f == 1.0:
             plans.append(base)
             continue
-        dt = base.dt / f if base.integrator == "implicit" else None
+        dt = base.dt / f if base.integrator == "implicit" and base.dt is not None else None
         plans.append(prepare(refined(scene, f, base.integrator, dt), lumped=lumped, max_steps=math.inf,
                              max_memory=max_memory, max_work=math.inf, command=command))
     for k, plan in enumerate(plans):
@@ -220,7 +221,7 @@ def refinement_study(scene: Scene, levels: int = 3, progress: bool = False, max_
                      "rho_end": r.rho_end, "ended_by": r.ended_by, "t_end": r.t_end, "steps": r.steps,
                      "runtime_s": r.runtime_s, "energy_residual": r.energy_residual,
                      "integrator": r.integrator})
-    out = {"levels": rows, "order": None, "rho_extrapolated": None, "rho_error": None}
+    out: dict[str, Any] = {"levels": rows, "order": None, "rho_extrapolated": None, "rho_error": None}
     if levels >= 3:
         ex = richardson([row["rho_end"] for row in rows])
         out["order"] = ex.order

@@ -110,6 +110,7 @@ def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: b
         except WriteFailed as err:
             _discard(writer, place)
             raise _named(err, place) from None
+        assert place is not None  # a writer has its place
         place.finish(complete=True)
         interrupt.pending = False  # a Ctrl-C after the last step: the result is complete and kept
     return result

@@ -10,8 +10,10 @@ Keys (SI units): ``elements_powder``, ``elements_shell`` (unset: the automatic m
 ``rest_tol``, ``t_max`` (end of a run, :mod:`fem.end_rule`); ``output_every``.
 """
 import dataclasses
+import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from lumped import scene as lumped_scene
 from lumped.keys import SceneError, key_choice, key_number
@@ -56,7 +58,7 @@ COUNT_MAX = 1e9
 #: with the reason): every key is read by the one number reader with its range.
 _VISCOSITY_WHY = ("the usual coefficients are 0.06 and 1.2 (docs/fem.md); beyond 10 the viscosity, "
                   "not the powder, carries the load")
-RANGES = {
+RANGES: dict[str, dict[str, Any]] = {
     "elements_powder": dict(lo=1, hi=COUNT_MAX, integer=True),
     "elements_shell": dict(lo=1, hi=COUNT_MAX, integer=True),
     "output_every": dict(lo=1, hi=COUNT_MAX, integer=True),
@@ -140,7 +142,7 @@ def scene_from_dict(raw: Mapping, source: str | None = None,
     return lumped_scene.scene_from_dict(raw, source, (SECTION, *sections))
 
 
-def load_scene(path, overrides: Mapping | None = None,
+def load_scene(path: str | os.PathLike, overrides: Mapping | None = None,
                sections: Iterable[lumped_scene.Section] = ()) -> lumped_scene.Scene:
     """The one scene loader, :func:`lumped.scene.load_scene`, called with the ``[fem]`` section.
 

@@ -84,7 +84,7 @@ class CountedRuns:
             raise InputError("prepared was built for another scene")
         self.scene = scene
         self.count = 0
-        self._p_m0 = {}
+        self._p_m0: dict[float, float | None] = {}
         P = self.prepared
         self.p_start = float(path.path_resistance(scene.geometry.powder_radius, P.par))
 
@@ -224,7 +224,7 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
     elif r < rho and hi >= p_max:
         msg = (f"{target} not reachable at {where} by any amplitude up to {p_max / 1e9:.6g} GPa; "
                f"densest: {r / 1e3:.7g} g/cm^3")
-    elif r < rho and below_threshold:
+    elif r < rho and below_threshold and p0 is not None:
         msg = (f"{target} not reachable below the threshold p_m0 = {p0 / 1e9:.6g} GPa at {where}; "
                f"densest below it: {r / 1e3:.10g} g/cm^3 at p_m = {p / 1e9:.6g} GPa")
     else:

@@ -205,7 +205,7 @@ def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float]
         return cache[u].p_m if cache[u].reachable else math.inf
 
     u = np.linspace(math.log(T_lo), math.log(T_hi), int(n_scan))
-    f = []
+    f: list[float] = []
     for x in u:  # each period's search starts from the previous answer
         f.append(need(x, guess=cache[u[len(f) - 1]].p_m if f and u[len(f) - 1] in cache else None))
     if not cache:

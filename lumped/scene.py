@@ -32,6 +32,7 @@ import dataclasses
 import difflib
 import hashlib
 import json
+import os
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
@@ -72,7 +73,7 @@ class Section(NamedTuple):
 
 def _plain(value):
     """A parsed section as plain data: a dataclass's fields (``None`` left out), else itself."""
-    if dataclasses.is_dataclass(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {k: v for k, v in dataclasses.asdict(value).items() if v is not None}
     return value
 
@@ -87,7 +88,7 @@ class Scene:
     pulse: Pulse
     others: tuple = ()  # ((name, parsed section), ...) of the other sections, in input order
     source: str | None = None  # file it came from (not part of the physics)
-    raw: dict | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
+    raw: Mapping | None = dataclasses.field(default=None, compare=False, repr=False)  # the input as given
     sections: tuple = dataclasses.field(default=(), compare=False, repr=False)  # Sections it was read with
 
     def __getattr__(self, name):
@@ -240,7 +241,8 @@ def read_toml(path):
         raise SceneError(f"scene file '{path}' is not valid TOML: {err}") from None
 
 
-def load_scene(path, overrides: Mapping | None = None, sections: Iterable[Section] = ()) -> Scene:
+def load_scene(path: str | os.PathLike, overrides: Mapping | None = None,
+               sections: Iterable[Section] = ()) -> Scene:
     """Read, override and validate a scene file.
 
     Parameters

@@ -5,6 +5,7 @@
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -298,7 +299,7 @@ class Prepared:
         return functools.partial(validity, self.scene, pulse.p_m, pulse.T, ended_by=ended_by)
 
 
-def solve(scene: Scene, **options) -> LumpedResult:
+def solve(scene: Scene, **options: Any) -> LumpedResult:
     """Run the lumped model of ``scene`` (eqs. (1)-(10) of docs/model.md) to its end.
 
     Parameters

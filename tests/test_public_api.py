@@ -47,6 +47,15 @@ def test_public_name_documented(pkg, name):
 
 
 @pytest.mark.parametrize(("pkg", "name"), PUBLIC, ids=[f"{p}.{n}" for p, n in PUBLIC])
+def test_public_name_typed(pkg, name):
+    # the type hints that mypy checks (pyproject.toml, [tool.mypy]; .ci/run)
+    sig = inspect.signature(getattr(importlib.import_module(pkg), name))
+    assert sig.return_annotation is not sig.empty, f"{pkg}.{name}: no return type"
+    untyped = [p.name for p in sig.parameters.values() if p.annotation is p.empty]
+    assert not untyped, f"{pkg}.{name}: parameters without a type: {untyped}"
+
+
+@pytest.mark.parametrize(("pkg", "name"), PUBLIC, ids=[f"{p}.{n}" for p, n in PUBLIC])
 def test_public_example_runs(pkg, name, monkeypatch):
     monkeypatch.chdir(ROOT)  # the examples read scenes/default.toml, as the README's do
     f = getattr(importlib.import_module(pkg), name)
@@ -54,7 +63,7 @@ def test_public_example_runs(pkg, name, monkeypatch):
     assert tests and tests[0].examples, f"{pkg}.{name}: no example"
     assert any(ex.want.strip() for ex in tests[0].examples), f"{pkg}.{name}: the example asserts no value"
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
-    out = []
+    out: list[str] = []
     for t in tests:
         runner.run(t, out=out.append)
     assert runner.failures == 0, "".join(out)
@@ -69,3 +78,14 @@ def test_import_stays_light():
             "print('lumped.solver' in sys.modules)")
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert p.stdout.split() == ["[]", "True"], p.stdout
+
+
+def test_ci_runs_the_readme_commands():
+    # .ci/run is the README's two commands, word for word: the install and main job, then the checks
+    # (the type check of this public face among them)
+    readme = (ROOT / "README.md").read_text()
+    ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line and line[0] not in "#cs"]
+    assert ci == ['pip install -e ".[all,test]" && python -m comparisons crosscheck',
+                  "ruff check . && mypy && python -m pytest -q"]
+    for command in ci:
+        assert f"\n    {command}\n" in readme, command

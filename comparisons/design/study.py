@@ -34,7 +34,9 @@ threshold (``below_threshold``), in a jump of the FE's ``rho_end(p_m)``, a mesh 
 tolerance, or a search that used ``max_runs`` FE runs.
 """
 import math
+import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +45,14 @@ from base.checks import Number
 from .runs import FemPoints, Mesh
 from .runs import mesh as fine_mesh
 from .search import Step, closest, secant, stage_slope
+
+if TYPE_CHECKING:
+    from fem.refine import Extrapolation
+    from lumped.amplitude import DesignResult
+    from lumped.scene import Scene
+    from lumped.solver import Prepared
+
+    from .runs import Point
 
 #: The estimated FE error must be at most this fraction of the tolerance ("well below").
 ERR_FRACTION = 0.25
@@ -71,7 +81,7 @@ class MeshError:
 
     meshes: tuple
     points: tuple  # comparisons.design.runs.Point per mesh
-    extrapolation: object
+    extrapolation: "Extrapolation"
 
     @property
     def values(self):
@@ -103,7 +113,7 @@ class FeDesign:
     rho_target: float
     period: float | None
     tol: float
-    lumped: object  # lumped.design.DesignResult
+    lumped: "DesignResult"
     p_m_fem: float | None = None
     rho_fem: float | None = None
     rho_fem_err: float | None = None
@@ -113,7 +123,7 @@ class FeDesign:
     reachable: bool = True
     message: str = ""
     mesh_error: MeshError | None = None
-    final: object = None  # fem_points.Point of the answer (on the scene's own mesh if the search got there)
+    final: "Point | None" = None  # the Point of the answer (on the scene's own mesh if the search got there)
     runs: FemPoints | None = None
     period_search: PeriodSearch | None = None
     slope_lumped: float | None = None
@@ -165,7 +175,8 @@ def lumped_slope(prepared, p_m, T):
             - prepared.summary(prepared.at(p_m - h, T))["rho_end"]) / (2.0 * h)
 
 
-def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=None):
+def lumped_design(scene: "Scene", rho: float, *, period: float | str | None = None,
+                  below_threshold: bool = False, prepared: "Prepared | None" = None) -> "DesignResult":
     """The lumped model's design the FE starts from: a target the lumped model cannot reach is
     refused here (:class:`base.errors.InputError`), before any FE run and before the command writes
     anything.
@@ -201,12 +212,18 @@ def lumped_design(scene, rho, *, period=None, below_threshold=False, prepared=No
 
     if period == "auto":
         return optimal_pulse(scene, rho, below_threshold=below_threshold, prepared=prepared)
+    if isinstance(period, str):
+        from base.errors import InputError
+
+        raise InputError(f"period must be a time in s, None or 'auto' (got {period!r})")
     return amplitude_for(scene, rho, period=period, below_threshold=below_threshold, prepared=prepared)
 
 
-def fe_design(scene, rho, *, period=None, below_threshold=False, tol=1e-3, store_path=None, workers=None,
-              scheduler=None, allow_mixed_versions=False, max_runs=MAX_RUNS, progress=False, lumped=None,
-              prepared=None):
+def fe_design(scene: "Scene", rho: float, *, period: float | str | None = None, below_threshold: bool = False,
+              tol: float = 1e-3, store_path: str | os.PathLike | None = None, workers: int | None = None,
+              scheduler: str | None = None, allow_mixed_versions: bool = False, max_runs: int = MAX_RUNS,
+              progress: bool = False, lumped: "DesignResult | None" = None,
+              prepared: "Prepared | None" = None) -> "FeDesign":
     """The FE-corrected pulse for end density ``rho`` (kg/m^3) on ``scene`` (see the module
     docstring): the FE's mesh error at the lumped answer, a secant search on a coarse mesh, the
     check on the scene's own mesh.
@@ -347,7 +364,7 @@ def _finish(d, prepared, T_l, status, own):
     # the drift of the coarse-to-own offset between p_m_lumped and the check (both meshes at one p_m)
     drift = 0.0
     if own != 0:
-        pairs = {}
+        pairs: dict[float, dict[int, float]] = {}
         for h in d.history:
             pairs.setdefault(h.p_m, {})[h.mesh] = h.point.rho_end
         both = [v for v in pairs.values() if 0 in v and own in v]
