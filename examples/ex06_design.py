@@ -10,6 +10,8 @@ a quarter of the automatic one (``fem.refinement = 0.25``). Explained in docs/lu
 design") and docs/comparisons.md ("design: the FE-verified inverse design").
 
     python examples/ex06_design.py [OUT]   # writes OUT/design.sqlite
+
+``main(OUT)`` returns the lumped and the FE design (the tests import it and assert on them).
 """
 import sys
 from pathlib import Path
@@ -18,20 +20,27 @@ import fem
 from comparisons.design import fe_design
 from lumped.design import amplitude_for
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/examples")
-out.mkdir(parents=True, exist_ok=True)
 
-scene = fem.load_scene("scenes/default.toml", {"fem.refinement": 0.25})
-target = 3000.0  # kg/m^3
+def main(out):
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
 
-lum = amplitude_for(scene, target)
-print(scene.title)
-print(f"  target {target / 1e3:.4f} g/cm^3")
-print(f"  lumped: p_m = {lum.p_m / 1e9:.4f} GPa gives rho_end = {lum.rho_end / 1e3:.4f} g/cm^3; "
-      f"threshold p_m0 = {lum.p_m0 / 1e9:.4f} GPa, margin = {100 * lum.margin:.1f} %")
+    scene = fem.load_scene("scenes/default.toml", {"fem.refinement": 0.25})
+    target = 3000.0  # kg/m^3
 
-d = fe_design(scene, target, tol=1e-3, store_path=out / "design.sqlite", workers=2)
-print(f"  FE: p_m = {d.p_m_fem / 1e9:.4f} GPa gives rho_fem = {d.rho_fem / 1e3:.4f} +- "
-      f"{d.rho_fem_err / 1e3:.4f} g/cm^3 ({d.fem_evaluations} FE runs); converged = {d.converged}, "
-      f"reachable = {d.reachable}")
-print(f"  {d.message}")
+    lum = amplitude_for(scene, target)
+    print(scene.title)
+    print(f"  target {target / 1e3:.4f} g/cm^3")
+    print(f"  lumped: p_m = {lum.p_m / 1e9:.4f} GPa gives rho_end = {lum.rho_end / 1e3:.4f} g/cm^3; "
+          f"threshold p_m0 = {lum.p_m0 / 1e9:.4f} GPa, margin = {100 * lum.margin:.1f} %")
+
+    d = fe_design(scene, target, tol=1e-3, store_path=out / "design.sqlite", workers=2)
+    print(f"  FE: p_m = {d.p_m_fem / 1e9:.4f} GPa gives rho_fem = {d.rho_fem / 1e3:.4f} +- "
+          f"{d.rho_fem_err / 1e3:.4f} g/cm^3 ({d.fem_evaluations} FE runs); converged = {d.converged}, "
+          f"reachable = {d.reachable}")
+    print(f"  {d.message}")
+    return lum, d
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1] if len(sys.argv) > 1 else "out/examples"))
