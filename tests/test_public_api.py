@@ -89,3 +89,17 @@ def test_ci_runs_the_readme_commands():
                   "ruff check . && mypy && python -m pytest -q"]
     for command in ci:
         assert f"\n    {command}\n" in readme, command
+
+
+def test_readme_snippets_call_the_public_face():
+    # one style: each Python snippet imports packages only and calls what their faces list
+    readme = (ROOT / "README.md").read_text()
+    snippets = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert len(snippets) >= 3
+    faces = {pkg: importlib.import_module(pkg).__all__ for pkg in FACES}
+    for code in snippets:
+        imports = [line for line in code.splitlines() if re.match(r"(import|from) ", line)]
+        assert imports and all(re.fullmatch(r"import [\w.]+", line) for line in imports), imports
+        for pkg, name in re.findall(r"\b((?:comparisons\.)?\w+)\.(\w+)\(", code):
+            if pkg in faces:
+                assert name in faces[pkg], f"README calls {pkg}.{name}, not in {pkg}.__all__"
