@@ -24,7 +24,7 @@ from .solver import FemRunError, integrate
 def run(plan: RunPlan | Scene, out: str | os.PathLike | None = None, progress: bool = False,
         force: bool = False, max_steps: float = MAX_STEPS, max_memory: float = MAX_MEMORY,
         max_work: float = MAX_WORK, max_output: float = MAX_OUTPUT) -> FemResult:
-    """Run the FE model to the run's end (docs/fem-usage.md, "The end of a run").
+    """Run the FE model to the run's end (docs/fem.md, "End of a run").
 
     Raises :class:`fem.solver.FemRunError` (message naming time and element) if the run goes wrong
     and ``KeyboardInterrupt`` on Ctrl-C; with ``out`` both carry ``.out``, the directory holding the

@@ -141,3 +141,19 @@ def test_the_module_paths_the_docs_and_docstrings_name_exist():
                 if not (ROOT / m.group(1)).exists():
                     bad.add(f"{path.relative_to(ROOT)}: {m.group(1)} (no such file)")
     assert not bad, "\n".join(sorted(bad))
+
+
+def test_the_fem_keys_are_tabulated_once():
+    """The ``[fem]`` keys have one home, docs/scenes.md's table (every key of
+    :class:`fem.settings.FemSettings`, each once); the other pages link to it."""
+    from fem.settings import KEYS
+
+    homes = []
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        rows = re.findall(r"^\| ((?:`\w+`(?:, )?)+) \|", page.read_text(), re.M)
+        keys = [k for row in rows for k in re.findall(r"`(\w+)`", row)]
+        if {"rest_tol", "hht_alpha", "output_every"} <= set(keys):
+            homes.append((page.name, keys))
+    assert [name for name, _ in homes] == ["scenes.md"], "the [fem] keys are tabulated on more pages"
+    fem_keys = [k for k in homes[0][1] if k in KEYS]
+    assert sorted(fem_keys) == sorted(KEYS), "docs/scenes.md's [fem] table and FemSettings differ"
