@@ -118,6 +118,33 @@ def _prose(path):
     return "\n".join([d for d in docs if d] + comments)
 
 
+def stale_references(text, scene_keys, historical=()):
+    """The module paths (dotted or slashed) of ``text`` that name nothing, but on a line that says
+    it is about an old name (a word of ``historical``)."""
+    dotted = re.compile(r"(?<![\w./-])((?:base|lumped|fem|comparisons)(?:\.[A-Za-z_]\w*)+)")
+    slashed = re.compile(r"(?<![\w./-])((?:base|lumped|fem|comparisons)/[\w/]+\.py)\b")
+    bad = []
+    for line in text.splitlines():
+        if any(word in line for word in historical):
+            continue
+        bad += [f"{m.group(1)} ({why})" for m in dotted.finditer(line)
+                if (why := _unresolved(m.group(1), scene_keys))]
+        bad += [f"{m.group(1)} (no such file)" for m in slashed.finditer(line)
+                if not (ROOT / m.group(1)).exists()]
+    return bad
+
+
+def test_the_changelog_names_todays_modules():
+    """CHANGELOG.md names modules by today's paths, but where a line says it is about an old name."""
+    from fem.settings import SCENE_KEYS
+
+    scene_keys = {f"{s}.{k}" for s, keys in SCENE_KEYS.items() for k in keys} | {"powder.hardening"}
+    bad = stale_references((ROOT / "CHANGELOG.md").read_text(), scene_keys,
+                           historical=("old name", "renamed", "then `", "superseded"))
+    assert not bad, "\n".join(bad)
+    assert stale_references("the cost (`fem/estimate.py`)", scene_keys) == ["fem/estimate.py (no such file)"]
+
+
 def test_the_module_paths_the_docs_and_docstrings_name_exist():
     """``lumped.scene.with_overrides``, ``fem.refine``, ``comparisons.atlas.study:point_model``,
     ``base/outputs.py``: each names a module (and the top-level name of it) that exists; scene keys
