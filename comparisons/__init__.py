@@ -7,7 +7,8 @@ result as the studies' rows), :mod:`.errors`. ``python -m comparisons COMMAND`` 
 
 The public face: the study packages (:data:`__all__`), each loaded when first used, each with a
 flat ``__all__`` of the functions a user calls (:func:`comparisons.crosscheck.crosscheck`,
-:func:`comparisons.design.fe_design`, :func:`comparisons.design.lumped_design`, ...):
+:func:`comparisons.design.fe_design`, :func:`comparisons.design.lumped_design`,
+:func:`comparisons.sweeps.load_spec`, :func:`comparisons.sweeps.run_sweep`):
 
     import comparisons
     cc = comparisons.crosscheck.crosscheck(scene)   # a CrossCheck: rel_diff, rel_err, split ...

@@ -3,7 +3,7 @@ SQLite and read back.
 
 Shows a ``distributed.LocalCluster`` of 2 worker processes started here (on a real cluster: its
 scheduler's address, ``tcp://host:8786``), a sweep spec (a base scene and axes) written as TOML,
-``comparisons.sweeps.runner.run_sweep`` sending the cases to the scheduler, and
+``comparisons.sweeps.run_sweep`` sending the cases to the scheduler, and
 ``comparisons.sweeps.store.Store`` holding one row per case (inputs, results, status); the same
 sweep again finds every case stored and runs none. Explained in docs/sweeps.md ("Spec format",
 "Execution", "The store"); the command line: ``python -m comparisons sweep SPEC --store FILE
@@ -18,8 +18,7 @@ from pathlib import Path
 
 from distributed import LocalCluster
 
-from comparisons.sweeps.runner import run_sweep
-from comparisons.sweeps.spec import load_spec
+from comparisons.sweeps import load_spec, run_sweep
 from comparisons.sweeps.store import Store
 
 SPEC = """\

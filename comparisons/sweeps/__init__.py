@@ -3,4 +3,23 @@
 on local processes or a Dask cluster (:mod:`.backends`, driven by :mod:`.runner`) into a resumable
 SQLite store (:mod:`.store`, its tables :mod:`.schema`), exported as CSV (:mod:`.export`) or plotted
 (:mod:`.plot`); :mod:`.cli` holds the ``sweep``, ``sweep-export`` and ``sweep-plot`` subcommands of
-``python -m comparisons``. The studies of :mod:`comparisons` run on it; it knows none of them."""
+``python -m comparisons``. The studies of :mod:`comparisons` run on it; it knows none of them.
+
+The public face (:data:`__all__`, loaded when first used): :func:`load_spec` (a spec file) and
+:func:`run_sweep` (its cases into a :class:`.store.Store`).
+"""
+import importlib as _importlib
+
+#: Each public name and the module that defines it.
+_EXPORTS = {"load_spec": "spec", "run_sweep": "runner"}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(_importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'comparisons.sweeps' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

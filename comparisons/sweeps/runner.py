@@ -19,6 +19,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from base.checks import Number
 from base.interrupt import sigterm_as_interrupt
@@ -27,6 +28,11 @@ from base.progress import progress_bar
 from . import registry
 from .backends import SchedulerError, SweepAborted, connect, on_dask, on_processes  # noqa: F401
 from .spec import MAX_CASES
+
+if TYPE_CHECKING:
+    from .caselist import CaseList
+    from .spec import SweepSpec
+    from .store import Store
 
 #: The runner's options (``--workers``, ``--max-cases`` of every command that sweeps, and
 #: :func:`run_sweep`), each read by the one number reader wherever it is given.
@@ -80,16 +86,62 @@ def chunk_size(n_cases, workers, batching):
     return max(1, min(MAX_CHUNK, math.ceil(n_cases / (2 * max(1, workers)))))
 
 
-def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, client=None,
-              retry_failed=False, progress=True, allow_mixed_versions=False, max_cases=MAX_CASES):
-    """Run the cases of ``spec`` not yet in ``store``; returns a :class:`SweepReport`.
+def run_sweep(spec: "SweepSpec | CaseList", store: "Store", model: str = "lumped", *,
+              workers: int | None = None, scheduler: str | None = None, client: Any = None,
+              retry_failed: bool = False, progress: bool = True, allow_mixed_versions: bool = False,
+              max_cases: float = MAX_CASES) -> "SweepReport":
+    r"""Run the cases of ``spec`` not yet in ``store`` (docs/sweeps.md, "Execution").
 
-    ``model``: a registered name or ``module:function``. Local processes (``workers``, default the
-    CPU count) unless ``scheduler`` (a Dask address or scheduler file) or ``client`` (a connected
-    ``distributed.Client``) is given. Refuses (``SpecError``) a spec of more than ``max_cases``
-    cases and (``StoreError``) a store holding another version of the model unless
-    ``allow_mixed_versions``. KeyboardInterrupt propagates after the workers are stopped and the
-    finished cases committed; the report up to then is attached to it as ``.report``.
+    KeyboardInterrupt propagates after the workers are stopped and the finished cases committed;
+    the report up to then is attached to it as ``.report``.
+
+    Parameters
+    ----------
+    spec : SweepSpec or CaseList
+        The cases (:func:`comparisons.sweeps.load_spec`, or a study's case list).
+    store : Store
+        The resumable SQLite store (:class:`comparisons.sweeps.store.Store`): a case stored there is
+        not run again.
+    model : str
+        A registered model (``"lumped"``, ``"fem"``, ...) or ``module:function``.
+    workers : int, optional
+        Local processes (default the CPU count), unless ``scheduler`` or ``client`` is given.
+    scheduler : str, optional
+        A Dask scheduler's address or scheduler file.
+    client : distributed.Client, optional
+        A connected Dask client.
+    retry_failed : bool
+        Run again the cases stored as failed.
+    progress : bool
+        A progress bar on stderr.
+    allow_mixed_versions : bool
+        Accept a store holding another version of the model (else ``StoreError``).
+    max_cases : float
+        A spec of more cases is refused (``SpecError``).
+
+    Returns
+    -------
+    SweepReport
+        ``n_cases``, ``stored_before``, ``ran``, ``failed``, ``busy``, ``errors``, ``wall_s``, ...;
+        ``lines()`` in words.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from comparisons.sweeps import load_spec, run_sweep
+    >>> from comparisons.sweeps.store import Store
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "sweep.toml").write_text("\n".join([
+    ...     f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
+    ...     '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
+    >>> with Store(d / "sweep.sqlite") as store:
+    ...     first = run_sweep(load_spec(d / "sweep.toml"), store, "lumped", workers=1, progress=False)
+    ...     again = run_sweep(load_spec(d / "sweep.toml"), store, "lumped", workers=1, progress=False)
+    ...     rows = store.rows("lumped")
+    >>> (first.ran, again.stored_before, again.ran)
+    (3, 3, 0)
+    >>> sorted(round(r["results"]["rho_end"], 1) for r in rows)   # kg/m^3 at 0.2, 0.6, 1.0 GPa
+    [2103.7, 3144.5, 3641.7]
     """
     workers, max_cases = WORKERS.optional(workers), MAX_CASES_OPTION(max_cases)
     spec.check_size(max_cases)
@@ -129,11 +181,12 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         buffer.clear()
         clock["flush"] = clock["beat"] = time.monotonic()
 
-    warmed = []
+    warmed: list[Any] = []
 
     def chunks():
         """Claimed chunks of runnable cases, from the spec's stream; invalid scenes are finished here."""
-        group, block = None, []
+        group: Any = None
+        block: list[Any] = []
         inner = PULSE_AXES if batching else ()
         for case in spec.iter_cases(inner=inner):
             key = json.dumps({k: v for k, v in case.axes.items() if k not in inner}, sort_keys=True)
@@ -186,12 +239,12 @@ def run_sweep(spec, store, model="lumped", *, workers=None, scheduler=None, clie
         flush()
         report.interrupted = True
         store.finish_run(run_id, "interrupted")
-        err.report = report
+        err.report = report  # type: ignore[attr-defined]  # the report rides on the exception
         raise
     except SweepAborted as err:
         flush()
         store.finish_run(run_id, f"error: {err}")
-        err.report = report
+        err.report = report  # type: ignore[attr-defined]
         raise
     except BaseException:
         flush()

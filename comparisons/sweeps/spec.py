@@ -28,7 +28,9 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +38,7 @@ from base.checks import did_you_mean
 from base.inputs import read_text
 from fem.settings import scene_from_dict
 from lumped.keys import SceneError, plain_data
-from lumped.scene import apply_overrides, read_toml
+from lumped.scene import Scene, apply_overrides, read_toml
 
 from .axes import (
     FORMS,
@@ -68,7 +70,7 @@ class Case:
     axes: dict  # {"section.key": value} for this case, SI
     key: str  # canonical JSON of `axes` (sorted keys): the case's identity within a sweep
     raw: dict  # the scene data (base + inline + axes) before validation
-    scene: object = None  # validated lumped.scene.Scene, or None if invalid
+    scene: "Scene | None" = None  # validated lumped.scene.Scene, or None if invalid
     error: str | None = None  # the SceneError message if invalid
 
     @functools.cached_property
@@ -194,9 +196,35 @@ def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     return SweepSpec(str(path), base, tuple(axes), model, description)
 
 
-def load_spec(path, overrides=None, max_cases=MAX_CASES):
-    """Read a spec file; ``overrides`` ({"section.key": value}, from --set) change the base scene.
-    An axis grid of more than ``max_cases`` values is refused before it is built."""
+def load_spec(path: str | os.PathLike, overrides: Mapping | None = None,
+              max_cases: float = MAX_CASES) -> "SweepSpec":
+    r"""Read a spec file (docs/sweeps.md, "Spec format"): a base scene and axes, or a list of cases.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The spec, TOML; its ``base`` scene is relative to the spec's directory.
+    overrides : Mapping, optional
+        ``{"section.key": value}`` (from ``--set``) change the base scene.
+    max_cases : float
+        An axis grid of more than this many cases is refused (``SpecError``) before it is built.
+
+    Returns
+    -------
+    SweepSpec
+        ``n_cases``, the cases (``cases()``), the base scene, the axes.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from comparisons.sweeps import load_spec
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sweep.toml"
+    >>> _ = path.write_text("\n".join([
+    ...     f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
+    ...     '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
+    >>> load_spec(path).n_cases
+    3
+    """
     path = Path(path)
     if not path.exists():
         raise SpecError(f"spec file '{path}' not found")
