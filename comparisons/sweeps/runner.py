@@ -130,14 +130,16 @@ def run_sweep(spec: "SweepSpec | CaseList", store: "Store", model: str = "lumped
     >>> import pathlib, tempfile
     >>> from comparisons.sweeps import load_spec, run_sweep
     >>> from comparisons.sweeps.store import Store
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> _ = (d / "sweep.toml").write_text("\n".join([
-    ...     f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
-    ...     '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
-    >>> with Store(d / "sweep.sqlite") as store:
-    ...     first = run_sweep(load_spec(d / "sweep.toml"), store, "lumped", workers=1, progress=False)
-    ...     again = run_sweep(load_spec(d / "sweep.toml"), store, "lumped", workers=1, progress=False)
-    ...     rows = store.rows("lumped")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     d = pathlib.Path(tmp)
+    ...     _ = (d / "sweep.toml").write_text("\n".join([
+    ...         f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
+    ...         '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
+    ...     spec = load_spec(d / "sweep.toml")
+    ...     with Store(d / "sweep.sqlite") as store:
+    ...         first = run_sweep(spec, store, "lumped", workers=1, progress=False)
+    ...         again = run_sweep(spec, store, "lumped", workers=1, progress=False)
+    ...         rows = store.rows("lumped")
     >>> (first.ran, again.stored_before, again.ran)
     (3, 3, 0)
     >>> sorted(round(r["results"]["rho_end"], 1) for r in rows)   # kg/m^3 at 0.2, 0.6, 1.0 GPa

@@ -218,11 +218,13 @@ def load_spec(path: str | os.PathLike, overrides: Mapping | None = None,
     --------
     >>> import pathlib, tempfile
     >>> from comparisons.sweeps import load_spec
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sweep.toml"
-    >>> _ = path.write_text("\n".join([
-    ...     f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
-    ...     '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
-    >>> load_spec(path).n_cases
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "sweep.toml"
+    ...     _ = path.write_text("\n".join([
+    ...         f'base = "{pathlib.Path("scenes/default.toml").resolve()}"', 'model = "lumped"', "[axes]",
+    ...         '"pulse.amplitude" = {linspace = [0.2, 1.0, 3], unit = "GPa"}']))
+    ...     spec = load_spec(path)
+    >>> spec.n_cases
     3
     """
     path = Path(path)
