@@ -118,6 +118,33 @@ def _prose(path):
     return "\n".join([d for d in docs if d] + comments)
 
 
+def stale_references(text, scene_keys, historical=()):
+    """The module paths (dotted or slashed) of ``text`` that name nothing, but on a line that says
+    it is about an old name (a word of ``historical``)."""
+    dotted = re.compile(r"(?<![\w./-])((?:base|lumped|fem|comparisons)(?:\.[A-Za-z_]\w*)+)")
+    slashed = re.compile(r"(?<![\w./-])((?:base|lumped|fem|comparisons)/[\w/]+\.py)\b")
+    bad = []
+    for line in text.splitlines():
+        if any(word in line for word in historical):
+            continue
+        bad += [f"{m.group(1)} ({why})" for m in dotted.finditer(line)
+                if (why := _unresolved(m.group(1), scene_keys))]
+        bad += [f"{m.group(1)} (no such file)" for m in slashed.finditer(line)
+                if not (ROOT / m.group(1)).exists()]
+    return bad
+
+
+def test_the_changelog_names_todays_modules():
+    """CHANGELOG.md names modules by today's paths, but where a line says it is about an old name."""
+    from fem.settings import SCENE_KEYS
+
+    scene_keys = {f"{s}.{k}" for s, keys in SCENE_KEYS.items() for k in keys} | {"powder.hardening"}
+    bad = stale_references((ROOT / "CHANGELOG.md").read_text(), scene_keys,
+                           historical=("old name", "renamed", "then `", "superseded"))
+    assert not bad, "\n".join(bad)
+    assert stale_references("the cost (`fem/estimate.py`)", scene_keys) == ["fem/estimate.py (no such file)"]
+
+
 def test_the_module_paths_the_docs_and_docstrings_name_exist():
     """``lumped.scene.with_overrides``, ``fem.refine``, ``comparisons.atlas.study:point_model``,
     ``base/outputs.py``: each names a module (and the top-level name of it) that exists; scene keys
@@ -141,3 +168,19 @@ def test_the_module_paths_the_docs_and_docstrings_name_exist():
                 if not (ROOT / m.group(1)).exists():
                     bad.add(f"{path.relative_to(ROOT)}: {m.group(1)} (no such file)")
     assert not bad, "\n".join(sorted(bad))
+
+
+def test_the_fem_keys_are_tabulated_once():
+    """The ``[fem]`` keys have one home, docs/scenes.md's table (every key of
+    :class:`fem.settings.FemSettings`, each once); the other pages link to it."""
+    from fem.settings import KEYS
+
+    homes = []
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        rows = re.findall(r"^\| ((?:`\w+`(?:, )?)+) \|", page.read_text(), re.M)
+        keys = [k for row in rows for k in re.findall(r"`(\w+)`", row)]
+        if {"rest_tol", "hht_alpha", "output_every"} <= set(keys):
+            homes.append((page.name, keys))
+    assert [name for name, _ in homes] == ["scenes.md"], "the [fem] keys are tabulated on more pages"
+    fem_keys = [k for k in homes[0][1] if k in KEYS]
+    assert sorted(fem_keys) == sorted(KEYS), "docs/scenes.md's [fem] table and FemSettings differ"
