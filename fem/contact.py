@@ -211,6 +211,23 @@ class ActiveSet:
         pulling, keeps its state for a step instead of chattering)."""
         return {k for k in (0, 1) if self.switched_at[k] == t}
 
+    def spurious_release(self, x1, t):
+        """The contact released at ``t`` (:meth:`frozen`, free now) that a step from ``t`` to radii
+        ``x1`` would close again (its gap negative at the end: the compact on the rod, the powder in
+        the shell), or None. Such a release was spurious: free motion presses where the held
+        contact pulled, at one instant; the contact holds on instead (the pair or node still moves
+        as one, its velocities equal since the release: re-closing dissipates nothing). Its event
+        within the step cannot be found, the gap starting at zero, and a step taken free would end
+        inside the rod or the shell, the next step's impact booking the overlap as dissipation
+        (the default scene at T/200 lost 7.7 % of its energy balance so)."""
+        for k in self.frozen(t):
+            held = self.rod if k == 0 else self.tied
+            if k == 0 and self.inner != ROD or k == 1 and self.pair is None:
+                continue
+            if not held and self._gap(k, x1) < 0.0:
+                return k
+        return None
+
     def switch(self, k, v, a, mass_node, g, t):
         """Contact ``k`` changes at the current step boundary: a release (the released nodes'
         accelerations become those of free motion, ``-g / M`` with ``g`` the integrator's force,

@@ -318,6 +318,14 @@ class HHTStepper(Stepper):
             self.resolve_left = IMPACT_STEPS
             self.dt = min(self.dt, self.dt_impact)
 
+    def _hold_on(self, state, k):
+        """Contact ``k``, released at this instant, holds on (:meth:`fem.contact.ActiveSet.
+        spurious_release`): closed again at zero relative velocity (what it dissipates booked, zero
+        to round-off), with no impact window (no impact: the nodes never parted)."""
+        M = self.model.mass_node
+        state.en[W_CONTACT] += self.contacts.switch(k, state.v, state.a, M, self.g_n, state.t)
+        state.en[KE] = 0.5 * np.sum(M * state.v * state.v)
+
     def _step(self, state, h):
         """One accepted step of at most ``h``, ending at the first contact event within it (the step
         is cut there and the contact switched, :meth:`fem.contact.ActiveSet.event`). Returns None
@@ -327,6 +335,10 @@ class HHTStepper(Stepper):
             if fail is not None:
                 return fail
             (R, fscale, x1, _, _), _ = res
+            back = self.contacts.spurious_release(x1, state.t)
+            if back is not None and switches < EVENT_SWITCHES:  # held on: the step again, the contact held
+                self._hold_on(state, back)
+                continue
             ev = self.contacts.event(state.x, x1, R, fscale, skip=self.contacts.frozen(state.t))
             if ev is None or switches == EVENT_SWITCHES:
                 break
@@ -361,6 +373,9 @@ class HHTStepper(Stepper):
             if fail is not None:
                 return fail
             (Rc, fc, xc, _, _), _ = cut
+            if c.spurious_release(xc, state.t) is not None:  # held on: the step again, from here
+                self._hold_on(state, c.spurious_release(xc, state.t))
+                return None
             if h_cut < s * h:  # the cut step was halved: the event lies beyond it
                 return self._events_in(state, cut, h_cut, depth + 1)
             other = c.event(state.x, xc, Rc, fc, skip=c.frozen(state.t) | {k})

@@ -151,3 +151,24 @@ def test_implicit_default_step_matches_explicit(default_geometry):
     assert abs(imp.theta_min - exp.theta_min) < 5e-3
     assert abs(imp.energy_residual) < 1e-3
     assert imp.energy["numerical"] > 0 and imp.energy["contact"] > 0
+
+
+def test_a_release_that_free_motion_would_undo_holds_on():
+    """A contact released at an instant where free motion presses (the held pair pulled, the free
+    pair would overlap) holds on instead (:meth:`fem.contact.ActiveSet.spurious_release`): the
+    default scene at T/200 met one at 42.36 us, whose step taken free ended 3.7 um inside the
+    shell, and the next step's impact booked the overlap as 1112 J/m of dissipation (a residual
+    of -1.4e-2 by 1.5 T, -7.7e-2 by the end of the run). The energy balance now closes as at the
+    other steps."""
+    m = build_model(scene(elements_powder=200, elements_shell=21))
+    r = integrate(m, implicit(200, 1.5 * T))
+    assert abs(r.energy_residual) < 1e-4
+    assert abs(r.energy["contact"]) < 0.01 * r.energy["work"]
+    c = ActiveSet(m)
+    c.tied, c.switched_at = False, [-1.0, 1e-6]
+    x1 = m.r0.copy()
+    x1[m.split + 1] = x1[m.split] - 1e-9  # the shell's inner node inside the powder's outer one
+    assert c.spurious_release(x1, 1e-6) == 1
+    assert c.spurious_release(x1, 2e-6) is None  # released at another instant: an impact's event
+    x1[m.split + 1] = x1[m.split] + 1e-9
+    assert c.spurious_release(x1, 1e-6) is None  # parting: a real release
