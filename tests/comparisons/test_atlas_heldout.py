@@ -1,12 +1,12 @@
-"""The held-out scenes of the validity atlas (comparisons.atlas_heldout): seeded, inside the atlas's
+"""The held-out scenes of the validity atlas (comparisons.atlas.heldout): seeded, inside the atlas's
 domain, off its grid, every powder and panel drawn."""
 import collections
 import math
 
 import pytest
 
-from comparisons import atlas as at
-from comparisons.atlas_heldout import GRID, OFF_GRID, off_grid, raw_scene, sample
+from comparisons.atlas import study as at
+from comparisons.atlas.heldout import GRID, OFF_GRID, off_grid, raw_scene, sample
 from fem.settings import scene_from_dict
 
 P_M0_STAR = {"AM": 1.11e9, "alpha-AM": 2.13e9}

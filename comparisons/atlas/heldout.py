@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import atlas as at
+from . import study as at
 
 #: The atlas's grid values per coordinate (its documented domain is the span of each).
 GRID = {"T_us": at.PERIODS_US, "r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS,
