@@ -127,25 +127,27 @@ def dominant_cause(parts):
     return max(live, key=live.get) if live else "none"
 
 
-def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None):
+def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None,
+          max_work=None):
     """Run what the split of ``scene`` needs (module docstring); returns a :class:`Split`.
 
     ``levels`` FE meshes refined by 2, the finest with ``finest`` powder elements (default the
     scene's own mesh); ``quick``: no stiff-limit runs (the uniformity and elastic parts are then
     None); ``scales``: the elastic scales of :data:`STIFF_SCALES`; ``progress``: a callable
-    ``progress(label)`` called before each FE run; ``max_steps``: the steps estimated to a run's time
-    cap above which it is refused (default the FE's limit; the cap lies far beyond a run's usual
-    end)."""
+    ``progress(label)`` called before each FE run; ``max_steps``, ``max_work``: a run estimated
+    above ``max_steps`` steps to its time cap or ``max_work`` element-steps to its expected end is
+    refused (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone)."""
+    lim = runs.limits(max_steps, max_work)
     notes = []
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)
     try:
-        train = runs.ladder(runs.plans_of(scene, levels, lum, finest, max_steps), "train", progress)
+        train = runs.ladder(runs.plans_of(scene, levels, lum, finest, *lim), "train", progress)
     except runs.TrainRefused as why:  # an endless train the FE cannot bring to rest: a finite one
         scene, lum, note, t_lum = runs.finite_train(scene, str(why))
         notes.append(note)
-        train = runs.ladder(runs.plans_of(scene, levels, lum, finest, max_steps), "train", progress)
+        train = runs.ladder(runs.plans_of(scene, levels, lum, finest, *lim), "train", progress)
     note = runs.unrest_note(train, scene)
     if note:
         notes.append(note)
@@ -154,13 +156,13 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     else:
         one_scene = runs.one_pulse(scene)
         lum_one = runs.lumped(one_scene)
-        one = runs.ladder(runs.plans_of(one_scene, levels, lum_one, finest, max_steps), "one pulse", progress)
+        one = runs.ladder(runs.plans_of(one_scene, levels, lum_one, finest, *lim), "one pulse", progress)
     if quick:
         notes.append("Quick run: the stiff limit was not run, so the one-pulse difference is not split into "
                      "uniformity and elastic parts.")
         return Split(scene, lum, lum_one, train, one, None, None, tuple(notes), t_lum)
     tol = max(one.error if math.isfinite(one.error) else 0.0, 0.5 * NEGLIGIBLE * lum_one.rho_end)
-    stiff, limit = runs.stiff_ladder(one, lum_one, tol, scales, progress, max_steps)
+    stiff, limit = runs.stiff_ladder(one, lum_one, tol, scales, progress, *lim)
     if not limit.converged:
         notes.append(limit.describe())
     return Split(scene, lum, lum_one, train, one, stiff, limit, tuple(notes), t_lum)

@@ -1,5 +1,7 @@
-"""``python -m comparisons crosscheck [SCENE] --out DIR [--json] [--quick]``: the command line of the
-cross-check (:func:`comparisons.crosscheck.study.crosscheck`)."""
+"""``python -m comparisons crosscheck [SCENE] --out DIR [--json] [--quick] [--max-steps N] [--max-work
+N]``: the command line of the cross-check (:func:`comparisons.crosscheck.study.crosscheck`; the limits
+of one FE run, :func:`comparisons.crosscheck.runs.limits`)."""
+import math
 
 from base.cli import add_common
 from base.progress import show_progress
@@ -24,6 +26,16 @@ def add_parser(sub):
     p.add_argument("--quick", action="store_true",
                    help="leave out the stiff-limit runs (the split then lacks its uniformity and elastic "
                         "parts)")
+    from fem.cost import MAX_STEPS_OPTION, MAX_WORK_OPTION
+
+    from .runs import MAX_STEPS, MAX_WORK
+
+    p.add_argument("--max-steps", type=MAX_STEPS_OPTION.arg, default=MAX_STEPS, metavar="N",
+                   help=f"refuse an FE run estimated above N steps to its time cap (default {MAX_STEPS:g}: "
+                        "the runs end by their end rule long before the cap)")
+    p.add_argument("--max-work", type=MAX_WORK_OPTION.arg, default=MAX_WORK, metavar="N",
+                   help=f"refuse an FE run estimated above N element-steps of work to its expected end "
+                        f"(default {MAX_WORK:.3g}; an implicit step counts as several)")
     add_common(p)  # --set, --json, --quiet
     p.set_defaults(func=main)
     return p
@@ -50,16 +62,19 @@ def main(args):
     from .runs import TrainRefused, plans_of
 
     try:  # every level estimated (and refused above the FE's limits) before --out is made
-        plans_of(scene, args.levels, None, args.elements)
+        plans_of(scene, args.levels, None, args.elements, args.max_steps, args.max_work)
     except TrainRefused:
         pass  # an endless train the FE cannot run: the split runs a finite one, planned as it goes
     directory = rep.out_dir(args.out, "comparisons crosscheck")
     progress = show_progress(args)
     # a failed FE run is exit 1 with its one line: comparisons.cli.run_command
-    cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick)
+    cc = crosscheck(scene, levels=args.levels, finest=args.elements, progress=progress, quick=args.quick,
+                    max_steps=args.max_steps, max_work=args.max_work)
     prov = rep.provenance("crosscheck", {"file": str(args.scene), "overrides": args.set,
                                          "scene": cc.scene.to_dict()},
-                          levels=args.levels, quick=args.quick)
+                          levels=args.levels, quick=args.quick,
+                          **{k: (None if v == math.inf else v)  # None: no limit (JSON has no inf)
+                             for k, v in (("max_steps", args.max_steps), ("max_work", args.max_work))})
     write(cc, directory, prov)
     if args.json:
         print(dumps(cc.summary(), nulls="nan"))

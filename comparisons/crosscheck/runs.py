@@ -12,12 +12,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from base.errors import InputError
+from fem.cost import MAX_STEPS_OPTION, MAX_WORK_OPTION
+from fem.cost import MAX_WORK as FEM_MAX_WORK
 from lumped.scene import SceneError, with_overrides
 
 from ..fem_view import fem_row
 
 #: At most this many periods when the endless train is compared on a finite one.
 CREEP_CYCLES = 5
+#: The cross-check's limits of one FE run (``crosscheck --max-steps``, ``--max-work``; read by
+#: :data:`fem.cost.MAX_STEPS_OPTION`, :data:`fem.cost.MAX_WORK_OPTION`). A run is judged by the work
+#: it is expected to need, to the end its end rule is expected to reach (:mod:`fem.cost`): that
+#: follows from the scene. The steps to the time cap are not limited by default: the cap lies far
+#: beyond a run's end (30 periods for a train that comes to rest in a few), and the stiff limit's
+#: runs multiply them by ``sqrt(fem.elastic_scale)``, so a limit on them refused in-domain scenes
+#: (a thick shell, a thin layer, a long pulse) whose runs end by rest long before the cap.
+MAX_STEPS = math.inf
+MAX_WORK = FEM_MAX_WORK
 
 
 class TrainRefused(InputError):
@@ -131,18 +142,25 @@ def _run(plan, label, progress):
     return r, fem_row(r, plan)
 
 
-def plans_of(scene, levels, lumped, finest=None, max_steps=None):
+def limits(max_steps=None, max_work=None):
+    """``(max_steps, max_work)`` of one FE run of the cross-check, each checked by the one number
+    reader (None: :data:`MAX_STEPS`, :data:`MAX_WORK`; ``inf``: no limit)."""
+    return (MAX_STEPS_OPTION(MAX_STEPS if max_steps is None else max_steps),
+            MAX_WORK_OPTION(MAX_WORK if max_work is None else max_work))
+
+
+def plans_of(scene, levels, lumped, finest=None, max_steps=None, max_work=None):
     """The run plans of ``levels`` meshes refined by 2, the finest with ``finest`` powder elements or
     the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in; a level
-    estimated above ``max_steps`` steps to its time cap refused, default the FE's limit). Raises
-    :class:`TrainRefused` when the FE refuses an endless train."""
-    from fem.cost import MAX_STEPS
+    estimated above the limits of :func:`limits` refused, naming the options that raise them).
+    Raises :class:`TrainRefused` when the FE refuses an endless train."""
     from fem.refine import refined_plans
 
+    max_steps, max_work = limits(max_steps, max_work)
     top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": int(finest)})
     try:
         return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck",
-                             max_steps=max_steps or MAX_STEPS)
+                             max_steps=max_steps, max_work=max_work)
     except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
         if scene.pulse.cycles is None:
             raise TrainRefused(str(err)) from None
@@ -166,16 +184,17 @@ def ladder(plans, label, progress=None, upto=None, first=None):
                   richardson([x["rho_end"] for x in rows]))
 
 
-def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
+def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None, max_work=None):
     """The stiff limit of the one-pulse ladder ``one``: on its coarsest mesh, the elastic scale raised
     along ``scales`` until the next one changes ``rho_end`` by at most ``tol`` (kg/m^3), then that
     scale's ladder over the levels its error ``tol`` needs (at least two). The integrator and the
-    implicit step are those of the elastic runs, so that only the moduli differ. Returns
-    ``(Ladder, StiffLimit)``."""
+    implicit step are those of the elastic runs, so that only the moduli differ. A scale is tried
+    only where its whole ladder is within the limits (:func:`limits`: the finer levels cost the
+    most); the search ends at the last scale that is. Returns ``(Ladder, StiffLimit)``."""
     import fem
-    from fem.cost import MAX_STEPS
     from fem.refine import refined
 
+    max_steps, max_work = limits(max_steps, max_work)
     top = one.plans[-1]
     same = {"fem.integrator": top.integrator, **({"fem.dt": top.dt} if top.dt is not None else {})}
     L1 = lum_one.rho_end
@@ -186,17 +205,21 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
         return with_overrides(top.scene, {"fem.elastic_scale": scale, **same})
 
     def coarse(scale):
+        """The coarsest level run at ``scale`` and the plans of its finer levels (planned first:
+        a scale whose ladder the limits refuse is refused before it runs)."""
+        finer = (list(plans_of(stiffer(scale), levels - 1, lum_one, max_steps=max_steps, max_work=max_work))
+                 if levels > 1 else [])
         dt = top.dt / factor if top.dt is not None else None  # the step grows with the elements
         plan = fem.prepare(refined(stiffer(scale), factor, top.integrator, dt), lumped=lum_one,
-                           command="crosscheck", max_steps=max_steps or MAX_STEPS)
-        return (*_run(plan, f"stiff limit x{scale:g}", progress), plan)
+                           command="crosscheck", max_steps=max_steps, max_work=max_work)
+        return (*_run(plan, f"stiff limit x{scale:g}", progress), plan, finer)
 
     k, base, runs = 0, coarse(scales[0]), 1
     compared, change, why = None, math.nan, ""
     while k + 1 < len(scales):
         try:
             nxt = coarse(scales[k + 1])
-        except InputError as err:  # the FE's estimate refuses the stiffer run
+        except InputError as err:  # the FE's estimate refuses the stiffer run or its ladder
             why = f"the run at elastic scale {scales[k + 1]:g} is refused ({err})"
             break
         runs += 1
@@ -212,8 +235,7 @@ def stiff_ladder(one, lum_one, tol, scales, progress=None, max_steps=None):
     change = change if math.isfinite(change) else 0.0
     limit = StiffLimit(scales[k], compared, change, converged, tol / L1, why, runs)
     # the coarsest level is the search's run; the finer ones are the levels of the scale's own study
-    finer = list(plans_of(stiffer(scales[k]), levels - 1, lum_one, max_steps=max_steps)) if levels > 1 else []
-    plans = [base[2]] + finer
+    plans = [base[2]] + base[3]
     return ladder(plans, "stiff limit", progress, upto=tol, first=base[:2]), limit
 
 

@@ -96,9 +96,16 @@ ELEMENTS = Number("elements", 4, 1e9, integer=True, why="powder elements of the 
 
 
 def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
-               quick: bool = False) -> CrossCheck:
-    """Run the comparison (see the module docstring); returns a :class:`CrossCheck`."""
+               quick: bool = False, max_steps: float | None = None,
+               max_work: float | None = None) -> CrossCheck:
+    """Run the comparison (see the module docstring); returns a :class:`CrossCheck`. ``max_steps``,
+    ``max_work``: the limits of one FE run (:func:`comparisons.crosscheck.runs.limits`: steps to the
+    time cap, default none; element-steps of work to the expected end, default that of
+    :mod:`fem.cost`), each checked by the one number reader."""
+    from .runs import limits
+
     levels, finest = LEVELS(levels), ELEMENTS.optional(finest)
+    max_steps, max_work = limits(max_steps, max_work)
     if not isinstance(scene, Scene):
         from base.errors import InputError
 
@@ -111,7 +118,8 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         bar.update(1)
 
     try:
-        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick)
+        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick,
+                          max_steps=max_steps, max_work=max_work)
     finally:
         bar.close()
     return CrossCheck(sp, sp.lumped_runtime_s)

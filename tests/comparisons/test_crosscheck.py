@@ -152,3 +152,90 @@ def test_levels_the_mesh_cannot_support_are_refused_before_anything_runs(args, w
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error: crosscheck: ") and err.count("\n") == 1, err
     assert what in err and not out.exists()
+
+
+SMALL = ["--elements", "8", "--levels", "2", "--set", "pulse.cycles=1", "--quick"]
+
+
+@pytest.mark.parametrize("limit, named", [(["--max-steps", "1e3"], "more than --max-steps 1e+03"),
+                                          (["--max-work", "100"], "more than --max-work 100 element-steps"),
+                                          (["--max-steps", "0"], "--max-steps"),
+                                          (["--max-work", "nan"], "--max-work")])
+def test_a_refusal_names_the_option_that_raises_the_limit(limit, named, tmp_path, capsys):
+    """crosscheck refused scenes with '... more than --max-steps 2e+07 ...; raise the limit' and had no
+    such option: the limits it names are its options (read by the number reader: 0 and nan are
+    refused), and a refused run writes nothing."""
+    from helpers import call
+
+    out = tmp_path / "cc"
+    code, _, err = call(capsys, ["comparisons", "crosscheck", *SMALL, *limit, "--out", str(out)])
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
+    assert named in err and not out.exists()
+
+
+def test_the_option_lets_the_refused_case_run(tmp_path, capsys):
+    """The case refused at --max-steps 1e3 runs at a limit above its estimate (the finest level's
+    steps to the cap, fem.cost), with the numbers of the run without a limit."""
+    from comparisons.crosscheck.runs import plans_of
+    from helpers import call
+    from lumped.scene import with_overrides
+
+    scene = with_overrides(make_fem_scene(cycles=1), {"fem.elements_powder": 8})
+    need = max(p.estimate.steps for p in plans_of(scene, 2, None, max_steps=math.inf))
+    assert 1e3 < need < 1e5
+    runs = []
+    for k, limit in enumerate((f"{1.01 * need:g}", "inf")):
+        code, out, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", limit,
+                                       "--out", str(tmp_path / f"cc{k}"), "--json"])
+        assert code == 0, err
+        runs.append(json.loads(out))
+    assert runs[0]["fem_rho_end"] == runs[1]["fem_rho_end"] and runs[0]["rel_diff"] == runs[1]["rel_diff"]
+    code, _, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", f"{0.99 * need:g}",
+                                 "--out", str(tmp_path / "cc2")])
+    assert code == 2 and "--max-steps" in err
+
+
+def test_the_limits_follow_the_expected_end_not_the_cap():
+    """A thin layer's stiff-limit run (r_m/R0 0.977, elastic scale 1e3, the crosscheck's finest mesh):
+    its cap lies ~10 expected ends out, so its steps to the cap exceed the FE's default step limit
+    (fem.prepare refuses it) while its work to the expected end is ~1e-3 of the work limit: the
+    crosscheck's defaults judge it by that work and plan it."""
+    import fem
+    from base.errors import InputError
+    from comparisons.crosscheck.runs import MAX_WORK, plans_of
+    from fem.cost import MAX_STEPS
+    from fem.settings import scene_from_dict
+    from lumped.scene import with_overrides
+
+    raw = {"geometry": {"rod_radius": 9.77e-3, "powder_radius": 10e-3, "shell_radius": 10e-3},
+           "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "period": 60e-6, "cycles": 1}}
+    top = plans_of(scene_from_dict(raw), 3, None)[-1]
+    stiff = with_overrides(top.scene, {"fem.elastic_scale": 1e3, "fem.integrator": top.integrator})
+    with pytest.raises(InputError, match="more than --max-steps"):
+        fem.prepare(stiff)
+    plan = plans_of(stiff, 3, None)[-1]  # the crosscheck's defaults
+    est = plan.estimate
+    assert est.steps > MAX_STEPS and est.t_max > 5 * est.t_expected
+    assert est.work < 1e-2 * MAX_WORK
+
+
+def test_the_stiff_search_ends_at_the_last_scale_whose_ladder_is_allowed():
+    """A step limit between the stiff ladder's finest levels at elastic scales 10 and 100 (whose steps
+    grow as sqrt(scale)): the split still completes, its stiff limit at 10, not shown converged, the
+    reason naming the refused scale and the option (before, the refusal of the finer level ended the
+    cross-check)."""
+    from comparisons.crosscheck.causes import split
+    from comparisons.crosscheck.runs import plans_of
+    from lumped.scene import with_overrides
+
+    scene = with_overrides(make_fem_scene(cycles=1), {"fem.elements_powder": 8})
+    top = plans_of(scene, 2, None)[-1]
+    same = {"fem.integrator": top.integrator}
+    steps = [plans_of(with_overrides(top.scene, {"fem.elastic_scale": s, **same}), 1, None)[-1].estimate.steps
+             for s in (10.0, 100.0)]
+    assert steps[1] / steps[0] == pytest.approx(math.sqrt(10), rel=0.05)
+    sp = split(scene, levels=2, max_steps=math.sqrt(steps[0] * steps[1]))
+    assert sp.stiff_limit.scale == 10.0 and not sp.stiff_limit.converged
+    assert "elastic scale 100 is refused" in sp.stiff_limit.why and "--max-steps" in sp.stiff_limit.why
+    assert any("stiff limit is not shown" in n for n in sp.notes)
+    assert sp.parts()["uniformity"][0] is not None
