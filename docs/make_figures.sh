@@ -11,6 +11,11 @@ python -m fem render "$out/default" --out docs/figures/default_scene.png --times
 python -m fem render "$out/default" --out docs/figures/default_scene_rho_unloaded.png --field rho_unloaded \
     --times 10,20,40,end --window 1200,520
 rm -rf "$out"
+# the validity atlas's maps and collapse, drawn from the shipped data alone (nothing runs; ~40 s)
+python -m comparisons atlas --report-only --out docs/figures/atlas
+# the uniformity part's swings with the period: redrawn from benchmarks/data/swings.csv (to run the
+# scan again, about a minute: python benchmarks/swings.py --check 110,128,150)
+python benchmarks/swings.py --plot-only
 # CLAIMS=1: also the paper's figures redrawn with the FE by `comparisons claims` (the whole audit,
 # about 10 minutes on 2 cores; its store, data and report stay in out/claims)
 if [ -n "$CLAIMS" ]; then

@@ -69,6 +69,10 @@ def add_parser(sub):
     a = sub.add_parser("atlas", help="the shipped validity atlas of the lumped model (the atlas's own grid; "
                                      "writes atlas.csv and criterion.json into --data-dir too)")
     _options(a, "it writes", "out/atlas", grid_options=False)
+    a.add_argument("--report-only", action="store_true",
+                   help="run nothing: draw the maps (each cause with its 1 %% and 5 %% contours, the "
+                        "dominant cause, the held-out points marked) and the collapse from the shipped "
+                        "data in --data-dir (checked against its checksums) into --out")
     a.set_defaults(atlas=True, periods=None, rods=None, shells=None, fractions=None)
     return p
 
@@ -121,15 +125,23 @@ def grid(args):
     return periods, rods, shells, fractions
 
 
+def _powders(args, known, what="built-in"):
+    """``--powders``, each one of ``known`` (``what`` they are, for the message)."""
+    powders = tuple(x.strip() for x in args.powders.split(","))
+    for p in powders:
+        if p not in known:
+            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, known)}; {what}: "
+                           f"{', '.join(known)}")
+    return powders
+
+
 def main(args):
     from lumped.powders import POWDERS
 
+    if getattr(args, "report_only", False):
+        return report_only(args)
     periods, rods, shells, fractions = grid(args)
-    powders = tuple(x.strip() for x in args.powders.split(","))
-    for p in powders:
-        if p not in POWDERS:
-            raise BadInput(f"--powders: unknown powder '{p}'{did_you_mean(p, POWDERS)}; built-in: "
-                           f"{', '.join(POWDERS)}")
+    powders = _powders(args, POWDERS)
     out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
     check_outputs(args, out)  # the cheap checks first: the outputs, before the points are computed
     progress = show_progress(args)
@@ -173,7 +185,8 @@ def main(args):
             outputs.write_text(data_dir / "criterion.json", text)
             write_checksums(data_dir)  # what lumped.atlas_data checks the shipped data against
     panels = {n for *_, names in pts for n in names}
-    maps = ap.plot_maps(store_path, powders, amplitudes, {c.key for c in cases}, directory, panels)
+    maps = ap.plot_maps(ap.store_source(store_path, amplitudes, {c.key for c in cases}), powders, directory,
+                        panels, ap.marks_of(rows, powders, amplitudes))
     extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
     if args.figures:
         from . import paper_points
@@ -194,6 +207,54 @@ def main(args):
                  f"{100 * out['misclassified_test']:.1f} % of the held-out points"))
         print(f"written: {directory}/report.md, atlas.csv, criterion.json, " + ", ".join(maps + extra)
               + (f"; the shipped data in {data_dir}" if data_dir is not None else ""))
+    return 0
+
+
+#: The held-out scenes the report-only maps mark (:func:`comparisons.atlas.heldout.sample`).
+HELD_OUT_SCENES = 120
+#: The report-only maps' resolution (they are shipped in docs/figures/atlas: some 150 kB each).
+MAP_DPI = 80
+
+
+def report_only(args):
+    """``atlas --report-only``: nothing runs; the shipped data in ``--data-dir`` are read and checked
+    (:func:`lumped.atlas_data.read`: checksums, schema, ranges; damaged data are exit 2 naming what
+    is damaged) and drawn into ``--out``: per powder and panel the maps of :func:`plots.plot_maps`
+    (each cause with its 1 % and 5 % contours, the FE porosity spread, the dominant cause; the
+    atlas's held-out points and the held-out scenes off the grid marked), and the collapse of each
+    cause on its groups (:func:`plots.plot_collapse`)."""
+    from lumped.atlas_data import read
+
+    from . import heldout
+
+    given = [o for o, v in (("--store", args.store), ("--figures", args.figures)) if v]
+    if given:
+        raise BadInput(f"--report-only runs nothing: drop {', '.join(given)}")
+    out = args.out if args.out is not None else "out/atlas"
+    rep.check_out_dir(out, "comparisons atlas --report-only")
+    data = read(args.data_dir)  # AtlasDamaged (exit 2) names the file and what is wrong
+    if data is None:
+        raise BadInput(f"--data-dir '{args.data_dir}' holds no atlas (atlas.csv, criterion.json)")
+    known = tuple(sorted(data.provenance["powders"]))
+    powders = _powders(args, known, "the atlas holds")
+    amplitudes = {p: float(data.criterion["p_m0_star"][p]) for p in powders}
+    R0 = float(data.provenance.get("R0", at.R0))
+    directory = rep.out_dir(out, "comparisons atlas --report-only")
+    rows = [r for r in data.rows if r["powder"] in powders]
+    panels = {n for r in rows for n in str(r.get("panels", "")).split(";")}
+    sample = heldout.sample(HELD_OUT_SCENES)
+    files = ap.plot_maps(ap.table_source(rows, R0), powders, directory, panels,
+                         ap.marks_of(rows, powders, amplitudes, R0, sample), dpi=MAP_DPI)
+    crit = data.criterion
+    panel_rows = [r for r in rows if any(not n.startswith("fig") for n in r["panels"].split(";"))]
+    if crit.get("causes") and panel_rows:
+        files.append(ap.plot_collapse(panel_rows, crit, directory))
+    summary = {"points": len(rows), "files": files, "data_dir": str(args.data_dir), "out": str(directory)}
+    if args.json:
+        print(dumps(summary))
+    else:
+        print(f"{len(rows)} points of the shipped atlas ({', '.join(powders)}) drawn; written: {directory}/"
+              + ", ".join(files))
     return 0
 
 

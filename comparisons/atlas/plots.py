@@ -1,6 +1,8 @@
 """The validity atlas's plots: maps of each cause with their 1 % and 5 % contours
-(:func:`comparisons.sweeps.plot.plot_map`), of the FE porosity spread and of the dominant cause; the
-collapse of each cause on its groups with the fitted boundary."""
+(:func:`comparisons.sweeps.plot.plot_map`), of the FE porosity spread and of the dominant cause,
+with the held-out points marked, from a run's store or from the atlas's table (the shipped data:
+``atlas --report-only``); the collapse of each cause on its groups with the fitted boundary."""
+import math
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +32,99 @@ def _where(fixed, amplitude):
     return w
 
 
-def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
-    """One figure per powder and panel: the three causes (1 % and 5 % contours), the FE porosity
-    spread and the dominant cause. Returns the file names."""
+def store_source(store_path, amplitudes, case_keys):
+    """The maps' points from the sweep store of a run: ``source(powder, panel, z)`` gives
+    ``[((T, y), z, status)]`` (:func:`comparisons.sweeps.plot.points`; SI, ``y`` the panel's axis:
+    rod or shell radius, amplitude)."""
+    from ..sweeps.plot import points
+
+    def source(powder, panel, z):
+        _, ykey, fixed = panel
+        where = {"powder.name": powder, **_where(fixed, amplitudes[powder])}
+        return points(store_path, ("pulse.period", AXIS[ykey]), z, at.POINT, where, case_keys)
+
+    return source
+
+
+def row_coords(row, R0=at.R0):
+    """``(T, {axis key: value})`` of an atlas row (its columns, strings or numbers; SI)."""
+    return float(row["T"]), {"geometry.rod_radius": float(row["r_m_R0"]) * R0,
+                             "geometry.shell_radius": float(row["R_c0_R0"]) * R0,
+                             "pulse.amplitude": float(row["p_m"])}
+
+
+def table_source(rows, R0=at.R0):
+    """The maps' points from atlas rows (the shipped ``atlas.csv`` read by
+    :func:`lumped.atlas_data.read`, or a run's table): a row belongs to the panels its column
+    ``panels`` names; ``dominant_code`` from ``dominant_cause``. The same ``source`` as
+    :func:`store_source`."""
+    from base.checks import is_number
+
+    def value(row, z):
+        if z == "dominant_code":
+            d = row.get("dominant_cause")
+            return float(at.DOMINANT.index(d)) if d in at.DOMINANT else math.nan
+        v = row.get(z)
+        try:
+            v = float(v) if not is_number(v) else v
+        except (TypeError, ValueError):
+            return math.nan
+        return float(v) if math.isfinite(v) else math.nan
+
+    def source(powder, panel, z):
+        from ..errors import BadInput
+
+        name, ykey, _ = panel
+        out = []
+        for r in rows:
+            if r["powder"] != powder or name not in str(r.get("panels", "")).split(";"):
+                continue
+            T, y = row_coords(r, R0)
+            out.append(((T, y[AXIS[ykey]]), value(r, z), r.get("status", "ok")))
+        if not out:
+            raise BadInput(f"the atlas holds no point of the panel '{name}' of {powder}")
+        return out
+
+    return source
+
+
+def marks_of(rows, powders, amplitudes, R0=at.R0, sample=None):
+    """What the maps mark, per ``(powder, panel name)``: the atlas's own held-out points
+    (:func:`comparisons.atlas.criterion.held_out`, never used for a fit) and, given a ``sample``
+    (:func:`comparisons.atlas.heldout.sample`), the held-out scenes off the grid. Returns
+    ``{(powder, name): [(label, marker style, [(T, y), ...])]}`` (SI)."""
+    from .criterion import held_out
+
+    out = {}
+    for p in powders:
+        for name, ykey, _ in at.PANELS:
+            mine = [row_coords(r, R0) for r in rows
+                    if r["powder"] == p and name in str(r.get("panels", "")).split(";") and held_out(r)]
+            marks = [("the atlas's held-out points", dict(marker="o", mfc="none", mec="k", ms=6, ls="none"),
+                      [(T, y[AXIS[ykey]]) for T, y in mine])]
+            if sample is not None:
+                coords = [(h.T, {"r_m_R0": h.r_m_R0 * R0, "R_c0_R0": h.R_c0_R0 * R0,
+                                 "fraction": h.fraction * amplitudes[p]}[ykey])
+                          for h in sample if h.powder == p and h.panel == name]
+                marks.append(("held-out scenes off the grid", dict(marker="x", color="m", ms=6, ls="none"),
+                              coords))
+            out[(p, name)] = marks
+    return out
+
+
+def _mark(ax, y, marks):
+    from ..sweeps.plot import human
+
+    for label, style, pts in marks:
+        if pts:
+            T, v = zip(*pts, strict=True)
+            ax.plot(human("pulse.period", np.array(T)), human(y, np.array(v)), label=label, **style)
+
+
+def plot_maps(source, powders, directory, panels, marks=None, dpi=100):
+    """One figure per powder and panel (of ``panels``, names): the three causes (1 % and 5 %
+    contours), the FE porosity spread and the dominant cause, from ``source`` (:func:`store_source`,
+    :func:`table_source`); ``marks``: :func:`marks_of`, drawn on every map. Returns the file names."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -40,30 +132,29 @@ def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
     from ..errors import BadInput
-    from ..sweeps.plot import grid, human, label, plot_map, points
+    from ..sweeps.plot import grid, human, label, plot_map
 
     files = []
     for p in powders:
-        for k, (name, ykey, fixed) in enumerate(at.PANELS):
+        for k, panel in enumerate(at.PANELS):
+            name, ykey, _ = panel
             if name not in panels:
                 continue
             y = AXIS[ykey]
-            where = {"powder.name": p, **_where(fixed, amplitudes[p])}
+            mine = (marks or {}).get((p, name), [])
             fig, axs = plt.subplots(1, 5, figsize=(24, 4.4))
             try:
                 for ax, c in zip(axs[:3], CAUSES, strict=True):
-                    pts = points(store_path, ("pulse.period", y), f"rel_diff_{c}", at.POINT, where, case_keys)
-                    cs = plot_map(ax, pts, "pulse.period", y, f"rel_diff_{c}",
+                    cs = plot_map(ax, source(p, panel, f"rel_diff_{c}"), "pulse.period", y, f"rel_diff_{c}",
                                   contours=[-0.05, -THRESHOLD, THRESHOLD, 0.05], center=0.0)
                     fig.colorbar(cs, ax=ax, label="part of (FE - lumped) / lumped")
+                    _mark(ax, y, mine)
                     ax.set_title(f"{p}, {name}: {c}", fontsize=9)
-                pts = points(store_path, ("pulse.period", y), "theta_spread", at.POINT, where, case_keys)
-                cs = plot_map(axs[3], pts, "pulse.period", y, "theta_spread", contours=[0.01, 0.05],
-                              cmap="magma_r", percent=False)
+                cs = plot_map(axs[3], source(p, panel, "theta_spread"), "pulse.period", y, "theta_spread",
+                              contours=[0.01, 0.05], cmap="magma_r", percent=False)
                 fig.colorbar(cs, ax=axs[3], label="FE theta_max - theta_min (train)")
                 axs[3].set_title(f"{p}, {name}: FE porosity spread", fontsize=9)
-                pts = points(store_path, ("pulse.period", y), "dominant_code", at.POINT, where, case_keys)
-                xs, ys, Z = grid(pts)
+                xs, ys, Z = grid(source(p, panel, "dominant_code"))
                 X, Y = human("pulse.period", xs), human(y, ys)
                 cmap = ListedColormap(COLOURS)
                 axs[4].pcolormesh(_edges(X, True), _edges(Y, at_log(Y)), np.ma.masked_invalid(Z), cmap=cmap,
@@ -73,14 +164,17 @@ def plot_maps(store_path, powders, amplitudes, case_keys, directory, panels):
                     axs[4].set_yscale("log")
                 axs[4].set_xlabel(label("pulse.period"))
                 axs[4].set_ylabel(label(y))
+                _mark(axs[4], y, mine)
                 handles = [plt.Rectangle((0, 0), 1, 1, color=col) for col in COLOURS]
-                axs[4].legend(handles, at.DOMINANT, fontsize=7, loc="best")
+                extra, names = axs[4].get_legend_handles_labels()
+                axs[4].legend(handles + extra, list(at.DOMINANT) + names, fontsize=7, loc="best")
                 axs[4].set_title(f"{p}, {name}: dominant cause", fontsize=9)
             except BadInput as err:
                 axs[0].text(0.5, 0.5, str(err), ha="center", transform=axs[0].transAxes, wrap=True)
-            fig.tight_layout()
+            # fixed margins, not tight_layout (which doubled the time of a figure)
+            fig.subplots_adjust(left=0.035, right=0.985, bottom=0.13, top=0.92, wspace=0.42)
             f = f"atlas_{k}_{p}.png"
-            outputs.save_figure(fig, Path(directory) / f, dpi=100)
+            outputs.save_figure(fig, Path(directory) / f, dpi=dpi)
             plt.close(fig)
             files.append(f)
     return files
@@ -130,7 +224,7 @@ def plot_collapse(rows, crit, directory):
         ax.set_xlabel(coord_name(gs[0]))
         ax.set_ylabel(coord_name(gs[1]))
         extra = f" (at the median {coord_name(gs[2])})" if len(gs) > 2 else ""
-        ax.set_title(f"{c}: the 1 % boundary{extra}; held-out misclassified "
+        ax.set_title(f"{c}: the 1 % boundary{extra};\nheld-out misclassified "
                      f"{100 * b['misclassified_test']:.1f} %", fontsize=8)
         ax = axs[1, j]
         s = score(b, *X)
@@ -144,7 +238,7 @@ def plot_collapse(rows, crit, directory):
         ax.set_ylabel(f"|{c} part|")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.07, top=0.95, wspace=0.3, hspace=0.28)
     outputs.save_figure(fig, Path(directory) / "atlas_collapse.png", dpi=100)
     plt.close(fig)
     return "atlas_collapse.png"
