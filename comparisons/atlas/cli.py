@@ -69,10 +69,6 @@ def add_parser(sub):
     a = sub.add_parser("atlas", help="the shipped validity atlas of the lumped model (the atlas's own grid; "
                                      "writes atlas.csv and criterion.json into --data-dir too)")
     _options(a, "it writes", "out/atlas", grid_options=False)
-    a.add_argument("--report-only", action="store_true",
-                   help="run nothing: draw the maps (each cause with its 1 %% and 5 %% contours, the "
-                        "dominant cause, the held-out points marked) and the collapse from the shipped "
-                        "data in --data-dir (checked against its checksums) into --out")
     a.set_defaults(atlas=True, periods=None, rods=None, shells=None, fractions=None)
     return p
 
@@ -97,6 +93,10 @@ def _options(p, writes, default_out, grid_options):
                    help=f"powder elements of the finer mesh across a thick layer (the coarser has half; "
                         f"default {at.ELEMENTS_POWDER})")
     p.add_argument("--figures", action="store_true", help="also points on the paper's curves (Figs. 2-6)")
+    p.add_argument("--report-only", action="store_true",
+                   help="(the atlas) run nothing: draw the maps (each cause with its 1 %% and 5 %% contours, "
+                        "the dominant cause, the held-out points marked) and the collapse from the shipped "
+                        "data in --data-dir (checked against its checksums) into --out")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
@@ -138,7 +138,11 @@ def _powders(args, known, what="built-in"):
 def main(args):
     from lumped.powders import POWDERS
 
-    if getattr(args, "report_only", False):
+    if args.report_only:
+        if not args.atlas:
+            raise BadInput("--report-only draws the shipped atlas: give --atlas too (or: atlas "
+                           "--report-only)")
+        grid(args)  # the grid options are refused with it as with --atlas
         return report_only(args)
     periods, rods, shells, fractions = grid(args)
     powders = _powders(args, POWDERS)

@@ -84,12 +84,19 @@ def test_the_maps_values_are_the_shipped_tables():
 
 @pytest.mark.parametrize("args, what", [(["--store", "s.sqlite"], "--report-only runs nothing: drop --store"),
                                         (["--figures"], "drop --figures"),
-                                        (["--powders", "am"], "unknown powder 'am' (did you mean 'AM'?)")])
+                                        (["--powders", "am"], "unknown powder 'am' (did you mean 'AM'?)"),
+                                        (["--periods", "10"], "drop --periods")])
 def test_report_only_refuses_what_it_cannot_do(args, what, tmp_path, capsys):
     out = tmp_path / "maps"
-    code, _, err = call(capsys, ["comparisons", "atlas", "--report-only", "--out", str(out), *args])
+    command = ["uniformity", "--atlas"] if "--periods" in args else ["atlas"]
+    code, _, err = call(capsys, ["comparisons", *command, "--report-only", "--out", str(out), *args])
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1 and what in err, err
     assert not out.exists()
+
+
+def test_report_only_is_of_the_atlas(tmp_path, capsys):
+    code, _, err = call(capsys, ["comparisons", "uniformity", "--report-only", "--out", str(tmp_path / "m")])
+    assert code == 2 and "--report-only draws the shipped atlas: give --atlas" in err, err
 
 
 def test_damaged_data_are_refused_naming_the_file(tmp_path, capsys):
