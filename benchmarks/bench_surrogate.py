@@ -10,6 +10,8 @@ coordinates (the six groups of :mod:`lumped.groups`, standardized over the atlas
 2. the atlas's own held-out points (:func:`comparisons.atlas.criterion.held_out`: a fixed quarter,
    never used for a fit) predicted from the other three quarters (the GP's hyperparameters fitted on
    those too);
+   and, where ``benchmarks/data/heldout_points.csv`` exists (``benchmarks/heldout_points.py``), the
+   held-out scenes off the grid predicted from the whole atlas;
 3. the cost of one estimate (one scene, the three parts): the best of repeated calls in this process,
    against the shipped compiled estimate; and ``lumped.validity.validity`` end to end.
 
@@ -100,14 +102,14 @@ def rbf(kernel, smoothing=0.0, neighbors=None):
     return fit
 
 
-def fit_gp(P, V, restarts=1):
+def fit_gp(P, V, restarts=0):
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
     models = []
     for y in V:
-        k = (ConstantKernel(1e-3, (1e-8, 1.0)) * Matern(np.ones(P.shape[1]), (1e-2, 1e2), nu=1.5)
-             + WhiteKernel(1e-6, (1e-12, 1e-2)))
+        k = (ConstantKernel(1.0, (1e-3, 1e3)) * Matern(np.ones(P.shape[1]), (1e-2, 1e3), nu=1.5)
+             + WhiteKernel(1e-4, (1e-10, 1.0)))  # on the normalized values
         gp = GaussianProcessRegressor(k, normalize_y=True, n_restarts_optimizer=restarts, random_state=0)
         models.append(gp.fit(P, y))
 
@@ -197,6 +199,47 @@ def held_out_test(arrays, method):
     return scores(np.hstack(est), np.hstack(meas), None if np.isnan(w).all() else w)
 
 
+HELD_OUT_CSV = ROOT / "benchmarks" / "data" / "heldout_points.csv"
+
+
+def offgrid_arrays(path=HELD_OUT_CSV):
+    """Per powder ``(F, V)`` of the held-out scenes off the grid run as atlas points
+    (``benchmarks/heldout_points.py``; None where that file is missing)."""
+    import csv
+
+    if not Path(path).exists():
+        return None
+    data = read(DATA)
+    prov, crit = data.provenance, data.criterion
+    R0 = float(prov.get("R0", 10e-3))
+    with open(path, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
+    out = {}
+    for name, d in prov["powders"].items():
+        pw = powder_from_dict(d)
+        mine = [r for r in rows if r["powder"] == name]
+        F = np.array([[features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw,
+                                       float(r["p_m"]), float(r["T"]), crit["p_m0_star"][name]))[k]
+                       for k in GROUPS] for r in mine])
+        out[name] = (F, np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES]))
+    return out
+
+
+def offgrid_test(arrays, off, method):
+    """The held-out scenes off the grid predicted from the whole atlas (standardized over it)."""
+    allF = np.vstack([F for F, _, _ in arrays.values()])
+    est, meas, widths = [], [], []
+    for name, (F, V, _) in arrays.items():
+        Fo, Vo = off[name]
+        _, P, Z = standardize(allF, F, Fo)
+        e, w = method(P, V)(Z)
+        est.append(e)
+        meas.append(Vo)
+        widths.append(np.full(len(Z), np.nan) if w is None else w)
+    w = np.concatenate(widths)
+    return scores(np.hstack(est), np.hstack(meas), None if np.isnan(w).all() else w)
+
+
 def cost(arrays, method, repeats):
     """The best time of one estimate (one point, the three parts) of a method fitted on a powder."""
     F, V, _ = next(iter(arrays.values()))
@@ -244,6 +287,8 @@ def main(argv=None):
     methods = {k: f for k, f in METHODS.items()
                if not ("gp" in skip and k.startswith("GP")) and not ("rbf" in skip and k.startswith("RBF"))}
     arrays = atlas_arrays()
+    off = offgrid_arrays()
+    n_off = 0 if off is None else sum(V.shape[1] for _, V in off.values())
     n = sum(V.shape[1] for _, V, _ in arrays.values())
     nh = sum(int(h.sum()) for _, _, h in arrays.values())
     print(f"the shipped atlas: {n} points ({', '.join(arrays)}), {nh} held out; coordinates: the six groups, "
@@ -258,6 +303,7 @@ def main(argv=None):
         c0 = time.process_time()
         test = held_out_test(arrays, f)
         t_test = time.process_time() - c0
+        off_s = None if off is None else offgrid_test(arrays, off, f)
         t1 = cost(arrays, f, args.repeats if not name.startswith("GP") else max(20, args.repeats // 20))
         base = t1 if base is None else base
         print(f"{name}")
@@ -265,6 +311,8 @@ def main(argv=None):
             print(head)
         print(f"  leave-one-out ({n}):  {fmt(loo)}   ({t_loo:.1f} s CPU)")
         print(f"  held-out ({nh}):      {fmt(test)}   ({t_test:.1f} s CPU)")
+        if off_s is not None:
+            print(f"  off the grid ({n_off}):   {fmt(off_s)}")
         print(f"  one estimate: {1e3 * t1:.4f} ms (x{t1 / base:.1f} the shipped one)")
     t_v = validity_call(args.repeats)
     print(f"lumped.validity.validity, end to end (default scene, shipped estimate): {1e3 * t_v:.4f} ms")

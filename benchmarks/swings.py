@@ -252,7 +252,7 @@ def plot(rows, path):
 
 def todo_list(args):
     """``[(point, T s, elements)]``: the main scan over ``--span``, the other points over the same
-    span of ``period_wave``, the checks on the finer mesh."""
+    span of ``period_wave``, the checked periods on the scan's mesh and on the one twice as fine."""
     from lumped.powders import POWDERS as P
 
     lo, hi = (float(x) * 1e-6 for x in args.span.split(","))
@@ -266,7 +266,9 @@ def todo_list(args):
     for name in args.points.split(","):
         f = transit(*POINTS[name]) / t0
         out += [(name, float(T) * f, args.elements) for T in np.geomspace(lo, hi, args.periods)]
-    out += [("main", float(x) * 1e-6, 2 * args.elements) for x in args.check.split(",") if x.strip()]
+    checks = [float(x) * 1e-6 for x in args.check.split(",") if x.strip()]
+    # the checked periods on both meshes: the finer is compared with the scan's at the same period
+    out += [("main", T, n) for T in checks for n in (args.elements, 2 * args.elements)]
     return out
 
 
