@@ -132,13 +132,16 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     """Run what the split of ``scene`` needs (module docstring); returns a :class:`Split`.
 
     ``levels`` FE meshes refined by 2, the finest with ``finest`` powder elements (default the
-    scene's own mesh); ``quick``: no stiff-limit runs (the uniformity and elastic parts are then
-    None); ``scales``: the elastic scales of :data:`STIFF_SCALES`; ``progress``: a callable
-    ``progress(label)`` called before each FE run; ``max_steps``, ``max_work``: a run estimated
-    above ``max_steps`` steps to its time cap or ``max_work`` element-steps to its expected end is
-    refused (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone)."""
+    scene's own mesh, or where that is automatic and too coarse for the levels, the least that is:
+    :func:`comparisons.crosscheck.runs.ladder_finest`); ``quick``: no stiff-limit runs (the
+    uniformity and elastic parts are then None); ``scales``: the elastic scales of
+    :data:`STIFF_SCALES`; ``progress``: a callable ``progress(label)`` called before each FE run;
+    ``max_steps``, ``max_work``: a run estimated above ``max_steps`` steps to its time cap or
+    ``max_work`` element-steps to its expected end is refused
+    (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone)."""
     lim = runs.limits(max_steps, max_work)
-    notes = []
+    finest, note = runs.ladder_finest(scene, levels, finest)
+    notes = [note] if note else []
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)

@@ -56,13 +56,14 @@ def main(args):
     from fem.refine import check_levels
     from lumped.scene import with_overrides
 
-    top = scene if args.elements is None else with_overrides(scene, {"fem.elements_powder": args.elements})
+    from .runs import TrainRefused, ladder_finest, plans_of
+
+    finest = ladder_finest(scene, args.levels, args.elements)[0]  # a thin layer's automatic mesh: raised
+    top = scene if finest is None else with_overrides(scene, {"fem.elements_powder": finest})
     check_levels(top, args.levels, finest=True, command="crosscheck")  # before anything is written
     rep.check_out_dir(args.out, "comparisons crosscheck")
-    from .runs import TrainRefused, plans_of
-
     try:  # every level estimated (and refused above the FE's limits) before --out is made
-        plans_of(scene, args.levels, None, args.elements, args.max_steps, args.max_work)
+        plans_of(scene, args.levels, None, finest, args.max_steps, args.max_work)
     except TrainRefused:
         pass  # an endless train the FE cannot run: the split runs a finite one, planned as it goes
     directory = rep.out_dir(args.out, "comparisons crosscheck")

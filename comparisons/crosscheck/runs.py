@@ -149,6 +149,27 @@ def limits(max_steps=None, max_work=None):
             MAX_WORK_OPTION(MAX_WORK if max_work is None else max_work))
 
 
+def ladder_finest(scene, levels, finest=None):
+    """``(finest, note)``: the powder elements of a ladder's finest level. ``finest`` if given, else
+    the scene's own mesh (None), except where that is the automatic mesh and too coarse for
+    ``levels`` levels refined by 2 (a thin layer's automatic mesh has a few elements; the coarsest
+    level needs :data:`fem.refine.MIN_LEVEL_ELEMENTS`): then the least that is, with a note saying
+    so (never beyond :data:`fem.mesh.N_POWDER`, a thick layer's). A mesh set in the scene
+    (``fem.elements_powder``) is kept, and refused as before where too coarse
+    (:func:`fem.refine.check_levels`)."""
+    from fem.mesh import N_POWDER
+    from fem.model import element_counts
+    from fem.refine import MIN_LEVEL_ELEMENTS
+
+    if finest is not None or scene.fem.elements_powder is not None:
+        return finest, None
+    own, need = element_counts(scene)[0], MIN_LEVEL_ELEMENTS * 2 ** (levels - 1)
+    if own >= need or need > N_POWDER:  # beyond a thick layer's automatic mesh: refused as before
+        return None, None
+    return need, (f"The scene's automatic mesh has {own} powder elements, fewer than {levels} levels refined "
+                  f"by 2 need: the finest level has {need} (fem.elements_powder).")
+
+
 def plans_of(scene, levels, lumped, finest=None, max_steps=None, max_work=None):
     """The run plans of ``levels`` meshes refined by 2, the finest with ``finest`` powder elements or
     the scene's own mesh (:func:`fem.refine.refined_plans`; the lumped result passed in; a level

@@ -239,3 +239,29 @@ def test_the_stiff_search_ends_at_the_last_scale_whose_ladder_is_allowed():
     assert "elastic scale 100 is refused" in sp.stiff_limit.why and "--max-steps" in sp.stiff_limit.why
     assert any("stiff limit is not shown" in n for n in sp.notes)
     assert sp.parts()["uniformity"][0] is not None
+
+
+def test_a_thin_layers_automatic_mesh_is_raised_to_the_least_ladder():
+    """A thin layer inside the atlas's domain (r_m/R0 0.99) has an automatic mesh of a few powder
+    elements: crosscheck's three levels refused it ('would leave the coarsest with 1.75'). Its
+    finest level now has the least a ladder of three needs (8: the coarsest 2), with a note; a mesh
+    the scene sets is kept (and refused as before where too coarse)."""
+    from comparisons.crosscheck.runs import ladder_finest, plans_of
+    from fem.model import element_counts
+    from fem.refine import MIN_LEVEL_ELEMENTS
+    from fem.settings import scene_from_dict
+    from lumped.scene import with_overrides
+
+    raw = {"geometry": {"rod_radius": 9.9e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
+           "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "period": 29e-6, "cycles": 1}}
+    scene = scene_from_dict(raw)
+    own = element_counts(scene)[0]
+    assert own < MIN_LEVEL_ELEMENTS * 4
+    finest, note = ladder_finest(scene, 3)
+    assert finest == MIN_LEVEL_ELEMENTS * 4 and f"has {own} powder elements" in note
+    assert [p.elements_powder for p in plans_of(scene, 3, None, finest)] == [2, 4, 8]
+    assert ladder_finest(scene, 3, finest=12) == (12, None)
+    assert ladder_finest(scene, 2) == ((None, None) if own >= 4 else (4, ladder_finest(scene, 2)[1]))
+    fixed = with_overrides(scene, {"fem.elements_powder": own})
+    assert ladder_finest(fixed, 3) == (None, None)
+    assert ladder_finest(make_fem_scene(), 8) == (None, None)  # 256 > a thick layer's 200: refused as before
