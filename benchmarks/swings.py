@@ -13,7 +13,9 @@ Two more points (:data:`POINTS`: another amplitude, a thicker rod) over the same
 each row records the lumped model's stops in the pulse (``stops``), the stiff FE run's phases of
 inward motion of the powder's outer radius, both models' ``t_compacted`` and the groups of
 :mod:`lumped.groups`: what the write-up in docs/results.md ("The uniformity part's swings with the
-period") explains the swings with.
+period") explains the swings with. Last (printed), the lumped model's cusps (the minima of its
+one-pulse ``rho_end(T)``) at each point over 50-400 us, 400 periods (:func:`lumped_cusps`: the
+lumped model alone, about a second), and their spacing in compaction-wave transit times.
 
 The cost is estimated before anything runs (the FE's estimates, :mod:`fem.cost`, of every run the
 split may need: the one-pulse ladder and, as an upper bound, the stiff ladder at every elastic
@@ -272,6 +274,30 @@ def todo_list(args):
     return out
 
 
+def lumped_cusps(name, lo=50e-6, hi=400e-6, n=400):
+    """The periods (us) of the lumped model's one-pulse ``rho_end(T)`` minima (its cusps) at the
+    point ``name``, from ``n`` periods log-spaced over ``[lo, hi]`` (the lumped model alone: about
+    a second), and the compaction wave's transit time ``h0 sqrt(rho0 / p_m)`` (us)."""
+    from lumped.solver import solve
+
+    rod, fraction = POINTS[name]
+    Ts = np.geomspace(lo, hi, n)
+    rho = np.array([solve(scene_at(T, at.ELEMENTS_POWDER, rod, fraction)).rho_end for T in Ts])
+    i = [k for k in range(1, n - 1) if rho[k] < rho[k - 1] and rho[k] <= rho[k + 1]]
+    pw = POWDERS[POWDER]
+    transit = (1 - rod) * at.R0 * math.sqrt(pw.rho0 / (fraction * p_m0_star()))
+    return Ts[i] * 1e6, transit * 1e6
+
+
+def print_cusps():
+    for name in POINTS:
+        T, tr = lumped_cusps(name)
+        d = np.diff(T)
+        print(f"{name}: the lumped model's cusps at T = {', '.join(f'{x:.1f}' for x in T)} us, "
+              f"{', '.join(f'{x:.1f}' for x in d)} us apart ({', '.join(f'{x / tr:.2f}' for x in d)} "
+              f"transit times h0 sqrt(rho0/p_m) = {tr:.2f} us)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=int, default=40, help="periods per point (default %(default)s)")
@@ -316,6 +342,7 @@ def main(argv=None):
     rows = read_rows(args.csv)
     plot(rows, args.png)
     print(f"written: {args.png} ({len(rows)} rows of {args.csv})")
+    print_cusps()
     return 0
 
 
