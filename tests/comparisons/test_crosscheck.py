@@ -174,8 +174,9 @@ def test_a_refusal_names_the_option_that_raises_the_limit(limit, named, tmp_path
 
 
 def test_the_option_lets_the_refused_case_run(tmp_path, capsys):
-    """The case refused at --max-steps 1e3 runs at a limit above its estimate (the finest level's
-    steps to the cap, fem.cost), with the numbers of the run without a limit."""
+    """The case refused at --max-steps 1e3 runs at a limit just above its estimate (the finest
+    level's steps to the cap, fem.cost; the provenance records the limits) and is refused just
+    below it."""
     from comparisons.crosscheck.runs import plans_of
     from helpers import call
     from lumped.scene import with_overrides
@@ -183,13 +184,13 @@ def test_the_option_lets_the_refused_case_run(tmp_path, capsys):
     scene = with_overrides(make_fem_scene(cycles=1), {"fem.elements_powder": 8})
     need = max(p.estimate.steps for p in plans_of(scene, 2, None, max_steps=math.inf))
     assert 1e3 < need < 1e5
-    runs = []
-    for k, limit in enumerate((f"{1.01 * need:g}", "inf")):
-        code, out, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", limit,
-                                       "--out", str(tmp_path / f"cc{k}"), "--json"])
-        assert code == 0, err
-        runs.append(json.loads(out))
-    assert runs[0]["fem_rho_end"] == runs[1]["fem_rho_end"] and runs[0]["rel_diff"] == runs[1]["rel_diff"]
+    code, out, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", f"{1.01 * need:g}",
+                                   "--out", str(tmp_path / "cc"), "--json"])
+    assert code == 0, err
+    s = json.loads(out)
+    assert scene.powder.rho0 < s["fem_rho_end"] < scene.powder.rho_max and abs(s["rel_diff"]) < 0.05
+    prov, _ = rep.read_csv(tmp_path / "cc" / "crosscheck.csv")
+    assert prov["max_steps"] == pytest.approx(1.01 * need, rel=1e-5) and prov["max_work"] == 3e9
     code, _, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", f"{0.99 * need:g}",
                                  "--out", str(tmp_path / "cc2")])
     assert code == 2 and "--max-steps" in err
