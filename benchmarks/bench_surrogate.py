@@ -240,6 +240,29 @@ def offgrid_test(arrays, off, method):
     return scores(np.hstack(est), np.hstack(meas), None if np.isnan(w).all() else w)
 
 
+def calibrated_spread(arrays, off, levels=(0.9, 0.95)):
+    """The shipped ``spread`` made an interval of stated coverage (split conformal): the ratios
+    ``|estimate - measured| / spread`` of the total at the held-out quarter (from an atlas of the
+    other three), their quantile at each level the factor; ``[(level, factor, coverage off the
+    grid of factor x spread from the whole atlas)]``."""
+    trainF = np.vstack([F[~h] for F, _, h in arrays.values()])
+    allF = np.vstack([F for F, _, _ in arrays.values()])
+    r_cal, r_off = [], []
+    for name, (F, V, h) in arrays.items():
+        _, P, Z = standardize(trainF, F[~h], F[h])
+        e, w = fit_idw(P, V[:, ~h])(Z)
+        r_cal += list(np.abs(e.sum(axis=0) - V[:, h].sum(axis=0)) / np.maximum(w, 1e-12))
+        Fo, Vo = off[name]
+        _, P, Z = standardize(allF, F, Fo)
+        e, w = fit_idw(P, V)(Z)
+        r_off += list(np.abs(e.sum(axis=0) - Vo.sum(axis=0)) / np.maximum(w, 1e-12))
+    out = []
+    for q in levels:
+        c = float(np.quantile(r_cal, q))
+        out.append((q, c, float(np.mean(np.array(r_off) <= c))))
+    return out
+
+
 def cost(arrays, method, repeats):
     """The best time of one estimate (one point, the three parts) of a method fitted on a powder."""
     F, V, _ = next(iter(arrays.values()))
@@ -314,6 +337,10 @@ def main(argv=None):
         if off_s is not None:
             print(f"  off the grid ({n_off}):   {fmt(off_s)}")
         print(f"  one estimate: {1e3 * t1:.4f} ms (x{t1 / base:.1f} the shipped one)")
+    if off is not None:
+        for q, c, cov in calibrated_spread(arrays, off):
+            print(f"the shipped spread calibrated on the held-out quarter at {100 * q:.0f} %: x{c:.2f}; it "
+                  f"covers {100 * cov:.1f} % of the {n_off} scenes off the grid")
     t_v = validity_call(args.repeats)
     print(f"lumped.validity.validity, end to end (default scene, shipped estimate): {1e3 * t_v:.4f} ms")
 
