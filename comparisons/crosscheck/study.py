@@ -96,7 +96,8 @@ ELEMENTS = Number("elements", 4, 1e9, integer=True, why="powder elements of the 
 
 
 def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progress: bool = False,
-               quick: bool = False) -> CrossCheck:
+               quick: bool = False, max_steps: float | None = None,
+               max_work: float | None = None) -> CrossCheck:
     """Run the comparison (see the module docstring): the lumped model once, the FE on ``levels``
     meshes, and the runs that split the difference by cause.
 
@@ -107,11 +108,20 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
     levels : int
         FE meshes, refined by 2, the finest ``finest``.
     finest : int, optional
-        Powder elements of the finest mesh (default: the scene's own mesh).
+        Powder elements of the finest mesh (default: the scene's own mesh; a thin layer's automatic
+        mesh too coarse for ``levels`` is raised to the least that is,
+        :func:`comparisons.crosscheck.runs.ladder_finest`).
     progress : bool
         A progress bar of the FE runs on stderr.
     quick : bool
         Leave the stiff limit out (``split.dominant_cause`` is then ``None``).
+    max_steps : float, optional
+        Refuse an FE run estimated above this many steps to its time cap (default: no limit; the
+        runs end by their end rule long before the cap).
+    max_work : float, optional
+        Refuse an FE run estimated above this many element-steps of work to its expected end
+        (default 3e9, :data:`fem.cost.MAX_WORK`); both read by the one number reader
+        (:func:`comparisons.crosscheck.runs.limits`).
 
     Returns
     -------
@@ -131,7 +141,10 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
     ...       f"{100 * cc.rel_diff:+.2f} % +- {100 * cc.rel_err:.2f} %, {cc.split.dominant_cause}")
     lumped 2908.2, FE 2918.0 kg/m^3: +0.34 % +- 0.20 %, uniformity
     """
+    from .runs import limits
+
     levels, finest = LEVELS(levels), ELEMENTS.optional(finest)
+    max_steps, max_work = limits(max_steps, max_work)
     if not isinstance(scene, Scene):
         from base.errors import InputError
 
@@ -144,7 +157,8 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         bar.update(1)
 
     try:
-        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick)
+        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick,
+                          max_steps=max_steps, max_work=max_work)
     finally:
         bar.close()
     return CrossCheck(sp, sp.lumped_runtime_s)

@@ -152,3 +152,117 @@ def test_levels_the_mesh_cannot_support_are_refused_before_anything_runs(args, w
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error: crosscheck: ") and err.count("\n") == 1, err
     assert what in err and not out.exists()
+
+
+SMALL = ["--elements", "8", "--levels", "2", "--set", "pulse.cycles=1", "--quick"]
+
+
+@pytest.mark.parametrize("limit, named", [(["--max-steps", "1e3"], "more than --max-steps 1e+03"),
+                                          (["--max-work", "100"], "more than --max-work 100 element-steps"),
+                                          (["--max-steps", "0"], "--max-steps"),
+                                          (["--max-work", "nan"], "--max-work")])
+def test_a_refusal_names_the_option_that_raises_the_limit(limit, named, tmp_path, capsys):
+    """crosscheck refused scenes with '... more than --max-steps 2e+07 ...; raise the limit' and had no
+    such option: the limits it names are its options (read by the number reader: 0 and nan are
+    refused), and a refused run writes nothing."""
+    from helpers import call
+
+    out = tmp_path / "cc"
+    code, _, err = call(capsys, ["comparisons", "crosscheck", *SMALL, *limit, "--out", str(out)])
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
+    assert named in err and not out.exists()
+
+
+def test_the_option_lets_the_refused_case_run(tmp_path, capsys):
+    """The case refused at --max-steps 1e3 runs at a limit just above its estimate (the finest
+    level's steps to the cap, fem.cost; the provenance records the limits) and is refused just
+    below it."""
+    from comparisons.crosscheck.runs import plans_of
+    from helpers import call
+    from lumped.scene import with_overrides
+
+    scene = with_overrides(make_fem_scene(cycles=1), {"fem.elements_powder": 8})
+    need = max(p.estimate.steps for p in plans_of(scene, 2, None, max_steps=math.inf))
+    assert 1e3 < need < 1e5
+    code, out, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", f"{1.01 * need:g}",
+                                   "--out", str(tmp_path / "cc"), "--json"])
+    assert code == 0, err
+    s = json.loads(out)
+    assert scene.powder.rho0 < s["fem_rho_end"] < scene.powder.rho_max and abs(s["rel_diff"]) < 0.05
+    prov, _ = rep.read_csv(tmp_path / "cc" / "crosscheck.csv")
+    assert prov["max_steps"] == pytest.approx(1.01 * need, rel=1e-5) and prov["max_work"] == 3e9
+    code, _, err = call(capsys, ["comparisons", "crosscheck", *SMALL, "--max-steps", f"{0.99 * need:g}",
+                                 "--out", str(tmp_path / "cc2")])
+    assert code == 2 and "--max-steps" in err
+
+
+def test_the_limits_follow_the_expected_end_not_the_cap():
+    """A thin layer's stiff-limit run (r_m/R0 0.977, elastic scale 1e3, the crosscheck's finest mesh):
+    its cap lies ~10 expected ends out, so its steps to the cap exceed the FE's default step limit
+    (fem.prepare refuses it) while its work to the expected end is ~1e-3 of the work limit: the
+    crosscheck's defaults judge it by that work and plan it."""
+    import fem
+    from base.errors import InputError
+    from comparisons.crosscheck.runs import MAX_WORK, plans_of
+    from fem.cost import MAX_STEPS
+    from fem.settings import scene_from_dict
+    from lumped.scene import with_overrides
+
+    raw = {"geometry": {"rod_radius": 9.77e-3, "powder_radius": 10e-3, "shell_radius": 10e-3},
+           "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "period": 60e-6, "cycles": 1}}
+    top = plans_of(scene_from_dict(raw), 3, None)[-1]
+    stiff = with_overrides(top.scene, {"fem.elastic_scale": 1e3, "fem.integrator": top.integrator})
+    with pytest.raises(InputError, match="more than --max-steps"):
+        fem.prepare(stiff)
+    plan = plans_of(stiff, 3, None)[-1]  # the crosscheck's defaults
+    est = plan.estimate
+    assert est.steps > MAX_STEPS and est.t_max > 5 * est.t_expected
+    assert est.work < 1e-2 * MAX_WORK
+
+
+def test_the_stiff_search_ends_at_the_last_scale_whose_ladder_is_allowed():
+    """A step limit between the stiff ladder's finest levels at elastic scales 10 and 100 (whose steps
+    grow as sqrt(scale)): the split still completes, its stiff limit at 10, not shown converged, the
+    reason naming the refused scale and the option (before, the refusal of the finer level ended the
+    cross-check)."""
+    from comparisons.crosscheck.causes import split
+    from comparisons.crosscheck.runs import plans_of
+    from lumped.scene import with_overrides
+
+    scene = with_overrides(make_fem_scene(cycles=1), {"fem.elements_powder": 8})
+    top = plans_of(scene, 2, None)[-1]
+    same = {"fem.integrator": top.integrator}
+    steps = [plans_of(with_overrides(top.scene, {"fem.elastic_scale": s, **same}), 1, None)[-1].estimate.steps
+             for s in (10.0, 100.0)]
+    assert steps[1] / steps[0] == pytest.approx(math.sqrt(10), rel=0.05)
+    sp = split(scene, levels=2, max_steps=math.sqrt(steps[0] * steps[1]))
+    assert sp.stiff_limit.scale == 10.0 and not sp.stiff_limit.converged
+    assert "elastic scale 100 is refused" in sp.stiff_limit.why and "--max-steps" in sp.stiff_limit.why
+    assert any("stiff limit is not shown" in n for n in sp.notes)
+    assert sp.parts()["uniformity"][0] is not None
+
+
+def test_a_thin_layers_automatic_mesh_is_raised_to_the_least_ladder():
+    """A thin layer inside the atlas's domain (r_m/R0 0.99) has an automatic mesh of a few powder
+    elements: crosscheck's three levels refused it ('would leave the coarsest with 1.75'). Its
+    finest level now has the least a ladder of three needs (8: the coarsest 2), with a note; a mesh
+    the scene sets is kept (and refused as before where too coarse)."""
+    from comparisons.crosscheck.runs import ladder_finest, plans_of
+    from fem.model import element_counts
+    from fem.refine import MIN_LEVEL_ELEMENTS
+    from fem.settings import scene_from_dict
+    from lumped.scene import with_overrides
+
+    raw = {"geometry": {"rod_radius": 9.9e-3, "powder_radius": 10e-3, "shell_radius": 11e-3},
+           "powder": {"name": "AM"}, "pulse": {"amplitude": 0.5e9, "period": 29e-6, "cycles": 1}}
+    scene = scene_from_dict(raw)
+    own = element_counts(scene)[0]
+    assert own < MIN_LEVEL_ELEMENTS * 4
+    finest, note = ladder_finest(scene, 3)
+    assert finest == MIN_LEVEL_ELEMENTS * 4 and f"has {own} powder elements" in note
+    assert [p.elements_powder for p in plans_of(scene, 3, None, finest)] == [2, 4, 8]
+    assert ladder_finest(scene, 3, finest=12) == (12, None)
+    assert ladder_finest(scene, 2) == ((None, None) if own >= 4 else (4, ladder_finest(scene, 2)[1]))
+    fixed = with_overrides(scene, {"fem.elements_powder": own})
+    assert ladder_finest(fixed, 3) == (None, None)
+    assert ladder_finest(make_fem_scene(), 8) == (None, None)  # 256 > a thick layer's 200: refused as before
