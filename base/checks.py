@@ -125,9 +125,21 @@ class Number:
             return f"must {self._bound(low)} {got}" + (f": {self.why}" if self.why else ""), None
         return None, (int(value) if self.integer and math.isfinite(v) else v)
 
+    def inside(self, v):
+        """Is the float ``v`` finite and within the range? (The reader's fast path: a plain float
+        that passes is read as itself, anything else goes through :meth:`problem`.)"""
+        if v - v != 0.0:  # NaN or an infinity
+            return False
+        lo, hi = self.lo, self.hi
+        if lo is not None and (v <= lo if self.lo_open else v < lo):
+            return False
+        return hi is None or (v < hi if self.hi_open else v <= hi)
+
     def read(self, value, name=None, error=InputError):
         """``value`` checked: a float (an int with ``integer``), or ``error`` naming ``name``
         (default :attr:`name`) and what is allowed."""
+        if isinstance(value, float) and not self.integer and self.inside(value):
+            return float(value)  # the common case, a float within the range: no message built
         what, v = self.problem(value)
         if what is not None:
             raise error(f"{name or self.name} {what}")

@@ -69,14 +69,27 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
-@contextlib.contextmanager
+class _PlainInterrupt:
+    """:func:`plain_interrupt`'s block (a class, not a generator: entered once per compiled call,
+    it costs 0.1 us instead of 1.3)."""
+
+    __slots__ = ()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None and issubclass(exc_type, SystemError) \
+                and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        return False
+
+
+_PLAIN = _PlainInterrupt()
+
+
 def plain_interrupt():
     """Within the block, a Ctrl-C that Python raised inside numba's return path (it comes out as
     a ``SystemError`` caused by the ``KeyboardInterrupt``) is raised as the plain
     ``KeyboardInterrupt`` it is."""
-    try:
-        yield
-    except SystemError as err:
-        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
-            raise KeyboardInterrupt from None
-        raise
+    return _PLAIN

@@ -6,11 +6,23 @@ The reference reuses everything but the integrator: the same compiled right-hand
 the same restart times, the same low-porosity hand-over (10) and creep rule, driven from Python
 with solve_ivp and its event location. Accuracy of both is measured against the compiled kernel
 at rtol 1e-13. Run: python benchmarks/bench_lumped.py
+
+``--baseline REV`` (a git revision, e.g. ``e9e3d52``, main before the pulse bundle) instead times
+the short runs of this tree against ``lumped/`` of that revision (exported to a temporary
+directory as ``lumped_base``; same process, interleaved rounds, CPU time of the process, best
+of): the default scene's run under its own pulse, a run at another amplitude (through
+``Prepared.at``), its summary and result, and a threshold search; the ratios are the measure.
 """
+import argparse
+import importlib
+import inspect
 import math
 import subprocess
 import sys
+import tarfile
+import tempfile
 import time
+from io import BytesIO
 from pathlib import Path
 
 from scipy.integrate import solve_ivp
@@ -102,7 +114,72 @@ def timed(fn, *args, repeat=1):
     return best, out
 
 
+def baseline_package(rev):
+    """Import ``lumped/`` of git revision ``rev`` as the package ``lumped_base`` (a revision whose
+    lumped model stands alone, as ``e9e3d52`` does, or on the ``base`` package of this tree)."""
+    data = subprocess.run(["git", "archive", rev, "lumped"], cwd=ROOT, capture_output=True, check=True).stdout
+    tmp = Path(tempfile.mkdtemp(prefix="lumped_base_"))
+    with tarfile.open(fileobj=BytesIO(data)) as tar:
+        tar.extractall(tmp, filter="data")
+    (tmp / "lumped").rename(tmp / "lumped_base")
+    sys.path.insert(0, str(tmp))
+    return importlib.import_module("lumped_base")
+
+
+def short_runs(lum):
+    """The short runs of the package ``lum`` (this tree's ``lumped`` or a baseline's), each a
+    callable of no arguments: through the bundle where its ``Prepared`` takes one, else by
+    ``(p_m, T)`` (the API before the bundle)."""
+    solver = importlib.import_module(f"{lum.__name__}.solver")
+    threshold = importlib.import_module(f"{lum.__name__}.threshold")
+    sc = importlib.import_module(f"{lum.__name__}.scene").load_scene(ROOT / "scenes" / "default.toml")
+    P = solver.Prepared(sc)
+    old = "p_m" in inspect.signature(P.run).parameters
+    T = sc.pulse.period
+
+    def at(p):
+        return (p, T) if old else (P.at(p, T),)
+
+    def search():
+        return [threshold.p_m0(sc, T=t, rtol=1e-6, prepared=P, guess=1e9) for t in (15e-6, 29e-6, 60e-6)]
+
+    return {"run, the scene's own pulse": lambda: P.run(*((0.5e9, T) if old else ())),
+            "run at 0.6 GPa (Prepared.at)": lambda: P.run(*at(0.6e9)),
+            "summary at 0.6 GPa": lambda: P.summary(*at(0.6e9)),
+            "result, the scene's own pulse": lambda: P.result(*((0.5e9, T) if old else ())),
+            "threshold search, 3 periods": search}
+
+
+def compare(rev, rounds=15):
+    """This tree's short runs against the baseline's (see the module), as ratios."""
+    import lumped
+
+    base, ours = short_runs(baseline_package(rev)), short_runs(lumped)
+    for f in (*base.values(), *ours.values()):  # compile (the baseline: once) or load the cache
+        f()
+    print(f"the lumped model's short runs, this tree against {rev} (CPU time, best of {rounds} interleaved "
+          f"rounds):")
+    for k in ours:
+        n = 3 if k.startswith("threshold") else 200
+        best = {"base": math.inf, "ours": math.inf}
+        for _ in range(rounds):
+            for who, f in (("base", base[k]), ("ours", ours[k])):
+                t0 = time.process_time()
+                for _ in range(n):
+                    f()
+                best[who] = min(best[who], (time.process_time() - t0) / n)
+        unit, scale = ("ms", 1e3) if n == 3 else ("us", 1e6)
+        print(f"  {k:32s} {rev} {best['base'] * scale:8.2f} {unit}, this tree {best['ours'] * scale:8.2f} "
+              f"{unit}: ratio {best['ours'] / best['base']:.3f}")
+
+
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--baseline", metavar="REV", help="time the short runs against lumped/ of REV instead")
+    args = ap.parse_args()
+    if args.baseline:
+        compare(args.baseline)
+        return
     cases = [(scene(), p, T) for p in (0.2e9, 0.5e9, 0.9e9, 1.3e9) for T in (15e-6, 29e-6, 60e-6)]
     cases += [(scene("alpha-AM", r_m=1e-3, R_c0=10e-3), 0.3e9, T) for T in (10e-6, 27.6e-6, 100e-6)]
     refs = {id(s): SolveIvpReference(s) for s, _, _ in cases}

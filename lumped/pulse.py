@@ -71,6 +71,15 @@ def trace(shape, tau, f, p_m, T):
     return Load(shape, float(p_m), float(T), 0.0, math.inf, tau, f, f_after, area, bins, index)
 
 
+_new = tuple.__new__
+
+
+def with_scales(pulse, p_m, T):
+    """``pulse`` at amplitude ``p_m`` and time scale ``T`` (floats): ``pulse._replace(p_m=p_m,
+    T=T)`` at a fifth of its cost (the threshold search and the design make one per run)."""
+    return _new(Load, (pulse[0], p_m, T, *pulse[3:]))
+
+
 def trace_arrays(shape, tau, f):
     """``(f_after, area, bins, index)`` of a trace (see :data:`Load`): as many buckets as points, so
     that a uniformly sampled trace finds its segment in one comparison."""
@@ -161,6 +170,22 @@ def p_c(t, pulse):
             return pulse.p_m * s * s
         return pulse.p_m * s * s * math.exp(pulse.ln_decrement * (t / T))
     return pulse.p_m * trace_fraction(t / pulse.T, pulse)
+
+
+@njit(cache=True, error_model="numpy")
+def _pressures(t, plain):
+    pulse = Load(*plain)
+    out = np.empty(t.size)
+    for i in range(t.size):
+        out[i] = p_c(t[i], pulse)
+    return out
+
+
+def pressures(t, pulse):
+    """:func:`p_c` at the times ``t`` (s, an array), compiled: a trajectory's pressures or a plot's
+    in one call (from Python each call of :func:`p_c` costs microseconds of typing the bundle)."""
+    t = np.asarray(t, dtype=float)
+    return _pressures(np.ascontiguousarray(t.ravel()), tuple(pulse)).reshape(t.shape)
 
 
 @njit(cache=True, error_model="numpy")

@@ -20,7 +20,7 @@ from .hardening import RANGES as HARDENING_RANGES
 from .hardening import hardening_from_dict
 from .keys import REQUIRED, SceneError, key_choice, key_number, key_numbers, key_range, unknown_key
 from .powders import POWDERS, Powder
-from .pulse import SHAPES, TRACES, Load, first_hump_end
+from .pulse import SHAPES, TRACES, Load, first_hump_end, with_scales
 from .trace import VALUE_KEY, Trace, inline_trace, read_trace
 
 
@@ -83,9 +83,9 @@ class Pulse:
         base = self._load
         if p_m is None and T is None:
             return base
-        p_m = base.p_m if p_m is None else AMPLITUDE.named("p_m").read(p_m, error=InputError)
-        T = base.T if T is None else PERIOD.named("T").read(T, error=InputError)
-        return base._replace(p_m=p_m, T=T)
+        p_m = base.p_m if p_m is None else AMPLITUDE.read(p_m, "p_m", InputError)
+        T = base.T if T is None else PERIOD.read(T, "T", InputError)
+        return with_scales(base, p_m, T)
 
     def to_dict(self) -> dict:
         """The pulse's keys as a scene gives them (SI; round-trips through :func:`parse_pulse`)."""
@@ -189,10 +189,19 @@ def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
     return powder_radius * math.sqrt(rho0 / amplitude)
 
 
+def period_in_range(period: float, t_inertial: float, train: bool = True) -> bool:
+    """Is a period (a trace's time scale) at most :data:`PERIOD_RATIO_MAX` inertial times and, for
+    a periodic train (``train``), at least :data:`PERIOD_RATIO_MIN` of one? (:func:`check_period`)"""
+    return period <= PERIOD_RATIO_MAX * t_inertial and (not train or period >= PERIOD_RATIO_MIN * t_inertial)
+
+
 def check_period(period: float, t_inertial: float, what: str, error=SceneError, train: bool = True) -> None:
     """Refuse (``error``) a period (a trace's time scale) beyond :data:`PERIOD_RATIO_MAX` inertial
     times or, for a periodic train (``train``: ``sin2``), below :data:`PERIOD_RATIO_MIN` of one,
-    naming ``what``. A trace shorter than that is an impulse, which a run resolves in one step."""
+    naming ``what`` (:func:`period_in_range`). A trace shorter than that is an impulse, which a run
+    resolves in one step."""
+    if period_in_range(period, t_inertial, train):
+        return
     if period > PERIOD_RATIO_MAX * t_inertial:
         raise error(f"{what} = {period:.6g} s is more than {PERIOD_RATIO_MAX:g} times the motion's inertial "
                     f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: in double precision the run's times "
@@ -211,8 +220,12 @@ def check_pulse(p_m, T, geometry, powder, shape="sin2", what="", error=SceneErro
     and ``pulse.period`` are (:data:`AMPLITUDE_MIN` to :data:`AMPLITUDE_MAX`; a period or a
     trace's time scale against the inertial time, :func:`check_period`); ``what``: how the message names them
     (default the scene keys). Returns ``(p_m, T)`` as floats."""
-    p_m = AMPLITUDE.named(what and f"{what}p_m" or AMPLITUDE.name).read(p_m, error=error)
-    T = PERIOD.named(what and f"{what}T" or PERIOD.name).read(T, error=error)
+    if isinstance(p_m, float) and isinstance(T, float) and AMPLITUDE.inside(p_m) and PERIOD.inside(T) and (
+            shape == "step" or period_in_range(T, inertial_time(geometry.powder_radius, powder.rho0, p_m),
+                                               shape == "sin2")):
+        return float(p_m), float(T)  # the common case, no message built
+    p_m = AMPLITUDE.read(p_m, f"{what}p_m" if what else None, error)
+    T = PERIOD.read(T, f"{what}T" if what else None, error)
     if shape != "step":
         check_period(T, inertial_time(geometry.powder_radius, powder.rho0, p_m),
                      f"{what}T" if what else "scene key 'pulse.period'", error, train=shape == "sin2")

@@ -14,7 +14,7 @@ from base.interrupt import plain_interrupt
 
 from . import copper, kernel, path
 from .compaction_time import t_compacted
-from .pulse import SIN2, STEP, Load, duration, p_c
+from .pulse import SIN2, STEP, Load, duration, pressures, with_scales
 from .scene import Scene
 from .sections import check_pulse, inertial_time
 from .tables import path_tables
@@ -96,18 +96,14 @@ class LumpedResult:
 
 def checked_pulse(method):
     """A :class:`Prepared` method ``f(self, pulse=None, ...)`` whose pulse bundle's amplitude and
-    time scale are checked first, as a scene's are (:func:`lumped.sections.check_pulse`: an
-    ``InputError`` naming them); ``None`` is the scene's own pulse, already checked."""
+    time scale are checked first, as a scene's are (:meth:`Prepared.check`: an ``InputError``
+    naming them); ``None`` is the scene's own pulse, already checked, and so are the bundle
+    :meth:`Prepared.at` made last and the last one checked (no check again: a search runs many)."""
 
     @functools.wraps(method)
     def checked(self, pulse=None, *args, **kwargs):
-        if pulse is not None:
-            if not isinstance(pulse, Load):
-                raise InputError(f"Prepared.{method.__name__}: the pulse must be a lumped.pulse.Load "
-                                 f"(prepared.at(p_m, T) or scene.pulse.load(p_m, T); got "
-                                 f"{type(pulse).__name__})")
-            check_pulse(pulse.p_m, pulse.T, self.scene.geometry, self.scene.powder, self.scene.pulse.shape,
-                        what=f"Prepared.{method.__name__}: ", error=InputError)
+        if pulse is not None and pulse is not self.pulse and pulse is not self._checked:
+            self.check(pulse, f"Prepared.{method.__name__}")
         return method(self, pulse, *args, **kwargs)
 
     return checked
@@ -151,15 +147,33 @@ class Prepared:
                              float(alpha), float(gamma))
         self._par_plain = tuple(self.par)  # what kernel.run_from_python passes
         self.pulse = scene.pulse.load()
+        self._checked = self.pulse  # the last bundle checked (Prepared.check)
+        self._last_setup = (None, None, None)  # Prepared._setup's last bundle
         self.rtol, self.creep_fraction, self.rho0 = float(rtol), float(creep_fraction), float(pw.rho0)
         # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
         self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
         self.max_steps, self.steps = int(max_steps), 0
 
     def at(self, p_m: float, T: float | None = None) -> Load:
-        """The scene's pulse at amplitude ``p_m`` (and time scale ``T``):
-        :meth:`lumped.sections.Pulse.load`."""
-        return self.scene.pulse.load(p_m, T)
+        """The scene's pulse at amplitude ``p_m`` (and time scale ``T``), as
+        :meth:`lumped.sections.Pulse.load` makes it, checked as :meth:`check` checks it."""
+        base = self.pulse
+        p_m, T = check_pulse(p_m, base.T if T is None else T, self.scene.geometry, self.scene.powder,
+                             self.scene.pulse.shape, what="Prepared.at: ", error=InputError)
+        self._checked = pulse = with_scales(base, p_m, T)
+        return pulse
+
+    def check(self, pulse: Load, what: str = "Prepared") -> Load:
+        """``pulse`` if it is a :data:`lumped.pulse.Load` whose amplitude and time scale a scene
+        could give (:func:`lumped.sections.check_pulse`, the period against the inertial time
+        too), else an ``InputError`` naming ``what``; remembered as checked (the last one only)."""
+        if not isinstance(pulse, Load):
+            raise InputError(f"{what}: the pulse must be a lumped.pulse.Load (prepared.at(p_m, T) or "
+                             f"scene.pulse.load(p_m, T); got {type(pulse).__name__})")
+        check_pulse(pulse.p_m, pulse.T, self.scene.geometry, self.scene.powder, self.scene.pulse.shape,
+                    what=f"{what}: ", error=InputError)
+        self._checked = pulse
+        return pulse
 
     def t_nat(self, p_m: float) -> float:
         """The inertial time scale ``R0 sqrt(rho0 / p_m)`` (s; :func:`lumped.sections.inertial_time`)."""
@@ -200,20 +214,33 @@ class Prepared:
         ``FloatingPointError`` (never a silent NaN)."""
         return self._run(self.pulse if pulse is None else pulse, False)[0]
 
+    def _setup(self, pulse, record):
+        """``(pulse, control, start state)`` of a run under ``pulse`` as the kernel takes them
+        (plain tuples of :data:`lumped.pulse.Load`, :data:`lumped.kernel.Control`,
+        :data:`lumped.kernel.State`: :func:`lumped.kernel.run_from_python`), kept for the last
+        bundle run (a sweep or a benchmark runs one bundle again and again)."""
+        last = self._last_setup
+        if last[0] is pulse and last[1] == record:
+            return last[2]
+        p_m = pulse.p_m
+        t_nat = inertial_time(self.par.R0, self.rho0, p_m)
+        h0 = self.first_step(pulse, t_nat)
+        ctl = (self.time_cap(pulse, t_nat), h0, 1e-13 * h0, self.rtol, math.sqrt(p_m / self.rho0),
+               self.creep_fraction, record)  # kernel.Control's fields
+        st = (0.0, self.par.R0, 0.0, h0, 0, self.par.R0, 0)  # kernel.State's: at rest at R0
+        self._last_setup = (pulse, record, (tuple(pulse), ctl, st))
+        return self._last_setup[2]
+
     def _run(self, pulse, record):
         """:meth:`run`, and the trajectory ``(n, 3)`` (``t, R, v``) when ``record``."""
         p_m = pulse.p_m
-        t_nat = self.t_nat(p_m)
-        h0 = self.first_step(pulse, t_nat)
-        ctl = kernel.Control(self.time_cap(pulse, t_nat), h0, 1e-13 * h0, self.rtol,
-                             math.sqrt(p_m / self.rho0), self.creep_fraction, record)
-        st = kernel.State(0.0, self.par.R0, 0.0, h0, 0, self.par.R0, 0)
+        plain, ctl, st = self._setup(pulse, record)
         par = self._par_plain
         buf, n, steps = np.empty((1024 if record else 1, 3)), 0, 0
         while True:
             budget = min(CHUNK, self.max_steps - steps)
             with plain_interrupt():  # Ctrl-C inside numba's return path: a plain KeyboardInterrupt
-                end, st, buf, n = kernel.run_from_python(pulse, par, ctl, st, buf, n, budget)
+                end, st, buf, n = kernel.run_from_python(plain, par, ctl, st, buf, n, budget)
             steps += end.attempts
             if end.code != kernel.END_MORE:
                 break
@@ -273,7 +300,7 @@ class Prepared:
         pulse = self.pulse if pulse is None else pulse
         end, t, R, v, theta = self._end_state(pulse)
         g = self.scene.geometry
-        pc = np.array([p_c(ti, pulse) for ti in t])
+        pc = pressures(t, pulse)
         if g.has_shell:
             pcel = copper.p_c_el(R, R_c_of_R(R, g.powder_radius, g.shell_radius), g.powder_radius)
         else:

@@ -13,7 +13,7 @@ from base.checks import Number
 from base.errors import InputError, RunFailed
 
 from . import kernel
-from .pulse import Load
+from .pulse import Load, with_scales
 from .scene import Scene
 from .sections import AMPLITUDE, AMPLITUDE_MAX, check_pulse
 from .solver import Prepared
@@ -72,7 +72,7 @@ def p_m0(scene: Scene, *, T: float | None = None, rtol: float = 1e-4, guess: flo
                     what="p_m0: ", error=InputError)[1]
     prepared = prepared or Prepared(scene)
     base = scene.pulse.load(T=T)
-    return least_amplitude(lambda p: reaches_zero(prepared, base._replace(p_m=p)),
+    return least_amplitude(lambda p: reaches_zero(prepared, with_scales(base, p, T)),
                            guess or scene.pulse.amplitude, rtol=rtol, step=step, p_max=p_max,
                            what=f"at T = {T:.3g} s")
 
