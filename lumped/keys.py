@@ -90,4 +90,7 @@ def key_numbers(table, section, key, **limits):
     v = table[key]
     if not isinstance(v, list) or not v:
         raise SceneError(f"scene key '{section}.{key}' must be a non-empty list of numbers (got {shown(v)})")
-    return [key_range(f"{section}.{key}[{i}]", **limits).read(x, error=SceneError) for i, x in enumerate(v)]
+    rng = key_range(f"{section}.{key}", **limits)
+    # a float within the range is itself (the reader's fast path); the message names the element
+    return [float(x) if isinstance(x, float) and not rng.integer and rng.inside(x) else
+            rng.read(x, f"scene key '{section}.{key}[{i}]'", SceneError) for i, x in enumerate(v)]

@@ -87,6 +87,29 @@ class Pulse:
         T = base.T if T is None else PERIOD.read(T, "T", InputError)
         return with_scales(base, p_m, T)
 
+    def first_hump(self) -> "Pulse":
+        """The pulse's first hump alone, ``0 <= t <= T`` (docs/model.md, "Pulses as presses make
+        them"; :func:`lumped.pulse.first_hump_end`), as a pulse of its own: the one pulse of the
+        split by cause. ``"sin2"``: one period (``cycles = 1``) at the same ``decrement``; a trace:
+        its points up to the end of its first hump (the pressure the same at every time up to
+        there, 0 after), inline; ``self`` for a pulse that is its own first hump (one period of
+        ``"sin2"``, a trace that ends within its first hump, a step, whose pressure never falls)."""
+        if self.shape == "step" or (self.shape == "sin2" and self.cycles == 1):
+            return self
+        if self.shape == "sin2":
+            return dataclasses.replace(self, cycles=1)
+        tr = self.trace
+        end = trace_hump(tr)
+        k = int(np.searchsorted(tr.t, end, side="right"))  # the points up to the hump's end
+        if k >= tr.time.size:
+            return self
+        cut = Trace(tr.kind, tr.time[:k].copy(), tr.values[:k].copy())
+        # the same pressure at every time: the cut trace's peak and hump, over the whole one's
+        ratio = float(np.max(np.abs(cut.values)) / np.max(np.abs(tr.values)))
+        peak = ratio * ratio if tr.kind == "current" else ratio
+        return dataclasses.replace(self, amplitude=self.amplitude * peak,
+                                   period=self.period * trace_hump(cut) / end, trace=cut)
+
     def to_dict(self) -> dict:
         """The pulse's keys as a scene gives them (SI; round-trips through :func:`parse_pulse`)."""
         out = {"amplitude": self.amplitude, "period": self.period, "shape": self.shape}

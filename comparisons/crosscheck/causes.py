@@ -3,14 +3,20 @@ under a pulse train").
 
 ``rel_diff = (fem - lumped) / lumped`` of the unloaded end density mixes three things, which
 :func:`split` keeps apart by running, besides the scene as given (its pulse train), both models on
-one pulse (``pulse.cycles = 1``) and the FE in the stiff limit on one pulse (``fem.elastic_scale``
-raised until the answer no longer moves):
+one pulse and the FE in the stiff limit on one pulse (``fem.elastic_scale`` raised until the answer
+no longer moves). The one pulse of any shape is its first hump, ``0 <= t <= T``
+(:func:`comparisons.crosscheck.runs.one_pulse`, :meth:`lumped.sections.Pulse.first_hump`): one
+period of ``sin2`` at the scene's decrement (``pulse.cycles = 1``), a trace cut at the end of its
+first hump; a step, or a pulse that is its own first hump, has no later humps:
 
 - ``uniformity``: stiff FE against lumped, one pulse: what the uniform-compaction assumption alone
   costs (the rigid-plastic limit of the FE is exactly the lumped model's law);
 - ``elastic``: (elastic FE against lumped, one pulse) minus the above: springback within a pulse;
 - ``recompaction``: (the scene's train) minus (one pulse): what the later humps add, where the
   elastic compact springs back, lifts off rod and shell and is pressed again (0 for one pulse).
+  A difference of relative differences: where the lumped model's own compaction goes on into the
+  later humps (a thick shell's inertia carries it past the first), it is what they add to the FE
+  less what they add to the lumped model, and may be negative.
 
 The three add up to ``rel_diff`` (to round-off): each is a difference of relative differences.
 Each FE value is extrapolated over refined meshes (:func:`fem.refine.richardson`); the errors of
@@ -149,7 +155,7 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     note = runs.unrest_note(train, scene)
     if note:
         notes.append(note)
-    if scene.pulse.cycles == 1:
+    if runs.is_one_pulse(scene):
         lum_one, one = lum, train
     else:
         one_scene = runs.one_pulse(scene)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from base.errors import InputError
-from lumped.scene import SceneError, with_overrides
+from lumped.scene import SceneError, scene_from_dict, with_overrides
 
 from ..fem_view import fem_row
 
@@ -110,16 +110,42 @@ def lumped_train(scene):
 
 def finite_train(scene, why):
     """``(scene, lumped result, note, run time in s)`` on a train of :data:`CREEP_CYCLES` periods, where
-    the FE refuses the endless one (``why``)."""
+    the FE refuses the endless one, damped or not (``why``)."""
     n = CREEP_CYCLES
+    what = pulse_words(scene.pulse)
     scene = with_overrides(scene, {"pulse.cycles": n})
     lum, t = timed_lumped(scene)
-    return scene, lum, (f"The FE refuses the endless train ({why}): both models are compared on a finite "
-                        f"train of {n} periods (pulse.cycles = {n})."), t
+    return scene, lum, (f"The FE refuses {what} ({why}): both models are compared on a finite train of {n} "
+                        f"periods (pulse.cycles = {n})."), t
+
+
+def pulse_words(pulse):
+    """The scene's pulse in a note's words: ``"the endless train"``, ``"the damped train"``, ..."""
+    if pulse.shape == "sin2":
+        if pulse.cycles is not None:
+            return f"the train of {pulse.cycles} period(s)"
+        if pulse.decrement == 1.0:
+            return "the endless train"
+        return f"the damped train (decrement {pulse.decrement:g})"
+    return {"step": "the step", "table": "the pressure trace", "current": "the current trace"}[pulse.shape]
 
 
 def one_pulse(scene):
-    return with_overrides(scene, {"pulse.cycles": 1})
+    """``scene`` on the first hump of its pulse alone (:meth:`lumped.sections.Pulse.first_hump`:
+    one period of ``sin2`` at its decrement, a trace cut at the end of its first hump), validated
+    as any scene; ``scene`` itself where its pulse is its own first hump (:func:`is_one_pulse`)."""
+    hump = scene.pulse.first_hump()
+    if hump is scene.pulse:
+        return scene
+    raw = dict(scene.raw if scene.raw is not None else scene.to_dict())
+    raw["pulse"] = hump.to_dict()
+    return scene_from_dict(raw, source=scene.source, sections=scene.sections)
+
+
+def is_one_pulse(scene):
+    """Is the scene's pulse its own first hump (one period, a trace within its first hump, a
+    step)? Then its train is its one pulse: no recompaction."""
+    return scene.pulse.first_hump() is scene.pulse
 
 
 def _run(plan, label, progress):
@@ -144,7 +170,7 @@ def plans_of(scene, levels, lumped, finest=None, max_steps=None):
         return refined_plans(top, levels, finest=True, lumped=lumped, command="crosscheck",
                              max_steps=max_steps or MAX_STEPS)
     except SceneError as err:  # the scene was validated: the FE's refusal of an endless train
-        if scene.pulse.cycles is None:
+        if scene.pulse.shape == "sin2" and scene.pulse.cycles is None:
             raise TrainRefused(str(err)) from None
         raise
 
@@ -229,18 +255,21 @@ def gain_per_period(result, T):
 
 def unrest_note(train, scene):
     """A note when the FE under the train had not come to rest (finest mesh), else None: it ended as
-    ``recompacting`` (with its measured rate, docs/fem.md "End of a run") or by the time cap."""
+    ``recompacting`` (the endless undamped train, with its measured rate, docs/fem.md "End of a
+    run") or by the time cap (any pulse but a finite ``sin2`` train: a damped train and a trace
+    must come to rest, their humps die away)."""
     r = train.results[-1]
-    if r.ended_by in ("rest", "zero_porosity") or scene.pulse.cycles is not None:
+    pulse = scene.pulse
+    if r.ended_by in ("rest", "zero_porosity") or (pulse.shape == "sin2" and pulse.cycles is not None):
         return None
-    T = scene.pulse.period
+    T, what = pulse.period, pulse_words(pulse)
     if r.ended_by == "recompacting":
         limit = ("" if r.rho_limit is None else
                  f"; its gains, extrapolated, would level off at {r.rho_limit:.1f} kg/m^3")
-        return (f"The FE under the endless train keeps recompacting: it ended after {r.t_end / T:.0f} "
+        return (f"The FE under {what} keeps recompacting: it ended after {r.t_end / T:.0f} "
                 f"periods still gaining {100 * r.recompaction_rate:.2g} % per period{limit}. The "
                 "recompaction part is the value measured at that end, not a converged rest.")
     rate = gain_per_period(r, T)
-    return (f"The FE under the endless train had not come to rest after {r.t_end / T:.0f} periods "
+    return (f"The FE under {what} had not come to rest after {r.t_end / T:.0f} periods "
             f"({r.ended_by}): the unloaded density still gained {100 * rate:.2g} % in the last period, so "
             "the recompaction part is the value measured there, not a converged rest.")

@@ -131,6 +131,31 @@ def test_first_hump_of_a_trace():
     assert pulse.first_hump_end(t, p) == t[-1]
 
 
+def test_a_pulse_cut_at_its_first_hump_keeps_its_pressure_there_and_is_0_after():
+    """The one pulse of the split by cause (Pulse.first_hump): a current trace whose second hump
+    is the higher (the cut's own peak is then below the trace's, its amplitude rescaled), the
+    pressure unchanged before the cut, 0 after; round trip through the scene keys."""
+    from lumped.sections import parse_pulse
+
+    t = np.linspace(0.0, 3 * T, 3001)
+    current = np.sin(np.pi * t / T) * np.where(t < T, 0.8, 1.0)  # the second hump the higher
+    sc = current_scene(t, current * 1e5, 2000.0, T=T)
+    hump = sc.pulse.first_hump()
+    assert hump.trace.time.size == 1001 and hump.period == pytest.approx(T, rel=1e-12)
+    assert hump.amplitude == pytest.approx(0.64 * sc.pulse.amplitude, rel=1e-9)
+    probe = np.linspace(0.0, 2 * T, 4001)
+    before = probe < T
+    np.testing.assert_allclose(pulse.pressures(probe[before], hump.load()),
+                               pulse.pressures(probe[before], sc.pulse.load()), rtol=1e-12, atol=1e-3)
+    assert not pulse.pressures(probe[~before], hump.load()).any()
+    assert parse_pulse(hump.to_dict()) == hump
+    for own in (make_scene(cycles=1).pulse, make_scene(shape="step", p_m=1e9).pulse,
+                table_scene(*sampled(1001)).pulse):  # their own first hump
+        assert own.first_hump() is own
+    damped = make_scene(decrement=0.5).pulse.first_hump()
+    assert (damped.cycles, damped.decrement) == (1, 0.5)
+
+
 def test_the_impulse_integrates_the_pressure():
     """The impulse of a trace (exact: a linear pressure's area, a linear current's square's)
     against quadrature of p_c segment by segment."""
