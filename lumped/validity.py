@@ -8,8 +8,9 @@ groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpol
 parts (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
 coordinates of all the groups, standardized over the atlas: the points nearest in every group that
 may matter) and says whether the scene lies in the atlas (``in_domain``): a built-in powder with the
-data the atlas was run with, a ``sin^2`` pulse, coordinates within the atlas's range and near its
-points. A one-pulse scene has no recompaction (0); the atlas's trains are endless.
+data the atlas was run with, an undamped ``sin^2`` pulse (``decrement`` 1: a trace or a damped
+train is not the atlas's), coordinates within the atlas's range and near its points. A one-pulse
+scene has no recompaction (0); the atlas's trains are endless.
 
 The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
 search (:mod:`lumped.nearest`) and a few array operations.
@@ -177,6 +178,10 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                        f"({', '.join(sorted(atlas.powders))}, built in, unchanged)")
     if pu.shape != "sin2":
         return outside(f"the atlas covers sin^2 pulse trains, not a '{pu.shape}' pulse")
+    if pu.decrement != 1.0:  # its humps, and what they recompact, differ from the atlas's
+        return outside(f"the atlas covers undamped sin^2 trains (decrement 1), not a damped train "
+                       f"(decrement {pu.decrement:g}): neither its one pulse nor its later humps are the "
+                       f"atlas's")
     f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
                         atlas.criterion["p_m0_star"][pw.name]))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale

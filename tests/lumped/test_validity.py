@@ -41,6 +41,9 @@ def test_run_json_has_validity_for_a_built_in_powder():
 
 @pytest.mark.parametrize("sets, why", [
     (["pulse.shape=step"], "sin^2"),
+    (["pulse.decrement=0.5"], "damped train (decrement 0.5)"),  # not the endless train's estimate
+    (["pulse.decrement=0.9", "pulse.cycles=1"], "damped train (decrement 0.9)"),
+    (["pulse.shape=table", "pulse.time=[0, 1e-5, 3e-5]", "pulse.pressure=[0, 5e8, 0]"], "'table' pulse"),
     (["powder.theta0=0.5"], "powder"),
     (["geometry.shell_radius=0.3"], "outside the atlas"),
 ])
