@@ -33,7 +33,7 @@ RTOL = Number("rtol", 1e-12, 1e-2, hi_open=True,
 DENSITY = Number("target density", 0.0, lo_open=True, unit="kg/m^3")
 P_MAX = AMPLITUDE.named("p_max")
 #: The keys of ``lumped design --json`` (:meth:`DesignResult.summary`).
-JSON_KEYS = ("p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations")
+JSON_KEYS = ("p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations", "scale")
 
 
 class DesignError(RunFailed):
@@ -52,7 +52,9 @@ class DesignResult:
     ``evaluations`` lumped runs used in all; ``monotone`` whether ``rho_end(p_m)`` was monotone over the
     search's evaluations; ``period_bracket`` (:func:`optimal_pulse` only) the final interval in ``T``
     holding the optimum; ``at_bound`` whether the optimum lies at an end of the period range;
-    ``message`` in words.
+    ``message`` in words; ``scale`` (a trace only, else None): the factor on the trace as measured
+    that gives its peak pressure ``p_m`` (:meth:`lumped.sections.Pulse.scale_for`: the scene key
+    ``pulse.scale`` of the designed pulse).
     """
 
     p_m: float
@@ -68,6 +70,7 @@ class DesignResult:
     message: str
     period_bracket: tuple | None = None
     at_bound: bool = False
+    scale: float | None = None
 
     def summary(self) -> dict:
         """The CLI's JSON dict (SI): exactly :data:`JSON_KEYS`."""
@@ -215,8 +218,10 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
     margin = None if p0 is None else p0 / p - 1.0
     where = "step pulse" if step else f"T = {T * 1e6:.6g} us"
     target = f"target {rho / 1e3:.10g} g/cm^3"
+    scale = scene.pulse.scale_for(p)  # a trace: its factor as measured, beside its peak pressure p_m
     if reachable:
-        msg = f"{target} reached at p_m = {p / 1e9:.6g} GPa, {where}"
+        traced = "" if scale is None else f" (peak pressure; scale {scale:.6g} on the trace as measured)"
+        msg = f"{target} reached at p_m = {p / 1e9:.6g} GPa{traced}, {where}"
         if how == "creep":
             msg += " (in the limit of the endless train: ended by creep)"
         if how == "zero_porosity":
@@ -235,7 +240,7 @@ def search_amplitude(runs, rho, T, rtol, below_threshold, p_max, stop_rtol=None,
                 "the target")
     return DesignResult(p_m=p, period=None if step else T, rho_end=r, rho_target=rho, reachable=reachable,
                         p_m0=p0, margin=margin, ended_by=how, evaluations=runs.count - start,
-                        monotone=monotone, message=msg)
+                        monotone=monotone, message=msg, scale=scale)
 
 
 def amplitude_for(scene: Scene, rho: float, *, period: float | None = None, rtol: float = 1e-6,

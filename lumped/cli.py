@@ -136,6 +136,8 @@ def cmd_design(args):
     print(f"  {'pulse' if r.reachable else 'UNREACHABLE':13s} p_m = {r.p_m / 1e9:.6g} GPa, {period}"
           + ("" if r.period_bracket is None else
              f" (optimum in {r.period_bracket[0] * 1e6:.5g} - {r.period_bracket[1] * 1e6:.5g} us)"))
+    if r.scale is not None:  # a trace: p_m is its peak pressure
+        print(f"  trace scale   {r.scale:.6g} (the factor on the trace as measured; p_m its peak pressure)")
     print(f"  end density   {r.rho_end / 1e3:.{digits}g} g/cm^3, ended by {r.ended_by}")
     if r.p_m0 is None:
         print("  threshold     none up to the search's largest amplitude (no zero porosity)")

@@ -56,7 +56,7 @@ from .sections import (
 
 __all__ = ["SCENE_KEYS", "HARDENING_KEYS", "Geometry", "Pulse", "Scene", "SceneError", "Section",
            "apply_overrides", "load_scene", "parse_overrides", "read_toml", "scene_from_dict", "scene_keys",
-           "with_overrides", "with_section"]
+           "with_overrides", "with_pulse", "with_section"]
 
 
 class Section(NamedTuple):
@@ -232,6 +232,22 @@ def with_section(scene: Scene, name: str, **changes) -> Scene:
     raw = plain_data({**base, name: {**base.get(name, {}), **changes}})
     others = tuple((n, value if n == name else v) for n, v in scene.others)
     return dataclasses.replace(scene, others=others, raw=raw)
+
+
+def with_pulse(scene: Scene, p_m: float | None = None, T: float | None = None) -> Scene:
+    """``scene`` at the pulse amplitude ``p_m`` (Pa) and period ``T`` (s), each unchanged when
+    None: :func:`with_overrides` of ``pulse.amplitude`` and ``pulse.period``, and for a trace given
+    with a ``scale`` the amplitude (its peak pressure) in place of the scale (a trace takes one of
+    the two)."""
+    base = scene.raw if scene.raw is not None else scene.to_dict()
+    over = {}
+    if p_m is not None:
+        over["pulse.amplitude"] = float(p_m)
+        if "scale" in base.get("pulse", {}):
+            base = {**base, "pulse": {k: v for k, v in base["pulse"].items() if k != "scale"}}
+    if T is not None:
+        over["pulse.period"] = float(T)
+    return scene_from_dict(apply_overrides(base, over), source=scene.source, sections=scene.sections)
 
 
 def with_overrides(scene: Scene, overrides: Mapping) -> Scene:

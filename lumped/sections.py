@@ -110,6 +110,16 @@ class Pulse:
         return dataclasses.replace(self, amplitude=self.amplitude * peak,
                                    period=self.period * trace_hump(cut) / end, trace=cut)
 
+    def scale_for(self, p_m: float) -> float | None:
+        """A trace's ``scale``, the factor on the trace as measured, that gives it the peak pressure
+        ``p_m`` (Pa): ``p_m / p_peak`` for a pressure table, ``sqrt(p_m / p_peak)`` for a current
+        trace (its pressure goes with the square), ``p_peak`` the measured trace's peak pressure
+        (:func:`peak_pressure`); None for ``"sin2"`` and ``"step"``."""
+        if self.trace is None:
+            return None
+        ratio = p_m / peak_pressure(self.trace, self.field_per_ampere)
+        return math.sqrt(ratio) if self.shape == "current" else ratio
+
     def to_dict(self) -> dict:
         """The pulse's keys as a scene gives them (SI; round-trips through :func:`parse_pulse`)."""
         out = {"amplitude": self.amplitude, "period": self.period, "shape": self.shape}
@@ -134,6 +144,17 @@ class Pulse:
         what = "pressure table" if self.shape == "table" else "current trace"
         return (f"{what} of {self.trace.time.size} points, peak {self.amplitude / 1e9:g} GPa, first hump "
                 f"{self.period * 1e6:g} us")
+
+
+def peak_pressure(tr: Trace, field_per_ampere: float | None = None, scale: float = 1.0) -> float:
+    """The peak pressure (Pa) of a trace times ``scale`` (a factor on its values): a table's
+    largest pressure times ``scale``, a current trace's ``mu0 (k scale max |I|)^2 / 2``
+    (``k = field_per_ampere``; docs/scenes.md)."""
+    peak = scale * float(np.max(np.abs(tr.values)))
+    if tr.kind == "table":
+        return peak
+    k = field_per_ampere
+    return 0.5 * mu_0 * (k * peak) * (k * peak)  # (k peak)^2 as a product: inf beyond range, no OverflowError
 
 
 def trace_hump(tr: Trace) -> float:
@@ -426,10 +447,7 @@ def parse_pulse(d, base=None):
     if "amplitude" in d:
         amplitude = _amplitude(d)
     else:
-        scale = key_number(d, "pulse", "scale", 1.0, positive=True)
-        peak = scale * float(np.max(np.abs(tr.values)))
-        # (k peak)^2 as a product: inf beyond range, not an OverflowError
-        amplitude = peak if shape == "table" else 0.5 * mu_0 * (k * peak) * (k * peak)
+        amplitude = peak_pressure(tr, k, key_number(d, "pulse", "scale", 1.0, positive=True))
         keys = ["pulse.file" if "file" in d else f"pulse.{VALUE_KEY[shape]}"]
         keys += ["pulse.field_per_ampere"] if shape == "current" else []
         keys += ["pulse.scale"] if "scale" in d else []

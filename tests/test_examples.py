@@ -1,14 +1,20 @@
 """The examples (``examples/*.py``) are documentation that runs: each is executed as a user runs it
 (``python examples/NAME.py OUT`` from the repository root, in a subprocess) and must exit 0, write
-the files it promises and print numbers that obey the physics it illustrates. Each example cites a
-docs page that exists and is listed in examples/README.md."""
+the files it promises and print numbers that obey the physics it illustrates; or (:data:`VALUES`)
+executed in this process as its own ``__main__`` (``runpy``, the same arguments and directory), and
+the values it computes (its module's names) checked against the physics and independent runs.
+Each example cites a docs page that exists and is listed in examples/README.md."""
 import json
+import math
 import os
 import re
+import runpy
 import subprocess
 import sys
 
+import numpy as np
 import pytest
+from scipy.constants import mu_0
 
 from helpers import ROOT
 
@@ -150,9 +156,65 @@ CHECKS = {"ex01_lumped_run": check_lumped_run, "ex02_threshold_curve": check_thr
           "ex05_dask_sweep": check_dask_sweep, "ex06_design": check_design}
 
 
+def check_rlc_trace(ns, tmp):
+    """The synthetic discharge: its file is the shipped trace, labelled synthetic; read as a scene's
+    current trace, its pressure's first hump lasts the circuit's half-period pi / omega and each
+    hump's peak is the decrement exp(-2 beta T) times the previous one's (docs/model.md)."""
+    from lumped.pulse import pressures
+    from lumped.scene import load_scene
+
+    written = (tmp / "rlc_trace.csv").read_text()
+    assert written == (ROOT / "scenes" / "rlc_trace.csv").read_text()  # the shipped file is its output
+    assert written.startswith("# SYNTHETIC") and "NOT a measurement" in written.splitlines()[0]
+    T, beta, omega = ns["T"], ns["beta"], ns["omega"]
+    assert omega ** 2 + beta ** 2 == pytest.approx(1 / (ns["L"] * ns["C"]), rel=1e-12)
+    assert ns["decrement"] == pytest.approx(math.exp(-2 * beta * math.pi / omega), rel=1e-12)
+    scene = load_scene(ROOT / "scenes" / "rlc.toml")
+    assert scene.pulse.period == pytest.approx(T, abs=ns["dt"])  # the first zero of the current
+    t = np.arange(0.0, 7 * T, T / 2000)
+    p = pressures(t, scene.pulse.load())
+    peaks = np.array([p[(t >= k * T) & (t < (k + 1) * T)].max() for k in range(6)])
+    np.testing.assert_allclose(peaks[1:] / peaks[:-1], ns["decrement"], rtol=2e-3)  # sampled at 25 ns
+    k = ns["turns_per_metre"]
+    peak = 0.5 * mu_0 * (k * np.abs(ns["current"]).max()) ** 2  # the trace's peak pressure (kA to 1e-6)
+    assert scene.pulse.amplitude == pytest.approx(peak, rel=1e-6)
+
+
+def check_rlc_pulse(ns, tmp):
+    """The synthetic discharge cross-checked and designed for: the split adds up, its one pulse is
+    the trace cut at its first hump and the later humps recompact; the FE-corrected design meets
+    its target within 0.1 % in an independent FE run at the designed pulse, whose scale on the
+    trace as measured gives that peak pressure."""
+    import fem
+    from lumped.scene import scene_from_dict, with_pulse
+
+    cc, d, scene, target = ns["cc"], ns["d"], ns["scene"], ns["target"]
+    parts = cc.split.parts()
+    assert sum(v for v, _ in parts.values()) == pytest.approx(cc.rel_diff, abs=1e-15)
+    r, err = parts["recompaction"]
+    assert r > 2 * err > 0  # the decaying humps still press the compact denser
+    one = cc.split.one.scene.pulse
+    assert one.shape == "current" and one.trace.time.size < scene.pulse.trace.time.size
+    assert one.trace.t[-1] == pytest.approx(scene.pulse.period, rel=1e-12)
+    assert all(x["ended_by"] == "rest" for x in cc.fem_rows)
+    assert (tmp / "rlc_crosscheck" / "report.md").is_file()
+    assert d.converged and d.reachable and abs(d.rho_fem / target - 1) <= 1e-3
+    coarse = ns["coarse"]
+    check = fem.run(with_pulse(coarse, d.p_m_fem))  # the scene at the design's peak pressure
+    assert abs(check.rho_end / target - 1) <= 1e-3, check.rho_end
+    raw = coarse.to_dict()
+    raw["pulse"] = {k: v for k, v in raw["pulse"].items() if k != "amplitude"} | {"scale": d.scale_fem}
+    assert scene_from_dict(raw).pulse.amplitude == pytest.approx(d.p_m_fem, rel=1e-12)
+    assert d.scale_lumped == pytest.approx(math.sqrt(d.p_m_lumped / scene.pulse.amplitude), rel=1e-12)
+
+
+#: Examples checked on their values, run in this process (see the module).
+VALUES = {"ex07_rlc_trace": check_rlc_trace, "ex08_rlc_pulse": check_rlc_pulse}
+
+
 def test_every_example_is_checked_documented_and_short():
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
-    assert scripts == sorted(CHECKS)
+    assert scripts == sorted({**CHECKS, **VALUES})
     listing = (EXAMPLES / "README.md").read_text()
     for name in scripts:
         text = (EXAMPLES / f"{name}.py").read_text()
@@ -172,3 +234,11 @@ def test_example_runs(name, tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
     CHECKS[name](p.stdout, tmp_path)
+
+
+@pytest.mark.parametrize("name", sorted(VALUES))
+def test_example_values(name, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(sys, "argv", [str(EXAMPLES / f"{name}.py"), str(tmp_path)])
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    VALUES[name](runpy.run_path(str(EXAMPLES / f"{name}.py"), run_name="__main__"), tmp_path)

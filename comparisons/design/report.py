@@ -23,8 +23,10 @@ def _gcc(rho):
     return f"{rho / 1e3:.6g} g/cm^3"
 
 
-def _pulse(p_m, period):
-    return f"p_m = {p_m / 1e9:.6g} GPa" + ("" if period is None else f", T = {period * 1e6:.5g} us")
+def _pulse(p_m, period, scale=None):
+    """The pulse in words; a trace's ``scale`` (the factor on it as measured) beside its peak ``p_m``."""
+    return (f"p_m = {p_m / 1e9:.6g} GPa" + ("" if scale is None else f" (trace peak; scale {scale:.6g})")
+            + ("" if period is None else f", T = {period * 1e6:.5g} us"))
 
 
 def mesh_text(d):
@@ -51,9 +53,10 @@ def lines(d, scene):
     fe_at_l = "" if d.rho_fem_at_p_m_lumped is None else (
         f"; its FE density {_gcc(d.rho_fem_at_p_m_lumped)} "
         f"({100 * (d.rho_fem_at_p_m_lumped / d.rho_target - 1):+.3g} %)")
-    out.append(f"  lumped pulse   {_pulse(lum.p_m, lum.period)}{fe_at_l}")
+    out.append(f"  lumped pulse   {_pulse(lum.p_m, lum.period, lum.scale)}{fe_at_l}")
     if d.p_m_fem is not None:
-        out.append(f"  {'FE pulse' if d.ok else 'FE best found':14s} {_pulse(d.p_m_fem, d.period)} "
+        fe = _pulse(d.p_m_fem, d.period, d.scale_fem)
+        out.append(f"  {'FE pulse' if d.ok else 'FE best found':14s} {fe} "
                    f"({100 * (d.p_m_fem / lum.p_m - 1):+.3g} % on the lumped): FE density "
                    f"{d.rho_fem / 1e3:.6g} +- {d.rho_fem_err / 1e3:.2g} g/cm^3; lumped there "
                    f"{_gcc(d.rho_lumped_at_p_m_fem)}")
@@ -110,7 +113,12 @@ def write(d, scene, directory, prov):
                 ["FE-corrected pulse", f"{d.p_m_fem / 1e9:.6g}", f"{d.rho_lumped_at_p_m_fem / 1e3:.6g}",
                  f"{d.rho_fem / 1e3:.6g} +- {d.rho_fem_err / 1e3:.2g}",
                  f"{f['theta_min']:.4f} .. {f['theta_max']:.4f}"]]
-        r.table(["", "p_m (GPa)", "lumped rho_end (g/cm^3)", "FE rho_end (g/cm^3)", "FE porosity"], rows)
+        if d.scale_fem is not None:  # a trace: the factor on it as measured of each pulse
+            rows[1].append(f"{d.scale_lumped:.6g}")
+            rows[2].append(f"{d.scale_fem:.6g}")
+            rows[0].append("-")
+        r.table(["", "p_m (GPa)", "lumped rho_end (g/cm^3)", "FE rho_end (g/cm^3)", "FE porosity"]
+                + (["trace scale"] if d.scale_fem is not None else []), rows)
         r.para(f"Period {'(step pulse)' if d.period is None else f'{d.period * 1e6:.5g} us'}. Max tension in "
                f"the powder after compaction at the FE-corrected pulse: {f['max_tension'] / 1e9:.3g} GPa "
                f"(a crack risk: the FE's powder yields in tension instead of cracking, docs/fem.md). The "

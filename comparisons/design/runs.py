@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass
 
 from base.errors import RunFailed
-from lumped.scene import with_overrides
+from lumped.scene import with_pulse
 
 MODEL = "fem"  # the sweep registry's FE model (comparisons.sweeps.registry.fem_model)
 
@@ -104,10 +104,7 @@ class FemPoints:
         from fem.plan import prepare
         from fem.refine import refined
 
-        over = {"pulse.amplitude": float(p_m)}
-        if period is not None:
-            over["pulse.period"] = float(period)
-        scene = with_overrides(self.scene, over)
+        scene = with_pulse(self.scene, p_m, period)  # a trace: p_m its peak pressure, not its scale
         if mesh is None:
             return scene
         own = prepare(scene, max_steps=math.inf, command="comparisons design")

@@ -59,7 +59,7 @@ SLOPE_STEP = 1e-3
 
 JSON_KEYS = ("p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err",
              "rho_lumped_at_p_m_fem", "fem_evaluations", "converged", "reachable", "theta_min", "theta_max",
-             "max_tension")
+             "max_tension", "scale_lumped", "scale_fem")
 #: Added with ``period="auto"``: the FE line search in the period at ``p_m_fem``.
 PERIOD_KEYS = ("period_fem", "rho_fem_at_period_fem")
 
@@ -121,6 +121,12 @@ class FeDesign:
     check_mesh: int = 0  # index in mesh_error.meshes of the check's mesh (the scene's own)
     rho_max: float = math.nan  # the powder's full density (kg/m^3)
     history: list = field(default_factory=list)  # (p_m, corrected rho, zero, mesh index)
+    scale_fem: float | None = None  # a trace: the factor on it as measured giving p_m_fem
+
+    @property
+    def scale_lumped(self):
+        """A trace: the factor on it as measured giving ``p_m_lumped`` (None otherwise)."""
+        return None if self.lumped is None else self.lumped.scale
 
     @property
     def p_m_lumped(self):
@@ -140,7 +146,8 @@ class FeDesign:
                "rho_target": self.rho_target, "rho_fem": self.rho_fem, "rho_fem_err": self.rho_fem_err,
                "rho_lumped_at_p_m_fem": self.rho_lumped_at_p_m_fem, "fem_evaluations": self.fem_evaluations,
                "converged": self.converged, "reachable": self.reachable, "theta_min": f.get("theta_min"),
-               "theta_max": f.get("theta_max"), "max_tension": f.get("max_tension")}
+               "theta_max": f.get("theta_max"), "max_tension": f.get("max_tension"),
+               "scale_lumped": self.scale_lumped, "scale_fem": self.scale_fem}
         if self.period_search is not None:
             ps = self.period_search
             out.update(zip(PERIOD_KEYS, (ps.period_fem, ps.rho_at_period_fem), strict=True))
@@ -273,6 +280,7 @@ def _finish(d, prepared, T_l, status, own):
     k = d.history[-1].mesh  # the mesh the search ended on
     ans = d.history[-1] if status is None else closest(d, k)
     d.p_m_fem, d.rho_fem, d.final = ans.p_m, ans.rho, ans.point
+    d.scale_fem = prepared.scene.pulse.scale_for(d.p_m_fem)
     # the drift of the coarse-to-own offset between p_m_lumped and the check (both meshes at one p_m)
     drift = 0.0
     if own != 0:

@@ -23,7 +23,8 @@ from helpers import ROOT
 SCENE = str(ROOT / "scenes" / "default.toml")
 NO_SHELL = "geometry.shell_radius=0.01"  # = powder_radius: no shell
 KEYS = ["p_m_lumped", "p_m_fem", "period", "rho_target", "rho_fem", "rho_fem_err", "rho_lumped_at_p_m_fem",
-        "fem_evaluations", "converged", "reachable", "theta_min", "theta_max", "max_tension"]
+        "fem_evaluations", "converged", "reachable", "theta_min", "theta_max", "max_tension", "scale_lumped",
+        "scale_fem"]
 
 
 def cli(*args, timeout=600):

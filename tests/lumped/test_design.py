@@ -216,8 +216,9 @@ def test_cli_design_json_keys_and_unreachable_exit_0(capsys):
     p = subprocess.run([*run, "--density", "3.2g/cm3"], capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
-    assert list(out) == ["p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations",
+    assert list(out) == ["p_m", "period", "rho_end", "p_m0", "margin", "reachable", "evaluations", "scale",
                          "validity"]  # docs
+    assert out["scale"] is None  # a sin2 pulse has no trace to scale
     assert out["reachable"] is True and out["period"] == 29e-6
     assert abs(out["rho_end"] / 3200 - 1) <= 1e-6
     assert out["margin"] == pytest.approx(out["p_m0"] / out["p_m"] - 1)
