@@ -16,6 +16,12 @@ run matches it only with a step that resolves (:func:`equal_error_steps`, consta
 - the elastic waves: the implicit integrator damps the waves it does not resolve (HHT), which is
   harmless only when the pulse is long against the elastic round trip of the whole radius, ``T >=``
   :data:`QUASI_STATIC` ``x 2 t_transit``; else the explicit integrator is taken whatever the cost.
+  A trace counts by its fastest rise as well (:func:`load_time`): a sharp rise within a long pulse
+  is a sudden load, whose waves the implicit integrator would damp;
+- a trace's rise in time: the implicit integrator takes a trace's pressure at its step ends, so
+  its step is at most 1 / :data:`RISE_STEPS` of the trace's fastest rise by half its peak
+  (:func:`implicit_max_step`; a ``fem.dt`` too, and ``"implicit"`` forced: a sharp rise then costs
+  many steps, and a run estimated beyond the limits is refused, :mod:`fem.cost`).
 
 Then each run's work (:func:`fem.cost.estimate_model`: steps to the expected end times
 :func:`fem.cost.step_cost`) decides. ``"explicit"`` and ``"implicit"`` force one (the implicit
@@ -26,7 +32,7 @@ import math
 
 import numpy as np
 
-from lumped.pulse import STEP
+from lumped.pulse import SIN2, STEP, rise_time
 
 from .end_rule import default_time_cap, window
 
@@ -61,12 +67,46 @@ def _period(model):
     return window(model) if model.pulse.shape == STEP else model.pulse.T
 
 
+#: Implicit steps over a trace's fastest rise by half its peak (:func:`lumped.pulse.rise_time`),
+#: at least. Binding only for sharp rises: a hump of sin^2 rises so in T/6, 67 steps of the
+#: default T/400 (measured on the default scene under a 1 ns rise to 0.5 GPa: at T/400 the implicit
+#: rho_end 0.04 % below the explicit one, its energy residual 8e-4; at 5 ns 0.009 %, 8e-8).
+RISE_STEPS = 4
+#: A ``sin2`` period holds six of its rises by half the peak (:func:`lumped.pulse.rise_time`:
+#: ``T/6``): a trace's fastest rise counts as a pulse of six times its length (:func:`load_time`).
+RISES_PER_PERIOD = 6.0
+
+
+def is_trace(model):
+    return model.pulse.shape not in (SIN2, STEP)
+
+
+def load_time(model):
+    """The time the load changes over, which the quasi-static test of the implicit integrator
+    weighs against the elastic round trip: the period (the rest window under a step), for a trace
+    also :data:`RISES_PER_PERIOD` times its fastest rise (a sampled sin^2 trace: its period)."""
+    period = _period(model)
+    if is_trace(model):
+        period = min(period, RISES_PER_PERIOD * rise_time(model.pulse))
+    return period
+
+
+def implicit_max_step(model):
+    """The longest implicit step: :func:`max_step`, for a trace at most 1 / :data:`RISE_STEPS` of
+    its fastest rise by half its peak (the implicit integrator takes the pressure at its step
+    ends: a longer step would jump the rise)."""
+    dt = max_step(model)
+    if is_trace(model):
+        dt = min(dt, rise_time(model.pulse) / RISE_STEPS)
+    return dt
+
+
 def equal_error_steps(model, v_peak):
     """Implicit steps per period (the rest window under a step) for the explicit run's accuracy on
     this mesh (see the module), or None where the implicit integrator is not trusted at any step
     (a pulse short against the elastic round trip)."""
     period = _period(model)
-    if period < QUASI_STATIC * 2.0 * model.transit_time():
+    if load_time(model) < QUASI_STATIC * 2.0 * model.transit_time():
         return None
     C, p = TIME_ERROR
     n_time = (C / RHO_TOL) ** (1.0 / p)
@@ -97,7 +137,7 @@ def weigh(model, settings, t_expected, v_peak=0.0, dt_max=math.inf, theta_end=0.
     N = equal_error_steps(model, v_peak)
     if N is None:
         return Choice("explicit", ex, math.inf, None)
-    dt = min(_period(model) / N, dt_max)
+    dt = min(_period(model) / N, dt_max, implicit_max_step(model))
     im = estimate_model(model, settings, "implicit", t_expected, dt=dt).work
     return Choice("implicit" if im < ex else "explicit", ex, im, N)
 
@@ -130,6 +170,6 @@ def resolve(model, settings, integrator=None, t_expected=None, v_peak=0.0, theta
     t_expected = default_time_cap(model) if t_expected is None else t_expected
     choice = weigh(model, settings, t_expected, v_peak, max_step(model), theta_end)
     if choice.integrator == "implicit" and settings.dt is None:
-        dt = min(_period(model) / choice.implicit_steps_per_period, max_step(model))
+        dt = min(_period(model) / choice.implicit_steps_per_period, implicit_max_step(model))
         settings = dataclasses.replace(settings, dt=dt)
     return choice.integrator, settings

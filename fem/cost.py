@@ -191,11 +191,19 @@ def estimate_model(model, settings, integrator, t_max, t_expected=None, dt=None,
 def drivers(scene):
     """What sets a run's cost, for a refusal's message."""
     fs, pw = scene.fem, scene.powder
+    rise = ""
+    if scene.pulse.trace is not None:  # the implicit step resolves a trace's fastest rise (fem.auto)
+        from lumped.pulse import rise_time
+
+        from .auto import RISE_STEPS
+
+        rise = (f" (at most 1/{RISE_STEPS} of the trace's fastest rise by half its peak, "
+                f"{rise_time(scene.pulse.load()) * 1e9:.3g} ns)")
     return (f"the steps grow with the element counts (fem.elements_powder/_shell {fs.elements_powder}/"
             f"{fs.elements_shell}, fem.refinement {fs.refinement:g}), the cap (fem.t_max, default from "
             f"pulse.period = {scene.pulse.period * 1e6:.4g} us and the lumped model's rest time), 1/fem.cfl "
             f"({fs.cfl:g}), fem.viscosity_linear ({fs.viscosity_linear:g}), sqrt(fem.elastic_scale) "
-            f"({fs.elastic_scale:g}), powder.nu_s near 0.5 ({pw.nu_s!r}) and, implicit, 1/fem.dt; the "
+            f"({fs.elastic_scale:g}), powder.nu_s near 0.5 ({pw.nu_s!r}) and, implicit, 1/fem.dt{rise}; the "
             "memory with the element count")
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from base.errors import InputError
 
-from .auto import implicit_dt, max_step, resolve
+from .auto import implicit_dt, implicit_max_step, max_step, resolve
 from .cost import (
     MAX_MEMORY,
     MAX_STEPS,
@@ -133,7 +133,7 @@ def prepare(scene, *, lumped=None, integrator=None, max_steps=MAX_STEPS, max_mem
     chosen, settings = resolve(model, scene.fem, integrator, t_expected=t_expected, v_peak=v_peak,
                                theta_end=end_porosity(lumped))
     dt_max = max_step(model)
-    dt = min(implicit_dt(model, settings), dt_max) if chosen == "implicit" else None
+    dt = min(implicit_dt(model, settings), implicit_max_step(model)) if chosen == "implicit" else None
     est = estimate_model(model, settings, chosen, t_max, t_expected, dt=dt, dt_max=dt_max, v_peak=v_peak,
                          theta_end=end_porosity(lumped))
     check(est, max_steps, max_memory, scene, command, max_work)

@@ -15,7 +15,7 @@ from base.errors import RunFailed
 from lumped.compaction_time import t_compacted
 from lumped.pulse import p_c
 
-from .auto import implicit_dt, max_step, resolve
+from .auto import implicit_dt, implicit_max_step, max_step, resolve
 from .contact import gaps
 from .end_rule import EndRule, default_time_cap
 from .mesh import POWDER
@@ -136,7 +136,7 @@ def _stepper(model, settings, integrator):
         return ExplicitStepper(model, settings, max_step(model))
     from .implicit import HHTStepper
 
-    return HHTStepper(model, settings, min(implicit_dt(model, settings), max_step(model)))
+    return HHTStepper(model, settings, min(implicit_dt(model, settings), implicit_max_step(model)))
 
 
 def integrate(model, settings, writer=None, progress=False, integrator=None, t_max=None):

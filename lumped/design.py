@@ -144,7 +144,8 @@ def optimal_pulse(scene: Scene, rho: float, *, period_range: tuple[float, float]
     """
     rho = check_target(scene, rho, rtol)
     if scene.pulse.shape != "sin2":
-        raise InputError("the period search needs a periodic pulse (shape 'sin2'); a step has no period")
+        raise InputError("the period search needs a periodic pulse (shape 'sin2'); a step has no period, a "
+                         "trace has its own (give a period to stretch it to)")
     T_lo, T_hi = check_period_range(scene, period_range)
     period_rtol, n_scan = PERIOD_RTOL_OPTION(period_rtol), N_SCAN_OPTION(n_scan)
     p_max, max_runs = P_MAX(p_max), MAX_RUNS_OPTION(max_runs)

@@ -335,19 +335,77 @@ def envelope_end(pulse, fraction):
     return end
 
 
+@njit(cache=True, error_model="numpy")
+def _shortest_rise(t, g, rise):
+    """The shortest ``t[j] - t[i]`` (``i < j``) over which ``g`` rises by at least ``rise``
+    (``inf`` if it never does): one pass with a queue of the indices whose ``g`` increases (the
+    shortest window whose end exceeds its start by ``rise``); within one segment that rises by
+    more, the part of it that rises by ``rise`` (linear between the points)."""
+    n = t.size
+    queue = np.empty(n, dtype=np.int64)
+    head, tail = 0, 0
+    best = math.inf
+    for j in range(n):
+        if j > 0 and g[j] - g[j - 1] >= rise:
+            best = min(best, (t[j] - t[j - 1]) * rise / (g[j] - g[j - 1]))
+        while head < tail and g[j] - g[queue[head]] >= rise:
+            best = min(best, t[j] - t[queue[head]])
+            head += 1
+        while head < tail and g[queue[tail - 1]] >= g[j]:
+            tail -= 1
+        queue[tail] = j
+        tail += 1
+    return best
+
+
+#: The rise :func:`rise_time` measures: this fraction of the peak pressure.
+RISE_FRACTION = 0.5
+
+
+def rise_time(pulse):
+    """The shortest time (s) in which ``p_c`` rises by :data:`RISE_FRACTION` of ``p_m``: ``T/6``
+    for ``sin2`` (from 1/4 to 3/4 of a hump's peak; a damped hump rises more slowly, by 1.38 x at
+    decrement 0.5, so that ``T/6`` bounds it from below), 0 for the step
+    (switched on at once), the fastest such rise between the points of a trace (a scope's noise,
+    a few per cent of the peak, does not count as one: half the peak does not rise through it)."""
+    if pulse.shape == SIN2:
+        return pulse.T / 6.0
+    if pulse.shape == STEP:
+        return 0.0
+    g = pulse.f * pulse.f if pulse.shape == CURRENT else pulse.f
+    return pulse.T * _shortest_rise(pulse.tau, g, RISE_FRACTION)
+
+
 #: A valley ends the first hump of a trace once the pressure rises again by this fraction of the
 #: hump's peak above the valley's lowest point (so that noise on a flank does not end it); the
 #: valley starts where the pressure has fallen below half the peak.
 HUMP_RISE = 0.01
+#: The rise out of a valley is judged on the pressure averaged over this fraction of the first
+#: hump's width at half its peak (``T/2`` for sin^2: a window of ``T/100``): a scope's noise, a few
+#: per cent of the peak sample to sample on 10^5 points, averages out; a trace of a few points
+#: per hump is not changed (the window lies within one of its segments).
+HUMP_WINDOW = 0.02
+
+
+def running_mean(t, p, width):
+    """``p`` (linear between the points ``t``) averaged over ``[t_i - width/2, t_i + width/2]``
+    at each point (the window cut at the trace's ends)."""
+    area = np.concatenate(([0.0], np.cumsum(np.diff(t) * 0.5 * (p[:-1] + p[1:]))))
+    lo = np.maximum(t - 0.5 * width, t[0])
+    hi = np.minimum(t + 0.5 * width, t[-1])
+    span = hi - lo
+    mean = (np.interp(hi, t, area) - np.interp(lo, t, area)) / np.where(span > 0, span, 1.0)
+    return np.where(span > 0, mean, p)
 
 
 def first_hump_end(t, p):
     """The end of a trace's first hump (its first local minimum, docs/model.md), the first hump
     being the first to reach half the trace's peak (noise before it, a scope's pre-trigger, is no
     hump): the lowest point of the first valley after it below half the peak so far, once the
-    pressure ``p`` rises again by :data:`HUMP_RISE` of that peak above it; without such a rise (a
-    hump that dies away), the valley's first local minimum below ``HUMP_RISE`` of the peak; else
-    (a trace that ends in its first hump, a crowbarred tail) the trace's last time. ``t``
+    pressure ``p`` (averaged over :data:`HUMP_WINDOW` of the hump's width: noise is no rise)
+    rises again by :data:`HUMP_RISE` of that peak above its least; without such a rise (a hump
+    that dies away), the valley's first local minimum below ``HUMP_RISE`` of the peak; else (a
+    trace that ends in its first hump, a crowbarred tail) the trace's last time. ``t``
     increasing, ``p >= 0``."""
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
@@ -357,8 +415,10 @@ def first_hump_end(t, p):
         return float(t[-1])
     i0 = int(falling[0])
     top = float(peak[i0])
+    up = int(np.nonzero(p[:i0 + 1] >= 0.5 * top)[0][0])  # the hump above half its peak: up..i0
     q = p[i0:]
-    rises = np.nonzero(q > np.minimum.accumulate(q) + HUMP_RISE * top)[0]
+    mean = running_mean(t, p, HUMP_WINDOW * (t[i0] - t[up]))[i0:]
+    rises = np.nonzero(mean > np.minimum.accumulate(mean) + HUMP_RISE * top)[0]
     if rises.size:
         return float(t[i0 + int(np.argmin(q[:rises[0]]))])
     low = np.nonzero((q[:-1] <= q[1:]) & (q[:-1] <= HUMP_RISE * top))[0]

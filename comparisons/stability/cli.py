@@ -54,7 +54,7 @@ def main(args):
                                f"{', '.join(known)}")
     directory = rep.out_dir(args.out, "comparisons stability")
     store_path = Path(args.store) if args.store else directory / "store.sqlite"
-    cases, meta = build_cases(powders, names)
+    cases, meta = build_cases(powders, names, directory)
     target = model_target(args.time_limit)
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     with Store(store_path) as st:

@@ -25,7 +25,7 @@ def write(directory, prov, rows, limit, sweep):
            f"{MAX_ELEMENT_STEPS:.0e} element-steps is refused up front. FE mesh and settings: the scene's "
            f"defaults. This run: " + "; ".join(sweep.lines()) + ".")
     hdr = ["case", "powder", "lumped outcome", "lumped steps", "lumped s", "lumped rho_end", "FE outcome",
-           "FE steps", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]
+           "FE steps", "FE implicit step (ns)", "FE s", "FE energy resid.", "FE rho_end", "NaN-free"]
     body = []
     for x in rows:
         def num(k, f="{:.4g}", x=x):
@@ -35,7 +35,8 @@ def write(directory, prov, rows, limit, sweep):
         nan_free = all(x.get(f"{w}_finite", True) is not False for w in ("lumped", "fem"))
         body.append([x["case"], x["powder"], outcome(x, "lumped"), num("lumped_steps", "{}"),
                      num("lumped_runtime_s", "{:.3f}"), num("lumped_rho_end", "{:.1f}"), outcome(x, "fem"),
-                     num("fem_steps", "{}"), num("fem_runtime_s", "{:.2f}"),
+                     num("fem_steps", "{}"), "-" if x.get("fem_dt") is None else f"{x['fem_dt'] * 1e9:.3g}",
+                     num("fem_runtime_s", "{:.2f}"),
                      num("fem_energy_residual", "{:.1e}"), num("fem_rho_end", "{:.1f}"),
                      "yes" if nan_free else "NO"])
     r.heading("Table")

@@ -32,8 +32,8 @@ def _lumped(scene):
             "finite": finite and math.isfinite(r.rho_end)}
 
 
-FEM_KEYS = ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end", "steps", "runtime_s",
-            "energy_residual", "max_tension", "dilation", "integrator", "finite", "reached_zero",
+FEM_KEYS = ("ended_by", "rho_end", "rho_loaded", "theta_min", "theta_max", "t_end", "steps", "dt",
+            "runtime_s", "energy_residual", "max_tension", "dilation", "integrator", "finite", "reached_zero",
             "elements_powder", "elements_shell", "recompaction_rate", "rho_limit")
 
 
@@ -61,8 +61,22 @@ def fem_plan(scene):
     est = plan.estimate
     if est.work > MAX_ELEMENT_STEPS:
         return None, (f"the FE run would need ~{est.work:.2g} element-steps (> {MAX_ELEMENT_STEPS:.0e}, "
-                      f"about the time limit): {est.describe()}")
+                      f"about the time limit): {est.describe()}{rise_note(plan)}")
     return plan, None
+
+
+def rise_note(plan):
+    """Why an implicit run's step is short where a trace's rise sets it (:func:`fem.auto.implicit_max_step`),
+    else ``""``."""
+    from fem.auto import RISE_STEPS, implicit_dt, implicit_max_step, max_step
+    from lumped.pulse import rise_time
+
+    m = plan.model
+    longest = min(implicit_dt(m, plan.settings), max_step(m))
+    if plan.integrator != "implicit" or implicit_max_step(m) >= longest:
+        return ""
+    return (f"; the implicit step resolves the trace's fastest rise by half its peak "
+            f"({rise_time(plan.model.pulse) * 1e9:.3g} ns) in {RISE_STEPS} steps")
 
 
 def both_models(scene, limit=TIME_LIMIT_S):

@@ -13,6 +13,7 @@ The sweep's model is ``comparisons.stability.study:limit_<seconds>`` (the limit 
 name, so a store never mixes limits).
 """
 import json
+from pathlib import Path
 
 from .runs import both_models
 
@@ -37,8 +38,45 @@ CASES = (
                                                                            "geometry.shell_radius": 10e-3}),
     ("elastic_scale=10", "stiff limit", {"fem.elastic_scale": 10.0}),
     ("elastic_scale=100", "stiff limit", {"fem.elastic_scale": 100.0}),
+    ("table 1ns rise", "a pressure table rising to 0.5 GPa within 1 ns, then falling to 0 over 29 us (a "
+                         "crowbarred discharge)", {"pulse.trace": "sharp"}),
+    ("table 1ns rise implicit", "the same under the implicit FE, whose step must resolve the rise "
+                                   "(1/4 of it: refused as too dear)", {"pulse.trace": "sharp",
+                                                                        "fem.integrator": "implicit"}),
+    ("table 100ns rise implicit", "a rise within 100 ns under the implicit FE: its step shortened to "
+                                     "resolve it", {"pulse.trace": "rise 100 ns",
+                                                    "fem.integrator": "implicit"}),
+    ("current 1ns x 1e5", "a coil-current trace sampled every 1 ns, 10^5 points (a damped discharge over "
+                            "100 us, 0.3 % noise; a file)", {"pulse.trace": "sampled"}),
 )
 POWDERS = ("AM", "alpha-AM")
+#: The sampled trace's file, written into the study's output directory (its cases name it).
+SAMPLED_FILE = "stability_trace_1ns.csv"
+
+
+def trace_pulse(name, directory):
+    """The ``[pulse]`` table of a trace case (``pulse.trace`` of :data:`CASES`): ``"sharp"`` (a
+    rise within 1 ns), ``"rise 100 ns"``, ``"sampled"`` (a current trace of 10^5 points at 1 ns,
+    the damped discharge of docs/model.md with a seeded 0.3 % noise, written as
+    :data:`SAMPLED_FILE` into ``directory``, once)."""
+    import numpy as np
+
+    from base import outputs
+
+    if name in ("sharp", "rise 100 ns"):
+        rise = 1e-9 if name == "sharp" else 100e-9
+        return {"shape": "table", "time": [0.0, rise, 10e-6, 20e-6, 29e-6],
+                "pressure": [0.0, 0.5e9, 0.4e9, 0.15e9, 0.0]}
+    path = (directory / SAMPLED_FILE).resolve()
+    if not path.exists():
+        T, n = 29e-6, 100_000
+        t = np.arange(n) * 1e-9
+        current = 1.5e4 * 0.5 ** (t / (2 * T)) * np.sin(np.pi * t / T)  # decrement 0.5 per hump
+        current += 0.003 * 1.5e4 * np.random.default_rng(12).standard_normal(n)
+        rows = "".join(f"{a * 1e9:.0f}, {b / 1e3:.5f}\n" for a, b in zip(t, current, strict=True))
+        outputs.write_text(path, "# SYNTHETIC: a damped discharge sampled every 1 ns with 0.3 % noise "
+                                 "(comparisons stability)\nt [ns], I [kA]\n" + rows)
+    return {"shape": "current", "file": str(path), "field_per_ampere": 2000.0}
 
 
 def __getattr__(name):  # ``limit_60`` -> the model under a 60 s limit (a sweep's model target)
@@ -61,7 +99,7 @@ def model_target(limit):
 
 
 # -- the sweep ---------------------------------------------------------------------------------
-def build_cases(powders, names=None):
+def build_cases(powders, names=None, directory=None):
     from fem.settings import scene_from_dict
     from lumped.scene import SceneError, apply_overrides, read_toml
     from lumped.threshold import p_m0
@@ -70,7 +108,7 @@ def build_cases(powders, names=None):
     from ..sweeps.spec import Case, case_key
 
     base = read_toml(DEFAULT_SCENE)
-    out, meta = [], []
+    out, meta, pulses = [], [], {}
     for p in powders:
         for name, what, over in CASES:
             if names and name not in names:
@@ -85,7 +123,13 @@ def build_cases(powders, names=None):
                     over["pulse.amplitude"] = 0.99 * p_m0(s0, rtol=1e-6)
                 except ValueError as e:
                     over["pulse.amplitude"], err = s0.pulse.amplitude, f"refused: no threshold: {e}"
-            raw = apply_overrides(base, over)
+            over_raw = {k: v for k, v in over.items() if k != "pulse.trace"}
+            raw = apply_overrides(base, over_raw)
+            if "pulse.trace" in over:  # a trace's pulse in place of the default scene's
+                name_ = over["pulse.trace"]
+                if name_ not in pulses:
+                    pulses[name_] = trace_pulse(name_, Path(directory or "."))
+                raw["pulse"] = dict(pulses[name_])
             try:
                 scene = scene_from_dict(raw, source=f"stability:{name}")
             except SceneError as e:

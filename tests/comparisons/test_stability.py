@@ -80,3 +80,28 @@ def test_bad_input_is_one_error_line_and_exit_2(tmp_path, capsys, args, what):
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and lines[0].startswith("error:") and what in lines[0], err
+
+
+def test_the_trace_cases_sharp_rises_and_a_1ns_sampled_trace(tmp_path):
+    """The study's traces (no run): the 1 ns sampled current trace of 10^5 points is written into
+    the output directory once and read back whole; its noise does not count as a rise (its
+    pressure's fastest rise by half the peak is its first hump's, ~T/6); a 1 ns rise under the
+    implicit FE is refused up front, naming the rise; a 100 ns one gets a step of 12.5 ns."""
+    from comparisons.stability.runs import fem_plan
+    from lumped.pulse import rise_time
+
+    names = ["table 1ns rise implicit", "table 100ns rise implicit", "current 1ns x 1e5"]
+    cases, _ = stability.build_cases(["AM"], names, tmp_path)
+    by = {c.axes["case"]: c for c in cases}
+    path = tmp_path / stability.SAMPLED_FILE
+    assert path.is_file() and by["current 1ns x 1e5"].scene is not None
+    load = by["current 1ns x 1e5"].scene.pulse.load()
+    assert load.tau.size == 100_000 and load.T * load.tau[1] == pytest.approx(1e-9, rel=1e-6)
+    assert rise_time(load) == pytest.approx(load.T / 6, rel=0.15)
+    stamp = path.stat().st_mtime_ns
+    assert stability.trace_pulse("sampled", tmp_path)["file"] == str(path.resolve())
+    assert path.stat().st_mtime_ns == stamp
+    plan, why = fem_plan(by["table 1ns rise implicit"].scene)
+    assert plan is None and "fastest rise" in why and "0.5 ns" in why
+    plan, why = fem_plan(by["table 100ns rise implicit"].scene)
+    assert why is None and plan.integrator == "implicit" and plan.estimate.dt == pytest.approx(12.5e-9)

@@ -119,3 +119,60 @@ def test_the_end_rule_and_the_cap_of_each_shape():
 
     lum = lumped_solve(sc)
     assert expected_end(m, lum, math.inf) >= load_end(m) + window(m)
+
+
+def rising(sc, rise, peak=0.5e9):
+    """A crowbarred discharge's table: up to ``peak`` within ``rise``, down to 0 over 29 us."""
+    return with_trace(sc, [0.0, rise, 10e-6, 20e-6, 29e-6], [0.0, peak, 0.8 * peak, 0.3 * peak, 0.0])
+
+
+def test_the_implicit_step_resolves_a_traces_rise():
+    """The implicit integrator takes the pressure at its step ends: under a trace its step is at
+    most 1/RISE_STEPS of the fastest rise by half the peak (fem.auto.implicit_max_step), whatever
+    fem.dt asks; sin^2 keeps its T/400, a trace sampled from sin^2 too (its rise T/6 is longer),
+    the explicit step is not touched. Its point, on 8 elements over the first 1 us of a 100 ns
+    rise: the work of p_c booked right (energy residual measured -2.5e-7; with the step of T/400,
+    72 ns, which jumps the rise: -5.6e-6)."""
+    from fem.auto import RISE_STEPS, implicit_max_step, max_step
+    from lumped.pulse import rise_time
+
+    T = 29e-6
+    small = {"fem.elements_powder": 8, "fem.elements_shell": 2, "fem.integrator": "implicit"}
+    plain = fem.prepare(scene(small))
+    assert implicit_max_step(plain.model) == max_step(plain.model) and plain.settings.dt is None
+    smooth = with_trace(scene(small), *sampled(scene(), 2001, 1))
+    spacing = T / 2000 / RISE_STEPS
+    assert implicit_max_step(build_model(smooth)) == pytest.approx(T / 6 / RISE_STEPS, abs=spacing)
+    assert fem.prepare(smooth).estimate.dt == pytest.approx(T / 400, rel=1e-9) == plain.estimate.dt
+    for extra in ({}, {"fem.dt": T / 100}):
+        sc = rising(scene({**small, **extra}), 100e-9)
+        m = build_model(sc)
+        assert rise_time(m.pulse) == pytest.approx(50e-9, rel=1e-9)
+        assert implicit_max_step(m) == pytest.approx(50e-9 / RISE_STEPS, rel=1e-9)
+        assert fem.prepare(sc).estimate.dt == pytest.approx(50e-9 / RISE_STEPS, rel=1e-9)
+    explicit = fem.prepare(rising(scene({**small, "fem.integrator": "explicit"}), 100e-9))
+    assert explicit.estimate.dt == pytest.approx(fem.prepare(scene({**small, "fem.integrator": "explicit"}))
+                                                 .estimate.dt, rel=1e-3)
+    r = fem.run(rising(scene({**small, "fem.t_max": 1e-6}), 100e-9))
+    assert r.ended_by == "time_cap" and r.steps >= 1e-6 / (50e-9 / RISE_STEPS) - 2
+    assert abs(r.energy_residual) < 1e-6
+
+
+def test_a_sharp_rise_is_a_sudden_load_for_the_integrators_choice():
+    """fem.auto's quasi-static test weighs a trace by its fastest rise too (load_time: six rises, a
+    sin^2 period): a 500 us pulse sampled from sin^2 is trusted to the implicit integrator as sin^2
+    is; the same length rising within 1 us is not (a sudden load, whose waves HHT would damp)."""
+    from fem.auto import equal_error_steps, load_time
+    from fem.plan import peak_speed
+
+    long = {"pulse.period": 500e-6}
+    ref = fem.prepare(scene(long), max_steps=math.inf, max_work=math.inf)
+    v = peak_speed(ref.lumped)
+    n_ref = equal_error_steps(ref.model, v)
+    assert n_ref is not None
+    smooth = build_model(with_trace(scene(long), *sampled(scene(long), 4001, 1)))
+    assert load_time(smooth) == pytest.approx(500e-6, rel=2e-3)
+    assert equal_error_steps(smooth, v) == pytest.approx(n_ref, rel=1e-12)
+    sharp = build_model(with_trace(scene(long), [0.0, 1e-6, 250e-6, 500e-6], [0.0, 0.5e9, 0.3e9, 0.0]))
+    assert load_time(sharp) == pytest.approx(3e-6, rel=1e-9)
+    assert equal_error_steps(sharp, v) is None

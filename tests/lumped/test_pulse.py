@@ -123,6 +123,13 @@ def test_first_hump_of_a_trace():
     t, p = sampled(4001, periods=4)
     noisy = p + 0.003 * 0.5e9 * np.random.default_rng(0).uniform(size=p.size)  # 0.3 % noise
     assert pulse.first_hump_end(t, noisy) == pytest.approx(T, rel=0.02)
+    # a scope's noise, 0.5 % of the peak rms on 4 10^4 points (sample to sample above HUMP_RISE):
+    # averaged over HUMP_WINDOW of the hump, no rise on the falling flank (the plain rule ended the
+    # hump there, at 0.75 T)
+    t, p = sampled(40_001, periods=4)
+    noisy = np.abs(p + 0.005 * 0.5e9 * np.random.default_rng(3).standard_normal(p.size))
+    assert np.max(np.abs(np.diff(noisy - p))) > 2 * pulse.HUMP_RISE * 0.5e9
+    assert pulse.first_hump_end(t, noisy) == pytest.approx(T, rel=0.01)
     t, p = sampled(4001, periods=4, T=10e-6)  # after 3 us of pre-trigger noise
     late = np.concatenate((0.01 * 0.5e9 * np.random.default_rng(1).uniform(size=300), p))
     assert pulse.first_hump_end(np.arange(late.size) * 1e-8, late) == pytest.approx(13e-6, rel=0.02)
@@ -323,3 +330,46 @@ def test_the_kernels_bundles_are_named_across_the_boundary():
     end = P.run(P.pulse)
     assert isinstance(end, kernel.End) and end.code == kernel.END_REST and end.attempts == P.steps
     assert isinstance(P.par, path.Path) and P.par.R0 == 10e-3 and P.par.R_min < P.par.R_sw < P.par.R0
+
+
+def _shortest_rise_by_hand(t, g, rise):
+    """The shortest rise by ``rise`` over all pairs of points, or within one segment (O(n^2))."""
+    best = math.inf
+    for j in range(1, t.size):
+        if g[j] - g[j - 1] >= rise:
+            best = min(best, (t[j] - t[j - 1]) * rise / (g[j] - g[j - 1]))
+        for i in range(j):
+            if g[j] - g[i] >= rise:
+                best = min(best, t[j] - t[i])
+    return best
+
+
+def test_rise_time_of_sin2_and_of_a_trace_sampled_from_it():
+    """sin^2 rises by half its peak fastest from 1/4 to 3/4 of it, symmetric about its steepest
+    point T/4: sin^2(pi/3) - sin^2(pi/6) = 1/2, so T/6 (the implicit FE's step limit for traces,
+    fem.auto.implicit_max_step); a table sampled from it gives T/6 within one sample spacing, a
+    current trace of the same pressure the same, a 0.3 % noise on it does not count as a rise."""
+    b = pulse.sin2(0.5e9, T)
+    assert pulse.rise_time(b) == T / 6.0
+    assert math.sin(math.pi / 3) ** 2 - math.sin(math.pi / 6) ** 2 == pytest.approx(0.5, rel=1e-15)
+    assert pulse.rise_time(pulse.step(1e9)) == 0.0
+    t, p = sampled(2001, 2)
+    tab = table_scene(t, p).pulse.load()
+    assert abs(pulse.rise_time(tab) - T / 6.0) <= t[1] - t[0]
+    k = 2000.0
+    cur = current_scene(t, np.sqrt(2.0 * p / mu_0) / k, k).pulse.load()
+    assert pulse.rise_time(cur) == pytest.approx(pulse.rise_time(tab), rel=1e-9)
+    noisy = p * (1.0 + 0.003 * np.random.default_rng(5).standard_normal(p.size))
+    assert pulse.rise_time(table_scene(t, np.abs(noisy)).pulse.load()) == pytest.approx(T / 6.0, rel=0.01)
+    # a table rising within 1 ns to its peak rises by half of it in 0.5 ns (inside one segment)
+    sharp = table_scene([0.0, 1e-9, 10e-6, 29e-6], [0.0, 0.5e9, 0.4e9, 0.0]).pulse.load()
+    assert pulse.rise_time(sharp) == pytest.approx(0.5e-9, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_shortest_rise_in_one_pass_is_the_shortest_over_all_pairs(seed):
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.1, 1.0, 40))
+    g = rng.uniform(0.0, 1.0, 40) * (rng.uniform(size=40) > 0.2)
+    for rise in (0.3, 0.5, 0.9, 1.5):
+        assert pulse._shortest_rise(t, g, rise) == _shortest_rise_by_hand(t, g, rise)
