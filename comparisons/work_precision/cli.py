@@ -10,7 +10,7 @@ from base.strict_json import dumps
 from .. import report as rep
 from ..errors import BadInput
 from .report import summary, write
-from .study import SCENES, work_precision
+from .study import OWN, SCENES, work_precision
 
 
 def add_parser(sub):
@@ -20,6 +20,9 @@ def add_parser(sub):
                    help="output directory (default out/work_precision)")
     p.add_argument("--scenes", default="short,default,long",
                    help="scenes (short: T = 5 us, default, long: T = 500 us; default %(default)s)")
+    p.add_argument("--scene", default=None, metavar="FILE",
+                   help="a scene file of its own (any pulse: a damped train, a table or a current trace) "
+                        "in place of the built-in scenes, on the default scene's levels")
     p.add_argument("--quick", action="store_true",
                    help="a small version (default scene, coarse meshes): seconds")
     add_common(p, set_=False)  # --json, --quiet
@@ -32,6 +35,8 @@ def main(args):
 
     from ..crosscheck.study import DEFAULT_SCENE
 
+    if args.scene is not None:
+        return main_own(args)
     names = [x.strip() for x in args.scenes.split(",")]
     for n in names:
         if n not in SCENES:
@@ -48,6 +53,24 @@ def main(args):
     prov = rep.provenance("work-precision",
                           {"file": str(DEFAULT_SCENE), "scenes": {n: SCENES[n] for n in names}},
                           quick=args.quick)
+    return finish(args, directory, prov, names, out, stiff)
+
+
+def main_own(args):
+    """``--scene FILE``: the series of that scene (its pulse of any shape) alone."""
+    from fem.settings import load_scene
+
+    if args.scenes != "short,default,long":
+        raise BadInput("--scene and --scenes exclude each other (--scene runs its own scene alone)")
+    base = load_scene(args.scene)  # a bad scene or trace: exit 2 with its one line, nothing written
+    directory = rep.out_dir(args.out, "comparisons work-precision")
+    out, stiff = work_precision(base, [OWN], quick=args.quick, progress=show_progress(args))
+    prov = rep.provenance("work-precision", {"file": str(args.scene), "sha256": base.hash()},
+                          quick=args.quick)
+    return finish(args, directory, prov, [OWN], out, stiff)
+
+
+def finish(args, directory, prov, names, out, stiff):
     write(directory, prov, out, stiff)
     s = summary(out, stiff)
     if args.json:

@@ -32,7 +32,7 @@ def reference(*series):
 
 def orders(rows):
     """Observed orders between successive levels: log(e_k / e_{k+1}) / log(ratio)."""
-    out = [None]
+    out = [None] if rows else []
     for a, b in pairwise(rows):
         if a["error"] > 0 and b["error"] > 0:
             ratio = (b["elements_powder"] / a["elements_powder"]) if a.get("elements_powder") else 10.0

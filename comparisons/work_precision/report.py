@@ -85,6 +85,8 @@ def write(directory, prov, out, stiff):
     body = []
     for n, d in out.items():
         for key in ("lumped", "explicit", "implicit"):
+            if not d[key]:  # a series not run
+                continue
             cells = []
             for tol in TOLERANCES:
                 c = cheapest(d[key], tol)

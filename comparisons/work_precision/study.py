@@ -87,14 +87,15 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
         if bar is not None:
             bar.set_postfix_str(f"{over['fem.integrator']} {elements_powder} el."
                                 + (f" T/{steps}" if steps else ""))
-        r = fem.run(s)
-        row = fem_row(r, s)
+        plan = fem.prepare(s)  # the implicit step as run (a trace's rise may shorten fem.dt: fem.auto)
+        r = fem.run(plan)
+        row = fem_row(r, plan)
         name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale
                                                                            else "")
         rows.append({"model": name, "knob": "elements" if implicit is None else "dt",
-                     "value": elements_powder if implicit is None else s.fem.dt,
+                     "value": elements_powder if implicit is None else row["dt"],
                      "elements_powder": elements_powder,
-                     "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"],
+                     "dt": row["dt"], "rho_end": row["rho_end"], "runtime_s": row["runtime_s"],
                      "steps": row["steps"], "ended_by": row["ended_by"], "integrator": row["integrator"]})
         if bar is not None:
             bar.update()
@@ -119,22 +120,30 @@ def warm_up(scene):
                                        "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period}))
 
 
-def work_precision(base, scenes, quick=False, progress=False):
+#: The name of a scene given by its file (``--scene``): run on the default scene's levels.
+OWN = "scene"
 
+
+def work_precision(base, scenes, quick=False, progress=False):
+    """The series of each of ``scenes`` (names of :data:`SCENES` over ``base``; :data:`OWN`:
+    ``base`` itself, a scene file of any pulse shape, on the default scene's levels) and the stiff
+    series of the default scene."""
     from fem.model import build_model
 
     warm_up(base)
     plan = QUICK if quick else FULL
-    total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
+    levels = {n: plan["default" if n == OWN else n] for n in scenes}
+    total = sum(len(levels[n][0]) + len(levels[n][1]) for n in scenes)
+    total += len(STIFF) * len(STIFF_ELEMENTS[quick]) * ("default" in scenes)
     bar = progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
     out = {}
     for name in scenes:
-        scene = _scene(name, base, SCENES[name])
+        scene = base if name == OWN else _scene(name, base, SCENES[name])
         lrows, lref, lerr = lumped_series(scene)
         for r in lrows:
             r["error"] = abs(r["rho_end"] - lref) / lref
-        expl = fem_series(scene, plan[name][0], bar=bar)
-        impl = fem_series(scene, None, implicit=plan[name][1], bar=bar)
+        expl = fem_series(scene, levels[name][0], bar=bar)
+        impl = fem_series(scene, None, implicit=levels[name][1], bar=bar)
         ref, err, which = reference(expl, impl)
         for r in expl + impl:
             r["error"] = abs(r["rho_end"] - ref) / ref

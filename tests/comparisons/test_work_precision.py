@@ -1,4 +1,6 @@
 """``python -m comparisons work-precision --quick``: orders, references, the cheapest runs, the crossover."""
+import functools
+import json
 import math
 from itertools import pairwise
 
@@ -70,3 +72,67 @@ def test_bad_input(tmp_path, capsys):
     code = main(["work-precision", "--scenes", "nope", "--out", str(tmp_path / "w")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error:") and "nope" in err and len(err.strip().splitlines()) == 1
+
+
+#: explicit levels only (the implicit series is the same code for every shape, and dear)
+TINY = {"default": ((4, 8, 16), ())}
+GEOMETRY = """[geometry]
+rod_radius = 1.0e-3
+powder_radius = 10.0e-3
+shell_radius = 11.0e-3
+[powder]
+name = "AM"
+"""
+
+
+def tiny(monkeypatch, tmp_path, pulse):
+    """A scene file of ``pulse`` (default geometry, AM) and the study on tiny levels: the FE
+    explicit only (the implicit series is the same code for every shape, and dear), two rtols."""
+    from comparisons.work_precision import study
+
+    monkeypatch.setattr(study, "QUICK", TINY)
+    monkeypatch.setattr(study, "lumped_series", functools.partial(study.lumped_series, rtols=(1e-4, 1e-12),
+                                                                  repeats=1))
+    path = tmp_path / "s.toml"
+    path.write_text(GEOMETRY + "[pulse]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in pulse.items()))
+    return path
+
+
+def converged(explicit, lumped):
+    """The FE explicit converges to its extrapolation (errors falling, order > 0.5), ending at
+    rest; the lumped solver with rtol."""
+    errs = [float(r["error"]) for r in explicit]
+    assert errs[2] < errs[1] < errs[0] < 1e-2 and wpr.orders(explicit)[2] > 0.5, errs
+    assert all(r["ended_by"] == "rest" for r in explicit)
+    lum = {float(r["value"]): float(r["error"]) for r in lumped}
+    assert lum[1e-12] < 1e-9 < lum[1e-4]
+
+
+def test_a_table_scene_from_the_command_line(tmp_path, capsys, monkeypatch):
+    """``--scene FILE``: the series on a scene of its own (here a table, one hump of 5 us)."""
+    path = tiny(monkeypatch, tmp_path, {"shape": "table", "time": [0.0, 1e-6, 2.5e-6, 4e-6, 5e-6, 8e-6],
+                                        "pressure": [0.0, 0.3e9, 0.5e9, 0.3e9, 0.0, 0.0]})
+    out = tmp_path / "wp"
+    code = main(["work-precision", "--scene", str(path), "--quick", "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    prov, rows = rep.read_csv(out / "work_precision.csv")
+    assert {r["scene"] for r in rows} == {"scene"} and prov["source"]["sha256"]
+    by = {}
+    for r in rows:
+        by.setdefault(r["model"], []).append({k: float(v) if v and k in ("error", "value", "elements_powder")
+                                              else v for k, v in r.items()})
+    assert set(by) == {"lumped", "fem-explicit"}  # no stiff series (the default scene's)
+    converged(by["fem-explicit"], by["lumped"])
+    code = main(["work-precision", "--scene", str(path), "--scenes", "long", "--out", str(tmp_path / "x")])
+    assert code == 2 and "--scene" in capsys.readouterr().err
+
+
+def test_a_damped_train(tmp_path, monkeypatch):
+    from comparisons.work_precision import study
+    from fem.settings import load_scene
+
+    path = tiny(monkeypatch, tmp_path, {"amplitude": 0.5e9, "period": 5e-6, "decrement": 0.3})
+    out, stiff = study.work_precision(load_scene(path), [study.OWN], quick=True)
+    assert not stiff and out[study.OWN]["scene"].pulse.decrement == 0.3
+    converged(out[study.OWN]["explicit"], out[study.OWN]["lumped"])

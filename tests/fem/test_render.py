@@ -449,3 +449,29 @@ def test_real_small_fe_run(tmp_path):
     res.close()
     assert theta.max() - theta.min() > 0.02  # the FE compaction is not uniform ...
     assert _powder_samples(img, res, fr, lay, s).var(axis=0).sum() > 200.0  # ... and it shows
+
+
+@pytest.mark.parametrize("pulse", [
+    {"amplitude": 0.5e9, "period": 29e-6, "decrement": 0.5},
+    {"shape": "table", "time": [0.0, 2e-6, 15e-6, 29e-6, 40e-6], "pressure": [0.0, 0.5e9, 0.3e9, 0.0, 0.0]},
+], ids=["damped train", "table"])
+def test_a_real_run_under_any_pulse(tmp_path, pulse):
+    """A damped train and a table, end to end (8 elements): the FE run written, then drawn with the
+    lumped reference of the same pulse (the lumped run's end state at the end)."""
+    from fem import run
+    from fem.settings import scene_from_dict
+    from lumped.solver import solve
+
+    d = dict(WITH_ROD, pulse=pulse, fem={"elements_powder": 8, "elements_shell": 2, "output_every": 400})
+    scene = scene_from_dict(d)
+    r = run(scene, out=tmp_path / "fe")
+    assert r.ended_by == "rest"
+    out = tmp_path / "end.png"
+    done = R.render(tmp_path / "fe", out, times_us=[r.t_end * 1e6], window=(240, 200), profiles=False)
+    assert done.note is None and Image.open(out).size == (240, 200)
+    res = R.Result(tmp_path / "fe")
+    ref, note = R.lumped_reference(res.scene)
+    res.close()
+    lumped = solve(scene)
+    assert ref.theta_at(lumped.t_end * 2) == pytest.approx(lumped.theta_end, abs=1e-9)
+    assert ref.rho_end == pytest.approx(lumped.rho_end, rel=1e-12)
