@@ -21,7 +21,8 @@ from ..errors import BadInput
 from . import export
 
 NAMES = {"pulse.period": "T", "pulse.amplitude": "p_m", "geometry.rod_radius": "r_m",
-         "geometry.powder_radius": "R0", "geometry.shell_radius": "R_c0", "powder.name": "powder"}
+         "geometry.powder_radius": "R0", "geometry.shell_radius": "R_c0", "powder.name": "powder",
+         "pulse.decrement": "decrement", "pulse.scale": "scale"}
 SUFFIXES = (".png", ".pdf", ".svg")
 
 

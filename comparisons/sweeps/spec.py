@@ -171,6 +171,7 @@ def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
         except SceneError as err:
             raise SpecError(f"{where}: {err}") from None
         check_scene_keys(f"{where}: base scene '{base_path}'", base)
+        base = _trace_beside(base, base_path)
     if "scene" in data:
         check_scene_keys(f"{where}: [scene]", data["scene"])
         base = _merge(base, data["scene"])
@@ -192,6 +193,17 @@ def spec_from_dict(data, path="<spec>", base_dir=".", max_cases=MAX_CASES):
     if not isinstance(description, str):
         raise SpecError(f"{where}: 'description' must be a string")
     return SweepSpec(str(path), base, tuple(axes), model, description)
+
+
+def _trace_beside(raw, scene_path):
+    """``raw`` with a relative ``pulse.file`` made absolute beside the scene file that names it (the
+    cases are validated with the spec as their source: a file the spec's own ``[scene]`` names is
+    relative to the spec)."""
+    pulse = raw.get("pulse")
+    file = pulse.get("file") if isinstance(pulse, dict) else None
+    if isinstance(file, str) and not Path(file).is_absolute():
+        raw = dict(raw, pulse=dict(pulse, file=str((Path(scene_path).parent / file).resolve())))
+    return raw
 
 
 def load_spec(path, overrides=None, max_cases=MAX_CASES):

@@ -238,3 +238,44 @@ def test_cli_bad_input_in_a_real_process_has_no_traceback(tmp_path):
     assert res.stderr.startswith("error: spec") and "Traceback" not in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "s.sqlite").exists()
+
+
+TABLE = {"shape": "table", "time": [0.0, 5e-6, 15e-6, 29e-6], "pressure": [0.0, 0.4e9, 0.3e9, 0.0]}
+
+
+
+def test_pulse_decrement_and_scale_axes():
+    """``pulse.decrement`` (a damped train's) and ``pulse.scale`` (a trace's factor) are axes like
+    any key: dimensionless (a unit refused), a value out of the key's range a failed case naming it
+    (decrement 0 or above 1; a scale where the trace has an amplitude, or on sin2); the valid cases
+    run by the lumped model, batched as one by one: the density falls with the decrement and rises
+    with the scale, a scale of 2 on a current trace is the trace at 4 times its peak pressure; a
+    trace file beside the base scene (not the spec) is found."""
+    from comparisons.sweeps import registry
+
+    cases = spec({"pulse.decrement": [1.0, 0.9, 0.5, 0.0, 1.5]}).cases()
+    assert [c.error is None for c in cases] == [True, True, True, False, False]
+    assert all("pulse.decrement" in c.error for c in cases[3:])
+    with pytest.raises(SpecError, match="axis 'pulse.decrement' takes no unit"):
+        spec({"pulse.decrement": {"values": [0.5], "unit": "GPa"}})
+    with pytest.raises(SpecError, match="axis 'pulse.scale' takes no unit"):
+        spec({"pulse.scale": {"values": [0.5], "unit": "MPa"}})
+    batch = registry.lumped_model.batch()
+    rho = [batch(c.scene)["rho_end"] for c in cases[:3]]
+    assert rho == [registry.lumped_model(c.scene)["rho_end"] for c in cases[:3]]
+    assert rho[0] > rho[1] > rho[2]
+    rlc = str(ROOT / "scenes" / "rlc.toml")  # a current trace without an amplitude: its own peak
+    table = spec({"pulse.scale": [0.5, 1.0, 2.0]}, base=rlc).cases()
+    assert all(c.error is None for c in table)
+    peak = table[1].scene.pulse.amplitude
+    # a current trace's scale is on the current: its pressure by scale^2
+    assert [c.scene.pulse.amplitude for c in table] == pytest.approx([0.25 * peak, peak, 4 * peak], rel=1e-12)
+    rho = [batch(c.scene)["rho_end"] for c in table]
+    assert rho[0] < rho[1] < rho[2]
+    twice = spec({"pulse.amplitude": [4 * peak]}, base=rlc).cases()[0].scene
+    assert registry.lumped_model(twice)["rho_end"] == pytest.approx(rho[2], rel=1e-12)
+    # over the default scene's amplitude, a table's scale is the one of two given: a failed case
+    bad = spec({"pulse.scale": [2.0]}, scene={"pulse": TABLE}).cases()[0]
+    assert "'pulse.amplitude' and 'pulse.scale' both given" in bad.error
+    assert "scale" in spec({"pulse.scale": [2.0]}).cases()[0].error  # sin2 has no scale
+    assert "decrement" in spec({"pulse.decrement": [0.5]}, base=rlc).cases()[0].error  # a trace has none
