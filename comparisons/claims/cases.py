@@ -107,8 +107,10 @@ def _values(grid, figure, param):
     return tuple(R0 + d * 1e-3 for d in grid["d6_mm"])
 
 
-def paper_curves(grid_name="full"):
-    """The curves of Figs. 1 and 3-6 on grid ``grid_name`` (a key of :data:`GRIDS`)."""
+def paper_curves(grid_name="full", decrement=1.0):
+    """The curves of Figs. 1 and 3-6 on grid ``grid_name`` (a key of :data:`GRIDS`); ``decrement``
+    below 1: each under the damped train of that decrement in place of the paper's endless one
+    (``pulse.decrement``; the one pulse is then its first hump, docs/model.md)."""
     from lumped.figures import figure_curves
 
     grid = GRIDS[grid_name]
@@ -116,6 +118,8 @@ def paper_curves(grid_name="full"):
     for n in (1, 3, 4, 5, 6):
         for i, (label, scene, key, _) in enumerate(figure_curves(n)):
             raw = scene.raw
+            if decrement != 1.0:
+                raw = {**raw, "pulse": {**raw["pulse"], "decrement": float(decrement)}}
             g, p = raw["geometry"], raw["pulse"]
             param = {1: raw["powder"]["name"], 3: p["period"], 4: g["rod_radius"] / R0,
                      5: g["shell_radius"] / R0, 6: p["period"]}[n]

@@ -14,6 +14,9 @@ from ..sweeps.store import store_arg
 
 #: ``--elements``: powder elements of the finer FE mesh.
 ELEMENTS = Number("--elements", 4, 1e6, integer=True)
+#: ``--decrement``: a damped train's (each hump's envelope over the previous one's), in place of the
+#: paper's endless train; the lower bound is pulse.decrement's.
+DECREMENT = Number("--decrement", 1e-6, 1.0)
 
 
 def add_parser(sub):
@@ -26,6 +29,9 @@ def add_parser(sub):
                    help="a small grid and coarse meshes (a smoke test of the pipeline, not a result)")
     p.add_argument("--elements", type=ELEMENTS.arg, default=None,
                    help="powder elements of the finer FE mesh across a layer of R0 (default 40; quick 8)")
+    p.add_argument("--decrement", type=DECREMENT.arg, default=1.0,
+                   help="every curve under a damped train of this decrement (to rest; its one pulse its "
+                        "first hump) in place of the paper's endless train (default 1: the endless train)")
     p.add_argument("--store", default=None, type=store_arg, help="the sweep store (default DIR/store.sqlite)")
     p.add_argument("--json", action="store_true", help="print the verdicts as JSON")
     add_runner_options(p, "FE points")
@@ -48,10 +54,10 @@ def main(args):
     t0 = time.perf_counter()
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,
-                       args.allow_mixed_versions)
+                       args.allow_mixed_versions, decrement=args.decrement)
     verdicts = judge(computed.data)
     info = {"grid": grid, "elements": args.elements or GRIDS[grid]["elements"],
-            "elements_powder_min": GRIDS[grid]["elements_powder_min"]}
+            "elements_powder_min": GRIDS[grid]["elements_powder_min"], "decrement": args.decrement}
     prov = rep.provenance("claims", f"comparisons.claims (grid '{grid}')", store=str(store), **info)
     rep.write_csv(directory / "claims.csv", csv_rows(verdicts), prov, CSV_COLUMNS)
     rep.write_csv(directory / "points.csv", computed.rows, prov)

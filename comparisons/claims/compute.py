@@ -136,13 +136,14 @@ def _row(pc, v, model, y, err, alt, ended_by, flag):
 
 
 def compute(grid="full", store_path=None, elements=None, workers=None, scheduler=None, progress=True,
-            allow_mixed_versions=False, run=True):
+            allow_mixed_versions=False, run=True, decrement=1.0):
     """Everything the claims need on ``grid`` (:data:`comparisons.claims.cases.GRIDS`): a
     :class:`Computed`. ``elements``: the finer FE mesh across a layer of ``R0`` (default the
-    grid's; :func:`comparisons.claims.cases.elements_for`)."""
+    grid's; :func:`comparisons.claims.cases.elements_for`); ``decrement``: a damped train's in
+    place of the endless train (:func:`comparisons.claims.cases.paper_curves`)."""
     from .cases import GRIDS
 
-    curves = paper_curves(grid)
+    curves = paper_curves(grid, decrement)
     g = GRIDS[grid]
     fem, reports = run_fem(curves, elements or g["elements"], g["elements_powder_min"], store_path, workers,
                            scheduler, progress, allow_mixed_versions, run)

@@ -89,7 +89,11 @@ def write(directory, prov, computed, verdicts, conv, figures, grid_info, wall_s,
            "measures of the curves (an extremum's location and value, monotonicity, an exponent, the "
            "distance of rescaled curves), each within tolerances from the measured numerical errors: `holds` "
            "(every part), `holds_partly` (the parts named), `fails` (none). What the claims' words mean "
-           "(small, sharply, slight, near): docs/comparisons.md, `claims`.")
+           "(small, sharply, slight, near): docs/comparisons.md, `claims`."
+           + ("" if grid_info.get("decrement", 1.0) == 1.0 else
+              f" Here every curve is under a damped train of decrement {grid_info['decrement']:g} in place "
+              "of the endless train (the columns 'endless train' are that train, run to rest; 'one pulse' "
+              "is its first hump)."))
     r.heading("Verdicts")
     r.table(*verdict_table(verdicts))
     r.para(agreement(verdicts))

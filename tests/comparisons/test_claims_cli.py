@@ -90,3 +90,22 @@ def test_a_second_run_takes_the_fe_from_the_store(quick):
 def test_bad_options_are_refused(tmp_path, args, msg):
     p = claims("--quick", "--out", str(tmp_path), *args)
     assert p.returncode == 2 and p.stderr.startswith("error:") and msg in p.stderr
+
+
+def test_a_damped_train_in_place_of_the_endless_one(tmp_path, capsys):
+    """``--decrement D``: every curve's scene under the damped train (its one pulse its first hump);
+    1 leaves the paper's endless train; outside ``(0, 1]`` refused, naming the option."""
+    from comparisons.claims.cases import paper_curves
+    from comparisons.cli import main
+
+    endless, damped = paper_curves("quick"), paper_curves("quick", 0.5)
+    assert [c.values for c in endless] == [c.values for c in damped]
+    assert all("decrement" not in c.raw["pulse"] for c in endless)
+    for a, b in zip(endless, damped, strict=True):
+        assert b.raw["pulse"] == {**a.raw["pulse"], "decrement": 0.5}
+        assert b.raw["geometry"] == a.raw["geometry"]
+    for bad in ("0", "1.5"):
+        with pytest.raises(SystemExit) as e:
+            main(["claims", "--quick", "--out", str(tmp_path / "c"), "--decrement", bad])
+        assert e.value.code == 2 and "--decrement" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
