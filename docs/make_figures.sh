@@ -17,3 +17,8 @@ if [ -n "$CLAIMS" ]; then
     python -m comparisons claims --out out/claims --workers 2 --quiet
     cp out/claims/claims_fig*.png docs/figures/
 fi
+# REAL_PULSES=1: also the split by cause against the decrement (benchmarks/real_pulses.py: 18
+# splits, about 20 minutes on a loaded 2-core machine; its table in out/real_pulses)
+if [ -n "$REAL_PULSES" ]; then
+    python benchmarks/real_pulses.py --out out/real_pulses --plot docs/figures/real_pulses.png
+fi

@@ -1,4 +1,4 @@
-"""The split by cause under pulses as presses make them (docs/results.md, "Damped trains: the split
+"""The split by cause under pulses as presses make them (docs/results.md, "Real pulses: the split
 against the decrement"): a damped train's one pulse is its first hump (one period at the same
 decrement), a trace's is the trace cut at the end of its first hump; the parts add up; a damped
 train comes to rest; as the later humps vanish the train is its own first hump (no recompaction);
@@ -57,7 +57,7 @@ def test_as_the_later_humps_vanish_a_damped_train_is_its_own_first_hump(name):
 
 @pytest.mark.parametrize("name", SCENES)
 def test_what_the_later_humps_add_against_the_decrement(name):
-    """Measured (docs/results.md, "Damped trains"): the FE's density under the train grows with
+    """Measured (docs/results.md, "Real pulses"): the FE's density under the train grows with
     the decrement, and the later humps never take density away (the FE train at least its one
     pulse). The recompaction part, a difference of relative differences, is not monotone up to
     1 (near 1 a damped train, run to rest, recompacts beyond the endless train's value at its
