@@ -91,6 +91,7 @@ def tiny(monkeypatch, tmp_path, pulse):
     from comparisons.work_precision import study
 
     monkeypatch.setattr(study, "QUICK", TINY)
+    monkeypatch.setattr(study, "warm_up", lambda scene: None)  # the run times are not asserted here
     monkeypatch.setattr(study, "lumped_series", functools.partial(study.lumped_series, rtols=(1e-4, 1e-12),
                                                                   repeats=1))
     path = tmp_path / "s.toml"
