@@ -23,6 +23,7 @@ from numba import njit
 
 from .materials import bulk_shear, copper_update, powder_young
 from .mesh import POWDER, internal_force_kernel
+from .series import log1p, sqrt1p
 from .skorokhod import powder_update
 
 #: A model's fixed arrays: lumped nodal masses, element masses, regions, moduli (``E`` times
@@ -44,17 +45,25 @@ def left_node(e, split):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def strain_increment(h0, rc0, dh, drc, de):
-    """Logarithmic strain increments of an element (length ``h0``, midpoint ``rc0``) whose length
-    and midpoint change by ``dh``, ``drc``: from the increments themselves (``log1p``), not from
-    differences of positions, which lose digits on small steps. Writes ``de``; False if the
-    element inverts."""
-    if not (h0 + dh > 0.0 and rc0 + drc > 0.0):
-        return False
-    de[0] = math.log1p(dh / h0)
-    de[1] = math.log1p(drc / rc0)
-    de[2] = 0.0
-    return True
+def log_strains(rh, rc):
+    """Logarithmic strain increments ``(deps_r, deps_theta) = (ln(1 + rh), ln(1 + rc))`` of an element
+    whose length and midpoint radius change by the fractions ``rh = dh / h0``, ``rc = drc / r_c0``:
+    from the increments themselves, not from differences of positions, which lose digits on small
+    steps (``deps_z = 0``)."""
+    return log1p(rh), log1p(rc)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def strain_increment(h0, rc0, dh, drc):
+    """:func:`log_strains` of an element (length ``h0``, midpoint ``rc0``) whose length and midpoint
+    change by ``dh``, ``drc``. Call only for an element that does not invert (:func:`inverts`)."""
+    return log_strains(dh / h0, drc / rc0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def inverts(h0, rc0, dh, drc):
+    """True if the step inverts the element (non-positive length or midpoint radius)."""
+    return not (h0 + dh > 0.0 and rc0 + drc > 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -66,10 +75,10 @@ def wave_speed(region, Eb, nu, theta, rho):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
+def bulk_viscosity(rho_h, h, c, d, d_el, cl, cq):
     """Artificial bulk viscosity (docs/fem.md) for a volume rate ``d = tr(d) < 0`` (compression), 0
-    otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)``, ``d_el`` the *elastic* part of the
-    volume rate (``d`` less the plastic volume rate of the return mapping).
+    otherwise: ``q = rho h (c_l c max(-d_el, 0) + c_q h d^2)`` (``rho_h = rho h``), ``d_el`` the
+    *elastic* part of the volume rate (``d`` less the plastic volume rate of the return mapping).
 
     The quadratic term captures the compaction fronts (plastic shocks; its dissipation depends on
     the velocity jump only), the linear one damps the ringing of elastic fronts. The usual linear
@@ -81,17 +90,31 @@ def bulk_viscosity(rho, h, c, d, d_el, cl, cq):
     (:func:`element_step`), a bound whatever the split of the rate."""
     if d >= 0.0:
         return 0.0
-    return rho * h * (cl * c * max(-d_el, 0.0) + cq * h * d * d)
+    return rho_h * (cl * c * max(-d_el, 0.0) + cq * h * d * d)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def element_rate2(ih, hr, c, c2, d, cl, cq):
+    """The square of the reciprocal of :func:`element_step`, from ``1/h``, ``h/r_c``, ``c`` and
+    ``c^2``: ``(Q/l + sqrt((Q/l)^2 + c^2/l^2))^2`` with ``1/l = sqrt(1 + (h/r_c)^2) / h`` and
+    ``Q/l = c_l c/l + c_q |d|`` (compression; ``c^2/l^2`` alone otherwise: no root, and ``c``
+    unused). The explicit steps take the largest over the elements: the element of the smallest
+    step."""
+    y = hr * hr
+    if d >= 0.0:
+        return c2 * (ih * ih * (1.0 + y))
+    cL = c * ih * sqrt1p(y)
+    QL = cl * cL - cq * d
+    r = QL + math.sqrt(QL * QL + cL * cL)
+    return r * r
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def element_step(h, rc, c, d, cl, cq):
     """Stable step of one element ``l / (Q + sqrt(Q^2 + c^2))``, with the viscosity's share
     ``Q = c_l c + c_q l |d|`` (compression only) and ``l = h / sqrt(1 + (h/r_c)^2)`` (the hoop
-    stiffness shortens it near the axis)."""
-    ll = h / math.sqrt(1.0 + (h / rc) ** 2)
-    Q = cl * c + cq * ll * (-d) if d < 0.0 else 0.0
-    return ll / (Q + math.sqrt(Q * Q + c * c))
+    stiffness shortens it near the axis); :func:`element_rate2` computes it."""
+    return 1.0 / math.sqrt(element_rate2(1.0 / h, h / rc, c, c * c, d, cl, cq))
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,8 +180,11 @@ def update_elements(x0, du, body, law, old, new, want_tangent, dplast, deps, dep
         a = left_node(e, body.split)
         h0 = x0[a + 1] - x0[a]
         rc0 = 0.5 * (x0[a + 1] + x0[a])
-        if not strain_increment(h0, rc0, du[a + 1] - du[a], 0.5 * (du[a + 1] + du[a]), de):
+        dh, drc = du[a + 1] - du[a], 0.5 * (du[a + 1] + du[a])
+        if inverts(h0, rc0, dh, drc):
             return e
+        de[0], de[1] = strain_increment(h0, rc0, dh, drc)
+        de[2] = 0.0
         if body.region[e] == POWDER:
             th, g, dl, dg = powder_update(old.sig[e], old.th[e], old.Gm[e], de, body.Eb[e], body.nu[e], law.x,
                                           law.c, law.G_hi, want_tangent, tmp_s, tmp_D, tmp_p)
