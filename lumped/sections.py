@@ -20,7 +20,7 @@ from .hardening import RANGES as HARDENING_RANGES
 from .hardening import hardening_from_dict
 from .keys import REQUIRED, SceneError, key_choice, key_number, key_numbers, key_range, unknown_key
 from .powders import POWDERS, Powder
-from .pulse import SHAPES, TRACES, Load, first_hump_end
+from .pulse import SHAPES, TRACES, Load, first_hump_end, with_scales
 from .trace import VALUE_KEY, Trace, inline_trace, read_trace
 
 
@@ -83,9 +83,42 @@ class Pulse:
         base = self._load
         if p_m is None and T is None:
             return base
-        p_m = base.p_m if p_m is None else AMPLITUDE.named("p_m").read(p_m, error=InputError)
-        T = base.T if T is None else PERIOD.named("T").read(T, error=InputError)
-        return base._replace(p_m=p_m, T=T)
+        p_m = base.p_m if p_m is None else AMPLITUDE.read(p_m, "p_m", InputError)
+        T = base.T if T is None else PERIOD.read(T, "T", InputError)
+        return with_scales(base, p_m, T)
+
+    def first_hump(self) -> "Pulse":
+        """The pulse's first hump alone, ``0 <= t <= T`` (docs/model.md, "Pulses as presses make
+        them"; :func:`lumped.pulse.first_hump_end`), as a pulse of its own: the one pulse of the
+        split by cause. ``"sin2"``: one period (``cycles = 1``) at the same ``decrement``; a trace:
+        its points up to the end of its first hump (the pressure the same at every time up to
+        there, 0 after), inline; ``self`` for a pulse that is its own first hump (one period of
+        ``"sin2"``, a trace that ends within its first hump, a step, whose pressure never falls)."""
+        if self.shape == "step" or (self.shape == "sin2" and self.cycles == 1):
+            return self
+        if self.shape == "sin2":
+            return dataclasses.replace(self, cycles=1)
+        tr = self.trace
+        end = trace_hump(tr)
+        k = int(np.searchsorted(tr.t, end, side="right"))  # the points up to the hump's end
+        if k >= tr.time.size:
+            return self
+        cut = Trace(tr.kind, tr.time[:k].copy(), tr.values[:k].copy())
+        # the same pressure at every time: the cut trace's peak and hump, over the whole one's
+        ratio = float(np.max(np.abs(cut.values)) / np.max(np.abs(tr.values)))
+        peak = ratio * ratio if tr.kind == "current" else ratio
+        return dataclasses.replace(self, amplitude=self.amplitude * peak,
+                                   period=self.period * trace_hump(cut) / end, trace=cut)
+
+    def scale_for(self, p_m: float) -> float | None:
+        """A trace's ``scale``, the factor on the trace as measured, that gives it the peak pressure
+        ``p_m`` (Pa): ``p_m / p_peak`` for a pressure table, ``sqrt(p_m / p_peak)`` for a current
+        trace (its pressure goes with the square), ``p_peak`` the measured trace's peak pressure
+        (:func:`peak_pressure`); None for ``"sin2"`` and ``"step"``."""
+        if self.trace is None:
+            return None
+        ratio = p_m / peak_pressure(self.trace, self.field_per_ampere)
+        return math.sqrt(ratio) if self.shape == "current" else ratio
 
     def to_dict(self) -> dict:
         """The pulse's keys as a scene gives them (SI; round-trips through :func:`parse_pulse`)."""
@@ -111,6 +144,17 @@ class Pulse:
         what = "pressure table" if self.shape == "table" else "current trace"
         return (f"{what} of {self.trace.time.size} points, peak {self.amplitude / 1e9:g} GPa, first hump "
                 f"{self.period * 1e6:g} us")
+
+
+def peak_pressure(tr: Trace, field_per_ampere: float | None = None, scale: float = 1.0) -> float:
+    """The peak pressure (Pa) of a trace times ``scale`` (a factor on its values): a table's
+    largest pressure times ``scale``, a current trace's ``mu0 (k scale max |I|)^2 / 2``
+    (``k = field_per_ampere``; docs/scenes.md)."""
+    peak = scale * float(np.max(np.abs(tr.values)))
+    if tr.kind == "table":
+        return peak
+    k = field_per_ampere
+    return 0.5 * mu_0 * (k * peak) * (k * peak)  # (k peak)^2 as a product: inf beyond range, no OverflowError
 
 
 def trace_hump(tr: Trace) -> float:
@@ -189,10 +233,19 @@ def inertial_time(powder_radius: float, rho0: float, amplitude: float) -> float:
     return powder_radius * math.sqrt(rho0 / amplitude)
 
 
+def period_in_range(period: float, t_inertial: float, train: bool = True) -> bool:
+    """Is a period (a trace's time scale) at most :data:`PERIOD_RATIO_MAX` inertial times and, for
+    a periodic train (``train``), at least :data:`PERIOD_RATIO_MIN` of one? (:func:`check_period`)"""
+    return period <= PERIOD_RATIO_MAX * t_inertial and (not train or period >= PERIOD_RATIO_MIN * t_inertial)
+
+
 def check_period(period: float, t_inertial: float, what: str, error=SceneError, train: bool = True) -> None:
     """Refuse (``error``) a period (a trace's time scale) beyond :data:`PERIOD_RATIO_MAX` inertial
     times or, for a periodic train (``train``: ``sin2``), below :data:`PERIOD_RATIO_MIN` of one,
-    naming ``what``. A trace shorter than that is an impulse, which a run resolves in one step."""
+    naming ``what`` (:func:`period_in_range`). A trace shorter than that is an impulse, which a run
+    resolves in one step."""
+    if period_in_range(period, t_inertial, train):
+        return
     if period > PERIOD_RATIO_MAX * t_inertial:
         raise error(f"{what} = {period:.6g} s is more than {PERIOD_RATIO_MAX:g} times the motion's inertial "
                     f"time R0 sqrt(rho0/p_m) = {t_inertial:.3g} s: in double precision the run's times "
@@ -211,8 +264,12 @@ def check_pulse(p_m, T, geometry, powder, shape="sin2", what="", error=SceneErro
     and ``pulse.period`` are (:data:`AMPLITUDE_MIN` to :data:`AMPLITUDE_MAX`; a period or a
     trace's time scale against the inertial time, :func:`check_period`); ``what``: how the message names them
     (default the scene keys). Returns ``(p_m, T)`` as floats."""
-    p_m = AMPLITUDE.named(what and f"{what}p_m" or AMPLITUDE.name).read(p_m, error=error)
-    T = PERIOD.named(what and f"{what}T" or PERIOD.name).read(T, error=error)
+    if isinstance(p_m, float) and isinstance(T, float) and AMPLITUDE.inside(p_m) and PERIOD.inside(T) and (
+            shape == "step" or period_in_range(T, inertial_time(geometry.powder_radius, powder.rho0, p_m),
+                                               shape == "sin2")):
+        return float(p_m), float(T)  # the common case, no message built
+    p_m = AMPLITUDE.read(p_m, f"{what}p_m" if what else None, error)
+    T = PERIOD.read(T, f"{what}T" if what else None, error)
     if shape != "step":
         check_period(T, inertial_time(geometry.powder_radius, powder.rho0, p_m),
                      f"{what}T" if what else "scene key 'pulse.period'", error, train=shape == "sin2")
@@ -390,10 +447,7 @@ def parse_pulse(d, base=None):
     if "amplitude" in d:
         amplitude = _amplitude(d)
     else:
-        scale = key_number(d, "pulse", "scale", 1.0, positive=True)
-        peak = scale * float(np.max(np.abs(tr.values)))
-        # (k peak)^2 as a product: inf beyond range, not an OverflowError
-        amplitude = peak if shape == "table" else 0.5 * mu_0 * (k * peak) * (k * peak)
+        amplitude = peak_pressure(tr, k, key_number(d, "pulse", "scale", 1.0, positive=True))
         keys = ["pulse.file" if "file" in d else f"pulse.{VALUE_KEY[shape]}"]
         keys += ["pulse.field_per_ampere"] if shape == "current" else []
         keys += ["pulse.scale"] if "scale" in d else []
