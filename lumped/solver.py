@@ -149,7 +149,7 @@ class Prepared:
         self._par_plain = tuple(self.par)  # what kernel.run_from_python passes
         self.pulse = scene.pulse.load()
         self._checked = self.pulse  # the last bundle checked (Prepared.check)
-        self._last_setup = (None, None, None)  # Prepared._setup's last bundle
+        self._last_setup: tuple = (None, None, None)  # Prepared._setup's last bundle
         self.rtol, self.creep_fraction, self.rho0 = float(rtol), float(creep_fraction), float(pw.rho0)
         # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
         self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
