@@ -107,7 +107,10 @@ def write(cc, directory, prov=None):
            "2, its rho_end (the unloaded density M / sum(m_e / (rho_max (1 - theta_e))), docs/fem.md, the "
            "quantity the lumped model predicts) extrapolated by Richardson with the observed order. To "
            "split the difference by cause, both models also on one pulse and the FE in the stiff limit "
-           "(elastic moduli scaled up) on one pulse.")
+           "(elastic moduli scaled up) on one pulse. Run times (the table's column) are each run's own "
+           "wall time of compiled code, warm: the kernels are loaded (or compiled) before the first timed "
+           "run, by a warm-up run of each FE integrator on a tiny mesh and one step of the lumped model, "
+           "so that no run time includes numba's loading or compilation.")
     for note in cc.notes:
         r.para(note)
     r.heading("Verdict")
@@ -123,7 +126,7 @@ def write(cc, directory, prov=None):
                                       "and the parts of the difference")
     r.heading("Table")
     hdr = ["run", "model", "elements", "rho_end (g/cm^3)", "theta min", "theta max", "theta std",
-           "t_compacted (us)", "ended by", "t_end (us)", "steps", "run time (s)", "max tension (GPa)",
+           "t_compacted (us)", "ended by", "t_end (us)", "steps", "run time (s, warm)", "max tension (GPa)",
            "gap rod / shell (um)", "energy resid.", "integrator"]
     rows = []
 

@@ -20,6 +20,7 @@ from base.checks import Number
 from base.progress import progress_bar
 from lumped.scene import Scene
 
+from ..fem_view import warm_fem
 from . import causes
 from .plots import ladders
 
@@ -104,6 +105,7 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
 
         raise InputError(f"crosscheck needs a lumped.scene.Scene (got {type(scene).__name__})")
     warm_lumped(scene)
+    warm_fem(scene)  # every FE run time compiled code, warm (the first run would include the loading)
     bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 
     def tick(label):

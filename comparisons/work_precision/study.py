@@ -22,6 +22,7 @@ import time
 
 from base.progress import progress_bar
 
+from ..fem_view import warm_fem
 from .measures import RTOL_REF, crossover, reference, winners
 
 US = 1e-6
@@ -108,22 +109,11 @@ def auto_choice(scene):
     return fem.prepare(scene, max_steps=math.inf, max_work=math.inf).integrator
 
 
-def warm_up(scene):
-    """Run both FE integrators once on a tiny mesh for a tenth of a period: the first run in a
-    process loads (or compiles) the kernels, which is not the model's cost."""
-    import fem
-    from lumped.scene import with_overrides
-
-    for integ in ("explicit", "implicit"):
-        fem.run(with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1,
-                                       "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period}))
-
-
 def work_precision(base, scenes, quick=False, progress=False):
 
     from fem.model import build_model
 
-    warm_up(base)
+    warm_fem(base)
     plan = QUICK if quick else FULL
     total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
     bar = progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
