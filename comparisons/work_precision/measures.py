@@ -15,12 +15,18 @@ RTOL_REF = 1e-13
 
 def reference(*series):
     """(value, error, which): Richardson of the three finest levels of the series with the
-    smallest estimated error."""
+    smallest estimated error (a series of two: its finest, with their difference as the error)."""
     from fem.refine import richardson
 
     best = None
     for rows in series:
-        if len(rows) < 3:
+        if len(rows) < 2:
+            continue
+        if len(rows) == 2:  # no order to extrapolate with: the finer, the change as its error
+            fine, change = rows[-1]["rho_end"], abs(rows[-1]["rho_end"] - rows[-2]["rho_end"])
+            cand = (fine, change, f"{rows[-1]['model']} (finest of two)")
+            if best is None or change < best[1]:
+                best = cand
             continue
         ex = richardson([r["rho_end"] for r in rows])
         cand = (ex.value, ex.error, f"{rows[0]['model']} ({ex.kind}, order {ex.order:.2f})"

@@ -6,13 +6,21 @@ the stable limit); the FE implicit over the time step (``fem.dt`` /2 per level, 
 refined alongside so that the step is the error's cause and not a floor); and the FE in the stiff
 limit (``elastic_scale`` 10 and 100, explicit over the mesh) on the default scene.
 
-References, established by convergence (each with its own estimated error, on the plot): the
-lumped model at ``rtol = 1e-13`` (its error: the change from ``rtol = 1e-12``); the FE by
-Richardson extrapolation (:func:`fem.refine.richardson`) of the three finest levels of the
-sequence with the smaller estimated error (explicit or implicit), the same reference for both
-FE integrators of a scene. The stiff runs have their own reference (the stiff FE converges to
-another limit; its distance from the lumped model is reported). Run time: the FE's own
-``runtime_s``, the lumped solver's best of three (warm). The steps: the cases (:data:`SCENES`,
+The end rule is tightened with the mesh (:func:`rest_tol`: ``fem.rest_tol`` 1e-4 on a series'
+coarsest mesh, divided by 4 per halving of the elements): at the scene's own 1e-4 a run ends once
+a window's gain falls below it, and what the later pulses would still add (measured: 6e-5 of
+``rho_end`` on the default scene at 200-400 elements) is an error of the end rule that no mesh
+removes, a floor the series would hit instead of converging.
+
+References, established by convergence: the lumped model at ``rtol = 1e-13`` (its error: the change
+from ``rtol = 1e-12``); the FE by runs beyond those plotted (:func:`reference_runs`:
+:data:`REFERENCE_LEVELS` explicit meshes refined by 2 past the finest plotted, the end rule
+tightened with them), Richardson extrapolation (:func:`fem.refine.richardson`) of the finest
+plotted level and these, the same reference for both FE integrators of a scene: no plotted run is
+its own reference. The stiff runs have their own references the same way (the stiff FE converges
+to another limit; its distance from the lumped model is reported). Run time: the FE's own
+``runtime_s`` (compiled code, warm: :func:`comparisons.fem_view.warm_fem` first), the lumped
+solver's best of three (warm). The steps: the cases (:data:`SCENES`,
 :data:`FULL`, :data:`QUICK`), the series (:func:`work_precision`), then the table and report
 (:mod:`comparisons.work_precision.report`, its measures :mod:`comparisons.work_precision.measures`, its
 plot :mod:`comparisons.work_precision.plots`).
@@ -41,6 +49,19 @@ FULL = {"short": ((25, 50, 100, 200), ((25, 50), (50, 100), (100, 200), (200, 40
 QUICK = {"default": ((10, 20, 40), ((10, 50), (20, 100), (40, 200)))}
 STIFF = (10.0, 100.0)
 STIFF_ELEMENTS = {False: (25, 50, 100), True: (10, 20, 40)}
+#: The end rule's ``fem.rest_tol`` on a series' coarsest mesh (the FE's default) and the power of
+#: the refinement it is divided by (:func:`rest_tol`): 2, at least the observed orders of the mesh
+#: error (1-3), so that the end rule's share falls at least as fast as the mesh's.
+REST_TOL, REST_TOL_POWER = 1e-4, 2.0
+#: Explicit meshes refined by 2 past a series' finest plotted one that make its reference (full
+#: study, ``--quick``).
+REFERENCE_LEVELS = {False: 2, True: 1}
+
+
+def rest_tol(elements, coarsest):
+    """The end rule's tolerance of a run on ``elements`` powder elements in a series whose coarsest
+    mesh has ``coarsest``: :data:`REST_TOL` there, divided by ``2^REST_TOL_POWER`` per halving."""
+    return REST_TOL * (coarsest / elements) ** REST_TOL_POWER
 
 
 def _scene(name, base, over):
@@ -67,8 +88,10 @@ def lumped_series(scene, rtols=RTOLS, repeats=3):
     return rows, ref, abs(ref - ref_prev)
 
 
-def fem_series(scene, elements, implicit=None, scale=None, bar=None):
-    """FE runs over the mesh (``implicit=None``: explicit) or over (elements, steps per period)."""
+def fem_series(scene, elements, implicit=None, scale=None, bar=None, coarsest=None, name=None):
+    """FE runs over the mesh (``implicit=None``: explicit) or over (elements, steps per period),
+    the end rule tightened with the mesh (:func:`rest_tol`, from ``coarsest`` powder elements,
+    default the series' first); ``name``: the rows' model (default by integrator and scale)."""
     import fem
     from lumped.scene import with_overrides
 
@@ -76,10 +99,13 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
 
     rows = []
     seq = elements if implicit is None else implicit
+    if coarsest is None:
+        coarsest = seq[0] if implicit is None else seq[0][0]
     for item in seq:
         elements_powder, steps = (item, None) if implicit is None else item
         over = {"fem.elements_powder": elements_powder,
-                "fem.integrator": "explicit" if implicit is None else "implicit"}
+                "fem.integrator": "explicit" if implicit is None else "implicit",
+                "fem.rest_tol": rest_tol(elements_powder, coarsest)}
         if steps is not None:
             over["fem.dt"] = scene.pulse.period / steps
         if scale is not None:
@@ -90,16 +116,35 @@ def fem_series(scene, elements, implicit=None, scale=None, bar=None):
                                 + (f" T/{steps}" if steps else ""))
         r = fem.run(s)
         row = fem_row(r, s)
-        name = ("fem-explicit" if implicit is None else "fem-implicit") + (f"-stiff{scale:g}" if scale
-                                                                           else "")
-        rows.append({"model": name, "knob": "elements" if implicit is None else "dt",
+        model = name or (("fem-explicit" if implicit is None else "fem-implicit")
+                         + (f"-stiff{scale:g}" if scale else ""))
+        rows.append({"model": model, "knob": "elements" if implicit is None else "dt",
                      "value": elements_powder if implicit is None else s.fem.dt,
-                     "elements_powder": elements_powder,
+                     "elements_powder": elements_powder, "rest_tol": s.fem.rest_tol,
                      "dt": s.fem.dt, "rho_end": row["rho_end"], "runtime_s": row["runtime_s"],
                      "steps": row["steps"], "ended_by": row["ended_by"], "integrator": row["integrator"]})
         if bar is not None:
             bar.update()
     return rows
+
+
+def reference_runs(scene, plotted, scale=None, bar=None, levels=REFERENCE_LEVELS[False]):
+    """The explicit runs past the finest of ``plotted`` (explicit element counts, coarsest first):
+    ``levels`` meshes refined by 2, the end rule tightened on with them (:func:`rest_tol` from the
+    series' coarsest); their rows' model is ``"fem-reference"`` (``-stiff<scale>``)."""
+    finest = plotted[-1]
+    elements = [finest * 2 ** (k + 1) for k in range(levels)]
+    return fem_series(scene, elements, scale=scale, bar=bar, coarsest=plotted[0],
+                      name="fem-reference" + (f"-stiff{scale:g}" if scale else ""))
+
+
+def fem_reference(finest_row, ref_rows):
+    """``(value, error, which)``: the FE reference from the finest plotted explicit run and the runs
+    past it (:func:`reference_runs`), by :func:`comparisons.work_precision.measures.reference`."""
+    value, err, which = reference([finest_row, *ref_rows])
+    meshes = ", ".join(str(r["elements_powder"]) for r in ref_rows)
+    return value, err, (f"{which}: {finest_row['elements_powder']} el. (plotted) and {meshes} el. "
+                        "(not plotted)")
 
 
 def auto_choice(scene):
@@ -115,7 +160,9 @@ def work_precision(base, scenes, quick=False, progress=False):
 
     warm_fem(base)
     plan = QUICK if quick else FULL
-    total = sum(len(plan[n][0]) + len(plan[n][1]) for n in scenes) + len(STIFF) * len(STIFF_ELEMENTS[quick])
+    levels = REFERENCE_LEVELS[quick]
+    total = (sum(len(plan[n][0]) + len(plan[n][1]) + levels for n in scenes)
+             + len(STIFF) * (len(STIFF_ELEMENTS[quick]) + levels))
     bar = progress_bar(total=total, desc="FE runs", unit="run", enabled=progress)
     out = {}
     for name in scenes:
@@ -125,12 +172,14 @@ def work_precision(base, scenes, quick=False, progress=False):
             r["error"] = abs(r["rho_end"] - lref) / lref
         expl = fem_series(scene, plan[name][0], bar=bar)
         impl = fem_series(scene, None, implicit=plan[name][1], bar=bar)
-        ref, err, which = reference(expl, impl)
-        for r in expl + impl:
+        refs = reference_runs(scene, plan[name][0], bar=bar, levels=levels)
+        ref, err, which = fem_reference(expl[-1], refs)
+        for r in expl + impl + refs:
             r["error"] = abs(r["rho_end"] - ref) / ref
         m = build_model(scene)
         out[name] = {"scene": scene, "lumped": lrows, "lumped_ref": lref, "lumped_ref_err": lerr / lref,
-                     "explicit": expl, "implicit": impl, "fem_ref": ref, "fem_ref_err": err / ref,
+                     "explicit": expl, "implicit": impl, "reference_runs": refs, "fem_ref": ref,
+                     "fem_ref_err": err / ref,
                      "fem_ref_from": which, "T_over_transit": scene.pulse.period / m.transit_time(),
                      "auto": auto_choice(scene), "crossover": crossover(expl, impl),
                      "winners": winners(expl, impl)}
@@ -139,9 +188,11 @@ def work_precision(base, scenes, quick=False, progress=False):
         scene = out["default"]["scene"]
         for sc in STIFF:
             rows = fem_series(scene, STIFF_ELEMENTS[quick], scale=sc, bar=bar)
-            ref, err, which = reference(rows)
-            for r in rows:
+            refs = reference_runs(scene, STIFF_ELEMENTS[quick], scale=sc, bar=bar, levels=levels)
+            ref, err, which = fem_reference(rows[-1], refs)
+            for r in rows + refs:
                 r["error"] = abs(r["rho_end"] - ref) / ref
-            stiff[sc] = {"rows": rows, "ref": ref, "ref_err": err / ref, "from": which}
+            stiff[sc] = {"rows": rows, "reference_runs": refs, "ref": ref, "ref_err": err / ref,
+                         "from": which}
     bar.close()
     return out, stiff

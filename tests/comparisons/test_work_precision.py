@@ -30,27 +30,34 @@ def test_quick_study_numbers(tmp_path, capsys):
     by = {}
     for r in rows:
         by.setdefault(r["model"], []).append(r)
-    # both FE integrators converge under refinement: errors fall level by level, at a positive order
-    for m in ("fem-explicit", "fem-implicit"):
-        errs = [float(r["error"]) for r in by[m]]
-        assert all(b < a for a, b in pairwise(errs)), (m, errs)
-        assert all(float(r["order"]) > 0.5 for r in by[m][1:]), m
-    # its reference is the Richardson extrapolation of the three levels, with that correction as its error
-    from fem.refine import richardson
-
+    # the FE reference lies beyond the plotted runs: from the finest plotted explicit mesh and the
+    # finer one of the rows fem-reference (not plotted), the end rule tightened with the mesh
     fem_rows = by["fem-explicit"] + by["fem-implicit"]
     refs = {float(r["reference"]) for r in fem_rows}
     assert len(refs) == 1  # one reference for both integrators of a scene
     ref = refs.pop()
-    # the reference is the extrapolation (of the integrators' series of three or more levels) whose
-    # estimated error is the smallest, and its relative error is that correction
-    exs = [richardson([float(r["rho_end"]) for r in by[k]]) for k in ("fem-explicit", "fem-implicit")
-           if len(by[k]) >= 3]
-    best = min(exs, key=lambda e: e.error)
-    assert ref == pytest.approx(best.value, rel=1e-12)
-    assert float(fem_rows[0]["reference_err"]) == pytest.approx(best.error / best.value, rel=1e-9)
+    ref_runs = by["fem-reference"]
+    assert min(int(r["elements_powder"]) for r in ref_runs) > max(int(r["elements_powder"]) for r in fem_rows)
+    assert ref == pytest.approx(float(ref_runs[-1]["rho_end"]), rel=1e-12)  # one reference level: that run
+    assert ref not in {float(r["rho_end"]) for r in fem_rows}
+    finest = by["fem-explicit"][-1]
+    assert float(fem_rows[0]["reference_err"]) == pytest.approx(
+        abs(float(finest["rho_end"]) - ref) / ref, rel=1e-9)
+    for m in ("fem-explicit", "fem-reference", "fem-explicit-stiff10"):  # 1e-4 / 4 per halving
+        for r in by[m]:
+            assert float(r["rest_tol"]) == pytest.approx(1e-4 * (10 / float(r["elements_powder"])) ** 2)
     for r in fem_rows:
         assert float(r["error"]) == pytest.approx(abs(float(r["rho_end"]) - ref) / ref, rel=1e-9)
+        assert float(r["error"]) > 0.0
+    # the implicit converges level by level at a positive order; the explicit's coarse meshes on this
+    # scene (10-40 elements, its endless train) are not yet asymptotic (1.3e-3, 1.7e-5, 4.9e-5
+    # measured): its order is asserted on the short pulse (test_reference_beyond_...), here only
+    # that refining 4x gains more than 10x
+    errs = [float(r["error"]) for r in by["fem-implicit"]]
+    assert all(b < a for a, b in pairwise(errs)), errs
+    assert all(float(r["order"]) > 0.5 for r in by["fem-implicit"][1:])
+    errs = [float(r["error"]) for r in by["fem-explicit"]]
+    assert errs[-1] < 0.1 * errs[0], errs
     # the lumped solver converges with its tolerance: 1e-12 is far more accurate than 1e-4
     lum = {float(r["value"]): float(r["error"]) for r in by["lumped"]}
     assert lum[1e-12] < 1e-9 < lum[1e-4]
@@ -58,6 +65,8 @@ def test_quick_study_numbers(tmp_path, capsys):
     # the unloaded rho_end is small (docs/fem.md: it must vanish in the stiff limit), well below 0.1 %
     for m in ("fem-explicit-stiff10", "fem-explicit-stiff100"):
         stiff_ref = float(by[m][0]["reference"])
+        own = by[m.replace("explicit", "reference")]  # its own reference runs, past its plotted ones
+        assert stiff_ref == pytest.approx(float(own[-1]["rho_end"]), rel=1e-12)
         assert abs(stiff_ref - ref) / ref < 1e-3, (m, stiff_ref, ref)
     text = (out / "report.md").read_text()
     for s in ("The cheapest way to 1 %", "Crossover", "Richardson"):
@@ -70,3 +79,28 @@ def test_bad_input(tmp_path, capsys):
     code = main(["work-precision", "--scenes", "nope", "--out", str(tmp_path / "w")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error:") and "nope" in err and len(err.strip().splitlines()) == 1
+
+
+def test_reference_beyond_the_plotted_runs_and_convergence_with_the_end_rule_tightened():
+    """The short pulse (T = 5 us, one pulse), explicit on 8, 16, 32 powder elements (plotted), the
+    end rule tightened with the mesh (rest_tol 1e-4 / 4 per halving); the reference is the
+    Richardson extrapolation of the finest plotted and two finer meshes that are not plotted (64,
+    128): no plotted run is its own reference, and the errors against it fall at about the second
+    order of the P1 elements (measured 2.1, 2.3)."""
+    from comparisons.crosscheck.study import DEFAULT_SCENE
+    from comparisons.work_precision import study
+    from fem.settings import load_scene
+    from lumped.scene import with_overrides
+
+    scene = with_overrides(load_scene(DEFAULT_SCENE), study.SCENES["short"])
+    plotted = study.fem_series(scene, (8, 16, 32))
+    refs = study.reference_runs(scene, (8, 16, 32))
+    assert [r["elements_powder"] for r in refs] == [64, 128]
+    assert [r["rest_tol"] for r in plotted + refs] == pytest.approx([1e-4 / 4 ** k for k in range(5)])
+    ref, err, which = study.fem_reference(plotted[-1], refs)
+    assert "not plotted" in which and "richardson" in which
+    assert all(r["rho_end"] != ref for r in plotted + refs)
+    errors = [abs(r["rho_end"] - ref) / ref for r in plotted]
+    assert err / ref < 0.2 * errors[-1]  # the reference is well below the finest plotted run's error
+    orders = [math.log2(a / b) for a, b in pairwise(errors)]
+    assert all(1.5 < p < 3.0 for p in orders), (errors, orders)
