@@ -117,7 +117,6 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     beside a result (:mod:`base.warning_policy`).
     """
     from .interrupt import sigterm_as_interrupt
-    from .outputs import discard_new_dirs, is_disk_full
     from .warning_policy import numerical_warnings_fail, warning_text
 
     if sys.stdout is None:  # started with its standard output closed (>&-): the result would be lost
@@ -136,6 +135,8 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
     except (RunFailed, FloatingPointError, *run_errors) as err:
         close_bars()
         if isinstance(err, WriteFailed):  # a full disk: the result directories it made are removed
+            from .outputs import discard_new_dirs
+
             discard_new_dirs()
         return error(err, 1)
     except RuntimeWarning as err:
@@ -155,6 +156,8 @@ def run_command(fn, args, *, input_errors=(), run_errors=(), interrupted=None):
         close_bars()
         where = f" '{err.filename}'" if getattr(err, "filename", None) else ""
         # a full disk is a run that failed (1); a path that cannot be read or written, bad input (2)
+        from .outputs import discard_new_dirs, is_disk_full  # (imported here: a run's start-up skips it)
+
         if is_disk_full(err):
             discard_new_dirs()
             return error(f"cannot write{where}: {err.strerror or err}", 1)

@@ -25,7 +25,10 @@ def _tqdm():
 
 def close_bars():
     """Clear every progress bar still open (one an exception left behind), so that no bar is drawn
-    after a command's last line (``interrupted``, ``error: ...``)."""
+    after a command's last line (``interrupted``, ``error: ...``); none if tqdm was never imported
+    (no bar was made: a command's start-up does not pay for tqdm's import)."""
+    if "tqdm" not in sys.modules:
+        return
     for bar in list(getattr(_tqdm(), "_instances", ())):
         bar.leave = False
         bar.close()

@@ -8,7 +8,6 @@ Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg
 Exit codes (:mod:`base.cli`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-from base import outputs
 from base.checks import Number
 from base.cli import ArgumentParser, add_common, run_command
 from base.errors import InputError
@@ -65,6 +64,14 @@ def cmd_threshold(args):
     print(f"{scene.title}\n  threshold amplitude p_m0 = {p / 1e9:.4f} GPa at {where}")
 
 
+def _figure_number(text):
+    """``figure N``'s argument (:data:`lumped.figures.FIGURE`; the figures' module, with its plotting
+    and result files, imported only when a figure is asked for)."""
+    from .figures import FIGURE
+
+    return FIGURE.arg(text)
+
+
 def cmd_figure(args):
     from .figures import FIGURES, make_figure
 
@@ -73,6 +80,8 @@ def cmd_figure(args):
         if n not in FIGURES:
             raise InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
                              f"(got {n})")
+    from base import outputs  # (what writes files: not imported by a run's start-up)
+
     outputs.result_dir(args.out, "lumped figures")
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=show_progress(args))
@@ -161,6 +170,8 @@ def cmd_design_chart(args):
     periods = check_periods(scene, np.geomspace(lo, hi, args.points))  # all before anything is written
     check_inputs(scene, densities, args.rtol)
     check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi), scene)
+    from base import outputs
+
     outputs.result_dir(args.out, "lumped design-chart")
     csv_path, png_path = make_chart(scene, densities, args.out, periods=periods,
                                     rtol=args.rtol, below_threshold=args.below_threshold,
@@ -208,13 +219,12 @@ def build_parser():
         p.add_argument("scene", help="scene file (TOML)")
         add_common(p)  # --quiet too, as every subcommand (nothing of theirs draws a bar)
         p.set_defaults(fn=fn)
-    from .figures import FIGURE
     from .threshold import RTOL, RTOL_MIN
 
     sub.choices["threshold"].add_argument("--rtol", type=RTOL.arg,
                                           default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
-    p.add_argument("number", type=FIGURE.arg)
+    p.add_argument("number", type=_figure_number)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")

@@ -6,7 +6,8 @@ Elastic data for the FE only: ``E = 125 GPa``, ``nu = 0.34``.
 """
 
 import numpy as np
-from numba import njit
+
+from base.compiled import njit
 
 rho_c = 8960.0  # kg/m^3
 K = 54.15e6  # Pa

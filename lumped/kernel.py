@@ -2,17 +2,22 @@
 DOP853 steps with error control, located events, and the stop / restart / creep / zero-porosity
 logic of docs/model.md.
 
-Everything here runs under numba; :mod:`lumped.solver` prepares the inputs and wraps the output.
+Everything here runs under numba, or interpreted (the same source, :mod:`base.compiled`) while a
+process has not yet loaded the compiled kernel and its first :data:`INTERPRETED_STEPS` step
+attempts last (:func:`run_from_python`); :mod:`lumped.solver` prepares the inputs and wraps the
+output.
 The scene enters as named bundles: the pulse (:data:`lumped.pulse.Load`), the path and its
 hand-over to zero porosity (:data:`lumped.path.Path`), the integration's control
 (:data:`Control`) and the resumable state (:data:`State`); a run returns its :data:`End`.
 """
 import math
+import warnings
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 from scipy.integrate import DOP853
+
+from base.compiled import INTERPRETER_ERRORS, interpreted, njit
 
 from .path import Path, path_accel, path_accel_at, path_resistance, quasi_static_radius
 from .pulse import TABLE, Load, endless, impulse, next_start, p_c
@@ -63,8 +68,8 @@ def _trace_weights(degree=7):
     for j in range(x.size):
         others = np.delete(x, j)
         denom = np.prod(x[j] - others)
-        for s, cs in enumerate(c):  # d/dc prod_(k != j) (c - x_k)
-            W[s, j] = sum(np.prod(np.delete(cs - others, m)) for m in range(others.size)) / denom
+        D = c[:, None] - others[None, :]  # d/dc prod_(k != j) (c - x_k), at every stage at once
+        W[:, j] = sum(np.prod(np.delete(D, m, axis=1), axis=1) for m in range(others.size)) / denom
     return np.ascontiguousarray(x), np.ascontiguousarray(W)
 
 
@@ -377,11 +382,53 @@ def _run_plain(pulse, par, ctl, st, buf, n, budget):
         st.t, st.R, st.v, st.h, st.stops, st.R_prev, st.phase), buf, n
 
 
+#: Step attempts a process runs interpreted before it loads the compiled kernel: about what the
+#: loading costs (numba's import, its compiler's start and the cached kernel, 0.4-0.5 s measured)
+#: at about 0.6 ms an attempt interpreted (against 2-5 us compiled), so that a process pays at
+#: most about twice the cheaper of the two; a lumped run takes 20-200 attempts (the default scene:
+#: 20, 12 ms interpreted). benchmarks/bench_startup.py measures the start-up it buys.
+INTERPRETED_STEPS = 500
+
+
+class _Interpreted:
+    """The process's interpreted step attempts still to spend (:data:`INTERPRETED_STEPS`; 0 once
+    the compiled kernel is asked for or an interpreted run met what only compiled code handles).
+    State of the process as numba's loaded kernels are: it decides how fast, not what, a run
+    computes (the two agree to rounding, tests/lumped/test_startup.py)."""
+
+    left = INTERPRETED_STEPS
+
+
+def load_compiled():
+    """Run the compiled kernel from now on in this process (loaded, or compiled, at the next run):
+    what a study that times runs calls first, so that its run times are the compiled model's."""
+    _Interpreted.left = 0
+
+
 def run_from_python(pulse, par, ctl, st, buf, n, budget):
     """:func:`run` called from Python, the same arguments and results. numba types a namedtuple
     argument field by field in Python (about 1.5 us each, as long as a short run's integration),
     a plain tuple in C: the bundles cross as plain tuples and are named again on either side (the
-    state only when the run is to go on: :data:`END_MORE`)."""
-    end, st, buf, n = _run_plain(tuple(pulse), tuple(par), tuple(ctl), tuple(st), buf, n, budget)
+    state only when the run is to go on: :data:`END_MORE`).
+
+    Until the process has the compiled kernel, its first :data:`INTERPRETED_STEPS` attempts run
+    interpreted (no numba at all: a short run's start-up is numpy's and scipy's); a run longer
+    than that goes on compiled from where it got (:data:`END_MORE`). Where Python raises what
+    numba's ``error_model="numpy"`` turns into ``inf`` or ``nan`` (a stage beyond zero porosity,
+    :data:`base.compiled.INTERPRETER_ERRORS`), the call is run again compiled from its start."""
+    args = (tuple(pulse), tuple(par), tuple(ctl), tuple(st))
+    out = None
+    if _Interpreted.left > 0 and not _run_plain.compiled:
+        try:
+            with interpreted(), warnings.catch_warnings(), np.errstate(divide="raise", over="raise",
+                                                                      invalid="raise"):
+                warnings.simplefilter("error", RuntimeWarning)
+                out = _run_plain(*args, buf, n, min(budget, _Interpreted.left))
+            _Interpreted.left -= out[0][5]
+        except INTERPRETER_ERRORS:
+            _Interpreted.left, out = 0, None
+    if out is None:
+        out = _run_plain(*args, buf, n, budget)
+    end, st, buf, n = out
     end = End._make(end)
     return end, State._make(st) if end.code == END_MORE else st, buf, n

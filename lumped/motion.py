@@ -5,7 +5,8 @@ The shell enters (1) through two terms only, passed in as ``S1`` and ``S2``:
 convective term); both are 0 without a shell. The thin-shell form (lumped.limits) passes its own.
 """
 import numpy as np
-from numba import njit
+
+from base.compiled import njit
 
 from .porosity import Psi, phi
 

@@ -1,7 +1,8 @@
 """Inverse-distance weights of the nearest points, compiled (the interpolation of
 :mod:`lumped.validity`, which runs with every lumped result that reads its validity)."""
 import numpy as np
-from numba import njit
+
+from base.compiled import njit
 
 
 @njit(cache=True, error_model="numpy")

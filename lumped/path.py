@@ -8,7 +8,7 @@ pressure. The pulse is the bundle of :mod:`lumped.pulse`.
 import math
 from collections import namedtuple
 
-from numba import njit
+from base.compiled import njit
 
 from .copper import p_c_el
 from .motion import acceleration

@@ -6,7 +6,7 @@
 Both are compiled with numba so that the lumped kernel and the FE constitutive update call the
 same definition; they accept scalars and numpy arrays alike.
 """
-from numba import njit
+from base.compiled import njit
 
 
 @njit(cache=True, error_model="numpy")

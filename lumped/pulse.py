@@ -24,7 +24,8 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+
+from base.compiled import njit
 
 SIN2 = 0
 STEP = 1

@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.constants import mu_0
 
 from base.checks import did_you_mean
 from base.errors import InputError
@@ -393,6 +392,8 @@ def parse_pulse(d, base=None):
         scale = key_number(d, "pulse", "scale", 1.0, positive=True)
         peak = scale * float(np.max(np.abs(tr.values)))
         # (k peak)^2 as a product: inf beyond range, not an OverflowError
+        from scipy.constants import mu_0  # (here: scipy.constants is a start-up's 10-30 ms)
+
         amplitude = peak if shape == "table" else 0.5 * mu_0 * (k * peak) * (k * peak)
         keys = ["pulse.file" if "file" in d else f"pulse.{VALUE_KEY[shape]}"]
         keys += ["pulse.field_per_ampere"] if shape == "current" else []

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from base.checks import Number
+from base.compiled import interpreted
 from base.errors import InputError
 from base.interrupt import plain_interrupt
 
@@ -130,16 +131,25 @@ class Prepared:
         theta_switch, max_steps = THETA_SWITCH_OPTION(theta_switch), MAX_STEPS_OPTION(max_steps)
         g, pw = scene.geometry, scene.powder
         self.scene = scene
+        with interpreted():  # array laws once per scene: numpy, no compiled code to load
+            self._build(g, pw, theta_switch)
+        self._par_plain = tuple(self.par)  # what kernel.run_from_python passes
+        self.pulse = scene.pulse.load()
+        self.rtol, self.creep_fraction, self.rho0 = float(rtol), float(creep_fraction), float(pw.rho0)
+        # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
+        self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
+        self.max_steps, self.steps = int(max_steps), 0
+
+    def _build(self, g, pw, theta_switch):
+        """The uniform path, its tables and its hand-over to zero porosity (:data:`Path`)."""
         try:
             self.path = UniformPath(g.rod_radius, g.powder_radius, pw.theta0, pw.hardening)
             self.x, self.c = self.path.coefficients
             self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
-        except (ValueError, FloatingPointError) as err:  # a scene within each key's range, but not together
+        except (ValueError, FloatingPointError) as err:  # a scene within each key's range, not together
             raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
                              f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
-                             f"{scene.title}") from None
-        self.x, self.c = self.path.coefficients
-        self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
+                             f"{self.scene.title}") from None
         self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
         R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
         R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
@@ -149,12 +159,6 @@ class Prepared:
                              float(pw.theta0), float(pw.rho_max), float(copper.rho_c), self.x, self.c,
                              self.xs, self.C, float(self.path.s_uniform[1]), float(R_sw), float(self.R_min),
                              float(alpha), float(gamma))
-        self._par_plain = tuple(self.par)  # what kernel.run_from_python passes
-        self.pulse = scene.pulse.load()
-        self.rtol, self.creep_fraction, self.rho0 = float(rtol), float(creep_fraction), float(pw.rho0)
-        # max_periods None: the default cap in time (time_cap), at least MAX_PERIODS periods
-        self.max_periods, self._periods_only = max_periods or MAX_PERIODS, max_periods is not None
-        self.max_steps, self.steps = int(max_steps), 0
 
     def at(self, p_m: float, T: float | None = None) -> Load:
         """The scene's pulse at amplitude ``p_m`` (and time scale ``T``):
@@ -235,7 +239,8 @@ class Prepared:
         if end.code == kernel.END_ZERO:
             return 0.0
         g, pw = self.scene.geometry, self.scene.powder
-        return max(float(theta_of_R(end.R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
+        with interpreted():
+            return max(float(theta_of_R(end.R_end, g.rod_radius, g.powder_radius, pw.theta0)), 0.0)
 
     def rho_end(self, end: kernel.End) -> float:
         """The end density of a run that ended by ``end`` (kg/m^3)."""
@@ -245,7 +250,8 @@ class Prepared:
         e, traj = self._run(pulse, True)
         g, pw = self.scene.geometry, self.scene.powder
         t, R = traj[:, 0].copy(), traj[:, 1].copy()
-        theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)
+        with interpreted():  # array laws: numpy
+            theta = np.maximum(theta_of_R(R, g.rod_radius, g.powder_radius, pw.theta0), 0.0)
         theta_end = self.theta_end(e)
         rho_end = pw.rho_max * (1.0 - theta_end)
         end = {"rho_end": rho_end, "theta_end": theta_end, "reached_zero": e.code == kernel.END_ZERO,
@@ -273,14 +279,15 @@ class Prepared:
         pulse = self.pulse if pulse is None else pulse
         end, t, R, v, theta = self._end_state(pulse)
         g = self.scene.geometry
-        pc = np.array([p_c(ti, pulse) for ti in t])
-        if g.has_shell:
-            pcel = copper.p_c_el(R, R_c_of_R(R, g.powder_radius, g.shell_radius), g.powder_radius)
-        else:
-            pcel = np.zeros_like(R)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius, self.path.tau0(theta)),
-                           np.inf)
+        with interpreted():  # the trajectory's pressures, array laws: numpy (the pulse point by point)
+            pc = np.array([p_c(ti, pulse) for ti in t])
+            if g.has_shell:
+                pcel = copper.p_c_el(R, R_c_of_R(R, g.powder_radius, g.shell_radius), g.powder_radius)
+            else:
+                pcel = np.zeros_like(R)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                pel = np.where(theta > 0, p_el(np.maximum(theta, 1e-300), R, g.rod_radius,
+                                               self.path.tau0(theta)), np.inf)
         return LumpedResult(**end, t=t, R=R, v=v, theta=theta, p_c=pc, p_el=pel, p_c_el=pcel,
                             Gamma0=self.path.Gamma0(theta),
                             validity_of=self.validity(pulse, end["ended_by"]))

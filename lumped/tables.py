@@ -14,6 +14,8 @@ evaluation to about 1e-12 (tests check it), and make the right-hand side several
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from base.compiled import interpreted
+
 from . import copper
 from .motion import acceleration
 from .uniform import R_c_of_R, R_of_theta, p_el
@@ -25,7 +27,13 @@ TAU0, SK, G1, G2 = range(4)
 def path_tables(path, R_c0, rho_max, rho_c=copper.rho_c):
     """``(x, C)``: breakpoints in ``s`` and the cubic coefficients ``C[i, row, k]`` (interval,
     row ``TAU0, SK, G1, G2``, power ``3 - k`` as in scipy's PPoly) along ``path``
-    (a :class:`lumped.uniform.UniformPath`)."""
+    (a :class:`lumped.uniform.UniformPath`). The laws run on arrays, interpreted (numpy: nothing
+    compiled to load for a table made once per scene)."""
+    with interpreted():
+        return _path_tables(path, R_c0, rho_max, rho_c)
+
+
+def _path_tables(path, R_c0, rho_max, rho_c):
     r_m, R0, theta0 = path.r_m, path.R0, path.theta0
     # the smooth rows are splined on the path's uniform nodes (the cluster of nodes at theta0, there
     # for tau0's singular slope, would make a global spline ring) and re-expanded on all its nodes
@@ -34,16 +42,14 @@ def path_tables(path, R_c0, rho_max, rho_c=copper.rho_c):
     theta = se * se
     R = R_of_theta(theta, r_m, R0, theta0)
     sk = se * p_el(theta, R, r_m, 1.0)
-    g1, g2 = np.empty_like(su), np.empty_like(su)
-    for j in range(su.size):
-        S1 = S2 = 0.0
-        if R_c0 > R0:
-            R_c = R_c_of_R(R[j], R0, R_c0)
-            S1 = 2.0 * np.log(R_c / R[j])
-            S2 = S1 - 1.0 + (R[j] / R_c) ** 2
-        rho = rho_max * (1.0 - theta[j])
-        g1[j] = acceleration(R[j], 0.0, theta[j], rho, rho_c, r_m, 1.0, S1, S2)
-        g2[j] = acceleration(R[j], 1.0, theta[j], rho, rho_c, r_m, 0.0, S1, S2)
+    S1 = S2 = np.zeros_like(su)
+    if R_c0 > R0:
+        R_c = R_c_of_R(R, R0, R_c0)
+        S1 = 2.0 * np.log(R_c / R)
+        S2 = S1 - 1.0 + (R / R_c) ** 2
+    rho = rho_max * (1.0 - theta)
+    g1 = acceleration(R, 0.0, theta, rho, rho_c, r_m, 1.0, S1, S2)
+    g2 = acceleration(R, 1.0, theta, rho, rho_c, r_m, 0.0, S1, S2)
     s = path.s
     left = s[:-1]
     C = np.empty((4, 4, s.size - 1))

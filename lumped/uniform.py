@@ -5,8 +5,9 @@ the interface radius ``R`` for a given scene: ``theta(R)``, ``R_c(R)``, ``Gamma0
 """
 
 import numpy as np
-from numba import njit
 from scipy.interpolate import CubicHermiteSpline
+
+from base.compiled import njit
 
 from .porosity import Psi, phi
 

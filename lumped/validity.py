@@ -16,12 +16,17 @@ search (:mod:`lumped.nearest`) and a few array operations.
 """
 import csv
 import functools
+import hashlib
 import json
 import math
+import os
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from base.compiled import interpreted, numba_loaded
 
 from . import atlas_data
 from .atlas_data import AtlasDamaged, finite_or_none
@@ -106,14 +111,68 @@ def load(directory=None):
 
 @functools.lru_cache(maxsize=4)
 def _load(directory):
-    """``(Atlas or None, None)``, or ``(None, why it is damaged)`` (an outcome cached either way)."""
+    """``(Atlas or None, None)``, or ``(None, why it is damaged)`` (an outcome cached either way).
+    A built atlas is also kept on disk (:func:`_cached`): reading and checking the table and
+    working out its groups take 50-100 ms, a start-up's largest part after the imports."""
     try:
-        data = atlas_data.read(directory)
-        return (None if data is None else build(data.provenance, data.rows, data.criterion)), None
+        return _cached(directory, lambda: _read_and_build(directory)), None
     except AtlasDamaged as err:
         return None, str(err)
     except (ValueError, KeyError, TypeError, ZeroDivisionError, FloatingPointError) as err:
         return None, f"the atlas in '{directory}' cannot be built ({type(err).__name__}: {err})"
+
+
+def _read_and_build(directory):
+    data = atlas_data.read(directory)
+    return None if data is None else build(data.provenance, data.rows, data.criterion)
+
+
+#: The built atlas kept on disk: ``atlas-<key>.pickle`` in the package's compiled-code cache
+#: (:func:`base.jitcache.cache_dir`), the key the SHA-256 of the atlas's files as they are read
+#: and of the sources of ``lumped`` and ``base`` (what reads, checks and builds it): any change of
+#: either makes another key, and the old file is removed when the new one is written.
+CACHE_PREFIX = "atlas-"
+
+
+def _cached(directory, make):
+    """``make()`` (the built atlas, or None), kept in the cache under the key of ``directory``'s
+    atlas files and this code; a cache that cannot be read or written is worked around (built
+    again), never an error. Only a built atlas is kept: damaged data is checked, and refused,
+    every time."""
+    from base.jitcache import cache_dir
+
+    here = Path(__file__).resolve().parent
+    try:
+        cache = cache_dir(here)
+        raw = [(directory / name).read_bytes() for name in (atlas_data.ATLAS_FILE, atlas_data.CRITERION_FILE,
+                                                             atlas_data.CHECKSUMS_FILE)]
+    except OSError:
+        cache = None
+    if cache is None:
+        return make()
+    code = [p.read_bytes() for root in (here, here.parent / "base") for p in sorted(root.glob("*.py"))]
+    key = hashlib.sha256(b"\0".join([str(directory).encode(), *raw, *code])).hexdigest()[:32]
+    path = cache / f"{CACHE_PREFIX}{key}.pickle"
+    try:
+        with open(path, "rb") as f:
+            atlas = pickle.load(f)
+        if isinstance(atlas, Atlas):
+            return atlas
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError, TypeError, ValueError):
+        pass
+    atlas = make()
+    if atlas is not None:
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+            tmp.write_bytes(pickle.dumps(atlas, protocol=pickle.HIGHEST_PROTOCOL))
+            os.replace(tmp, path)
+            for old in cache.glob(f"{CACHE_PREFIX}*.pickle"):
+                if old != path:
+                    old.unlink(missing_ok=True)
+        except OSError:  # an unwritable cache: built again next time
+            pass
+    return atlas
 
 
 def build(prov, rows, crit):
@@ -160,7 +219,14 @@ def outside(reason):
 def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
     a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
-    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared)."""
+    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared).
+    Its search of the nearest points runs compiled once numba is loaded in the process (a sweep
+    reading thousands), interpreted before (a single run: 1-2 ms, no numba to load)."""
+    with interpreted(not numba_loaded()):
+        return _validity(scene, p_m, T, atlas, ended_by)
+
+
+def _validity(scene, p_m, T, atlas, ended_by):
     if atlas is None:
         try:
             atlas = load()

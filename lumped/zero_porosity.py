@@ -12,7 +12,7 @@ a few per cent below ``tau0_max``). Applied close to ``R_min`` the choice does n
 """
 import math
 
-from numba import njit
+from base.compiled import njit
 
 
 @njit(cache=True, error_model="numpy")
