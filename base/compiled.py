@@ -83,10 +83,10 @@ class Kernel:
 
         return types.Dispatcher(self.dispatcher)
 
-    def __call__(self, *args):
+    def __call__(self, *args, **kwargs):
         if _interpreted.get():
-            return self.py_func(*args)
-        return self.dispatcher(*args)
+            return self.py_func(*args, **kwargs)
+        return self.dispatcher(*args, **kwargs)
 
     def __get__(self, obj, objtype=None):  # a kernel kept as a class attribute stays a function
         return self if obj is None else functools.partial(self, obj)

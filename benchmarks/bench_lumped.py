@@ -25,6 +25,8 @@ from lumped.solver import Prepared  # noqa: E402
 from lumped.threshold import p_m0  # noqa: E402
 from lumped.zero_porosity import finish  # noqa: E402
 
+kernel.load_compiled()  # every run here compiled (a process's first attempts would run interpreted)
+
 
 class SolveIvpReference(Prepared):
     """:class:`Prepared` whose motion phases are integrated by solve_ivp (DOP853, rtol 1e-9)."""

@@ -11,7 +11,9 @@ is dropped for the children: with it every process compiles the project's ~40 mo
 about 0.1 s, where numpy's and scipy's come compiled with their install); ``--no-bytecode``
 keeps it.
 
-``--also`` adds more commands (e.g. ``"-m lumped run scenes/default.toml --json"``) to the rounds.
+``--compare DIR`` times the same run of another checkout (e.g. ``git archive main | tar -x -C
+DIR``) in the same rounds: before and after in one sitting. ``--also`` adds more commands (e.g.
+``"-m lumped run scenes/default.toml --json"``) to the rounds.
 """
 import argparse
 import json
@@ -28,10 +30,10 @@ BASELINE = ["-c", "import numpy, scipy.integrate"]
 RUN = ["-m", "lumped", "run", str(ROOT / "scenes" / "default.toml")]
 
 
-def wall(args, env):
+def wall(args, env, cwd=ROOT):
     """Wall time (s) of ``python ARGS`` as a whole process (start to exit); a failure stops the bench."""
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, *args], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+    p = subprocess.run([sys.executable, *args], cwd=cwd, env=env, stdout=subprocess.DEVNULL,
                        stderr=subprocess.PIPE, text=True)
     dt = time.perf_counter() - t0
     if p.returncode != 0:
@@ -39,20 +41,22 @@ def wall(args, env):
     return dt
 
 
-def bench(commands, runs, env):
-    """{name: [wall times]} of the commands, interleaved, after one untimed round."""
-    for args in commands.values():
-        wall(args, env)
+def bench(commands, runs):
+    """{name: [wall times]} of the commands (``name: (args, env, cwd)``), interleaved, after one
+    untimed round."""
+    for args, env, cwd in commands.values():
+        wall(args, env, cwd)
     times = {name: [] for name in commands}
     for _ in range(runs):
-        for name, args in commands.items():
-            times[name].append(wall(args, env))
+        for name, (args, env, cwd) in commands.items():
+            times[name].append(wall(args, env, cwd))
     return times
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=15, help="timed rounds (default 15)")
+    ap.add_argument("--compare", metavar="DIR", help="another checkout whose lumped run is timed too")
     ap.add_argument("--also", action="append", default=[], metavar="ARGS",
                     help="more python command lines to time alongside (repeatable)")
     ap.add_argument("--no-bytecode", action="store_true",
@@ -62,10 +66,16 @@ def main(argv=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     if not args.no_bytecode:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
-    commands = {"import numpy, scipy.integrate": BASELINE, "lumped run default": RUN}
+    commands = {"import numpy, scipy.integrate": (BASELINE, env, ROOT),
+                "lumped run default": (RUN, env, ROOT)}
+    if args.compare:
+        other = Path(args.compare).resolve()
+        env2 = dict(env, PYTHONPATH=str(other) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        commands[f"lumped run default, {other.name}"] = (
+            ["-m", "lumped", "run", str(other / "scenes" / "default.toml")], env2, other)
     for extra in args.also:
-        commands[extra] = shlex.split(extra)
-    times = bench(commands, args.runs, env)
+        commands[extra] = (shlex.split(extra), env, ROOT)
+    times = bench(commands, args.runs)
     med = {k: statistics.median(v) for k, v in times.items()}
     base = med["import numpy, scipy.integrate"]
     out = {"runs": args.runs, "bytecode": not args.no_bytecode, "median_s": med,

@@ -3,9 +3,8 @@ DOP853 steps with error control, located events, and the stop / restart / creep 
 logic of docs/model.md.
 
 Everything here runs under numba, or interpreted (the same source, :mod:`base.compiled`) while a
-process has not yet loaded the compiled kernel and its first :data:`INTERPRETED_STEPS` step
-attempts last (:func:`run_from_python`); :mod:`lumped.solver` prepares the inputs and wraps the
-output.
+process has not imported numba and its first :data:`INTERPRETED_STEPS` step attempts last
+(:func:`run_from_python`); :mod:`lumped.solver` prepares the inputs and wraps the output.
 The scene enters as named bundles: the pulse (:data:`lumped.pulse.Load`), the path and its
 hand-over to zero porosity (:data:`lumped.path.Path`), the integration's control
 (:data:`Control`) and the resumable state (:data:`State`); a run returns its :data:`End`.
@@ -17,7 +16,7 @@ from collections import namedtuple
 import numpy as np
 from scipy.integrate import DOP853
 
-from base.compiled import INTERPRETER_ERRORS, interpreted, njit
+from base.compiled import INTERPRETER_ERRORS, interpreted, njit, numba_loaded
 
 from .path import Path, path_accel, path_accel_at, path_resistance, quasi_static_radius
 from .pulse import TABLE, Load, endless, impulse, next_start, p_c
@@ -382,17 +381,20 @@ def _run_plain(pulse, par, ctl, st, buf, n, budget):
         st.t, st.R, st.v, st.h, st.stops, st.R_prev, st.phase), buf, n
 
 
-#: Step attempts a process runs interpreted before it loads the compiled kernel: about what the
-#: loading costs (numba's import, its compiler's start and the cached kernel, 0.4-0.5 s measured)
-#: at about 0.6 ms an attempt interpreted (against 2-5 us compiled), so that a process pays at
-#: most about twice the cheaper of the two; a lumped run takes 20-200 attempts (the default scene:
-#: 20, 12 ms interpreted). benchmarks/bench_startup.py measures the start-up it buys.
-INTERPRETED_STEPS = 500
+#: Step attempts a process runs interpreted before it loads the compiled kernel: at about 0.6 ms
+#: an attempt interpreted (against 2-5 us compiled) about 0.2 s, under half of what the loading
+#: costs (numba's import, its compiler's start and the cached kernel, 0.4-0.5 s), so that a
+#: process that needs the compiled kernel in the end pays at most that much more, and a single
+#: run (20-200 attempts; the default scene 20, 12 ms interpreted) never loads it.
+#: benchmarks/bench_startup.py measures the start-up it buys.
+INTERPRETED_STEPS = 300
 
 
 class _Interpreted:
     """The process's interpreted step attempts still to spend (:data:`INTERPRETED_STEPS`; 0 once
-    the compiled kernel is asked for or an interpreted run met what only compiled code handles).
+    the compiled kernel is asked for or an interpreted run met what only compiled code handles;
+    unused once numba is imported: a process that has the FE, or anything compiled, runs the
+    compiled kernel from its first lumped run, so a warm-up run loads it as before).
     State of the process as numba's loaded kernels are: it decides how fast, not what, a run
     computes (the two agree to rounding, tests/lumped/test_startup.py)."""
 
@@ -411,14 +413,14 @@ def run_from_python(pulse, par, ctl, st, buf, n, budget):
     a plain tuple in C: the bundles cross as plain tuples and are named again on either side (the
     state only when the run is to go on: :data:`END_MORE`).
 
-    Until the process has the compiled kernel, its first :data:`INTERPRETED_STEPS` attempts run
+    Until the process has imported numba, its first :data:`INTERPRETED_STEPS` attempts run
     interpreted (no numba at all: a short run's start-up is numpy's and scipy's); a run longer
     than that goes on compiled from where it got (:data:`END_MORE`). Where Python raises what
     numba's ``error_model="numpy"`` turns into ``inf`` or ``nan`` (a stage beyond zero porosity,
     :data:`base.compiled.INTERPRETER_ERRORS`), the call is run again compiled from its start."""
     args = (tuple(pulse), tuple(par), tuple(ctl), tuple(st))
     out = None
-    if _Interpreted.left > 0 and not _run_plain.compiled:
+    if _Interpreted.left > 0 and not _run_plain.compiled and not numba_loaded():
         try:
             with interpreted(), warnings.catch_warnings(), np.errstate(divide="raise", over="raise",
                                                                       invalid="raise"):

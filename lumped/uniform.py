@@ -50,15 +50,17 @@ def p_el(theta, R, r_m, tau0):
     """Pressure compensated by the uniformly compacting powder at ``R``, eq. (4)."""
     a = 2.0 * Psi(theta) + phi(theta) / 3.0
     f = phi(theta)
+    R2, m2 = R * R, r_m * r_m  # the fourth powers as numba computes R ** 4, (R R)(R R), in numpy too
     return (np.sqrt(0.5 * (1.0 - theta)) * (a * R * R + f * r_m * r_m)
-            / np.sqrt(a * R ** 4 + f * r_m ** 4) * tau0)
+            / np.sqrt(a * (R2 * R2) + f * (m2 * m2)) * tau0)
 
 
 @njit(cache=True, error_model="numpy")
 def dGamma0_dtheta(theta, R, r_m):
     """Integrand of eq. (5): ``-sqrt(Psi + (phi/6)(1 + 3 r_m^4/R^4)) / (1 - theta)^(3/2)``
     (Gamma0 grows as theta falls)."""
-    return -np.sqrt(Psi(theta) + phi(theta) / 6.0 * (1.0 + 3.0 * (r_m / R) ** 4)) / (1.0 - theta) ** 1.5
+    q2 = (r_m / R) * (r_m / R)  # (r_m/R)^4 as numba computes it, in numpy too
+    return -np.sqrt(Psi(theta) + phi(theta) / 6.0 * (1.0 + 3.0 * (q2 * q2))) / (1.0 - theta) ** 1.5
 
 
 #: nodes added, geometrically graded, inside the last uniform interval of the path (towards theta0)

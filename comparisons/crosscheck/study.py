@@ -85,9 +85,12 @@ class CrossCheck:
 
 def warm_lumped(scene):
     """Load the lumped model's compiled kernel (the first call in a process loads it from the cache,
-    which is not the model's cost): one step of the scene's run, no result."""
+    which is not the model's cost): one step of the scene's run, no result, compiled from now on
+    (:func:`lumped.kernel.load_compiled`: no run timed after it is interpreted)."""
+    from lumped.kernel import load_compiled
     from lumped.solver import Prepared
 
+    load_compiled()
     Prepared(scene, max_steps=1).result()
 
 

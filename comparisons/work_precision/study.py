@@ -73,7 +73,9 @@ def _scene(name, base, over):
 def lumped_series(scene, rtols=RTOLS, repeats=3):
     from lumped.solver import solve
 
-    solve(scene)  # load the compiled kernels
+    from ..crosscheck.study import warm_lumped
+
+    warm_lumped(scene)  # load the compiled kernel: the runs timed are the compiled model's
     rows = []
     ref = solve(scene, rtol=RTOL_REF).rho_end
     ref_prev = solve(scene, rtol=RTOL_REF * 10).rho_end
