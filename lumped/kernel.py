@@ -375,7 +375,8 @@ def run(pulse, par, ctl, st, buf, n, budget):
 
 
 @njit(cache=True, error_model="numpy")
-def _run_plain(pulse, par, ctl, st, buf, n, budget):
+def run_plain(pulse, par, ctl, st, buf, n, budget):
+    """:func:`run` on plain tuples (what :func:`run_from_python` calls, compiled or interpreted)."""
     end, st, buf, n = run(Load(*pulse), Path(*par), Control(*ctl), State(*st), buf, n, budget)
     return (end.code, end.t_end, end.R_end, end.impact_speed, end.stops, end.attempts), (
         st.t, st.R, st.v, st.h, st.stops, st.R_prev, st.phase), buf, n
@@ -390,7 +391,7 @@ def _run_plain(pulse, par, ctl, st, buf, n, budget):
 INTERPRETED_STEPS = 300
 
 
-class _Interpreted:
+class Interpreted:
     """The process's interpreted step attempts still to spend (:data:`INTERPRETED_STEPS`; 0 once
     the compiled kernel is asked for or an interpreted run met what only compiled code handles;
     unused once numba is imported: a process that has the FE, or anything compiled, runs the
@@ -404,7 +405,7 @@ class _Interpreted:
 def load_compiled():
     """Run the compiled kernel from now on in this process (loaded, or compiled, at the next run):
     what a study that times runs calls first, so that its run times are the compiled model's."""
-    _Interpreted.left = 0
+    Interpreted.left = 0
 
 
 def run_from_python(pulse, par, ctl, st, buf, n, budget):
@@ -420,17 +421,17 @@ def run_from_python(pulse, par, ctl, st, buf, n, budget):
     :data:`base.compiled.INTERPRETER_ERRORS`), the call is run again compiled from its start."""
     args = (tuple(pulse), tuple(par), tuple(ctl), tuple(st))
     out = None
-    if _Interpreted.left > 0 and not _run_plain.compiled and not numba_loaded():
+    if Interpreted.left > 0 and not run_plain.compiled and not numba_loaded():
         try:
             with interpreted(), warnings.catch_warnings(), np.errstate(divide="raise", over="raise",
                                                                       invalid="raise"):
                 warnings.simplefilter("error", RuntimeWarning)
-                out = _run_plain(*args, buf, n, min(budget, _Interpreted.left))
-            _Interpreted.left -= out[0][5]
+                out = run_plain(*args, buf, n, min(budget, Interpreted.left))
+            Interpreted.left -= out[0][5]
         except INTERPRETER_ERRORS:
-            _Interpreted.left, out = 0, None
+            Interpreted.left, out = 0, None
     if out is None:
-        out = _run_plain(*args, buf, n, budget)
+        out = run_plain(*args, buf, n, budget)
     end, st, buf, n = out
     end = End._make(end)
     return end, State._make(st) if end.code == END_MORE else st, buf, n

@@ -146,7 +146,8 @@ print(json.dumps(sorted(sys.modules)))
     loaded = {m.split(".")[0] for m in json.loads(p.stdout.strip().splitlines()[-1])}
     heavy = {"fem", "comparisons", "skfem", "meshio", "h5py", "pyvista", "vtk", "vtkmodules", "imageio",
              "imageio_ffmpeg", "dask", "distributed"}
-    assert "lumped" in loaded and "numba" in loaded  # it did load the model
+    assert "lumped" in loaded  # it did load the model; a short run interpreted, without numba (issue 27)
+    assert "numba" not in loaded
     assert not loaded & heavy, sorted(loaded & heavy)
 
 

@@ -32,7 +32,8 @@ def plot(out, stiff, directory):
         ax.set_title(f"{name}: {d['scene'].title}", fontsize=7)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower left")
-        ax.text(0.98, 0.98, f"FE reference: Richardson of the finest 3\n{d['fem_ref_from']},\nest. error "
+        ax.text(0.98, 0.98, f"FE reference (end rule tightened with the mesh):\n{d['fem_ref_from']},"
+                            "\nest. error "
                             f"{d['fem_ref_err']:.1e} (shaded; smaller errors drawn at half of it);\nlumped "
                             f"reference: rtol {RTOL_REF:g}, est. error {d['lumped_ref_err']:.1e}",
                 transform=ax.transAxes, ha="right", va="top", fontsize=6)

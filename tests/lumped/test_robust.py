@@ -140,7 +140,10 @@ def test_ctrl_c_and_sigterm_stop_a_long_run_promptly(sig, command, background):
     130 with one line, within seconds (the compiled loop returns every 20k steps); SIGTERM also where
     SIGINT is ignored (a script's background job). Ctrl-C used to end 36 s later in a SystemError,
     SIGTERM at once with 143 and no message."""
-    code = ("import sys, lumped.cli as c; c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
+    # load_compiled: the warm-up run loads the compiled kernel (a fresh process would run a short
+    # run interpreted, lumped.kernel.INTERPRETED_STEPS), so that the signal meets the compiled loop
+    code = ("import sys, lumped.cli as c, lumped.kernel as k; k.load_compiled(); "
+            "c.main(['run', 'scenes/default.toml']); print('go', flush=True); "
             f"sys.exit(c.main([{command!r}, 'scenes/default.toml', '--set', 'pulse.period=2e-11']))")
     def ignore_sigint():
         signal.signal(signal.SIGINT, signal.SIG_IGN)

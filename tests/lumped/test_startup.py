@@ -52,7 +52,7 @@ def test_interpreted_and_compiled_runs_agree_to_rounding(name, base_scene, monke
     prep = Prepared(with_overrides(base_scene, SCENES[name]))
     with interpreted():
         a = prep.run()
-    monkeypatch.setattr(kernel._Interpreted, "left", 0)  # compiled from the first step
+    monkeypatch.setattr(kernel.Interpreted, "left", 0)  # compiled from the first step
     b = prep.run()
     assert (a.code, a.stops, a.attempts) == (b.code, b.stops, b.attempts)
     for x, y in ((a.t_end, b.t_end), (a.R_end, b.R_end), (a.impact_speed, b.impact_speed)):
@@ -62,40 +62,40 @@ def test_interpreted_and_compiled_runs_agree_to_rounding(name, base_scene, monke
 def _fresh_entry(monkeypatch):
     """The kernel's entry as a process that has not imported numba sees it (numba loads it from the
     cache when asked)."""
-    real = kernel._run_plain
+    real = kernel.run_plain
     entry = Kernel(real.py_func, real.targetoptions)
-    monkeypatch.setattr(kernel, "_run_plain", entry)
+    monkeypatch.setattr(kernel, "run_plain", entry)
     monkeypatch.setattr(kernel, "numba_loaded", lambda: False)
     return entry
 
 
 def test_a_run_longer_than_the_interpreted_budget_goes_on_compiled(base_scene, monkeypatch):
     prep = Prepared(base_scene)
-    monkeypatch.setattr(kernel._Interpreted, "left", 0)
+    monkeypatch.setattr(kernel.Interpreted, "left", 0)
     ref = prep.run()
     entry = _fresh_entry(monkeypatch)
-    monkeypatch.setattr(kernel._Interpreted, "left", 5)  # the default scene takes 20 attempts
+    monkeypatch.setattr(kernel.Interpreted, "left", 5)  # the default scene takes 20 attempts
     e = prep.run()
-    assert kernel._Interpreted.left == 0 and entry.compiled  # 5 interpreted, the rest compiled
+    assert kernel.Interpreted.left == 0 and entry.compiled  # 5 interpreted, the rest compiled
     assert (e.code, e.stops, e.attempts) == (ref.code, ref.stops, ref.attempts)
     assert e.R_end == pytest.approx(ref.R_end, rel=1e-12) and e.t_end == pytest.approx(ref.t_end, rel=1e-12)
 
 
 def test_a_short_run_in_a_fresh_process_is_interpreted_whole(base_scene, monkeypatch):
     entry = _fresh_entry(monkeypatch)
-    monkeypatch.setattr(kernel._Interpreted, "left", kernel.INTERPRETED_STEPS)
+    monkeypatch.setattr(kernel.Interpreted, "left", kernel.INTERPRETED_STEPS)
     e = Prepared(base_scene).run()
     assert not entry.compiled  # nothing compiled was loaded
-    assert kernel._Interpreted.left == kernel.INTERPRETED_STEPS - e.attempts
+    assert kernel.Interpreted.left == kernel.INTERPRETED_STEPS - e.attempts
 
 
 def test_where_the_interpreter_raises_the_run_is_made_again_compiled(base_scene, monkeypatch):
     """Python raises where numba's error_model="numpy" gives inf or nan (1/0, sqrt(-1)): the call is
     run again compiled from its start, and the process stops interpreting."""
     prep = Prepared(base_scene)
-    monkeypatch.setattr(kernel._Interpreted, "left", 0)
+    monkeypatch.setattr(kernel.Interpreted, "left", 0)
     ref = prep.run()
-    real = kernel._run_plain
+    real = kernel.run_plain
 
     class Strict:  # interpreted, it meets a ZeroDivisionError; compiled, the real kernel
         compiled = False
@@ -105,9 +105,9 @@ def test_where_the_interpreter_raises_the_run_is_made_again_compiled(base_scene,
                 raise ZeroDivisionError("float division by zero")
             return real(*args)
 
-    monkeypatch.setattr(kernel, "_run_plain", Strict())
+    monkeypatch.setattr(kernel, "run_plain", Strict())
     monkeypatch.setattr(kernel, "numba_loaded", lambda: False)
-    monkeypatch.setattr(kernel._Interpreted, "left", kernel.INTERPRETED_STEPS)
+    monkeypatch.setattr(kernel.Interpreted, "left", kernel.INTERPRETED_STEPS)
     e = prep.run()
-    assert kernel._Interpreted.left == 0
+    assert kernel.Interpreted.left == 0
     assert e == ref
