@@ -52,9 +52,18 @@ def validity_line(v):
             f"to {100 * v.spread:.2f} %)")
 
 
+def _many_runs():
+    """A command of many runs (a search, a chart, the figures) runs the compiled kernel from its
+    first run: its interpreted start (lumped.kernel.INTERPRETED_STEPS) would only add to the loading."""
+    from .kernel import load_compiled
+
+    load_compiled()
+
+
 def cmd_threshold(args):
     from .threshold import p_m0
 
+    _many_runs()
     scene = _scene(args)
     p = p_m0(scene, rtol=args.rtol)
     if args.json:
@@ -75,6 +84,7 @@ def _figure_number(text):
 def cmd_figure(args):
     from .figures import FIGURES, make_figure
 
+    _many_runs()
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
@@ -124,6 +134,7 @@ def cmd_design(args):
 
     from .design import amplitude_for, optimal_pulse, parse_density, parse_period
 
+    _many_runs()
     scene = _scene(args)
     rho = parse_density(args.density)
     if args.period == "auto":
@@ -164,6 +175,7 @@ def cmd_design_chart(args):
     from .design import parse_density
     from .design_chart import check_cost, check_inputs, check_periods, make_chart
 
+    _many_runs()
     scene = _scene(args)
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
