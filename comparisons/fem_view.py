@@ -47,18 +47,19 @@ def density_history(result):
     return np.asarray(h["t"]), np.asarray(h["rho_unloaded"]), np.asarray(h["rho_loaded"])
 
 
-def warm_fem(scene, integrators=("explicit", "implicit")):
+def warm_fem(scene, integrators=("explicit", "implicit"), lumped=None):
     """Run the FE once per integrator on a tiny mesh of ``scene`` for a tenth of a period, results
     dropped: the first run in a process loads (or, after an edit or install, compiles) the compiled
     kernels, which is not the model's cost. Studies that report run times call it before their
-    first timed run, so that every run time is of compiled code, warm."""
+    first timed run, so that every run time is of compiled code, warm. ``lumped``: the scene's
+    lumped result if the caller has it (else the FE's plan solves it)."""
     import fem
     from lumped.scene import with_overrides
 
     for integ in integrators:
-        fem.run(with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1,
-                                       "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period}),
-                progress=False)
+        tiny = with_overrides(scene, {"fem.elements_powder": 4, "fem.elements_shell": 1,
+                                      "fem.integrator": integ, "fem.t_max": 0.1 * scene.pulse.period})
+        fem.run(tiny if lumped is None else fem.prepare(tiny, lumped=lumped), progress=False)
 
 
 def fem_row(result, plan):

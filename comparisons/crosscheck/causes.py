@@ -127,7 +127,8 @@ def dominant_cause(parts):
     return max(live, key=live.get) if live else "none"
 
 
-def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None):
+def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None,
+          warm=None):
     """Run what the split of ``scene`` needs (module docstring); returns a :class:`Split`.
 
     ``levels`` FE meshes refined by 2, the finest with ``finest`` powder elements (default the
@@ -135,11 +136,14 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     None); ``scales``: the elastic scales of :data:`STIFF_SCALES`; ``progress``: a callable
     ``progress(label)`` called before each FE run; ``max_steps``: the steps estimated to a run's time
     cap above which it is refused (default the FE's limit; the cap lies far beyond a run's usual
-    end)."""
+    end); ``warm``: a callable ``warm(scene, lumped)`` called with the scene compared and its lumped
+    result before the first FE run (the cross-check's warm-up of the compiled kernels)."""
     notes = []
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)
+    if warm is not None:
+        warm(scene, lum)
     try:
         train = runs.ladder(runs.plans_of(scene, levels, lum, finest, max_steps), "train", progress)
     except runs.TrainRefused as why:  # an endless train the FE cannot bring to rest: a finite one

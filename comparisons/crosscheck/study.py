@@ -107,8 +107,7 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         from base.errors import InputError
 
         raise InputError(f"crosscheck needs a lumped.scene.Scene (got {type(scene).__name__})")
-    warm_lumped(scene)
-    warm_fem(scene)  # every FE run time compiled code, warm (the first run would include the loading)
+    warm_lumped(scene)  # every FE run time compiled code, warm (the first run would include the loading)
     bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 
     def tick(label):
@@ -116,7 +115,9 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         bar.update(1)
 
     try:
-        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick)
+        # every FE run time compiled code, warm: the kernels loaded first, with the lumped result solved once
+        sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick,
+                          warm=lambda sc, lum: warm_fem(sc, lumped=lum))
     finally:
         bar.close()
     return CrossCheck(sp, sp.lumped_runtime_s)
