@@ -196,10 +196,8 @@ def drivers(scene):
     if scene.pulse.trace is not None:  # the implicit step resolves a trace's fastest rise (fem.auto)
         from lumped.pulse import rise_time
 
-        from .auto import RISE_STEPS
-
-        rise = (f" (at most 1/{RISE_STEPS} of the trace's fastest rise by half its peak, "
-                f"{rise_time(scene.pulse.load()) * 1e9:.3g} ns)")
+        rise = (f" (at most a fraction of the trace's fastest rise by half its peak, "
+                f"{rise_time(scene.pulse.load()) * 1e9:.3g} ns: fem.auto.RISE_STEPS)")
     return (f"the steps grow with the element counts (fem.elements_powder/_shell {fs.elements_powder}/"
             f"{fs.elements_shell}, fem.refinement {fs.refinement:g}), the cap (fem.t_max, default from "
             f"pulse.period = {scene.pulse.period * 1e6:.4g} us and the lumped model's rest time), 1/fem.cfl "

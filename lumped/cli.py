@@ -8,7 +8,6 @@ Scripts depend on the JSON keys (SI units): ``run --json`` gives ``rho_end`` (kg
 Exit codes (:mod:`base.cli`, shared with ``fem`` and ``comparisons``): 0 done, 1 a run or
 search that failed (``threshold``: no amplitude reaches zero porosity), 2 bad input, 130 Ctrl-C.
 """
-from base import outputs
 from base.checks import Number
 from base.cli import ArgumentParser, add_common, run_command
 from base.errors import InputError
@@ -53,9 +52,18 @@ def validity_line(v):
             f"to {100 * v.spread:.2f} %)")
 
 
+def _many_runs():
+    """A command of many runs (a search, a chart, the figures) runs the compiled kernel from its
+    first run: its interpreted start (lumped.kernel.INTERPRETED_STEPS) would only add to the loading."""
+    from .kernel import load_compiled
+
+    load_compiled()
+
+
 def cmd_threshold(args):
     from .threshold import p_m0
 
+    _many_runs()
     scene = _scene(args)
     p = p_m0(scene, rtol=args.rtol)
     if args.json:
@@ -65,14 +73,25 @@ def cmd_threshold(args):
     print(f"{scene.title}\n  threshold amplitude p_m0 = {p / 1e9:.4f} GPa at {where}")
 
 
+def _figure_number(text):
+    """``figure N``'s argument (:data:`lumped.figures.FIGURE`; the figures' module, with its plotting
+    and result files, imported only when a figure is asked for)."""
+    from .figures import FIGURE
+
+    return FIGURE.arg(text)
+
+
 def cmd_figure(args):
     from .figures import FIGURES, make_figure
 
+    _many_runs()
     numbers = sorted(FIGURES) if args.command == "figures" else [args.number]
     for n in numbers:
         if n not in FIGURES:
             raise InputError(f"figure must be one of {', '.join(map(str, sorted(FIGURES)))} "
                              f"(got {n})")
+    from base import outputs  # (what writes files: not imported by a run's start-up)
+
     outputs.result_dir(args.out, "lumped figures")
     for n in numbers:
         csv, png = make_figure(n, args.out, progress=show_progress(args))
@@ -115,6 +134,7 @@ def cmd_design(args):
 
     from .design import amplitude_for, optimal_pulse, parse_density, parse_period
 
+    _many_runs()
     scene = _scene(args)
     rho = parse_density(args.density)
     if args.period == "auto":
@@ -157,12 +177,15 @@ def cmd_design_chart(args):
     from .design import parse_density
     from .design_chart import check_cost, check_inputs, check_periods, make_chart
 
+    _many_runs()
     scene = _scene(args)
     densities = [parse_density(x) for x in args.densities.split(",")]
     lo, hi = _periods(args.periods)
     periods = check_periods(scene, np.geomspace(lo, hi, args.points))  # all before anything is written
     check_inputs(scene, densities, args.rtol)
     check_cost(args.points, len(densities), args.rtol, args.max_runs, (lo, hi), scene)
+    from base import outputs
+
     outputs.result_dir(args.out, "lumped design-chart")
     csv_path, png_path = make_chart(scene, densities, args.out, periods=periods,
                                     rtol=args.rtol, below_threshold=args.below_threshold,
@@ -210,13 +233,12 @@ def build_parser():
         p.add_argument("scene", help="scene file (TOML)")
         add_common(p)  # --quiet too, as every subcommand (nothing of theirs draws a bar)
         p.set_defaults(fn=fn)
-    from .figures import FIGURE
     from .threshold import RTOL, RTOL_MIN
 
     sub.choices["threshold"].add_argument("--rtol", type=RTOL.arg,
                                           default=1e-4, help=f"relative tolerance, in [{RTOL_MIN:g}, 1)")
     p = sub.add_parser("figure", help="data (CSV) and plot (PNG) of one of the paper's figures")
-    p.add_argument("number", type=FIGURE.arg)
+    p.add_argument("number", type=_figure_number)
     p = sub.add_parser("figures", help="all of the paper's figures")
     for name in ("figure", "figures"):
         sub.choices[name].add_argument("--out", required=True, help="output directory")

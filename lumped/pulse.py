@@ -24,7 +24,8 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+
+from base.compiled import njit
 
 SIN2 = 0
 STEP = 1
@@ -336,7 +337,7 @@ def envelope_end(pulse, fraction):
 
 
 @njit(cache=True, error_model="numpy")
-def _shortest_rise(t, g, rise):
+def shortest_rise(t, g, rise):
     """The shortest ``t[j] - t[i]`` (``i < j``) over which ``g`` rises by at least ``rise``
     (``inf`` if it never does): one pass with a queue of the indices whose ``g`` increases (the
     shortest window whose end exceeds its start by ``rise``); within one segment that rises by
@@ -373,7 +374,7 @@ def rise_time(pulse):
     if pulse.shape == STEP:
         return 0.0
     g = pulse.f * pulse.f if pulse.shape == CURRENT else pulse.f
-    return pulse.T * _shortest_rise(pulse.tau, g, RISE_FRACTION)
+    return pulse.T * shortest_rise(pulse.tau, g, RISE_FRACTION)
 
 
 #: A valley ends the first hump of a trace once the pressure rises again by this fraction of the

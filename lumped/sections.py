@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.constants import mu_0
 
 from base.checks import did_you_mean
 from base.errors import InputError
@@ -153,6 +152,8 @@ def peak_pressure(tr: Trace, field_per_ampere: float | None = None, scale: float
     peak = scale * float(np.max(np.abs(tr.values)))
     if tr.kind == "table":
         return peak
+    from scipy.constants import mu_0  # (here: scipy.constants is a start-up's 10-30 ms)
+
     k = field_per_ampere
     return 0.5 * mu_0 * (k * peak) * (k * peak)  # (k peak)^2 as a product: inf beyond range, no OverflowError
 

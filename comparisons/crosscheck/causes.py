@@ -134,7 +134,7 @@ def dominant_cause(parts):
 
 
 def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None,
-          max_work=None):
+          max_work=None, warm=None):
     """Run what the split of ``scene`` needs (module docstring); returns a :class:`Split`.
 
     ``levels`` FE meshes refined by 2, the finest with ``finest`` powder elements (default the
@@ -144,13 +144,17 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     :data:`STIFF_SCALES`; ``progress``: a callable ``progress(label)`` called before each FE run;
     ``max_steps``, ``max_work``: a run estimated above ``max_steps`` steps to its time cap or
     ``max_work`` element-steps to its expected end is refused
-    (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone)."""
+    (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone); ``warm``: a
+    callable ``warm(scene, lumped)`` called with the scene compared and its lumped result before the
+    first FE run (the cross-check's warm-up of the compiled kernels)."""
     lim = runs.limits(max_steps, max_work)
     finest, note = runs.ladder_finest(scene, levels, finest)
     notes = [note] if note else []
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)
+    if warm is not None:
+        warm(scene, lum)
     try:
         train = runs.ladder(runs.plans_of(scene, levels, lum, finest, *lim), "train", progress)
     except runs.TrainRefused as why:  # an endless train the FE cannot bring to rest: a finite one

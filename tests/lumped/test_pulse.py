@@ -332,7 +332,7 @@ def test_the_kernels_bundles_are_named_across_the_boundary():
     assert isinstance(P.par, path.Path) and P.par.R0 == 10e-3 and P.par.R_min < P.par.R_sw < P.par.R0
 
 
-def _shortest_rise_by_hand(t, g, rise):
+def shortest_rise_by_hand(t, g, rise):
     """The shortest rise by ``rise`` over all pairs of points, or within one segment (O(n^2))."""
     best = math.inf
     for j in range(1, t.size):
@@ -367,9 +367,9 @@ def test_rise_time_of_sin2_and_of_a_trace_sampled_from_it():
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_the_shortest_rise_in_one_pass_is_the_shortest_over_all_pairs(seed):
+def test_theshortest_rise_in_one_pass_is_the_shortest_over_all_pairs(seed):
     rng = np.random.default_rng(seed)
     t = np.cumsum(rng.uniform(0.1, 1.0, 40))
     g = rng.uniform(0.0, 1.0, 40) * (rng.uniform(size=40) > 0.2)
     for rise in (0.3, 0.5, 0.9, 1.5):
-        assert pulse._shortest_rise(t, g, rise) == _shortest_rise_by_hand(t, g, rise)
+        assert pulse.shortest_rise(t, g, rise) == shortest_rise_by_hand(t, g, rise)
