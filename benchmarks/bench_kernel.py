@@ -45,6 +45,7 @@ REFERENCE_RHO, REFERENCE_TOL = 2912.9, 5e-4
 #: What each measurement runs; a child process runs it with the code of its working directory.
 CHILD = r'''
 import json, math, sys, time
+from collections import namedtuple
 sys.path.insert(0, ".")
 import numpy as np
 from numba import njit
@@ -56,9 +57,22 @@ except ImportError:
 import fem
 
 
+#: The floor kernel's arrays: nodal radii, velocities, forces; per element radial and hoop stress;
+#: reciprocal nodal and element masses, element masses; moduli lambda, 2 G, K + 4 G / 3.
+FloorMesh = namedtuple("FloorMesh", "x v f sr st inv_mn inv_me mass_e lam G2 Mmod")
+#: ... and its numbers: viscosity coefficients, cfl, the pulse (amplitude, period: sin^2).
+FloorNumerics = namedtuple("FloorNumerics", "cl cq cfl p_m T")
+
+
 @njit(cache=False, error_model="numpy")
-def floor_steps(x, v, f, sr, st, inv_mn, inv_me, mass_e, lam, G2, Mmod, cl, cq, cfl, p_m, T, nsteps):
-    """The floor kernel: ``nsteps`` explicit steps of an elastic 1D radial mesh (see the module)."""
+def floor_steps(mesh, num, nsteps):
+    """The floor kernel: ``nsteps`` explicit steps of an elastic 1D radial mesh (see the module):
+    ``mesh`` a :data:`FloorMesh` (its ``x``, ``v``, ``f``, ``sr``, ``st`` advanced in place), ``num``
+    a :data:`FloorNumerics`."""
+    x, v, f, sr, st = mesh.x, mesh.v, mesh.f, mesh.sr, mesh.st
+    inv_mn, inv_me, mass_e = mesh.inv_mn, mesh.inv_me, mesh.mass_e
+    lam, G2, Mmod = mesh.lam, mesh.G2, mesh.Mmod
+    cl, cq, cfl, p_m, T = num.cl, num.cq, num.cfl, num.p_m, num.T
     N = x.size
     n = N - 1
     two_pi = 2.0 * math.pi
@@ -119,8 +133,9 @@ def plan_of(sc):
 
 
 def floor_inputs(model, s):
-    """The floor's mesh: the model's radii (the powder/shell interface as one node), its materials
-    at rest (the powder at its loose porosity), its masses."""
+    """The floor's mesh (a :data:`FloorMesh` at rest) and numbers: the model's radii (the
+    powder/shell interface as one node), its materials at rest (the powder at its loose porosity),
+    its masses."""
     r = np.array(model.r0, dtype=float)
     if model.split < model.n_elements:
         r = np.delete(r, model.split + 1)
@@ -131,18 +146,24 @@ def floor_inputs(model, s):
     mn = np.zeros(n + 1)
     mn[:-1] += 0.5 * me
     mn[1:] += 0.5 * me
-    return r, (1.0 / mn, 1.0 / me, me, K - 2.0 * G / 3.0, 2.0 * G, K + 4.0 * G / 3.0,
-               s.fem.viscosity_linear, s.fem.viscosity_quadratic, s.fem.cfl, model.pulse.p_m, model.pulse.T)
+    mesh = FloorMesh(r, np.zeros(n + 1), np.zeros(n + 1), np.zeros(n), np.zeros(n), 1.0 / mn, 1.0 / me, me,
+                     K - 2.0 * G / 3.0, 2.0 * G, K + 4.0 * G / 3.0)
+    num = FloorNumerics(s.fem.viscosity_linear, s.fem.viscosity_quadratic, s.fem.cfl, model.pulse.p_m,
+                        model.pulse.T)
+    return mesh, num
 
 
 def floor_cost(model, s, nsteps):
     """CPU ns per element-step of the floor kernel on ``model``'s mesh."""
-    r, args = floor_inputs(model, s)
-    n = r.size - 1
-    z = lambda k: np.zeros(k)  # noqa: E731
-    floor_steps(r.copy(), z(n + 1), z(n + 1), z(n), z(n), *args, 10)
+    mesh, num = floor_inputs(model, s)
+    n = mesh.sr.size
+    def fresh():  # the mesh at rest again
+        z = np.zeros
+        return mesh._replace(x=mesh.x.copy(), v=z(n + 1), f=z(n + 1), sr=z(n), st=z(n))
+    floor_steps(fresh(), num, 10)
+    m = fresh()
     t0 = time.process_time()
-    floor_steps(r.copy(), z(n + 1), z(n + 1), z(n), z(n), *args, nsteps)
+    floor_steps(m, num, nsteps)
     return 1e9 * (time.process_time() - t0) / (nsteps * n)
 
 

@@ -52,6 +52,14 @@ Numerics = namedtuple("Numerics", "cl cq cfl dt_max s_zero")
 #: the stepper's: ``x1`` (work space for the nodal radii at the end of a step), ``imn`` (the
 #: reciprocals of the nodal masses).
 Fields = namedtuple("Fields", "x v f q yflag thmin dil en x1 imn")
+#: The steps' arrays besides :data:`Fields`: the per element cache ``C`` (:data:`N_CACHE` rows),
+#: the stresses ``S`` as a ``(3, n)`` array, the work space ``W`` (:data:`N_WORK` rows), the rows
+#: ``hist`` the history samples go into.
+Work = namedtuple("Work", "C S W hist")
+#: Where a call of the steps starts and how far it may go: ``step0`` steps of the run done, time
+#: ``t``, the previous step ``dt_prev``, the next one at most ``dt_cfl``; not beyond ``t_stop``, at
+#: most ``nmax`` steps.
+Clock = namedtuple("Clock", "step0 t dt_prev dt_cfl t_stop nmax")
 
 #: Rows of the explicit steps' per element cache (an ``(N_CACHE, n)`` array kept by the stepper,
 #: one column per element): what changes only when the element yields, refreshed then: moduli
@@ -68,13 +76,9 @@ N_CACHE = 19
 #: Rows of the steps' work space (``(N_WORK, n)``, one column per element, the values of the step
 #: under way): the strain increments ``D0``, ``D1``; the new stress ``N0..N2``; the plastic strain
 #: increment ``P0..P2`` and its measure ``DPL`` (``dGamma0`` or ``d eps_p``); ``FLAG`` (1: the trial
-#: stress yields, +2: a strain increment beyond the series of :func:`fem.series.log1p_series`);
-#: the element's plastic, elastic and viscous energy increments ``EPL``, ``EEL``, ``EV``; its nodal
-#: force terms ``FA``, ``FB`` (``-f_int = (fa - fb, -(fa + fb))`` on its two nodes); ``R2`` (its
-#: :func:`fem.elements.element_rate2`).
-(W_D0, W_D1, W_N0, W_N1, W_N2, W_P0, W_P1, W_P2, W_DPL, W_FLAG, W_EPL, W_EEL, W_EV, W_FA, W_FB,
- W_R2) = range(16)
-N_WORK = 16
+#: stress yields, +2: a strain increment beyond the series of :func:`fem.series.log1p_series`).
+(W_D0, W_D1, W_N0, W_N1, W_N2, W_P0, W_P1, W_P2, W_DPL, W_FLAG) = range(10)
+N_WORK = 10
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -148,14 +152,21 @@ def _trial_pass(e0, e1, off, powder, x, v, dt, C, S, W):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _finish_pass(e0, e1, off, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W):
+def _finish_pass(e0, e1, off, powder, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc):
     """The rest of the step for the elements ``e0 <= e < e1`` of one body (see
-    :func:`_trial_pass`), their new stress in ``W``: artificial viscosity, stable rate, energy
-    increments, nodal force terms into ``W``, the stress and viscosity stored, ``1/h``, ``1/r_c`` at
-    the new radii into ``C``. Returns how many have a non-finite stress."""
+    :func:`_trial_pass`; ``powder``: its material), their new stress in ``W``: artificial viscosity,
+    stable rate, energy increments, the stress and viscosity stored, ``1/h``, ``1/r_c`` at the new
+    radii into ``C``, and the sums over the elements, in element order, carried in ``acc = (rate2,
+    w_pl, w_el, w_visc, tension, svol)`` (the largest :func:`fem.elements.element_rate2`; the
+    energies; the powder's largest principal stress and its ``sum(m_e / (1 - theta_e))``); the
+    body's net nodal forces ``-f_int`` into ``f`` (nodes ``e0 + off .. e1 + off``, each node's two
+    contributions in element order, as the assembly adds them). Returns ``(bad, acc)``, ``bad``
+    how many have a non-finite stress."""
     two_pi = 2.0 * math.pi
     i_two_pi = 1.0 / two_pi
+    best, w_pl, w_el, w_visc, tmax, svol = acc
     bad = 0
+    ab = 0.0  # the previous element's force terms fa + fb
     for e in range(e0, e1):
         a = e + off
         h0, rc0, dh, drc = _geometry(x, v, dt, a)
@@ -178,28 +189,25 @@ def _finish_pass(e0, e1, off, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W):
         c2 = C[C_M, e] * V1 * C[C_IM, e]
         c = math.sqrt(c2) if d < 0.0 else 0.0  # only compression needs the wave speed itself
         qn = bulk_viscosity(mass_e[e] * irc1 * i_two_pi, h1, c, d, (trd - p0 - p1 - p2) * i_dt, cl, cq)
-        W[W_R2, e] = element_rate2(ih1, hx1 * irc1, c, c2, d, cl, cq)
+        best = max(best, element_rate2(ih1, hx1 * irc1, c, c2, d, cl, cq))
         o0, o1, o2 = S[0, e], S[1, e], S[2, e]
         sm0, sm1, sm2 = 0.5 * (o0 + n0), 0.5 * (o1 + n1), 0.5 * (o2 + n2)
-        W[W_EPL, e] = (sm0 * p0 + sm1 * p1 + sm2 * p2) * Vm
-        W[W_EEL, e] = (sm0 * (d0 - p0) + sm1 * (d1 - p1) - sm2 * p2) * Vm
-        W[W_EV, e] = 0.5 * (q[e] + qn) * trd * Vm
+        w_pl += (sm0 * p0 + sm1 * p1 + sm2 * p2) * Vm
+        w_el += (sm0 * (d0 - p0) + sm1 * (d1 - p1) - sm2 * p2) * Vm
+        w_visc -= 0.5 * (q[e] + qn) * trd * Vm
         S[0, e], S[1, e], S[2, e] = n0, n1, n2
         q[e] = qn
+        if powder:
+            tmax = max(tmax, n0, n1)
+            svol += C[C_W, e]
         # nodal forces -f_int (fem.mesh.internal_force_kernel) at the end of the step
-        W[W_FA, e] = two_pi * rcx1 * (n0 - qn)
-        W[W_FB, e] = math.pi * hx1 * (n1 - qn)
-    return bad
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _body_forces(e0, e1, off, W, f):
-    """The net nodal forces ``-f_int`` of one body's nodes ``e0 + off .. e1 + off`` from its elements'
-    force terms, each node's two contributions in element order (as the assembly adds them)."""
-    f[e0 + off] = -(W[W_FB, e0] - W[W_FA, e0])
-    for e in range(e0 + 1, e1):
-        f[e + off] = -(W[W_FA, e - 1] + W[W_FB, e - 1]) - (W[W_FB, e] - W[W_FA, e])
-    f[e1 + off] = -(W[W_FA, e1 - 1] + W[W_FB, e1 - 1])
+        fa = two_pi * rcx1 * (n0 - qn)
+        fb = math.pi * hx1 * (n1 - qn)
+        f[a] = -(fb - fa) if e == e0 else -ab - (fb - fa)
+        ab = fa + fb
+    if e1 > e0:
+        f[e1 + off] = -ab
+    return bad, (best, w_pl, w_el, w_visc, tmax, svol)
 
 
 #: What the steps sample for the run's history (:class:`fem.solver.History`) every ``every`` steps
@@ -231,16 +239,16 @@ def _sample(row, t, pc, x, S, th, dil, en, mass_e, body, smp):
 
 
 @njit(cache=True, error_model="numpy")
-def explicit_steps(fl, pt, C, S, W, body, law, load, num, smp, hist, step0, t, dt_prev, dt_cfl, t_stop, nmax):
-    """At most ``nmax`` central-difference steps, not beyond ``t_stop`` (see the module), the first
-    of at most ``dt_cfl``; every ``smp.every`` steps of the run (``step0`` done before) a history
-    sample into the next row of ``hist`` (:data:`Sampling`, :func:`_sample`).
+def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
+    """At most ``clk.nmax`` central-difference steps, not beyond ``clk.t_stop`` (see the module;
+    ``clk``: :data:`Clock`), the first of at most ``clk.dt_cfl``; every ``smp.every`` steps of the
+    run (``clk.step0`` done before) a history sample into the next row of ``wk.hist``
+    (:data:`Sampling`, :func:`_sample`).
 
     ``fl``: :data:`Fields` (``f`` holds the net nodal force at ``(t, x)`` on entry and is kept
-    current); ``pt``: :data:`fem.elements.Points` (its stresses unused: ``S``, the stresses as a
-    ``(3, n)`` array, is the state here); ``C``: the cache (:data:`N_CACHE` rows) of the state,
-    kept current; ``W``: work space (:data:`N_WORK` rows); ``load``: the pulse,
-    :data:`lumped.pulse.Load`. Zero porosity: ``sum(m_e / (1 -
+    current); ``wk``: :data:`Work` (the cache ``C`` of the state, kept current; ``S`` the state's
+    stresses); ``pt``: :data:`fem.elements.Points` (its stresses unused: ``wk.S`` is the state
+    here); ``load``: the pulse, :data:`lumped.pulse.Load`. Zero porosity: ``sum(m_e / (1 -
     theta_e))`` over the powder at or below ``num.s_zero``.
 
     Each step: the nodes; per body, one loop over its elements for the strain increments, trial
@@ -253,6 +261,8 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, smp, hist, step0, t, d
     Returns ``(status, element, steps, t, dt_prev, dt_cfl, samples)``, ``dt_cfl`` the next step's.
     """
     x, v, f, q, en, x1, imn = fl.x, fl.v, fl.f, fl.q, fl.en, fl.x1, fl.imn
+    C, S, W, hist = wk.C, wk.S, wk.W, wk.hist
+    step0, t, dt_prev, dt_cfl, t_stop, nmax = clk
     yflag, thmin, dil = fl.yflag, fl.thmin, fl.dil
     th, Gm, ep = pt.th, pt.Gm, pt.ep
     region, Eb, nu, split = body.region, body.Eb, body.nu, body.split
@@ -338,31 +348,14 @@ def explicit_steps(fl, pt, C, S, W, body, law, load, num, smp, hist, step0, t, d
             if dpl > YIELD_TOL:
                 yielded = True
                 yflag[e] = 1
-        bad = _finish_pass(0, b1, 0, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W)
-        bad += _finish_pass(b1, n, 1, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W)
-        if bad:
+        acc = (0.0, en[W_PL], en[W_EL], en[W_VISC], en[TENSION], 0.0)
+        bad, acc = _finish_pass(0, b1, 0, powder1, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc)
+        bad2, acc = _finish_pass(b1, n, 1, powder2, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc)
+        if bad + bad2:
             for e in range(n):
                 if not (math.isfinite(S[0, e]) and math.isfinite(S[1, e]) and math.isfinite(S[2, e])):
                     return NAN, e, steps, t, dt_prev, dt_cfl, ns
-        # the sums over the elements, in element order
-        best = 0.0  # the largest element_rate2
-        w_el, w_pl, w_visc = en[W_EL], en[W_PL], en[W_VISC]
-        for e in range(n):
-            best = max(best, W[W_R2, e])
-            w_pl += W[W_EPL, e]
-            w_el += W[W_EEL, e]
-            w_visc -= W[W_EV, e]
-        en[W_EL], en[W_PL], en[W_VISC] = w_el, w_pl, w_visc
-        tmax = en[TENSION]
-        svol = 0.0
-        for e in range(n):
-            if region[e] == POWDER:
-                tmax = max(tmax, S[0, e], S[1, e])
-                svol += C[C_W, e]
-        en[TENSION] = tmax
-        _body_forces(0, b1, 0, W, f)
-        if b1 < n:
-            _body_forces(b1, n, 1, W, f)
+        best, en[W_PL], en[W_EL], en[W_VISC], en[TENSION], svol = acc
         pc1 = p_c(t1, load)
         fext1 = -two_pi * x1[N - 1] * pc1
         en[W_EXT] += 0.5 * (fext0 + fext1) * (dt * v[N - 1])
@@ -436,9 +429,11 @@ class ExplicitStepper(Stepper):
             self.hist = np.empty((rows, len(HISTORY_KEYS)))
         m = self.model
         smp = Sampling(every, m.n_powder_nodes, int(np.count_nonzero(m.powder)), m.left, float(m.rho_max))
+        clk = Clock(int(state.steps), float(state.t), float(self.dt_prev), float(self.dt_cfl), float(t_stop),
+                    int(nmax))
+        wk = Work(self.cache, S, self.work, self.hist)
         status, e, k, t, self.dt_prev, self.dt_cfl, ns = explicit_steps(
-            fl, self._points(state), self.cache, S, self.work, self.body, self.law, self.load, self.num, smp,
-            self.hist, state.steps, state.t, self.dt_prev, self.dt_cfl, t_stop, nmax)
+            fl, wk, self._points(state), self.body, self.law, self.load, self.num, smp, clk)
         state.sig[:] = S.T
         state.steps += k
         state.t = t
