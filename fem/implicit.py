@@ -77,6 +77,21 @@ IMPACT_STEPS = 32
 #: One step's numbers for the compiled Newton iteration: HHT's ``alpha``, ``beta``, the step
 #: ``dt``, the pressure ``p1`` at its end, the length scale ``scale_x`` of its convergence test.
 Step = namedtuple("Step", "alpha beta dt p1 scale_x")
+#: The start of a step: nodal radii ``x``, velocities ``v``, accelerations ``a``, internal and
+#: external forces ``fi``, ``fe``.
+Start = namedtuple("Start", "x v a fi fe")
+#: How the compiled Newton iteration is run: at most ``iterations`` iterations, ``line_search``
+#: halvings of a correction at most.
+Newton = namedtuple("Newton", "iterations line_search")
+#: The end of an accepted step, besides the start (:data:`Start`): the increment ``du``, the radii
+#: ``x1``, the velocities ``v1`` (out), the accelerations ``a1``, the internal force ``fi1``, the
+#: pressure's force on the outer node ``fe1_last``, the HHT force ``g1`` (out) and the one at the
+#: start ``g_n``.
+End = namedtuple("End", "du x1 v1 a1 fi1 fe1_last g1 g_n")
+#: What the accepted steps keep per element and for the run: the yield flags ``yflag``, the
+#: porosity's lowest value ``thmin`` and largest rise ``dil``, the energy slots ``en``
+#: (:mod:`fem.status`).
+Tracks = namedtuple("Tracks", "yflag thmin dil en")
 #: The stepper's work arrays: the residual ``R`` (and ``Rc``, constrained), the trial increment
 #: ``dut`` and the Newton correction ``dx``, the end-of-step radii ``x1`` and accelerations ``a1``,
 #: the internal force ``fi1`` and its tridiagonal tangent ``lo``, ``di``, ``up``, the banded
@@ -126,14 +141,15 @@ def band_solve(ab, b, x, lu, y):
 
 
 @njit(cache=True, error_model="numpy")
-def hht_residual(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st):
-    """The HHT residual at increment ``du`` from the state ``x``, ``v``, ``a`` (start-of-step
-    forces ``fi_n``, ``fe_n``) into ``w.R``, with the end-of-step radii, accelerations, internal
-    force and its tangent, the elements' new state ``new`` (:func:`fem.elements.update_elements`):
+def hht_residual(s0, du, body, law, old, new, w, st):
+    """The HHT residual at increment ``du`` from the step's start ``s0`` (:data:`Start`) into
+    ``w.R``, with the end-of-step radii, accelerations, internal force and its tangent, the
+    elements' new state ``new`` (:func:`fem.elements.update_elements`):
     ``M a1 + (1 + alpha)(f_int1 - f_ext1) - alpha (f_int0 - f_ext0)``, the pressure ``st.p1`` on the
     current outer surface. Returns ``(element, fscale)``: ``element >= 0`` when an element inverts
     or the residual is not finite, ``fscale`` the scale of the element contributions (the net
     nodal force is their small difference)."""
+    x, v, a, fi_n, fe_n, M = s0.x, s0.v, s0.a, s0.fi, s0.fe, body.mass_node
     N = x.size
     beta, dt, alpha = st.beta, st.dt, st.alpha
     for i in range(N):
@@ -159,16 +175,20 @@ def hht_residual(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st):
 
 
 @njit(cache=True, error_model="numpy")
-def hht_newton(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st, c, iterations, line_search):
-    """One HHT step by Newton's method on the increment ``du`` (the start on entry, the solution on
-    return) with the holding contacts ``c`` (:data:`fem.contact.Holding`): the banded Jacobian of
-    the constrained residual (the tangent of the last residual), a backtracking line search on
-    ``|R|`` (``line_search`` halvings), converged when the correction and the residual are small
-    (``1e-12 scale_x``, ``1e-8`` of the force scale). Returns ``(ok, element, iterations done,
-    fscale)``; the work arrays ``w`` and ``new`` hold the last residual's (the solution's)."""
+def hht_newton(s0, du, body, law, old, new, w, st, c, nt):
+    """One HHT step from ``s0`` (:data:`Start`) by Newton's method on the increment ``du`` (the
+    start on entry, the solution on return) with the holding contacts ``c``
+    (:data:`fem.contact.Holding`): the banded Jacobian of the constrained residual (the tangent of
+    the last residual), a backtracking line search on ``|R|`` (at most ``nt.line_search`` halvings,
+    at most ``nt.iterations`` iterations, :data:`Newton`), converged when the correction and the
+    residual are small (``1e-12 scale_x``, ``1e-8`` of the force scale). Returns ``(ok, element,
+    iterations done, fscale)``; the work arrays ``w`` and ``new`` hold the last residual's (the
+    solution's)."""
+    x, M = s0.x, body.mass_node
+    iterations, line_search = nt
     N = x.size
     alpha, beta, dt = st.alpha, st.beta, st.dt
-    e, fscale = hht_residual(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st)
+    e, fscale = hht_residual(s0, du, body, law, old, new, w, st)
     if e >= 0:
         return False, e, 0, fscale
     constrained_residual(w.R, du, x, c, w.Rc)
@@ -195,7 +215,7 @@ def hht_newton(x, v, a, du, M, fi_n, fe_n, body, law, old, new, w, st, c, iterat
         for ls in range(line_search):
             for i in range(N):
                 w.dut[i] = du[i] + step * w.dx[i]
-            e, fs_trial = hht_residual(x, v, a, w.dut, M, fi_n, fe_n, body, law, old, new, w, st)
+            e, fs_trial = hht_residual(s0, w.dut, body, law, old, new, w, st)
             ok = e < 0
             if ok:
                 constrained_residual(w.R, w.dut, x, c, w.Rc)
@@ -280,9 +300,10 @@ class HHTStepper(Stepper):
             du[0] = 0.0
         old = Points(state.sig, state.th, state.Gm, state.ep)
         st = Step(self.alpha, self.beta, dt, p1, self.scale_x)
-        ok, e, done, fscale = hht_newton(state.x, state.v, state.a, du, m.mass_node, self.fi_n, self.fe_n,
-                                         self.body, self.law, old, self.new, self.w, st,
-                                         self.contacts.holding(state.x), NEWTON_ITERATIONS, LINE_SEARCH)
+        s0 = Start(state.x, state.v, state.a, self.fi_n, self.fe_n)
+        nt = Newton(NEWTON_ITERATIONS, LINE_SEARCH)
+        ok, e, done, fscale = hht_newton(s0, du, self.body, self.law, old, self.new, self.w, st,
+                                         self.contacts.holding(state.x), nt)
         self.iterations += done
         if not ok:
             return None, e
@@ -430,17 +451,17 @@ class HHTStepper(Stepper):
         M = m.mass_node
         v1 = np.empty_like(state.v)
         g1 = np.empty_like(state.v)
-        en[W_NUM] += accept_work(state.v, state.a, du, a1, M, h, self.gamma, self.alpha, self.fi_n, self.fe_n,
-                                 self.fi1, fe1[-1], self.g_n, v1, g1)
+        s0 = Start(state.x, state.v, state.a, self.fi_n, self.fe_n)
+        end = End(du, x1, v1, a1, self.fi1, float(fe1[-1]), g1, self.g_n)
+        en[W_NUM] += accept_work(s0, end, M, h, self.gamma, self.alpha)
         self.g_n = g1
         self.contacts.hold(x1)
         en[W_CONTACT] += self.contacts.impact(v1, a1, M)
         self.contacts.force = self.contacts.forces(R)
         en[W_EXT] += 0.5 * (self.fe_n[-1] + fe1[-1]) * du[-1]
         old = Points(state.sig, state.th, state.Gm, state.ep)
-        yielded, self.svol, self.finite = accept_state(state.x, du, x1, v1, M, m.left, m.region, m.mass_e,
-                                                       old, new, w.deps, w.depsp, w.dpl, state.yflag,
-                                                       state.thmin, state.dil, en)
+        tracks = Tracks(state.yflag, state.thmin, state.dil, en)
+        yielded, self.svol, self.finite = accept_state(s0, end, self.body, m.left, old, new, w, tracks)
         state.x, state.v, state.a = x1, v1, a1
         self.fi_n, self.fe_n = self.fi1.copy(), fe1
         state.t += h
@@ -450,10 +471,13 @@ class HHTStepper(Stepper):
 
 
 @njit(cache=True, error_model="numpy")
-def accept_work(v, a, du, a1, M, h, gamma, alpha, fi_n, fe_n, fi1, fe1_last, g_n, v1, g1):
-    """The velocities ``v1`` at the end of an accepted step and the HHT force ``g1``; returns the
-    step's algorithmic dissipation (the module's energy identity): ``du . (g_bar - n_bar)`` less
-    the kinetic energy change beyond the trapezoidal work of the inertial forces."""
+def accept_work(s0, end, M, h, gamma, alpha):
+    """The velocities ``end.v1`` at the end of an accepted step (from ``s0``, :data:`Start`, to
+    ``end``, :data:`End`; nodal masses ``M``) and the HHT force ``end.g1``; returns the step's
+    algorithmic dissipation (the module's energy identity): ``du . (g_bar - n_bar)`` less the
+    kinetic energy change beyond the trapezoidal work of the inertial forces."""
+    v, a, fi_n, fe_n = s0.v, s0.a, s0.fi, s0.fe
+    du, a1, fi1, fe1_last, g_n, v1, g1 = end.du, end.a1, end.fi1, end.fe1_last, end.g_n, end.v1, end.g1
     N = v.size
     ke1 = ke0 = inert = work = 0.0
     for i in range(N):
@@ -470,13 +494,19 @@ def accept_work(v, a, du, a1, M, h, gamma, alpha, fi_n, fe_n, fi1, fe1_last, g_n
 
 
 @njit(cache=True, error_model="numpy")
-def accept_state(x, du, x1, v1, M, left, region, mass_e, old, new, deps, depsp, dpl, yflag, thmin, dil, en):
-    """Book an accepted step's kinetic, plastic and elastic energy (trapezoidal stress power on the
+def accept_state(s0, end, body, left, old, new, w, tr):
+    """Book an accepted step's (from ``s0``, :data:`Start`, to ``end``, :data:`End`; ``left``:
+    :attr:`fem.model.Model.left`; ``w``: the stepper's :data:`Work`, its increments; ``tr``:
+    :data:`Tracks`) kinetic, plastic and elastic energy (trapezoidal stress power on the
     midpoint volumes), the largest tension in the powder and the porosity's lowest value and rise
     (``thmin``, ``dil``), the yield flags; the elements' new state ``new`` into the state's points
     ``old``. Returns ``(yielded, svol, finite)``: whether a point yielded, the powder's
     ``sum(m_e / (1 - theta_e))`` (:func:`fem.result.zero_porosity_sum`), whether the new radii and
     stresses are finite."""
+    x, du, x1, v1 = s0.x, end.du, end.x1, end.v1
+    M, region, mass_e = body.mass_node, body.region, body.mass_e
+    deps, depsp, dpl = w.deps, w.depsp, w.dpl
+    yflag, thmin, dil, en = tr
     sig = old.sig
     ke = 0.0
     finite = True
