@@ -148,8 +148,8 @@ def floor_inputs(model, s):
     mn[1:] += 0.5 * me
     mesh = FloorMesh(r, np.zeros(n + 1), np.zeros(n + 1), np.zeros(n), np.zeros(n), 1.0 / mn, 1.0 / me, me,
                      K - 2.0 * G / 3.0, 2.0 * G, K + 4.0 * G / 3.0)
-    num = FloorNumerics(s.fem.viscosity_linear, s.fem.viscosity_quadratic, s.fem.cfl, model.pulse.p_m,
-                        model.pulse.T)
+    pulse = model.pulse if hasattr(model, "pulse") else model  # (older models: p_m, T of their own)
+    num = FloorNumerics(s.fem.viscosity_linear, s.fem.viscosity_quadratic, s.fem.cfl, pulse.p_m, pulse.T)
     return mesh, num
 
 
