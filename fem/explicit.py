@@ -254,9 +254,9 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
     Each step: the nodes; per body, one loop over its elements for the strain increments, trial
     stresses and yield checks (no branch: it vectorizes); one loop over the elements that yield
     (the return mappings, their caches refreshed) or whose strain increment is beyond the series;
-    per body a loop for viscosity, stable step, energies and force terms (vectorizes); the sums;
-    the nodal forces. Every element is in the same body's material throughout (the powder
-    elements first, :mod:`fem.model`).
+    per body a loop for viscosity, stable step, energies, the sums over the elements (in element
+    order) and the nodal forces (:func:`_finish_pass`). Every element is in the same body's
+    material throughout (the powder elements first, :mod:`fem.model`).
 
     Returns ``(status, element, steps, t, dt_prev, dt_cfl, samples)``, ``dt_cfl`` the next step's.
     """
