@@ -138,8 +138,6 @@ class Prepared:
             raise InputError(f"the scene's compaction path cannot be built from geometry.rod_radius, "
                              f"geometry.powder_radius, powder.theta0 and powder.hardening ({err}); "
                              f"{scene.title}") from None
-        self.x, self.c = self.path.coefficients
-        self.xs, self.C = path_tables(self.path, g.shell_radius, pw.rho_max)
         self.R_min = R_of_theta(0.0, g.rod_radius, g.powder_radius, pw.theta0)
         R_sw = R_of_theta(theta_switch, g.rod_radius, g.powder_radius, pw.theta0)
         R_c_min = R_c_of_R(self.R_min, g.powder_radius, g.shell_radius)
