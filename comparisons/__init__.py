@@ -8,7 +8,9 @@ result as the studies' rows), :mod:`.errors`. ``python -m comparisons COMMAND`` 
 The public face: the study packages (:data:`__all__`), each loaded when first used, each with a
 flat ``__all__`` of the functions a user calls (:func:`comparisons.crosscheck.crosscheck`,
 :func:`comparisons.design.fe_design`, :func:`comparisons.design.lumped_design`,
-:func:`comparisons.sweeps.load_spec`, :func:`comparisons.sweeps.run_sweep`):
+:func:`comparisons.sweeps.load_spec`, :func:`comparisons.sweeps.run_sweep`,
+:func:`comparisons.atlas.point_model`, :func:`comparisons.stability.both_models`,
+:func:`comparisons.work_precision.work_precision`; the claims audit is its command's):
 
     import comparisons
     cc = comparisons.crosscheck.crosscheck(scene)   # a CrossCheck: rel_diff, rel_err, split ...

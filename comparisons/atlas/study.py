@@ -14,8 +14,11 @@ train (the paper's signal), compared on a finite one where the lumped model cree
 ``train_gain_per_period`` and ``train_rho_limit`` say so.
 """
 import math
+from typing import Any
 
 import numpy as np
+
+from lumped.scene import Scene
 
 from ..errors import BadInput
 
@@ -56,9 +59,33 @@ def elements_powder(r_m_R0, elements=ELEMENTS_POWDER):
     return max(ELEMENTS_POWDER_MIN, min(elements, round(elements * (1.0 - r_m_R0) / 0.9)))
 
 
-def point_model(scene):
-    """One point of the atlas: :func:`comparisons.crosscheck.causes.split` at two meshes (the scene's and half
-    of it); a JSON-able dict (SI)."""
+def point_model(scene: Scene) -> dict:
+    """One point of the atlas: the cross-check's split by cause
+    (:func:`comparisons.crosscheck.causes.split`) at two meshes, the scene's and half of it.
+
+    Parameters
+    ----------
+    scene : lumped.scene.Scene
+        The point's scene (as validated by ``fem.load_scene``: its ``[fem]`` mesh is the finer one).
+
+    Returns
+    -------
+    dict
+        JSON-able (SI): ``rel_diff`` and ``rel_err`` (FE against lumped), the parts by cause
+        (``uniformity``, ``elastic``, ``recompaction`` and their errors), ``dominant_cause``, the
+        lumped and FE densities of the train, the one pulse and the stiff limit, the meshes'
+        convergence (``conv_*``), the FE's porosity spread, what the stiff limit took.
+
+    Examples
+    --------
+    The default scene on 8 powder elements (the atlas's own coarse meshes):
+
+    >>> import fem
+    >>> from comparisons.atlas import point_model
+    >>> p = point_model(fem.load_scene("scenes/default.toml", {"fem.elements_powder": 8}))
+    >>> f"{100 * p['rel_diff']:+.2f} %", p["lumped_ended_by"]
+    ('+0.81 %', 'rest')
+    """
     from ..crosscheck import causes
 
     sp = causes.split(scene, levels=2, max_steps=MAX_STEPS)
@@ -124,7 +151,7 @@ def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=F
     """The atlas's points: ``[(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, panel names)]``, each point
     once (a point on two panels names both); ``panels``: the panel names to include (default all)."""
     axes = {"r_m_R0": rods, "R_c0_R0": shells, "fraction": fractions}
-    seen = {}
+    seen: dict = {}
     for p in powders:
         for name, ykey, fixed in PANELS:
             if panels is not None and name not in panels:
@@ -214,6 +241,7 @@ def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
     from lumped.scene import with_overrides
 
     total, worst = 0.0, (0.0, None)
+    c: Any = None
     for c in cases:
         if c.scene is None:
             continue
@@ -228,6 +256,7 @@ def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
         worst = max(worst, (cost, c), key=lambda w: w[0])
     if total > max_element_steps:
         c = worst[1]
+        assert c is not None  # a positive total has a largest point
         raise BadInput(f"the map's FE ladders are estimated at {total:.3g} element-steps (steps x elements, "
                        f"{len(cases)} points at --elements {c.axes['fem.elements_powder']} and half of it, "
                        f"the train and one pulse), more than --max-element-steps {max_element_steps:.3g}; "

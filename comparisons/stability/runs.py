@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from base.checks import Number
+from lumped.scene import Scene
 
 from .time_limit import call_limited
 
@@ -79,9 +80,34 @@ def rise_note(plan):
             f"({rise_time(plan.model.pulse) * 1e9:.3g} ns) in {RISE_STEPS} steps")
 
 
-def both_models(scene, limit=TIME_LIMIT_S):
-    """The stability row of one scene: each model under ``limit`` s, or refused with a reason."""
-    out = {"time_limit_s": limit}
+def both_models(scene: Scene, limit: float = TIME_LIMIT_S) -> dict:
+    """The stability row of one scene: each model run in a child process under a wall-clock limit,
+    or refused up front with a reason (the FE when its cost estimate exceeds the limit's work).
+
+    Parameters
+    ----------
+    scene : lumped.scene.Scene
+        The scene (as validated by ``fem.load_scene``: its ``[fem]`` too).
+    limit : float
+        Each model's wall-clock limit (s).
+
+    Returns
+    -------
+    dict
+        Per model (``lumped_``, ``fem_`` prefixes): ``outcome`` (its ``ended_by``, ``"refused"``,
+        ``"time_limit"`` or ``"failed"``), ``reason`` where it did not run to its end, ``wall_s``
+        and the run's summary keys (``rho_end``, ``steps``, ``finite``, the FE's
+        ``energy_residual`` ...); ``time_limit_s``.
+
+    Examples
+    --------
+    >>> import fem
+    >>> from comparisons.stability import both_models
+    >>> row = both_models(fem.load_scene("scenes/default.toml", {"fem.elements_powder": 8}), limit=60)
+    >>> row["lumped_outcome"], row["fem_outcome"], f"{row['fem_rho_end'] / row['lumped_rho_end'] - 1:+.2%}"
+    ('rest', 'rest', '-0.05%')
+    """
+    out: dict = {"time_limit_s": limit}
     for which, fn in (("lumped", _lumped), ("fem", _fem)):
         arg, why = scene, None
         if which == "fem":

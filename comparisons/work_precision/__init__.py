@@ -5,7 +5,9 @@ By concept: :mod:`.study` (the series: :func:`work_precision`), :mod:`.measures`
 the cheapest run, the crossover), :mod:`.report` (CSV, JSON summary, ``report.md``), :mod:`.plots`,
 :mod:`.cli`.
 """
-from .report import summary, write
+from .report import summary as summary
+from .report import write as write
 from .study import work_precision
 
-__all__ = ["summary", "work_precision", "write"]
+#: The public face (the function a user calls; the names above it are the study's parts).
+__all__ = ["work_precision"]

@@ -27,8 +27,10 @@ plot :mod:`comparisons.work_precision.plots`).
 """
 import math
 import time
+from collections.abc import Sequence
 
 from base.progress import progress_bar
+from lumped.scene import Scene
 
 from ..fem_view import warm_fem
 from .measures import RTOL_REF, crossover, reference, winners
@@ -161,10 +163,45 @@ def auto_choice(scene):
 OWN = "scene"
 
 
-def work_precision(base, scenes, quick=False, progress=False):
-    """The series of each of ``scenes`` (names of :data:`SCENES` over ``base``; :data:`OWN`:
-    ``base`` itself, a scene file of any pulse shape, on the default scene's levels) and the stiff
-    series of the default scene."""
+def work_precision(base: Scene, scenes: Sequence[str], quick: bool = False,
+                   progress: bool = False) -> tuple[dict, dict]:
+    """Error against run time: the lumped solver over its ``rtol``, both FE integrators over the
+    mesh and the step, each error against a reference beyond the runs it measures (see the module).
+
+    Parameters
+    ----------
+    base : lumped.scene.Scene
+        The scene the series are run on (as validated by ``fem.load_scene``: its ``[fem]`` too).
+    scenes : sequence of str
+        Names of :data:`SCENES` (``"short"``, ``"default"``, ``"long"``: ``base`` with their
+        pulse), or :data:`OWN` (``"scene"``): ``base`` itself, any pulse shape, on the default
+        scene's levels.
+    quick : bool
+        The coarse levels of :data:`QUICK` (explicit 10, 20, 40 powder elements) instead of
+        :data:`FULL`.
+    progress : bool
+        A progress bar over the FE runs.
+
+    Returns
+    -------
+    (dict, dict)
+        Per scene name, its series (``"lumped"``, ``"explicit"``, ``"implicit"``,
+        ``"reference_runs"``: rows with ``rho_end``, ``runtime_s`` (warm), ``steps`` and
+        ``error``; ``"fem_ref"`` and how it was made, ``"crossover"``, ``"winners"``); and the
+        stiff series of ``"default"`` by elastic scale (empty without it).
+
+    Examples
+    --------
+    The short pulse (one hump of 5 us) on the quick levels: the explicit FE's error falls with the
+    mesh against a reference from a finer mesh it does not plot:
+
+    >>> import fem
+    >>> from comparisons.work_precision import work_precision
+    >>> base = fem.load_scene("scenes/default.toml", {"pulse.period": 5e-6, "pulse.cycles": 1})
+    >>> out, stiff = work_precision(base, ["scene"], quick=True)
+    >>> [f"{r['error']:.1e}" for r in out["scene"]["explicit"]], stiff
+    (['6.8e-04', '1.3e-04', '2.3e-05'], {})
+    """
     from fem.model import build_model
 
     warm_fem(base)
