@@ -6,4 +6,5 @@ parser, the shared options, the exit-code runner), :mod:`base.argtypes` (argpars
 :mod:`base.checks` (names and numbers: did-you-mean), :mod:`base.units`, :mod:`base.outputs` (the
 ``--out`` rule, files written whole), :mod:`base.provenance` and :mod:`base.versions`,
 :mod:`base.interrupt`, :mod:`base.startup` (what every CLI does first), :mod:`base.jitcache` and
-:mod:`base.compiled` (compiled functions that import numba when first needed)."""
+:mod:`base.compiled` (compiled functions that import numba when first needed), :mod:`base.face`
+(a package's public face loaded lazily)."""

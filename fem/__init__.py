@@ -17,7 +17,7 @@ and :func:`estimate` (a run prepared once: :mod:`fem.plan`), :func:`run` (:mod:`
 
 The modules, one line each: docs/layout.md.
 """
-import importlib
+from base.face import lazy_face
 
 
 def _refresh_numba_cache():
@@ -41,12 +41,4 @@ _EXPORTS = {"load_scene": "settings", "scene_from_dict": "settings", "prepare": 
             "run": "scene_run", "refinement_study": "refine"}
 __all__ = list(_EXPORTS)
 
-
-def __getattr__(name):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-    raise AttributeError(f"module 'fem' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _EXPORTS, globals())

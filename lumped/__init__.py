@@ -16,9 +16,9 @@ The public face (:data:`__all__`; each name loads its module when first used, so
     result = lumped.solve(scene)   # LumpedResult: rho_end, ended_by, trajectory ...
     lumped.p_m0(scene)             # threshold amplitude of Fig. 1 at the scene's period
 """
-import importlib as _importlib
 from pathlib import Path as _Path
 
+from base.face import lazy_face
 from base.jitcache import refresh as _refresh
 
 _here = _Path(__file__).resolve().parent
@@ -30,12 +30,4 @@ _EXPORTS = {"load_scene": "scene", "scene_from_dict": "scene", "with_overrides":
             "p_m0": "threshold", "amplitude_for": "amplitude", "optimal_pulse": "design"}
 __all__ = list(_EXPORTS)
 
-
-def __getattr__(name):
-    if name in _EXPORTS:
-        return getattr(_importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-    raise AttributeError(f"module 'lumped' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _EXPORTS, globals())

@@ -73,7 +73,7 @@ def _top_level_names(path):
             names.add(node.target.id)
         elif isinstance(node, (ast.Import, ast.ImportFrom)):
             names.update((a.asname or a.name).split(".")[0] for a in node.names)
-    if lazy:
+    if lazy or "__getattr__" in names:  # defined, or assigned (base.face.lazy_face)
         names.update(n.value for n in ast.walk(tree)
                      if isinstance(n, ast.Constant) and isinstance(n.value, str))
     return names

@@ -8,18 +8,10 @@ SQLite store (:mod:`.store`, its tables :mod:`.schema`), exported as CSV (:mod:`
 The public face (:data:`__all__`, loaded when first used): :func:`load_spec` (a spec file) and
 :func:`run_sweep` (its cases into a :class:`.store.Store`).
 """
-import importlib as _importlib
+from base.face import lazy_face
 
 #: Each public name and the module that defines it.
 _EXPORTS = {"load_spec": "spec", "run_sweep": "runner"}
 __all__ = list(_EXPORTS)
 
-
-def __getattr__(name):
-    if name in _EXPORTS:
-        return getattr(_importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-    raise AttributeError(f"module 'comparisons.sweeps' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _EXPORTS, globals())
