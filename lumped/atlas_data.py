@@ -14,7 +14,8 @@
   difference of two densities between the powder's loose and full densities, so within
   ``[rho0/rho_max - 1, rho_max/rho0 - 1]`` (an edited cause column x100, or 1e300, lies outside);
   at least :data:`MIN_POINTS` usable points per powder; the criterion a JSON table whose
-  ``p_m0_star`` gives every powder a finite positive amplitude.
+  ``p_m0_star`` gives every powder a finite positive amplitude and whose calibration of the spread
+  (``interpolation.interval``, where given) has a finite positive factor and a level in (0, 1).
 
 :mod:`lumped.validity` builds its interpolation on what :func:`read` returns and answers
 ``in_domain`` false with the reason where it raises.
@@ -211,7 +212,18 @@ def _criterion(path, raw, powders):
         if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
             raise AtlasDamaged(f"'{path}': p_m0_star of '{name}' must be a positive amplitude in Pa "
                                f"(got {v!r})")
+    interp = crit.get("interpolation")
+    interval = interp.get("interval") if isinstance(interp, dict) else None
+    if interval is not None:
+        f, q = (interval.get("factor"), interval.get("level")) if isinstance(interval, dict) else (None, None)
+        if not (_number(f) and _number(q) and f > 0 and 0 < q < 1):
+            raise AtlasDamaged(f"'{path}': the calibration of the validity's spread (interpolation.interval) "
+                               f"must have a finite positive factor and a level in (0, 1) (got {interval!r})")
     return crit
+
+
+def _number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def finite_or_none(text):

@@ -48,9 +48,13 @@ def validity_line(v):
     if not v.in_domain:
         return f"  validity      unknown: {v.basis}"
     parts = ", ".join(f"{c} {100 * x:+.2f} %" for c, x in v.by_cause.items())
-    return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % off this "
-            f"density ({parts}; from the validity atlas, whose nearest points differ from it by up "
-            f"to {100 * v.spread:.2f} %)")
+    if v.spread_level is None:  # an atlas without a calibrated interval: the bare roughness
+        return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % off this "
+                f"density ({parts}; from the validity atlas, whose nearest points differ from it by up "
+                f"to {100 * v.spread:.2f} %)")
+    return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % "
+            f"+- {100 * v.spread:.2f} % off this density ({100 * v.spread_level:.0f} % interval; {parts}; "
+            f"from the validity atlas)")
 
 
 def cmd_threshold(args):

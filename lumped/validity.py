@@ -45,9 +45,12 @@ NEAR = 1.5
 class Validity:
     """``expected_rel_error``: the expected ``(fem - lumped) / lumped`` of this ``rho_end`` (the sum
     of ``by_cause``; None outside the atlas); ``by_cause``: ``{"uniformity", "elastic",
-    "recompaction"}`` parts (None each outside); ``spread``: how far the atlas points interpolated
-    lie from that estimate, the largest ``|their total - expected_rel_error|`` (where the
-    difference changes fast between atlas points, the estimate is that rough; None outside);
+    "recompaction"}`` parts (None each outside); ``spread``: the half-width of an interval about
+    ``expected_rel_error`` that holds the field model's difference with the stated coverage (90 %,
+    the criterion's ``interpolation.interval``): the largest ``|their total - expected_rel_error|``
+    of the atlas points interpolated times the factor calibrated on the atlas's held-out points
+    (split conformal; factor 1, the bare roughness, for an atlas without one; None outside);
+    ``spread_level``: that coverage (None: an atlas without a calibration, or outside);
     ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
 
     expected_rel_error: float | None
@@ -55,9 +58,11 @@ class Validity:
     in_domain: bool
     basis: str
     spread: float | None = None
+    spread_level: float | None = None
 
     def to_dict(self):
         return {"expected_rel_error": self.expected_rel_error, "spread": self.spread,
+                "spread_level": self.spread_level,
                 "by_cause": dict(self.by_cause), "in_domain": self.in_domain, "basis": self.basis}
 
 
@@ -80,6 +85,8 @@ class Atlas:
     powders: dict  # powder name -> lumped.powders.Powder as the atlas ran it
     provenance: dict
     description: str
+    spread_factor: float = 1.0  # the criterion's interpolation.interval.factor (1: none)
+    spread_level: float | None = None  # its coverage (None: not calibrated)
 
     def describe(self):
         return self.description
@@ -146,7 +153,12 @@ def build(prov, rows, crit):
     description = (f"the validity atlas ({sum(v.shape[1] for v in vals.values())} FE points, "
                    f"{', '.join(sorted(powders))}; made {prov.get('date', '?')}, "
                    f"commit {prov.get('commit', '?')})")
-    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description)
+    interval = (crit.get("interpolation") or {}).get("interval") or {}
+    factor, level = float(interval.get("factor", 1.0)), interval.get("level")
+    if not (math.isfinite(factor) and factor > 0):
+        raise ValueError(f"the criterion's interval factor is {factor!r}")
+    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, factor,
+                 None if level is None else float(level))
 
 
 def _coords(f):
@@ -200,11 +212,14 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     total = float(sum(by_cause.values()))
     rows = ONE_PULSE_ROWS if pu.cycles == 1 else ALL_ROWS
-    width = float(spread(values, rows, near, total))
+    width = atlas.spread_factor * float(spread(values, rows, near, total))
+    if atlas.spread_level is not None:
+        basis += (f" spread: a {100 * atlas.spread_level:.0f} % interval (the nearest atlas points' "
+                  f"spread x {atlas.spread_factor:.3g}, calibrated on the atlas's held-out points).")
     if not (math.isfinite(total) and math.isfinite(width)):  # never a silent inf or NaN
         return outside(f"the atlas's interpolation gave no finite estimate here (expected {total!r}, spread "
                        f"{width!r}): the atlas data are damaged")
-    return Validity(total, by_cause, True, basis, width)
+    return Validity(total, by_cause, True, basis, width, atlas.spread_level)
 
 
 def _group(feats, name):

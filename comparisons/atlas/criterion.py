@@ -143,7 +143,9 @@ def interpolation(rows, prov, crit):
     """How well :func:`lumped.validity.validity` estimates each part at the held-out points from an
     atlas of the training points alone: the share of held-out points it places in the atlas, the
     median and 90th percentile of ``|estimate - measured|`` per cause there, and how many of them it
-    puts on the wrong side of :data:`THRESHOLD` (per cause, and for all three within it)."""
+    puts on the wrong side of :data:`THRESHOLD` (per cause, and for all three within it); and the
+    calibration of ``spread`` into an interval (``interval``, :func:`conformal_factor`: the factor on
+    the nearest points' spread that covers :data:`INTERVAL_LEVEL` of the held-out totals)."""
     from lumped.scene import scene_from_dict
     from lumped.validity import build, validity
 
@@ -153,6 +155,7 @@ def interpolation(rows, prov, crit):
     err = {c: [] for c in CAUSES}
     wrong = dict.fromkeys(CAUSES, 0)
     wrong_all = false_trust = n_in = n = 0
+    ratios = []
     for r in rows:
         if not held_out(r):
             continue
@@ -166,6 +169,8 @@ def interpolation(rows, prov, crit):
             continue
         n_in += 1
         measured = {c: float(r[f"rel_diff_{c}"]) for c in CAUSES}
+        miss = abs(v.expected_rel_error - sum(measured.values()))
+        ratios.append(miss / v.spread if v.spread > 0 else (0.0 if miss == 0 else math.inf))
         for c in CAUSES:
             err[c].append(abs(v.by_cause[c] - measured[c]))
             wrong[c] += (abs(v.by_cause[c]) > THRESHOLD) != (abs(measured[c]) > THRESHOLD)
@@ -179,7 +184,29 @@ def interpolation(rows, prov, crit):
         e = np.array(err[c]) if err[c] else np.array([math.nan])
         out[c] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90)),
                   "misclassified": wrong[c] / max(n_in, 1)}
+    out["interval"] = {"level": INTERVAL_LEVEL, "factor": conformal_factor(ratios, INTERVAL_LEVEL),
+                       "calibration_points": len(ratios),
+                       "what": "spread = factor x the largest |total - estimate| of the atlas points "
+                               "interpolated; factor: split-conformal on the held-out quarter (an atlas "
+                               "of the other three)"}
     return out
+
+
+#: The coverage the validity's ``spread`` is calibrated to (:func:`conformal_factor`).
+INTERVAL_LEVEL = 0.9
+
+
+def conformal_factor(ratios, level=INTERVAL_LEVEL):
+    """Split conformal calibration of an interval ``factor x width``: ``ratios`` the calibration
+    points' ``|estimate - measured| / width``; the factor is their ``ceil((n + 1) level)``-th
+    smallest (the finite-sample rule: a new point from the same distribution lies within
+    ``factor x width`` with probability at least ``level``); inf where there are too few points
+    (``n < 1 / (1 - level) - 1``)."""
+    r = np.sort(np.asarray(ratios, dtype=float))
+    k = math.ceil((len(r) + 1) * level)
+    if k > len(r) or k < 1:
+        return math.inf
+    return float(r[k - 1])
 
 
 def finite(x):

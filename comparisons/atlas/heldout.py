@@ -24,9 +24,12 @@ import numpy as np
 
 from . import study as at
 
-#: The atlas's grid values per coordinate (its documented domain is the span of each).
-GRID = {"T_us": at.PERIODS_US, "r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS,
-        "decrement": (0.0, 0.3, 0.6, 0.9, 1.0)}
+#: The grid values per coordinate the sample is drawn off: the 2026-12 atlas's (10 periods, 8 shells;
+#: the atlas's documented domain is the span of each, unchanged since). Frozen, so that the sample
+#: stays the same scenes (and their shipped measurements, benchmarks/data/heldout_points.csv, stay
+#: theirs) as the atlas is refined: they were drawn before the denser atlas and never used to build it.
+GRID = {"T_us": at.PERIODS_US_2026_12, "r_m_R0": at.RODS, "R_c0_R0": at.SHELLS_2026_12,
+        "fraction": at.FRACTIONS, "decrement": (0.0, 0.3, 0.6, 0.9, 1.0)}
 POWDERS = ("AM", "alpha-AM")
 #: A held-out coordinate lies at least this fraction of the local grid spacing from every grid value.
 OFF_GRID = 0.15

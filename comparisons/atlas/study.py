@@ -21,9 +21,22 @@ from ..errors import BadInput
 
 R0 = 10e-3
 POINT = "comparisons.atlas.study:point_model"
-PERIODS_US = tuple(float(x) for x in np.round(np.geomspace(2.0, 300.0, 10), 3))
+#: The periods (us): log-spaced over the short pulses (14, 2-50 us), then every
+#: :data:`PERIOD_STEP_US` up to 300 us. The uniformity part swings with the period, evenly in T, about
+#: 3.5 compaction-wave transit times apart (``period_wave``, :mod:`lumped.groups`; docs/results.md,
+#: "The uniformity part's swings with the period"): a step of 10 us is 0.55 transit times on the
+#: thickest layer at 0.45 ``p_m0*`` and 0.9 at 0.9 ``p_m0*`` (AM), a quarter of a swing or less
+#: where they live (``period_wave`` > 4, T > 50 us on thick layers). The 2026-12 atlas had 10 periods
+#: log-spaced over 2-300 us (:data:`PERIODS_US_2026_12`).
+PERIOD_STEP_US = 10.0
+PERIODS_US = (tuple(float(x) for x in np.round(np.geomspace(2.0, 50.0, 14), 3))
+              + tuple(float(x) for x in np.arange(60.0, 300.0 + 1e-9, PERIOD_STEP_US)))
+PERIODS_US_2026_12 = tuple(float(x) for x in np.round(np.geomspace(2.0, 300.0, 10), 3))
 RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
-SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
+#: The shells: 2.5 and 4 added to the 2026-12 atlas's (:data:`SHELLS_2026_12`), where the thick
+#: shells' parts change fastest (the issue's R_c0/R0 3.6 lay between 3 and 5).
+SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)
+SHELLS_2026_12 = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
 FRACTIONS = (0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.75, 0.9)
 FRACTION = 0.45  # p_m / p_m0* of the r_m and R_c0 panels (the default scene's AM at 0.5 GPa)
 LOW = 0.15  # p_m / p_m0* of the low-amplitude r_m panel (the paper's Figs. 3-6: AM 0.2, alpha-AM 0.3 GPa)

@@ -1,0 +1,59 @@
+"""The validity's ``spread`` is an interval of stated coverage (90 %): calibrated on the atlas's
+held-out quarter (split conformal, :func:`comparisons.atlas.criterion.conformal_factor`), shipped in
+the checksummed criterion, and checked here on scenes the atlas never saw: the 120 seeded held-out
+scenes off its grid (``comparisons.atlas.heldout``), whose FE-lumped parts are shipped as test data
+(``benchmarks/data/heldout_points.csv``, made by ``benchmarks/heldout_points.py``). Reads shipped
+data only: no FE run."""
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from comparisons.atlas.criterion import conformal_factor
+from comparisons.atlas.heldout import sample
+from helpers import ROOT
+from lumped.scene import scene_from_dict
+from lumped.validity import CAUSES, load, validity
+
+HELD_OUT = ROOT / "benchmarks" / "data" / "heldout_points.csv"
+
+
+def test_conformal_factor_is_the_finite_sample_quantile():
+    # ratios 1..19: the ceil(20 * 0.9) = 18th smallest; a new exchangeable ratio is within it with
+    # probability 18/20 = 0.9
+    assert conformal_factor(np.arange(1.0, 20.0), 0.9) == 18.0
+    assert conformal_factor(np.arange(1.0, 20.0)[::-1], 0.9) == 18.0  # order does not matter
+    assert conformal_factor(np.arange(1.0, 9.0), 0.9) == math.inf  # 8 points cannot promise 90 %
+
+
+def test_the_shipped_spread_is_a_calibrated_90_percent_interval():
+    at = load()
+    interval = at.criterion["interpolation"]["interval"]
+    assert at.spread_level == interval["level"] == 0.9
+    assert at.spread_factor == interval["factor"] > 0
+    assert interval["calibration_points"] >= 0.9 * at.criterion["interpolation"]["held_out"]
+
+
+def test_the_spread_covers_90_percent_of_the_held_out_scenes_off_the_grid():
+    with open(HELD_OUT, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
+    drawn = sample(len(rows))
+    assert len(rows) >= 100
+    R0 = load().provenance["R0"]
+    covered, n_in = 0, 0
+    for r, h in zip(rows, drawn, strict=True):
+        # the shipped data are the seeded sample's scenes (the sampler is frozen against the atlas)
+        assert r["powder"] == h.powder and float(r["T"]) == pytest.approx(h.T, rel=1e-12)
+        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
+                                          "shell_radius": float(r["R_c0_R0"]) * R0},
+                             "powder": {"name": r["powder"]},
+                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
+        v = validity(s)
+        if not v.in_domain:
+            continue
+        n_in += 1
+        measured = sum(float(r[f"rel_diff_{c}"]) for c in CAUSES)
+        covered += abs(measured - v.expected_rel_error) <= v.spread
+    assert n_in >= 0.95 * len(rows)
+    assert covered / n_in >= 0.9, f"the spread covers {covered} of {n_in}"
