@@ -1,7 +1,9 @@
 """The uniformity part's swings with the period (issue 28): a scan of the cross-check's uniformity
 part (:func:`comparisons.crosscheck.causes.split` on one pulse: the FE in the stiff limit against the
 lumped model) over the period at one point of the atlas's first panel, against the atlas's
-interpolation (:func:`lumped.validity.validity`) and its grid points there.
+interpolation (:func:`lumped.validity.validity`) and its grid points there: the interpolation
+recorded with the scan (the atlas of its day) and the shipped atlas's, drawn again from the
+shipped data by ``--plot-only``.
 
 The point: AM, no shell, ``r_m/R0 = 0.023``, ``p_m = 0.45 p_m0*`` (``p_m0*`` the shipped
 criterion's), ``R0 = 10 mm``, ``--periods`` periods log-spaced over ``--span`` us, the atlas's mesh
@@ -150,8 +152,8 @@ def read_rows(path):
 
 
 def atlas_grid_points():
-    """The atlas's own points of the panel (no shell, 0.45 p_m0*) at its two rods nearest 0.023 and
-    periods within the scan's reach: ``[(r_m/R0, T us, uniformity)]``."""
+    """The shipped atlas's own points of the panel (no shell, 0.45 p_m0*) at its two rods nearest 0.023
+    and periods within the scan's reach: ``[(r_m/R0, T us, uniformity)]``."""
     from lumped.atlas_data import read
 
     out = []
@@ -196,8 +198,13 @@ def plot(rows, path):
         ax.errorbar(_col(checks, "T_us"), _col(checks, "uniformity", 100),
                     _col(checks, "uniformity_err", 100), fmt="s", color="C3", ms=6, capsize=3, mfc="none",
                     label=f"the same on a mesh twice as fine ({int(checks[0]['elements'])} and half)")
-    ax.plot(T, _col(base, "atlas_uniformity", 100), "-", color="k", lw=1.5,
-            label="the atlas's interpolation (validity's uniformity part)")
+    ax.plot(T, _col(base, "atlas_uniformity", 100), "--", color="0.45", lw=1.2,
+            label="the 2026-12 atlas's interpolation, 10 periods (recorded with the scan)")
+    now = [validity(scene_at(t * 1e-6, int(n0), *POINTS["main"])) for t in T]
+    u_now = np.array([100 * v.by_cause["uniformity"] for v in now])
+    ax.plot(T, u_now, "-", color="k", lw=1.5,
+            label=f"the shipped atlas's interpolation ({len(at.PERIODS_US)} periods; validity's "
+                  "uniformity part)")
     grid = atlas_grid_points()
     for rod, mk in ((0.0, "^"), (0.1, "v")):
         pts = [(t, v * 100) for r, t, v in grid if r == rod and T.min() * 0.8 < t < T.max() * 1.2]

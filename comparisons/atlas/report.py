@@ -138,6 +138,13 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            + f", and puts {100 * it['misclassified']:.1f} % of them on the wrong side of 1 % (all three "
            f"within it or not; it would trust {it['false_trust']} wrongly): the lumped model's own "
            "statement of its validity is this interpolation, the boundaries above are its explanation.")
+    iv = it.get("interval")
+    if iv:
+        r.para(f"Its spread (the largest difference between the estimate and the totals of the points it "
+               f"interpolates) is made a {100 * iv['level']:.0f} % interval by a factor {iv['factor']:.3g}: "
+               f"the split-conformal quantile of |estimate - measured| / spread over the "
+               f"{iv['calibration_points']} held-out points in the domain (criterion.json, "
+               "interpolation.interval; lumped.validity multiplies its spread by it).")
     r.figure("atlas_collapse.png", "Each cause in its first two groups with the fitted 1 % boundary (top), "
                                    "and against the criterion's score, the combination of its groups the "
                                    "boundary is (bottom)")

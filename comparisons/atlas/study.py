@@ -210,8 +210,9 @@ def ok_rows(rows):
         for c in ("uniformity", "elastic", "recompaction"))]
 
 
-#: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`).
-MAX_ELEMENT_STEPS = 3e10
+#: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`): the atlas's
+#: own grid (2964 points) is estimated at 8.5e10 (an upper estimate: it runs in some 12 CPU min).
+MAX_ELEMENT_STEPS = 1.2e11
 
 
 def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):

@@ -8,6 +8,7 @@ import shutil
 
 import pytest
 
+from comparisons.atlas import study
 from helpers import ROOT, call
 
 DATA = ROOT / "lumped" / "data"
@@ -41,8 +42,8 @@ def test_report_only_draws_the_maps_and_the_collapse_from_the_data(tmp_path, cap
                                       "--powders", "AM", "--out", str(out), "--json"])
     assert code == 0, err
     s = json.loads(stdout)
-    # 10 periods x 7 rods (r_m/R0 0.1 lies on two panels: left out)
-    assert s["points"] == sum(r["powder"] == "AM" for r in keep) == 70
+    # the periods x 7 rods (r_m/R0 0.1 lies on two panels: left out)
+    assert s["points"] == sum(r["powder"] == "AM" for r in keep) == len(study.PERIODS_US) * 7
     assert s["files"] == ["atlas_0_AM.png", "atlas_collapse.png"]
     for f in s["files"]:
         assert (out / f).stat().st_size > 20_000
@@ -53,7 +54,7 @@ def test_the_maps_values_are_the_shipped_tables():
     """The source the maps draw from (plots.table_source) gives each shipped point's parts, spread and
     dominant cause (as its code) at its (T, r_m) on the panel's axes; the held-out marks are the
     criterion's held-out points of the panel and the sampler's scenes on it."""
-    from comparisons.atlas import plots, study
+    from comparisons.atlas import plots
     from comparisons.atlas.criterion import held_out
     from comparisons.atlas.heldout import sample
     from lumped.atlas_data import read
@@ -65,7 +66,7 @@ def test_the_maps_values_are_the_shipped_tables():
             if r["powder"] == "AM" and PANEL in r["panels"].split(";")}
     for z in ("rel_diff_uniformity", "theta_spread", "dominant_code"):
         pts = src("AM", panel, z)
-        assert len(pts) == len(rows) == 80
+        assert len(pts) == len(rows) == len(study.PERIODS_US) * len(study.RODS)
         for (T, y), v, status in pts:
             r = rows[(T, y)]
             want = (study.DOMINANT.index(r["dominant_cause"]) if z == "dominant_code" else float(r[z]))
@@ -75,7 +76,7 @@ def test_the_maps_values_are_the_shipped_tables():
     marks = plots.marks_of(data.rows, ("AM",), amps, sample=sam)[("AM", PANEL)]
     (_, _, grid_pts), (_, _, scenes) = marks
     assert sorted(grid_pts) == sorted(k for k, r in rows.items() if held_out(r))
-    assert 0 < len(grid_pts) < 80
+    assert 0 < len(grid_pts) < len(rows)
     assert len(scenes) == sum(h.powder == "AM" and h.panel == PANEL for h in sam) > 0
     assert all(study.PERIODS_US[0] * 1e-6 < T < study.PERIODS_US[-1] * 1e-6 and 0 < y < study.R0
                for T, y in scenes)
