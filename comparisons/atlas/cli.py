@@ -150,7 +150,7 @@ def main(args):
     check_outputs(args, out)  # the cheap checks first: the outputs, before the points are computed
     progress = show_progress(args)
     amplitudes = {p: at.threshold_minimum(p)[1] for p in powders}
-    pts = at.points(powders, periods, rods, shells, fractions)
+    pts = at.points(powders, None if args.atlas else periods, rods, shells, fractions)
     if args.figures:
         from . import paper_points
 
@@ -166,7 +166,9 @@ def main(args):
                            args.allow_mixed_versions)
     rows = at.table(pts, stored, amplitudes)
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
-                          periods_us=periods, rods=rods, shells=shells, fractions=fractions,
+                          periods_us=periods, rods=rods,
+                          panel_periods_us={n: at.panel_periods(n) for n, *_ in at.PANELS} if args.atlas
+                          else None, shells=shells, fractions=fractions,
                           fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
                           sweep=sweep.lines())

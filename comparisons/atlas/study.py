@@ -32,6 +32,10 @@ PERIOD_STEP_US = 10.0
 PERIODS_US = (tuple(float(x) for x in np.round(np.geomspace(2.0, 50.0, 14), 3))
               + tuple(float(x) for x in np.arange(60.0, 300.0 + 1e-9, PERIOD_STEP_US)))
 PERIODS_US_2026_12 = tuple(float(x) for x in np.round(np.geomspace(2.0, 300.0, 10), 3))
+#: The long periods (> 50 us) of the panels with a shell other than the (T, r_m/R0) one at the
+#: paper's: every 50 us (and 60), a subset of :data:`PERIODS_US` (their points cost 5-10 times a
+#: point without a shell: the whole axis there would take an hour on 2 shared cores).
+LONG_SPARSE_US = (60.0, 100.0, 150.0, 200.0, 250.0, 300.0)
 RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
 #: The shells: 2.5 and 4 added to the 2026-12 atlas's (:data:`SHELLS_2026_12`), where the thick
 #: shells' parts change fastest (the issue's R_c0/R0 3.6 lay between 3 and 5).
@@ -133,16 +137,26 @@ def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, elements=ELEMENTS_POWDER):
             "fem": {"elements_powder": elements_powder(r_m_R0, elements), "integrator": "explicit"}}
 
 
-def points(powders, periods_us=PERIODS_US, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None):
+def panel_periods(name):
+    """The atlas's periods (us) on the panel ``name``: the whole :data:`PERIODS_US` on the two
+    (T, r_m/R0) panels at 0.45 ``p_m0*`` (no shell, the paper's shell: where the uniformity part
+    swings with the period), the short periods (<= 50 us) and :data:`LONG_SPARSE_US` on the others."""
+    if name in (PANELS[0][0], PANELS[1][0]):
+        return PERIODS_US
+    return tuple(T for T in PERIODS_US if T <= 50.0) + LONG_SPARSE_US
+
+
+def points(powders, periods_us=None, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None):
     """The atlas's points: ``[(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, panel names)]``, each point
-    once (a point on two panels names both); ``panels``: the panel names to include (default all)."""
+    once (a point on two panels names both); ``periods_us``: the periods of every panel (default
+    the atlas's, :func:`panel_periods`); ``panels``: the panel names to include (default all)."""
     axes = {"r_m_R0": rods, "R_c0_R0": shells, "fraction": fractions}
     seen = {}
     for p in powders:
         for name, ykey, fixed in PANELS:
             if panels is not None and name not in panels:
                 continue
-            for T in periods_us:
+            for T in (panel_periods(name) if periods_us is None else periods_us):
                 for y in axes[ykey]:
                     pt = {**fixed, ykey: y}
                     key = (p, float(T), float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]))
@@ -211,7 +225,8 @@ def ok_rows(rows):
 
 
 #: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`): the atlas's
-#: own grid (2964 points) is estimated at 8.5e10 (an upper estimate: it runs in some 12 CPU min).
+#: own grid (2128 points) lies below 8.5e10, the estimate of the whole period axis on every panel
+#: (2964 points; an upper estimate).
 MAX_ELEMENT_STEPS = 1.2e11
 
 

@@ -24,9 +24,9 @@ def test_the_atlas_ships_with_the_package():
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
-    # some 1.3 MB at most, as package data (2964 points of a period axis 4x denser than the first
-    # atlas's 720, some 430 bytes each)
-    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 1_600_000
+    # about a MB at most, as package data (2128 points, a period axis 4x denser than the first
+    # atlas's 720 where the uniformity part swings, some 430 bytes each)
+    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 1_200_000
 
 
 def test_run_json_has_validity_for_a_built_in_powder():
