@@ -38,7 +38,7 @@ from lumped.atlas_data import read  # noqa: E402
 from lumped.groups import GROUPS, features, groups  # noqa: E402
 from lumped.nearest import spread, weighted_nearest  # noqa: E402
 from lumped.powders import powder_from_dict  # noqa: E402
-from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS  # noqa: E402
+from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS, SPREAD_NEIGHBOURS, load  # noqa: E402
 
 THRESHOLD = 0.01
 
@@ -80,6 +80,8 @@ def fit_idw(P, V):
         width = np.empty(len(Z))
         for i, z in enumerate(Z):
             e, _, idx = weighted_nearest(P, V, np.ascontiguousarray(z), NEIGHBOURS)
+            if SPREAD_NEIGHBOURS != NEIGHBOURS:  # the spread over more points, as lumped.validity
+                idx = weighted_nearest(P, V, np.ascontiguousarray(z), SPREAD_NEIGHBOURS)[2]
             est[:, i] = e
             width[i] = spread(V, ALL_ROWS, idx, float(e.sum()))
         return est, width
@@ -338,6 +340,9 @@ def main(argv=None):
             print(f"  off the grid ({n_off}):   {fmt(off_s)}")
         print(f"  one estimate: {1e3 * t1:.4f} ms (x{t1 / base:.1f} the shipped one)")
     if off is not None:
+        at = load()
+        print(f"the shipped interval: {at.spread_level} x{at.spread_factor:.3f} on the spread over the "
+              f"{SPREAD_NEIGHBOURS} nearest points (criterion.json, interpolation.interval)")
         for q, c, cov in calibrated_spread(arrays, off):
             print(f"the shipped spread calibrated on the held-out quarter at {100 * q:.0f} %: x{c:.2f}; it "
                   f"covers {100 * cov:.1f} % of the {n_off} scenes off the grid")

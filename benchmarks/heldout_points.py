@@ -56,8 +56,8 @@ def main(argv=None):
                       "geometry.shell_radius": raw["geometry"]["shell_radius"]}, str(k), raw, s, None)
              for k, (_, raw, s) in enumerate(todo)]
     est = at.check_cost(cases, args.max_element_steps)
-    print(f"{len(todo)} held-out scenes: the ladders estimated at {est:.3g} element-steps (the atlas's 720 "
-          "points: 5.2 min wall on 2 workers)")
+    print(f"{len(todo)} held-out scenes: the ladders estimated at {est:.3g} element-steps (the 2026-12 "
+          "atlas's 720 points: 1.22e10)")
     if args.estimate_only:
         return 0
     rows = []

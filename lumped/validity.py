@@ -36,6 +36,9 @@ DATA = Path(__file__).resolve().parent / "data"
 ATLAS_FILE, CRITERION_FILE = "atlas.csv", "criterion.json"
 #: Atlas points an interpolation weighs.
 NEIGHBOURS = 4
+#: Atlas points the spread runs over (more than the estimate weighs: on the denser period axis the
+#: four nearest points of a scene between two rods often lie on one of them; docs/results.md).
+SPREAD_NEIGHBOURS = 12
 #: A scene is near the atlas when its nearest atlas point is at most this many times the atlas's
 #: own largest nearest-neighbour spacing away (standardized coordinates).
 NEAR = 1.5
@@ -212,6 +215,8 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     total = float(sum(by_cause.values()))
     rows = ONE_PULSE_ROWS if pu.cycles == 1 else ALL_ROWS
+    if SPREAD_NEIGHBOURS != NEIGHBOURS:  # the spread over more points than the estimate weighs
+        near = weighted_nearest(atlas.points[pw.name], values, z, SPREAD_NEIGHBOURS)[2]
     width = atlas.spread_factor * float(spread(values, rows, near, total))
     if atlas.spread_level is not None:
         basis += (f" spread: a {100 * atlas.spread_level:.0f} % interval (the nearest atlas points' "

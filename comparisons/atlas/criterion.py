@@ -184,11 +184,12 @@ def interpolation(rows, prov, crit):
         e = np.array(err[c]) if err[c] else np.array([math.nan])
         out[c] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90)),
                   "misclassified": wrong[c] / max(n_in, 1)}
-    out["interval"] = {"level": INTERVAL_LEVEL, "factor": conformal_factor(ratios, INTERVAL_LEVEL),
-                       "calibration_points": len(ratios),
-                       "what": "spread = factor x the largest |total - estimate| of the atlas points "
-                               "interpolated; factor: split-conformal on the held-out quarter (an atlas "
-                               "of the other three)"}
+    factor = conformal_factor(ratios, INTERVAL_LEVEL)
+    # too few held-out points to promise the level (a small map): no interval, the bare spread
+    out["interval"] = None if not math.isfinite(factor) else {
+        "level": INTERVAL_LEVEL, "factor": factor, "calibration_points": len(ratios),
+        "what": "spread = factor x the largest |total - estimate| of the atlas points interpolated; factor: "
+                "split-conformal on the held-out quarter (an atlas of the other three)"}
     return out
 
 

@@ -42,8 +42,10 @@ def test_report_only_draws_the_maps_and_the_collapse_from_the_data(tmp_path, cap
                                       "--powders", "AM", "--out", str(out), "--json"])
     assert code == 0, err
     s = json.loads(stdout)
-    # the periods x 7 rods (r_m/R0 0.1 lies on two panels: left out)
-    assert s["points"] == sum(r["powder"] == "AM" for r in keep) == len(study.PERIODS_US) * 7
+    # the periods x 8 rods, but for r_m/R0 0.1 at the periods of the (T, R_c0/R0) panel, which lies on
+    # it too (left out)
+    assert s["points"] == sum(r["powder"] == "AM" for r in keep) == (
+        len(study.PERIODS_US) * 8 - len(study.panel_periods(study.PANELS[2][0])))
     assert s["files"] == ["atlas_0_AM.png", "atlas_collapse.png"]
     for f in s["files"]:
         assert (out / f).stat().st_size > 20_000

@@ -52,6 +52,8 @@ def test_small_atlas_numbers_and_resume(tmp_path, capsys):
     # the criterion, the maps, the report
     crit = json.loads((out / "criterion.json").read_text())
     assert set(crit["causes"]) == {"uniformity", "elastic", "recompaction"}
+    # too few held-out points to calibrate the spread into a 90 % interval: none, said so by null
+    assert crit["interpolation"]["held_out"] < 9 and crit["interpolation"]["interval"] is None
     assert crit["points"]["train"] + crit["points"]["test"] == 16
     for f in ("atlas_0_AM.png", "atlas_1_AM.png", "atlas_2_AM.png", "atlas_3_AM.png", "atlas_4_AM.png",
               "atlas_collapse.png"):
