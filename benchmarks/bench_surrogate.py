@@ -79,9 +79,8 @@ def fit_idw(P, V):
         est = np.empty((V.shape[0], len(Z)))
         width = np.empty(len(Z))
         for i, z in enumerate(Z):
-            e, _, idx = weighted_nearest(P, V, np.ascontiguousarray(z), NEIGHBOURS)
-            if SPREAD_NEIGHBOURS != NEIGHBOURS:  # the spread over more points, as lumped.validity
-                idx = weighted_nearest(P, V, np.ascontiguousarray(z), SPREAD_NEIGHBOURS)[2]
+            # the estimate of the 4 nearest, the spread over more, as lumped.validity
+            e, _, idx = weighted_nearest(P, V, np.ascontiguousarray(z), SPREAD_NEIGHBOURS, NEIGHBOURS)
             est[:, i] = e
             width[i] = spread(V, ALL_ROWS, idx, float(e.sum()))
         return est, width

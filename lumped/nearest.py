@@ -5,11 +5,12 @@ from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
-def weighted_nearest(P, V, z, k):
-    """The ``k`` points of ``P`` (``(n, d)``) nearest to ``z`` (``(d,)``): each row of ``V``
-    (``(m, n)``) at them, weighted by the inverse squared distance (an exact hit: its value);
-    returns ``(estimates (m,), squared distance of the nearest, indexes of the k nearest (k,))``
-    (an index -1 where ``P`` has fewer than ``k`` points)."""
+def weighted_nearest(P, V, z, k, weighed):
+    """The ``k`` points of ``P`` (``(n, d)``) nearest to ``z`` (``(d,)``), nearest first: each row
+    of ``V`` (``(m, n)``) at the ``weighed`` (<= ``k``) nearest of them, weighted by the inverse
+    squared distance (an exact hit: its value); returns ``(estimates (m,), squared distance of the
+    nearest, indexes of the k nearest (k,))`` (an index -1 where ``P`` has fewer than ``k``
+    points). One search gives the estimate and the points its spread runs over."""
     n, d = P.shape
     bd = np.full(k, np.inf)
     bi = np.full(k, -1, dtype=np.int64)
@@ -32,7 +33,7 @@ def weighted_nearest(P, V, z, k):
             est[j] = V[j, bi[0]]
         return est, 0.0, bi
     w_sum = 0.0
-    for p in range(k):
+    for p in range(min(weighed, k)):
         if np.isfinite(bd[p]):
             w = 1.0 / bd[p]
             w_sum += w

@@ -196,7 +196,7 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                         atlas.criterion["p_m0_star"][pw.name]))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
     values = atlas.values[pw.name]
-    est, nearest, near = weighted_nearest(atlas.points[pw.name], values, z, NEIGHBOURS)
+    est, nearest, near = weighted_nearest(atlas.points[pw.name], values, z, SPREAD_NEIGHBOURS, NEIGHBOURS)
     off = (z < atlas.lo[pw.name]) | (z > atlas.hi[pw.name])
     if off.any() or math.sqrt(nearest) > NEAR * atlas.spacing[pw.name]:
         gs = [g for g, o in zip(GROUPS, off, strict=True) if o] or list(GROUPS)
@@ -215,8 +215,6 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
     total = float(sum(by_cause.values()))
     rows = ONE_PULSE_ROWS if pu.cycles == 1 else ALL_ROWS
-    if SPREAD_NEIGHBOURS != NEIGHBOURS:  # the spread over more points than the estimate weighs
-        near = weighted_nearest(atlas.points[pw.name], values, z, SPREAD_NEIGHBOURS)[2]
     width = atlas.spread_factor * float(spread(values, rows, near, total))
     if atlas.spread_level is not None:
         basis += (f" spread: a {100 * atlas.spread_level:.0f} % interval (the nearest atlas points' "
