@@ -54,7 +54,7 @@ def validity_line(v):
                 f"to {100 * v.spread:.2f} %)")
     return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % "
             f"+- {100 * v.spread:.2f} % off this density ({100 * v.spread_level:.0f} % interval; {parts}; "
-            f"from the validity atlas)")
+            f"from the validity atlas" + ("" if v.resolved else "; the atlas is not resolved here") + ")")
 
 
 def cmd_threshold(args):

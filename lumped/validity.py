@@ -39,6 +39,9 @@ NEIGHBOURS = 4
 #: Atlas points the spread runs over (more than the estimate weighs: on the denser period axis the
 #: four nearest points of a scene between two rods often lie on one of them; docs/results.md).
 SPREAD_NEIGHBOURS = 12
+#: The atlas is resolved at a scene where each of the points its estimate weighs is predicted by its
+#: own neighbours (leave-one-out, :func:`leave_one_out`) within this (the issue's mark for a refined atlas).
+RESOLVED = 0.003
 #: A scene is near the atlas when its nearest atlas point is at most this many times the atlas's
 #: own largest nearest-neighbour spacing away (standardized coordinates).
 NEAR = 1.5
@@ -54,6 +57,9 @@ class Validity:
     of the atlas points interpolated times the factor calibrated on the atlas's held-out points
     (split conformal; factor 1, the bare roughness, for an atlas without one; None outside);
     ``spread_level``: that coverage (None: an atlas without a calibration, or outside);
+    ``resolved``: whether the atlas resolves itself where the scene lies (each of the points the
+    estimate weighs predicted by its own neighbours within :data:`RESOLVED`, 0.3 %; where not, the
+    basis says so and the estimate may be off by per cents even inside the domain; None outside);
     ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
 
     expected_rel_error: float | None
@@ -62,10 +68,11 @@ class Validity:
     basis: str
     spread: float | None = None
     spread_level: float | None = None
+    resolved: bool | None = None
 
     def to_dict(self):
         return {"expected_rel_error": self.expected_rel_error, "spread": self.spread,
-                "spread_level": self.spread_level,
+                "spread_level": self.spread_level, "resolved": self.resolved,
                 "by_cause": dict(self.by_cause), "in_domain": self.in_domain, "basis": self.basis}
 
 
@@ -88,6 +95,7 @@ class Atlas:
     powders: dict  # powder name -> lumped.powders.Powder as the atlas ran it
     provenance: dict
     description: str
+    loo: dict = None  # powder -> (n,) |leave-one-out estimate - measured| of each point's total
     spread_factor: float = 1.0  # the criterion's interpolation.interval.factor (1: none)
     spread_level: float | None = None  # its coverage (None: not calibrated)
 
@@ -108,7 +116,10 @@ def load(directory=None):
     """The atlas in ``directory`` (default the package's data, :data:`DATA`), or None where there
     is none; :class:`lumped.atlas_data.AtlasDamaged` naming what is damaged (read and checked by
     :func:`lumped.atlas_data.read`). Read once per process and directory."""
-    atlas, damage = _load(Path(DATA if directory is None else directory).resolve())
+    # the package's own data (DATA, already absolute) is not resolved again on every call: a validity is
+    # some 0.05 ms, resolving a path some 0.04 ms
+    d = DATA if directory is None else directory
+    atlas, damage = _load(d if isinstance(d, Path) and d.is_absolute() else Path(d).resolve())
     if damage is not None:
         raise AtlasDamaged(damage)
     return atlas
@@ -144,13 +155,14 @@ def build(prov, rows, crit):
     allf = np.vstack(list(feats.values()))
     mean, scale = allf.mean(axis=0), allf.std(axis=0)
     scale[scale == 0] = 1.0
-    pts, spacing, lo, hi = {}, {}, {}, {}
+    pts, spacing, lo, hi, loo = {}, {}, {}, {}, {}
     for name, F in feats.items():
         z = (F - mean) / scale
         pts[name] = np.ascontiguousarray(z)
         d = ((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)
         np.fill_diagonal(d, np.inf)
         spacing[name] = float(np.sqrt(d.min(axis=1).max())) if len(z) > 1 else math.inf
+        loo[name] = leave_one_out(d, vals[name])
         zl, zh = z.min(axis=0), z.max(axis=0)
         lo[name], hi[name] = zl - 0.05 * (zh - zl), zh + 0.05 * (zh - zl)
     description = (f"the validity atlas ({sum(v.shape[1] for v in vals.values())} FE points, "
@@ -160,8 +172,21 @@ def build(prov, rows, crit):
     factor, level = float(interval.get("factor", 1.0)), interval.get("level")
     if not (math.isfinite(factor) and factor > 0):
         raise ValueError(f"the criterion's interval factor is {factor!r}")
-    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, factor,
+    return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, loo, factor,
                  None if level is None else float(level))
+
+
+def leave_one_out(d, V):
+    """``|estimate - measured|`` of each atlas point's total (the sum of ``V``'s rows), the estimate
+    from the others (the :data:`NEIGHBOURS` nearest, inverse squared distances ``d``, the diagonal
+    inf): how well the atlas resolves itself there."""
+    n = d.shape[0]
+    if n <= NEIGHBOURS:
+        return np.full(n, np.inf)
+    idx = np.argpartition(d, NEIGHBOURS - 1, axis=1)[:, :NEIGHBOURS]
+    w = 1.0 / d[np.arange(n)[:, None], idx]
+    tot = V.sum(axis=0)
+    return np.abs((tot[idx] * w).sum(axis=1) / w.sum(axis=1) - tot)
 
 
 def _coords(f):
@@ -222,7 +247,14 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     if not (math.isfinite(total) and math.isfinite(width)):  # never a silent inf or NaN
         return outside(f"the atlas's interpolation gave no finite estimate here (expected {total!r}, spread "
                        f"{width!r}): the atlas data are damaged")
-    return Validity(total, by_cause, True, basis, width, atlas.spread_level)
+    weighed = near[:NEIGHBOURS]
+    loo = atlas.loo[pw.name][weighed[weighed >= 0]]
+    resolved = bool(nearest == 0.0 or loo.max() <= RESOLVED)  # an atlas point: its own value
+    if not resolved:
+        basis += (f" Not resolved here: the atlas points the estimate weighs are predicted by their own "
+                  f"neighbours only to within {100 * loo.max():.2g} % (leave-one-out; resolved: "
+                  f"{100 * RESOLVED:g} %), so the estimate may be off by per cents.")
+    return Validity(total, by_cause, True, basis, width, atlas.spread_level, resolved)
 
 
 def _group(feats, name):

@@ -41,7 +41,7 @@ def test_the_spread_covers_90_percent_of_the_held_out_scenes_off_the_grid():
     drawn = sample(len(rows))
     assert len(rows) >= 100
     R0 = load().provenance["R0"]
-    covered, n_in = 0, 0
+    covered, n_in, resolved = 0, 0, []
     for r, h in zip(rows, drawn, strict=True):
         # the shipped data are the seeded sample's scenes (the sampler is frozen against the atlas)
         assert r["powder"] == h.powder and float(r["T"]) == pytest.approx(h.T, rel=1e-12)
@@ -55,5 +55,12 @@ def test_the_spread_covers_90_percent_of_the_held_out_scenes_off_the_grid():
         n_in += 1
         measured = sum(float(r[f"rel_diff_{c}"]) for c in CAUSES)
         covered += abs(measured - v.expected_rel_error) <= v.spread
+        if v.resolved:
+            resolved.append(abs(measured - v.expected_rel_error))
     assert n_in >= 0.95 * len(rows)
     assert covered / n_in >= 0.9, f"the spread covers {covered} of {n_in}"
+    # where the atlas says it resolves itself (lumped.validity.RESOLVED), the estimate meets the issue's
+    # marks: 90th percentile within 0.7 %, none off by 1 % (a quarter of the scenes; 0.34 %, at most
+    # 0.61 % measured; where it does not, 2.0 % and 5.2 %: docs/results.md)
+    assert len(resolved) >= 20
+    assert np.percentile(resolved, 90) <= 0.007 and max(resolved) < 0.01
