@@ -8,20 +8,26 @@ groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpol
 parts (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
 coordinates of all the groups, standardized over the atlas: the points nearest in every group that
 may matter) and says whether the scene lies in the atlas (``in_domain``): a built-in powder with the
-data the atlas was run with, a ``sin^2`` pulse, coordinates within the atlas's range and near its
-points. A one-pulse scene has no recompaction (0); the atlas's trains are endless.
+data the atlas was run with, an undamped ``sin^2`` pulse (``decrement`` 1: a trace or a damped
+train is not the atlas's), coordinates within the atlas's range and near its points. A one-pulse
+scene has no recompaction (0); the atlas's trains are endless.
 
 The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
 search (:mod:`lumped.nearest`) and a few array operations.
 """
 import csv
 import functools
+import hashlib
 import json
 import math
+import os
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from base.compiled import interpreted, numba_loaded
 
 from . import atlas_data
 from .atlas_data import AtlasDamaged, finite_or_none
@@ -127,14 +133,68 @@ def load(directory=None):
 
 @functools.lru_cache(maxsize=4)
 def _load(directory):
-    """``(Atlas or None, None)``, or ``(None, why it is damaged)`` (an outcome cached either way)."""
+    """``(Atlas or None, None)``, or ``(None, why it is damaged)`` (an outcome cached either way).
+    A built atlas is also kept on disk (:func:`_cached`): reading and checking the table and
+    working out its groups take 50-100 ms, a start-up's largest part after the imports."""
     try:
-        data = atlas_data.read(directory)
-        return (None if data is None else build(data.provenance, data.rows, data.criterion)), None
+        return _cached(directory, lambda: _read_and_build(directory)), None
     except AtlasDamaged as err:
         return None, str(err)
     except (ValueError, KeyError, TypeError, ZeroDivisionError, FloatingPointError) as err:
         return None, f"the atlas in '{directory}' cannot be built ({type(err).__name__}: {err})"
+
+
+def _read_and_build(directory):
+    data = atlas_data.read(directory)
+    return None if data is None else build(data.provenance, data.rows, data.criterion)
+
+
+#: The built atlas kept on disk: ``atlas-<key>.pickle`` in the package's compiled-code cache
+#: (:func:`base.jitcache.cache_dir`), the key the SHA-256 of the atlas's files as they are read
+#: and of the sources of ``lumped`` and ``base`` (what reads, checks and builds it): any change of
+#: either makes another key, and the old file is removed when the new one is written.
+CACHE_PREFIX = "atlas-"
+
+
+def _cached(directory, make):
+    """``make()`` (the built atlas, or None), kept in the cache under the key of ``directory``'s
+    atlas files and this code; a cache that cannot be read or written is worked around (built
+    again), never an error. Only a built atlas is kept: damaged data is checked, and refused,
+    every time."""
+    from base.jitcache import cache_dir
+
+    here = Path(__file__).resolve().parent
+    try:
+        cache = cache_dir(here)
+        raw = [(directory / name).read_bytes() for name in (atlas_data.ATLAS_FILE, atlas_data.CRITERION_FILE,
+                                                             atlas_data.CHECKSUMS_FILE)]
+    except OSError:
+        cache = None
+    if cache is None:
+        return make()
+    code = [p.read_bytes() for root in (here, here.parent / "base") for p in sorted(root.glob("*.py"))]
+    key = hashlib.sha256(b"\0".join([str(directory).encode(), *raw, *code])).hexdigest()[:32]
+    path = cache / f"{CACHE_PREFIX}{key}.pickle"
+    try:
+        with open(path, "rb") as f:
+            atlas = pickle.load(f)
+        if isinstance(atlas, Atlas):
+            return atlas
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError, TypeError, ValueError):
+        pass
+    atlas = make()
+    if atlas is not None:
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+            tmp.write_bytes(pickle.dumps(atlas, protocol=pickle.HIGHEST_PROTOCOL))
+            os.replace(tmp, path)
+            for old in cache.glob(f"{CACHE_PREFIX}*.pickle"):
+                if old != path:
+                    old.unlink(missing_ok=True)
+        except OSError:  # an unwritable cache: built again next time
+            pass
+    return atlas
 
 
 def build(prov, rows, crit):
@@ -200,7 +260,14 @@ def outside(reason):
 def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
     a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
-    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared)."""
+    ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared).
+    Its search of the nearest points runs compiled once numba is loaded in the process (a sweep
+    reading thousands), interpreted before (a single run: 1-2 ms, no numba to load)."""
+    with interpreted(not numba_loaded()):
+        return _validity(scene, p_m, T, atlas, ended_by)
+
+
+def _validity(scene, p_m, T, atlas, ended_by):
     if atlas is None:
         try:
             atlas = load()
@@ -217,6 +284,10 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
                        f"({', '.join(sorted(atlas.powders))}, built in, unchanged)")
     if pu.shape != "sin2":
         return outside(f"the atlas covers sin^2 pulse trains, not a '{pu.shape}' pulse")
+    if pu.decrement != 1.0:  # its humps, and what they recompact, differ from the atlas's
+        return outside(f"the atlas covers undamped sin^2 trains (decrement 1), not a damped train "
+                       f"(decrement {pu.decrement:g}): neither its one pulse nor its later humps are the "
+                       f"atlas's")
     f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
                         atlas.criterion["p_m0_star"][pw.name]))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale

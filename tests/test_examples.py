@@ -5,9 +5,12 @@ numbers the docs state. Each example cites a docs page that exists and is listed
 examples/README.md."""
 import importlib.util
 import json
+import math
 import re
 
+import numpy as np
 import pytest
+from scipy.constants import mu_0
 
 from helpers import ROOT
 
@@ -123,6 +126,61 @@ def check_design(values, tmp):
 CHECKS = {"ex01_lumped_run": check_lumped_run, "ex02_threshold_curve": check_threshold_curve,
           "ex03_fem_profile": check_fem_profile, "ex04_crosscheck": check_crosscheck,
           "ex05_dask_sweep": check_dask_sweep, "ex06_design": check_design}
+
+
+def check_rlc_trace(ns, tmp):
+    """The synthetic discharge: its file is the shipped trace, labelled synthetic; read as a scene's
+    current trace, its pressure's first hump lasts the circuit's half-period pi / omega and each
+    hump's peak is the decrement exp(-2 beta T) times the previous one's (docs/model.md)."""
+    from lumped.pulse import pressures
+    from lumped.scene import load_scene
+
+    written = (tmp / "rlc_trace.csv").read_text()
+    assert written == (ROOT / "scenes" / "rlc_trace.csv").read_text()  # the shipped file is its output
+    assert written.startswith("# SYNTHETIC") and "NOT a measurement" in written.splitlines()[0]
+    T, beta, omega = ns["T"], ns["beta"], ns["omega"]
+    assert omega ** 2 + beta ** 2 == pytest.approx(1 / (ns["L"] * ns["C"]), rel=1e-12)
+    assert ns["decrement"] == pytest.approx(math.exp(-2 * beta * math.pi / omega), rel=1e-12)
+    scene = load_scene(ROOT / "scenes" / "rlc.toml")
+    assert scene.pulse.period == pytest.approx(T, abs=ns["dt"])  # the first zero of the current
+    t = np.arange(0.0, 7 * T, T / 2000)
+    p = pressures(t, scene.pulse.load())
+    peaks = np.array([p[(t >= k * T) & (t < (k + 1) * T)].max() for k in range(6)])
+    np.testing.assert_allclose(peaks[1:] / peaks[:-1], ns["decrement"], rtol=2e-3)  # sampled at 25 ns
+    k = ns["turns_per_metre"]
+    peak = 0.5 * mu_0 * (k * np.abs(ns["current"]).max()) ** 2  # the trace's peak pressure (kA to 1e-6)
+    assert scene.pulse.amplitude == pytest.approx(peak, rel=1e-6)
+
+
+def check_rlc_pulse(ns, tmp):
+    """The synthetic discharge cross-checked and designed for: the split adds up, its one pulse is
+    the trace cut at its first hump and the later humps recompact; the FE-corrected design meets
+    its target within 0.1 % in an independent FE run at the designed pulse, whose scale on the
+    trace as measured gives that peak pressure."""
+    import fem
+    from lumped.scene import scene_from_dict, with_pulse
+
+    cc, d, scene, target = ns["cc"], ns["d"], ns["scene"], ns["target"]
+    parts = cc.split.parts()
+    assert sum(v for v, _ in parts.values()) == pytest.approx(cc.rel_diff, abs=1e-15)
+    r, err = parts["recompaction"]
+    assert r > 2 * err > 0  # the decaying humps still press the compact denser
+    one = cc.split.one.scene.pulse
+    assert one.shape == "current" and one.trace.time.size < scene.pulse.trace.time.size
+    assert one.trace.t[-1] == pytest.approx(scene.pulse.period, rel=1e-12)
+    assert all(x["ended_by"] == "rest" for x in cc.fem_rows)
+    assert (tmp / "rlc_crosscheck" / "report.md").is_file()
+    assert d.converged and d.reachable and abs(d.rho_fem / target - 1) <= 1e-3
+    coarse = ns["coarse"]
+    check = fem.run(with_pulse(coarse, d.p_m_fem))  # the scene at the design's peak pressure
+    assert abs(check.rho_end / target - 1) <= 1e-3, check.rho_end
+    raw = coarse.to_dict()
+    raw["pulse"] = {k: v for k, v in raw["pulse"].items() if k != "amplitude"} | {"scale": d.scale_fem}
+    assert scene_from_dict(raw).pulse.amplitude == pytest.approx(d.p_m_fem, rel=1e-12)
+    assert d.scale_lumped == pytest.approx(math.sqrt(d.p_m_lumped / scene.pulse.amplitude), rel=1e-12)
+
+
+CHECKS |= {"ex07_rlc_trace": check_rlc_trace, "ex08_rlc_pulse": check_rlc_pulse}
 
 
 def test_every_example_is_checked_documented_and_short():

@@ -3,14 +3,20 @@ under a pulse train").
 
 ``rel_diff = (fem - lumped) / lumped`` of the unloaded end density mixes three things, which
 :func:`split` keeps apart by running, besides the scene as given (its pulse train), both models on
-one pulse (``pulse.cycles = 1``) and the FE in the stiff limit on one pulse (``fem.elastic_scale``
-raised until the answer no longer moves):
+one pulse and the FE in the stiff limit on one pulse (``fem.elastic_scale`` raised until the answer
+no longer moves). The one pulse of any shape is its first hump, ``0 <= t <= T``
+(:func:`comparisons.crosscheck.runs.one_pulse`, :meth:`lumped.sections.Pulse.first_hump`): one
+period of ``sin2`` at the scene's decrement (``pulse.cycles = 1``), a trace cut at the end of its
+first hump; a step, or a pulse that is its own first hump, has no later humps:
 
 - ``uniformity``: stiff FE against lumped, one pulse: what the uniform-compaction assumption alone
   costs (the rigid-plastic limit of the FE is exactly the lumped model's law);
 - ``elastic``: (elastic FE against lumped, one pulse) minus the above: springback within a pulse;
 - ``recompaction``: (the scene's train) minus (one pulse): what the later humps add, where the
   elastic compact springs back, lifts off rod and shell and is pressed again (0 for one pulse).
+  A difference of relative differences: where the lumped model's own compaction goes on into the
+  later humps (a thick shell's inertia carries it past the first), it is what they add to the FE
+  less what they add to the lumped model, and may be negative.
 
 The three add up to ``rel_diff`` (to round-off): each is a difference of relative differences.
 Each FE value is extrapolated over refined meshes (:func:`fem.refine.richardson`); the errors of
@@ -128,7 +134,7 @@ def dominant_cause(parts):
 
 
 def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progress=None, max_steps=None,
-          max_work=None):
+          max_work=None, warm=None):
     """Run what the split of ``scene`` needs (module docstring); returns a :class:`Split`.
 
     ``levels`` FE meshes refined by 2, the finest with ``finest`` powder elements (default the
@@ -138,13 +144,17 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     :data:`STIFF_SCALES`; ``progress``: a callable ``progress(label)`` called before each FE run;
     ``max_steps``, ``max_work``: a run estimated above ``max_steps`` steps to its time cap or
     ``max_work`` element-steps to its expected end is refused
-    (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone)."""
+    (:func:`comparisons.crosscheck.runs.limits`: by default the expected work alone); ``warm``: a
+    callable ``warm(scene, lumped)`` called with the scene compared and its lumped result before the
+    first FE run (the cross-check's warm-up of the compiled kernels)."""
     lim = runs.limits(max_steps, max_work)
     finest, note = runs.ladder_finest(scene, levels, finest)
     notes = [note] if note else []
     lum, scene, note, t_lum = runs.lumped_train(scene)
     if note:
         notes.append(note)
+    if warm is not None:
+        warm(scene, lum)
     try:
         train = runs.ladder(runs.plans_of(scene, levels, lum, finest, *lim), "train", progress)
     except runs.TrainRefused as why:  # an endless train the FE cannot bring to rest: a finite one
@@ -154,7 +164,7 @@ def split(scene, levels=3, finest=None, quick=False, scales=STIFF_SCALES, progre
     note = runs.unrest_note(train, scene)
     if note:
         notes.append(note)
-    if scene.pulse.cycles == 1:
+    if runs.is_one_pulse(scene):
         lum_one, one = lum, train
     else:
         one_scene = runs.one_pulse(scene)

@@ -20,6 +20,7 @@ from base.checks import Number
 from base.progress import progress_bar
 from lumped.scene import Scene
 
+from ..fem_view import warm_fem
 from . import causes
 from .plots import ladders
 
@@ -84,9 +85,12 @@ class CrossCheck:
 
 def warm_lumped(scene):
     """Load the lumped model's compiled kernel (the first call in a process loads it from the cache,
-    which is not the model's cost): one step of the scene's run, no result."""
+    which is not the model's cost): one step of the scene's run, no result, compiled from now on
+    (:func:`lumped.kernel.load_compiled`: no run timed after it is interpreted)."""
+    from lumped.kernel import load_compiled
     from lumped.solver import Prepared
 
+    load_compiled()
     Prepared(scene, max_steps=1).result()
 
 
@@ -149,7 +153,7 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         from base.errors import InputError
 
         raise InputError(f"crosscheck needs a lumped.scene.Scene (got {type(scene).__name__})")
-    warm_lumped(scene)
+    warm_lumped(scene)  # the lumped kernel loaded: its run time is the compiled model's
     bar = progress_bar(desc="FE runs", unit="run", leave=False, enabled=progress)
 
     def tick(label):
@@ -157,8 +161,10 @@ def crosscheck(scene: Scene, levels: int = 3, finest: int | None = None, progres
         bar.update(1)
 
     try:
+        # every FE run time compiled code, warm: the kernels loaded first, with the lumped result solved once
         sp = causes.split(scene, levels=levels, finest=finest, quick=quick, progress=tick,
-                          max_steps=max_steps, max_work=max_work)
+                          max_steps=max_steps, max_work=max_work,
+                          warm=lambda sc, lum: warm_fem(sc, lumped=lum))
     finally:
         bar.close()
     return CrossCheck(sp, sp.lumped_runtime_s)
