@@ -10,13 +10,47 @@ Ctrl-C's twin. Outside the main thread, or where the signals do not raise (a wor
 ignoring SIGINT, SIGTERM left to its default), nothing changes.
 """
 import contextlib
+import os
 import signal
 import threading
 
+#: Where a signal is not raised but delivered again :data:`REDELIVER_S` later: the Python code of
+#: numba and llvmlite, which compile and load kernels partly through ctypes callbacks, where an
+#: exception raised by a signal handler is printed ("Exception ignored on calling ctypes callback
+#: function") and dropped: the Ctrl-C was lost and the run went on to its end (exit 0).
+COMPILER_PATHS = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}")
+REDELIVER_S = 0.05
+#: Frames looked through for the compiler's (a kernel's loading is a few dozen frames deep).
+FRAMES = 200
 
-def _terminate(signum, frame):
-    """SIGTERM's handler under :func:`sigterm_as_interrupt`: what Ctrl-C does."""
+
+def in_compiler(frame):
+    """Whether ``frame`` (a signal handler's) lies within numba's or llvmlite's Python code."""
+    for _ in range(FRAMES):
+        if frame is None:
+            return False
+        if any(p in frame.f_code.co_filename for p in COMPILER_PATHS):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def raise_interrupt(signum, frame):
+    """Ctrl-C's and SIGTERM's handler (:mod:`base.startup`, :func:`sigterm_as_interrupt`): raise
+    ``KeyboardInterrupt``; within the compiler (:func:`in_compiler`) the same signal is sent again
+    a moment later instead, until it lands where Python can raise it."""
+    if in_compiler(frame):
+        timer = threading.Timer(REDELIVER_S, os.kill, (os.getpid(), signum))
+        timer.daemon = True
+        timer.start()
+        return
     raise KeyboardInterrupt
+
+
+_terminate = raise_interrupt  # SIGTERM's handler under sigterm_as_interrupt: what Ctrl-C does
+#: The handlers that raise ``KeyboardInterrupt`` (:class:`deferred_interrupt` records what they
+#: would raise instead).
+RAISING = (signal.default_int_handler, raise_interrupt)
 
 
 class deferred_interrupt:
@@ -30,9 +64,9 @@ class deferred_interrupt:
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             # only where the signal would raise KeyboardInterrupt anyway
-            for sig, raising in ((signal.SIGINT, signal.default_int_handler), (signal.SIGTERM, _terminate)):
+            for sig in (signal.SIGINT, signal.SIGTERM):
                 old = signal.getsignal(sig)
-                if old is raising:
+                if old in RAISING:
                     self._old[sig] = old
                     signal.signal(sig, self._handler)
         return self

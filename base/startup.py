@@ -15,7 +15,8 @@ anything heavy), so that the convention of :mod:`base.cli` holds from the first 
 - a closed standard output (``>&-``) is a failed run (exit 1, one line) before any work: the
   result would be lost (:func:`base.cli.run_command`).
 
-This module imports only the standard library's ``os``, ``signal`` and ``sys``.
+This module imports only the standard library's ``os``, ``signal`` and ``sys`` (and
+:mod:`base.interrupt`, which imports only the standard library too).
 """
 import os
 import signal
@@ -25,15 +26,15 @@ import sys
 CHECKED = {"NUMBA_NUM_THREADS": "a positive integer (the threads of numba's parallel loops)"}
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def install():
     """The first thing a CLI does: SIGTERM raises ``KeyboardInterrupt`` as Ctrl-C does (a SIGINT
     left ignored by the parent, a script's background job, stays ignored), SIGXFSZ is ignored,
     plots go to the Agg backend."""
-    signal.signal(signal.SIGTERM, _interrupt)
+    from .interrupt import raise_interrupt  # (the standard library only, as this module)
+
+    signal.signal(signal.SIGTERM, raise_interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where it was left ignored
+        signal.signal(signal.SIGINT, raise_interrupt)
     if hasattr(signal, "SIGXFSZ"):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     os.environ["MPLBACKEND"] = "Agg"

@@ -124,3 +124,22 @@ def test_a_symbolic_link_loop_as_an_output_is_one_line(tmp_path, monkeypatch, ca
     code, _, err = call(capsys, argv)
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
     assert "symbolic link loop" in err and "Traceback" not in err, err
+
+
+def test_a_signal_within_the_compiler_is_delivered_again(monkeypatch):
+    """A Ctrl-C or SIGTERM that lands in numba's or llvmlite's Python code (a kernel compiled or
+    loaded, partly through ctypes callbacks that print and drop what a handler raises: the
+    interrupt was lost, the run went on to exit 0) is sent again a moment later; elsewhere it
+    raises at once."""
+    from base import interrupt
+
+    sent = []
+    monkeypatch.setattr(interrupt.os, "kill", lambda pid, sig: sent.append((pid, sig)))
+    ns = {"sys": sys}
+    exec(compile("frame = sys._getframe()", f"{os.sep}x{os.sep}numba{os.sep}core{os.sep}caching.py", "exec"),
+         ns)
+    interrupt.raise_interrupt(signal.SIGTERM, ns["frame"])  # within the compiler: no raise
+    time.sleep(10 * interrupt.REDELIVER_S)
+    assert sent == [(os.getpid(), signal.SIGTERM)]
+    with pytest.raises(KeyboardInterrupt):
+        interrupt.raise_interrupt(signal.SIGINT, sys._getframe())

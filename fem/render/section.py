@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base.interrupt import deferred_interrupt
+
 from .fields import FIELDS, RenderError, bar_title
 
 ROD_COLOUR = "#8c8c8c"
@@ -127,8 +129,12 @@ def default_window(n_times, animate):
 
 def _new_plotter(layout):
     import pyvista as pv
+    from vtkmodules.vtkCommonCore import vtkLogger
 
     pv.OFF_SCREEN = True
+    # VTK's own warnings (on a machine without a screen "bad X server connection" before it falls
+    # back to EGL) are not the user's business: errors only
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
     groups = [(0, np.s_[:]), (2, np.s_[:])] if layout.n > 1 else None
     p = pv.Plotter(off_screen=True, shape=(3, layout.n), groups=groups, row_weights=layout.row_weights,
                    border=False, window_size=[layout.width, layout.height])
@@ -205,7 +211,17 @@ def _add_bar(plotter, layout, actor, field):
 
 def render_cross_sections(result, field_name, frames, out, window=None, clim=None, fps=8, animate=False):
     """Draw the revolved cross-sections to ``out``: side by side in an image, or as animation frames
-    (``animate``; ``out`` ending in ``.gif`` or ``.mp4``, lower case)."""
+    (``animate``; ``out`` ending in ``.gif`` or ``.mp4``, lower case).
+
+    A Ctrl-C or SIGTERM while VTK draws (or while pyvista is imported) is held until the drawing
+    library is back in Python (between the frames of an animation, else at the end): raised within
+    VTK's native calls it crashed the process now and then (SIGSEGV, nothing said) instead of ending
+    it as interrupted (:class:`base.interrupt.deferred_interrupt`)."""
+    with deferred_interrupt() as di:
+        return _render_cross_sections(result, field_name, frames, out, window, clim, fps, animate, di)
+
+
+def _render_cross_sections(result, field_name, frames, out, window, clim, fps, animate, di):
     field = FIELDS[field_name]
     clim = colour_limits(result, field, frames, clim)
     n = 1 if animate else len(frames)
@@ -237,6 +253,7 @@ def render_cross_sections(result, field_name, frames, out, window=None, clim=Non
             p.add_text(_label(result, field_name, field, frame), position="upper_left",
                        font_size=layout.font(11), color="black", name="time")
             p.write_frame()
+            di.check()
         return out
     finally:
         p.close()
