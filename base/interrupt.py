@@ -22,6 +22,18 @@ COMPILER_PATHS = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}")
 REDELIVER_S = 0.05
 #: Frames looked through for the compiler's (a kernel's loading is a few dozen frames deep).
 FRAMES = 200
+#: The signals :func:`raise_interrupt` (and a :class:`deferred_interrupt` block) received in this
+#: process, in order: signals are the process's, and so is their record. :func:`base.startup.main`
+#: reads it (:func:`received`) so that a Ctrl-C or SIGTERM that something swallowed (a library's
+#: ``except:`` around an import, a ctypes callback, a redelivery whose timer died with the main
+#: thread) still ends the run as interrupted (exit 130), not as finished.
+_RECEIVED: list = []
+
+
+def received():
+    """Whether a Ctrl-C or SIGTERM reached :func:`raise_interrupt` (or a deferring block) in this
+    process."""
+    return bool(_RECEIVED)
 
 
 def in_compiler(frame):
@@ -38,7 +50,9 @@ def in_compiler(frame):
 def raise_interrupt(signum, frame):
     """Ctrl-C's and SIGTERM's handler (:mod:`base.startup`, :func:`sigterm_as_interrupt`): raise
     ``KeyboardInterrupt``; within the compiler (:func:`in_compiler`) the same signal is sent again
-    a moment later instead, until it lands where Python can raise it."""
+    a moment later instead, until it lands where Python can raise it. Either way the signal is
+    recorded (:func:`received`)."""
+    _RECEIVED.append(signum)
     if in_compiler(frame):
         timer = threading.Timer(REDELIVER_S, os.kill, (os.getpid(), signum))
         timer.daemon = True
@@ -60,6 +74,7 @@ class deferred_interrupt:
 
     def _handler(self, signum, frame):
         self.pending = True
+        _RECEIVED.append(signum)
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():

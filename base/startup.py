@@ -4,7 +4,9 @@ anything heavy), so that the convention of :mod:`base.cli` holds from the first 
 
 - Ctrl-C and SIGTERM stop the process with one line, ``interrupted``, and exit 130 also while the
   packages are still being imported (numpy, scipy, numba take a second or two) or while the
-  interpreter shuts down, never with a traceback or the default SIGTERM death (143);
+  interpreter shuts down, never with a traceback or the default SIGTERM death (143); one that
+  something swallowed before it could stop the run (a library's bare ``except``) still ends it
+  as interrupted, 130, when the run would have ended 0;
 - SIGXFSZ (a file grown past ``ulimit -f``) is ignored, so that the write fails with ``EFBIG`` and
   ends as the full disk it is (:class:`base.errors.WriteFailed`, exit 1) instead of killing the
   process with a core dump;
@@ -147,4 +149,15 @@ def main(module):
             code = 130
         else:
             raise
+    if code == 0 and _signalled():
+        # a Ctrl-C or SIGTERM came and was swallowed before it could stop the run (a library's
+        # bare except, a ctypes callback): the run was asked to stop, so it did not end as asked
+        print("interrupted", file=sys.stderr)
+        code = 130
     _leave(code)
+
+
+def _signalled():
+    """Whether this process received a Ctrl-C or SIGTERM (:func:`base.interrupt.received`)."""
+    interrupt = sys.modules.get("base.interrupt")
+    return interrupt is not None and interrupt.received()

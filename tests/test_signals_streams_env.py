@@ -143,3 +143,24 @@ def test_a_signal_within_the_compiler_is_delivered_again(monkeypatch):
     assert sent == [(os.getpid(), signal.SIGTERM)]
     with pytest.raises(KeyboardInterrupt):
         interrupt.raise_interrupt(signal.SIGINT, sys._getframe())
+
+
+def test_a_signal_that_a_library_swallowed_still_ends_the_run_as_interrupted(tmp_path):
+    """A Ctrl-C that a library's bare ``except`` caught (seen: ``fem.render`` under SIGINT at
+    0.3 s, exit 0 and nothing said, once in CI) ends the run as interrupted all the same: 130 and
+    one line, not 0."""
+    (tmp_path / "swallows.py").write_text(
+        "import os, signal, time\n"
+        "def main():\n"
+        "    try:\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "        time.sleep(1)\n"
+        "    except:  # noqa: E722 (a library that swallows it)\n"
+        "        pass\n"
+        "    print('done')\n"
+        "    return 0\n")
+    env = dict(ENV, PYTHONPATH=os.pathsep.join([str(tmp_path), ENV["PYTHONPATH"]]))
+    res = subprocess.run([sys.executable, "-c", "from base.startup import main; main('swallows')"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 130 and res.stdout == "done\n", (res.returncode, res.stdout, res.stderr)
+    assert res.stderr == "interrupted\n", res.stderr
