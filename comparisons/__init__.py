@@ -10,7 +10,7 @@ flat ``__all__`` of the functions a user calls (:func:`comparisons.crosscheck.cr
 :func:`comparisons.design.fe_design`, :func:`comparisons.design.lumped_design`,
 :func:`comparisons.sweeps.load_spec`, :func:`comparisons.sweeps.run_sweep`,
 :func:`comparisons.atlas.point_model`, :func:`comparisons.stability.both_models`,
-:func:`comparisons.work_precision.work_precision`; the claims audit is its command's):
+:func:`comparisons.work_precision.work_precision`, :func:`comparisons.claims.claims`):
 
     import comparisons
     cc = comparisons.crosscheck.crosscheck(scene)   # a CrossCheck: rel_diff, rel_err, split ...

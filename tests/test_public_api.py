@@ -16,7 +16,7 @@ from helpers import ROOT
 #: The packages whose ``__all__`` is the public face. comparisons' face is its study packages
 #: (each with its own flat ``__all__``): a study and its main function share a name.
 FACES = ("lumped", "fem", "comparisons.crosscheck", "comparisons.design", "comparisons.sweeps",
-         "comparisons.atlas", "comparisons.stability", "comparisons.work_precision")
+         "comparisons.atlas", "comparisons.stability", "comparisons.work_precision", "comparisons.claims")
 PUBLIC = [(pkg, name) for pkg in FACES for name in importlib.import_module(pkg).__all__]
 SECTIONS = ("Parameters", "Returns", "Examples")
 

@@ -5,8 +5,12 @@ The package, by concept: :mod:`.cases` (the paper's curves and the FE cases on t
 lumped model, assembled into curves), :mod:`.measures` (plain measures of a curve),
 :mod:`.verdict` (parts and verdicts), :mod:`.rods`, :mod:`.scaling`, :mod:`.shells` (the claims'
 checks), :mod:`.catalog` (the claims), :mod:`.table` (JSON, CSV, the table), :mod:`.plots`,
-:mod:`.report`, :mod:`.cli`.
+:mod:`.report`, :mod:`.study` (the audit as one call: :func:`claims`), :mod:`.cli`.
 """
-from .cli import add_parser, main
+from .cli import add_parser as add_parser
+from .cli import main as main
+from .study import Claims as Claims
+from .study import claims
 
-__all__ = ["add_parser", "main"]
+#: The public face (the function a user calls; the names above it are the study's parts).
+__all__ = ["claims"]

@@ -4,19 +4,18 @@ command again reuses the stored FE points and writes the verdicts, CSVs, figures
 """
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from base.checks import Number
 from base.progress import show_progress
 
 from .. import report as rep
 from ..sweeps.store import store_arg
+from . import study
 
-#: ``--elements``: powder elements of the finer FE mesh.
-ELEMENTS = Number("--elements", 4, 1e6, integer=True)
-#: ``--decrement``: a damped train's (each hump's envelope over the previous one's), in place of the
-#: paper's endless train; the lower bound is pulse.decrement's.
-DECREMENT = Number("--decrement", 1e-6, 1.0)
+#: ``--elements``, ``--decrement``: :func:`comparisons.claims.study.claims`'s ranges.
+ELEMENTS = replace(study.ELEMENTS, name="--elements")
+DECREMENT = replace(study.DECREMENT, name="--decrement")
 
 
 def add_parser(sub):
@@ -41,11 +40,9 @@ def add_parser(sub):
 
 def main(args):
     from .cases import GRIDS
-    from .catalog import judge
-    from .compute import compute
     from .plots import plot_all
     from .report import write
-    from .table import CSV_COLUMNS, convergence, csv_rows, to_json
+    from .table import CSV_COLUMNS, convergence, csv_rows
 
     grid = "quick" if args.quick else "full"
     directory = rep.out_dir(args.out, "comparisons claims")
@@ -53,9 +50,9 @@ def main(args):
     progress = show_progress(args)
     t0 = time.perf_counter()
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
-    computed = compute(grid, store, args.elements, args.workers, args.scheduler, progress,
-                       args.allow_mixed_versions, decrement=args.decrement)
-    verdicts = judge(computed.data)
+    audit = study.claims(grid, store, args.elements, args.decrement, args.workers, progress, args.scheduler,
+                         args.allow_mixed_versions)
+    computed, verdicts = audit.computed, audit.verdicts
     info = {"grid": grid, "elements": args.elements or GRIDS[grid]["elements"],
             "elements_powder_min": GRIDS[grid]["elements_powder_min"], "decrement": args.decrement}
     prov = rep.provenance("claims", f"comparisons.claims (grid '{grid}')", store=str(store), **info)
@@ -64,7 +61,7 @@ def main(args):
     conv = convergence(computed.rows)
     figures = plot_all(computed.data, directory)
     write(directory, prov, computed, verdicts, conv, figures, info, time.perf_counter() - t0, args.workers)
-    out = to_json(verdicts)
+    out = audit.to_json()
     if args.json:
         print(json.dumps(out))
     else:

@@ -109,3 +109,16 @@ def test_a_damped_train_in_place_of_the_endless_one(tmp_path, capsys):
             main(["claims", "--quick", "--out", str(tmp_path / "c"), "--decrement", bad])
         assert e.value.code == 2 and "--decrement" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+def test_the_face_refuses_bad_input_before_it_runs():
+    from base.errors import InputError
+    from comparisons.claims import claims
+    from comparisons.claims.study import DECREMENT
+    from lumped.sections import DECREMENT_MIN
+
+    assert DECREMENT.lo == DECREMENT_MIN  # the one range of pulse.decrement, written twice for a light start
+    for kwargs, msg in (({"grid": "medium"}, "grid 'medium'"), ({"decrement": 0.0}, "decrement"),
+                        ({"decrement": 1.5}, "decrement"), ({"elements": 2}, "elements")):
+        with pytest.raises(InputError, match=msg):
+            claims(**kwargs)
