@@ -13,6 +13,8 @@ python -m fem render "$out/default" --out docs/figures/default_scene_rho_unloade
 rm -rf "$out"
 # the validity atlas's maps and collapse, drawn from the shipped data alone (nothing runs; ~40 s)
 python -m comparisons atlas --report-only --out docs/figures/atlas
+# each cause's bound against the measured part on points it never saw (shipped data alone, ~3 s)
+python benchmarks/bounds.py --figure docs/figures/atlas/bounds_unseen.png
 # the uniformity part's swings with the period: redrawn from benchmarks/data/swings.csv (to run the
 # scan again, about a minute: python benchmarks/swings.py --check 110,128,150)
 python benchmarks/swings.py --plot-only

@@ -15,7 +15,9 @@
   ``[rho0/rho_max - 1, rho_max/rho0 - 1]`` (an edited cause column x100, or 1e300, lies outside);
   at least :data:`MIN_POINTS` usable points per powder; the criterion a JSON table whose
   ``p_m0_star`` gives every powder a finite positive amplitude and whose calibration of the spread
-  (``interpolation.interval``, where given) has a finite positive factor and a level in (0, 1).
+  (``interpolation.interval``, where given) has a finite positive factor and a level in (0, 1),
+  and whose envelopes (``envelopes``, where given) name two or three groups and their directions
+  per cause.
 
 :mod:`lumped.validity` builds its interpolation on what :func:`read` returns and answers
 ``in_domain`` false with the reason where it raises.
@@ -219,7 +221,28 @@ def _criterion(path, raw, powders):
         if not (_number(f) and _number(q) and f > 0 and 0 < q < 1):
             raise AtlasDamaged(f"'{path}': the calibration of the validity's spread (interpolation.interval) "
                                f"must have a finite positive factor and a level in (0, 1) (got {interval!r})")
+    envelopes = crit.get("envelopes")
+    if envelopes is not None:
+        _envelopes(path, envelopes)
     return crit
+
+
+def _envelopes(path, envelopes):
+    """The criterion's ``envelopes`` (where given): per cause None or two or three distinct groups
+    of :data:`lumped.groups.GROUPS` with a direction +1 or -1 each."""
+    from .groups import GROUPS
+
+    if not isinstance(envelopes, dict):
+        raise AtlasDamaged(f"'{path}': envelopes must be a table of the causes (got {envelopes!r})")
+    for cause, e in envelopes.items():
+        if e is None:
+            continue
+        gs, ds = (e.get("groups"), e.get("directions")) if isinstance(e, dict) else (None, None)
+        if not (cause in CAUSES and isinstance(gs, list) and isinstance(ds, list) and len(gs) == len(ds)
+                and len(gs) in (2, 3) and len(set(map(str, gs))) == len(gs) and all(g in GROUPS for g in gs)
+                and all(_number(d) and abs(d) == 1 for d in ds)):
+            raise AtlasDamaged(f"'{path}': the envelope of '{cause}' must name a cause and two or three "
+                               f"groups of {', '.join(GROUPS)} with a direction +1 or -1 each (got {e!r})")
 
 
 def _number(x):

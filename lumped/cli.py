@@ -53,7 +53,18 @@ def validity_line(v):
                 f"to {100 * v.spread:.2f} %)")
     return (f"  validity      the field model is expected {100 * v.expected_rel_error:+.2f} % "
             f"+- {100 * v.spread:.2f} % off this density ({100 * v.spread_level:.0f} % interval; {parts}; "
-            f"from the validity atlas" + ("" if v.resolved else "; the atlas is not resolved here") + ")")
+            f"from the validity atlas" + ("" if v.resolved else "; the atlas is not resolved here") + ")"
+            + bounds_line(v))
+
+
+def bounds_line(v):
+    """The validity's bound per cause as a second line ("" where it has none)."""
+    bounds = v.bound_by_cause or {}
+    if not any(b is not None for b in bounds.values()):
+        return ""
+    text = ", ".join(f"{c} {'unbounded' if b is None else f'<= {100 * b:.2g} %'}" for c, b in bounds.items())
+    return (f"\n  bounds        {text} (the largest the atlas measured where each cause's governing "
+            f"groups are as favourable)")
 
 
 def _many_runs():

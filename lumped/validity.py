@@ -31,6 +31,7 @@ from base.compiled import interpreted, numba_loaded
 
 from . import atlas_data
 from .atlas_data import AtlasDamaged, finite_or_none
+from .envelope import envelope
 from .groups import GROUPS, features, groups
 from .nearest import spread, weighted_nearest
 
@@ -66,7 +67,11 @@ class Validity:
     ``resolved``: whether the atlas resolves itself where the scene lies (each of the points the
     estimate weighs predicted by its own neighbours within :data:`RESOLVED`, 0.3 %; where not, the
     basis says so and the estimate may be off by per cents even inside the domain; None outside);
-    ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
+    ``bound_by_cause``: per cause the largest magnitude of its part to expect here, from its
+    governing groups (:mod:`lumped.envelope`: the largest the atlas measured at points at least as
+    favourable in both; exceeded at some 5 % of points the atlas never saw; None where the atlas has
+    no envelope or no point as favourable, and outside); ``in_domain``; ``basis``: what the numbers
+    rest on, or why the scene lies outside."""
 
     expected_rel_error: float | None
     by_cause: dict
@@ -75,11 +80,14 @@ class Validity:
     spread: float | None = None
     spread_level: float | None = None
     resolved: bool | None = None
+    bound_by_cause: dict | None = None
 
     def to_dict(self):
+        bounds = self.bound_by_cause if self.bound_by_cause is not None else dict.fromkeys(self.by_cause)
         return {"expected_rel_error": self.expected_rel_error, "spread": self.spread,
                 "spread_level": self.spread_level, "resolved": self.resolved,
-                "by_cause": dict(self.by_cause), "in_domain": self.in_domain, "basis": self.basis}
+                "by_cause": dict(self.by_cause), "bound_by_cause": dict(bounds), "in_domain": self.in_domain,
+                "basis": self.basis}
 
 
 @dataclass(frozen=True)
@@ -88,7 +96,8 @@ class Atlas:
     (:func:`lumped.groups.features`, standardized over the atlas), the three measured parts
     (rows in the order of :data:`CAUSES`), the largest nearest-neighbour distance and the
     coordinates' range (a 5 % margin); the criterion; the powders the atlas was run with; the
-    provenance."""
+    provenance; per cause its envelope (:mod:`lumped.envelope`, in the groups the criterion names
+    for it, over the points of every powder: the groups are dimensionless)."""
 
     points: dict  # powder -> (n, len(GROUPS)) standardized coordinates
     values: dict  # powder -> (3, n) measured parts
@@ -104,6 +113,7 @@ class Atlas:
     loo: dict = None  # powder -> (n,) |leave-one-out estimate - measured| of each point's total
     spread_factor: float = 1.0  # the criterion's interpolation.interval.factor (1: none)
     spread_level: float | None = None  # its coverage (None: not calibrated)
+    envelopes: dict = None  # cause -> lumped.envelope.Envelope over all powders' points (or None)
 
     def describe(self):
         return self.description
@@ -233,7 +243,20 @@ def build(prov, rows, crit):
     if not (math.isfinite(factor) and factor > 0):
         raise ValueError(f"the criterion's interval factor is {factor!r}")
     return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, loo, factor,
-                 None if level is None else float(level))
+                 None if level is None else float(level), _envelopes(crit, feats, vals))
+
+
+def _envelopes(crit, feats, vals):
+    """Per cause the :class:`lumped.envelope.Envelope` the criterion names (``envelopes``), over the
+    points of every powder (None for a cause without one)."""
+    F = np.vstack(list(feats.values()))
+    V = np.hstack(list(vals.values()))
+    out = {}
+    for j, c in enumerate(CAUSES):
+        e = (crit.get("envelopes") or {}).get(c)
+        cols = None if e is None else [GROUPS.index(g) for g in e["groups"]]
+        out[c] = None if e is None else envelope(e["groups"], e["directions"], F[:, cols], V[j], reduced=True)
+    return out
 
 
 def leave_one_out(d, V):
@@ -325,7 +348,11 @@ def _validity(scene, p_m, T, atlas, ended_by):
         basis += (f" Not resolved here: the atlas points the estimate weighs are predicted by their own "
                   f"neighbours only to within {100 * loo.max():.2g} % (leave-one-out; resolved: "
                   f"{100 * RESOLVED:g} %), so the estimate may be off by per cents.")
-    return Validity(total, by_cause, True, basis, width, atlas.spread_level, resolved)
+    bound = {}
+    for c, env in (atlas.envelopes or dict.fromkeys(CAUSES)).items():
+        one_pulse = c == "recompaction" and pu.cycles == 1
+        bound[c] = 0.0 if one_pulse else None if env is None else env.at([f[g] for g in env.groups])
+    return Validity(total, by_cause, True, basis, width, atlas.spread_level, resolved, bound)
 
 
 def _group(feats, name):

@@ -194,6 +194,8 @@ def main(args):
     maps = ap.plot_maps(ap.store_source(store_path, amplitudes, {c.key for c in cases}), powders, directory,
                         panels, ap.marks_of(rows, powders, amplitudes))
     extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
+    if crit is not None and crit.get("envelopes"):
+        extra.append(ap.plot_bounds(ap.held_out_bounds(panel_rows, crit), crit, directory))
     if args.figures:
         from . import paper_points
 
@@ -227,8 +229,9 @@ def report_only(args):
     (:func:`lumped.atlas_data.read`: checksums, schema, ranges; damaged data are exit 2 naming what
     is damaged) and drawn into ``--out``: per powder and panel the maps of :func:`plots.plot_maps`
     (each cause with its 1 % and 5 % contours, the FE porosity spread, the dominant cause; the
-    atlas's held-out points and the held-out scenes off the grid marked), and the collapse of each
-    cause on its groups (:func:`plots.plot_collapse`)."""
+    atlas's held-out points and the held-out scenes off the grid marked), the collapse of each
+    cause on its groups (:func:`plots.plot_collapse`) and each cause's bound against the measured
+    part on the held-out quarter (:func:`plots.plot_bounds`)."""
     from lumped.atlas_data import read
 
     from . import heldout
@@ -255,6 +258,8 @@ def report_only(args):
     panel_rows = [r for r in rows if any(not n.startswith("fig") for n in r["panels"].split(";"))]
     if crit.get("causes") and panel_rows:
         files.append(ap.plot_collapse(panel_rows, crit, directory))
+    if crit.get("envelopes") and panel_rows:
+        files.append(ap.plot_bounds(ap.held_out_bounds(panel_rows, crit), crit, directory))
     summary = {"points": len(rows), "files": files, "data_dir": str(args.data_dir), "out": str(directory)}
     if args.json:
         print(dumps(summary))

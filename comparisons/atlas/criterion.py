@@ -136,7 +136,97 @@ def fit(rows, p_m0_star):
                        "misclassified_test": float(np.mean(pred[test] != truth[test])),
                        "trusted_test": int(np.sum(~truth[test])),
                        "false_trust_test": int(np.sum(~pred[test] & truth[test]))}
+    out["envelopes"] = envelopes(rows, p_m0_star)
     return out
+
+
+#: The share of points an envelope may leave above their bound, cross-validated on the training
+#: points when its groups are chosen: half the share allowed on points the atlas never saw (10 %,
+#: the issue's mark), for at 10 % the scenes off the grid exceeded it (13 % and 14 % above their
+#: uniformity and recompaction bounds; docs/results.md, "A bound per cause").
+ENVELOPE_LEVEL = 0.05
+#: The magnitudes at which an envelope's region is summarised (its widest corner, :func:`corner`).
+ENVELOPE_LEVELS = (0.01, 0.02, 0.05)
+
+
+#: The bound at which an envelope's tightness (:func:`envelopes`) counts a point without a bound
+#: (100 %) and the least bound it counts (0.01 %: below, all are equally tight).
+UNBOUNDED, TIGHTEST = 1.0, 1e-4
+
+
+def _measured(env_of, X, v, where_fit, where_test, cols, dirs):
+    """The envelope of the ``where_fit`` points in the groups ``cols`` and ``dirs`` measured on
+    the ``where_test`` points: ``(above, unbounded, certified, tightness)``: the shares above their
+    bound (of the bounded ones), without a bound, bounded within :data:`THRESHOLD`, and the mean
+    ``log10`` of the bound (:data:`UNBOUNDED`, :data:`TIGHTEST`)."""
+    env = env_of(cols, dirs, X[where_fit][:, cols], v[where_fit])
+    b = env.at_each(X[where_test][:, cols])
+    has = ~np.isnan(b)
+    above = float(np.mean(v[where_test][has] > b[has])) if has.any() else math.nan
+    tight = float(np.mean(np.log10(np.clip(np.where(has, b, UNBOUNDED), TIGHTEST, None))))
+    return above, float(np.mean(~has)), float(np.mean(has & (b <= THRESHOLD))), tight
+
+
+def envelopes(rows, p_m0_star, level=ENVELOPE_LEVEL):
+    """Per cause the envelope (:mod:`lumped.envelope`) that bounds its magnitude: of every pair and
+    triple of groups and every choice of their directions, the tightest (the least mean ``log10``
+    of the bound, in a cross-validation over the training points, the folds of :func:`fold_of`)
+    among those whose cross-validated share of points above their bound is at most ``level``;
+    then measured on the held-out points (an envelope of the training points): the share above
+    their bound, without one, and its 1 % classification (certified within 1 % against measured
+    within 1 %: misclassified, and trusted wrongly). JSON-able dict."""
+    from lumped.envelope import envelope
+
+    names = list(GROUPS)
+    X = np.array([[features(row_groups(r, p_m0_star))[k] for k in names] for r in rows])
+    test = np.array([held_out(r) for r in rows])
+    fold = np.array([fold_of(r) for r in rows])
+    finite_cols = [i for i in range(len(names)) if np.all(np.isfinite(X[:, i]))]
+    out = {}
+
+    def env_of(cols, dirs, P, m):
+        return envelope([names[i] for i in cols], dirs, P, m)
+
+    for c in CAUSES:
+        v = np.array([abs(float(r[f"rel_diff_{c}"])) for r in rows])
+        best = None
+        for cols in (list(p) for n in (2, 3) for p in itertools.combinations(finite_cols, n)):
+            for dirs in itertools.product((1.0, -1.0), repeat=len(cols)):
+                cv = np.array([_measured(env_of, X, v, ~test & (fold != f), ~test & (fold == f), cols, dirs)
+                               for f in range(FOLDS)])
+                above, tight = float(np.nanmean(cv[:, 0])), float(cv[:, 3].mean())
+                if above <= level and (best is None or (tight, above) < (best[0], best[1])):
+                    best = (tight, above, float(cv[:, 2].mean()), cols, dirs)
+        if best is None:
+            out[c] = None
+            continue
+        tight, above, certified, cols, dirs = best
+        t_above, t_unbounded, t_certified, _ = _measured(env_of, X, v, ~test, test, cols, dirs)
+        b = env_of(cols, dirs, X[~test][:, cols], v[~test]).at_each(X[test][:, cols])
+        said, truth = b <= THRESHOLD, v[test] <= THRESHOLD  # nan (no bound): not certified
+        full = env_of(cols, dirs, X[:, cols], v)
+        out[c] = {"groups": [names[i] for i in cols], "directions": list(dirs), "level": level,
+                  "cv_above": above, "cv_certified": certified, "cv_mean_log10_bound": tight,
+                  "test_above": t_above, "test_unbounded": t_unbounded, "test_certified": t_certified,
+                  "test_misclassified": float(np.mean(said != truth)),
+                  "test_false_trust": int(np.sum(said & ~truth)), "test_points": int(test.sum()),
+                  "corners": {f"{x:g}": corner(full, X[:, cols], x) for x in ENVELOPE_LEVELS}}
+    return out
+
+
+def corner(env, P, x):
+    """The widest corner of an envelope's region within ``x``: of the points ``P`` (coordinates in
+    its groups) whose bound is at most ``x``, the one whose favourable corner (every point at least
+    as favourable in each group) holds the most points; ``{"at": its coordinates, "points": how
+    many}``, or None where no point is bounded within ``x``."""
+    b = env.at_each(P)
+    d = np.asarray(env.directions)
+    inside = [i for i in np.flatnonzero(b <= x)]
+    if not inside:
+        return None
+    counts = [int(np.all(P * d >= P[i] * d, axis=1).sum()) for i in inside]
+    k = int(np.argmax(counts))
+    return {"at": P[inside[k]].tolist(), "points": counts[k]}
 
 
 def interpolation(rows, prov, crit):

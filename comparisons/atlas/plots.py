@@ -246,3 +246,70 @@ def plot_collapse(rows, crit, directory):
 
 def coord_name(g):
     return f"log10(1 + {g})" if g in ("shell_transit", "mass_ratio") else f"log10({g})"
+
+
+def held_out_bounds(rows, crit):
+    """Per cause ``(bound, measured)`` arrays of the atlas's held-out quarter under the envelope
+    of its other three quarters (:func:`comparisons.atlas.criterion.envelopes`; nan: no bound)."""
+    from lumped.envelope import envelope
+
+    from .criterion import held_out
+
+    test = np.array([held_out(r) for r in rows])
+    feats = [features(row_groups(r, crit["p_m0_star"])) for r in rows]
+    out = {}
+    for c in CAUSES:
+        e = (crit.get("envelopes") or {}).get(c)
+        if e is None:
+            continue
+        P = np.array([[f[g] for g in e["groups"]] for f in feats])
+        v = np.array([abs(float(r[f"rel_diff_{c}"])) for r in rows])
+        env = envelope(e["groups"], e["directions"], P[~test], v[~test])
+        out[c] = (env.at_each(P[test]), v[test])
+    return out
+
+
+def plot_bounds(pairs, crit, directory, unseen=None, name="atlas_bounds.png"):
+    """Per cause the measured magnitude of its part against its bound (:mod:`lumped.envelope`) at
+    points the envelope did not see: ``pairs`` (:func:`held_out_bounds`, the atlas's held-out
+    quarter) and ``unseen`` (the same shape, e.g. the scenes off the grid); above the diagonal: a
+    point above its bound (the share in the title)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sets = [("atlas held-out quarter", pairs, "C0", "o")]
+    if unseen:
+        sets.append(("off the grid", unseen, "C3", "s"))
+    fig, axs = plt.subplots(1, len(CAUSES), figsize=(15, 4.8))
+    for ax, c in zip(axs, CAUSES, strict=True):
+        e = (crit.get("envelopes") or {}).get(c)
+        gs = ", ".join(f"{g} {'up' if d > 0 else 'down'}"
+                       for g, d in zip(e["groups"], e["directions"], strict=True)) if e else "none"
+        title = [f"{c}: bound in {gs}"]
+        for label, data, colour, marker in sets:
+            if c not in data:
+                continue
+            b, v = data[c]
+            has = ~np.isnan(b)
+            above = float(np.mean(v[has] > b[has])) if has.any() else math.nan
+            ax.scatter(np.maximum(b[has], 1e-5), np.maximum(v[has], 1e-5), s=12, color=colour, marker=marker,
+                       alpha=0.6, label=f"{label}: {100 * above:.1f} % above, {int((~has).sum())} unbounded")
+            title.append(f"{label} {100 * above:.1f} % above")
+        ax.plot([1e-5, 1.0], [1e-5, 1.0], color="k", lw=1)
+        ax.axhline(THRESHOLD, color="0.5", ls="--", lw=0.8)
+        ax.axvline(THRESHOLD, color="0.5", ls="--", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(1e-4, 0.5)
+        ax.set_ylim(1e-5, 0.5)
+        ax.set_xlabel(f"bound on |{c} part|")
+        ax.set_ylabel(f"measured |{c} part|")
+        ax.set_title("\n".join(title[:1]), fontsize=8)
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(alpha=0.3)
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.12, top=0.9, wspace=0.28)
+    outputs.save_figure(fig, Path(directory) / name, dpi=100)
+    plt.close(fig)
+    return name

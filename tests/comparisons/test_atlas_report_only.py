@@ -46,7 +46,7 @@ def test_report_only_draws_the_maps_and_the_collapse_from_the_data(tmp_path, cap
     # it too (left out)
     assert s["points"] == sum(r["powder"] == "AM" for r in keep) == (
         len(study.PERIODS_US) * 8 - len(study.panel_periods(study.PANELS[2][0])))
-    assert s["files"] == ["atlas_0_AM.png", "atlas_collapse.png"]
+    assert s["files"] == ["atlas_0_AM.png", "atlas_collapse.png", "atlas_bounds.png"]
     for f in s["files"]:
         assert (out / f).stat().st_size > 20_000
     assert not (out / "store.sqlite").exists()  # nothing ran

@@ -49,6 +49,13 @@ def _crit(d, text):
     (d / "criterion.json").write_text(text)
 
 
+def _envelope(d, **edit):
+    """The criterion with the uniformity envelope's entries edited."""
+    crit = json.loads((d / "criterion.json").read_text())
+    crit["envelopes"]["uniformity"].update(edit)
+    return json.dumps(crit)
+
+
 def _scale(x, k):
     try:
         return repr(float(x) * k)
@@ -74,6 +81,9 @@ DAMAGE = {
     "criterion {}": lambda d: _crit(d, "{}"),
     "criterion p_m0_star 0": lambda d: _crit(d, json.dumps({**json.loads((d / "criterion.json").read_text()),
                                                             "p_m0_star": {"AM": 0.0, "alpha-AM": 2e9}})),
+    "criterion envelope, an unknown group": lambda d: _crit(d, _envelope(
+        d, groups=["period", "period_elastic", "amplitude"])),
+    "criterion envelope direction 0": lambda d: _crit(d, _envelope(d, directions=[1.0, 0.0, -1.0])),
     "criterion empty": lambda d: _crit(d, ""),
     "criterion missing": lambda d: (d / "criterion.json").unlink(),
 }

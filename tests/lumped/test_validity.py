@@ -33,7 +33,11 @@ def test_run_json_has_validity_for_a_built_in_powder():
     out = lumped_json("run", "scenes/default.toml")
     v = out["validity"]
     assert list(v) == ["expected_rel_error", "spread", "spread_level", "resolved", "by_cause",
-                       "in_domain", "basis"]
+                       "bound_by_cause", "in_domain", "basis"]
+    # a bound per cause (test_validity_bounds.py): the default scene's parts are a few tenths of a per
+    # cent, their bounds per cents at most (3.3, 0.30, 2.7 %)
+    assert list(v["bound_by_cause"]) == list(v["by_cause"])
+    assert all(0 < b < 0.05 for b in v["bound_by_cause"].values())
     assert v["spread_level"] == 0.9 and v["spread"] > 0  # a 90 % interval (test_validity_interval.py)
     assert list(v["by_cause"]) == ["uniformity", "elastic", "recompaction"]
     assert v["in_domain"] is True and "atlas" in v["basis"]
@@ -58,6 +62,7 @@ def test_run_json_outside_the_atlas_says_why(sets, why):
     assert v["in_domain"] is False and why in v["basis"]
     assert v["expected_rel_error"] is None and all(x is None for x in v["by_cause"].values())
     assert v["spread"] is None and v["spread_level"] is None and v["resolved"] is None
+    assert all(x is None for x in v["bound_by_cause"].values())
 
 
 def test_validity_is_the_atlas_at_its_own_points_and_solve_carries_it():
