@@ -69,9 +69,9 @@ class Validity:
     basis says so and the estimate may be off by per cents even inside the domain; None outside);
     ``bound_by_cause``: per cause the largest magnitude of its part to expect here, from its
     governing groups (:mod:`lumped.envelope`: the largest the atlas measured at points at least as
-    favourable in both; exceeded at some 5 % of points the atlas never saw; None where the atlas has
-    no envelope or no point as favourable, and outside); ``in_domain``; ``basis``: what the numbers
-    rest on, or why the scene lies outside."""
+    favourable in each of them; exceeded at 3-5 % of the points the atlas never saw; 0 for the
+    recompaction of one pulse; None where the atlas has no envelope or no point as favourable, and
+    outside); ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
 
     expected_rel_error: float | None
     by_cause: dict
@@ -322,9 +322,9 @@ def _validity(scene, p_m, T, atlas, ended_by):
         where = "outside the atlas's range" if off.any() else "too far from the atlas's points"
         return outside(f"the scene's groups lie {where}: "
                        + ", ".join(f"{x} = {_group(f, x):.3g}" for x in gs))
-    by_cause = {}
+    by_cause, none = {}, {c: c == "recompaction" and pu.cycles == 1 for c in CAUSES}  # one pulse: none
     for j, c in enumerate(CAUSES):
-        by_cause[c] = 0.0 if c == "recompaction" and pu.cycles == 1 else float(est[j])  # one pulse: none
+        by_cause[c] = 0.0 if none[c] else float(est[j])
     basis = f"interpolated in {atlas.describe()} in the groups {', '.join(GROUPS)} (lumped.groups)"
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
               ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."
@@ -350,8 +350,7 @@ def _validity(scene, p_m, T, atlas, ended_by):
                   f"{100 * RESOLVED:g} %), so the estimate may be off by per cents.")
     bound = {}
     for c, env in (atlas.envelopes or dict.fromkeys(CAUSES)).items():
-        one_pulse = c == "recompaction" and pu.cycles == 1
-        bound[c] = 0.0 if one_pulse else None if env is None else env.at([f[g] for g in env.groups])
+        bound[c] = 0.0 if none[c] else None if env is None else env.at([f[g] for g in env.groups])
     return Validity(total, by_cause, True, basis, width, atlas.spread_level, resolved, bound)
 
 
