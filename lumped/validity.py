@@ -216,8 +216,7 @@ def build(prov, rows, crit):
     powders = {name: powder_from_dict(d) for name, d in prov["powders"].items()}
     feats, vals = {}, {}
     for name, pw in powders.items():
-        mine = [r for r in rows if r["powder"] == name and r["status"] == "ok"
-                and all(finite_or_none(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
+        mine = usable(rows, name)
         feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
                                                         pw, float(r["p_m"]), float(r["T"]),
                                                         crit["p_m0_star"][name]))) for r in mine])
@@ -257,6 +256,12 @@ def _envelopes(crit, feats, vals):
         cols = None if e is None else [GROUPS.index(g) for g in e["groups"]]
         out[c] = None if e is None else envelope(e["groups"], e["directions"], F[:, cols], V[j], reduced=True)
     return out
+
+
+def usable(rows, powder):
+    """The rows of ``powder`` the atlas is built on (status ok, the three parts finite), in order."""
+    return [r for r in rows if r["powder"] == powder and r["status"] == "ok"
+            and all(finite_or_none(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
 
 
 def leave_one_out(d, V):

@@ -97,6 +97,10 @@ def _options(p, writes, default_out, grid_options):
                    help="(the atlas) run nothing: draw the maps (each cause with its 1 %% and 5 %% contours, "
                         "the dominant cause, the held-out points marked) and the collapse from the shipped "
                         "data in --data-dir (checked against its checksums) into --out")
+    p.add_argument("--refine", action="store_true",
+                   help="(the atlas) then add the centre of every grid cell a corner of which its "
+                        "neighbours do not predict within 0.3 %% (leave-one-out): where the atlas does not "
+                        "resolve itself")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
@@ -145,6 +149,8 @@ def main(args):
         grid(args)  # the grid options are refused with it as with --atlas
         return report_only(args)
     periods, rods, shells, fractions = grid(args)
+    if args.refine and not args.atlas:
+        raise BadInput("--refine refines the atlas's own grid: give --atlas too (or: atlas --refine)")
     powders = _powders(args, POWDERS)
     out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
     check_outputs(args, out)  # the cheap checks first: the outputs, before the points are computed
@@ -165,13 +171,17 @@ def main(args):
     sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
                            args.allow_mixed_versions)
     rows = at.table(pts, stored, amplitudes)
+    refined = _refine(args, rows, powders, amplitudes, store_path, progress) if args.refine else None
+    if refined is not None:
+        rows += refined["rows"]
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods,
                           panel_periods_us={n: at.panel_periods(n) for n, *_ in at.PANELS} if args.atlas
                           else None, shells=shells, fractions=fractions,
                           fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
-                          sweep=sweep.lines())
+                          sweep=sweep.lines(), refined=None if refined is None else {
+                              k: refined[k] for k in ("points", "threshold", "sweep")})
     cols = list(at.COORDS)
     for r in rows:
         cols += [k for k in r if k not in cols]
@@ -224,6 +234,24 @@ HELD_OUT_SCENES = 120
 MAP_DPI = 80
 
 
+def _refine(args, rows, powders, amplitudes, store_path, progress):
+    """``--refine``: the centres of the cells the atlas does not resolve (:mod:`.refine`), run into
+    the same store; ``{"rows", "points", "threshold", "sweep"}``."""
+    from lumped.powders import POWDERS
+
+    from . import refine
+
+    base = {"R0": at.R0, "powders": {p: POWDERS[p].to_dict() for p in powders}}
+    loo = refine.loo_by_point(base, at.ok_rows(rows), {"p_m0_star": amplitudes})
+    fine = refine.cell_centres(powders, loo)
+    cases = at.cases(fine, amplitudes, args.elements)
+    at.check_cost(cases, args.max_element_steps)
+    sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
+                           args.allow_mixed_versions, name="atlas-refined")
+    return {"rows": at.table(fine, stored, amplitudes), "points": len(fine), "threshold": refine.RESOLVED,
+            "sweep": sweep.lines()}
+
+
 def report_only(args):
     """``atlas --report-only``: nothing runs; the shipped data in ``--data-dir`` are read and checked
     (:func:`lumped.atlas_data.read`: checksums, schema, ranges; damaged data are exit 2 naming what
@@ -236,7 +264,8 @@ def report_only(args):
 
     from . import heldout
 
-    given = [o for o, v in (("--store", args.store), ("--figures", args.figures)) if v]
+    given = [o for o, v in (("--store", args.store), ("--figures", args.figures), ("--refine", args.refine))
+             if v]
     if given:
         raise BadInput(f"--report-only runs nothing: drop {', '.join(given)}")
     out = args.out if args.out is not None else "out/atlas"

@@ -215,14 +215,16 @@ def cases(pts, amplitudes, elements=ELEMENTS_POWDER):
     return out
 
 
-def run(case_list, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False):
-    """Run the cases on the sweep runner (resumable store); returns (SweepReport, stored row per case)."""
+def run(case_list, store_path, workers=None, scheduler=None, progress=True, allow_mixed_versions=False,
+        name="atlas"):
+    """Run the cases on the sweep runner (resumable store) as the sweep ``name``; returns
+    (SweepReport, stored row per case)."""
     from ..sweeps.caselist import CaseList
     from ..sweeps.runner import run_sweep
     from ..sweeps.store import Store
 
     with Store(store_path) as st:
-        report = run_sweep(CaseList("atlas", tuple(case_list)), st, POINT, workers=workers,
+        report = run_sweep(CaseList(name, tuple(case_list)), st, POINT, workers=workers,
                            scheduler=scheduler, progress=progress, allow_mixed_versions=allow_mixed_versions)
         rows = {(r["case_key"], r["scene_hash"]): r for r in st.rows(POINT)}
     return report, [rows.get((c.key, c.scene_hash)) for c in case_list]

@@ -1,0 +1,58 @@
+"""``atlas --refine``: the centre of every cell of a panel's grid with a corner the atlas does not
+resolve (its leave-one-out miss beyond lumped.validity.RESOLVED) becomes a point; a resolved cell,
+or one with a failed corner, stays as it is."""
+import math
+
+from comparisons.atlas import refine
+from comparisons.atlas import study as at
+from helpers import call
+from lumped.atlas_data import read
+from lumped.validity import RESOLVED
+
+
+def _grid_loo(miss=0.0):
+    """A leave-one-out miss of ``miss`` at every grid point of every panel (AM)."""
+    axes = {"r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS}
+    out = {}
+    for name, ykey, fixed in at.PANELS:
+        for T in at.panel_periods(name):
+            for y in axes[ykey]:
+                pt = {**fixed, ykey: y}
+                out[refine._key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])] = miss
+    return out
+
+
+def test_a_resolved_atlas_is_not_refined():
+    assert refine.cell_centres(["AM"], _grid_loo(0.5 * RESOLVED)) == []
+
+
+def test_an_unresolved_corner_refines_the_cells_around_it():
+    loo = _grid_loo(0.0)
+    name, ykey, fixed = at.PANELS[2]  # (T, R_c0/R0), rod 0.1
+    Ts, y = at.panel_periods(name), at.SHELLS
+    # a shell of 1.5: a point of this panel only (1.1 is also on the rod and amplitude panels)
+    corner = refine._key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"])
+    loo[corner] = 2 * RESOLVED
+    got = refine.cell_centres(["AM"], loo)
+    # the four cells the point is a corner of: centres at the geometric mean of the periods and the
+    # mean of the shells
+    want = {(float(f"{math.sqrt(a * b):.6g}"), 0.5 * (c + d)) for a, b in ((Ts[2], Ts[3]), (Ts[3], Ts[4]))
+            for c, d in ((y[3], y[4]), (y[4], y[5]))}
+    assert {(p[1], p[3]) for p in got} == want
+    assert all(p[0] == "AM" and p[2] == fixed["r_m_R0"] and p[4] == fixed["fraction"]
+               and p[5] == ("refined " + name,) for p in got)
+    del loo[refine._key("AM", Ts[4], fixed["r_m_R0"], y[5], fixed["fraction"])]  # a failed point
+    assert len(refine.cell_centres(["AM"], loo)) == 3
+
+
+def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
+    d = read(at.__file__.rsplit("/", 3)[0] + "/lumped/data")
+    loo = refine.loo_by_point(d.provenance, d.rows, d.criterion)
+    assert len(loo) == len(d.rows)
+    resolved = sum(m <= RESOLVED for m in loo.values())
+    assert 0 < resolved < len(loo)  # the atlas resolves itself in places, not everywhere
+
+
+def test_refine_needs_the_atlas(tmp_path, capsys):
+    code, _, err = call(capsys, ["comparisons", "uniformity", "--refine", "--out", str(tmp_path / "o")])
+    assert code == 2 and err.startswith("error: ") and "--refine refines the atlas's own grid" in err, err
