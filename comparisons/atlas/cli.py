@@ -33,6 +33,9 @@ from . import plots as ap
 from . import report as ar
 from . import study as at
 
+#: ``--refine``: rounds of refinement (each a level deeper; a second round on the shipped atlas
+#: would add 4422 points to its 3519, more than the validity's build holds in memory today).
+REFINE = Number("--refine", 0, 3, integer=True)
 MAP_PERIODS_US = (5.0, 15.0, 50.0, 150.0)
 MAP_RODS = (0.0, 0.3, 0.6, 0.9)
 MAP_SHELLS = (1.0, 1.1, 1.5, 3.0)
@@ -97,10 +100,10 @@ def _options(p, writes, default_out, grid_options):
                    help="(the atlas) run nothing: draw the maps (each cause with its 1 %% and 5 %% contours, "
                         "the dominant cause, the held-out points marked) and the collapse from the shipped "
                         "data in --data-dir (checked against its checksums) into --out")
-    p.add_argument("--refine", action="store_true",
-                   help="(the atlas) then add the centre of every grid cell a corner of which its "
-                        "neighbours do not predict within 0.3 %% (leave-one-out): where the atlas does not "
-                        "resolve itself")
+    p.add_argument("--refine", type=REFINE.arg, default=0, metavar="ROUNDS",
+                   help="(the atlas) then, ROUNDS times, add the centre of every cell a corner of which its "
+                        "neighbours do not predict within 0.3 %% (leave-one-out), a level deeper each round: "
+                        "where the atlas does not resolve itself (default 0; the shipped atlas: 1)")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
@@ -181,7 +184,7 @@ def main(args):
                           fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
                           sweep=sweep.lines(), refined=None if refined is None else {
-                              k: refined[k] for k in ("points", "threshold", "sweep")})
+                              k: refined[k] for k in ("rounds", "points", "threshold", "sweep")})
     cols = list(at.COORDS)
     for r in rows:
         cols += [k for k in r if k not in cols]
@@ -235,21 +238,26 @@ MAP_DPI = 80
 
 
 def _refine(args, rows, powders, amplitudes, store_path, progress):
-    """``--refine``: the centres of the cells the atlas does not resolve (:mod:`.refine`), run into
-    the same store; ``{"rows", "points", "threshold", "sweep"}``."""
+    """``--refine ROUNDS``: each round, the centres of the cells the atlas so far does not resolve
+    (:mod:`.refine`), run into the same store; ``{"rows", "points", "rounds", "threshold", "sweep"}``."""
     from lumped.powders import POWDERS
 
     from . import refine
 
     base = {"R0": at.R0, "powders": {p: POWDERS[p].to_dict() for p in powders}}
-    loo = refine.loo_by_point(base, at.ok_rows(rows), {"p_m0_star": amplitudes})
-    fine = refine.cell_centres(powders, loo)
-    cases = at.cases(fine, amplitudes, args.elements)
-    at.check_cost(cases, args.max_element_steps)
-    sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
-                           args.allow_mixed_versions, name="atlas-refined")
-    return {"rows": at.table(fine, stored, amplitudes), "points": len(fine), "threshold": refine.RESOLVED,
-            "sweep": sweep.lines()}
+    new_rows, points, lines = [], [], []
+    for k in range(args.refine):
+        loo = refine.loo_by_point(base, at.ok_rows(rows + new_rows), {"p_m0_star": amplitudes})
+        fine = refine.cell_centres(powders, loo)
+        cases = at.cases(fine, amplitudes, args.elements)
+        at.check_cost(cases, args.max_element_steps)
+        sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
+                               args.allow_mixed_versions, name=f"atlas-refined-{k + 1}")
+        new_rows += at.table(fine, stored, amplitudes)
+        points.append(len(fine))
+        lines += sweep.lines()
+    return {"rows": new_rows, "points": points, "rounds": args.refine, "threshold": refine.RESOLVED,
+            "sweep": lines}
 
 
 def report_only(args):

@@ -37,27 +37,46 @@ def loo_by_point(prov, rows, crit):
     return out
 
 
+def _centre(T0, T1, y0, y1):
+    """A cell's centre: the geometric mean of its periods (rounded to 6 digits, so that the rounds
+    find it again), the mean of its values."""
+    return float(f"{math.sqrt(T0 * T1):.6g}"), 0.5 * (y0 + y1)
+
+
 def cell_centres(powders, loo, threshold=RESOLVED):
-    """The atlas's refined points: ``[(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, (name,))]``, the
-    centre of every cell with a corner whose leave-one-out miss ``loo`` (:func:`loo_by_point`)
-    exceeds ``threshold``; a cell with a corner the atlas lacks (a failed point) is left as it is."""
+    """The atlas's next refined points: ``[(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, (name,))]``.
+
+    A cell of a panel's grid (between neighbouring periods and values) whose centre the atlas lacks
+    gets its centre where a corner's leave-one-out miss ``loo`` (:func:`loo_by_point`) exceeds
+    ``threshold``. A cell whose centre the atlas holds (refined before) is split into its four
+    quadrants, each between a corner and the centre, and each quadrant is treated so in turn, its
+    known points the corner and the centre: so every round refines one level deeper where the
+    atlas still does not resolve itself. A cell with a point the atlas lacks (a failed point) is
+    left as it is."""
     axes = {"r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS}
     out = []
     for p in powders:
         for name, ykey, fixed in at.PANELS:
             Ts, ys = at.panel_periods(name), axes[ykey]
 
-            def miss(T, y, p=p, fixed=fixed, ykey=ykey):
+            def key(T, y, p=p, fixed=fixed, ykey=ykey):
                 pt = {**fixed, ykey: y}
-                return loo.get(_key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"]))
+                return _key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])
+
+            def walk(T0, T1, y0, y1, known, p=p, fixed=fixed, ykey=ykey, name=name):
+                Tc, yc = _centre(T0, T1, y0, y1)
+                if key(Tc, yc) in loo:  # refined before: one level deeper, in each quadrant
+                    for Tk, yk in ((T0, y0), (T0, y1), (T1, y0), (T1, y1)):
+                        walk(min(Tk, Tc), max(Tk, Tc), min(yk, yc), max(yk, yc), [(Tk, yk), (Tc, yc)])
+                    return
+                misses = [loo.get(key(T, y)) for T, y in known]
+                if any(m is None for m in misses) or max(misses) <= threshold:
+                    return
+                pt = {**fixed, ykey: yc}
+                out.append((p, Tc, float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]),
+                            (PREFIX + name,)))
 
             for T0, T1 in zip(Ts, Ts[1:], strict=False):
                 for y0, y1 in zip(ys, ys[1:], strict=False):
-                    corners = [miss(T, y) for T in (T0, T1) for y in (y0, y1)]
-                    if any(m is None for m in corners) or max(corners) <= threshold:
-                        continue
-                    pt = {**fixed, ykey: 0.5 * (y0 + y1)}
-                    T = float(f"{math.sqrt(T0 * T1):.6g}")
-                    out.append((p, T, float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]),
-                                (PREFIX + name,)))
+                    walk(T0, T1, y0, y1, [(T, y) for T in (T0, T1) for y in (y0, y1)])
     return out

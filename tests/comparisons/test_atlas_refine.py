@@ -45,6 +45,19 @@ def test_an_unresolved_corner_refines_the_cells_around_it():
     assert len(refine.cell_centres(["AM"], loo)) == 3
 
 
+def test_a_refined_cell_is_refined_again_in_its_quadrants():
+    loo = _grid_loo(0.0)
+    name, ykey, fixed = at.PANELS[2]
+    Ts, y = at.panel_periods(name), at.SHELLS
+    T0, T1, y0, y1 = Ts[3], Ts[4], y[4], y[5]
+    Tc, yc = refine._centre(T0, T1, y0, y1)
+    loo[refine._key("AM", Tc, fixed["r_m_R0"], yc, fixed["fraction"])] = 2 * RESOLVED  # refined, unresolved
+    got = {(p[1], p[3]) for p in refine.cell_centres(["AM"], loo)}
+    # its four quadrants, each between a corner and the centre, get their centres; nothing else
+    assert got == {refine._centre(min(T, Tc), max(T, Tc), min(v, yc), max(v, yc))
+                   for T in (T0, T1) for v in (y0, y1)}
+
+
 def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
     d = read(at.__file__.rsplit("/", 3)[0] + "/lumped/data")
     loo = refine.loo_by_point(d.provenance, d.rows, d.criterion)
@@ -54,5 +67,7 @@ def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
 
 
 def test_refine_needs_the_atlas(tmp_path, capsys):
-    code, _, err = call(capsys, ["comparisons", "uniformity", "--refine", "--out", str(tmp_path / "o")])
+    code, _, err = call(capsys, ["comparisons", "uniformity", "--refine", "1", "--out", str(tmp_path / "o")])
     assert code == 2 and err.startswith("error: ") and "--refine refines the atlas's own grid" in err, err
+    code, _, err = call(capsys, ["comparisons", "atlas", "--refine", "4", "--out", str(tmp_path / "o")])
+    assert code == 2 and err.startswith("error: argument --refine") and not (tmp_path / "o").exists(), err

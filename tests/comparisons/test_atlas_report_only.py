@@ -87,7 +87,7 @@ def test_the_maps_values_are_the_shipped_tables():
 
 @pytest.mark.parametrize("args, what", [(["--store", "s.sqlite"], "--report-only runs nothing: drop --store"),
                                         (["--figures"], "drop --figures"),
-                                        (["--refine"], "drop --refine"),
+                                        (["--refine", "1"], "drop --refine"),
                                         (["--powders", "am"], "unknown powder 'am' (did you mean 'AM'?)"),
                                         (["--periods", "10"], "drop --periods")])
 def test_report_only_refuses_what_it_cannot_do(args, what, tmp_path, capsys):
