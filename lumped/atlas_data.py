@@ -4,6 +4,8 @@
 
 :func:`read` refuses (:class:`AtlasDamaged`, naming the file and what is wrong):
 
+- a table cut or edited even with matching checksums: a row with fewer or more fields than the
+  header, or fewer or more rows than its provenance's ``rows``;
 - a file that does not match the SHA-256 recorded for it in ``checksums.json`` (written with the
   data by ``python -m comparisons uniformity --atlas``, :func:`write_checksums`): a truncated,
   emptied, binary or edited file, or a missing or damaged ``checksums.json``;
@@ -162,9 +164,19 @@ def _atlas(path, raw):
         if missing:
             raise AtlasDamaged(f"'{path}' lacks the column(s) {', '.join(missing)}"
                                + (f" (its header: {', '.join(header[:12])})" if header else " (no header)"))
-        rows = [r for r in reader if r.get("status") == "ok"]
+        every = list(reader)
     except csv.Error as err:
         raise AtlasDamaged(f"'{path}' is not a readable CSV ({err})") from None
+    for i, r in enumerate(every):
+        if None in r or None in r.values():  # fewer or more fields than the header: cut or edited
+            fields = sum(v is not None for k, v in r.items() if k is not None) + len(r.get(None) or ())
+            raise AtlasDamaged(f"'{path}', row {i + 1}: {fields} fields where the header has {len(header)}: "
+                               f"the file was cut or edited")
+    n = prov.get("rows")
+    if n is not None and n != len(every):
+        raise AtlasDamaged(f"'{path}' holds {len(every)} rows where its provenance says {n}: the file was "
+                           f"cut or edited")
+    rows = [r for r in every if r.get("status") == "ok"]
     usable = []
     for i, r in enumerate(rows):
         where = f"'{path}', point {i + 1} ({r.get('powder')!r})"

@@ -183,7 +183,7 @@ def main(args):
                           else None, shells=shells, fractions=fractions,
                           fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
-                          sweep=sweep.lines(), refined=None if refined is None else {
+                          sweep=sweep.lines(), rows=len(rows), refined=None if refined is None else {
                               k: refined[k] for k in ("rounds", "points", "threshold", "sweep")})
     cols = list(at.COORDS)
     for r in rows:
