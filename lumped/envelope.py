@@ -44,7 +44,7 @@ class Envelope:
         (``direction * point >= direction * query``, to :data:`TOL`), or None where no point is."""
         d = self.directions
         b = corner_max(self.signed, self.magnitudes, np.array([d[k] * query[k] for k in range(len(d))]))
-        return None if b < 0.0 else b
+        return None if b < 0.0 else float(b)
 
     def at_each(self, queries):
         """:meth:`at` for each row of ``queries`` (``(m, k)``): an ``(m,)`` array, nan where no

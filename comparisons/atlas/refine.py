@@ -21,7 +21,9 @@ from . import study as at
 PREFIX = "refined "
 
 
-def _key(powder, T_us, r_m_R0, R_c0_R0, fraction):
+def point_key(powder, T_us, r_m_R0, R_c0_R0, fraction):
+    """A point's identity in :func:`loo_by_point` (its coordinates rounded past the rounding errors
+    of their arithmetic; the period in us)."""
     return (powder, round(float(T_us), 6), round(float(r_m_R0), 9), round(float(R_c0_R0), 9),
             round(float(fraction), 9))
 
@@ -33,11 +35,11 @@ def loo_by_point(prov, rows, crit):
     out = {}
     for p in atlas.powders:
         for r, miss in zip(usable(rows, p), atlas.loo[p], strict=True):
-            out[_key(p, float(r["T"]) * 1e6, r["r_m_R0"], r["R_c0_R0"], r["fraction"])] = float(miss)
+            out[point_key(p, float(r["T"]) * 1e6, r["r_m_R0"], r["R_c0_R0"], r["fraction"])] = float(miss)
     return out
 
 
-def _centre(T0, T1, y0, y1):
+def centre(T0, T1, y0, y1):
     """A cell's centre: the geometric mean of its periods (rounded to 6 digits, so that the rounds
     find it again), the mean of its values."""
     return float(f"{math.sqrt(T0 * T1):.6g}"), 0.5 * (y0 + y1)
@@ -61,10 +63,10 @@ def cell_centres(powders, loo, threshold=RESOLVED):
 
             def key(T, y, p=p, fixed=fixed, ykey=ykey):
                 pt = {**fixed, ykey: y}
-                return _key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])
+                return point_key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])
 
             def walk(T0, T1, y0, y1, known, p=p, fixed=fixed, ykey=ykey, name=name):
-                Tc, yc = _centre(T0, T1, y0, y1)
+                Tc, yc = centre(T0, T1, y0, y1)
                 if key(Tc, yc) in loo:  # refined before: one level deeper, in each quadrant
                     for Tk, yk in ((T0, y0), (T0, y1), (T1, y0), (T1, y1)):
                         walk(min(Tk, Tc), max(Tk, Tc), min(yk, yc), max(yk, yc), [(Tk, yk), (Tc, yc)])

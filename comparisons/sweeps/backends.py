@@ -103,7 +103,9 @@ class StartLog:
 
 
 def _kill_pool(pool):
-    processes = list(getattr(pool, "_processes", {}).values())  # no public API before Python 3.14
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public API before 3.14
+    # the pool's manager thread, taken before shutdown() forgets it (no public API either)
+    manager = getattr(pool, "_executor_manager_thread", None)
     for p in processes:
         try:
             p.terminate()
@@ -112,9 +114,11 @@ def _kill_pool(pool):
     for p in processes:
         p.join(timeout=5)
     pool.shutdown(wait=False, cancel_futures=True)
-    # let the pool's manager thread see its workers gone and end before the interpreter closes its
-    # pipes (else, rarely, it prints a traceback, "Bad file descriptor", after "interrupted")
-    manager = getattr(pool, "_executor_manager_thread", None)  # no public API either
+    # let the manager thread see its workers gone and end before the interpreter exits: at exit
+    # Python wakes a live one through its pipe, racing the thread's own closing of that pipe
+    # ("Exception ignored in: <module 'threading'>", OSError Bad file descriptor, after
+    # "interrupted": 1 in some 20-30 interrupted sweeps under load, while this join ran after
+    # shutdown() had dropped the thread and so never ran)
     if manager is not None:
         manager.join(timeout=5)
 

@@ -280,21 +280,21 @@ class Store:
 
     @contextlib.contextmanager
     def transaction(self):
-        """One write transaction (the write lock is taken at its start)."""
+        """One write transaction (the write lock is taken at its start). Whatever ends it early (an
+        error, or a Ctrl-C or SIGTERM between any two of its statements, its BEGIN and COMMIT
+        included) rolls it back, so that the store takes the next transaction: an interrupted sweep
+        then records what it finished ("cannot start a transaction within a transaction", exit 1,
+        had followed a signal between BEGIN and the body's first statement)."""
         try:
             self.db.execute("BEGIN IMMEDIATE")
-            try:
-                yield self.db
-            except BaseException:
+            yield self.db
+            self.db.execute("COMMIT")
+        except BaseException as err:
+            if self.db.in_transaction:
                 with contextlib.suppress(sqlite3.Error):
                     self.db.execute("ROLLBACK")
+            if not (isinstance(err, sqlite3.OperationalError) and _full(err)):
                 raise
-            self.db.execute("COMMIT")
-        except sqlite3.OperationalError as err:
-            if not _full(err):
-                raise
-            with contextlib.suppress(sqlite3.Error):
-                self.db.execute("ROLLBACK")
             raise WriteFailed(f"cannot write the store '{self.path}': {err} (the disk full, or the file-size "
                               f"limit?); what was committed before is kept: free some space and run the "
                               f"same command again to resume") from None

@@ -18,7 +18,7 @@ def _grid_loo(miss=0.0):
         for T in at.panel_periods(name):
             for y in axes[ykey]:
                 pt = {**fixed, ykey: y}
-                out[refine._key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])] = miss
+                out[refine.point_key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])] = miss
     return out
 
 
@@ -31,7 +31,7 @@ def test_an_unresolved_corner_refines_the_cells_around_it():
     name, ykey, fixed = at.PANELS[2]  # (T, R_c0/R0), rod 0.1
     Ts, y = at.panel_periods(name), at.SHELLS
     # a shell of 1.5: a point of this panel only (1.1 is also on the rod and amplitude panels)
-    corner = refine._key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"])
+    corner = refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"])
     loo[corner] = 2 * RESOLVED
     got = refine.cell_centres(["AM"], loo)
     # the four cells the point is a corner of: centres at the geometric mean of the periods and the
@@ -41,7 +41,7 @@ def test_an_unresolved_corner_refines_the_cells_around_it():
     assert {(p[1], p[3]) for p in got} == want
     assert all(p[0] == "AM" and p[2] == fixed["r_m_R0"] and p[4] == fixed["fraction"]
                and p[5] == ("refined " + name,) for p in got)
-    del loo[refine._key("AM", Ts[4], fixed["r_m_R0"], y[5], fixed["fraction"])]  # a failed point
+    del loo[refine.point_key("AM", Ts[4], fixed["r_m_R0"], y[5], fixed["fraction"])]  # a failed point
     assert len(refine.cell_centres(["AM"], loo)) == 3
 
 
@@ -50,11 +50,12 @@ def test_a_refined_cell_is_refined_again_in_its_quadrants():
     name, ykey, fixed = at.PANELS[2]
     Ts, y = at.panel_periods(name), at.SHELLS
     T0, T1, y0, y1 = Ts[3], Ts[4], y[4], y[5]
-    Tc, yc = refine._centre(T0, T1, y0, y1)
-    loo[refine._key("AM", Tc, fixed["r_m_R0"], yc, fixed["fraction"])] = 2 * RESOLVED  # refined, unresolved
+    Tc, yc = refine.centre(T0, T1, y0, y1)
+    # refined before, and not resolved
+    loo[refine.point_key("AM", Tc, fixed["r_m_R0"], yc, fixed["fraction"])] = 2 * RESOLVED
     got = {(p[1], p[3]) for p in refine.cell_centres(["AM"], loo)}
     # its four quadrants, each between a corner and the centre, get their centres; nothing else
-    assert got == {refine._centre(min(T, Tc), max(T, Tc), min(v, yc), max(v, yc))
+    assert got == {refine.centre(min(T, Tc), max(T, Tc), min(v, yc), max(v, yc))
                    for T in (T0, T1) for v in (y0, y1)}
 
 

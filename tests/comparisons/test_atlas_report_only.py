@@ -28,7 +28,9 @@ def one_panel(directory):
     w = csv.DictWriter(out, list(rows[0]), lineterminator="\n")
     w.writeheader()
     w.writerows(keep)
-    (directory / "atlas.csv").write_text(first + "\n" + out.getvalue())
+    prov = json.loads(first[len("# provenance: "):])
+    prov["rows"] = len(keep)  # a subset made on purpose: its provenance says so (atlas_data checks the count)
+    (directory / "atlas.csv").write_text("# provenance: " + json.dumps(prov) + "\n" + out.getvalue())
     shutil.copy(DATA / "criterion.json", directory / "criterion.json")
     write_checksums(directory)
     return keep

@@ -68,6 +68,8 @@ DAMAGE = {
     "empty": lambda d: _csv(d, lambda b: b""),
     "provenance only": lambda d: _csv(d, lambda b: b.split(b"\n")[0] + b"\n"),
     "header only": lambda d: _csv(d, lambda b: b"\n".join(b.split(b"\n")[:2]) + b"\n"),
+    "cut at a row": lambda d: _csv(d, lambda b: b"\n".join(b.split(b"\n")[:1500]) + b"\n"),
+    "cut within a row": lambda d: _csv(d, lambda b: b[: b.index(b"\n", len(b) // 2) - 20]),
     "binary": lambda d: _csv(d, lambda b: bytes(range(256)) * 40),
     "a BOM": lambda d: _csv(d, lambda b: b"\xef\xbb\xbf" + b),
     "a renamed column": lambda d: _csv(d, lambda b: b.replace(b",rel_diff_elastic,", b",rel_diff_elast,", 1)),

@@ -24,9 +24,10 @@ def test_the_atlas_ships_with_the_package():
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
-    # about a MB at most, as package data (2128 points, a period axis 4x denser than the first
-    # atlas's 720 where the uniformity part swings, some 430 bytes each)
-    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 1_200_000
+    # some 1.5 MB at most, as package data (3519 points, some 430 bytes each: the grid's 2128, a period
+    # axis 4x denser than the first atlas's 720 where the uniformity part swings, and 1391 centres of the
+    # cells the grid did not resolve, atlas --refine 1); the limit was 1.2 MB for the grid alone
+    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 1_600_000
 
 
 def test_run_json_has_validity_for_a_built_in_powder():

@@ -18,8 +18,14 @@ from sweep_fake import FAKE, ROOT, cli, write_spec
 
 
 def n_rows(path):
+    """The cases stored so far (0 while the sweep has created the file but not yet its tables)."""
     with sqlite3.connect(path) as db:
-        return db.execute("SELECT count(*) FROM cases").fetchone()[0]
+        try:
+            return db.execute("SELECT count(*) FROM cases").fetchone()[0]
+        except sqlite3.OperationalError as err:
+            if "no such table" not in str(err):
+                raise
+            return 0
 
 
 @pytest.fixture

@@ -76,3 +76,32 @@ def test_a_dropped_column_is_refused_with_one_line(column, good_store, tmp_path,
         assert code == 2 and err.count("\n") == 1, err
         assert err.startswith(f"error: store '{store}' is damaged") and column in err
     assert not (tmp_path / "out.csv").exists() and not (tmp_path / "o.png").exists()
+
+
+@pytest.mark.parametrize("where", ["BEGIN IMMEDIATE", "COMMIT"])
+def test_a_signal_at_a_transaction_edge_leaves_none_open(where, tmp_path):
+    """A Ctrl-C or SIGTERM raised as the transaction's BEGIN or COMMIT runs (a sweep interrupted
+    there went on to 'cannot start a transaction within a transaction', exit 1): rolled back, the
+    store takes the next transaction and keeps nothing of the interrupted one."""
+    with Store(tmp_path / "s.sqlite") as st:
+        real = st.db
+
+        class Interrupted:  # the statement runs, then the signal's KeyboardInterrupt is raised
+            def __getattr__(self, name):
+                return getattr(real, name)
+
+            def execute(self, sql, *args):
+                out = real.execute(sql, *args)
+                if sql == where:
+                    raise KeyboardInterrupt
+                return out
+
+        st.db = Interrupted()
+        with pytest.raises(KeyboardInterrupt), st.transaction() as db:
+            db.execute("CREATE TABLE probe (x)")
+        st.db = real
+        assert not real.in_transaction
+        with st.transaction() as db:  # the next one runs
+            db.execute("CREATE TABLE after (x)")
+        names = {r[0] for r in real.execute("SELECT name FROM sqlite_master")}
+        assert "after" in names and ("probe" not in names or where == "COMMIT")
