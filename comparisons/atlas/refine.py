@@ -7,7 +7,9 @@ periods and two neighbouring values of the variable. A cell is unresolved where 
 its corners is not predicted by its own neighbours within :data:`lumped.validity.RESOLVED`
 (leave-one-out on the atlas, :func:`lumped.validity.leave_one_out`: what the validity calls not
 resolved); its centre becomes a point of the atlas (the geometric mean of the two periods, the
-mean of the two values), named on the panel as ``refined <panel>``. The refined points join the
+mean of the two values), named on the panel as ``refined <panel>``; each further round (``--refine
+ROUNDS``) splits a refined cell into its four quadrants and treats them so in turn (:func:`cell_centres`).
+The refined points join the
 table, the criterion, the interval's calibration and the envelopes like every other point; the
 maps, drawn on each panel's grid, leave them out.
 """
