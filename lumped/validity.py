@@ -228,10 +228,9 @@ def build(prov, rows, crit):
     for name, F in feats.items():
         z = (F - mean) / scale
         pts[name] = np.ascontiguousarray(z)
-        d = ((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)
-        np.fill_diagonal(d, np.inf)
-        spacing[name] = float(np.sqrt(d.min(axis=1).max())) if len(z) > 1 else math.inf
-        loo[name] = leave_one_out(d, vals[name])
+        d2, idx = nearest_others(z)
+        spacing[name] = float(np.sqrt(d2[:, 0].max())) if len(z) > 1 else math.inf
+        loo[name] = leave_one_out(d2, idx, vals[name])
         zl, zh = z.min(axis=0), z.max(axis=0)
         lo[name], hi[name] = zl - 0.05 * (zh - zl), zh + 0.05 * (zh - zl)
     description = (f"the validity atlas ({sum(v.shape[1] for v in vals.values())} FE points, "
@@ -264,15 +263,31 @@ def usable(rows, powder):
             and all(finite_or_none(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
 
 
-def leave_one_out(d, V):
+def nearest_others(z):
+    """For each point of ``z`` (``(n, d)``) the squared distances to its :data:`NEIGHBOURS` nearest
+    others, nearest first, and their indexes (``(n, k)`` each; ``k`` fewer where ``n`` is small): a
+    k-d tree (scipy's), so that the atlas's build grows as ``n log n``, not ``n^2`` in memory."""
+    from scipy.spatial import cKDTree
+
+    n = len(z)
+    k = min(NEIGHBOURS, n - 1)
+    if k < 1:
+        return np.full((n, 1), np.inf), np.zeros((n, 1), dtype=np.int64)
+    dist, idx = cKDTree(z).query(z, k=k + 1)
+    others = idx != np.arange(n)[:, None]  # each point's own row is dropped (the last where a twin ties it)
+    others[others.sum(axis=1) > k, -1] = False
+    return (dist[others] ** 2).reshape(n, k), idx[others].reshape(n, k)
+
+
+def leave_one_out(d2, idx, V):
     """``|estimate - measured|`` of each atlas point's total (the sum of ``V``'s rows), the estimate
-    from the others (the :data:`NEIGHBOURS` nearest, inverse squared distances ``d``, the diagonal
-    inf): how well the atlas resolves itself there."""
-    n = d.shape[0]
+    from the others (the :data:`NEIGHBOURS` nearest, :func:`nearest_others`: ``d2`` their squared
+    distances, ``idx`` their indexes; inverse squared distances as weights): how well the atlas
+    resolves itself there."""
+    n = len(idx)
     if n <= NEIGHBOURS:
         return np.full(n, np.inf)
-    idx = np.argpartition(d, NEIGHBOURS - 1, axis=1)[:, :NEIGHBOURS]
-    w = 1.0 / d[np.arange(n)[:, None], idx]
+    w = 1.0 / d2
     tot = V.sum(axis=0)
     return np.abs((tot[idx] * w).sum(axis=1) / w.sum(axis=1) - tot)
 
