@@ -1,7 +1,7 @@
 """What a lumped ``rho_end`` is worth: its expected difference from the field model (the FE of
 docs/fem.md), by cause, from the validity atlas shipped with the package (docs/lumped.md, "Validity").
 
-The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons atlas --refine 1``) holds,
+The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons atlas --refine 2``) holds,
 per powder and point, the three parts of ``(fem - lumped) / lumped``: uniformity, elastic,
 recompaction; its criterion (``lumped/data/criterion.json``) names the two or three dimensionless
 groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates the three

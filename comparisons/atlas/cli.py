@@ -33,8 +33,8 @@ from . import plots as ap
 from . import report as ar
 from . import study as at
 
-#: ``--refine``: rounds of refinement (each a level deeper; a second round on the shipped atlas
-#: would add 4422 points to its 3519, more than the validity's build holds in memory today).
+#: ``--refine``: rounds of refinement (each a level deeper; the shipped atlas: 2, 5813 points on
+#: the grid's 2128; a third round would about double it again).
 REFINE = Number("--refine", 0, 3, integer=True)
 MAP_PERIODS_US = (5.0, 15.0, 50.0, 150.0)
 MAP_RODS = (0.0, 0.3, 0.6, 0.9)

@@ -24,10 +24,11 @@ def test_the_atlas_ships_with_the_package():
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
-    # some 1.5 MB at most, as package data (3519 points, some 430 bytes each: the grid's 2128, a period
-    # axis 4x denser than the first atlas's 720 where the uniformity part swings, and 1391 centres of the
-    # cells the grid did not resolve, atlas --refine 1); the limit was 1.2 MB for the grid alone
-    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 1_600_000
+    # some 3.5 MB at most, as package data (7941 points, some 430 bytes each: the grid's 2128, a period
+    # axis 4x denser than the first atlas's 720 where the uniformity part swings, and 5813 centres of the
+    # cells and quadrants the atlas did not resolve, atlas --refine 2); the limit was 1.2 MB for the grid
+    # alone
+    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 3_600_000
 
 
 def test_run_json_has_validity_for_a_built_in_powder():
@@ -35,10 +36,11 @@ def test_run_json_has_validity_for_a_built_in_powder():
     v = out["validity"]
     assert list(v) == ["expected_rel_error", "spread", "spread_level", "resolved", "by_cause",
                        "bound_by_cause", "in_domain", "basis"]
-    # a bound per cause (test_validity_bounds.py): the default scene's parts are a few tenths of a per
-    # cent, their bounds per cents at most (3.3, 0.30, 2.7 %)
+    # a bound per cause (test_validity_bounds.py): finite, and above the scene's own estimate (at the default
+    # scene 11 %, 0.66 %, 2.8 % against +0.08, -0.17, +0.07 %: loose where the uniformity part's corner
+    # holds the thick shells' parts)
     assert list(v["bound_by_cause"]) == list(v["by_cause"])
-    assert all(0 < b < 0.05 for b in v["bound_by_cause"].values())
+    assert all(abs(v["by_cause"][c]) < b < 0.5 for c, b in v["bound_by_cause"].items())
     assert v["spread_level"] == 0.9 and v["spread"] > 0  # a 90 % interval (test_validity_interval.py)
     assert list(v["by_cause"]) == ["uniformity", "elastic", "recompaction"]
     assert v["in_domain"] is True and "atlas" in v["basis"]
