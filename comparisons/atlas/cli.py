@@ -103,7 +103,7 @@ def _options(p, writes, default_out, grid_options):
     p.add_argument("--refine", type=REFINE.arg, default=0, metavar="ROUNDS",
                    help="(the atlas) then, ROUNDS times, add the centre of every cell a corner of which its "
                         "neighbours do not predict within 0.3 %% (leave-one-out), a level deeper each round: "
-                        "where the atlas does not resolve itself (default 0; the shipped atlas: 1)")
+                        "where the atlas does not resolve itself (default 0; the shipped atlas: 2)")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
