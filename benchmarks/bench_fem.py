@@ -13,32 +13,18 @@ that revision (exported to a temporary directory as ``fem_base``; same process, 
 and prints the ratio of the costs per element-step, alternating the two to share the machine's load.
 """
 import argparse
-import importlib
-import subprocess
 import sys
-import tarfile
-import tempfile
 import time
-from io import BytesIO
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from baseline import baseline_package  # noqa: E402  (benchmarks/baseline.py)
+
 from fem import prepare, run  # noqa: E402
 from fem.settings import load_scene  # noqa: E402
 from lumped.solver import solve  # noqa: E402
-
-
-def baseline_package(rev):
-    """Import ``fem/`` of git revision ``rev`` as the package ``fem_base``."""
-    data = subprocess.run(["git", "archive", rev, "fem"], cwd=ROOT, capture_output=True, check=True).stdout
-    tmp = Path(tempfile.mkdtemp(prefix="fem_base_"))
-    with tarfile.open(fileobj=BytesIO(data)) as tar:
-        tar.extractall(tmp, filter="data")
-    (tmp / "fem").rename(tmp / "fem_base")
-    sys.path.insert(0, str(tmp))
-    return importlib.import_module("fem_base")
 
 
 def element_step_cost(run_fn, scene, ne, repeats=3):
@@ -54,7 +40,7 @@ def element_step_cost(run_fn, scene, ne, repeats=3):
 
 
 def compare(rev):
-    base = baseline_package(rev)
+    base = baseline_package(rev, "fem")
     default = ROOT / "scenes" / "default.toml"
     small = load_scene(default, {"fem.elements_powder": 10, "fem.elements_shell": 2, "fem.t_max": 1e-6})
     base.run(small), run(small)  # JIT/cache

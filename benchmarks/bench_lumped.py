@@ -19,16 +19,15 @@ import inspect
 import math
 import subprocess
 import sys
-import tarfile
-import tempfile
 import time
-from io import BytesIO
 from pathlib import Path
 
 from scipy.integrate import solve_ivp
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from baseline import baseline_package  # noqa: E402  (benchmarks/baseline.py)
 
 from lumped import kernel, path  # noqa: E402
 from lumped.pulse import endless, next_start  # noqa: E402
@@ -116,18 +115,6 @@ def timed(fn, *args, repeat=1):
     return best, out
 
 
-def baseline_package(rev):
-    """Import ``lumped/`` of git revision ``rev`` as the package ``lumped_base`` (a revision whose
-    lumped model stands alone, as ``e9e3d52`` does, or on the ``base`` package of this tree)."""
-    data = subprocess.run(["git", "archive", rev, "lumped"], cwd=ROOT, capture_output=True, check=True).stdout
-    tmp = Path(tempfile.mkdtemp(prefix="lumped_base_"))
-    with tarfile.open(fileobj=BytesIO(data)) as tar:
-        tar.extractall(tmp, filter="data")
-    (tmp / "lumped").rename(tmp / "lumped_base")
-    sys.path.insert(0, str(tmp))
-    return importlib.import_module("lumped_base")
-
-
 def short_runs(lum):
     """The short runs of the package ``lum`` (this tree's ``lumped`` or a baseline's), each a
     callable of no arguments: through the bundle where its ``Prepared`` takes one, else by
@@ -156,7 +143,7 @@ def compare(rev, rounds=15):
     """This tree's short runs against the baseline's (see the module), as ratios."""
     import lumped
 
-    base, ours = short_runs(baseline_package(rev)), short_runs(lumped)
+    base, ours = short_runs(baseline_package(rev, "lumped")), short_runs(lumped)
     for f in (*base.values(), *ours.values()):  # compile (the baseline: once) or load the cache
         f()
     print(f"the lumped model's short runs, this tree against {rev} (CPU time, best of {rounds} interleaved "

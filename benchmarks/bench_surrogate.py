@@ -269,13 +269,17 @@ def cost(arrays, method, repeats):
     F, V, _ = next(iter(arrays.values()))
     _, Z = standardize(np.vstack([a[0] for a in arrays.values()]), F)
     predict = method(Z, V)
-    z = (Z[0] + Z[1]) / 2
-    zz = z[None, :]
-    predict(zz)
+    zz = ((Z[0] + Z[1]) / 2)[None, :]
+    return best_time(lambda: predict(zz), repeats)
+
+
+def best_time(call, repeats):
+    """The best of ``repeats`` timings of ``call()`` (after one call not timed)."""
+    call()
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        predict(zz)
+        call()
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -287,13 +291,7 @@ def validity_call(repeats):
 
     scene = load_scene(ROOT / "scenes" / "default.toml")
     load()
-    validity(scene)
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        validity(scene)
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return best_time(lambda: validity(scene), repeats)
 
 
 def fmt(s):

@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 from comparisons.atlas.criterion import THRESHOLD  # noqa: E402
 from comparisons.atlas.plots import held_out_bounds, plot_bounds  # noqa: E402
-from lumped.scene import scene_from_dict  # noqa: E402
+from comparisons.atlas.study import row_scene  # noqa: E402
 from lumped.validity import CAUSES, load, validity  # noqa: E402
 
 HELD_OUT = ROOT / "benchmarks" / "data" / "heldout_points.csv"
@@ -31,15 +31,11 @@ FIGURE = ROOT / "docs" / "figures" / "atlas" / "bounds_unseen.png"
 def off_grid(path=HELD_OUT):
     """Per cause ``(bound, measured)`` at the scenes off the grid in the atlas's domain (nan: no
     bound), and how many of them were in the domain."""
-    R0 = load().provenance["R0"]
     with open(path, newline="") as f:
         rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
     b, m = {c: [] for c in CAUSES}, {c: [] for c in CAUSES}
     for r in rows:
-        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
-                                          "shell_radius": float(r["R_c0_R0"]) * R0},
-                             "powder": {"name": r["powder"]},
-                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
+        s = row_scene(r)
         v = validity(s)
         if not v.in_domain:
             continue

@@ -236,12 +236,12 @@ def interpolation(rows, prov, crit):
     puts on the wrong side of :data:`THRESHOLD` (per cause, and for all three within it); and the
     calibration of ``spread`` into an interval (``interval``, :func:`conformal_factor`: the factor on
     the nearest points' spread that covers :data:`INTERVAL_LEVEL` of the held-out totals)."""
-    from lumped.scene import scene_from_dict
     from lumped.validity import build, validity
+
+    from .study import row_scene
 
     train = [r for r in rows if not held_out(r)]
     atlas = build(prov, train, crit)
-    R0 = float(prov.get("R0", 10e-3))
     err = {c: [] for c in CAUSES}
     wrong = dict.fromkeys(CAUSES, 0)
     wrong_all = false_trust = n_in = n = 0
@@ -250,11 +250,7 @@ def interpolation(rows, prov, crit):
         if not held_out(r):
             continue
         n += 1
-        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
-                                          "shell_radius": float(r["R_c0_R0"]) * R0},
-                             "powder": {"name": r["powder"]},
-                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
-        v = validity(s, atlas=atlas)
+        v = validity(row_scene(r), atlas=atlas)
         if not v.in_domain:
             continue
         n_in += 1

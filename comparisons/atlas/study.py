@@ -164,6 +164,16 @@ def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, elements=ELEMENTS_POWDER):
             "fem": {"elements_powder": elements_powder(r_m_R0, elements), "integrator": "explicit"}}
 
 
+def row_scene(row):
+    """The lumped scene of a row of the atlas's table or of the held-out scenes' (its coordinates,
+    SI, as numbers or strings): the scene whose validity is measured against the row's parts."""
+    from lumped.scene import scene_from_dict
+
+    raw = raw_scene(row["powder"], float(row["T"]), float(row["r_m_R0"]), float(row["R_c0_R0"]),
+                    float(row["p_m"]))
+    return scene_from_dict({k: v for k, v in raw.items() if k != "fem"})
+
+
 def panel_periods(name):
     """The atlas's periods (us) on the panel ``name``: the whole :data:`PERIODS_US` on the two
     (T, r_m/R0) panels at 0.45 ``p_m0*`` (no shell, the paper's shell: where the uniformity part

@@ -11,6 +11,7 @@ import itertools
 import numpy as np
 import pytest
 
+from comparisons.atlas.study import row_scene
 from helpers import ROOT
 from lumped.envelope import envelope
 from lumped.scene import scene_from_dict
@@ -59,12 +60,8 @@ def test_the_shipped_envelopes_hold_on_the_atlas_held_out_quarter():
 def _scenes():
     with open(HELD_OUT, newline="") as f:
         rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
-    R0 = load().provenance["R0"]
     for r in rows:
-        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
-                                          "shell_radius": float(r["R_c0_R0"]) * R0},
-                             "powder": {"name": r["powder"]},
-                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
+        s = row_scene(r)
         yield r, validity(s)
 
 

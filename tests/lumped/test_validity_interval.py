@@ -12,8 +12,8 @@ import pytest
 
 from comparisons.atlas.criterion import conformal_factor
 from comparisons.atlas.heldout import sample
+from comparisons.atlas.study import row_scene
 from helpers import ROOT
-from lumped.scene import scene_from_dict
 from lumped.validity import CAUSES, load, validity
 
 HELD_OUT = ROOT / "benchmarks" / "data" / "heldout_points.csv"
@@ -40,15 +40,11 @@ def test_the_spread_covers_90_percent_of_the_held_out_scenes_off_the_grid():
         rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
     drawn = sample(len(rows))
     assert len(rows) >= 100
-    R0 = load().provenance["R0"]
     covered, n_in, resolved = 0, 0, []
     for r, h in zip(rows, drawn, strict=True):
         # the shipped data are the seeded sample's scenes (the sampler is frozen against the atlas)
         assert r["powder"] == h.powder and float(r["T"]) == pytest.approx(h.T, rel=1e-12)
-        s = scene_from_dict({"geometry": {"rod_radius": float(r["r_m_R0"]) * R0, "powder_radius": R0,
-                                          "shell_radius": float(r["R_c0_R0"]) * R0},
-                             "powder": {"name": r["powder"]},
-                             "pulse": {"amplitude": float(r["p_m"]), "period": float(r["T"])}})
+        s = row_scene(r)
         v = validity(s)
         if not v.in_domain:
             continue
