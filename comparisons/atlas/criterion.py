@@ -156,15 +156,16 @@ UNBOUNDED, TIGHTEST = 1.0, 1e-4
 
 def _measured(env_of, X, v, where_fit, where_test, cols, dirs):
     """The envelope of the ``where_fit`` points in the groups ``cols`` and ``dirs`` measured on
-    the ``where_test`` points: ``(above, unbounded, certified, tightness)``: the shares above their
-    bound (of the bounded ones), without a bound, bounded within :data:`THRESHOLD`, and the mean
-    ``log10`` of the bound (:data:`UNBOUNDED`, :data:`TIGHTEST`)."""
+    the ``where_test`` points: ``(above, unbounded, certified, tightness, bounds)``: the shares
+    above their bound (of the bounded ones), without a bound, bounded within :data:`THRESHOLD`,
+    the mean ``log10`` of the bound (:data:`UNBOUNDED`, :data:`TIGHTEST`), and the bounds (nan:
+    none)."""
     env = env_of(cols, dirs, X[where_fit][:, cols], v[where_fit])
     b = env.at_each(X[where_test][:, cols])
     has = ~np.isnan(b)
     above = float(np.mean(v[where_test][has] > b[has])) if has.any() else math.nan
     tight = float(np.mean(np.log10(np.clip(np.where(has, b, UNBOUNDED), TIGHTEST, None))))
-    return above, float(np.mean(~has)), float(np.mean(has & (b <= THRESHOLD))), tight
+    return above, float(np.mean(~has)), float(np.mean(has & (b <= THRESHOLD))), tight, b
 
 
 def envelopes(rows, p_m0_star, level=ENVELOPE_LEVEL):
@@ -192,8 +193,8 @@ def envelopes(rows, p_m0_star, level=ENVELOPE_LEVEL):
         best = None
         for cols in (list(p) for n in (2, 3) for p in itertools.combinations(finite_cols, n)):
             for dirs in itertools.product((1.0, -1.0), repeat=len(cols)):
-                cv = np.array([_measured(env_of, X, v, ~test & (fold != f), ~test & (fold == f), cols, dirs)
-                               for f in range(FOLDS)])
+                cv = np.array([_measured(env_of, X, v, ~test & (fold != f), ~test & (fold == f), cols,
+                                         dirs)[:4] for f in range(FOLDS)])
                 above, tight = float(np.nanmean(cv[:, 0])), float(cv[:, 3].mean())
                 if above <= level and (best is None or (tight, above) < (best[0], best[1])):
                     best = (tight, above, float(cv[:, 2].mean()), cols, dirs)
@@ -201,8 +202,7 @@ def envelopes(rows, p_m0_star, level=ENVELOPE_LEVEL):
             out[c] = None
             continue
         tight, above, certified, cols, dirs = best
-        t_above, t_unbounded, t_certified, _ = _measured(env_of, X, v, ~test, test, cols, dirs)
-        b = env_of(cols, dirs, X[~test][:, cols], v[~test]).at_each(X[test][:, cols])
+        t_above, t_unbounded, t_certified, _, b = _measured(env_of, X, v, ~test, test, cols, dirs)
         said, truth = b <= THRESHOLD, v[test] <= THRESHOLD  # nan (no bound): not certified
         full = env_of(cols, dirs, X[:, cols], v)
         out[c] = {"groups": [names[i] for i in cols], "directions": list(dirs), "level": level,

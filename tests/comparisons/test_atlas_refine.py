@@ -50,13 +50,12 @@ def test_a_refined_cell_is_refined_again_in_its_quadrants():
     name, ykey, fixed = at.PANELS[2]
     Ts, y = at.panel_periods(name), at.SHELLS
     T0, T1, y0, y1 = Ts[3], Ts[4], y[4], y[5]
-    Tc, yc = refine.centre(T0, T1, y0, y1)
+    Tc, yc = float(f"{math.sqrt(T0 * T1):.6g}"), 0.5 * (y0 + y1)  # the cell's centre, as refined before
     # refined before, and not resolved
     loo[refine.point_key("AM", Tc, fixed["r_m_R0"], yc, fixed["fraction"])] = 2 * RESOLVED
     got = {(p[1], p[3]) for p in refine.cell_centres(["AM"], loo)}
     # its four quadrants, each between a corner and the centre, get their centres; nothing else
-    assert got == {refine.centre(min(T, Tc), max(T, Tc), min(v, yc), max(v, yc))
-                   for T in (T0, T1) for v in (y0, y1)}
+    assert got == {(float(f"{math.sqrt(T * Tc):.6g}"), 0.5 * (v + yc)) for T in (T0, T1) for v in (y0, y1)}
 
 
 def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
