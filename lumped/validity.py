@@ -69,7 +69,7 @@ class Validity:
     basis says so and the estimate may be off by per cents even inside the domain; None outside);
     ``bound_by_cause``: per cause the largest magnitude of its part to expect here, from its
     governing groups (:mod:`lumped.envelope`: the largest the atlas measured at points at least as
-    favourable in each of them; exceeded at 3-5 % of the points the atlas never saw; 0 for the
+    favourable in each of them; exceeded at 3-6 % of the points the atlas never saw; 0 for the
     recompaction of one pulse; None where the atlas has no envelope or no point as favourable, and
     outside); ``in_domain``; ``basis``: what the numbers rest on, or why the scene lies outside."""
 
@@ -249,11 +249,14 @@ def _envelopes(crit, feats, vals):
     points of every powder (None for a cause without one)."""
     F = np.vstack(list(feats.values()))
     V = np.hstack(list(vals.values()))
+    given = crit.get("envelopes") or {}
     out = {}
     for j, c in enumerate(CAUSES):
-        e = (crit.get("envelopes") or {}).get(c)
-        cols = None if e is None else [GROUPS.index(g) for g in e["groups"]]
-        out[c] = None if e is None else envelope(e["groups"], e["directions"], F[:, cols], V[j], reduced=True)
+        e = given.get(c)
+        if e is not None:
+            cols = [GROUPS.index(g) for g in e["groups"]]
+            e = envelope(e["groups"], e["directions"], F[:, cols], V[j], reduced=True)
+        out[c] = e
     return out
 
 
