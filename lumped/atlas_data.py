@@ -18,8 +18,9 @@
   at least :data:`MIN_POINTS` usable points per powder; the criterion a JSON table whose
   ``p_m0_star`` gives every powder a finite positive amplitude and whose calibration of the spread
   (``interpolation.interval``, where given) has a finite positive factor and a level in (0, 1),
-  and whose envelopes (``envelopes``, where given) name two or three groups and their directions
-  per cause.
+  whose envelopes (``envelopes``, where given) name two or three groups and their directions
+  per cause, and whose metric (``metric.weights``, where given) gives groups finite positive
+  weights.
 
 :mod:`lumped.validity` builds its interpolation on what :func:`read` returns and answers
 ``in_domain`` false with the reason where it raises.
@@ -236,6 +237,15 @@ def _criterion(path, raw, powders):
     envelopes = crit.get("envelopes")
     if envelopes is not None:
         _envelopes(path, envelopes)
+    metric = crit.get("metric")
+    if metric is not None:
+        from .groups import GROUPS
+
+        weights = metric.get("weights") if isinstance(metric, dict) else None
+        if not (isinstance(weights, dict) and set(weights) <= set(GROUPS)
+                and all(_number(w) and w > 0 for w in weights.values())):
+            raise AtlasDamaged(f"'{path}': the interpolation's metric (metric.weights) must give groups of "
+                               f"{', '.join(GROUPS)} finite positive weights (got {metric!r})")
     return crit
 
 

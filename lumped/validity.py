@@ -4,13 +4,14 @@ docs/fem.md), by cause, from the validity atlas shipped with the package (docs/l
 The atlas (``lumped/data/atlas.csv``, made by ``python -m comparisons atlas --refine 2``) holds,
 per powder and point, the three parts of ``(fem - lumped) / lumped``: uniformity, elastic,
 recompaction; its criterion (``lumped/data/criterion.json``) names the two or three dimensionless
-groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates the three
-parts (inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
-coordinates of all the groups, standardized over the atlas: the points nearest in every group that
-may matter) and says whether the scene lies in the atlas (``in_domain``): a built-in powder with the
-data the atlas was run with, an undamped ``sin^2`` pulse (``decrement`` 1: a trace or a damped
-train is not the atlas's), coordinates within the atlas's range and near its points. A one-pulse
-scene has no recompaction (0); the atlas's trains are endless.
+groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpolates the three parts
+(inverse-distance weights of the :data:`NEIGHBOURS` nearest atlas points of the powder, in the
+coordinates of all the groups, standardized over the atlas and weighted by the criterion's
+``metric``: the points nearest in every group that may matter, the groups along which the parts vary
+fastest counting most) and says whether the scene lies in the atlas (``in_domain``): a built-in
+powder with the data the atlas was run with, an undamped ``sin^2`` pulse (``decrement`` 1: a trace
+or a damped train is not the atlas's), coordinates within the atlas's range and near its points. A
+one-pulse scene has no recompaction (0); the atlas's trains are endless.
 
 The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
 search (:mod:`lumped.nearest`) and a few array operations.
@@ -224,6 +225,7 @@ def build(prov, rows, crit):
     allf = np.vstack(list(feats.values()))
     mean, scale = allf.mean(axis=0), allf.std(axis=0)
     scale[scale == 0] = 1.0
+    scale = scale / metric_weights(crit)
     pts, spacing, lo, hi, loo = {}, {}, {}, {}, {}
     for name, F in feats.items():
         z = (F - mean) / scale
@@ -242,6 +244,15 @@ def build(prov, rows, crit):
         raise ValueError(f"the criterion's interval factor is {factor!r}")
     return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, loo, factor,
                  None if level is None else float(level), _envelopes(crit, feats, vals))
+
+
+def metric_weights(crit):
+    """The weights of the standardized coordinates in the interpolation's distance, in the order of
+    :data:`lumped.groups.GROUPS`: the criterion's ``metric.weights`` (chosen on the atlas's training
+    points by :func:`comparisons.atlas.criterion.metric`), 1 for a group it does not name (and
+    every group of a criterion without one)."""
+    given = ((crit.get("metric") or {}).get("weights")) or {}
+    return np.array([float(given.get(g, 1.0)) for g in GROUPS])
 
 
 def _envelopes(crit, feats, vals):

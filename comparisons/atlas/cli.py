@@ -194,6 +194,7 @@ def main(args):
     panel_rows = [r for r in at.ok_rows(rows) if any(not n.startswith("fig") for n in r["panels"].split(";"))]
     crit = criterion.fit(panel_rows, amplitudes) if panel_rows else None
     if crit is not None:
+        crit["metric"] = criterion.metric(panel_rows, prov, crit)  # before the interval is calibrated on it
         crit["interpolation"] = criterion.interpolation(panel_rows, prov, crit)
         crit["provenance"] = {k: prov[k] for k in ("commit", "date", "versions")}
         text = dumps(crit, indent=1, sort_keys=True, nulls="nan")

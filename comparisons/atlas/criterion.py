@@ -279,6 +279,53 @@ def interpolation(rows, prov, crit):
     return out
 
 
+#: The weights :func:`metric` tries for each group (a ladder of factors of about sqrt(2)).
+METRIC_LEVELS = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0)
+#: Sweeps of :func:`metric`'s search over the groups (the second one changed nothing on the shipped
+#: atlas).
+METRIC_SWEEPS = 2
+
+
+def metric(rows, prov, crit):
+    """The weights of the groups in the validity's distance (``metric``, read by
+    :func:`lumped.validity.metric_weights`): each group's standardized coordinate is multiplied by
+    its weight before the nearest points are searched and weighted. Chosen on the training points
+    alone (the held-out quarter, :func:`held_out`, stays unseen: it calibrates the interval after
+    this, :func:`interpolation`): starting from 1 everywhere, one group at a time, in turn, the
+    weight of :data:`METRIC_LEVELS` that gives the smallest 90th percentile of the leave-one-out
+    miss of the total over the training points (:func:`lumped.validity.leave_one_out`, each point
+    predicted by its :data:`lumped.validity.NEIGHBOURS` nearest others), :data:`METRIC_SWEEPS`
+    sweeps. A group along which the parts vary fastest gets the larger weight: its neighbours
+    count as farther. None where a powder has at most twice ``NEIGHBOURS`` training points."""
+    from lumped.validity import NEIGHBOURS, build, leave_one_out, nearest_others
+
+    train = [r for r in rows if not held_out(r)]
+    atlas = build(prov, train, {k: v for k, v in crit.items() if k != "metric"})
+    if any(len(z) <= 2 * NEIGHBOURS for z in atlas.points.values()):  # too few for a leave-one-out
+        return None
+    z_of = {p: atlas.points[p] for p in atlas.powders}
+
+    def p90(w):
+        miss = np.concatenate([leave_one_out(*nearest_others(z * w), atlas.values[p])
+                               for p, z in z_of.items()])
+        return float(np.percentile(miss, 90))
+
+    w = np.ones(len(GROUPS))
+    start = best = p90(w)
+    for _ in range(METRIC_SWEEPS):
+        for j in range(len(GROUPS)):
+            for level in METRIC_LEVELS:
+                trial = w.copy()
+                trial[j] = level
+                f = p90(trial)
+                if f < best:
+                    best, w = f, trial
+    return {"weights": dict(zip(GROUPS, map(float, w), strict=True)),
+            "loo_p90_train": {"unweighted": start, "weighted": best},
+            "what": "weights of the groups' standardized coordinates in the interpolation's distance, chosen "
+                    "on the training points by the 90th percentile of the leave-one-out miss of the total"}
+
+
 #: The coverage the validity's ``spread`` is calibrated to (:func:`conformal_factor`).
 INTERVAL_LEVEL = 0.9
 

@@ -138,6 +138,13 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            + f", and puts {100 * it['misclassified']:.1f} % of them on the wrong side of 1 % (all three "
            f"within it or not; it would trust {it['false_trust']} wrongly): the lumped model's own "
            "statement of its validity is this interpolation, the boundaries above are its explanation.")
+    mt = crit.get("metric")
+    if mt:
+        r.para("The distance it searches and weighs the nearest points by weights the groups' standardized "
+               "coordinates: " + ", ".join(f"{g} x{w:g}" for g, w in mt["weights"].items())
+               + " (chosen on the training points: the 90th percentile of the leave-one-out miss of the "
+               f"total {100 * mt['loo_p90_train']['unweighted']:.2g} % unweighted, "
+               f"{100 * mt['loo_p90_train']['weighted']:.2g} % weighted; criterion.json, metric).")
     iv = it.get("interval")
     if iv:
         r.para(f"Its spread (the largest difference between the estimate and the totals of the points it "
