@@ -3,8 +3,9 @@ weights of the 4 nearest atlas points, :mod:`lumped.nearest`) against scipy's ``
 (linear and thin-plate kernels, exact and smoothed) and scikit-learn's ``GaussianProcessRegressor``
 (an anisotropic Matern kernel with a noise term, fitted per powder and cause; scikit-learn is not a
 project dependency: ``pip install scikit-learn`` to run that part), all in the atlas's own
-coordinates (the six groups of :mod:`lumped.groups`, standardized over the atlas, as
-:func:`lumped.validity.build` makes them), per powder, on the shipped atlas alone (no FE run):
+coordinates (the six groups of :mod:`lumped.groups`, standardized over the atlas and weighted by
+the shipped criterion's ``metric``, as :func:`lumped.validity.build` makes them), per powder, on
+the shipped atlas alone (no FE run):
 
 1. leave-one-out over the grid's points: each point predicted from all the others of its powder;
 2. the atlas's own held-out points (:func:`comparisons.atlas.criterion.held_out`: a fixed quarter,
@@ -20,7 +21,9 @@ the median and the 90th percentile, with the share of points put on the wrong si
 the criterion's threshold); an interval where the method has one: the shipped ``spread`` and the
 GP's 90 % interval (1.645 standard deviations of the sum), with its coverage of the measured sum.
 
-Run: python benchmarks/bench_surrogate.py [--skip gp] [--repeats 2000]
+Run: python benchmarks/bench_surrogate.py [--skip gp,rbf,loo] [--repeats 2000] (``loo``: no
+leave-one-out but the shipped estimate's: an exact RBF refitted per point takes hours on the
+7941-point atlas)
 """
 import argparse
 import math
@@ -38,7 +41,7 @@ from lumped.atlas_data import read  # noqa: E402
 from lumped.groups import GROUPS, features, groups  # noqa: E402
 from lumped.nearest import spread, weighted_nearest  # noqa: E402
 from lumped.powders import powder_from_dict  # noqa: E402
-from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS, SPREAD_NEIGHBOURS, load  # noqa: E402
+from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS, SPREAD_NEIGHBOURS, load, metric_weights  # noqa: E402
 
 THRESHOLD = 0.01
 
@@ -62,11 +65,17 @@ def atlas_arrays():
     return out
 
 
+#: The shipped criterion's weights of the groups in the distance (:func:`lumped.validity.metric_weights`).
+WEIGHTS = metric_weights(read(DATA).criterion)
+
+
 def standardize(fit_F, *others):
     """Coordinates standardized by the mean and deviation of ``fit_F`` (all powders' training
-    points, as :func:`lumped.validity.build` does)."""
+    points) and weighted by the shipped metric (:data:`WEIGHTS`), as :func:`lumped.validity.build`
+    makes them: every method is measured in the shipped estimate's coordinates."""
     mean, scale = fit_F.mean(axis=0), fit_F.std(axis=0)
     scale[scale == 0] = 1.0
+    scale = scale / WEIGHTS
     return [(x - mean) / scale for x in (fit_F, *others)]
 
 
@@ -302,7 +311,8 @@ def fmt(s):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--skip", default="", help="methods to skip: gp, rbf")
+    ap.add_argument("--skip", default="",
+                    help="what to skip: gp, rbf (methods), loo (the others' leave-one-out)")
     ap.add_argument("--repeats", type=int, default=2000)
     args = ap.parse_args(argv)
     skip = set(args.skip.split(","))
@@ -320,7 +330,8 @@ def main(argv=None):
     base = None
     for name, f in methods.items():
         c0 = time.process_time()
-        loo = leave_one_out(arrays, f, fast_gp=True if name.startswith("GP") else None)
+        loo = (None if "loo" in skip and name != next(iter(methods)) else
+               leave_one_out(arrays, f, fast_gp=True if name.startswith("GP") else None))
         t_loo = time.process_time() - c0
         c0 = time.process_time()
         test = held_out_test(arrays, f)
@@ -331,7 +342,8 @@ def main(argv=None):
         print(f"{name}")
         if name == next(iter(methods)):
             print(head)
-        print(f"  leave-one-out ({n}):  {fmt(loo)}   ({t_loo:.1f} s CPU)")
+        if loo is not None:
+            print(f"  leave-one-out ({n}):  {fmt(loo)}   ({t_loo:.1f} s CPU)")
         print(f"  held-out ({nh}):      {fmt(test)}   ({t_test:.1f} s CPU)")
         if off_s is not None:
             print(f"  off the grid ({n_off}):   {fmt(off_s)}")

@@ -1,9 +1,9 @@
 """The shipped validity data damaged in every way a file can be (truncated, emptied, binary, a BOM, a
-column renamed, values edited, NaN, one powder, a criterion invalid or empty): the lumped answer
-is still given, with ``in_domain`` false and the reason naming the file, never a traceback and
-never a silently wrong validity. Each damage is tried twice: with the checksums recorded with the
-data (the checksum catches it) and with checksums recomputed over the damaged data (the schema and
-range checks of lumped.atlas_data catch it)."""
+column renamed, values edited, NaN, one powder, a criterion invalid or empty, its envelopes or
+metric edited): the lumped answer is still given, with ``in_domain`` false and the reason naming the
+file, never a traceback and never a silently wrong validity. Each damage is tried twice: with the
+checksums recorded with the data (the checksum catches it) and with checksums recomputed over the
+damaged data (the schema and range checks of lumped.atlas_data catch it)."""
 import csv
 import io
 import json
@@ -56,6 +56,13 @@ def _envelope(d, **edit):
     return json.dumps(crit)
 
 
+def _metric(d, **edit):
+    """The criterion with the interpolation's metric weights edited."""
+    crit = json.loads((d / "criterion.json").read_text())
+    crit["metric"]["weights"].update(edit)
+    return json.dumps(crit)
+
+
 def _scale(x, k):
     try:
         return repr(float(x) * k)
@@ -86,6 +93,9 @@ DAMAGE = {
     "criterion envelope, an unknown group": lambda d: _crit(d, _envelope(
         d, groups=["period", "period_elastic", "amplitude"])),
     "criterion envelope direction 0": lambda d: _crit(d, _envelope(d, directions=[1.0, 0.0, -1.0])),
+    "criterion metric, a negative weight": lambda d: _crit(d, _metric(d, amplitude=-0.35)),
+    "criterion metric, an unknown group": lambda d: _crit(d, _metric(d, period=2.0)),
+    "criterion metric, a weight NaN": lambda d: _crit(d, _metric(d, thickness=float("nan"))),
     "criterion empty": lambda d: _crit(d, ""),
     "criterion missing": lambda d: (d / "criterion.json").unlink(),
 }
