@@ -22,6 +22,7 @@ sys.path.insert(0, str(ROOT))
 from comparisons.atlas.criterion import THRESHOLD  # noqa: E402
 from comparisons.atlas.plots import held_out_bounds, plot_bounds  # noqa: E402
 from comparisons.atlas.study import row_scene  # noqa: E402
+from lumped.groups import VANISHING  # noqa: E402
 from lumped.validity import CAUSES, load, validity  # noqa: E402
 
 HELD_OUT = ROOT / "benchmarks" / "data" / "heldout_points.csv"
@@ -59,7 +60,7 @@ def shares(bound, measured):
 def group_value(g, x):
     """A group's value from its coordinate (:func:`lumped.groups.features`)."""
     v = 10.0 ** x
-    return v - 1.0 if g in ("shell_transit", "mass_ratio") else v
+    return v - 1.0 if g in VANISHING else v
 
 
 def main(argv=None):

@@ -9,7 +9,12 @@ The cost is estimated first from the atlas's own (``comparisons.atlas.study.chec
 element-steps of the ladders, the stiff search not counted) and the run refused above
 ``--max-element-steps``.
 
-Run: nice python benchmarks/heldout_points.py [--n 120] [--seed 28]
+With ``--decrement`` each scene also draws its train's decrement (uniformly in [0, 1] off the
+grid (0, 0.3, 0.6, 0.9, 1): a damped train, one hump at 0; :func:`comparisons.atlas.heldout.sample`,
+its own random stream: the same periods and panel values as without), into
+benchmarks/data/heldout_damped.csv: what the validity of a damped train would be measured on.
+
+Run: nice python benchmarks/heldout_points.py [--n 120] [--seed 28] [--decrement]
 """
 import argparse
 import csv
@@ -25,15 +30,16 @@ from comparisons.atlas import study as at  # noqa: E402
 from fem.settings import scene_from_dict  # noqa: E402
 from lumped.validity import CAUSES, load  # noqa: E402
 
-COLUMNS = ("index", "powder", "panel", "T", "r_m_R0", "R_c0_R0", "fraction", "p_m", "status", "error",
+COLUMNS = ("index", "powder", "panel", "T", "r_m_R0", "R_c0_R0", "fraction", "decrement", "p_m", "status",
+           "error",
            *(f"rel_diff_{c}" for c in CAUSES), *(f"rel_diff_{c}_err" for c in CAUSES), "rel_diff",
            "fem_ended_by", "fem_runs", "fem_steps", "cpu_s")
 
 
-def scenes(n, seed):
+def scenes(n, seed, decrement=False):
     star = load().criterion["p_m0_star"]
     out = []
-    for h in heldout.sample(n, seed):
+    for h in heldout.sample(n, seed, decrement=decrement):
         raw = heldout.raw_scene(h, star, fem={"elements_powder": at.elements_powder(h.r_m_R0),
                                               "integrator": "explicit"})
         out.append((h, raw, scene_from_dict(raw, source="held-out")))
@@ -44,11 +50,17 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=120)
     ap.add_argument("--seed", type=int, default=28)
-    ap.add_argument("--csv", default=str(ROOT / "benchmarks" / "data" / "heldout_points.csv"))
+    ap.add_argument("--decrement", action="store_true",
+                    help="the damped trains: each scene also draws its train's decrement (heldout.sample's "
+                         "own stream); default --csv benchmarks/data/heldout_damped.csv")
+    ap.add_argument("--csv", default=None, help="default benchmarks/data/heldout_points.csv")
     ap.add_argument("--max-element-steps", type=float, default=at.MAX_ELEMENT_STEPS)
     ap.add_argument("--estimate-only", action="store_true")
     args = ap.parse_args(argv)
-    todo = scenes(args.n, args.seed)
+    if args.csv is None:
+        args.csv = str(ROOT / "benchmarks" / "data" / ("heldout_damped.csv" if args.decrement else
+                                                       "heldout_points.csv"))
+    todo = scenes(args.n, args.seed, args.decrement)
     from comparisons.sweeps.spec import Case
 
     cases = [Case(k, {"fem.elements_powder": raw["fem"]["elements_powder"],
@@ -64,7 +76,8 @@ def main(argv=None):
     for k, (h, raw, s) in enumerate(todo):
         c0 = time.process_time()
         row = {"index": h.index, "powder": h.powder, "panel": h.panel, "T": h.T, "r_m_R0": h.r_m_R0,
-               "R_c0_R0": h.R_c0_R0, "fraction": h.fraction, "p_m": raw["pulse"]["amplitude"]}
+               "R_c0_R0": h.R_c0_R0, "fraction": h.fraction, "p_m": raw["pulse"]["amplitude"],
+               "decrement": "" if h.decrement is None else h.decrement}
         try:
             out = at.point_model(s)
             row.update(status="ok", error="", **{x: out[x] for x in COLUMNS if x in out})

@@ -12,7 +12,8 @@
 - data that do not hold what the validity reads, even with matching checksums (a writer's bug, or
   checksums recomputed over damaged data): the provenance line (JSON, the powders the atlas ran
   with, ``R0``), the columns (:data:`COLUMNS`), and each row's numbers in their range: periods and
-  amplitudes finite and positive, ``0 <= r_m/R0 < 1``, ``R_c0/R0 >= 1``, and each measured part a
+  amplitudes finite and positive, ``0 <= r_m/R0 < 1``, ``R_c0/R0 >= 1``, a train's decrement
+  (column ``decrement``, where given; 1 where empty) in ``pulse.decrement``'s range, and each measured part a
   difference of two densities between the powder's loose and full densities, so within
   ``[rho0/rho_max - 1, rho_max/rho0 - 1]`` (an edited cause column x100, or 1e300, lies outside);
   at least :data:`MIN_POINTS` usable points per powder; the criterion a JSON table whose
@@ -39,12 +40,21 @@ from base.inputs import read_bounded
 from .sections import (
     AMPLITUDE_MAX,
     AMPLITUDE_MIN,
+    DECREMENT_MIN,
     LAYER_MIN,
     PERIOD_RATIO_MAX,
     PERIOD_RATIO_MIN,
     RADIUS_MAX,
     inertial_time,
 )
+
+
+def decrement_of(row):
+    """A row's train decrement (its column ``decrement``; 1, the endless train, where it has none:
+    an atlas of before the damped trains)."""
+    d = row.get("decrement")
+    return 1.0 if d is None or d == "" else float(d)
+
 
 ATLAS_FILE, CRITERION_FILE, CHECKSUMS_FILE = "atlas.csv", "criterion.json", "checksums.json"
 PREFIX = "# provenance: "
@@ -197,6 +207,11 @@ def _atlas(path, raw):
                 or not 1.0 <= x["R_c0_R0"] <= RADIUS_MAX / R0:
             raise AtlasDamaged(f"{where}: r_m/R0 = {r['r_m_R0']!r} must lie in [0, {1 - LAYER_MIN:g}] and "
                                f"R_c0/R0 = {r['R_c0_R0']!r} in [1, {RADIUS_MAX / R0:g}] (a scene's range)")
+        dec = r.get("decrement")
+        if dec not in (None, "") and not (finite_or_none(dec) is not None
+                                          and DECREMENT_MIN <= float(dec) <= 1.0):
+            raise AtlasDamaged(f"{where}: the decrement {dec!r} must lie in [{DECREMENT_MIN:g}, 1] (a "
+                               f"scene's range)")
         parts = [finite_or_none(r[f"rel_diff_{c}"]) for c in CAUSES]
         if any(v is None for v in parts):
             continue  # a point whose split failed: not used (the writer leaves it empty)

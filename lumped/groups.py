@@ -2,7 +2,9 @@
 the validity atlas collapses on them, the criterion is written in them, and
 :mod:`lumped.validity` interpolates the atlas in them.
 
-All from the scene's inputs (SI), for a ``sin^2`` pulse train of period ``T`` and amplitude ``p_m``:
+All from the scene's inputs (SI), for a ``sin^2`` pulse train of period ``T``, amplitude ``p_m``
+and decrement ``decrement`` (1: the paper's endless train; docs/model.md, "Pulses as presses make
+them"):
 
 - ``period_wave = T / (h0 sqrt(rho0 / p_m))``: the period over the compaction wave's transit time
   of the layer (``h0 = R0 - r_m``, ``rho0`` the loose density; the front speed at a pressure
@@ -15,14 +17,20 @@ All from the scene's inputs (SI), for a ``sin^2`` pulse train of period ``T`` an
 - ``mass_ratio = rho_c (R_c0^2 - R0^2) / (rho0 (R0^2 - r_m^2))``: shell over powder mass;
 - ``amplitude = p_m / p_m0*``: the amplitude over the powder's lowest threshold amplitude
   (the minimum of ``p_m0(T)``, Fig. 1 of docs/model.md; given, the atlas records it);
-- ``thickness = h0 / R0``: the layer's relative thickness.
+- ``thickness = h0 / R0``: the layer's relative thickness;
+- ``period_damping = -ln(decrement)``: the period over the damped train's decay time (``decrement =
+  exp(-2 beta T)``: ``2 beta T``; 0 for the endless train): how much weaker each later hump is.
 """
 import math
 
 from . import copper
 from .porosity import phi
 
-GROUPS = ("period_wave", "period_elastic", "shell_transit", "mass_ratio", "amplitude", "thickness")
+GROUPS = ("period_wave", "period_elastic", "shell_transit", "mass_ratio", "amplitude", "thickness",
+          "period_damping")
+#: The groups that vanish (without a shell; for the endless train): their coordinate is
+#: ``log10(1 + x)`` (:func:`features`).
+VANISHING = ("shell_transit", "mass_ratio", "period_damping")
 
 
 def longitudinal_speed(E, nu, rho):
@@ -32,11 +40,11 @@ def longitudinal_speed(E, nu, rho):
     return math.sqrt(E * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) / rho)
 
 
-def groups(r_m, R0, R_c0, powder, p_m, T, p_m0_star):
+def groups(r_m, R0, R_c0, powder, p_m, T, p_m0_star, decrement=1.0):
     """The groups of :data:`GROUPS` (a dict) of the radii ``r_m``, ``R0``, ``R_c0`` and the powder
-    (:class:`lumped.powders.Powder`) driven at ``p_m``, ``T``; ``p_m0_star``: the powder's lowest
-    threshold amplitude (Pa). A powder without elastic data (``E_s``, ``nu_s``) has no
-    ``period_elastic`` (nan)."""
+    (:class:`lumped.powders.Powder`) driven at ``p_m``, ``T``, ``decrement``; ``p_m0_star``: the
+    powder's lowest threshold amplitude (Pa). A powder without elastic data (``E_s``, ``nu_s``) has
+    no ``period_elastic`` (nan)."""
     h0 = R0 - r_m
     rho0 = powder.rho0
     if powder.E_s is not None and powder.nu_s is not None:
@@ -50,14 +58,14 @@ def groups(r_m, R0, R_c0, powder, p_m, T, p_m0_star):
             "shell_transit": (R_c0 - R0) / c_cu / T,
             "mass_ratio": copper.rho_c * (R_c0 ** 2 - R0 ** 2) / (rho0 * (R0 ** 2 - r_m ** 2)),
             "amplitude": p_m / p_m0_star,
-            "thickness": h0 / R0}
+            "thickness": h0 / R0,
+            "period_damping": -math.log(decrement)}
 
 
 def features(g):
     """The coordinates the criterion and the interpolation use, one per group: ``log10`` of the
-    group, ``log10(1 + x)`` for the two that vanish without a shell."""
-    return {k: math.log10(1.0 + v) if k in ("shell_transit", "mass_ratio") else math.log10(v)
-            for k, v in g.items()}
+    group, ``log10(1 + x)`` for those that vanish (:data:`VANISHING`)."""
+    return {k: math.log10(1.0 + v) if k in VANISHING else math.log10(v) for k, v in g.items()}
 
 
 def design(*coords):

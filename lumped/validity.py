@@ -9,9 +9,11 @@ groups of :mod:`lumped.groups` that decide each cause. :func:`validity` interpol
 coordinates of all the groups, standardized over the atlas and weighted by the criterion's
 ``metric``: the points nearest in every group that may matter, the groups along which the parts vary
 fastest counting most) and says whether the scene lies in the atlas (``in_domain``): a built-in
-powder with the data the atlas was run with, an undamped ``sin^2`` pulse (``decrement`` 1: a trace
-or a damped train is not the atlas's), coordinates within the atlas's range and near its points. A
-one-pulse scene has no recompaction (0); the atlas's trains are endless.
+powder with the data the atlas was run with, a ``sin^2`` pulse train (a trace is not the atlas's;
+a damped train's decrement is the group ``period_damping``: the atlas runs its grid at the
+decrements of ``comparisons.atlas.study.DECREMENTS`` too, and a decrement below those lies outside
+its range), coordinates within the atlas's range and near its points. A one-pulse scene has no
+recompaction (0); the atlas's trains are endless.
 
 The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
 search (:mod:`lumped.nearest`) and a few array operations.
@@ -31,9 +33,9 @@ import numpy as np
 from base.compiled import interpreted, numba_loaded
 
 from . import atlas_data
-from .atlas_data import AtlasDamaged, finite_or_none
+from .atlas_data import AtlasDamaged, decrement_of, finite_or_none
 from .envelope import envelope
-from .groups import GROUPS, features, groups
+from .groups import GROUPS, VANISHING, features, groups
 from .nearest import spread, weighted_nearest
 
 CAUSES = ("uniformity", "elastic", "recompaction")
@@ -220,7 +222,8 @@ def build(prov, rows, crit):
         mine = usable(rows, name)
         feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
                                                         pw, float(r["p_m"]), float(r["T"]),
-                                                        crit["p_m0_star"][name]))) for r in mine])
+                                                        crit["p_m0_star"][name], decrement_of(r))))
+                                for r in mine])
         vals[name] = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
     allf = np.vstack(list(feats.values()))
     mean, scale = allf.mean(axis=0), allf.std(axis=0)
@@ -341,12 +344,10 @@ def _validity(scene, p_m, T, atlas, ended_by):
                        f"({', '.join(sorted(atlas.powders))}, built in, unchanged)")
     if pu.shape != "sin2":
         return outside(f"the atlas covers sin^2 pulse trains, not a '{pu.shape}' pulse")
-    if pu.decrement != 1.0:  # its humps, and what they recompact, differ from the atlas's
-        return outside(f"the atlas covers undamped sin^2 trains (decrement 1), not a damped train "
-                       f"(decrement {pu.decrement:g}): neither its one pulse nor its later humps are the "
-                       f"atlas's")
+    # a damped train: its decrement is a group (period_damping); an atlas without damped trains has
+    # none in its range, and says so
     f = features(groups(g.rod_radius, g.powder_radius, g.shell_radius, pw, p_m, T,
-                        atlas.criterion["p_m0_star"][pw.name]))
+                        atlas.criterion["p_m0_star"][pw.name], pu.decrement))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
     values = atlas.values[pw.name]
     est, nearest, near = weighted_nearest(atlas.points[pw.name], values, z, SPREAD_NEIGHBOURS, NEIGHBOURS)
@@ -360,9 +361,10 @@ def _validity(scene, p_m, T, atlas, ended_by):
     for j, c in enumerate(CAUSES):
         by_cause[c] = 0.0 if none[c] else float(est[j])
     basis = f"interpolated in {atlas.describe()} in the groups {', '.join(GROUPS)} (lumped.groups)"
+    train = "endless train" if pu.decrement == 1.0 else f"endless train at this decrement ({pu.decrement:g})"
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
-              ". Recompaction: of the atlas's endless train" + (f" (this scene: {pu.cycles} pulses)."
-                                                                if pu.cycles else "."))
+              f". Recompaction: of the atlas's {train}" + (f" (this scene: {pu.cycles} pulses)."
+                                                           if pu.cycles else "."))
     if ended_by == "creep":
         basis += (" This run ends by creep (the limit of infinitely many pulses), which the field model "
                   "cannot follow: the atlas compares a finite train of up to 5 pulses there.")
@@ -391,4 +393,4 @@ def _validity(scene, p_m, T, atlas, ended_by):
 def _group(feats, name):
     """A group's value from its coordinate (:func:`lumped.groups.features`)."""
     x = 10.0 ** feats[name]
-    return x - 1.0 if name in ("shell_transit", "mass_ratio") else x
+    return x - 1.0 if name in VANISHING else x

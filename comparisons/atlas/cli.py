@@ -164,7 +164,9 @@ def main(args):
         from . import paper_points
 
         pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
-    cases = at.cases(pts, amplitudes, args.elements)
+    # the atlas's damped trains: its grid again at each of study.DECREMENTS (not refined, not mapped)
+    damped = at.damped_points(powders) if args.atlas else []
+    cases = at.cases(pts + damped, amplitudes, args.elements)
     at.check_cost(cases, args.max_element_steps)  # before anything is written
     directory = rep.out_dir(out, "comparisons uniformity")
     data_dir = (rep.out_dir(args.data_dir, "comparisons uniformity --atlas", "--data-dir") if args.atlas
@@ -173,15 +175,17 @@ def main(args):
     # a scheduler that cannot be reached (exit 2), a sweep aborted (1): comparisons.cli.run_command
     sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
                            args.allow_mixed_versions)
-    rows = at.table(pts, stored, amplitudes)
-    refined = _refine(args, rows, powders, amplitudes, store_path, progress) if args.refine else None
+    rows = at.table(pts + damped, stored, amplitudes)
+    endless = [r for r in rows if r["decrement"] == 1.0]  # what the refinement refines
+    refined = _refine(args, endless, powders, amplitudes, store_path, progress) if args.refine else None
     if refined is not None:
         rows += refined["rows"]
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods,
                           panel_periods_us={n: at.panel_periods(n) for n, *_ in at.PANELS} if args.atlas
                           else None, shells=shells, fractions=fractions,
-                          fraction=at.FRACTION, powders={p: POWDERS[p].to_dict() for p in powders},
+                          fraction=at.FRACTION, decrements=list(at.DECREMENTS) if args.atlas else None,
+                          powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
                           sweep=sweep.lines(), rows=len(rows), refined=None if refined is None else {
                               k: refined[k] for k in ("rounds", "points", "threshold", "sweep")})
@@ -205,8 +209,9 @@ def main(args):
             outputs.write_text(data_dir / "criterion.json", text)
             write_checksums(data_dir)  # what lumped.atlas_data checks the shipped data against
     panels = {n for *_, names in pts for n in names}
-    maps = ap.plot_maps(ap.store_source(store_path, amplitudes, {c.key for c in cases}), powders, directory,
-                        panels, ap.marks_of(rows, powders, amplitudes))
+    maps = ap.plot_maps(ap.store_source(store_path, amplitudes,
+                                        {c.key for c in cases if "pulse.decrement" not in c.axes}),
+                        powders, directory, panels, ap.marks_of(rows, powders, amplitudes))
     extra = [ap.plot_collapse(panel_rows, crit, directory)] if crit is not None else []
     if crit is not None and crit.get("envelopes"):
         extra.append(ap.plot_bounds(ap.held_out_bounds(panel_rows, crit), crit, directory))

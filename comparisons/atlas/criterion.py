@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from lumped.atlas_data import decrement_of
 from lumped.groups import GROUPS, design, features, groups, score
 
 CAUSES = ("uniformity", "elastic", "recompaction")
@@ -35,6 +36,9 @@ THIRD_GROUP = 0.02
 def _hash(row):
     key = f"{row['powder']}|{float(row['T']):.6e}|{float(row['r_m_R0']):.4f}|{float(row['R_c0_R0']):.4f}|" \
           f"{float(row['fraction']):.4f}"
+    dec = decrement_of(row)
+    if dec != 1.0:  # a damped train's point (the endless train's keep the quarter they had)
+        key += f"|{dec:.4f}"
     return int(hashlib.sha256(key.encode()).hexdigest(), 16)
 
 
@@ -54,7 +58,7 @@ def row_groups(row, p_m0_star, R0=10e-3):
     from lumped.powders import POWDERS
 
     return groups(float(row["r_m_R0"]) * R0, R0, float(row["R_c0_R0"]) * R0, POWDERS[row["powder"]],
-                  float(row["p_m"]), float(row["T"]), p_m0_star[row["powder"]])
+                  float(row["p_m"]), float(row["T"]), p_m0_star[row["powder"]], decrement_of(row))
 
 
 def pair_design(X, cols):

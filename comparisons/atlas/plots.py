@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from base import outputs
-from lumped.groups import features, score
+from lumped.groups import VANISHING, features, score
 
 from ..crosscheck.causes import CAUSES
 from . import study as at
@@ -245,7 +245,7 @@ def plot_collapse(rows, crit, directory):
 
 
 def coord_name(g):
-    return f"log10(1 + {g})" if g in ("shell_transit", "mass_ratio") else f"log10({g})"
+    return f"log10(1 + {g})" if g in VANISHING else f"log10({g})"
 
 
 def held_out_bounds(rows, crit):

@@ -103,7 +103,11 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            "across a thick layer (the same element size across thinner ones, at least 2 and 4), explicit, "
            f"extrapolated at first order; R0 = 10 mm; p_m0* (the powder's least threshold): {amps}; the "
            f"(T, r_m/R0) and (T, R_c0/R0) panels at p_m = {at.FRACTION:g} p_m0*, one more (T, r_m/R0) panel "
-           f"with the shell at {at.LOW:g} p_m0*. {len(rows)} points, "
+           f"with the shell at {at.LOW:g} p_m0*"
+           + ("; the grid again for damped trains at the decrements "
+              f"{', '.join(map(str, prov['decrements']))} (panels 'damped ...': in the criterion and the "
+              "interpolation, not refined, not mapped)"
+              if prov.get("decrements") else "") + f". {len(rows)} points, "
            f"{sum(x['status'] != 'ok' for x in rows)} failed; this run: " + "; ".join(sweep.lines()) + ".")
     if not panel_rows:
         r.para("No point finished: nothing to report.")

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from lumped.atlas_data import decrement_of
 from lumped.scene import Scene
 
 from ..errors import BadInput
@@ -45,6 +46,13 @@ RODS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 0.95, 0.99)
 SHELLS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)
 SHELLS_2026_12 = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0)
 FRACTIONS = (0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.75, 0.9)
+#: The damped trains' decrements (``pulse.decrement``: each hump's envelope that times the
+#: previous one's, a capacitor bank's discharge; docs/model.md): the atlas's grid is run again at
+#: each (:func:`damped_points`), beside the endless train (decrement 1). The held-out scenes' grid
+#: (:data:`comparisons.atlas.heldout.GRID`) is drawn off the same values.
+DECREMENTS = (0.3, 0.6, 0.9)
+#: The prefix of a damped point's panel names.
+DAMPED = "damped "
 FRACTION = 0.45  # p_m / p_m0* of the r_m and R_c0 panels (the default scene's AM at 0.5 GPa)
 LOW = 0.15  # p_m / p_m0* of the low-amplitude r_m panel (the paper's Figs. 3-6: AM 0.2, alpha-AM 0.3 GPa)
 MAP_SHELL = 1.1  # the shell of the second (T, r_m/R0) panel
@@ -157,11 +165,16 @@ def threshold_minimum(powder):
     return f.x * 1e-6, float(f.fun)
 
 
-def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, elements=ELEMENTS_POWDER):
-    """The scene of a point (plain data, SI): R0 = 10 mm, the endless train, :func:`elements_powder`."""
+def raw_scene(powder, T, r_m_R0, R_c0_R0, p_m, elements=ELEMENTS_POWDER, decrement=1.0):
+    """The scene of a point (plain data, SI): R0 = 10 mm, the endless train (damped by
+    ``decrement`` below 1), :func:`elements_powder`."""
+    pulse = {"amplitude": p_m, "period": T}
+    if decrement != 1.0:
+        pulse["decrement"] = decrement
     return {"geometry": {"rod_radius": r_m_R0 * R0, "powder_radius": R0, "shell_radius": R_c0_R0 * R0},
-            "powder": {"name": powder}, "pulse": {"amplitude": p_m, "period": T},
+            "powder": {"name": powder}, "pulse": pulse,
             "fem": {"elements_powder": elements_powder(r_m_R0, elements), "integrator": "explicit"}}
+
 
 
 def row_scene(row):
@@ -170,7 +183,7 @@ def row_scene(row):
     from lumped.scene import scene_from_dict
 
     raw = raw_scene(row["powder"], float(row["T"]), float(row["r_m_R0"]), float(row["R_c0_R0"]),
-                    float(row["p_m"]))
+                    float(row["p_m"]), decrement=decrement_of(row))
     return scene_from_dict({k: v for k, v in raw.items() if k != "fem"})
 
 
@@ -201,6 +214,19 @@ def points(powders, periods_us=None, rods=RODS, shells=SHELLS, fractions=FRACTIO
     return [(*k, tuple(v)) for k, v in seen.items()]
 
 
+def damped_points(powders, decrements=DECREMENTS):
+    """The atlas's grid (:func:`points`) again at each of ``decrements``: ``[(powder, T, r_m/R0,
+    R_c0/R0, p_m/p_m0*, panel names, decrement)]``, the panels named ``damped <panel>``."""
+    return [(*pt[:5], tuple(DAMPED + n for n in pt[5]), float(d)) for d in decrements
+            for pt in points(powders)]
+
+
+def _unpack(pt):
+    """``(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, names, decrement)`` of a point of :func:`points`
+    (decrement 1) or :func:`damped_points`."""
+    return (*pt[:6], float(pt[6]) if len(pt) > 6 else 1.0)
+
+
 def cases(pts, amplitudes, elements=ELEMENTS_POWDER):
     """The sweep cases (:class:`comparisons.sweeps.spec.Case`) of the points; ``amplitudes``: ``{powder:
     p_m0*}`` (Pa)."""
@@ -210,13 +236,16 @@ def cases(pts, amplitudes, elements=ELEMENTS_POWDER):
     from ..sweeps.spec import Case, case_key
 
     out = []
-    for k, (p, T, x, rc, f, _) in enumerate(pts):
-        raw = raw_scene(p, T * 1e-6, x, rc, f * amplitudes[p], elements)
+    for k, pt in enumerate(pts):
+        p, T, x, rc, f, _, dec = _unpack(pt)
+        raw = raw_scene(p, T * 1e-6, x, rc, f * amplitudes[p], elements, dec)
         axes = {"powder.name": p, "pulse.period": raw["pulse"]["period"],
                 "pulse.amplitude": raw["pulse"]["amplitude"],
                 "geometry.rod_radius": raw["geometry"]["rod_radius"],
                 "geometry.shell_radius": raw["geometry"]["shell_radius"],
                 "fem.elements_powder": raw["fem"]["elements_powder"]}
+        if dec != 1.0:  # the endless train's cases keep their keys (and their stored results)
+            axes["pulse.decrement"] = dec
         try:
             scene, err = scene_from_dict(raw, source="atlas"), None
         except SceneError as e:
@@ -241,17 +270,18 @@ def run(case_list, store_path, workers=None, scheduler=None, progress=True, allo
 
 
 #: The atlas table's leading columns (the point's coordinates); the point model's keys follow.
-COORDS = ("powder", "panels", "T", "r_m_R0", "R_c0_R0", "fraction", "p_m", "status", "error")
+COORDS = ("powder", "panels", "T", "r_m_R0", "R_c0_R0", "fraction", "decrement", "p_m", "status", "error")
 
 
 def table(pts, stored, amplitudes):
     """One row per point: its coordinates (:data:`COORDS`, SI) and the point model's results."""
     out = []
-    for (p, T, x, rc, f, names), r in zip(pts, stored, strict=True):
+    for pt, r in zip(pts, stored, strict=True):
+        p, T, x, rc, f, names, dec = _unpack(pt)
         res = (r or {}).get("results") or {}
         row = {"powder": p, "panels": ";".join(names), "T": T * 1e-6, "r_m_R0": x, "R_c0_R0": rc,
-               "fraction": f, "p_m": f * amplitudes[p], "status": (r or {}).get("status", "not run"),
-               "error": (r or {}).get("error")}
+               "fraction": f, "decrement": dec, "p_m": f * amplitudes[p],
+               "status": (r or {}).get("status", "not run"), "error": (r or {}).get("error")}
         row.update(res)
         out.append(row)
     return out
@@ -264,9 +294,9 @@ def ok_rows(rows):
 
 
 #: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`): the atlas's
-#: own grid (2128 points) lies below 8.5e10, the estimate of the whole period axis on every panel
-#: (2964 points; an upper estimate).
-MAX_ELEMENT_STEPS = 1.2e11
+#: own grid (2128 points) lies below 8.5e10 and its damped trains (:func:`damped_points`, 6384
+#: points) at 2.3e11 (upper estimates): 3.1e11 in all.
+MAX_ELEMENT_STEPS = 4e11
 
 
 def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
