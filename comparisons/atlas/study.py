@@ -49,8 +49,10 @@ FRACTIONS = (0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.75, 0.9)
 #: The damped trains' decrements (``pulse.decrement``: each hump's envelope that times the
 #: previous one's, a capacitor bank's discharge; docs/model.md): the atlas's grid is run again at
 #: each (:func:`damped_points`), beside the endless train (decrement 1). The held-out scenes' grid
-#: (:data:`comparisons.atlas.heldout.GRID`) is drawn off the same values.
-DECREMENTS = (0.3, 0.6, 0.9)
+#: (:data:`comparisons.atlas.heldout.GRID`) is drawn off 0.3, 0.6, 0.9; 0.95 was added where the
+#: recompaction part changes fastest, between 0.9 and the endless train (docs/results.md, "Damped
+#: trains in the atlas").
+DECREMENTS = (0.3, 0.6, 0.9, 0.95)
 #: The prefix of a damped point's panel names.
 DAMPED = "damped "
 FRACTION = 0.45  # p_m / p_m0* of the r_m and R_c0 panels (the default scene's AM at 0.5 GPa)
@@ -294,9 +296,9 @@ def ok_rows(rows):
 
 
 #: Default limit of the map's estimated FE cost, in element-steps (:func:`check_cost`): the atlas's
-#: own grid (2128 points) lies below 8.5e10 and its damped trains (:func:`damped_points`, 6384
-#: points) at 2.3e11 (upper estimates): 3.1e11 in all.
-MAX_ELEMENT_STEPS = 4e11
+#: own grid (2128 points) lies below 8.5e10 and its damped trains (:func:`damped_points`, 8512
+#: points) at about 3e11 (upper estimates).
+MAX_ELEMENT_STEPS = 5e11
 
 
 def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
