@@ -129,32 +129,44 @@ def _geometry(x, v, dt, a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _trial_pass(e0, e1, off, powder, x, v, dt, C, S, W):
-    """The elements ``e0 <= e < e1`` of one body (nodes ``e + off``, ``e + off + 1``; ``powder``: its
-    material): strain increments (the series), elastic trial stress, yield check, into ``W`` with
-    no plastic increment (no branch, no call: the loop vectorizes). Returns how many invert."""
+def _strain_pass(e0, e1, off, x, v, dt, C, W):
+    """The strain increments (the series, :func:`fem.series.log1p_series`) of the elements
+    ``e0 <= e < e1`` of one body (nodes ``e + off``, ``e + off + 1``) into ``W``, ``FLAG`` 2 where
+    one is beyond the series (0 elsewhere). Returns how many invert. A loop of its own, apart from
+    the trial stresses (:func:`_trial_pass`): a short body, so that the series' chains of
+    multiply-adds of several elements are under way at once (the two in one loop took a sixth
+    more of the whole step's time, measured at 100-400 powder elements)."""
     inverted = 0
     for e in range(e0, e1):
         h0, rc0, dh, drc = _geometry(x, v, dt, e + off)
         inverted += inverts(h0, rc0, dh, drc)
         rh, rr = dh * C[C_IH, e], drc * C[C_IRC, e]
-        d0, d1 = log1p_series(rh), log1p_series(rr)
+        W[W_D0, e], W[W_D1, e] = log1p_series(rh), log1p_series(rr)
+        W[W_FLAG, e] = 2.0 if max(abs(rh), abs(rr)) >= LOG1P_SERIES else 0.0
+    return inverted
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _trial_pass(e0, e1, powder, C, S, W):
+    """The elements ``e0 <= e < e1`` of one body (``powder``: its material), their strain
+    increments in ``W`` (:func:`_strain_pass`): elastic trial stress, yield check, into ``W`` with
+    no plastic increment (``FLAG`` +1 where the trial stress yields)."""
+    for e in range(e0, e1):
+        d0, d1 = W[W_D0, e], W[W_D1, e]
         n0, n1, n2 = elastic_trial(S[0, e], S[1, e], S[2, e], d0, d1, 0.0, C[C_LAM, e], C[C_G, e])
         if powder:
             inside = yield_check(n0, n1, n2, C[C_IPH, e], C[C_IPS, e], C[C_Y2, e])[0]
         else:
             inside = mises_check(n0, n1, n2, C[C_Y2, e])[0]
-        big = max(abs(rh), abs(rr)) >= LOG1P_SERIES
-        W[W_D0, e], W[W_D1, e], W[W_N0, e], W[W_N1, e], W[W_N2, e] = d0, d1, n0, n1, n2
+        W[W_N0, e], W[W_N1, e], W[W_N2, e] = n0, n1, n2
         W[W_P0, e] = W[W_P1, e] = W[W_P2, e] = W[W_DPL, e] = 0.0
-        W[W_FLAG, e] = (0.0 if inside else 1.0) + (2.0 if big else 0.0)
-    return inverted
+        W[W_FLAG, e] += 0.0 if inside else 1.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _finish_pass(e0, e1, off, powder, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc):
     """The rest of the step for the elements ``e0 <= e < e1`` of one body (see
-    :func:`_trial_pass`; ``powder``: its material), their new stress in ``W``: artificial viscosity,
+    :func:`_strain_pass`; ``powder``: its material), their new stress in ``W``: artificial viscosity,
     stable rate, energy increments, the stress and viscosity stored, ``1/h``, ``1/r_c`` at the new
     radii into ``C``, and the sums over the elements, in element order, carried in ``acc = (rate2,
     w_pl, w_el, w_visc, tension, svol)`` (the largest :func:`fem.elements.element_rate2`; the
@@ -251,8 +263,9 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
     here); ``load``: the pulse, :data:`lumped.pulse.Load`. Zero porosity: ``sum(m_e / (1 -
     theta_e))`` over the powder at or below ``num.s_zero``.
 
-    Each step: the nodes; per body, one loop over its elements for the strain increments, trial
-    stresses and yield checks (no branch: it vectorizes); one loop over the elements that yield
+    Each step: the nodes; per body, one loop over its elements for the strain increments
+    (:func:`_strain_pass`), then one for the trial stresses and yield checks (:func:`_trial_pass`;
+    both without branches or calls); one loop over the elements that yield
     (the return mappings, their caches refreshed) or whose strain increment is beyond the series;
     per body a loop for viscosity, stable step, energies, the sums over the elements (in element
     order) and the nodal forces (:func:`_finish_pass`). Every element is in the same body's
@@ -300,13 +313,15 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
                 if not math.isfinite(x1[i]):
                     return NAN, min(i, n - 1), steps, t, dt_prev, dt_cfl, ns
         t1 = t + dt
-        inverted = _trial_pass(0, b1, 0, powder1, x, v, dt, C, S, W)
-        inverted += _trial_pass(b1, n, 1, powder2, x, v, dt, C, S, W)
+        inverted = _strain_pass(0, b1, 0, x, v, dt, C, W)
+        inverted += _strain_pass(b1, n, 1, x, v, dt, C, W)
         if inverted:
             for e in range(n):
                 h0, rc0, dh, drc = _geometry(x, v, dt, left_node(e, split))
                 if inverts(h0, rc0, dh, drc):
                     return INVERTED, e, steps, t, dt_prev, dt_cfl, ns
+        _trial_pass(0, b1, powder1, C, S, W)
+        _trial_pass(b1, n, powder2, C, S, W)
         yielded = False
         for e in range(n):  # the elements that yield (or strain beyond the series)
             flag = W[W_FLAG, e]
