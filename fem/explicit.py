@@ -99,6 +99,15 @@ def store_powder(C, e, P, m_e, theta):
     C[C_S, e], C[C_J, e], C[C_T1, e], C[C_T2, e], C[C_T3, e] = P.s, float(P.j), P.T1, P.T2, P.T3
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def refresh_powder(C, e, theta, s, j, Eb, nu, mass_e, hx, hc, G_hi):
+    """The cache ``C`` of powder element ``e`` after a plastic step to porosity ``theta``, its
+    hardening at ``s`` in the law's interval ``j`` (:func:`fem.skorokhod.powder_point`; ``Eb``,
+    ``nu``, ``mass_e`` the elements' of :data:`fem.elements.Body`; ``hx``, ``hc``, ``G_hi`` the
+    law's, :data:`fem.elements.Law`)."""
+    store_powder(C, e, powder_point(theta, s, j, Eb[e], nu[e], hx, hc, G_hi), mass_e[e], theta)
+
+
 @njit(cache=True, error_model="numpy")
 def start_cache(C, x, pt, body, law):
     """The cache ``C`` of every element from the material state ``pt`` at nodal radii ``x``."""
@@ -250,7 +259,7 @@ def _sample(row, t, pc, x, S, th, dil, en, mass_e, body, smp):
     row[11], row[12] = gaps_of(x, body.inner, body.r_rod, body.split, n)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
     """At most ``clk.nmax`` central-difference steps, not beyond ``clk.t_stop`` (see the module;
     ``clk``: :data:`Clock`), the first of at most ``clk.dt_cfl``; every ``smp.every`` steps of the
@@ -266,10 +275,19 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
     Each step: the nodes; per body, one loop over its elements for the strain increments
     (:func:`_strain_pass`), then one for the trial stresses and yield checks (:func:`_trial_pass`;
     both without branches or calls); one loop over the elements that yield
-    (the return mappings, their caches refreshed) or whose strain increment is beyond the series;
+    (the return mappings, their caches refreshed) or whose strain increment is beyond the series,
+    a powder point's cache refreshed (:func:`refresh_powder`) after the next yielding point's
+    return mapping, the last one's after the loop (the two, independent, are under way at once);
     per body a loop for viscosity, stable step, energies, the sums over the elements (in element
     order) and the nodal forces (:func:`_finish_pass`). Every element is in the same body's
     material throughout (the powder elements first, :mod:`fem.model`).
+
+    Compiled without the runtime's reference counting (``_nrt=False``): the steps allocate no
+    array (their slices are views of the caller's arrays, which the caller holds). With it, the
+    inlined return mapping kept counts on the law's arrays around its loops, a dozen atomic
+    increments and decrements per yielding point, each a call and a barrier to the memory
+    accesses after it, which also kept one point's return mapping and the last one's cache refresh
+    from overlapping.
 
     Returns ``(status, element, steps, t, dt_prev, dt_cfl, samples)``, ``dt_cfl`` the next step's.
     """
@@ -323,6 +341,8 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
         _trial_pass(0, b1, powder1, C, S, W)
         _trial_pass(b1, n, powder2, C, S, W)
         yielded = False
+        pend = -1  # the powder element whose cache refresh waits for the next one's return mapping
+        pend_th, pend_s, pend_j = 0.0, 0.0, 0
         for e in range(n):  # the elements that yield (or strain beyond the series)
             flag = W[W_FLAG, e]
             if flag == 0.0:
@@ -345,8 +365,9 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
                     G_hi)
                 th[e] = thn
                 Gm[e] = gn
-                P = powder_point(thn, s_new, j_new, Eb[e], nu[e], hx, hc, G_hi)
-                store_powder(C, e, P, mass_e[e], thn)
+                if pend >= 0:
+                    refresh_powder(C, pend, pend_th, pend_s, pend_j, Eb, nu, mass_e, hx, hc, G_hi)
+                pend, pend_th, pend_s, pend_j = e, thn, s_new, j_new
                 if thn < thmin[e]:
                     thmin[e] = thn
                 elif thn - thmin[e] > dil[e]:
@@ -363,6 +384,8 @@ def explicit_steps(fl, wk, pt, body, law, load, num, smp, clk):
             if dpl > YIELD_TOL:
                 yielded = True
                 yflag[e] = 1
+        if pend >= 0:
+            refresh_powder(C, pend, pend_th, pend_s, pend_j, Eb, nu, mass_e, hx, hc, G_hi)
         acc = (0.0, en[W_PL], en[W_EL], en[W_VISC], en[TENSION], 0.0)
         bad, acc = _finish_pass(0, b1, 0, powder1, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc)
         bad2, acc = _finish_pass(b1, n, 1, powder2, x, v, x1, dt, i_dt, mass_e, cl, cq, q, C, S, W, f, acc)
