@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from comparisons.atlas.criterion import held_out  # noqa: E402
-from lumped.atlas_data import read  # noqa: E402
+from lumped.atlas_data import decrement_of, read  # noqa: E402
 from lumped.groups import GROUPS, features, groups  # noqa: E402
 from lumped.nearest import spread, weighted_nearest  # noqa: E402
 from lumped.powders import powder_from_dict  # noqa: E402
@@ -57,8 +57,7 @@ def atlas_arrays():
         pw = powder_from_dict(d)
         mine = [r for r in data.rows if r["powder"] == name]
         g_of = [groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw, float(r["p_m"]),
-                       float(r["T"]),
-                       crit["p_m0_star"][name]) for r in mine]
+                       float(r["T"]), crit["p_m0_star"][name], decrement_of(r)) for r in mine]
         F = np.array([[features(g)[k] for k in GROUPS] for g in g_of])
         V = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
         out[name] = (F, V, np.array([held_out(r) for r in mine]))
@@ -229,7 +228,8 @@ def offgrid_arrays(path=HELD_OUT_CSV):
         pw = powder_from_dict(d)
         mine = [r for r in rows if r["powder"] == name]
         F = np.array([[features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw,
-                                       float(r["p_m"]), float(r["T"]), crit["p_m0_star"][name]))[k]
+                                       float(r["p_m"]), float(r["T"]), crit["p_m0_star"][name],
+                                       decrement_of(r)))[k]
                        for k in GROUPS] for r in mine])
         out[name] = (F, np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES]))
     return out

@@ -15,6 +15,7 @@ maps, drawn on each panel's grid, leave them out.
 """
 import math
 
+from lumped.atlas_data import decrement_of
 from lumped.validity import RESOLVED, build, usable
 
 from . import study as at
@@ -23,21 +24,25 @@ from . import study as at
 PREFIX = "refined "
 
 
-def point_key(powder, T_us, r_m_R0, R_c0_R0, fraction):
+def point_key(powder, T_us, r_m_R0, R_c0_R0, fraction, decrement=1.0):
     """A point's identity in :func:`loo_by_point` (its coordinates rounded past the rounding errors
-    of their arithmetic; the period in us)."""
+    of their arithmetic; the period in us; the train's decrement, 1 for the endless train the
+    panels' cells are made of)."""
     return (powder, round(float(T_us), 6), round(float(r_m_R0), 9), round(float(R_c0_R0), 9),
-            round(float(fraction), 9))
+            round(float(fraction), 9), round(float(decrement), 9))
 
 
 def loo_by_point(prov, rows, crit):
-    """``{(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*): |leave-one-out estimate - measured|}`` of the
-    total at each usable point of ``rows`` (atlas rows, SI), as :func:`lumped.validity.build` finds it."""
+    """``{(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, decrement): |leave-one-out estimate - measured|}``
+    of the total at each usable point of ``rows`` (atlas rows, SI), as :func:`lumped.validity.build`
+    finds it (``atlas --refine`` gives it the endless train's rows only: the damped trains are not
+    refined)."""
     atlas = build(prov, rows, crit)
     out = {}
     for p in atlas.powders:
         for r, miss in zip(usable(rows, p), atlas.loo[p], strict=True):
-            out[point_key(p, float(r["T"]) * 1e6, r["r_m_R0"], r["R_c0_R0"], r["fraction"])] = float(miss)
+            out[point_key(p, float(r["T"]) * 1e6, r["r_m_R0"], r["R_c0_R0"], r["fraction"],
+                          decrement_of(r))] = float(miss)
     return out
 
 

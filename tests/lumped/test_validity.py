@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from helpers import ROOT, make_scene
+from lumped.atlas_data import decrement_of
 from lumped.validity import CAUSES, load, validity
 
 
@@ -24,11 +25,12 @@ def test_the_atlas_ships_with_the_package():
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
-    # some 3.5 MB at most, as package data (7941 points, some 430 bytes each: the grid's 2128, a period
-    # axis 4x denser than the first atlas's 720 where the uniformity part swings, and 5813 centres of the
-    # cells and quadrants the atlas did not resolve, atlas --refine 2); the limit was 1.2 MB for the grid
-    # alone
-    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 3_600_000
+    # some 7 MB at most, as package data (16453 points, some 430 bytes each: the grid's 2128, a period
+    # axis 4x denser than the first atlas's 720 where the uniformity part swings, 5813 centres of the
+    # cells and quadrants the atlas did not resolve, atlas --refine 2, and the grid again at four
+    # decrements, 8512 points of damped trains); the limit was 1.2 MB for the grid alone, 3.6 MB before
+    # the damped trains
+    assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 7_500_000
 
 
 def test_run_json_has_validity_for_a_built_in_powder():
@@ -51,8 +53,9 @@ def test_run_json_has_validity_for_a_built_in_powder():
 
 @pytest.mark.parametrize("sets, why", [
     (["pulse.shape=step"], "sin^2"),
-    (["pulse.decrement=0.5"], "damped train (decrement 0.5)"),  # not the endless train's estimate
-    (["pulse.decrement=0.9", "pulse.cycles=1"], "damped train (decrement 0.9)"),
+    # a train damped below the atlas's decrements (0.3: comparisons.atlas.study.DECREMENTS)
+    (["pulse.decrement=0.1"], "period_damping"),
+    (["pulse.decrement=0.2", "pulse.cycles=1"], "period_damping"),
     (["pulse.shape=table", "pulse.time=[0, 1e-5, 3e-5]", "pulse.pressure=[0, 5e8, 0]"], "'table' pulse"),
     (["powder.theta0=0.5"], "powder"),
     (["geometry.shell_radius=0.3"], "outside the atlas"),
@@ -74,7 +77,7 @@ def test_validity_is_the_atlas_at_its_own_points_and_solve_carries_it():
 
     prov, rows = read_table(ROOT / "lumped" / "data" / "atlas.csv")
     r = next(x for x in rows if x["status"] == "ok" and x["powder"] == "alpha-AM"
-             and float(x["r_m_R0"]) == 0.3 and float(x["R_c0_R0"]) == 1.1)
+             and float(x["r_m_R0"]) == 0.3 and float(x["R_c0_R0"]) == 1.1 and decrement_of(x) == 1.0)
     s = make_scene(powder="alpha-AM", p_m=float(r["p_m"]), T=float(r["T"]), r_m=0.3 * 10e-3, R_c0=11e-3)
     v = solve(s).validity
     assert v.in_domain
