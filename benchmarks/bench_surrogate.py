@@ -14,7 +14,7 @@ the shipped atlas alone (no FE run):
    and, where ``benchmarks/data/heldout_points.csv`` exists (``benchmarks/heldout_points.py``), the
    held-out scenes off the grid predicted from the whole atlas;
 3. the cost of one estimate (one scene, the three parts): the best of repeated calls in this process,
-   against the shipped compiled estimate; and ``lumped.validity.validity`` end to end.
+   against the shipped estimate (a k-d tree search, lumped.nearest); and ``lumped.validity.validity`` end to end.
 
 Errors are ``|estimate - measured|`` of each part and of their sum (the ``expected_rel_error``), as
 the median and the 90th percentile, with the share of points put on the wrong side of 1 % (the sum,
@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 from comparisons.atlas.criterion import held_out  # noqa: E402
 from lumped.atlas_data import decrement_of, read  # noqa: E402
 from lumped.groups import GROUPS, features, groups  # noqa: E402
-from lumped.nearest import spread, weighted_nearest  # noqa: E402
+from lumped.nearest import nearest, spread, weighted  # noqa: E402
 from lumped.powders import powder_from_dict  # noqa: E402
 from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS, SPREAD_NEIGHBOURS, load, metric_weights  # noqa: E402
 
@@ -81,14 +81,17 @@ def standardize(fit_F, *others):
 # -- the methods: fit(P (n, d), V (3, n)) -> predict(Z (m, d)) -> (estimates (3, m), interval (m,) or None)
 
 def fit_idw(P, V):
-    P, V = np.ascontiguousarray(P), np.ascontiguousarray(V)
+    from scipy.spatial import cKDTree
+
+    tree, V = cKDTree(P), np.ascontiguousarray(V)
 
     def predict(Z):
         est = np.empty((V.shape[0], len(Z)))
         width = np.empty(len(Z))
         for i, z in enumerate(Z):
             # the estimate of the 4 nearest, the spread over more, as lumped.validity
-            e, _, idx = weighted_nearest(P, V, np.ascontiguousarray(z), SPREAD_NEIGHBOURS, NEIGHBOURS)
+            d2, idx = nearest(tree, z, SPREAD_NEIGHBOURS)
+            e = weighted(V, d2[:NEIGHBOURS], idx[:NEIGHBOURS])
             est[:, i] = e
             width[i] = spread(V, ALL_ROWS, idx, float(e.sum()))
         return est, width

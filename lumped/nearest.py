@@ -1,60 +1,41 @@
-"""Inverse-distance weights of the nearest points, compiled (the interpolation of
-:mod:`lumped.validity`, which runs with every lumped result that reads its validity)."""
+"""Inverse-distance weights of the nearest points (the interpolation of :mod:`lumped.validity`,
+which runs with every lumped result that reads its validity): a k-d tree (scipy's ``cKDTree``,
+built with the atlas and kept in its on-disk cache) finds the nearest points, a few numpy
+operations weigh them. One search costs some 30 us whatever the atlas's size (a linear search
+over the 16453-point atlas took 24 ms interpreted, 0.04 ms compiled)."""
 import numpy as np
 
-from base.compiled import njit
+
+def nearest(tree, z, k):
+    """The ``k`` points of ``tree`` (a ``scipy.spatial.cKDTree``) nearest to ``z`` (``(d,)``),
+    nearest first: ``(squared distances (k,), indexes (k,))``, an index -1 (distance inf) where the
+    tree has fewer than ``k`` points."""
+    d, i = tree.query(z, k=k)
+    d, i = np.atleast_1d(d), np.atleast_1d(i)
+    missing = i >= tree.n
+    return np.where(missing, np.inf, d * d), np.where(missing, -1, i)
 
 
-@njit(cache=True, error_model="numpy")
-def weighted_nearest(P, V, z, k, weighed):
-    """The ``k`` points of ``P`` (``(n, d)``) nearest to ``z`` (``(d,)``), nearest first: each row
-    of ``V`` (``(m, n)``) at the ``weighed`` (<= ``k``) nearest of them, weighted by the inverse
-    squared distance (an exact hit: its value); returns ``(estimates (m,), squared distance of the
-    nearest, indexes of the k nearest (k,))`` (an index -1 where ``P`` has fewer than ``k``
-    points). One search gives the estimate and the points its spread runs over."""
-    n, d = P.shape
-    bd = np.full(k, np.inf)
-    bi = np.full(k, -1, dtype=np.int64)
-    for i in range(n):
-        s = 0.0
-        for q in range(d):
-            s += (P[i, q] - z[q]) ** 2
-        if s < bd[k - 1]:
-            p = k - 1
-            while p > 0 and bd[p - 1] > s:
-                bd[p] = bd[p - 1]
-                bi[p] = bi[p - 1]
-                p -= 1
-            bd[p] = s
-            bi[p] = i
-    m = V.shape[0]
-    est = np.zeros(m)
-    if bd[0] == 0.0:
-        for j in range(m):
-            est[j] = V[j, bi[0]]
-        return est, 0.0, bi
-    w_sum = 0.0
-    for p in range(min(weighed, k)):
-        if np.isfinite(bd[p]):
-            w = 1.0 / bd[p]
-            w_sum += w
-            for j in range(m):
-                est[j] += w * V[j, bi[p]]
-    for j in range(m):
-        est[j] /= w_sum
-    return est, bd[0], bi
+def weighted(V, d2, idx):
+    """Each row of ``V`` (``(m, n)``) at the points ``idx`` weighted by the inverse squared distance
+    ``1 / d2``: the estimates, ``(m,) + d2.shape[:-1]``. ``d2``, ``idx``: ``(..., k)``, nearest
+    first (:func:`nearest`, :func:`lumped.validity.nearest_others`); an index -1 weighs nothing; an
+    exact hit (``d2 = 0`` nearest) is its point's value."""
+    d2, idx = np.asarray(d2, dtype=float), np.asarray(idx)
+    valid = idx >= 0
+    hit = d2[..., 0] == 0.0
+    with np.errstate(divide="ignore"):
+        w = np.where(valid & ~hit[..., None], 1.0 / np.where(valid, d2, 1.0), 0.0)
+    w[..., 0] = np.where(hit, 1.0, w[..., 0])
+    vals = V[:, np.where(valid, idx, 0)]  # (m, ..., k)
+    return (vals * w).sum(axis=-1) / w.sum(axis=-1)
 
 
-@njit(cache=True, error_model="numpy")
 def spread(V, rows, idx, total):
     """The largest ``|sum of V[rows, i] - total|`` over the points ``idx`` (``-1``: none): how far
     the points an estimate interpolates lie from it."""
-    out = 0.0
-    for i in idx:
-        if i < 0:
-            continue
-        s = 0.0
-        for j in rows:
-            s += V[j, i]
-        out = max(out, abs(s - total))
-    return out
+    idx = np.asarray(idx)
+    idx = idx[idx >= 0]
+    if idx.size == 0:
+        return 0.0
+    return float(np.max(np.abs(V[rows][:, idx].sum(axis=0) - total)))

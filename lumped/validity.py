@@ -15,8 +15,8 @@ decrements of ``comparisons.atlas.study.DECREMENTS`` too, and a decrement below 
 its range), coordinates within the atlas's range and near its points. A one-pulse scene has no
 recompaction (0); the atlas's trains are endless.
 
-The atlas is read once per process (:func:`load`); a validity is a compiled nearest-neighbour
-search (:mod:`lumped.nearest`) and a few array operations.
+The atlas is read once per process (:func:`load`); a validity is a search of its k-d tree
+(:mod:`lumped.nearest`) and a few array operations.
 """
 import csv
 import functools
@@ -36,7 +36,7 @@ from . import atlas_data
 from .atlas_data import AtlasDamaged, decrement_of, finite_or_none
 from .envelope import envelope
 from .groups import GROUPS, VANISHING, features, groups
-from .nearest import spread, weighted_nearest
+from .nearest import nearest, spread, weighted
 
 CAUSES = ("uniformity", "elastic", "recompaction")
 #: The rows of the atlas's parts a total sums: all three, or (one pulse) all but recompaction.
@@ -117,6 +117,7 @@ class Atlas:
     spread_factor: float = 1.0  # the criterion's interpolation.interval.factor (1: none)
     spread_level: float | None = None  # its coverage (None: not calibrated)
     envelopes: dict = None  # cause -> lumped.envelope.Envelope over all powders' points (or None)
+    trees: dict = None  # powder -> scipy.spatial.cKDTree over its points (lumped.nearest)
 
     def describe(self):
         return self.description
@@ -229,11 +230,12 @@ def build(prov, rows, crit):
     mean, scale = allf.mean(axis=0), allf.std(axis=0)
     scale[scale == 0] = 1.0
     scale = scale / metric_weights(crit)
-    pts, spacing, lo, hi, loo = {}, {}, {}, {}, {}
+    pts, spacing, lo, hi, loo, trees = {}, {}, {}, {}, {}, {}
     for name, F in feats.items():
         z = (F - mean) / scale
         pts[name] = np.ascontiguousarray(z)
-        d2, idx = nearest_others(z)
+        trees[name] = _tree(pts[name])
+        d2, idx = nearest_others(z, trees[name])
         spacing[name] = float(np.sqrt(d2[:, 0].max())) if len(z) > 1 else math.inf
         loo[name] = leave_one_out(d2, idx, vals[name])
         zl, zh = z.min(axis=0), z.max(axis=0)
@@ -246,7 +248,7 @@ def build(prov, rows, crit):
     if not (math.isfinite(factor) and factor > 0):
         raise ValueError(f"the criterion's interval factor is {factor!r}")
     return Atlas(pts, vals, spacing, lo, hi, mean, scale, crit, powders, prov, description, loo, factor,
-                 None if level is None else float(level), _envelopes(crit, feats, vals))
+                 None if level is None else float(level), _envelopes(crit, feats, vals), trees)
 
 
 def metric_weights(crit):
@@ -280,17 +282,22 @@ def usable(rows, powder):
             and all(finite_or_none(r.get(f"rel_diff_{c}")) is not None for c in CAUSES)]
 
 
-def nearest_others(z):
-    """For each point of ``z`` (``(n, d)``) the squared distances to its :data:`NEIGHBOURS` nearest
-    others, nearest first, and their indexes (``(n, k)`` each; ``k`` fewer where ``n`` is small): a
-    k-d tree (scipy's), so that the atlas's build grows as ``n log n``, not ``n^2`` in memory."""
+def _tree(z):
     from scipy.spatial import cKDTree
 
+    return cKDTree(z)
+
+
+def nearest_others(z, tree=None):
+    """For each point of ``z`` (``(n, d)``) the squared distances to its :data:`NEIGHBOURS` nearest
+    others, nearest first, and their indexes (``(n, k)`` each; ``k`` fewer where ``n`` is small): a
+    k-d tree (scipy's; ``tree``: one over ``z`` already built), so that the atlas's build grows as
+    ``n log n``, not ``n^2`` in memory."""
     n = len(z)
     k = min(NEIGHBOURS, n - 1)
     if k < 1:
         return np.full((n, 1), np.inf), np.zeros((n, 1), dtype=np.int64)
-    dist, idx = cKDTree(z).query(z, k=k + 1)
+    dist, idx = (tree if tree is not None else _tree(z)).query(z, k=k + 1)
     others = idx != np.arange(n)[:, None]  # each point's own row is dropped (the last where a twin ties it)
     others[others.sum(axis=1) > k, -1] = False
     return (dist[others] ** 2).reshape(n, k), idx[others].reshape(n, k)
@@ -304,9 +311,8 @@ def leave_one_out(d2, idx, V):
     n = len(idx)
     if n <= NEIGHBOURS:
         return np.full(n, np.inf)
-    w = 1.0 / d2
     tot = V.sum(axis=0)
-    return np.abs((tot[idx] * w).sum(axis=1) / w.sum(axis=1) - tot)
+    return np.abs(weighted(tot[None, :], d2, idx)[0] - tot)
 
 
 def _coords(f):
@@ -321,9 +327,10 @@ def validity(scene, p_m=None, T=None, atlas=None, ended_by=None):
     """The :class:`Validity` of the lumped ``rho_end`` of ``scene`` (at ``p_m``, ``T`` if given:
     a prepared run at another amplitude or period); ``atlas``: default the shipped one (:func:`load`);
     ``ended_by``: how the lumped run ended (``"creep"``: the basis says what the atlas compared).
-    Its search of the nearest points runs compiled once numba is loaded in the process (a sweep
-    reading thousands), interpreted before (a single run: 1-2 ms, no numba to load)."""
-    with interpreted(not numba_loaded()):
+    Its search of the nearest points is the atlas's k-d tree (:mod:`lumped.nearest`: some 30 us);
+    the envelopes' compiled corner search runs compiled once numba is loaded in the process (a sweep
+    reading thousands), interpreted before (a single run: no numba to load)."""
+    with interpreted(not numba_loaded()):  # the envelopes' corner search (lumped.envelope)
         return _validity(scene, p_m, T, atlas, ended_by)
 
 
@@ -350,9 +357,10 @@ def _validity(scene, p_m, T, atlas, ended_by):
                         atlas.criterion["p_m0_star"][pw.name], pu.decrement))
     z = (np.array(_coords(f)) - atlas.mean) / atlas.scale
     values = atlas.values[pw.name]
-    est, nearest, near = weighted_nearest(atlas.points[pw.name], values, z, SPREAD_NEIGHBOURS, NEIGHBOURS)
+    d2, near = nearest(atlas.trees[pw.name], z, SPREAD_NEIGHBOURS)
+    est, nearest_d2 = weighted(values, d2[:NEIGHBOURS], near[:NEIGHBOURS]), float(d2[0])
     off = (z < atlas.lo[pw.name]) | (z > atlas.hi[pw.name])
-    if off.any() or math.sqrt(nearest) > NEAR * atlas.spacing[pw.name]:
+    if off.any() or math.sqrt(nearest_d2) > NEAR * atlas.spacing[pw.name]:
         gs = [g for g, o in zip(GROUPS, off, strict=True) if o] or list(GROUPS)
         where = "outside the atlas's range" if off.any() else "too far from the atlas's points"
         return outside(f"the scene's groups lie {where}: "
@@ -379,7 +387,7 @@ def _validity(scene, p_m, T, atlas, ended_by):
                        f"{width!r}): the atlas data are damaged")
     weighed = near[:NEIGHBOURS]
     loo = atlas.loo[pw.name][weighed[weighed >= 0]]
-    resolved = bool(nearest == 0.0 or loo.max() <= RESOLVED)  # an atlas point: its own value
+    resolved = bool(nearest_d2 == 0.0 or loo.max() <= RESOLVED)  # an atlas point: its own value
     if not resolved:
         basis += (f" Not resolved here: the atlas points the estimate weighs are predicted by their own "
                   f"neighbours only to within {100 * loo.max():.2g} % (leave-one-out; resolved: "
