@@ -14,7 +14,8 @@ the shipped atlas alone (no FE run):
    and, where ``benchmarks/data/heldout_points.csv`` exists (``benchmarks/heldout_points.py``), the
    held-out scenes off the grid predicted from the whole atlas;
 3. the cost of one estimate (one scene, the three parts): the best of repeated calls in this process,
-   against the shipped estimate (a k-d tree search, lumped.nearest); and ``lumped.validity.validity`` end to end.
+   against the shipped estimate (a k-d tree search, lumped.nearest); and
+   ``lumped.validity.validity`` end to end.
 
 Errors are ``|estimate - measured|`` of each part and of their sum (the ``expected_rel_error``), as
 the median and the 90th percentile, with the share of points put on the wrong side of 1 % (the sum,
