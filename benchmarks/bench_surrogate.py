@@ -38,8 +38,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from comparisons.atlas.criterion import held_out  # noqa: E402
-from lumped.atlas_data import decrement_of, read  # noqa: E402
-from lumped.groups import GROUPS, features, groups  # noqa: E402
+from lumped.atlas_data import read, row_groups  # noqa: E402
+from lumped.groups import GROUPS, features  # noqa: E402
 from lumped.nearest import nearest, spread, weighted  # noqa: E402
 from lumped.powders import powder_from_dict  # noqa: E402
 from lumped.validity import ALL_ROWS, CAUSES, DATA, NEIGHBOURS, SPREAD_NEIGHBOURS, load, metric_weights  # noqa: E402
@@ -57,8 +57,7 @@ def atlas_arrays():
     for name, d in prov["powders"].items():
         pw = powder_from_dict(d)
         mine = [r for r in data.rows if r["powder"] == name]
-        g_of = [groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw, float(r["p_m"]),
-                       float(r["T"]), crit["p_m0_star"][name], decrement_of(r)) for r in mine]
+        g_of = [row_groups(r, pw, crit["p_m0_star"][name], R0) for r in mine]
         F = np.array([[features(g)[k] for k in GROUPS] for g in g_of])
         V = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
         out[name] = (F, V, np.array([held_out(r) for r in mine]))
@@ -231,10 +230,8 @@ def offgrid_arrays(path=HELD_OUT_CSV):
     for name, d in prov["powders"].items():
         pw = powder_from_dict(d)
         mine = [r for r in rows if r["powder"] == name]
-        F = np.array([[features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0, pw,
-                                       float(r["p_m"]), float(r["T"]), crit["p_m0_star"][name],
-                                       decrement_of(r)))[k]
-                       for k in GROUPS] for r in mine])
+        F = np.array([[features(row_groups(r, pw, crit["p_m0_star"][name], R0))[k] for k in GROUPS]
+                      for r in mine])
         out[name] = (F, np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES]))
     return out
 

@@ -56,6 +56,17 @@ def decrement_of(row):
     return 1.0 if d is None or d == "" else float(d)
 
 
+def row_groups(row, powder, p_m0_star, R0):
+    """The dimensionless groups (:func:`lumped.groups.groups`) of an atlas row (its coordinates,
+    SI, as numbers or strings) for the :class:`lumped.powders.Powder` ``powder`` it was run with;
+    ``p_m0_star``: that powder's lowest threshold amplitude (Pa); ``R0``: the atlas's powder
+    radius (m)."""
+    from .groups import groups
+
+    return groups(float(row["r_m_R0"]) * R0, R0, float(row["R_c0_R0"]) * R0, powder, float(row["p_m"]),
+                  float(row["T"]), p_m0_star, decrement_of(row))
+
+
 ATLAS_FILE, CRITERION_FILE, CHECKSUMS_FILE = "atlas.csv", "criterion.json", "checksums.json"
 PREFIX = "# provenance: "
 #: The atlas's parts, by cause (columns ``rel_diff_<cause>``).

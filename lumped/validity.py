@@ -33,7 +33,7 @@ import numpy as np
 from base.compiled import interpreted, numba_loaded
 
 from . import atlas_data
-from .atlas_data import AtlasDamaged, decrement_of, finite_or_none
+from .atlas_data import AtlasDamaged, finite_or_none, row_groups
 from .envelope import envelope
 from .groups import GROUPS, VANISHING, features, groups
 from .nearest import nearest, spread, weighted
@@ -221,9 +221,7 @@ def build(prov, rows, crit):
     feats, vals = {}, {}
     for name, pw in powders.items():
         mine = usable(rows, name)
-        feats[name] = np.array([_coords(features(groups(float(r["r_m_R0"]) * R0, R0, float(r["R_c0_R0"]) * R0,
-                                                        pw, float(r["p_m"]), float(r["T"]),
-                                                        crit["p_m0_star"][name], decrement_of(r))))
+        feats[name] = np.array([_coords(features(row_groups(r, pw, crit["p_m0_star"][name], R0)))
                                 for r in mine])
         vals[name] = np.array([[float(r[f"rel_diff_{c}"]) for r in mine] for c in CAUSES])
     allf = np.vstack(list(feats.values()))

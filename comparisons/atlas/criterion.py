@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from lumped.atlas_data import decrement_of
-from lumped.groups import GROUPS, design, features, groups, score
+from lumped.groups import GROUPS, design, features, score
 
 CAUSES = ("uniformity", "elastic", "recompaction")
 THRESHOLD = 0.01
@@ -55,10 +55,10 @@ def fold_of(row):
 
 def row_groups(row, p_m0_star, R0=10e-3):
     """The groups of an atlas row (its coordinates, SI) for its built-in powder."""
+    from lumped.atlas_data import row_groups as groups_of
     from lumped.powders import POWDERS
 
-    return groups(float(row["r_m_R0"]) * R0, R0, float(row["R_c0_R0"]) * R0, POWDERS[row["powder"]],
-                  float(row["p_m"]), float(row["T"]), p_m0_star[row["powder"]], decrement_of(row))
+    return groups_of(row, POWDERS[row["powder"]], p_m0_star[row["powder"]], R0)
 
 
 def pair_design(X, cols):
