@@ -168,8 +168,24 @@ def internal_force(v, w):
 
 
 def lumped_mass(r0, rho0):
+    """Row-sum lumped mass of :data:`mass` (per unit length), in closed form: element ``e`` on
+    ``a < b`` gives its left node ``pi rho0 h (2 a + b) / 3`` and its right one ``pi rho0 h (a + 2 b) / 3``
+    (``h = b - a``: ``int rho0 N 2 pi r dr`` of each hat function, exact), the same to round-off as
+    scikit-fem's assembly of :data:`mass` (:func:`assemble_lumped_mass`, the reference) without
+    building a basis per run (1.4 ms, a tenth of a small run's preparation)."""
+    r0 = np.asarray(r0, dtype=float)
+    a, b = r0[:-1], r0[1:]
+    w = (np.pi / 3.0) * np.asarray(rho0, dtype=float) * (b - a)
+    m = np.zeros(r0.size)
+    m[:-1] += w * (2.0 * a + b)
+    m[1:] += w * (a + 2.0 * b)
+    return m
+
+
+def assemble_lumped_mass(r0, rho0):
     """Row-sum lumped mass from scikit-fem's assembly of :data:`mass` on the initial mesh
-    (``rho0`` per element; quadrature exact for the cubic integrand)."""
+    (``rho0`` per element; quadrature exact for the cubic integrand): the reference for
+    :func:`lumped_mass`."""
     basis = Basis(MeshLine(np.asarray(r0, dtype=float)), ElementLineP1(), intorder=3)
     rho = np.repeat(np.asarray(rho0, dtype=float)[:, None], basis.X.shape[1], axis=1)
     M = asm(mass, basis, rho0=rho)

@@ -5,6 +5,7 @@ import pytest
 from fem.elements import Law, Points, tangent_force, update_elements
 from fem.mesh import (
     assemble_internal_force,
+    assemble_lumped_mass,
     element_masses,
     graded,
     internal_force_kernel,
@@ -57,6 +58,21 @@ def test_mass_exact():
     # powder and shell are two bodies with their own interface nodes (at the same initial radius)
     assert m.split == 200 and r[200] == r[201] == 10e-3
     assert element_masses(np.delete(r, m.split + 1), m.rho0).sum() == pytest.approx(exact, rel=1e-13)
+
+
+def test_lumped_mass_is_the_assembly():
+    """The closed-form lumped mass is scikit-fem's assembled row sums of the consistent mass, to
+    round-off, on graded meshes with a density per element (a wrong vertex weight, 2a + b swapped
+    for a + 2b, is off by a part in ten here)."""
+    rng = np.random.default_rng(7)
+    for n in (1, 3, 40):
+        r = 1e-3 + np.cumsum(rng.uniform(0.1e-3, 1e-3, n + 1))
+        rho = rng.uniform(1000.0, 9000.0, n)
+        ref = assemble_lumped_mass(r, rho)
+        assert np.allclose(lumped_mass(r, rho), ref, rtol=1e-13, atol=0.0)
+    # a rod-less mesh from the axis: the node at r = 0 carries a third of the first element's mass
+    m = lumped_mass(np.array([0.0, 1.0]), np.array([3.0 / np.pi]))
+    assert m == pytest.approx([1.0, 2.0], rel=1e-15)
 
 
 @pytest.mark.parametrize("which", ["powder", "copper"])
