@@ -10,7 +10,8 @@ element-steps of the ladders, the stiff search not counted) and the run refused 
 ``--max-element-steps``.
 
 With ``--decrement`` each scene also draws its train's decrement (uniformly in [0, 1] off the
-grid (0, 0.3, 0.6, 0.9, 1): a damped train, one hump at 0; :func:`comparisons.atlas.heldout.sample`,
+grid (0, 0.3, 0.6, 0.9, 1): a damped train; below the atlas's lowest decrement, 0.3 less its margin,
+the validity says the scene lies outside its range; :func:`comparisons.atlas.heldout.sample`,
 its own random stream: the same periods and panel values as without), into
 benchmarks/data/heldout_damped.csv: what the validity of a damped train would be measured on.
 

@@ -41,7 +41,8 @@ SHELL_MIN = 0.01
 class HeldOut:
     """One held-out scene: ``index`` in the sample, ``powder``, ``panel`` (its name), ``T`` (s),
     ``r_m_R0``, ``R_c0_R0``, ``fraction`` (``p_m / p_m0*``), ``decrement`` (None: the endless train
-    the atlas's grid runs; 0: one hump)."""
+    the atlas's grid runs; else the damped train's, drawn off the grid of ``GRID["decrement"]``, whose
+    0 is only the end of the range drawn: a train's decrement tends to 0 as its pulse vanishes)."""
 
     index: int
     powder: str
@@ -118,19 +119,14 @@ def sample(n=120, seed=28, decrement=False, powders=POWDERS, margin=OFF_GRID):
 
 
 def raw_scene(h, p_m0_star, fem=None):
-    """The scene of a held-out record ``h`` (plain data, SI): ``R0`` of the atlas, ``p_m = fraction *
-    p_m0_star[powder]`` (Pa), the endless train, one hump for a decrement of 0, else the decrement
-    (a pulse key of the damped train); ``fem``: the ``[fem]`` table (default none: the FE's own
-    mesh and integrator, as ``comparisons crosscheck`` runs it)."""
-    pulse = {"amplitude": h.fraction * p_m0_star[h.powder], "period": h.T}
-    if h.decrement is not None:
-        if h.decrement == 0.0:
-            pulse["cycles"] = 1
-        elif h.decrement < 1.0:
-            pulse["decrement"] = h.decrement
-    raw = {"geometry": {"rod_radius": h.r_m_R0 * at.R0, "powder_radius": at.R0,
-                        "shell_radius": h.R_c0_R0 * at.R0},
-           "powder": {"name": h.powder}, "pulse": pulse}
+    """The scene of a held-out record ``h`` (plain data, SI): the atlas's point scene
+    (:func:`comparisons.atlas.study.raw_scene`: ``R0`` of the atlas, the endless train, damped by
+    the record's decrement where it has one) at ``p_m = fraction * p_m0_star[powder]`` (Pa); ``fem``:
+    its ``[fem]`` table (default none: the FE's own mesh and integrator, as ``comparisons
+    crosscheck`` runs it)."""
+    raw = at.raw_scene(h.powder, h.T, h.r_m_R0, h.R_c0_R0, h.fraction * p_m0_star[h.powder],
+                       decrement=1.0 if h.decrement is None else h.decrement)
+    del raw["fem"]
     if fem:
         raw["fem"] = dict(fem)
     return raw
