@@ -13,10 +13,10 @@ AMP = {"AM": 1.11e9}
 def test_the_damped_points_are_the_grid_at_each_decrement():
     grid = at.points(("AM",))
     damped = at.damped_points(("AM",))
-    assert len(damped) == len(at.DECREMENTS) * len(grid)
-    assert {p[6] for p in damped} == set(at.DECREMENTS) and all(0.0 < d < 1.0 for d in at.DECREMENTS)
+    # every grid point once at every decrement, each a damped train (0 < decrement < 1)
+    assert sorted((p[:5], p[6]) for p in damped) == sorted((g[:5], d) for g in grid for d in at.DECREMENTS)
+    assert all(0.0 < p[6] < 1.0 for p in damped)
     assert all(n.startswith(at.DAMPED) for p in damped for n in p[5])
-    assert {p[:5] for p in damped} == {p[:5] for p in grid}
 
 
 def test_the_endless_trains_cases_keep_their_keys():

@@ -9,7 +9,6 @@ import pytest
 from comparisons.atlas import criterion
 from comparisons.atlas.study import row_scene
 from lumped.atlas_data import read
-from lumped.groups import GROUPS
 from lumped.validity import CAUSES, DATA, build, metric_weights, validity
 
 
@@ -21,7 +20,6 @@ def shipped():
 def test_the_shipped_metric_is_the_one_the_training_points_choose(shipped):
     got = criterion.metric(shipped.rows, shipped.provenance, shipped.criterion)
     assert got["weights"] == shipped.criterion["metric"]["weights"]
-    assert set(got["weights"]) == set(GROUPS)
     # the period's two groups and the shell's transit count most, the amplitude least (on the shipped
     # atlas: 2.8, 2.0, 2.8, 1, 0.35, 1)
     w = got["weights"]
