@@ -36,6 +36,9 @@ from . import study as at
 #: ``--refine``: rounds of refinement (each a level deeper; the shipped atlas: 2, 5813 points on
 #: the grid's 2128; a third round would about double it again).
 REFINE = Number("--refine", 0, 3, integer=True)
+#: ``--refine-damped``: rounds of refinement of the damped trains' layers (:data:`study.DECREMENTS`),
+#: each a level deeper, as ``--refine`` refines the endless train's.
+REFINE_DAMPED = Number("--refine-damped", 0, 2, integer=True)
 MAP_PERIODS_US = (5.0, 15.0, 50.0, 150.0)
 MAP_RODS = (0.0, 0.3, 0.6, 0.9)
 MAP_SHELLS = (1.0, 1.1, 1.5, 3.0)
@@ -104,6 +107,9 @@ def _options(p, writes, default_out, grid_options):
                    help="(the atlas) then, ROUNDS times, add the centre of every cell a corner of which its "
                         "neighbours do not predict within 0.3 %% (leave-one-out), a level deeper each round: "
                         "where the atlas does not resolve itself (default 0; the shipped atlas: 2)")
+    p.add_argument("--refine-damped", type=REFINE_DAMPED.arg, default=0, metavar="ROUNDS",
+                   help="(the atlas) the same for the damped trains' layers, at each of their decrements "
+                        "(default 0)")
     p.add_argument("--max-element-steps", type=positive_float, default=at.MAX_ELEMENT_STEPS, metavar="N",
                    help=f"refuse a map whose FE ladders are estimated above N element-steps (steps x "
                         f"elements, summed; default {at.MAX_ELEMENT_STEPS:.3g})")
@@ -152,8 +158,9 @@ def main(args):
         grid(args)  # the grid options are refused with it as with --atlas
         return report_only(args)
     periods, rods, shells, fractions = grid(args)
-    if args.refine and not args.atlas:
-        raise BadInput("--refine refines the atlas's own grid: give --atlas too (or: atlas --refine)")
+    for opt, given in (("--refine", args.refine), ("--refine-damped", args.refine_damped)):
+        if given and not args.atlas:
+            raise BadInput(f"{opt} refines the atlas's own grid: give --atlas too (or: atlas {opt})")
     powders = _powders(args, POWDERS)
     out = args.out if args.out is not None else ("out/atlas" if args.atlas else "out/uniformity")
     check_outputs(args, out)  # the cheap checks first: the outputs, before the points are computed
@@ -164,7 +171,8 @@ def main(args):
         from . import paper_points
 
         pts += [x for x in paper_points.points(amplitudes) if x[0] in powders]
-    # the atlas's damped trains: its grid again at each of study.DECREMENTS (not refined, not mapped)
+    # the atlas's damped trains: its grid again at each of study.DECREMENTS (not mapped; refined by
+    # --refine-damped)
     damped = at.damped_points(powders) if args.atlas else []
     cases = at.cases(pts + damped, amplitudes, args.elements)
     at.check_cost(cases, args.max_element_steps)  # before anything is written
@@ -176,10 +184,16 @@ def main(args):
     sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
                            args.allow_mixed_versions)
     rows = at.table(pts + damped, stored, amplitudes)
-    endless = [r for r in rows if r["decrement"] == 1.0]  # what the refinement refines
-    refined = _refine(args, endless, powders, amplitudes, store_path, progress) if args.refine else None
+    endless = [r for r in rows if r["decrement"] == 1.0]  # what --refine refines
+    refined = (_refine(args, endless, powders, amplitudes, store_path, progress, args.refine)
+               if args.refine else None)
     if refined is not None:
         rows += refined["rows"]
+    # the damped layers' cells, judged on every row: a damped scene's estimate draws on all of them
+    refined_damped = (_refine(args, rows, powders, amplitudes, store_path, progress, args.refine_damped,
+                              at.DECREMENTS, "atlas-refined-damped") if args.refine_damped else None)
+    if refined_damped is not None:
+        rows += refined_damped["rows"]
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods,
                           panel_periods_us={n: at.panel_periods(n) for n, *_ in at.PANELS} if args.atlas
@@ -188,7 +202,9 @@ def main(args):
                           powders={p: POWDERS[p].to_dict() for p in powders},
                           p_m0_star=amplitudes, R0=at.R0, elements=args.elements, store=str(store_path),
                           sweep=sweep.lines(), rows=len(rows), refined=None if refined is None else {
-                              k: refined[k] for k in ("rounds", "points", "threshold", "sweep")})
+                              k: refined[k] for k in ("rounds", "points", "threshold", "sweep")},
+                          refined_damped=None if refined_damped is None else {
+                              k: refined_damped[k] for k in ("rounds", "points", "threshold", "sweep")})
     cols = list(at.COORDS)
     for r in rows:
         cols += [k for k in r if k not in cols]
@@ -243,26 +259,29 @@ HELD_OUT_SCENES = 120
 MAP_DPI = 80
 
 
-def _refine(args, rows, powders, amplitudes, store_path, progress):
-    """``--refine ROUNDS``: each round, the centres of the cells the atlas so far does not resolve
-    (:mod:`.refine`), run into the same store; ``{"rows", "points", "rounds", "threshold", "sweep"}``."""
+def _refine(args, rows, powders, amplitudes, store_path, progress, rounds, decrements=(1.0,),
+            name="atlas-refined"):
+    """``--refine ROUNDS`` (``decrements`` 1: the endless train's cells) or ``--refine-damped``
+    (the damped layers' at ``decrements``): each round, the centres of the cells the atlas so far
+    does not resolve (:mod:`.refine`; its leave-one-out on ``rows`` and the points added), run into
+    the same store; ``{"rows", "points", "rounds", "threshold", "sweep"}``."""
     from lumped.powders import POWDERS
 
     from . import refine
 
     base = {"R0": at.R0, "powders": {p: POWDERS[p].to_dict() for p in powders}}
     new_rows, points, lines = [], [], []
-    for k in range(args.refine):
+    for k in range(rounds):
         loo = refine.loo_by_point(base, at.ok_rows(rows + new_rows), {"p_m0_star": amplitudes})
-        fine = refine.cell_centres(powders, loo)
+        fine = [pt for d in decrements for pt in refine.cell_centres(powders, loo, decrement=d)]
         cases = at.cases(fine, amplitudes, args.elements)
         at.check_cost(cases, args.max_element_steps)
         sweep, stored = at.run(cases, store_path, args.workers, args.scheduler, progress,
-                               args.allow_mixed_versions, name=f"atlas-refined-{k + 1}")
+                               args.allow_mixed_versions, name=f"{name}-{k + 1}")
         new_rows += at.table(fine, stored, amplitudes)
         points.append(len(fine))
         lines += sweep.lines()
-    return {"rows": new_rows, "points": points, "rounds": args.refine, "threshold": refine.RESOLVED,
+    return {"rows": new_rows, "points": points, "rounds": rounds, "threshold": refine.RESOLVED,
             "sweep": lines}
 
 
@@ -278,8 +297,8 @@ def report_only(args):
 
     from . import heldout
 
-    given = [o for o, v in (("--store", args.store), ("--figures", args.figures), ("--refine", args.refine))
-             if v]
+    given = [o for o, v in (("--store", args.store), ("--figures", args.figures), ("--refine", args.refine),
+                                 ("--refine-damped", args.refine_damped)) if v]
     if given:
         raise BadInput(f"--report-only runs nothing: drop {', '.join(given)}")
     out = args.out if args.out is not None else "out/atlas"

@@ -35,8 +35,9 @@ def point_key(powder, T_us, r_m_R0, R_c0_R0, fraction, decrement=1.0):
 def loo_by_point(prov, rows, crit):
     """``{(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, decrement): |leave-one-out estimate - measured|}``
     of the total at each usable point of ``rows`` (atlas rows, SI), as :func:`lumped.validity.build`
-    finds it (``atlas --refine`` gives it the endless train's rows only: the damped trains are not
-    refined)."""
+    finds it (``atlas --refine`` gives it the endless train's rows for the endless train's cells, and
+    every row, endless and damped, for the damped layers' cells, ``--refine-damped``: a damped scene's
+    estimate draws on both)."""
     atlas = build(prov, rows, crit)
     out = {}
     for p in atlas.powders:
@@ -52,8 +53,11 @@ def centre(T0, T1, y0, y1):
     return float(f"{math.sqrt(T0 * T1):.6g}"), 0.5 * (y0 + y1)
 
 
-def cell_centres(powders, loo, threshold=RESOLVED):
-    """The atlas's next refined points: ``[(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, (name,))]``.
+def cell_centres(powders, loo, threshold=RESOLVED, decrement=1.0):
+    """The atlas's next refined points: ``[(powder, T us, r_m/R0, R_c0/R0, p_m/p_m0*, (name,))]``
+    (and the ``decrement`` last, for a damped layer's: ``decrement`` below 1, the panels of the
+    atlas's grid at that decrement, :func:`comparisons.atlas.study.damped_points`, named ``refined
+    damped <panel>``).
 
     A cell of a panel's grid (between neighbouring periods and values) whose centre the atlas lacks
     gets its centre where a corner's leave-one-out miss ``loo`` (:func:`loo_by_point`) exceeds
@@ -63,6 +67,7 @@ def cell_centres(powders, loo, threshold=RESOLVED):
     atlas still does not resolve itself. A cell with a point the atlas lacks (a failed point) is
     left as it is."""
     axes = {"r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS}
+    damped = decrement != 1.0
     out = []
     for p in powders:
         for name, ykey, fixed in at.PANELS:
@@ -70,7 +75,7 @@ def cell_centres(powders, loo, threshold=RESOLVED):
 
             def key(T, y, p=p, fixed=fixed, ykey=ykey):
                 pt = {**fixed, ykey: y}
-                return point_key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])
+                return point_key(p, T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"], decrement)
 
             def walk(T0, T1, y0, y1, known, p=p, fixed=fixed, ykey=ykey, name=name):
                 Tc, yc = centre(T0, T1, y0, y1)
@@ -82,8 +87,9 @@ def cell_centres(powders, loo, threshold=RESOLVED):
                 if any(m is None for m in misses) or max(misses) <= threshold:
                     return
                 pt = {**fixed, ykey: yc}
-                out.append((p, Tc, float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]),
-                            (PREFIX + name,)))
+                point = (p, Tc, float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]),
+                         (PREFIX + (at.DAMPED if damped else "") + name,))
+                out.append((*point, float(decrement)) if damped else point)
 
             for T0, T1 in zip(Ts, Ts[1:], strict=False):
                 for y0, y1 in zip(ys, ys[1:], strict=False):

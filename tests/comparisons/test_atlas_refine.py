@@ -10,15 +10,16 @@ from lumped.atlas_data import read
 from lumped.validity import RESOLVED
 
 
-def _grid_loo(miss=0.0):
-    """A leave-one-out miss of ``miss`` at every grid point of every panel (AM)."""
+def _grid_loo(miss=0.0, decrement=1.0):
+    """A leave-one-out miss of ``miss`` at every grid point of every panel (AM; the layer of the
+    train's ``decrement``)."""
     axes = {"r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS}
     out = {}
     for name, ykey, fixed in at.PANELS:
         for T in at.panel_periods(name):
             for y in axes[ykey]:
                 pt = {**fixed, ykey: y}
-                out[refine.point_key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"])] = miss
+                out[refine.point_key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"], decrement)] = miss
     return out
 
 
@@ -58,6 +59,25 @@ def test_a_refined_cell_is_refined_again_in_its_quadrants():
     assert got == {(float(f"{math.sqrt(T * Tc):.6g}"), 0.5 * (v + yc)) for T in (T0, T1) for v in (y0, y1)}
 
 
+def test_a_damped_layer_is_refined_on_its_own_misses():
+    """``--refine-damped``: a damped layer's cells are judged by its own points' misses, not the
+    endless train's at the same coordinates, and its centres are damped points of that decrement."""
+    loo = {**_grid_loo(0.0), **_grid_loo(0.0, 0.6), **_grid_loo(0.0, 0.9)}
+    name, ykey, fixed = at.PANELS[2]
+    Ts, y = at.panel_periods(name), at.SHELLS
+    loo[refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"], 0.6)] = 2 * RESOLVED
+    assert refine.cell_centres(["AM"], loo) == [] and refine.cell_centres(["AM"], loo, decrement=0.9) == []
+    got = refine.cell_centres(["AM"], loo, decrement=0.6)
+    assert len(got) == 4 and all(p[6] == 0.6 and p[5] == ("refined damped " + name,) for p in got)
+    # as sweep cases: damped trains of that decrement, keyed apart from the endless train's
+    cases = at.cases(got, {"AM": 1.11e9}, 8)
+    assert all(c.axes["pulse.decrement"] == 0.6 and c.scene.pulse.decrement == 0.6 for c in cases)
+    # the same cell not resolved in the endless layer: refined there only
+    loo[refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"], 0.6)] = 0.0
+    loo[refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"])] = 2 * RESOLVED
+    assert refine.cell_centres(["AM"], loo, decrement=0.6) == [] and len(refine.cell_centres(["AM"], loo)) == 4
+
+
 def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
     d = read(at.__file__.rsplit("/", 3)[0] + "/lumped/data")
     loo = refine.loo_by_point(d.provenance, d.rows, d.criterion)
@@ -71,3 +91,8 @@ def test_refine_needs_the_atlas(tmp_path, capsys):
     assert code == 2 and err.startswith("error: ") and "--refine refines the atlas's own grid" in err, err
     code, _, err = call(capsys, ["comparisons", "atlas", "--refine", "4", "--out", str(tmp_path / "o")])
     assert code == 2 and err.startswith("error: argument --refine") and not (tmp_path / "o").exists(), err
+    code, _, err = call(capsys, ["comparisons", "uniformity", "--refine-damped", "1", "--out",
+                                 str(tmp_path / "o")])
+    assert code == 2 and "--refine-damped refines the atlas's own grid" in err and err.count("\n") == 1, err
+    code, _, err = call(capsys, ["comparisons", "atlas", "--refine-damped", "3", "--out", str(tmp_path / "o")])
+    assert code == 2 and err.startswith("error: argument --refine-damped") and not (tmp_path / "o").exists()

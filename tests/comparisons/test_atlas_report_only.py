@@ -90,6 +90,7 @@ def test_the_maps_values_are_the_shipped_tables():
 @pytest.mark.parametrize("args, what", [(["--store", "s.sqlite"], "--report-only runs nothing: drop --store"),
                                         (["--figures"], "drop --figures"),
                                         (["--refine", "1"], "drop --refine"),
+                                        (["--refine-damped", "1"], "drop --refine-damped"),
                                         (["--powders", "am"], "unknown powder 'am' (did you mean 'AM'?)"),
                                         (["--periods", "10"], "drop --periods")])
 def test_report_only_refuses_what_it_cannot_do(args, what, tmp_path, capsys):
