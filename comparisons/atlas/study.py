@@ -312,16 +312,25 @@ def check_cost(cases, max_element_steps=MAX_ELEMENT_STEPS):
     from base.errors import InputError
     from fem.refine import refined_plans
     from lumped.scene import with_overrides
+    from lumped.solver import Prepared
 
     total, worst = 0.0, (0.0, None)
     c: Any = None
+    prepared: dict = {}  # (powder, geometry) -> its lumped Prepared: shared by a panel's periods, amplitudes
     for c in cases:
         if c.scene is None:
             continue
         cost = 0.0
         for scene in (c.scene, with_overrides(c.scene, {"pulse.cycles": 1})):
+            key = (scene.powder, scene.geometry)
             try:
-                plans = refined_plans(scene, 2, finest=True, max_steps=math.inf, command="uniformity")
+                prep = prepared.get(key) or prepared.setdefault(key, Prepared(scene))
+                lum = prep.result(scene.pulse.load())
+            except (InputError, FloatingPointError, ValueError):
+                lum = None  # as fem.plan.solve_lumped: the FE's plan does without it
+            try:
+                plans = refined_plans(scene, 2, finest=True, lumped=lum, max_steps=math.inf,
+                                      command="uniformity")
             except InputError:
                 continue
             cost += sum(p.estimate.steps * p.estimate.elements for p in plans)
