@@ -30,8 +30,9 @@ class Envelope:
     """One cause's envelope: its ``groups`` (names of :data:`lumped.groups.GROUPS`), their
     ``directions`` (+1, -1: the direction in which the cause weakens), and the atlas points it
     bounds by: their coordinates times the directions (``signed``, ``(k, n)``, one row per group)
-    and the magnitudes of the cause's part there (``magnitudes``, ``(n,)``), sorted by the first
-    signed coordinate, falling. Built by :func:`envelope`; evaluated by :meth:`at`."""
+    and the magnitudes of the cause's part there (``magnitudes``, ``(n,)``), sorted by magnitude,
+    falling (the first point of the corner is its largest). Built by :func:`envelope`; evaluated by
+    :meth:`at`."""
 
     groups: tuple
     directions: tuple
@@ -48,9 +49,12 @@ class Envelope:
 
     def at_each(self, queries):
         """:meth:`at` for each row of ``queries`` (``(m, k)``): an ``(m,)`` array, nan where no
-        point bounds the query."""
-        out = [self.at(q) for q in np.asarray(queries, dtype=float)]
-        return np.array([np.nan if b is None else b for b in out])
+        point bounds the query (one compiled loop: the criterion's cross-validation evaluates some
+        4000 envelopes at 3000 points each)."""
+        q = np.ascontiguousarray(np.asarray(queries, dtype=float).reshape(-1, len(self.directions))
+                                 * np.array(self.directions))
+        b = corner_max_each(self.signed, self.magnitudes, q)
+        return np.where(b < 0.0, np.nan, b)
 
 
 def envelope(groups, directions, points, magnitudes, reduced=False):
@@ -67,7 +71,7 @@ def envelope(groups, directions, points, magnitudes, reduced=False):
     if reduced:
         keep = staircase(signed, magnitudes)
         signed, magnitudes = signed[:, keep], magnitudes[keep]
-    order = np.argsort(-signed[0], kind="stable")
+    order = np.argsort(-magnitudes, kind="stable")
     signed = np.ascontiguousarray(signed[:, order])
     return Envelope(tuple(groups), tuple(float(x) for x in d), signed,
                     np.ascontiguousarray(magnitudes[order]))
@@ -75,22 +79,30 @@ def envelope(groups, directions, points, magnitudes, reduced=False):
 
 @njit(cache=True)
 def corner_max(signed, magnitudes, q):
-    """The largest of ``magnitudes`` (``(n,)``, >= 0) over the points whose ``signed`` coordinates
-    (``(k, n)``, sorted by the first, falling) are all at least ``q`` (``(k,)``, the query's signed
-    coordinates), to :data:`TOL`; -1 where no point is. Compiled (it runs with every result that
-    reads its validity), interpreted before numba is loaded (:mod:`base.compiled`)."""
+    """The largest of ``magnitudes`` (``(n,)``, >= 0, falling) over the points whose ``signed``
+    coordinates (``(k, n)``) are all at least ``q`` (``(k,)``, the query's signed coordinates), to
+    :data:`TOL`: the first such point's; -1 where no point is. Compiled (it runs with every result
+    that reads its validity), interpreted before numba is loaded (:mod:`base.compiled`). The search
+    ends at the first point in the corner: a few points for most queries, all of them only for a
+    query beyond every point."""
     k, n = signed.shape
-    out = -1.0
     for i in range(n):
-        if signed[0, i] < q[0] - TOL:
-            break  # sorted: no later point is as favourable in the first group
         ok = True
-        for j in range(1, k):
+        for j in range(k):
             if signed[j, i] < q[j] - TOL:
                 ok = False
                 break
-        if ok and magnitudes[i] > out:
-            out = magnitudes[i]
+        if ok:
+            return magnitudes[i]
+    return -1.0
+
+
+@njit(cache=True)
+def corner_max_each(signed, magnitudes, Q):
+    """:func:`corner_max` at each row of ``Q`` (``(m, k)``, signed coordinates)."""
+    out = np.empty(Q.shape[0])
+    for a in range(Q.shape[0]):
+        out[a] = corner_max(signed, magnitudes, Q[a])
     return out
 
 

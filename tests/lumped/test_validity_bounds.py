@@ -32,6 +32,10 @@ def test_the_bound_is_the_largest_magnitude_in_the_favourable_corner():
             mine = [abs(mi) for p, mi in zip(P, m, strict=True)
                     if all(d * pk >= d * qk for d, pk, qk in zip(dirs, p, q, strict=True))]
             assert env.at(q) == few.at(q) == (max(mine) if mine else None)
+        Q = rng.random((40, 3)) * 1.2  # some beyond every point
+        each = [env.at(q) for q in Q]
+        assert np.array_equal(env.at_each(Q), [np.nan if b is None else b for b in each], equal_nan=True)
+        assert any(b is None for b in each) and not all(b is None for b in each)
     env = envelope(("a", "b"), (1, -1), [[0.0, 1.0], [1.0, 0.0]], [0.02, -0.05])
     assert env.at([1.0, 0.0]) == 0.05  # on a point: its own magnitude
     assert env.at([0.0, 1.0]) == 0.05  # both points at least as favourable
