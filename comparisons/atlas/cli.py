@@ -197,6 +197,8 @@ def main(args):
     prov = rep.provenance("atlas" if args.atlas else "uniformity", "comparisons.atlas (built-in grid)",
                           periods_us=periods, rods=rods,
                           panel_periods_us={n: at.panel_periods(n) for n, *_ in at.PANELS} if args.atlas
+                          else None, damped_panel_periods_us={
+                              n: at.panel_periods(n, at.DECREMENTS[0]) for n, *_ in at.PANELS} if args.atlas
                           else None, shells=shells, fractions=fractions,
                           fraction=at.FRACTION, decrements=list(at.DECREMENTS) if args.atlas else None,
                           powders={p: POWDERS[p].to_dict() for p in powders},

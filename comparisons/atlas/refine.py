@@ -71,7 +71,7 @@ def cell_centres(powders, loo, threshold=RESOLVED, decrement=1.0):
     out = []
     for p in powders:
         for name, ykey, fixed in at.PANELS:
-            Ts, ys = at.panel_periods(name), axes[ykey]
+            Ts, ys = at.panel_periods(name, decrement), axes[ykey]
 
             def key(T, y, p=p, fixed=fixed, ykey=ykey):
                 pt = {**fixed, ykey: y}

@@ -189,26 +189,33 @@ def row_scene(row):
     return scene_from_dict({k: v for k, v in raw.items() if k != "fem"})
 
 
-def panel_periods(name):
+def panel_periods(name, decrement=1.0):
     """The atlas's periods (us) on the panel ``name``: the whole :data:`PERIODS_US` on the two
     (T, r_m/R0) panels at 0.45 ``p_m0*`` (no shell, the paper's shell: where the uniformity part
-    swings with the period), the short periods (<= 50 us) and :data:`LONG_SPARSE_US` on the others."""
-    if name in (PANELS[0][0], PANELS[1][0]):
+    swings with the period) of the endless train, the short periods (<= 50 us) and
+    :data:`LONG_SPARSE_US` on the others and on every panel of a damped train (``decrement`` below
+    1, :func:`damped_points`: the endless train's swings are resolved by its own points, which a
+    damped scene's estimate draws on too; the whole axis on the damped layers would cost 2432 more
+    points, some 5 min of the atlas's 30 on 2 cores, for no better estimate off the grid:
+    docs/results.md, "Damped trains in the atlas")."""
+    if decrement == 1.0 and name in (PANELS[0][0], PANELS[1][0]):
         return PERIODS_US
     return tuple(T for T in PERIODS_US if T <= 50.0) + LONG_SPARSE_US
 
 
-def points(powders, periods_us=None, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None):
+def points(powders, periods_us=None, rods=RODS, shells=SHELLS, fractions=FRACTIONS, panels=None,
+           decrement=1.0):
     """The atlas's points: ``[(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, panel names)]``, each point
     once (a point on two panels names both); ``periods_us``: the periods of every panel (default
-    the atlas's, :func:`panel_periods`); ``panels``: the panel names to include (default all)."""
+    the atlas's, :func:`panel_periods` at ``decrement``); ``panels``: the panel names to include
+    (default all)."""
     axes = {"r_m_R0": rods, "R_c0_R0": shells, "fraction": fractions}
     seen: dict = {}
     for p in powders:
         for name, ykey, fixed in PANELS:
             if panels is not None and name not in panels:
                 continue
-            for T in (panel_periods(name) if periods_us is None else periods_us):
+            for T in (panel_periods(name, decrement) if periods_us is None else periods_us):
                 for y in axes[ykey]:
                     pt = {**fixed, ykey: y}
                     key = (p, float(T), float(pt["r_m_R0"]), float(pt["R_c0_R0"]), float(pt["fraction"]))
@@ -217,10 +224,11 @@ def points(powders, periods_us=None, rods=RODS, shells=SHELLS, fractions=FRACTIO
 
 
 def damped_points(powders, decrements=DECREMENTS):
-    """The atlas's grid (:func:`points`) again at each of ``decrements``: ``[(powder, T, r_m/R0,
-    R_c0/R0, p_m/p_m0*, panel names, decrement)]``, the panels named ``damped <panel>``."""
+    """The atlas's grid (:func:`points`, on the damped layers' periods: :func:`panel_periods`)
+    again at each of ``decrements``: ``[(powder, T, r_m/R0, R_c0/R0, p_m/p_m0*, panel names,
+    decrement)]``, the panels named ``damped <panel>``."""
     return [(*pt[:5], tuple(DAMPED + n for n in pt[5]), float(d)) for d in decrements
-            for pt in points(powders)]
+            for pt in points(powders, decrement=d)]
 
 
 def _unpack(pt):

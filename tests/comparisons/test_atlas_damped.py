@@ -13,8 +13,13 @@ AMP = {"AM": 1.11e9}
 def test_the_damped_points_are_the_grid_at_each_decrement():
     grid = at.points(("AM",))
     damped = at.damped_points(("AM",))
-    # every grid point once at every decrement, each a damped train (0 < decrement < 1)
-    assert sorted((p[:5], p[6]) for p in damped) == sorted((g[:5], d) for g in grid for d in at.DECREMENTS)
+    # the damped layers' grid: the endless train's points on the sparse periods (the two dense panels
+    # thinned to the other panels' periods), every one once at every decrement, a damped train each
+    layer = at.points(("AM",), decrement=0.6)
+    assert {p[:5] for p in layer} < {g[:5] for g in grid}
+    assert {p[1] for p in layer} == set(at.panel_periods(at.PANELS[2][0])) < set(at.PERIODS_US)
+    assert len(layer) < 0.75 * len(grid)
+    assert sorted((p[:5], p[6]) for p in damped) == sorted((g[:5], d) for g in layer for d in at.DECREMENTS)
     assert all(0.0 < p[6] < 1.0 for p in damped)
     assert all(n.startswith(at.DAMPED) for p in damped for n in p[5])
 

@@ -16,7 +16,7 @@ def _grid_loo(miss=0.0, decrement=1.0):
     axes = {"r_m_R0": at.RODS, "R_c0_R0": at.SHELLS, "fraction": at.FRACTIONS}
     out = {}
     for name, ykey, fixed in at.PANELS:
-        for T in at.panel_periods(name):
+        for T in at.panel_periods(name, decrement):
             for y in axes[ykey]:
                 pt = {**fixed, ykey: y}
                 out[refine.point_key("AM", T, pt["r_m_R0"], pt["R_c0_R0"], pt["fraction"], decrement)] = miss
@@ -75,7 +75,8 @@ def test_a_damped_layer_is_refined_on_its_own_misses():
     # the same cell not resolved in the endless layer: refined there only
     loo[refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"], 0.6)] = 0.0
     loo[refine.point_key("AM", Ts[3], fixed["r_m_R0"], y[4], fixed["fraction"])] = 2 * RESOLVED
-    assert refine.cell_centres(["AM"], loo, decrement=0.6) == [] and len(refine.cell_centres(["AM"], loo)) == 4
+    assert refine.cell_centres(["AM"], loo, decrement=0.6) == []
+    assert len(refine.cell_centres(["AM"], loo)) == 4
 
 
 def test_the_shipped_atlas_leave_one_out_is_what_the_validity_reads():
@@ -94,5 +95,6 @@ def test_refine_needs_the_atlas(tmp_path, capsys):
     code, _, err = call(capsys, ["comparisons", "uniformity", "--refine-damped", "1", "--out",
                                  str(tmp_path / "o")])
     assert code == 2 and "--refine-damped refines the atlas's own grid" in err and err.count("\n") == 1, err
-    code, _, err = call(capsys, ["comparisons", "atlas", "--refine-damped", "3", "--out", str(tmp_path / "o")])
+    code, _, err = call(capsys, ["comparisons", "atlas", "--refine-damped", "3", "--out",
+                                 str(tmp_path / "o")])
     assert code == 2 and err.startswith("error: argument --refine-damped") and not (tmp_path / "o").exists()
