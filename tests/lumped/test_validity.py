@@ -25,11 +25,11 @@ def test_the_atlas_ships_with_the_package():
     assert set(at.powders) == {"AM", "alpha-AM"}
     for p in at.powders:
         assert at.values[p].shape[0] == len(CAUSES) and at.values[p].shape[1] >= 300
-    # some 7 MB at most, as package data (16453 points, some 430 bytes each: the grid's 2128, a period
-    # axis 4x denser than the first atlas's 720 where the uniformity part swings, 5813 centres of the
+    # some 7 MB at most, as package data (14011 points, some 430 bytes each: the grid's 2128, a period
+    # axis 4x denser than the first atlas's 720 where the uniformity part swings, 5803 centres of the
     # cells and quadrants the atlas did not resolve, atlas --refine 2, and the grid again at four
-    # decrements, 8512 points of damped trains); the limit was 1.2 MB for the grid alone, 3.6 MB before
-    # the damped trains
+    # decrements on its sparser periods, 6080 points of damped trains: 6.1 MB); the limit was 1.2 MB
+    # for the grid alone, 3.6 MB before the damped trains
     assert (ROOT / "lumped" / "data" / "atlas.csv").stat().st_size < 7_500_000
 
 
@@ -39,8 +39,8 @@ def test_run_json_has_validity_for_a_built_in_powder():
     assert list(v) == ["expected_rel_error", "spread", "spread_level", "resolved", "by_cause",
                        "bound_by_cause", "in_domain", "basis"]
     # a bound per cause (test_validity_bounds.py): finite, and above the scene's own estimate (at the default
-    # scene 11 %, 0.66 %, 2.8 % against +0.08, -0.17, +0.07 %: loose where the uniformity part's corner
-    # holds the thick shells' parts)
+    # scene 4 %, 0.66 %, 2.8 % against +0.21, -0.18, +0.15 %: loose where a corner holds a fast-changing
+    # part)
     assert list(v["bound_by_cause"]) == list(v["by_cause"])
     assert all(abs(v["by_cause"][c]) < b < 0.5 for c, b in v["bound_by_cause"].items())
     assert v["spread_level"] == 0.9 and v["spread"] > 0  # a 90 % interval (test_validity_interval.py)

@@ -41,10 +41,17 @@ def shipped():
 
 
 def test_the_atlas_holds_its_grid_at_each_decrement(shipped):
-    decs = [decrement_of(r) for r in shipped.rows]
-    endless = [r for r in shipped.rows if decrement_of(r) == 1.0 and not r["panels"].startswith("refined")]
+    """Each decrement's layer is the endless train's grid on the damped layers' periods: every one
+    of its points, and no other."""
+    grid = {(r["powder"], r["T"], r["r_m_R0"], r["R_c0_R0"], r["fraction"]) for r in shipped.rows
+            if decrement_of(r) == 1.0 and not r["panels"].startswith("refined")}
+    layer_periods = {float(T) for T in shipped.provenance["damped_panel_periods_us"]["rod, no shell"]}
+    want = {k for k in grid if round(float(k[1]) * 1e6, 3) in layer_periods}
+    assert 0.6 * len(grid) < len(want) < len(grid)
     for d in DECREMENTS:
-        assert sum(x == d for x in decs) == len(endless)
+        layer = [(r["powder"], r["T"], r["r_m_R0"], r["R_c0_R0"], r["fraction"]) for r in shipped.rows
+                 if decrement_of(r) == d]
+        assert len(layer) == len(set(layer)) and set(layer) == want
     assert shipped.provenance["decrements"] == list(DECREMENTS)
 
 
@@ -95,8 +102,8 @@ def test_the_damped_scenes_off_the_grid():
     inside = [(v, m) for _, v, m in got if v.in_domain]
     miss = np.array([abs(v.expected_rel_error - m) for v, m in inside])
     covered = np.mean([abs(v.expected_rel_error - m) <= v.spread for v, m in inside])
-    # the interval's stated 90 % holds (92.6 % of the 81 in the domain measured); the estimate is
-    # coarser than the endless train's (p90 1.50 % measured, against 0.64 %: four decrements, not
+    # the interval's stated 90 % holds (91.4 % of the 81 in the domain measured); the estimate is
+    # coarser than the endless train's (p90 1.40 % measured, against 0.63 %: four decrements, not
     # refined; issue 28's 0.7 % mark is not met on the damped trains; docs/results.md)
     assert covered >= 0.9, f"the spread covers {100 * covered:.1f} %"
     p90 = np.percentile(miss, 90)
