@@ -33,7 +33,7 @@ from . import plots as ap
 from . import report as ar
 from . import study as at
 
-#: ``--refine``: rounds of refinement (each a level deeper; the shipped atlas: 2, 5813 points on
+#: ``--refine``: rounds of refinement (each a level deeper; the shipped atlas: 2, 5803 points on
 #: the grid's 2128; a third round would about double it again).
 REFINE = Number("--refine", 0, 3, integer=True)
 #: ``--refine-damped``: rounds of refinement of the damped trains' layers (:data:`study.DECREMENTS`),
