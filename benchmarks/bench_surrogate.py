@@ -3,7 +3,7 @@ weights of the 4 nearest atlas points, :mod:`lumped.nearest`) against scipy's ``
 (linear and thin-plate kernels, exact and smoothed) and scikit-learn's ``GaussianProcessRegressor``
 (an anisotropic Matern kernel with a noise term, fitted per powder and cause; scikit-learn is not a
 project dependency: ``pip install scikit-learn`` to run that part), all in the atlas's own
-coordinates (the six groups of :mod:`lumped.groups`, standardized over the atlas and weighted by
+coordinates (the seven groups of :mod:`lumped.groups`, standardized over the atlas and weighted by
 the shipped criterion's ``metric``, as :func:`lumped.validity.build` makes them), per powder, on
 the shipped atlas alone (no FE run):
 
@@ -24,7 +24,7 @@ GP's 90 % interval (1.645 standard deviations of the sum), with its coverage of 
 
 Run: python benchmarks/bench_surrogate.py [--skip gp,rbf,loo] [--repeats 2000] (``loo``: no
 leave-one-out but the shipped estimate's: an exact RBF refitted per point takes hours on the
-7941-point atlas)
+atlas's 14011 points)
 """
 import argparse
 import math

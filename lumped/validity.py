@@ -13,7 +13,7 @@ powder with the data the atlas was run with, a ``sin^2`` pulse train (a trace is
 a damped train's decrement is the group ``period_damping``: the atlas runs its grid at the
 decrements of ``comparisons.atlas.study.DECREMENTS`` too, and a decrement below those lies outside
 its range), coordinates within the atlas's range and near its points. A one-pulse scene has no
-recompaction (0); the atlas's trains are endless.
+recompaction (0); the atlas's trains are endless or damped at its decrements.
 
 The atlas is read once per process (:func:`load`); a validity is a search of its k-d tree
 (:mod:`lumped.nearest`) and a few array operations.
@@ -367,7 +367,7 @@ def _validity(scene, p_m, T, atlas, ended_by):
     for j, c in enumerate(CAUSES):
         by_cause[c] = 0.0 if none[c] else float(est[j])
     basis = f"interpolated in {atlas.describe()} in the groups {', '.join(GROUPS)} (lumped.groups)"
-    train = "endless train" if pu.decrement == 1.0 else f"endless train at this decrement ({pu.decrement:g})"
+    train = "endless train" if pu.decrement == 1.0 else f"damped train at this decrement ({pu.decrement:g})"
     basis += (". One pulse: no recompaction." if pu.cycles == 1 else
               f". Recompaction: of the atlas's {train}" + (f" (this scene: {pu.cycles} pulses)."
                                                            if pu.cycles else "."))

@@ -304,7 +304,8 @@ def metric(rows, prov, crit):
     from lumped.validity import NEIGHBOURS, build, leave_one_out, nearest_others
 
     train = [r for r in rows if not held_out(r)]
-    atlas = build(prov, train, {k: v for k, v in crit.items() if k != "metric"})
+    # the metric's own choice: unweighted; the envelopes (their staircases) are not needed for it
+    atlas = build(prov, train, {k: v for k, v in crit.items() if k not in ("metric", "envelopes")})
     if any(len(z) <= 2 * NEIGHBOURS for z in atlas.points.values()):  # too few for a leave-one-out
         return None
     z_of = {p: atlas.points[p] for p in atlas.powders}

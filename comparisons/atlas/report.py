@@ -106,7 +106,8 @@ def write_report(directory, prov, rows, panel_rows, crit, powders, maps, extra, 
            f"with the shell at {at.LOW:g} p_m0*"
            + ("; the grid again for damped trains at the decrements "
               f"{', '.join(map(str, prov['decrements']))} (panels 'damped ...': in the criterion and the "
-              "interpolation, not refined, not mapped)"
+              "interpolation, not mapped, "
+              + ("refined" if prov.get("refined_damped") else "not refined") + ")"
               if prov.get("decrements") else "") + f". {len(rows)} points, "
            f"{sum(x['status'] != 'ok' for x in rows)} failed; this run: " + "; ".join(sweep.lines()) + ".")
     if not panel_rows:
